@@ -1,0 +1,198 @@
+"""Validated, immutable robot parameters.
+
+Notation (CONVENTIONS.md, "Robot and parameters"; the paper's Section 2.1):
+
+========================  =================  ======
+symbol                    name               unit
+========================  =================  ======
+n                         ``n_links``        -
+L                         ``link_length``    m
+R                         ``contact_radius`` m
+r                         ``cable_radius``   m
+alpha                     ``orientation_angle`` rad
+m                         ``link_mass``      kg
+psi_j                     ``cable_angles``   rad
+g                         ``gravity``        m/s^2
+========================  =================  ======
+
+Link 1 is the fixed base link; its mass is ignored. Links 2..n each carry
+``link_mass`` at their centre; ``tip_mass`` is a point mass at the tip point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from numbers import Integral, Real
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["RobotParams", "default_cable_angles"]
+
+
+def default_cable_angles(orientation_angle: float) -> tuple[float, float, float, float]:
+    """The paper's cable layout: psi = (0, pi - alpha, pi, 2 pi - alpha) [rad].
+
+    Examples
+    --------
+    >>> [round(math.degrees(a)) for a in default_cable_angles(math.pi / 2)]
+    [0, 90, 180, 270]
+    """
+    a = float(orientation_angle)
+    return (0.0, math.pi - a, math.pi, 2.0 * math.pi - a)
+
+
+def _real(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ParameterError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ParameterError(f"{name} must be finite, got {out}")
+    return out
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Geometry and masses of a rolling-joint snake robot (SI units).
+
+    Parameters
+    ----------
+    n_links : int
+        Number of links n >= 2 (n - 1 joints); link 1 is the base link.
+    link_length : float
+        L [m], centre-to-centre distance of two adjacent straight links, > 0.
+    contact_radius : float
+        R [m], radius of both cylindrical contact surfaces, > 0.
+    cable_radius : float
+        r [m], distance of every cable from the centre line, 0 < r < R.
+    orientation_angle : float
+        alpha [rad] in [-pi/2, pi/2]; 0 = planar, pi/2 = two orthogonal planes.
+    link_mass : float
+        [kg] of each of links 2..n, >= 0 (0 = gravity ignored).
+    base_offset : float
+        [m] from the base frame origin to the base link's bottom face along z.
+    tip_offset : float
+        [m] of the tip point beyond the distal link's free end along its axis.
+    gravity : float
+        g [m/s^2], >= 0.
+    cable_angles : tuple of float or None
+        psi_j [rad]; ``None`` gives the paper's layout, see
+        :func:`default_cable_angles`.
+    tip_mass : float
+        [kg] point mass at the tip, >= 0.
+
+    Examples
+    --------
+    >>> p = RobotParams(n_links=6, link_length=0.012, contact_radius=0.006,
+    ...                 cable_radius=0.0035, orientation_angle=0.0)
+    >>> p.n_joints, p.n_cables
+    (5, 4)
+    """
+
+    n_links: int
+    link_length: float
+    contact_radius: float
+    cable_radius: float
+    orientation_angle: float
+    link_mass: float = 0.0
+    base_offset: float = 0.0
+    tip_offset: float = 0.0
+    gravity: float = 9.8
+    cable_angles: tuple[float, ...] | None = None
+    tip_mass: float = 0.0
+    # Derived once at construction (not init arguments).
+    joint_axes: np.ndarray = field(init=False, repr=False, compare=False)
+    bend_directions: np.ndarray = field(init=False, repr=False, compare=False)
+    hole_offsets: np.ndarray = field(init=False, repr=False, compare=False)
+    hole_heights: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_links, bool) or not isinstance(self.n_links, Integral):
+            raise ParameterError(f"n_links must be an integer, got {self.n_links!r}")
+        if self.n_links < 2:
+            raise ParameterError(f"n_links must be >= 2 (at least one joint), got {self.n_links}")
+        object.__setattr__(self, "n_links", int(self.n_links))
+        for name in ("link_length", "contact_radius", "cable_radius", "orientation_angle",
+                     "link_mass", "base_offset", "tip_offset", "gravity", "tip_mass"):
+            object.__setattr__(self, name, _real(name, getattr(self, name)))
+        for name in ("link_length", "contact_radius", "cable_radius"):
+            if getattr(self, name) <= 0.0:
+                raise ParameterError(f"{name} must be > 0 m, got {getattr(self, name)}")
+        for name in ("link_mass", "gravity", "tip_mass"):
+            if getattr(self, name) < 0.0:
+                raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if not -math.pi / 2 - 1e-12 <= self.orientation_angle <= math.pi / 2 + 1e-12:
+            raise ParameterError(
+                f"orientation_angle must be in [-pi/2, pi/2] rad, got {self.orientation_angle}")
+        R, r, L = self.contact_radius, self.cable_radius, self.link_length
+        if r >= R:
+            raise ParameterError(
+                f"cable_radius must be smaller than contact_radius (r < R is required for the "
+                f"cable holes to lie on the contact surfaces), got r = {r} m, R = {R} m")
+        if self.cable_angles is None:
+            angles = default_cable_angles(self.orientation_angle)
+        else:
+            try:
+                angles = tuple(_real(f"cable_angles[{i}]", a) for i, a in enumerate(self.cable_angles))
+            except TypeError as err:
+                raise ParameterError(
+                    f"cable_angles must be a list of angles [rad], got {self.cable_angles!r}") from err
+            if len(angles) < 1:
+                raise ParameterError("cable_angles must list at least one cable")
+        object.__setattr__(self, "cable_angles", angles)
+
+        psi = np.asarray(angles)
+        holes = r * np.stack([np.cos(psi), np.sin(psi)], axis=1)          # (n_cables, 2)
+        a = self.orientation_angle
+        axis_odd = np.array([0.0, 1.0, 0.0])
+        axis_even = np.array([math.sin(a), math.cos(a), 0.0])              # Rz(-alpha) y
+        axes = np.array([axis_odd if k % 2 == 1 else axis_even for k in range(1, self.n_links)])
+        bends = np.cross(axes, np.array([0.0, 0.0, 1.0]))                 # b = a x z
+        d = bends[:, :2] @ holes.T                                         # (n_joints, n_cables)
+        h = np.sqrt(R * R - d * d)                                         # Eqs. (2), (4)
+        # Each link must keep a positive thickness at every cable: the top hole
+        # (joint above) must lie above the bottom hole (joint below).
+        h_odd, h_even = h[0], (h[1] if self.n_links > 2 else h[0])
+        thickness = L - 2.0 * R + h_odd + h_even
+        if np.any(thickness <= 0.0):
+            raise ParameterError(
+                f"link_length {L} m is too short for contact_radius {R} m and cable_radius {r} m: "
+                f"the cable holes of a link would cross (L - 2R + 2 sqrt(R^2 - d^2) > 0 is required)")
+        for name, value in (("joint_axes", axes), ("bend_directions", bends),
+                            ("hole_offsets", d), ("hole_heights", h)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------
+    @property
+    def n_joints(self) -> int:
+        """Number of joints, n - 1."""
+        return self.n_links - 1
+
+    @property
+    def n_cables(self) -> int:
+        """Number of cables."""
+        return len(self.cable_angles)
+
+    @property
+    def link_masses(self) -> np.ndarray:
+        """Mass [kg] of each link, shape (n_links,); link 1 (the base) carries none."""
+        m = np.full(self.n_links, self.link_mass)
+        m[0] = 0.0
+        return m
+
+    def replace(self, **changes: object) -> "RobotParams":
+        """A copy with some parameters changed (validated again)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+        unknown = set(changes) - set(values)
+        if unknown:
+            raise ParameterError(f"unknown robot parameter(s): {', '.join(sorted(unknown))}")
+        values.update(changes)
+        return RobotParams(**values)
+
+    def to_dict(self) -> dict[str, object]:
+        """The parameters as plain Python values (for YAML/JSON)."""
+        return {f.name: (list(getattr(self, f.name)) if f.name == "cable_angles" else getattr(self, f.name))
+                for f in fields(self) if f.init}

@@ -1,0 +1,69 @@
+"""Equilibrium solvers, selectable by name.
+
+``newton`` (default): Newton's method on all joints at once, analytic
+Jacobian, batched. ``gauss_seidel``: the paper's Algorithm 4.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import InputError
+from ..params import RobotParams
+from ..statics import Load
+from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
+from .newton import no_gravity_angles, solve_newton, solve_newton_batch
+from .result import BatchSolveResult, SolveResult
+
+__all__ = [
+    "SOLVERS",
+    "DEFAULT_SOLVER",
+    "DEFAULT_TOLERANCE",
+    "solve",
+    "solve_batch",
+    "solve_gauss_seidel",
+    "solve_newton",
+    "solve_newton_batch",
+    "no_gravity_angles",
+    "SolveResult",
+    "BatchSolveResult",
+]
+
+#: Names accepted wherever a solver is chosen.
+SOLVERS = ("newton", "gauss_seidel")
+DEFAULT_SOLVER = "newton"
+
+
+def _check_name(solver: str) -> None:
+    if solver not in SOLVERS:
+        raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+
+
+def solve(params: RobotParams, load: Load, *, solver: str = DEFAULT_SOLVER,
+          theta0: npt.ArrayLike | None = None, **options: object) -> SolveResult:
+    """Solve one sample with the named solver; ``options`` go to that solver."""
+    _check_name(solver)
+    if solver == "newton":
+        return solve_newton(params, load, theta0=theta0, **options)
+    return solve_gauss_seidel(params, load, theta0=theta0, **options)
+
+
+def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
+                solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None,
+                **options: object) -> BatchSolveResult:
+    """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2]."""
+    _check_name(solver)
+    if solver == "newton":
+        return solve_newton_batch(params, tensions, gravity, theta0=theta0, **options)
+    T = np.atleast_2d(np.asarray(tensions, dtype=float))
+    g = np.atleast_2d(np.asarray(gravity, dtype=float))
+    th0 = None if theta0 is None else np.atleast_2d(np.asarray(theta0, dtype=float))
+    results = [solve_gauss_seidel(params, Load(T[i], g[i]), theta0=None if th0 is None else th0[i], **options)
+               for i in range(T.shape[0])]
+    return BatchSolveResult(
+        np.array([r.theta for r in results]).reshape(T.shape[0], params.n_joints),
+        np.array([r.converged for r in results], dtype=bool),
+        np.array([r.iterations for r in results], dtype=np.int64),
+        np.array([r.residual for r in results], dtype=float),
+        tuple(r.message for r in results), "gauss_seidel")

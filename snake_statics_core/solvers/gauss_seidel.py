@@ -1,0 +1,186 @@
+"""The paper's solver: nonlinear Gauss-Seidel over gravity update and pose (Algorithm 4).
+
+Notation (the paper's Section 3):
+
+==============  ================================================  ======
+symbol          name                                              unit
+==============  ================================================  ======
+G_i(i)          gravity of link i in its own frame (Eq. (15))     N
+theta*          angles of one backward sweep (Algorithm 2)        rad
+omega           relaxation parameter (Eq. (23)), in (0, 1]        -
+epsilon         stop when the tip moves less than this            m
+A, B, C         coefficients of Eq. (16)                          N m
+==============  ================================================  ======
+
+One iteration: the gravity of every link is expressed in its own frame with
+the previous angles (Algorithm 1); a backward sweep from the distal joint to
+the base solves the moment balance about each joint's rolling axis (Eq. (16),
+A sin(theta/2) + B cos(theta/2) + C = 0) in closed form, carrying the distal
+loads one link down with Eq. (17); the angles are relaxed with omega
+(Eq. (23)). A step whose sweep has no root in (-pi/2, pi/2), or whose tip step
+grows instead of shrinking, is retried from the last angles with omega halved,
+as the paper prescribes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from ..geometry import axis_rotation
+from ..kinematics import chain_frames
+from ..params import RobotParams
+from ..statics import Load, gravity_in_link_frames, joint_torques
+from .result import SolveResult
+
+__all__ = ["solve_gauss_seidel", "DEFAULT_TOLERANCE"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Default epsilon [m] on the tip step. The paper uses 1e-12 mm for tips of
+#: ~0.1 m, i.e. ~1e-4 of double-precision resolution; 1e-12 m (1e-9 mm) stays
+#: four orders above rounding and puts the angles within ~1e-10 rad.
+DEFAULT_TOLERANCE = 1e-12
+
+_HALF_LIMIT = math.pi / 4.0     # theta in (-pi/2, pi/2) <=> theta/2 in (-pi/4, pi/4)
+
+
+def _solve_eq16(A: float, B: float, C: float, guess_half: float) -> float | None:
+    """Root x in (-pi/4, pi/4) of A sin x + B cos x + C = 0 closest to ``guess_half``."""
+    rho = math.hypot(A, B)
+    if rho == 0.0 or abs(C) > rho:
+        return None
+    phi = math.atan2(B, A)                          # A sin x + B cos x = rho sin(x + phi)
+    s = math.asin(max(-1.0, min(1.0, -C / rho)))
+    best = None
+    for x in (s - phi, math.pi - s - phi):
+        x = math.remainder(x, 2.0 * math.pi)
+        if -_HALF_LIMIT < x < _HALF_LIMIT and (best is None or abs(x - guess_half) < abs(best - guess_half)):
+            best = x
+    return best
+
+
+def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, tip_force: FloatArray,
+                    guess: FloatArray) -> tuple[FloatArray | None, int]:
+    """Algorithm 2: every bending angle from the distal joint to the base.
+
+    ``G`` (n_links, 3) [N] gravity of each link in its own frame, ``tip_force``
+    (3,) [N] the tip mass's weight in the distal link's frame. Returns the
+    angles, or None and the failing joint (1-based) when Eq. (16) has no root.
+    """
+    n, L, R = params.n_links, params.link_length, params.contact_radius
+    d, h = params.hole_offsets, params.hole_heights
+    F = G[-1] + tip_force
+    M = np.cross(np.array([0.0, 0.0, L / 2.0 + params.tip_offset]), tip_force)
+    theta = np.empty(n - 1)
+    for k in range(n - 2, -1, -1):
+        a, b = params.joint_axes[k], params.bend_directions[k]
+        Fb, Fz, Ma = float(b @ F), float(F[2]), float(a @ M)
+        A = R * Fz - float(tensions @ h[k])                         # Eq. (16): a
+        B = float(tensions @ d[k]) + R * Fb                         # Eq. (16): b
+        C = Ma + (L / 2.0 - R) * Fb                                 # Eq. (16): c
+        x = _solve_eq16(A, B, C, guess[k] / 2.0)
+        if x is None:
+            return None, k + 1
+        theta[k] = 2.0 * x
+        rot = axis_rotation(a, theta[k])
+        rel = ((L - 2.0 * R) * math.cos(x) + 2.0 * R) * (math.sin(x) * b + np.array([0.0, 0.0, math.cos(x)]))
+        F = rot @ F                                                 # Eq. (17)
+        M = rot @ M + np.cross(rel, F)
+        F = F + G[k]
+    return theta, 0
+
+
+def _no_gravity_guess(params: RobotParams, tensions: FloatArray) -> FloatArray:
+    return 2.0 * np.arctan2(params.hole_offsets @ tensions, params.hole_heights @ tensions)
+
+
+def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
+                       tol: float = DEFAULT_TOLERANCE, max_iterations: int = 10_000,
+                       min_omega: float = 1e-6, theta0: npt.ArrayLike | None = None) -> SolveResult:
+    """Equilibrium by the paper's Algorithm 4.
+
+    Parameters
+    ----------
+    params : RobotParams
+    load : Load
+        One sample (tensions (n_cables,), gravity (3,)).
+    omega : float, default 1.0
+        Initial relaxation parameter, Eq. (23), in (0, 1].
+    tol : float, default 1e-12
+        epsilon [m]: stop when the tip moves less than this in one iteration.
+    max_iterations : int, default 10000
+        Gravity updates before giving up.
+    min_omega : float, default 1e-6
+        Give up when halving takes omega below this.
+    theta0 : (n_joints,) or None
+        Angles to start the gravity update from; default: the shape without
+        gravity (the paper's initial guess, Algorithm 4 lines 2-4).
+
+    Returns
+    -------
+    SolveResult
+
+    Examples
+    --------
+    >>> from snake_statics_core.statics import make_load
+    >>> p = RobotParams(n_links=6, link_length=0.012, contact_radius=0.006,
+    ...                 cable_radius=0.0035, orientation_angle=0.0)
+    >>> res = solve_gauss_seidel(p, make_load(p, [0.0, 2.4, 0.0, 5.1], gravity=False))
+    >>> round(math.degrees(res.theta[0]), 2), res.converged      # Table 1, Est.*
+    (28.99, True)
+    """
+    if not 0.0 < omega <= 1.0:
+        raise ValueError(f"omega must be in (0, 1], got {omega}")
+    T = np.asarray(load.tensions, dtype=float)
+    g = np.asarray(load.gravity, dtype=float)
+    name = "gauss_seidel"
+    has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
+    if not has_gravity and not np.any(T > 0.0):
+        return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
+                           "no tension and no gravity: the shape is undetermined", name)
+    zeros = np.zeros((params.n_links, 3))
+    if theta0 is None and not np.any(T > 0.0):
+        theta = np.zeros(params.n_joints)           # nothing pulls: start straight
+    elif theta0 is None:
+        theta, failed = _backward_sweep(params, T, zeros, np.zeros(3), _no_gravity_guess(params, T))
+        if theta is None:
+            return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
+                               f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed} without gravity", name)
+    else:
+        theta = np.array(theta0, dtype=float)
+    tip = chain_frames(params, theta).tip
+    last_step = math.inf
+    iterations = 0
+    while iterations < max_iterations:
+        iterations += 1
+        G = gravity_in_link_frames(params, load, theta)                       # Algorithm 1
+        Rn = chain_frames(params, theta).rotations[-1]
+        tip_force = params.tip_mass * (Rn.T @ g)
+        star, failed = _backward_sweep(params, T, G, tip_force, theta)        # Algorithm 2
+        step_ok = star is not None
+        if step_ok:
+            new_theta = theta + omega * (star - theta)                        # Eq. (23)
+            new_tip = chain_frames(params, new_theta).tip                     # Algorithm 3
+            step = float(np.linalg.norm(new_tip - tip))
+            step_ok = math.isfinite(step) and step <= last_step
+        if not step_ok:
+            omega /= 2.0
+            if omega < min_omega:
+                why = (f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed}" if star is None
+                       else "the iteration does not contract")
+                return SolveResult(theta, False, iterations, _residual(params, load, theta),
+                                   f"{why} even with omega < {min_omega:g}: no equilibrium found", name)
+            continue
+        theta, tip, last_step = new_theta, new_tip, step
+        if step < tol:
+            return SolveResult(theta, True, iterations, _residual(params, load, theta),
+                               f"tip step {step:.3g} m < {tol:g} m", name)
+    return SolveResult(theta, False, iterations, _residual(params, load, theta),
+                       f"no convergence in {max_iterations} iterations", name)
+
+
+def _residual(params: RobotParams, load: Load, theta: FloatArray) -> float:
+    return float(np.max(np.abs(joint_torques(params, load, theta))))

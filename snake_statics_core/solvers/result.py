@@ -1,0 +1,67 @@
+"""Solver results: immutable records, never exceptions, for non-convergence."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["SolveResult", "BatchSolveResult"]
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Outcome of one equilibrium solve.
+
+    Attributes
+    ----------
+    theta : (n_joints,) [rad] last iterate (the equilibrium if ``converged``).
+    converged : bool
+    iterations : int
+        Outer iterations (gravity updates for the paper's solver, Newton steps
+        for Newton's method).
+    residual : float [N m]
+        max_k |tau_k(theta)|, the joint moment imbalance at ``theta``.
+    message : str
+        Why the solver stopped.
+    solver : str
+        Name of the solver that produced the result.
+    """
+
+    theta: npt.NDArray[np.float64]
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+    solver: str
+
+
+@dataclass(frozen=True)
+class BatchSolveResult:
+    """Outcome of a batch of solves; rows = samples.
+
+    Attributes
+    ----------
+    theta : (n_samples, n_joints) [rad]
+    converged : (n_samples,) bool
+    iterations : (n_samples,) int
+    residual : (n_samples,) [N m]
+    messages : tuple of str, one per sample
+    solver : str
+    """
+
+    theta: npt.NDArray[np.float64]
+    converged: npt.NDArray[np.bool_]
+    iterations: npt.NDArray[np.int64]
+    residual: npt.NDArray[np.float64]
+    messages: tuple[str, ...]
+    solver: str
+
+    def __len__(self) -> int:
+        return int(self.theta.shape[0])
+
+    def sample(self, i: int) -> SolveResult:
+        """Result of sample ``i`` as a :class:`SolveResult`."""
+        return SolveResult(self.theta[i].copy(), bool(self.converged[i]), int(self.iterations[i]),
+                           float(self.residual[i]), self.messages[i], self.solver)

@@ -1,0 +1,289 @@
+"""Static equilibrium of the chain: loads, joint torques, potential and checks.
+
+Notation (the paper's Section 2; CONVENTIONS.md):
+
+===========  =====================================================  ======
+symbol       name                                                   unit
+===========  =====================================================  ======
+T_j          tension of cable j at the base, T_{0,j}                N
+g            gravity acceleration vector in base_link,              m/s^2
+             R(q_wb)^T (0, 0, -g)
+F_i          gravity force on link i, m_i g (Eq. (11))              N
+V            potential: sum_jk T_j l_jk - sum_i F_i . p_i           J
+tau_k        joint residual dV/dtheta_k: minus the moment about     N m
+             joint k's contact line of every load on links k+1..n
+===========  =====================================================  ======
+
+The paper writes the balance of every link (Eqs. (13), (14)) and eliminates
+the contact forces link by link from the tip (Eq. (17)); what remains for
+joint k is the moment balance about its rolling axis (Eq. (16)). The contact
+line carries no moment about that axis (M_ty = 0) and rolling does no work, so
+the same balance is dV/dtheta_k = 0, which is what :func:`joint_torques`
+evaluates. :func:`link_wrench_residuals` checks Eqs. (13)-(14) link by link
+from 3-D vectors alone, independently of both forms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InputError
+from .geometry import (gap_length_curvatures, gap_length_slopes, gap_lengths,
+                       normalize_quaternion, quaternion_to_matrix)
+from .kinematics import ChainFrames, chain_frames
+from .params import RobotParams
+
+__all__ = [
+    "Load",
+    "make_load",
+    "gravity_in_base",
+    "gravity_in_link_frames",
+    "potential_energy",
+    "joint_torques",
+    "joint_torque_jacobian",
+    "link_wrench_residuals",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Load:
+    """What acts on the robot in one static sample (or a batch: leading dims).
+
+    Attributes
+    ----------
+    tensions : (..., n_cables) [N] cable tensions T_j at the base.
+    gravity : (..., 3) [m/s^2] gravity acceleration in base_link (zero = off).
+    """
+
+    tensions: FloatArray
+    gravity: FloatArray
+
+
+def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
+    """Gravity acceleration in base_link, R(q_wb)^T (0, 0, -g) [m/s^2].
+
+    ``orientation`` is q_wb (..., 4) as (x, y, z, w), unit.
+
+    Examples
+    --------
+    >>> gravity_in_base([1.0, 0.0, 0.0, 0.0], 9.8).round(12) + 0.0  # ceiling-mounted
+    array([0. , 0. , 9.8])
+    """
+    Rwb = quaternion_to_matrix(np.asarray(orientation, dtype=float))
+    return -g * Rwb[..., 2, :]          # R^T e_z = third row of R
+
+
+def make_load(params: RobotParams, tensions: npt.ArrayLike,
+              orientation: npt.ArrayLike | None = None, *, gravity: bool = True) -> Load:
+    """Validate one sample's inputs and build its :class:`Load`.
+
+    Parameters
+    ----------
+    params : RobotParams
+    tensions : (n_cables,) [N], finite and >= 0, in cable order.
+    orientation : (4,) q_wb as (x, y, z, w), or None for ground-mounted
+        (0, 0, 0, 1). Any finite non-zero quaternion is normalised.
+    gravity : bool
+        False gives the model without gravity (the paper's Est.*).
+
+    Raises
+    ------
+    InputError
+        A wrong number of tensions, a non-finite or negative tension, or a
+        quaternion that cannot be normalised.
+    """
+    t = np.asarray(tensions, dtype=float)
+    if t.shape != (params.n_cables,):
+        raise InputError(f"tensions must have {params.n_cables} values (one per cable), "
+                         f"got {t.size} (shape {t.shape})")
+    if not np.all(np.isfinite(t)):
+        raise InputError(f"tensions must be finite, got {t.tolist()}")
+    if np.any(t < 0.0):
+        bad = [j + 1 for j in np.flatnonzero(t < 0.0)]
+        raise InputError(f"tensions must be >= 0 N (a cable can only pull); cable(s) {bad} "
+                         f"have {t[t < 0.0].tolist()}")
+    q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else \
+        normalize_quaternion(orientation, name="orientation")
+    g = gravity_in_base(q, params.gravity) if gravity else np.zeros(3)
+    t.setflags(write=False)
+    g.setflags(write=False)
+    return Load(tensions=t, gravity=g)
+
+
+def _point_masses(params: RobotParams) -> tuple[FloatArray, float]:
+    return params.link_masses, params.tip_mass
+
+
+def gravity_in_link_frames(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:
+    """Gravity force of every link in its own frame, G_i(i) [N], (..., n_links, 3).
+
+    Algorithm 1 / Eq. (15): the base-frame gravity carried through the chain.
+    """
+    frames = chain_frames(params, theta)
+    m = params.link_masses
+    g = np.asarray(load.gravity, dtype=float)[..., None, :]        # (..., 1, 3)
+    return m[:, None] * np.einsum("...nji,...nj->...ni", frames.rotations, g)   # Eq. (15)
+
+
+def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
+                     frames: ChainFrames | None = None) -> FloatArray:
+    """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria."""
+    theta = np.asarray(theta, dtype=float)
+    ell = gap_lengths(theta, params.hole_offsets, params.hole_heights, params.contact_radius)
+    cable = np.einsum("...kj,...j->...", ell, np.asarray(load.tensions, dtype=float))
+    frames = chain_frames(params, theta) if frames is None else frames
+    m, m_tip = _point_masses(params)
+    g = np.asarray(load.gravity, dtype=float)
+    grav = -np.einsum("n,...ni,...i->...", m, frames.positions, g) - m_tip * np.einsum(
+        "...i,...i->...", frames.tip, g)
+    return cable + grav
+
+
+def _distal_sums(params: RobotParams, frames: ChainFrames) -> tuple[FloatArray, FloatArray]:
+    """Mass and first moment of mass distal of every joint.
+
+    Returns ``mass`` (n_joints,) [kg] and ``first`` (..., n_joints, 3) [kg m]:
+    sum over links k+1..n and the tip mass of m_i p_i.
+    """
+    m, m_tip = _point_masses(params)
+    weighted = m[:, None] * frames.positions                         # (..., n, 3)
+    first = np.flip(np.cumsum(np.flip(weighted[..., 1:, :], -2), -2), -2)
+    first = first + m_tip * frames.tip[..., None, :]
+    mass = np.flip(np.cumsum(np.flip(m[1:]))) + m_tip
+    return mass, first
+
+
+def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
+                  frames: ChainFrames | None = None) -> FloatArray:
+    """Joint residuals tau_k = dV/dtheta_k [N m], (..., n_joints); zero at equilibrium.
+
+    tau_k = sum_j T_j dl_jk/dtheta_k - w_k . sum_{i>k} (p_i - c_k) x m_i g   (Eq. (16))
+
+    Examples
+    --------
+    >>> p = RobotParams(n_links=6, link_length=0.012, contact_radius=0.006,
+    ...                 cable_radius=0.0035, orientation_angle=0.0)
+    >>> load = make_load(p, [0.0, 2.4, 0.0, 5.1], gravity=False)
+    >>> t = 2 * np.arctan(0.0035 * (5.1 - 2.4) / (np.sqrt(0.006**2 - 0.0035**2) * 7.5))
+    >>> bool(np.allclose(joint_torques(p, load, np.full(5, t)), 0.0, atol=1e-15))
+    True
+    """
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta) if frames is None else frames
+    slopes = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)
+    cable = np.einsum("...kj,...j->...k", slopes, np.asarray(load.tensions, dtype=float))
+    mass, first = _distal_sums(params, frames)
+    g = np.asarray(load.gravity, dtype=float)[..., None, :]
+    arm = first - mass[:, None] * frames.contacts                   # sum m_i (p_i - c_k)
+    moment = np.cross(arm, g)
+    return cable - np.einsum("...ki,...ki->...k", frames.axes, moment)
+
+
+def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
+                          frames: ChainFrames | None = None) -> FloatArray:
+    """Analytic d tau_k / d theta_l [N m/rad], (..., n_joints, n_joints) (the Hessian of V).
+
+    For l > k the distal links of joint l turn about w_l through c_l:
+    d tau_k/d theta_l = -w_k . [(w_l . g) Q_l - w_l (Q_l . g)], Q_l = sum_{i>l} m_i (p_i - c_l);
+    on the diagonal the contact point's own motion dc_k/dtheta_k adds in.
+    """
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta) if frames is None else frames
+    R = params.contact_radius
+    curv = gap_length_curvatures(theta, params.hole_offsets, params.hole_heights)
+    cable = np.einsum("...kj,...j->...k", curv, np.asarray(load.tensions, dtype=float))
+    mass, first = _distal_sums(params, frames)
+    g = np.asarray(load.gravity, dtype=float)
+    w = frames.axes                                                 # (..., nj, 3)
+    Q = first - mass[:, None] * frames.contacts                     # (..., nj, 3)
+    wg = np.einsum("...li,...i->...l", w, g)
+    Qg = np.einsum("...li,...i->...l", Q, g)
+    E = wg[..., None] * Q - Qg[..., None] * w                       # (..., nj, 3)
+    H = -np.einsum("...ki,...li->...kl", w, E)
+    nj = params.n_joints
+    upper = np.triu(np.ones((nj, nj), dtype=bool), 1)
+    H = np.where(upper, H, np.swapaxes(H, -1, -2))
+    # Diagonal: -w_k . E_k + w_k . (dc_k/dtheta_k x S_k), S_k = mass_k g.
+    half = theta / 2.0
+    b = params.bend_directions
+    dc_local = 0.5 * R * (np.cos(half)[..., None] * b - np.sin(half)[..., None] * np.array([0.0, 0.0, 1.0]))
+    dc = np.einsum("...kij,...kj->...ki", frames.rotations[..., :-1, :, :], dc_local)
+    S = mass[:, None] * g[..., None, :]
+    diag = -np.einsum("...ki,...ki->...k", w, E) + np.einsum("...ki,...ki->...k", w, np.cross(dc, S))
+    idx = np.arange(nj)
+    H[..., idx, idx] = diag + cable
+    return H
+
+
+def link_wrench_residuals(params: RobotParams, load: Load, theta: FloatArray
+                          ) -> tuple[FloatArray, FloatArray]:
+    """Force and moment balance of links 2..n, Eqs. (13)-(14), from 3-D vectors.
+
+    Cable forces act at the holes along the straight segment to the adjacent
+    link's hole (computed from the hole positions, not from Eqs. (1)/(3));
+    each contact transmits the wrench that balances everything distal of it,
+    except the moment about its rolling axis, which a line contact cannot
+    carry. At an equilibrium every residual is zero.
+
+    Returns
+    -------
+    forces : (n_links - 1, 3) [N]  residual force on links 2..n (base frame).
+    moments : (n_links - 1, 3) [N m] residual moment about each link centre.
+    """
+    theta = np.asarray(theta, dtype=float)
+    if theta.shape != (params.n_joints,):
+        raise InputError(f"theta must have shape ({params.n_joints},), got {theta.shape}")
+    fr = chain_frames(params, theta)
+    n, L, R = params.n_links, params.link_length, params.contact_radius
+    psi = np.asarray(params.cable_angles)
+    xy = params.cable_radius * np.stack([np.cos(psi), np.sin(psi)], 1)
+    h = params.hole_heights
+    T = np.asarray(load.tensions, dtype=float)
+    m, m_tip = _point_masses(params)
+    g = np.asarray(load.gravity, dtype=float)
+
+    def hole(link: int, joint: int, top: bool) -> np.ndarray:   # (n_cables, 3), base frame
+        z = (L / 2.0 - R + h[joint]) * (1.0 if top else -1.0)    # Eqs. (2), (4)
+        local = np.column_stack([xy, z])
+        return fr.positions[link] + local @ fr.rotations[link].T
+
+    # cable force on link k+1 at its bottom hole, per joint k: toward link k's top hole
+    cable_on_distal = []
+    for k in range(n - 1):
+        top_k, bot_k1 = hole(k, k, True), hole(k + 1, k, False)
+        u = top_k - bot_k1
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        cable_on_distal.append((bot_k1, T[:, None] * u, top_k))
+    # external loads (point, force) on each link, contacts excluded
+    loads: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in range(n)]
+    for k, (pt_b, f, pt_t) in enumerate(cable_on_distal):
+        loads[k + 1].extend(zip(pt_b, f))
+        loads[k].extend(zip(pt_t, -f))
+    for i in range(1, n):
+        loads[i].append((fr.positions[i], m[i] * g))
+    loads[n - 1].append((fr.tip, m_tip * g))
+    # contact wrench on link k+1 from link k (about c_k), from the distal balance
+    contact_f, contact_m = [], []
+    for k in range(n - 1):
+        c = fr.contacts[k]
+        f = -sum(fv for i in range(k + 1, n) for _, fv in loads[i])
+        mom = -sum(np.cross(pt - c, fv) for i in range(k + 1, n) for pt, fv in loads[i])
+        w = fr.axes[k]
+        contact_f.append(f)
+        contact_m.append(mom - w * (w @ mom))                       # M_ty = 0: nothing about w
+    forces, moments = np.zeros((n - 1, 3)), np.zeros((n - 1, 3))
+    for i in range(1, n):
+        c_i = fr.positions[i]
+        fsum = sum(fv for _, fv in loads[i]) + contact_f[i - 1]
+        msum = sum(np.cross(pt - c_i, fv) for pt, fv in loads[i])
+        msum = msum + contact_m[i - 1] + np.cross(fr.contacts[i - 1] - c_i, contact_f[i - 1])
+        if i < n - 1:                                              # reaction from link i+1
+            fsum = fsum - contact_f[i]
+            msum = msum - contact_m[i] - np.cross(fr.contacts[i] - c_i, contact_f[i])
+        forces[i - 1], moments[i - 1] = fsum, msum
+    return forces, moments
