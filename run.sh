@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Set up the project's virtual environment (.venv, reused when up to date) and
+# run one job in it:
+#   ./run.sh main [ARGS]   the main job on the bundled example
+#   ./run.sh test [ARGS]   the whole test suite (ARGS go to pytest)
+#   ./run.sh setup         only the set-up
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+
+job="${1:-}"
+[ $# -gt 0 ] && shift
+case "$job" in
+  main|test|setup) ;;
+  *) echo "usage: ./run.sh main|test|setup [ARGS]" >&2; exit 2 ;;
+esac
+
+venv=.venv
+python="${PYTHON:-python3}"
+# The environment is rebuilt only when the packaging changes.
+key=$(cat setup.py package.xml | sha256sum | cut -c1-16)
+stamp="$venv/.snake-statics-installed-$key"
+if [ ! -x "$venv/bin/python" ]; then
+  echo "setting up $venv (first run only)" >&2
+  "$python" -m venv "$venv"
+fi
+if [ ! -f "$stamp" ]; then
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e '.[ros,bag,plot,test]'
+  rm -f "$venv"/.snake-statics-installed-*
+  touch "$stamp"
+fi
+
+case "$job" in
+  setup) echo "environment ready: $venv" ;;
+  main) exec "$venv/bin/snake-statics" reproduce "$@" ;;
+  test) exec "$venv/bin/python" -m pytest "$@" ;;
+esac

@@ -1,0 +1,51 @@
+"""Write msg_examples/config/*.yaml: parameter files of the paper's robots.
+
+Run from the repository root: python scripts/make_configs.py
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from snake_statics_core import paper_data as paper
+
+OUT = Path(__file__).resolve().parent.parent / "msg_examples" / "config"
+
+TEMPLATE = """# {title}
+# Written by scripts/make_configs.py from the paper's Section {section}; SI units.
+snake_statics:
+  ros__parameters:
+    n_links: {p.n_links}
+    link_length: {p.link_length!r}          # L [m]
+    contact_radius: {p.contact_radius!r}       # R [m]
+    cable_radius: {p.cable_radius!r}         # r [m]
+    orientation_angle: {p.orientation_angle!r}    # alpha [rad]{alpha_deg}
+    link_mass: {p.link_mass!r}   # [kg]{mass_note}
+    base_offset: {p.base_offset!r}          # [m]
+    tip_offset: {p.tip_offset!r}           # [m]
+    gravity: {p.gravity!r}                # [m/s^2]
+"""
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for kind, table, section in (("planar", "Table 1", "4.1.1"), ("spatial", "Table 2", "4.1.2")):
+        for mat, rho in paper.MATERIAL_DENSITY.items():
+            files[f"sim_{kind}_{mat}"] = (
+                f"{table}: 6-link simulated robot, {kind} (alpha = "
+                f"{0 if kind == 'planar' else 90} deg), {mat}", section,
+                f"  = {rho} g/cm^3 x {paper.LINK_VOLUME} cm^3")
+    files["experiment_12link"] = ("Tables 3 and 4: the 12-link experimental robot (alpha = 90 deg)",
+                                  "4.2", "  weighed: 3.8 g")
+    for name, (title, section, mass_note) in files.items():
+        p = paper.robot(name)
+        alpha_deg = f" = {round(math.degrees(p.orientation_angle))} deg"
+        text = TEMPLATE.format(title=title, section=section, p=p, alpha_deg=alpha_deg, mass_note=mass_note)
+        (OUT / f"{name}.yaml").write_text(text, encoding="utf-8")
+        print(OUT / f"{name}.yaml")
+
+
+if __name__ == "__main__":
+    main()

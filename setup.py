@@ -1,0 +1,41 @@
+"""ament_python package snake_statics_ros: the pure core and the rclpy node.
+
+Builds with `colcon build` in a ROS 2 workspace and installs with pip into a
+virtual environment (`pip install -e .[ros,bag,plot,test]`; the ROS client
+library then comes from the ros-jazzy-* wheels).
+"""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "snake_statics_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    description="Static shape estimation of rolling-joint snake robots with gravity compensation",
+    license="BSD-3-Clause",
+    packages=find_packages(include=["snake_statics_core", "snake_statics_core.*",
+                                    "snake_statics_ros", "snake_statics_ros.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", sorted(glob("msg_examples/config/*.yaml"))),
+    ],
+    python_requires=">=3.10",
+    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6"],
+    extras_require={
+        "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
+        "bag": ["rosbags>=0.11,<0.12"],
+        "plot": ["matplotlib>=3.7"],
+        "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3"],
+    },
+    zip_safe=True,
+    entry_points={
+        "console_scripts": [
+            "snake-statics = snake_statics_core.cli:main",
+            "snake_statics_node = snake_statics_ros.node:main",
+        ],
+    },
+)

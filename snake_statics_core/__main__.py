@@ -1,0 +1,7 @@
+"""``python -m snake_statics_core``: the ``snake-statics`` command line."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,90 @@
+"""Robot parameters from a ROS 2 parameter-file YAML (CONVENTIONS.md).
+
+The file maps node names (or the ``/**`` wildcard) to ``ros__parameters``; the
+command line reads the first node's. Robot keys build a
+:class:`~snake_statics_core.params.RobotParams`; keys the estimator node
+declares are accepted and left to the node; any other key is an error, so a
+misspelt parameter is never silently ignored.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from ..errors import DataFormatError, ParameterError
+from ..params import RobotParams
+
+__all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "load_robot_params",
+           "robot_params_from_mapping", "read_parameter_file"]
+
+ROBOT_PARAMETER_NAMES = (
+    "n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle",
+    "link_mass", "base_offset", "tip_offset", "gravity", "cable_angles", "tip_mass",
+)
+REQUIRED = ("n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle")
+
+#: Run-time parameters of the estimator node that may share the file.
+NODE_PARAMETER_NAMES = (
+    "solver", "tolerance", "max_iterations", "base_frame", "base_orientation",
+    "max_orientation_age", "publish_markers", "tension_stddev", "use_sim_time",
+    "gravity_compensation", "diagnostics_period", "waiting_warning_period",
+    "input_qos_reliability", "input_qos_depth",
+)
+
+
+def read_parameter_file(path: str | Path) -> tuple[str, dict[str, Any]]:
+    """The first node's name and ``ros__parameters`` from a parameter file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise DataFormatError(f"{path}: cannot read the parameter file: {err.strerror}") from err
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise DataFormatError(f"{path}: not valid YAML: {err}") from err
+    if not isinstance(doc, dict) or not doc:
+        raise DataFormatError(f"{path}: expected a mapping of node names to 'ros__parameters'")
+    node, body = next(iter(doc.items()))
+    if not isinstance(body, dict) or "ros__parameters" not in body:
+        raise DataFormatError(f"{path}: node '{node}' has no 'ros__parameters' mapping")
+    params = body["ros__parameters"]
+    if not isinstance(params, dict):
+        raise DataFormatError(f"{path}: '{node}.ros__parameters' must be a mapping")
+    return str(node), params
+
+
+def robot_params_from_mapping(values: Mapping[str, Any], source: str = "parameters") -> RobotParams:
+    """Build :class:`RobotParams` from a parameter mapping; errors name ``source`` and the key."""
+    unknown = sorted(set(values) - set(ROBOT_PARAMETER_NAMES) - set(NODE_PARAMETER_NAMES))
+    if unknown:
+        raise DataFormatError(
+            f"{source}: unknown parameter(s) {', '.join(unknown)}; robot parameters are "
+            f"{', '.join(ROBOT_PARAMETER_NAMES)}")
+    missing = [k for k in REQUIRED if k not in values]
+    if missing:
+        raise DataFormatError(f"{source}: missing required parameter(s) {', '.join(missing)}")
+    kwargs = {k: values[k] for k in ROBOT_PARAMETER_NAMES if k in values}
+    if "cable_angles" in kwargs and not isinstance(kwargs["cable_angles"], (list, tuple)):
+        raise DataFormatError(f"{source}: cable_angles must be a list of angles [rad], "
+                              f"got {kwargs['cable_angles']!r}")
+    try:
+        return RobotParams(**kwargs)
+    except ParameterError as err:
+        raise DataFormatError(f"{source}: {err}") from err
+
+
+def load_robot_params(path: str | Path) -> RobotParams:
+    """Robot parameters from the first node of a ROS 2 parameter file.
+
+    Raises
+    ------
+    DataFormatError
+        Unreadable file, bad YAML, missing/unknown key, or an invalid value;
+        the message names the file and the key.
+    """
+    node, values = read_parameter_file(path)
+    return robot_params_from_mapping(values, f"{path} ({node})")
