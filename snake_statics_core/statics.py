@@ -104,7 +104,7 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
     if not np.all(np.isfinite(t)):
         raise InputError(f"tensions must be finite, got {t.tolist()}")
     if np.any(t < 0.0):
-        bad = [j + 1 for j in np.flatnonzero(t < 0.0)]
+        bad = [int(j) + 1 for j in np.flatnonzero(t < 0.0)]
         raise InputError(f"tensions must be >= 0 N (a cable can only pull); cable(s) {bad} "
                          f"have {t[t < 0.0].tolist()}")
     q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else \
@@ -257,7 +257,12 @@ def link_wrench_residuals(params: RobotParams, load: Load, theta: FloatArray
     for k in range(n - 1):
         top_k, bot_k1 = hole(k, k, True), hole(k + 1, k, False)
         u = top_k - bot_k1
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        length = np.linalg.norm(u, axis=1, keepdims=True)
+        # a closed gap (hole on the contact line) has no chord: use the limit, the
+        # normal of the two cylinders' symmetry plane
+        half = theta[k] / 2.0
+        normal = -fr.rotations[k] @ (np.sin(half) * params.bend_directions[k] + np.array([0.0, 0.0, np.cos(half)]))
+        u = np.where(length > 1e-12 * R, u / np.maximum(length, 1e-300), normal)
         cable_on_distal.append((bot_k1, T[:, None] * u, top_k))
     # external loads (point, force) on each link, contacts excluded
     loads: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in range(n)]

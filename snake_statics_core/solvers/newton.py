@@ -25,6 +25,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import InputError
 from ..kinematics import chain_frames
 from ..params import RobotParams
 from ..statics import Load, joint_torque_jacobian, joint_torques, potential_energy
@@ -69,7 +70,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     tensions : (n_samples, n_cables) [N]
     gravity : (n_samples, 3) [m/s^2] gravity in base_link of each sample.
     theta0 : (n_samples, n_joints) or None
-        Warm start; default: the shape without gravity.
+        Warm start; default: the shape without gravity, clipped to 95% of the joint limits.
     xtol : float, default 1e-12
         [rad] converged when a full Newton step is at most this long (the
         iterate is then accurate to about xtol^2 by quadratic convergence).
@@ -84,8 +85,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
-    theta = no_gravity_angles(params, T) if theta0 is None else \
-        np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, params.n_joints)))
+    if theta0 is None:    # without gravity the shape may lie beyond the joint limits: start inside
+        theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
+    else:
+        theta = np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, params.n_joints)))
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
     messages = [""] * n
@@ -95,7 +98,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         messages[i] = "no tension and no gravity: the shape is undetermined"
     active = np.flatnonzero(~degenerate)
     if np.any(~np.isfinite(theta[active])) or np.any(np.abs(theta[active]) >= _LIMIT):
-        raise ValueError("theta0 must be finite and inside (-pi/2, pi/2)")
+        raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     eye = np.eye(params.n_joints)
     for _ in range(max_iterations):
         if active.size == 0:
@@ -109,7 +112,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         shift = np.where(convex, 0.0, 1e-3 * scale - lam_min)
         p = -np.linalg.solve(H + shift[:, None, None] * eye, tau[..., None])[..., 0]
         iterations[active] += 1
-        done = convex & (np.max(np.abs(p), axis=1) <= xtol)
+        done = np.max(np.abs(p), axis=1) <= xtol
         # keep every angle strictly inside (-pi/2, pi/2)
         room = np.where(p > 0, _LIMIT - th, _LIMIT + th) / np.maximum(np.abs(p), 1e-300)
         alpha = np.minimum(1.0, 0.95 * np.min(room, axis=1))
@@ -138,7 +141,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         for j, i in enumerate(active):
             if done[j]:
                 converged[i] = True
-                messages[i] = f"Newton step {np.max(np.abs(p[j])):.3g} rad <= {xtol:g} rad"
+                messages[i] = f"Newton step {np.max(np.abs(p[j])):.3g} rad <= {xtol:g} rad" + (
+                    "" if convex[j] else "; unstable equilibrium (d tau/d theta has a negative eigenvalue)")
             elif stuck_now[j]:
                 messages[i] = ("line search failed: neither the residual nor the potential "
                                "can be reduced; no equilibrium found in (-pi/2, pi/2)")

@@ -1,0 +1,228 @@
+"""Bad input: clear errors that name the field, and non-zero exits."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from snake_statics_core import InputError, ParameterError, RobotParams, make_load
+from snake_statics_core.cli import main
+from snake_statics_core.errors import DataFormatError
+from snake_statics_core.io import load_robot_params, read_measured_csv
+
+from .conftest import config
+
+GOOD = dict(n_links=6, link_length=0.012, contact_radius=0.006, cable_radius=0.0035, orientation_angle=0.0)
+
+
+@pytest.mark.parametrize("change,words", [
+    (dict(cable_radius=0.006), "cable_radius must be smaller than contact_radius"),
+    (dict(cable_radius=0.007), "r < R is required"),
+    (dict(n_links=1), "n_links must be >= 2"),
+    (dict(n_links=6.0), "n_links must be an integer"),
+    (dict(link_length=-0.01), "link_length must be > 0"),
+    (dict(link_mass=-1.0), "link_mass must be >= 0"),
+    (dict(orientation_angle=2.0), "orientation_angle must be in [-pi/2, pi/2]"),
+    (dict(gravity=math.nan), "gravity must be finite"),
+    (dict(link_length=0.001, contact_radius=0.02, cable_radius=0.019), "too short"),
+    (dict(cable_angles=("a", 0.0)), "cable_angles[0] must be a real number"),
+])
+def test_impossible_parameters_are_named(change, words):
+    with pytest.raises(ParameterError) as err:
+        RobotParams(**{**GOOD, **change})
+    assert words in str(err.value)
+
+
+@pytest.mark.parametrize("tensions,words", [
+    ([1.0, 2.0, 3.0], "tensions must have 4 values"),
+    ([1.0, math.nan, 3.0, 1.0], "tensions must be finite"),
+    ([1.0, -2.0, 3.0, 1.0], "cable(s) [2]"),
+])
+def test_bad_tensions(tensions, words):
+    with pytest.raises(InputError) as err:
+        make_load(RobotParams(**GOOD), tensions)
+    assert words in str(err.value)
+
+
+@pytest.mark.parametrize("q", [[0, 0, 0, 0], [math.nan, 0, 0, 1], [0, 0, 1]])
+def test_bad_quaternions(q):
+    with pytest.raises(InputError, match="orientation"):
+        make_load(RobotParams(**GOOD), [1, 1, 1, 1], q)
+
+
+def test_non_unit_quaternion_is_normalised():
+    a = make_load(RobotParams(**GOOD), [1, 1, 1, 1], [0, 0, 0, 2])
+    np.testing.assert_allclose(a.gravity, [0, 0, -9.8])
+
+
+def _yaml(tmp_path, body: str):
+    path = tmp_path / "robot.yaml"
+    path.write_text(body)
+    return path
+
+
+BASE_YAML = """/**:
+  ros__parameters:
+    n_links: 6
+    link_length: 0.012
+    contact_radius: 0.006
+    cable_radius: 0.0035
+    orientation_angle: 0.0
+"""
+
+
+def test_wildcard_node_name_and_defaults(tmp_path):
+    p = load_robot_params(_yaml(tmp_path, BASE_YAML))
+    assert p.n_links == 6 and p.gravity == 9.8 and p.base_offset == 0.0
+
+
+@pytest.mark.parametrize("body,words", [
+    (BASE_YAML.replace("    cable_radius: 0.0035\n", ""), "missing required parameter(s) cable_radius"),
+    (BASE_YAML + "    link_lenght: 0.01\n", "unknown parameter(s) link_lenght"),
+    (BASE_YAML.replace("0.0035", "0.0065"), "cable_radius must be smaller"),
+    (BASE_YAML.replace("n_links: 6", "n_links: six"), "n_links must be an integer"),
+    ("snake: [1, 2]", "no 'ros__parameters'"),
+    ("a: b: c", "not valid YAML"),
+])
+def test_parameter_file_errors_name_file_and_key(tmp_path, body, words):
+    path = _yaml(tmp_path, body)
+    with pytest.raises(DataFormatError) as err:
+        load_robot_params(path)
+    assert words in str(err.value) and str(path) in str(err.value)
+
+
+def test_bundled_parameter_files_are_the_papers_robots():
+    from snake_statics_core import paper_data
+    for name in ["experiment_12link"] + [f"sim_{k}_{m}" for k in ("planar", "spatial")
+                                          for m in paper_data.MATERIAL_DENSITY]:
+        assert load_robot_params(config(name)) == paper_data.robot(name)
+
+
+def _csv(tmp_path, text):
+    path = tmp_path / "data.csv"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("text,words", [
+    ("tension_1,tension_2,tension_3,tip_x,tip_y,tip_z\n1,1,1,0,0,0.1\n", "missing column(s) tension_4"),
+    ("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z,colour\n1,1,1,1,0,0,0.1,red\n",
+     "unknown column 'colour'"),
+    ("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z\n1,1,nan,1,0,0,0.1\n", ":2: column 'tension_3'"),
+    ("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z\n1,1,1,1,0,0,0.1\n1,x,1,1,0,0,0.1\n",
+     ":3: column 'tension_2': not a number"),
+    ("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y\n1,1,1,1,0,0\n", "need tip_z"),
+    ("tension_1,tension_2,tension_3,tension_4,theta_12\n1,1,1,1,0.1\n", "joints 1..5"),
+    ("tension_1,tension_2,tension_3,tension_4,theta_2\n1,1,1,1,\n", ":2: the row measures neither"),
+    ("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z\n1,-1,1,1,0,0,0.1\n", "must be >= 0 N"),
+    ("tension_1,tension_2,tension_3,tension_4,qx,qy,qz,qw,theta_1\n1,1,1,1,0,0,0,0,0.1\n", "cannot be normalised"),
+])
+def test_csv_errors_name_line_and_column(tmp_path, text, words):
+    with pytest.raises(DataFormatError) as err:
+        read_measured_csv(_csv(tmp_path, text), n_cables=4, n_joints=5)
+    assert words in str(err.value)
+
+
+def test_csv_reads_partial_measurements(tmp_path):
+    data = read_measured_csv(_csv(tmp_path, "theta_2,tension_4,tension_3,tension_2,tension_1,stamp\n"
+                                            "0.1,4,3,2,1,0.5\n,1,1,1,1,1.0\n"),
+                             n_cables=4, n_joints=5, require_measurement=False)
+    np.testing.assert_allclose(data.tensions[0], [1, 2, 3, 4])
+    assert data.theta_measured.tolist() == [[False, True, False, False, False], [False] * 5]
+    assert not data.tip_measured.any()
+
+
+# ---- command line --------------------------------------------------------------------------
+
+def run_cli(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_solve_json_contract(capsys):
+    code, out, err = run_cli(capsys, "solve", "--config", str(config("experiment_12link")),
+                             "--tensions", "0.98,0.98,0.98,1.96", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert set(doc) >= {"theta", "tip_position", "tip_orientation", "converged", "iterations"}
+    assert len(doc["theta"]) == 11 and doc["converged"] is True and isinstance(doc["iterations"], int)
+    # Table 3, G-M Est.1, x/y/z [mm]
+    np.testing.assert_allclose(np.array(doc["tip_position"]) * 1000, [0.0, -106.23, 86.79], atol=0.006)
+    assert abs(np.linalg.norm(doc["tip_orientation"]) - 1.0) < 1e-12
+
+
+def test_cli_orientation_and_no_gravity(capsys):
+    base = ["solve", "--config", str(config("experiment_12link")), "--tensions", "0.98,0.98,0.98,1.96", "--json"]
+    _, out, _ = run_cli(capsys, *base, "--orientation", "1,0,0,0", "--solver", "gauss_seidel")
+    np.testing.assert_allclose(np.array(json.loads(out)["tip_position"]) * 1000, [0.0, -35.87, 155.18],
+                               atol=0.006)   # Table 3, C-M Est.1, x/y/z [mm]
+    _, out, _ = run_cli(capsys, *base, "--no-gravity")
+    np.testing.assert_allclose(np.degrees(json.loads(out)["theta"][1]), 8.97, atol=0.006)  # Table 3, Est*.1, theta_2
+
+
+@pytest.mark.parametrize("extra,words", [
+    (["--tensions", "1,2,3"], "tensions must have 4 values"),
+    (["--tensions", "1,nan,3,4"], "tensions must be finite"),
+    (["--tensions=-1,2,3,4"], "tensions must be >= 0 N"),
+    (["--tensions", "1,2,3,4", "--orientation", "0,0,0,0"], "cannot be normalised"),
+    (["--tensions", "0.01,0,0,0"], "no equilibrium"),
+])
+def test_cli_bad_input_exits_nonzero_with_one_line(capsys, extra, words):
+    code, out, err = run_cli(capsys, "solve", "--config", str(config("experiment_12link")), "--json", *extra)
+    assert code == 1 and out == ""
+    assert err.startswith("error: ") and words in err and err.count("\n") == 1
+
+
+def test_cli_impossible_geometry(capsys, tmp_path):
+    path = _yaml(tmp_path, BASE_YAML.replace("0.0035", "0.0065"))
+    code, _, err = run_cli(capsys, "solve", "--config", str(path), "--tensions", "1,1,1,1")
+    assert code == 1 and "cable_radius must be smaller than contact_radius" in err
+
+
+def test_cli_batch_csv(capsys, tmp_path):
+    src = _csv(tmp_path, "stamp,tension_1,tension_2,tension_3,tension_4,qx,qy,qz,qw\n"
+                         "1.0,0.98,0.98,0.98,1.96,0,0,0,1\n2.0,0.98,0.98,0.98,1.96,1,0,0,0\n")
+    dst = tmp_path / "out.csv"
+    code, out, err = run_cli(capsys, "solve", "--config", str(config("experiment_12link")),
+                             "--input", str(src), "--output", str(dst))
+    assert code == 0, err
+    import csv
+    rows = list(csv.DictReader(dst.open()))
+    assert rows[0]["stamp"] == "1.0" and rows[1]["est_converged"] == "true"
+    # Table 3, G-M Est.1 and C-M Est.1, y and z [mm]
+    assert float(rows[0]["est_tip_y"]) * 1000 == pytest.approx(-106.23, abs=0.006)
+    assert float(rows[1]["est_tip_z"]) * 1000 == pytest.approx(155.18, abs=0.006)
+
+
+def test_cli_batch_marks_rows_without_equilibrium(capsys, tmp_path):
+    src = _csv(tmp_path, "tension_1,tension_2,tension_3,tension_4\n0.98,0.98,0.98,1.96\n0.01,0,0,0\n")
+    dst = tmp_path / "out.csv"
+    code, _, err = run_cli(capsys, "solve", "--config", str(config("experiment_12link")),
+                           "--input", str(src), "--output", str(dst))
+    assert code == 1 and "line(s) 3" in err
+    import csv
+    rows = list(csv.DictReader(dst.open()))
+    assert rows[1]["est_converged"] == "false" and rows[1]["est_tip_x"] == ""
+
+
+def test_reproduce_prints_every_table(capsys):
+    code, out, _ = run_cli(capsys, "reproduce")
+    assert code == 0
+    for words in ("Table 1", "Table 2", "Table 3", "tip error reduction by gravity"):
+        assert words in out
+
+
+def test_python_dash_m_and_usage_error():
+    res = subprocess.run([sys.executable, "-m", "snake_statics_core", "solve", "--config",
+                          str(config("experiment_12link")), "--tensions", "1,1,1,2", "--json"],
+                         capture_output=True, text=True, check=False)
+    assert res.returncode == 0 and json.loads(res.stdout)["converged"]
+    res = subprocess.run([sys.executable, "-m", "snake_statics_core", "solve"], capture_output=True, text=True,
+                         check=False)
+    assert res.returncode == 2 and "--config" in res.stderr
