@@ -16,8 +16,8 @@ esac
 
 venv=.venv
 python="${PYTHON:-python3}"
-# The environment is rebuilt only when the packaging changes.
-key=$(cat setup.py package.xml | sha256sum | cut -c1-16)
+# The project is reinstalled only when its packaging or its set of packages changes.
+key=$( (cat setup.py package.xml; ls -d ./*/__init__.py) | sha256sum | cut -c1-16)
 stamp="$venv/.snake-statics-installed-$key"
 if [ ! -x "$venv/bin/python" ]; then
   echo "setting up $venv (first run only)" >&2

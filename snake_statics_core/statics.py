@@ -45,6 +45,7 @@ __all__ = [
     "joint_torques",
     "joint_torque_jacobian",
     "link_wrench_residuals",
+    "distal_mass_moments",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -144,7 +145,7 @@ def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
     return cable + grav
 
 
-def _distal_sums(params: RobotParams, frames: ChainFrames) -> tuple[FloatArray, FloatArray]:
+def distal_mass_moments(params: RobotParams, frames: ChainFrames) -> tuple[FloatArray, FloatArray]:
     """Mass and first moment of mass distal of every joint.
 
     Returns ``mass`` (n_joints,) [kg] and ``first`` (..., n_joints, 3) [kg m]:
@@ -177,7 +178,7 @@ def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
     frames = chain_frames(params, theta) if frames is None else frames
     slopes = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)
     cable = np.einsum("...kj,...j->...k", slopes, np.asarray(load.tensions, dtype=float))
-    mass, first = _distal_sums(params, frames)
+    mass, first = distal_mass_moments(params, frames)
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
     arm = first - mass[:, None] * frames.contacts                   # sum m_i (p_i - c_k)
     moment = np.cross(arm, g)
@@ -197,7 +198,7 @@ def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
     R = params.contact_radius
     curv = gap_length_curvatures(theta, params.hole_offsets, params.hole_heights)
     cable = np.einsum("...kj,...j->...k", curv, np.asarray(load.tensions, dtype=float))
-    mass, first = _distal_sums(params, frames)
+    mass, first = distal_mass_moments(params, frames)
     g = np.asarray(load.gravity, dtype=float)
     w = frames.axes                                                 # (..., nj, 3)
     Q = first - mass[:, None] * frames.contacts                     # (..., nj, 3)

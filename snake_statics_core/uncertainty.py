@@ -1,0 +1,96 @@
+"""Input noise propagated through the equilibrium (implicit-function theorem).
+
+Notation:
+
+==============  ===============================================  ===========
+symbol          name                                             unit
+==============  ===============================================  ===========
+u               inputs: tensions T (n_cables), base tilt delta    N, rad
+                (world-frame small rotation of q_wb, 3)
+tau(theta, u)   joint residuals, zero at equilibrium             N m
+H               d tau / d theta                                   N m/rad
+D               d theta / d u = -H^-1 d tau / d u                 rad/N, -
+J               d(tip position, tip rotation) / d theta           m/rad, -
+Sigma           covariances                                      SI squared
+==============  ===============================================  ===========
+
+The tip covariance is J D Sigma_u D^T J^T, 6 x 6 in the order of
+geometry_msgs/PoseWithCovariance: (x, y, z, rotation about base_link's x, y,
+z). A base-orientation error is a small world-frame rotation delta of the
+measured q_wb: R_true = Exp(delta) R(q_wb), so gravity in base_link moves by
+R^T (g_w x delta).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from .geometry import gap_length_slopes, quaternion_to_matrix
+from .kinematics import chain_frames
+from .params import RobotParams
+from .statics import Load, distal_mass_moments, joint_torque_jacobian
+
+__all__ = ["input_sensitivity", "tip_jacobian", "tip_covariance"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def _cross_matrix(v: FloatArray) -> FloatArray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
+                      orientation: npt.ArrayLike) -> FloatArray:
+    """D = d theta / d u at an equilibrium, (n_joints, n_cables + 3).
+
+    Columns: one per cable tension [rad/N], then the world-frame tilt of the
+    base about x, y, z [rad/rad].
+    """
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta)
+    H = joint_torque_jacobian(params, load, theta, frames)
+    d_tau_dT = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
+    mass, first = distal_mass_moments(params, frames)
+    arm = first - mass[:, None] * frames.contacts
+    d_tau_dg = -np.cross(frames.axes, arm)                                          # (nj, 3)
+    R = quaternion_to_matrix(np.asarray(orientation, dtype=float))
+    g_norm = float(np.linalg.norm(load.gravity))
+    g_world = np.array([0.0, 0.0, -g_norm])
+    d_g_d_delta = R.T @ _cross_matrix(g_world)                                      # (3, 3)
+    d_tau_du = np.hstack([d_tau_dT, d_tau_dg @ d_g_d_delta])
+    return -np.linalg.solve(H, d_tau_du)
+
+
+def tip_jacobian(params: RobotParams, theta: FloatArray) -> FloatArray:
+    """d(tip position, tip rotation)/d theta, (6, n_joints), in base_link.
+
+    Joint k turns everything distal about w_k through c_k: the tip moves by
+    w_k x (tip - c_k) and rotates by w_k.
+    """
+    frames = chain_frames(params, np.asarray(theta, dtype=float))
+    lin = np.cross(frames.axes, frames.tip[None, :] - frames.contacts)             # (nj, 3)
+    return np.vstack([lin.T, frames.axes.T])
+
+
+def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
+                   tension_stddev: float | FloatArray = 0.0,
+                   orientation_covariance: FloatArray | None = None) -> FloatArray:
+    """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise.
+
+    Parameters
+    ----------
+    tension_stddev : float or (n_cables,) [N], independent per cable.
+    orientation_covariance : (3, 3) [rad^2] of the base orientation (world-frame
+        rotation about x, y, z, as sensor_msgs/Imu), or None for none.
+    """
+    nc = params.n_cables
+    sigma_u = np.zeros((nc + 3, nc + 3))
+    sd = np.broadcast_to(np.asarray(tension_stddev, dtype=float), (nc,))
+    sigma_u[:nc, :nc] = np.diag(sd * sd)
+    if orientation_covariance is not None:
+        sigma_u[nc:, nc:] = np.asarray(orientation_covariance, dtype=float).reshape(3, 3)
+    D = input_sensitivity(params, load, theta, orientation)
+    J = tip_jacobian(params, theta) @ D
+    cov = J @ sigma_u @ J.T
+    return 0.5 * (cov + cov.T)

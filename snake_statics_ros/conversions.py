@@ -1,0 +1,160 @@
+"""Messages <-> arrays for the estimator, as pure functions (no ROS import).
+
+Inputs are taken field by field (what a sensor_msgs/JointState or Imu holds),
+so the same code serves the live node (rclpy messages) and the offline
+replay (rosbags messages). Every rejection raises
+:class:`~snake_statics_core.errors.InputError` with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from snake_statics_core.errors import InputError
+from snake_statics_core.geometry import matrix_to_quaternion, normalize_quaternion
+from snake_statics_core.kinematics import chain_frames
+from snake_statics_core.params import RobotParams
+
+__all__ = [
+    "QUATERNION_TOLERANCE",
+    "cable_names",
+    "joint_names",
+    "stamp_to_ns",
+    "ns_to_stamp",
+    "tensions_from_joint_state",
+    "orientation_from_imu",
+    "Estimate",
+    "make_estimate",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: |q| must be within this of 1 for an incoming orientation.
+QUATERNION_TOLERANCE = 1e-3
+
+
+def cable_names(n_cables: int) -> list[str]:
+    """``cable_1`` .. ``cable_N``."""
+    return [f"cable_{j + 1}" for j in range(n_cables)]
+
+
+def joint_names(n_joints: int) -> list[str]:
+    """``joint_1`` .. ``joint_{n-1}``."""
+    return [f"joint_{k + 1}" for k in range(n_joints)]
+
+
+def stamp_to_ns(sec: int, nanosec: int) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def ns_to_stamp(ns: int) -> tuple[int, int]:
+    """Integer nanoseconds -> (sec, nanosec)."""
+    return int(ns) // 1_000_000_000, int(ns) % 1_000_000_000
+
+
+def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], position: Sequence[float],
+                              velocity: Sequence[float], n_cables: int) -> FloatArray:
+    """Cable tensions [N] in cable order from a JointState's fields.
+
+    ``effort`` holds the tensions; with ``name`` given they are ordered by the
+    names ``cable_1..cable_N``, otherwise by index. ``position`` and
+    ``velocity`` must be empty.
+    """
+    t = np.asarray(effort, dtype=float)
+    if len(position) or len(velocity):
+        raise InputError("cable_tensions: position and velocity must be empty (tensions go in effort)")
+    if t.shape != (n_cables,):
+        raise InputError(f"cable_tensions: effort must hold {n_cables} tensions, got {t.size}")
+    if len(names):
+        expected = cable_names(n_cables)
+        if len(names) != n_cables:
+            raise InputError(f"cable_tensions: {len(names)} names for {t.size} efforts")
+        unknown = [n for n in names if n not in expected]
+        if unknown:
+            raise InputError(f"cable_tensions: unknown cable name(s) {unknown}; expected {expected}")
+        if len(set(names)) != len(names):
+            raise InputError(f"cable_tensions: duplicate cable names {list(names)}")
+        t = t[[list(names).index(n) for n in expected]]
+    if not np.all(np.isfinite(t)):
+        raise InputError(f"cable_tensions: tensions must be finite, got {t.tolist()}")
+    if np.any(t < 0.0):
+        raise InputError(f"cable_tensions: tensions must be >= 0 N, got {t.tolist()}")
+    return t
+
+
+def orientation_from_imu(x: float, y: float, z: float, w: float,
+                         covariance: Sequence[float]) -> tuple[FloatArray, FloatArray | None]:
+    """q_wb (x, y, z, w) and its 3 x 3 covariance [rad^2] (or None if unknown) from an Imu.
+
+    A covariance whose first element is -1 means "no orientation" (sensor_msgs/Imu):
+    rejected. All zeros means unknown: None.
+    """
+    cov = np.asarray(covariance, dtype=float)
+    if cov.size != 9:
+        raise InputError(f"base_orientation: orientation_covariance must have 9 values, got {cov.size}")
+    if cov[0] == -1.0:
+        raise InputError("base_orientation: the IMU reports no orientation (orientation_covariance[0] = -1)")
+    try:
+        q = normalize_quaternion([x, y, z, w], name="base_orientation: orientation",
+                                 tolerance=QUATERNION_TOLERANCE)
+    except InputError:
+        raise
+    if not np.all(np.isfinite(cov)):
+        raise InputError("base_orientation: orientation_covariance must be finite")
+    return q, (None if not np.any(cov) else cov.reshape(3, 3))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Everything the estimator publishes for one tension message, as arrays.
+
+    Attributes
+    ----------
+    stamp_ns : int  header stamp of the tension message [ns].
+    joint_names : tuple of str
+    theta : (n_joints,) [rad]
+    tip_position : (3,) [m]; tip_orientation : (4,) (x, y, z, w); base_link.
+    backbone : (n_links + 2, 3) [m] base origin, link centres, tip.
+    link_positions : (n_links, 3) [m]; link_orientations : (n_links, 4).
+    tip_covariance : (6, 6) or None.
+    """
+
+    stamp_ns: int
+    joint_names: tuple[str, ...]
+    theta: FloatArray
+    tip_position: FloatArray
+    tip_orientation: FloatArray
+    backbone: FloatArray
+    link_positions: FloatArray
+    link_orientations: FloatArray
+    tip_covariance: FloatArray | None
+
+
+def make_estimate(params: RobotParams, theta: FloatArray, stamp_ns: int,
+                  tip_covariance: FloatArray | None = None) -> Estimate:
+    """Pack a solution into an :class:`Estimate`."""
+    frames = chain_frames(params, np.asarray(theta, dtype=float))
+    quats = matrix_to_quaternion(frames.rotations)
+    backbone = np.vstack([np.zeros((1, 3)), frames.positions, frames.tip[None, :]])
+    return Estimate(int(stamp_ns), tuple(joint_names(params.n_joints)), np.array(theta, dtype=float),
+                    frames.tip.copy(), quats[-1].copy(), backbone, frames.positions.copy(), quats,
+                    tip_covariance)
+
+
+def check_stamp(sec: int, nanosec: int) -> int:
+    """Stamp in ns; a zero stamp is rejected (outputs carry the input's stamp)."""
+    ns = stamp_to_ns(sec, nanosec)
+    if ns <= 0:
+        raise InputError("cable_tensions: header.stamp is zero; outputs carry the input stamp, so it must be set")
+    if not math.isfinite(ns):
+        raise InputError("cable_tensions: header.stamp is invalid")
+    return ns
+
+
+__all__.append("check_stamp")

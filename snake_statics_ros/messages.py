@@ -1,0 +1,112 @@
+"""Build output messages from an :class:`~snake_statics_ros.conversions.Estimate`.
+
+One builder for both message libraries: ``types`` maps ROS type names
+("sensor_msgs/msg/JointState", ...) to message classes, from rclpy's
+generated modules (:func:`rclpy_types`) or from a rosbags typestore
+(:func:`rosbags_types`). Every field is passed by keyword, which both accept,
+so the live node and the offline replay publish identical messages.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .conversions import Estimate, ns_to_stamp
+
+__all__ = ["OUTPUT_TYPES", "rclpy_types", "rosbags_types", "joint_state", "tip_pose", "backbone",
+           "tip_pose_with_covariance", "markers"]
+
+OUTPUT_TYPES = (
+    "builtin_interfaces/msg/Time", "std_msgs/msg/Header", "sensor_msgs/msg/JointState",
+    "geometry_msgs/msg/Point", "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/Pose",
+    "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/PoseWithCovariance",
+    "geometry_msgs/msg/PoseWithCovarianceStamped", "nav_msgs/msg/Path",
+    "geometry_msgs/msg/Vector3", "std_msgs/msg/ColorRGBA",
+    "visualization_msgs/msg/Marker", "visualization_msgs/msg/MarkerArray",
+)
+
+Types = Mapping[str, Callable[..., Any]]
+
+
+def rclpy_types() -> dict[str, Any]:
+    """The message classes of rclpy's generated Python modules."""
+    import importlib
+    out = {}
+    for name in OUTPUT_TYPES:
+        pkg, _, cls = name.split("/")
+        out[name] = getattr(importlib.import_module(f"{pkg}.msg"), cls)
+    return out
+
+
+def rosbags_types(typestore: Any) -> dict[str, Any]:
+    """The message classes of a rosbags typestore."""
+    return {name: typestore.types[name] for name in OUTPUT_TYPES}
+
+
+def _header(types: Types, stamp_ns: int, frame_id: str) -> Any:
+    sec, nanosec = ns_to_stamp(stamp_ns)
+    return types["std_msgs/msg/Header"](stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                                        frame_id=frame_id)
+
+
+def _pose(types: Types, position: np.ndarray, q: np.ndarray) -> Any:
+    p = [float(v) for v in position]
+    o = [float(v) for v in q]
+    return types["geometry_msgs/msg/Pose"](
+        position=types["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),
+        orientation=types["geometry_msgs/msg/Quaternion"](x=o[0], y=o[1], z=o[2], w=o[3]))
+
+
+def joint_state(types: Types, est: Estimate, frame_id: str) -> Any:
+    """sensor_msgs/JointState: ``joint_1..`` and theta [rad]; velocity and effort empty."""
+    return types["sensor_msgs/msg/JointState"](
+        header=_header(types, est.stamp_ns, frame_id), name=list(est.joint_names),
+        position=np.array(est.theta, dtype=np.float64), velocity=np.zeros(0), effort=np.zeros(0))
+
+
+def tip_pose(types: Types, est: Estimate, frame_id: str) -> Any:
+    """geometry_msgs/PoseStamped of the tip in ``frame_id`` (base_link)."""
+    return types["geometry_msgs/msg/PoseStamped"](header=_header(types, est.stamp_ns, frame_id),
+                                                   pose=_pose(types, est.tip_position, est.tip_orientation))
+
+
+def backbone(types: Types, est: Estimate, frame_id: str) -> Any:
+    """nav_msgs/Path: base origin, every link centre (with its orientation), the tip."""
+    header = _header(types, est.stamp_ns, frame_id)
+    quats = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
+    poses = [types["geometry_msgs/msg/PoseStamped"](header=_header(types, est.stamp_ns, frame_id),
+                                                     pose=_pose(types, p, q))
+             for p, q in zip(est.backbone, quats)]
+    return types["nav_msgs/msg/Path"](header=header, poses=poses)
+
+
+def tip_pose_with_covariance(types: Types, est: Estimate, frame_id: str) -> Any:
+    """geometry_msgs/PoseWithCovarianceStamped; covariance row-major (x, y, z, rx, ry, rz)."""
+    if est.tip_covariance is None:
+        raise ValueError("the estimate has no covariance")
+    cov = np.asarray(est.tip_covariance, dtype=np.float64).reshape(36)
+    return types["geometry_msgs/msg/PoseWithCovarianceStamped"](
+        header=_header(types, est.stamp_ns, frame_id),
+        pose=types["geometry_msgs/msg/PoseWithCovariance"](
+            pose=_pose(types, est.tip_position, est.tip_orientation), covariance=cov))
+
+
+def markers(types: Types, est: Estimate, frame_id: str, *, link_length: float, diameter: float,
+            namespace: str = "snake_statics") -> Any:
+    """visualization_msgs/MarkerArray: one cylinder per link (length L, given diameter).
+
+    Built field by field on default-constructed messages (rclpy types only;
+    recordings do not carry markers).
+    """
+    out = []
+    for i, (p, q) in enumerate(zip(est.link_positions, est.link_orientations)):
+        m = types["visualization_msgs/msg/Marker"]()
+        m.header = _header(types, est.stamp_ns, frame_id)
+        m.ns, m.id, m.type, m.action = namespace, i, 3, 0          # CYLINDER, ADD
+        m.pose = _pose(types, p, q)
+        m.scale = types["geometry_msgs/msg/Vector3"](x=float(diameter), y=float(diameter), z=float(link_length))
+        m.color = types["std_msgs/msg/ColorRGBA"](r=0.2, g=0.5 if i else 0.2, b=0.9 if i else 0.2, a=1.0)
+        out.append(m)
+    return types["visualization_msgs/msg/MarkerArray"](markers=out)

@@ -1,0 +1,273 @@
+"""The estimator node, in-process, with real publishers and subscriptions (no launch)."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped  # noqa: E402
+from nav_msgs.msg import Path as PathMsg  # noqa: E402
+from rcl_interfaces.msg import ParameterValue  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import Imu, JointState  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
+
+from snake_statics_core import make_load, solve, tip_pose  # noqa: E402
+from snake_statics_core.io import load_robot_params  # noqa: E402
+from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
+
+from .conftest import CEILING, config  # noqa: E402
+from .ros_harness import Harness, next_domain_id, overrides_from_file  # noqa: E402
+
+ROBOT = config("experiment_12link")
+T1 = [0.98, 0.98, 0.98, 1.96]            # Table 3, experiment 1
+
+
+def tensions_msg(tensions, sec=10, nanosec=500, names=True):
+    msg = JointState()
+    msg.header.stamp = Time(sec=sec, nanosec=nanosec)
+    msg.name = [f"cable_{j + 1}" for j in range(len(tensions))] if names else []
+    msg.effort = [float(t) for t in tensions]
+    return msg
+
+
+def imu_msg(q, sec=10, nanosec=0, cov=None):
+    msg = Imu()
+    msg.header.stamp = Time(sec=sec, nanosec=nanosec)
+    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = (float(v) for v in q)
+    if cov is not None:
+        msg.orientation_covariance = [float(v) for v in np.asarray(cov).reshape(9)]
+    return msg
+
+
+@pytest.fixture()
+def harness():
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    h.outputs = {
+        "joint_states": h.record(JointState, "joint_states"),
+        "tip_pose": h.record(PoseStamped, "tip_pose"),
+        "backbone": h.record(PathMsg, "backbone"),
+        "cov": h.record(PoseWithCovarianceStamped, "tip_pose_with_covariance"),
+        "markers": h.record(MarkerArray, "markers"),
+    }
+    h.diag = h.record(DiagnosticArray, "/diagnostics")
+    h.pub_t = h.publisher(JointState, "cable_tensions")
+    h.pub_q = h.publisher(Imu, "base_orientation")
+    h.wait_for_subscribers("cable_tensions")
+    h.wait_for_subscribers("base_orientation")
+    assert h.spin_until(lambda: all(h.node.count_subscribers(t) for t in
+                                    ("joint_states", "tip_pose", "backbone", "tip_pose_with_covariance")))
+    yield h
+    h.close()
+
+
+def _send(h, msg, expect=1):
+    n0 = len(h.outputs["tip_pose"])
+    h.pub_t.publish(msg)
+    if expect:
+        h.spin_until(lambda: len(h.outputs["tip_pose"]) >= n0 + expect, timeout=3.0)
+    else:
+        h.spin_for(0.5)
+    return len(h.outputs["tip_pose"]) - n0
+
+
+def test_outputs_equal_the_core_solution_with_the_input_stamp(harness):
+    h = harness
+    assert _send(h, tensions_msg(T1, sec=7, nanosec=123)) == 1
+    assert h.spin_until(lambda: all(len(v) for k, v in h.outputs.items()))
+    params = load_robot_params(ROBOT)
+    res = solve(params, make_load(params, T1))
+    tip, quat = tip_pose(params, res.theta)
+    js = h.outputs["joint_states"][-1]
+    assert list(js.name) == [f"joint_{k}" for k in range(1, 12)]
+    np.testing.assert_allclose(js.position, res.theta, atol=1e-10)
+    p = h.outputs["tip_pose"][-1]
+    got = [p.pose.position.x, p.pose.position.y, p.pose.position.z]
+    np.testing.assert_allclose(got, tip, atol=1e-12)
+    np.testing.assert_allclose(np.array(got) * 1000, [0.0, -106.23, 86.79], atol=0.006)  # Table 3, G-M Est.1
+    o = p.pose.orientation
+    np.testing.assert_allclose([o.x, o.y, o.z, o.w], quat, atol=1e-12)
+    for msg in (js, p, h.outputs["backbone"][-1], h.outputs["cov"][-1]):
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 123)
+        assert msg.header.frame_id == "base_link"
+    path = h.outputs["backbone"][-1]
+    assert len(path.poses) == 14
+    np.testing.assert_allclose([path.poses[-1].pose.position.y], [tip[1]], atol=1e-12)
+    cov = np.array(h.outputs["cov"][-1].pose.covariance).reshape(6, 6)
+    assert np.all(np.linalg.eigvalsh(cov) > -1e-15) and cov[1, 1] > 0
+    assert len(h.outputs["markers"][-1].markers) == 12
+
+
+def test_imu_orientation_is_used_and_names_order_the_tensions(harness):
+    h = harness
+    h.pub_q.publish(imu_msg(CEILING, sec=9, nanosec=800_000_000))
+    h.spin_for(0.2)
+    msg = tensions_msg([1.96, 0.98, 0.98, 0.98], sec=10)
+    msg.name = ["cable_4", "cable_2", "cable_3", "cable_1"]    # effort follows the names
+    assert _send(h, msg) == 1
+    p = h.outputs["tip_pose"][-1].pose.position
+    np.testing.assert_allclose(np.array([p.x, p.y, p.z]) * 1000, [0.0, -35.87, 155.18], atol=0.006)  # Table 3, C-M Est.1
+
+
+@pytest.mark.parametrize("mutate,reason", [
+    (lambda m: setattr(m, "effort", [1.0, 1.0, 1.0]) or setattr(m, "name", ["cable_1", "cable_2", "cable_3"]),
+     "effort must hold 4 tensions"),
+    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3", "rope"]), "unknown cable name"),
+    (lambda m: setattr(m, "effort", [1.0, math.nan, 1.0, 2.0]), "must be finite"),
+    (lambda m: setattr(m, "effort", [1.0, math.inf, 1.0, 2.0]), "must be finite"),
+    (lambda m: setattr(m, "effort", [1.0, -1.0, 1.0, 2.0]), "must be >= 0 N"),
+    (lambda m: setattr(m.header, "stamp", Time(sec=0, nanosec=0)), "header.stamp is zero"),
+    (lambda m: setattr(m, "position", [0.0] * 4), "position and velocity must be empty"),
+])
+def test_bad_tensions_are_rejected_and_the_node_keeps_running(harness, mutate, reason):
+    h = harness
+    bad = tensions_msg(T1)
+    mutate(bad)
+    assert _send(h, bad, expect=0) == 0
+    assert any(reason in k for k in h.node.rejected), h.node.rejected
+    status = h.node.diagnostic_status()
+    assert status.level == DiagnosticStatus.WARN
+    assert _send(h, tensions_msg(T1, sec=11)) == 1           # still alive
+
+
+@pytest.mark.parametrize("imu,reason", [
+    (imu_msg([0.0, 0.0, 0.0, 2.0]), "unit quaternion"),
+    (imu_msg([math.nan, 0.0, 0.0, 1.0]), "must be finite"),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=[-1.0] + [0.0] * 8), "reports no orientation"),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], sec=0), "header.stamp is zero"),
+])
+def test_bad_orientations_are_rejected(harness, imu, reason):
+    h = harness
+    h.pub_q.publish(imu)
+    assert h.spin_until(lambda: any(reason in k for k in h.node.rejected), timeout=3.0), h.node.rejected
+    assert _send(h, tensions_msg(T1)) == 1                   # falls back to the parameter default
+    p = h.outputs["tip_pose"][-1].pose.position
+    assert p.z * 1000 == pytest.approx(86.79, abs=0.006)    # Table 3, G-M Est.1, z
+
+
+def test_stale_orientation_rejects_the_tensions(harness):
+    h = harness
+    h.pub_q.publish(imu_msg(CEILING, sec=1))
+    h.spin_for(0.2)
+    assert _send(h, tensions_msg(T1, sec=10), expect=0) == 0
+    assert any("stale" in k for k in h.node.rejected)
+
+
+def test_no_equilibrium_publishes_nothing_and_reports_error(harness):
+    h = harness
+    assert _send(h, tensions_msg([0.01, 0.0, 0.0, 0.0]), expect=0) == 0
+    status = h.node.diagnostic_status()
+    assert status.level == DiagnosticStatus.ERROR and "no equilibrium" in status.message
+    assert h.spin_until(lambda: any(d.status[0].level == DiagnosticStatus.ERROR for d in h.diag), timeout=3.0)
+    assert _send(h, tensions_msg(T1, sec=12)) == 1
+
+
+def test_parameter_updates_are_validated_and_take_effect(harness):
+    h = harness
+    node = h.node
+    res = node.set_parameters([Parameter("solver", value="bogus")])
+    assert not res[0].successful and "solver must be one of" in res[0].reason
+    assert node.config.solver == "newton"
+    res = node.set_parameters([Parameter("link_length", value=0.02)])
+    assert not res[0].successful                                  # geometry is read-only
+    res = node.set_parameters([Parameter("tension_stddev", value=-1.0)])
+    assert not res[0].successful
+    res = node.set_parameters([Parameter("solver", value="gauss_seidel"),
+                               Parameter("base_orientation", value=list(CEILING)),
+                               Parameter("base_frame", value="snake_base")])
+    assert all(r.successful for r in res)
+    assert _send(h, tensions_msg(T1)) == 1
+    p = h.outputs["tip_pose"][-1]
+    assert p.header.frame_id == "snake_base"
+    assert p.pose.position.z * 1000 == pytest.approx(155.18, abs=0.006)  # Table 3, C-M Est.1, z
+    res = node.set_parameters([Parameter("base_orientation", value=[0.0, 0.0, 0.0, 0.0])])
+    assert not res[0].successful and "cannot be normalised" in res[0].reason
+
+
+def test_burst_never_builds_a_backlog(harness):
+    h = harness
+    for i in range(300):
+        h.pub_t.publish(tensions_msg([0.98, 0.98, 0.98, 1.96 + 0.001 * i], sec=20 + i))
+        if i % 10 == 0:
+            h.executor.spin_once(timeout_sec=0.0)
+    h.spin_for(1.0)
+    c = h.node.counters
+    assert 0 < c["received"] <= 300
+    assert c["processed"] + c["skipped"] == c["received"]
+    assert c["published"] == c["processed"]
+    # the latest always wins: the last published estimate is of the last message
+    assert h.outputs["tip_pose"][-1].header.stamp.sec == 20 + 299
+
+
+def test_time_going_backwards_resets_the_warm_start(harness):
+    h = harness
+    assert _send(h, tensions_msg(T1, sec=50)) == 1
+    assert _send(h, tensions_msg(T1, sec=5)) == 1
+    assert h.node.counters["warm_start_resets"] == 1
+
+
+def test_sim_time(harness):
+    h = harness
+    h.node.set_parameters([Parameter("use_sim_time", value=True)])
+    clock = h.publisher(Clock, "/clock")
+    h.wait_for_subscribers("/clock")
+    clock.publish(Clock(clock=Time(sec=100, nanosec=0)))
+    assert h.spin_until(lambda: h.node.get_clock().now().nanoseconds == 100 * 10**9, timeout=3.0)
+    assert _send(h, tensions_msg(T1, sec=99, nanosec=500_000_000)) == 1
+    assert h.node.last["input_age"] == pytest.approx(0.5)
+    assert h.outputs["tip_pose"][-1].header.stamp.sec == 99
+
+
+def test_diagnostics_are_published(harness):
+    h = harness
+    assert _send(h, tensions_msg(T1)) == 1
+    assert h.spin_until(lambda: any(d.status and d.status[0].level == DiagnosticStatus.OK for d in h.diag), 3.0)
+    values = {kv.key: kv.value for kv in h.diag[-1].status[0].values}
+    for key in ("converged", "iterations", "residual", "solve_time", "input_age", "skipped", "rejected"):
+        assert key in values
+
+
+def test_missing_robot_parameters_are_a_clear_error():
+    from snake_statics_core.errors import SnakeStaticsError
+    with pytest.raises(SnakeStaticsError, match="missing robot parameter"):
+        Harness(SnakeStaticsNode, [Parameter("n_links", value=12)]).close()
+
+
+def test_node_as_separate_process_over_dds():
+    exe = Path(sys.executable).parent / "snake_statics_node"
+    domain = next_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(ROBOT)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    h = Harness(None, [], domain_id=domain)
+    try:
+        tips = h.record(PoseStamped, "tip_pose")
+        pub = h.publisher(JointState, "cable_tensions")
+        assert h.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=20.0), "node did not come up"
+        assert h.spin_until(lambda: h.peer.count_publishers("tip_pose") >= 1, timeout=10.0)
+        deadline = time.monotonic() + 10.0
+        while not tips and time.monotonic() < deadline:
+            pub.publish(tensions_msg(T1, sec=3))
+            h.spin_for(0.2)
+        assert tips, "no tip pose from the node process"
+        assert tips[-1].pose.position.z * 1000 == pytest.approx(86.79, abs=0.006)   # Table 3, G-M Est.1, z
+        assert proc.poll() is None
+    finally:
+        h.close()
+        proc.send_signal(2)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
