@@ -20,15 +20,16 @@ R_{k+1} = R_k Rot(a_k, theta_k). Every function takes ``theta`` of shape
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
-from .geometry import axis_rotation, matrix_to_quaternion
+from .geometry import matrix_to_quaternion
 from .params import RobotParams
 
-__all__ = ["ChainFrames", "chain_frames", "tip_pose", "backbone_points"]
+__all__ = ["ChainFrames", "chain_frames", "joint_rotations", "tip_pose", "backbone_points"]
 
 FloatArray = npt.NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
@@ -54,8 +55,33 @@ class ChainFrames:
     tip: FloatArray
 
 
+def joint_rotations(params: RobotParams, theta: FloatArray) -> FloatArray:
+    """Rot(a_k, theta_k) of every joint, (..., n_joints, 3, 3).
+
+    Rodrigues' formula, Rot = cos I + (1 - cos) a a^T + sin [a]_x, with the
+    per-joint constant matrices a a^T and [a]_x computed once.
+    """
+    theta = np.asarray(theta, dtype=float)[..., None, None]
+    outer, skew = _axis_matrices(params)
+    c = np.cos(theta)
+    return c * np.eye(3) + (1.0 - c) * outer + np.sin(theta) * skew
+
+
+@functools.lru_cache(maxsize=64)
+def _axis_matrices(params: RobotParams) -> tuple[FloatArray, FloatArray]:
+    a = params.joint_axes
+    outer = a[:, :, None] * a[:, None, :]
+    skew = np.zeros((len(a), 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
+    skew[:, 1, 0], skew[:, 2, 0], skew[:, 2, 1] = a[:, 2], -a[:, 1], a[:, 0]
+    return outer, skew
+
+
 def chain_frames(params: RobotParams, theta: FloatArray) -> ChainFrames:
     """Compute all link frames (Eqs. (18)-(20)) for ``theta`` (..., n_joints) [rad].
+
+    Vectorised over samples and joints; only the product of the joint
+    rotations runs joint by joint.
 
     Examples
     --------
@@ -65,25 +91,26 @@ def chain_frames(params: RobotParams, theta: FloatArray) -> ChainFrames:
     0.041
     """
     theta = np.asarray(theta, dtype=float)
-    batch = theta.shape[:-1]
     n, L, R = params.n_links, params.link_length, params.contact_radius
-    pos = np.empty(batch + (n, 3))
-    rot = np.empty(batch + (n, 3, 3))
-    contacts = np.empty(batch + (n - 1, 3))
-    axes = np.empty(batch + (n - 1, 3))
-    pos[..., 0, :] = (0.0, 0.0, params.base_offset + L / 2.0)     # Eq. (18): d_1
-    rot[..., 0, :, :] = np.eye(3)
+    rel = joint_rotations(params, theta)                            # (..., nj, 3, 3)
+    rot = np.empty(theta.shape[:-1] + (n, 3, 3))
+    rot[..., 0, :, :] = np.eye(3)                                   # Eq. (18): no rotation
     for k in range(n - 1):
-        a, b = params.joint_axes[k], params.bend_directions[k]
-        half = theta[..., k, None] / 2.0
-        n_local = np.sin(half) * b + np.cos(half) * _Z             # (..., 3)
-        Rk = rot[..., k, :, :]
-        rho = (L - 2.0 * R) * np.cos(half) + 2.0 * R                # Eq. (19), |(x0, z0)|
-        pos[..., k + 1, :] = pos[..., k, :] + rho * np.einsum("...ij,...j->...i", Rk, n_local)
-        contacts[..., k, :] = pos[..., k, :] + np.einsum(
-            "...ij,...j->...i", Rk, (L / 2.0 - R) * _Z + R * n_local)
-        axes[..., k, :] = Rk @ a
-        rot[..., k + 1, :, :] = Rk @ axis_rotation(a, theta[..., k])   # Eq. (20)
+        np.matmul(rot[..., k, :, :], rel[..., k, :, :], out=rot[..., k + 1, :, :])   # Eq. (20)
+    half = theta / 2.0
+    sh, ch = np.sin(half)[..., None], np.cos(half)[..., None]
+    b = params.bend_directions                                       # (nj, 3), in the x-y plane
+    parent = rot[..., :-1, :, :]
+    bend_w = b[:, 0, None] * parent[..., :, 0] + b[:, 1, None] * parent[..., :, 1]   # R_k b_k
+    z_w = parent[..., :, 2]                                          # R_k z
+    n_w = sh * bend_w + ch * z_w                                     # R_k n_k
+    rho = (L - 2.0 * R) * ch + 2.0 * R                               # Eq. (19), |(x0, z0)|
+    pos = np.empty(theta.shape[:-1] + (n, 3))
+    pos[..., 0, :] = (0.0, 0.0, params.base_offset + L / 2.0)       # Eq. (18): d_1
+    pos[..., 1:, :] = pos[..., :1, :] + np.cumsum(rho * n_w, axis=-2)
+    contacts = pos[..., :-1, :] + (L / 2.0 - R) * z_w + R * n_w
+    a = params.joint_axes
+    axes = a[:, 0, None] * parent[..., :, 0] + a[:, 1, None] * parent[..., :, 1]
     tip = pos[..., -1, :] + (L / 2.0 + params.tip_offset) * rot[..., -1, :, 2]
     return ChainFrames(pos, rot, contacts, axes, tip)
 

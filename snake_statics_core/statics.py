@@ -136,13 +136,23 @@ def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
     """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria."""
     theta = np.asarray(theta, dtype=float)
     ell = gap_lengths(theta, params.hole_offsets, params.hole_heights, params.contact_radius)
-    cable = np.einsum("...kj,...j->...", ell, np.asarray(load.tensions, dtype=float))
+    cable = _cable_term(ell, load.tensions).sum(-1)
     frames = chain_frames(params, theta) if frames is None else frames
     m, m_tip = _point_masses(params)
     g = np.asarray(load.gravity, dtype=float)
-    grav = -np.einsum("n,...ni,...i->...", m, frames.positions, g) - m_tip * np.einsum(
-        "...i,...i->...", frames.tip, g)
+    grav = -(m * _dot(frames.positions, g[..., None, :])).sum(-1) - m_tip * _dot(frames.tip, g)
     return cable + grav
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a x b over the last axis (cheaper than np.cross for small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 def distal_mass_moments(params: RobotParams, frames: ChainFrames) -> tuple[FloatArray, FloatArray]:
@@ -152,11 +162,16 @@ def distal_mass_moments(params: RobotParams, frames: ChainFrames) -> tuple[Float
     sum over links k+1..n and the tip mass of m_i p_i.
     """
     m, m_tip = _point_masses(params)
-    weighted = m[:, None] * frames.positions                         # (..., n, 3)
-    first = np.flip(np.cumsum(np.flip(weighted[..., 1:, :], -2), -2), -2)
-    first = first + m_tip * frames.tip[..., None, :]
-    mass = np.flip(np.cumsum(np.flip(m[1:]))) + m_tip
+    weighted = m[1:, None] * frames.positions[..., 1:, :]            # links 2..n
+    first = np.cumsum(weighted[..., ::-1, :], axis=-2)[..., ::-1, :]
+    if m_tip:
+        first = first + m_tip * frames.tip[..., None, :]
+    mass = np.cumsum(m[:0:-1])[::-1] + m_tip
     return mass, first
+
+
+def _cable_term(slopes: FloatArray, tensions: FloatArray) -> FloatArray:
+    return (slopes * np.asarray(tensions, dtype=float)[..., None, :]).sum(-1)
 
 
 def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
@@ -176,13 +191,11 @@ def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
     """
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
-    slopes = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)
-    cable = np.einsum("...kj,...j->...k", slopes, np.asarray(load.tensions, dtype=float))
+    cable = _cable_term(gap_length_slopes(theta, params.hole_offsets, params.hole_heights), load.tensions)
     mass, first = distal_mass_moments(params, frames)
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
     arm = first - mass[:, None] * frames.contacts                   # sum m_i (p_i - c_k)
-    moment = np.cross(arm, g)
-    return cable - np.einsum("...ki,...ki->...k", frames.axes, moment)
+    return cable - _dot(frames.axes, _cross(arm, g))
 
 
 def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
@@ -196,27 +209,21 @@ def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
     R = params.contact_radius
-    curv = gap_length_curvatures(theta, params.hole_offsets, params.hole_heights)
-    cable = np.einsum("...kj,...j->...k", curv, np.asarray(load.tensions, dtype=float))
+    cable = _cable_term(gap_length_curvatures(theta, params.hole_offsets, params.hole_heights), load.tensions)
     mass, first = distal_mass_moments(params, frames)
-    g = np.asarray(load.gravity, dtype=float)
+    g = np.asarray(load.gravity, dtype=float)[..., None, :]
     w = frames.axes                                                 # (..., nj, 3)
     Q = first - mass[:, None] * frames.contacts                     # (..., nj, 3)
-    wg = np.einsum("...li,...i->...l", w, g)
-    Qg = np.einsum("...li,...i->...l", Q, g)
-    E = wg[..., None] * Q - Qg[..., None] * w                       # (..., nj, 3)
-    H = -np.einsum("...ki,...li->...kl", w, E)
-    nj = params.n_joints
-    upper = np.triu(np.ones((nj, nj), dtype=bool), 1)
-    H = np.where(upper, H, np.swapaxes(H, -1, -2))
-    # Diagonal: -w_k . E_k + w_k . (dc_k/dtheta_k x S_k), S_k = mass_k g.
-    half = theta / 2.0
-    b = params.bend_directions
-    dc_local = 0.5 * R * (np.cos(half)[..., None] * b - np.sin(half)[..., None] * np.array([0.0, 0.0, 1.0]))
-    dc = np.einsum("...kij,...kj->...ki", frames.rotations[..., :-1, :, :], dc_local)
-    S = mass[:, None] * g[..., None, :]
-    diag = -np.einsum("...ki,...ki->...k", w, E) + np.einsum("...ki,...ki->...k", w, np.cross(dc, S))
-    idx = np.arange(nj)
+    E = _dot(w, g)[..., None] * Q - _dot(Q, g)[..., None] * w       # (..., nj, 3)
+    upper = np.triu(-(w @ np.swapaxes(E, -1, -2)), 1)               # H_kl = -w_k . E_l, l > k
+    H = upper + np.swapaxes(upper, -1, -2)
+    # Diagonal: -w_k . E_k + m_k w_k . (dc_k/dtheta_k x g), with
+    # dc_k/dtheta_k = (R/2) (cos(theta/2) R_k b_k - sin(theta/2) R_k z) and R_k b_k = w_k x R_k z.
+    half = theta[..., None] / 2.0
+    z_w = frames.rotations[..., :-1, :, 2]
+    dc = 0.5 * R * (np.cos(half) * _cross(w, z_w) - np.sin(half) * z_w)
+    diag = -_dot(w, E) + mass * _dot(w, _cross(dc, g))
+    idx = np.arange(params.n_joints)
     H[..., idx, idx] = diag + cable
     return H
 

@@ -1,8 +1,8 @@
 """The estimator node ``snake_statics``: cable tensions + base orientation -> shape.
 
 Topics, types and stamping follow CONVENTIONS.md ("ROS interface"). Callbacks
-only convert (:mod:`snake_statics_ros.conversions`), call the core and
-publish (:mod:`snake_statics_ros.messages`). Tension messages are taken
+only convert (:mod:`snake_statics_core.io.conversions`), call the core and
+publish (:mod:`snake_statics_core.io.messages`). Tension messages are taken
 latest-wins: a burst never builds a backlog, the skipped count is reported in
 the diagnostics.
 
@@ -43,9 +43,9 @@ from snake_statics_core.solvers import DEFAULT_SOLVER, SOLVERS, solve
 from snake_statics_core.statics import make_load
 from snake_statics_core.uncertainty import tip_covariance
 
-from . import messages
-from .conversions import (check_stamp, make_estimate, orientation_from_imu, stamp_to_ns,
-                          tensions_from_joint_state)
+from snake_statics_core.io import messages
+from snake_statics_core.io.conversions import (check_stamp, make_estimate, orientation_from_imu,
+                                               select_orientation, stamp_to_ns, tensions_from_joint_state)
 
 __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main"]
 
@@ -72,8 +72,8 @@ class RuntimeConfig:
     Attributes
     ----------
     solver : str  one of SOLVERS.
-    tolerance : float  stopping tolerance (Newton step [rad] or tip step [m]).
-    max_iterations : int
+    tolerance : float  stopping tolerance (Newton step [rad] or tip step [m]); 0 = the solver's default.
+    max_iterations : int  0 = the solver's default.
     base_frame : str  frame of every output.
     base_orientation : (4,) q_wb used until an Imu arrives.
     max_orientation_age : float [s]  older orientations are stale (0 = never).
@@ -83,8 +83,8 @@ class RuntimeConfig:
     """
 
     solver: str = DEFAULT_SOLVER
-    tolerance: float = 1e-12
-    max_iterations: int = 100
+    tolerance: float = 0.0
+    max_iterations: int = 0
     base_frame: str = "base_link"
     base_orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     max_orientation_age: float = 1.0
@@ -95,10 +95,10 @@ class RuntimeConfig:
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
             raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
-        if not (math.isfinite(self.tolerance) and 0.0 < self.tolerance < 1e-3):
-            raise InputError(f"tolerance must be in (0, 1e-3), got {self.tolerance}")
-        if self.max_iterations < 1:
-            raise InputError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if not (math.isfinite(self.tolerance) and 0.0 <= self.tolerance < 1e-3):
+            raise InputError(f"tolerance must be in [0, 1e-3) (0 = the solver's default), got {self.tolerance}")
+        if self.max_iterations < 0:
+            raise InputError(f"max_iterations must be >= 0 (0 = the solver's default), got {self.max_iterations}")
         if not re.fullmatch(r"[A-Za-z_/][A-Za-z0-9_/]*", self.base_frame or ""):
             raise InputError(f"base_frame must be a frame name, got {self.base_frame!r}")
         q = normalize_quaternion(self.base_orientation, name="base_orientation", tolerance=1e-3)
@@ -110,15 +110,17 @@ class RuntimeConfig:
 
     def solver_options(self) -> dict[str, Any]:
         """Keyword arguments of the chosen solver."""
-        if self.solver == "newton":
-            return {"xtol": self.tolerance, "max_iterations": self.max_iterations}
-        return {"tol": self.tolerance, "max_iterations": max(self.max_iterations, 1)}
+        out: dict[str, Any] = {"max_iterations": self.max_iterations} if self.max_iterations else {}
+        if self.tolerance:
+            out["xtol" if self.solver == "newton" else "tol"] = self.tolerance
+        return out
 
 
 _RUNTIME_DESCRIPTIONS = {
     "solver": f"equilibrium solver: {', '.join(SOLVERS)}",
-    "tolerance": "stopping tolerance: Newton step [rad] or, for gauss_seidel, tip step [m]",
-    "max_iterations": "iteration limit of the solver",
+    "tolerance": "stopping tolerance: Newton step [rad] or, for gauss_seidel, tip step [m]; "
+                 "0 = the solver's default (1e-10 rad, 1e-12 m)",
+    "max_iterations": "iteration limit of the solver; 0 = its default (newton 100, gauss_seidel 10000)",
     "base_frame": "frame_id of every output",
     "base_orientation": "q_wb (x, y, z, w) used until a base_orientation message arrives",
     "max_orientation_age": "[s] an orientation older than this (vs the tensions' stamp) is stale; 0 = never",
@@ -271,15 +273,11 @@ class SnakeStaticsNode(Node):
         The latest orientation at or before the stamp; the ``base_orientation``
         parameter if there is none. Raises InputError when it is stale.
         """
-        i = bisect.bisect_right(self._orient_stamps, stamp_ns)
-        if i == 0:
+        i = select_orientation(self._orient_stamps, stamp_ns, self.config.max_orientation_age)
+        if i is None:
             return np.asarray(self.config.base_orientation), None, None
-        age = (stamp_ns - self._orient_stamps[i - 1]) * 1e-9
-        limit = self.config.max_orientation_age
-        if limit > 0.0 and age > limit:
-            raise InputError(f"base_orientation is stale: {age:.3f} s older than the tensions "
-                             f"(max_orientation_age {limit:g} s)")
-        q, cov = self._orient_values[i - 1]
+        age = (stamp_ns - self._orient_stamps[i]) * 1e-9
+        q, cov = self._orient_values[i]
         return q, cov, age
 
     def _on_tensions(self, msg: JointState) -> None:
@@ -299,6 +297,8 @@ class SnakeStaticsNode(Node):
             stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
             tensions = tensions_from_joint_state(msg.name, msg.effort, msg.position, msg.velocity,
                                                  self.robot.n_cables)
+            if stamp == self._last_stamp_ns:
+                raise InputError("cable_tensions: duplicate stamp (the same as the previous tension message)")
             q, q_cov, age = self.orientation_for(stamp)
         except InputError as err:
             self._reject(str(err))

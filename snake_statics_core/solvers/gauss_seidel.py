@@ -110,7 +110,8 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     omega : float, default 1.0
         Initial relaxation parameter, Eq. (23), in (0, 1].
     tol : float, default 1e-12
-        epsilon [m]: stop when the tip moves less than this in one iteration.
+        epsilon [m]: stop when the tip moves less than ``omega * tol`` in one
+        iteration (the paper's test, Algorithm 4 line 10, for omega = 1).
     max_iterations : int, default 10000
         Gravity updates before giving up.
     min_omega : float, default 1e-6
@@ -175,9 +176,11 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
                                    f"{why} even with omega < {min_omega:g}: no equilibrium found", name)
             continue
         theta, tip, last_step = new_theta, new_tip, step
-        if step < tol:
+        # The paper stops when the relaxed tip step is below epsilon; scaling
+        # epsilon by omega keeps a halved omega from faking convergence.
+        if step < omega * tol:
             return SolveResult(theta, True, iterations, _residual(params, load, theta),
-                               f"tip step {step:.3g} m < {tol:g} m", name)
+                               f"tip step {step:.3g} m < omega {omega:g} x {tol:g} m", name)
     return SolveResult(theta, False, iterations, _residual(params, load, theta),
                        f"no convergence in {max_iterations} iterations", name)
 

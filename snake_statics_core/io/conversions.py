@@ -8,17 +8,17 @@ replay (rosbags messages). Every rejection raises
 
 from __future__ import annotations
 
-import math
+import bisect
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 import numpy.typing as npt
 
-from snake_statics_core.errors import InputError
-from snake_statics_core.geometry import matrix_to_quaternion, normalize_quaternion
-from snake_statics_core.kinematics import chain_frames
-from snake_statics_core.params import RobotParams
+from ..errors import InputError
+from ..geometry import matrix_to_quaternion, normalize_quaternion
+from ..kinematics import chain_frames
+from ..params import RobotParams
 
 __all__ = [
     "QUATERNION_TOLERANCE",
@@ -26,10 +26,13 @@ __all__ = [
     "joint_names",
     "stamp_to_ns",
     "ns_to_stamp",
+    "check_stamp",
+    "select_orientation",
     "tensions_from_joint_state",
     "orientation_from_imu",
     "Estimate",
     "make_estimate",
+    "make_estimates",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -100,14 +103,29 @@ def orientation_from_imu(x: float, y: float, z: float, w: float,
         raise InputError(f"base_orientation: orientation_covariance must have 9 values, got {cov.size}")
     if cov[0] == -1.0:
         raise InputError("base_orientation: the IMU reports no orientation (orientation_covariance[0] = -1)")
-    try:
-        q = normalize_quaternion([x, y, z, w], name="base_orientation: orientation",
-                                 tolerance=QUATERNION_TOLERANCE)
-    except InputError:
-        raise
+    q = normalize_quaternion([x, y, z, w], name="base_orientation: orientation",
+                             tolerance=QUATERNION_TOLERANCE)
     if not np.all(np.isfinite(cov)):
         raise InputError("base_orientation: orientation_covariance must be finite")
     return q, (None if not np.any(cov) else cov.reshape(3, 3))
+
+
+def select_orientation(orientation_stamps: Sequence[int], stamp_ns: int, max_age: float) -> int | None:
+    """Index of the orientation to pair with a tension stamp, or None for the default.
+
+    The latest orientation stamped at or before ``stamp_ns`` (``orientation_stamps``
+    sorted, in ns); None when there is none. Raises InputError when it is more
+    than ``max_age`` [s] older than the tensions (``max_age`` 0 = no limit).
+    The live node and the offline replay both pair through this function.
+    """
+    i = bisect.bisect_right(orientation_stamps, stamp_ns)
+    if i == 0:
+        return None
+    age = (stamp_ns - orientation_stamps[i - 1]) * 1e-9
+    if max_age > 0.0 and age > max_age:
+        raise InputError(f"base_orientation is stale: {age:.3f} s older than the tensions "
+                         f"(max_orientation_age {max_age:g} s)")
+    return i - 1
 
 
 @dataclass(frozen=True)
@@ -139,12 +157,23 @@ class Estimate:
 def make_estimate(params: RobotParams, theta: FloatArray, stamp_ns: int,
                   tip_covariance: FloatArray | None = None) -> Estimate:
     """Pack a solution into an :class:`Estimate`."""
-    frames = chain_frames(params, np.asarray(theta, dtype=float))
-    quats = matrix_to_quaternion(frames.rotations)
-    backbone = np.vstack([np.zeros((1, 3)), frames.positions, frames.tip[None, :]])
-    return Estimate(int(stamp_ns), tuple(joint_names(params.n_joints)), np.array(theta, dtype=float),
-                    frames.tip.copy(), quats[-1].copy(), backbone, frames.positions.copy(), quats,
-                    tip_covariance)
+    return make_estimates(params, np.asarray(theta, dtype=float)[None, :], [stamp_ns],
+                          None if tip_covariance is None else [tip_covariance])[0]
+
+
+def make_estimates(params: RobotParams, theta: FloatArray, stamps_ns: Sequence[int],
+                   tip_covariances: Sequence[FloatArray] | None = None) -> list[Estimate]:
+    """Pack many solutions, ``theta`` (n, n_joints), into estimates (frames computed once, batched)."""
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta)
+    quats = matrix_to_quaternion(frames.rotations)                     # (n, n_links, 4)
+    n = theta.shape[0]
+    backbone = np.concatenate([np.zeros((n, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
+    names = tuple(joint_names(params.n_joints))
+    return [Estimate(int(stamps_ns[i]), names, theta[i].copy(), frames.tip[i].copy(), quats[i, -1].copy(),
+                     backbone[i], frames.positions[i], quats[i],
+                     None if tip_covariances is None else tip_covariances[i])
+            for i in range(n)]
 
 
 def check_stamp(sec: int, nanosec: int) -> int:
@@ -152,9 +181,4 @@ def check_stamp(sec: int, nanosec: int) -> int:
     ns = stamp_to_ns(sec, nanosec)
     if ns <= 0:
         raise InputError("cable_tensions: header.stamp is zero; outputs carry the input stamp, so it must be set")
-    if not math.isfinite(ns):
-        raise InputError("cable_tensions: header.stamp is invalid")
     return ns
-
-
-__all__.append("check_stamp")

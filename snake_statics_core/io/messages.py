@@ -1,4 +1,4 @@
-"""Build output messages from an :class:`~snake_statics_ros.conversions.Estimate`.
+"""Build output messages from an :class:`~snake_statics_core.io.conversions.Estimate`.
 
 One builder for both message libraries: ``types`` maps ROS type names
 ("sensor_msgs/msg/JointState", ...) to message classes, from rclpy's
@@ -16,7 +16,7 @@ import numpy as np
 from .conversions import Estimate, ns_to_stamp
 
 __all__ = ["OUTPUT_TYPES", "rclpy_types", "rosbags_types", "joint_state", "tip_pose", "backbone",
-           "tip_pose_with_covariance", "markers"]
+           "tip_pose_with_covariance", "markers", "tensions", "orientation", "measured_tip", "measured_joints"]
 
 OUTPUT_TYPES = (
     "builtin_interfaces/msg/Time", "std_msgs/msg/Header", "sensor_msgs/msg/JointState",
@@ -24,7 +24,7 @@ OUTPUT_TYPES = (
     "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/PoseWithCovariance",
     "geometry_msgs/msg/PoseWithCovarianceStamped", "nav_msgs/msg/Path",
     "geometry_msgs/msg/Vector3", "std_msgs/msg/ColorRGBA",
-    "visualization_msgs/msg/Marker", "visualization_msgs/msg/MarkerArray",
+    "visualization_msgs/msg/Marker", "visualization_msgs/msg/MarkerArray", "sensor_msgs/msg/Imu",
 )
 
 Types = Mapping[str, Callable[..., Any]]
@@ -51,7 +51,7 @@ def _header(types: Types, stamp_ns: int, frame_id: str) -> Any:
                                         frame_id=frame_id)
 
 
-def _pose(types: Types, position: np.ndarray, q: np.ndarray) -> Any:
+def _pose(types: Types, position: Any, q: Any) -> Any:
     p = [float(v) for v in position]
     o = [float(v) for v in q]
     return types["geometry_msgs/msg/Pose"](
@@ -75,10 +75,9 @@ def tip_pose(types: Types, est: Estimate, frame_id: str) -> Any:
 def backbone(types: Types, est: Estimate, frame_id: str) -> Any:
     """nav_msgs/Path: base origin, every link centre (with its orientation), the tip."""
     header = _header(types, est.stamp_ns, frame_id)
-    quats = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
-    poses = [types["geometry_msgs/msg/PoseStamped"](header=_header(types, est.stamp_ns, frame_id),
-                                                     pose=_pose(types, p, q))
-             for p, q in zip(est.backbone, quats)]
+    quats = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation]).tolist()
+    pose_stamped = types["geometry_msgs/msg/PoseStamped"]
+    poses = [pose_stamped(header=header, pose=_pose(types, p, q)) for p, q in zip(est.backbone.tolist(), quats)]
     return types["nav_msgs/msg/Path"](header=header, poses=poses)
 
 
@@ -110,3 +109,45 @@ def markers(types: Types, est: Estimate, frame_id: str, *, link_length: float, d
         m.color = types["std_msgs/msg/ColorRGBA"](r=0.2, g=0.5 if i else 0.2, b=0.9 if i else 0.2, a=1.0)
         out.append(m)
     return types["visualization_msgs/msg/MarkerArray"](markers=out)
+
+
+# ---- inputs and measurements (for recordings made by the project and for tests) ----------
+
+
+def tensions(types: Types, stamp_ns: int, values: np.ndarray, frame_id: str = "") -> Any:
+    """sensor_msgs/JointState on ``cable_tensions``: names cable_1.., effort = tensions [N]."""
+    vals = np.asarray(values, dtype=np.float64)
+    return types["sensor_msgs/msg/JointState"](
+        header=_header(types, stamp_ns, frame_id), name=[f"cable_{j + 1}" for j in range(vals.size)],
+        position=np.zeros(0), velocity=np.zeros(0), effort=vals)
+
+
+def orientation(types: Types, stamp_ns: int, q: np.ndarray, frame_id: str = "base_link",
+                covariance: np.ndarray | None = None) -> Any:
+    """sensor_msgs/Imu carrying only an orientation q_wb (rates and accelerations marked absent)."""
+    vec = types["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
+    absent = np.zeros(9)
+    absent[0] = -1.0
+    cov = np.zeros(9) if covariance is None else np.asarray(covariance, dtype=np.float64).reshape(9)
+    o = [float(v) for v in q]
+    return types["sensor_msgs/msg/Imu"](
+        header=_header(types, stamp_ns, frame_id),
+        orientation=types["geometry_msgs/msg/Quaternion"](x=o[0], y=o[1], z=o[2], w=o[3]),
+        orientation_covariance=cov, angular_velocity=vec, angular_velocity_covariance=absent.copy(),
+        linear_acceleration=types["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+        linear_acceleration_covariance=absent.copy())
+
+
+def measured_tip(types: Types, stamp_ns: int, position: np.ndarray, frame_id: str = "base_link") -> Any:
+    """geometry_msgs/PoseStamped of a measured tip position (orientation not measured: identity)."""
+    return types["geometry_msgs/msg/PoseStamped"](header=_header(types, stamp_ns, frame_id),
+                                                   pose=_pose(types, position, np.array([0.0, 0.0, 0.0, 1.0])))
+
+
+def measured_joints(types: Types, stamp_ns: int, theta: np.ndarray) -> Any:
+    """sensor_msgs/JointState of the measured angles [rad]: only the measured joints are named."""
+    theta = np.asarray(theta, dtype=float)
+    idx = np.flatnonzero(np.isfinite(theta))
+    return types["sensor_msgs/msg/JointState"](
+        header=_header(types, stamp_ns, ""), name=[f"joint_{k + 1}" for k in idx],
+        position=theta[idx].astype(np.float64), velocity=np.zeros(0), effort=np.zeros(0))

@@ -1,0 +1,385 @@
+"""rosbag2 recordings (mcap or sqlite3) through rosbags: read, replay offline, write.
+
+The typestore is pinned to ROS 2 Jazzy. Topic names are those of
+CONVENTIONS.md ("ROS interface"), configurable; a relative name matches the
+recording's absolute one in the root namespace. Inputs are converted and
+outputs built by the same functions as the live node's
+(:mod:`~snake_statics_core.io.conversions`, :mod:`~snake_statics_core.io.messages`).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import DataFormatError, InputError
+from ..params import RobotParams
+from . import messages
+from .conversions import (Estimate, check_stamp, make_estimates, orientation_from_imu, select_orientation,
+                          stamp_to_ns, tensions_from_joint_state)
+
+__all__ = ["TopicNames", "Recording", "ReplayResult", "read_recording", "replay", "write_recording",
+           "write_messages", "jazzy_typestore", "STORAGE_FORMATS", "terminal_progress"]
+
+STORAGE_FORMATS = ("mcap", "sqlite3")
+FloatArray = npt.NDArray[np.float64]
+
+
+def jazzy_typestore() -> Any:
+    """The rosbags typestore of ROS 2 Jazzy."""
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _absolute(name: str) -> str:
+    return name if name.startswith("/") else "/" + name
+
+
+@dataclass(frozen=True)
+class TopicNames:
+    """Topic names of the estimator's inputs, outputs and measured ground truth."""
+
+    cable_tensions: str = "cable_tensions"
+    base_orientation: str = "base_orientation"
+    joint_states: str = "joint_states"
+    tip_pose: str = "tip_pose"
+    backbone: str = "backbone"
+    measured_tip_pose: str = "measured_tip_pose"
+    measured_joint_states: str = "measured_joint_states"
+
+    def absolute(self, key: str) -> str:
+        return _absolute(getattr(self, key))
+
+
+EXPECTED_TYPES = {
+    "cable_tensions": "sensor_msgs/msg/JointState",
+    "base_orientation": "sensor_msgs/msg/Imu",
+    "measured_tip_pose": "geometry_msgs/msg/PoseStamped",
+    "measured_joint_states": "sensor_msgs/msg/JointState",
+}
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What a recording holds for the estimator; tension rows in recording order.
+
+    Attributes
+    ----------
+    tension_stamps : (n,) int [ns] header stamps of the accepted tension messages.
+    tension_log_times : (n,) int [ns] recording times of those messages.
+    tensions : (n, n_cables) [N]
+    orientation_stamps : sorted list of int [ns]; orientations : (m, 4) q_wb.
+    measured_tips : {stamp_ns: (3,) [m]}; measured_thetas : {stamp_ns: (n_joints,) [rad], NaN = not measured}.
+    rejected : {reason: count} of tension/orientation messages that were not used.
+    n_messages : int, every message in the recording.
+    """
+
+    tension_stamps: npt.NDArray[np.int64]
+    tension_log_times: npt.NDArray[np.int64]
+    tensions: FloatArray
+    orientation_stamps: list[int]
+    orientations: FloatArray
+    measured_tips: dict[int, FloatArray]
+    measured_thetas: dict[int, FloatArray]
+    rejected: dict[str, int]
+    n_messages: int
+    source: str
+
+
+def _reader(path: Path):
+    from rosbags.highlevel import AnyReader
+    try:
+        return AnyReader([path], default_typestore=jazzy_typestore())
+    except Exception as err:                               # rosbags raises several kinds
+        raise DataFormatError(f"{path}: not a readable rosbag2 recording: {err}") from err
+
+
+def _count(rejected: dict[str, int], reason: str) -> None:
+    key = reason.split(" got ")[0].split(";")[0]
+    rejected[key] = rejected.get(key, 0) + 1
+
+
+def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
+                   topics: TopicNames = TopicNames()) -> Recording:
+    """Read the estimator's inputs (and any measured ground truth) from a recording.
+
+    Raises
+    ------
+    DataFormatError
+        Not a recording, truncated/corrupt data, no tension topic, or a topic
+        of the wrong type. Bad individual messages are counted in ``rejected``.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise DataFormatError(f"{path}: no such recording")
+    reader = _reader(path)
+    rejected: dict[str, int] = {}
+    t_stamps: list[int] = []
+    t_log: list[int] = []
+    t_vals: list[FloatArray] = []
+    o_pairs: list[tuple[int, FloatArray]] = []
+    tips: dict[int, FloatArray] = {}
+    thetas: dict[int, FloatArray] = {}
+    names = {k: topics.absolute(k) for k in EXPECTED_TYPES}
+    try:
+        reader.open()
+    except Exception as err:
+        raise DataFormatError(f"{path}: cannot open the recording: {err}") from err
+    n_messages = 0
+    try:
+        by_topic = {c.topic: c for c in reader.connections}
+        if names["cable_tensions"] not in by_topic:
+            raise DataFormatError(f"{path}: no topic {names['cable_tensions']} in the recording "
+                                  f"(topics: {', '.join(sorted(by_topic)) or 'none'})")
+        for key, topic in names.items():
+            conn = by_topic.get(topic)
+            if conn is not None and conn.msgtype != EXPECTED_TYPES[key]:
+                raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
+        wanted = [c for c in reader.connections if c.topic in names.values()]
+        n_messages = sum(c.msgcount for c in reader.connections)
+        last_stamp = -1
+        seen: set[int] = set()
+        for conn, log_time, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == names["cable_tensions"]:
+                try:
+                    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
+                    if stamp in seen:
+                        raise InputError("cable_tensions: duplicate stamp")
+                    if stamp < last_stamp:
+                        raise InputError("cable_tensions: stamp earlier than the previous tension message "
+                                         "(out of order)")
+                    t = tensions_from_joint_state(msg.name, msg.effort, msg.position, msg.velocity, n_cables)
+                except InputError as err:
+                    _count(rejected, str(err))
+                    continue
+                seen.add(stamp)
+                last_stamp = stamp
+                t_stamps.append(stamp)
+                t_log.append(log_time)
+                t_vals.append(t)
+            elif conn.topic == names["base_orientation"]:
+                try:
+                    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+                    if stamp <= 0:
+                        raise InputError("base_orientation: header.stamp is zero")
+                    o = msg.orientation
+                    q, _ = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
+                except InputError as err:
+                    _count(rejected, str(err))
+                    continue
+                o_pairs.append((stamp, q))
+            elif conn.topic == names["measured_tip_pose"]:
+                p = msg.pose.position
+                tips[stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = np.array([p.x, p.y, p.z])
+            else:
+                row = np.full(n_joints, np.nan)
+                for name, value in zip(msg.name, msg.position):
+                    k = int(name.rsplit("_", 1)[-1]) - 1 if name.startswith("joint_") else -1
+                    if not 0 <= k < n_joints:
+                        raise DataFormatError(f"{path}: {conn.topic}: unknown joint name {name!r}")
+                    row[k] = value
+                thetas[stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = row
+    except DataFormatError:
+        raise
+    except Exception as err:
+        raise DataFormatError(f"{path}: truncated or corrupt recording: {err}") from err
+    finally:
+        reader.close()
+    o_pairs.sort(key=lambda item: item[0])
+    return Recording(
+        np.array(t_stamps, dtype=np.int64), np.array(t_log, dtype=np.int64),
+        np.array(t_vals, dtype=float).reshape(len(t_vals), n_cables),
+        [s for s, _ in o_pairs], np.array([q for _, q in o_pairs]).reshape(len(o_pairs), 4),
+        tips, thetas, rejected, n_messages, str(path))
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """Outcome of an offline replay: one row per accepted tension message.
+
+    Attributes
+    ----------
+    stamps : (n,) int [ns]; theta : (n, n_joints) [rad]; tips : (n, 3) [m];
+    converged : (n,) bool; orientations : (n, 4) q_wb used for each row;
+    rejected : {reason: count} (inputs not used, rows without equilibrium);
+    n_written : messages in the output recording.
+    """
+
+    stamps: npt.NDArray[np.int64]
+    theta: FloatArray
+    tips: FloatArray
+    converged: npt.NDArray[np.bool_]
+    orientations: FloatArray
+    rejected: dict[str, int]
+    n_written: int = 0
+    estimates: tuple[Estimate, ...] = field(default=(), repr=False)
+
+
+def pair_orientations(rec: Recording, default: FloatArray, max_age: float) -> tuple[FloatArray, npt.NDArray[np.bool_], dict[str, int]]:
+    """q_wb for each tension row (latest at or before its stamp, else ``default``)."""
+    q = np.tile(np.asarray(default, dtype=float), (len(rec.tension_stamps), 1))
+    ok = np.ones(len(rec.tension_stamps), dtype=bool)
+    rejected: dict[str, int] = {}
+    for i, stamp in enumerate(rec.tension_stamps):
+        try:
+            j = select_orientation(rec.orientation_stamps, int(stamp), max_age)
+        except InputError as err:
+            ok[i] = False
+            _count(rejected, str(err))
+            continue
+        if j is not None:
+            q[i] = rec.orientations[j]
+    return q, ok, rejected
+
+
+def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None, *,
+           topics: TopicNames = TopicNames(), storage: str = "mcap", solver: str = "newton",
+           base_orientation: FloatArray = np.array([0.0, 0.0, 0.0, 1.0]), max_orientation_age: float = 1.0,
+           gravity: bool = True, base_frame: str = "base_link",
+           progress: Callable[[int, int], None] | None = None) -> ReplayResult:
+    """Solve every tension message of a recording and write the outputs next to the inputs.
+
+    The new recording (``out_path``; None = do not write) holds every input
+    message unchanged plus ``joint_states``, ``tip_pose`` and ``backbone`` for
+    each tension message, stamped with its header stamp and recorded at its
+    recording time, as the live node would publish them.
+    """
+    from ..solvers import solve_batch
+    from ..statics import gravity_in_base
+    from ..kinematics import tip_pose as _tip_pose
+
+    rec = read_recording(in_path, n_cables=params.n_cables, n_joints=params.n_joints, topics=topics)
+    q, ok, rejected = pair_orientations(rec, base_orientation, max_orientation_age)
+    for k, v in rec.rejected.items():
+        rejected[k] = rejected.get(k, 0) + v
+    g = gravity_in_base(q, params.gravity) if gravity else np.zeros((len(q), 3))
+    theta = np.full((len(q), params.n_joints), np.nan)
+    converged = np.zeros(len(q), dtype=bool)
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        batch = solve_batch(params, rec.tensions[idx], g[idx], solver=solver)
+        theta[idx] = batch.theta
+        converged[idx] = batch.converged
+        failed = int(np.count_nonzero(~batch.converged))
+        if failed:
+            rejected["no equilibrium for the tensions"] = failed
+    tips = np.full((len(q), 3), np.nan)
+    if np.any(converged):
+        tips[converged] = _tip_pose(params, theta[converged])[0]
+    ok_rows = np.flatnonzero(converged)
+    estimates = tuple(make_estimates(params, theta[ok_rows], rec.tension_stamps[ok_rows])) if ok_rows.size else ()
+    n_written = 0
+    if out_path is not None:
+        log_times = rec.tension_log_times[converged]
+        n_written = write_recording(in_path, out_path, estimates, log_times, topics=topics, storage=storage,
+                                    base_frame=base_frame, progress=progress)
+    return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written, estimates)
+
+
+def _qos(reliable: bool = True) -> Any:
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+    zero = QosTime(sec=0, nsec=0)
+    return Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
+               QosDurability.VOLATILE, zero, zero, QosLiveliness.AUTOMATIC, zero, False)
+
+
+def _writer(out_path: Path, storage: str):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    if storage not in STORAGE_FORMATS:
+        raise InputError(f"storage must be one of {', '.join(STORAGE_FORMATS)}, got {storage!r}")
+    if out_path.exists():
+        raise InputError(f"{out_path} exists: choose a new output recording")
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    return Writer(out_path, version=9, storage_plugin=plugin)
+
+
+def write_recording(in_path: str | Path, out_path: str | Path, estimates: Iterable[Estimate],
+                    log_times: Iterable[int], *, topics: TopicNames = TopicNames(), storage: str = "mcap",
+                    base_frame: str = "base_link", progress: Callable[[int, int], None] | None = None) -> int:
+    """Copy every message of ``in_path`` and add the estimator's outputs; returns messages written."""
+    ts = jazzy_typestore()
+    types = messages.rosbags_types(ts)
+    out_path = Path(out_path)
+    writer = _writer(out_path, storage)
+    reader = _reader(Path(in_path))
+    reader.open()
+    written = 0
+    try:
+        with writer:
+            conns = {}
+            for c in reader.connections:
+                qos = getattr(c.ext, "offered_qos_profiles", ()) or (_qos(),)
+                conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=ts, offered_qos_profiles=qos)
+            outs = {key: writer.add_connection(topics.absolute(key), msgtype, typestore=ts,
+                                               offered_qos_profiles=(_qos(),))
+                    for key, msgtype in (("joint_states", "sensor_msgs/msg/JointState"),
+                                         ("tip_pose", "geometry_msgs/msg/PoseStamped"),
+                                         ("backbone", "nav_msgs/msg/Path"))}
+            builders = {"joint_states": messages.joint_state, "tip_pose": messages.tip_pose,
+                        "backbone": messages.backbone}
+            pending = list(zip(log_times, estimates))
+            total = reader.message_count + 3 * len(pending)
+            k = 0
+            for conn, log_time, raw in reader.messages():
+                while k < len(pending) and pending[k][0] < log_time:
+                    written += _write_outputs(writer, outs, builders, types, ts, pending[k], base_frame)
+                    k += 1
+                writer.write(conns[conn.id], log_time, raw)
+                written += 1
+                while k < len(pending) and pending[k][0] == log_time:
+                    written += _write_outputs(writer, outs, builders, types, ts, pending[k], base_frame)
+                    k += 1
+                if progress is not None and written % 2000 < 4:
+                    progress(written, total)
+            while k < len(pending):
+                written += _write_outputs(writer, outs, builders, types, ts, pending[k], base_frame)
+                k += 1
+    finally:
+        reader.close()
+    if progress is not None:
+        progress(written, written)
+    return written
+
+
+def _write_outputs(writer, outs, builders, types, ts, item, base_frame) -> int:
+    log_time, est = item
+    for key, conn in outs.items():
+        msg = builders[key](types, est, base_frame)
+        writer.write(conn, int(log_time), ts.serialize_cdr(msg, conn.msgtype))
+    return len(outs)
+
+
+def terminal_progress(done: int, total: int) -> None:
+    """A one-line progress bar on stderr (only on a terminal)."""
+    if not sys.stderr.isatty():
+        return
+    width = 40
+    frac = 0.0 if total <= 0 else min(1.0, done / total)
+    sys.stderr.write(f"\r[{'#' * int(frac * width):<{width}}] {done}/{total} messages")
+    if done >= total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def write_messages(out_path: str | Path, items: Iterable[tuple[str, int, Any]], *, storage: str = "mcap",
+                   typestore: Any = None) -> int:
+    """Write (topic, log_time_ns, rosbags message) items, in time order, as a new recording."""
+    ts = jazzy_typestore() if typestore is None else typestore
+    writer = _writer(Path(out_path), storage)
+    conns: dict[str, Any] = {}
+    count = 0
+    with writer:
+        for topic, log_time, msg in sorted(items, key=lambda item: item[1]):
+            name = _absolute(topic)
+            if name not in conns:
+                conns[name] = writer.add_connection(name, msg.__msgtype__, typestore=ts,
+                                                    offered_qos_profiles=(_qos(),))
+            writer.write(conns[name], int(log_time), ts.serialize_cdr(msg, msg.__msgtype__))
+            count += 1
+    return count
