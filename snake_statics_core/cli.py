@@ -1,4 +1,4 @@
-"""Command line: ``snake-statics solve | reproduce``.
+"""Command line: ``snake-statics solve | reproduce | replay | play | demo``.
 
 ``main(argv) -> int``; only the project's own errors are caught and printed
 as ``error: ...`` on stderr with exit status 1 (2 for usage errors).
@@ -57,7 +57,118 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("reproduce", help="print the paper's Tables 1-3 next to ours")
     r.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+
+    rp = sub.add_parser("replay", help="solve every tension message of a recording offline")
+    rp.add_argument("in_bag", help="rosbag2 recording (directory, or a single .mcap/.db3 file)")
+    rp.add_argument("--config", required=True, help="robot parameter file")
+    rp.add_argument("--out", required=True, help="output recording to write (must not exist)")
+    rp.add_argument("--csv", help="also write the estimates as CSV")
+    rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
+    rp.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
+    rp.add_argument("--max-orientation-age", type=float, default=1.0,
+                    help="[s] older orientations are stale (0 = no limit; default 1)")
+    rp.add_argument("--no-gravity", action="store_true")
+    rp.add_argument("--base-frame", default="base_link")
+    rp.add_argument("--topics", nargs="*", default=[], metavar="KEY=NAME",
+                    help="rename topics, e.g. cable_tensions=/arm/tensions tip_pose=/arm/tip")
+
+    pl = sub.add_parser("play", help="publish a recording into the ROS graph at its recorded pace")
+    pl.add_argument("bag")
+    pl.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
+    pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
+
+    dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
+    dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
+    dm.add_argument("--recording", default=None, help="recording to play (default: the bundled sweep)")
+    dm.add_argument("--figure", default="out/demo_shapes.png", help="figure of the shapes to write")
     return parser
+
+
+def _topic_names(pairs: list[str]):
+    from .io.bag import TopicNames
+    fields = set(TopicNames.__dataclass_fields__)
+    values = {}
+    for pair in pairs:
+        key, sep, name = pair.partition("=")
+        if not sep or key not in fields or not name:
+            raise InputError(f"--topics: expected KEY=NAME with KEY one of {', '.join(sorted(fields))}, got {pair!r}")
+        values[key] = name
+    return TopicNames(**values)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from .io.bag import replay, terminal_progress
+    params = load_robot_params(args.config)
+    q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
+        normalize_quaternion(_floats(args.orientation, "--orientation", 4), name="--orientation")
+    result = replay(args.in_bag, params, args.out, topics=_topic_names(args.topics), storage=args.storage,
+                    solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
+                    gravity=not args.no_gravity, base_frame=args.base_frame, progress=terminal_progress)
+    if args.csv:
+        _write_replay_csv(args.csv, params, result)
+    n_ok = int(np.count_nonzero(result.converged))
+    print(f"{n_ok} of {len(result.stamps)} tension messages solved; {result.n_written} messages -> {args.out}")
+    for reason, count in sorted(result.rejected.items()):
+        print(f"  not estimated: {count} x {reason}")
+    return 0
+
+
+def _write_replay_csv(path: str, params, result) -> None:
+    import csv
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["stamp"] + [f"est_theta_{k + 1}" for k in range(params.n_joints)]
+                   + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged"])
+        for i, stamp in enumerate(result.stamps):
+            ok = bool(result.converged[i])
+            values = ([repr(float(v)) for v in result.theta[i]] + [repr(float(v)) for v in result.tips[i]]
+                      if ok else [""] * (params.n_joints + 3))
+            w.writerow([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values + [str(ok).lower()])
+
+
+def _play(args: argparse.Namespace) -> int:
+    try:
+        import rclpy
+        from snake_statics_ros.player import Player, load_messages
+    except ImportError as err:
+        raise InputError(f"play needs rclpy (install the ros extra): {err}") from err
+    messages = load_messages(args.bag, args.topics)
+    rclpy.init()
+    node = rclpy.create_node("snake_statics_player")
+    try:
+        count = Player(node, messages, rate=args.rate, clock=args.clock).run()
+        print(f"published {count} messages")
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    try:
+        from snake_statics_ros.demo import default_example, run_demo, write_shapes_figure
+    except ImportError as err:
+        raise InputError(f"demo needs rclpy (install the ros extra): {err}") from err
+    config, recording = default_example()
+    config = args.config or config
+    recording = args.recording or recording
+    result = run_demo(config, recording)
+    print(f"node estimated {len(result.tips)} of {result.tension_messages} tension messages "
+          f"from {recording} in {result.wall_time:.1f} s")
+    print("      t [s]     tip x [mm]   tip y [mm]   tip z [mm]")
+    if len(result.stamps):
+        t0 = result.stamps[0]
+        step = max(1, len(result.stamps) // 25)
+        for i in range(0, len(result.stamps), step):
+            x, y, z = 1000 * result.tips[i]
+            print(f"  {(result.stamps[i] - t0) * 1e-9:9.2f}  {x:12.2f} {y:12.2f} {z:12.2f}")
+    fig = write_shapes_figure(result, args.figure)
+    print(f"figure of the shapes: {fig}")
+    return 0
 
 
 def _solve_one(args: argparse.Namespace) -> int:
@@ -112,6 +223,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "solve":
             return _solve_one(args) if args.tensions is not None else _solve_file(args)
+        if args.command == "replay":
+            return _replay(args)
+        if args.command == "play":
+            return _play(args)
+        if args.command == "demo":
+            return _demo(args)
         from .reproduce import reproduce_lines
         print("\n".join(reproduce_lines(args.solver)))
         return 0

@@ -13,9 +13,11 @@ phi         merit 0.5 |tau|^2 for the backtracking line search  (N m)^2
 
 Independent of the paper's Gauss-Seidel scheme: all joints are solved at once.
 The Newton step is a descent direction of phi whatever the definiteness of H
-(grad phi . p = -|tau|^2), so backtracking on phi (Armijo) globalises it; steps
-are shortened to keep every angle inside (-pi/2, pi/2). Samples of a batch
-(rows) iterate together in vectorised arrays and drop out as they converge.
+(grad phi . p = -|tau|^2), so backtracking on phi (Armijo) globalises it; where
+phi has a local minimum that is no root, a step on the potential V with a
+convexified H takes over. Steps are shortened to keep every angle inside
+(-pi/2, pi/2). Samples of a batch (rows) iterate together in vectorised
+arrays and drop out as they converge.
 """
 
 from __future__ import annotations
@@ -76,18 +78,58 @@ class _State:
 _RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
 
 
+def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _State, idx: npt.NDArray[np.intp],
+                 p: FloatArray, merit: str, max_backtracks: int
+                 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    """Backtrack along p (rows ``idx`` of ``state``); accepted rows are moved in ``state``.
+
+    ``merit`` 'phi' (0.5 |tau|^2, for a Newton step) or 'V' (the potential).
+    Returns (accepted, accepted with the full step) over ``idx``.
+    """
+    th = state.theta[idx]
+    room = np.where(p > 0, _LIMIT - th, _LIMIT + th) / np.maximum(np.abs(p), 1e-300)
+    alpha = np.minimum(1.0, 0.95 * np.min(room, axis=1))
+    tau0 = state.tau[idx]
+    phi0 = 0.5 * np.sum(tau0 * tau0, axis=1)
+    V0, slope = state.V[idx], np.sum(tau0 * p, axis=1)          # dV/dalpha at 0
+    accepted = np.zeros(idx.size, dtype=bool)
+    full = np.zeros(idx.size, dtype=bool)
+    pending = np.arange(idx.size)
+    for attempt in range(max_backtracks):
+        if pending.size == 0:
+            break
+        a = alpha[pending]
+        cand = _State(params, T[idx[pending]], g[idx[pending]], th[pending] + a[:, None] * p[pending])
+        if merit == "phi":
+            ok = 0.5 * np.sum(cand.tau * cand.tau, axis=1) <= (1.0 - 1e-4 * a) * phi0[pending]
+        else:
+            ok = cand.V <= V0[pending] + 1e-4 * a * slope[pending]
+        ok &= np.all(np.isfinite(cand.tau), axis=1)
+        state.put(idx[pending[ok]], cand.take(np.flatnonzero(ok)))
+        accepted[pending[ok]] = True
+        if attempt == 0:
+            full[pending[ok]] = a[ok] == 1.0
+        pending = pending[~ok]
+        alpha[pending] *= 0.5
+    return accepted, full
+
+
+# sample status codes
+_RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
+
+
 def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
                        theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
-                       max_iterations: int = 100, max_backtracks: int = 40) -> BatchSolveResult:
+                       max_iterations: int = 100, max_backtracks: int = 30) -> BatchSolveResult:
     """Solve many samples at once.
 
-    Where H is positive definite the full Newton step is tried first and
-    backtracked on phi = 0.5 |tau|^2; elsewhere (far from a stable equilibrium)
-    the step is p = -(H + lambda I)^-1 tau with lambda lifting the smallest
-    eigenvalue of H to a positive value, backtracked on the potential V, so the
-    iterate descends to a stable equilibrium (a local minimum of V). The
-    eigenvalues are computed on the first iteration and after any step that
-    was not taken in full; once full steps are taken the test is skipped.
+    Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
+    Where that fails (a local minimum of phi that is no root), the step
+    p = -(H + lambda I)^-1 tau, with lambda lifting the smallest eigenvalue of
+    H above zero, is backtracked on the potential V instead, which descends
+    toward a stable equilibrium. Like the paper's solver, Newton's method may
+    end on an unstable equilibrium when it starts next to one; the message
+    then says so.
 
     Parameters
     ----------
@@ -101,8 +143,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         taken (by quadratic convergence the iterate is then within about
         xtol^2 of the root, times the problem's curvature ratio).
     max_iterations : int, default 100
-    max_backtracks : int, default 40
-        Step halvings per iteration before the sample is declared stuck.
+    max_backtracks : int, default 30
+        Step halvings per line search.
 
     Returns
     -------
@@ -118,7 +160,6 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     status = np.full(n, _RUNNING)
     iterations = np.zeros(n, dtype=np.int64)
     last_step = np.zeros(n)
-    unstable = np.zeros(n, dtype=bool)
     residual = np.full(n, math.nan)
     has_gravity = np.any(g != 0.0, axis=1) & (params.link_mass > 0.0 or params.tip_mass > 0.0)
     status[~has_gravity & ~np.any(T > 0.0, axis=1)] = _DEGENERATE
@@ -126,69 +167,57 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     if np.any(~np.isfinite(theta[active])) or np.any(np.abs(theta[active]) >= _LIMIT):
         raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     eye = np.eye(nj)
-    state = _State(params, T[active], g[active], theta[active])
-    check = np.ones(active.size, dtype=bool)          # recompute the eigenvalue test
-    residual[active] = np.max(np.abs(state.tau), axis=1) if active.size else 0.0
-    convex = np.ones(active.size, dtype=bool)
+    final_H = np.zeros((n, nj, nj))
+    Ta, ga = T[active], g[active]
+    state = _State(params, Ta, ga, theta[active])
     for _ in range(max_iterations):
         if active.size == 0:
             break
-        Ta, ga = T[active], g[active]
         H = joint_torque_jacobian(params, Load(Ta, ga), state.theta, state.frames)
-        shift = np.zeros(active.size)
-        if np.any(check):
-            Hc = H[check]
-            scale = np.max(np.abs(Hc), axis=(1, 2)) + 1e-300
-            lam_min = np.linalg.eigvalsh(0.5 * (Hc + np.swapaxes(Hc, 1, 2)))[:, 0]
-            convex[check] = lam_min > 1e-8 * scale
-            shift[check] = np.where(convex[check], 0.0, 1e-3 * scale - lam_min)
-        p = -np.linalg.solve(H + shift[:, None, None] * eye, state.tau[..., None])[..., 0]
+        scale = np.max(np.abs(H), axis=(1, 2)) + 1e-300
+        try:
+            p = -np.linalg.solve(H, state.tau[..., None])[..., 0]
+        except np.linalg.LinAlgError:                                 # a singular H in the batch
+            p = -np.linalg.solve(H + 1e-12 * scale[:, None, None] * eye, state.tau[..., None])[..., 0]
         iterations[active] += 1
         step = np.max(np.abs(p), axis=1)
-        done = step <= xtol
-        room = np.where(p > 0, _LIMIT - state.theta, _LIMIT + state.theta) / np.maximum(np.abs(p), 1e-300)
-        alpha = np.minimum(1.0, 0.95 * np.min(room, axis=1))
-        phi0 = 0.5 * np.sum(state.tau * state.tau, axis=1)
-        slope_v = np.sum(state.tau * p, axis=1)            # dV/dalpha at alpha = 0
-        accepted = done.copy()
-        full = done.copy()
-        pending = np.flatnonzero(~done)
-        first = True
-        for _ in range(max_backtracks):
-            if pending.size == 0:
-                break
-            a = alpha[pending]
-            cand = _State(params, Ta[pending], ga[pending], state.theta[pending] + a[:, None] * p[pending])
-            phi_ok = 0.5 * np.sum(cand.tau * cand.tau, axis=1) <= (1.0 - 1e-4 * a) * phi0[pending]
-            v_ok = cand.V <= state.V[pending] + 1e-4 * a * slope_v[pending]
-            ok = np.where(convex[pending], phi_ok | v_ok, v_ok) & np.all(np.isfinite(cand.tau), axis=1)
-            state.put(pending[ok], cand.take(np.flatnonzero(ok)))
-            accepted[pending[ok]] = True
-            if first:
-                full[pending[ok]] = a[ok] == 1.0
-                # a full step this short lands within ~xtol^2 of the root: done
-                done[pending[ok]] = (a[ok] == 1.0) & (step[pending[ok]] <= xtol)
-                first = False
-            pending = pending[~ok]
-            alpha[pending] *= 0.5
-        check = ~full
+        done = step <= xtol                                           # already at the root
+        rows = np.flatnonzero(~done & np.all(np.isfinite(p), axis=1))
+        accepted, full = np.zeros(active.size, dtype=bool), np.zeros(active.size, dtype=bool)
+        if rows.size:
+            accepted[rows], full[rows] = _line_search(params, Ta, ga, state, rows, p[rows], "phi", max_backtracks)
+        done |= full & (step <= xtol)
+        rescue = np.flatnonzero(~done & ~accepted)
+        if rescue.size:                                               # descend V with a convexified H
+            Hr = H[rescue]
+            lam_min = np.linalg.eigvalsh(0.5 * (Hr + np.swapaxes(Hr, 1, 2)))[:, 0]
+            shift = np.maximum(0.0, 1e-3 * scale[rescue] - lam_min)
+            pr = -np.linalg.solve(Hr + shift[:, None, None] * eye, state.tau[rescue][..., None])[..., 0]
+            ok, _ = _line_search(params, Ta, ga, state, rescue, pr, "V", max_backtracks)
+            accepted[rescue] = ok
         last_step[active] = step
-        unstable[active[done]] = ~convex[done]
-        status[active[done]] = _DONE
-        status[active[~accepted]] = _STUCK
-        keep = ~done & accepted
-        theta[active] = state.theta
-        residual[active] = np.max(np.abs(state.tau), axis=1) if active.size else residual[active]
-        active = active[keep]
-        state = state.take(np.flatnonzero(keep))
-        check, convex = check[keep], convex[keep]
-    if active.size:
-        theta[active] = state.theta
         residual[active] = np.max(np.abs(state.tau), axis=1)
+        theta[active] = state.theta
+        status[active[done]] = _DONE
+        final_H[active[done]] = H[done]                # curvature at the root, for the stability flag
+        status[active[~done & ~accepted]] = _STUCK
+        keep = np.flatnonzero(~done & accepted)
+        active, Ta, ga = active[keep], Ta[keep], ga[keep]
+        state = state.take(keep)
+    unstable = np.zeros(n, dtype=bool)
+    fin = np.flatnonzero(status == _DONE)
+    if fin.size:
+        Hf = final_H[fin]
+        Hf = 0.5 * (Hf + np.swapaxes(Hf, 1, 2))
+        try:                                  # all stable (the usual case): one cheap factorisation
+            np.linalg.cholesky(Hf)
+        except np.linalg.LinAlgError:
+            lam = np.linalg.eigvalsh(Hf)[:, 0]
+            unstable[fin] = lam < -1e-9 * (np.max(np.abs(Hf), axis=(1, 2)) + 1e-300)
     messages = []
     for i in range(n):
         if status[i] == _DONE:
-            messages.append(f"Newton step {last_step[i]:.3g} rad <= {xtol:g} rad (full step)" + (
+            messages.append(f"Newton step {last_step[i]:.3g} rad <= {xtol:g} rad" + (
                 "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if unstable[i] else ""))
         elif status[i] == _STUCK:
             messages.append("line search failed: neither the residual nor the potential can be reduced; "
@@ -201,7 +230,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
 
 
 def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
-                 xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 40) -> SolveResult:
+                 xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30) -> SolveResult:
     """Solve one sample with Newton's method; see :func:`solve_newton_batch`.
 
     Examples

@@ -1,0 +1,104 @@
+"""Play a rosbag2 recording into the ROS graph at its recorded pace (no ``ros2 bag`` needed).
+
+Messages are read with rosbags and published as the recorded CDR bytes, so
+nothing is converted on the way; ``/clock`` (rosgraph_msgs/Clock) carries the
+recording time when asked, for nodes running with ``use_sim_time``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from snake_statics_core.errors import DataFormatError, InputError
+from snake_statics_core.io.bag import jazzy_typestore
+
+__all__ = ["RecordedMessage", "load_messages", "Player"]
+
+
+@dataclass(frozen=True)
+class RecordedMessage:
+    """One message of a recording: its time [ns], topic, type and CDR bytes."""
+
+    log_time: int
+    topic: str
+    msgtype: str
+    data: bytes
+
+
+def load_messages(path: str | Path, topics: list[str] | None = None) -> list[RecordedMessage]:
+    """Every message of a recording (optionally only ``topics``), in time order."""
+    from rosbags.highlevel import AnyReader
+    path = Path(path)
+    if not path.exists():
+        raise DataFormatError(f"{path}: no such recording")
+    try:
+        with AnyReader([path], default_typestore=jazzy_typestore()) as reader:
+            wanted = [c for c in reader.connections if topics is None or c.topic in topics]
+            return [RecordedMessage(t, c.topic, c.msgtype, bytes(raw)) for c, t, raw in reader.messages(wanted)]
+    except DataFormatError:
+        raise
+    except Exception as err:
+        raise DataFormatError(f"{path}: cannot read the recording: {err}") from err
+
+
+def _message_class(msgtype: str):
+    pkg, kind, name = msgtype.split("/")
+    try:
+        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    except (ImportError, AttributeError) as err:
+        raise DataFormatError(f"message type {msgtype} is not available in this ROS installation") from err
+
+
+class Player:
+    """Publishes recorded messages through ``node`` at ``rate`` x the recorded pace.
+
+    Parameters
+    ----------
+    node : rclpy Node that owns the publishers.
+    messages : the recording's messages (see :func:`load_messages`).
+    rate : float > 0, playback speed; ``math.inf`` = as fast as possible.
+    clock : bool, publish /clock with the recording time before each message.
+    """
+
+    def __init__(self, node: Node, messages: list[RecordedMessage], *, rate: float = 1.0, clock: bool = True):
+        if not rate > 0.0:
+            raise InputError(f"rate must be > 0, got {rate}")
+        self.node, self.messages, self.rate = node, messages, rate
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.publishers = {}
+        for m in messages:
+            if m.topic not in self.publishers:
+                self.publishers[m.topic] = node.create_publisher(_message_class(m.msgtype), m.topic, qos)
+        self.clock = node.create_publisher(Clock, "/clock", qos) if clock else None
+        self.published = 0
+
+    def run(self, wait: Callable[[float], None] = time.sleep,
+            after: Callable[[RecordedMessage], None] | None = None) -> int:
+        """Publish everything; ``wait(seconds)`` paces (spin there if needed); returns the count."""
+        if not self.messages:
+            return 0
+        start_wall = time.monotonic()
+        start_log = self.messages[0].log_time
+        for m in self.messages:
+            due = (m.log_time - start_log) * 1e-9 / self.rate
+            delay = due - (time.monotonic() - start_wall)
+            if delay > 0.0:
+                wait(delay)
+            if self.clock is not None:
+                sec, nsec = divmod(m.log_time, 1_000_000_000)
+                msg = Clock()
+                msg.clock.sec, msg.clock.nanosec = int(sec), int(nsec)
+                self.clock.publish(msg)
+            self.publishers[m.topic].publish(m.data)
+            self.published += 1
+            if after is not None:
+                after(m)
+        return self.published
