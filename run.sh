@@ -31,6 +31,6 @@ fi
 
 case "$job" in
   setup) echo "environment ready: $venv" ;;
-  main) exec "$venv/bin/snake-statics" reproduce "$@" ;;
+  main) exec "$venv/bin/snake-statics" demo "$@" ;;
   test) exec "$venv/bin/python" -m pytest "$@" ;;
 esac

@@ -173,7 +173,7 @@ class SnakeStaticsNode(Node):
         self._orient_stamps: list[int] = []
         self._orient_values: list[tuple[np.ndarray, np.ndarray | None]] = []
         self.counters = {"received": 0, "processed": 0, "published": 0, "skipped": 0, "no_equilibrium": 0,
-                         "warm_start_resets": 0}
+                         "warm_start_resets": 0, "orientations": 0}
         self.rejected: dict[str, int] = {}
         self.last: dict[str, Any] = {}
         self._received_since_check = False
@@ -252,6 +252,7 @@ class SnakeStaticsNode(Node):
         self.get_logger().warning(f"rejected: {reason}", throttle_duration_sec=2.0)
 
     def _on_orientation(self, msg: Imu) -> None:
+        self.counters["orientations"] += 1
         try:
             stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
             if stamp <= 0:

@@ -1,0 +1,208 @@
+"""Offline replay of recordings (rosbags), and the live path through the node."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snake_statics_core import gravity_in_base, make_load, solve, tip_pose
+from snake_statics_core.errors import DataFormatError
+from snake_statics_core.io import messages as M
+from snake_statics_core.io.bag import jazzy_typestore, read_recording, replay, write_messages
+
+from .conftest import CEILING, GROUND, ROOT, WALL, config
+
+TS = jazzy_typestore()
+TYPES = M.rosbags_types(TS)
+T0 = 1_000_000_000_000
+
+
+def _items(n=30, *, orientation=True, nan_at=None, dup_at=None, back_at=None):
+    rng = np.random.default_rng(3)
+    items = []
+    quats = [GROUND, WALL, CEILING]
+    for i in range(n):
+        t = T0 + i * 50_000_000
+        if orientation and i % 10 == 0:
+            items.append(("base_orientation", t - 1000, M.orientation(TYPES, t - 1000, np.array(quats[(i // 10) % 3]))))
+        tension = rng.uniform(0.9, 4.0, 4)
+        if i == nan_at:
+            tension[2] = math.nan
+        stamp = t
+        if i == dup_at:
+            stamp = T0 + (i - 1) * 50_000_000
+        if i == back_at:
+            stamp = T0 - 5
+        items.append(("cable_tensions", t, M.tensions(TYPES, stamp, tension)))
+    return items
+
+
+def _direct(params, rec_items):
+    """Each tension message solved directly, with the orientation it should be paired with."""
+    out = {}
+    q = np.array(GROUND)
+    for topic, _, msg in sorted(rec_items, key=lambda it: it[1]):
+        stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        if topic == "base_orientation":
+            o = msg.orientation
+            q = np.array([o.x, o.y, o.z, o.w])
+        else:
+            res = solve(params, make_load(params, msg.effort, q))
+            out[stamp] = (res.theta, tip_pose(params, res.theta)[0])
+    return out
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
+    items = _items()
+    write_messages(tmp_path / "in", items, storage=storage)
+    res = replay(tmp_path / "in", experiment_robot, tmp_path / "out", storage=storage)
+    assert res.converged.all() and not res.rejected
+    direct = _direct(experiment_robot, items)
+    assert sorted(direct) == res.stamps.tolist()
+    for i, stamp in enumerate(res.stamps):
+        np.testing.assert_allclose(res.theta[i], direct[int(stamp)][0], atol=1e-10)
+        np.testing.assert_allclose(res.tips[i], direct[int(stamp)][1], atol=1e-12)
+    # the written recording: all inputs plus three outputs per tension message, stamps copied
+    from rosbags.highlevel import AnyReader
+    with AnyReader([tmp_path / "out"], default_typestore=TS) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts == {"/cable_tensions": 30, "/base_orientation": 3, "/joint_states": 30, "/tip_pose": 30,
+                          "/backbone": 30}
+        tips = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                if c.topic == "/tip_pose"]
+    got = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in tips}
+    for stamp, (_, tip) in direct.items():
+        p = got[stamp].pose.position
+        np.testing.assert_allclose([p.x, p.y, p.z], tip, atol=1e-12)
+        assert got[stamp].header.frame_id == "base_link"
+    meta = (tmp_path / "out" / "metadata.yaml").read_text()
+    assert "version: 9" in meta and "offered_qos_profiles" in meta and "reliability: reliable" in meta
+
+
+def test_single_file_recording_and_csv(tmp_path, experiment_robot, capsys):
+    write_messages(tmp_path / "in", _items(10))
+    single = tmp_path / "in" / "in.mcap"
+    from snake_statics_core.cli import main
+    code = main(["replay", str(single), "--config", str(config("experiment_12link")), "--out",
+                 str(tmp_path / "out"), "--csv", str(tmp_path / "est.csv"), "--storage", "sqlite3"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "10 of 10 tension messages solved" in out
+    lines = (tmp_path / "est.csv").read_text().splitlines()
+    assert len(lines) == 11 and lines[0].startswith("stamp,est_theta_1")
+
+
+def test_bad_messages_are_counted_not_dropped_silently(tmp_path, experiment_robot):
+    write_messages(tmp_path / "in", _items(30, nan_at=5, dup_at=12, back_at=20))
+    res = replay(tmp_path / "in", experiment_robot, None)
+    assert len(res.stamps) == 27
+    reasons = " | ".join(f"{k}: {v}" for k, v in res.rejected.items())
+    assert "must be finite" in reasons and "duplicate stamp" in reasons and "out of order" in reasons
+    assert sum(res.rejected.values()) == 3
+
+
+def test_stale_orientation_is_counted(tmp_path, experiment_robot):
+    items = _items(30)      # orientations every 0.5 s
+    write_messages(tmp_path / "in", items)
+    res = replay(tmp_path / "in", experiment_robot, None, max_orientation_age=0.2)
+    assert any("stale" in k for k in res.rejected)
+    assert int(np.count_nonzero(res.converged)) + sum(res.rejected.values()) == 30
+
+
+def test_missing_topic_wrong_type_and_truncation(tmp_path, experiment_robot):
+    write_messages(tmp_path / "no_tensions", [it for it in _items(5) if it[0] != "cable_tensions"])
+    with pytest.raises(DataFormatError, match="no topic /cable_tensions"):
+        replay(tmp_path / "no_tensions", experiment_robot, None)
+    pose = M.measured_tip(TYPES, T0, np.zeros(3))
+    write_messages(tmp_path / "wrong", [("cable_tensions", T0, pose)])
+    with pytest.raises(DataFormatError, match="expected sensor_msgs/msg/JointState"):
+        replay(tmp_path / "wrong", experiment_robot, None)
+    write_messages(tmp_path / "good", _items(30))
+    cut = tmp_path / "cut"
+    shutil.copytree(tmp_path / "good", cut)
+    data = (cut / "good.mcap").read_bytes()
+    (cut / "good.mcap").write_bytes(data[: len(data) // 2])
+    with pytest.raises(DataFormatError):
+        replay(cut, experiment_robot, None)
+    with pytest.raises(DataFormatError, match="no such recording"):
+        replay(tmp_path / "absent", experiment_robot, None)
+
+
+def test_topic_names_are_configurable(tmp_path, experiment_robot):
+    from snake_statics_core.io.bag import TopicNames
+    items = [("/arm/tensions" if t == "cable_tensions" else t, s, m) for t, s, m in _items(5, orientation=False)]
+    write_messages(tmp_path / "in", items)
+    res = replay(tmp_path / "in", experiment_robot, tmp_path / "out",
+                 topics=TopicNames(cable_tensions="/arm/tensions", tip_pose="arm/tip"))
+    assert res.converged.all() and len(res.stamps) == 5
+    assert "/arm/tip" in (tmp_path / "out" / "metadata.yaml").read_text()
+
+
+def test_output_must_not_exist(tmp_path, experiment_robot):
+    from snake_statics_core.errors import InputError
+    write_messages(tmp_path / "in", _items(3))
+    (tmp_path / "out").mkdir()
+    with pytest.raises(InputError, match="exists"):
+        replay(tmp_path / "in", experiment_robot, tmp_path / "out")
+
+
+# ---- the bundled examples -------------------------------------------------------------------
+
+EXAMPLES = ROOT / "msg_examples"
+
+
+def test_bundled_recordings_are_small_and_complete(experiment_robot):
+    total = sum(f.stat().st_size for f in (EXAMPLES / "recordings").rglob("*") if f.is_file())
+    assert total < 5 * 2**20
+    for name in ("sweep_ground", "sweep_ceiling"):
+        rec = read_recording(EXAMPLES / "recordings" / name, n_cables=4, n_joints=11)
+        assert len(rec.tension_stamps) > 500 and not rec.rejected
+        assert len(rec.measured_tips) == 3 and len(rec.measured_thetas) == 3   # Table 3's three experiments
+        for stamp in rec.measured_tips:
+            assert stamp in set(rec.tension_stamps.tolist())
+    rec = read_recording(EXAMPLES / "recordings" / "turning_base", n_cables=4, n_joints=11)
+    assert len(rec.orientations) > 1000
+
+
+def test_sweep_measurements_match_the_paper(experiment_robot):
+    """At Table 3's payloads the replayed estimates are the paper's Est. columns."""
+    res = replay(EXAMPLES / "recordings" / "sweep_ceiling", experiment_robot, None)
+    rec = read_recording(EXAMPLES / "recordings" / "sweep_ceiling", n_cables=4, n_joints=11)
+    index = {int(s): i for i, s in enumerate(res.stamps)}
+    first = sorted(rec.measured_tips)[0]
+    tip = res.tips[index[first]] * 1000
+    np.testing.assert_allclose(tip, [0.0, -35.87, 155.18], atol=0.006)      # Table 3, C-M Est.1, x/y/z [mm]
+    np.testing.assert_allclose(rec.measured_tips[first] * 1000, [0.05, -38.40, 155.12], atol=1e-9)  # C-M Exp.1
+
+
+def test_example_messages_parse_into_ros_messages():
+    rclpy = pytest.importorskip("rclpy")  # noqa: F841
+    import importlib
+    import yaml
+    files = sorted((EXAMPLES / "messages").glob("*.yaml"))
+    assert {f.stem for f in files} >= {"cable_tensions", "base_orientation", "joint_states", "tip_pose", "backbone",
+                                       "tip_pose_with_covariance"}
+
+    def fill(msg, values):
+        for key, value in values.items():
+            current = getattr(msg, key)
+            if isinstance(value, dict):
+                fill(current, value)
+            elif isinstance(value, list) and value and isinstance(value[0], dict):
+                cls = type(msg).SLOT_TYPES[list(msg.get_fields_and_field_types()).index(key)].value_type
+                module = importlib.import_module(".".join(cls.namespaces))
+                setattr(msg, key, [fill(getattr(module, cls.name)(), v) for v in value])
+            else:
+                setattr(msg, key, value)
+        return msg
+
+    for f in files:
+        msgtype = f.read_text().splitlines()[0].split()[1]
+        pkg, _, name = msgtype.split("/")
+        cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        fill(cls(), yaml.safe_load(f.read_text()))
