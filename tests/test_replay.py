@@ -206,3 +206,25 @@ def test_example_messages_parse_into_ros_messages():
         pkg, _, name = msgtype.split("/")
         cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
         fill(cls(), yaml.safe_load(f.read_text()))
+
+
+def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
+    """The replay's fast encoder writes exactly what rosbags makes of the shared builders' messages."""
+    from snake_statics_core import chain_frames
+    from snake_statics_core.geometry import matrix_to_quaternion
+    from snake_statics_core.io.cdr import CDR_TYPES, encode_outputs
+    from snake_statics_core.io.conversions import make_estimates
+    rng = np.random.default_rng(11)
+    theta = rng.uniform(-0.6, 0.6, (25, 11))
+    stamps = rng.integers(1, 2**40, 25) * 1000 + rng.integers(0, 1000, 25)
+    fr = chain_frames(experiment_robot, theta)
+    quats = matrix_to_quaternion(fr.rotations)
+    backbone = np.concatenate([np.zeros((25, 1, 3)), fr.positions, fr.tip[:, None, :]], axis=1)
+    path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (25, 1, 1)), quats, quats[:, -1:, :]], axis=1)
+    ests = make_estimates(experiment_robot, theta, stamps)
+    for frame in ("base_link", "a_much_longer_frame_name_x"):
+        fast = encode_outputs(TS, ests[0], frame, stamps, theta, backbone, path_q)
+        builders = {"joint_states": M.joint_state, "tip_pose": M.tip_pose, "backbone": M.backbone}
+        for key, msgtype in CDR_TYPES.items():
+            for i, est in enumerate(ests):
+                assert fast[key][i] == bytes(TS.serialize_cdr(builders[key](TYPES, est, frame), msgtype)), (key, i)

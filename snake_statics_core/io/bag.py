@@ -10,7 +10,7 @@ outputs built by the same functions as the live node's
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -19,9 +19,11 @@ import numpy.typing as npt
 
 from ..errors import DataFormatError, InputError
 from ..params import RobotParams
-from . import messages
-from .conversions import (Estimate, check_stamp, make_estimates, orientation_from_imu, select_orientation,
-                          stamp_to_ns, tensions_from_joint_state)
+from ..geometry import matrix_to_quaternion
+from ..kinematics import chain_frames
+from .cdr import CDR_TYPES, encode_outputs
+from .conversions import (check_stamp, make_estimate, orientation_from_imu, select_orientation, stamp_to_ns,
+                          tensions_from_joint_state)
 
 __all__ = ["TopicNames", "Recording", "ReplayResult", "read_recording", "replay", "write_recording",
            "write_messages", "jazzy_typestore", "STORAGE_FORMATS", "terminal_progress"]
@@ -218,7 +220,6 @@ class ReplayResult:
     orientations: FloatArray
     rejected: dict[str, int]
     n_written: int = 0
-    estimates: tuple[Estimate, ...] = field(default=(), repr=False)
 
 
 def pair_orientations(rec: Recording, default: FloatArray, max_age: float) -> tuple[FloatArray, npt.NDArray[np.bool_], dict[str, int]]:
@@ -252,7 +253,6 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     """
     from ..solvers import solve_batch
     from ..statics import gravity_in_base
-    from ..kinematics import tip_pose as _tip_pose
 
     rec = read_recording(in_path, n_cables=params.n_cables, n_joints=params.n_joints, topics=topics)
     q, ok, rejected = pair_orientations(rec, base_orientation, max_orientation_age)
@@ -263,23 +263,73 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     converged = np.zeros(len(q), dtype=bool)
     idx = np.flatnonzero(ok)
     if idx.size:
-        batch = solve_batch(params, rec.tensions[idx], g[idx], solver=solver)
+        batch = _solve_recording(params, rec.tensions[idx], g[idx], solver)
         theta[idx] = batch.theta
         converged[idx] = batch.converged
         failed = int(np.count_nonzero(~batch.converged))
         if failed:
             rejected["no equilibrium for the tensions"] = failed
     tips = np.full((len(q), 3), np.nan)
-    if np.any(converged):
-        tips[converged] = _tip_pose(params, theta[converged])[0]
     ok_rows = np.flatnonzero(converged)
-    estimates = tuple(make_estimates(params, theta[ok_rows], rec.tension_stamps[ok_rows])) if ok_rows.size else ()
+    outputs: dict[str, list[bytes]] = {key: [] for key in CDR_TYPES}
+    if ok_rows.size:
+        frames = chain_frames(params, theta[ok_rows])
+        tips[ok_rows] = frames.tip
+        if out_path is not None:
+            n_ok = ok_rows.size
+            quats = matrix_to_quaternion(frames.rotations)
+            backbone = np.concatenate([np.zeros((n_ok, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
+            path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (n_ok, 1, 1)), quats, quats[:, -1:, :]], axis=1)
+            template = make_estimate(params, theta[ok_rows[0]], int(rec.tension_stamps[ok_rows[0]]))
+            outputs = encode_outputs(jazzy_typestore(), template, base_frame, rec.tension_stamps[ok_rows],
+                                     theta[ok_rows], backbone, path_q)
     n_written = 0
     if out_path is not None:
-        log_times = rec.tension_log_times[converged]
-        n_written = write_recording(in_path, out_path, estimates, log_times, topics=topics, storage=storage,
-                                    base_frame=base_frame, progress=progress)
-    return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written, estimates)
+        n_written = write_recording(in_path, out_path, outputs, rec.tension_log_times[ok_rows],
+                                    topics=topics, storage=storage, progress=progress)
+    return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written)
+
+
+def _solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatArray, solver: str,
+                     stride: int = 8):
+    """Batched solves of a recording's samples in time order.
+
+    Recordings change slowly, so every ``stride``-th sample is solved from the
+    shape without gravity and the others start from the solution of the
+    seed before them; any that then fail are solved again cold. Where the
+    equilibrium is unique (the tests check it) that is what cold solves give,
+    in fewer iterations.
+    """
+    from ..solvers import BatchSolveResult, solve_batch
+    n = tensions.shape[0]
+    if solver != "newton" or n < 4 * stride:
+        return solve_batch(params, tensions, gravity, solver=solver)
+    seeds = np.arange(0, n, stride)
+    first = solve_batch(params, tensions[seeds], gravity[seeds], solver=solver)
+    seed_of = (np.arange(n) // stride) * stride
+    start = first.theta[np.searchsorted(seeds, seed_of)]
+    rest = np.setdiff1d(np.arange(n), seeds)
+    usable = first.converged[np.searchsorted(seeds, seed_of[rest])]
+    theta = np.empty((n, params.n_joints))
+    conv = np.zeros(n, dtype=bool)
+    iters = np.zeros(n, dtype=np.int64)
+    resid = np.full(n, np.nan)
+    msgs = [""] * n
+
+    def take(rows, res):
+        theta[rows], conv[rows], iters[rows], resid[rows] = res.theta, res.converged, res.iterations, res.residual
+        for r, m in zip(rows, res.messages):
+            msgs[r] = m
+
+    take(seeds, first)
+    warm_rows = rest[usable]
+    if warm_rows.size:
+        take(warm_rows, solve_batch(params, tensions[warm_rows], gravity[warm_rows], solver=solver,
+                                    theta0=start[warm_rows]))
+    cold_rows = np.concatenate([rest[~usable], warm_rows[~conv[warm_rows]]])
+    if cold_rows.size:
+        take(cold_rows, solve_batch(params, tensions[cold_rows], gravity[cold_rows], solver=solver))
+    return BatchSolveResult(theta, conv, iters, resid, tuple(msgs), first.solver)
 
 
 def _qos(reliable: bool = True) -> Any:
@@ -299,12 +349,16 @@ def _writer(out_path: Path, storage: str):
     return Writer(out_path, version=9, storage_plugin=plugin)
 
 
-def write_recording(in_path: str | Path, out_path: str | Path, estimates: Iterable[Estimate],
-                    log_times: Iterable[int], *, topics: TopicNames = TopicNames(), storage: str = "mcap",
-                    base_frame: str = "base_link", progress: Callable[[int, int], None] | None = None) -> int:
-    """Copy every message of ``in_path`` and add the estimator's outputs; returns messages written."""
+def write_recording(in_path: str | Path, out_path: str | Path, outputs: dict[str, list[bytes]],
+                    log_times: npt.NDArray[np.int64], *, topics: TopicNames = TopicNames(), storage: str = "mcap",
+                    progress: Callable[[int, int], None] | None = None) -> int:
+    """Copy every message of ``in_path`` and add the outputs; returns the messages written.
+
+    ``outputs`` maps 'joint_states', 'tip_pose', 'backbone' to CDR bytes, one per
+    entry of ``log_times`` (the recording time of the tension message each
+    answers: it is written right after that message).
+    """
     ts = jazzy_typestore()
-    types = messages.rosbags_types(ts)
     out_path = Path(out_path)
     writer = _writer(out_path, storage)
     reader = _reader(Path(in_path))
@@ -316,43 +370,35 @@ def write_recording(in_path: str | Path, out_path: str | Path, estimates: Iterab
             for c in reader.connections:
                 qos = getattr(c.ext, "offered_qos_profiles", ()) or (_qos(),)
                 conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=ts, offered_qos_profiles=qos)
-            outs = {key: writer.add_connection(topics.absolute(key), msgtype, typestore=ts,
-                                               offered_qos_profiles=(_qos(),))
-                    for key, msgtype in (("joint_states", "sensor_msgs/msg/JointState"),
-                                         ("tip_pose", "geometry_msgs/msg/PoseStamped"),
-                                         ("backbone", "nav_msgs/msg/Path"))}
-            builders = {"joint_states": messages.joint_state, "tip_pose": messages.tip_pose,
-                        "backbone": messages.backbone}
-            pending = list(zip(log_times, estimates))
-            total = reader.message_count + 3 * len(pending)
+            outs = [(writer.add_connection(topics.absolute(key), msgtype, typestore=ts,
+                                           offered_qos_profiles=(_qos(),)), outputs[key])
+                    for key, msgtype in CDR_TYPES.items()]
+            times = [int(t) for t in log_times]
+            total = reader.message_count + len(outs) * len(times)
             k = 0
+
+            def flush(until: int, inclusive: bool) -> int:
+                nonlocal k
+                count = 0
+                while k < len(times) and (times[k] < until or (inclusive and times[k] == until)):
+                    for conn, data in outs:
+                        writer.write(conn, times[k], data[k])
+                        count += 1
+                    k += 1
+                return count
+
             for conn, log_time, raw in reader.messages():
-                while k < len(pending) and pending[k][0] < log_time:
-                    written += _write_outputs(writer, outs, builders, types, ts, pending[k], base_frame)
-                    k += 1
+                written += flush(log_time, False)
                 writer.write(conns[conn.id], log_time, raw)
-                written += 1
-                while k < len(pending) and pending[k][0] == log_time:
-                    written += _write_outputs(writer, outs, builders, types, ts, pending[k], base_frame)
-                    k += 1
-                if progress is not None and written % 2000 < 4:
+                written += 1 + flush(log_time, True)
+                if progress is not None and written % 4096 < 4:
                     progress(written, total)
-            while k < len(pending):
-                written += _write_outputs(writer, outs, builders, types, ts, pending[k], base_frame)
-                k += 1
+            written += flush(2**63 - 1, True)
     finally:
         reader.close()
     if progress is not None:
         progress(written, written)
     return written
-
-
-def _write_outputs(writer, outs, builders, types, ts, item, base_frame) -> int:
-    log_time, est = item
-    for key, conn in outs.items():
-        msg = builders[key](types, est, base_frame)
-        writer.write(conn, int(log_time), ts.serialize_cdr(msg, conn.msgtype))
-    return len(outs)
 
 
 def terminal_progress(done: int, total: int) -> None:
