@@ -21,6 +21,7 @@ R_{k+1} = R_k Rot(a_k, theta_k). Every function takes ``theta`` of shape
 from __future__ import annotations
 
 import functools
+from itertools import accumulate
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,8 +96,7 @@ def chain_frames(params: RobotParams, theta: FloatArray) -> ChainFrames:
     rel = joint_rotations(params, theta)                            # (..., nj, 3, 3)
     rot = np.empty(theta.shape[:-1] + (n, 3, 3))
     rot[..., 0, :, :] = np.eye(3)                                   # Eq. (18): no rotation
-    for k in range(n - 1):
-        np.matmul(rot[..., k, :, :], rel[..., k, :, :], out=rot[..., k + 1, :, :])   # Eq. (20)
+    rot[..., 1:, :, :] = np.stack(list(accumulate(np.moveaxis(rel, -3, 0), np.matmul)), axis=-3)  # Eq. (20)
     half = theta / 2.0
     sh, ch = np.sin(half)[..., None], np.cos(half)[..., None]
     b = params.bend_directions                                       # (nj, 3), in the x-y plane

@@ -46,6 +46,7 @@ __all__ = [
     "joint_torque_jacobian",
     "link_wrench_residuals",
     "distal_mass_moments",
+    "distal_arms",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -174,8 +175,16 @@ def _cable_term(slopes: FloatArray, tensions: FloatArray) -> FloatArray:
     return (slopes * np.asarray(tensions, dtype=float)[..., None, :]).sum(-1)
 
 
+def distal_arms(params: RobotParams, frames: ChainFrames) -> tuple[FloatArray, FloatArray]:
+    """Distal mass of every joint (n_joints,) [kg] and its first moment about the
+    contact point, Q_k = sum_{i>k} m_i (p_i - c_k), (..., n_joints, 3) [kg m]."""
+    mass, first = distal_mass_moments(params, frames)
+    return mass, first - mass[:, None] * frames.contacts
+
+
 def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
-                  frames: ChainFrames | None = None) -> FloatArray:
+                  frames: ChainFrames | None = None,
+                  arms: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
     """Joint residuals tau_k = dV/dtheta_k [N m], (..., n_joints); zero at equilibrium.
 
     tau_k = sum_j T_j dl_jk/dtheta_k - w_k . sum_{i>k} (p_i - c_k) x m_i g   (Eq. (16))
@@ -192,14 +201,14 @@ def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
     cable = _cable_term(gap_length_slopes(theta, params.hole_offsets, params.hole_heights), load.tensions)
-    mass, first = distal_mass_moments(params, frames)
+    _, arm = distal_arms(params, frames) if arms is None else arms   # sum m_i (p_i - c_k)
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
-    arm = first - mass[:, None] * frames.contacts                   # sum m_i (p_i - c_k)
     return cable - _dot(frames.axes, _cross(arm, g))
 
 
 def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
-                          frames: ChainFrames | None = None) -> FloatArray:
+                          frames: ChainFrames | None = None,
+                          arms: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
     """Analytic d tau_k / d theta_l [N m/rad], (..., n_joints, n_joints) (the Hessian of V).
 
     For l > k the distal links of joint l turn about w_l through c_l:
@@ -210,10 +219,9 @@ def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
     frames = chain_frames(params, theta) if frames is None else frames
     R = params.contact_radius
     cable = _cable_term(gap_length_curvatures(theta, params.hole_offsets, params.hole_heights), load.tensions)
-    mass, first = distal_mass_moments(params, frames)
+    mass, Q = distal_arms(params, frames) if arms is None else arms
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
     w = frames.axes                                                 # (..., nj, 3)
-    Q = first - mass[:, None] * frames.contacts                     # (..., nj, 3)
     E = _dot(w, g)[..., None] * Q - _dot(Q, g)[..., None] * w       # (..., nj, 3)
     upper = np.triu(-(w @ np.swapaxes(E, -1, -2)), 1)               # H_kl = -w_k . E_l, l > k
     H = upper + np.swapaxes(upper, -1, -2)

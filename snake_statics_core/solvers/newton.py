@@ -30,7 +30,7 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..kinematics import ChainFrames, chain_frames
 from ..params import RobotParams
-from ..statics import Load, joint_torque_jacobian, joint_torques, potential_energy
+from ..statics import Load, distal_arms, joint_torque_jacobian, joint_torques, potential_energy
 from .result import BatchSolveResult, SolveResult
 
 __all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles"]
@@ -49,33 +49,44 @@ def no_gravity_angles(params: RobotParams, tensions: FloatArray) -> FloatArray:
 
 
 class _State:
-    """Residuals, potential and frames of the active samples' current iterate."""
+    """Residuals and frames of the active samples' current iterate; V on demand."""
 
-    __slots__ = ("theta", "tau", "V", "frames")
+    __slots__ = ("theta", "tau", "frames", "arms", "_V", "_T", "_g", "_params")
 
     def __init__(self, params: RobotParams, T: FloatArray, g: FloatArray, theta: FloatArray) -> None:
-        load = Load(T, g)
+        self._params, self._T, self._g = params, T, g
         self.theta = theta
         self.frames = chain_frames(params, theta)
-        self.tau = joint_torques(params, load, theta, self.frames)
-        self.V = potential_energy(params, load, theta, self.frames)
+        self.arms = distal_arms(params, self.frames)
+        self.tau = joint_torques(params, Load(T, g), theta, self.frames, self.arms)
+        self._V: FloatArray | None = None
+
+    @property
+    def V(self) -> FloatArray:
+        if self._V is None:
+            self._V = potential_energy(self._params, Load(self._T, self._g), self.theta, self.frames)
+        return self._V
+
+    def jacobian(self) -> FloatArray:
+        return joint_torque_jacobian(self._params, Load(self._T, self._g), self.theta, self.frames, self.arms)
 
     def take(self, idx: npt.NDArray[np.intp]) -> "_State":
         out = object.__new__(_State)
-        out.theta, out.tau, out.V = self.theta[idx], self.tau[idx], self.V[idx]
+        out._params, out._T, out._g = self._params, self._T[idx], self._g[idx]
+        out.theta, out.tau = self.theta[idx], self.tau[idx]
+        out._V = None if self._V is None else self._V[idx]
         f = self.frames
         out.frames = ChainFrames(f.positions[idx], f.rotations[idx], f.contacts[idx], f.axes[idx], f.tip[idx])
+        out.arms = (self.arms[0], self.arms[1][idx])
         return out
 
     def put(self, idx: npt.NDArray[np.intp], other: "_State") -> None:
-        self.theta[idx], self.tau[idx], self.V[idx] = other.theta, other.tau, other.V
+        self.theta[idx], self.tau[idx] = other.theta, other.tau
+        self._V = None
         f, o = self.frames, other.frames
         f.positions[idx], f.rotations[idx], f.contacts[idx] = o.positions, o.rotations, o.contacts
         f.axes[idx], f.tip[idx] = o.axes, o.tip
-
-
-# message codes
-_RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
+        self.arms[1][idx] = other.arms[1]
 
 
 def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _State, idx: npt.NDArray[np.intp],
@@ -91,7 +102,8 @@ def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _Stat
     alpha = np.minimum(1.0, 0.95 * np.min(room, axis=1))
     tau0 = state.tau[idx]
     phi0 = 0.5 * np.sum(tau0 * tau0, axis=1)
-    V0, slope = state.V[idx], np.sum(tau0 * p, axis=1)          # dV/dalpha at 0
+    if merit == "V":
+        V0, slope = state.V[idx], np.sum(tau0 * p, axis=1)      # dV/dalpha at 0
     accepted = np.zeros(idx.size, dtype=bool)
     full = np.zeros(idx.size, dtype=bool)
     pending = np.arange(idx.size)
@@ -139,9 +151,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     theta0 : (n_samples, n_joints) or None
         Warm start; default: the shape without gravity, clipped to 95% of the joint limits.
     xtol : float, default 1e-10
-        [rad] converged when a full Newton step at most this long has been
-        taken (by quadratic convergence the iterate is then within about
-        xtol^2 of the root, times the problem's curvature ratio).
+        [rad] converged when the next step, estimated after a full Newton step
+        from the same Jacobian, is at most this long.
     max_iterations : int, default 100
     max_backtracks : int, default 30
         Step halvings per line search.
@@ -173,7 +184,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     for _ in range(max_iterations):
         if active.size == 0:
             break
-        H = joint_torque_jacobian(params, Load(Ta, ga), state.theta, state.frames)
+        H = state.jacobian()
         scale = np.max(np.abs(H), axis=(1, 2)) + 1e-300
         try:
             p = -np.linalg.solve(H, state.tau[..., None])[..., 0]
@@ -186,7 +197,13 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         accepted, full = np.zeros(active.size, dtype=bool), np.zeros(active.size, dtype=bool)
         if rows.size:
             accepted[rows], full[rows] = _line_search(params, Ta, ga, state, rows, p[rows], "phi", max_backtracks)
-        done |= full & (step <= xtol)
+        # After a full step the next Newton step is about H^-1 tau_new with the same H
+        # (a chord step): when that is within xtol the iterate is converged.
+        chord = np.flatnonzero(full)
+        if chord.size:
+            nxt = np.max(np.abs(np.linalg.solve(H[chord], state.tau[chord][..., None])[..., 0]), axis=1)
+            done[chord] |= nxt <= xtol
+            step[chord] = np.where(nxt <= xtol, nxt, step[chord])
         rescue = np.flatnonzero(~done & ~accepted)
         if rescue.size:                                               # descend V with a convexified H
             Hr = H[rescue]
@@ -217,7 +234,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     messages = []
     for i in range(n):
         if status[i] == _DONE:
-            messages.append(f"Newton step {last_step[i]:.3g} rad <= {xtol:g} rad" + (
+            messages.append(f"next Newton step {last_step[i]:.3g} rad <= {xtol:g} rad" + (
                 "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if unstable[i] else ""))
         elif status[i] == _STUCK:
             messages.append("line search failed: neither the residual nor the potential can be reduced; "
@@ -229,9 +246,23 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton")
 
 
+def _unstable(H: FloatArray) -> bool:
+    Hs = 0.5 * (H + H.T)
+    try:
+        np.linalg.cholesky(Hs)
+        return False
+    except np.linalg.LinAlgError:
+        return bool(np.linalg.eigvalsh(Hs)[0] < -1e-9 * (np.max(np.abs(Hs)) + 1e-300))
+
+
 def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
                  xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30) -> SolveResult:
     """Solve one sample with Newton's method; see :func:`solve_newton_batch`.
+
+    The same iteration as the batched solver, written for one sample: Newton
+    steps backtracked on phi, converged when the chord step after a full
+    step is within ``xtol``. Where the residual stalls, the batched solver
+    (with its step on the potential) carries on from the current iterate.
 
     Examples
     --------
@@ -242,8 +273,61 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     >>> round(math.degrees(res.theta[0]), 2), res.converged        # Table 1, steel G-M
     (50.44, True)
     """
-    batch = solve_newton_batch(
-        params, np.asarray(load.tensions)[None, :], np.asarray(load.gravity)[None, :],
-        theta0=None if theta0 is None else np.asarray(theta0, dtype=float)[None, :],
-        xtol=xtol, max_iterations=max_iterations, max_backtracks=max_backtracks)
-    return batch.sample(0)
+    T = np.asarray(load.tensions, dtype=float)
+    g = np.asarray(load.gravity, dtype=float)
+
+    def batch(start: FloatArray | None, iterations: int, used: int) -> SolveResult:
+        res = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
+                                 xtol=xtol, max_iterations=iterations, max_backtracks=max_backtracks).sample(0)
+        return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver)
+
+    has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
+    if not has_gravity and not np.any(T > 0.0):
+        return batch(None, max_iterations, 0)          # degenerate: the batched solver says why
+    if theta0 is None:
+        theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
+    else:
+        theta = np.array(theta0, dtype=float).reshape(params.n_joints)
+        if not np.all(np.isfinite(theta)) or np.any(np.abs(theta) >= _LIMIT):
+            raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
+
+    def evaluate(th: FloatArray):
+        fr = chain_frames(params, th)
+        arms = distal_arms(params, fr)
+        return fr, arms, joint_torques(params, load, th, fr, arms)
+
+    def done(th: FloatArray, tau: FloatArray, H: FloatArray, it: int, step: float) -> SolveResult:
+        msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
+        if _unstable(H):
+            msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
+        return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton")
+
+    fr, arms, tau = evaluate(theta)
+    for it in range(1, max_iterations + 1):
+        H = joint_torque_jacobian(params, load, theta, fr, arms)
+        try:
+            p = -np.linalg.solve(H, tau)
+        except np.linalg.LinAlgError:
+            return batch(theta, max_iterations - it + 1, it - 1)
+        step = float(np.max(np.abs(p)))
+        if step <= xtol:
+            return done(theta, tau, H, it, step)
+        room = np.where(p > 0, _LIMIT - theta, _LIMIT + theta) / np.maximum(np.abs(p), 1e-300)
+        alpha = min(1.0, 0.95 * float(np.min(room)))
+        phi0 = 0.5 * float(tau @ tau)
+        for attempt in range(max_backtracks):
+            cand = theta + alpha * p
+            fr_c, arms_c, tau_c = evaluate(cand)
+            phi = 0.5 * float(tau_c @ tau_c)
+            if math.isfinite(phi) and phi <= (1.0 - 1e-4 * alpha) * phi0:
+                break
+            alpha *= 0.5
+        else:                                          # a local minimum of phi: descend V instead
+            return batch(theta, max_iterations - it + 1, it - 1)
+        theta, fr, arms, tau = cand, fr_c, arms_c, tau_c
+        if attempt == 0 and alpha == 1.0:
+            nxt = float(np.max(np.abs(np.linalg.solve(H, tau))))
+            if nxt <= xtol:
+                return done(theta, tau, H, it, nxt)
+    return SolveResult(theta, False, max_iterations, float(np.max(np.abs(tau))),
+                       f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")

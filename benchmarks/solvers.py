@@ -1,0 +1,148 @@
+"""Equilibrium solvers timed against each other on the same samples, in one run.
+
+    python benchmarks/solvers.py [--samples 400] [--json OUT.json]
+
+For the 6-link steel robot of Table 2 (ground-mounted) and the 12-link
+experimental robot (any base orientation), the samples are a slow sweep
+through random tension sets (0.5-9 N) and, for the 12-link robot, random
+base orientations. Timed per solve: the paper's Gauss-Seidel solver
+(omega = 1 and 0.1), Newton cold (from the shape without gravity), Newton
+warm (from the previous sample of the sweep), the batched Newton solver
+(all samples in one call), and the generic baseline a user would write:
+scipy.optimize.root on the same residuals with a numerical Jacobian. One
+thread (BLAS pinned to one core); median and p95 per solve, solves per
+second, ratio to the paper's solver with omega = 1, and the largest
+disagreement with Newton cold.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")          # one core, before numpy loads BLAS
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from scipy.optimize import root  # noqa: E402
+
+from snake_statics_core import Load, gravity_in_base, joint_torques, paper_data  # noqa: E402
+from snake_statics_core.solvers import (no_gravity_angles, solve_batch, solve_gauss_seidel,  # noqa: E402
+                                        solve_newton)
+
+
+def sweep(n: int, rng: np.random.Generator, random_orientation: bool, segment: int = 50):
+    """n samples along straight lines between random waypoints (tensions and base orientations)."""
+    k = n // segment + 2
+    way_t = rng.uniform(0.5, 9.0, (k, 4))
+    way_q = rng.normal(size=(k, 4)) if random_orientation else np.tile([0.0, 0.0, 0.0, 1.0], (k, 1))
+    way_q /= np.linalg.norm(way_q, axis=1, keepdims=True)
+    for j in range(1, k):                     # the short way between waypoints
+        if way_q[j] @ way_q[j - 1] < 0:
+            way_q[j] *= -1
+    s = np.arange(n) / segment
+    i, f = s.astype(int), (s % 1.0)[:, None]
+    T = way_t[i] * (1 - f) + way_t[i + 1] * f
+    q = way_q[i] * (1 - f) + way_q[i + 1] * f
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return T, q
+
+
+def _time_each(fn, n):
+    times, results = [], []
+    for i in range(n):
+        t = time.perf_counter()
+        results.append(fn(i))
+        times.append(time.perf_counter() - t)
+    return np.array(times), results
+
+
+def bench_robot(name, params, n, rng, random_orientation, slow_every):
+    T, q = sweep(n, rng, random_orientation)
+    g = gravity_in_base(q, params.gravity)
+    loads = [Load(T[i], g[i]) for i in range(n)]
+    rows = {}
+    # warm-up (imports, caches)
+    solve_newton(params, loads[0])
+    solve_batch(params, T[:8], g[:8])
+
+    t_cold, cold = _time_each(lambda i: solve_newton(params, loads[i]), n)
+    reference = np.array([r.theta for r in cold])
+    ok = np.array([r.converged for r in cold])
+
+    def record(label, times, thetas, converged, idx):
+        diff = np.max(np.abs(thetas[converged] - reference[idx][converged])) if np.any(converged) else np.nan
+        rows[label] = {"samples": int(len(idx)), "median_s": float(np.median(times)),
+                       "p95_s": float(np.percentile(times, 95)), "solves_per_s": float(1.0 / np.mean(times)),
+                       "converged": int(np.count_nonzero(converged)), "max_abs_diff_rad": float(diff)}
+
+    slow = np.arange(0, n, slow_every)
+    for omega in (1.0, 0.1):
+        t, res = _time_each(lambda j: solve_gauss_seidel(params, loads[slow[j]], omega=omega), len(slow))
+        record(f"paper Gauss-Seidel, omega={omega:g}", t, np.array([r.theta for r in res]),
+               np.array([r.converged for r in res]), slow)
+    record("Newton, cold (no-gravity start)", t_cold, reference, ok, np.arange(n))
+
+    prev = [cold[0].theta]
+
+    def warm(i):
+        r = solve_newton(params, loads[i], theta0=prev[0]) if i else cold[0]
+        prev[0] = r.theta
+        return r
+
+    t_warm, res = _time_each(warm, n)
+    record("Newton, warm (previous sample)", t_warm[1:], np.array([r.theta for r in res])[1:],
+           np.array([r.converged for r in res])[1:], np.arange(1, n))
+
+    t = time.perf_counter()
+    batch = solve_batch(params, T, g)
+    per = (time.perf_counter() - t) / n
+    record("Newton, batched (one call)", np.full(n, per), batch.theta, batch.converged, np.arange(n))
+
+    def baseline(j):
+        i = slow[j]
+        return root(lambda th: joint_torques(params, loads[i], th), no_gravity_angles(params, T[i]),
+                    method="hybr", tol=1e-12)
+
+    t, res = _time_each(baseline, len(slow))
+    record("scipy.optimize.root, numerical Jacobian", t, np.array([r.x for r in res]),
+           np.array([r.success for r in res]), slow)
+    base = rows["paper Gauss-Seidel, omega=1"]["median_s"]
+    for r in rows.values():
+        r["speedup_vs_paper_omega1"] = base / r["median_s"]
+    return {"robot": name, "n_samples": n, "rows": rows}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=400, help="samples per robot (slow solvers: every 8th)")
+    ap.add_argument("--seed", type=int, default=2023)
+    ap.add_argument("--json", help="write the figures as JSON")
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    out = [bench_robot("6-link, Table 2, steel, ground-mounted", paper_data.simulation_robot("spatial", "steel"),
+                       args.samples, rng, False, 8),
+           bench_robot("12-link experimental robot, any orientation", paper_data.experiment_robot(),
+                       args.samples, rng, True, 8)]
+    for block in out:
+        print(f"\n{block['robot']} ({block['n_samples']} sweep samples, one thread)")
+        print(f"  {'solver':<42}{'n':>5}{'median':>11}{'p95':>11}{'solves/s':>11}{'x paper':>9}{'max diff':>10}")
+        for label, r in block["rows"].items():
+            print(f"  {label:<42}{r['samples']:>5}{r['median_s'] * 1e6:>9.0f}us{r['p95_s'] * 1e6:>9.0f}us"
+                  f"{r['solves_per_s']:>11.0f}{r['speedup_vs_paper_omega1']:>9.1f}{r['max_abs_diff_rad']:>10.1e}")
+    rows = out[1]["rows"]
+    warm, batch = rows["Newton, warm (previous sample)"], rows["Newton, batched (one call)"]
+    print("\n12-link targets: warm >= 30x the paper's solver (omega=1): "
+          f"{warm['speedup_vs_paper_omega1']:.0f}x; single warm solve <= 1 ms median: {warm['median_s'] * 1e3:.2f} ms; "
+          f"batched >= 20,000 solves/s: {batch['solves_per_s']:.0f}/s")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
