@@ -24,7 +24,7 @@ if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
 if [ ! -f "$stamp" ]; then
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e '.[ros,bag,plot,test]'
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e '.[ros,plot,test]'
   rm -f "$venv"/.snake-statics-installed-*
   touch "$stamp"
 fi

@@ -1,7 +1,7 @@
 """ament_python package snake_statics_ros: the pure core and the rclpy node.
 
 Builds with `colcon build` in a ROS 2 workspace and installs with pip into a
-virtual environment (`pip install -e .[ros,bag,plot,test]`; the ROS client
+virtual environment (`pip install -e .[ros,plot,test]`; the ROS client
 library then comes from the ros-jazzy-* wheels).
 """
 
@@ -24,10 +24,9 @@ setup(
         (f"share/{PACKAGE}/config", sorted(glob("msg_examples/config/*.yaml"))),
     ],
     python_requires=">=3.10",
-    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6"],
+    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "rosbags>=0.11,<0.12"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "bag": ["rosbags>=0.11,<0.12"],
         "plot": ["matplotlib>=3.7"],
         "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3"],
     },

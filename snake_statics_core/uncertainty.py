@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .geometry import gap_length_slopes, quaternion_to_matrix
-from .kinematics import chain_frames
+from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
 from .statics import Load, distal_mass_moments, joint_torque_jacobian
 
@@ -41,14 +41,14 @@ def _cross_matrix(v: FloatArray) -> FloatArray:
 
 
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
-                      orientation: npt.ArrayLike) -> FloatArray:
+                      orientation: npt.ArrayLike, frames: ChainFrames | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (n_joints, n_cables + 3).
 
     Columns: one per cable tension [rad/N], then the world-frame tilt of the
     base about x, y, z [rad/rad].
     """
     theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta)
+    frames = chain_frames(params, theta) if frames is None else frames
     H = joint_torque_jacobian(params, load, theta, frames)
     d_tau_dT = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
     mass, first = distal_mass_moments(params, frames)
@@ -62,20 +62,21 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     return -np.linalg.solve(H, d_tau_du)
 
 
-def tip_jacobian(params: RobotParams, theta: FloatArray) -> FloatArray:
+def tip_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | None = None) -> FloatArray:
     """d(tip position, tip rotation)/d theta, (6, n_joints), in base_link.
 
     Joint k turns everything distal about w_k through c_k: the tip moves by
     w_k x (tip - c_k) and rotates by w_k.
     """
-    frames = chain_frames(params, np.asarray(theta, dtype=float))
+    frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
     lin = np.cross(frames.axes, frames.tip[None, :] - frames.contacts)             # (nj, 3)
     return np.vstack([lin.T, frames.axes.T])
 
 
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
                    tension_stddev: float | FloatArray = 0.0,
-                   orientation_covariance: FloatArray | None = None) -> FloatArray:
+                   orientation_covariance: FloatArray | None = None,
+                   frames: ChainFrames | None = None) -> FloatArray:
     """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise.
 
     Parameters
@@ -83,6 +84,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     tension_stddev : float or (n_cables,) [N], independent per cable.
     orientation_covariance : (3, 3) [rad^2] of the base orientation (world-frame
         rotation about x, y, z, as sensor_msgs/Imu), or None for none.
+    frames : the chain's frames at ``theta``, if already computed.
     """
     nc = params.n_cables
     sigma_u = np.zeros((nc + 3, nc + 3))
@@ -90,7 +92,8 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     sigma_u[:nc, :nc] = np.diag(sd * sd)
     if orientation_covariance is not None:
         sigma_u[nc:, nc:] = np.asarray(orientation_covariance, dtype=float).reshape(3, 3)
-    D = input_sensitivity(params, load, theta, orientation)
-    J = tip_jacobian(params, theta) @ D
+    frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
+    D = input_sensitivity(params, load, theta, orientation, frames)
+    J = tip_jacobian(params, theta, frames) @ D
     cov = J @ sigma_u @ J.T
     return 0.5 * (cov + cov.T)

@@ -38,12 +38,15 @@ from visualization_msgs.msg import MarkerArray
 from snake_statics_core.errors import InputError, SnakeStaticsError
 from snake_statics_core.geometry import normalize_quaternion
 from snake_statics_core.io.config import robot_params_from_mapping
+from snake_statics_core.kinematics import chain_frames
 from snake_statics_core.params import RobotParams
 from snake_statics_core.solvers import DEFAULT_SOLVER, SOLVERS, solve
 from snake_statics_core.statics import make_load
 from snake_statics_core.uncertainty import tip_covariance
 
 from snake_statics_core.io import messages
+from snake_statics_core.io.bag import jazzy_typestore
+from snake_statics_core.io.cdr import OutputEncoder
 from snake_statics_core.io.conversions import (check_stamp, make_estimate, orientation_from_imu,
                                                select_orientation, stamp_to_ns, tensions_from_joint_state)
 
@@ -78,6 +81,7 @@ class RuntimeConfig:
     base_orientation : (4,) q_wb used until an Imu arrives.
     max_orientation_age : float [s]  older orientations are stale (0 = never).
     publish_markers : bool
+    marker_rate : float [Hz]  markers at most this often (0 = with every estimate).
     tension_stddev : float [N]  per-cable tension noise for the covariance.
     gravity_compensation : bool  False = the model without gravity.
     """
@@ -89,6 +93,7 @@ class RuntimeConfig:
     base_orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     max_orientation_age: float = 1.0
     publish_markers: bool = True
+    marker_rate: float = 10.0
     tension_stddev: float = 0.01
     gravity_compensation: bool = True
 
@@ -105,6 +110,8 @@ class RuntimeConfig:
         object.__setattr__(self, "base_orientation", tuple(float(v) for v in q))
         if not (math.isfinite(self.max_orientation_age) and self.max_orientation_age >= 0.0):
             raise InputError(f"max_orientation_age must be >= 0 s, got {self.max_orientation_age}")
+        if not (math.isfinite(self.marker_rate) and self.marker_rate >= 0.0):
+            raise InputError(f"marker_rate must be >= 0 Hz, got {self.marker_rate}")
         if not (math.isfinite(self.tension_stddev) and self.tension_stddev >= 0.0):
             raise InputError(f"tension_stddev must be >= 0 N, got {self.tension_stddev}")
 
@@ -125,6 +132,7 @@ _RUNTIME_DESCRIPTIONS = {
     "base_orientation": "q_wb (x, y, z, w) used until a base_orientation message arrives",
     "max_orientation_age": "[s] an orientation older than this (vs the tensions' stamp) is stale; 0 = never",
     "publish_markers": "publish visualization markers",
+    "marker_rate": "[Hz] markers at most this often (0 = with every estimate)",
     "tension_stddev": "[N] per-cable tension noise propagated into tip_pose_with_covariance",
     "gravity_compensation": "compensate the links' gravity (false = the model without gravity)",
 }
@@ -161,13 +169,16 @@ class SnakeStaticsNode(Node):
         self._pub_markers = self.create_publisher(MarkerArray, "markers", qos_out)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos_out)
         self._guard = self.create_guard_condition(self._process_latest)
-        self.create_subscription(JointState, "cable_tensions", self._on_tensions, qos_in)
+        self._tension_sub = self.create_subscription(JointState, "cable_tensions", self._on_tensions, qos_in)
         self.create_subscription(Imu, "base_orientation", self._on_orientation, qos_in)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(5.0, self._warn_if_waiting, clock=steady)
         # state
         self._pending: JointState | None = None
+        self._encoder: OutputEncoder | None = None
+        self._encoder_frame = ""
+        self._last_markers = -math.inf
         self._theta: np.ndarray | None = None
         self._last_stamp_ns = -1
         self._orient_stamps: list[int] = []
@@ -215,6 +226,7 @@ class SnakeStaticsNode(Node):
         defaults = RuntimeConfig()
         ranges = {"tolerance": FloatingPointRange(from_value=0.0, to_value=1e-3),
                   "max_orientation_age": FloatingPointRange(from_value=0.0, to_value=3600.0),
+                  "marker_rate": FloatingPointRange(from_value=0.0, to_value=1000.0),
                   "tension_stddev": FloatingPointRange(from_value=0.0, to_value=100.0)}
         for name, desc in _RUNTIME_DESCRIPTIONS.items():
             default = getattr(defaults, name)
@@ -289,7 +301,23 @@ class SnakeStaticsNode(Node):
         self._pending = msg
         self._guard.trigger()
 
+    def _drain_tensions(self) -> None:
+        """Take every tension message already waiting, so the newest one wins.
+
+        The executor hands over one message per wait; messages that queued up
+        while the last one was solved are taken here (the take the executor
+        itself uses) and counted as skipped, so latency stays one solve deep.
+        """
+        sub = self._tension_sub
+        try:
+            with sub.handle:
+                while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                    self._on_tensions(info[0])
+        except AttributeError:              # an rclpy without this call: the executor order applies
+            pass
+
     def _process_latest(self) -> None:
+        self._drain_tensions()
         msg, self._pending = self._pending, None
         if msg is None:
             return
@@ -329,16 +357,24 @@ class SnakeStaticsNode(Node):
                                     throttle_duration_sec=2.0)
             return
         self._theta = res.theta
+        frames = chain_frames(self.robot, res.theta)
         cov = tip_covariance(self.robot, load, res.theta, q, tension_stddev=cfg.tension_stddev,
-                             orientation_covariance=q_cov) if cfg.gravity_compensation or cfg.tension_stddev else None
-        est = make_estimate(self.robot, res.theta, stamp, cov)
+                             orientation_covariance=q_cov, frames=frames)
+        est = make_estimate(self.robot, res.theta, stamp, cov, frames)
         frame = cfg.base_frame
-        self._pub_joints.publish(messages.joint_state(self._types, est, frame))
-        self._pub_tip.publish(messages.tip_pose(self._types, est, frame))
-        self._pub_path.publish(messages.backbone(self._types, est, frame))
-        if cov is not None:
-            self._pub_cov.publish(messages.tip_pose_with_covariance(self._types, est, frame))
-        if cfg.publish_markers:
+        # joint_states, tip_pose and backbone go out as the CDR bytes the offline
+        # replay writes (the shared builders' messages, serialised once as templates)
+        if self._encoder is None or self._encoder_frame != frame:
+            self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), est, frame), frame
+        path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
+        data = self._encoder.encode(np.array([stamp]), est.theta[None, :], est.backbone[None], path_q[None])
+        self._pub_joints.publish(data["joint_states"][0])
+        self._pub_tip.publish(data["tip_pose"][0])
+        self._pub_path.publish(data["backbone"][0])
+        self._pub_cov.publish(messages.tip_pose_with_covariance(self._types, est, frame))
+        if cfg.publish_markers and (cfg.marker_rate == 0.0 or
+                                    time.monotonic() - self._last_markers >= 1.0 / cfg.marker_rate):
+            self._last_markers = time.monotonic()
             self._pub_markers.publish(messages.markers(
                 self._types, est, frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))

@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..geometry import matrix_to_quaternion, normalize_quaternion
-from ..kinematics import chain_frames
+from ..kinematics import ChainFrames, chain_frames
 from ..params import RobotParams
 
 __all__ = [
@@ -155,17 +155,22 @@ class Estimate:
 
 
 def make_estimate(params: RobotParams, theta: FloatArray, stamp_ns: int,
-                  tip_covariance: FloatArray | None = None) -> Estimate:
-    """Pack a solution into an :class:`Estimate`."""
-    return make_estimates(params, np.asarray(theta, dtype=float)[None, :], [stamp_ns],
-                          None if tip_covariance is None else [tip_covariance])[0]
+                  tip_covariance: FloatArray | None = None, frames: ChainFrames | None = None) -> Estimate:
+    """Pack a solution into an :class:`Estimate` (``frames``: the chain at ``theta``, if known)."""
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta) if frames is None else frames
+    batched = ChainFrames(frames.positions[None], frames.rotations[None], frames.contacts[None], frames.axes[None],
+                          frames.tip[None])
+    return make_estimates(params, theta[None, :], [stamp_ns],
+                          None if tip_covariance is None else [tip_covariance], batched)[0]
 
 
 def make_estimates(params: RobotParams, theta: FloatArray, stamps_ns: Sequence[int],
-                   tip_covariances: Sequence[FloatArray] | None = None) -> list[Estimate]:
-    """Pack many solutions, ``theta`` (n, n_joints), into estimates (frames computed once, batched)."""
+                   tip_covariances: Sequence[FloatArray] | None = None,
+                   frames: ChainFrames | None = None) -> list[Estimate]:
+    """Pack many solutions, ``theta`` (n, n_joints), into estimates (frames batched)."""
     theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta)
+    frames = chain_frames(params, theta) if frames is None else frames
     quats = matrix_to_quaternion(frames.rotations)                     # (n, n_links, 4)
     n = theta.shape[0]
     backbone = np.concatenate([np.zeros((n, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)

@@ -1,0 +1,136 @@
+"""Soak test of the estimator node: tensions at 1 kHz into a separate node process.
+
+    python benchmarks/soak.py [--rate 1000] [--seconds 30] [--json OUT.json]
+
+Starts ``snake_statics_node`` (12-link robot) as its own process on a private
+domain id, publishes cable tensions at the given rate with the send time in
+the header stamp, and records every tip pose that comes back. Prints:
+messages sent, estimated, dropped (latest-wins skips plus transport
+losses), end-to-end latency (stamp -> tip pose received) median / p99 /
+max, the node's resident memory at start and end, and its own counters
+from /diagnostics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def rss_kib(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    return -1
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate", type=float, default=1000.0, help="tension messages per second")
+    ap.add_argument("--seconds", type=float, default=30.0)
+    ap.add_argument("--config", default=str(ROOT / "msg_examples" / "config" / "experiment_12link.yaml"))
+    ap.add_argument("--json")
+    args = ap.parse_args(argv)
+    domain = random.Random(os.getpid()).randrange(100, 200)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    exe = Path(sys.executable).parent / "snake_statics_node"
+    node_proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false"],
+                                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rclpy.init(domain_id=domain)
+    peer = rclpy.create_node("soak_driver")
+    received: dict[int, int] = {}
+    diag: list[dict[str, str]] = []
+
+    def on_tip(msg: PoseStamped) -> None:
+        received[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = time.time_ns()
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            if st.name.endswith("estimator"):
+                diag.append({kv.key: kv.value for kv in st.values})
+
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    peer.create_subscription(PoseStamped, "tip_pose", on_tip, qos)
+    peer.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
+    pub = peer.create_publisher(JointState, "cable_tensions", qos)
+    executor = SingleThreadedExecutor()
+    executor.add_node(peer)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        deadline = time.monotonic() + 30.0
+        while pub.get_subscription_count() == 0 or peer.count_publishers("tip_pose") == 0:
+            if time.monotonic() > deadline or node_proc.poll() is not None:
+                raise SystemExit("the node did not come up")
+            time.sleep(0.05)
+        time.sleep(1.0)
+        rss_start = rss_kib(node_proc.pid)
+        n = int(args.rate * args.seconds)
+        period = 1.0 / args.rate
+        msg = JointState()
+        msg.name = ["cable_1", "cable_2", "cable_3", "cable_4"]
+        sent: list[int] = []
+        t0 = time.monotonic()
+        for i in range(n):
+            due = t0 + i * period
+            while (now := time.monotonic()) < due:
+                if due - now > 0.0005:
+                    time.sleep(due - now - 0.0003)
+            s = i / n
+            msg.effort = [0.98 + 2.0 * s, 0.98, 0.98 + s, 1.96 + 2.0 * (1 - s)]
+            stamp = time.time_ns()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10**9)
+            pub.publish(msg)
+            sent.append(stamp)
+        send_time = time.monotonic() - t0
+        time.sleep(2.0)
+        rss_end = rss_kib(node_proc.pid)
+    finally:
+        executor.shutdown()
+        peer.destroy_node()
+        rclpy.try_shutdown()
+        node_proc.send_signal(2)
+        try:
+            node_proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node_proc.kill()
+    lat = np.array([received[s] - s for s in sent if s in received]) * 1e-9
+    last = diag[-1] if diag else {}
+    fig = {"rate_hz": args.rate, "seconds": args.seconds, "achieved_send_rate_hz": len(sent) / send_time,
+           "sent": len(sent), "estimated": int(lat.size), "dropped": len(sent) - int(lat.size),
+           "latency_median_ms": float(np.median(lat) * 1e3) if lat.size else None,
+           "latency_p99_ms": float(np.percentile(lat, 99) * 1e3) if lat.size else None,
+           "latency_max_ms": float(lat.max() * 1e3) if lat.size else None,
+           "node_rss_start_kib": rss_start, "node_rss_end_kib": rss_end, "node_counters": last}
+    print(f"soak: {fig['sent']} tension messages at {fig['achieved_send_rate_hz']:.0f} Hz for {args.seconds:g} s "
+          f"into the 12-link node (separate process)")
+    print(f"  estimated {fig['estimated']}, dropped {fig['dropped']} "
+          f"(node: received {last.get('received', '?')}, skipped {last.get('skipped', '?')} latest-wins)")
+    if lat.size:
+        print(f"  latency stamp -> tip_pose: median {fig['latency_median_ms']:.2f} ms, p99 {fig['latency_p99_ms']:.2f} ms, "
+              f"max {fig['latency_max_ms']:.2f} ms")
+    print(f"  node memory (RSS): {rss_start / 1024:.1f} MiB at start, {rss_end / 1024:.1f} MiB at end")
+    if args.json:
+        Path(args.json).write_text(json.dumps(fig, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
