@@ -47,6 +47,7 @@ __all__ = [
     "link_wrench_residuals",
     "distal_mass_moments",
     "distal_arms",
+    "tension_factors",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -60,10 +61,14 @@ class Load:
     ----------
     tensions : (..., n_cables) [N] cable tensions T_j at the base.
     gravity : (..., 3) [m/s^2] gravity acceleration in base_link (zero = off).
+    friction : float [1/rad]
+        mu of the cable-friction extension: at joint k a cable carries
+        T_j exp(-mu sum_{m<k} |theta_m|) (0 = frictionless, the paper's model).
     """
 
     tensions: FloatArray
     gravity: FloatArray
+    friction: float = 0.0
 
 
 def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
@@ -135,6 +140,8 @@ def gravity_in_link_frames(params: RobotParams, load: Load, theta: FloatArray) -
 def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
                      frames: ChainFrames | None = None) -> FloatArray:
     """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria."""
+    if load.friction:
+        raise InputError("with cable friction the loads have no potential (friction is not conservative)")
     theta = np.asarray(theta, dtype=float)
     ell = gap_lengths(theta, params.hole_offsets, params.hole_heights, params.contact_radius)
     cable = _cable_term(ell, load.tensions).sum(-1)
@@ -175,6 +182,18 @@ def _cable_term(slopes: FloatArray, tensions: FloatArray) -> FloatArray:
     return (slopes * np.asarray(tensions, dtype=float)[..., None, :]).sum(-1)
 
 
+def tension_factors(load: Load, theta: FloatArray) -> FloatArray:
+    """Fraction of the base tension each joint's cables carry, (..., n_joints).
+
+    a_k = exp(-mu sum_{m<k} |theta_m|): 1 at joint 1; all ones without friction.
+    """
+    theta = np.asarray(theta, dtype=float)
+    if not load.friction:
+        return np.ones_like(theta)
+    wrap = np.cumsum(np.abs(theta), axis=-1) - np.abs(theta)
+    return np.exp(-load.friction * wrap)
+
+
 def distal_arms(params: RobotParams, frames: ChainFrames) -> tuple[FloatArray, FloatArray]:
     """Distal mass of every joint (n_joints,) [kg] and its first moment about the
     contact point, Q_k = sum_{i>k} m_i (p_i - c_k), (..., n_joints, 3) [kg m]."""
@@ -201,6 +220,8 @@ def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
     cable = _cable_term(gap_length_slopes(theta, params.hole_offsets, params.hole_heights), load.tensions)
+    if load.friction:
+        cable = cable * tension_factors(load, theta)
     _, arm = distal_arms(params, frames) if arms is None else arms   # sum m_i (p_i - c_k)
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
     return cable - _dot(frames.axes, _cross(arm, g))
@@ -209,7 +230,7 @@ def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
 def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
                           frames: ChainFrames | None = None,
                           arms: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
-    """Analytic d tau_k / d theta_l [N m/rad], (..., n_joints, n_joints) (the Hessian of V).
+    """Analytic d tau_k / d theta_l [N m/rad], (..., n_joints, n_joints) (the Hessian of V without friction).
 
     For l > k the distal links of joint l turn about w_l through c_l:
     d tau_k/d theta_l = -w_k . [(w_l . g) Q_l - w_l (Q_l . g)], Q_l = sum_{i>l} m_i (p_i - c_l);
@@ -219,6 +240,9 @@ def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
     frames = chain_frames(params, theta) if frames is None else frames
     R = params.contact_radius
     cable = _cable_term(gap_length_curvatures(theta, params.hole_offsets, params.hole_heights), load.tensions)
+    if load.friction:
+        factors = tension_factors(load, theta)
+        cable = cable * factors
     mass, Q = distal_arms(params, frames) if arms is None else arms
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
     w = frames.axes                                                 # (..., nj, 3)
@@ -233,6 +257,10 @@ def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
     diag = -_dot(w, E) + mass * _dot(w, _cross(dc, g))
     idx = np.arange(params.n_joints)
     H[..., idx, idx] = diag + cable
+    if load.friction:     # d a_k / d theta_l = -mu sign(theta_l) a_k for l < k: not symmetric
+        slope_term = _cable_term(gap_length_slopes(theta, params.hole_offsets, params.hole_heights), load.tensions)
+        lower = np.tril(np.ones((params.n_joints, params.n_joints)), -1)
+        H = H + lower * ((slope_term * factors)[..., :, None] * (-load.friction * np.sign(theta))[..., None, :])
     return H
 
 
@@ -270,8 +298,10 @@ def link_wrench_residuals(params: RobotParams, load: Load, theta: FloatArray
 
     # cable force on link k+1 at its bottom hole, per joint k: toward link k's top hole
     cable_on_distal = []
+    factors = tension_factors(load, theta)
     for k in range(n - 1):
         top_k, bot_k1 = hole(k, k, True), hole(k + 1, k, False)
+        Tk = T * factors[k]
         u = top_k - bot_k1
         length = np.linalg.norm(u, axis=1, keepdims=True)
         # a closed gap (hole on the contact line) has no chord: use the limit, the
@@ -279,7 +309,7 @@ def link_wrench_residuals(params: RobotParams, load: Load, theta: FloatArray
         half = theta[k] / 2.0
         normal = -fr.rotations[k] @ (np.sin(half) * params.bend_directions[k] + np.array([0.0, 0.0, np.cos(half)]))
         u = np.where(length > 1e-12 * R, u / np.maximum(length, 1e-300), normal)
-        cable_on_distal.append((bot_k1, T[:, None] * u, top_k))
+        cable_on_distal.append((bot_k1, Tk[:, None] * u, top_k))
     # external loads (point, force) on each link, contacts excluded
     loads: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in range(n)]
     for k, (pt_b, f, pt_t) in enumerate(cable_on_distal):

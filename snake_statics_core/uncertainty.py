@@ -29,7 +29,7 @@ import numpy.typing as npt
 from .geometry import gap_length_slopes, quaternion_to_matrix
 from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
-from .statics import Load, distal_mass_moments, joint_torque_jacobian
+from .statics import Load, distal_mass_moments, joint_torque_jacobian, tension_factors
 
 __all__ = ["input_sensitivity", "tip_jacobian", "tip_covariance"]
 
@@ -51,6 +51,7 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     frames = chain_frames(params, theta) if frames is None else frames
     H = joint_torque_jacobian(params, load, theta, frames)
     d_tau_dT = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
+    d_tau_dT = d_tau_dT * tension_factors(load, theta)[:, None]
     mass, first = distal_mass_moments(params, frames)
     arm = first - mass[:, None] * frames.contacts
     d_tau_dg = -np.cross(frames.axes, arm)                                          # (nj, 3)

@@ -164,3 +164,40 @@ def test_hanging_robot_without_tension_is_straight(experiment_robot, solver):
     np.testing.assert_allclose(res.theta, 0.0, atol=1e-12)
     if solver == "newton":       # with R > L/2 the untensioned hanging chain is unstable: say so
         assert "unstable" in res.message
+
+
+@SETTINGS
+@given(robots(), tension_sets, quaternions, st.floats(0.01, 0.5), st.integers(0, 2**32 - 1))
+def test_friction_jacobian_matches_finite_differences(params, tensions, q, mu, seed):
+    from snake_statics_core import Load
+    base = make_load(params, tensions, q)
+    load = Load(base.tensions, base.gravity, mu)
+    theta = np.random.default_rng(seed).uniform(-1.2, 1.2, params.n_joints)
+    theta[np.abs(theta) < 1e-3] = 0.01              # |theta| has a kink at 0
+    eps = 1e-7
+    H = joint_torque_jacobian(params, load, theta)
+    H_fd = np.array([(joint_torques(params, load, theta + e) - joint_torques(params, load, theta - e)) / (2 * eps)
+                     for e in np.eye(params.n_joints) * eps]).T
+    np.testing.assert_allclose(H, H_fd, atol=1e-6 * max(1e-6, np.max(np.abs(H))))
+
+
+@pytest.mark.parametrize("mu", [0.05, 0.3])
+def test_friction_solvers_agree_and_balance(experiment_robot, mu):
+    from snake_statics_core import Load
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        base = make_load(experiment_robot, rng.uniform(0.5, 6.0, 4), rng.normal(size=4))
+        load = Load(base.tensions, base.gravity, mu)
+        a, b = solve(experiment_robot, load), solve(experiment_robot, load, solver="gauss_seidel")
+        assert a.converged and b.converged, (a.message, b.message)
+        np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
+        _, moments = link_wrench_residuals(experiment_robot, load, a.theta)
+        assert np.max(np.abs(moments)) < 1e-10
+    # Without gravity each joint balances its own cables, and friction scales them all
+    # alike: the shape is unchanged. With gravity the distal joints are softer.
+    for gravity, same in ((False, True), (True, False)):
+        base = make_load(experiment_robot, [0.98, 0.98, 0.98, 3.0], gravity=gravity)
+        free = solve(experiment_robot, base).theta
+        rough = solve(experiment_robot, Load(base.tensions, base.gravity, mu)).theta
+        assert np.allclose(free, rough, atol=1e-12) == same
+        assert abs(rough[1] - free[1]) < 1e-9           # joint 2: only joint 1 (straight) before it

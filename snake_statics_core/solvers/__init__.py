@@ -50,16 +50,20 @@ def solve(params: RobotParams, load: Load, *, solver: str = DEFAULT_SOLVER,
 
 
 def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
-                solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None,
+                solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None, friction: float = 0.0,
                 **options: object) -> BatchSolveResult:
-    """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2]."""
+    """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2].
+
+    ``friction`` is mu [1/rad] of the cable-friction extension (0 = none).
+    """
     _check_name(solver)
     if solver == "newton":
-        return solve_newton_batch(params, tensions, gravity, theta0=theta0, **options)
+        return solve_newton_batch(params, tensions, gravity, theta0=theta0, friction=friction, **options)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     th0 = None if theta0 is None else np.atleast_2d(np.asarray(theta0, dtype=float))
-    results = [solve_gauss_seidel(params, Load(T[i], g[i]), theta0=None if th0 is None else th0[i], **options)
+    results = [solve_gauss_seidel(params, Load(T[i], g[i], friction), theta0=None if th0 is None else th0[i],
+                                  **options)
                for i in range(T.shape[0])]
     return BatchSolveResult(
         np.array([r.theta for r in results]).reshape(T.shape[0], params.n_joints),

@@ -32,7 +32,7 @@ import numpy.typing as npt
 from ..geometry import axis_rotation
 from ..kinematics import chain_frames
 from ..params import RobotParams
-from ..statics import Load, gravity_in_link_frames, joint_torques
+from ..statics import Load, gravity_in_link_frames, joint_torques, tension_factors
 from .result import SolveResult
 
 __all__ = ["solve_gauss_seidel", "DEFAULT_TOLERANCE"]
@@ -66,7 +66,8 @@ def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, ti
                     guess: FloatArray) -> tuple[FloatArray | None, int]:
     """Algorithm 2: every bending angle from the distal joint to the base.
 
-    ``G`` (n_links, 3) [N] gravity of each link in its own frame, ``tip_force``
+    ``tensions`` (n_joints, n_cables) [N] the tension each cable carries across
+    each joint; ``G`` (n_links, 3) [N] gravity of each link in its own frame, ``tip_force``
     (3,) [N] the tip mass's weight in the distal link's frame. Returns the
     angles, or None and the failing joint (1-based) when Eq. (16) has no root.
     """
@@ -78,8 +79,8 @@ def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, ti
     for k in range(n - 2, -1, -1):
         a, b = params.joint_axes[k], params.bend_directions[k]
         Fb, Fz, Ma = float(b @ F), float(F[2]), float(a @ M)
-        A = R * Fz - float(tensions @ h[k])                         # Eq. (16): a
-        B = float(tensions @ d[k]) + R * Fb                         # Eq. (16): b
+        A = R * Fz - float(tensions[k] @ h[k])                      # Eq. (16): a
+        B = float(tensions[k] @ d[k]) + R * Fb                      # Eq. (16): b
         C = Ma + (L / 2.0 - R) * Fb                                 # Eq. (16): c
         x = _solve_eq16(A, B, C, guess[k] / 2.0)
         if x is None:
@@ -146,7 +147,8 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     if theta0 is None and not np.any(T > 0.0):
         theta = np.zeros(params.n_joints)           # nothing pulls: start straight
     elif theta0 is None:
-        theta, failed = _backward_sweep(params, T, zeros, np.zeros(3), _no_gravity_guess(params, T))
+        theta, failed = _backward_sweep(params, np.tile(T, (params.n_joints, 1)), zeros, np.zeros(3),
+                                        _no_gravity_guess(params, T))
         if theta is None:
             return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
                                f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed} without gravity", name)
@@ -160,7 +162,8 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         G = gravity_in_link_frames(params, load, theta)                       # Algorithm 1
         Rn = chain_frames(params, theta).rotations[-1]
         tip_force = params.tip_mass * (Rn.T @ g)
-        star, failed = _backward_sweep(params, T, G, tip_force, theta)        # Algorithm 2
+        T_joint = T[None, :] * tension_factors(load, theta)[:, None]          # friction: previous angles
+        star, failed = _backward_sweep(params, T_joint, G, tip_force, theta)  # Algorithm 2
         step_ok = star is not None
         if step_ok:
             new_theta = theta + omega * (star - theta)                        # Eq. (23)

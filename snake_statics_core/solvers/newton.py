@@ -51,28 +51,29 @@ def no_gravity_angles(params: RobotParams, tensions: FloatArray) -> FloatArray:
 class _State:
     """Residuals and frames of the active samples' current iterate; V on demand."""
 
-    __slots__ = ("theta", "tau", "frames", "arms", "_V", "_T", "_g", "_params")
+    __slots__ = ("theta", "tau", "frames", "arms", "_V", "_T", "_g", "_mu", "_params")
 
-    def __init__(self, params: RobotParams, T: FloatArray, g: FloatArray, theta: FloatArray) -> None:
-        self._params, self._T, self._g = params, T, g
+    def __init__(self, params: RobotParams, T: FloatArray, g: FloatArray, theta: FloatArray, mu: float) -> None:
+        self._params, self._T, self._g, self._mu = params, T, g, mu
         self.theta = theta
         self.frames = chain_frames(params, theta)
         self.arms = distal_arms(params, self.frames)
-        self.tau = joint_torques(params, Load(T, g), theta, self.frames, self.arms)
+        self.tau = joint_torques(params, Load(T, g, mu), theta, self.frames, self.arms)
         self._V: FloatArray | None = None
 
     @property
     def V(self) -> FloatArray:
         if self._V is None:
-            self._V = potential_energy(self._params, Load(self._T, self._g), self.theta, self.frames)
+            self._V = potential_energy(self._params, Load(self._T, self._g, self._mu), self.theta, self.frames)
         return self._V
 
     def jacobian(self) -> FloatArray:
-        return joint_torque_jacobian(self._params, Load(self._T, self._g), self.theta, self.frames, self.arms)
+        return joint_torque_jacobian(self._params, Load(self._T, self._g, self._mu), self.theta, self.frames,
+                                     self.arms)
 
     def take(self, idx: npt.NDArray[np.intp]) -> "_State":
         out = object.__new__(_State)
-        out._params, out._T, out._g = self._params, self._T[idx], self._g[idx]
+        out._params, out._T, out._g, out._mu = self._params, self._T[idx], self._g[idx], self._mu
         out.theta, out.tau = self.theta[idx], self.tau[idx]
         out._V = None if self._V is None else self._V[idx]
         f = self.frames
@@ -111,7 +112,7 @@ def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _Stat
         if pending.size == 0:
             break
         a = alpha[pending]
-        cand = _State(params, T[idx[pending]], g[idx[pending]], th[pending] + a[:, None] * p[pending])
+        cand = _State(params, T[idx[pending]], g[idx[pending]], th[pending] + a[:, None] * p[pending], state._mu)
         if merit == "phi":
             ok = 0.5 * np.sum(cand.tau * cand.tau, axis=1) <= (1.0 - 1e-4 * a) * phi0[pending]
         else:
@@ -132,7 +133,8 @@ _RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
 
 def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
                        theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
-                       max_iterations: int = 100, max_backtracks: int = 30) -> BatchSolveResult:
+                       max_iterations: int = 100, max_backtracks: int = 30,
+                       friction: float = 0.0) -> BatchSolveResult:
     """Solve many samples at once.
 
     Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
@@ -156,6 +158,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     max_iterations : int, default 100
     max_backtracks : int, default 30
         Step halvings per line search.
+    friction : float, default 0
+        mu [1/rad] of the cable-friction extension (see
+        :class:`~snake_statics_core.statics.Load`); with friction the loads
+        have no potential, so the step on V is not available.
 
     Returns
     -------
@@ -180,7 +186,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     eye = np.eye(nj)
     final_H = np.zeros((n, nj, nj))
     Ta, ga = T[active], g[active]
-    state = _State(params, Ta, ga, theta[active])
+    state = _State(params, Ta, ga, theta[active], friction)
     for _ in range(max_iterations):
         if active.size == 0:
             break
@@ -205,7 +211,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             done[chord] |= nxt <= xtol
             step[chord] = np.where(nxt <= xtol, nxt, step[chord])
         rescue = np.flatnonzero(~done & ~accepted)
-        if rescue.size:                                               # descend V with a convexified H
+        if rescue.size and not friction:                                               # descend V with a convexified H
             Hr = H[rescue]
             lam_min = np.linalg.eigvalsh(0.5 * (Hr + np.swapaxes(Hr, 1, 2)))[:, 0]
             shift = np.maximum(0.0, 1e-3 * scale[rescue] - lam_min)
@@ -224,13 +230,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     unstable = np.zeros(n, dtype=bool)
     fin = np.flatnonzero(status == _DONE)
     if fin.size:
-        Hf = final_H[fin]
-        Hf = 0.5 * (Hf + np.swapaxes(Hf, 1, 2))
-        try:                                  # all stable (the usual case): one cheap factorisation
-            np.linalg.cholesky(Hf)
-        except np.linalg.LinAlgError:
-            lam = np.linalg.eigvalsh(Hf)[:, 0]
-            unstable[fin] = lam < -1e-9 * (np.max(np.abs(Hf), axis=(1, 2)) + 1e-300)
+        unstable[fin] = [_unstable(Hf) for Hf in final_H[fin]] if friction else _unstable_batch(final_H[fin])
     messages = []
     for i in range(n):
         if status[i] == _DONE:
@@ -246,13 +246,21 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton")
 
 
-def _unstable(H: FloatArray) -> bool:
-    Hs = 0.5 * (H + H.T)
-    try:
+def _unstable_batch(H: FloatArray) -> npt.NDArray[np.bool_]:
+    """Which symmetric Jacobians (n, nj, nj) have a negative eigenvalue."""
+    Hs = 0.5 * (H + np.swapaxes(H, 1, 2))
+    try:                                      # all stable (the usual case): one cheap factorisation
         np.linalg.cholesky(Hs)
-        return False
+        return np.zeros(len(H), dtype=bool)
     except np.linalg.LinAlgError:
-        return bool(np.linalg.eigvalsh(Hs)[0] < -1e-9 * (np.max(np.abs(Hs)) + 1e-300))
+        return np.linalg.eigvalsh(Hs)[:, 0] < -1e-9 * (np.max(np.abs(Hs), axis=(1, 2)) + 1e-300)
+
+
+def _unstable(H: FloatArray) -> bool:
+    """A negative eigenvalue (real part, for the non-symmetric Jacobian with friction)."""
+    if np.allclose(H, H.T, rtol=0.0, atol=1e-14 * (np.max(np.abs(H)) + 1e-300)):
+        return bool(_unstable_batch(H[None])[0])
+    return bool(np.min(np.linalg.eigvals(H).real) < -1e-9 * (np.max(np.abs(H)) + 1e-300))
 
 
 def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
@@ -278,7 +286,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
 
     def batch(start: FloatArray | None, iterations: int, used: int) -> SolveResult:
         res = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
-                                 xtol=xtol, max_iterations=iterations, max_backtracks=max_backtracks).sample(0)
+                                 xtol=xtol, max_iterations=iterations, max_backtracks=max_backtracks,
+                                 friction=load.friction).sample(0)
         return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver)
 
     has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
