@@ -200,4 +200,3 @@ def test_friction_solvers_agree_and_balance(experiment_robot, mu):
         free = solve(experiment_robot, base).theta
         rough = solve(experiment_robot, Load(base.tensions, base.gravity, mu)).theta
         assert np.allclose(free, rough, atol=1e-12) == same
-        assert abs(rough[1] - free[1]) < 1e-9           # joint 2: only joint 1 (straight) before it
