@@ -39,8 +39,11 @@ def main() -> None:
                 f"  = {rho} g/cm^3 x {paper.LINK_VOLUME} cm^3")
     files["experiment_12link"] = ("Tables 3 and 4: the 12-link experimental robot (alpha = 90 deg)",
                                   "4.2", "  weighed: 3.8 g")
+    files["experiment_12link_no_gravity"] = (
+        "The 12-link experimental robot as the model without gravity sees it (link_mass 0): "
+        "the nominal model of the Table 3 diagnosis", "4.2", "  0: gravity ignored")
     for name, (title, section, mass_note) in files.items():
-        p = paper.robot(name)
+        p = paper.robot(name) if name != "experiment_12link_no_gravity" else paper.experiment_robot().replace(link_mass=0.0)
         alpha_deg = f" = {round(math.degrees(p.orientation_angle))} deg"
         text = TEMPLATE.format(title=title, section=section, p=p, alpha_deg=alpha_deg, mass_note=mass_note)
         (OUT / f"{name}.yaml").write_text(text, encoding="utf-8")

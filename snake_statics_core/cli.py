@@ -1,4 +1,4 @@
-"""Command line: ``snake-statics solve | reproduce | replay | play | demo``.
+"""Command line: ``snake-statics solve | reproduce | replay | play | demo | diagnose``.
 
 ``main(argv) -> int``; only the project's own errors are caught and printed
 as ``error: ...`` on stderr with exit status 1 (2 for usage errors).
@@ -79,6 +79,17 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
     pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
 
+    dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data: cause, fit, gain")
+    dg.add_argument("data", help="measured-data CSV, or a recording with measured_tip_pose/measured_joint_states")
+    dg.add_argument("--config", required=True, help="robot parameter file: the nominal model")
+    dg.add_argument("--json", required=True, help="the diagnosis as JSON")
+    dg.add_argument("--report", help="directory for a summary, the JSON and figures")
+    dg.add_argument("--tip-sigma", type=float, default=None, help="[m] tip noise per coordinate (default: estimated)")
+    dg.add_argument("--theta-sigma", type=float, default=None, help="[rad] angle noise (default: estimated)")
+    dg.add_argument("--folds", type=int, default=5, help="k of the k-fold cross-validation (default 5)")
+    dg.add_argument("--effects", nargs="*", default=None, help="candidate effects (default: all)")
+    dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
+
     dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
     dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
     dm.add_argument("--recording", default=None, help="recording to play (default: the bundled sweep)")
@@ -145,6 +156,53 @@ def _play(args: argparse.Namespace) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    return 0
+
+
+def _measured_set(path: str, params):
+    from pathlib import Path as _Path
+    from .identification import MeasuredSet
+    if _Path(path).suffix.lower() == ".csv":
+        data = read_measured_csv(path, n_cables=params.n_cables, n_joints=params.n_joints)
+        return MeasuredSet(data.tensions, data.orientations, data.tips, data.thetas)
+    from .io.bag import pair_orientations, read_recording
+    rec = read_recording(path, n_cables=params.n_cables, n_joints=params.n_joints)
+    stamps = [int(s) for s in rec.tension_stamps]
+    rows = [i for i, s in enumerate(stamps) if s in rec.measured_tips or s in rec.measured_thetas]
+    if not rows:
+        raise InputError(f"{path}: no measured_tip_pose or measured_joint_states stamped like a tension message")
+    q, ok, rejected = pair_orientations(rec, np.array([0.0, 0.0, 0.0, 1.0]), 1.0)
+    if not ok[rows].all():
+        raise InputError(f"{path}: measured samples without a usable orientation: {rejected}")
+    nan3, nanj = np.full(3, np.nan), np.full(params.n_joints, np.nan)
+    return MeasuredSet(rec.tensions[rows], q[rows],
+                       np.array([rec.measured_tips.get(stamps[i], nan3) for i in rows]),
+                       np.array([rec.measured_thetas.get(stamps[i], nanj) for i in rows]))
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    from .effects import EFFECTS
+    from .identification import diagnose
+    params = load_robot_params(args.config)
+    data = _measured_set(args.data, params)
+    effects = tuple(args.effects) if args.effects else EFFECTS[1:]
+    unknown = [e for e in effects if e not in EFFECTS[1:]]
+    if unknown:
+        raise InputError(f"--effects: unknown effect(s) {', '.join(unknown)}; effects are {', '.join(EFFECTS[1:])}")
+    for name, value in (("--tip-sigma", args.tip_sigma), ("--theta-sigma", args.theta_sigma)):
+        if value is not None and not value > 0.0:
+            raise InputError(f"{name} must be > 0, got {value}")
+    if args.folds < 2:
+        raise InputError(f"--folds must be >= 2, got {args.folds}")
+    result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
+                      folds=args.folds, seed=args.seed)
+    with open(args.json, "w", encoding="utf-8") as fh:
+        json.dump(result.to_json(), fh, indent=2)
+    print(result.summary())
+    if args.report:
+        from .report import write_report
+        files = write_report(result, args.report)
+        print(f"report: {', '.join(str(f) for f in files)}")
     return 0
 
 
@@ -229,6 +287,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _play(args)
         if args.command == "demo":
             return _demo(args)
+        if args.command == "diagnose":
+            return _diagnose(args)
         from .reproduce import reproduce_lines
         print("\n".join(reproduce_lines(args.solver)))
         return 0

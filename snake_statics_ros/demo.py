@@ -133,9 +133,10 @@ def write_shapes_figure(result: DemoResult, path: str | Path, *, every: int = 20
         top.plot(1000 * bb[:, 0], 1000 * bb[:, 1], "-", color="tab:blue", alpha=0.5, lw=1)
     side.plot(1000 * result.tips[:, 1], 1000 * result.tips[:, 2], ".", color="tab:red", ms=2, label="tip")
     top.plot(1000 * result.tips[:, 0], 1000 * result.tips[:, 1], ".", color="tab:red", ms=2, label="tip")
-    side.set(xlabel="y [mm]", ylabel="z [mm]", title="side view (base_link)", aspect="equal")
-    top.set(xlabel="x [mm]", ylabel="y [mm]", title="top view (base_link)", aspect="equal")
+    side.set(xlabel="y [mm]", ylabel="z [mm]", title="side view (base_link)")
+    top.set(xlabel="x [mm]", ylabel="y [mm]", title="top view (base_link)")
     for ax in (side, top):
+        ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best")
     fig.suptitle(f"{len(result.tips)} estimates from the node (every {every}th shape drawn)")

@@ -1,0 +1,439 @@
+"""Diagnosis from measured data: what the nominal model gets wrong, the cause, the gain.
+
+Notation:
+
+=================  ==================================================  =========
+symbol             name                                                unit
+=================  ==================================================  =========
+r                  residuals, measured - predicted, tips and angles    m, rad
+sigma_tip, _theta  noise of a tip coordinate / of an angle             m, rad
+RSS_c              sum of squared residuals of channel c (tip, theta)  m^2, rad^2
+n_c                measured values in channel c                        -
+k                  parameters of an effect                             -
+BIC                sum_c n_c ln(RSS_c / n_c) + k ln(n)                 -
+=================  ==================================================  =========
+
+1. Baseline: the nominal model's errors per sample and where they gather.
+2. Candidates: every effect of :mod:`.effects` is fitted by weighted least
+   squares (weights 1/sigma^2 per channel; sigma given or estimated from the
+   residuals, iteratively reweighted), with parameter uncertainties from the
+   Jacobian (weak directions show up as large standard deviations).
+3. Cause: the lowest BIC, confirmed by k-fold cross-validation; ``none`` when
+   no effect beats the nominal model on held-out samples.
+4. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
+
+Gaussian likelihood with a variance per channel: profiling the variances
+gives -2 ln L = sum_c n_c ln(RSS_c / n_c) + const, hence the BIC above.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from scipy.optimize import least_squares
+
+from .effects import EFFECTS, Effect, effect, predict
+from .errors import InputError
+from .params import RobotParams
+from .statics import gravity_in_base
+
+__all__ = ["MeasuredSet", "Fit", "Diagnosis", "fit_effect", "diagnose", "mounting_of", "ADVICE"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Measurements that separate two effects that these data cannot tell apart.
+ADVICE = {
+    frozenset({"link_mass", "tip_payload"}): "measure the joint angles along the chain, or the tip at several "
+                                             "tension levels: a distributed mass bends the proximal joints more "
+                                             "than a tip mass of the same weight",
+    frozenset({"base_tilt", "tension_bias"}): "measure at several base orientations (ground, wall, ceiling): a "
+                                              "tilt turns with the base, a tension bias does not",
+    frozenset({"cable_friction", "tension_bias"}): "measure over a wider range of tensions and bends: friction "
+                                                   "grows with the bend, a bias stays",
+    frozenset({"link_mass", "cable_friction"}): "measure at several mountings: gravity flips with the base, "
+                                                "friction does not",
+    frozenset({"link_mass", "base_tilt"}): "measure at several base orientations, including wall-mounted",
+    frozenset({"tip_payload", "base_tilt"}): "measure at several base orientations, including wall-mounted",
+}
+
+
+@dataclass(frozen=True)
+class MeasuredSet:
+    """Measured equilibria; rows = samples.
+
+    Attributes
+    ----------
+    tensions : (n, n_cables) [N]; orientations : (n, 4) reported q_wb;
+    tips : (n, 3) [m] (NaN = not measured); thetas : (n, n_joints) [rad] (NaN = not measured).
+    """
+
+    tensions: FloatArray
+    orientations: FloatArray
+    tips: FloatArray
+    thetas: FloatArray
+
+    def __post_init__(self) -> None:
+        n = len(self.tensions)
+        for name in ("orientations", "tips", "thetas"):
+            if len(getattr(self, name)) != n:
+                raise InputError(f"{name} has {len(getattr(self, name))} rows, tensions have {n}")
+
+    def __len__(self) -> int:
+        return int(len(self.tensions))
+
+    def subset(self, rows: npt.NDArray[np.intp]) -> "MeasuredSet":
+        return MeasuredSet(self.tensions[rows], self.orientations[rows], self.tips[rows], self.thetas[rows])
+
+    @property
+    def n_values(self) -> tuple[int, int]:
+        """(measured tip coordinates, measured angles)."""
+        return int(np.count_nonzero(np.isfinite(self.tips))), int(np.count_nonzero(np.isfinite(self.thetas)))
+
+
+def mounting_of(orientations: FloatArray) -> list[str]:
+    """'ground', 'wall' or 'ceiling' per q_wb: where base_link's +z points (within 30 deg of up/down)."""
+    z_up = -gravity_in_base(orientations, 1.0)[:, 2]            # cos(angle between base z and world up)
+    return ["ground" if c > math.cos(math.radians(30)) else "ceiling" if c < -math.cos(math.radians(30))
+            else "wall" for c in z_up]
+
+
+@dataclass(frozen=True)
+class Fit:
+    """One model (an effect with fitted parameters, or ``none``) on a data set."""
+
+    effect: str
+    x: FloatArray
+    std: FloatArray
+    covariance: FloatArray
+    rss_tip: float
+    rss_theta: float
+    n_tip: int
+    n_theta: int
+    bic: float
+    converged: bool
+    message: str
+    theta: FloatArray = field(repr=False)
+    tips: FloatArray = field(repr=False)
+
+
+def _residual_blocks(data: MeasuredSet, theta: FloatArray, tips: FloatArray) -> tuple[FloatArray, FloatArray]:
+    m_tip = np.isfinite(data.tips)
+    m_th = np.isfinite(data.thetas)
+    return (tips - data.tips)[m_tip], (theta - data.thetas)[m_th]
+
+
+def _bic(rss: tuple[float, float], n: tuple[int, int], k: int) -> float:
+    total = sum(n)
+    ll = sum(nc * math.log(max(r, 1e-300) / nc) for r, nc in zip(rss, n) if nc)
+    return ll + k * math.log(max(total, 1))
+
+
+def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
+               sigma_theta: float | None = None, theta0: FloatArray | None = None, solver: str = "newton",
+               reweight: int = 3, gravity: bool = True) -> Fit:
+    """Fit effect ``name`` ('none' = the nominal model) to ``data`` by weighted least squares.
+
+    Parameters
+    ----------
+    sigma_tip, sigma_theta : noise [m], [rad]; None = estimated from the
+        residuals (iteratively reweighted, ``reweight`` rounds).
+    theta0 : (n, n_joints) warm start for every solve (e.g. the nominal solutions).
+    """
+    n_tip, n_theta = data.n_values
+    if name == "none":
+        res, tips = predict("none", [], params, data.tensions, data.orientations, theta0=theta0, solver=solver,
+                            gravity=gravity)
+        r_tip, r_th = _residual_blocks(data, res.theta, tips)
+        rss = (float(r_tip @ r_tip), float(r_th @ r_th))
+        ok = bool(res.converged.all())
+        return Fit("none", np.zeros(0), np.zeros(0), np.zeros((0, 0)), rss[0], rss[1], n_tip, n_theta,
+                   _bic(rss, (n_tip, n_theta), 0) if ok else math.inf, ok,
+                   "nominal model" if ok else "the nominal model has no equilibrium for some samples",
+                   res.theta, tips)
+    eff = effect(name, params)
+    if n_tip + n_theta <= eff.size:
+        raise InputError(f"{n_tip + n_theta} measured values cannot fit the {eff.size} parameters of {name}")
+    s_tip = sigma_tip if sigma_tip else 1e-3
+    s_th = sigma_theta if sigma_theta else math.radians(0.5)
+    warm = [theta0]
+    penalty = 1e3
+
+    def model(x: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
+        res, tips = predict(name, x, params, data.tensions, data.orientations, theta0=warm[0], solver=solver,
+                            gravity=gravity)
+        return res.theta, tips, bool(res.converged.all())
+
+    def weighted(x: FloatArray) -> FloatArray:
+        theta, tips, ok = model(x)
+        r_tip, r_th = _residual_blocks(data, theta, tips)
+        r = np.concatenate([r_tip / s_tip, r_th / s_th])
+        return np.where(np.isfinite(r), r, penalty) if ok else np.full(r.size, penalty)
+
+    def jacobian(x: FloatArray) -> FloatArray:
+        cols = []
+        for i in range(eff.size):
+            h = 1e-4 * eff.scale[i]
+            up, dn = x.copy(), x.copy()
+            up[i] = min(x[i] + h, eff.upper[i])
+            dn[i] = max(x[i] - h, eff.lower[i])
+            cols.append((weighted(up) - weighted(dn)) / (up[i] - dn[i]))
+        return np.column_stack(cols)
+
+    # start strictly inside the bounds: on a bound the trust region's scaling freezes the step
+    x = np.clip(eff.start(params), eff.lower + 0.1 * eff.scale, eff.upper - 0.1 * eff.scale)
+    message = ""
+    converged = False
+    for _ in range(max(1, reweight)):
+        sol = least_squares(weighted, x, jac=jacobian, bounds=(eff.lower, eff.upper), x_scale=eff.scale,
+                            method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=60)
+        x, message, converged = sol.x, sol.message, sol.status > 0
+        theta, tips, ok = model(x)
+        warm[0] = theta if ok else theta0
+        r_tip, r_th = _residual_blocks(data, theta, tips)
+        if sigma_tip is None and n_tip:
+            s_tip = max(math.sqrt(float(r_tip @ r_tip) / n_tip), 1e-7)
+        if sigma_theta is None and n_theta:
+            s_th = max(math.sqrt(float(r_th @ r_th) / n_theta), 1e-7)
+        if sigma_tip is not None and sigma_theta is not None:
+            break
+    theta, tips, ok = model(x)
+    r_tip, r_th = _residual_blocks(data, theta, tips)
+    rss = (float(r_tip @ r_tip), float(r_th @ r_th))
+    J = jacobian(x)
+    dof = max(n_tip + n_theta - eff.size, 1)
+    chi2 = float(np.sum(weighted(x) ** 2)) / dof
+    # (J^T J)^-1 by SVD; a direction the data do not see gets a huge (not infinite) variance
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    floor = 1e-9 * max(float(s[0]) if s.size else 0.0, 1e-300)
+    cov = (vt.T / np.maximum(s, floor) ** 2) @ vt * chi2
+    std = np.sqrt(np.abs(np.diag(cov)))
+    return Fit(name, x, std, cov, rss[0], rss[1], n_tip, n_theta,
+               _bic(rss, (n_tip, n_theta), eff.size) if ok else math.inf, ok and converged,
+               str(message), theta, tips)
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """The outcome of :func:`diagnose`; see :meth:`to_json` for the report's fields."""
+
+    cause: str
+    fit: Fit
+    baseline: Fit
+    candidates: tuple[Fit, ...]
+    ambiguous_with: tuple[str, ...]
+    advice: str
+    sigma_tip: float
+    sigma_theta: float
+    sigma_estimated: bool
+    held_out: dict[str, float]
+    folds: int
+    params: RobotParams = field(repr=False)
+    data: MeasuredSet = field(repr=False)
+
+    # ---- errors -------------------------------------------------------------------------
+    def errors(self, fit: Fit) -> dict[str, object]:
+        """RMSE, mean total-bending error and where the errors gather, for one model."""
+        d = self.data
+        out: dict[str, object] = {}
+        tip_err = np.linalg.norm(fit.tips - d.tips, axis=1)
+        m_tip = np.all(np.isfinite(d.tips), axis=1)
+        if m_tip.any():
+            out["tip_rmse"] = float(np.sqrt(np.mean(np.sum((fit.tips - d.tips)[m_tip] ** 2, axis=1))))
+            out["tip_error_per_sample"] = [float(v) if ok else None for v, ok in zip(tip_err, m_tip)]
+        m_th = np.isfinite(d.thetas)
+        if m_th.any():
+            diff = np.where(m_th, fit.theta - d.thetas, 0.0)
+            out["theta_rmse"] = float(np.sqrt(np.sum(diff ** 2) / np.count_nonzero(m_th)))
+            rows = m_th.any(axis=1)
+            bend = np.abs(np.sum(np.where(m_th, fit.theta, 0.0), axis=1) - np.sum(np.where(m_th, d.thetas, 0.0), axis=1))
+            out["mean_total_bending_error"] = float(np.mean(bend[rows]))
+            out["theta_rmse_by_joint"] = [float(np.sqrt(np.mean(diff[m_th[:, k], k] ** 2))) if m_th[:, k].any()
+                                          else None for k in range(d.thetas.shape[1])]
+        groups: dict[str, dict[str, float]] = {}
+        mounts = np.array(mounting_of(d.orientations))
+        total = d.tensions.sum(axis=1)
+        edges = np.quantile(total, [1 / 3, 2 / 3]) if len(total) >= 3 else np.array([np.inf, np.inf])
+        level = np.where(total <= edges[0], "low", np.where(total <= edges[1], "mid", "high"))
+        for label, keys in (("by_mounting", mounts), ("by_tension_level", level)):
+            groups[label] = {}
+            for key in dict.fromkeys(keys):
+                sel = (keys == key) & m_tip
+                if sel.any():
+                    groups[label][str(key)] = float(np.sqrt(np.mean(np.sum((fit.tips - d.tips)[sel] ** 2, axis=1))))
+        out.update(groups)
+        return out
+
+    def to_json(self) -> dict[str, object]:
+        """The JSON report (CONVENTIONS.md: cause, parameters, baseline, extended, gain)."""
+        eff = None if self.cause == "none" else effect(self.cause, self.params)
+        parameters: dict[str, object] = {}
+        uncertainty: dict[str, object] = {}
+        if eff is not None:
+            parameters[eff.key] = eff.report(self.fit.x)
+            uncertainty[eff.key] = eff.report(self.fit.std)
+        base = self.errors(self.baseline)
+        ext = self.errors(self.fit)
+        extended = {"in_sample": ext}
+        gain: dict[str, object] = {"folds": self.folds}
+        for key in ("tip_rmse", "theta_rmse"):
+            if key in base:
+                extended[key] = self.held_out[f"extended_{key}"]
+                gain[f"{key}_reduction"] = 1.0 - self.held_out[f"extended_{key}"] / max(self.held_out[f"baseline_{key}"], 1e-300)
+                gain[f"held_out_baseline_{key}"] = self.held_out[f"baseline_{key}"]
+                gain[f"held_out_extended_{key}"] = self.held_out[f"extended_{key}"]
+        candidates = []
+        for c in self.candidates:
+            ce = effect(c.effect, self.params)
+            candidates.append({"effect": c.effect, "parameters": {ce.key: ce.report(c.x)},
+                               "std": {ce.key: ce.report(c.std)}, "bic": c.bic, "delta_bic": c.bic - self.baseline.bic,
+                               "tip_rss": c.rss_tip, "theta_rss": c.rss_theta, "converged": c.converged})
+        return {"cause": self.cause, "parameters": parameters, "uncertainty": uncertainty,
+                "baseline": base, "extended": extended, "gain": gain,
+                "noise": {"tip_sigma": self.sigma_tip, "theta_sigma": self.sigma_theta,
+                          "estimated": self.sigma_estimated},
+                "candidates": candidates, "bic_none": self.baseline.bic,
+                "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
+                "n_samples": len(self.data), "summary": self.summary()}
+
+    def summary(self) -> str:
+        """A few lines a person reads in ten seconds."""
+        base = self.errors(self.baseline)
+        lines = []
+        what = []
+        if "tip_rmse" in base:
+            what.append(f"misses the tip by {1000 * base['tip_rmse']:.1f} mm RMS")
+        if "theta_rmse" in base:
+            what.append(f"the angles by {math.degrees(base['theta_rmse']):.2f} deg RMS "
+                        f"(total bending {math.degrees(base['mean_total_bending_error']):.2f} deg)")
+        worst = base.get("by_mounting", {})
+        where = f"; worst {max(worst, key=worst.get)}-mounted" if len(worst) > 1 else ""
+        lines.append(f"the nominal model {' and '.join(what)}{where}")
+        if self.cause == "none":
+            lines.append("cause: none (no effect explains the errors better than noise)")
+        else:
+            eff = effect(self.cause, self.params)
+            lines.append("cause: " + _format_parameter(eff, self.fit.x, self.fit.std))
+            parts = []
+            for key, unit, f in (("tip_rmse", "mm", 1000.0), ("theta_rmse", "deg", math.degrees(1.0))):
+                if f"baseline_{key}" in self.held_out:
+                    b, e = self.held_out[f"baseline_{key}"], self.held_out[f"extended_{key}"]
+                    parts.append(f"held-out {key.split('_')[0]} error {f * b:.2f} {unit} -> {f * e:.2f} {unit} "
+                                 f"({100 * (e / max(b, 1e-300) - 1):+.0f}%)")
+            lines.append("; ".join(parts))
+        if self.ambiguous_with:
+            lines.append(f"cannot be told apart with these data from: {', '.join(self.ambiguous_with)}; "
+                         f"{self.advice}")
+        return "\n".join(lines)
+
+
+def _format_parameter(eff: Effect, x: FloatArray, std: FloatArray) -> str:
+    if eff.name in ("link_mass", "tip_payload"):
+        return f"{eff.key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
+    if eff.name == "cable_friction":
+        return f"mu = {x[0]:.4f} +- {std[0]:.4f} 1/rad"
+    if eff.name == "base_tilt":
+        return (f"base_tilt = ({', '.join(f'{math.degrees(v):.2f}' for v in x)}) deg "
+                f"+- ({', '.join(f'{math.degrees(v):.2f}' for v in std)}) deg (rotation vector)")
+    return (f"tension_bias = ({', '.join(f'{v:+.3f}' for v in x)}) N "
+            f"+- ({', '.join(f'{v:.3f}' for v in std)}) N")
+
+
+def _folds(n: int, k: int, seed: int) -> list[npt.NDArray[np.intp]]:
+    order = np.random.default_rng(seed).permutation(n)
+    return [np.sort(part) for part in np.array_split(order, min(k, n))]
+
+
+def _held_out(name: str, params: RobotParams, data: MeasuredSet, folds: list[npt.NDArray[np.intp]],
+              sigma_tip: float, sigma_theta: float, theta0: FloatArray, solver: str, gravity: bool
+              ) -> tuple[FloatArray, FloatArray]:
+    """Predictions of every sample by the model fitted without its fold."""
+    theta = np.full_like(data.thetas, np.nan)
+    tips = np.full_like(data.tips, np.nan)
+    for test in folds:
+        train = np.setdiff1d(np.arange(len(data)), test)
+        fit = fit_effect(name, params, data.subset(train), sigma_tip=sigma_tip, sigma_theta=sigma_theta,
+                         theta0=theta0[train], solver=solver, gravity=gravity)
+        res, t = predict(name, fit.x, params, data.tensions[test], data.orientations[test], theta0=theta0[test],
+                         solver=solver, gravity=gravity)
+        theta[test], tips[test] = res.theta, t
+    return theta, tips
+
+
+def _rmse(pred: FloatArray, meas: FloatArray, per_row: bool) -> float:
+    m = np.isfinite(meas) & np.isfinite(pred)
+    if per_row:
+        rows = np.all(np.isfinite(meas), axis=1)
+        return float(np.sqrt(np.mean(np.sum((pred - meas)[rows] ** 2, axis=1)))) if rows.any() else math.nan
+    return float(np.sqrt(np.mean((pred - meas)[m] ** 2))) if m.any() else math.nan
+
+
+def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
+             sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
+             seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True) -> Diagnosis:
+    """Explain what the nominal model gets wrong on ``data`` by one effect, or none.
+
+    Parameters
+    ----------
+    sigma_tip, sigma_theta : measurement noise [m], [rad]; None = estimated.
+    effects : candidates (names from :data:`~snake_statics_core.effects.EFFECTS`).
+    folds : k of the k-fold cross-validation (at most one sample per fold).
+    ambiguity : BIC difference below which two effects cannot be told apart.
+
+    Raises
+    ------
+    InputError
+        Fewer samples than the largest candidate's parameters, or nothing measured.
+    """
+    n_tip, n_theta = data.n_values
+    if n_tip + n_theta == 0:
+        raise InputError("the data hold no measured tip or angle")
+    if len(data) < 2:
+        raise InputError(f"{len(data)} sample: a diagnosis needs at least 2 (one to fit, one to check)")
+    for name in effects:
+        k = effect(name, params).size
+        if n_tip + n_theta <= k:
+            raise InputError(f"{n_tip + n_theta} measured values for the {k} parameters of {name}: "
+                             f"measure more samples")
+    baseline = fit_effect("none", params, data, solver=solver, gravity=gravity)
+    if not baseline.converged:
+        raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
+    theta0 = baseline.theta
+    fits = [fit_effect(name, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
+                       solver=solver, gravity=gravity) for name in effects]
+    ranked = sorted(fits, key=lambda f: f.bic)
+    best = ranked[0]
+    # noise: given, or from the best model's residuals
+    s_tip = sigma_tip or (math.sqrt(best.rss_tip / best.n_tip) if best.n_tip else math.nan)
+    s_th = sigma_theta or (math.sqrt(best.rss_theta / best.n_theta) if best.n_theta else math.nan)
+    parts = _folds(len(data), folds, seed)
+    held = {}
+    ext_theta, ext_tips = _held_out(best.effect, params, data, parts, sigma_tip or s_tip, sigma_theta or s_th,
+                                    theta0, solver, gravity)
+    for key, pred_b, pred_e, meas, per_row in (("tip_rmse", baseline.tips, ext_tips, data.tips, True),
+                                               ("theta_rmse", baseline.theta, ext_theta, data.thetas, False)):
+        if (n_tip if key == "tip_rmse" else n_theta):
+            held[f"baseline_{key}"] = _rmse(pred_b, meas, per_row)
+            held[f"extended_{key}"] = _rmse(pred_e, meas, per_row)
+    # confirmed if the held-out error drops (the weighted sum of both channels)
+    def score(prefix: str) -> float:
+        total = 0.0
+        if n_tip:
+            total += (held[f"{prefix}_tip_rmse"] / (sigma_tip or s_tip or 1.0)) ** 2 * n_tip
+        if n_theta:
+            total += (held[f"{prefix}_theta_rmse"] / (sigma_theta or s_th or 1.0)) ** 2 * n_theta
+        return total
+
+    confirmed = best.bic < baseline.bic - ambiguity and score("extended") < score("baseline")
+    if confirmed:
+        cause, fit = best.effect, best
+        close = tuple(f.effect for f in ranked[1:] if f.bic - best.bic < ambiguity)
+    else:                                   # the nominal model stands: extended = baseline
+        cause, fit, close = "none", baseline, ()
+        held = {k: held[k.replace("extended_", "baseline_")] for k in held}
+    advice = "; ".join(ADVICE.get(frozenset({cause, other}), "measure at more base orientations and tension levels")
+                       for other in close)
+    return Diagnosis(cause, fit, baseline, tuple(fits), close, advice, s_tip, s_th,
+                     sigma_tip is None or sigma_theta is None, held, len(parts), params, data)
