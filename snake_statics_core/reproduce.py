@@ -16,7 +16,7 @@ from .params import RobotParams
 from .solvers import DEFAULT_SOLVER, solve
 from .statics import make_load
 
-__all__ = ["Estimate", "estimate", "reproduce_lines", "table3_errors"]
+__all__ = ["Estimate", "estimate", "reproduce_lines", "table3_errors", "table4_consistency", "headline_lines"]
 
 _MATERIALS = ("abs", "aluminium", "titanium", "steel")
 
@@ -121,4 +121,48 @@ def reproduce_lines(solver: str = DEFAULT_SOLVER) -> list[str]:
                    f"{100 * red_ours:>9.1f}%")
     if not all(math.isfinite(v) for m in errors.values() for v in m.values()):
         out.append("  (some cases did not converge)")
+    out += [""] + headline_lines(errors, solver)
     return out
+
+
+def table4_consistency(solver: str = DEFAULT_SOLVER) -> list[dict[str, float]]:
+    """Table 4's positions were not published; its errors still bound our estimates.
+
+    With P the measured tip, |Est - P| = err(Est) and |Est* - P| = err(Est*), so
+    by the triangle inequality | |Est - Est*| - err(Est*) | <= err(Est) must
+    hold for our Est. and Est*. One row per mounting and payload.
+    """
+    params = paper.experiment_robot()
+    rows = []
+    for mounting in ("ground", "ceiling"):
+        for i, tensions in enumerate(paper.TABLE4_TENSIONS):
+            est = estimate(params, tensions, mounting, gravity=True, solver=solver)
+            star = estimate(params, tensions, mounting, gravity=False, solver=solver)
+            gap = float(np.linalg.norm(est.tip_mm - star.tip_mm))
+            err_star, err = paper.TABLE4[mounting]["est_star"][i], paper.TABLE4[mounting]["est"][i]
+            rows.append({"mounting": mounting, "tip": i + 1, "distance_mm": gap, "err_est_star_mm": err_star,
+                         "err_est_mm": err, "slack_mm": err - abs(gap - err_star)})
+    return rows
+
+
+def headline_lines(errors: dict[str, dict[str, float]], solver: str = DEFAULT_SOLVER) -> list[str]:
+    """The paper's headline (91.5% less tip error with gravity compensation) next to ours."""
+    red = {m: 1.0 - paper.TABLE3_HEADLINE[m]["tip_est"] / paper.TABLE3_HEADLINE[m]["tip_est_star"]
+           for m in ("ground", "ceiling")}
+    t4 = {m: 1.0 - np.mean(paper.TABLE4[m]["est"]) / np.mean(paper.TABLE4[m]["est_star"]) for m in ("ground", "ceiling")}
+    ours = {m: 1.0 - errors[m]["tip_est"] / errors[m]["tip_est_star"] for m in ("ground", "ceiling")}
+    consistency = table4_consistency(solver)
+    held = sum(r["slack_mm"] >= 0 for r in consistency)
+    worst = min(consistency, key=lambda r: r["slack_mm"])
+    return [
+        "Headline: tip error reduction by gravity compensation on the experiments",
+        f"  paper, abstract: {100 * paper.HEADLINE_REDUCTION:.1f}% on average",
+        f"  paper, from its printed mean errors: Table 3 ground {100 * red['ground']:.1f}%, ceiling "
+        f"{100 * red['ceiling']:.1f}%; Table 4 ground {100 * t4['ground']:.1f}%, ceiling {100 * t4['ceiling']:.1f}%; "
+        f"mean {100 * np.mean([*red.values(), *t4.values()]):.1f}%",
+        f"  ours, Table 3 (measured tips published): ground {100 * ours['ground']:.1f}%, ceiling "
+        f"{100 * ours['ceiling']:.1f}%",
+        "  ours, Table 4: the measured tips were not published; their errors bound ours instead:",
+        f"  | |Est - Est*| - err(Est*) | <= err(Est) holds for {held} of {len(consistency)} payloads "
+        f"(tightest: {worst['mounting']} P{worst['tip']}, slack {worst['slack_mm']:.2f} mm)",
+    ]

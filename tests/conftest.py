@@ -23,3 +23,13 @@ def config(name: str) -> Path:
 @pytest.fixture(scope="session")
 def experiment_robot():
     return load_robot_params(config("experiment_12link"))
+
+
+def pytest_addoption(parser):
+    parser.addoption("--diagnosis-seeds", type=int, default=12,
+                     help="hidden-effect diagnosis cases to run (seed k hides effect k mod 6); CI runs 12")
+
+
+def pytest_generate_tests(metafunc):
+    if "hidden_seed" in metafunc.fixturenames:
+        metafunc.parametrize("hidden_seed", range(metafunc.config.getoption("--diagnosis-seeds")))

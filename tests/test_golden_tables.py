@@ -124,3 +124,19 @@ def test_table3_summary_errors():
     assert err["ceiling"]["tip_est"] == pytest.approx(2.69, abs=0.01)
     assert err["ground"]["tip_est_star"] == pytest.approx(67.04, abs=0.01)
     assert err["ceiling"]["tip_est_star"] == pytest.approx(29.12, abs=0.01)
+
+
+def test_table4_errors_bound_our_estimates():
+    """Table 4 (positions unpublished): | |Est - Est*| - err(Est*) | <= err(Est), every payload and mounting."""
+    from snake_statics_core.reproduce import table4_consistency
+    rows = table4_consistency()
+    assert len(rows) == 18
+    for r in rows:
+        assert r["slack_mm"] >= 0.0, r
+
+
+def test_reproduce_states_the_headline(capsys):
+    from snake_statics_core.cli import main
+    assert main(["reproduce"]) == 0
+    out = capsys.readouterr().out
+    assert "91.5%" in out and "holds for 18 of 18 payloads" in out

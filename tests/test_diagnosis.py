@@ -1,0 +1,160 @@
+"""Diagnosis: hidden effects in generated data must be found blind; the paper's Table 3."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from snake_statics_core.effects import EFFECTS, effect, predict
+from snake_statics_core.errors import InputError
+from snake_statics_core.geometry import axis_rotation, matrix_to_quaternion
+from snake_statics_core.identification import MeasuredSet, diagnose
+from snake_statics_core.io import load_robot_params
+
+from .conftest import ROOT, config
+
+TIP_NOISE = 0.3e-3                 # [m] per coordinate
+THETA_NOISE = math.radians(0.3)    # [rad]
+
+
+def _mountings(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Ground, ceiling and wall mountings (base z horizontal along +-x or +-y), each with a random yaw."""
+    tilts = [np.eye(3), axis_rotation(np.array([1.0, 0.0, 0.0]), math.pi),
+             axis_rotation(np.array([1.0, 0.0, 0.0]), math.pi / 2), axis_rotation(np.array([1.0, 0.0, 0.0]), -math.pi / 2),
+             axis_rotation(np.array([0.0, 1.0, 0.0]), math.pi / 2), axis_rotation(np.array([0.0, 1.0, 0.0]), -math.pi / 2)]
+    out = []
+    for i in range(n):
+        yaw = axis_rotation(np.array([0.0, 0.0, 1.0]), rng.uniform(-math.pi, math.pi))
+        out.append(matrix_to_quaternion(yaw @ tilts[i % len(tilts)]))
+    return np.array(out)
+
+
+def hidden_effect(seed: int, params, n: int = 30):
+    """Seed -> (effect name, true parameters, measured data). Seed k hides EFFECTS[k mod 6]."""
+    rng = np.random.default_rng(seed)
+    name = EFFECTS[seed % len(EFFECTS)]
+    if name == "link_mass":
+        x = np.array([params.link_mass * rng.choice([rng.uniform(0.3, 0.7), rng.uniform(1.3, 1.8)])])
+    elif name == "tip_payload":
+        x = np.array([rng.uniform(3e-3, 10e-3)])
+    elif name == "base_tilt":
+        v = rng.normal(size=3)
+        x = v / np.linalg.norm(v) * math.radians(rng.uniform(3.0, 8.0))
+    elif name == "tension_bias":
+        x = rng.uniform(0.1, 0.3, params.n_cables) * rng.choice([-1.0, 1.0], params.n_cables)
+    elif name == "cable_friction":
+        x = np.array([rng.uniform(0.05, 0.2)])
+    else:
+        x = np.zeros(0)
+    tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
+    q = _mountings(rng, n)
+    res, tips = predict(name, x, params, tensions, q)
+    assert res.converged.all()
+    data = MeasuredSet(tensions, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
+                       res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
+    return name, x, data
+
+
+def _identifiable(name: str, x_true, x_est, cov):
+    """The quantities the data pin down: (true, estimate, std) per quantity.
+
+    For tension_bias only the differences of opposing cables (1-3, 2-4) are
+    pinned down: a common offset of a pair mostly changes the joints' stiffness.
+    """
+    if name == "tension_bias":
+        A = np.array([[1.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -1.0]])
+    else:
+        A = np.eye(len(x_true))
+    std = np.sqrt(np.diag(A @ cov @ A.T))
+    return A @ x_true, A @ x_est, std
+
+
+def test_hidden_effect_is_found_blind(hidden_seed, experiment_robot):
+    name, truth, data = hidden_effect(hidden_seed, experiment_robot)
+    result = diagnose(experiment_robot, data, seed=hidden_seed)
+    assert result.cause == name, (name, truth, result.summary())
+    report = result.to_json()
+    json.dumps(report)                                              # serialisable as it is
+    if name == "none":
+        assert report["parameters"] == {} and report["gain"]["tip_rmse_reduction"] == 0.0
+        return
+    q_true, q_est, q_std = _identifiable(name, truth, result.fit.x, result.fit.covariance)
+    scale = np.max(np.abs(q_true))
+    assert np.all(np.abs(q_est - q_true) <= 3.0 * q_std + 1e-3 * scale), (q_true, q_est, q_std)
+    assert np.linalg.norm(q_est - q_true) <= 0.25 * np.linalg.norm(q_true), (q_true, q_est)
+    assert report["gain"]["tip_rmse_reduction"] > 0.0
+    assert report["gain"]["held_out_extended_tip_rmse"] < report["gain"]["held_out_baseline_tip_rmse"]
+    key = effect(name, experiment_robot).key
+    assert key in report["parameters"] and key in report["uncertainty"]
+    if name == "tension_bias":          # the weak direction shows as uncertainty, not as a confident number
+        common = np.array([[0.5, 0.0, 0.5, 0.0], [0.0, 0.5, 0.0, 0.5]])
+        common_std = np.sqrt(np.diag(common @ result.fit.covariance @ common.T))
+        assert np.all(common_std > np.min(q_std))
+
+
+def test_table3_without_gravity_names_link_mass():
+    """Section 4.2.1: the model without gravity; the cause is the links' weight (the paper weighed 3.8 g)."""
+    from snake_statics_core.cli import main
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "d.json"
+        code = main(["diagnose", str(ROOT / "msg_examples" / "measured" / "paper_table3.csv"), "--config",
+                     str(config("experiment_12link_no_gravity")), "--json", str(out), "--report", str(Path(tmp) / "r")])
+        assert code == 0
+        report = json.loads(out.read_text())
+        assert (Path(tmp) / "r" / "shapes.png").stat().st_size > 10_000
+    assert report["cause"] == "link_mass"
+    assert report["parameters"]["link_mass"] == pytest.approx(3.8e-3, abs=0.2e-3)
+    assert report["gain"]["tip_rmse_reduction"] > 0.9
+    # Section 4.2.1: the paper's mean tip errors without gravity: 67.04 (G-M) and 29.12 mm (C-M)
+    by_mount = report["baseline"]["by_mounting"]
+    assert set(by_mount) == {"ground", "ceiling"}
+    assert report["baseline"]["tip_rmse"] > 0.03 and report["extended"]["tip_rmse"] < 0.005
+
+
+def test_indistinguishable_causes_are_reported(experiment_robot):
+    """One angle at one tension set and mounting: a link mass and a tip mass fit it alike."""
+    rng = np.random.default_rng(4)
+    n = 8
+    T = np.tile([0.98, 0.98, 0.98, 2.94], (n, 1))
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    res, _ = predict("tip_payload", [6e-3], experiment_robot, T, q)
+    thetas = np.full((n, 11), np.nan)
+    thetas[:, 1] = res.theta[:, 1] + rng.normal(0, THETA_NOISE, n)
+    data = MeasuredSet(T, q, np.full((n, 3), np.nan), thetas)
+    result = diagnose(experiment_robot, data, effects=("link_mass", "tip_payload"))
+    assert result.cause in ("link_mass", "tip_payload")
+    assert result.ambiguous_with and "joint angles" in result.advice
+    assert "cannot be told apart" in result.summary()
+
+
+def test_too_few_samples_is_an_error(experiment_robot, tmp_path, capsys):
+    from snake_statics_core.cli import main
+    path = tmp_path / "one.csv"
+    path.write_text("tension_1,tension_2,tension_3,tension_4,theta_2\n1,1,1,2,0.3\n")
+    code = main(["diagnose", str(path), "--config", str(config("experiment_12link")), "--json",
+                 str(tmp_path / "o.json")])
+    err = capsys.readouterr().err
+    assert code == 1 and err.startswith("error: ") and "needs at least 2" in err
+    path.write_text("tension_1,tension_2,tension_3,tension_4,theta_2\n1,1,1,2,0.3\n1,1,2,2,0.3\n")
+    code = main(["diagnose", str(path), "--config", str(config("experiment_12link")), "--json",
+                 str(tmp_path / "o.json")])
+    err = capsys.readouterr().err
+    assert code == 1 and "measured values for the 4 parameters of tension_bias" in err
+    with pytest.raises(InputError):
+        diagnose(experiment_robot, MeasuredSet(np.ones((3, 4)), np.tile([0, 0, 0, 1.0], (3, 1)),
+                                               np.full((3, 3), np.nan), np.full((3, 11), np.nan)))
+
+
+def test_diagnose_rejects_bad_options(tmp_path, capsys):
+    from snake_statics_core.cli import main
+    base = ["diagnose", str(ROOT / "msg_examples" / "measured" / "paper_table3.csv"), "--config",
+            str(config("experiment_12link")), "--json", str(tmp_path / "o.json")]
+    assert main(base + ["--effects", "gremlins"]) == 1
+    assert "unknown effect(s) gremlins" in capsys.readouterr().err
+    assert main(base + ["--tip-sigma", "-1"]) == 1
+    assert "--tip-sigma must be > 0" in capsys.readouterr().err
