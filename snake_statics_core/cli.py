@@ -197,7 +197,7 @@ def _diagnose(args: argparse.Namespace) -> int:
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
                       folds=args.folds, seed=args.seed)
     with open(args.json, "w", encoding="utf-8") as fh:
-        json.dump(result.to_json(), fh, indent=2)
+        json.dump(result.to_json(), fh, indent=2, allow_nan=False)
     print(result.summary())
     if args.report:
         from .report import write_report

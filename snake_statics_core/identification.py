@@ -207,7 +207,7 @@ def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: 
     chi2 = float(np.sum(weighted(x) ** 2)) / dof
     # (J^T J)^-1 by SVD; a direction the data do not see gets a huge (not infinite) variance
     _, s, vt = np.linalg.svd(J, full_matrices=False)
-    floor = 1e-9 * max(float(s[0]) if s.size else 0.0, 1e-300)
+    floor = max(1e-9 * (float(s[0]) if s.size else 0.0), 1e-100)
     cov = (vt.T / np.maximum(s, floor) ** 2) @ vt * chi2
     std = np.sqrt(np.abs(np.diag(cov)))
     return Fit(name, x, std, cov, rss[0], rss[1], n_tip, n_theta,
@@ -290,13 +290,13 @@ class Diagnosis:
             candidates.append({"effect": c.effect, "parameters": {ce.key: ce.report(c.x)},
                                "std": {ce.key: ce.report(c.std)}, "bic": c.bic, "delta_bic": c.bic - self.baseline.bic,
                                "tip_rss": c.rss_tip, "theta_rss": c.rss_theta, "converged": c.converged})
-        return {"cause": self.cause, "parameters": parameters, "uncertainty": uncertainty,
+        return _plain({"cause": self.cause, "parameters": parameters, "uncertainty": uncertainty,
                 "baseline": base, "extended": extended, "gain": gain,
                 "noise": {"tip_sigma": self.sigma_tip, "theta_sigma": self.sigma_theta,
                           "estimated": self.sigma_estimated},
                 "candidates": candidates, "bic_none": self.baseline.bic,
                 "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
-                "n_samples": len(self.data), "summary": self.summary()}
+                "n_samples": len(self.data), "summary": self.summary()})
 
     def summary(self) -> str:
         """A few lines a person reads in ten seconds."""
@@ -327,6 +327,17 @@ class Diagnosis:
             lines.append(f"cannot be told apart with these data from: {', '.join(self.ambiguous_with)}; "
                          f"{self.advice}")
         return "\n".join(lines)
+
+
+def _plain(value: object) -> object:
+    """JSON-ready: non-finite numbers (an unidentified direction, a failed fit) become null."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _format_parameter(eff: Effect, x: FloatArray, std: FloatArray) -> str:
@@ -392,11 +403,11 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
         raise InputError("the data hold no measured tip or angle")
     if len(data) < 2:
         raise InputError(f"{len(data)} sample: a diagnosis needs at least 2 (one to fit, one to check)")
-    for name in effects:
-        k = effect(name, params).size
-        if n_tip + n_theta <= k:
-            raise InputError(f"{n_tip + n_theta} measured values for the {k} parameters of {name}: "
-                             f"measure more samples")
+    too_many = [f"{name} ({effect(name, params).size} parameters)" for name in effects
+                if n_tip + n_theta <= effect(name, params).size]
+    if too_many:
+        raise InputError(f"{n_tip + n_theta} measured values are too few for {', '.join(too_many)}: "
+                         f"measure more samples or leave those effects out (--effects)")
     baseline = fit_effect("none", params, data, solver=solver, gravity=gravity)
     if not baseline.converged:
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")

@@ -24,7 +24,7 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     (out / "summary.txt").write_text(diagnosis.summary() + "\n", encoding="utf-8")
-    (out / "diagnosis.json").write_text(json.dumps(diagnosis.to_json(), indent=2), encoding="utf-8")
+    (out / "diagnosis.json").write_text(json.dumps(diagnosis.to_json(), indent=2, allow_nan=False), encoding="utf-8")
     written += [out / "summary.txt", out / "diagnosis.json"]
 
     d = diagnosis.data

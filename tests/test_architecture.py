@@ -10,7 +10,7 @@ from pathlib import Path
 import snake_statics_core
 
 CORE = Path(snake_statics_core.__file__).parent
-EDGE = {"cli.py", "__main__.py", "reproduce.py"}          # the command line and its report
+EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py"}   # the command line, its printout and figures
 ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "numbers", "typing", "collections",
            "functools", "itertools", "enum"}
 

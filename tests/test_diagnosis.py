@@ -52,7 +52,14 @@ def hidden_effect(seed: int, params, n: int = 30):
     tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
     q = _mountings(rng, n)
     res, tips = predict(name, x, params, tensions, q)
-    assert res.converged.all()
+    # a real robot rests only in a stable equilibrium: draw other tensions where it would not
+    for _ in range(100):
+        bad = ~res.converged | res.unstable
+        if not bad.any():
+            break
+        tensions[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), params.n_cables))
+        res, tips = predict(name, x, params, tensions, q)
+    assert res.converged.all() and not res.unstable.any()
     data = MeasuredSet(tensions, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
                        res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
     return name, x, data
@@ -144,7 +151,7 @@ def test_too_few_samples_is_an_error(experiment_robot, tmp_path, capsys):
     code = main(["diagnose", str(path), "--config", str(config("experiment_12link")), "--json",
                  str(tmp_path / "o.json")])
     err = capsys.readouterr().err
-    assert code == 1 and "measured values for the 4 parameters of tension_bias" in err
+    assert code == 1 and "too few for base_tilt (3 parameters), tension_bias (4 parameters)" in err
     with pytest.raises(InputError):
         diagnose(experiment_robot, MeasuredSet(np.ones((3, 4)), np.tile([0, 0, 0, 1.0], (3, 1)),
                                                np.full((3, 3), np.nan), np.full((3, 11), np.nan)))

@@ -70,4 +70,4 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
         np.array([r.converged for r in results], dtype=bool),
         np.array([r.iterations for r in results], dtype=np.int64),
         np.array([r.residual for r in results], dtype=float),
-        tuple(r.message for r in results), "gauss_seidel")
+        tuple(r.message for r in results), "gauss_seidel", np.array([r.unstable for r in results], dtype=bool))

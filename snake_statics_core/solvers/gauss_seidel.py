@@ -32,7 +32,8 @@ import numpy.typing as npt
 from ..geometry import axis_rotation
 from ..kinematics import chain_frames
 from ..params import RobotParams
-from ..statics import Load, gravity_in_link_frames, joint_torques, tension_factors
+from ..statics import Load, gravity_in_link_frames, joint_torque_jacobian, joint_torques, tension_factors
+from .newton import is_unstable
 from .result import SolveResult
 
 __all__ = ["solve_gauss_seidel", "DEFAULT_TOLERANCE"]
@@ -182,8 +183,11 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         # The paper stops when the relaxed tip step is below epsilon; scaling
         # epsilon by omega keeps a halved omega from faking convergence.
         if step < omega * tol:
+            unstable = is_unstable(joint_torque_jacobian(params, load, theta))
             return SolveResult(theta, True, iterations, _residual(params, load, theta),
-                               f"tip step {step:.3g} m < omega {omega:g} x {tol:g} m", name)
+                               f"tip step {step:.3g} m < omega {omega:g} x {tol:g} m" + (
+                                   "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
+                                   if unstable else ""), name, unstable)
     return SolveResult(theta, False, iterations, _residual(params, load, theta),
                        f"no convergence in {max_iterations} iterations", name)
 

@@ -33,7 +33,7 @@ from ..params import RobotParams
 from ..statics import Load, distal_arms, joint_torque_jacobian, joint_torques, potential_energy
 from .result import BatchSolveResult, SolveResult
 
-__all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles"]
+__all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles", "is_unstable"]
 
 FloatArray = npt.NDArray[np.float64]
 _LIMIT = math.pi / 2.0
@@ -243,7 +243,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             messages.append("no tension and no gravity: the shape is undetermined")
         else:
             messages.append(f"no convergence in {max_iterations} iterations: no equilibrium found")
-    return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton")
+    return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton", unstable)
 
 
 def _unstable_batch(H: FloatArray) -> npt.NDArray[np.bool_]:
@@ -254,6 +254,11 @@ def _unstable_batch(H: FloatArray) -> npt.NDArray[np.bool_]:
         return np.zeros(len(H), dtype=bool)
     except np.linalg.LinAlgError:
         return np.linalg.eigvalsh(Hs)[:, 0] < -1e-9 * (np.max(np.abs(Hs), axis=(1, 2)) + 1e-300)
+
+
+def is_unstable(H: FloatArray) -> bool:
+    """Whether the equilibrium with Jacobian ``H`` (n_joints, n_joints) is unstable."""
+    return _unstable(H)
 
 
 def _unstable(H: FloatArray) -> bool:
@@ -288,7 +293,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         res = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
                                  xtol=xtol, max_iterations=iterations, max_backtracks=max_backtracks,
                                  friction=load.friction).sample(0)
-        return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver)
+        return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
+                           res.unstable)
 
     has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
     if not has_gravity and not np.any(T > 0.0):
@@ -307,9 +313,10 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
 
     def done(th: FloatArray, tau: FloatArray, H: FloatArray, it: int, step: float) -> SolveResult:
         msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
-        if _unstable(H):
+        unstable = _unstable(H)
+        if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-        return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton")
+        return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton", unstable)
 
     fr, arms, tau = evaluate(theta)
     for it in range(1, max_iterations + 1):

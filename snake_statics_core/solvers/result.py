@@ -27,6 +27,9 @@ class SolveResult:
         Why the solver stopped.
     solver : str
         Name of the solver that produced the result.
+    unstable : bool
+        The equilibrium found is unstable (d tau/d theta has an eigenvalue
+        with a negative real part): a real robot would not rest there.
     """
 
     theta: npt.NDArray[np.float64]
@@ -35,6 +38,7 @@ class SolveResult:
     residual: float
     message: str
     solver: str
+    unstable: bool = False
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,7 @@ class BatchSolveResult:
     residual : (n_samples,) [N m]
     messages : tuple of str, one per sample
     solver : str
+    unstable : (n_samples,) bool, converged to an unstable equilibrium
     """
 
     theta: npt.NDArray[np.float64]
@@ -57,6 +62,11 @@ class BatchSolveResult:
     residual: npt.NDArray[np.float64]
     messages: tuple[str, ...]
     solver: str
+    unstable: npt.NDArray[np.bool_] | None = None
+
+    def __post_init__(self) -> None:
+        if self.unstable is None:
+            object.__setattr__(self, "unstable", np.zeros(len(self.converged), dtype=bool))
 
     def __len__(self) -> int:
         return int(self.theta.shape[0])
@@ -64,4 +74,4 @@ class BatchSolveResult:
     def sample(self, i: int) -> SolveResult:
         """Result of sample ``i`` as a :class:`SolveResult`."""
         return SolveResult(self.theta[i].copy(), bool(self.converged[i]), int(self.iterations[i]),
-                           float(self.residual[i]), self.messages[i], self.solver)
+                           float(self.residual[i]), self.messages[i], self.solver, bool(self.unstable[i]))
