@@ -47,8 +47,8 @@ from snake_statics_core.uncertainty import tip_covariance
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.conversions import (check_stamp, make_estimate, orientation_from_imu,
-                                               select_orientation, stamp_to_ns, tensions_from_joint_state)
+from snake_statics_core.io.conversions import (make_estimate, orientation_from_message, rejection_reason,
+                                               select_orientation, tensions_from_message)
 
 __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main"]
 
@@ -259,18 +259,14 @@ class SnakeStaticsNode(Node):
 
     # ---- inputs --------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
-        key = reason.split(" got ")[0].split(";")[0]
+        key = rejection_reason(reason)
         self.rejected[key] = self.rejected.get(key, 0) + 1
         self.get_logger().warning(f"rejected: {reason}", throttle_duration_sec=2.0)
 
     def _on_orientation(self, msg: Imu) -> None:
         self.counters["orientations"] += 1
         try:
-            stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-            if stamp <= 0:
-                raise InputError("base_orientation: header.stamp is zero")
-            o = msg.orientation
-            q, cov = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
+            stamp, q, cov = orientation_from_message(msg)
         except InputError as err:
             self._reject(str(err))
             return
@@ -323,9 +319,7 @@ class SnakeStaticsNode(Node):
             return
         self.counters["processed"] += 1
         try:
-            stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
-            tensions = tensions_from_joint_state(msg.name, msg.effort, msg.position, msg.velocity,
-                                                 self.robot.n_cables)
+            stamp, tensions = tensions_from_message(msg, self.robot.n_cables)
             if stamp == self._last_stamp_ns:
                 raise InputError("cable_tensions: duplicate stamp (the same as the previous tension message)")
             q, q_cov, age = self.orientation_for(stamp)

@@ -22,8 +22,8 @@ from ..params import RobotParams
 from ..geometry import matrix_to_quaternion
 from ..kinematics import chain_frames
 from .cdr import CDR_TYPES, encode_outputs
-from .conversions import (check_stamp, make_estimate, orientation_from_imu, select_orientation, stamp_to_ns,
-                          tensions_from_joint_state)
+from .conversions import (make_estimate, orientation_from_message, rejection_reason, select_orientation,
+                          stamp_to_ns, tensions_from_message)
 
 __all__ = ["TopicNames", "Recording", "ReplayResult", "read_recording", "replay", "write_recording",
            "write_messages", "jazzy_typestore", "STORAGE_FORMATS", "terminal_progress"]
@@ -102,7 +102,7 @@ def _reader(path: Path):
 
 
 def _count(rejected: dict[str, int], reason: str) -> None:
-    key = reason.split(" got ")[0].split(";")[0]
+    key = rejection_reason(reason)
     rejected[key] = rejected.get(key, 0) + 1
 
 
@@ -150,13 +150,12 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic == names["cable_tensions"]:
                 try:
-                    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
+                    stamp, t = tensions_from_message(msg, n_cables)
                     if stamp in seen:
                         raise InputError("cable_tensions: duplicate stamp")
                     if stamp < last_stamp:
                         raise InputError("cable_tensions: stamp earlier than the previous tension message "
                                          "(out of order)")
-                    t = tensions_from_joint_state(msg.name, msg.effort, msg.position, msg.velocity, n_cables)
                 except InputError as err:
                     _count(rejected, str(err))
                     continue
@@ -167,11 +166,7 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
                 t_vals.append(t)
             elif conn.topic == names["base_orientation"]:
                 try:
-                    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-                    if stamp <= 0:
-                        raise InputError("base_orientation: header.stamp is zero")
-                    o = msg.orientation
-                    q, _ = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
+                    stamp, q, _ = orientation_from_message(msg)
                 except InputError as err:
                     _count(rejected, str(err))
                     continue

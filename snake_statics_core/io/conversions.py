@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -28,6 +28,9 @@ __all__ = [
     "ns_to_stamp",
     "check_stamp",
     "select_orientation",
+    "tensions_from_message",
+    "orientation_from_message",
+    "rejection_reason",
     "tensions_from_joint_state",
     "orientation_from_imu",
     "Estimate",
@@ -126,6 +129,27 @@ def select_orientation(orientation_stamps: Sequence[int], stamp_ns: int, max_age
         raise InputError(f"base_orientation is stale: {age:.3f} s older than the tensions "
                          f"(max_orientation_age {max_age:g} s)")
     return i - 1
+
+
+def tensions_from_message(msg: Any, n_cables: int) -> tuple[int, FloatArray]:
+    """(stamp [ns], tensions [N]) of a ``cable_tensions`` JointState (rclpy or rosbags)."""
+    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    return stamp, tensions_from_joint_state(msg.name, msg.effort, msg.position, msg.velocity, n_cables)
+
+
+def orientation_from_message(msg: Any) -> tuple[int, FloatArray, FloatArray | None]:
+    """(stamp [ns], q_wb, covariance or None) of a ``base_orientation`` Imu (rclpy or rosbags)."""
+    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    if stamp <= 0:
+        raise InputError("base_orientation: header.stamp is zero")
+    o = msg.orientation
+    q, cov = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
+    return stamp, q, cov
+
+
+def rejection_reason(message: str) -> str:
+    """The reason of a rejection without its numbers, to count rejections by kind."""
+    return message.split(" got ")[0].split(";")[0]
 
 
 @dataclass(frozen=True)
