@@ -33,7 +33,7 @@ from ..geometry import axis_rotation
 from ..kinematics import chain_frames
 from ..params import RobotParams
 from ..statics import Load, gravity_in_link_frames, joint_torque_jacobian, joint_torques, tension_factors
-from .newton import is_unstable
+from .newton import is_unstable, no_gravity_angles
 from .result import SolveResult
 
 __all__ = ["solve_gauss_seidel", "DEFAULT_TOLERANCE"]
@@ -95,10 +95,6 @@ def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, ti
     return theta, 0
 
 
-def _no_gravity_guess(params: RobotParams, tensions: FloatArray) -> FloatArray:
-    return 2.0 * np.arctan2(params.hole_offsets @ tensions, params.hole_heights @ tensions)
-
-
 def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
                        tol: float = DEFAULT_TOLERANCE, max_iterations: int = 10_000,
                        min_omega: float = 1e-6, theta0: npt.ArrayLike | None = None) -> SolveResult:
@@ -149,7 +145,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         theta = np.zeros(params.n_joints)           # nothing pulls: start straight
     elif theta0 is None:
         theta, failed = _backward_sweep(params, np.tile(T, (params.n_joints, 1)), zeros, np.zeros(3),
-                                        _no_gravity_guess(params, T))
+                                        no_gravity_angles(params, T))
         if theta is None:
             return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
                                f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed} without gravity", name)
