@@ -41,7 +41,8 @@ def _cross_matrix(v: FloatArray) -> FloatArray:
 
 
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
-                      orientation: npt.ArrayLike, frames: ChainFrames | None = None) -> FloatArray:
+                      orientation: npt.ArrayLike, frames: ChainFrames | None = None,
+                      jacobian: FloatArray | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (n_joints, n_cables + 3).
 
     Columns: one per cable tension [rad/N], then the world-frame tilt of the
@@ -49,7 +50,7 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     """
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
-    H = joint_torque_jacobian(params, load, theta, frames)
+    H = joint_torque_jacobian(params, load, theta, frames) if jacobian is None else np.asarray(jacobian)
     d_tau_dT = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
     d_tau_dT = d_tau_dT * tension_factors(load, theta)[:, None]
     mass, first = distal_mass_moments(params, frames)
@@ -77,7 +78,7 @@ def tip_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | N
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
                    tension_stddev: float | FloatArray = 0.0,
                    orientation_covariance: FloatArray | None = None,
-                   frames: ChainFrames | None = None) -> FloatArray:
+                   frames: ChainFrames | None = None, jacobian: FloatArray | None = None) -> FloatArray:
     """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise.
 
     Parameters
@@ -86,6 +87,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     orientation_covariance : (3, 3) [rad^2] of the base orientation (world-frame
         rotation about x, y, z, as sensor_msgs/Imu), or None for none.
     frames : the chain's frames at ``theta``, if already computed.
+    jacobian : d tau/d theta at ``theta`` (e.g. ``SolveResult.jacobian``), if already computed.
     """
     nc = params.n_cables
     sigma_u = np.zeros((nc + 3, nc + 3))
@@ -94,7 +96,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     if orientation_covariance is not None:
         sigma_u[nc:, nc:] = np.asarray(orientation_covariance, dtype=float).reshape(3, 3)
     frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
-    D = input_sensitivity(params, load, theta, orientation, frames)
+    D = input_sensitivity(params, load, theta, orientation, frames, jacobian)
     J = tip_jacobian(params, theta, frames) @ D
     cov = J @ sigma_u @ J.T
     return 0.5 * (cov + cov.T)

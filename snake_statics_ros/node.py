@@ -353,7 +353,7 @@ class SnakeStaticsNode(Node):
         self._theta = res.theta
         frames = chain_frames(self.robot, res.theta)
         cov = tip_covariance(self.robot, load, res.theta, q, tension_stddev=cfg.tension_stddev,
-                             orientation_covariance=q_cov, frames=frames)
+                             orientation_covariance=q_cov, frames=frames, jacobian=res.jacobian)
         est = make_estimate(self.robot, res.theta, stamp, cov, frames)
         frame = cfg.base_frame
         # joint_states, tip_pose and backbone go out as the CDR bytes the offline

@@ -316,7 +316,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         unstable = _unstable(H)
         if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-        return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton", unstable)
+        return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton", unstable, H)
 
     fr, arms, tau = evaluate(theta)
     for it in range(1, max_iterations + 1):

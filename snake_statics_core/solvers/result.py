@@ -30,6 +30,10 @@ class SolveResult:
     unstable : bool
         The equilibrium found is unstable (d tau/d theta has an eigenvalue
         with a negative real part): a real robot would not rest there.
+    jacobian : (n_joints, n_joints) or None
+        d tau/d theta [N m/rad] at the last Newton iterate (within the
+        tolerance of ``theta``), for warm starts and uncertainty; None where
+        the solver does not form it.
     """
 
     theta: npt.NDArray[np.float64]
@@ -39,6 +43,7 @@ class SolveResult:
     message: str
     solver: str
     unstable: bool = False
+    jacobian: npt.NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
