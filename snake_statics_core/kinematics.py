@@ -96,7 +96,10 @@ def chain_frames(params: RobotParams, theta: FloatArray) -> ChainFrames:
     rel = joint_rotations(params, theta)                            # (..., nj, 3, 3)
     rot = np.empty(theta.shape[:-1] + (n, 3, 3))
     rot[..., 0, :, :] = np.eye(3)                                   # Eq. (18): no rotation
-    rot[..., 1:, :, :] = np.stack(list(accumulate(np.moveaxis(rel, -3, 0), np.matmul)), axis=-3)  # Eq. (20)
+    if theta.ndim == 1:                                             # Eq. (20)
+        rot[1:] = list(accumulate(rel, np.matmul))
+    else:
+        rot[..., 1:, :, :] = np.stack(list(accumulate(np.moveaxis(rel, -3, 0), np.matmul)), axis=-3)
     half = theta / 2.0
     sh, ch = np.sin(half)[..., None], np.cos(half)[..., None]
     b = params.bend_directions                                       # (nj, 3), in the x-y plane
@@ -107,7 +110,8 @@ def chain_frames(params: RobotParams, theta: FloatArray) -> ChainFrames:
     rho = (L - 2.0 * R) * ch + 2.0 * R                               # Eq. (19), |(x0, z0)|
     pos = np.empty(theta.shape[:-1] + (n, 3))
     pos[..., 0, :] = (0.0, 0.0, params.base_offset + L / 2.0)       # Eq. (18): d_1
-    pos[..., 1:, :] = pos[..., :1, :] + np.cumsum(rho * n_w, axis=-2)
+    np.cumsum(rho * n_w, axis=-2, out=pos[..., 1:, :])
+    pos[..., 1:, :] += pos[..., :1, :]
     contacts = pos[..., :-1, :] + (L / 2.0 - R) * z_w + R * n_w
     a = params.joint_axes
     axes = a[:, 0, None] * parent[..., :, 0] + a[:, 1, None] * parent[..., :, 1]
