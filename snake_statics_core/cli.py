@@ -89,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--folds", type=int, default=5, help="k of the k-fold cross-validation (default 5)")
     dg.add_argument("--effects", nargs="*", default=None, help="candidate effects (default: all)")
     dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
+    dg.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
 
     dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
     dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
@@ -195,7 +196,7 @@ def _diagnose(args: argparse.Namespace) -> int:
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
-                      folds=args.folds, seed=args.seed)
+                      folds=args.folds, seed=args.seed, solver=args.solver)
     with open(args.json, "w", encoding="utf-8") as fh:
         json.dump(result.to_json(), fh, indent=2, allow_nan=False)
     print(result.summary())

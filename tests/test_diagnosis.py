@@ -165,3 +165,18 @@ def test_diagnose_rejects_bad_options(tmp_path, capsys):
     assert "unknown effect(s) gremlins" in capsys.readouterr().err
     assert main(base + ["--tip-sigma", "-1"]) == 1
     assert "--tip-sigma must be > 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name,x", [("link_mass", [6e-3]), ("tip_payload", [5e-3]), ("base_tilt", [0.05, -0.08, 0.03]),
+                                    ("tension_bias", [0.2, -0.1, 0.15, -0.2]), ("cable_friction", [0.12])])
+def test_every_extension_is_solved_by_both_solvers(experiment_robot, name, x):
+    rng = np.random.default_rng(9)
+    T = rng.uniform(0.8, 5.0, (6, 4))
+    q = _mountings(rng, 6)
+    a, tips_a = predict(name, x, experiment_robot, T, q, solver="newton")
+    b, tips_b = predict(name, x, experiment_robot, T, q, solver="gauss_seidel")
+    assert a.converged.all() and b.converged.all()
+    np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
+    np.testing.assert_allclose(tips_a, tips_b, atol=1e-10)
+    none, _ = predict("none", [], experiment_robot, T, q)
+    assert np.max(np.abs(a.theta - none.theta)) > 1e-3          # the extension changes the shape

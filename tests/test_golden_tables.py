@@ -140,3 +140,23 @@ def test_reproduce_states_the_headline(capsys):
     assert main(["reproduce"]) == 0
     out = capsys.readouterr().out
     assert "91.5%" in out and "holds for 18 of 18 payloads" in out
+
+
+def _all_golden_cases():
+    for kind, tensions in (("planar", PLANAR_T), ("spatial", SPATIAL_T)):
+        for mat in MATERIALS:
+            for q in (GROUND, CEILING):
+                for gravity in (True, False):
+                    yield f"sim_{kind}_{mat}", tensions, q, gravity
+    for tensions, column in TABLE3:
+        yield "experiment_12link", tensions, CEILING if column == "ceiling" else GROUND, column != "est_star"
+
+
+def test_both_solvers_agree_on_every_golden_case():
+    """Newton and the paper's Gauss-Seidel land on the same angles, to 1e-9 rad."""
+    for robot, tensions, q, gravity in _all_golden_cases():
+        params = load_robot_params(config(robot))
+        load = make_load(params, tensions, q, gravity=gravity)
+        a, b = solve(params, load, solver="newton"), solve(params, load, solver="gauss_seidel")
+        assert a.converged and b.converged
+        np.testing.assert_allclose(a.theta, b.theta, atol=1e-9, rtol=0, err_msg=f"{robot} {tensions} {q}")

@@ -50,15 +50,17 @@ def test_solution_balances_every_link_or_is_reported(params, tensions, q, solver
     assert np.max(np.abs(moments)) < 1e-8 * scale
 
 
-@SETTINGS
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(robots(), tension_sets, quaternions)
 def test_two_solvers_agree(params, tensions, q):
     load = make_load(params, tensions, q)
     a = solve(params, load, solver="newton")
     b = solve(params, load, solver="gauss_seidel", omega=1.0)
-    if a.converged and b.converged and not np.allclose(a.theta, b.theta, atol=1e-8, rtol=0):
+    if a.converged and b.converged and not np.allclose(a.theta, b.theta, atol=1e-9, rtol=0):
         # A heavy, slack robot can have several equilibria (it may fall to either
-        # side); then each solver's answer must still be one.
+        # side); then each solver's answer must still be one, and they are far apart
+        # (a near miss would be imprecision, not another equilibrium).
+        assert np.max(np.abs(a.theta - b.theta)) > 1e-3
         for res in (a, b):
             assert np.max(np.abs(joint_torques(params, load, res.theta))) < 1e-9 * max(1.0, sum(tensions))
 
