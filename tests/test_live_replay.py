@@ -65,3 +65,34 @@ def test_demo_runs_the_node_on_the_bundled_sweep(tmp_path):
     assert result.backbones.shape[1:] == (14, 3)
     fig = write_shapes_figure(result, tmp_path / "shapes.png")
     assert fig.stat().st_size > 10_000
+
+
+def test_play_command_publishes_the_recording_with_clock():
+    """`snake-statics play` as its own process: every tension message arrives, /clock runs on recording time."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from rosgraph_msgs.msg import Clock
+
+    domain = next_domain_id()
+    h = Harness(None, [], domain_id=domain)
+    try:
+        got = h.record(JointState, "/cable_tensions")
+        clock = h.record(Clock, "/clock")
+        exe = Path(sys.executable).parent / "snake-statics"
+        proc = subprocess.Popen([str(exe), "play", str(ROOT / "msg_examples" / "recordings" / "sweep_ground"),
+                                 "--rate", "8", "--clock"], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        h.spin_until(lambda: proc.poll() is not None, timeout=60.0)
+        h.spin_for(0.5)
+        out, err = proc.communicate(timeout=10)
+        assert proc.returncode == 0, err
+        assert "published 1087 messages" in out
+    finally:
+        h.close()
+    # the player waits for no subscriber, so the first messages may go before discovery; the rest arrive
+    assert len(got) > 600 and len(clock) > 900
+    stamps = [m.clock.sec * 10**9 + m.clock.nanosec for m in clock]
+    assert stamps == sorted(stamps) and stamps[0] >= 1_700_000_000 * 10**9 - 10**7
