@@ -78,6 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
     pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
+    pl.add_argument("--wait", type=float, default=2.0,
+                    help="[s] wait up to this long for a subscriber on every topic before playing (default 2)")
 
     dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data: cause, fit, gain")
     dg.add_argument("data", help="measured-data CSV, or a recording with measured_tip_pose/measured_joint_states")
@@ -150,7 +152,11 @@ def _play(args: argparse.Namespace) -> int:
     rclpy.init()
     node = rclpy.create_node("snake_statics_player")
     try:
-        count = Player(node, messages, rate=args.rate, clock=args.clock).run()
+        player = Player(node, messages, rate=args.rate, clock=args.clock)
+        if not player.wait_for_subscribers(args.wait):
+            idle = sorted(t for t, p in player.publishers.items() if p.get_subscription_count() == 0)
+            print(f"no subscriber after {args.wait:g} s on: {', '.join(idle)}", file=sys.stderr)
+        count = player.run()
         print(f"published {count} messages")
     except KeyboardInterrupt:
         pass

@@ -98,7 +98,7 @@ def run_demo(config: str | Path, recording: str | Path, *, domain_id: int | None
         def after(m) -> None:
             if m.topic == "/cable_tensions":
                 target = node.counters["received"] + 1
-                spin_until(lambda: node.counters["received"] >= target and node._pending is None, 5.0)
+                spin_until(lambda: node.counters["received"] >= target and node.idle, 5.0)
             elif m.topic == "/base_orientation":     # the node has it before the next tensions
                 target = node.counters["orientations"] + 1
                 spin_until(lambda: node.counters["orientations"] >= target, 5.0)

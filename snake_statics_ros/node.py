@@ -257,6 +257,11 @@ class SnakeStaticsNode(Node):
         self.config = new
         return SetParametersResult(successful=True)
 
+    @property
+    def idle(self) -> bool:
+        """No tension message is waiting to be processed."""
+        return self._pending is None
+
     # ---- inputs --------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
         key = rejection_reason(reason)

@@ -80,6 +80,15 @@ class Player:
         self.clock = node.create_publisher(Clock, "/clock", qos) if clock else None
         self.published = 0
 
+    def wait_for_subscribers(self, timeout: float, wait: Callable[[float], None] = time.sleep) -> bool:
+        """Wait up to ``timeout`` [s] until every topic has a subscriber; False if some still have none."""
+        end = time.monotonic() + timeout
+        while any(p.get_subscription_count() == 0 for p in self.publishers.values()):
+            if time.monotonic() >= end:
+                return False
+            wait(0.05)
+        return True
+
     def run(self, wait: Callable[[float], None] = time.sleep,
             after: Callable[[RecordedMessage], None] | None = None) -> int:
         """Publish everything; ``wait(seconds)`` paces (spin there if needed); returns the count."""

@@ -37,7 +37,7 @@ def test_live_equals_offline(experiment_robot):
         def after(m):
             if m.topic == "/cable_tensions":
                 n = h.node.counters["received"] + 1
-                h.spin_until(lambda: h.node.counters["received"] >= n and h.node._pending is None, 5.0)
+                h.spin_until(lambda: h.node.counters["received"] >= n and h.node.idle, 5.0)
             elif m.topic == "/base_orientation":   # the node has it before the next tensions
                 n = h.node.counters["orientations"] + 1
                 h.spin_until(lambda: h.node.counters["orientations"] >= n, 5.0)
@@ -92,7 +92,8 @@ def test_play_command_publishes_the_recording_with_clock():
         assert "published 1087 messages" in out
     finally:
         h.close()
-    # the player waits for no subscriber, so the first messages may go before discovery; the rest arrive
-    assert len(got) > 600 and len(clock) > 900
+    # the player waited for a subscriber on every topic; the measured_* topics have none here,
+    # so it started after its 2 s wait, with /cable_tensions and /clock matched
+    assert len(got) == 720 and len(clock) == 1087
     stamps = [m.clock.sec * 10**9 + m.clock.nanosec for m in clock]
     assert stamps == sorted(stamps) and stamps[0] >= 1_700_000_000 * 10**9 - 10**7
