@@ -188,6 +188,10 @@ class SnakeStaticsNode(Node):
         self.rejected: dict[str, int] = {}
         self.last: dict[str, Any] = {}
         self._received_since_check = False
+        overrides = set(getattr(self, "_parameter_overrides", {}))
+        unknown = sorted(overrides - set(self._parameters) - {"start_type_description_service"})
+        if unknown:
+            self.get_logger().warning(f"parameters not known to this node, ignored: {', '.join(unknown)}")
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
             f"waiting for tensions on {self.resolve_topic_name('cable_tensions')}")

@@ -271,3 +271,10 @@ def test_node_as_separate_process_over_dds():
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+def test_the_node_declares_the_parameters_the_parameter_file_may_hold(harness):
+    from snake_statics_core.io.config import NODE_PARAMETER_NAMES, ROBOT_PARAMETER_NAMES
+    declared = {name for name in harness.node._parameters if not name.startswith("qos_overrides")}
+    declared.discard("start_type_description_service")
+    assert declared == set(NODE_PARAMETER_NAMES) | set(ROBOT_PARAMETER_NAMES)

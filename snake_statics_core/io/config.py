@@ -26,12 +26,12 @@ ROBOT_PARAMETER_NAMES = (
 )
 REQUIRED = ("n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle")
 
-#: Run-time parameters of the estimator node that may share the file.
+#: Run-time parameters of the estimator node that may share the file (the node
+#: declares exactly these; a test checks it).
 NODE_PARAMETER_NAMES = (
-    "solver", "tolerance", "max_iterations", "base_frame", "base_orientation",
-    "max_orientation_age", "publish_markers", "tension_stddev", "use_sim_time",
-    "gravity_compensation", "diagnostics_period", "waiting_warning_period",
-    "input_qos_reliability", "input_qos_depth",
+    "solver", "tolerance", "max_iterations", "base_frame", "base_orientation", "max_orientation_age",
+    "publish_markers", "marker_rate", "tension_stddev", "gravity_compensation", "input_qos_depth",
+    "input_qos_reliable", "use_sim_time",
 )
 
 
