@@ -350,7 +350,8 @@ class SnakeStaticsNode(Node):
             res = solve(self.robot, load, solver=cfg.solver, **cfg.solver_options())
         solve_time = time.perf_counter() - t0
         now_ns = self.get_clock().now().nanoseconds
-        self.last = {"converged": res.converged, "iterations": res.iterations, "residual": res.residual,
+        self.last = {"converged": res.converged, "unstable": res.unstable, "iterations": res.iterations,
+                     "residual": res.residual,
                      "solve_time": solve_time, "input_age": (now_ns - stamp) * 1e-9, "stamp_ns": stamp,
                      "orientation_age": age, "message": res.message, "tensions": tensions.tolist()}
         if not res.converged:
@@ -391,7 +392,7 @@ class SnakeStaticsNode(Node):
         values["rejected"] = str(sum(self.rejected.values()))
         for reason, count in sorted(self.rejected.items()):
             values[f"rejected: {reason}"] = str(count)
-        for key in ("converged", "iterations", "residual", "solve_time", "input_age", "orientation_age"):
+        for key in ("converged", "unstable", "iterations", "residual", "solve_time", "input_age", "orientation_age"):
             if key in self.last:
                 values[key] = str(self.last[key])
         values["solver"] = self.config.solver
@@ -400,6 +401,9 @@ class SnakeStaticsNode(Node):
         elif not self.last["converged"]:
             status.level = DiagnosticStatus.ERROR
             status.message = f"no equilibrium for the last tensions: {self.last['message']}"
+        elif self.last["unstable"]:
+            status.level = DiagnosticStatus.WARN
+            status.message = "converged to an unstable equilibrium: the real robot would not rest there"
         elif self.rejected:
             status.level, status.message = DiagnosticStatus.WARN, "converged; some inputs were rejected"
         else:

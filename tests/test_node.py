@@ -278,3 +278,11 @@ def test_the_node_declares_the_parameters_the_parameter_file_may_hold(harness):
     declared = {name for name in harness.node._parameters if not name.startswith("qos_overrides")}
     declared.discard("start_type_description_service")
     assert declared == set(NODE_PARAMETER_NAMES) | set(ROBOT_PARAMETER_NAMES)
+
+
+def test_an_unstable_equilibrium_is_published_with_a_warning(harness):
+    """Nearly slack and ground-mounted, the 12-link robot's only equilibrium nearby is unstable."""
+    h = harness
+    assert _send(h, tensions_msg([0.98, 0.98, 0.98, 1.0045])) == 1
+    status = h.node.diagnostic_status()
+    assert status.level == DiagnosticStatus.WARN and "unstable" in status.message
