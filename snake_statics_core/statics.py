@@ -48,6 +48,7 @@ __all__ = [
     "distal_mass_moments",
     "distal_arms",
     "tension_factors",
+    "torque_scale",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -180,6 +181,17 @@ def distal_mass_moments(params: RobotParams, frames: ChainFrames) -> tuple[Float
 
 def _cable_term(slopes: FloatArray, tensions: FloatArray) -> FloatArray:
     return (slopes * np.asarray(tensions, dtype=float)[..., None, :]).sum(-1)
+
+
+def torque_scale(params: RobotParams, load: Load) -> float:
+    """A typical joint torque [N m]: R sum T_j + g (total mass) (robot length).
+
+    Residual tolerances are relative to it.
+    """
+    g = float(np.linalg.norm(np.asarray(load.gravity, dtype=float)))
+    mass = float(params.link_masses.sum()) + params.tip_mass
+    length = params.n_links * params.link_length + params.tip_offset
+    return params.contact_radius * float(np.sum(load.tensions)) + g * mass * length
 
 
 def tension_factors(load: Load, theta: FloatArray) -> FloatArray:

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from snake_statics_core import (RobotParams, chain_frames, joint_torque_jacobian, joint_torques,
                                 link_wrench_residuals, make_load, potential_energy, solve)
+from snake_statics_core.statics import torque_scale
 from snake_statics_core.geometry import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -45,9 +46,8 @@ def test_solution_balances_every_link_or_is_reported(params, tensions, q, solver
         return                                   # reported, not returned as a result
     assert np.all(np.isfinite(res.theta)) and np.all(np.abs(res.theta) < math.pi / 2)
     forces, moments = link_wrench_residuals(params, load, res.theta)
-    scale = max(1.0, sum(tensions)) * params.contact_radius
     assert np.max(np.abs(forces)) < 1e-9 * max(1.0, sum(tensions))
-    assert np.max(np.abs(moments)) < 1e-8 * scale
+    assert np.max(np.abs(moments)) < 1e-8 * torque_scale(params, load)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -32,7 +32,8 @@ import numpy.typing as npt
 from ..geometry import axis_rotation
 from ..kinematics import chain_frames
 from ..params import RobotParams
-from ..statics import Load, gravity_in_link_frames, joint_torque_jacobian, joint_torques, tension_factors
+from ..statics import (Load, gravity_in_link_frames, joint_torque_jacobian, joint_torques, tension_factors,
+                       torque_scale)
 from .newton import is_unstable, no_gravity_angles
 from .result import SolveResult
 
@@ -97,7 +98,8 @@ def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, ti
 
 def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
                        tol: float = DEFAULT_TOLERANCE, max_iterations: int = 10_000,
-                       min_omega: float = 1e-6, theta0: npt.ArrayLike | None = None) -> SolveResult:
+                       min_omega: float = 1e-6, theta0: npt.ArrayLike | None = None,
+                       ftol: float = 1e-10) -> SolveResult:
     """Equilibrium by the paper's Algorithm 4.
 
     Parameters
@@ -109,7 +111,9 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         Initial relaxation parameter, Eq. (23), in (0, 1].
     tol : float, default 1e-12
         epsilon [m]: stop when the tip moves less than ``omega * tol`` in one
-        iteration (the paper's test, Algorithm 4 line 10, for omega = 1).
+        iteration (the paper's test, Algorithm 4 line 10, for omega = 1) and
+        the estimated distance still to go (step rho / (1 - rho), rho the
+        observed contraction rate) is below ``tol`` as well.
     max_iterations : int, default 10000
         Gravity updates before giving up.
     min_omega : float, default 1e-6
@@ -117,6 +121,10 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     theta0 : (n_joints,) or None
         Angles to start the gravity update from; default: the shape without
         gravity (the paper's initial guess, Algorithm 4 lines 2-4).
+    ftol : float, default 1e-10
+        Where omega was halved the iteration can crawl and its steps say
+        little; converged also needs max |tau| <= ftol x torque_scale (see
+        :func:`~snake_statics_core.statics.torque_scale`), else it goes on.
 
     Returns
     -------
@@ -153,6 +161,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         theta = np.array(theta0, dtype=float)
     tip = chain_frames(params, theta).tip
     last_step = math.inf
+    scale = torque_scale(params, load)
     iterations = 0
     while iterations < max_iterations:
         iterations += 1
@@ -175,10 +184,14 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
                 return SolveResult(theta, False, iterations, _residual(params, load, theta),
                                    f"{why} even with omega < {min_omega:g}: no equilibrium found", name)
             continue
+        # The paper stops when the relaxed tip step is below epsilon. Scaling epsilon
+        # by omega keeps a halved omega from faking convergence, and where the
+        # iteration contracts slowly (rate rho close to 1) the distance still to go,
+        # about step * rho / (1 - rho), must be below epsilon too.
+        rho = step / last_step if 0.0 < last_step < math.inf else 0.0
+        remaining = step * rho / (1.0 - rho) if rho < 1.0 else math.inf
         theta, tip, last_step = new_theta, new_tip, step
-        # The paper stops when the relaxed tip step is below epsilon; scaling
-        # epsilon by omega keeps a halved omega from faking convergence.
-        if step < omega * tol:
+        if step < omega * tol and remaining < tol and _residual(params, load, theta) <= ftol * scale:
             unstable = is_unstable(joint_torque_jacobian(params, load, theta))
             return SolveResult(theta, True, iterations, _residual(params, load, theta),
                                f"tip step {step:.3g} m < omega {omega:g} x {tol:g} m" + (

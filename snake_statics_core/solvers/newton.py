@@ -313,7 +313,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
 
     def done(th: FloatArray, tau: FloatArray, H: FloatArray, it: int, step: float) -> SolveResult:
         msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
-        unstable = _unstable(H)
+        unstable = _unstable(H) if load.friction else bool(_unstable_batch(H[None])[0])
         if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
         return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton", unstable, H)
