@@ -191,8 +191,3 @@ class RobotParams:
             raise ParameterError(f"unknown robot parameter(s): {', '.join(sorted(unknown))}")
         values.update(changes)
         return RobotParams(**values)
-
-    def to_dict(self) -> dict[str, object]:
-        """The parameters as plain Python values (for YAML/JSON)."""
-        return {f.name: (list(getattr(self, f.name)) if f.name == "cable_angles" else getattr(self, f.name))
-                for f in fields(self) if f.init}
