@@ -154,9 +154,12 @@ def _play(args: argparse.Namespace) -> int:
     try:
         player = Player(node, messages, rate=args.rate, clock=args.clock)
         if not player.wait_for_subscribers(args.wait):
-            idle = sorted(t for t, p in player.publishers.items() if p.get_subscription_count() == 0)
+            pubs = {**player.publishers, **({"/clock": player.clock} if player.clock is not None else {})}
+            idle = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
             print(f"no subscriber after {args.wait:g} s on: {', '.join(idle)}", file=sys.stderr)
         count = player.run()
+        if not player.flush():                  # the last messages, before the process ends
+            print("some subscribers did not acknowledge every message", file=sys.stderr)
         print(f"published {count} messages")
     except KeyboardInterrupt:
         pass

@@ -81,13 +81,20 @@ class Player:
         self.published = 0
 
     def wait_for_subscribers(self, timeout: float, wait: Callable[[float], None] = time.sleep) -> bool:
-        """Wait up to ``timeout`` [s] until every topic has a subscriber; False if some still have none."""
+        """Wait up to ``timeout`` [s] until every topic (and /clock) has a subscriber; False if some have none."""
         end = time.monotonic() + timeout
-        while any(p.get_subscription_count() == 0 for p in self.publishers.values()):
+        pubs = list(self.publishers.values()) + ([self.clock] if self.clock is not None else [])
+        while any(p.get_subscription_count() == 0 for p in pubs):
             if time.monotonic() >= end:
                 return False
             wait(0.05)
         return True
+
+    def flush(self, timeout: float = 2.0) -> bool:
+        """Wait up to ``timeout`` [s] until every subscriber acknowledged what was published."""
+        from rclpy.duration import Duration
+        pubs = list(self.publishers.values()) + ([self.clock] if self.clock is not None else [])
+        return all(p.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9))) for p in pubs)
 
     def run(self, wait: Callable[[float], None] = time.sleep,
             after: Callable[[RecordedMessage], None] | None = None) -> int:
