@@ -202,3 +202,35 @@ def test_friction_solvers_agree_and_balance(experiment_robot, mu):
         free = solve(experiment_robot, base).theta
         rough = solve(experiment_robot, Load(base.tensions, base.gravity, mu)).theta
         assert np.allclose(free, rough, atol=1e-12) == same
+
+
+@SETTINGS
+@given(robots(), tension_sets, quaternions, st.sampled_from([0.0, 0.2]), st.integers(0, 2**32 - 1))
+def test_fused_equations_are_the_reference_model(params, tensions, q, mu, seed):
+    """The Newton solvers' fused residual and Jacobian equal the reference functions
+    (to rounding), for one sample and as a batch, and the Jacobian matches its own
+    finite differences."""
+    from snake_statics_core import Load
+    from snake_statics_core.solvers.equations import JointEquations
+    base = make_load(params, tensions, q)
+    load = Load(base.tensions, base.gravity, mu)
+    theta = np.random.default_rng(seed).uniform(-1.2, 1.2, params.n_joints)
+    theta[np.abs(theta) < 1e-3] = 0.01              # friction: |theta| has a kink at 0
+    equations = JointEquations(params, load.tensions, load.gravity, mu)
+    scale = torque_scale(params, load)
+    terms = equations.residual(theta)
+    np.testing.assert_allclose(terms.tau, joint_torques(params, load, theta), rtol=0, atol=1e-13 * scale)
+    H = equations.jacobian(terms, theta)
+    np.testing.assert_allclose(H, joint_torque_jacobian(params, load, theta), rtol=0, atol=1e-13 * scale)
+    batch = JointEquations(params, np.tile(load.tensions, (3, 1)), np.tile(load.gravity, (3, 1)), mu)
+    thetas = np.stack([theta, 0.5 * theta, -theta])
+    batch_terms = batch.residual(thetas)
+    for i in range(3):
+        single = equations.residual(thetas[i])
+        np.testing.assert_allclose(batch_terms.tau[i], single.tau, rtol=0, atol=1e-14 * scale)
+        np.testing.assert_allclose(batch.jacobian(batch_terms, thetas)[i], equations.jacobian(single, thetas[i]),
+                                   rtol=0, atol=1e-14 * scale)
+    eps = 1e-7
+    H_fd = np.array([(equations.residual(theta + e).tau - equations.residual(theta - e).tau) / (2 * eps)
+                     for e in np.eye(params.n_joints) * eps]).T
+    np.testing.assert_allclose(H, H_fd, atol=1e-6 * max(1e-6, np.max(np.abs(H))))

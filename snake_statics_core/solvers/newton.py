@@ -26,11 +26,12 @@ import math
 
 import numpy as np
 import numpy.typing as npt
+from scipy.linalg import lapack
 
 from ..errors import InputError
-from ..kinematics import ChainFrames, chain_frames
 from ..params import RobotParams
-from ..statics import Load, distal_arms, joint_torque_jacobian, joint_torques, potential_energy
+from ..statics import Load, potential_energy
+from .equations import JointEquations
 from .result import BatchSolveResult, SolveResult
 
 __all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles", "is_unstable"]
@@ -49,45 +50,45 @@ def no_gravity_angles(params: RobotParams, tensions: FloatArray) -> FloatArray:
 
 
 class _State:
-    """Residuals and frames of the active samples' current iterate; V on demand."""
+    """Residual terms of the active samples' current iterate; V on demand."""
 
-    __slots__ = ("theta", "tau", "frames", "arms", "_V", "_T", "_g", "_mu", "_params")
+    __slots__ = ("theta", "terms", "equations", "_V", "_T", "_g", "_mu", "_params")
 
-    def __init__(self, params: RobotParams, T: FloatArray, g: FloatArray, theta: FloatArray, mu: float) -> None:
+    def __init__(self, params: RobotParams, T: FloatArray, g: FloatArray, theta: FloatArray, mu: float,
+                 equations: JointEquations | None = None) -> None:
         self._params, self._T, self._g, self._mu = params, T, g, mu
+        self.equations = JointEquations(params, T, g, mu) if equations is None else equations
         self.theta = theta
-        self.frames = chain_frames(params, theta)
-        self.arms = distal_arms(params, self.frames)
-        self.tau = joint_torques(params, Load(T, g, mu), theta, self.frames, self.arms)
+        self.terms = self.equations.residual(theta)
         self._V: FloatArray | None = None
+
+    @property
+    def tau(self) -> FloatArray:
+        return self.terms.tau
 
     @property
     def V(self) -> FloatArray:
         if self._V is None:
-            self._V = potential_energy(self._params, Load(self._T, self._g, self._mu), self.theta, self.frames)
+            self._V = potential_energy(self._params, Load(self._T, self._g, self._mu), self.theta)
         return self._V
 
     def jacobian(self) -> FloatArray:
-        return joint_torque_jacobian(self._params, Load(self._T, self._g, self._mu), self.theta, self.frames,
-                                     self.arms)
+        return self.equations.jacobian(self.terms, self.theta)
 
     def take(self, idx: npt.NDArray[np.intp]) -> "_State":
         out = object.__new__(_State)
         out._params, out._T, out._g, out._mu = self._params, self._T[idx], self._g[idx], self._mu
-        out.theta, out.tau = self.theta[idx], self.tau[idx]
+        out.equations = self.equations.take(idx)
+        out.theta, out.terms = self.theta[idx], self.terms.take(idx)
         out._V = None if self._V is None else self._V[idx]
-        f = self.frames
-        out.frames = ChainFrames(f.positions[idx], f.rotations[idx], f.contacts[idx], f.axes[idx], f.tip[idx])
-        out.arms = (self.arms[0], self.arms[1][idx])
         return out
 
     def put(self, idx: npt.NDArray[np.intp], other: "_State") -> None:
-        self.theta[idx], self.tau[idx] = other.theta, other.tau
+        self.theta[idx] = other.theta
+        for mine, theirs in zip(self.terms, other.terms):
+            if mine is not None:
+                mine[idx] = theirs
         self._V = None
-        f, o = self.frames, other.frames
-        f.positions[idx], f.rotations[idx], f.contacts[idx] = o.positions, o.rotations, o.contacts
-        f.axes[idx], f.tip[idx] = o.axes, o.tip
-        self.arms[1][idx] = other.arms[1]
 
 
 def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _State, idx: npt.NDArray[np.intp],
@@ -112,7 +113,9 @@ def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _Stat
         if pending.size == 0:
             break
         a = alpha[pending]
-        cand = _State(params, T[idx[pending]], g[idx[pending]], th[pending] + a[:, None] * p[pending], state._mu)
+        rows = idx[pending]
+        cand = _State(params, T[rows], g[rows], th[pending] + a[:, None] * p[pending], state._mu,
+                      state.equations.take(rows))
         if merit == "phi":
             ok = 0.5 * np.sum(cand.tau * cand.tau, axis=1) <= (1.0 - 1e-4 * a) * phi0[pending]
         else:
@@ -154,7 +157,9 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         Warm start; default: the shape without gravity, clipped to 95% of the joint limits.
     xtol : float, default 1e-10
         [rad] converged when the next step, estimated after a full Newton step
-        from the same Jacobian, is at most this long.
+        from the same Jacobian, is at most this long; that last step is then
+        taken too (Newton's quadratic convergence puts the angles within
+        ~1e-15 rad of the root) and the residual is evaluated where it ends.
     max_iterations : int, default 100
     max_backtracks : int, default 30
         Step halvings per line search.
@@ -205,9 +210,12 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             accepted[rows], full[rows] = _line_search(params, Ta, ga, state, rows, p[rows], "phi", max_backtracks)
         # After a full step the next Newton step is about H^-1 tau_new with the same H
         # (a chord step): when that is within xtol the iterate is converged.
+        final = p                                                     # the last step, once done
         chord = np.flatnonzero(full)
         if chord.size:
-            nxt = np.max(np.abs(np.linalg.solve(H[chord], state.tau[chord][..., None])[..., 0]), axis=1)
+            final = p.copy()
+            final[chord] = -np.linalg.solve(H[chord], state.tau[chord][..., None])[..., 0]
+            nxt = np.max(np.abs(final[chord]), axis=1)
             done[chord] |= nxt <= xtol
             step[chord] = np.where(nxt <= xtol, nxt, step[chord])
         rescue = np.flatnonzero(~done & ~accepted)
@@ -221,6 +229,11 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         last_step[active] = step
         residual[active] = np.max(np.abs(state.tau), axis=1)
         theta[active] = state.theta
+        fin = np.flatnonzero(done)
+        if fin.size:                        # take the last (tiny) step too: its cost is one residual
+            theta_f = state.theta[fin] + final[fin]
+            theta[active[fin]] = theta_f
+            residual[active[fin]] = np.max(np.abs(state.equations.take(fin).residual(theta_f).tau), axis=1)
         status[active[done]] = _DONE
         final_H[active[done]] = H[done]                # curvature at the root, for the stability flag
         status[active[~done & ~accepted]] = _STUCK
@@ -268,14 +281,38 @@ def _unstable(H: FloatArray) -> bool:
     return bool(np.min(np.linalg.eigvals(H).real) < -1e-9 * (np.max(np.abs(H)) + 1e-300))
 
 
+def _factor(H: FloatArray, symmetric: bool) -> tuple[str, tuple[FloatArray, ...]] | None:
+    """Cholesky factor of a symmetric positive definite H, else its LU factors; None if singular.
+
+    LAPACK directly: for the 11 x 11 matrices of one sample the wrappers of
+    numpy.linalg cost more than the factorisation.
+    """
+    if symmetric:
+        c, info = lapack.dpotrf(H)
+        if info == 0:
+            return "cholesky", (c,)
+    lu, piv, info = lapack.dgetrf(H)
+    if info != 0:
+        return None
+    return "lu", (lu, piv)
+
+
+def _apply_inverse(factors: tuple[str, tuple[FloatArray, ...]], b: FloatArray) -> FloatArray:
+    kind, f = factors
+    x, _ = lapack.dpotrs(f[0], b) if kind == "cholesky" else lapack.dgetrs(f[0], f[1], b)
+    return x
+
+
 def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
                  xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30) -> SolveResult:
     """Solve one sample with Newton's method; see :func:`solve_newton_batch`.
 
     The same iteration as the batched solver, written for one sample: Newton
     steps backtracked on phi, converged when the chord step after a full
-    step is within ``xtol``. Where the residual stalls, the batched solver
-    (with its step on the potential) carries on from the current iterate.
+    step is within ``xtol``. The residuals and Jacobian come from
+    :class:`~snake_statics_core.solvers.equations.JointEquations`. Where the
+    residual stalls or the Jacobian is singular, the batched solver (with its
+    step on the potential) carries on from the current iterate.
 
     Examples
     --------
@@ -305,45 +342,55 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         theta = np.array(theta0, dtype=float).reshape(params.n_joints)
         if not np.all(np.isfinite(theta)) or np.any(np.abs(theta) >= _LIMIT):
             raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
+    symmetric = not load.friction
+    equations = JointEquations(params, T, g, load.friction)
 
-    def evaluate(th: FloatArray):
-        fr = chain_frames(params, th)
-        arms = distal_arms(params, fr)
-        return fr, arms, joint_torques(params, load, th, fr, arms)
-
-    def done(th: FloatArray, tau: FloatArray, H: FloatArray, it: int, step: float) -> SolveResult:
+    def done(th: FloatArray, H: FloatArray, factors: tuple, it: int, last: FloatArray) -> SolveResult:
+        # the last step is within xtol: take it too, at the cost of one residual
+        th = th + last
+        tau = equations.residual(th).tau
+        step = float(np.max(np.abs(last)))
         msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
-        unstable = _unstable(H) if load.friction else bool(_unstable_batch(H[None])[0])
+        # a Cholesky factor exists only for a positive definite H: stable
+        unstable = factors[0] != "cholesky" and (
+            bool(_unstable_batch(H[None])[0]) if symmetric else _unstable(H))
         if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
         return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton", unstable, H)
 
-    fr, arms, tau = evaluate(theta)
+    terms = equations.residual(theta)
+    tau = terms.tau
     for it in range(1, max_iterations + 1):
-        H = joint_torque_jacobian(params, load, theta, fr, arms)
-        try:
-            p = -np.linalg.solve(H, tau)
-        except np.linalg.LinAlgError:
+        H = equations.jacobian(terms, theta)
+        factors = _factor(H, symmetric)
+        if factors is None:
             return batch(theta, max_iterations - it + 1, it - 1)
+        p = -_apply_inverse(factors, tau)
         step = float(np.max(np.abs(p)))
+        if not math.isfinite(step):
+            return batch(theta, max_iterations - it + 1, it - 1)
         if step <= xtol:
-            return done(theta, tau, H, it, step)
-        room = np.where(p > 0, _LIMIT - theta, _LIMIT + theta) / np.maximum(np.abs(p), 1e-300)
-        alpha = min(1.0, 0.95 * float(np.min(room)))
+            return done(theta, H, factors, it, p)
+        if step <= 0.95 * (_LIMIT - float(np.max(np.abs(theta)))):
+            alpha = 1.0                                # the full step stays well inside the limits
+        else:
+            room = np.where(p > 0, _LIMIT - theta, _LIMIT + theta) / np.maximum(np.abs(p), 1e-300)
+            alpha = min(1.0, 0.95 * float(np.min(room)))
         phi0 = 0.5 * float(tau @ tau)
         for attempt in range(max_backtracks):
             cand = theta + alpha * p
-            fr_c, arms_c, tau_c = evaluate(cand)
-            phi = 0.5 * float(tau_c @ tau_c)
+            terms_c = equations.residual(cand)
+            phi = 0.5 * float(terms_c.tau @ terms_c.tau)
             if math.isfinite(phi) and phi <= (1.0 - 1e-4 * alpha) * phi0:
                 break
             alpha *= 0.5
         else:                                          # a local minimum of phi: descend V instead
             return batch(theta, max_iterations - it + 1, it - 1)
-        theta, fr, arms, tau = cand, fr_c, arms_c, tau_c
+        theta, terms = cand, terms_c
+        tau = terms.tau
         if attempt == 0 and alpha == 1.0:
-            nxt = float(np.max(np.abs(np.linalg.solve(H, tau))))
-            if nxt <= xtol:
-                return done(theta, tau, H, it, nxt)
+            nxt = -_apply_inverse(factors, tau)
+            if float(np.max(np.abs(nxt))) <= xtol:
+                return done(theta, H, factors, it, nxt)
     return SolveResult(theta, False, max_iterations, float(np.max(np.abs(tau))),
                        f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")

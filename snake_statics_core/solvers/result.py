@@ -31,9 +31,9 @@ class SolveResult:
         The equilibrium found is unstable (d tau/d theta has an eigenvalue
         with a negative real part): a real robot would not rest there.
     jacobian : (n_joints, n_joints) or None
-        d tau/d theta [N m/rad] at the last Newton iterate (within the
-        tolerance of ``theta``), for warm starts and uncertainty; None where
-        the solver does not form it.
+        d tau/d theta [N m/rad] where the last Newton step started (one
+        converging step, typically < 1e-4 rad, from ``theta``), for
+        uncertainty; None where the solver does not form it.
     """
 
     theta: npt.NDArray[np.float64]
