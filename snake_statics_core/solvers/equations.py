@@ -43,6 +43,8 @@ from ..params import RobotParams
 __all__ = ["JointEquations", "JointTerms"]
 
 FloatArray = npt.NDArray[np.float64]
+_IDENTITY = np.eye(3)
+_IDENTITY.setflags(write=False)
 
 
 @functools.lru_cache(maxsize=64)
@@ -183,7 +185,7 @@ class JointEquations:
         else:
             out = (mono[:, None, :] @ coef).reshape(nj, 21)
         rot = np.empty(lead + (nj + 1, 3, 3))
-        rot[..., 0, :, :] = np.eye(3)                                    # Eq. (18)
+        rot[..., 0, :, :] = _IDENTITY                                    # Eq. (18)
         rot[..., 1:, :, :] = out[..., :9].reshape(lead + (nj, 3, 3))     # Rot(a_k, theta_k)
         if lead:                                # R_{k+1} = R_k Rot(a_k, theta_k), Eq. (20)
             for k in range(1, nj + 1):
@@ -226,9 +228,9 @@ class JointEquations:
         """
         _, _, distal_mass, upper, lower, _ = self._const
         w, Q, g = terms.w, terms.Q, self._g[..., :, None]
-        wT, QT = np.swapaxes(w, -1, -2), np.swapaxes(Q, -1, -2)
-        M = (w @ QT) * -np.swapaxes(w @ g, -1, -2) + (w @ wT) * np.swapaxes(Q @ g, -1, -2)
-        H = np.where(upper, M, np.swapaxes(M, -1, -2))
+        wg, Qg = (w @ g).swapaxes(-1, -2), (Q @ g).swapaxes(-1, -2)            # (..., 1, nj)
+        M = (w @ Q.swapaxes(-1, -2)) * -wg + (w @ w.swapaxes(-1, -2)) * Qg
+        H = np.where(upper, M, M.swapaxes(-1, -2))
         curvature = 0.5 * (terms.s * self._dT + terms.c * self._hT)   # sum_j T_j d^2 l_jk/dtheta_k^2
         if self._mu:
             curvature = curvature * terms.factors

@@ -333,14 +333,14 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
                            res.unstable)
 
-    has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
-    if not has_gravity and not np.any(T > 0.0):
+    has_gravity = bool(g.any()) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
+    if not has_gravity and not (T > 0.0).any():
         return batch(None, max_iterations, 0)          # degenerate: the batched solver says why
     if theta0 is None:
         theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
     else:
         theta = np.array(theta0, dtype=float).reshape(params.n_joints)
-        if not np.all(np.isfinite(theta)) or np.any(np.abs(theta) >= _LIMIT):
+        if not np.abs(theta).max() < _LIMIT:           # also False for NaN
             raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     symmetric = not load.friction
     equations = JointEquations(params, T, g, load.friction)
@@ -349,14 +349,14 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         # the last step is within xtol: take it too, at the cost of one residual
         th = th + last
         tau = equations.residual(th).tau
-        step = float(np.max(np.abs(last)))
+        step = float(np.abs(last).max())
         msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
         # a Cholesky factor exists only for a positive definite H: stable
         unstable = factors[0] != "cholesky" and (
             bool(_unstable_batch(H[None])[0]) if symmetric else _unstable(H))
         if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-        return SolveResult(th, True, it, float(np.max(np.abs(tau))), msg, "newton", unstable, H)
+        return SolveResult(th, True, it, float(np.abs(tau).max()), msg, "newton", unstable, H)
 
     terms = equations.residual(theta)
     tau = terms.tau
@@ -366,12 +366,12 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         if factors is None:
             return batch(theta, max_iterations - it + 1, it - 1)
         p = -_apply_inverse(factors, tau)
-        step = float(np.max(np.abs(p)))
+        step = float(np.abs(p).max())
         if not math.isfinite(step):
             return batch(theta, max_iterations - it + 1, it - 1)
         if step <= xtol:
             return done(theta, H, factors, it, p)
-        if step <= 0.95 * (_LIMIT - float(np.max(np.abs(theta)))):
+        if step <= 0.95 * (_LIMIT - float(np.abs(theta).max())):
             alpha = 1.0                                # the full step stays well inside the limits
         else:
             room = np.where(p > 0, _LIMIT - theta, _LIMIT + theta) / np.maximum(np.abs(p), 1e-300)
@@ -390,7 +390,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         tau = terms.tau
         if attempt == 0 and alpha == 1.0:
             nxt = -_apply_inverse(factors, tau)
-            if float(np.max(np.abs(nxt))) <= xtol:
+            if float(np.abs(nxt).max()) <= xtol:
                 return done(theta, H, factors, it, nxt)
     return SolveResult(theta, False, max_iterations, float(np.max(np.abs(tau))),
                        f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")
