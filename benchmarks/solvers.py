@@ -8,7 +8,8 @@ through random tension sets (0.5-9 N) and, for the 12-link robot, random
 base orientations. Timed per solve: the paper's Gauss-Seidel solver
 (omega = 1 and 0.1), Newton cold (from the shape without gravity), Newton
 warm (from the previous sample of the sweep), the batched Newton solver
-(all samples in one call), and the generic baseline a user would write:
+(all samples in one call, repeated; median and p95 over the runs, solves
+per second from the median run), and the generic baseline a user would write:
 scipy.optimize.root on the same residuals with a numerical Jacobian. One
 thread (BLAS pinned to one core); median and p95 per solve, solves per
 second, ratio to the paper's solver with omega = 1, and the largest
@@ -61,7 +62,7 @@ def _time_each(fn, n):
     return np.array(times), results
 
 
-def bench_robot(name, params, n, rng, random_orientation, slow_every):
+def bench_robot(name, params, n, rng, random_orientation, slow_every, repeats):
     T, q = sweep(n, rng, random_orientation)
     g = gravity_in_base(q, params.gravity)
     loads = [Load(T[i], g[i]) for i in range(n)]
@@ -74,10 +75,10 @@ def bench_robot(name, params, n, rng, random_orientation, slow_every):
     reference = np.array([r.theta for r in cold])
     ok = np.array([r.converged for r in cold])
 
-    def record(label, times, thetas, converged, idx):
+    def record(label, times, thetas, converged, idx, typical=np.mean):
         diff = np.max(np.abs(thetas[converged] - reference[idx][converged])) if np.any(converged) else np.nan
         rows[label] = {"samples": int(len(idx)), "median_s": float(np.median(times)),
-                       "p95_s": float(np.percentile(times, 95)), "solves_per_s": float(1.0 / np.mean(times)),
+                       "p95_s": float(np.percentile(times, 95)), "solves_per_s": float(1.0 / typical(times)),
                        "converged": int(np.count_nonzero(converged)), "max_abs_diff_rad": float(diff)}
 
     slow = np.arange(0, n, slow_every)
@@ -98,10 +99,13 @@ def bench_robot(name, params, n, rng, random_orientation, slow_every):
     record("Newton, warm (previous sample)", t_warm[1:], np.array([r.theta for r in res])[1:],
            np.array([r.converged for r in res])[1:], np.arange(1, n))
 
-    t = time.perf_counter()
-    batch = solve_batch(params, T, g)
-    per = (time.perf_counter() - t) / n
-    record("Newton, batched (one call)", np.full(n, per), batch.theta, batch.converged, np.arange(n))
+    per = []                                  # the whole batch in one call, repeated
+    for _ in range(repeats):
+        t = time.perf_counter()
+        batch = solve_batch(params, T, g)
+        per.append((time.perf_counter() - t) / n)
+    record(f"Newton, batched (one call, {repeats} runs)", np.array(per), batch.theta, batch.converged, np.arange(n),
+           typical=np.median)
 
     def baseline(j):
         i = slow[j]
@@ -121,13 +125,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=400, help="samples per robot (slow solvers: every 8th)")
     ap.add_argument("--seed", type=int, default=2023)
+    ap.add_argument("--repeats", type=int, default=7, help="runs of the batched call (median and p95 of them)")
     ap.add_argument("--json", help="write the figures as JSON")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     out = [bench_robot("6-link, Table 2, steel, ground-mounted", paper_data.simulation_robot("spatial", "steel"),
-                       args.samples, rng, False, 8),
+                       args.samples, rng, False, 8, args.repeats),
            bench_robot("12-link experimental robot, any orientation", paper_data.experiment_robot(),
-                       args.samples, rng, True, 8)]
+                       args.samples, rng, True, 8, args.repeats)]
     for block in out:
         print(f"\n{block['robot']} ({block['n_samples']} sweep samples, one thread)")
         print(f"  {'solver':<42}{'n':>5}{'median':>11}{'p95':>11}{'solves/s':>11}{'x paper':>9}{'max diff':>10}")
@@ -135,7 +140,8 @@ def main(argv=None) -> int:
             print(f"  {label:<42}{r['samples']:>5}{r['median_s'] * 1e6:>9.0f}us{r['p95_s'] * 1e6:>9.0f}us"
                   f"{r['solves_per_s']:>11.0f}{r['speedup_vs_paper_omega1']:>9.1f}{r['max_abs_diff_rad']:>10.1e}")
     rows = out[1]["rows"]
-    warm, batch = rows["Newton, warm (previous sample)"], rows["Newton, batched (one call)"]
+    warm = rows["Newton, warm (previous sample)"]
+    batch = next(r for label, r in rows.items() if label.startswith("Newton, batched"))
     print("\n12-link targets: warm >= 30x the paper's solver (omega=1): "
           f"{warm['speedup_vs_paper_omega1']:.0f}x; single warm solve <= 1 ms median: {warm['median_s'] * 1e3:.2f} ms; "
           f"batched >= 20,000 solves/s: {batch['solves_per_s']:.0f}/s")
