@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from ..kinematics import _axis_matrices
 from ..params import RobotParams
 
 __all__ = ["JointEquations", "JointTerms"]
@@ -49,22 +50,20 @@ _IDENTITY.setflags(write=False)
 
 @functools.lru_cache(maxsize=64)
 def _constants(params: RobotParams) -> tuple[FloatArray, ...]:
-    """Per-robot constant arrays; see :class:`SampleModel`."""
+    """Per-robot constant arrays of :class:`JointEquations` (cached per robot)."""
     nj, L, R = params.n_joints, params.link_length, params.contact_radius
     a, b = params.joint_axes, params.bend_directions
+    outer, K = _axis_matrices(params)                # a a^T and K = [a]_x, K^2 = a a^T - I
     z = np.array([0.0, 0.0, 1.0])
     # Every theta-dependent matrix below is linear in the products of (1, s, c),
     # the slots of the outer product v v^T, v = (1, s, c):
     #   slot 0: 1, 1: s, 2: c, 4: s^2, 5: s c, 8: c^2.
     # Rot(a, theta) = I + sin(theta) K + (1 - cos(theta)) K^2 (Rodrigues), K = [a]_x,
     # with sin(theta) = 2 s c and 1 - cos(theta) = 2 s^2.
-    K = np.zeros((nj, 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = a[:, 2], -a[:, 1], a[:, 0]
     rot = np.zeros((nj, 9, 3, 3))
     rot[:, 0] = np.eye(3)
     rot[:, 5] = 2.0 * K
-    rot[:, 4] = 2.0 * (K @ K)
+    rot[:, 4] = 2.0 * (outer - np.eye(3))
     # Local vectors, columns u, v, e, a:
     #   u = rho n, rho = (L - 2R) c + 2R, n = s b + c z                          Eq. (19)
     #   v = (L/2 - R) z + R n                                                    Eq. (19)
