@@ -13,10 +13,14 @@ alpha                     ``orientation_angle`` rad
 m                         ``link_mass``      kg
 psi_j                     ``cable_angles``   rad
 g                         ``gravity``        m/s^2
+F_tip                     ``tip_force``      N (3, base_link)
+M_tip                     ``tip_moment``     N m (3, base_link)
 ========================  =================  ======
 
 Link 1 is the fixed base link; its mass is ignored. Links 2..n each carry
 ``link_mass`` at their centre; ``tip_mass`` is a point mass at the tip point.
+``tip_force`` and ``tip_moment`` are a constant load at the tip point, fixed
+in base_link (docs/CONVENTIONS.md, "Tip loads").
 """
 
 from __future__ import annotations
@@ -53,6 +57,17 @@ def _real(name: str, value: object) -> float:
     return out
 
 
+def _vector3(name: str, value: object) -> tuple[float, float, float]:
+    try:
+        items = list(value)                                   # type: ignore[call-overload]
+    except TypeError:
+        raise ParameterError(f"{name} must be a list of 3 numbers (x, y, z in base_link), got {value!r}") from None
+    if len(items) != 3:
+        raise ParameterError(f"{name} must have 3 values (x, y, z in base_link), got {len(items)}")
+    x, y, z = (_real(f"{name}[{i}]", v) for i, v in enumerate(items))
+    return (x, y, z)
+
+
 @dataclass(frozen=True)
 class RobotParams:
     """Geometry and masses of a rolling-joint snake robot (SI units).
@@ -82,6 +97,10 @@ class RobotParams:
         :func:`default_cable_angles`.
     tip_mass : float
         [kg] point mass at the tip, >= 0.
+    tip_force : (3,) float
+        [N] constant force on the tip point, in base_link (default zero).
+    tip_moment : (3,) float
+        [N m] constant moment on the distal link, in base_link (default zero).
 
     Examples
     --------
@@ -102,6 +121,8 @@ class RobotParams:
     gravity: float = 9.8
     cable_angles: tuple[float, ...] | None = None
     tip_mass: float = 0.0
+    tip_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tip_moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # Derived once at construction (not init arguments).
     joint_axes: np.ndarray = field(init=False, repr=False, compare=False)
     bend_directions: np.ndarray = field(init=False, repr=False, compare=False)
@@ -142,6 +163,8 @@ class RobotParams:
             if len(angles) < 1:
                 raise ParameterError("cable_angles must list at least one cable")
         object.__setattr__(self, "cable_angles", angles)
+        for name in ("tip_force", "tip_moment"):
+            object.__setattr__(self, name, _vector3(name, getattr(self, name)))
 
         psi = np.asarray(angles)
         holes = r * np.stack([np.cos(psi), np.sin(psi)], axis=1)          # (n_cables, 2)

@@ -9,10 +9,20 @@ T_j          tension of cable j at the base, T_{0,j}                N
 g            gravity acceleration vector in base_link,              m/s^2
              R(q_wb)^T (0, 0, -g)
 F_i          gravity force on link i, m_i g (Eq. (11))              N
+F_tip        external force on the tip point (base_link)            N
+M_tip        external moment on the distal link (base_link)         N m
 V            potential: sum_jk T_j l_jk - sum_i F_i . p_i           J
+             - F_tip . p_tip
 tau_k        joint residual dV/dtheta_k: minus the moment about     N m
              joint k's contact line of every load on links k+1..n
 ===========  =====================================================  ======
+
+The tip load is the robot's constant ``tip_force``/``tip_moment``
+(:class:`~snake_statics_core.params.RobotParams`) plus the sample's own
+(:class:`Load`). A constant force is conservative and keeps d tau/d theta
+symmetric; a moment fixed in base_link is not (finite rotations do not
+commute), so with a moment, as with cable friction, the loads have no
+potential and the Jacobian is not symmetric.
 
 The paper writes the balance of every link (Eqs. (13), (14)) and eliminates
 the contact forces link by link from the tip (Eq. (17)); what remains for
@@ -49,6 +59,8 @@ __all__ = [
     "distal_arms",
     "tension_factors",
     "torque_scale",
+    "tip_loads",
+    "is_conservative",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -65,11 +77,47 @@ class Load:
     friction : float [1/rad]
         mu of the cable-friction extension: at joint k a cable carries
         T_j exp(-mu sum_{m<k} |theta_m|) (0 = frictionless, the paper's model).
+    tip_force : (..., 3) [N] or None
+        External force on the tip point in base_link, on top of the robot's
+        constant ``tip_force`` (None = nothing more).
+    tip_moment : (..., 3) [N m] or None
+        External moment on the distal link in base_link, on top of the
+        robot's constant ``tip_moment``.
     """
 
     tensions: FloatArray
     gravity: FloatArray
     friction: float = 0.0
+    tip_force: FloatArray | None = None
+    tip_moment: FloatArray | None = None
+
+
+def tip_loads(params: RobotParams, load: Load) -> tuple[FloatArray, FloatArray]:
+    """The whole tip force [N] and moment [N m] in base_link, each (..., 3): the robot's plus the load's."""
+    force = np.asarray(params.tip_force, dtype=float)
+    moment = np.asarray(params.tip_moment, dtype=float)
+    if load.tip_force is not None:
+        force = force + np.asarray(load.tip_force, dtype=float)
+    if load.tip_moment is not None:
+        moment = moment + np.asarray(load.tip_moment, dtype=float)
+    return force, moment
+
+
+def is_conservative(params: RobotParams, load: Load) -> bool:
+    """Whether the loads have a potential (no friction, no tip moment): then d tau/d theta is symmetric."""
+    return not load.friction and not np.any(tip_loads(params, load)[1])
+
+
+def _vector_input(value: npt.ArrayLike | None, name: str) -> FloatArray | None:
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float)
+    if v.shape != (3,):
+        raise InputError(f"{name} must have 3 values (x, y, z in base_link), got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{name} must be finite, got {v.tolist()}")
+    v.setflags(write=False)
+    return v
 
 
 def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
@@ -87,7 +135,8 @@ def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
 
 
 def make_load(params: RobotParams, tensions: npt.ArrayLike,
-              orientation: npt.ArrayLike | None = None, *, gravity: bool = True) -> Load:
+              orientation: npt.ArrayLike | None = None, *, gravity: bool = True,
+              tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None) -> Load:
     """Validate one sample's inputs and build its :class:`Load`.
 
     Parameters
@@ -98,12 +147,17 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
         (0, 0, 0, 1). Any finite non-zero quaternion is normalised.
     gravity : bool
         False gives the model without gravity (the paper's Est.*).
+    tip_force : (3,) [N] or None
+        External force on the tip point, base_link, added to the robot's own.
+    tip_moment : (3,) [N m] or None
+        External moment on the distal link, base_link, added to the robot's own.
 
     Raises
     ------
     InputError
-        A wrong number of tensions, a non-finite or negative tension, or a
-        quaternion that cannot be normalised.
+        A wrong number of tensions, a non-finite or negative tension, a
+        quaternion that cannot be normalised, or a tip load that is not 3
+        finite numbers.
     """
     t = np.asarray(tensions, dtype=float)
     if t.shape != (params.n_cables,):
@@ -120,7 +174,8 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
     g = gravity_in_base(q, params.gravity) if gravity else np.zeros(3)
     t.setflags(write=False)
     g.setflags(write=False)
-    return Load(tensions=t, gravity=g)
+    return Load(tensions=t, gravity=g, tip_force=_vector_input(tip_force, "tip_force"),
+                tip_moment=_vector_input(tip_moment, "tip_moment"))
 
 
 def _point_masses(params: RobotParams) -> tuple[FloatArray, float]:
@@ -143,6 +198,10 @@ def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
     """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria."""
     if load.friction:
         raise InputError("with cable friction the loads have no potential (friction is not conservative)")
+    force, moment = tip_loads(params, load)
+    if np.any(moment):
+        raise InputError("with a tip moment the loads have no potential (a moment fixed in base_link "
+                         "is not conservative)")
     theta = np.asarray(theta, dtype=float)
     ell = gap_lengths(theta, params.hole_offsets, params.hole_heights, params.contact_radius)
     cable = _cable_term(ell, load.tensions).sum(-1)
@@ -150,7 +209,7 @@ def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
     m, m_tip = _point_masses(params)
     g = np.asarray(load.gravity, dtype=float)
     grav = -(m * _dot(frames.positions, g[..., None, :])).sum(-1) - m_tip * _dot(frames.tip, g)
-    return cable + grav
+    return cable + grav - _dot(frames.tip, force)
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -184,14 +243,16 @@ def _cable_term(slopes: FloatArray, tensions: FloatArray) -> FloatArray:
 
 
 def torque_scale(params: RobotParams, load: Load) -> float:
-    """A typical joint torque [N m]: R sum T_j + g (total mass) (robot length).
+    """A typical joint torque [N m]: R sum T_j + (g (total mass) + |F_tip|) (robot length) + |M_tip|.
 
     Residual tolerances are relative to it.
     """
     g = float(np.linalg.norm(np.asarray(load.gravity, dtype=float)))
     mass = float(params.link_masses.sum()) + params.tip_mass
     length = params.n_links * params.link_length + params.tip_offset
-    return params.contact_radius * float(np.sum(load.tensions)) + g * mass * length
+    force, moment = tip_loads(params, load)
+    return (params.contact_radius * float(np.sum(load.tensions)) + (g * mass + float(np.linalg.norm(force))) * length
+            + float(np.linalg.norm(moment)))
 
 
 def tension_factors(load: Load, theta: FloatArray) -> FloatArray:
@@ -236,7 +297,13 @@ def joint_torques(params: RobotParams, load: Load, theta: FloatArray,
         cable = cable * tension_factors(load, theta)
     _, arm = distal_arms(params, frames) if arms is None else arms   # sum m_i (p_i - c_k)
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
-    return cable - _dot(frames.axes, _cross(arm, g))
+    tau = cable - _dot(frames.axes, _cross(arm, g))
+    force, moment = tip_loads(params, load)
+    if np.any(force):                                # - w_k . ((p_tip - c_k) x F_tip)
+        tau = tau - _dot(frames.axes, _cross(frames.tip[..., None, :] - frames.contacts, force[..., None, :]))
+    if np.any(moment):                               # - w_k . M_tip
+        tau = tau - _dot(frames.axes, moment[..., None, :])
+    return tau
 
 
 def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
@@ -258,21 +325,40 @@ def joint_torque_jacobian(params: RobotParams, load: Load, theta: FloatArray,
     mass, Q = distal_arms(params, frames) if arms is None else arms
     g = np.asarray(load.gravity, dtype=float)[..., None, :]
     w = frames.axes                                                 # (..., nj, 3)
-    E = _dot(w, g)[..., None] * Q - _dot(Q, g)[..., None] * w       # (..., nj, 3)
-    upper = np.triu(-(w @ np.swapaxes(E, -1, -2)), 1)               # H_kl = -w_k . E_l, l > k
-    H = upper + np.swapaxes(upper, -1, -2)
-    # Diagonal: -w_k . E_k + m_k w_k . (dc_k/dtheta_k x g), with
-    # dc_k/dtheta_k = (R/2) (cos(theta/2) R_k b_k - sin(theta/2) R_k z) and R_k b_k = w_k x R_k z.
+    # dc_k/dtheta_k = (R/2) (cos(theta/2) R_k b_k - sin(theta/2) R_k z), R_k b_k = w_k x R_k z.
     half = theta[..., None] / 2.0
     z_w = frames.rotations[..., :-1, :, 2]
     dc = 0.5 * R * (np.cos(half) * _cross(w, z_w) - np.sin(half) * z_w)
-    diag = -_dot(w, E) + mass * _dot(w, _cross(dc, g))
+    H = _field_jacobian(w, Q, mass, dc, g)
+    force, moment = tip_loads(params, load)
+    if np.any(force):        # the tip force acts like a unit mass at the tip in the field F_tip
+        H = H + _field_jacobian(w, frames.tip[..., None, :] - frames.contacts, 1.0, dc,
+                                np.asarray(force, dtype=float)[..., None, :])
     idx = np.arange(params.n_joints)
-    H[..., idx, idx] = diag + cable
+    H[..., idx, idx] += cable
+    if np.any(moment):       # d w_k/d theta_l = w_l x w_k for l < k: -(w_l x w_k) . M, not symmetric
+        mw = _cross(np.broadcast_to(np.asarray(moment, dtype=float)[..., None, :], w.shape), w)   # M x w_l
+        H = H - np.tril(w @ np.swapaxes(mw, -1, -2), -1)
     if load.friction:     # d a_k / d theta_l = -mu sign(theta_l) a_k for l < k: not symmetric
         slope_term = _cable_term(gap_length_slopes(theta, params.hole_offsets, params.hole_heights), load.tensions)
         lower = np.tril(np.ones((params.n_joints, params.n_joints)), -1)
         H = H + lower * ((slope_term * factors)[..., :, None] * (-load.friction * np.sign(theta))[..., None, :])
+    return H
+
+
+def _field_jacobian(w: FloatArray, Q: FloatArray, mass: FloatArray | float, dc: FloatArray,
+                    field: FloatArray) -> FloatArray:
+    """d/dtheta of -w_k . (Q_k x f) for a uniform field f (gravity, or a tip force on a unit mass).
+
+    For l > k the distal links of joint l turn about w_l through c_l:
+    H_kl = -w_k . [(w_l . f) Q_l - w_l (Q_l . f)]; symmetric; the diagonal adds
+    the contact point's own motion, mass_k w_k . (dc_k/dtheta_k x f).
+    """
+    E = _dot(w, field)[..., None] * Q - _dot(Q, field)[..., None] * w     # (..., nj, 3)
+    upper = np.triu(-(w @ np.swapaxes(E, -1, -2)), 1)                   # H_kl = -w_k . E_l, l > k
+    H = upper + np.swapaxes(upper, -1, -2)
+    idx = np.arange(w.shape[-2])
+    H[..., idx, idx] = -_dot(w, E) + mass * _dot(w, _cross(dc, field))
     return H
 
 
@@ -329,13 +415,14 @@ def link_wrench_residuals(params: RobotParams, load: Load, theta: FloatArray
         loads[k].extend(zip(pt_t, -f))
     for i in range(1, n):
         loads[i].append((fr.positions[i], m[i] * g))
-    loads[n - 1].append((fr.tip, m_tip * g))
+    force, moment = tip_loads(params, load)
+    loads[n - 1].append((fr.tip, m_tip * g + force))
     # contact wrench on link k+1 from link k (about c_k), from the distal balance
     contact_f, contact_m = [], []
     for k in range(n - 1):
         c = fr.contacts[k]
         f = -sum(fv for i in range(k + 1, n) for _, fv in loads[i])
-        mom = -sum(np.cross(pt - c, fv) for i in range(k + 1, n) for pt, fv in loads[i])
+        mom = -sum(np.cross(pt - c, fv) for i in range(k + 1, n) for pt, fv in loads[i]) - moment
         w = fr.axes[k]
         contact_f.append(f)
         contact_m.append(mom - w * (w @ mom))                       # M_ty = 0: nothing about w
@@ -343,7 +430,7 @@ def link_wrench_residuals(params: RobotParams, load: Load, theta: FloatArray
     for i in range(1, n):
         c_i = fr.positions[i]
         fsum = sum(fv for _, fv in loads[i]) + contact_f[i - 1]
-        msum = sum(np.cross(pt - c_i, fv) for pt, fv in loads[i])
+        msum = sum(np.cross(pt - c_i, fv) for pt, fv in loads[i]) + (moment if i == n - 1 else 0.0)
         msum = msum + contact_m[i - 1] + np.cross(fr.contacts[i - 1] - c_i, contact_f[i - 1])
         if i < n - 1:                                              # reaction from link i+1
             fsum = fsum - contact_f[i]

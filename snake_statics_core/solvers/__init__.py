@@ -51,20 +51,28 @@ def solve(params: RobotParams, load: Load, *, solver: str = DEFAULT_SOLVER,
 
 def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
                 solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None, friction: float = 0.0,
+                tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None,
                 **options: object) -> BatchSolveResult:
     """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2].
 
-    ``friction`` is mu [1/rad] of the cable-friction extension (0 = none).
+    ``friction`` is mu [1/rad] of the cable-friction extension (0 = none);
+    ``tip_force`` (n, 3) [N] and ``tip_moment`` (n, 3) [N m] are external tip
+    loads in base_link on top of the robot's constant ones (None = none).
     """
     _check_name(solver)
     if solver == "newton":
-        return solve_newton_batch(params, tensions, gravity, theta0=theta0, friction=friction, **options)
+        return solve_newton_batch(params, tensions, gravity, theta0=theta0, friction=friction,
+                                  tip_force=tip_force, tip_moment=tip_moment, **options)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
+    n = T.shape[0]
+    F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
+    M = None if tip_moment is None else np.broadcast_to(np.asarray(tip_moment, dtype=float), (n, 3))
     th0 = None if theta0 is None else np.atleast_2d(np.asarray(theta0, dtype=float))
-    results = [solve_gauss_seidel(params, Load(T[i], g[i], friction), theta0=None if th0 is None else th0[i],
-                                  **options)
-               for i in range(T.shape[0])]
+    results = [solve_gauss_seidel(params, Load(T[i], g[i], friction, None if F is None else F[i],
+                                               None if M is None else M[i]),
+                                  theta0=None if th0 is None else th0[i], **options)
+               for i in range(n)]
     return BatchSolveResult(
         np.array([r.theta for r in results]).reshape(T.shape[0], params.n_joints),
         np.array([r.converged for r in results], dtype=bool),

@@ -13,6 +13,8 @@ e_k          R_k^T dc_k/dtheta_k                                    m/rad
 w_k          rolling axis R_k a_k                                   -
 Q_k          sum_{i>k} m_i (p_i - c_k), distal first moment         kg m
 g            gravity in base_link                                   m/s^2
+F, M         tip force and moment in base_link (the robot's         N, N m
+             constant plus the sample's)
 ===========  =====================================================  ======
 
 The same model as :func:`~snake_statics_core.statics.joint_torques` and
@@ -92,13 +94,34 @@ def _constants(params: RobotParams) -> tuple[FloatArray, ...]:
     return coef, U, distal_mass, upper, lower, p0
 
 
+def _cross_transposed(v: FloatArray) -> FloatArray:
+    """[v]_x^T (..., 3, 3), so that w @ [v]_x^T = v x w for rows w."""
+    out = np.zeros(v.shape + (3,))
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = -v[..., 2], v[..., 1], -v[..., 0]
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = v[..., 2], -v[..., 1], v[..., 0]
+    return out
+
+
+def _tip_vector(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]
+                ) -> tuple[FloatArray | None, FloatArray | None]:
+    """The whole tip force (or moment), broadcast to the samples' shape, and its [.]_x^T; None if zero."""
+    total = np.asarray(constant, dtype=float)
+    if extra is not None:
+        total = total + np.asarray(extra, dtype=float)
+    if not np.any(total):
+        return None, None
+    total = np.array(np.broadcast_to(total, shape))
+    return total, _cross_transposed(total)
+
+
 class JointTerms(NamedTuple):
     """The residuals at some angles and what their Jacobian needs (leading dims: samples).
 
     tau (..., nj) [N m]; s, c (..., nj) half-angle sine and cosine; w (..., nj, 3)
     rolling axes; Q (..., nj, 3) [kg m]; gw (..., nj, 3) [m/s^2] g x w_k;
     e (..., nj, 3) [m/rad] dc_k/dtheta_k; slope (..., nj) [N m] cable term of tau
-    before friction; factors (..., nj) friction factors a_k (None without friction).
+    before friction; factors (..., nj) friction factors a_k (None without friction);
+    with a tip force: tip_arm (..., nj, 3) [m] p_tip - c_k and fw (..., nj, 3) [N] F x w_k.
     """
 
     tau: FloatArray
@@ -110,6 +133,8 @@ class JointTerms(NamedTuple):
     e: FloatArray
     slope: FloatArray
     factors: FloatArray | None
+    tip_arm: FloatArray | None = None
+    fw: FloatArray | None = None
 
     def take(self, idx: npt.NDArray[np.intp]) -> "JointTerms":
         """The rows ``idx`` of a batch."""
@@ -128,6 +153,8 @@ class JointEquations:
     tensions : (..., n_cables) [N]
     gravity : (..., 3) [m/s^2] in base_link
     friction : float [1/rad], mu of the cable-friction extension (0 = none)
+    tip_force, tip_moment : (..., 3) [N], [N m] in base_link, on top of the
+        robot's constant ``tip_force``/``tip_moment`` (None = nothing more)
 
     Examples
     --------
@@ -141,24 +168,30 @@ class JointEquations:
     True
     """
 
-    __slots__ = ("_nj", "_hT", "_dT", "_g", "_gxT", "_mu", "_m_tip", "_tip_arm", "_const")
+    __slots__ = ("_nj", "_hT", "_dT", "_g", "_gxT", "_mu", "_m_tip", "_tip_arm", "_const", "_F", "_FxT", "_M",
+                 "_MxT")
 
     def __init__(self, params: RobotParams, tensions: FloatArray, gravity: FloatArray,
-                 friction: float = 0.0) -> None:
+                 friction: float = 0.0, tip_force: FloatArray | None = None,
+                 tip_moment: FloatArray | None = None) -> None:
         T = np.asarray(tensions, dtype=float)
         g = np.asarray(gravity, dtype=float)
         self._nj = params.n_joints
         self._hT = T @ params.hole_heights.T           # sum_j h_jk T_j (..., n_joints)
         self._dT = T @ params.hole_offsets.T
         self._g = g
-        gxT = np.zeros(g.shape + (3,))                 # [g]_x^T
-        gxT[..., 1, 0], gxT[..., 2, 0], gxT[..., 2, 1] = -g[..., 2], g[..., 1], -g[..., 0]
-        gxT[..., 0, 1], gxT[..., 0, 2], gxT[..., 1, 2] = g[..., 2], -g[..., 1], g[..., 0]
-        self._gxT = gxT
+        self._gxT = _cross_transposed(g)
         self._mu = float(friction)
         self._m_tip = params.tip_mass
         self._tip_arm = params.link_length / 2.0 + params.tip_offset
         self._const = _constants(params)
+        self._F, self._FxT = _tip_vector(params.tip_force, tip_force, g.shape)
+        self._M, self._MxT = _tip_vector(params.tip_moment, tip_moment, g.shape)
+
+    @property
+    def conservative(self) -> bool:
+        """No friction and no tip moment: the Jacobian is symmetric (the Hessian of V)."""
+        return not self._mu and self._M is None
 
     def take(self, idx: npt.NDArray[np.intp]) -> "JointEquations":
         """The equations of the rows ``idx`` of a batch."""
@@ -166,6 +199,9 @@ class JointEquations:
         out._nj, out._mu, out._m_tip, out._tip_arm, out._const = (self._nj, self._mu, self._m_tip,
                                                                   self._tip_arm, self._const)
         out._hT, out._dT, out._g, out._gxT = self._hT[idx], self._dT[idx], self._g[idx], self._gxT[idx]
+        for name in ("_F", "_FxT", "_M", "_MxT"):
+            value = getattr(self, name)
+            setattr(out, name, None if value is None else value[idx])
         return out
 
     def residual(self, theta: FloatArray) -> JointTerms:
@@ -201,8 +237,11 @@ class JointEquations:
         np.cumsum(pos, axis=-2, out=pos)                                 # p_1 .. p_n
         contacts = pos[..., :-1, :] + vec[..., 1]                        # c_k = p_k + R_k v_k
         first = U @ pos[..., 1:, :]                                      # sum_{i>k} m_i p_i
+        tip = None
+        if self._m_tip or self._F is not None:
+            tip = pos[..., -1:, :] + self._tip_arm * rot[..., -1:, :, 2]   # (..., 1, 3)
         if self._m_tip:
-            first += self._m_tip * (pos[..., -1:, :] + self._tip_arm * rot[..., -1:, :, 2])
+            first += self._m_tip * tip
         w = vec[..., 3]
         Q = first - distal_mass[:, None] * contacts
         gw = w @ self._gxT                                               # g x w_k
@@ -216,7 +255,14 @@ class JointEquations:
         else:
             tau = slope.copy()
         tau -= np.einsum("...ki,...ki->...k", Q, gw)                    # - w_k . (Q_k x g), Eq. (16)
-        return JointTerms(tau, s, c, w, Q, gw, vec[..., 2], slope, factors)
+        arm = fw = None
+        if self._F is not None:                                          # - w_k . ((p_tip - c_k) x F)
+            arm = tip - contacts
+            fw = w @ self._FxT
+            tau -= np.einsum("...ki,...ki->...k", arm, fw)
+        if self._M is not None:                                          # - w_k . M
+            tau -= (w @ self._M[..., :, None])[..., 0]
+        return JointTerms(tau, s, c, w, Q, gw, vec[..., 2], slope, factors, arm, fw)
 
     def jacobian(self, terms: JointTerms, theta: FloatArray) -> FloatArray:
         """d tau/d theta (..., n_joints, n_joints) [N m/rad] at ``theta``, whose ``terms`` these are.
@@ -228,8 +274,15 @@ class JointEquations:
         _, _, distal_mass, upper, lower, _ = self._const
         w, Q, g = terms.w, terms.Q, self._g[..., :, None]
         wg, Qg = (w @ g).swapaxes(-1, -2), (Q @ g).swapaxes(-1, -2)            # (..., 1, nj)
-        M = (w @ Q.swapaxes(-1, -2)) * -wg + (w @ w.swapaxes(-1, -2)) * Qg
+        ww = w @ w.swapaxes(-1, -2)
+        M = (w @ Q.swapaxes(-1, -2)) * -wg + ww * Qg
+        if terms.tip_arm is not None:            # the tip force: a unit mass at the tip in the field F
+            F = self._F[..., :, None]
+            wF, aF = (w @ F).swapaxes(-1, -2), (terms.tip_arm @ F).swapaxes(-1, -2)
+            M += (w @ terms.tip_arm.swapaxes(-1, -2)) * -wF + ww * aF
         H = np.where(upper, M, M.swapaxes(-1, -2))
+        if self._M is not None:                  # d w_k/d theta_l = w_l x w_k (l < k): -w_k . (M x w_l)
+            H -= lower * (w @ (w @ self._MxT).swapaxes(-1, -2))
         curvature = 0.5 * (terms.s * self._dT + terms.c * self._hT)   # sum_j T_j d^2 l_jk/dtheta_k^2
         if self._mu:
             curvature = curvature * terms.factors
@@ -237,4 +290,6 @@ class JointEquations:
             H += lower * ((terms.slope * terms.factors)[..., :, None] * dfactors[..., None, :])
         diagonal = np.einsum("...ii->...i", H)                          # a writeable view
         diagonal += distal_mass * np.einsum("...ki,...ki->...k", terms.e, terms.gw) + curvature
+        if terms.fw is not None:
+            diagonal += np.einsum("...ki,...ki->...k", terms.e, terms.fw)
         return H

@@ -33,7 +33,7 @@ from ..geometry import axis_rotation
 from ..kinematics import chain_frames
 from ..params import RobotParams
 from ..statics import (Load, gravity_in_link_frames, joint_torque_jacobian, joint_torques, tension_factors,
-                       torque_scale)
+                       tip_loads, torque_scale)
 from .newton import is_unstable, no_gravity_angles
 from .result import SolveResult
 
@@ -65,18 +65,22 @@ def _solve_eq16(A: float, B: float, C: float, guess_half: float) -> float | None
 
 
 def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, tip_force: FloatArray,
-                    guess: FloatArray) -> tuple[FloatArray | None, int]:
+                    guess: FloatArray, tip_moment: FloatArray | None = None) -> tuple[FloatArray | None, int]:
     """Algorithm 2: every bending angle from the distal joint to the base.
 
     ``tensions`` (n_joints, n_cables) [N] the tension each cable carries across
     each joint; ``G`` (n_links, 3) [N] gravity of each link in its own frame, ``tip_force``
-    (3,) [N] the tip mass's weight in the distal link's frame. Returns the
-    angles, or None and the failing joint (1-based) when Eq. (16) has no root.
+    (3,) [N] the force on the tip point (the tip mass's weight and any
+    external force) and ``tip_moment`` (3,) [N m] the external moment, both in
+    the distal link's frame. Returns the angles, or None and the failing
+    joint (1-based) when Eq. (16) has no root.
     """
     n, L, R = params.n_links, params.link_length, params.contact_radius
     d, h = params.hole_offsets, params.hole_heights
     F = G[-1] + tip_force
     M = np.cross(np.array([0.0, 0.0, L / 2.0 + params.tip_offset]), tip_force)
+    if tip_moment is not None:
+        M = M + tip_moment
     theta = np.empty(n - 1)
     for k in range(n - 2, -1, -1):
         a, b = params.joint_axes[k], params.bend_directions[k]
@@ -145,9 +149,10 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     g = np.asarray(load.gravity, dtype=float)
     name = "gauss_seidel"
     has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
-    if not has_gravity and not np.any(T > 0.0):
+    F_ext, M_ext = tip_loads(params, load)
+    if not has_gravity and not np.any(T > 0.0) and not F_ext.any() and not M_ext.any():
         return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
-                           "no tension and no gravity: the shape is undetermined", name)
+                           "no tension, no gravity and no tip load: the shape is undetermined", name)
     zeros = np.zeros((params.n_links, 3))
     if theta0 is None and not np.any(T > 0.0):
         theta = np.zeros(params.n_joints)           # nothing pulls: start straight
@@ -167,9 +172,10 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         iterations += 1
         G = gravity_in_link_frames(params, load, theta)                       # Algorithm 1
         Rn = chain_frames(params, theta).rotations[-1]
-        tip_force = params.tip_mass * (Rn.T @ g)
+        tip_force = Rn.T @ (params.tip_mass * g + F_ext)                      # in the distal link's frame
+        tip_moment = Rn.T @ M_ext if M_ext.any() else None
         T_joint = T[None, :] * tension_factors(load, theta)[:, None]          # friction: previous angles
-        star, failed = _backward_sweep(params, T_joint, G, tip_force, theta)  # Algorithm 2
+        star, failed = _backward_sweep(params, T_joint, G, tip_force, theta, tip_moment)   # Algorithm 2
         step_ok = star is not None
         if step_ok:
             new_theta = theta + omega * (star - theta)                        # Eq. (23)

@@ -30,7 +30,7 @@ from scipy.linalg import lapack
 
 from ..errors import InputError
 from ..params import RobotParams
-from ..statics import Load, potential_energy
+from ..statics import Load, potential_energy, tip_loads
 from .equations import JointEquations
 from .result import BatchSolveResult, SolveResult
 
@@ -52,12 +52,13 @@ def no_gravity_angles(params: RobotParams, tensions: FloatArray) -> FloatArray:
 class _State:
     """Residual terms of the active samples' current iterate; V on demand."""
 
-    __slots__ = ("theta", "terms", "equations", "_V", "_T", "_g", "_mu", "_params")
+    __slots__ = ("theta", "terms", "equations", "_V", "_load", "_params")
 
-    def __init__(self, params: RobotParams, T: FloatArray, g: FloatArray, theta: FloatArray, mu: float,
+    def __init__(self, params: RobotParams, load: Load, theta: FloatArray,
                  equations: JointEquations | None = None) -> None:
-        self._params, self._T, self._g, self._mu = params, T, g, mu
-        self.equations = JointEquations(params, T, g, mu) if equations is None else equations
+        self._params, self._load = params, load
+        self.equations = JointEquations(params, load.tensions, load.gravity, load.friction, load.tip_force,
+                                        load.tip_moment) if equations is None else equations
         self.theta = theta
         self.terms = self.equations.residual(theta)
         self._V: FloatArray | None = None
@@ -69,7 +70,7 @@ class _State:
     @property
     def V(self) -> FloatArray:
         if self._V is None:
-            self._V = potential_energy(self._params, Load(self._T, self._g, self._mu), self.theta)
+            self._V = potential_energy(self._params, self._load, self.theta)
         return self._V
 
     def jacobian(self) -> FloatArray:
@@ -77,7 +78,7 @@ class _State:
 
     def take(self, idx: npt.NDArray[np.intp]) -> "_State":
         out = object.__new__(_State)
-        out._params, out._T, out._g, out._mu = self._params, self._T[idx], self._g[idx], self._mu
+        out._params, out._load = self._params, _take_load(self._load, idx)
         out.equations = self.equations.take(idx)
         out.theta, out.terms = self.theta[idx], self.terms.take(idx)
         out._V = None if self._V is None else self._V[idx]
@@ -91,7 +92,14 @@ class _State:
         self._V = None
 
 
-def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _State, idx: npt.NDArray[np.intp],
+def _take_load(load: Load, idx: npt.NDArray[np.intp]) -> Load:
+    """The rows ``idx`` of a batch's loads."""
+    return Load(load.tensions[idx], load.gravity[idx], load.friction,
+                None if load.tip_force is None else load.tip_force[idx],
+                None if load.tip_moment is None else load.tip_moment[idx])
+
+
+def _line_search(params: RobotParams, load: Load, state: _State, idx: npt.NDArray[np.intp],
                  p: FloatArray, merit: str, max_backtracks: int
                  ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
     """Backtrack along p (rows ``idx`` of ``state``); accepted rows are moved in ``state``.
@@ -114,7 +122,7 @@ def _line_search(params: RobotParams, T: FloatArray, g: FloatArray, state: _Stat
             break
         a = alpha[pending]
         rows = idx[pending]
-        cand = _State(params, T[rows], g[rows], th[pending] + a[:, None] * p[pending], state._mu,
+        cand = _State(params, _take_load(load, rows), th[pending] + a[:, None] * p[pending],
                       state.equations.take(rows))
         if merit == "phi":
             ok = 0.5 * np.sum(cand.tau * cand.tau, axis=1) <= (1.0 - 1e-4 * a) * phi0[pending]
@@ -137,7 +145,8 @@ _RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
 def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
                        theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
                        max_iterations: int = 100, max_backtracks: int = 30,
-                       friction: float = 0.0) -> BatchSolveResult:
+                       friction: float = 0.0, tip_force: npt.ArrayLike | None = None,
+                       tip_moment: npt.ArrayLike | None = None, seek_stable: bool = True) -> BatchSolveResult:
     """Solve many samples at once.
 
     Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
@@ -167,6 +176,17 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         mu [1/rad] of the cable-friction extension (see
         :class:`~snake_statics_core.statics.Load`); with friction the loads
         have no potential, so the step on V is not available.
+    tip_force, tip_moment : (n_samples, 3) or (3,) or None
+        [N], [N m] external tip load in base_link on top of the robot's
+        constant one. A tip moment, like friction, leaves no potential.
+    seek_stable : bool, default True
+        With a potential, where d tau/d theta is not positive definite the
+        Newton step may lead toward an unstable equilibrium or off to a
+        local minimum of phi (seen with a heavy tip load): there the step on
+        V is taken instead, which descends toward a stable equilibrium.
+        Samples that end without one are solved again from their start
+        with plain Newton steps (``seek_stable=False``), which finds an
+        unstable equilibrium where that is the only one.
 
     Returns
     -------
@@ -175,23 +195,31 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n, nj = T.shape[0], params.n_joints
+    F = None if tip_force is None else np.array(np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3)))
+    M = None if tip_moment is None else np.array(np.broadcast_to(np.asarray(tip_moment, dtype=float), (n, 3)))
+    load = Load(T, g, friction, F, M)
+    F_all, M_all = tip_loads(params, load)
+    loaded = np.any(np.broadcast_to(F_all, (n, 3)) != 0.0, axis=1) | np.any(np.broadcast_to(M_all, (n, 3)) != 0.0,
+                                                                           axis=1)
     if theta0 is None:    # without gravity the shape may lie beyond the joint limits: start inside
         theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
     else:
         theta = np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
+    start = theta.copy()
     status = np.full(n, _RUNNING)
     iterations = np.zeros(n, dtype=np.int64)
     last_step = np.zeros(n)
     residual = np.full(n, math.nan)
     has_gravity = np.any(g != 0.0, axis=1) & (params.link_mass > 0.0 or params.tip_mass > 0.0)
-    status[~has_gravity & ~np.any(T > 0.0, axis=1)] = _DEGENERATE
+    status[~has_gravity & ~loaded & ~np.any(T > 0.0, axis=1)] = _DEGENERATE
     active = np.flatnonzero(status == _RUNNING)
     if np.any(~np.isfinite(theta[active])) or np.any(np.abs(theta[active]) >= _LIMIT):
         raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     eye = np.eye(nj)
     final_H = np.zeros((n, nj, nj))
-    Ta, ga = T[active], g[active]
-    state = _State(params, Ta, ga, theta[active], friction)
+    load_a = _take_load(load, active)
+    state = _State(params, load_a, theta[active])
+    conservative = state.equations.conservative
     for _ in range(max_iterations):
         if active.size == 0:
             break
@@ -204,10 +232,13 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         iterations[active] += 1
         step = np.max(np.abs(p), axis=1)
         done = step <= xtol                                           # already at the root
-        rows = np.flatnonzero(~done & np.all(np.isfinite(p), axis=1))
+        newton = ~done & np.all(np.isfinite(p), axis=1)
+        if seek_stable and conservative:          # not positive definite: the step on V instead
+            newton &= ~_unstable_batch(H)
+        rows = np.flatnonzero(newton)
         accepted, full = np.zeros(active.size, dtype=bool), np.zeros(active.size, dtype=bool)
         if rows.size:
-            accepted[rows], full[rows] = _line_search(params, Ta, ga, state, rows, p[rows], "phi", max_backtracks)
+            accepted[rows], full[rows] = _line_search(params, load_a, state, rows, p[rows], "phi", max_backtracks)
         # After a full step the next Newton step is about H^-1 tau_new with the same H
         # (a chord step): when that is within xtol the iterate is converged.
         final = p                                                     # the last step, once done
@@ -219,12 +250,12 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             done[chord] |= nxt <= xtol
             step[chord] = np.where(nxt <= xtol, nxt, step[chord])
         rescue = np.flatnonzero(~done & ~accepted)
-        if rescue.size and not friction:                                               # descend V with a convexified H
+        if rescue.size and conservative:                                       # descend V with a convexified H
             Hr = H[rescue]
             lam_min = np.linalg.eigvalsh(0.5 * (Hr + np.swapaxes(Hr, 1, 2)))[:, 0]
             shift = np.maximum(0.0, 1e-3 * scale[rescue] - lam_min)
             pr = -np.linalg.solve(Hr + shift[:, None, None] * eye, state.tau[rescue][..., None])[..., 0]
-            ok, _ = _line_search(params, Ta, ga, state, rescue, pr, "V", max_backtracks)
+            ok, _ = _line_search(params, load_a, state, rescue, pr, "V", max_backtracks)
             accepted[rescue] = ok
         last_step[active] = step
         residual[active] = np.max(np.abs(state.tau), axis=1)
@@ -238,22 +269,36 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         final_H[active[done]] = H[done]                # curvature at the root, for the stability flag
         status[active[~done & ~accepted]] = _STUCK
         keep = np.flatnonzero(~done & accepted)
-        active, Ta, ga = active[keep], Ta[keep], ga[keep]
+        active, load_a = active[keep], _take_load(load_a, keep)
         state = state.take(keep)
     unstable = np.zeros(n, dtype=bool)
     fin = np.flatnonzero(status == _DONE)
     if fin.size:
-        unstable[fin] = [_unstable(Hf) for Hf in final_H[fin]] if friction else _unstable_batch(final_H[fin])
+        unstable[fin] = _unstable_batch(final_H[fin]) if conservative else [_unstable(Hf) for Hf in final_H[fin]]
+    retried: dict[int, str] = {}
+    retry = np.flatnonzero((status == _STUCK) | (status == _RUNNING))
+    if seek_stable and conservative and retry.size:    # no stable equilibrium found: plain Newton from the start
+        again = solve_newton_batch(params, T[retry], g[retry], theta0=start[retry], xtol=xtol,
+                                   max_iterations=max_iterations, max_backtracks=max_backtracks,
+                                   friction=friction, tip_force=None if F is None else F[retry],
+                                   tip_moment=None if M is None else M[retry], seek_stable=False)
+        iterations[retry] += again.iterations
+        for j in np.flatnonzero(again.converged):
+            i = retry[j]
+            theta[i], residual[i], status[i], unstable[i] = again.theta[j], again.residual[j], _DONE, again.unstable[j]
+            retried[int(i)] = again.messages[j]
     messages = []
     for i in range(n):
-        if status[i] == _DONE:
+        if i in retried:
+            messages.append(retried[i])
+        elif status[i] == _DONE:
             messages.append(f"next Newton step {last_step[i]:.3g} rad <= {xtol:g} rad" + (
                 "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if unstable[i] else ""))
         elif status[i] == _STUCK:
             messages.append("line search failed: neither the residual nor the potential can be reduced; "
                             "no equilibrium found in (-pi/2, pi/2)")
         elif status[i] == _DEGENERATE:
-            messages.append("no tension and no gravity: the shape is undetermined")
+            messages.append("no tension, no gravity and no tip load: the shape is undetermined")
         else:
             messages.append(f"no convergence in {max_iterations} iterations: no equilibrium found")
     return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton", unstable)
@@ -311,8 +356,9 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     steps backtracked on phi, converged when the chord step after a full
     step is within ``xtol``. The residuals and Jacobian come from
     :class:`~snake_statics_core.solvers.equations.JointEquations`. Where the
-    residual stalls or the Jacobian is singular, the batched solver (with its
-    step on the potential) carries on from the current iterate.
+    residual stalls, the Jacobian is singular or (with a potential) not
+    positive definite, the batched solver (with its step on the potential)
+    carries on from the current iterate.
 
     Examples
     --------
@@ -326,15 +372,19 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     T = np.asarray(load.tensions, dtype=float)
     g = np.asarray(load.gravity, dtype=float)
 
+    F, M = load.tip_force, load.tip_moment
+
     def batch(start: FloatArray | None, iterations: int, used: int) -> SolveResult:
         res = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
                                  xtol=xtol, max_iterations=iterations, max_backtracks=max_backtracks,
-                                 friction=load.friction).sample(0)
+                                 friction=load.friction, tip_force=None if F is None else F[None, :],
+                                 tip_moment=None if M is None else M[None, :]).sample(0)
         return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
                            res.unstable)
 
     has_gravity = bool(g.any()) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
-    if not has_gravity and not (T > 0.0).any():
+    F_all, M_all = tip_loads(params, load)
+    if not has_gravity and not (T > 0.0).any() and not F_all.any() and not M_all.any():
         return batch(None, max_iterations, 0)          # degenerate: the batched solver says why
     if theta0 is None:
         theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
@@ -342,8 +392,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         theta = np.array(theta0, dtype=float).reshape(params.n_joints)
         if not np.abs(theta).max() < _LIMIT:           # also False for NaN
             raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
-    symmetric = not load.friction
-    equations = JointEquations(params, T, g, load.friction)
+    equations = JointEquations(params, T, g, load.friction, F, M)
+    symmetric = equations.conservative
 
     def done(th: FloatArray, H: FloatArray, factors: tuple, it: int, last: FloatArray) -> SolveResult:
         # the last step is within xtol: take it too, at the cost of one residual
@@ -371,6 +421,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
             return batch(theta, max_iterations - it + 1, it - 1)
         if step <= xtol:
             return done(theta, H, factors, it, p)
+        if symmetric and factors[0] != "cholesky":     # not positive definite: the batch steps on V here
+            return batch(theta, max_iterations - it + 1, it - 1)
         if step <= 0.95 * (_LIMIT - float(np.abs(theta).max())):
             alpha = 1.0                                # the full step stays well inside the limits
         else:
