@@ -1,0 +1,239 @@
+"""Tip compliance and stiffness at an equilibrium, and how pretension changes them.
+
+Notation (docs/CONVENTIONS.md, "Tip loads"; everything in base_link):
+
+===========  ===============================================  ===========
+symbol       name                                             unit
+===========  ===============================================  ===========
+F            external force on the tip point                  N
+J_p          d p_tip / d theta, column k = w_k x (p_tip - c_k)  m/rad
+H            d tau / d theta at the equilibrium               N m/rad
+S            d theta / d F = H^-1 J_p^T                       rad/N
+C            d p_tip / d F = J_p H^-1 J_p^T (tip compliance)  m/N
+lambda_i     eigenvalues of C (principal compliances)         m/N
+===========  ===============================================  ===========
+
+The force enters the potential as -F . p_tip, so d tau/d F = -J_p^T, and the
+implicit-function theorem at tau(theta, F) = 0 gives S and C above: no
+finite differences. H is the model's own Jacobian at the loaded equilibrium
+(cable curvature, gravity and the tip load itself included). For conservative
+loads H is the Hessian of the potential and C is symmetric; with cable
+friction or a tip moment H is not symmetric, and neither is C: it is then
+whatever the force balance gives.
+
+A rolling-joint chain only bends: along the backbone the tip barely moves
+(exactly not at all when the robot is straight), so C has a nearly zero
+eigenvalue. :func:`principal_compliance` splits C by eigen-decomposition of
+its symmetric part; directions whose compliance is below ``rtol`` times the
+largest are rigid within the model, with an infinite stiffness, instead of a
+huge number from inverting rounding noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InputError
+from .kinematics import ChainFrames, chain_frames
+from .params import RobotParams
+from .solvers import solve_batch
+from .solvers.equations import JointEquations
+from .statics import Load, gravity_in_base
+from .solvers.newton import no_gravity_angles
+
+__all__ = ["tip_position_jacobian", "force_sensitivity", "tip_compliance", "PrincipalCompliance",
+           "principal_compliance", "opposing_pairs", "PretensionSweep", "pretension_sweep"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def tip_position_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | None = None) -> FloatArray:
+    """J_p = d p_tip / d theta [m/rad], (..., 3, n_joints).
+
+    Joint k turns everything distal about w_k through c_k, so column k is
+    w_k x (p_tip - c_k).
+    """
+    frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
+    arm = frames.tip[..., None, :] - frames.contacts                         # (..., nj, 3)
+    return np.swapaxes(np.cross(frames.axes, arm), -1, -2)
+
+
+def _equilibrium_jacobian(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:
+    eq = JointEquations(params, load.tensions, load.gravity, load.friction, load.tip_force, load.tip_moment)
+    return eq.jacobian(eq.residual(theta), theta)
+
+
+def force_sensitivity(params: RobotParams, load: Load, theta: FloatArray, *, frames: ChainFrames | None = None,
+                      jacobian: FloatArray | None = None) -> FloatArray:
+    """S = d theta / d F = H^-1 J_p^T [rad/N], (..., n_joints, 3), at an equilibrium ``theta``.
+
+    ``load`` may be a batch (leading dimensions of ``theta``); ``jacobian`` is
+    H at ``theta`` if already known (e.g. ``SolveResult.jacobian`` is H one
+    converging step away, close enough for uncertainty, not for a test).
+    """
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta) if frames is None else frames
+    H = _equilibrium_jacobian(params, load, theta) if jacobian is None else np.asarray(jacobian, dtype=float)
+    Jp = tip_position_jacobian(params, theta, frames)
+    return np.linalg.solve(H, np.swapaxes(Jp, -1, -2))
+
+
+def tip_compliance(params: RobotParams, load: Load, theta: FloatArray, *, frames: ChainFrames | None = None,
+                   jacobian: FloatArray | None = None) -> FloatArray:
+    """C = d p_tip / d F = J_p H^-1 J_p^T [m/N], (..., 3, 3), in base_link.
+
+    Examples
+    --------
+    >>> from snake_statics_core import RobotParams, make_load, solve
+    >>> p = RobotParams(n_links=6, link_length=0.012, contact_radius=0.006, cable_radius=0.0035,
+    ...                 orientation_angle=0.0)
+    >>> load = make_load(p, [0.0, 2.4, 0.0, 5.1], gravity=False)
+    >>> C = tip_compliance(p, load, solve(p, load).theta)
+    >>> bool(np.allclose(C, C.T, rtol=0, atol=1e-12)), bool(np.linalg.eigvalsh(C).min() > -1e-12)
+    (True, True)
+    """
+    theta = np.asarray(theta, dtype=float)
+    frames = chain_frames(params, theta) if frames is None else frames
+    S = force_sensitivity(params, load, theta, frames=frames, jacobian=jacobian)
+    return tip_position_jacobian(params, theta, frames) @ S
+
+
+@dataclass(frozen=True)
+class PrincipalCompliance:
+    """Principal directions of a tip compliance, softest first.
+
+    Attributes
+    ----------
+    compliance : (3,) [m/N] eigenvalues of the symmetric part of C, descending.
+    directions : (3, 3) unit eigenvectors as columns, in base_link.
+    stiffness : (3,) [N/m] 1 / compliance; ``inf`` where the direction is rigid.
+    rigid : (3,) bool, compliance <= rtol x the largest (the chain cannot yield there).
+    asymmetry : float, |C - C^T| / |C| (0 for conservative loads, to rounding).
+    """
+
+    compliance: FloatArray
+    directions: FloatArray
+    stiffness: FloatArray
+    rigid: npt.NDArray[np.bool_]
+    asymmetry: float
+
+
+def principal_compliance(C: npt.ArrayLike, *, rtol: float = 1e-6) -> PrincipalCompliance:
+    """Eigen-decomposition of one tip compliance (3, 3) [m/N]; see the module notes on rigid directions."""
+    C = np.asarray(C, dtype=float)
+    if C.shape != (3, 3) or not np.all(np.isfinite(C)):
+        raise InputError(f"a tip compliance must be a finite 3 x 3 matrix, got shape {C.shape}")
+    sym = 0.5 * (C + C.T)
+    values, vectors = np.linalg.eigh(sym)
+    order = np.argsort(values)[::-1]
+    values, vectors = values[order], vectors[:, order]
+    top = max(float(values[0]), 0.0)
+    rigid = values <= rtol * top
+    with np.errstate(divide="ignore"):
+        stiffness = np.where(rigid, math.inf, 1.0 / np.where(rigid, 1.0, values))
+    norm = float(np.linalg.norm(C))
+    asym = float(np.linalg.norm(C - C.T)) / norm if norm > 0.0 else 0.0
+    return PrincipalCompliance(values, vectors, stiffness, rigid, asym)
+
+
+def opposing_pairs(params: RobotParams) -> list[tuple[int, int]]:
+    """Pairs (i, j) of cable indices (0-based) whose angles differ by pi: the antagonistic pairs."""
+    psi = np.asarray(params.cable_angles)
+    used: set[int] = set()
+    pairs = []
+    for i in range(len(psi)):
+        if i in used:
+            continue
+        for j in range(i + 1, len(psi)):
+            if j not in used and abs(math.remainder(psi[j] - psi[i] - math.pi, 2.0 * math.pi)) < 1e-9:
+                pairs.append((i, j))
+                used.update((i, j))
+                break
+    return pairs
+
+
+@dataclass(frozen=True)
+class PretensionSweep:
+    """Compliance of one bending at raised pretension; rows = levels.
+
+    Attributes
+    ----------
+    levels : (k,) [N] pretension added to both cables of every opposing pair.
+    tensions : (k, n_cables) [N] the tensions of each level (NaN where infeasible).
+    feasible : (k,) bool, every tension >= 0 and an equilibrium found.
+    theta : (k, n_joints) [rad]; tip : (k, 3) [m]; compliance : (k, 3, 3) [m/N];
+    principal : tuple of :class:`PrincipalCompliance` or None per level.
+    pairs : the opposing pairs (0-based cable indices).
+    """
+
+    levels: FloatArray
+    tensions: FloatArray
+    feasible: npt.NDArray[np.bool_]
+    theta: FloatArray
+    tip: FloatArray
+    compliance: FloatArray
+    principal: tuple[PrincipalCompliance | None, ...]
+    pairs: tuple[tuple[int, int], ...]
+
+
+def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: npt.ArrayLike, levels: npt.ArrayLike,
+                     *, gravity: bool = True) -> PretensionSweep:
+    """Raise the common-mode tension of every opposing pair at a fixed bending.
+
+    Level p adds p [N] to both cables of each pair; the differential of each
+    pair is then set, by least squares over the joints, so that the cable-only
+    bending (each joint's tan(theta_k/2) = sum T d / sum T h, Eqs. (1)-(4))
+    stays that of ``tensions``. The equilibrium with gravity and the tip
+    compliance are then solved at each level. A level that needs a negative
+    tension, or has no equilibrium, is marked infeasible (NaN), not skipped.
+    """
+    T0 = np.asarray(tensions, dtype=float)
+    if T0.shape != (params.n_cables,) or not np.all(np.isfinite(T0)) or np.any(T0 < 0.0):
+        raise InputError(f"tensions must be {params.n_cables} finite values >= 0 N, got {T0.tolist()}")
+    lv = np.asarray(levels, dtype=float).reshape(-1)
+    if not np.all(np.isfinite(lv)):
+        raise InputError("pretension levels must be finite")
+    pairs = opposing_pairs(params)
+    if not pairs:
+        raise InputError("the robot has no opposing cable pairs (cable angles differing by pi)")
+    d, h = params.hole_offsets, params.hole_heights                      # (nj, nc)
+    target = np.tan(0.5 * no_gravity_angles(params, T0))                 # (nj,)
+    coupling = d - target[:, None] * h                                   # sum_j T_j coupling_kj = 0 keeps joint k
+    raise_dir = np.zeros(params.n_cables)
+    for i, j in pairs:
+        raise_dir[[i, j]] = 1.0
+    diff = np.zeros((params.n_cables, len(pairs)))
+    for p, (i, j) in enumerate(pairs):
+        diff[i, p], diff[j, p] = 0.5, -0.5
+    A = coupling @ diff                                                  # (nj, n_pairs)
+    T_levels = np.empty((lv.size, params.n_cables))
+    for k, p in enumerate(lv):
+        base = T0 + p * raise_dir
+        delta, *_ = np.linalg.lstsq(A, -(coupling @ base), rcond=None)
+        T_levels[k] = base + diff @ delta
+    feasible = np.all(T_levels >= -1e-12, axis=1)
+    T_levels = np.where(feasible[:, None], np.maximum(T_levels, 0.0), np.nan)
+    q = np.asarray(orientation, dtype=float)
+    g = gravity_in_base(q, params.gravity) if gravity else np.zeros(3)
+    nj = params.n_joints
+    theta = np.full((lv.size, nj), np.nan)
+    tip = np.full((lv.size, 3), np.nan)
+    C = np.full((lv.size, 3, 3), np.nan)
+    rows = np.flatnonzero(feasible)
+    if rows.size:
+        G = np.tile(g, (rows.size, 1))
+        res = solve_batch(params, T_levels[rows], G)
+        ok = rows[res.converged]
+        feasible[rows[~res.converged]] = False
+        if ok.size:
+            theta[ok] = res.theta[res.converged]
+            load = Load(T_levels[ok], np.tile(g, (ok.size, 1)))
+            frames = chain_frames(params, theta[ok])
+            tip[ok] = frames.tip
+            C[ok] = tip_compliance(params, load, theta[ok], frames=frames)
+    principal = tuple(principal_compliance(C[k]) if feasible[k] else None for k in range(lv.size))
+    return PretensionSweep(lv, T_levels, feasible, theta, tip, C, principal, tuple(pairs))
