@@ -16,7 +16,7 @@ Examples
 [47.04, 0.0, 14.85]
 """
 
-from .errors import (DataFormatError, InputError, NoEquilibriumError, ParameterError,
+from .errors import (DataFormatError, InputError, NoEquilibriumError, OutputError, ParameterError,
                      SnakeStaticsError)
 from .kinematics import ChainFrames, backbone_points, chain_frames, tip_pose
 from .params import RobotParams, default_cable_angles
@@ -50,6 +50,7 @@ __all__ = [
     "InputError",
     "NoEquilibriumError",
     "DataFormatError",
+    "OutputError",
 ]
 
 __version__ = "0.1.0"

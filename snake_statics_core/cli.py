@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Sequence
 
@@ -18,10 +19,14 @@ from .geometry import normalize_quaternion
 from .io.config import load_robot_params
 from .io.measured import read_measured_csv, write_estimates_csv
 from .kinematics import tip_pose
+from .compliance import principal_compliance, tip_compliance
+from .io.outputs import check_output, write_text
 from .solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
-from .statics import gravity_in_base, make_load
+from .statics import Load, gravity_in_base, make_load
 
 __all__ = ["main", "build_parser"]
+
+DEFAULT_STIFFNESS_FIGURE = "out/stiffness.png"
 
 
 def _floats(text: str, what: str, count: int | None = None) -> list[float]:
@@ -32,6 +37,21 @@ def _floats(text: str, what: str, count: int | None = None) -> list[float]:
     if count is not None and len(values) != count:
         raise InputError(f"{what} must have {count} comma-separated values, got {len(values)} in {text!r}")
     return values
+
+
+def _vector(text: str | None, what: str) -> list[float] | None:
+    """Three finite numbers from ``X,Y,Z`` (None stays None)."""
+    if text is None:
+        return None
+    values = _floats(text, what, 3)
+    if not all(math.isfinite(v) for v in values):
+        raise InputError(f"{what} must be 3 finite numbers, got {text!r}")
+    return values
+
+
+def _noise(value: float | None, what: str) -> None:
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        raise InputError(f"{what} must be finite and > 0, got {value}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,6 +73,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity (the paper's Est.*)")
     p.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS,
                    help=f"equilibrium solver (default {DEFAULT_SOLVER}; gauss_seidel = the paper's)")
+    p.add_argument("--tip-force", default=None, metavar="FX,FY,FZ",
+                   help="[N] external force on the tip point, in base_link (added to the robot's tip_force)")
+    p.add_argument("--tip-moment", default=None, metavar="MX,MY,MZ",
+                   help="[N m] external moment on the distal link, in base_link (added to the robot's tip_moment)")
+    p.add_argument("--compliance", action="store_true",
+                   help="with --input: add the tip compliance columns est_compliance_xx..zz [m/N]")
+    p.add_argument("--force", action="store_true", help="replace an existing --output")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
     r = sub.add_parser("reproduce", help="print the paper's Tables 1-3 next to ours")
@@ -63,6 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--config", required=True, help="robot parameter file")
     rp.add_argument("--out", required=True, help="output recording to write (must not exist)")
     rp.add_argument("--csv", help="also write the estimates as CSV")
+    rp.add_argument("--force", action="store_true", help="replace an existing --csv")
     rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
     rp.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
     rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
@@ -92,6 +120,31 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--effects", nargs="*", default=None, help="candidate effects (default: all)")
     dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
     dg.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
+
+    st = sub.add_parser("stiffness", help="tip compliance against pretension at a fixed bending: table and figure")
+    st.add_argument("--config", required=True, help="robot parameter file")
+    st.add_argument("--tensions", required=True, help="T1,T2,... [N]: the bending to hold")
+    st.add_argument("--orientation", default=None, help="base orientation q_wb as qx,qy,qz,qw (default ground)")
+    st.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+    st.add_argument("--pretension-range", default=None, metavar="A,B",
+                    help="[N] pretension added to both cables of every opposing pair, from A to B "
+                         "(default 0 to 3 x the largest tension)")
+    st.add_argument("--steps", type=int, default=9, help="levels in the range (default 9)")
+    st.add_argument("--figure", default=None,
+                    help=f"figure to write (default {DEFAULT_STIFFNESS_FIGURE}, its directory made if missing)")
+    st.add_argument("--force", action="store_true", help="replace an existing figure")
+    st.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+
+    ef = sub.add_parser("estimate-force", help="the tip force that best explains measured tips and/or angles")
+    ef.add_argument("data", help="measured-data CSV (tensions, orientation, tip and/or joint angles)")
+    ef.add_argument("--config", required=True, help="robot parameter file")
+    ef.add_argument("--output", required=True, help="CSV to write: the input rows plus est_force_*, cov_force_*")
+    ef.add_argument("--tip-sigma", type=float, default=None, help="[m] noise of a measured tip coordinate")
+    ef.add_argument("--theta-sigma", type=float, default=None, help="[rad] noise of a measured joint angle")
+    ef.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+    ef.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    ef.add_argument("--force", action="store_true", help="replace an existing --output")
 
     dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
     dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
@@ -114,6 +167,8 @@ def _topic_names(pairs: list[str]):
 
 def _replay(args: argparse.Namespace) -> int:
     from .io.bag import replay, terminal_progress
+    if args.csv:
+        check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config, args.out], force=args.force)
     params = load_robot_params(args.config)
     q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
         normalize_quaternion(_floats(args.orientation, "--orientation", 4), name="--orientation")
@@ -130,16 +185,17 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _write_replay_csv(path: str, params, result) -> None:
-    import csv
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["stamp"] + [f"est_theta_{k + 1}" for k in range(params.n_joints)]
-                   + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged"])
-        for i, stamp in enumerate(result.stamps):
-            ok = bool(result.converged[i])
-            values = ([repr(float(v)) for v in result.theta[i]] + [repr(float(v)) for v in result.tips[i]]
-                      if ok else [""] * (params.n_joints + 3))
-            w.writerow([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values + [str(ok).lower()])
+    from .io.measured import write_table_csv
+    header = (["stamp"] + [f"est_theta_{k + 1}" for k in range(params.n_joints)]
+              + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged", "est_unstable"])
+    rows = []
+    for i, stamp in enumerate(result.stamps):
+        ok = bool(result.converged[i])
+        values = ([repr(float(v)) for v in result.theta[i]] + [repr(float(v)) for v in result.tips[i]]
+                  if ok else [""] * (params.n_joints + 3))
+        rows.append([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
+                    + [str(ok).lower(), str(bool(result.unstable[i])).lower() if ok else ""])
+    write_table_csv(path, header, rows)
 
 
 def _play(args: argparse.Namespace) -> int:
@@ -174,6 +230,9 @@ def _measured_set(path: str, params):
     from .identification import MeasuredSet
     if _Path(path).suffix.lower() == ".csv":
         data = read_measured_csv(path, n_cables=params.n_cables, n_joints=params.n_joints)
+        if data.tip_forces is not None:
+            raise InputError(f"{data.source}: diagnose does not model a tip force per row (columns tip_force_x..z); "
+                             f"put a constant tip_force in the parameter file instead")
         return MeasuredSet(data.tensions, data.orientations, data.tips, data.thetas)
     from .io.bag import pair_orientations, read_recording
     rec = read_recording(path, n_cables=params.n_cables, n_joints=params.n_joints)
@@ -204,10 +263,10 @@ def _diagnose(args: argparse.Namespace) -> int:
             raise InputError(f"{name} must be > 0, got {value}")
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
+    check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
                       folds=args.folds, seed=args.seed, solver=args.solver)
-    with open(args.json, "w", encoding="utf-8") as fh:
-        json.dump(result.to_json(), fh, indent=2, allow_nan=False)
+    write_text(args.json, json.dumps(result.to_json(), indent=2, allow_nan=False))
     print(result.summary())
     if args.report:
         from .report import write_report
@@ -239,49 +298,189 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _principal_json(C: np.ndarray) -> dict[str, object]:
+    pc = principal_compliance(C)
+    return {"compliance": pc.compliance.tolist(), "directions": pc.directions.T.tolist(),
+            "stiffness": [None if math.isinf(v) else float(v) for v in pc.stiffness], "rigid": pc.rigid.tolist()}
+
+
 def _solve_one(args: argparse.Namespace) -> int:
+    if args.compliance:
+        raise InputError("--compliance applies to --input (the single solve always reports the compliance)")
     params = load_robot_params(args.config)
     tensions = _floats(args.tensions, "--tensions")
     orientation = None if args.orientation is None else \
         normalize_quaternion(_floats(args.orientation, "--orientation", 4), name="--orientation")
-    load = make_load(params, tensions, orientation, gravity=not args.no_gravity)
+    force, moment = _vector(args.tip_force, "--tip-force"), _vector(args.tip_moment, "--tip-moment")
+    load = make_load(params, tensions, orientation, gravity=not args.no_gravity, tip_force=force, tip_moment=moment)
     res = solve(params, load, solver=args.solver)
     if not res.converged:
-        raise NoEquilibriumError(f"no equilibrium for tensions {tensions} N: {res.message}")
+        loads = "" if force is None and moment is None else f" and tip load {force or [0, 0, 0]} N, " \
+                                                             f"{moment or [0, 0, 0]} N m"
+        raise NoEquilibriumError(f"no equilibrium for tensions {tensions} N{loads}: {res.message}")
     tip, quat = tip_pose(params, res.theta)
+    C = tip_compliance(params, load, res.theta)
     out = {"theta": res.theta.tolist(), "tip_position": tip.tolist(), "tip_orientation": quat.tolist(),
-           "converged": res.converged, "iterations": res.iterations, "residual": res.residual,
-           "solver": res.solver}
+           "converged": res.converged, "unstable": res.unstable, "iterations": res.iterations,
+           "residual": res.residual, "solver": res.solver, "tip_compliance": C.tolist(),
+           "tip_compliance_principal": _principal_json(C)}
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"solver {res.solver}: converged in {res.iterations} iterations (residual {res.residual:.2e} N m)")
+        print(f"solver {res.solver}: converged in {res.iterations} iterations (residual {res.residual:.2e} N m)"
+              + ("; UNSTABLE equilibrium: the real robot would not rest there" if res.unstable else ""))
         print("theta [deg]: " + ", ".join(f"{v:.4f}" for v in np.degrees(res.theta)))
         print("tip [mm]:    " + ", ".join(f"{1000 * v:.4f}" for v in tip))
         print("tip q (x, y, z, w): " + ", ".join(f"{v:.6f}" for v in quat))
+        pc = principal_compliance(C)
+        print("tip compliance [mm/N], principal: " + ", ".join(
+            "rigid" if r else f"{1000 * v:.4g}" for v, r in zip(pc.compliance, pc.rigid)))
     return 0
 
 
 def _solve_file(args: argparse.Namespace) -> int:
     if not args.output:
         raise InputError("--input needs --output (the CSV to write)")
-    if args.orientation is not None:
-        raise InputError("--orientation does not apply to --input: the CSV's qx..qw columns give it")
+    for flag, value in (("--orientation", args.orientation), ("--tip-force", args.tip_force),
+                        ("--tip-moment", args.tip_moment)):
+        if value is not None:
+            raise InputError(f"{flag} does not apply to --input: the CSV's columns give it per row")
+    check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
     params = load_robot_params(args.config)
     data = read_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                              require_measurement=False)
     gravity = gravity_in_base(data.orientations, params.gravity)
     if args.no_gravity:
         gravity = np.zeros_like(gravity)
-    batch = solve_batch(params, data.tensions, gravity, solver=args.solver)
+    batch = solve_batch(params, data.tensions, gravity, solver=args.solver, tip_force=data.tip_forces)
     tips, _ = tip_pose(params, batch.theta)
-    write_estimates_csv(args.output, data, batch.theta, tips, batch.converged)
+    compliance = None
+    if args.compliance:
+        compliance = np.full((len(data), 3, 3), np.nan)
+        ok = np.flatnonzero(batch.converged)
+        if ok.size:
+            F = None if data.tip_forces is None else data.tip_forces[ok]
+            compliance[ok] = tip_compliance(params, Load(data.tensions[ok], gravity[ok], 0.0, F), batch.theta[ok])
+    write_estimates_csv(args.output, data, batch.theta, tips, batch.converged, unstable=batch.unstable,
+                        compliance=compliance)
     failed = np.flatnonzero(~batch.converged)
-    print(f"solved {len(data) - failed.size} of {len(data)} rows with '{batch.solver}' -> {args.output}")
+    n_unstable = int(np.count_nonzero(batch.unstable & batch.converged))
+    print(f"solved {len(data) - failed.size} of {len(data)} rows with '{batch.solver}' -> {args.output}"
+          + (f"; {n_unstable} on an unstable equilibrium (est_unstable)" if n_unstable else ""))
     if failed.size:
         lines = ", ".join(str(int(data.lines[i])) for i in failed[:10])
         raise NoEquilibriumError(f"{failed.size} row(s) of {data.source} have no equilibrium "
                                  f"(line(s) {lines}); their estimate cells are empty")
+    return 0
+
+
+def _stiffness(args: argparse.Namespace) -> int:
+    from pathlib import Path as _Path
+    from .compliance import LevelStatus, pretension_sweep
+    from .plots import stiffness_figure
+    params = load_robot_params(args.config)
+    tensions = np.array(_floats(args.tensions, "--tensions", params.n_cables))
+    q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
+        normalize_quaternion(_floats(args.orientation, "--orientation", 4), name="--orientation")
+    make_load(params, tensions, q)                              # validates the tensions
+    if args.pretension_range is None:
+        top = 3.0 * float(tensions.max())
+        if top <= 0.0:
+            raise InputError("--tensions are all zero: give --pretension-range A,B")
+        lo, hi = 0.0, top
+    else:
+        lo, hi = _floats(args.pretension_range, "--pretension-range", 2)
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+            raise InputError(f"--pretension-range must be A,B with finite A < B [N], got {args.pretension_range!r}")
+    if args.steps < 2:
+        raise InputError(f"--steps must be >= 2, got {args.steps}")
+    figure = _Path(args.figure or DEFAULT_STIFFNESS_FIGURE)
+    if args.figure is None:
+        figure.parent.mkdir(parents=True, exist_ok=True)
+    check_output(figure, what="--figure", inputs=[args.config], force=args.force)
+    sweep = pretension_sweep(params, tensions, q, np.linspace(lo, hi, args.steps), gravity=not args.no_gravity)
+    stiffness_figure(sweep, figure, title=f"tip compliance at the bending of T = {tensions.tolist()} N")
+    if args.json:
+        levels = []
+        for k, level in enumerate(sweep.levels):
+            row: dict[str, object] = {"pretension": float(level), "feasible": bool(sweep.feasible[k]),
+                                      "status": sweep.status[k].value}
+            if sweep.feasible[k]:
+                row.update(tensions=sweep.tensions[k].tolist(), theta=sweep.theta[k].tolist(),
+                           tip_position=sweep.tip[k].tolist(), tip_compliance=sweep.compliance[k].tolist(),
+                           tip_compliance_principal=_principal_json(sweep.compliance[k]))
+            levels.append(row)
+        print(json.dumps({"pairs": [[i + 1, j + 1] for i, j in sweep.pairs], "levels": levels,
+                          "figure": str(figure)}))
+        return 0
+    pairs = ", ".join(f"({i + 1}, {j + 1})" for i, j in sweep.pairs)
+    print(f"pretension added to both cables of each opposing pair {pairs}; the differentials hold the tip's "
+          f"lateral position (x, y) of T = {tensions.tolist()} N{'' if args.no_gravity else ', gravity included'}")
+    names = " ".join(f"{'T' + str(j + 1) + ' [N]':>8}" for j in range(params.n_cables))
+    print(f"{'added [N]':>9} {names} {'tip x,y,z [mm]':>24}   compliance, softest to stiffest [mm/N]")
+    for k, level in enumerate(sweep.levels):
+        if not sweep.feasible[k]:
+            why = {LevelStatus.NEEDS_PUSH: "holding the bending needs a negative tension (a cable would push)",
+                   LevelStatus.NO_EQUILIBRIUM: "no equilibrium for the tensions of this level",
+                   LevelStatus.NOT_HELD: "the bending could not be held"}[sweep.status[k]]
+            print(f"{level:9.3f}   infeasible: {why}")
+            continue
+        pc = sweep.principal[k]
+        comp = "  ".join("rigid" if r else f"{1000 * v:9.4g}" for v, r in zip(pc.compliance, pc.rigid))
+        tens = " ".join(f"{t:8.3f}" for t in sweep.tensions[k])
+        tip = ",".join(f"{1000 * v:7.2f}" for v in sweep.tip[k])
+        print(f"{level:9.3f} {tens} {tip:>24}   {comp}")
+    print(f"figure: {figure}")
+    return 0
+
+
+def _estimate_force(args: argparse.Namespace) -> int:
+    from .force_estimation import estimate_tip_forces, measured_counts
+    from .io.measured import write_table_csv
+    check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
+    _noise(args.tip_sigma, "--tip-sigma")
+    _noise(args.theta_sigma, "--theta-sigma")
+    params = load_robot_params(args.config)
+    data = read_measured_csv(args.data, n_cables=params.n_cables, n_joints=params.n_joints)
+    if data.tip_forces is not None:
+        raise InputError(f"{data.source}: columns tip_force_x..z give the force that estimate-force estimates; "
+                         f"remove them")
+    counts = measured_counts(data.tips, data.thetas)
+    few = np.flatnonzero(counts < 3)
+    if few.size:
+        raise InputError(f"{data.source}:{int(data.lines[few[0]])}: the row measures {int(counts[few[0]])} "
+                         f"value(s); three force components need at least 3 (the tip, or three angles)")
+    if data.tip_measured.any() and args.tip_sigma is None:
+        raise InputError("--tip-sigma: the data measure the tip (tip_x..tip_z); give its noise [m]")
+    if data.theta_measured.any() and args.theta_sigma is None:
+        raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad]")
+    gravity = np.zeros((len(data), 3)) if args.no_gravity else gravity_in_base(data.orientations, params.gravity)
+    est = estimate_tip_forces(params, data.tensions, gravity, data.tips, data.thetas, sigma_tip=args.tip_sigma,
+                              sigma_theta=args.theta_sigma, solver=args.solver)
+    columns = ["est_force_x", "est_force_y", "est_force_z", "cov_force_xx", "cov_force_xy", "cov_force_xz",
+               "cov_force_yy", "cov_force_yz", "cov_force_zz", "est_force_chi2", "est_force_dof",
+               "est_force_converged"]
+    upper = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+    rows = []
+    for i, raw in enumerate(data.rows):
+        if est.converged[i]:
+            cells = ([repr(float(v)) for v in est.force[i]] + [repr(float(est.covariance[i][a, b])) for a, b in upper]
+                     + [repr(float(est.chi2[i])), str(int(est.dof[i])), "true"])
+        else:
+            cells = [""] * 11 + ["false"]
+        rows.append(list(raw) + cells)
+    write_table_csv(args.output, list(data.header) + columns, rows)
+    ok = est.converged
+    print(f"estimated the tip force of {int(ok.sum())} of {len(data)} rows -> {args.output}")
+    if ok.any():
+        sd = np.sqrt(np.clip(np.linalg.eigvalsh(est.covariance[ok]), 0.0, None))
+        print(f"standard deviation, median over rows: best direction {1000 * np.median(sd[:, 0]):.2f} mN, "
+              f"worst {1000 * np.median(sd[:, 2]):.3g} mN")
+    failed = np.flatnonzero(~ok)
+    if failed.size:
+        lines = ", ".join(str(int(data.lines[i])) for i in failed[:10])
+        raise NoEquilibriumError(f"{failed.size} row(s) of {data.source} have no force estimate (no equilibrium "
+                                 f"or no fit; line(s) {lines}); their estimate cells are empty")
     return 0
 
 
@@ -299,12 +498,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _demo(args)
         if args.command == "diagnose":
             return _diagnose(args)
+        if args.command == "stiffness":
+            return _stiffness(args)
+        if args.command == "estimate-force":
+            return _estimate_force(args)
         from .reproduce import reproduce_lines
         print("\n".join(reproduce_lines(args.solver)))
         return 0
     except SnakeStaticsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("error: interrupted; no output was left behind", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ huge number from inverting rounding noise.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -38,6 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InputError
+from .geometry import gap_length_slopes
 from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
 from .solvers import solve_batch
@@ -46,7 +48,7 @@ from .statics import Load, gravity_in_base
 from .solvers.newton import no_gravity_angles
 
 __all__ = ["tip_position_jacobian", "force_sensitivity", "tip_compliance", "PrincipalCompliance",
-           "principal_compliance", "opposing_pairs", "PretensionSweep", "pretension_sweep"]
+           "principal_compliance", "opposing_pairs", "LevelStatus", "PretensionSweep", "pretension_sweep"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -156,6 +158,15 @@ def opposing_pairs(params: RobotParams) -> list[tuple[int, int]]:
     return pairs
 
 
+class LevelStatus(enum.Enum):
+    """Outcome of one pretension level."""
+
+    HELD = "held"                          #: the bending is held; compliance computed
+    NEEDS_PUSH = "needs_push"              #: holding the bending needs a negative tension
+    NO_EQUILIBRIUM = "no_equilibrium"      #: the tensions of the level have no equilibrium
+    NOT_HELD = "not_held"                  #: the iteration did not reach the bending
+
+
 @dataclass(frozen=True)
 class PretensionSweep:
     """Compliance of one bending at raised pretension; rows = levels.
@@ -164,7 +175,8 @@ class PretensionSweep:
     ----------
     levels : (k,) [N] pretension added to both cables of every opposing pair.
     tensions : (k, n_cables) [N] the tensions of each level (NaN where infeasible).
-    feasible : (k,) bool, every tension >= 0 and an equilibrium found.
+    feasible : (k,) bool, the bending is held with every tension >= 0.
+    status : tuple of :class:`LevelStatus`, one per level.
     theta : (k, n_joints) [rad]; tip : (k, 3) [m]; compliance : (k, 3, 3) [m/N];
     principal : tuple of :class:`PrincipalCompliance` or None per level.
     pairs : the opposing pairs (0-based cable indices).
@@ -178,18 +190,28 @@ class PretensionSweep:
     compliance: FloatArray
     principal: tuple[PrincipalCompliance | None, ...]
     pairs: tuple[tuple[int, int], ...]
+    status: tuple[LevelStatus, ...] = ()
 
 
 def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: npt.ArrayLike, levels: npt.ArrayLike,
-                     *, gravity: bool = True) -> PretensionSweep:
+                     *, gravity: bool = True, max_iterations: int = 20, xtol: float = 1e-9) -> PretensionSweep:
     """Raise the common-mode tension of every opposing pair at a fixed bending.
 
-    Level p adds p [N] to both cables of each pair; the differential of each
-    pair is then set, by least squares over the joints, so that the cable-only
-    bending (each joint's tan(theta_k/2) = sum T d / sum T h, Eqs. (1)-(4))
-    stays that of ``tensions``. The equilibrium with gravity and the tip
-    compliance are then solved at each level. A level that needs a negative
-    tension, or has no equilibrium, is marked infeasible (NaN), not skipped.
+    Level p adds p [N] to both cables of each pair. The differential of each
+    pair is then set so that the bending stays that of ``tensions``: the tip's
+    lateral position (x, y in base_link) of the loaded equilibrium is held, by
+    Gauss-Newton on the differentials (least squares where the pairs act in
+    one plane), starting from the differentials that hold the cable-only
+    bending (each joint's tan(theta_k/2) = sum T d / sum T h, Eqs. (1)-(4)).
+    Without gravity the two coincide. The tip compliance is then that of the
+    held shape at each level. A level that needs a negative tension, or has
+    no equilibrium, is marked infeasible (NaN), not skipped.
+
+    Parameters
+    ----------
+    tensions : (n_cables,) [N]; orientation : (4,) q_wb; levels : (k,) [N].
+    max_iterations : int, default 20, Gauss-Newton steps per level.
+    xtol : float, default 1e-9, [m] the lateral tip position is held to this.
     """
     T0 = np.asarray(tensions, dtype=float)
     if T0.shape != (params.n_cables,) or not np.all(np.isfinite(T0)) or np.any(T0 < 0.0):
@@ -204,36 +226,54 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
     target = np.tan(0.5 * no_gravity_angles(params, T0))                 # (nj,)
     coupling = d - target[:, None] * h                                   # sum_j T_j coupling_kj = 0 keeps joint k
     raise_dir = np.zeros(params.n_cables)
-    for i, j in pairs:
-        raise_dir[[i, j]] = 1.0
     diff = np.zeros((params.n_cables, len(pairs)))
     for p, (i, j) in enumerate(pairs):
+        raise_dir[[i, j]] = 1.0
         diff[i, p], diff[j, p] = 0.5, -0.5
     A = coupling @ diff                                                  # (nj, n_pairs)
-    T_levels = np.empty((lv.size, params.n_cables))
-    for k, p in enumerate(lv):
-        base = T0 + p * raise_dir
-        delta, *_ = np.linalg.lstsq(A, -(coupling @ base), rcond=None)
-        T_levels[k] = base + diff @ delta
-    feasible = np.all(T_levels >= -1e-12, axis=1)
-    T_levels = np.where(feasible[:, None], np.maximum(T_levels, 0.0), np.nan)
     q = np.asarray(orientation, dtype=float)
     g = gravity_in_base(q, params.gravity) if gravity else np.zeros(3)
-    nj = params.n_joints
-    theta = np.full((lv.size, nj), np.nan)
-    tip = np.full((lv.size, 3), np.nan)
-    C = np.full((lv.size, 3, 3), np.nan)
-    rows = np.flatnonzero(feasible)
-    if rows.size:
-        G = np.tile(g, (rows.size, 1))
-        res = solve_batch(params, T_levels[rows], G)
-        ok = rows[res.converged]
-        feasible[rows[~res.converged]] = False
-        if ok.size:
-            theta[ok] = res.theta[res.converged]
-            load = Load(T_levels[ok], np.tile(g, (ok.size, 1)))
-            frames = chain_frames(params, theta[ok])
-            tip[ok] = frames.tip
-            C[ok] = tip_compliance(params, load, theta[ok], frames=frames)
-    principal = tuple(principal_compliance(C[k]) if feasible[k] else None for k in range(lv.size))
-    return PretensionSweep(lv, T_levels, feasible, theta, tip, C, principal, tuple(pairs))
+    reference = solve_batch(params, T0[None, :], g[None, :])
+    if not reference.converged[0]:
+        raise InputError(f"no equilibrium for the tensions {T0.tolist()} N: {reference.messages[0]}")
+    held = chain_frames(params, reference.theta[0]).tip[:2]
+    nj, k = params.n_joints, lv.size
+    T_levels = np.full((k, params.n_cables), np.nan)
+    feasible = np.zeros(k, dtype=bool)
+    theta = np.full((k, nj), np.nan)
+    tip = np.full((k, 3), np.nan)
+    C = np.full((k, 3, 3), np.nan)
+    status = [LevelStatus.NOT_HELD] * k
+    for m, level in enumerate(lv):
+        base = T0 + level * raise_dir
+        delta, *_ = np.linalg.lstsq(A, -(coupling @ base), rcond=None)   # the cable-only bending
+        th0 = reference.theta[0]
+        for _ in range(max_iterations):
+            Tm = base + diff @ delta
+            if np.any(Tm < -1e-12):
+                status[m] = LevelStatus.NEEDS_PUSH
+                break
+            Tm = np.maximum(Tm, 0.0)
+            res = solve_batch(params, Tm[None, :], g[None, :], theta0=th0[None, :])
+            if not res.converged[0]:
+                res = solve_batch(params, Tm[None, :], g[None, :])
+                if not res.converged[0]:
+                    status[m] = LevelStatus.NO_EQUILIBRIUM
+                    break
+            th0 = res.theta[0]
+            load = Load(Tm, g)
+            frames = chain_frames(params, th0)
+            miss = frames.tip[:2] - held
+            if np.max(np.abs(miss)) <= xtol:
+                T_levels[m], theta[m], tip[m], feasible[m] = Tm, th0, frames.tip, True
+                C[m] = tip_compliance(params, load, th0, frames=frames)
+                status[m] = LevelStatus.HELD
+                break
+            H = _equilibrium_jacobian(params, load, th0)
+            slopes = gap_length_slopes(th0, d, h)                         # d tau / d T (nj, nc)
+            d_theta = -np.linalg.solve(H, slopes @ diff)                 # (nj, n_pairs)
+            J = tip_position_jacobian(params, th0, frames)[:2] @ d_theta  # (2, n_pairs)
+            step, *_ = np.linalg.lstsq(J, -miss, rcond=None)
+            delta = delta + step
+    principal = tuple(principal_compliance(C[m]) if feasible[m] else None for m in range(k))
+    return PretensionSweep(lv, T_levels, feasible, theta, tip, C, principal, tuple(pairs), tuple(status))

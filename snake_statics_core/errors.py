@@ -11,6 +11,7 @@ __all__ = [
     "InputError",
     "NoEquilibriumError",
     "DataFormatError",
+    "OutputError",
 ]
 
 
@@ -35,3 +36,7 @@ class DataFormatError(SnakeStaticsError, ValueError):
 
     The message names the file and, where it applies, the line and the column.
     """
+
+
+class OutputError(SnakeStaticsError):
+    """An output cannot be written: it is an input, exists without ``--force``, or the OS refused it."""

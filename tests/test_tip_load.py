@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from snake_statics_core import (Load, chain_frames, gravity_in_base, joint_torque_jacobian, joint_torques,
                                 link_wrench_residuals, make_load, potential_energy, solve, solve_batch)
-from snake_statics_core.compliance import (opposing_pairs, pretension_sweep, principal_compliance,
-                                           tip_compliance)
+from snake_statics_core.compliance import (LevelStatus, opposing_pairs, pretension_sweep,
+                                           principal_compliance, tip_compliance)
 from snake_statics_core.errors import InputError, ParameterError
 from snake_statics_core.force_estimation import estimate_tip_forces
 from snake_statics_core.solvers.equations import JointEquations
@@ -178,17 +178,31 @@ def test_with_friction_the_compliance_is_the_force_balance_not_symmetric(experim
 
 def test_pretension_stiffens_the_tip_at_a_fixed_bending(experiment_robot):
     p = experiment_robot
-    T = [0.98, 0.98, 0.98, 1.96]                                           # Table 3, experiment 1
+    T = [2.0, 2.0, 2.0, 4.0]
     assert opposing_pairs(p) == [(0, 2), (1, 3)]
-    sweep = pretension_sweep(p, T, (0, 0, 0, 1), np.linspace(0.0, 4.0, 5))
-    assert sweep.feasible.all()
+    sweep = pretension_sweep(p, T, (0, 0, 0, 1), np.linspace(0.0, 6.0, 5))
+    assert sweep.feasible.all() and set(sweep.status) == {LevelStatus.HELD}
     np.testing.assert_allclose(sweep.tensions[0], T)
-    bend = no_gravity_angles(p, sweep.tensions)                            # the cable-only bending stays
-    np.testing.assert_allclose(bend, np.tile(no_gravity_angles(p, np.asarray(T)), (5, 1)), atol=1e-12)
+    np.testing.assert_allclose(sweep.tip[:, :2], np.tile(sweep.tip[0, :2], (5, 1)), atol=1e-9)   # bending held
+    np.testing.assert_allclose(sweep.tensions[:, 0] - sweep.tensions[0, 0], sweep.levels)       # pair (1, 3)
     soft = np.array([pc.compliance[0] for pc in sweep.principal])
     assert np.all(np.diff(soft) < 0)                                       # stiffer with every level
-    low = pretension_sweep(p, T, (0, 0, 0, 1), [-1.0])                     # cables 1 and 3 would have to push
-    assert not low.feasible[0] and np.isnan(low.tensions[0]).all()
+    for k in range(5):                                                     # the compliance of the held shape
+        load = make_load(p, sweep.tensions[k])
+        np.testing.assert_allclose(sweep.compliance[k], tip_compliance(p, load, sweep.theta[k]), rtol=1e-12)
+    # Table 3, experiment 1 sags under gravity: holding that sag at a higher pretension needs
+    # cable 2 to push; a negative level needs cables 1 and 3 to push
+    sag = pretension_sweep(p, [0.98, 0.98, 0.98, 1.96], (0, 0, 0, 1), [-1.0, 0.0, 3.0])
+    assert sag.status == (LevelStatus.NEEDS_PUSH, LevelStatus.HELD, LevelStatus.NEEDS_PUSH)
+    assert np.isnan(sag.tensions[[0, 2]]).all() and sag.principal[0] is None
+
+
+def test_without_gravity_the_held_bending_is_the_cable_only_bending(experiment_robot):
+    p = experiment_robot
+    sweep = pretension_sweep(p, [1.0, 1.5, 0.5, 2.0], (0, 0, 0, 1), [0.0, 2.0], gravity=False)
+    assert sweep.feasible.all()
+    np.testing.assert_allclose(no_gravity_angles(p, sweep.tensions[1]), no_gravity_angles(p, sweep.tensions[0]),
+                               atol=1e-8)
 
 
 def _hidden_force_data(params, n, seed, sigma_tip, sigma_theta):

@@ -205,7 +205,8 @@ class ReplayResult:
     stamps : (n,) int [ns]; theta : (n, n_joints) [rad]; tips : (n, 3) [m];
     converged : (n,) bool; orientations : (n, 4) q_wb used for each row;
     rejected : {reason: count} (inputs not used, rows without equilibrium);
-    n_written : messages in the output recording.
+    n_written : messages in the output recording;
+    unstable : (n,) bool, converged to an unstable equilibrium.
     """
 
     stamps: npt.NDArray[np.int64]
@@ -215,6 +216,7 @@ class ReplayResult:
     orientations: FloatArray
     rejected: dict[str, int]
     n_written: int = 0
+    unstable: npt.NDArray[np.bool_] | None = None
 
 
 def pair_orientations(rec: Recording, default: FloatArray, max_age: float) -> tuple[FloatArray, npt.NDArray[np.bool_], dict[str, int]]:
@@ -256,11 +258,13 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     g = gravity_in_base(q, params.gravity) if gravity else np.zeros((len(q), 3))
     theta = np.full((len(q), params.n_joints), np.nan)
     converged = np.zeros(len(q), dtype=bool)
+    unstable = np.zeros(len(q), dtype=bool)
     idx = np.flatnonzero(ok)
     if idx.size:
         batch = _solve_recording(params, rec.tensions[idx], g[idx], solver)
         theta[idx] = batch.theta
         converged[idx] = batch.converged
+        unstable[idx] = batch.unstable & batch.converged
         failed = int(np.count_nonzero(~batch.converged))
         if failed:
             rejected["no equilibrium for the tensions"] = failed
@@ -282,7 +286,7 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     if out_path is not None:
         n_written = write_recording(in_path, out_path, outputs, rec.tension_log_times[ok_rows],
                                     topics=topics, storage=storage, progress=progress)
-    return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written)
+    return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written, unstable)
 
 
 def _solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatArray, solver: str,
@@ -307,12 +311,14 @@ def _solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatAr
     usable = first.converged[np.searchsorted(seeds, seed_of[rest])]
     theta = np.empty((n, params.n_joints))
     conv = np.zeros(n, dtype=bool)
+    unstable = np.zeros(n, dtype=bool)
     iters = np.zeros(n, dtype=np.int64)
     resid = np.full(n, np.nan)
     msgs = [""] * n
 
     def take(rows, res):
         theta[rows], conv[rows], iters[rows], resid[rows] = res.theta, res.converged, res.iterations, res.residual
+        unstable[rows] = res.unstable
         for r, m in zip(rows, res.messages):
             msgs[r] = m
 
@@ -324,7 +330,7 @@ def _solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatAr
     cold_rows = np.concatenate([rest[~usable], warm_rows[~conv[warm_rows]]])
     if cold_rows.size:
         take(cold_rows, solve_batch(params, tensions[cold_rows], gravity[cold_rows], solver=solver))
-    return BatchSolveResult(theta, conv, iters, resid, tuple(msgs), first.solver)
+    return BatchSolveResult(theta, conv, iters, resid, tuple(msgs), first.solver, unstable)
 
 
 def _qos(reliable: bool = True) -> Any:

@@ -22,7 +22,7 @@ __all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "load_robot_params",
 
 ROBOT_PARAMETER_NAMES = (
     "n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle",
-    "link_mass", "base_offset", "tip_offset", "gravity", "cable_angles", "tip_mass",
+    "link_mass", "base_offset", "tip_offset", "gravity", "cable_angles", "tip_mass", "tip_force", "tip_moment",
 )
 REQUIRED = ("n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle")
 
@@ -71,6 +71,10 @@ def robot_params_from_mapping(values: Mapping[str, Any], source: str = "paramete
     if "cable_angles" in kwargs and not isinstance(kwargs["cable_angles"], (list, tuple)):
         raise DataFormatError(f"{source}: cable_angles must be a list of angles [rad], "
                               f"got {kwargs['cable_angles']!r}")
+    for key, unit in (("tip_force", "N"), ("tip_moment", "N m")):
+        if key in kwargs and not isinstance(kwargs[key], (list, tuple)):
+            raise DataFormatError(f"{source}: {key} must be a list of 3 numbers [{unit}] (x, y, z in base_link), "
+                                  f"got {kwargs[key]!r}")
     try:
         return RobotParams(**kwargs)
     except ParameterError as err:

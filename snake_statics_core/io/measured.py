@@ -4,7 +4,9 @@ One row per static equilibrium; columns in any order:
 ``stamp`` [s] (optional), ``tension_1..tension_N`` [N] (required),
 ``qx, qy, qz, qw`` base orientation q_wb (optional, all four or none),
 ``tip_x, tip_y, tip_z`` [m] (optional, all three or none), and
-``theta_1..theta_{n-1}`` [rad] (optional; an empty cell = not measured).
+``theta_1..theta_{n-1}`` [rad] (optional; an empty cell = not measured), and
+``tip_force_x, tip_force_y, tip_force_z`` [N, base_link] (optional, all three
+or none): an external tip force known for the row, on top of the robot's.
 Unmeasured values are NaN in the arrays, with masks to tell them apart.
 """
 
@@ -20,12 +22,16 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import DataFormatError
+from .outputs import atomic_output
 
-__all__ = ["MeasuredData", "read_measured_csv", "write_estimates_csv"]
+__all__ = ["MeasuredData", "read_measured_csv", "write_estimates_csv", "write_table_csv", "COMPLIANCE_COLUMNS"]
 
 FloatArray = npt.NDArray[np.float64]
 _Q = ("qx", "qy", "qz", "qw")
 _TIP = ("tip_x", "tip_y", "tip_z")
+_FORCE = ("tip_force_x", "tip_force_y", "tip_force_z")
+#: The 3 x 3 tip compliance columns of an estimates CSV, row-major: d p_tip,a / d F_b [m/N].
+COMPLIANCE_COLUMNS = tuple(f"est_compliance_{a}{b}" for a in "xyz" for b in "xyz")
 
 
 @dataclass(frozen=True)
@@ -43,6 +49,7 @@ class MeasuredData:
     header : the file's columns, in order.
     rows : the raw cells of every row (to write them back unchanged).
     source : the file name.
+    tip_forces : (n, 3) [N] known external tip forces, or None without those columns.
     """
 
     stamps: FloatArray | None
@@ -54,6 +61,7 @@ class MeasuredData:
     header: tuple[str, ...]
     rows: tuple[tuple[str, ...], ...]
     source: str
+    tip_forces: FloatArray | None = None
 
     def __len__(self) -> int:
         return int(self.tensions.shape[0])
@@ -119,7 +127,7 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
     tension_pat = re.compile(r"tension_(\d+)$")
     for c in header:
         m_t, m_th = tension_pat.match(c), theta_pat.match(c)
-        if c in ("stamp", *_Q, *_TIP):
+        if c in ("stamp", *_Q, *_TIP, *_FORCE):
             continue
         if m_t and 1 <= int(m_t.group(1)) <= n_cables:
             continue
@@ -131,11 +139,12 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
             raise DataFormatError(f"{path}:1: column {c!r}: the robot has joints 1..{n_joints}")
         raise DataFormatError(
             f"{path}:1: unknown column {c!r} (expected stamp, tension_1..tension_{n_cables}, "
-            f"qx, qy, qz, qw, tip_x, tip_y, tip_z, theta_1..theta_{n_joints})")
+            f"qx, qy, qz, qw, tip_x, tip_y, tip_z, theta_1..theta_{n_joints}, tip_force_x, tip_force_y, "
+            f"tip_force_z)")
     missing = [c for c in tension_cols if c not in header]
     if missing:
         raise DataFormatError(f"{path}:1: missing column(s) {', '.join(missing)}")
-    for group in (_Q, _TIP):
+    for group in (_Q, _TIP, _FORCE):
         present = [c for c in group if c in header]
         if present and len(present) != len(group):
             lack = [c for c in group if c not in header]
@@ -151,6 +160,7 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
     Q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     tips = np.full((n, 3), np.nan)
     thetas = np.full((n, n_joints), np.nan)
+    forces = np.zeros((n, 3)) if "tip_force_x" in col else None
     lines = np.empty(n, dtype=np.int64)
     rows = []
     for r, (line, row) in enumerate(body):
@@ -186,29 +196,51 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
                 empty = [c for c, v in zip(_TIP, tip) if math.isnan(v)]
                 raise DataFormatError(f"{path}:{line}: column {empty[0]!r} is empty but the tip's other coordinates are not")
             tips[r] = tip
+        if forces is not None:
+            forces[r] = [value(c) for c in _FORCE]
         for k, c in theta_cols.items():
             if c is not None:
                 thetas[r, k] = value(f"theta_{k + 1}", optional=True)
         if require_measurement and np.all(np.isnan(tips[r])) and np.all(np.isnan(thetas[r])):
             raise DataFormatError(f"{path}:{line}: the row measures neither the tip nor any angle")
-    return MeasuredData(stamps, T, Q, tips, thetas, lines, header, tuple(rows), str(path))
+    return MeasuredData(stamps, T, Q, tips, thetas, lines, header, tuple(rows), str(path), forces)
+
+
+def _cells(values: FloatArray) -> list[str]:
+    return [repr(float(v)) for v in values]
+
+
+def write_table_csv(path: str | Path, header: list[str], rows: list[list[str]]) -> None:
+    """Write a CSV atomically (a temporary name beside ``path``, renamed when complete)."""
+    with atomic_output(path) as tmp:
+        with tmp.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(rows)
 
 
 def write_estimates_csv(path: str | Path, data: MeasuredData, theta: FloatArray, tip: FloatArray,
-                        converged: npt.NDArray[np.bool_]) -> None:
-    """Write ``data``'s rows unchanged plus ``est_theta_*``, ``est_tip_*`` and ``est_converged``.
+                        converged: npt.NDArray[np.bool_], *, unstable: npt.NDArray[np.bool_] | None = None,
+                        compliance: FloatArray | None = None) -> None:
+    """Write ``data``'s rows unchanged plus ``est_theta_*``, ``est_tip_*``, ``est_converged`` and ``est_unstable``.
 
-    Rows whose solve did not converge get empty estimate cells (nothing made up).
+    ``compliance`` (n, 3, 3) [m/N] adds :data:`COMPLIANCE_COLUMNS`. Rows whose
+    solve did not converge get empty estimate cells (nothing made up).
+    The file is written atomically.
     """
     n_joints = theta.shape[1]
     extra = [f"est_theta_{k + 1}" for k in range(n_joints)] + ["est_tip_x", "est_tip_y", "est_tip_z",
-                                                               "est_converged"]
-    with Path(path).open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(list(data.header) + extra)
-        for i, row in enumerate(data.rows):
-            if converged[i]:
-                est = [repr(float(v)) for v in theta[i]] + [repr(float(v)) for v in tip[i]] + ["true"]
-            else:
-                est = [""] * (n_joints + 3) + ["false"]
-            w.writerow(list(row) + est)
+                                                               "est_converged", "est_unstable"]
+    if compliance is not None:
+        extra += list(COMPLIANCE_COLUMNS)
+    flags = np.zeros(len(data), dtype=bool) if unstable is None else unstable
+    out = []
+    for i, row in enumerate(data.rows):
+        if converged[i]:
+            est = _cells(theta[i]) + _cells(tip[i]) + ["true", str(bool(flags[i])).lower()]
+            if compliance is not None:
+                est += _cells(compliance[i].reshape(9))
+        else:
+            est = [""] * (n_joints + 3) + ["false", ""] + ([""] * 9 if compliance is not None else [])
+        out.append(list(row) + est)
+    write_table_csv(path, list(data.header) + extra, out)

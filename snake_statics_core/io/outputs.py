@@ -1,0 +1,82 @@
+"""Output files: never one of the inputs, never replaced without ``--force``, written whole or not at all.
+
+Every file a command writes goes through :func:`check_output` (before any
+work starts) and :func:`atomic_output` (a temporary name in the same
+directory, renamed over the target only once complete; removed on any
+failure or interruption).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from ..errors import OutputError
+
+__all__ = ["check_output", "atomic_output", "write_text"]
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return a.resolve() == b.resolve()
+
+
+def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = (), force: bool = False) -> Path:
+    """Refuse an output that is an input, a directory, in a missing directory, or exists without ``force``.
+
+    ``what`` names the option in messages (``--output``, ``--figure`` ...).
+    """
+    out = Path(path)
+    for item in inputs:
+        src = Path(item)
+        if _same(out, src) or (src.is_dir() and out.resolve().is_relative_to(src.resolve())):
+            raise OutputError(f"{what} {out} is the input {src}: a command never writes to its inputs; "
+                              f"choose another file")
+    if out.is_dir():
+        raise OutputError(f"{what} {out} is a directory; give a file name")
+    if not out.parent.is_dir():
+        raise OutputError(f"{what} {out}: the directory {out.parent} does not exist")
+    if out.exists() and not force:
+        raise OutputError(f"{what} {out} exists: pass --force to replace it")
+    return out
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it to ``path`` when the block ends without error.
+
+    On any exception (an OS error, Ctrl-C, SIGTERM raised as an exception)
+    the temporary file is removed and ``path`` is left as it was. OS errors
+    become :class:`~snake_statics_core.errors.OutputError` naming the file.
+    """
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.partial-{os.getpid()}")
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except OSError as err:
+        _remove(tmp)
+        raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err
+    except BaseException:
+        _remove(tmp)
+        raise
+
+
+def _remove(tmp: Path) -> None:
+    with contextlib.suppress(OSError):
+        tmp.unlink()
+
+
+def write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    with atomic_output(path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())

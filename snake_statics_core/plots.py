@@ -1,0 +1,41 @@
+"""Figures of the command line (matplotlib; the edge of the core)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .compliance import PretensionSweep
+from .io.outputs import atomic_output
+
+__all__ = ["stiffness_figure"]
+
+
+def stiffness_figure(sweep: PretensionSweep, path: str | Path, *, title: str = "") -> Path:
+    """Principal tip compliances [mm/N] against the added pretension [N], written atomically as PNG."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = sweep.feasible
+    values = np.array([pc.compliance if pc is not None else np.full(3, np.nan) for pc in sweep.principal])
+    rigid = np.array([pc.rigid if pc is not None else np.ones(3, dtype=bool) for pc in sweep.principal])
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, label in enumerate(("softest direction", "second direction", "stiffest direction")):
+        y = np.where(ok & ~rigid[:, i], 1000.0 * values[:, i], np.nan)
+        if np.isfinite(y).any():
+            ax.plot(sweep.levels, y, "o-", label=label)
+    for n, level in enumerate(sweep.levels[~ok]):
+        ax.axvline(level, color="grey", ls=":", lw=1, label="infeasible level" if n == 0 else None)
+    ax.set_yscale("log")
+    ax.set(xlabel="pretension added to every opposing pair [N]", ylabel="tip compliance eigenvalue [mm/N]",
+           title=title or "tip compliance at a fixed bending")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best")
+    fig.tight_layout()
+    out = Path(path)
+    with atomic_output(out) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return out
