@@ -10,7 +10,7 @@ from pathlib import Path
 import snake_statics_core
 
 CORE = Path(snake_statics_core.__file__).parent
-EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py"}   # the command line, its printout and figures
+EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py", "plots.py"}   # the command line, its printout, figures
 ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "numbers", "typing", "collections",
            "functools", "itertools", "enum"}
 
