@@ -28,7 +28,7 @@ setup(
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
         "plot": ["matplotlib>=3.7"],
-        "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3"],
+        "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3", "mcap>=1.1", "mcap-ros2-support>=0.5"],
     },
     zip_safe=True,
     entry_points={

@@ -98,6 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="[s] older orientations are stale (0 = no limit; default 1)")
     rp.add_argument("--no-gravity", action="store_true")
     rp.add_argument("--base-frame", default="base_link")
+    rp.add_argument("--tip-sigma", type=float, default=None,
+                    help="[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages")
+    rp.add_argument("--theta-sigma", type=float, default=None,
+                    help="[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
+    rp.add_argument("--max-measurement-age", type=float, default=0.1,
+                    help="[s] a measurement pairs with the latest solved tensions at most this much older "
+                         "(0 = no limit; default 0.1)")
     rp.add_argument("--topics", nargs="*", default=[], metavar="KEY=NAME",
                     help="rename topics, e.g. cable_tensions=/arm/tensions tip_pose=/arm/tip")
 
@@ -172,9 +179,15 @@ def _replay(args: argparse.Namespace) -> int:
     params = load_robot_params(args.config)
     q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
         normalize_quaternion(_floats(args.orientation, "--orientation", 4), name="--orientation")
+    _noise(args.tip_sigma, "--tip-sigma")
+    _noise(args.theta_sigma, "--theta-sigma")
+    if not (math.isfinite(args.max_measurement_age) and args.max_measurement_age >= 0.0):
+        raise InputError(f"--max-measurement-age must be finite and >= 0 s, got {args.max_measurement_age}")
     result = replay(args.in_bag, params, args.out, topics=_topic_names(args.topics), storage=args.storage,
                     solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
-                    gravity=not args.no_gravity, base_frame=args.base_frame, progress=terminal_progress)
+                    gravity=not args.no_gravity, base_frame=args.base_frame, sigma_tip=args.tip_sigma,
+                    sigma_theta=args.theta_sigma, max_measurement_age=args.max_measurement_age,
+                    progress=terminal_progress)
     if args.csv:
         _write_replay_csv(args.csv, params, result)
     n_ok = int(np.count_nonzero(result.converged))

@@ -29,6 +29,7 @@ degrees of freedom (the tests check it over many seeds).
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -42,7 +43,8 @@ from .params import RobotParams
 from .solvers import solve_batch
 from .statics import Load
 
-__all__ = ["ForceEstimates", "estimate_tip_forces", "measured_counts"]
+__all__ = ["ForceEstimates", "estimate_tip_forces", "measured_counts", "ForceStatus", "MeasuredForce",
+           "estimate_measured_forces", "latest_at_or_before"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -218,3 +220,87 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     bad = ~converged
     force[bad], cov[bad], chi2[bad], tip[bad], theta[bad] = np.nan, np.nan, np.nan, np.nan, np.nan
     return ForceEstimates(force, cov, chi2, counts - 3, converged, iterations, theta, tip)
+
+
+def latest_at_or_before(stamps: npt.NDArray[np.int64], stamp_ns: int, max_age: float) -> int | None:
+    """Index of the latest of sorted ``stamps`` [ns] at or before ``stamp_ns``, no more than ``max_age`` [s]
+    older (0 = no limit); None if there is none."""
+    i = int(np.searchsorted(stamps, stamp_ns, side="right"))
+    if i == 0 or (max_age > 0.0 and (stamp_ns - int(stamps[i - 1])) * 1e-9 > max_age):
+        return None
+    return i - 1
+
+
+class ForceStatus(enum.Enum):
+    """Outcome of the force estimate of one measurement message (node and replay alike)."""
+
+    ESTIMATED = "estimated"                    #: force and covariance computed
+    NO_TENSIONS = "no_tensions"                #: no solved tension sample at or before it, within the age
+    NO_NOISE = "no_noise"                      #: the noise of its channel is not set
+    TOO_FEW = "too_few_values"                 #: fewer than 3 measured values
+    NO_FIT = "no_fit"                          #: the estimate did not converge (no equilibrium, no fit)
+
+
+@dataclass(frozen=True)
+class MeasuredForce:
+    """The force estimate of one measurement: its stamp [ns], status, force (3,) [N], covariance (3, 3) [N^2]."""
+
+    stamp: int
+    status: ForceStatus
+    force: FloatArray | None = None
+    covariance: FloatArray | None = None
+    chi2: float = math.nan
+    dof: int = 0
+
+
+def estimate_measured_forces(params: RobotParams, sample_stamps: npt.ArrayLike, sample_tensions: npt.ArrayLike,
+                             sample_gravity: npt.ArrayLike, measurements: list[tuple[int, FloatArray | None,
+                                                                                     FloatArray | None]], *,
+                             sigma_tip: float | None, sigma_theta: float | None, max_age: float,
+                             solver: str = "newton") -> list[MeasuredForce]:
+    """Estimate the tip force of measurement messages, each paired with the latest solved sample.
+
+    Parameters
+    ----------
+    sample_stamps : (n,) int [ns], sorted: the stamps of solved tension samples.
+    sample_tensions : (n, n_cables) [N]; sample_gravity : (n, 3) [m/s^2] in base_link.
+    measurements : (stamp [ns], tip (3,) [m] or None, theta (n_joints,) [rad] or None) per message.
+    sigma_tip, sigma_theta : noise [m], [rad]; None or 0 = not set (those messages get NO_NOISE).
+    max_age : float [s]; a sample more than this older than the measurement is not used (0 = no limit).
+
+    Each message is estimated on its own (a tip and angles stamped alike give two
+    estimates), as the live node does when they arrive.
+    """
+    stamps = np.asarray(sample_stamps, dtype=np.int64)
+    T = np.asarray(sample_tensions, dtype=float).reshape(stamps.size, params.n_cables)
+    g = np.asarray(sample_gravity, dtype=float).reshape(stamps.size, 3)
+    nj = params.n_joints
+    out: list[MeasuredForce | None] = [None] * len(measurements)
+    rows, samples, tips, thetas = [], [], [], []
+    for m, (stamp, tip, theta) in enumerate(measurements):
+        tip_v = np.full(3, np.nan) if tip is None else np.asarray(tip, dtype=float)
+        th_v = np.full(nj, np.nan) if theta is None else np.asarray(theta, dtype=float)
+        if measured_counts(tip_v[None], th_v[None])[0] < 3:
+            out[m] = MeasuredForce(int(stamp), ForceStatus.TOO_FEW)
+            continue
+        if (tip is not None and not sigma_tip) or (np.isfinite(th_v).any() and not sigma_theta):
+            out[m] = MeasuredForce(int(stamp), ForceStatus.NO_NOISE)
+            continue
+        i = latest_at_or_before(stamps, int(stamp), max_age)
+        if i is None:
+            out[m] = MeasuredForce(int(stamp), ForceStatus.NO_TENSIONS)
+            continue
+        rows.append(m)
+        samples.append(i)
+        tips.append(tip_v)
+        thetas.append(th_v)
+    if rows:
+        idx = np.asarray(samples)
+        est = estimate_tip_forces(params, T[idx], g[idx], np.asarray(tips), np.asarray(thetas),
+                                  sigma_tip=sigma_tip or None, sigma_theta=sigma_theta or None, solver=solver)
+        for k, m in enumerate(rows):
+            stamp = int(measurements[m][0])
+            out[m] = (MeasuredForce(stamp, ForceStatus.ESTIMATED, est.force[k], est.covariance[k],
+                                    float(est.chi2[k]), int(est.dof[k])) if est.converged[k]
+                      else MeasuredForce(stamp, ForceStatus.NO_FIT))
+    return [o for o in out if o is not None]

@@ -72,9 +72,16 @@ def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
     with AnyReader([tmp_path / "out"], default_typestore=TS) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         assert counts == {"/cable_tensions": 30, "/base_orientation": 3, "/joint_states": 30, "/tip_pose": 30,
-                          "/backbone": 30}
+                          "/backbone": 30, "/tip_compliance": 30}
         tips = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
                 if c.topic == "/tip_pose"]
+        compliance = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                      if c.topic == "/tip_compliance"]
+    from snake_statics_core.compliance import tip_compliance
+    q = res.orientations[-1]
+    C_last = tip_compliance(experiment_robot, make_load(experiment_robot, items[-1][2].effort, q), res.theta[-1])
+    np.testing.assert_allclose(np.asarray(compliance[-1].data).reshape(3, 3), C_last, rtol=1e-10)
+    assert [d.label for d in compliance[-1].layout.dim] == ["position", "force"]
     got = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in tips}
     for stamp, (_, tip) in direct.items():
         p = got[stamp].pose.position

@@ -21,12 +21,16 @@ from ..errors import DataFormatError, InputError
 from ..params import RobotParams
 from ..geometry import matrix_to_quaternion
 from ..kinematics import chain_frames
+from . import messages
 from .cdr import CDR_TYPES, encode_outputs
-from .conversions import (make_estimate, orientation_from_message, rejection_reason, select_orientation,
-                          stamp_to_ns, tensions_from_message)
+from .messages import MATRIX_LABELS
+from .conversions import (make_estimate, measured_joints_from_message, measured_tip_from_message,
+                          orientation_from_message, rejection_reason, select_orientation,
+                          tensions_from_message)
 
-__all__ = ["TopicNames", "Recording", "ReplayResult", "read_recording", "replay", "write_recording",
-           "write_messages", "jazzy_typestore", "STORAGE_FORMATS", "terminal_progress"]
+__all__ = ["TopicNames", "Measurement", "Recording", "ReplayResult", "OutputStream", "read_recording", "replay",
+           "write_recording", "write_messages", "encode_matrices", "jazzy_typestore", "STORAGE_FORMATS",
+           "terminal_progress"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
 FloatArray = npt.NDArray[np.float64]
@@ -53,6 +57,9 @@ class TopicNames:
     backbone: str = "backbone"
     measured_tip_pose: str = "measured_tip_pose"
     measured_joint_states: str = "measured_joint_states"
+    tip_compliance: str = "tip_compliance"
+    estimated_tip_wrench: str = "estimated_tip_wrench"
+    tip_wrench_covariance: str = "tip_wrench_covariance"
 
     def absolute(self, key: str) -> str:
         return _absolute(getattr(self, key))
@@ -67,6 +74,19 @@ EXPECTED_TYPES = {
 
 
 @dataclass(frozen=True)
+class Measurement:
+    """One measured_tip_pose or measured_joint_states message: recording time and stamp [ns], values.
+
+    ``tip`` (3,) [m] or None; ``theta`` (n_joints,) [rad], NaN = not measured, or None.
+    """
+
+    log_time: int
+    stamp: int
+    tip: FloatArray | None
+    theta: FloatArray | None
+
+
+@dataclass(frozen=True)
 class Recording:
     """What a recording holds for the estimator; tension rows in recording order.
 
@@ -77,6 +97,7 @@ class Recording:
     tensions : (n, n_cables) [N]
     orientation_stamps : sorted list of int [ns]; orientations : (m, 4) q_wb.
     measured_tips : {stamp_ns: (3,) [m]}; measured_thetas : {stamp_ns: (n_joints,) [rad], NaN = not measured}.
+    measurements : every accepted measurement message in recording order (for the force estimate).
     rejected : {reason: count} of tension/orientation messages that were not used.
     n_messages : int, every message in the recording.
     """
@@ -91,6 +112,7 @@ class Recording:
     rejected: dict[str, int]
     n_messages: int
     source: str
+    measurements: tuple[Measurement, ...] = ()
 
 
 def _reader(path: Path):
@@ -125,6 +147,7 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
     t_log: list[int] = []
     t_vals: list[FloatArray] = []
     o_pairs: list[tuple[int, FloatArray]] = []
+    measurements: list[Measurement] = []
     tips: dict[int, FloatArray] = {}
     thetas: dict[int, FloatArray] = {}
     names = {k: topics.absolute(k) for k in EXPECTED_TYPES}
@@ -172,16 +195,21 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
                     continue
                 o_pairs.append((stamp, q))
             elif conn.topic == names["measured_tip_pose"]:
-                p = msg.pose.position
-                tips[stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = np.array([p.x, p.y, p.z])
+                try:
+                    stamp, tip = measured_tip_from_message(msg)
+                except InputError as err:
+                    _count(rejected, str(err))
+                    continue
+                tips[stamp] = tip
+                measurements.append(Measurement(int(log_time), stamp, tip, None))
             else:
-                row = np.full(n_joints, np.nan)
-                for name, value in zip(msg.name, msg.position):
-                    k = int(name.rsplit("_", 1)[-1]) - 1 if name.startswith("joint_") else -1
-                    if not 0 <= k < n_joints:
-                        raise DataFormatError(f"{path}: {conn.topic}: unknown joint name {name!r}")
-                    row[k] = value
-                thetas[stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = row
+                try:
+                    stamp, row = measured_joints_from_message(msg, n_joints)
+                except InputError as err:
+                    _count(rejected, str(err))
+                    continue
+                thetas[stamp] = row
+                measurements.append(Measurement(int(log_time), stamp, None, row))
     except DataFormatError:
         raise
     except Exception as err:
@@ -193,7 +221,7 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
         np.array(t_stamps, dtype=np.int64), np.array(t_log, dtype=np.int64),
         np.array(t_vals, dtype=float).reshape(len(t_vals), n_cables),
         [s for s, _ in o_pairs], np.array([q for _, q in o_pairs]).reshape(len(o_pairs), 4),
-        tips, thetas, rejected, n_messages, str(path))
+        tips, thetas, rejected, n_messages, str(path), tuple(measurements))
 
 
 @dataclass(frozen=True)
@@ -239,17 +267,26 @@ def pair_orientations(rec: Recording, default: FloatArray, max_age: float) -> tu
 def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None, *,
            topics: TopicNames = TopicNames(), storage: str = "mcap", solver: str = "newton",
            base_orientation: FloatArray = np.array([0.0, 0.0, 0.0, 1.0]), max_orientation_age: float = 1.0,
-           gravity: bool = True, base_frame: str = "base_link",
+           gravity: bool = True, base_frame: str = "base_link", sigma_tip: float | None = None,
+           sigma_theta: float | None = None, max_measurement_age: float = 0.1,
            progress: Callable[[int, int], None] | None = None) -> ReplayResult:
     """Solve every tension message of a recording and write the outputs next to the inputs.
 
     The new recording (``out_path``; None = do not write) holds every input
-    message unchanged plus ``joint_states``, ``tip_pose`` and ``backbone`` for
-    each tension message, stamped with its header stamp and recorded at its
-    recording time, as the live node would publish them.
+    message unchanged plus ``joint_states``, ``tip_pose``, ``backbone`` and
+    ``tip_compliance`` for each solved tension message, stamped with its
+    header stamp and recorded at its recording time, and, for every
+    measured_tip_pose or measured_joint_states message, ``estimated_tip_wrench``
+    and ``tip_wrench_covariance`` recorded at the measurement's time, as the
+    live node publishes them (the node rate-limits tip_compliance; offline
+    every estimate has one). ``sigma_tip`` [m] and ``sigma_theta`` [rad] are
+    the measurement noise (None = not given: those measurements are counted
+    as not estimated); a measurement pairs with the latest solved tension
+    message at or before its stamp, at most ``max_measurement_age`` [s] older.
     """
-    from ..solvers import solve_batch
-    from ..statics import gravity_in_base
+    from ..compliance import tip_compliance
+    from ..force_estimation import ForceStatus, estimate_measured_forces
+    from ..statics import Load, gravity_in_base
 
     rec = read_recording(in_path, n_cables=params.n_cables, n_joints=params.n_joints, topics=topics)
     q, ok, rejected = pair_orientations(rec, base_orientation, max_orientation_age)
@@ -270,7 +307,8 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
             rejected["no equilibrium for the tensions"] = failed
     tips = np.full((len(q), 3), np.nan)
     ok_rows = np.flatnonzero(converged)
-    outputs: dict[str, list[bytes]] = {key: [] for key in CDR_TYPES}
+    streams: list[OutputStream] = []
+    ts = jazzy_typestore() if out_path is not None else None
     if ok_rows.size:
         frames = chain_frames(params, theta[ok_rows])
         tips[ok_rows] = frames.tip
@@ -280,13 +318,61 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
             backbone = np.concatenate([np.zeros((n_ok, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
             path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (n_ok, 1, 1)), quats, quats[:, -1:, :]], axis=1)
             template = make_estimate(params, theta[ok_rows[0]], int(rec.tension_stamps[ok_rows[0]]))
-            outputs = encode_outputs(jazzy_typestore(), template, base_frame, rec.tension_stamps[ok_rows],
-                                     theta[ok_rows], backbone, path_q)
+            outputs = encode_outputs(ts, template, base_frame, rec.tension_stamps[ok_rows], theta[ok_rows],
+                                     backbone, path_q)
+            times = rec.tension_log_times[ok_rows]
+            streams += [OutputStream(topics.absolute(key), msgtype, times, outputs[key])
+                        for key, msgtype in CDR_TYPES.items()]
+            C = tip_compliance(params, Load(rec.tensions[ok_rows], g[ok_rows]), theta[ok_rows], frames=frames)
+            streams.append(OutputStream(topics.absolute("tip_compliance"), "std_msgs/msg/Float64MultiArray", times,
+                                        encode_matrices(ts, C, MATRIX_LABELS["tip_compliance"])))
+    if rec.measurements:
+        forces = estimate_measured_forces(
+            params, rec.tension_stamps[ok_rows], rec.tensions[ok_rows], g[ok_rows],
+            [(m.stamp, m.tip, m.theta) for m in rec.measurements], sigma_tip=sigma_tip, sigma_theta=sigma_theta,
+            max_age=max_measurement_age, solver=solver)
+        done = [(m, f) for m, f in zip(rec.measurements, forces) if f.status is ForceStatus.ESTIMATED]
+        for f in forces:
+            if f.status is not ForceStatus.ESTIMATED:
+                key = f"estimated_tip_wrench: {f.status.value}"
+                rejected[key] = rejected.get(key, 0) + 1
+        if done and out_path is not None:
+            types = messages.rosbags_types(ts)
+            times = np.array([m.log_time for m, _ in done], dtype=np.int64)
+            wrench = [bytes(ts.serialize_cdr(messages.tip_wrench(types, f.stamp, base_frame, f.force),
+                                             "geometry_msgs/msg/WrenchStamped")) for _, f in done]
+            cov = encode_matrices(ts, np.array([f.covariance for _, f in done]),
+                                  MATRIX_LABELS["tip_wrench_covariance"])
+            streams += [OutputStream(topics.absolute("estimated_tip_wrench"), "geometry_msgs/msg/WrenchStamped",
+                                     times, wrench),
+                        OutputStream(topics.absolute("tip_wrench_covariance"), "std_msgs/msg/Float64MultiArray",
+                                     times, cov)]
     n_written = 0
     if out_path is not None:
-        n_written = write_recording(in_path, out_path, outputs, rec.tension_log_times[ok_rows],
-                                    topics=topics, storage=storage, progress=progress)
+        n_written = write_recording(in_path, out_path, streams, storage=storage, progress=progress)
     return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written, unstable)
+
+
+def encode_matrices(typestore: Any, matrices: FloatArray, labels: tuple[str, str]) -> list[bytes]:
+    """CDR of std_msgs/Float64MultiArray 3 x 3 matrices (n, 3, 3): the 9 doubles end each message.
+
+    The layout (labels, sizes, strides) is the same for all, so one message is
+    serialised by rosbags and its last 72 bytes are replaced; the first is
+    checked against rosbags' own bytes.
+    """
+    matrices = np.asarray(matrices, dtype=np.float64).reshape(-1, 9)
+    if not len(matrices):
+        return []
+    types = messages.rosbags_types(typestore)
+    msgtype = "std_msgs/msg/Float64MultiArray"
+    first = bytes(typestore.serialize_cdr(messages.matrix3(types, matrices[0], labels), msgtype))
+    head = np.frombuffer(first[:-72], dtype=np.uint8)
+    buf = np.empty((len(matrices), len(first)), dtype=np.uint8)
+    buf[:, :-72] = head
+    buf[:, -72:] = matrices.astype("<f8").view(np.uint8).reshape(len(matrices), 72)
+    if buf[0].tobytes() != first:
+        raise RuntimeError("batched CDR of std_msgs/Float64MultiArray differs from rosbags' serialisation")
+    return [row.tobytes() for row in buf]
 
 
 def _solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatArray, solver: str,
@@ -350,14 +436,22 @@ def _writer(out_path: Path, storage: str):
     return Writer(out_path, version=9, storage_plugin=plugin)
 
 
-def write_recording(in_path: str | Path, out_path: str | Path, outputs: dict[str, list[bytes]],
-                    log_times: npt.NDArray[np.int64], *, topics: TopicNames = TopicNames(), storage: str = "mcap",
-                    progress: Callable[[int, int], None] | None = None) -> int:
-    """Copy every message of ``in_path`` and add the outputs; returns the messages written.
+@dataclass(frozen=True)
+class OutputStream:
+    """Messages of one output topic to add to a recording: CDR ``data``, one per entry of ``log_times`` [ns]."""
 
-    ``outputs`` maps 'joint_states', 'tip_pose', 'backbone' to CDR bytes, one per
-    entry of ``log_times`` (the recording time of the tension message each
-    answers: it is written right after that message).
+    topic: str
+    msgtype: str
+    log_times: npt.NDArray[np.int64]
+    data: list[bytes]
+
+
+def write_recording(in_path: str | Path, out_path: str | Path, streams: list[OutputStream], *,
+                    storage: str = "mcap", progress: Callable[[int, int], None] | None = None) -> int:
+    """Copy every message of ``in_path`` and add the output streams; returns the messages written.
+
+    An output message is written right after the input message recorded at
+    the same time (the one it answers), streams in the given order.
     """
     ts = jazzy_typestore()
     out_path = Path(out_path)
@@ -371,20 +465,27 @@ def write_recording(in_path: str | Path, out_path: str | Path, outputs: dict[str
             for c in reader.connections:
                 qos = getattr(c.ext, "offered_qos_profiles", ()) or (_qos(),)
                 conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=ts, offered_qos_profiles=qos)
-            outs = [(writer.add_connection(topics.absolute(key), msgtype, typestore=ts,
-                                           offered_qos_profiles=(_qos(),)), outputs[key])
-                    for key, msgtype in CDR_TYPES.items()]
-            times = [int(t) for t in log_times]
-            total = reader.message_count + len(outs) * len(times)
+            outs = [writer.add_connection(st.topic, st.msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
+                    for st in streams]
+            all_times = np.concatenate([np.asarray(st.log_times, dtype=np.int64) for st in streams]) \
+                if streams else np.zeros(0, dtype=np.int64)
+            which = np.concatenate([np.full(len(st.log_times), i) for i, st in enumerate(streams)]) \
+                if streams else np.zeros(0, dtype=np.int64)
+            offset = np.concatenate([np.arange(len(st.log_times)) for st in streams]) \
+                if streams else np.zeros(0, dtype=np.int64)
+            order = np.lexsort((which, all_times))             # by time, then stream
+            times = [int(t) for t in all_times[order]]
+            items = list(zip(which[order].tolist(), offset[order].tolist()))
+            total = reader.message_count + len(times)
             k = 0
 
             def flush(until: int, inclusive: bool) -> int:
                 nonlocal k
                 count = 0
                 while k < len(times) and (times[k] < until or (inclusive and times[k] == until)):
-                    for conn, data in outs:
-                        writer.write(conn, times[k], data[k])
-                        count += 1
+                    s_i, j = items[k]
+                    writer.write(outs[s_i], times[k], streams[s_i].data[j])
+                    count += 1
                     k += 1
                 return count
 

@@ -31,6 +31,8 @@ __all__ = [
     "tensions_from_message",
     "orientation_from_message",
     "rejection_reason",
+    "measured_tip_from_message",
+    "measured_joints_from_message",
     "tensions_from_joint_state",
     "orientation_from_imu",
     "Estimate",
@@ -129,6 +131,40 @@ def select_orientation(orientation_stamps: Sequence[int], stamp_ns: int, max_age
         raise InputError(f"base_orientation is stale: {age:.3f} s older than the tensions "
                          f"(max_orientation_age {max_age:g} s)")
     return i - 1
+
+
+def measured_tip_from_message(msg: Any) -> tuple[int, FloatArray]:
+    """(stamp [ns], tip position [m]) of a ``measured_tip_pose`` PoseStamped (rclpy or rosbags)."""
+    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    if stamp <= 0:
+        raise InputError("measured_tip_pose: header.stamp must be > 0")
+    p = msg.pose.position
+    tip = np.array([p.x, p.y, p.z], dtype=float)
+    if not np.all(np.isfinite(tip)):
+        raise InputError(f"measured_tip_pose: the position must be finite, got {tip.tolist()}")
+    return stamp, tip
+
+
+def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArray]:
+    """(stamp [ns], angles [rad], NaN = not measured) of a ``measured_joint_states`` JointState."""
+    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    if stamp <= 0:
+        raise InputError("measured_joint_states: header.stamp must be > 0")
+    names, values = list(msg.name), np.asarray(msg.position, dtype=float)
+    if len(names) != values.size:
+        raise InputError(f"measured_joint_states: {len(names)} names for {values.size} positions")
+    expected = joint_names(n_joints)
+    row = np.full(n_joints, np.nan)
+    for name, value in zip(names, values):
+        if name not in expected:
+            raise InputError(f"measured_joint_states: unknown joint name {name!r}; expected joint_1..joint_{n_joints}")
+        k = expected.index(name)
+        if not np.isnan(row[k]):
+            raise InputError(f"measured_joint_states: joint {name} is named twice")
+        if not np.isfinite(value):
+            raise InputError(f"measured_joint_states: the angle of {name} must be finite, got {value}")
+        row[k] = value
+    return stamp, row
 
 
 def tensions_from_message(msg: Any, n_cables: int) -> tuple[int, FloatArray]:

@@ -9,14 +9,16 @@ so the live node and the offline replay publish identical messages.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
 from .conversions import Estimate, ns_to_stamp
 
-__all__ = ["OUTPUT_TYPES", "rclpy_types", "rosbags_types", "joint_state", "tip_pose", "backbone",
-           "tip_pose_with_covariance", "markers", "tensions", "orientation", "measured_tip", "measured_joints"]
+__all__ = ["OUTPUT_TYPES", "MATRIX_LABELS", "rclpy_types", "rosbags_types", "joint_state", "tip_pose", "backbone",
+           "tip_pose_with_covariance", "markers", "tip_wrench", "matrix3", "tensions", "orientation",
+           "measured_tip", "measured_joints"]
 
 OUTPUT_TYPES = (
     "builtin_interfaces/msg/Time", "std_msgs/msg/Header", "sensor_msgs/msg/JointState",
@@ -25,7 +27,12 @@ OUTPUT_TYPES = (
     "geometry_msgs/msg/PoseWithCovarianceStamped", "nav_msgs/msg/Path",
     "geometry_msgs/msg/Vector3", "std_msgs/msg/ColorRGBA",
     "visualization_msgs/msg/Marker", "visualization_msgs/msg/MarkerArray", "sensor_msgs/msg/Imu",
+    "geometry_msgs/msg/Wrench", "geometry_msgs/msg/WrenchStamped", "std_msgs/msg/MultiArrayDimension",
+    "std_msgs/msg/MultiArrayLayout", "std_msgs/msg/Float64MultiArray",
 )
+
+#: Labels of the two dimensions of a 3 x 3 matrix on Float64MultiArray topics, per topic.
+MATRIX_LABELS = {"tip_compliance": ("position", "force"), "tip_wrench_covariance": ("force", "force")}
 
 Types = Mapping[str, Callable[..., Any]]
 
@@ -90,6 +97,25 @@ def tip_pose_with_covariance(types: Types, est: Estimate, frame_id: str) -> Any:
         header=_header(types, est.stamp_ns, frame_id),
         pose=types["geometry_msgs/msg/PoseWithCovariance"](
             pose=_pose(types, est.tip_position, est.tip_orientation), covariance=cov))
+
+
+def tip_wrench(types: Types, stamp_ns: int, frame_id: str, force: Any) -> Any:
+    """geometry_msgs/WrenchStamped: the estimated tip force [N]; the moment is not estimated: NaN."""
+    f = [float(v) for v in force]
+    vec = types["geometry_msgs/msg/Vector3"]
+    return types["geometry_msgs/msg/WrenchStamped"](
+        header=_header(types, stamp_ns, frame_id),
+        wrench=types["geometry_msgs/msg/Wrench"](force=vec(x=f[0], y=f[1], z=f[2]),
+                                                 torque=vec(x=math.nan, y=math.nan, z=math.nan)))
+
+
+def matrix3(types: Types, matrix: Any, labels: tuple[str, str]) -> Any:
+    """std_msgs/Float64MultiArray of a 3 x 3 matrix, row-major, dimensions labelled (rows, columns)."""
+    dim = types["std_msgs/msg/MultiArrayDimension"]
+    layout = types["std_msgs/msg/MultiArrayLayout"](
+        dim=[dim(label=labels[0], size=3, stride=9), dim(label=labels[1], size=3, stride=3)], data_offset=0)
+    return types["std_msgs/msg/Float64MultiArray"](layout=layout,
+                                                    data=np.asarray(matrix, dtype=np.float64).reshape(9).copy())
 
 
 def markers(types: Types, est: Estimate, frame_id: str, *, link_length: float, diameter: float,
