@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -33,6 +33,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from snake_statics_core.errors import InputError, SnakeStaticsError
@@ -43,12 +44,16 @@ from snake_statics_core.params import RobotParams
 from snake_statics_core.solvers import DEFAULT_SOLVER, SOLVERS, solve
 from snake_statics_core.statics import make_load
 from snake_statics_core.uncertainty import tip_covariance
+from snake_statics_core.compliance import tip_compliance
+from snake_statics_core.force_estimation import ForceStatus, estimate_measured_forces
 
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.conversions import (make_estimate, orientation_from_message, rejection_reason,
-                                               select_orientation, tensions_from_message)
+from snake_statics_core.io.conversions import (make_estimate, measured_joints_from_message,
+                                               measured_tip_from_message, orientation_from_message,
+                                               rejection_reason, select_orientation, tensions_from_message)
+from snake_statics_core.io.messages import MATRIX_LABELS
 
 __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main"]
 
@@ -65,7 +70,10 @@ _ROBOT_OPTIONAL = {
     "tip_offset": (0.0, "[m] tip point beyond the distal link's free end"),
     "gravity": (9.8, "[m/s^2] gravitational acceleration"),
     "tip_mass": (0.0, "[kg] point mass at the tip"),
+    "tip_force": ([0.0, 0.0, 0.0], "[N] constant force on the tip point, base_link (x, y, z)"),
+    "tip_moment": ([0.0, 0.0, 0.0], "[N m] constant moment on the distal link, base_link (x, y, z)"),
 }
+_HISTORY = 1024          # solved tension samples kept for pairing measurements
 
 
 @dataclass(frozen=True)
@@ -84,6 +92,10 @@ class RuntimeConfig:
     marker_rate : float [Hz]  markers at most this often (0 = with every estimate).
     tension_stddev : float [N]  per-cable tension noise for the covariance.
     gravity_compensation : bool  False = the model without gravity.
+    compliance_rate : float [Hz]  tip_compliance at most this often (0 = with every estimate).
+    measured_tip_sigma : float [m]  noise of a measured_tip_pose coordinate (0 = not set: no wrench).
+    measured_theta_sigma : float [rad]  noise of a measured_joint_states angle (0 = not set).
+    max_measurement_age : float [s]  a measurement pairs with solved tensions at most this much older (0 = any).
     """
 
     solver: str = DEFAULT_SOLVER
@@ -96,6 +108,10 @@ class RuntimeConfig:
     marker_rate: float = 10.0
     tension_stddev: float = 0.01
     gravity_compensation: bool = True
+    compliance_rate: float = 10.0
+    measured_tip_sigma: float = 0.0
+    measured_theta_sigma: float = 0.0
+    max_measurement_age: float = 0.1
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -114,6 +130,11 @@ class RuntimeConfig:
             raise InputError(f"marker_rate must be >= 0 Hz, got {self.marker_rate}")
         if not (math.isfinite(self.tension_stddev) and self.tension_stddev >= 0.0):
             raise InputError(f"tension_stddev must be >= 0 N, got {self.tension_stddev}")
+        for name, unit in (("compliance_rate", "Hz"), ("measured_tip_sigma", "m"), ("measured_theta_sigma", "rad"),
+                           ("max_measurement_age", "s")):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise InputError(f"{name} must be finite and >= 0 {unit}, got {value}")
 
     def solver_options(self) -> dict[str, Any]:
         """Keyword arguments of the chosen solver."""
@@ -135,6 +156,11 @@ _RUNTIME_DESCRIPTIONS = {
     "marker_rate": "[Hz] markers at most this often (0 = with every estimate)",
     "tension_stddev": "[N] per-cable tension noise propagated into tip_pose_with_covariance",
     "gravity_compensation": "compensate the links' gravity (false = the model without gravity)",
+    "compliance_rate": "[Hz] tip_compliance at most this often (0 = with every estimate)",
+    "measured_tip_sigma": "[m] noise of a measured_tip_pose coordinate, for estimated_tip_wrench (0 = not set)",
+    "measured_theta_sigma": "[rad] noise of a measured_joint_states angle, for estimated_tip_wrench (0 = not set)",
+    "max_measurement_age": "[s] a measurement pairs with the latest solved tensions at most this much older "
+                           "(0 = no limit)",
 }
 
 
@@ -168,9 +194,14 @@ class SnakeStaticsNode(Node):
         self._pub_cov = self.create_publisher(PoseWithCovarianceStamped, "tip_pose_with_covariance", qos_out)
         self._pub_markers = self.create_publisher(MarkerArray, "markers", qos_out)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos_out)
+        self._pub_compliance = self.create_publisher(Float64MultiArray, "tip_compliance", qos_out)
+        self._pub_wrench = self.create_publisher(WrenchStamped, "estimated_tip_wrench", qos_out)
+        self._pub_wrench_cov = self.create_publisher(Float64MultiArray, "tip_wrench_covariance", qos_out)
         self._guard = self.create_guard_condition(self._process_latest)
         self._tension_sub = self.create_subscription(JointState, "cable_tensions", self._on_tensions, qos_in)
         self.create_subscription(Imu, "base_orientation", self._on_orientation, qos_in)
+        self.create_subscription(PoseStamped, "measured_tip_pose", self._on_measured_tip, qos_in)
+        self.create_subscription(JointState, "measured_joint_states", self._on_measured_joints, qos_in)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(5.0, self._warn_if_waiting, clock=steady)
@@ -179,12 +210,15 @@ class SnakeStaticsNode(Node):
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
         self._last_markers = -math.inf
+        self._last_compliance = -math.inf
+        self._history_stamps: list[int] = []                       # solved samples, for the measurements
+        self._history_loads: list[tuple[np.ndarray, np.ndarray]] = []
         self._theta: np.ndarray | None = None
         self._last_stamp_ns = -1
         self._orient_stamps: list[int] = []
         self._orient_values: list[tuple[np.ndarray, np.ndarray | None]] = []
         self.counters = {"received": 0, "processed": 0, "published": 0, "skipped": 0, "no_equilibrium": 0,
-                         "warm_start_resets": 0, "orientations": 0}
+                         "warm_start_resets": 0, "orientations": 0, "measurements": 0, "wrenches": 0}
         self.rejected: dict[str, int] = {}
         self.last: dict[str, Any] = {}
         self._received_since_check = False
@@ -219,7 +253,7 @@ class SnakeStaticsNode(Node):
                 if name != "cable_angles":
                     missing.append(name)
                 continue
-            values[name] = list(value) if name == "cable_angles" else value
+            values[name] = list(value) if name in ("cable_angles", "tip_force", "tip_moment") else value
         if missing:
             raise SnakeStaticsError(
                 f"missing robot parameter(s) {', '.join(missing)}: pass a parameter file "
@@ -231,7 +265,9 @@ class SnakeStaticsNode(Node):
         ranges = {"tolerance": FloatingPointRange(from_value=0.0, to_value=1e-3),
                   "max_orientation_age": FloatingPointRange(from_value=0.0, to_value=3600.0),
                   "marker_rate": FloatingPointRange(from_value=0.0, to_value=1000.0),
-                  "tension_stddev": FloatingPointRange(from_value=0.0, to_value=100.0)}
+                  "tension_stddev": FloatingPointRange(from_value=0.0, to_value=100.0),
+                  "compliance_rate": FloatingPointRange(from_value=0.0, to_value=1000.0),
+                  "max_measurement_age": FloatingPointRange(from_value=0.0, to_value=3600.0)}
         for name, desc in _RUNTIME_DESCRIPTIONS.items():
             default = getattr(defaults, name)
             if isinstance(default, tuple):
@@ -339,6 +375,8 @@ class SnakeStaticsNode(Node):
             self._theta = None
             self._orient_stamps.clear()
             self._orient_values.clear()
+            self._history_stamps.clear()
+            self._history_loads.clear()
             self.counters["warm_start_resets"] += 1
             q, q_cov, age = np.asarray(self.config.base_orientation), None, None
         self._last_stamp_ns = stamp
@@ -361,6 +399,10 @@ class SnakeStaticsNode(Node):
                                     throttle_duration_sec=2.0)
             return
         self._theta = res.theta
+        self._history_stamps.append(stamp)
+        self._history_loads.append((tensions, load.gravity))
+        if len(self._history_stamps) > _HISTORY:
+            del self._history_stamps[:-_HISTORY], self._history_loads[:-_HISTORY]
         frames = chain_frames(self.robot, res.theta)
         cov = tip_covariance(self.robot, load, res.theta, q, tension_stddev=cfg.tension_stddev,
                              orientation_covariance=q_cov, frames=frames, jacobian=res.jacobian)
@@ -382,7 +424,49 @@ class SnakeStaticsNode(Node):
             self._pub_markers.publish(messages.markers(
                 self._types, est, frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))
+        if cfg.compliance_rate == 0.0 or time.monotonic() - self._last_compliance >= 1.0 / cfg.compliance_rate:
+            self._last_compliance = time.monotonic()
+            C = tip_compliance(self.robot, load, res.theta, frames=frames)
+            self._pub_compliance.publish(messages.matrix3(self._types, C, MATRIX_LABELS["tip_compliance"]))
         self.counters["published"] += 1
+
+    # ---- measurements: the tip force that explains them ----------------------------------
+    def _on_measured_tip(self, msg: PoseStamped) -> None:
+        try:
+            stamp, tip = measured_tip_from_message(msg)
+        except InputError as err:
+            self._reject(str(err))
+            return
+        self._estimate_force(stamp, tip, None)
+
+    def _on_measured_joints(self, msg: JointState) -> None:
+        try:
+            stamp, theta = measured_joints_from_message(msg, self.robot.n_joints)
+        except InputError as err:
+            self._reject(str(err))
+            return
+        self._estimate_force(stamp, None, theta)
+
+    def _estimate_force(self, stamp: int, tip: np.ndarray | None, theta: np.ndarray | None) -> None:
+        """estimated_tip_wrench and tip_wrench_covariance of one measurement (the replay's function)."""
+        self.counters["measurements"] += 1
+        cfg = self.config
+        if self._history_stamps:
+            T = np.array([t for t, _ in self._history_loads])
+            g = np.array([gv for _, gv in self._history_loads])
+        else:
+            T, g = np.zeros((0, self.robot.n_cables)), np.zeros((0, 3))
+        result = estimate_measured_forces(self.robot, np.array(self._history_stamps, dtype=np.int64), T, g,
+                                          [(stamp, tip, theta)], sigma_tip=cfg.measured_tip_sigma,
+                                          sigma_theta=cfg.measured_theta_sigma, max_age=cfg.max_measurement_age,
+                                          solver=cfg.solver)[0]
+        if result.status is not ForceStatus.ESTIMATED:
+            self._reject(f"estimated_tip_wrench: {result.status.value}")
+            return
+        self._pub_wrench.publish(messages.tip_wrench(self._types, stamp, cfg.base_frame, result.force))
+        self._pub_wrench_cov.publish(messages.matrix3(self._types, result.covariance,
+                                                      MATRIX_LABELS["tip_wrench_covariance"]))
+        self.counters["wrenches"] += 1
 
     # ---- diagnostics ---------------------------------------------------------------------
     def diagnostic_status(self) -> DiagnosticStatus:

@@ -30,7 +30,8 @@ REQUIRED = ("n_links", "link_length", "contact_radius", "cable_radius", "orienta
 #: declares exactly these; a test checks it).
 NODE_PARAMETER_NAMES = (
     "solver", "tolerance", "max_iterations", "base_frame", "base_orientation", "max_orientation_age",
-    "publish_markers", "marker_rate", "tension_stddev", "gravity_compensation", "input_qos_depth",
+    "publish_markers", "marker_rate", "tension_stddev", "gravity_compensation", "compliance_rate",
+    "measured_tip_sigma", "measured_theta_sigma", "max_measurement_age", "input_qos_depth",
     "input_qos_reliable", "use_sim_time",
 )
 

@@ -146,7 +146,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
                        theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
                        max_iterations: int = 100, max_backtracks: int = 30,
                        friction: float = 0.0, tip_force: npt.ArrayLike | None = None,
-                       tip_moment: npt.ArrayLike | None = None, seek_stable: bool = True) -> BatchSolveResult:
+                       tip_moment: npt.ArrayLike | None = None, stable_steps: bool = False) -> BatchSolveResult:
     """Solve many samples at once.
 
     Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
@@ -179,14 +179,15 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     tip_force, tip_moment : (n_samples, 3) or (3,) or None
         [N], [N m] external tip load in base_link on top of the robot's
         constant one. A tip moment, like friction, leaves no potential.
-    seek_stable : bool, default True
-        With a potential, where d tau/d theta is not positive definite the
-        Newton step may lead toward an unstable equilibrium or off to a
-        local minimum of phi (seen with a heavy tip load): there the step on
-        V is taken instead, which descends toward a stable equilibrium.
-        Samples that end without one are solved again from their start
-        with plain Newton steps (``seek_stable=False``), which finds an
-        unstable equilibrium where that is the only one.
+    stable_steps : bool, default False
+        With a potential, take the step on V wherever d tau/d theta is not
+        positive definite, instead of the Newton step: it descends toward a
+        stable equilibrium. Samples that end without an equilibrium are
+        solved again from their start this way (seen with a heavy tip load:
+        from the no-gravity start the Newton step jumps to the other side and
+        stalls in a local minimum of phi, while a stable equilibrium exists).
+        Where plain Newton steps converge they are kept, so an unstable
+        equilibrium next to the start is still reported as such.
 
     Returns
     -------
@@ -233,7 +234,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         step = np.max(np.abs(p), axis=1)
         done = step <= xtol                                           # already at the root
         newton = ~done & np.all(np.isfinite(p), axis=1)
-        if seek_stable and conservative:          # not positive definite: the step on V instead
+        if stable_steps and conservative:         # not positive definite: the step on V instead
             newton &= ~_unstable_batch(H)
         rows = np.flatnonzero(newton)
         accepted, full = np.zeros(active.size, dtype=bool), np.zeros(active.size, dtype=bool)
@@ -277,11 +278,11 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         unstable[fin] = _unstable_batch(final_H[fin]) if conservative else [_unstable(Hf) for Hf in final_H[fin]]
     retried: dict[int, str] = {}
     retry = np.flatnonzero((status == _STUCK) | (status == _RUNNING))
-    if seek_stable and conservative and retry.size:    # no stable equilibrium found: plain Newton from the start
+    if not stable_steps and conservative and retry.size:   # no equilibrium found: steps on V from the start
         again = solve_newton_batch(params, T[retry], g[retry], theta0=start[retry], xtol=xtol,
                                    max_iterations=max_iterations, max_backtracks=max_backtracks,
                                    friction=friction, tip_force=None if F is None else F[retry],
-                                   tip_moment=None if M is None else M[retry], seek_stable=False)
+                                   tip_moment=None if M is None else M[retry], stable_steps=True)
         iterations[retry] += again.iterations
         for j in np.flatnonzero(again.converged):
             i = retry[j]
@@ -356,9 +357,9 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     steps backtracked on phi, converged when the chord step after a full
     step is within ``xtol``. The residuals and Jacobian come from
     :class:`~snake_statics_core.solvers.equations.JointEquations`. Where the
-    residual stalls, the Jacobian is singular or (with a potential) not
-    positive definite, the batched solver (with its step on the potential)
-    carries on from the current iterate.
+    residual stalls or the Jacobian is singular, the batched solver (with its
+    step on the potential, and its retry with ``stable_steps``) carries on
+    from the current iterate.
 
     Examples
     --------
@@ -421,8 +422,6 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
             return batch(theta, max_iterations - it + 1, it - 1)
         if step <= xtol:
             return done(theta, H, factors, it, p)
-        if symmetric and factors[0] != "cholesky":     # not positive definite: the batch steps on V here
-            return batch(theta, max_iterations - it + 1, it - 1)
         if step <= 0.95 * (_LIMIT - float(np.abs(theta).max())):
             alpha = 1.0                                # the full step stays well inside the limits
         else:
