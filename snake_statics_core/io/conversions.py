@@ -141,7 +141,7 @@ def measured_tip_from_message(msg: Any) -> tuple[int, FloatArray]:
     p = msg.pose.position
     tip = np.array([p.x, p.y, p.z], dtype=float)
     if not np.all(np.isfinite(tip)):
-        raise InputError(f"measured_tip_pose: the position must be finite, got {tip.tolist()}")
+        raise InputError(f"measured_tip_pose: the position must be finite; got {tip.tolist()}")
     return stamp, tip
 
 
@@ -152,17 +152,18 @@ def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArr
         raise InputError("measured_joint_states: header.stamp must be > 0")
     names, values = list(msg.name), np.asarray(msg.position, dtype=float)
     if len(names) != values.size:
-        raise InputError(f"measured_joint_states: {len(names)} names for {values.size} positions")
+        raise InputError(f"measured_joint_states: one name per position is required; got {len(names)} names for "
+                         f"{values.size} positions")
     expected = joint_names(n_joints)
     row = np.full(n_joints, np.nan)
     for name, value in zip(names, values):
         if name not in expected:
-            raise InputError(f"measured_joint_states: unknown joint name {name!r}; expected joint_1..joint_{n_joints}")
+            raise InputError(f"measured_joint_states: unknown joint name; got {name!r}, expected joint_1..joint_{n_joints}")
         k = expected.index(name)
         if not np.isnan(row[k]):
-            raise InputError(f"measured_joint_states: joint {name} is named twice")
+            raise InputError(f"measured_joint_states: a joint is named twice; got {name}")
         if not np.isfinite(value):
-            raise InputError(f"measured_joint_states: the angle of {name} must be finite, got {value}")
+            raise InputError(f"measured_joint_states: angles must be finite; got {name} = {value}")
         row[k] = value
     return stamp, row
 
