@@ -89,7 +89,7 @@ def _check_sigma(name: str, value: float | None, needed: bool) -> float:
 
 def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, tips: npt.ArrayLike,
                         thetas: npt.ArrayLike, *, sigma_tip: float | None = None, sigma_theta: float | None = None,
-                        friction: float = 0.0, max_iterations: int = 30, tol: float = 1e-8,
+                        friction: float = 0.0, max_iterations: int = 30, tol: float = 1e-8, max_turn: float = 0.2,
                         rcond: float = 1e-9, solver: str = "newton") -> ForceEstimates:
     """The tip force of every sample that best explains its measurements.
 
@@ -104,6 +104,10 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     tol : float, default 1e-8
         Converged when the step would change the weighted residual by less than
         tol x (1 + |r|).
+    max_turn : float, default 0.2
+        [rad] a step of F is shortened so that no joint is predicted to turn
+        more than this: the warm-started solves stay where Newton converges in
+        a few steps, and a step into a snap-through is not taken blind.
     rcond : float, default 1e-9
         Directions of F whose singular value of A is below rcond x the largest
         are numerically unseen.
@@ -167,14 +171,15 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
         pred = np.concatenate([frames.tip, th], axis=1)
         r = (pred - y[rows]) * w[rows]
         A = np.concatenate([C, S], axis=1) * w[rows][:, :, None]
-        return r, A, frames.tip
+        return r, A, frames.tip, S
 
     active = np.flatnonzero(alive)
     r = np.zeros((n, 3 + nj))
     A = np.zeros((n, 3 + nj, 3))
+    S = np.zeros((n, nj, 3))                    # d theta / d F [rad/N], to keep steps where Newton is at home
     tip = np.full((n, 3), np.nan)
     if active.size:
-        r[active], A[active], tip[active] = evaluate(active, force[active], theta[active])
+        r[active], A[active], tip[active], S[active] = evaluate(active, force[active], theta[active])
     lam = np.zeros(n)                           # Levenberg-Marquardt damping [1/N^2], per sample
     for _ in range(max_iterations):
         if active.size == 0:
@@ -195,18 +200,21 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
             rows = active[pending]
             sp = s[pending]
             coef = np.where(keep[pending], sp * ur[pending] / (sp * sp + lam[rows, None]), 0.0)
-            trial = force[rows] - np.einsum("aki,ak->ai", Vt[pending], coef)
+            step = -np.einsum("aki,ak->ai", Vt[pending], coef)
+            turn = np.max(np.abs(np.einsum("aji,ai->aj", S[rows], step)), axis=1)     # predicted |d theta|
+            step *= np.minimum(1.0, max_turn / np.maximum(turn, 1e-300))[:, None]
+            trial = force[rows] + step
             res = solve_batch(params, T[rows], g[rows], solver=solver, theta0=theta[rows], friction=friction,
-                              tip_force=trial, max_iterations=30)        # warm: a few steps, or none there
+                              tip_force=trial, max_iterations=15, max_backtracks=10)   # warm: a few steps
             better = np.zeros(pending.size, dtype=bool)
             good = np.flatnonzero(res.converged)                        # no equilibrium there: more damping
             if good.size:
-                rr, AA, tt = evaluate(rows[good], trial[good], res.theta[good])
+                rr, AA, tt, SS = evaluate(rows[good], trial[good], res.theta[good])
                 win = np.sum(rr ** 2, axis=1) <= chi_old[pending[good]] * (1.0 + 1e-12)
                 sel = good[win]
                 idx = rows[sel]
                 force[idx], theta[idx] = trial[sel], res.theta[sel]
-                r[idx], A[idx], tip[idx] = rr[win], AA[win], tt[win]
+                r[idx], A[idx], tip[idx], S[idx] = rr[win], AA[win], tt[win], SS[win]
                 better[sel] = True
             lam[rows[better]] /= 3.0
             lam[rows[~better]] *= 4.0

@@ -1,0 +1,98 @@
+"""Speed of the tip-load tools: estimate-force end to end, and the compliance per solve.
+
+    python benchmarks/force.py [--rows 1000]
+
+Writes a measured-data CSV of the 12-link robot under hidden tip forces (up
+to 0.1 N; tip noise 0.3 mm, angles 0.3 deg; random tensions 0.5-3 N and
+base orientations) and times ``snake-statics estimate-force`` on it as a
+separate process, with the tip and the angles, the angles only, and the tip
+only; then the time of one tip compliance against one warm Newton solve.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from snake_statics_core import chain_frames, gravity_in_base, make_load, solve, solve_batch  # noqa: E402
+from snake_statics_core.compliance import tip_compliance  # noqa: E402
+from snake_statics_core.io import load_robot_params  # noqa: E402
+
+CONFIG = ROOT / "msg_examples" / "config" / "experiment_12link.yaml"
+
+
+def write_data(path: Path, params, n: int, seed: int, tip: bool, angles: bool) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    T = rng.uniform(0.5, 3.0, (n, 4))
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    F = rng.uniform(-0.1, 0.1, (n, 3))
+    res = solve_batch(params, T, gravity_in_base(q, params.gravity), tip_force=F)
+    ok = res.converged
+    tips = chain_frames(params, res.theta).tip + 3e-4 * rng.normal(size=(n, 3))
+    thetas = res.theta + math.radians(0.3) * rng.normal(size=res.theta.shape)
+    head = [f"tension_{j + 1}" for j in range(4)] + ["qx", "qy", "qz", "qw"]
+    head += ["tip_x", "tip_y", "tip_z"] if tip else []
+    head += [f"theta_{k + 1}" for k in range(params.n_joints)] if angles else []
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(head)
+        for i in np.flatnonzero(ok):
+            w.writerow([*T[i], *q[i], *(tips[i] if tip else []), *(thetas[i] if angles else [])])
+    return F[ok]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, default=1000)
+    args = ap.parse_args(argv)
+    params = load_robot_params(CONFIG)
+    exe = Path(sys.executable).parent / "snake-statics"
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, tip, angles in (("tip and angles", True, True), ("angles only", False, True),
+                                   ("tip only", True, False)):
+            data = Path(tmp) / f"{label.replace(' ', '_')}.csv"
+            F = write_data(data, params, args.rows, 1, tip, angles)
+            out = Path(tmp) / "forces.csv"
+            cmd = [str(exe), "estimate-force", str(data), "--config", str(CONFIG), "--output", str(out), "--force",
+                   "--tip-sigma", "0.0003", "--theta-sigma", str(math.radians(0.3))]
+            t0 = time.perf_counter()
+            res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            wall = time.perf_counter() - t0
+            rows = list(csv.DictReader(out.open())) if out.exists() else []
+            done = [i for i, r in enumerate(rows) if r["est_force_converged"] == "true"]
+            err = np.array([[float(rows[i][f"est_force_{a}"]) for a in "xyz"] for i in done]) - F[done]
+            cov = np.array([[[float(rows[i]["cov_force_" + "".join(sorted(a + b, key="xyz".index))]) for b in "xyz"]
+                             for a in "xyz"] for i in done])
+            d2 = np.einsum("ni,nij,nj->n", err, np.linalg.inv(cov), err)
+            print(f"estimate-force, {label}: {len(F)} rows in {wall:.2f} s ({len(F) / wall:.0f} rows/s), exit "
+                  f"{res.returncode}; converged {len(done)}; Mahalanobis^2 median {np.median(d2):.2f} "
+                  f"(chi^2_3: 2.37), below 7.815: {100 * np.mean(d2 < 7.815):.1f} % (chi^2_3: 95 %)")
+    load = make_load(params, [1.0, 2.0, 0.5, 3.0], [0.3, 0.1, 0.0, 0.95])
+    res = solve(params, load)
+    reps = 300
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        solve(params, load, theta0=res.theta + 1e-3)
+    t_solve = (time.perf_counter() - t0) / reps
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        tip_compliance(params, load, res.theta)
+    t_c = (time.perf_counter() - t0) / reps
+    print(f"one tip compliance: {1e6 * t_c:.0f} us; one warm Newton solve (1e-3 rad off): {1e6 * t_solve:.0f} us")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
