@@ -14,7 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import InputError, NoEquilibriumError, SnakeStaticsError
+from .errors import InputError, NoEquilibriumError, OutputError, SnakeStaticsError
 from .geometry import normalize_quaternion
 from .io.config import load_robot_params
 from .io.measured import read_measured_csv, write_estimates_csv
@@ -173,7 +173,13 @@ def _topic_names(pairs: list[str]):
 
 
 def _replay(args: argparse.Namespace) -> int:
+    from pathlib import Path as _Path
     from .io.bag import replay, terminal_progress
+    out = _Path(args.out)
+    if out.exists() or out.is_symlink():
+        raise OutputError(f"--out {out} exists: choose a new output recording")
+    if not out.parent.is_dir():
+        raise OutputError(f"--out {out}: the directory {out.parent} does not exist")
     if args.csv:
         check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config, args.out], force=args.force)
     params = load_robot_params(args.config)
@@ -277,6 +283,14 @@ def _diagnose(args: argparse.Namespace) -> int:
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
+    if args.report:
+        from pathlib import Path as _Path
+        report = _Path(args.report)
+        if report.exists() and not report.is_dir():
+            raise OutputError(f"--report {report} is a file; give a directory")
+        for name in ("summary.txt", "diagnosis.json", "residuals.png", "shapes.png"):
+            if report.is_dir():
+                check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
                       folds=args.folds, seed=args.seed, solver=args.solver)
     write_text(args.json, json.dumps(result.to_json(), indent=2, allow_nan=False))
@@ -497,9 +511,21 @@ def _estimate_force(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised where the process is, so that outputs in progress are removed."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    import signal
+    import threading
     args = build_parser().parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         if args.command == "solve":
             return _solve_one(args) if args.tensions is not None else _solve_file(args)
@@ -524,6 +550,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted; no output was left behind", file=sys.stderr)
         return 130
+    except _Terminated:
+        print("error: terminated; no output was left behind", file=sys.stderr)
+        return 143
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Model extensions a diagnosis can name (CONVENTIONS.md, "Effects a diagnosis can name").
+"""Model extensions a diagnosis can name (docs/CONVENTIONS.md, "Effects a diagnosis can name").
 
 Notation:
 
@@ -48,7 +48,7 @@ class Effect:
     ----------
     name : str
     labels : tuple of str, one per element of x (``base_tilt_x``, ``tension_bias_2``, ...)
-    key : the parameter name in reports (CONVENTIONS.md)
+    key : the parameter name in reports (docs/CONVENTIONS.md)
     unit : SI unit of every element
     lower, upper : (k,) bounds of a fit
     scale : (k,) typical size, for finite differences and the optimiser
@@ -75,7 +75,7 @@ class Effect:
         return np.zeros(self.size)
 
     def report(self, x: FloatArray) -> float | list[float]:
-        """x as CONVENTIONS.md writes the parameter: a number or a list."""
+        """x as docs/CONVENTIONS.md writes the parameter: a number or a list."""
         return float(x[0]) if self.size == 1 and self.name != "tension_bias" else [float(v) for v in x]
 
 

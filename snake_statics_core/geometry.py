@@ -1,6 +1,6 @@
 """Rotations and the cable/contact geometry of one rolling joint.
 
-Notation (the paper's Eqs. (1)-(12); frames of CONVENTIONS.md):
+Notation (the paper's Eqs. (1)-(12); frames of docs/CONVENTIONS.md):
 
 ===========  ============================================  ======
 symbol       name                                          unit

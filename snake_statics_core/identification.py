@@ -267,7 +267,7 @@ class Diagnosis:
         return out
 
     def to_json(self) -> dict[str, object]:
-        """The JSON report (CONVENTIONS.md: cause, parameters, baseline, extended, gain)."""
+        """The JSON report (docs/CONVENTIONS.md: cause, parameters, baseline, extended, gain)."""
         eff = None if self.cause == "none" else effect(self.cause, self.params)
         parameters: dict[str, object] = {}
         uncertainty: dict[str, object] = {}

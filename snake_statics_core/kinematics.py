@@ -1,6 +1,6 @@
 """Link frames, backbone and tip pose of the rolling-joint chain, Eqs. (18)-(20).
 
-Notation (frames of CONVENTIONS.md, "Frames"; all in ``base_link``):
+Notation (frames of docs/CONVENTIONS.md, "Frames"; all in ``base_link``):
 
 ===========  =============================================  ======
 symbol       name                                           unit

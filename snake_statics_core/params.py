@@ -1,6 +1,6 @@
 """Validated, immutable robot parameters.
 
-Notation (CONVENTIONS.md, "Robot and parameters"; the paper's Section 2.1):
+Notation (docs/CONVENTIONS.md, "Robot and parameters"; the paper's Section 2.1):
 
 ========================  =================  ======
 symbol                    name               unit

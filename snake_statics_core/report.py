@@ -9,13 +9,17 @@ import numpy as np
 
 from .effects import apply_effect
 from .identification import Diagnosis, mounting_of
+from .io.outputs import atomic_output, write_text
 from .kinematics import backbone_points
 
 __all__ = ["write_report"]
 
 
 def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
-    """summary.txt, diagnosis.json, residuals.png and shapes.png in ``directory``."""
+    """summary.txt, diagnosis.json, residuals.png and shapes.png in ``directory``, each written atomically.
+
+    The caller checks beforehand that none of them exists (or that replacing them was asked for).
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -23,8 +27,8 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    (out / "summary.txt").write_text(diagnosis.summary() + "\n", encoding="utf-8")
-    (out / "diagnosis.json").write_text(json.dumps(diagnosis.to_json(), indent=2, allow_nan=False), encoding="utf-8")
+    write_text(out / "summary.txt", diagnosis.summary() + "\n")
+    write_text(out / "diagnosis.json", json.dumps(diagnosis.to_json(), indent=2, allow_nan=False))
     written += [out / "summary.txt", out / "diagnosis.json"]
 
     d = diagnosis.data
@@ -51,7 +55,8 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
         ax.legend()
     axes[-1, 0].set_xlabel("sample")
     fig.tight_layout()
-    fig.savefig(out / "residuals.png", dpi=110)
+    with atomic_output(out / "residuals.png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     written.append(out / "residuals.png")
 
@@ -80,7 +85,8 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     fig.suptitle(f"{n} samples ({', '.join(f'{m}: {mounts.count(m)}' for m in dict.fromkeys(mounts))}); "
                  f"cause: {diagnosis.cause}")
     fig.tight_layout()
-    fig.savefig(out / "shapes.png", dpi=110)
+    with atomic_output(out / "shapes.png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     written.append(out / "shapes.png")
     return written

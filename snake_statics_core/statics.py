@@ -1,6 +1,6 @@
 """Static equilibrium of the chain: loads, joint torques, potential and checks.
 
-Notation (the paper's Section 2; CONVENTIONS.md):
+Notation (the paper's Section 2; docs/CONVENTIONS.md):
 
 ===========  =====================================================  ======
 symbol       name                                                   unit

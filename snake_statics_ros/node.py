@@ -1,6 +1,6 @@
 """The estimator node ``snake_statics``: cable tensions + base orientation -> shape.
 
-Topics, types and stamping follow CONVENTIONS.md ("ROS interface"). Callbacks
+Topics, types and stamping follow docs/CONVENTIONS.md ("ROS interface"). Callbacks
 only convert (:mod:`snake_statics_core.io.conversions`), call the core and
 publish (:mod:`snake_statics_core.io.messages`). Tension messages are taken
 latest-wins: a burst never builds a backlog, the skipped count is reported in

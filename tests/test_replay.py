@@ -151,11 +151,22 @@ def test_topic_names_are_configurable(tmp_path, experiment_robot):
 
 
 def test_output_must_not_exist(tmp_path, experiment_robot):
-    from snake_statics_core.errors import InputError
+    from snake_statics_core.errors import OutputError
     write_messages(tmp_path / "in", _items(3))
     (tmp_path / "out").mkdir()
-    with pytest.raises(InputError, match="exists"):
+    with pytest.raises(OutputError, match="exists"):
         replay(tmp_path / "in", experiment_robot, tmp_path / "out")
+
+
+def test_an_interrupted_replay_leaves_nothing_behind(tmp_path, experiment_robot):
+    write_messages(tmp_path / "in", _items(40))
+
+    def interrupt(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        replay(tmp_path / "in", experiment_robot, tmp_path / "out", progress=interrupt)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
 
 
 # ---- the bundled examples -------------------------------------------------------------------
@@ -235,3 +246,30 @@ def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
         for key, msgtype in CDR_TYPES.items():
             for i, est in enumerate(ests):
                 assert fast[key][i] == bytes(TS.serialize_cdr(builders[key](TYPES, est, frame), msgtype)), (key, i)
+
+
+def test_sigterm_during_replay_exits_143_and_leaves_no_output(tmp_path):
+    """A signal from outside, while the output recording is being written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    rng = np.random.default_rng(0)
+    items = [("cable_tensions", T0 + i * 1_000_000, M.tensions(TYPES, T0 + i * 1_000_000, rng.uniform(1, 3, 4)))
+             for i in range(20_000)]
+    write_messages(tmp_path / "in", items)
+    before = sorted(p.name for p in (tmp_path / "in").iterdir())
+    proc = subprocess.Popen([sys.executable, "-m", "snake_statics_core", "replay", str(tmp_path / "in"), "--config",
+                             str(config("experiment_12link")), "--out", str(tmp_path / "out")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    partial = []
+    while proc.poll() is None and not partial:             # wait until the output is being written
+        partial = [p for p in tmp_path.iterdir() if p.name.startswith(".out.partial-")]
+        time.sleep(0.005)
+    assert partial, "the replay ended before its output was written"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert err.startswith("error: terminated") and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+    assert sorted(p.name for p in (tmp_path / "in").iterdir()) == before

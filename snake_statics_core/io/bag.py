@@ -1,7 +1,7 @@
 """rosbag2 recordings (mcap or sqlite3) through rosbags: read, replay offline, write.
 
 The typestore is pinned to ROS 2 Jazzy. Topic names are those of
-CONVENTIONS.md ("ROS interface"), configurable; a relative name matches the
+docs/CONVENTIONS.md ("ROS interface"), configurable; a relative name matches the
 recording's absolute one in the root namespace. Inputs are converted and
 outputs built by the same functions as the live node's
 (:mod:`~snake_statics_core.io.conversions`, :mod:`~snake_statics_core.io.messages`).
@@ -24,6 +24,7 @@ from ..kinematics import chain_frames
 from . import messages
 from .cdr import CDR_TYPES, encode_outputs
 from .messages import MATRIX_LABELS
+from .outputs import atomic_directory
 from .conversions import (make_estimate, measured_joints_from_message, measured_tip_from_message,
                           orientation_from_message, rejection_reason, select_orientation,
                           tensions_from_message)
@@ -454,8 +455,12 @@ def write_recording(in_path: str | Path, out_path: str | Path, streams: list[Out
     the same time (the one it answers), streams in the given order.
     """
     ts = jazzy_typestore()
-    out_path = Path(out_path)
-    writer = _writer(out_path, storage)
+    with atomic_directory(out_path) as tmp:
+        return _write_recording(ts, in_path, _writer(tmp, storage), streams, progress)
+
+
+def _write_recording(ts: Any, in_path: str | Path, writer: Any, streams: list[OutputStream],
+                     progress: Callable[[int, int], None] | None) -> int:
     reader = _reader(Path(in_path))
     reader.open()
     written = 0
@@ -519,7 +524,11 @@ def write_messages(out_path: str | Path, items: Iterable[tuple[str, int, Any]], 
                    typestore: Any = None) -> int:
     """Write (topic, log_time_ns, rosbags message) items, in time order, as a new recording."""
     ts = jazzy_typestore() if typestore is None else typestore
-    writer = _writer(Path(out_path), storage)
+    with atomic_directory(out_path) as tmp:
+        return _write_items(ts, _writer(tmp, storage), items)
+
+
+def _write_items(ts: Any, writer: Any, items: Iterable[tuple[str, int, Any]]) -> int:
     conns: dict[str, Any] = {}
     count = 0
     with writer:

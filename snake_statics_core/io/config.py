@@ -1,4 +1,4 @@
-"""Robot parameters from a ROS 2 parameter-file YAML (CONVENTIONS.md).
+"""Robot parameters from a ROS 2 parameter-file YAML (docs/CONVENTIONS.md).
 
 The file maps node names (or the ``/**`` wildcard) to ``ros__parameters``; the
 command line reads the first node's. Robot keys build a

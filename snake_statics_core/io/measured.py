@@ -1,4 +1,4 @@
-"""Measured-data CSV (CONVENTIONS.md, "Measured data"): read, validate, write estimates.
+"""Measured-data CSV (docs/CONVENTIONS.md, "Measured data"): read, validate, write estimates.
 
 One row per static equilibrium; columns in any order:
 ``stamp`` [s] (optional), ``tension_1..tension_N`` [N] (required),

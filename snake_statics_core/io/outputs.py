@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 from pathlib import Path
 from typing import Iterator, Sequence
 
 from ..errors import OutputError
 
-__all__ = ["check_output", "atomic_output", "write_text"]
+__all__ = ["check_output", "atomic_output", "atomic_directory", "write_text"]
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -80,3 +81,30 @@ def write_text(path: str | Path, text: str) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | Path) -> Iterator[Path]:
+    """Yield a path, inside a temporary directory beside ``path``, for a writer that makes a directory.
+
+    When the block ends without error the directory is renamed to ``path``
+    (which must not exist); on any exception, or an interruption, the
+    temporary directory is removed with everything in it.
+    """
+    target = Path(path)
+    if target.exists():
+        raise OutputError(f"{target} exists: choose a new output recording")
+    if not target.parent.is_dir():
+        raise OutputError(f"{target}: the directory {target.parent} does not exist")
+    parent = target.with_name(f".{target.name}.partial-{os.getpid()}")
+    try:
+        parent.mkdir()
+        yield parent / target.name
+        os.rename(parent / target.name, target)
+    except OSError as err:
+        shutil.rmtree(parent, ignore_errors=True)
+        raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err
+    except BaseException:
+        shutil.rmtree(parent, ignore_errors=True)
+        raise
+    shutil.rmtree(parent, ignore_errors=True)

@@ -1,6 +1,6 @@
 """Joint residuals and their Jacobian in few array operations, for the Newton solvers.
 
-Notation (as in :mod:`snake_statics_core.statics`; CONVENTIONS.md frames):
+Notation (as in :mod:`snake_statics_core.statics`; docs/CONVENTIONS.md frames):
 
 ===========  =====================================================  ======
 symbol       name                                                   unit
