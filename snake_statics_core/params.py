@@ -33,7 +33,11 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["RobotParams", "default_cable_angles"]
+__all__ = ["RobotParams", "default_cable_angles", "MAX_LINKS"]
+
+#: The largest n_links accepted: the solvers hold arrays of n_links^2 per sample,
+#: and no rolling-joint robot of the kind has come near this.
+MAX_LINKS = 1000
 
 
 def default_cable_angles(orientation_angle: float) -> tuple[float, float, float, float]:
@@ -134,6 +138,8 @@ class RobotParams:
             raise ParameterError(f"n_links must be an integer, got {self.n_links!r}")
         if self.n_links < 2:
             raise ParameterError(f"n_links must be >= 2 (at least one joint), got {self.n_links}")
+        if self.n_links > MAX_LINKS:
+            raise ParameterError(f"n_links must be <= {MAX_LINKS} (the documented maximum), got {self.n_links}")
         object.__setattr__(self, "n_links", int(self.n_links))
         for name in ("link_length", "contact_radius", "cable_radius", "orientation_angle",
                      "link_mass", "base_offset", "tip_offset", "gravity", "tip_mass"):

@@ -88,12 +88,31 @@ def test_wildcard_node_name_and_defaults(tmp_path):
     (BASE_YAML.replace("n_links: 6", "n_links: six"), "n_links must be an integer"),
     ("snake: [1, 2]", "no 'ros__parameters'"),
     ("a: b: c", "not valid YAML"),
+    (BASE_YAML + "    link_length: 0.013\n", "found duplicate key 'link_length'"),
+    (BASE_YAML.replace("n_links: 6", "n_links: 100000"), "n_links must be <= 1000"),
+    (BASE_YAML + "    tip_force: 0.1\n", "tip_force must be a list of 3 numbers"),
+    (BASE_YAML + "    tip_force: [0.1, 0.2]\n", "tip_force must have 3 values"),
 ])
 def test_parameter_file_errors_name_file_and_key(tmp_path, body, words):
     path = _yaml(tmp_path, body)
     with pytest.raises(DataFormatError) as err:
         load_robot_params(path)
     assert words in str(err.value) and str(path) in str(err.value)
+
+
+def test_numbers_are_read_as_ros_2_reads_them(tmp_path):
+    """YAML 1.2 floats (12e-3 is a string to YAML 1.1 and to plain PyYAML, a double to ROS 2)."""
+    body = BASE_YAML.replace("0.012", "12e-3").replace("0.0035", "35e-4") + "    tip_force: [.5, 1e-2, -0.]\n"
+    p = load_robot_params(_yaml(tmp_path, body))
+    assert p.link_length == 0.012 and p.cable_radius == 0.0035 and p.n_links == 6
+    assert p.tip_force == (0.5, 0.01, -0.0)
+
+
+def test_a_non_utf8_parameter_file_is_one_clear_error(tmp_path):
+    path = tmp_path / "robot.yaml"
+    path.write_bytes(BASE_YAML.encode() + b"    # caf\xe9\n")
+    with pytest.raises(DataFormatError, match="not UTF-8"):
+        load_robot_params(path)
 
 
 def test_bundled_parameter_files_are_the_papers_robots():

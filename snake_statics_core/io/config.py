@@ -9,16 +9,17 @@ misspelt parameter is never silently ignored.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
 import yaml
 
 from ..errors import DataFormatError, ParameterError
-from ..params import RobotParams
+from ..params import MAX_LINKS, RobotParams
 
-__all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file"]
+__all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "MAX_LINKS", "load_robot_params",
+           "robot_params_from_mapping", "read_parameter_file", "ParameterFileLoader"]
 
 ROBOT_PARAMETER_NAMES = (
     "n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle",
@@ -36,17 +37,53 @@ NODE_PARAMETER_NAMES = (
 )
 
 
+class ParameterFileLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading numbers as ROS 2's parameter parser does, refusing duplicate keys.
+
+    PyYAML follows YAML 1.1, where ``12e-3`` and ``1e-3`` (no dot) are
+    strings; ROS 2 reads them as doubles, as YAML 1.2 does, so a file would
+    mean one thing to the node and another to the command line. Here a
+    number with a dot or an exponent (``12e-3``, ``.5``, ``1.``), ``.inf``
+    and ``.nan`` are floats; integers stay integers. A key given twice in one
+    mapping is an error, not the last value silently.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark, f"found duplicate key {key!r}",
+                    key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_FLOAT = "tag:yaml.org,2002:float"
+ParameterFileLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != _FLOAT]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+ParameterFileLoader.add_implicit_resolver(
+    _FLOAT, re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*\.[0-9_]*|\.[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)?
+                        |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+                        |[-+]?\.(?:inf|Inf|INF)
+                        |\.(?:nan|NaN|NAN))$""", re.X), list("-+0123456789."))
+
+
 def read_parameter_file(path: str | Path) -> tuple[str, dict[str, Any]]:
-    """The first node's name and ``ros__parameters`` from a parameter file."""
+    """The first node's name and ``ros__parameters`` from a parameter file (see :class:`ParameterFileLoader`)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise DataFormatError(f"{path}: cannot read the parameter file: {err.strerror}") from err
+    except UnicodeDecodeError as err:
+        raise DataFormatError(f"{path}: not UTF-8 text (byte {err.start})") from err
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=ParameterFileLoader)     # noqa: S506 - a safe loader
     except yaml.YAMLError as err:
-        raise DataFormatError(f"{path}: not valid YAML: {err}") from err
+        raise DataFormatError(f"{path}: not valid YAML: {' '.join(str(err).split())}") from err
     if not isinstance(doc, dict) or not doc:
         raise DataFormatError(f"{path}: expected a mapping of node names to 'ros__parameters'")
     node, body = next(iter(doc.items()))
