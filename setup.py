@@ -33,7 +33,7 @@ setup(
     zip_safe=True,
     entry_points={
         "console_scripts": [
-            "snake-statics = snake_statics_core.cli:main",
+            "snake-statics = snake_statics_ros.cli:main",
             "snake_statics_node = snake_statics_ros.node:main",
         ],
     },

@@ -1,4 +1,8 @@
-"""Command line: ``snake-statics solve | reproduce | replay | play | demo | diagnose``.
+"""Command line of the core: ``solve | stiffness | estimate-force | reproduce | replay | diagnose``.
+
+``play`` and ``demo`` need rclpy and live in :mod:`snake_statics_ros.cli`,
+which is the ``snake-statics`` command; ``python -m snake_statics_core`` has
+every command of the core.
 
 ``main(argv) -> int``; only the project's own errors are caught and printed
 as ``error: ...`` on stderr with exit status 1 (2 for usage errors).
@@ -10,7 +14,7 @@ import argparse
 import json
 import math
 import sys
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -54,12 +58,13 @@ def _noise(value: float | None, what: str) -> None:
         raise InputError(f"{what} must be finite and > 0, got {value}")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``snake-statics``."""
+def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``snake-statics``; ``extra(subparsers)`` may add commands (play, demo)."""
     parser = argparse.ArgumentParser(
         prog="snake-statics",
         description="Shape and tip pose of a cable-driven rolling-joint snake robot from its cable "
                     "tensions and base orientation, with the links' gravity compensated.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("solve", help="solve one tension set, or every row of a CSV")
@@ -108,14 +113,6 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--topics", nargs="*", default=[], metavar="KEY=NAME",
                     help="rename topics, e.g. cable_tensions=/arm/tensions tip_pose=/arm/tip")
 
-    pl = sub.add_parser("play", help="publish a recording into the ROS graph at its recorded pace")
-    pl.add_argument("bag")
-    pl.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
-    pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
-    pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
-    pl.add_argument("--wait", type=float, default=2.0,
-                    help="[s] wait up to this long for a subscriber on every topic before playing (default 2)")
-
     dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data: cause, fit, gain")
     dg.add_argument("data", help="measured-data CSV, or a recording with measured_tip_pose/measured_joint_states")
     dg.add_argument("--config", required=True, help="robot parameter file: the nominal model")
@@ -153,28 +150,38 @@ def build_parser() -> argparse.ArgumentParser:
     ef.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
     ef.add_argument("--force", action="store_true", help="replace an existing --output")
 
-    dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
-    dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
-    dm.add_argument("--recording", default=None, help="recording to play (default: the bundled sweep)")
-    dm.add_argument("--figure", default="out/demo_shapes.png", help="figure of the shapes to write")
+    if extra is not None:
+        extra(sub)
     return parser
 
 
 def _topic_names(pairs: list[str]):
-    from .io.bag import TopicNames
+    from .io.bag import EXPECTED_TYPES, TopicNames
+    from .replay import OUTPUT_TOPICS
     fields = set(TopicNames.__dataclass_fields__)
-    values = {}
+    values: dict[str, str] = {}
     for pair in pairs:
         key, sep, name = pair.partition("=")
         if not sep or key not in fields or not name:
             raise InputError(f"--topics: expected KEY=NAME with KEY one of {', '.join(sorted(fields))}, got {pair!r}")
+        if key in values:
+            raise InputError(f"--topics: {key} is renamed twice")
         values[key] = name
-    return TopicNames(**values)
+    names = TopicNames(**values)
+    used: dict[str, str] = {}
+    for key in [*EXPECTED_TYPES, *OUTPUT_TOPICS]:
+        topic = names.absolute(key)
+        if topic in used:
+            raise InputError(f"--topics: {key} and {used[topic]} would both be {topic}; every topic needs its own name")
+        used[topic] = key
+    return names
 
 
 def _replay(args: argparse.Namespace) -> int:
     from pathlib import Path as _Path
-    from .io.bag import replay, terminal_progress
+    from .estimator import EstimatorSettings, check_frame_name
+    from .io.bag import terminal_progress
+    from .replay import replay
     out = _Path(args.out)
     if out.exists() or out.is_symlink():
         raise OutputError(f"--out {out} exists: choose a new output recording")
@@ -182,24 +189,30 @@ def _replay(args: argparse.Namespace) -> int:
         raise OutputError(f"--out {out}: the directory {out.parent} does not exist")
     if args.csv:
         check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config, args.out], force=args.force)
-    params = load_robot_params(args.config)
-    q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
-        normalize_quaternion(_floats(args.orientation, "--orientation", 4), name="--orientation")
+    check_frame_name(args.base_frame, "--base-frame")
     _noise(args.tip_sigma, "--tip-sigma")
     _noise(args.theta_sigma, "--theta-sigma")
-    if not (math.isfinite(args.max_measurement_age) and args.max_measurement_age >= 0.0):
-        raise InputError(f"--max-measurement-age must be finite and >= 0 s, got {args.max_measurement_age}")
-    result = replay(args.in_bag, params, args.out, topics=_topic_names(args.topics), storage=args.storage,
-                    solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
-                    gravity=not args.no_gravity, base_frame=args.base_frame, sigma_tip=args.tip_sigma,
-                    sigma_theta=args.theta_sigma, max_measurement_age=args.max_measurement_age,
-                    progress=terminal_progress)
+    topics = _topic_names(args.topics)
+    q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(_floats(args.orientation, "--orientation", 4))
+    settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
+                                 gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
+                                 measured_theta_sigma=args.theta_sigma or 0.0,
+                                 max_measurement_age=args.max_measurement_age)
+    params = load_robot_params(args.config)
+    result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
+                    base_frame=args.base_frame, progress=terminal_progress)
     if args.csv:
         _write_replay_csv(args.csv, params, result)
     n_ok = int(np.count_nonzero(result.converged))
-    print(f"{n_ok} of {len(result.stamps)} tension messages solved; {result.n_written} messages -> {args.out}")
+    n_tensions = result.counts.get("tensions", 0)
+    print(f"{n_ok} of {n_tensions} tension messages estimated; {result.n_written} messages -> {args.out}")
+    if result.replaced:
+        print(f"  replaced the recording's own {', '.join(result.replaced)} with this replay's")
     for reason, count in sorted(result.rejected.items()):
-        print(f"  not estimated: {count} x {reason}")
+        print(f"  not used: {count} x {reason}")
+    if n_ok == 0:
+        raise NoEquilibriumError(f"{args.in_bag}: not one of its {n_tensions} tension messages could be estimated"
+                                 + (f" ({sum(result.rejected.values())} rejected)" if result.rejected else ""))
     return 0
 
 
@@ -217,33 +230,6 @@ def _write_replay_csv(path: str, params, result) -> None:
     write_table_csv(path, header, rows)
 
 
-def _play(args: argparse.Namespace) -> int:
-    try:
-        import rclpy
-        from snake_statics_ros.player import Player, load_messages
-    except ImportError as err:
-        raise InputError(f"play needs rclpy (install the ros extra): {err}") from err
-    messages = load_messages(args.bag, args.topics)
-    rclpy.init()
-    node = rclpy.create_node("snake_statics_player")
-    try:
-        player = Player(node, messages, rate=args.rate, clock=args.clock)
-        if not player.wait_for_subscribers(args.wait):
-            pubs = {**player.publishers, **({"/clock": player.clock} if player.clock is not None else {})}
-            idle = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
-            print(f"no subscriber after {args.wait:g} s on: {', '.join(idle)}", file=sys.stderr)
-        count = player.run()
-        if not player.flush():                  # the last messages, before the process ends
-            print("some subscribers did not acknowledge every message", file=sys.stderr)
-        print(f"published {count} messages")
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
-
 def _measured_set(path: str, params):
     from pathlib import Path as _Path
     from .identification import MeasuredSet
@@ -253,19 +239,14 @@ def _measured_set(path: str, params):
             raise InputError(f"{data.source}: diagnose does not model a tip force per row (columns tip_force_x..z); "
                              f"put a constant tip_force in the parameter file instead")
         return MeasuredSet(data.tensions, data.orientations, data.tips, data.thetas)
-    from .io.bag import pair_orientations, read_recording
-    rec = read_recording(path, n_cables=params.n_cables, n_joints=params.n_joints)
-    stamps = [int(s) for s in rec.tension_stamps]
-    rows = [i for i, s in enumerate(stamps) if s in rec.measured_tips or s in rec.measured_thetas]
-    if not rows:
+    from .replay import measured_samples
+    tensions, q, tips, thetas, rejected = measured_samples(path, params)
+    if not len(tensions):
         raise InputError(f"{path}: no measured_tip_pose or measured_joint_states stamped like a tension message")
-    q, ok, rejected = pair_orientations(rec, np.array([0.0, 0.0, 0.0, 1.0]), 1.0)
-    if not ok[rows].all():
-        raise InputError(f"{path}: measured samples without a usable orientation: {rejected}")
-    nan3, nanj = np.full(3, np.nan), np.full(params.n_joints, np.nan)
-    return MeasuredSet(rec.tensions[rows], q[rows],
-                       np.array([rec.measured_tips.get(stamps[i], nan3) for i in rows]),
-                       np.array([rec.measured_thetas.get(stamps[i], nanj) for i in rows]))
+    if rejected:
+        raise InputError(f"{path}: messages the diagnosis cannot use: "
+                         + ", ".join(f"{v} x {k}" for k, v in sorted(rejected.items())))
+    return MeasuredSet(tensions, q, tips, thetas)
 
 
 def _diagnose(args: argparse.Namespace) -> int:
@@ -299,29 +280,6 @@ def _diagnose(args: argparse.Namespace) -> int:
         from .report import write_report
         files = write_report(result, args.report)
         print(f"report: {', '.join(str(f) for f in files)}")
-    return 0
-
-
-def _demo(args: argparse.Namespace) -> int:
-    try:
-        from snake_statics_ros.demo import default_example, run_demo, write_shapes_figure
-    except ImportError as err:
-        raise InputError(f"demo needs rclpy (install the ros extra): {err}") from err
-    config, recording = default_example()
-    config = args.config or config
-    recording = args.recording or recording
-    result = run_demo(config, recording)
-    print(f"node estimated {len(result.tips)} of {result.tension_messages} tension messages "
-          f"from {recording} in {result.wall_time:.1f} s")
-    print("      t [s]     tip x [mm]   tip y [mm]   tip z [mm]")
-    if len(result.stamps):
-        t0 = result.stamps[0]
-        step = max(1, len(result.stamps) // 25)
-        for i in range(0, len(result.stamps), step):
-            x, y, z = 1000 * result.tips[i]
-            print(f"  {(result.stamps[i] - t0) * 1e-9:9.2f}  {x:12.2f} {y:12.2f} {z:12.2f}")
-    fig = write_shapes_figure(result, args.figure)
-    print(f"figure of the shapes: {fig}")
     return 0
 
 
@@ -519,31 +477,30 @@ def _on_sigterm(signum: int, frame: object) -> None:
     raise _Terminated()
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "solve": lambda a: _solve_one(a) if a.tensions is not None else _solve_file(a),
+    "replay": lambda a: _replay(a), "diagnose": lambda a: _diagnose(a), "stiffness": lambda a: _stiffness(a),
+    "estimate-force": lambda a: _estimate_force(a), "reproduce": lambda a: _reproduce(a),
+}
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce_lines
+    print("\n".join(reproduce_lines(args.solver)))
+    return 0
+
+
+def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespace], int]] = COMMANDS) -> int:
+    """Run a parsed command: the project's errors, Ctrl-C and SIGTERM become one ``error:`` line.
+
+    Any other exception is a bug: one line too, unless ``--debug`` asks for the traceback.
+    """
     import signal
     import threading
-    args = build_parser().parse_args(argv)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        if args.command == "solve":
-            return _solve_one(args) if args.tensions is not None else _solve_file(args)
-        if args.command == "replay":
-            return _replay(args)
-        if args.command == "play":
-            return _play(args)
-        if args.command == "demo":
-            return _demo(args)
-        if args.command == "diagnose":
-            return _diagnose(args)
-        if args.command == "stiffness":
-            return _stiffness(args)
-        if args.command == "estimate-force":
-            return _estimate_force(args)
-        from .reproduce import reproduce_lines
-        print("\n".join(reproduce_lines(args.solver)))
-        return 0
+        return commands[args.command](args)
     except SnakeStaticsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
@@ -553,6 +510,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Terminated:
         print("error: terminated; no output was left behind", file=sys.stderr)
         return 143
+    except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
+        if args.debug:
+            raise
+        print(f"error: internal error ({type(err).__name__}: {' '.join(str(err).split())}); "
+              f"run with --debug for the traceback, and please report it", file=sys.stderr)
+        return 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line of the core (no ROS commands); returns the exit status.
+
+    ``snake-statics`` itself is :func:`snake_statics_ros.cli.main`, which adds
+    ``play`` and ``demo``.
+    """
+    return run(build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,11 @@ so a caller (the command line, the node) can catch the project's own errors and
 let programming errors through.
 """
 
+import enum
+
 __all__ = [
+    "Rejection",
+    "RejectedInput",
     "SnakeStaticsError",
     "ParameterError",
     "InputError",
@@ -40,3 +44,41 @@ class DataFormatError(SnakeStaticsError, ValueError):
 
 class OutputError(SnakeStaticsError):
     """An output cannot be written: it is an input, exists without ``--force``, or the OS refused it."""
+
+
+class Rejection(enum.Enum):
+    """Why an input message was not used: a fixed key (the value) for counters and diagnostics.
+
+    The node, the replay and the demo count rejections by these members; the
+    message of a :class:`RejectedInput` is for people and may hold numbers.
+    """
+
+    TENSIONS_FIELDS = "tensions_fields"                  #: position or velocity set, or names/efforts mismatched
+    TENSIONS_COUNT = "tensions_count"                    #: not one tension per cable
+    TENSIONS_NAMES = "tensions_names"                    #: unknown or duplicate cable names
+    TENSIONS_NOT_FINITE = "tensions_not_finite"
+    TENSIONS_NEGATIVE = "tensions_negative"
+    TENSIONS_STAMP = "tensions_stamp"                    #: header.stamp not > 0
+    DUPLICATE_STAMP = "duplicate_stamp"                  #: the same stamp as the previous tension message
+    ORIENTATION_STAMP = "orientation_stamp"              #: header.stamp not > 0
+    ORIENTATION_QUATERNION = "orientation_quaternion"    #: not finite, or not a unit quaternion
+    ORIENTATION_ABSENT = "orientation_absent"            #: orientation_covariance[0] = -1: the IMU has none
+    ORIENTATION_COVARIANCE = "orientation_covariance"    #: not 9 finite values of a symmetric PSD matrix
+    ORIENTATION_STALE = "orientation_stale"              #: the latest orientation before the tensions is too old
+    ORIENTATION_MISSING = "orientation_missing"          #: orientations were seen, none at or before the stamp
+    NO_EQUILIBRIUM = "no_equilibrium"                    #: the tensions have no equilibrium in (-pi/2, pi/2)
+    MEASUREMENT_STAMP = "measurement_stamp"              #: a measured_* header.stamp not > 0
+    MEASUREMENT_VALUES = "measurement_values"            #: not finite, or names and positions mismatched
+    MEASUREMENT_NAMES = "measurement_names"              #: unknown or repeated joint names
+    WRENCH_NO_TENSIONS = "wrench_no_tensions"            #: no solved tensions at or before the measurement
+    WRENCH_NO_NOISE = "wrench_no_noise"                  #: the measurement's noise is not set
+    WRENCH_TOO_FEW = "wrench_too_few_values"             #: fewer than 3 measured values
+    WRENCH_NO_FIT = "wrench_no_fit"                      #: the force estimate did not converge
+
+
+class RejectedInput(InputError):
+    """An input message that cannot be used; ``reason`` is its :class:`Rejection`."""
+
+    def __init__(self, reason: Rejection, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason

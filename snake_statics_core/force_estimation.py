@@ -44,7 +44,7 @@ from .solvers import solve_batch
 from .statics import Load
 
 __all__ = ["ForceEstimates", "estimate_tip_forces", "measured_counts", "ForceStatus", "MeasuredForce",
-           "estimate_measured_forces", "latest_at_or_before"]
+           "classify_measurement", "estimate_measured_forces", "latest_at_or_before"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -261,54 +261,49 @@ class MeasuredForce:
     dof: int = 0
 
 
-def estimate_measured_forces(params: RobotParams, sample_stamps: npt.ArrayLike, sample_tensions: npt.ArrayLike,
-                             sample_gravity: npt.ArrayLike, measurements: list[tuple[int, FloatArray | None,
-                                                                                     FloatArray | None]], *,
-                             sigma_tip: float | None, sigma_theta: float | None, max_age: float,
-                             solver: str = "newton") -> list[MeasuredForce]:
-    """Estimate the tip force of measurement messages, each paired with the latest solved sample.
+def classify_measurement(stamp: int, tip: FloatArray | None, theta: FloatArray | None,
+                         sample_stamps: npt.NDArray[np.int64], *, n_joints: int, sigma_tip: float | None,
+                         sigma_theta: float | None, max_age: float) -> tuple[ForceStatus | None, int]:
+    """Whether a measurement can be estimated, and the index of its sample in ``sample_stamps``.
 
-    Parameters
-    ----------
-    sample_stamps : (n,) int [ns], sorted: the stamps of solved tension samples.
-    sample_tensions : (n, n_cables) [N]; sample_gravity : (n, 3) [m/s^2] in base_link.
-    measurements : (stamp [ns], tip (3,) [m] or None, theta (n_joints,) [rad] or None) per message.
-    sigma_tip, sigma_theta : noise [m], [rad]; None or 0 = not set (those messages get NO_NOISE).
-    max_age : float [s]; a sample more than this older than the measurement is not used (0 = no limit).
-
-    Each message is estimated on its own (a tip and angles stamped alike give two
-    estimates), as the live node does when they arrive.
+    Returns (None, index) when it can, else (the status, -1): fewer than 3
+    values, the noise of its channel not set (None or 0), or no sample at or
+    before its stamp within ``max_age`` [s] (0 = no limit). The node and the
+    replay both decide through this function.
     """
-    stamps = np.asarray(sample_stamps, dtype=np.int64)
-    T = np.asarray(sample_tensions, dtype=float).reshape(stamps.size, params.n_cables)
-    g = np.asarray(sample_gravity, dtype=float).reshape(stamps.size, 3)
+    tip_v = np.full(3, np.nan) if tip is None else np.asarray(tip, dtype=float)
+    th_v = np.full(n_joints, np.nan) if theta is None else np.asarray(theta, dtype=float)
+    if measured_counts(tip_v[None], th_v[None])[0] < 3:
+        return ForceStatus.TOO_FEW, -1
+    if (tip is not None and not sigma_tip) or (np.isfinite(th_v).any() and not sigma_theta):
+        return ForceStatus.NO_NOISE, -1
+    i = latest_at_or_before(np.asarray(sample_stamps, dtype=np.int64), int(stamp), max_age)
+    if i is None:
+        return ForceStatus.NO_TENSIONS, -1
+    return None, i
+
+
+def estimate_measured_forces(params: RobotParams, sample_tensions: npt.ArrayLike, sample_gravity: npt.ArrayLike,
+                             measurements: list[tuple[int, FloatArray | None, FloatArray | None]], *,
+                             sigma_tip: float | None, sigma_theta: float | None,
+                             solver: str = "newton") -> list[MeasuredForce]:
+    """The tip force of measurements already paired (see :func:`classify_measurement`), in one batch.
+
+    ``sample_tensions`` (k, n_cables) [N] and ``sample_gravity`` (k, 3) [m/s^2] are
+    each measurement's paired sample; ``measurements`` (stamp [ns], tip (3,) [m]
+    or None, theta (n_joints,) [rad] or None). Each message is estimated on its
+    own (a tip and angles stamped alike give two estimates), as the live node
+    does when they arrive.
+    """
     nj = params.n_joints
-    out: list[MeasuredForce | None] = [None] * len(measurements)
-    rows, samples, tips, thetas = [], [], [], []
-    for m, (stamp, tip, theta) in enumerate(measurements):
-        tip_v = np.full(3, np.nan) if tip is None else np.asarray(tip, dtype=float)
-        th_v = np.full(nj, np.nan) if theta is None else np.asarray(theta, dtype=float)
-        if measured_counts(tip_v[None], th_v[None])[0] < 3:
-            out[m] = MeasuredForce(int(stamp), ForceStatus.TOO_FEW)
-            continue
-        if (tip is not None and not sigma_tip) or (np.isfinite(th_v).any() and not sigma_theta):
-            out[m] = MeasuredForce(int(stamp), ForceStatus.NO_NOISE)
-            continue
-        i = latest_at_or_before(stamps, int(stamp), max_age)
-        if i is None:
-            out[m] = MeasuredForce(int(stamp), ForceStatus.NO_TENSIONS)
-            continue
-        rows.append(m)
-        samples.append(i)
-        tips.append(tip_v)
-        thetas.append(th_v)
-    if rows:
-        idx = np.asarray(samples)
-        est = estimate_tip_forces(params, T[idx], g[idx], np.asarray(tips), np.asarray(thetas),
-                                  sigma_tip=sigma_tip or None, sigma_theta=sigma_theta or None, solver=solver)
-        for k, m in enumerate(rows):
-            stamp = int(measurements[m][0])
-            out[m] = (MeasuredForce(stamp, ForceStatus.ESTIMATED, est.force[k], est.covariance[k],
-                                    float(est.chi2[k]), int(est.dof[k])) if est.converged[k]
-                      else MeasuredForce(stamp, ForceStatus.NO_FIT))
-    return [o for o in out if o is not None]
+    if not measurements:
+        return []
+    T = np.asarray(sample_tensions, dtype=float).reshape(len(measurements), params.n_cables)
+    g = np.asarray(sample_gravity, dtype=float).reshape(len(measurements), 3)
+    tips = np.array([np.full(3, np.nan) if tip is None else tip for _, tip, _ in measurements], dtype=float)
+    thetas = np.array([np.full(nj, np.nan) if th is None else th for _, _, th in measurements], dtype=float)
+    est = estimate_tip_forces(params, T, g, tips, thetas, sigma_tip=sigma_tip or None,
+                              sigma_theta=sigma_theta or None, solver=solver)
+    return [MeasuredForce(int(stamp), ForceStatus.ESTIMATED, est.force[k], est.covariance[k], float(est.chi2[k]),
+                          int(est.dof[k])) if est.converged[k] else MeasuredForce(int(stamp), ForceStatus.NO_FIT)
+            for k, (stamp, _, _) in enumerate(measurements)]

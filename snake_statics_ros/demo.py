@@ -106,7 +106,7 @@ def run_demo(config: str | Path, recording: str | Path, *, domain_id: int | None
                 executor.spin_once(timeout_sec=0.0)
 
         player.run(wait=lambda dt: None, after=after)
-        spin_until(lambda: len(paths) >= node.counters["published"] and len(tips) >= node.counters["published"],
+        spin_until(lambda: len(paths) >= node.counters["estimated"] and len(tips) >= node.counters["estimated"],
                    min(timeout, 10.0))
     finally:
         executor.shutdown()

@@ -1,10 +1,12 @@
-"""The estimator node ``snake_statics``: cable tensions + base orientation -> shape.
+"""The estimator node ``snake_statics``: cable tensions + base orientation -> shape, compliance, tip force.
 
-Topics, types and stamping follow docs/CONVENTIONS.md ("ROS interface"). Callbacks
-only convert (:mod:`snake_statics_core.io.conversions`), call the core and
-publish (:mod:`snake_statics_core.io.messages`). Tension messages are taken
-latest-wins: a burst never builds a backlog, the skipped count is reported in
-the diagnostics.
+Topics, types and stamping follow docs/CONVENTIONS.md ("ROS interface"). The
+per-message pipeline is :class:`snake_statics_core.estimator.Estimator`, the
+one the offline replay runs; the node only moves messages in and out of it
+and publishes what it returns (:mod:`snake_statics_core.io.messages`, and
+the replay's CDR bytes for joint_states, tip_pose and backbone). Tension
+messages are taken latest-wins: a burst never builds a backlog, the skipped
+count is reported in the diagnostics.
 
 Parameters (SI): the robot's geometry and masses (read-only, from the same
 parameter file as the command line) and the run-time settings of
@@ -13,12 +15,10 @@ parameter file as the command line) and the run-time settings of
 
 from __future__ import annotations
 
-import bisect
 import math
-import re
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -31,33 +31,27 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from snake_statics_core.errors import InputError, SnakeStaticsError
-from snake_statics_core.geometry import normalize_quaternion
-from snake_statics_core.io.config import robot_params_from_mapping
-from snake_statics_core.kinematics import chain_frames
-from snake_statics_core.params import RobotParams
-from snake_statics_core.solvers import DEFAULT_SOLVER, SOLVERS, solve
-from snake_statics_core.statics import make_load
-from snake_statics_core.uncertainty import tip_covariance
 from snake_statics_core.compliance import tip_compliance
-from snake_statics_core.force_estimation import ForceStatus, estimate_measured_forces
-
+from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
+from snake_statics_core.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.conversions import (make_estimate, measured_joints_from_message,
-                                               measured_tip_from_message, orientation_from_message,
-                                               rejection_reason, select_orientation, tensions_from_message)
+from snake_statics_core.io.config import robot_params_from_mapping
 from snake_statics_core.io.messages import MATRIX_LABELS
+from snake_statics_core.params import RobotParams, default_cable_angles
+from snake_statics_core.solvers import SOLVERS
 
-__all__ = ["SnakeStaticsNode", "RuntimeConfig", "main"]
+__all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "INPUT_TIMEOUT"]
 
 NODE_NAME = "snake_statics"
+#: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
+INPUT_TIMEOUT = 1.0
 _ROBOT_DOUBLES = {
     "link_length": "L [m]: centre-to-centre distance of two adjacent straight links",
     "contact_radius": "R [m]: radius of both cylindrical contact surfaces",
@@ -73,75 +67,36 @@ _ROBOT_OPTIONAL = {
     "tip_force": ([0.0, 0.0, 0.0], "[N] constant force on the tip point, base_link (x, y, z)"),
     "tip_moment": ([0.0, 0.0, 0.0], "[N m] constant moment on the distal link, base_link (x, y, z)"),
 }
-_HISTORY = 1024          # solved tension samples kept for pairing measurements
+_COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped")
 
 
 @dataclass(frozen=True)
-class RuntimeConfig:
-    """Run-time settings of the node, validated as a whole.
+class RuntimeConfig(EstimatorSettings):
+    """Run-time settings of the node: the estimator's plus what only the node publishes.
 
-    Attributes
+    Attributes (beyond :class:`~snake_statics_core.estimator.EstimatorSettings`)
     ----------
-    solver : str  one of SOLVERS.
-    tolerance : float  stopping tolerance (Newton step [rad] or tip step [m]); 0 = the solver's default.
-    max_iterations : int  0 = the solver's default.
     base_frame : str  frame of every output.
-    base_orientation : (4,) q_wb used until an Imu arrives.
-    max_orientation_age : float [s]  older orientations are stale (0 = never).
     publish_markers : bool
     marker_rate : float [Hz]  markers at most this often (0 = with every estimate).
-    tension_stddev : float [N]  per-cable tension noise for the covariance.
-    gravity_compensation : bool  False = the model without gravity.
     compliance_rate : float [Hz]  tip_compliance at most this often (0 = with every estimate).
-    measured_tip_sigma : float [m]  noise of a measured_tip_pose coordinate (0 = not set: no wrench).
-    measured_theta_sigma : float [rad]  noise of a measured_joint_states angle (0 = not set).
-    max_measurement_age : float [s]  a measurement pairs with solved tensions at most this much older (0 = any).
     """
 
-    solver: str = DEFAULT_SOLVER
-    tolerance: float = 0.0
-    max_iterations: int = 0
     base_frame: str = "base_link"
-    base_orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
-    max_orientation_age: float = 1.0
     publish_markers: bool = True
     marker_rate: float = 10.0
-    tension_stddev: float = 0.01
-    gravity_compensation: bool = True
     compliance_rate: float = 10.0
-    measured_tip_sigma: float = 0.0
-    measured_theta_sigma: float = 0.0
-    max_measurement_age: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.solver not in SOLVERS:
-            raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
-        if not (math.isfinite(self.tolerance) and 0.0 <= self.tolerance < 1e-3):
-            raise InputError(f"tolerance must be in [0, 1e-3) (0 = the solver's default), got {self.tolerance}")
-        if self.max_iterations < 0:
-            raise InputError(f"max_iterations must be >= 0 (0 = the solver's default), got {self.max_iterations}")
-        if not re.fullmatch(r"[A-Za-z_/][A-Za-z0-9_/]*", self.base_frame or ""):
-            raise InputError(f"base_frame must be a frame name, got {self.base_frame!r}")
-        q = normalize_quaternion(self.base_orientation, name="base_orientation", tolerance=1e-3)
-        object.__setattr__(self, "base_orientation", tuple(float(v) for v in q))
-        if not (math.isfinite(self.max_orientation_age) and self.max_orientation_age >= 0.0):
-            raise InputError(f"max_orientation_age must be >= 0 s, got {self.max_orientation_age}")
-        if not (math.isfinite(self.marker_rate) and self.marker_rate >= 0.0):
-            raise InputError(f"marker_rate must be >= 0 Hz, got {self.marker_rate}")
-        if not (math.isfinite(self.tension_stddev) and self.tension_stddev >= 0.0):
-            raise InputError(f"tension_stddev must be >= 0 N, got {self.tension_stddev}")
-        for name, unit in (("compliance_rate", "Hz"), ("measured_tip_sigma", "m"), ("measured_theta_sigma", "rad"),
-                           ("max_measurement_age", "s")):
+        super().__post_init__()
+        check_frame_name(self.base_frame)
+        for name in ("marker_rate", "compliance_rate"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise InputError(f"{name} must be finite and >= 0 {unit}, got {value}")
+            if isinstance(value, bool) or not (math.isfinite(value) and value >= 0.0):
+                raise InputError(f"{name} must be finite and >= 0 Hz, got {value!r}")
 
-    def solver_options(self) -> dict[str, Any]:
-        """Keyword arguments of the chosen solver."""
-        out: dict[str, Any] = {"max_iterations": self.max_iterations} if self.max_iterations else {}
-        if self.tolerance:
-            out["xtol" if self.solver == "newton" else "tol"] = self.tolerance
-        return out
+    def estimator_settings(self) -> EstimatorSettings:
+        return EstimatorSettings(**{f.name: getattr(self, f.name) for f in fields(EstimatorSettings)})
 
 
 _RUNTIME_DESCRIPTIONS = {
@@ -150,7 +105,7 @@ _RUNTIME_DESCRIPTIONS = {
                  "0 = the solver's default (1e-10 rad, 1e-12 m)",
     "max_iterations": "iteration limit of the solver; 0 = its default (newton 100, gauss_seidel 10000)",
     "base_frame": "frame_id of every output",
-    "base_orientation": "q_wb (x, y, z, w) used until a base_orientation message arrives",
+    "base_orientation": "q_wb (x, y, z, w) used until the first base_orientation message (never after)",
     "max_orientation_age": "[s] an orientation older than this (vs the tensions' stamp) is stale; 0 = never",
     "publish_markers": "publish visualization markers",
     "marker_rate": "[Hz] markers at most this often (0 = with every estimate)",
@@ -165,7 +120,7 @@ _RUNTIME_DESCRIPTIONS = {
 
 
 class SnakeStaticsNode(Node):
-    """Live estimator: subscribes ``cable_tensions`` and ``base_orientation``.
+    """Live estimator: subscribes ``cable_tensions``, ``base_orientation`` and the ``measured_*`` topics.
 
     Keyword arguments go to :class:`rclpy.node.Node` (``context``,
     ``parameter_overrides``, ...), so tests can run it on their own context.
@@ -175,6 +130,7 @@ class SnakeStaticsNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self.robot = self._declare_robot()
         self.config = self._declare_runtime()
+        self.estimator = Estimator(self.robot, self.config.estimator_settings())
         self.add_on_set_parameters_callback(self._on_set_parameters)
         depth = self.declare_parameter(
             "input_qos_depth", 5, ParameterDescriptor(description="history depth of the input subscriptions",
@@ -200,32 +156,22 @@ class SnakeStaticsNode(Node):
         self._guard = self.create_guard_condition(self._process_latest)
         self._tension_sub = self.create_subscription(JointState, "cable_tensions", self._on_tensions, qos_in)
         self.create_subscription(Imu, "base_orientation", self._on_orientation, qos_in)
-        self.create_subscription(PoseStamped, "measured_tip_pose", self._on_measured_tip, qos_in)
-        self.create_subscription(JointState, "measured_joint_states", self._on_measured_joints, qos_in)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self.create_timer(5.0, self._warn_if_waiting, clock=steady)
-        # state
+        self.create_subscription(PoseStamped, "measured_tip_pose",
+                                 lambda m: self._on_measurement(m, "tip"), qos_in)
+        self.create_subscription(JointState, "measured_joint_states",
+                                 lambda m: self._on_measurement(m, "joints"), qos_in)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)
         self._pending: JointState | None = None
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
         self._last_markers = -math.inf
         self._last_compliance = -math.inf
-        self._history_stamps: list[int] = []                       # solved samples, for the measurements
-        self._history_loads: list[tuple[np.ndarray, np.ndarray]] = []
-        self._theta: np.ndarray | None = None
-        self._last_stamp_ns = -1
-        self._orient_stamps: list[int] = []
-        self._orient_values: list[tuple[np.ndarray, np.ndarray | None]] = []
-        self.counters = {"received": 0, "processed": 0, "published": 0, "skipped": 0, "no_equilibrium": 0,
-                         "warm_start_resets": 0, "orientations": 0, "measurements": 0, "wrenches": 0}
-        self.rejected: dict[str, int] = {}
-        self.last: dict[str, Any] = {}
         self._received_since_check = False
-        overrides = set(getattr(self, "_parameter_overrides", {}))
-        unknown = sorted(overrides - set(self._parameters) - {"start_type_description_service"})
-        if unknown:
-            self.get_logger().warning(f"parameters not known to this node, ignored: {', '.join(unknown)}")
+        self._last_arrival: float | None = None        # steady time of the last tension message
+        self.timings: dict[str, float] = {}        # [s] the last message's stages, for the soak benchmark
+        self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
             f"waiting for tensions on {self.resolve_topic_name('cable_tensions')}")
@@ -241,23 +187,28 @@ class SnakeStaticsNode(Node):
                 self.declare_parameter(name, Parameter.Type.DOUBLE, ParameterDescriptor(description=desc, **ro))
             for name, (default, desc) in _ROBOT_OPTIONAL.items():
                 self.declare_parameter(name, default, ParameterDescriptor(description=desc, **ro))
-            self.declare_parameter("cable_angles", Parameter.Type.DOUBLE_ARRAY, ParameterDescriptor(
-                description="[rad] cable angles psi_j (default: the paper's layout)", **ro))
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
         missing = []
-        for name in ["n_links", *_ROBOT_DOUBLES, *_ROBOT_OPTIONAL, "cable_angles"]:
+        for name in ["n_links", *_ROBOT_DOUBLES, *_ROBOT_OPTIONAL]:
             try:
                 value = self.get_parameter(name).value
             except rclpy.exceptions.ParameterUninitializedException:
-                if name != "cable_angles":
-                    missing.append(name)
+                missing.append(name)
                 continue
-            values[name] = list(value) if name in ("cable_angles", "tip_force", "tip_moment") else value
+            values[name] = list(value) if name in ("tip_force", "tip_moment") else value
         if missing:
             raise SnakeStaticsError(
                 f"missing robot parameter(s) {', '.join(missing)}: pass a parameter file "
                 f"(--ros-args --params-file ROBOT.yaml)")
+        alpha = values["orientation_angle"]
+        layout = list(default_cable_angles(alpha)) if isinstance(alpha, float) and abs(alpha) <= math.pi else []
+        try:                                   # every declared parameter has a value: default, the paper's layout
+            angles = self.declare_parameter("cable_angles", layout, ParameterDescriptor(
+                description="[rad] cable angles psi_j (default: the paper's layout for orientation_angle)", **ro))
+        except rclpy.exceptions.InvalidParameterTypeException as err:
+            raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
+        values["cable_angles"] = list(angles.value)
         return robot_params_from_mapping(values, f"node '{self.get_name()}' parameters")
 
     def _declare_runtime(self) -> RuntimeConfig:
@@ -273,10 +224,14 @@ class SnakeStaticsNode(Node):
             if isinstance(default, tuple):
                 default = list(default)
             extra = {"floating_point_range": [ranges[name]]} if name in ranges else {}
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc, **extra))
+            try:
+                self.declare_parameter(name, default, ParameterDescriptor(description=desc, **extra))
+            except (rclpy.exceptions.InvalidParameterValueException,
+                    rclpy.exceptions.InvalidParameterTypeException) as err:
+                raise SnakeStaticsError(f"invalid parameter {name}: {' '.join(str(err).split())}") from err
         try:
             return self._config_from({})
-        except InputError as err:
+        except (InputError, TypeError) as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
 
     def _config_from(self, changes: dict[str, Any]) -> RuntimeConfig:
@@ -292,53 +247,56 @@ class SnakeStaticsNode(Node):
             new = self._config_from(changes)
         except (InputError, TypeError) as err:
             return SetParametersResult(successful=False, reason=str(err))
-        if new.solver != self.config.solver or new.gravity_compensation != self.config.gravity_compensation:
-            self._theta = None
         self.config = new
+        self.estimator.settings = new.estimator_settings()
         return SetParametersResult(successful=True)
+
+    def _warn_unknown_overrides(self) -> None:
+        """Parameters given to the node that it does not declare (a misspelt key) are named once.
+
+        rclpy keeps the overrides in ``Node._parameter_overrides``, which has no
+        public getter; tests/test_node.py fails if that attribute goes away.
+        """
+        overrides = set(getattr(self, "_parameter_overrides", {}))
+        unknown = sorted(overrides - set(self._parameters) - {"start_type_description_service"})
+        if unknown:
+            self.get_logger().warning(f"parameters not known to this node, ignored: {', '.join(unknown)}")
 
     @property
     def idle(self) -> bool:
         """No tension message is waiting to be processed."""
         return self._pending is None
 
+    @property
+    def counters(self) -> dict[str, int]:
+        """Totals by key: received (tension messages taken), tensions (processed), orientations,
+        measurements, estimated, wrenches, time_jumps, skipped (latest-wins)."""
+        return {k: self.estimator.counts.totals.get(k, 0) for k in _COUNTS}
+
+    @property
+    def rejected(self) -> dict[Rejection, int]:
+        """Rejections so far, by reason."""
+        return {r: self.estimator.rejections.totals[r.value] for r in Rejection
+                if r.value in self.estimator.rejections.totals}
+
+    def _now(self) -> float:
+        return self._steady.now().nanoseconds * 1e-9
+
     # ---- inputs --------------------------------------------------------------------------
-    def _reject(self, reason: str) -> None:
-        key = rejection_reason(reason)
-        self.rejected[key] = self.rejected.get(key, 0) + 1
-        self.get_logger().warning(f"rejected: {reason}", throttle_duration_sec=2.0)
+    def _warn(self, text: str) -> None:
+        self.get_logger().warning(f"rejected: {text}", throttle_duration_sec=2.0)
 
     def _on_orientation(self, msg: Imu) -> None:
-        self.counters["orientations"] += 1
-        try:
-            stamp, q, cov = orientation_from_message(msg)
-        except InputError as err:
-            self._reject(str(err))
-            return
-        i = bisect.bisect_right(self._orient_stamps, stamp)
-        self._orient_stamps.insert(i, stamp)
-        self._orient_values.insert(i, (q, cov))
-        if len(self._orient_stamps) > 256:                 # bounded: keep the newest
-            del self._orient_stamps[:-256], self._orient_values[:-256]
-
-    def orientation_for(self, stamp_ns: int) -> tuple[np.ndarray, np.ndarray | None, float | None]:
-        """q_wb, its covariance and its age [s] for a tension stamp.
-
-        The latest orientation at or before the stamp; the ``base_orientation``
-        parameter if there is none. Raises InputError when it is stale.
-        """
-        i = select_orientation(self._orient_stamps, stamp_ns, self.config.max_orientation_age)
-        if i is None:
-            return np.asarray(self.config.base_orientation), None, None
-        age = (stamp_ns - self._orient_stamps[i]) * 1e-9
-        q, cov = self._orient_values[i]
-        return q, cov, age
+        err = self.estimator.orientation_message(msg, self._now())
+        if err is not None:
+            self._warn(str(err))
 
     def _on_tensions(self, msg: JointState) -> None:
-        self.counters["received"] += 1
         self._received_since_check = True
+        self._last_arrival = self._now()
+        self.estimator.counts.add("received", self._last_arrival)
         if self._pending is not None:
-            self.counters["skipped"] += 1
+            self.estimator.counts.add("skipped", self._now())
         self._pending = msg
         self._guard.trigger()
 
@@ -347,149 +305,119 @@ class SnakeStaticsNode(Node):
 
         The executor hands over one message per wait; messages that queued up
         while the last one was solved are taken here (the take the executor
-        itself uses) and counted as skipped, so latency stays one solve deep.
+        itself uses: ``Subscription.handle.take_message``, not public API;
+        tests/test_node.py fails if it changes) and counted as skipped, so
+        latency stays one solve deep.
         """
         sub = self._tension_sub
-        try:
-            with sub.handle:
-                while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                    self._on_tensions(info[0])
-        except AttributeError:              # an rclpy without this call: the executor order applies
-            pass
+        with sub.handle:
+            while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                self._on_tensions(info[0])
 
     def _process_latest(self) -> None:
+        t0 = time.perf_counter()
         self._drain_tensions()
         msg, self._pending = self._pending, None
         if msg is None:
             return
-        self.counters["processed"] += 1
-        try:
-            stamp, tensions = tensions_from_message(msg, self.robot.n_cables)
-            if stamp == self._last_stamp_ns:
-                raise InputError("cable_tensions: duplicate stamp (the same as the previous tension message)")
-            q, q_cov, age = self.orientation_for(stamp)
-        except InputError as err:
-            self._reject(str(err))
+        t1 = time.perf_counter()
+        out = self.estimator.tension_message(msg, self._now())
+        t2 = time.perf_counter()
+        if out.estimate is None:
+            if out.rejection is Rejection.NO_EQUILIBRIUM:
+                self.get_logger().error(out.message, throttle_duration_sec=2.0)
+            else:
+                self._warn(out.message)
             return
-        if stamp < self._last_stamp_ns:                     # time jumped back (replay restarted)
-            self._theta = None
-            self._orient_stamps.clear()
-            self._orient_values.clear()
-            self._history_stamps.clear()
-            self._history_loads.clear()
-            self.counters["warm_start_resets"] += 1
-            q, q_cov, age = np.asarray(self.config.base_orientation), None, None
-        self._last_stamp_ns = stamp
-        cfg = self.config
-        load = make_load(self.robot, tensions, q, gravity=cfg.gravity_compensation)
-        t0 = time.perf_counter()
-        res = solve(self.robot, load, solver=cfg.solver, theta0=self._theta, **cfg.solver_options())
-        if not res.converged and self._theta is not None:       # a warm start can mislead: retry cold
-            res = solve(self.robot, load, solver=cfg.solver, **cfg.solver_options())
-        solve_time = time.perf_counter() - t0
-        now_ns = self.get_clock().now().nanoseconds
-        self.last = {"converged": res.converged, "unstable": res.unstable, "iterations": res.iterations,
-                     "residual": res.residual,
-                     "solve_time": solve_time, "input_age": (now_ns - stamp) * 1e-9, "stamp_ns": stamp,
-                     "orientation_age": age, "message": res.message, "tensions": tensions.tolist()}
-        if not res.converged:
-            self.counters["no_equilibrium"] += 1
-            self._theta = None
-            self.get_logger().error(f"no equilibrium for tensions {tensions.tolist()} N: {res.message}",
-                                    throttle_duration_sec=2.0)
-            return
-        self._theta = res.theta
-        self._history_stamps.append(stamp)
-        self._history_loads.append((tensions, load.gravity))
-        if len(self._history_stamps) > _HISTORY:
-            del self._history_stamps[:-_HISTORY], self._history_loads[:-_HISTORY]
-        frames = chain_frames(self.robot, res.theta)
-        cov = tip_covariance(self.robot, load, res.theta, q, tension_stddev=cfg.tension_stddev,
-                             orientation_covariance=q_cov, frames=frames, jacobian=res.jacobian)
-        est = make_estimate(self.robot, res.theta, stamp, cov, frames)
+        self._publish(out)
+        t3 = time.perf_counter()
+        self.timings = {"take": t1 - t0, "estimate": t2 - t1, "solve": out.solve_time, "publish": t3 - t2}
+
+    def _publish(self, out: TensionOutcome) -> None:
+        est, cfg = out.estimate, self.config
         frame = cfg.base_frame
-        # joint_states, tip_pose and backbone go out as the CDR bytes the offline
-        # replay writes (the shared builders' messages, serialised once as templates)
+        # joint_states, tip_pose and backbone go out as the CDR bytes the offline replay writes
         if self._encoder is None or self._encoder_frame != frame:
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), est, frame), frame
         path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
-        data = self._encoder.encode(np.array([stamp]), est.theta[None, :], est.backbone[None], path_q[None])
+        data = self._encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None])
         self._pub_joints.publish(data["joint_states"][0])
         self._pub_tip.publish(data["tip_pose"][0])
         self._pub_path.publish(data["backbone"][0])
         self._pub_cov.publish(messages.tip_pose_with_covariance(self._types, est, frame))
-        if cfg.publish_markers and (cfg.marker_rate == 0.0 or
-                                    time.monotonic() - self._last_markers >= 1.0 / cfg.marker_rate):
-            self._last_markers = time.monotonic()
+        now = time.monotonic()
+        if cfg.publish_markers and (cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
+            self._last_markers = now
             self._pub_markers.publish(messages.markers(
                 self._types, est, frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))
-        if cfg.compliance_rate == 0.0 or time.monotonic() - self._last_compliance >= 1.0 / cfg.compliance_rate:
-            self._last_compliance = time.monotonic()
-            C = tip_compliance(self.robot, load, res.theta, frames=frames)
+        if cfg.compliance_rate == 0.0 or now - self._last_compliance >= 1.0 / cfg.compliance_rate:
+            self._last_compliance = now
+            C = tip_compliance(self.robot, out.prepared.load, est.theta)
             self._pub_compliance.publish(messages.matrix3(self._types, C, MATRIX_LABELS["tip_compliance"]))
-        self.counters["published"] += 1
 
-    # ---- measurements: the tip force that explains them ----------------------------------
-    def _on_measured_tip(self, msg: PoseStamped) -> None:
-        try:
-            stamp, tip = measured_tip_from_message(msg)
-        except InputError as err:
-            self._reject(str(err))
+    def _on_measurement(self, msg: Any, kind: str) -> None:
+        out = self.estimator.measurement_message(msg, kind, self._now())
+        if out.force is None:
+            self._warn(out.message)
             return
-        self._estimate_force(stamp, tip, None)
-
-    def _on_measured_joints(self, msg: JointState) -> None:
-        try:
-            stamp, theta = measured_joints_from_message(msg, self.robot.n_joints)
-        except InputError as err:
-            self._reject(str(err))
-            return
-        self._estimate_force(stamp, None, theta)
-
-    def _estimate_force(self, stamp: int, tip: np.ndarray | None, theta: np.ndarray | None) -> None:
-        """estimated_tip_wrench and tip_wrench_covariance of one measurement (the replay's function)."""
-        self.counters["measurements"] += 1
-        cfg = self.config
-        if self._history_stamps:
-            T = np.array([t for t, _ in self._history_loads])
-            g = np.array([gv for _, gv in self._history_loads])
-        else:
-            T, g = np.zeros((0, self.robot.n_cables)), np.zeros((0, 3))
-        result = estimate_measured_forces(self.robot, np.array(self._history_stamps, dtype=np.int64), T, g,
-                                          [(stamp, tip, theta)], sigma_tip=cfg.measured_tip_sigma,
-                                          sigma_theta=cfg.measured_theta_sigma, max_age=cfg.max_measurement_age,
-                                          solver=cfg.solver)[0]
-        if result.status is not ForceStatus.ESTIMATED:
-            self._reject(f"estimated_tip_wrench: {result.status.value}")
-            return
-        self._pub_wrench.publish(messages.tip_wrench(self._types, stamp, cfg.base_frame, result.force))
-        self._pub_wrench_cov.publish(messages.matrix3(self._types, result.covariance,
+        frame = self.config.base_frame
+        self._pub_wrench.publish(messages.tip_wrench(self._types, out.stamp, frame, out.force))
+        self._pub_wrench_cov.publish(messages.matrix3(self._types, out.covariance,
                                                       MATRIX_LABELS["tip_wrench_covariance"]))
-        self.counters["wrenches"] += 1
 
     # ---- diagnostics ---------------------------------------------------------------------
     def diagnostic_status(self) -> DiagnosticStatus:
-        """The estimator's status now (what /diagnostics carries)."""
+        """The estimator's status now (what /diagnostics carries): a fixed set of keys.
+
+        OK once the recent window (10 s) is clean; WARN while waiting, when no
+        tension message came for more than INPUT_TIMEOUT of steady time
+        (``since_last_tensions``; ``input_age``, the node's clock minus the last
+        stamp, keeps growing too), on an unstable equilibrium or with recent
+        rejections; ERROR when the last tension message had no equilibrium.
+        """
+        est = self.estimator
+        now = self._now()
+        window = est.counts.window
         status = DiagnosticStatus(name=f"{self.get_name()}: estimator", hardware_id=self.get_fully_qualified_name())
-        values = {k: str(v) for k, v in self.counters.items()}
-        values["rejected"] = str(sum(self.rejected.values()))
-        for reason, count in sorted(self.rejected.items()):
-            values[f"rejected: {reason}"] = str(count)
-        for key in ("converged", "unstable", "iterations", "residual", "solve_time", "input_age", "orientation_age"):
-            if key in self.last:
-                values[key] = str(self.last[key])
-        values["solver"] = self.config.solver
-        if not self.last:
+        recent = est.counts.recent(now)
+        recent_rej = est.rejections.recent(now)
+        values: dict[str, str] = {"solver": self.config.solver}
+        for key in _COUNTS:
+            values[key] = str(est.counts.totals.get(key, 0))
+            values[f"{key} per s ({window:g} s)"] = f"{recent.get(key, 0) / window:.3g}"
+        for reason in Rejection:
+            values[f"rejected {reason.value}"] = str(est.rejections.totals.get(reason.value, 0))
+        n_recent = sum(recent_rej.values())
+        values[f"rejected ({window:g} s)"] = str(n_recent)
+        last = est.last
+        age = None
+        if last is not None and last.stamp is not None:
+            age = (self.get_clock().now().nanoseconds - last.stamp) * 1e-9
+        values["input_age"] = "" if age is None else f"{age:.3f}"
+        silent = None if self._last_arrival is None else now - self._last_arrival
+        values["since_last_tensions"] = "" if silent is None else f"{silent:.3f}"
+        res = None if last is None else last.result
+        for key, value in (("converged", None if res is None else res.converged),
+                           ("unstable", None if res is None else res.unstable),
+                           ("iterations", None if res is None else res.iterations),
+                           ("residual", None if res is None else res.residual),
+                           ("solve_time", None if last is None else last.solve_time),
+                           ("orientation_age", None if last is None or last.prepared is None
+                            else last.prepared.orientation_age)):
+            values[key] = "" if value is None else str(value)
+        if last is None:
             status.level, status.message = DiagnosticStatus.WARN, "waiting for tensions"
-        elif not self.last["converged"]:
-            status.level = DiagnosticStatus.ERROR
-            status.message = f"no equilibrium for the last tensions: {self.last['message']}"
-        elif self.last["unstable"]:
+        elif last.rejection is Rejection.NO_EQUILIBRIUM:
+            status.level, status.message = DiagnosticStatus.ERROR, f"no equilibrium for the last tensions: {last.message}"
+        elif silent is not None and silent > INPUT_TIMEOUT:
+            status.level, status.message = DiagnosticStatus.WARN, f"no tensions for {silent:.1f} s"
+        elif res is not None and res.unstable and last.rejection is None:
             status.level = DiagnosticStatus.WARN
             status.message = "converged to an unstable equilibrium: the real robot would not rest there"
-        elif self.rejected:
-            status.level, status.message = DiagnosticStatus.WARN, "converged; some inputs were rejected"
+        elif n_recent:
+            status.level = DiagnosticStatus.WARN
+            status.message = f"{n_recent} input(s) rejected in the last {window:g} s"
         else:
             status.level, status.message = DiagnosticStatus.OK, "converged"
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
@@ -509,10 +437,14 @@ class SnakeStaticsNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of ``snake_statics_node`` (``ros2 run snake_statics_ros snake_statics_node``)."""
-    rclpy.init(args=args)
+    """Entry point of ``snake_statics_node`` (``ros2 run snake_statics_ros snake_statics_node``).
+
+    A failure at start-up (a missing or malformed parameter file, an invalid
+    parameter) is one ``error:`` line and exit status 1.
+    """
     node = None
     try:
+        rclpy.init(args=args)
         node = SnakeStaticsNode()
         rclpy.spin(node)
     except SnakeStaticsError as err:
@@ -520,6 +452,12 @@ def main(args: list[str] | None = None) -> int:
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except rclpy.exceptions.ParameterException as err:
+        print(f"error: parameter: {' '.join(str(err).split())}", file=sys.stderr)
+        return 1
+    except (RuntimeError, ValueError, TypeError) as err:        # rcl's own errors (e.g. the params file)
+        print(f"error: {' '.join(str(err).split()) or type(err).__name__}", file=sys.stderr)
+        return 1
     finally:
         if node is not None:
             node.destroy_node()

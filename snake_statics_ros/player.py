@@ -41,9 +41,13 @@ def load_messages(path: str | Path, topics: list[str] | None = None) -> list[Rec
         raise DataFormatError(f"{path}: no such recording")
     try:
         with AnyReader([path], default_typestore=jazzy_typestore()) as reader:
+            have = {c.topic for c in reader.connections}
+            unknown = sorted(set(topics or ()) - have)
+            if unknown:        # an empty selection would mean every topic to rosbags: never play what was not asked
+                raise InputError(f"--topics: {', '.join(unknown)} not in {path} (topics: {', '.join(sorted(have))})")
             wanted = [c for c in reader.connections if topics is None or c.topic in topics]
             return [RecordedMessage(t, c.topic, c.msgtype, bytes(raw)) for c, t, raw in reader.messages(wanted)]
-    except DataFormatError:
+    except (DataFormatError, InputError):
         raise
     except Exception as err:
         raise DataFormatError(f"{path}: cannot read the recording: {err}") from err

@@ -11,6 +11,10 @@ import snake_statics_core
 
 CORE = Path(snake_statics_core.__file__).parent
 EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py", "plots.py"}   # the command line, its printout, figures
+# the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots
+PIPELINE = {"estimator.py", "replay.py"}
+PIPELINE_ALLOWED = {"bisect", "re", "time", "pathlib"}
+NEVER = {"rclpy", "rosbags", "matplotlib", "sensor_msgs", "geometry_msgs", "std_msgs", "snake_statics_ros"}
 ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "numbers", "typing", "collections",
            "functools", "itertools", "enum"}
 
@@ -30,8 +34,10 @@ def test_model_and_solver_modules_import_only_numpy_and_scipy():
     for path in CORE.rglob("*.py"):
         rel = path.relative_to(CORE)
         if rel.parts[0] == "io" or rel.name in EDGE:
+            assert not _imports(path) & NEVER - {"rosbags", "matplotlib"}, f"{rel} imports ROS client code"
             continue
-        assert _imports(path) <= ALLOWED, f"{rel} imports {_imports(path) - ALLOWED}"
+        allowed = ALLOWED | PIPELINE_ALLOWED if rel.name in PIPELINE else ALLOWED
+        assert _imports(path) <= allowed, f"{rel} imports {_imports(path) - allowed}"
 
 
 def test_core_imports_with_ros_and_bags_blocked():

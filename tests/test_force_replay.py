@@ -13,7 +13,9 @@ import pytest
 from snake_statics_core import chain_frames, gravity_in_base, solve_batch
 from snake_statics_core.force_estimation import estimate_tip_forces
 from snake_statics_core.io import messages as M
-from snake_statics_core.io.bag import jazzy_typestore, replay, write_messages
+from snake_statics_core.io.bag import jazzy_typestore, write_messages
+from snake_statics_core.replay import replay
+from snake_statics_core.estimator import EstimatorSettings
 
 TS = jazzy_typestore()
 TYPES = M.rosbags_types(TS)
@@ -46,7 +48,8 @@ def test_replay_writes_the_estimated_wrench_of_every_measurement(tmp_path, exper
     decoder = pytest.importorskip("mcap_ros2.decoder")
     items, T, g, tips, thetas = _recording(experiment_robot)
     write_messages(tmp_path / "in", items)
-    res = replay(tmp_path / "in", experiment_robot, tmp_path / "out", sigma_tip=S_TIP, sigma_theta=S_TH)
+    res = replay(tmp_path / "in", experiment_robot, tmp_path / "out",
+                 settings=EstimatorSettings(measured_tip_sigma=S_TIP, measured_theta_sigma=S_TH))
     assert res.converged.all() and not res.rejected
     # each measurement message is estimated on its own: angles, then the tip, per sample
     n = len(T)
@@ -78,8 +81,10 @@ def test_replay_writes_the_estimated_wrench_of_every_measurement(tmp_path, exper
 def test_measurements_without_their_noise_are_counted_not_dropped(tmp_path, experiment_robot):
     items, *_ = _recording(experiment_robot, n=3)
     write_messages(tmp_path / "in", items)
-    res = replay(tmp_path / "in", experiment_robot, tmp_path / "out", sigma_theta=S_TH)
-    assert res.rejected == {"estimated_tip_wrench: no_noise": 3}
-    late = replay(tmp_path / "in", experiment_robot, None, sigma_tip=S_TIP, sigma_theta=S_TH,
-                  max_measurement_age=1e-4)                 # measurements are 1 ms after their tensions
-    assert late.rejected == {"estimated_tip_wrench: no_tensions": 6}
+    res = replay(tmp_path / "in", experiment_robot, tmp_path / "out",
+                 settings=EstimatorSettings(measured_theta_sigma=S_TH))
+    assert res.rejected == {"wrench_no_noise": 3}
+    late = replay(tmp_path / "in", experiment_robot, None,
+                  settings=EstimatorSettings(measured_tip_sigma=S_TIP, measured_theta_sigma=S_TH,
+                                             max_measurement_age=1e-4))   # measurements are 1 ms after their tensions
+    assert late.rejected == {"wrench_no_tensions": 6}

@@ -25,6 +25,7 @@ from sensor_msgs.msg import Imu, JointState  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from snake_statics_core import make_load, solve, tip_pose  # noqa: E402
+from snake_statics_core.errors import Rejection  # noqa: E402
 from snake_statics_core.io import load_robot_params  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
@@ -123,36 +124,45 @@ def test_imu_orientation_is_used_and_names_order_the_tensions(harness):
 
 @pytest.mark.parametrize("mutate,reason", [
     (lambda m: setattr(m, "effort", [1.0, 1.0, 1.0]) or setattr(m, "name", ["cable_1", "cable_2", "cable_3"]),
-     "effort must hold 4 tensions"),
-    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3", "rope"]), "unknown cable name"),
-    (lambda m: setattr(m, "effort", [1.0, math.nan, 1.0, 2.0]), "must be finite"),
-    (lambda m: setattr(m, "effort", [1.0, math.inf, 1.0, 2.0]), "must be finite"),
-    (lambda m: setattr(m, "effort", [1.0, -1.0, 1.0, 2.0]), "must be >= 0 N"),
-    (lambda m: setattr(m.header, "stamp", Time(sec=0, nanosec=0)), "header.stamp is zero"),
-    (lambda m: setattr(m, "position", [0.0] * 4), "position and velocity must be empty"),
+     Rejection.TENSIONS_COUNT),
+    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3", "rope"]), Rejection.TENSIONS_NAMES),
+    (lambda m: setattr(m, "effort", [1.0, math.nan, 1.0, 2.0]), Rejection.TENSIONS_NOT_FINITE),
+    (lambda m: setattr(m, "effort", [1.0, math.inf, 1.0, 2.0]), Rejection.TENSIONS_NOT_FINITE),
+    (lambda m: setattr(m, "effort", [1.0, -1.0, 1.0, 2.0]), Rejection.TENSIONS_NEGATIVE),
+    (lambda m: setattr(m.header, "stamp", Time(sec=0, nanosec=0)), Rejection.TENSIONS_STAMP),
+    (lambda m: setattr(m.header, "stamp", Time(sec=-3, nanosec=0)), Rejection.TENSIONS_STAMP),
+    (lambda m: setattr(m, "position", [0.0] * 4), Rejection.TENSIONS_FIELDS),
 ])
 def test_bad_tensions_are_rejected_and_the_node_keeps_running(harness, mutate, reason):
     h = harness
+    assert _send(h, tensions_msg(T1, sec=9)) == 1
+    good = h.outputs["tip_pose"][-1]
     bad = tensions_msg(T1)
     mutate(bad)
     assert _send(h, bad, expect=0) == 0
-    assert any(reason in k for k in h.node.rejected), h.node.rejected
+    assert h.node.rejected == {reason: 1}
     status = h.node.diagnostic_status()
     assert status.level == DiagnosticStatus.WARN
-    assert _send(h, tensions_msg(T1, sec=11)) == 1           # still alive
+    assert _send(h, tensions_msg(T1, sec=11)) == 1           # still alive, and the bad input changed nothing
+    again = h.outputs["tip_pose"][-1]
+    xyz = lambda m: [m.pose.position.x, m.pose.position.y, m.pose.position.z]          # noqa: E731
+    np.testing.assert_allclose(xyz(again), xyz(good), atol=1e-14)                     # to rounding (warm start)
+    assert again.header.stamp.sec == 11
 
 
 @pytest.mark.parametrize("imu,reason", [
-    (imu_msg([0.0, 0.0, 0.0, 2.0]), "unit quaternion"),
-    (imu_msg([math.nan, 0.0, 0.0, 1.0]), "must be finite"),
-    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=[-1.0] + [0.0] * 8), "reports no orientation"),
-    (imu_msg([0.0, 0.0, 0.0, 1.0], sec=0), "header.stamp is zero"),
+    (imu_msg([0.0, 0.0, 0.0, 2.0]), Rejection.ORIENTATION_QUATERNION),
+    (imu_msg([math.nan, 0.0, 0.0, 1.0]), Rejection.ORIENTATION_QUATERNION),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=[-1.0] + [0.0] * 8), Rejection.ORIENTATION_ABSENT),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=np.diag([-2.0, 0.01, 0.01])), Rejection.ORIENTATION_COVARIANCE),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=[[0.01, 0.02, 0], [0, 0.01, 0], [0, 0, 0.01]]), Rejection.ORIENTATION_COVARIANCE),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], sec=0), Rejection.ORIENTATION_STAMP),
 ])
 def test_bad_orientations_are_rejected(harness, imu, reason):
     h = harness
     h.pub_q.publish(imu)
-    assert h.spin_until(lambda: any(reason in k for k in h.node.rejected), timeout=3.0), h.node.rejected
-    assert _send(h, tensions_msg(T1)) == 1                   # falls back to the parameter default
+    assert h.spin_until(lambda: reason in h.node.rejected, timeout=3.0), h.node.rejected
+    assert _send(h, tensions_msg(T1)) == 1                   # none accepted yet: the parameter default
     p = h.outputs["tip_pose"][-1].pose.position
     assert p.z * 1000 == pytest.approx(86.79, abs=0.006)    # Table 3, G-M Est.1, z
 
@@ -160,9 +170,22 @@ def test_bad_orientations_are_rejected(harness, imu, reason):
 def test_stale_orientation_rejects_the_tensions(harness):
     h = harness
     h.pub_q.publish(imu_msg(CEILING, sec=1))
-    h.spin_for(0.2)
+    assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
     assert _send(h, tensions_msg(T1, sec=10), expect=0) == 0
-    assert any("stale" in k for k in h.node.rejected)
+    assert h.node.rejected == {Rejection.ORIENTATION_STALE: 1}
+
+
+def test_once_an_imu_was_seen_the_parameter_is_never_used_again(harness):
+    """An IMU stamped 500 s after the tensions does not pair with them, and the default does not stand in."""
+    h = harness
+    h.pub_q.publish(imu_msg(CEILING, sec=510))
+    assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
+    assert _send(h, tensions_msg(T1, sec=10), expect=0) == 0
+    assert h.node.rejected == {Rejection.ORIENTATION_MISSING: 1}
+    assert h.node.diagnostic_status().level == DiagnosticStatus.WARN
+    assert _send(h, tensions_msg(T1, sec=510, nanosec=1000)) == 1       # pairs with it: ceiling-mounted
+    p = h.outputs["tip_pose"][-1].pose.position
+    assert p.z * 1000 == pytest.approx(155.18, abs=0.006)   # Table 3, C-M Est.1, z
 
 
 def test_no_equilibrium_publishes_nothing_and_reports_error(harness):
@@ -205,8 +228,8 @@ def test_burst_never_builds_a_backlog(harness):
     h.spin_for(1.0)
     c = h.node.counters
     assert 0 < c["received"] <= 300
-    assert c["processed"] + c["skipped"] == c["received"]
-    assert c["published"] == c["processed"]
+    assert c["tensions"] + c["skipped"] == c["received"]
+    assert c["estimated"] == c["tensions"]
     # the latest always wins: the last published estimate is of the last message
     assert h.outputs["tip_pose"][-1].header.stamp.sec == 20 + 299
 
@@ -215,7 +238,7 @@ def test_time_going_backwards_resets_the_warm_start(harness):
     h = harness
     assert _send(h, tensions_msg(T1, sec=50)) == 1
     assert _send(h, tensions_msg(T1, sec=5)) == 1
-    assert h.node.counters["warm_start_resets"] == 1
+    assert h.node.counters["time_jumps"] == 1 and not h.node.rejected
 
 
 def test_sim_time(harness):
@@ -226,8 +249,18 @@ def test_sim_time(harness):
     clock.publish(Clock(clock=Time(sec=100, nanosec=0)))
     assert h.spin_until(lambda: h.node.get_clock().now().nanoseconds == 100 * 10**9, timeout=3.0)
     assert _send(h, tensions_msg(T1, sec=99, nanosec=500_000_000)) == 1
-    assert h.node.last["input_age"] == pytest.approx(0.5)
+    values = {kv.key: kv.value for kv in h.node.diagnostic_status().values}
+    assert float(values["input_age"]) == pytest.approx(0.5)
     assert h.outputs["tip_pose"][-1].header.stamp.sec == 99
+    # the inputs stop: the age grows and the level turns WARN
+    clock.publish(Clock(clock=Time(sec=105, nanosec=0)))
+    assert h.spin_until(lambda: h.node.get_clock().now().nanoseconds == 105 * 10**9, timeout=3.0)
+    values = {kv.key: kv.value for kv in h.node.diagnostic_status().values}
+    assert float(values["input_age"]) == pytest.approx(5.5)
+    later = h.node._now() + 3.0                                           # 3 s of steady time without tensions
+    h.node._now = lambda: later
+    status = h.node.diagnostic_status()
+    assert status.level == DiagnosticStatus.WARN and "no tensions for" in status.message
 
 
 def test_diagnostics_are_published(harness):
@@ -235,8 +268,55 @@ def test_diagnostics_are_published(harness):
     assert _send(h, tensions_msg(T1)) == 1
     assert h.spin_until(lambda: any(d.status and d.status[0].level == DiagnosticStatus.OK for d in h.diag), 3.0)
     values = {kv.key: kv.value for kv in h.diag[-1].status[0].values}
-    for key in ("converged", "iterations", "residual", "solve_time", "input_age", "skipped", "rejected"):
+    for key in ("converged", "iterations", "residual", "solve_time", "input_age", "skipped", "rejected (10 s)",
+                "rejected orientation_stale", "estimated per s (10 s)"):
         assert key in values
+
+
+def test_diagnostics_keys_are_bounded_and_the_level_recovers(harness):
+    """1000 stale tension messages add no key; once the 10 s window is clean the level is OK again."""
+    h = harness
+    keys = {kv.key for kv in h.node.diagnostic_status().values}
+    h.pub_q.publish(imu_msg(CEILING, sec=1))
+    assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
+    for i in range(1000):
+        h.node.estimator.tension_message(tensions_msg(T1, sec=10 + i), now=h.node._now())
+    assert h.node.rejected == {Rejection.ORIENTATION_STALE: 1000}
+    assert {kv.key for kv in h.node.diagnostic_status().values} == keys
+    h.pub_q.publish(imu_msg(CEILING, sec=2000))
+    assert h.spin_until(lambda: h.node.counters["orientations"] == 2)
+    assert _send(h, tensions_msg(T1, sec=2000, nanosec=1)) == 1
+    assert h.node.diagnostic_status().level == DiagnosticStatus.WARN          # rejections in the window
+    later = h.node._now() + 11.0
+    h.node._now = lambda: later                                                # the window has passed
+    h.node._last_arrival = later
+    h.node.estimator.tension_message(tensions_msg(T1, sec=2000, nanosec=2), now=later)
+    assert h.node.diagnostic_status().level == DiagnosticStatus.OK
+
+
+def test_every_declared_parameter_has_a_value(harness):
+    from rcl_interfaces.msg import ParameterType
+    names = list(harness.node._parameters)
+    values = harness.node.get_parameters(names)
+    assert len(values) == len(names) and all(v.type_ != Parameter.Type.NOT_SET for v in values)
+    assert harness.node.get_parameter("cable_angles").type_ == Parameter.Type.DOUBLE_ARRAY
+    assert ParameterType.PARAMETER_NOT_SET not in [v.to_parameter_msg().value.type for v in values]
+
+
+def test_the_rclpy_internals_the_node_relies_on_are_still_there(harness):
+    """Latest-wins takes waiting messages with Subscription.handle.take_message (the executor's own call),
+    and unknown overrides are read from Node._parameter_overrides: neither is public API."""
+    node = harness.node
+    assert isinstance(getattr(node, "_parameter_overrides"), dict) and "n_links" in node._parameter_overrides
+    h = harness
+    for i in range(5):
+        h.pub_t.publish(tensions_msg(T1, sec=30 + i))
+    assert h.spin_until(lambda: node._tension_sub.handle is not None, 1.0)
+    time.sleep(0.2)                                       # let DDS deliver (reliable: nothing is lost)
+    node._drain_tensions()                                # takes every message waiting, none left behind
+    assert node._pending is not None
+    with node._tension_sub.handle:
+        assert node._tension_sub.handle.take_message(node._tension_sub.msg_type, node._tension_sub.raw) is None
 
 
 def test_missing_robot_parameters_are_a_clear_error():

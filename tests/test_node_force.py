@@ -16,6 +16,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from snake_statics_core import chain_frames, make_load, solve  # noqa: E402
 from snake_statics_core.compliance import tip_compliance  # noqa: E402
+from snake_statics_core.errors import Rejection  # noqa: E402
 from snake_statics_core.force_estimation import estimate_tip_forces  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
@@ -111,8 +112,7 @@ def test_measurements_without_noise_or_tensions_are_rejected_with_their_reason(h
     bad.name, bad.position = ["joint_99"], [0.1]
     h.pub_js.publish(bad)
     assert h.spin_until(lambda: h.node.counters["measurements"] >= 2 and sum(h.node.rejected.values()) >= 3)
-    assert h.node.rejected["estimated_tip_wrench: no_tensions"] == 1
-    assert h.node.rejected["estimated_tip_wrench: no_noise"] == 1
-    assert h.node.rejected["measured_joint_states: unknown joint name"] == 1       # a fixed key, no name in it
+    assert h.node.rejected == {Rejection.WRENCH_NO_TENSIONS: 1, Rejection.WRENCH_NO_NOISE: 1,
+                               Rejection.MEASUREMENT_NAMES: 1}
     assert not h.wrench
     _tensions(h, 7)                                         # the node keeps estimating

@@ -12,7 +12,9 @@ import pytest
 from snake_statics_core import gravity_in_base, make_load, solve, tip_pose
 from snake_statics_core.errors import DataFormatError
 from snake_statics_core.io import messages as M
-from snake_statics_core.io.bag import jazzy_typestore, read_recording, replay, write_messages
+from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages
+from snake_statics_core.estimator import EstimatorSettings
+from snake_statics_core.replay import replay
 
 from .conftest import CEILING, GROUND, ROOT, WALL, config
 
@@ -99,7 +101,7 @@ def test_single_file_recording_and_csv(tmp_path, experiment_robot, capsys):
                  str(tmp_path / "out"), "--csv", str(tmp_path / "est.csv"), "--storage", "sqlite3"])
     out, err = capsys.readouterr()
     assert code == 0, err
-    assert "10 of 10 tension messages solved" in out
+    assert "10 of 10 tension messages estimated" in out
     lines = (tmp_path / "est.csv").read_text().splitlines()
     assert len(lines) == 11 and lines[0].startswith("stamp,est_theta_1")
 
@@ -107,17 +109,17 @@ def test_single_file_recording_and_csv(tmp_path, experiment_robot, capsys):
 def test_bad_messages_are_counted_not_dropped_silently(tmp_path, experiment_robot):
     write_messages(tmp_path / "in", _items(30, nan_at=5, dup_at=12, back_at=20))
     res = replay(tmp_path / "in", experiment_robot, None)
-    assert len(res.stamps) == 27
-    reasons = " | ".join(f"{k}: {v}" for k, v in res.rejected.items())
-    assert "must be finite" in reasons and "duplicate stamp" in reasons and "out of order" in reasons
-    assert sum(res.rejected.values()) == 3
+    # the time jump back is a restart: processed and counted, not rejected; the message after
+    # it goes forward again and is paired like any other
+    assert len(res.stamps) == 28 and res.counts["time_jumps"] == 1
+    assert res.rejected == {"tensions_not_finite": 1, "duplicate_stamp": 1}
 
 
 def test_stale_orientation_is_counted(tmp_path, experiment_robot):
     items = _items(30)      # orientations every 0.5 s
     write_messages(tmp_path / "in", items)
-    res = replay(tmp_path / "in", experiment_robot, None, max_orientation_age=0.2)
-    assert any("stale" in k for k in res.rejected)
+    res = replay(tmp_path / "in", experiment_robot, None, settings=EstimatorSettings(max_orientation_age=0.2))
+    assert "orientation_stale" in res.rejected
     assert int(np.count_nonzero(res.converged)) + sum(res.rejected.values()) == 30
 
 

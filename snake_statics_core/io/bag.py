@@ -1,4 +1,4 @@
-"""rosbag2 recordings (mcap or sqlite3) through rosbags: read, replay offline, write.
+"""rosbag2 recordings (mcap or sqlite3) through rosbags: read and write (the replay is :mod:`..replay`).
 
 The typestore is pinned to ROS 2 Jazzy. Topic names are those of
 docs/CONVENTIONS.md ("ROS interface"), configurable; a relative name matches the
@@ -12,25 +12,18 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import DataFormatError, InputError
-from ..params import RobotParams
-from ..geometry import matrix_to_quaternion
-from ..kinematics import chain_frames
-from . import messages
-from .cdr import CDR_TYPES, encode_outputs
-from .messages import MATRIX_LABELS
+from ..errors import DataFormatError, InputError, Rejection, RejectedInput
 from .outputs import atomic_directory
-from .conversions import (make_estimate, measured_joints_from_message, measured_tip_from_message,
-                          orientation_from_message, rejection_reason, select_orientation,
+from .conversions import (measured_joints_from_message, measured_tip_from_message, orientation_from_message,
                           tensions_from_message)
 
-__all__ = ["TopicNames", "Measurement", "Recording", "ReplayResult", "OutputStream", "read_recording", "replay",
-           "write_recording", "write_messages", "encode_matrices", "jazzy_typestore", "STORAGE_FORMATS",
+__all__ = ["TopicNames", "Measurement", "Recording", "OutputStream", "EXPECTED_TYPES", "read_recording",
+           "recording_messages", "write_recording", "write_messages", "jazzy_typestore", "STORAGE_FORMATS",
            "terminal_progress"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
@@ -124,9 +117,50 @@ def _reader(path: Path):
         raise DataFormatError(f"{path}: not a readable rosbag2 recording: {err}") from err
 
 
-def _count(rejected: dict[str, int], reason: str) -> None:
-    key = rejection_reason(reason)
-    rejected[key] = rejected.get(key, 0) + 1
+def _count(rejected: dict[str, int], err: RejectedInput) -> None:
+    rejected[err.reason.value] = rejected.get(err.reason.value, 0) + 1
+
+
+def recording_messages(path: str | Path, topics: TopicNames = TopicNames()) -> Iterator[tuple[str, int, Any]]:
+    """The estimator's messages of a recording in recording order: (key, log time [ns], message).
+
+    ``key`` is a field of :class:`TopicNames` (``cable_tensions``, ``base_orientation``,
+    ``measured_tip_pose``, ``measured_joint_states``); other topics are skipped.
+
+    Raises
+    ------
+    DataFormatError
+        Not a recording, truncated/corrupt data, no tension topic, or a topic of the wrong type.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise DataFormatError(f"{path}: no such recording")
+    reader = _reader(path)
+    names = {k: topics.absolute(k) for k in EXPECTED_TYPES}
+    keys = {v: k for k, v in names.items()}
+    try:
+        reader.open()
+    except Exception as err:
+        raise DataFormatError(f"{path}: cannot open the recording: {err}") from err
+    try:
+        by_topic = {c.topic: c for c in reader.connections}
+        if names["cable_tensions"] not in by_topic:
+            raise DataFormatError(f"{path}: no topic {names['cable_tensions']} in the recording "
+                                  f"(topics: {', '.join(sorted(by_topic)) or 'none'})")
+        for key, topic in names.items():
+            conn = by_topic.get(topic)
+            if conn is not None and conn.msgtype != EXPECTED_TYPES[key]:
+                raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
+        wanted = [c for c in reader.connections if c.topic in keys]
+        try:
+            for conn, log_time, raw in reader.messages(connections=wanted):
+                yield keys[conn.topic], int(log_time), reader.deserialize(raw, conn.msgtype)
+        except DataFormatError:
+            raise
+        except Exception as err:
+            raise DataFormatError(f"{path}: truncated or corrupt recording: {err}") from err
+    finally:
+        reader.close()
 
 
 def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
@@ -168,7 +202,6 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
                 raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
         wanted = [c for c in reader.connections if c.topic in names.values()]
         n_messages = sum(c.msgcount for c in reader.connections)
-        last_stamp = -1
         seen: set[int] = set()
         for conn, log_time, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, conn.msgtype)
@@ -176,38 +209,34 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
                 try:
                     stamp, t = tensions_from_message(msg, n_cables)
                     if stamp in seen:
-                        raise InputError("cable_tensions: duplicate stamp")
-                    if stamp < last_stamp:
-                        raise InputError("cable_tensions: stamp earlier than the previous tension message "
-                                         "(out of order)")
-                except InputError as err:
-                    _count(rejected, str(err))
+                        raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: duplicate stamp")
+                except RejectedInput as err:
+                    _count(rejected, err)
                     continue
                 seen.add(stamp)
-                last_stamp = stamp
                 t_stamps.append(stamp)
                 t_log.append(log_time)
                 t_vals.append(t)
             elif conn.topic == names["base_orientation"]:
                 try:
                     stamp, q, _ = orientation_from_message(msg)
-                except InputError as err:
-                    _count(rejected, str(err))
+                except RejectedInput as err:
+                    _count(rejected, err)
                     continue
                 o_pairs.append((stamp, q))
             elif conn.topic == names["measured_tip_pose"]:
                 try:
                     stamp, tip = measured_tip_from_message(msg)
-                except InputError as err:
-                    _count(rejected, str(err))
+                except RejectedInput as err:
+                    _count(rejected, err)
                     continue
                 tips[stamp] = tip
                 measurements.append(Measurement(int(log_time), stamp, tip, None))
             else:
                 try:
                     stamp, row = measured_joints_from_message(msg, n_joints)
-                except InputError as err:
-                    _count(rejected, str(err))
+                except RejectedInput as err:
+                    _count(rejected, err)
                     continue
                 thetas[stamp] = row
                 measurements.append(Measurement(int(log_time), stamp, None, row))
@@ -223,201 +252,6 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
         np.array(t_vals, dtype=float).reshape(len(t_vals), n_cables),
         [s for s, _ in o_pairs], np.array([q for _, q in o_pairs]).reshape(len(o_pairs), 4),
         tips, thetas, rejected, n_messages, str(path), tuple(measurements))
-
-
-@dataclass(frozen=True)
-class ReplayResult:
-    """Outcome of an offline replay: one row per accepted tension message.
-
-    Attributes
-    ----------
-    stamps : (n,) int [ns]; theta : (n, n_joints) [rad]; tips : (n, 3) [m];
-    converged : (n,) bool; orientations : (n, 4) q_wb used for each row;
-    rejected : {reason: count} (inputs not used, rows without equilibrium);
-    n_written : messages in the output recording;
-    unstable : (n,) bool, converged to an unstable equilibrium.
-    """
-
-    stamps: npt.NDArray[np.int64]
-    theta: FloatArray
-    tips: FloatArray
-    converged: npt.NDArray[np.bool_]
-    orientations: FloatArray
-    rejected: dict[str, int]
-    n_written: int = 0
-    unstable: npt.NDArray[np.bool_] | None = None
-
-
-def pair_orientations(rec: Recording, default: FloatArray, max_age: float) -> tuple[FloatArray, npt.NDArray[np.bool_], dict[str, int]]:
-    """q_wb for each tension row (latest at or before its stamp, else ``default``)."""
-    q = np.tile(np.asarray(default, dtype=float), (len(rec.tension_stamps), 1))
-    ok = np.ones(len(rec.tension_stamps), dtype=bool)
-    rejected: dict[str, int] = {}
-    for i, stamp in enumerate(rec.tension_stamps):
-        try:
-            j = select_orientation(rec.orientation_stamps, int(stamp), max_age)
-        except InputError as err:
-            ok[i] = False
-            _count(rejected, str(err))
-            continue
-        if j is not None:
-            q[i] = rec.orientations[j]
-    return q, ok, rejected
-
-
-def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None, *,
-           topics: TopicNames = TopicNames(), storage: str = "mcap", solver: str = "newton",
-           base_orientation: FloatArray = np.array([0.0, 0.0, 0.0, 1.0]), max_orientation_age: float = 1.0,
-           gravity: bool = True, base_frame: str = "base_link", sigma_tip: float | None = None,
-           sigma_theta: float | None = None, max_measurement_age: float = 0.1,
-           progress: Callable[[int, int], None] | None = None) -> ReplayResult:
-    """Solve every tension message of a recording and write the outputs next to the inputs.
-
-    The new recording (``out_path``; None = do not write) holds every input
-    message unchanged plus ``joint_states``, ``tip_pose``, ``backbone`` and
-    ``tip_compliance`` for each solved tension message, stamped with its
-    header stamp and recorded at its recording time, and, for every
-    measured_tip_pose or measured_joint_states message, ``estimated_tip_wrench``
-    and ``tip_wrench_covariance`` recorded at the measurement's time, as the
-    live node publishes them (the node rate-limits tip_compliance; offline
-    every estimate has one). ``sigma_tip`` [m] and ``sigma_theta`` [rad] are
-    the measurement noise (None = not given: those measurements are counted
-    as not estimated); a measurement pairs with the latest solved tension
-    message at or before its stamp, at most ``max_measurement_age`` [s] older.
-    """
-    from ..compliance import tip_compliance
-    from ..force_estimation import ForceStatus, estimate_measured_forces
-    from ..statics import Load, gravity_in_base
-
-    rec = read_recording(in_path, n_cables=params.n_cables, n_joints=params.n_joints, topics=topics)
-    q, ok, rejected = pair_orientations(rec, base_orientation, max_orientation_age)
-    for k, v in rec.rejected.items():
-        rejected[k] = rejected.get(k, 0) + v
-    g = gravity_in_base(q, params.gravity) if gravity else np.zeros((len(q), 3))
-    theta = np.full((len(q), params.n_joints), np.nan)
-    converged = np.zeros(len(q), dtype=bool)
-    unstable = np.zeros(len(q), dtype=bool)
-    idx = np.flatnonzero(ok)
-    if idx.size:
-        batch = _solve_recording(params, rec.tensions[idx], g[idx], solver)
-        theta[idx] = batch.theta
-        converged[idx] = batch.converged
-        unstable[idx] = batch.unstable & batch.converged
-        failed = int(np.count_nonzero(~batch.converged))
-        if failed:
-            rejected["no equilibrium for the tensions"] = failed
-    tips = np.full((len(q), 3), np.nan)
-    ok_rows = np.flatnonzero(converged)
-    streams: list[OutputStream] = []
-    ts = jazzy_typestore() if out_path is not None else None
-    if ok_rows.size:
-        frames = chain_frames(params, theta[ok_rows])
-        tips[ok_rows] = frames.tip
-        if out_path is not None:
-            n_ok = ok_rows.size
-            quats = matrix_to_quaternion(frames.rotations)
-            backbone = np.concatenate([np.zeros((n_ok, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
-            path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (n_ok, 1, 1)), quats, quats[:, -1:, :]], axis=1)
-            template = make_estimate(params, theta[ok_rows[0]], int(rec.tension_stamps[ok_rows[0]]))
-            outputs = encode_outputs(ts, template, base_frame, rec.tension_stamps[ok_rows], theta[ok_rows],
-                                     backbone, path_q)
-            times = rec.tension_log_times[ok_rows]
-            streams += [OutputStream(topics.absolute(key), msgtype, times, outputs[key])
-                        for key, msgtype in CDR_TYPES.items()]
-            C = tip_compliance(params, Load(rec.tensions[ok_rows], g[ok_rows]), theta[ok_rows], frames=frames)
-            streams.append(OutputStream(topics.absolute("tip_compliance"), "std_msgs/msg/Float64MultiArray", times,
-                                        encode_matrices(ts, C, MATRIX_LABELS["tip_compliance"])))
-    if rec.measurements:
-        forces = estimate_measured_forces(
-            params, rec.tension_stamps[ok_rows], rec.tensions[ok_rows], g[ok_rows],
-            [(m.stamp, m.tip, m.theta) for m in rec.measurements], sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-            max_age=max_measurement_age, solver=solver)
-        done = [(m, f) for m, f in zip(rec.measurements, forces) if f.status is ForceStatus.ESTIMATED]
-        for f in forces:
-            if f.status is not ForceStatus.ESTIMATED:
-                key = f"estimated_tip_wrench: {f.status.value}"
-                rejected[key] = rejected.get(key, 0) + 1
-        if done and out_path is not None:
-            types = messages.rosbags_types(ts)
-            times = np.array([m.log_time for m, _ in done], dtype=np.int64)
-            wrench = [bytes(ts.serialize_cdr(messages.tip_wrench(types, f.stamp, base_frame, f.force),
-                                             "geometry_msgs/msg/WrenchStamped")) for _, f in done]
-            cov = encode_matrices(ts, np.array([f.covariance for _, f in done]),
-                                  MATRIX_LABELS["tip_wrench_covariance"])
-            streams += [OutputStream(topics.absolute("estimated_tip_wrench"), "geometry_msgs/msg/WrenchStamped",
-                                     times, wrench),
-                        OutputStream(topics.absolute("tip_wrench_covariance"), "std_msgs/msg/Float64MultiArray",
-                                     times, cov)]
-    n_written = 0
-    if out_path is not None:
-        n_written = write_recording(in_path, out_path, streams, storage=storage, progress=progress)
-    return ReplayResult(rec.tension_stamps, theta, tips, converged, q, rejected, n_written, unstable)
-
-
-def encode_matrices(typestore: Any, matrices: FloatArray, labels: tuple[str, str]) -> list[bytes]:
-    """CDR of std_msgs/Float64MultiArray 3 x 3 matrices (n, 3, 3): the 9 doubles end each message.
-
-    The layout (labels, sizes, strides) is the same for all, so one message is
-    serialised by rosbags and its last 72 bytes are replaced; the first is
-    checked against rosbags' own bytes.
-    """
-    matrices = np.asarray(matrices, dtype=np.float64).reshape(-1, 9)
-    if not len(matrices):
-        return []
-    types = messages.rosbags_types(typestore)
-    msgtype = "std_msgs/msg/Float64MultiArray"
-    first = bytes(typestore.serialize_cdr(messages.matrix3(types, matrices[0], labels), msgtype))
-    head = np.frombuffer(first[:-72], dtype=np.uint8)
-    buf = np.empty((len(matrices), len(first)), dtype=np.uint8)
-    buf[:, :-72] = head
-    buf[:, -72:] = matrices.astype("<f8").view(np.uint8).reshape(len(matrices), 72)
-    if buf[0].tobytes() != first:
-        raise RuntimeError("batched CDR of std_msgs/Float64MultiArray differs from rosbags' serialisation")
-    return [row.tobytes() for row in buf]
-
-
-def _solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatArray, solver: str,
-                     stride: int = 8):
-    """Batched solves of a recording's samples in time order.
-
-    Recordings change slowly, so every ``stride``-th sample is solved from the
-    shape without gravity and the others start from the solution of the
-    seed before them; any that then fail are solved again cold. Where the
-    equilibrium is unique (the tests check it) that is what cold solves give,
-    in fewer iterations.
-    """
-    from ..solvers import BatchSolveResult, solve_batch
-    n = tensions.shape[0]
-    if solver != "newton" or n < 4 * stride:
-        return solve_batch(params, tensions, gravity, solver=solver)
-    seeds = np.arange(0, n, stride)
-    first = solve_batch(params, tensions[seeds], gravity[seeds], solver=solver)
-    seed_of = (np.arange(n) // stride) * stride
-    start = first.theta[np.searchsorted(seeds, seed_of)]
-    rest = np.setdiff1d(np.arange(n), seeds)
-    usable = first.converged[np.searchsorted(seeds, seed_of[rest])]
-    theta = np.empty((n, params.n_joints))
-    conv = np.zeros(n, dtype=bool)
-    unstable = np.zeros(n, dtype=bool)
-    iters = np.zeros(n, dtype=np.int64)
-    resid = np.full(n, np.nan)
-    msgs = [""] * n
-
-    def take(rows, res):
-        theta[rows], conv[rows], iters[rows], resid[rows] = res.theta, res.converged, res.iterations, res.residual
-        unstable[rows] = res.unstable
-        for r, m in zip(rows, res.messages):
-            msgs[r] = m
-
-    take(seeds, first)
-    warm_rows = rest[usable]
-    if warm_rows.size:
-        take(warm_rows, solve_batch(params, tensions[warm_rows], gravity[warm_rows], solver=solver,
-                                    theta0=start[warm_rows]))
-    cold_rows = np.concatenate([rest[~usable], warm_rows[~conv[warm_rows]]])
-    if cold_rows.size:
-        take(cold_rows, solve_batch(params, tensions[cold_rows], gravity[cold_rows], solver=solver))
-    return BatchSolveResult(theta, conv, iters, resid, tuple(msgs), first.solver, unstable)
 
 
 def _qos(reliable: bool = True) -> Any:
@@ -448,26 +282,33 @@ class OutputStream:
 
 
 def write_recording(in_path: str | Path, out_path: str | Path, streams: list[OutputStream], *,
-                    storage: str = "mcap", progress: Callable[[int, int], None] | None = None) -> int:
-    """Copy every message of ``in_path`` and add the output streams; returns the messages written.
+                    storage: str = "mcap", progress: Callable[[int, int], None] | None = None,
+                    replace: Iterable[str] = ()) -> tuple[int, list[str]]:
+    """Copy the messages of ``in_path`` and add the output streams.
 
     An output message is written right after the input message recorded at
-    the same time (the one it answers), streams in the given order.
+    the same time (the one it answers), streams in the given order. Input
+    messages on a topic of ``replace`` are not copied (earlier outputs of the
+    same kind, e.g. a recording of a live node). Returns the messages written
+    and the topics replaced that the input held.
     """
     ts = jazzy_typestore()
     with atomic_directory(out_path) as tmp:
-        return _write_recording(ts, in_path, _writer(tmp, storage), streams, progress)
+        return _write_recording(ts, in_path, _writer(tmp, storage), streams, progress, set(replace))
 
 
 def _write_recording(ts: Any, in_path: str | Path, writer: Any, streams: list[OutputStream],
-                     progress: Callable[[int, int], None] | None) -> int:
+                     progress: Callable[[int, int], None] | None, replace: set[str]) -> tuple[int, list[str]]:
     reader = _reader(Path(in_path))
     reader.open()
     written = 0
     try:
         with writer:
             conns = {}
+            replaced = sorted({c.topic for c in reader.connections if c.topic in replace})
             for c in reader.connections:
+                if c.topic in replace:
+                    continue
                 qos = getattr(c.ext, "offered_qos_profiles", ()) or (_qos(),)
                 conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=ts, offered_qos_profiles=qos)
             outs = [writer.add_connection(st.topic, st.msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
@@ -494,7 +335,8 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, streams: list[Ou
                     k += 1
                 return count
 
-            for conn, log_time, raw in reader.messages():
+            for conn, log_time, raw in reader.messages(connections=[c for c in reader.connections
+                                                                     if c.id in conns]):
                 written += flush(log_time, False)
                 writer.write(conns[conn.id], log_time, raw)
                 written += 1 + flush(log_time, True)
@@ -505,7 +347,7 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, streams: list[Ou
         reader.close()
     if progress is not None:
         progress(written, written)
-    return written
+    return written, replaced
 
 
 def terminal_progress(done: int, total: int) -> None:

@@ -20,7 +20,7 @@ import numpy.typing as npt
 from . import messages
 from .conversions import Estimate
 
-__all__ = ["OutputEncoder", "encode_outputs", "CDR_TYPES"]
+__all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES"]
 
 CDR_TYPES = {"joint_states": "sensor_msgs/msg/JointState", "tip_pose": "geometry_msgs/msg/PoseStamped",
              "backbone": "nav_msgs/msg/Path"}
@@ -147,3 +147,25 @@ def encode_outputs(typestore: Any, template: Estimate, frame_id: str, stamps: np
                    theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray) -> dict[str, list[bytes]]:
     """CDR bytes of joint_states, tip_pose and backbone for every sample (see :class:`OutputEncoder`)."""
     return OutputEncoder(typestore, template, frame_id).encode(stamps, theta, backbone, orientations)
+
+
+def encode_matrices(typestore: Any, matrices: np.ndarray, labels: tuple[str, str]) -> list[bytes]:
+    """CDR of std_msgs/Float64MultiArray 3 x 3 matrices (n, 3, 3): the 9 doubles end each message.
+
+    The layout (labels, sizes, strides) is the same for all, so one message is
+    serialised by rosbags and its last 72 bytes are replaced; the first is
+    checked against rosbags' own bytes.
+    """
+    matrices = np.asarray(matrices, dtype=np.float64).reshape(-1, 9)
+    if not len(matrices):
+        return []
+    types = messages.rosbags_types(typestore)
+    msgtype = "std_msgs/msg/Float64MultiArray"
+    first = bytes(typestore.serialize_cdr(messages.matrix3(types, matrices[0], labels), msgtype))
+    head = np.frombuffer(first[:-72], dtype=np.uint8)
+    buf = np.empty((len(matrices), len(first)), dtype=np.uint8)
+    buf[:, :-72] = head
+    buf[:, -72:] = matrices.astype("<f8").view(np.uint8).reshape(len(matrices), 72)
+    if buf[0].tobytes() != first:
+        raise RuntimeError("batched CDR of std_msgs/Float64MultiArray differs from rosbags' serialisation")
+    return [row.tobytes() for row in buf]

@@ -15,7 +15,8 @@ from typing import Any, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import InputError
+from ..errors import InputError, RejectedInput
+from ..errors import Rejection as R
 from ..geometry import matrix_to_quaternion, normalize_quaternion
 from ..kinematics import ChainFrames, chain_frames
 from ..params import RobotParams
@@ -30,7 +31,6 @@ __all__ = [
     "select_orientation",
     "tensions_from_message",
     "orientation_from_message",
-    "rejection_reason",
     "measured_tip_from_message",
     "measured_joints_from_message",
     "tensions_from_joint_state",
@@ -72,27 +72,30 @@ def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], pos
 
     ``effort`` holds the tensions; with ``name`` given they are ordered by the
     names ``cable_1..cable_N``, otherwise by index. ``position`` and
-    ``velocity`` must be empty.
+    ``velocity`` must be empty. Raises :class:`RejectedInput`.
     """
     t = np.asarray(effort, dtype=float)
     if len(position) or len(velocity):
-        raise InputError("cable_tensions: position and velocity must be empty (tensions go in effort)")
+        raise RejectedInput(R.TENSIONS_FIELDS, "cable_tensions: position and velocity must be empty "
+                                               "(tensions go in effort)")
     if t.shape != (n_cables,):
-        raise InputError(f"cable_tensions: effort must hold {n_cables} tensions, got {t.size}")
+        raise RejectedInput(R.TENSIONS_COUNT, f"cable_tensions: effort must hold {n_cables} tensions; got {t.size}")
     if len(names):
         expected = cable_names(n_cables)
         if len(names) != n_cables:
-            raise InputError(f"cable_tensions: {len(names)} names for {t.size} efforts")
+            raise RejectedInput(R.TENSIONS_FIELDS, f"cable_tensions: one name per effort is required; got "
+                                                   f"{len(names)} names for {t.size} efforts")
         unknown = [n for n in names if n not in expected]
         if unknown:
-            raise InputError(f"cable_tensions: unknown cable name(s) {unknown}; expected {expected}")
+            raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: unknown cable name(s) {unknown}; "
+                                                  f"expected {expected}")
         if len(set(names)) != len(names):
-            raise InputError(f"cable_tensions: duplicate cable names {list(names)}")
+            raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: duplicate cable names; got {list(names)}")
         t = t[[list(names).index(n) for n in expected]]
     if not np.all(np.isfinite(t)):
-        raise InputError(f"cable_tensions: tensions must be finite, got {t.tolist()}")
+        raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite; got {t.tolist()}")
     if np.any(t < 0.0):
-        raise InputError(f"cable_tensions: tensions must be >= 0 N, got {t.tolist()}")
+        raise RejectedInput(R.TENSIONS_NEGATIVE, f"cable_tensions: tensions must be >= 0 N; got {t.tolist()}")
     return t
 
 
@@ -100,19 +103,34 @@ def orientation_from_imu(x: float, y: float, z: float, w: float,
                          covariance: Sequence[float]) -> tuple[FloatArray, FloatArray | None]:
     """q_wb (x, y, z, w) and its 3 x 3 covariance [rad^2] (or None if unknown) from an Imu.
 
-    A covariance whose first element is -1 means "no orientation" (sensor_msgs/Imu):
-    rejected. All zeros means unknown: None.
+    sensor_msgs/Imu: a covariance whose first element is -1 means "no
+    orientation": rejected. All zeros means unknown: None. Anything else must
+    be 9 finite values of a symmetric positive semidefinite matrix. Raises
+    :class:`RejectedInput`.
     """
     cov = np.asarray(covariance, dtype=float)
     if cov.size != 9:
-        raise InputError(f"base_orientation: orientation_covariance must have 9 values, got {cov.size}")
+        raise RejectedInput(R.ORIENTATION_COVARIANCE, f"base_orientation: orientation_covariance must have 9 "
+                                                      f"values; got {cov.size}")
     if cov[0] == -1.0:
-        raise InputError("base_orientation: the IMU reports no orientation (orientation_covariance[0] = -1)")
-    q = normalize_quaternion([x, y, z, w], name="base_orientation: orientation",
-                             tolerance=QUATERNION_TOLERANCE)
+        raise RejectedInput(R.ORIENTATION_ABSENT, "base_orientation: the IMU reports no orientation "
+                                                  "(orientation_covariance[0] = -1)")
+    try:
+        q = normalize_quaternion([x, y, z, w], name="base_orientation: orientation",
+                                 tolerance=QUATERNION_TOLERANCE)
+    except InputError as err:
+        raise RejectedInput(R.ORIENTATION_QUATERNION, str(err)) from None
     if not np.all(np.isfinite(cov)):
-        raise InputError("base_orientation: orientation_covariance must be finite")
-    return q, (None if not np.any(cov) else cov.reshape(3, 3))
+        raise RejectedInput(R.ORIENTATION_COVARIANCE, "base_orientation: orientation_covariance must be finite")
+    if not np.any(cov):
+        return q, None
+    C = cov.reshape(3, 3)
+    scale = float(np.max(np.abs(C)))
+    if not np.allclose(C, C.T, rtol=0.0, atol=1e-9 * scale) or np.linalg.eigvalsh(0.5 * (C + C.T))[0] < -1e-9 * scale:
+        raise RejectedInput(R.ORIENTATION_COVARIANCE, f"base_orientation: orientation_covariance must be symmetric "
+                                                      f"positive semidefinite (or [0] = -1: no orientation); got "
+                                                      f"{cov.tolist()}")
+    return q, 0.5 * (C + C.T)
 
 
 def select_orientation(orientation_stamps: Sequence[int], stamp_ns: int, max_age: float) -> int | None:
@@ -128,8 +146,8 @@ def select_orientation(orientation_stamps: Sequence[int], stamp_ns: int, max_age
         return None
     age = (stamp_ns - orientation_stamps[i - 1]) * 1e-9
     if max_age > 0.0 and age > max_age:
-        raise InputError(f"base_orientation is stale: {age:.3f} s older than the tensions "
-                         f"(max_orientation_age {max_age:g} s)")
+        raise RejectedInput(R.ORIENTATION_STALE, f"base_orientation is stale: the latest before the tensions is "
+                                                 f"older than max_orientation_age {max_age:g} s; got {age:.3f} s")
     return i - 1
 
 
@@ -137,11 +155,12 @@ def measured_tip_from_message(msg: Any) -> tuple[int, FloatArray]:
     """(stamp [ns], tip position [m]) of a ``measured_tip_pose`` PoseStamped (rclpy or rosbags)."""
     stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     if stamp <= 0:
-        raise InputError("measured_tip_pose: header.stamp must be > 0")
+        raise RejectedInput(R.MEASUREMENT_STAMP, "measured_tip_pose: header.stamp must be > 0")
     p = msg.pose.position
     tip = np.array([p.x, p.y, p.z], dtype=float)
     if not np.all(np.isfinite(tip)):
-        raise InputError(f"measured_tip_pose: the position must be finite; got {tip.tolist()}")
+        raise RejectedInput(R.MEASUREMENT_VALUES, f"measured_tip_pose: the position must be finite; got "
+                                                  f"{tip.tolist()}")
     return stamp, tip
 
 
@@ -149,21 +168,23 @@ def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArr
     """(stamp [ns], angles [rad], NaN = not measured) of a ``measured_joint_states`` JointState."""
     stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     if stamp <= 0:
-        raise InputError("measured_joint_states: header.stamp must be > 0")
+        raise RejectedInput(R.MEASUREMENT_STAMP, "measured_joint_states: header.stamp must be > 0")
     names, values = list(msg.name), np.asarray(msg.position, dtype=float)
     if len(names) != values.size:
-        raise InputError(f"measured_joint_states: one name per position is required; got {len(names)} names for "
-                         f"{values.size} positions")
+        raise RejectedInput(R.MEASUREMENT_VALUES, f"measured_joint_states: one name per position is required; "
+                                                  f"got {len(names)} names for {values.size} positions")
     expected = joint_names(n_joints)
     row = np.full(n_joints, np.nan)
     for name, value in zip(names, values):
         if name not in expected:
-            raise InputError(f"measured_joint_states: unknown joint name; got {name!r}, expected joint_1..joint_{n_joints}")
+            raise RejectedInput(R.MEASUREMENT_NAMES, f"measured_joint_states: unknown joint name; got {name!r}, "
+                                                     f"expected joint_1..joint_{n_joints}")
         k = expected.index(name)
         if not np.isnan(row[k]):
-            raise InputError(f"measured_joint_states: a joint is named twice; got {name}")
+            raise RejectedInput(R.MEASUREMENT_NAMES, f"measured_joint_states: a joint is named twice; got {name}")
         if not np.isfinite(value):
-            raise InputError(f"measured_joint_states: angles must be finite; got {name} = {value}")
+            raise RejectedInput(R.MEASUREMENT_VALUES, f"measured_joint_states: angles must be finite; got "
+                                                      f"{name} = {value}")
         row[k] = value
     return stamp, row
 
@@ -178,15 +199,13 @@ def orientation_from_message(msg: Any) -> tuple[int, FloatArray, FloatArray | No
     """(stamp [ns], q_wb, covariance or None) of a ``base_orientation`` Imu (rclpy or rosbags)."""
     stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     if stamp <= 0:
-        raise InputError("base_orientation: header.stamp is zero")
+        raise RejectedInput(R.ORIENTATION_STAMP, f"base_orientation: header.stamp must be > 0; got {stamp} ns")
     o = msg.orientation
     q, cov = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
     return stamp, q, cov
 
 
-def rejection_reason(message: str) -> str:
-    """The reason of a rejection without its numbers, to count rejections by kind."""
-    return message.split(" got ")[0].split(";")[0]
+
 
 
 @dataclass(frozen=True)
@@ -243,8 +262,9 @@ def make_estimates(params: RobotParams, theta: FloatArray, stamps_ns: Sequence[i
 
 
 def check_stamp(sec: int, nanosec: int) -> int:
-    """Stamp in ns; a zero stamp is rejected (outputs carry the input's stamp)."""
+    """Stamp in ns; a stamp <= 0 is rejected (outputs carry the input's stamp)."""
     ns = stamp_to_ns(sec, nanosec)
     if ns <= 0:
-        raise InputError("cable_tensions: header.stamp is zero; outputs carry the input stamp, so it must be set")
+        raise RejectedInput(R.TENSIONS_STAMP, f"cable_tensions: header.stamp must be > 0 (outputs carry it); "
+                                              f"got {ns} ns")
     return ns

@@ -1,0 +1,413 @@
+"""The per-message estimator: one object the node, the replay and the demo all drive.
+
+It takes the input messages (rclpy or rosbags objects alike: only their
+fields are read) and returns typed outcomes. For each ``cable_tensions``
+message it validates the tensions, applies the time policy, pairs the
+message with an orientation, solves (warm, then cold), propagates the
+input noise and packs the estimate; for each ``measured_*`` message it
+estimates the tip force. Nothing here imports ROS.
+
+Policies (docs/CONVENTIONS.md, "Estimator policies"):
+
+- duplicate: a tension message stamped like the previous accepted one is
+  rejected (``duplicate_stamp``);
+- time going back (a replay restarting, or one stamp glitching): the warm
+  start and the solved-sample history are cleared, the jump is counted and
+  the message is processed; orientations are kept (they pair by stamp, so
+  one stamped after a tension is never used for it);
+- orientation: the latest orientation stamped at or before the tensions,
+  at most ``max_orientation_age`` older (else ``orientation_stale``). Before
+  any orientation has arrived the ``base_orientation`` setting is used; once
+  one has, never again: a tension message with no orientation at or before
+  its stamp is rejected (``orientation_missing``), whether the orientation
+  arrives late or is stamped in the future;
+- warm start: the previous solution is only an accelerator. A warm solve
+  that does not converge, or ends on an unstable equilibrium, is solved
+  again cold and the cold result is the answer, so the outcome does not
+  depend on the history where a cold solve is unambiguous;
+- measurements pair with the latest solved tension sample of the current
+  timeline at or before their stamp, at most ``max_measurement_age`` older.
+
+Counters are kept in total and over a recent window (``window`` seconds of
+the caller's clock).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import re
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InputError, Rejection, RejectedInput
+from .force_estimation import ForceStatus, classify_measurement, estimate_measured_forces
+from .geometry import normalize_quaternion
+from .io.conversions import (Estimate, make_estimate, measured_joints_from_message, measured_tip_from_message,
+                             orientation_from_message, select_orientation, tensions_from_message)
+from .kinematics import chain_frames
+from .params import RobotParams
+from .solvers import DEFAULT_SOLVER, SOLVERS, SolveResult, solve
+from .statics import Load, make_load
+from .uncertainty import tip_covariance
+
+__all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "Estimator",
+           "check_frame_name", "FORCE_REJECTIONS", "ORIENTATION_BUFFER", "HISTORY"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Orientations kept for pairing (the newest), and solved samples kept for measurements.
+ORIENTATION_BUFFER = 256
+HISTORY = 1024
+
+#: The rejection of a measurement whose force estimate did not happen.
+FORCE_REJECTIONS = {ForceStatus.NO_TENSIONS: Rejection.WRENCH_NO_TENSIONS, ForceStatus.NO_NOISE: Rejection.WRENCH_NO_NOISE,
+                    ForceStatus.TOO_FEW: Rejection.WRENCH_TOO_FEW, ForceStatus.NO_FIT: Rejection.WRENCH_NO_FIT}
+
+_FRAME = re.compile(r"[A-Za-z_/][A-Za-z0-9_/]*")
+
+
+def check_frame_name(name: str, what: str = "base_frame") -> str:
+    """A tf frame name (letters, digits, '_' and '/', not starting with a digit), or InputError."""
+    if not isinstance(name, str) or not _FRAME.fullmatch(name):
+        raise InputError(f"{what} must be a frame name (letters, digits, '_', '/'), got {name!r}")
+    return name
+
+
+def _non_negative(name: str, value: float, unit: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0.0):
+        raise InputError(f"{name} must be finite and >= 0 {unit}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """What the estimator may be told at run time; validated as a whole (SI).
+
+    Attributes
+    ----------
+    solver : one of SOLVERS.
+    tolerance : stopping tolerance (Newton step [rad] or tip step [m]); 0 = the solver's default.
+    max_iterations : 0 = the solver's default.
+    base_orientation : (4,) q_wb used until the first orientation message.
+    max_orientation_age : [s] older orientations are stale (0 = no limit).
+    tension_stddev : [N] per-cable tension noise for the tip covariance.
+    gravity_compensation : False = the model without gravity.
+    measured_tip_sigma, measured_theta_sigma : [m], [rad] measurement noise (0 = not set).
+    max_measurement_age : [s] (0 = no limit).
+    """
+
+    solver: str = DEFAULT_SOLVER
+    tolerance: float = 0.0
+    max_iterations: int = 0
+    base_orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    max_orientation_age: float = 1.0
+    tension_stddev: float = 0.01
+    gravity_compensation: bool = True
+    measured_tip_sigma: float = 0.0
+    measured_theta_sigma: float = 0.0
+    max_measurement_age: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.solver not in SOLVERS:
+            raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
+        if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
+                and 0.0 <= self.tolerance < 1e-3):
+            raise InputError(f"tolerance must be in [0, 1e-3) (0 = the solver's default), got {self.tolerance!r}")
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or self.max_iterations < 0:
+            raise InputError(f"max_iterations must be an integer >= 0 (0 = the solver's default), "
+                             f"got {self.max_iterations!r}")
+        q = normalize_quaternion(self.base_orientation, name="base_orientation", tolerance=1e-3)
+        object.__setattr__(self, "base_orientation", tuple(float(v) for v in q))
+        for name, unit in (("max_orientation_age", "s"), ("tension_stddev", "N"), ("measured_tip_sigma", "m"),
+                           ("measured_theta_sigma", "rad"), ("max_measurement_age", "s")):
+            _non_negative(name, getattr(self, name), unit)
+
+    def solver_options(self) -> dict[str, Any]:
+        """Keyword arguments of the chosen solver."""
+        out: dict[str, Any] = {"max_iterations": self.max_iterations} if self.max_iterations else {}
+        if self.tolerance:
+            out["xtol" if self.solver == "newton" else "tol"] = self.tolerance
+        return out
+
+
+class Counters:
+    """Counts by fixed key, in total and over the last ``window`` seconds of the caller's clock."""
+
+    def __init__(self, window: float = 10.0) -> None:
+        self.window = window
+        self.totals: dict[str, int] = {}
+        self._recent: deque[tuple[float, str]] = deque()
+
+    def add(self, key: str, now: float) -> None:
+        self.totals[key] = self.totals.get(key, 0) + 1
+        self._recent.append((now, key))
+        self._prune(now)
+
+    def _prune(self, now: float) -> None:
+        while self._recent and self._recent[0][0] < now - self.window:
+            self._recent.popleft()
+
+    def recent(self, now: float) -> dict[str, int]:
+        """Counts of the last ``window`` seconds."""
+        self._prune(now)
+        out: dict[str, int] = {}
+        for _, key in self._recent:
+            out[key] = out.get(key, 0) + 1
+        return out
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A tension message that passed validation and pairing: ready to solve.
+
+    ``orientation`` (4,) q_wb and its covariance (3, 3) [rad^2] or None; ``orientation_age`` [s]
+    or None (the setting was used); ``reset``: time went back before this message.
+    """
+
+    stamp: int
+    tensions: FloatArray
+    orientation: FloatArray
+    orientation_covariance: FloatArray | None
+    orientation_age: float | None
+    load: Load
+    reset: bool
+
+
+@dataclass(frozen=True)
+class TensionOutcome:
+    """What one tension message gave: an estimate, or the rejection and why (``message`` is for people)."""
+
+    stamp: int | None
+    rejection: Rejection | None
+    message: str
+    prepared: Prepared | None = None
+    result: SolveResult | None = None
+    estimate: Estimate | None = None
+    solve_time: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.estimate is not None
+
+
+@dataclass(frozen=True)
+class WrenchOutcome:
+    """What one measurement message gave: the tip force [N] and its covariance [N^2], or the rejection."""
+
+    stamp: int | None
+    rejection: Rejection | None
+    message: str
+    force: FloatArray | None = None
+    covariance: FloatArray | None = None
+
+
+@dataclass
+class _History:
+    stamps: list[int] = field(default_factory=list)
+    tensions: list[FloatArray] = field(default_factory=list)
+    gravity: list[FloatArray] = field(default_factory=list)
+
+    def add(self, stamp: int, tensions: FloatArray, gravity: FloatArray) -> None:
+        self.stamps.append(stamp)
+        self.tensions.append(tensions)
+        self.gravity.append(gravity)
+        if len(self.stamps) > HISTORY:
+            del self.stamps[:-HISTORY], self.tensions[:-HISTORY], self.gravity[:-HISTORY]
+
+    def clear(self) -> None:
+        self.stamps.clear()
+        self.tensions.clear()
+        self.gravity.clear()
+
+
+class Estimator:
+    """The estimator of one robot; see the module notes for its policies.
+
+    Parameters
+    ----------
+    params : RobotParams
+    settings : EstimatorSettings
+    window : float, default 10, [s] of the recent counters.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> from snake_statics_core import paper_data
+    >>> est = Estimator(paper_data.experiment_robot())
+    >>> msg = NS(header=NS(stamp=NS(sec=1, nanosec=0)), name=[], effort=[0.98, 0.98, 0.98, 1.96],
+    ...          position=[], velocity=[])
+    >>> out = est.tension_message(msg, now=0.0)
+    >>> out.ok, [round(1000 * float(v), 2) + 0.0 for v in out.estimate.tip_position]   # Table 3, G-M Est.1
+    (True, [0.0, -106.23, 86.79])
+    >>> est.tension_message(msg, now=0.0).rejection
+    <Rejection.DUPLICATE_STAMP: 'duplicate_stamp'>
+    """
+
+    def __init__(self, params: RobotParams, settings: EstimatorSettings = EstimatorSettings(), *,
+                 window: float = 10.0) -> None:
+        self.params = params
+        self._settings = settings
+        self.counts = Counters(window)
+        self.rejections = Counters(window)
+        self._theta: FloatArray | None = None
+        self._last_stamp = -1
+        self._orient_stamps: list[int] = []
+        self._orient_values: list[tuple[FloatArray, FloatArray | None]] = []
+        self._orientation_seen = False
+        self._history = _History()
+        self.last: TensionOutcome | None = None
+
+    # ---- settings ------------------------------------------------------------------------
+    @property
+    def settings(self) -> EstimatorSettings:
+        return self._settings
+
+    @settings.setter
+    def settings(self, new: EstimatorSettings) -> None:
+        if new.solver != self._settings.solver or new.gravity_compensation != self._settings.gravity_compensation:
+            self._theta = None
+        self._settings = new
+
+    # ---- bookkeeping ---------------------------------------------------------------------
+    @staticmethod
+    def _now(now: float | None) -> float:
+        return time.monotonic() if now is None else now
+
+    def reject(self, reason: Rejection, now: float | None = None) -> None:
+        """Count a rejection (the node also counts what it rejects before the estimator sees it)."""
+        self.rejections.add(reason.value, self._now(now))
+
+    # ---- orientations --------------------------------------------------------------------
+    def orientation_message(self, msg: Any, now: float | None = None) -> RejectedInput | None:
+        """Take a ``base_orientation`` Imu; the rejection, or None when it was kept."""
+        now = self._now(now)
+        self.counts.add("orientations", now)
+        try:
+            stamp, q, cov = orientation_from_message(msg)
+        except RejectedInput as err:
+            self.reject(err.reason, now)
+            return err
+        i = bisect.bisect_right(self._orient_stamps, stamp)
+        self._orient_stamps.insert(i, stamp)
+        self._orient_values.insert(i, (q, cov))
+        if len(self._orient_stamps) > ORIENTATION_BUFFER:
+            del self._orient_stamps[:-ORIENTATION_BUFFER], self._orient_values[:-ORIENTATION_BUFFER]
+        self._orientation_seen = True
+        return None
+
+    def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None]:
+        i = select_orientation(self._orient_stamps, stamp, self._settings.max_orientation_age)
+        if i is None:
+            if self._orientation_seen:
+                raise RejectedInput(Rejection.ORIENTATION_MISSING,
+                                    "base_orientation: orientations have arrived, but none stamped at or before "
+                                    "the tensions")
+            return np.asarray(self._settings.base_orientation), None, None
+        q, cov = self._orient_values[i]
+        return q, cov, (stamp - self._orient_stamps[i]) * 1e-9
+
+    # ---- tensions ------------------------------------------------------------------------
+    def prepare(self, msg: Any, now: float | None = None) -> Prepared | TensionOutcome:
+        """Validate a ``cable_tensions`` message, apply the time policy and pair it (no solve).
+
+        Returns :class:`Prepared`, or the rejecting :class:`TensionOutcome`.
+        """
+        now = self._now(now)
+        self.counts.add("tensions", now)
+        stamp = None
+        try:
+            stamp, tensions = tensions_from_message(msg, self.params.n_cables)
+            if stamp == self._last_stamp:
+                raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: the same stamp as the previous "
+                                                               "tension message")
+            reset = stamp < self._last_stamp
+            if reset:                                   # time went back: a new timeline
+                self._theta = None
+                self._history.clear()
+                self.counts.add("time_jumps", now)
+            self._last_stamp = stamp
+            q, q_cov, age = self._pair(stamp)
+        except RejectedInput as err:
+            self.reject(err.reason, now)
+            out = TensionOutcome(stamp, err.reason, str(err))
+            self.last = out
+            return out
+        load = make_load(self.params, tensions, q, gravity=self._settings.gravity_compensation)
+        return Prepared(stamp, tensions, q, q_cov, age, load, reset)
+
+    def solve(self, prepared: Prepared, now: float | None = None) -> TensionOutcome:
+        """Solve a prepared sample (warm, then cold; see the policy) and build its estimate."""
+        now = self._now(now)
+        cfg = self._settings
+        t0 = time.perf_counter()
+        res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._theta, **cfg.solver_options())
+        if self._theta is not None and (not res.converged or res.unstable):      # only an accelerator
+            res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
+        solve_time = time.perf_counter() - t0
+        if not res.converged:
+            self._theta = None
+            self.reject(Rejection.NO_EQUILIBRIUM, now)
+            out = TensionOutcome(prepared.stamp, Rejection.NO_EQUILIBRIUM,
+                                 f"no equilibrium for tensions {prepared.tensions.tolist()} N: {res.message}",
+                                 prepared, res, solve_time=solve_time)
+            self.last = out
+            return out
+        self._theta = res.theta
+        self._history.add(prepared.stamp, prepared.tensions, np.asarray(prepared.load.gravity))
+        frames = chain_frames(self.params, res.theta)
+        cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
+                             tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
+                             frames=frames, jacobian=res.jacobian)
+        estimate = make_estimate(self.params, res.theta, prepared.stamp, cov, frames)
+        self.counts.add("estimated", now)
+        out = TensionOutcome(prepared.stamp, None, res.message, prepared, res, estimate, solve_time)
+        self.last = out
+        return out
+
+    def tension_message(self, msg: Any, now: float | None = None) -> TensionOutcome:
+        """:meth:`prepare` and :meth:`solve` one ``cable_tensions`` message."""
+        prepared = self.prepare(msg, now)
+        return prepared if isinstance(prepared, TensionOutcome) else self.solve(prepared, now)
+
+    # ---- measurements --------------------------------------------------------------------
+    def measurement_message(self, msg: Any, kind: str, now: float | None = None) -> WrenchOutcome:
+        """The tip force that explains a ``measured_tip_pose`` (kind 'tip') or ``measured_joint_states``
+        (kind 'joints') message, from the latest solved sample at or before its stamp."""
+        now = self._now(now)
+        self.counts.add("measurements", now)
+        try:
+            if kind == "tip":
+                stamp, tip = measured_tip_from_message(msg)
+                theta = None
+            else:
+                stamp, theta = measured_joints_from_message(msg, self.params.n_joints)
+                tip = None
+        except RejectedInput as err:
+            self.reject(err.reason, now)
+            return WrenchOutcome(None, err.reason, str(err))
+        return self.measurement(stamp, tip, theta, now)
+
+    def measurement(self, stamp: int, tip: FloatArray | None, theta: FloatArray | None,
+                    now: float | None = None) -> WrenchOutcome:
+        """The force estimate of one converted measurement (see :meth:`measurement_message`)."""
+        now = self._now(now)
+        cfg, h = self._settings, self._history
+        status, i = classify_measurement(stamp, tip, theta, np.array(h.stamps, dtype=np.int64),
+                                         n_joints=self.params.n_joints, sigma_tip=cfg.measured_tip_sigma,
+                                         sigma_theta=cfg.measured_theta_sigma, max_age=cfg.max_measurement_age)
+        if status is None:
+            status_force = estimate_measured_forces(self.params, h.tensions[i][None], h.gravity[i][None],
+                                                    [(stamp, tip, theta)], sigma_tip=cfg.measured_tip_sigma,
+                                                    sigma_theta=cfg.measured_theta_sigma, solver=cfg.solver)[0]
+            if status_force.status is ForceStatus.ESTIMATED:
+                self.counts.add("wrenches", now)
+                return WrenchOutcome(stamp, None, "estimated", status_force.force, status_force.covariance)
+            status = status_force.status
+        reason = FORCE_REJECTIONS[status]
+        self.reject(reason, now)
+        return WrenchOutcome(stamp, reason, f"estimated_tip_wrench: {status.value}")

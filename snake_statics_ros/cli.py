@@ -1,0 +1,90 @@
+"""``snake-statics``: the core's commands plus ``play`` and ``demo``, which need rclpy.
+
+The dispatch lives here, in the package that may import both the core and
+rclpy; the core's own command line (``python -m snake_statics_core``) has
+every command but these two.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any, Sequence
+
+from snake_statics_core.cli import COMMANDS, build_parser, run
+from snake_statics_core.errors import InputError
+
+__all__ = ["main"]
+
+
+def _add_ros_commands(sub: Any) -> None:
+    pl = sub.add_parser("play", help="publish a recording into the ROS graph at its recorded pace")
+    pl.add_argument("bag")
+    pl.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
+    pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
+    pl.add_argument("--wait", type=float, default=2.0,
+                    help="[s] wait up to this long for a subscriber on every topic before playing (default 2)")
+    dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
+    dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
+    dm.add_argument("--recording", default=None, help="recording to play (default: the bundled sweep)")
+    dm.add_argument("--figure", default="out/demo_shapes.png", help="figure of the shapes to write")
+
+
+def _play(args: argparse.Namespace) -> int:
+    import math
+
+    import rclpy
+
+    from .player import Player, load_messages
+    if not (args.rate > 0.0 and not math.isnan(args.rate)):
+        raise InputError(f"--rate must be > 0, got {args.rate}")
+    if not (args.wait >= 0.0 and math.isfinite(args.wait)):
+        raise InputError(f"--wait must be finite and >= 0 s, got {args.wait}")
+    messages = load_messages(args.bag, args.topics)
+    rclpy.init()
+    node = rclpy.create_node("snake_statics_player")
+    try:
+        player = Player(node, messages, rate=args.rate, clock=args.clock)
+        if not player.wait_for_subscribers(args.wait):
+            pubs = {**player.publishers, **({"/clock": player.clock} if player.clock is not None else {})}
+            idle = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
+            print(f"no subscriber after {args.wait:g} s on: {', '.join(idle)}", file=sys.stderr)
+        count = player.run()
+        if not player.flush():                  # the last messages, before the process ends
+            print("some subscribers did not acknowledge every message", file=sys.stderr)
+        print(f"published {count} messages")
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .demo import default_example, run_demo, write_shapes_figure
+    config, recording = default_example()
+    config = args.config or config
+    recording = args.recording or recording
+    result = run_demo(config, recording)
+    print(f"node estimated {len(result.tips)} of {result.tension_messages} tension messages "
+          f"from {recording} in {result.wall_time:.1f} s")
+    print("      t [s]     tip x [mm]   tip y [mm]   tip z [mm]")
+    if len(result.stamps):
+        t0 = result.stamps[0]
+        step = max(1, len(result.stamps) // 25)
+        for i in range(0, len(result.stamps), step):
+            x, y, z = 1000 * result.tips[i]
+            print(f"  {(result.stamps[i] - t0) * 1e-9:9.2f}  {x:12.2f} {y:12.2f} {z:12.2f}")
+    fig = write_shapes_figure(result, args.figure)
+    print(f"figure of the shapes: {fig}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``snake-statics``; returns the exit status."""
+    args = build_parser(_add_ros_commands).parse_args(argv)
+    return run(args, {**COMMANDS, "play": _play, "demo": _demo})
+
+
+if __name__ == "__main__":
+    sys.exit(main())
