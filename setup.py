@@ -6,10 +6,21 @@ library then comes from the ros-jazzy-* wheels).
 """
 
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 PACKAGE = "snake_statics_ros"
+
+
+def _tree(folder: str) -> list[tuple[str, list[str]]]:
+    """data_files entries installing msg_examples/<folder> under share/<package>/<folder>, directory by directory."""
+    out = []
+    for directory in sorted({p.parent for p in Path("msg_examples", folder).rglob("*") if p.is_file()}):
+        rel = directory.relative_to("msg_examples")
+        out.append((f"share/{PACKAGE}/{rel.as_posix()}", sorted(str(p) for p in directory.iterdir() if p.is_file())))
+    return out
+
 
 setup(
     name=PACKAGE,
@@ -22,6 +33,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("msg_examples/config/*.yaml"))),
+        *_tree("recordings"), *_tree("measured"), *_tree("messages"),
     ],
     python_requires=">=3.10",
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "rosbags>=0.11,<0.12"],

@@ -15,7 +15,7 @@ COLCON = Path(sys.executable).parent / "colcon"
 
 
 @pytest.mark.skipif(not COLCON.exists(), reason="colcon is installed with the test extra")
-def test_colcon_build_and_import_the_installed_node(tmp_path):
+def test_colcon_build_and_run_the_installed_commands(tmp_path):
     src = tmp_path / "ws" / "src" / "snake_statics"
     ignore = shutil.ignore_patterns(".venv", ".git", "build", "install", "log", "__pycache__", "*.egg-info")
     shutil.copytree(ROOT, src, ignore=ignore)
@@ -36,3 +36,22 @@ def test_colcon_build_and_import_the_installed_node(tmp_path):
                          check=False)
     assert out.returncode == 0, out.stderr
     assert all(str(site) in line for line in out.stdout.splitlines())
+    # without symlinks the recordings and measured data are installed too: the installed replay and
+    # demo run from the install space alone (the repository is not on the path)
+    share = prefix / "share" / "snake_statics_ros"
+    assert (share / "measured" / "paper_table3.csv").exists()
+    assert (share / "recordings" / "sweep_ground" / "metadata.yaml").exists()
+    env["AMENT_PREFIX_PATH"] = str(prefix)
+    env["ROS_DOMAIN_ID"] = str(150 + os.getpid() % 50)
+    cli = prefix / "lib" / "snake_statics_ros" / "snake-statics"
+    run = subprocess.run([sys.executable, str(cli), "replay", str(share / "recordings" / "turning_base"),
+                          "--config", str(share / "config" / "experiment_12link.yaml"), "--out",
+                          str(tmp_path / "replayed")], cwd=tmp_path, env=env, capture_output=True, text=True,
+                         check=False, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "replayed" / "metadata.yaml").exists()
+    demo = subprocess.run([sys.executable, str(cli), "demo"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, check=False, timeout=300)
+    assert demo.returncode == 0, demo.stderr
+    assert str(share / "recordings" / "sweep_ground") in demo.stdout
+    assert (tmp_path / "out" / "demo_shapes.png").exists()
