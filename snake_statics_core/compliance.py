@@ -44,7 +44,7 @@ from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
 from .solvers import solve_batch
 from .solvers.equations import JointEquations
-from .statics import Load, gravity_in_base
+from .statics import Load, _cross, gravity_in_base
 from .solvers.newton import no_gravity_angles
 
 __all__ = ["tip_position_jacobian", "force_sensitivity", "tip_compliance", "PrincipalCompliance",
@@ -61,7 +61,7 @@ def tip_position_jacobian(params: RobotParams, theta: FloatArray, frames: ChainF
     """
     frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
     arm = frames.tip[..., None, :] - frames.contacts                         # (..., nj, 3)
-    return np.swapaxes(np.cross(frames.axes, arm), -1, -2)
+    return np.swapaxes(_cross(frames.axes, arm), -1, -2)
 
 
 def _equilibrium_jacobian(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:

@@ -359,7 +359,7 @@ class Estimator:
             return out
         self._theta = res.theta
         self._history.add(prepared.stamp, prepared.tensions, np.asarray(prepared.load.gravity))
-        frames = chain_frames(self.params, res.theta)
+        frames = res.frames if res.frames is not None else chain_frames(self.params, res.theta)
         cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
                              tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
                              frames=frames, jacobian=res.jacobian)

@@ -93,37 +93,38 @@ def normalize_quaternion(q: npt.ArrayLike, *, name: str = "orientation",
 
 def quaternion_to_matrix(q: FloatArray) -> FloatArray:
     """Rotation matrix of unit quaternions (..., 4) as (x, y, z, w) -> (..., 3, 3)."""
-    x, y, z, w = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
+    q = np.asarray(q, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, xw, yw, zw = x * y, x * z, y * z, x * w, y * w, z * w
+    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = 1 - 2 * (yy + zz), 2 * (xy - zw), 2 * (xz + yw)
+    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = 2 * (xy + zw), 1 - 2 * (xx + zz), 2 * (yz - xw)
+    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = 2 * (xz - yw), 2 * (yz + xw), 1 - 2 * (xx + yy)
+    return out
 
 
 def matrix_to_quaternion(R: FloatArray) -> FloatArray:
-    """Unit quaternion (x, y, z, w) with w >= 0 of rotation matrices (..., 3, 3)."""
+    """Unit quaternion (x, y, z, w) with w >= 0 of rotation matrices (..., 3, 3).
+
+    Shepperd's method: the largest of the four squared components is taken
+    from the trace, the others from off-diagonal sums, so no component is a
+    square root of a rounding error.
+    """
     R = np.asarray(R, dtype=float)
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    # Shepperd's method: the largest of the four squared components is safe.
-    cand = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22,
-                     1 + m00 + m11 + m22], -1)
-    idx = np.argmax(cand, axis=-1)
-    q = np.empty(R.shape[:-2] + (4,))
-    s = np.sqrt(np.take_along_axis(cand, idx[..., None], -1)[..., 0]) * 2.0  # 4 |q_i|
-    r21, r12 = R[..., 2, 1], R[..., 1, 2]
-    r02, r20 = R[..., 0, 2], R[..., 2, 0]
-    r10, r01 = R[..., 1, 0], R[..., 0, 1]
-    opts = [
-        np.stack([s / 4, (r01 + r10) / s, (r02 + r20) / s, (r21 - r12) / s], -1),
-        np.stack([(r01 + r10) / s, s / 4, (r12 + r21) / s, (r02 - r20) / s], -1),
-        np.stack([(r02 + r20) / s, (r12 + r21) / s, s / 4, (r10 - r01) / s], -1),
-        np.stack([(r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, s / 4], -1),
-    ]
-    for i, opt in enumerate(opts):
-        q = np.where((idx == i)[..., None], opt, q)
-    q = np.where(q[..., 3:4] < 0.0, -q, q)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    m = R.reshape(-1, 9)
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m.T
+    cand = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22, 1 + m00 + m11 + m22])
+    idx = np.argmax(cand, axis=0)
+    s = 2.0 * np.sqrt(np.take_along_axis(cand, idx[None, :], 0)[0])          # 4 |q_i|
+    a, b, c = m01 + m10, m02 + m20, m12 + m21                                 # xy, xz, yz sums (x4)
+    d, e, f = m21 - m12, m02 - m20, m10 - m01                                 # xw, yw, zw differences (x4)
+    opts = np.array([[s / 4, a / s, b / s, d / s], [a / s, s / 4, c / s, e / s],
+                     [b / s, c / s, s / 4, f / s], [d / s, e / s, f / s, s / 4]])   # (case, component, n)
+    q = opts[idx, :, np.arange(len(idx))]                                     # (n, 4)
+    q *= np.where(q[:, 3:4] < 0.0, -1.0, 1.0)
+    q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    return q.reshape(R.shape[:-2] + (4,))
 
 
 def gap_lengths(theta: FloatArray, d: FloatArray, h: FloatArray, R: float) -> FloatArray:

@@ -41,8 +41,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InputError
-from .geometry import (gap_length_curvatures, gap_length_slopes, gap_lengths,
-                       normalize_quaternion, quaternion_to_matrix)
+from .geometry import gap_length_curvatures, gap_length_slopes, gap_lengths, normalize_quaternion
 from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
 
@@ -130,8 +129,11 @@ def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
     >>> gravity_in_base([1.0, 0.0, 0.0, 0.0], 9.8).round(12) + 0.0  # ceiling-mounted
     array([0. , 0. , 9.8])
     """
-    Rwb = quaternion_to_matrix(np.asarray(orientation, dtype=float))
-    return -g * Rwb[..., 2, :]          # R^T e_z = third row of R
+    q = np.asarray(orientation, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    row = np.empty(q.shape[:-1] + (3,))                  # R^T e_z = the third row of R(q)
+    row[..., 0], row[..., 1], row[..., 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    return -g * row
 
 
 def make_load(params: RobotParams, tensions: npt.ArrayLike,

@@ -29,7 +29,7 @@ import numpy.typing as npt
 from .geometry import gap_length_slopes, quaternion_to_matrix
 from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
-from .statics import Load, distal_mass_moments, joint_torque_jacobian, tension_factors
+from .statics import Load, _cross, distal_mass_moments, joint_torque_jacobian, tension_factors
 
 __all__ = ["input_sensitivity", "tip_jacobian", "tip_covariance"]
 
@@ -51,16 +51,19 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
     H = joint_torque_jacobian(params, load, theta, frames) if jacobian is None else np.asarray(jacobian)
-    d_tau_dT = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
-    d_tau_dT = d_tau_dT * tension_factors(load, theta)[:, None]
+    nc = params.n_cables
+    d_tau_du = np.empty((params.n_joints, nc + 3))
+    d_tau_du[:, :nc] = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
+    if load.friction:
+        d_tau_du[:, :nc] *= tension_factors(load, theta)[:, None]
     mass, first = distal_mass_moments(params, frames)
     arm = first - mass[:, None] * frames.contacts
-    d_tau_dg = -np.cross(frames.axes, arm)                                          # (nj, 3)
+    d_tau_dg = -_cross(frames.axes, arm)                                             # (nj, 3)
+    # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
     R = quaternion_to_matrix(np.asarray(orientation, dtype=float))
     g_norm = float(np.linalg.norm(load.gravity))
-    g_world = np.array([0.0, 0.0, -g_norm])
-    d_g_d_delta = R.T @ _cross_matrix(g_world)                                      # (3, 3)
-    d_tau_du = np.hstack([d_tau_dT, d_tau_dg @ d_g_d_delta])
+    d_g_d_delta = R.T @ _cross_matrix(np.array([0.0, 0.0, -g_norm]))                 # (3, 3)
+    d_tau_du[:, nc:] = d_tau_dg @ d_g_d_delta
     return -np.linalg.solve(H, d_tau_du)
 
 
@@ -71,7 +74,7 @@ def tip_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | N
     w_k x (tip - c_k) and rotates by w_k.
     """
     frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
-    lin = np.cross(frames.axes, frames.tip[None, :] - frames.contacts)             # (nj, 3)
+    lin = _cross(frames.axes, frames.tip[None, :] - frames.contacts)               # (nj, 3)
     return np.vstack([lin.T, frames.axes.T])
 
 

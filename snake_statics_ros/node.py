@@ -153,7 +153,6 @@ class SnakeStaticsNode(Node):
         self._pub_compliance = self.create_publisher(Float64MultiArray, "tip_compliance", qos_out)
         self._pub_wrench = self.create_publisher(WrenchStamped, "estimated_tip_wrench", qos_out)
         self._pub_wrench_cov = self.create_publisher(Float64MultiArray, "tip_wrench_covariance", qos_out)
-        self._guard = self.create_guard_condition(self._process_latest)
         self._tension_sub = self.create_subscription(JointState, "cable_tensions", self._on_tensions, qos_in)
         self.create_subscription(Imu, "base_orientation", self._on_orientation, qos_in)
         self.create_subscription(PoseStamped, "measured_tip_pose",
@@ -292,13 +291,17 @@ class SnakeStaticsNode(Node):
             self._warn(str(err))
 
     def _on_tensions(self, msg: JointState) -> None:
+        """The subscription's callback: take whatever else is waiting, then process the newest."""
+        self._take(msg)
+        self._process_latest()
+
+    def _take(self, msg: JointState) -> None:
         self._received_since_check = True
         self._last_arrival = self._now()
         self.estimator.counts.add("received", self._last_arrival)
         if self._pending is not None:
-            self.estimator.counts.add("skipped", self._now())
+            self.estimator.counts.add("skipped", self._last_arrival)
         self._pending = msg
-        self._guard.trigger()
 
     def _drain_tensions(self) -> None:
         """Take every tension message already waiting, so the newest one wins.
@@ -312,7 +315,7 @@ class SnakeStaticsNode(Node):
         sub = self._tension_sub
         with sub.handle:
             while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                self._on_tensions(info[0])
+                self._take(info[0])
 
     def _process_latest(self) -> None:
         t0 = time.perf_counter()
@@ -340,11 +343,12 @@ class SnakeStaticsNode(Node):
         if self._encoder is None or self._encoder_frame != frame:
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), est, frame), frame
         path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
-        data = self._encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None])
+        data = self._encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
+                                    est.tip_covariance[None])
         self._pub_joints.publish(data["joint_states"][0])
         self._pub_tip.publish(data["tip_pose"][0])
         self._pub_path.publish(data["backbone"][0])
-        self._pub_cov.publish(messages.tip_pose_with_covariance(self._types, est, frame))
+        self._pub_cov.publish(data["tip_pose_with_covariance"][0])
         now = time.monotonic()
         if cfg.publish_markers and (cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
             self._last_markers = now

@@ -311,10 +311,12 @@ def test_the_rclpy_internals_the_node_relies_on_are_still_there(harness):
     h = harness
     for i in range(5):
         h.pub_t.publish(tensions_msg(T1, sec=30 + i))
-    assert h.spin_until(lambda: node._tension_sub.handle is not None, 1.0)
-    time.sleep(0.2)                                       # let DDS deliver (reliable: nothing is lost)
-    node._drain_tensions()                                # takes every message waiting, none left behind
-    assert node._pending is not None
+    deadline = time.monotonic() + 10.0                    # no executor spins: only the drain takes messages
+    while not (node._pending is not None and node._pending.header.stamp.sec == 34) and time.monotonic() < deadline:
+        node._drain_tensions()
+        time.sleep(0.01)
+    assert node._pending is not None and node._pending.header.stamp.sec == 34     # the newest won
+    assert node.counters["received"] == 5 and node.counters["skipped"] == 4
     with node._tension_sub.handle:
         assert node._tension_sub.handle.take_message(node._tension_sub.msg_type, node._tension_sub.raw) is None
 

@@ -24,6 +24,7 @@ __all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES"]
 
 CDR_TYPES = {"joint_states": "sensor_msgs/msg/JointState", "tip_pose": "geometry_msgs/msg/PoseStamped",
              "backbone": "nav_msgs/msg/Path"}
+_COVARIANCE_TYPE = "geometry_msgs/msg/PoseWithCovarianceStamped"
 
 
 class _Layout:
@@ -89,40 +90,53 @@ def _layouts(template: Estimate, frame_id: str) -> dict[str, _Layout]:
     for _ in range(len(template.backbone)):
         path.header(frame_id)
         path.pose()
-    return {"joint_states": js, "tip_pose": tip, "backbone": path}
+    out = {"joint_states": js, "tip_pose": tip, "backbone": path}
+    if template.tip_covariance is not None:
+        cov = _Layout()
+        cov.header(frame_id)
+        cov.pose()
+        for _ in range(36):
+            cov.double()
+        out["tip_pose_with_covariance"] = cov
+    return out
 
 
 class OutputEncoder:
-    """Encodes joint_states, tip_pose and backbone for one robot and frame, many times."""
+    """Encodes joint_states, tip_pose, backbone (and, when the template has a covariance,
+    tip_pose_with_covariance) for one robot and frame, many times."""
 
     def __init__(self, typestore: Any, template: Estimate, frame_id: str) -> None:
         types = messages.rosbags_types(typestore)
         builders: dict[str, Callable[..., Any]] = {"joint_states": messages.joint_state,
-                                                   "tip_pose": messages.tip_pose, "backbone": messages.backbone}
+                                                   "tip_pose": messages.tip_pose, "backbone": messages.backbone,
+                                                   "tip_pose_with_covariance": messages.tip_pose_with_covariance}
+        msgtypes = {**CDR_TYPES, "tip_pose_with_covariance": _COVARIANCE_TYPE}
         self._layouts = _layouts(template, frame_id)
         self._templates: dict[str, np.ndarray] = {}
         self._index: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int, int]] = {}
         for key, layout in self._layouts.items():
-            reference = bytes(typestore.serialize_cdr(builders[key](types, template, frame_id), CDR_TYPES[key]))
+            reference = bytes(typestore.serialize_cdr(builders[key](types, template, frame_id), msgtypes[key]))
             if len(reference) != 4 + layout.pos:
-                raise RuntimeError(f"CDR layout of {CDR_TYPES[key]} does not match rosbags' ({len(reference)} bytes)")
+                raise RuntimeError(f"CDR layout of {msgtypes[key]} does not match rosbags' ({len(reference)} bytes)")
             self._templates[key] = np.frombuffer(reference, dtype=np.uint8)
             payload = layout.pos
             self._index[key] = (np.array(layout.sec) // 4, np.array(layout.nanosec) // 4,
                                 np.array(layout.doubles, dtype=np.intp) // 8, payload // 8 * 8, payload // 4 * 4)
         q_path = np.vstack([[0.0, 0.0, 0.0, 1.0], template.link_orientations, template.tip_orientation])
+        cov = None if template.tip_covariance is None else np.asarray(template.tip_covariance)[None]
         check = self.encode(np.array([template.stamp_ns]), template.theta[None, :], template.backbone[None],
-                            q_path[None])
+                            q_path[None], cov)
         for key, data in check.items():
             if data[0] != self._templates[key].tobytes():
-                raise RuntimeError(f"batched CDR of {CDR_TYPES[key]} differs from rosbags' serialisation")
+                raise RuntimeError(f"batched CDR of {msgtypes[key]} differs from rosbags' serialisation")
 
     def encode(self, stamps: npt.NDArray[np.int64], theta: np.ndarray, backbone: np.ndarray,
-               orientations: np.ndarray) -> dict[str, list[bytes]]:
-        """CDR bytes of the three outputs for every sample.
+               orientations: np.ndarray, covariances: np.ndarray | None = None) -> dict[str, list[bytes]]:
+        """CDR bytes of the outputs for every sample.
 
         stamps : (n,) [ns]; theta : (n, n_joints) [rad];
-        backbone : (n, n_links + 2, 3) [m]; orientations : (n, n_links + 2, 4), the path's poses.
+        backbone : (n, n_links + 2, 3) [m]; orientations : (n, n_links + 2, 4), the path's poses;
+        covariances : (n, 6, 6) tip-pose covariances, for tip_pose_with_covariance (None = not encoded).
         """
         stamps = np.asarray(stamps, dtype=np.int64)
         n = len(stamps)
@@ -131,8 +145,13 @@ class OutputEncoder:
         values = {"joint_states": np.asarray(theta, dtype=np.float64),
                   "tip_pose": np.concatenate([backbone[:, -1, :], orientations[:, -1, :]], axis=1),
                   "backbone": np.concatenate([backbone, orientations], axis=2).reshape(n, -1)}
+        if covariances is not None and "tip_pose_with_covariance" in self._templates:
+            values["tip_pose_with_covariance"] = np.concatenate(
+                [values["tip_pose"], np.asarray(covariances, dtype=np.float64).reshape(n, 36)], axis=1)
         out: dict[str, list[bytes]] = {}
         for key, template in self._templates.items():
+            if key not in values:
+                continue
             i_sec, i_nsec, i_dbl, n8, n4 = self._index[key]
             buf = np.tile(template, (n, 1))
             words = buf[:, 4:4 + n4].view("<u4")

@@ -40,7 +40,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from ..kinematics import _axis_matrices
+from ..kinematics import ChainFrames, _axis_matrices
 from ..params import RobotParams
 
 __all__ = ["JointEquations", "JointTerms"]
@@ -121,7 +121,8 @@ class JointTerms(NamedTuple):
     rolling axes; Q (..., nj, 3) [kg m]; gw (..., nj, 3) [m/s^2] g x w_k;
     e (..., nj, 3) [m/rad] dc_k/dtheta_k; slope (..., nj) [N m] cable term of tau
     before friction; factors (..., nj) friction factors a_k (None without friction);
-    with a tip force: tip_arm (..., nj, 3) [m] p_tip - c_k and fw (..., nj, 3) [N] F x w_k.
+    with a tip force: tip_arm (..., nj, 3) [m] p_tip - c_k and fw (..., nj, 3) [N] F x w_k;
+    rotations (..., n_links, 3, 3), positions (..., n_links, 3) and contacts (..., nj, 3) of the chain.
     """
 
     tau: FloatArray
@@ -135,6 +136,9 @@ class JointTerms(NamedTuple):
     factors: FloatArray | None
     tip_arm: FloatArray | None = None
     fw: FloatArray | None = None
+    rotations: FloatArray | None = None
+    positions: FloatArray | None = None
+    contacts: FloatArray | None = None
 
     def take(self, idx: npt.NDArray[np.intp]) -> "JointTerms":
         """The rows ``idx`` of a batch."""
@@ -262,7 +266,13 @@ class JointEquations:
             tau -= np.einsum("...ki,...ki->...k", arm, fw)
         if self._M is not None:                                          # - w_k . M
             tau -= (w @ self._M[..., :, None])[..., 0]
-        return JointTerms(tau, s, c, w, Q, gw, vec[..., 2], slope, factors, arm, fw)
+        return JointTerms(tau, s, c, w, Q, gw, vec[..., 2], slope, factors, arm, fw, rot, pos, contacts)
+
+    def frames(self, terms: JointTerms) -> ChainFrames:
+        """The chain's frames at the angles of ``terms`` (Eqs. (18)-(20)), as computed for the residual."""
+        rot, pos = terms.rotations, terms.positions
+        tip = pos[..., -1, :] + self._tip_arm * rot[..., -1, :, 2]
+        return ChainFrames(pos, rot, terms.contacts, terms.w, tip)
 
     def jacobian(self, terms: JointTerms, theta: FloatArray) -> FloatArray:
         """d tau/d theta (..., n_joints, n_joints) [N m/rad] at ``theta``, whose ``terms`` these are.

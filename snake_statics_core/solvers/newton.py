@@ -399,7 +399,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     def done(th: FloatArray, H: FloatArray, factors: tuple, it: int, last: FloatArray) -> SolveResult:
         # the last step is within xtol: take it too, at the cost of one residual
         th = th + last
-        tau = equations.residual(th).tau
+        final = equations.residual(th)
+        tau = final.tau
         step = float(np.abs(last).max())
         msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
         # a Cholesky factor exists only for a positive definite H: stable
@@ -407,7 +408,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
             bool(_unstable_batch(H[None])[0]) if symmetric else _unstable(H))
         if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-        return SolveResult(th, True, it, float(np.abs(tau).max()), msg, "newton", unstable, H)
+        return SolveResult(th, True, it, float(np.abs(tau).max()), msg, "newton", unstable, H,
+                           equations.frames(final))
 
     terms = equations.residual(theta)
     tau = terms.tau

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..kinematics import ChainFrames
+
 __all__ = ["SolveResult", "BatchSolveResult"]
 
 
@@ -34,6 +36,10 @@ class SolveResult:
         d tau/d theta [N m/rad] where the last Newton step started (one
         converging step, typically < 1e-4 rad, from ``theta``), for
         uncertainty; None where the solver does not form it.
+    frames : ChainFrames or None
+        The chain at ``theta``, as the solver computed it for the last
+        residual (equal to :func:`~snake_statics_core.kinematics.chain_frames`
+        to rounding); None where the solver does not keep it.
     """
 
     theta: npt.NDArray[np.float64]
@@ -44,6 +50,7 @@ class SolveResult:
     solver: str
     unstable: bool = False
     jacobian: npt.NDArray[np.float64] | None = None
+    frames: ChainFrames | None = None
 
 
 @dataclass(frozen=True)
