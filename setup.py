@@ -46,7 +46,7 @@ setup(
     entry_points={
         "console_scripts": [
             "snake-statics = snake_statics_ros.cli:main",
-            "snake_statics_node = snake_statics_ros.node:main",
+            "snake_statics_node = snake_statics_ros.node_main:main",
         ],
     },
 )

@@ -64,7 +64,9 @@ def main(argv=None) -> int:
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
             if st.name.endswith("estimator"):
-                diag.append({kv.key: kv.value for kv in st.values})
+                values = {kv.key: kv.value for kv in st.values}
+                if values.get("stage solve [ms]"):          # a period in which messages were estimated
+                    diag.append(values)
 
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     peer.create_subscription(PoseStamped, "tip_pose", on_tip, qos)
@@ -127,6 +129,10 @@ def main(argv=None) -> int:
         print(f"  latency stamp -> tip_pose: median {fig['latency_median_ms']:.2f} ms, p99 {fig['latency_p99_ms']:.2f} ms, "
               f"max {fig['latency_max_ms']:.2f} ms")
     print(f"  node memory (RSS): {rss_start / 1024:.1f} MiB at start, {rss_end / 1024:.1f} MiB at end")
+    stages = [(k[len("stage "):-len(" [ms]")], v) for k, v in last.items() if k.startswith("stage ") and v]
+    if stages:     # the node's own per-message means, over its last diagnostics period (about 1 s)
+        print("  node, per message: " + ", ".join(f"{name} {float(v) * 1000:.0f} us" for name, v in stages))
+    fig["node_stages_ms"] = {name: float(v) for name, v in stages}
     if args.json:
         Path(args.json).write_text(json.dumps(fig, indent=2))
     return 0

@@ -142,23 +142,23 @@ class Counters:
         self.window = window
         self.totals: dict[str, int] = {}
         self._recent: deque[tuple[float, str]] = deque()
+        self._in_window: dict[str, int] = {}
 
     def add(self, key: str, now: float) -> None:
         self.totals[key] = self.totals.get(key, 0) + 1
         self._recent.append((now, key))
+        self._in_window[key] = self._in_window.get(key, 0) + 1
         self._prune(now)
 
     def _prune(self, now: float) -> None:
-        while self._recent and self._recent[0][0] < now - self.window:
-            self._recent.popleft()
+        recent, counts, start = self._recent, self._in_window, now - self.window
+        while recent and recent[0][0] < start:
+            counts[recent.popleft()[1]] -= 1
 
     def recent(self, now: float) -> dict[str, int]:
-        """Counts of the last ``window`` seconds."""
+        """Counts of the last ``window`` seconds (kept as they go: no scan of the window)."""
         self._prune(now)
-        out: dict[str, int] = {}
-        for _, key in self._recent:
-            out[key] = out.get(key, 0) + 1
-        return out
+        return {k: v for k, v in self._in_window.items() if v}
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,7 @@ _ROBOT_OPTIONAL = {
     "tip_force": ([0.0, 0.0, 0.0], "[N] constant force on the tip point, base_link (x, y, z)"),
     "tip_moment": ([0.0, 0.0, 0.0], "[N m] constant moment on the distal link, base_link (x, y, z)"),
 }
+_STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped")
 
 
@@ -169,7 +170,8 @@ class SnakeStaticsNode(Node):
         self._last_compliance = -math.inf
         self._received_since_check = False
         self._last_arrival: float | None = None        # steady time of the last tension message
-        self.timings: dict[str, float] = {}        # [s] the last message's stages, for the soak benchmark
+        self._last_diag_time = 0.0
+        self._stages: dict[str, tuple[float, int]] = {}      # [s] total and count per stage since the last diagnostics
         self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
@@ -317,6 +319,10 @@ class SnakeStaticsNode(Node):
             while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                 self._take(info[0])
 
+    def _stage(self, name: str, seconds: float) -> None:
+        total, count = self._stages.get(name, (0.0, 0))
+        self._stages[name] = (total + seconds, count + 1)
+
     def _process_latest(self) -> None:
         t0 = time.perf_counter()
         self._drain_tensions()
@@ -324,17 +330,22 @@ class SnakeStaticsNode(Node):
         if msg is None:
             return
         t1 = time.perf_counter()
-        out = self.estimator.tension_message(msg, self._now())
+        now = self._now()
+        prepared = self.estimator.prepare(msg, now)
         t2 = time.perf_counter()
+        out = prepared if isinstance(prepared, TensionOutcome) else self.estimator.solve(prepared, now)
+        t3 = time.perf_counter()
+        self._stage("take", t1 - t0)
+        self._stage("validate_pair", t2 - t1)
         if out.estimate is None:
             if out.rejection is Rejection.NO_EQUILIBRIUM:
                 self.get_logger().error(out.message, throttle_duration_sec=2.0)
             else:
                 self._warn(out.message)
             return
+        self._stage("solve", out.solve_time)
+        self._stage("covariance_estimate", t3 - t2 - out.solve_time)
         self._publish(out)
-        t3 = time.perf_counter()
-        self.timings = {"take": t1 - t0, "estimate": t2 - t1, "solve": out.solve_time, "publish": t3 - t2}
 
     def _publish(self, out: TensionOutcome) -> None:
         est, cfg = out.estimate, self.config
@@ -342,13 +353,17 @@ class SnakeStaticsNode(Node):
         # joint_states, tip_pose and backbone go out as the CDR bytes the offline replay writes
         if self._encoder is None or self._encoder_frame != frame:
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), est, frame), frame
+        t0 = time.perf_counter()
         path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
         data = self._encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
                                     est.tip_covariance[None])
+        t1 = time.perf_counter()
         self._pub_joints.publish(data["joint_states"][0])
         self._pub_tip.publish(data["tip_pose"][0])
         self._pub_path.publish(data["backbone"][0])
         self._pub_cov.publish(data["tip_pose_with_covariance"][0])
+        self._stage("encode", t1 - t0)
+        self._stage("publish", time.perf_counter() - t1)
         now = time.monotonic()
         if cfg.publish_markers and (cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
             self._last_markers = now
@@ -428,10 +443,18 @@ class SnakeStaticsNode(Node):
         return status
 
     def _publish_diagnostics(self) -> None:
+        t0 = time.perf_counter()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [self.diagnostic_status()]
+        status = self.diagnostic_status()
+        stages, self._stages = self._stages, {}
+        for name in _STAGES:                     # mean time per message of each stage since the last diagnostics
+            total, count = stages.get(name, (0.0, 0))
+            status.values.append(KeyValue(key=f"stage {name} [ms]", value=f"{1e3 * total / count:.4f}" if count else ""))
+        status.values.append(KeyValue(key="stage diagnostics [ms]", value=f"{1e3 * self._last_diag_time:.4f}"))
+        msg.status = [status]
         self._pub_diag.publish(msg)
+        self._last_diag_time = time.perf_counter() - t0
 
     def _warn_if_waiting(self) -> None:
         if not self._received_since_check:

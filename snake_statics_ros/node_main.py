@@ -1,0 +1,26 @@
+"""Entry point of ``snake_statics_node``: one BLAS thread, then the node.
+
+The node's matrices are at most n_links x n_links (12 x 12 here): threads of
+the BLAS library only add wake-ups and contend for the cores with the DDS
+threads. The limit is set before numpy is imported (a user's own setting of
+OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS wins).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+__all__ = ["main"]
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run snake_statics_ros snake_statics_node``."""
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+    from .node import main as node_main
+    return node_main(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
