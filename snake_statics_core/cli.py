@@ -258,9 +258,8 @@ def _diagnose(args: argparse.Namespace) -> int:
     unknown = [e for e in effects if e not in EFFECTS[1:]]
     if unknown:
         raise InputError(f"--effects: unknown effect(s) {', '.join(unknown)}; effects are {', '.join(EFFECTS[1:])}")
-    for name, value in (("--tip-sigma", args.tip_sigma), ("--theta-sigma", args.theta_sigma)):
-        if value is not None and not value > 0.0:
-            raise InputError(f"{name} must be > 0, got {value}")
+    _noise(args.tip_sigma, "--tip-sigma")
+    _noise(args.theta_sigma, "--theta-sigma")
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)

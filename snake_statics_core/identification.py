@@ -306,7 +306,7 @@ class Diagnosis:
         if "tip_rmse" in base:
             what.append(f"misses the tip by {1000 * base['tip_rmse']:.1f} mm RMS")
         if "theta_rmse" in base:
-            what.append(f"the angles by {math.degrees(base['theta_rmse']):.2f} deg RMS "
+            what.append(f"{'' if what else 'misses '}the angles by {math.degrees(base['theta_rmse']):.2f} deg RMS "
                         f"(total bending {math.degrees(base['mean_total_bending_error']):.2f} deg)")
         worst = base.get("by_mounting", {})
         where = f"; worst {max(worst, key=worst.get)}-mounted" if len(worst) > 1 else ""

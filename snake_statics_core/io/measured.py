@@ -108,7 +108,7 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
+        with path.open(newline="", encoding="utf-8-sig") as fh:       # a BOM (Excel's UTF-8) is not a column
             table = list(csv.reader(fh))
     except OSError as err:
         raise DataFormatError(f"{path}: cannot read: {err.strerror}") from err

@@ -41,6 +41,9 @@ def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = 
                               f"choose another file")
     if out.is_dir():
         raise OutputError(f"{what} {out} is a directory; give a file name")
+    if out.exists() and not out.is_file():
+        raise OutputError(f"{what} {out} is not a regular file (a device or a pipe); outputs are files, "
+                          f"written whole under a temporary name and renamed")
     if not out.parent.is_dir():
         raise OutputError(f"{what} {out}: the directory {out.parent} does not exist")
     if out.exists() and not force:

@@ -1,0 +1,208 @@
+"""Files are safe and every failure is one line: the cases of a careless or hostile user."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snake_statics_core import make_load, solve
+from snake_statics_core.cli import main
+from snake_statics_core.errors import Rejection
+from snake_statics_core.io import messages as M
+from snake_statics_core.io.bag import jazzy_typestore, write_messages
+
+from .conftest import ROOT, config
+
+ROBOT = str(config("experiment_12link"))
+TYPES = M.rosbags_types(jazzy_typestore())
+T0 = 1_700_000_000 * 10**9
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_error_line(code, err, words, status=1):
+    assert code == status and err.startswith("error: ") and err.count("\n") == 1, err
+    assert words in err, err
+
+
+def _recording(path, n=5, tensions=(0.98, 0.98, 0.98, 1.96)):
+    items = [("cable_tensions", T0 + i * 10**7, M.tensions(TYPES, T0 + i * 10**7, np.array(tensions)))
+             for i in range(n)]
+    write_messages(path, items)
+    return path
+
+
+def test_no_command_writes_to_its_inputs(capsys, tmp_path):
+    bag = _recording(tmp_path / "in")
+    mcap = next(bag.glob("*.mcap"))
+    before = mcap.read_bytes()
+    code, _, err = run(capsys, "replay", str(mcap), "--config", ROBOT, "--out", str(tmp_path / "o"), "--csv", str(mcap))
+    one_error_line(code, err, "is the input")
+    assert mcap.read_bytes() == before and not (tmp_path / "o").exists()
+    data = tmp_path / "data.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z\n1,1,1,2,0,-0.05,0.14\n"
+                    "1,1,1,3,0,-0.06,0.13\n1,2,1,2,0,0.01,0.15\n", encoding="utf-8")
+    text = data.read_text()
+    code, _, err = run(capsys, "diagnose", str(data), "--config", ROBOT, "--json", str(data), "--force")
+    one_error_line(code, err, "is the input")
+    link = tmp_path / "link.csv"
+    link.symlink_to(data)                                  # a path that resolves to the input
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(link), "--force")
+    one_error_line(code, err, "is the input")
+    assert data.read_text() == text
+
+
+@pytest.mark.parametrize("target, words", [("missing_dir/out.csv", "does not exist"), (".", "is a directory")])
+def test_outputs_in_a_missing_directory_or_on_a_directory(capsys, tmp_path, target, words):
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n1,1,1,2\n", encoding="utf-8")
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(tmp_path / target))
+    one_error_line(code, err, words)
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_a_full_disk_is_one_line_and_leaves_nothing(capsys, tmp_path):
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n1,1,1,2\n", encoding="utf-8")
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", "/dev/full", "--force")
+    one_error_line(code, err, "not a regular file")
+    assert Path("/dev/full").is_char_device()
+
+
+def test_a_write_error_is_one_line_and_leaves_nothing(capsys, tmp_path, monkeypatch):
+    """An OS error while the output is written (a full disk): one line, no partial file, no target."""
+    import errno
+    import snake_statics_core.io.outputs as outputs
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n1,1,1,2\n", encoding="utf-8")
+
+    def full(*args):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(outputs.os, "replace", full)
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(tmp_path / "o.csv"))
+    one_error_line(code, err, "No space left on device")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv"]
+
+
+def test_a_csv_with_a_byte_order_mark_reads(capsys, tmp_path):
+    data = tmp_path / "excel.csv"
+    data.write_bytes(b"\xef\xbb\xbftension_1,tension_2,tension_3,tension_4\n0.98,0.98,0.98,1.96\n")
+    code, out, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output",
+                         str(tmp_path / "o.csv"))
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--max-orientation-age", "-1"], "max_orientation_age must be finite and >= 0"),
+    (["--max-orientation-age", "nan"], "max_orientation_age must be finite and >= 0"),
+    (["--base-frame", "bad frame!"], "--base-frame must be a frame name"),
+    (["--tip-sigma", "inf"], "--tip-sigma must be finite and > 0"),
+    (["--topics", "tip_pose=/cable_tensions"], "would both be /cable_tensions"),
+    (["--topics", "tip_pose=/a", "backbone=/a"], "would both be /a"),
+])
+def test_replay_options_are_validated_like_the_nodes(capsys, tmp_path, extra, words):
+    bag = _recording(tmp_path / "in")
+    code, _, err = run(capsys, "replay", str(bag), "--config", ROBOT, "--out", str(tmp_path / "o"), *extra)
+    one_error_line(code, err, words)
+    assert not (tmp_path / "o").exists()
+
+
+def test_diagnose_refuses_an_infinite_noise(capsys, tmp_path):
+    data = tmp_path / "d.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z\n1,1,1,2,0,-0.05,0.14\n",
+                    encoding="utf-8")
+    code, _, err = run(capsys, "diagnose", str(data), "--config", ROBOT, "--json", str(tmp_path / "o.json"),
+                       "--tip-sigma", "inf")
+    one_error_line(code, err, "--tip-sigma must be finite and > 0")
+
+
+def test_replay_that_estimates_nothing_fails(capsys, tmp_path):
+    bag = _recording(tmp_path / "in", tensions=(0.01, 0.0, 0.0, 0.0))
+    code, out, err = run(capsys, "replay", str(bag), "--config", ROBOT, "--out", str(tmp_path / "o"))
+    one_error_line(code, err, "not one of its 5 tension messages could be estimated")
+    assert "5 x no_equilibrium" in out
+
+
+def test_a_recording_of_a_live_node_is_replayed_with_its_outputs_replaced(capsys, tmp_path):
+    bag = _recording(tmp_path / "in")
+    code, _, err = run(capsys, "replay", str(bag), "--config", ROBOT, "--out", str(tmp_path / "first"))
+    assert code == 0, err
+    code, out, err = run(capsys, "replay", str(tmp_path / "first"), "--config", ROBOT, "--out", str(tmp_path / "second"))
+    assert code == 0, err
+    assert "replaced the recording's own /backbone, /joint_states, /tip_compliance, /tip_pose" in out
+    from rosbags.highlevel import AnyReader
+    with AnyReader([tmp_path / "second"], default_typestore=jazzy_typestore()) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/tip_pose"] == 5 and counts["/cable_tensions"] == 5
+
+
+def test_the_same_slack_tensions_have_no_equilibrium_everywhere(capsys, tmp_path, experiment_robot):
+    """solve, replay and the node's estimator agree on (0.01, 0, 0, 0): no equilibrium, even after a warm start."""
+    from types import SimpleNamespace as NS
+    from snake_statics_core.estimator import Estimator
+    from snake_statics_core.replay import replay
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--tensions", "0.01,0,0,0")
+    one_error_line(code, err, "no equilibrium")
+    items = [("cable_tensions", T0, M.tensions(TYPES, T0, np.array([1.0, 1.0, 1.0, 1.0]))),
+             ("cable_tensions", T0 + 10**7, M.tensions(TYPES, T0 + 10**7, np.array([0.01, 0.0, 0.0, 0.0])))]
+    write_messages(tmp_path / "in", items)
+    assert replay(tmp_path / "in", experiment_robot, None).rejected == {"no_equilibrium": 1}
+    est = Estimator(experiment_robot)
+
+    def msg(sec, effort):
+        return NS(header=NS(stamp=NS(sec=sec, nanosec=0)), name=[], effort=effort, position=[], velocity=[])
+
+    assert est.tension_message(msg(1, [1.0, 1.0, 1.0, 1.0]), now=0.0).ok        # the warm start exists
+    assert est.tension_message(msg(2, [0.01, 0.0, 0.0, 0.0]), now=0.0).rejection is Rejection.NO_EQUILIBRIUM
+
+
+def test_unstable_flags_reach_every_output(capsys, tmp_path):
+    code, out, _ = run(capsys, "solve", "--config", ROBOT, "--tensions", "0.98,0.98,0.98,1.0045", "--json")
+    assert code == 0 and json.loads(out)["unstable"] is True
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n0.98,0.98,0.98,1.0045\n0.98,0.98,0.98,1.96\n",
+                    encoding="utf-8")
+    code, out, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(tmp_path / "o.csv"))
+    assert code == 0, err
+    rows = (tmp_path / "o.csv").read_text().splitlines()
+    assert rows[1].endswith("true,true") and rows[2].endswith("true,false") and "unstable" in out
+
+
+def test_an_unexpected_error_is_one_line_without_debug(capsys, monkeypatch):
+    import snake_statics_core.cli as cli
+    monkeypatch.setitem(cli.COMMANDS, "reproduce", lambda args: 1 / 0)
+    code, _, err = run(capsys, "reproduce")
+    one_error_line(code, err, "internal error (ZeroDivisionError")
+    with pytest.raises(ZeroDivisionError):
+        main(["--debug", "reproduce"])
+
+
+@pytest.mark.parametrize("setup, words", [
+    (lambda d: ["--ros-args", "--params-file", str(d / "missing.yaml")], "error: "),
+    (lambda d: (d / "bad.yaml").write_text("a: b: c") and ["--ros-args", "--params-file", str(d / "bad.yaml")],
+     "error: "),
+    (lambda d: ["--ros-args", "--params-file", ROBOT, "-p", "tolerance:=5.0"], "error: "),
+    (lambda d: ["--ros-args", "--params-file", ROBOT, "-p", "solver:=magic"], "error: invalid parameter: solver"),
+])
+def test_the_node_fails_to_start_with_one_line(tmp_path, setup, words):
+    exe = Path(sys.executable).parent / "snake_statics_node"
+    if not exe.exists():
+        pytest.skip("the node's entry point is installed with the package")
+    args = setup(tmp_path)
+    res = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60,
+                         env=dict(os.environ, ROS_DOMAIN_ID="201"))
+    assert res.returncode == 1, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert lines[-1].startswith("error: ") and words in res.stderr and "Traceback" not in res.stderr, res.stderr
