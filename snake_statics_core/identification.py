@@ -40,7 +40,8 @@ from .errors import InputError
 from .params import RobotParams
 from .statics import gravity_in_base
 
-__all__ = ["MeasuredSet", "Fit", "Diagnosis", "fit_effect", "diagnose", "mounting_of", "ADVICE"]
+__all__ = ["MeasuredSet", "Fit", "Diagnosis", "fit_effect", "diagnose", "mounting_of", "ADVICE", "identifiable",
+           "design_warnings"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -232,6 +233,8 @@ class Diagnosis:
     folds: int
     params: RobotParams = field(repr=False)
     data: MeasuredSet = field(repr=False)
+    warnings: tuple[str, ...] = ()
+    unidentifiable: tuple[str, ...] = ()
 
     # ---- errors -------------------------------------------------------------------------
     def errors(self, fit: Fit) -> dict[str, object]:
@@ -296,7 +299,8 @@ class Diagnosis:
                           "estimated": self.sigma_estimated},
                 "candidates": candidates, "bic_none": self.baseline.bic,
                 "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
-                "n_samples": len(self.data), "summary": self.summary()})
+                "n_samples": len(self.data), "warnings": list(self.warnings),
+                "unidentifiable": list(self.unidentifiable), "summary": self.summary()})
 
     def summary(self) -> str:
         """A few lines a person reads in ten seconds."""
@@ -326,6 +330,7 @@ class Diagnosis:
         if self.ambiguous_with:
             lines.append(f"cannot be told apart with these data from: {', '.join(self.ambiguous_with)}; "
                          f"{self.advice}")
+        lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
 
@@ -414,15 +419,23 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     theta0 = baseline.theta
     fits = [fit_effect(name, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
                        solver=solver, gravity=gravity) for name in effects]
-    ranked = sorted(fits, key=lambda f: f.bic)
+    warnings = design_warnings(data)
+    # a parameter known to no better than ten times its typical size is not identified by these data:
+    # its effect is never named as the cause
+    unidentified = tuple(f.effect for f in fits if not identifiable(f, effect(f.effect, params)))
+    if unidentified:
+        warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
+                     f"size): {', '.join(unidentified)}; not named as a cause",)
+    ranked = sorted((f for f in fits if f.effect not in unidentified), key=lambda f: f.bic) or [baseline]
     best = ranked[0]
     # noise: given, or from the best model's residuals
     s_tip = sigma_tip or (math.sqrt(best.rss_tip / best.n_tip) if best.n_tip else math.nan)
     s_th = sigma_theta or (math.sqrt(best.rss_theta / best.n_theta) if best.n_theta else math.nan)
     parts = _folds(len(data), folds, seed)
     held = {}
-    ext_theta, ext_tips = _held_out(best.effect, params, data, parts, sigma_tip or s_tip, sigma_theta or s_th,
-                                    theta0, solver, gravity)
+    ext_theta, ext_tips = (_held_out(best.effect, params, data, parts, sigma_tip or s_tip, sigma_theta or s_th,
+                                     theta0, solver, gravity) if best is not baseline
+                           else (baseline.theta, baseline.tips))
     for key, pred_b, pred_e, meas, per_row in (("tip_rmse", baseline.tips, ext_tips, data.tips, True),
                                                ("theta_rmse", baseline.theta, ext_theta, data.thetas, False)):
         if (n_tip if key == "tip_rmse" else n_theta):
@@ -437,7 +450,8 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
             total += (held[f"{prefix}_theta_rmse"] / (sigma_theta or s_th or 1.0)) ** 2 * n_theta
         return total
 
-    confirmed = best.bic < baseline.bic - ambiguity and score("extended") < score("baseline")
+    confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity
+                 and score("extended") < score("baseline"))
     if confirmed:
         cause, fit = best.effect, best
         close = tuple(f.effect for f in ranked[1:] if f.bic - best.bic < ambiguity)
@@ -447,4 +461,27 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     advice = "; ".join(ADVICE.get(frozenset({cause, other}), "measure at more base orientations and tension levels")
                        for other in close)
     return Diagnosis(cause, fit, baseline, tuple(fits), close, advice, s_tip, s_th,
-                     sigma_tip is None or sigma_theta is None, held, len(parts), params, data)
+                     sigma_tip is None or sigma_theta is None, held, len(parts), params, data, warnings,
+                     unidentified)
+
+
+def identifiable(fit: Fit, eff: Effect, factor: float = 10.0) -> bool:
+    """Whether every fitted parameter is known to better than ``factor`` times its typical size."""
+    return bool(np.all(np.isfinite(fit.std)) and np.all(fit.std <= factor * np.maximum(np.abs(fit.x), eff.scale)))
+
+
+def design_warnings(data: MeasuredSet) -> tuple[str, ...]:
+    """What about the samples limits any diagnosis: repeated inputs, equal tensions, one mounting."""
+    out = []
+    inputs = np.round(np.hstack([data.tensions, data.orientations]), 9)
+    unique = len(np.unique(inputs, axis=0))
+    if unique == 1:
+        out.append(f"all {len(data)} samples have the same tensions and orientation: they repeat one operating "
+                   f"point, so the parameters' uncertainties describe that point only, and with the noise "
+                   f"estimated they rest on a residual the repeats cannot separate from an effect")
+    elif unique < len(data):
+        out.append(f"{len(data) - unique} of {len(data)} samples repeat the inputs of another")
+    if np.all(np.ptp(data.tensions, axis=1) <= 1e-9 * np.maximum(data.tensions.max(axis=1), 1.0)):
+        out.append("every sample has equal tensions in all cables: a tension bias or gain cannot be told from "
+                   "the shape; vary the tension differences")
+    return tuple(out)

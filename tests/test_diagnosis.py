@@ -180,3 +180,24 @@ def test_every_extension_is_solved_by_both_solvers(experiment_robot, name, x):
     np.testing.assert_allclose(tips_a, tips_b, atol=1e-10)
     none, _ = predict("none", [], experiment_robot, T, q)
     assert np.max(np.abs(a.theta - none.theta)) > 1e-3          # the extension changes the shape
+
+
+def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause(experiment_robot):
+    """Ten identical samples, all cables at the same tension: the summary says what cannot be known,
+    and a tension bias that equal tensions cannot reveal is never named."""
+    import numpy as np
+    from snake_statics_core import chain_frames, gravity_in_base, solve_batch
+    from snake_statics_core.identification import MeasuredSet, diagnose
+    rng = np.random.default_rng(3)
+    T = np.full((10, 4), 1.5)
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
+    res = solve_batch(experiment_robot, T, gravity_in_base(q, 9.8))
+    tips = chain_frames(experiment_robot, res.theta).tip + 3e-4 * rng.normal(size=(10, 3))
+    data = MeasuredSet(T, q, tips, np.full((10, 11), np.nan))
+    result = diagnose(experiment_robot, data, effects=("tension_bias", "link_mass"))
+    text = " ".join(result.warnings)
+    assert "same tensions and orientation" in text and "equal tensions in all cables" in text
+    assert result.cause != "tension_bias"
+    assert "tension_bias" in result.unidentifiable
+    doc = result.to_json()
+    assert doc["warnings"] and "tension_bias" in doc["unidentifiable"] and "warning:" in result.summary()
