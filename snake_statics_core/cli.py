@@ -11,6 +11,7 @@ as ``error: ...`` on stderr with exit status 1 (2 for usage errors).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import sys
@@ -22,7 +23,7 @@ from .errors import InputError, NoEquilibriumError, OutputError, SnakeStaticsErr
 from .geometry import normalize_quaternion
 from .io.config import load_robot_params
 from .io.measured import read_measured_csv, write_estimates_csv
-from .kinematics import tip_pose
+from .kinematics import chain_frames, tip_pose
 from .compliance import principal_compliance, tip_compliance
 from .io.outputs import check_output, write_text
 from .solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
@@ -331,29 +332,35 @@ def _solve_file(args: argparse.Namespace) -> int:
             raise InputError(f"{flag} does not apply to --input: the CSV's columns give it per row")
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
     params = load_robot_params(args.config)
-    data = read_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
-                             require_measurement=False)
-    gravity = gravity_in_base(data.orientations, params.gravity)
-    if args.no_gravity:
-        gravity = np.zeros_like(gravity)
-    batch = solve_batch(params, data.tensions, gravity, solver=args.solver, tip_force=data.tip_forces)
-    tips, _ = tip_pose(params, batch.theta)
-    compliance = None
-    if args.compliance:
-        compliance = np.full((len(data), 3, 3), np.nan)
-        ok = np.flatnonzero(batch.converged)
-        if ok.size:
-            F = None if data.tip_forces is None else data.tip_forces[ok]
-            compliance[ok] = tip_compliance(params, Load(data.tensions[ok], gravity[ok], 0.0, F), batch.theta[ok])
-    write_estimates_csv(args.output, data, batch.theta, tips, batch.converged, unstable=batch.unstable,
-                        compliance=compliance)
-    failed = np.flatnonzero(~batch.converged)
-    n_unstable = int(np.count_nonzero(batch.unstable & batch.converged))
-    print(f"solved {len(data) - failed.size} of {len(data)} rows with '{batch.solver}' -> {args.output}"
+    from .io.measured import EstimatesWriter, iter_measured_csv
+    n_rows, n_unstable, failed, source = 0, 0, [], args.input
+    chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
+                               require_measurement=False)
+    first = next(chunks)
+    with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer:
+        for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
+            gravity = (np.zeros((len(data), 3)) if args.no_gravity
+                       else gravity_in_base(data.orientations, params.gravity))
+            batch = solve_batch(params, data.tensions, gravity, solver=args.solver, tip_force=data.tip_forces)
+            tips = np.full((len(data), 3), np.nan)
+            ok = np.flatnonzero(batch.converged)
+            compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None
+            if ok.size:
+                frames = chain_frames(params, batch.theta[ok])
+                tips[ok] = frames.tip
+                if compliance is not None:
+                    F = None if data.tip_forces is None else data.tip_forces[ok]
+                    compliance[ok] = tip_compliance(params, Load(data.tensions[ok], gravity[ok], 0.0, F),
+                                                    batch.theta[ok], frames=frames)
+            writer.write(data, batch.theta, tips, batch.converged, batch.unstable, compliance)
+            n_rows += len(data)
+            n_unstable += int(np.count_nonzero(batch.unstable & batch.converged))
+            failed += [int(data.lines[i]) for i in np.flatnonzero(~batch.converged)]
+    print(f"solved {n_rows - len(failed)} of {n_rows} rows with '{args.solver}' -> {args.output}"
           + (f"; {n_unstable} on an unstable equilibrium (est_unstable)" if n_unstable else ""))
-    if failed.size:
-        lines = ", ".join(str(int(data.lines[i])) for i in failed[:10])
-        raise NoEquilibriumError(f"{failed.size} row(s) of {data.source} have no equilibrium "
+    if failed:
+        lines = ", ".join(str(v) for v in failed[:10])
+        raise NoEquilibriumError(f"{len(failed)} row(s) of {source} have no equilibrium "
                                  f"(line(s) {lines}); their estimate cells are empty")
     return 0
 
@@ -420,7 +427,7 @@ def _stiffness(args: argparse.Namespace) -> int:
 
 def _estimate_force(args: argparse.Namespace) -> int:
     from .force_estimation import estimate_tip_forces, measured_counts
-    from .io.measured import write_table_csv
+    from .io.measured import write_lines_with_cells
     check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
     _noise(args.tip_sigma, "--tip-sigma")
     _noise(args.theta_sigma, "--theta-sigma")
@@ -446,14 +453,14 @@ def _estimate_force(args: argparse.Namespace) -> int:
                "est_force_converged"]
     upper = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
     rows = []
-    for i, raw in enumerate(data.rows):
+    for i in range(len(data)):
         if est.converged[i]:
             cells = ([repr(float(v)) for v in est.force[i]] + [repr(float(est.covariance[i][a, b])) for a, b in upper]
                      + [repr(float(est.chi2[i])), str(int(est.dof[i])), "true"])
         else:
             cells = [""] * 11 + ["false"]
-        rows.append(list(raw) + cells)
-    write_table_csv(args.output, list(data.header) + columns, rows)
+        rows.append(cells)
+    write_lines_with_cells(args.output, data.header, columns, data, rows)
     ok = est.converged
     print(f"estimated the tip force of {int(ok.sum())} of {len(data)} rows -> {args.output}")
     if ok.any():

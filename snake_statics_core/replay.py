@@ -11,9 +11,10 @@ with the samples solved before them in the same timeline, as live.
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 import numpy.typing as npt
@@ -21,11 +22,11 @@ import numpy.typing as npt
 from .compliance import tip_compliance
 from .errors import Rejection, RejectedInput
 from .estimator import FORCE_REJECTIONS, Estimator, EstimatorSettings, Prepared
-from .force_estimation import ForceStatus, classify_measurement, estimate_measured_forces
+from .force_estimation import ForceStatus, MeasuredForce, classify_measurement, estimate_measured_forces
 from .geometry import matrix_to_quaternion
 from .io import messages
-from .io.bag import OutputStream, TopicNames, jazzy_typestore, recording_messages, write_recording
-from .io.cdr import CDR_TYPES, encode_matrices, encode_outputs
+from .io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
+from .io.cdr import CDR_TYPES, OutputEncoder, encode_matrices
 from .io.conversions import make_estimate, measured_joints_from_message, measured_tip_from_message
 from .io.messages import MATRIX_LABELS
 from .kinematics import chain_frames
@@ -115,7 +116,7 @@ def solve_recording(params: RobotParams, tensions: FloatArray, gravity: FloatArr
 def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None, *,
            topics: TopicNames = TopicNames(), storage: str = "mcap",
            settings: EstimatorSettings = EstimatorSettings(), base_frame: str = "base_link",
-           progress: Callable[[int, int], None] | None = None) -> ReplayResult:
+           progress: Callable[[int, int], None] | None = None, chunk: int = 4096) -> ReplayResult:
     """Estimate every tension and measurement message of a recording; write the outputs next to the inputs.
 
     The new recording (``out_path``; None = do not write) holds every input
@@ -126,12 +127,16 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     recording time, and for every measured_tip_pose or measured_joint_states
     message ``estimated_tip_wrench`` and ``tip_wrench_covariance`` recorded at
     the measurement's time, as the live node publishes them (the node
-    rate-limits tip_compliance; offline every estimate has one).
+    rate-limits tip_compliance; offline every estimate has one). Samples are
+    solved and their outputs encoded ``chunk`` at a time while the recording
+    is written, so memory stays flat in the recording's length.
     """
     est = Estimator(params, settings)
-    prepared: list[Prepared] = []
-    log_times: list[int] = []
+    stamps_l: list[int] = []
+    times_l: list[int] = []
+    inputs_l: list[FloatArray] = []                 # tensions, gravity, q_wb of each prepared sample
     measured: list[tuple[int, int, FloatArray | None, FloatArray | None, int, int]] = []
+    nc, nj = params.n_cables, params.n_joints
     epoch = 0
     for key, log_time, msg in recording_messages(in_path, topics):
         now = log_time * 1e-9
@@ -141,9 +146,10 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
             p = est.prepare(msg, now)
             if isinstance(p, Prepared):
                 if p.reset:
-                    epoch = len(prepared)
-                prepared.append(p)
-                log_times.append(log_time)
+                    epoch = len(stamps_l)
+                stamps_l.append(p.stamp)
+                times_l.append(log_time)
+                inputs_l.append(np.concatenate([p.tensions, np.asarray(p.load.gravity), p.orientation]))
         else:
             est.counts.add("measurements", now)
             try:
@@ -156,54 +162,84 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
             except RejectedInput as err:
                 est.reject(err.reason, now)
                 continue
-            measured.append((log_time, stamp, tip, theta_m, len(prepared), epoch))
-    n, nj = len(prepared), params.n_joints
-    stamps = np.array([p.stamp for p in prepared], dtype=np.int64)
-    times = np.array(log_times, dtype=np.int64)
-    T = np.array([p.tensions for p in prepared]).reshape(n, params.n_cables)
-    G = np.array([np.asarray(p.load.gravity) for p in prepared]).reshape(n, 3)
-    Q = np.array([p.orientation for p in prepared]).reshape(n, 4)
+            measured.append((log_time, stamp, tip, theta_m, len(stamps_l), epoch))
+    n = len(stamps_l)
+    stamps = np.array(stamps_l, dtype=np.int64)
+    times = np.array(times_l, dtype=np.int64)
+    inputs = np.array(inputs_l).reshape(n, nc + 7)
+    del stamps_l, times_l, inputs_l
+    T, G, Q = inputs[:, :nc], inputs[:, nc:nc + 3], inputs[:, nc + 3:]
     theta = np.full((n, nj), np.nan)
     converged = np.zeros(n, dtype=bool)
     unstable = np.zeros(n, dtype=bool)
-    if n:
-        batch = solve_recording(params, T, G, settings)
-        theta[batch.converged] = batch.theta[batch.converged]
-        converged, unstable = batch.converged.copy(), batch.unstable & batch.converged
-        for i in np.flatnonzero(~converged):
-            est.reject(Rejection.NO_EQUILIBRIUM, times[i] * 1e-9)
-        for i in np.flatnonzero(converged):
-            est.counts.add("estimated", times[i] * 1e-9)
     tips = np.full((n, 3), np.nan)
-    ok = np.flatnonzero(converged)
-    streams: list[OutputStream] = []
-    ts = jazzy_typestore() if out_path is not None else None
-    if ok.size:
-        frames = chain_frames(params, theta[ok])
-        tips[ok] = frames.tip
-        if ts is not None:
-            quats = matrix_to_quaternion(frames.rotations)
-            backbone = np.concatenate([np.zeros((ok.size, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
-            path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (ok.size, 1, 1)), quats, quats[:, -1:, :]], axis=1)
-            template = make_estimate(params, theta[ok[0]], int(stamps[ok[0]]))
-            outputs = encode_outputs(ts, template, base_frame, stamps[ok], theta[ok], backbone, path_q)
-            streams += [OutputStream(topics.absolute(key), msgtype, times[ok], outputs[key])
-                        for key, msgtype in CDR_TYPES.items()]
-            C = tip_compliance(params, Load(T[ok], G[ok]), theta[ok], frames=frames)
-            streams.append(OutputStream(topics.absolute("tip_compliance"), OUTPUT_TOPICS["tip_compliance"], times[ok],
-                                        encode_matrices(ts, C, MATRIX_LABELS["tip_compliance"])))
-    streams += _wrenches(est, params, settings, measured, stamps, converged, T, G, topics, base_frame, ts)
+    for a in range(0, n, chunk):                    # in chunks: the batched solver's arrays stay small
+        rows = slice(a, min(a + chunk, n))
+        batch = solve_recording(params, T[rows], G[rows], settings)
+        ok = batch.converged
+        theta[rows][ok] = batch.theta[ok]
+        converged[rows], unstable[rows] = ok, batch.unstable & ok
+        if ok.any():
+            tips[rows][ok] = chain_frames(params, batch.theta[ok]).tip
+    for i in np.flatnonzero(~converged):
+        est.reject(Rejection.NO_EQUILIBRIUM, times[i] * 1e-9)
+    for i in np.flatnonzero(converged):
+        est.counts.add("estimated", times[i] * 1e-9)
+    wrenches = _wrenches(est, params, settings, measured, stamps, converged, T, G)
     n_written, replaced = 0, ()
     if out_path is not None:
-        n_written, replaced = write_recording(in_path, out_path, streams, storage=storage, progress=progress,
-                                              replace=[topics.absolute(k) for k in OUTPUT_TOPICS])
+        ts = jazzy_typestore()
+        names = ([*CDR_TYPES, "tip_compliance"] if converged.any() else []) + \
+            (["estimated_tip_wrench", "tip_wrench_covariance"] if wrenches else [])   # only topics with messages
+        out_topics = [(topics.absolute(k), OUTPUT_TOPICS[k]) for k in names]
+        outputs = heapq.merge(_tension_outputs(ts, params, stamps, times, theta, converged, T, G, base_frame, chunk),
+                              _wrench_outputs(ts, wrenches, base_frame, first=len(names) - 2),
+                              key=lambda item: (item[0], item[1]))
+        n_written, replaced = write_recording(in_path, out_path, out_topics, outputs, storage=storage,
+                                              progress=progress, replace=[topics.absolute(k) for k in OUTPUT_TOPICS])
     return ReplayResult(stamps, theta, tips, converged, Q, dict(est.rejections.totals), n_written, unstable,
                         dict(est.counts.totals), tuple(replaced))
 
 
+def _tension_outputs(ts, params: RobotParams, stamps: npt.NDArray[np.int64], times: npt.NDArray[np.int64],
+                     theta: FloatArray, converged: npt.NDArray[np.bool_], T: FloatArray, G: FloatArray,
+                     base_frame: str, chunk: int) -> Iterator[tuple[int, int, bytes]]:
+    """joint_states, tip_pose, backbone and tip_compliance (topic indices 0-3) of every solved sample,
+    in recording order, encoded a chunk at a time."""
+    ok = np.flatnonzero(converged)
+    encoder = None
+    for a in range(0, ok.size, chunk):
+        rows = ok[a:a + chunk]
+        frames = chain_frames(params, theta[rows])
+        quats = matrix_to_quaternion(frames.rotations)
+        backbone = np.concatenate([np.zeros((rows.size, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
+        path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (rows.size, 1, 1)), quats, quats[:, -1:, :]], axis=1)
+        if encoder is None:
+            encoder = OutputEncoder(ts, make_estimate(params, theta[rows[0]], int(stamps[rows[0]])), base_frame)
+        data = encoder.encode(stamps[rows], theta[rows], backbone, path_q)
+        C = tip_compliance(params, Load(T[rows], G[rows]), theta[rows], frames=frames)
+        streams = [data[key] for key in CDR_TYPES] + [encode_matrices(ts, C, MATRIX_LABELS["tip_compliance"])]
+        for j, r in enumerate(rows):
+            t = int(times[r])
+            for k, stream in enumerate(streams):
+                yield t, k, stream[j]
+
+
+def _wrench_outputs(ts, wrenches: list[tuple[int, MeasuredForce]], base_frame: str,
+                    first: int) -> Iterator[tuple[int, int, bytes]]:
+    """estimated_tip_wrench and tip_wrench_covariance (topic indices ``first``, ``first + 1``)."""
+    if not wrenches:
+        return
+    types = messages.rosbags_types(ts)
+    cov = encode_matrices(ts, np.array([f.covariance for _, f in wrenches]), MATRIX_LABELS["tip_wrench_covariance"])
+    for (t, f), c in zip(wrenches, cov):
+        yield t, first, bytes(ts.serialize_cdr(messages.tip_wrench(types, f.stamp, base_frame, f.force),
+                                               OUTPUT_TOPICS["estimated_tip_wrench"]))
+        yield t, first + 1, c
+
+
 def _wrenches(est: Estimator, params: RobotParams, settings: EstimatorSettings, measured: list, stamps: npt.NDArray,
-              converged: npt.NDArray[np.bool_], T: FloatArray, G: FloatArray, topics: TopicNames,
-              base_frame: str, ts) -> list[OutputStream]:
+              converged: npt.NDArray[np.bool_], T: FloatArray, G: FloatArray) -> list[tuple[int, MeasuredForce]]:
     """The force estimates of the measurements, paired as live: solved samples of their timeline before them."""
     paired, rows, times = [], [], []
     for log_time, stamp, tip, theta_m, k, epoch in measured:
@@ -227,20 +263,10 @@ def _wrenches(est: Estimator, params: RobotParams, settings: EstimatorSettings, 
     for f, t in zip(forces, times):
         if f.status is ForceStatus.ESTIMATED:
             est.counts.add("wrenches", t * 1e-9)
-            done.append((f, t))
+            done.append((t, f))
         else:
             est.reject(FORCE_REJECTIONS[f.status], t * 1e-9)
-    if not done or ts is None:
-        return []
-    types = messages.rosbags_types(ts)
-    wrench_t = np.array([t for _, t in done], dtype=np.int64)
-    wrench = [bytes(ts.serialize_cdr(messages.tip_wrench(types, f.stamp, base_frame, f.force),
-                                     OUTPUT_TOPICS["estimated_tip_wrench"])) for f, _ in done]
-    cov = encode_matrices(ts, np.array([f.covariance for f, _ in done]), MATRIX_LABELS["tip_wrench_covariance"])
-    return [OutputStream(topics.absolute("estimated_tip_wrench"), OUTPUT_TOPICS["estimated_tip_wrench"], wrench_t,
-                         wrench),
-            OutputStream(topics.absolute("tip_wrench_covariance"), OUTPUT_TOPICS["tip_wrench_covariance"], wrench_t,
-                         cov)]
+    return done
 
 
 def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames = TopicNames()

@@ -9,6 +9,7 @@ outputs built by the same functions as the live node's
 
 from __future__ import annotations
 
+import heapq
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,8 @@ from .conversions import (measured_joints_from_message, measured_tip_from_messag
                           tensions_from_message)
 
 __all__ = ["TopicNames", "Measurement", "Recording", "OutputStream", "EXPECTED_TYPES", "read_recording",
-           "recording_messages", "write_recording", "write_messages", "jazzy_typestore", "STORAGE_FORMATS",
+           "recording_messages", "write_recording", "merge_streams", "write_messages", "jazzy_typestore",
+           "STORAGE_FORMATS",
            "terminal_progress"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
@@ -281,24 +283,35 @@ class OutputStream:
     data: list[bytes]
 
 
-def write_recording(in_path: str | Path, out_path: str | Path, streams: list[OutputStream], *,
-                    storage: str = "mcap", progress: Callable[[int, int], None] | None = None,
+def write_recording(in_path: str | Path, out_path: str | Path, topics: list[tuple[str, str]],
+                    outputs: Iterable[tuple[int, int, bytes]], *, storage: str = "mcap",
+                    progress: Callable[[int, int], None] | None = None,
                     replace: Iterable[str] = ()) -> tuple[int, list[str]]:
-    """Copy the messages of ``in_path`` and add the output streams.
+    """Copy the messages of ``in_path`` and add the output messages, streamed.
 
-    An output message is written right after the input message recorded at
-    the same time (the one it answers), streams in the given order. Input
-    messages on a topic of ``replace`` are not copied (earlier outputs of the
-    same kind, e.g. a recording of a live node). Returns the messages written
-    and the topics replaced that the input held.
+    ``topics`` are the output topics (name, type); ``outputs`` yields
+    (recording time [ns], index into ``topics``, CDR bytes) sorted by time,
+    and is consumed as the input is copied, so neither side is held in
+    memory. An output message is written right after the input message
+    recorded at the same time (the one it answers). Input messages on a
+    topic of ``replace`` are not copied (earlier outputs of the same kind,
+    e.g. a recording of a live node). Returns the messages written and the
+    topics replaced that the input held.
     """
     ts = jazzy_typestore()
     with atomic_directory(out_path) as tmp:
-        return _write_recording(ts, in_path, _writer(tmp, storage), streams, progress, set(replace))
+        return _write_recording(ts, in_path, _writer(tmp, storage), topics, iter(outputs), progress, set(replace))
 
 
-def _write_recording(ts: Any, in_path: str | Path, writer: Any, streams: list[OutputStream],
-                     progress: Callable[[int, int], None] | None, replace: set[str]) -> tuple[int, list[str]]:
+def merge_streams(streams: list[OutputStream]) -> Iterator[tuple[int, int, bytes]]:
+    """(time, stream index, bytes) of in-memory streams, in time order (streams in order at equal times)."""
+    return heapq.merge(*[((int(t), i, d) for t, d in zip(st.log_times, st.data)) for i, st in enumerate(streams)],
+                       key=lambda item: (item[0], item[1]))
+
+
+def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tuple[str, str]],
+                     outputs: Iterator[tuple[int, int, bytes]], progress: Callable[[int, int], None] | None,
+                     replace: set[str]) -> tuple[int, list[str]]:
     reader = _reader(Path(in_path))
     reader.open()
     written = 0
@@ -311,28 +324,18 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, streams: list[Ou
                     continue
                 qos = getattr(c.ext, "offered_qos_profiles", ()) or (_qos(),)
                 conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=ts, offered_qos_profiles=qos)
-            outs = [writer.add_connection(st.topic, st.msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
-                    for st in streams]
-            all_times = np.concatenate([np.asarray(st.log_times, dtype=np.int64) for st in streams]) \
-                if streams else np.zeros(0, dtype=np.int64)
-            which = np.concatenate([np.full(len(st.log_times), i) for i, st in enumerate(streams)]) \
-                if streams else np.zeros(0, dtype=np.int64)
-            offset = np.concatenate([np.arange(len(st.log_times)) for st in streams]) \
-                if streams else np.zeros(0, dtype=np.int64)
-            order = np.lexsort((which, all_times))             # by time, then stream
-            times = [int(t) for t in all_times[order]]
-            items = list(zip(which[order].tolist(), offset[order].tolist()))
-            total = reader.message_count + len(times)
-            k = 0
+            outs = [writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
+                    for topic, msgtype in topics]
+            total = reader.message_count
+            pending = next(outputs, None)
 
             def flush(until: int, inclusive: bool) -> int:
-                nonlocal k
+                nonlocal pending
                 count = 0
-                while k < len(times) and (times[k] < until or (inclusive and times[k] == until)):
-                    s_i, j = items[k]
-                    writer.write(outs[s_i], times[k], streams[s_i].data[j])
+                while pending is not None and (pending[0] < until or (inclusive and pending[0] == until)):
+                    writer.write(outs[pending[1]], pending[0], pending[2])
                     count += 1
-                    k += 1
+                    pending = next(outputs, None)
                 return count
 
             for conn, log_time, raw in reader.messages(connections=[c for c in reader.connections

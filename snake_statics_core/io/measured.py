@@ -13,10 +13,12 @@ Unmeasured values are NaN in the arrays, with masks to tell them apart.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 import numpy.typing as npt
@@ -24,7 +26,8 @@ import numpy.typing as npt
 from ..errors import DataFormatError
 from .outputs import atomic_output
 
-__all__ = ["MeasuredData", "read_measured_csv", "write_estimates_csv", "write_table_csv", "COMPLIANCE_COLUMNS"]
+__all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_estimates_csv", "write_table_csv",
+           "EstimatesWriter", "estimate_columns", "write_lines_with_cells", "COMPLIANCE_COLUMNS"]
 
 FloatArray = npt.NDArray[np.float64]
 _Q = ("qx", "qy", "qz", "qw")
@@ -47,7 +50,7 @@ class MeasuredData:
     thetas : (n, n_joints) [rad] measured angles, NaN where not measured.
     lines : (n,) the file line of each row (for messages).
     header : the file's columns, in order.
-    rows : the raw cells of every row (to write them back unchanged).
+    rows : every row's line as it was in the file (to write it back unchanged).
     source : the file name.
     tip_forces : (n, 3) [N] known external tip forces, or None without those columns.
     """
@@ -89,7 +92,7 @@ def _number(text: str, where: str) -> float:
 
 def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
                       require_measurement: bool = True) -> MeasuredData:
-    """Read and validate a measured-data CSV.
+    """Read and validate a whole measured-data CSV (see :func:`iter_measured_csv`).
 
     Parameters
     ----------
@@ -106,68 +109,163 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
     DataFormatError
         Naming the file, the line and the column of the first problem.
     """
+    chunks = list(iter_measured_csv(path, n_cables=n_cables, n_joints=n_joints,
+                                    require_measurement=require_measurement))
+    if len(chunks) == 1:
+        return chunks[0]
+    first = chunks[0]
+    cat = lambda name: np.concatenate([getattr(c, name) for c in chunks])      # noqa: E731
+    return MeasuredData(None if first.stamps is None else cat("stamps"), cat("tensions"), cat("orientations"),
+                        cat("tips"), cat("thetas"), cat("lines"), first.header,
+                        tuple(r for c in chunks for r in c.rows), first.source,
+                        None if first.tip_forces is None else cat("tip_forces"))
+
+
+class _Columns:
+    """The validated header of a measured-data CSV and where each quantity sits."""
+
+    def __init__(self, path: Path, header: tuple[str, ...], n_cables: int, n_joints: int) -> None:
+        seen: set[str] = set()
+        for c in header:
+            if c in seen:
+                raise DataFormatError(f"{path}:1: duplicate column {c!r}")
+            seen.add(c)
+        theta_pat = re.compile(r"theta_(\d+)$")
+        tension_pat = re.compile(r"tension_(\d+)$")
+        for c in header:
+            m_t, m_th = tension_pat.match(c), theta_pat.match(c)
+            if c in ("stamp", *_Q, *_TIP, *_FORCE):
+                continue
+            if m_t and 1 <= int(m_t.group(1)) <= n_cables:
+                continue
+            if m_th and 1 <= int(m_th.group(1)) <= n_joints:
+                continue
+            if m_t:
+                raise DataFormatError(f"{path}:1: column {c!r}: the robot has {n_cables} cables")
+            if m_th:
+                raise DataFormatError(f"{path}:1: column {c!r}: the robot has joints 1..{n_joints}")
+            raise DataFormatError(
+                f"{path}:1: unknown column {c!r} (expected stamp, tension_1..tension_{n_cables}, "
+                f"qx, qy, qz, qw, tip_x, tip_y, tip_z, theta_1..theta_{n_joints}, tip_force_x, tip_force_y, "
+                f"tip_force_z)")
+        self.tension_cols = [f"tension_{j + 1}" for j in range(n_cables)]
+        missing = [c for c in self.tension_cols if c not in header]
+        if missing:
+            raise DataFormatError(f"{path}:1: missing column(s) {', '.join(missing)}")
+        for group in (_Q, _TIP, _FORCE):
+            present = [c for c in group if c in header]
+            if present and len(present) != len(group):
+                lack = [c for c in group if c not in header]
+                raise DataFormatError(f"{path}:1: column(s) {', '.join(present)} need {', '.join(lack)} too")
+        self.header = header
+        self.col = {c: i for i, c in enumerate(header)}
+        self.theta_cols = {k: self.col.get(f"theta_{k + 1}") for k in range(n_joints)}
+        self.n_joints = n_joints
+
+
+def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require_measurement: bool = True,
+                      chunk_rows: int = 8192) -> Iterator[MeasuredData]:
+    """Read a measured-data CSV in chunks of ``chunk_rows`` rows, each a :class:`MeasuredData`.
+
+    Memory stays flat in the file's length. A chunk of plain numbers is read
+    by numpy in one call and checked as arrays; a chunk with anything else
+    (empty cells, quoting, a bad value) goes through the row-by-row reader,
+    whose errors name the file, the line and the column. ``rows`` of each
+    chunk are its lines as they were (to write them back unchanged).
+    """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8-sig") as fh:       # a BOM (Excel's UTF-8) is not a column
-            table = list(csv.reader(fh))
+        fh = path.open(newline="", encoding="utf-8-sig")           # a BOM (Excel's UTF-8) is not a column
     except OSError as err:
         raise DataFormatError(f"{path}: cannot read: {err.strerror}") from err
-    except UnicodeDecodeError as err:
-        raise DataFormatError(f"{path}: not UTF-8 text") from err
-    if not table:
-        raise DataFormatError(f"{path}: empty file (a header line is required)")
-    header = tuple(c.strip() for c in table[0])
-    seen: set[str] = set()
-    for c in header:
-        if c in seen:
-            raise DataFormatError(f"{path}:1: duplicate column {c!r}")
-        seen.add(c)
-    tension_cols = [f"tension_{j + 1}" for j in range(n_cables)]
-    theta_pat = re.compile(r"theta_(\d+)$")
-    tension_pat = re.compile(r"tension_(\d+)$")
-    for c in header:
-        m_t, m_th = tension_pat.match(c), theta_pat.match(c)
-        if c in ("stamp", *_Q, *_TIP, *_FORCE):
-            continue
-        if m_t and 1 <= int(m_t.group(1)) <= n_cables:
-            continue
-        if m_th and 1 <= int(m_th.group(1)) <= n_joints:
-            continue
-        if m_t:
-            raise DataFormatError(f"{path}:1: column {c!r}: the robot has {n_cables} cables")
-        if m_th:
-            raise DataFormatError(f"{path}:1: column {c!r}: the robot has joints 1..{n_joints}")
-        raise DataFormatError(
-            f"{path}:1: unknown column {c!r} (expected stamp, tension_1..tension_{n_cables}, "
-            f"qx, qy, qz, qw, tip_x, tip_y, tip_z, theta_1..theta_{n_joints}, tip_force_x, tip_force_y, "
-            f"tip_force_z)")
-    missing = [c for c in tension_cols if c not in header]
-    if missing:
-        raise DataFormatError(f"{path}:1: missing column(s) {', '.join(missing)}")
-    for group in (_Q, _TIP, _FORCE):
-        present = [c for c in group if c in header]
-        if present and len(present) != len(group):
-            lack = [c for c in group if c not in header]
-            raise DataFormatError(f"{path}:1: column(s) {', '.join(present)} need {', '.join(lack)} too")
-    col = {c: i for i, c in enumerate(header)}
-    theta_cols = {k: col.get(f"theta_{k + 1}") for k in range(n_joints)}
-    body = [(i + 2, row) for i, row in enumerate(table[1:]) if any(cell.strip() for cell in row)]
-    if not body:
+    with fh:
+        try:
+            first = fh.readline()
+            header_cells = next(csv.reader([first]), None) if first.strip() else None
+            if header_cells is None:
+                raise DataFormatError(f"{path}: empty file (a header line is required)")
+            cols = _Columns(path, tuple(c.strip() for c in header_cells), n_cables, n_joints)
+            line_no, any_rows = 1, False
+            block: list[tuple[int, str]] = []
+            for text in fh:
+                line_no += 1
+                text = text.rstrip("\r\n")
+                if not text.strip().strip(","):
+                    continue                                         # a blank row (or only separators)
+                block.append((line_no, text))
+                if len(block) >= chunk_rows:
+                    yield _parse_block(path, cols, block, require_measurement)
+                    any_rows, block = True, []
+            if block:
+                yield _parse_block(path, cols, block, require_measurement)
+                any_rows = True
+        except UnicodeDecodeError as err:
+            raise DataFormatError(f"{path}: not UTF-8 text") from err
+        except OSError as err:
+            raise DataFormatError(f"{path}: cannot read: {err.strerror}") from err
+    if not any_rows:
         raise DataFormatError(f"{path}: no data rows")
-    n = len(body)
+
+
+def _parse_block(path: Path, cols: _Columns, block: list[tuple[int, str]], require_measurement: bool
+                 ) -> MeasuredData:
+    lines = np.array([n for n, _ in block], dtype=np.int64)
+    texts = tuple(t for _, t in block)
+    try:
+        values = np.loadtxt(io.StringIO("\n".join(texts)), delimiter=",", dtype=float, ndmin=2, comments=None)
+    except ValueError:
+        values = None
+    if values is not None and values.shape == (len(block), len(cols.header)) and np.all(np.isfinite(values)):
+        fast = _from_array(path, cols, values, lines, texts, require_measurement)
+        if fast is not None:
+            return fast
+    return _parse_rows(path, cols, block, require_measurement)
+
+
+def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArray[np.int64],
+                texts: tuple[str, ...], require_measurement: bool) -> MeasuredData | None:
+    """A chunk of finite numbers as arrays; None when a check fails (the row reader then names it)."""
+    c = cols.col
+    n = len(values)
+    T = values[:, [c[name] for name in cols.tension_cols]]
+    if np.any(T < 0.0):
+        return None
+    Q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    if "qw" in c:
+        q = values[:, [c[name] for name in _Q]]
+        norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+        if np.any(norm < 1e-9):
+            return None
+        Q = q / norm[:, None]
+    tips = values[:, [c[name] for name in _TIP]] if "tip_x" in c else np.full((n, 3), np.nan)
+    thetas = np.full((n, cols.n_joints), np.nan)
+    for k, i in cols.theta_cols.items():
+        if i is not None:
+            thetas[:, k] = values[:, i]
+    if require_measurement and "tip_x" not in c and all(i is None for i in cols.theta_cols.values()):
+        return None
+    stamps = values[:, c["stamp"]] if "stamp" in c else None
+    forces = values[:, [c[name] for name in _FORCE]] if "tip_force_x" in c else None
+    return MeasuredData(stamps, T, Q, tips, thetas, lines, cols.header, texts, str(path), forces)
+
+
+def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], require_measurement: bool
+                ) -> MeasuredData:
+    """The row-by-row reader: every cell checked, errors naming the file, the line and the column."""
+    header, col, n_joints = cols.header, cols.col, cols.n_joints
+    n = len(block)
     stamps = np.empty(n) if "stamp" in col else None
-    T = np.empty((n, n_cables))
+    T = np.empty((n, len(cols.tension_cols)))
     Q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     tips = np.full((n, 3), np.nan)
     thetas = np.full((n, n_joints), np.nan)
     forces = np.zeros((n, 3)) if "tip_force_x" in col else None
     lines = np.empty(n, dtype=np.int64)
-    rows = []
-    for r, (line, row) in enumerate(body):
+    for r, (line, text) in enumerate(block):
+        row = next(csv.reader([text]))
         if len(row) != len(header):
             raise DataFormatError(f"{path}:{line}: {len(row)} cells, the header has {len(header)}")
-        cells = [c.strip() for c in row]
-        rows.append(tuple(cells))
+        cells = [cell.strip() for cell in row]
         lines[r] = line
 
         def value(name: str, *, optional: bool = False) -> float:
@@ -180,7 +278,7 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
 
         if stamps is not None:
             stamps[r] = value("stamp")
-        for j, name in enumerate(tension_cols):
+        for j, name in enumerate(cols.tension_cols):
             T[r, j] = value(name)
             if T[r, j] < 0.0:
                 raise DataFormatError(f"{path}:{line}: column {name!r}: a tension must be >= 0 N, got {T[r, j]}")
@@ -198,16 +296,12 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
             tips[r] = tip
         if forces is not None:
             forces[r] = [value(c) for c in _FORCE]
-        for k, c in theta_cols.items():
+        for k, c in cols.theta_cols.items():
             if c is not None:
                 thetas[r, k] = value(f"theta_{k + 1}", optional=True)
         if require_measurement and np.all(np.isnan(tips[r])) and np.all(np.isnan(thetas[r])):
             raise DataFormatError(f"{path}:{line}: the row measures neither the tip nor any angle")
-    return MeasuredData(stamps, T, Q, tips, thetas, lines, header, tuple(rows), str(path), forces)
-
-
-def _cells(values: FloatArray) -> list[str]:
-    return [repr(float(v)) for v in values]
+    return MeasuredData(stamps, T, Q, tips, thetas, lines, header, tuple(t for _, t in block), str(path), forces)
 
 
 def write_table_csv(path: str | Path, header: list[str], rows: list[list[str]]) -> None:
@@ -219,28 +313,74 @@ def write_table_csv(path: str | Path, header: list[str], rows: list[list[str]]) 
             w.writerows(rows)
 
 
+def write_lines_with_cells(path: str | Path, header: tuple[str, ...], extra: list[str], data: MeasuredData,
+                           cells: list[list[str]]) -> None:
+    """Write ``data``'s lines unchanged, each followed by its ``cells`` under the ``extra`` columns, atomically."""
+    with atomic_output(path) as tmp:
+        with tmp.open("w", newline="", encoding="utf-8") as fh:
+            buf = io.StringIO()
+            csv.writer(buf, lineterminator="\n").writerow(list(header) + extra)
+            fh.write(buf.getvalue())
+            fh.write("".join(f"{line},{','.join(row)}\n" for line, row in zip(data.rows, cells)))
+
+
+def estimate_columns(n_joints: int, compliance: bool) -> list[str]:
+    """The columns ``solve --input`` adds to the input's."""
+    extra = [f"est_theta_{k + 1}" for k in range(n_joints)] + ["est_tip_x", "est_tip_y", "est_tip_z",
+                                                               "est_converged", "est_unstable"]
+    return extra + (list(COMPLIANCE_COLUMNS) if compliance else [])
+
+
+class EstimatesWriter:
+    """Writes ``solve --input``'s CSV chunk by chunk: each input line unchanged, then the estimates.
+
+    Use as a context manager; the file appears (atomically) only when the
+    block ends without error. Rows whose solve did not converge get empty
+    estimate cells (nothing made up).
+    """
+
+    def __init__(self, path: str | Path, header: tuple[str, ...], n_joints: int, compliance: bool) -> None:
+        self._path, self._header, self._nj, self._compliance = path, header, n_joints, compliance
+
+    def __enter__(self) -> "EstimatesWriter":
+        self._atomic = atomic_output(self._path)
+        tmp = self._atomic.__enter__()
+        self._fh = tmp.open("w", newline="", encoding="utf-8")
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow(list(self._header) + estimate_columns(self._nj,
+                                                                                            self._compliance))
+        self._fh.write(buf.getvalue())
+        return self
+
+    def write(self, data: MeasuredData, theta: FloatArray, tip: FloatArray, converged: npt.NDArray[np.bool_],
+              unstable: npt.NDArray[np.bool_], compliance: FloatArray | None = None) -> None:
+        values = np.hstack([theta, tip] + ([compliance.reshape(len(theta), 9)] if self._compliance else []))
+        empty = "," * (self._nj + 3) + "false,"
+        pad = "," * 9 if self._compliance else ""
+        out = []
+        for i, (line, vals) in enumerate(zip(data.rows, values.tolist())):
+            if converged[i]:
+                cells = list(map(repr, vals))
+                est = ",".join(cells[:self._nj + 3]) + (",true,true" if unstable[i] else ",true,false")
+                if self._compliance:
+                    est += "," + ",".join(cells[self._nj + 3:])
+            else:
+                est = empty + pad
+            out.append(f"{line},{est}\n")
+        self._fh.write("".join(out))
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            self._fh.close()
+        finally:
+            self._atomic.__exit__(*exc)
+
+
 def write_estimates_csv(path: str | Path, data: MeasuredData, theta: FloatArray, tip: FloatArray,
                         converged: npt.NDArray[np.bool_], *, unstable: npt.NDArray[np.bool_] | None = None,
                         compliance: FloatArray | None = None) -> None:
-    """Write ``data``'s rows unchanged plus ``est_theta_*``, ``est_tip_*``, ``est_converged`` and ``est_unstable``.
-
-    ``compliance`` (n, 3, 3) [m/N] adds :data:`COMPLIANCE_COLUMNS`. Rows whose
-    solve did not converge get empty estimate cells (nothing made up).
-    The file is written atomically.
-    """
-    n_joints = theta.shape[1]
-    extra = [f"est_theta_{k + 1}" for k in range(n_joints)] + ["est_tip_x", "est_tip_y", "est_tip_z",
-                                                               "est_converged", "est_unstable"]
-    if compliance is not None:
-        extra += list(COMPLIANCE_COLUMNS)
+    """Write ``data``'s rows unchanged plus ``est_theta_*``, ``est_tip_*``, ``est_converged`` and ``est_unstable``
+    (and, with ``compliance`` (n, 3, 3) [m/N], :data:`COMPLIANCE_COLUMNS`), atomically."""
     flags = np.zeros(len(data), dtype=bool) if unstable is None else unstable
-    out = []
-    for i, row in enumerate(data.rows):
-        if converged[i]:
-            est = _cells(theta[i]) + _cells(tip[i]) + ["true", str(bool(flags[i])).lower()]
-            if compliance is not None:
-                est += _cells(compliance[i].reshape(9))
-        else:
-            est = [""] * (n_joints + 3) + ["false", ""] + ([""] * 9 if compliance is not None else [])
-        out.append(list(row) + est)
-    write_table_csv(path, list(data.header) + extra, out)
+    with EstimatesWriter(path, data.header, theta.shape[1], compliance is not None) as writer:
+        writer.write(data, theta, tip, converged, flags, compliance)
