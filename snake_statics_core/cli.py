@@ -346,8 +346,9 @@ def _solve_file(args: argparse.Namespace) -> int:
             ok = np.flatnonzero(batch.converged)
             compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None
             if ok.size:
-                frames = chain_frames(params, batch.theta[ok])
-                tips[ok] = frames.tip
+                frames = chain_frames(params, batch.theta[ok]) if compliance is not None or batch.tips is None \
+                    else None
+                tips[ok] = batch.tips[ok] if batch.tips is not None else frames.tip     # the solver's own tips
                 if compliance is not None:
                     F = None if data.tip_forces is None else data.tip_forces[ok]
                     compliance[ok] = tip_compliance(params, Load(data.tensions[ok], gravity[ok], 0.0, F),

@@ -354,18 +354,19 @@ class EstimatesWriter:
 
     def write(self, data: MeasuredData, theta: FloatArray, tip: FloatArray, converged: npt.NDArray[np.bool_],
               unstable: npt.NDArray[np.bool_], compliance: FloatArray | None = None) -> None:
-        values = np.hstack([theta, tip] + ([compliance.reshape(len(theta), 9)] if self._compliance else []))
-        empty = "," * (self._nj + 3) + "false,"
-        pad = "," * 9 if self._compliance else ""
+        # %.17g: 17 significant digits read back as the same double
+        head = ",".join(["%.17g"] * (self._nj + 3))
+        tail = ("," + ",".join(["%.17g"] * 9)) if self._compliance else ""
+        empty = "," * (self._nj + 3) + "false," + ("," * 9 if self._compliance else "")
+        flags = np.where(unstable, ",true,true", ",true,false")
+        main = np.hstack([theta, tip]).tolist()
+        extra = compliance.reshape(len(theta), 9).tolist() if self._compliance else None
         out = []
-        for i, (line, vals) in enumerate(zip(data.rows, values.tolist())):
+        for i, line in enumerate(data.rows):
             if converged[i]:
-                cells = list(map(repr, vals))
-                est = ",".join(cells[:self._nj + 3]) + (",true,true" if unstable[i] else ",true,false")
-                if self._compliance:
-                    est += "," + ",".join(cells[self._nj + 3:])
+                est = head % tuple(main[i]) + flags[i] + (tail % tuple(extra[i]) if extra is not None else "")
             else:
-                est = empty + pad
+                est = empty
             out.append(f"{line},{est}\n")
         self._fh.write("".join(out))
 

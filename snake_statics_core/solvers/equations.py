@@ -141,8 +141,8 @@ class JointTerms(NamedTuple):
     contacts: FloatArray | None = None
 
     def take(self, idx: npt.NDArray[np.intp]) -> "JointTerms":
-        """The rows ``idx`` of a batch."""
-        return JointTerms(*(None if f is None else f[idx] for f in self))
+        """The rows ``idx`` of a batch; the chain's frames are left behind (the batch never needs them)."""
+        return JointTerms(*(None if f is None else f[idx] for f in self[:11]))
 
 
 class JointEquations:

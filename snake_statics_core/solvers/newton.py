@@ -22,11 +22,11 @@ arrays and drop out as they converge.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import numpy.typing as npt
-from scipy.linalg import lapack
 
 from ..errors import InputError
 from ..params import RobotParams
@@ -207,6 +207,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     else:
         theta = np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
     start = theta.copy()
+    tips = np.full((n, 3), math.nan)                 # the tip point at the returned angles, where converged
     status = np.full(n, _RUNNING)
     iterations = np.zeros(n, dtype=np.int64)
     last_step = np.zeros(n)
@@ -265,7 +266,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         if fin.size:                        # take the last (tiny) step too: its cost is one residual
             theta_f = state.theta[fin] + final[fin]
             theta[active[fin]] = theta_f
-            residual[active[fin]] = np.max(np.abs(state.equations.take(fin).residual(theta_f).tau), axis=1)
+            eq_f = state.equations.take(fin)
+            terms_f = eq_f.residual(theta_f)
+            residual[active[fin]] = np.max(np.abs(terms_f.tau), axis=1)
+            tips[active[fin]] = eq_f.frames(terms_f).tip
         status[active[done]] = _DONE
         final_H[active[done]] = H[done]                # curvature at the root, for the stability flag
         status[active[~done & ~accepted]] = _STUCK
@@ -287,6 +291,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         for j in np.flatnonzero(again.converged):
             i = retry[j]
             theta[i], residual[i], status[i], unstable[i] = again.theta[j], again.residual[j], _DONE, again.unstable[j]
+            tips[i] = again.tips[j]
             retried[int(i)] = again.messages[j]
     messages = []
     for i in range(n):
@@ -302,7 +307,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             messages.append("no tension, no gravity and no tip load: the shape is undetermined")
         else:
             messages.append(f"no convergence in {max_iterations} iterations: no equilibrium found")
-    return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton", unstable)
+    return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton", unstable, tips)
 
 
 def _unstable_batch(H: FloatArray) -> npt.NDArray[np.bool_]:
@@ -327,6 +332,14 @@ def _unstable(H: FloatArray) -> bool:
     return bool(np.min(np.linalg.eigvals(H).real) < -1e-9 * (np.max(np.abs(H)) + 1e-300))
 
 
+@functools.lru_cache(maxsize=1)
+def _lapack():
+    """scipy's LAPACK wrappers, imported on first use: the batched solver never needs them, and the import
+    costs a command line a quarter of a second."""
+    from scipy.linalg import lapack
+    return lapack
+
+
 def _factor(H: FloatArray, symmetric: bool) -> tuple[str, tuple[FloatArray, ...]] | None:
     """Cholesky factor of a symmetric positive definite H, else its LU factors; None if singular.
 
@@ -334,10 +347,10 @@ def _factor(H: FloatArray, symmetric: bool) -> tuple[str, tuple[FloatArray, ...]
     numpy.linalg cost more than the factorisation.
     """
     if symmetric:
-        c, info = lapack.dpotrf(H)
+        c, info = _lapack().dpotrf(H)
         if info == 0:
             return "cholesky", (c,)
-    lu, piv, info = lapack.dgetrf(H)
+    lu, piv, info = _lapack().dgetrf(H)
     if info != 0:
         return None
     return "lu", (lu, piv)
@@ -345,6 +358,7 @@ def _factor(H: FloatArray, symmetric: bool) -> tuple[str, tuple[FloatArray, ...]
 
 def _apply_inverse(factors: tuple[str, tuple[FloatArray, ...]], b: FloatArray) -> FloatArray:
     kind, f = factors
+    lapack = _lapack()
     x, _ = lapack.dpotrs(f[0], b) if kind == "cholesky" else lapack.dgetrs(f[0], f[1], b)
     return x
 

@@ -66,6 +66,8 @@ class BatchSolveResult:
     messages : tuple of str, one per sample
     solver : str
     unstable : (n_samples,) bool, converged to an unstable equilibrium
+    tips : (n_samples, 3) [m] or None, the tip point where converged (NaN elsewhere), as the solver
+        computed it for the last residual; None where the solver does not keep it
     """
 
     theta: npt.NDArray[np.float64]
@@ -75,6 +77,7 @@ class BatchSolveResult:
     messages: tuple[str, ...]
     solver: str
     unstable: npt.NDArray[np.bool_] | None = None
+    tips: npt.NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         if self.unstable is None:
