@@ -41,7 +41,7 @@ from .params import RobotParams
 from .statics import gravity_in_base
 
 __all__ = ["MeasuredSet", "Fit", "Diagnosis", "fit_effect", "diagnose", "mounting_of", "ADVICE", "identifiable",
-           "design_warnings"]
+           "design_warnings", "verdict", "EXPLAINED_LEVEL"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -235,6 +235,14 @@ class Diagnosis:
     data: MeasuredSet = field(repr=False)
     warnings: tuple[str, ...] = ()
     unidentifiable: tuple[str, ...] = ()
+    given_tip: float | None = None
+    given_theta: float | None = None
+
+    def fits(self) -> tuple[dict[str, object], dict[str, object]]:
+        """The verdict (see :func:`verdict`) of the final and of the nominal model."""
+        k = 0 if self.cause == "none" else effect(self.cause, self.params).size
+        return (verdict(self.fit, self.given_tip, self.given_theta, k),
+                verdict(self.baseline, self.given_tip, self.given_theta, 0))
 
     # ---- errors -------------------------------------------------------------------------
     def errors(self, fit: Fit) -> dict[str, object]:
@@ -299,6 +307,8 @@ class Diagnosis:
                           "estimated": self.sigma_estimated},
                 "candidates": candidates, "bic_none": self.baseline.bic,
                 "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
+                "fit": self.fits()[0], "fit_nominal": self.fits()[1],
+                "causes": [] if self.cause == "none" else [self.cause],
                 "n_samples": len(self.data), "warnings": list(self.warnings),
                 "unidentifiable": list(self.unidentifiable), "summary": self.summary()})
 
@@ -315,7 +325,16 @@ class Diagnosis:
         worst = base.get("by_mounting", {})
         where = f"; worst {max(worst, key=worst.get)}-mounted" if len(worst) > 1 else ""
         lines.append(f"the nominal model {' and '.join(what)}{where}")
-        if self.cause == "none":
+        final, nominal = self.fits()
+        if self.cause == "none" and final["explained"] is False:
+            best = min((c for c in self.candidates if c.effect not in self.unidentifiable), key=lambda c: c.bic,
+                       default=None)
+            partial = "" if best is None else (f"; the best partial candidate, {best.effect}, leaves chi^2 "
+                                               f"{verdict(best, self.given_tip, self.given_theta, effect(best.effect, self.params).size)['chi2']:.0f}")
+            lines.append(f"cause: none of the candidates explains the errors: the residual is "
+                         f"{final['residual_to_noise']:.1f} times the given noise (chi^2 = {final['chi2']:.0f} "
+                         f"for {final['dof']} dof, p = {final['p_value']:.2g}){partial}: a cause outside the list")
+        elif self.cause == "none":
             lines.append("cause: none (no effect explains the errors better than noise)")
         else:
             eff = effect(self.cause, self.params)
@@ -330,6 +349,14 @@ class Diagnosis:
         if self.ambiguous_with:
             lines.append(f"cannot be told apart with these data from: {', '.join(self.ambiguous_with)}; "
                          f"{self.advice}")
+        if final["explained"] is not None:
+            word = "consistent with" if final["explained"] else "NOT consistent with"
+            lines.append(f"the final model is {word} the given noise: chi^2 = {final['chi2']:.1f} for {final['dof']} "
+                         f"dof, p = {final['p_value']:.3g} (nominal: chi^2 = {nominal['chi2']:.1f}, "
+                         f"p = {nominal['p_value']:.3g}; test at the {100 * EXPLAINED_LEVEL:g} % level)")
+        else:
+            lines.append("noise estimated from these residuals: the verdict is only relative (give --tip-sigma and "
+                         "--theta-sigma for a test against the noise)")
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
@@ -462,7 +489,36 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
                        for other in close)
     return Diagnosis(cause, fit, baseline, tuple(fits), close, advice, s_tip, s_th,
                      sigma_tip is None or sigma_theta is None, held, len(parts), params, data, warnings,
-                     unidentified)
+                     unidentified, sigma_tip, sigma_theta)
+
+
+#: The level of the chi-square test of "explained by the noise".
+EXPLAINED_LEVEL = 0.01
+
+
+def verdict(fit: Fit, sigma_tip: float | None, sigma_theta: float | None, n_parameters: int) -> dict[str, object]:
+    """chi^2 of a model against the given noise, its dof, p-value and whether the noise explains it.
+
+    chi^2 = RSS_tip / sigma_tip^2 + RSS_theta / sigma_theta^2 over the measured
+    values, dof = values - fitted parameters. With Gaussian noise of the given
+    sigmas, chi^2 follows chi^2(dof) (exactly for the nominal model, whose
+    parameters are not fitted; to first order for a fitted effect), so
+    ``explained`` is the one-sided test p >= 1 % : a misfit many times the
+    noise gets p near 0 and is never called noise. With the noise estimated
+    from the same residuals, chi^2 / dof is 1 by construction: no verdict
+    against the noise exists, and ``explained`` is None.
+    """
+    from scipy.stats import chi2 as chi2_dist
+    n = fit.n_tip + fit.n_theta
+    dof = max(n - n_parameters, 1)
+    if not sigma_tip and fit.n_tip or not sigma_theta and fit.n_theta:
+        return {"chi2": None, "dof": dof, "p_value": None, "explained": None, "residual_to_noise": None,
+                "noise": "estimated: the verdict is only relative (chi^2/dof = 1 by construction)"}
+    value = (fit.rss_tip / sigma_tip ** 2 if fit.n_tip else 0.0) + (fit.rss_theta / sigma_theta ** 2
+                                                                     if fit.n_theta else 0.0)
+    p = float(chi2_dist.sf(value, dof))
+    return {"chi2": value, "dof": dof, "p_value": p, "explained": bool(p >= EXPLAINED_LEVEL),
+            "residual_to_noise": math.sqrt(value / max(n, 1)), "noise": "given"}
 
 
 def identifiable(fit: Fit, eff: Effect, factor: float = 10.0) -> bool:

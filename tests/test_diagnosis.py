@@ -201,3 +201,39 @@ def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause
     assert "tension_bias" in result.unidentifiable
     doc = result.to_json()
     assert doc["warnings"] and "tension_bias" in doc["unidentifiable"] and "warning:" in result.summary()
+
+
+def test_the_verdict_against_the_given_noise_is_calibrated(request, experiment_robot):
+    """Nothing hidden, the true noise given: explained in about 99 % of seeds (a 1 % test). CI runs 6 seeds;
+    --diagnosis-seeds N runs N."""
+    from snake_statics_core.identification import diagnose
+    n_seeds = max(6, request.config.getoption("--diagnosis-seeds") // 2)
+    explained, p_values = [], []
+    for k in range(n_seeds):
+        seed = 6 * k                                   # seed % 6 == 0 hides nothing
+        name, _, data = hidden_effect(seed, experiment_robot, n=12)
+        assert name == "none"
+        result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=seed,
+                          effects=("link_mass", "tip_payload"))
+        fit = result.to_json()["fit"]
+        explained.append(fit["explained"])
+        p_values.append(fit["p_value"])
+    # P(more than one failure in 6 at 1 %) = 0.15 %; with many seeds, the rate is near 1 %
+    assert sum(not e for e in explained) <= max(1, round(0.03 * n_seeds)), p_values
+
+
+def test_a_misfit_of_many_times_the_noise_is_never_called_noise(experiment_robot):
+    """An effect outside the allowed candidates: explained is false and the summary says so."""
+    from snake_statics_core.identification import diagnose
+    name, truth, data = hidden_effect(3, experiment_robot)          # seed 3 hides base_tilt
+    assert name == "base_tilt"
+    result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE,
+                      effects=("cable_friction",))
+    doc = result.to_json()
+    assert doc["fit"]["explained"] is False and doc["fit"]["residual_to_noise"] > 3
+    assert doc["fit_nominal"]["p_value"] < 1e-6
+    if result.cause == "none":
+        assert "a cause outside the list" in result.summary()
+    assert "NOT consistent with the given noise" in result.summary()
+    estimated = diagnose(experiment_robot, data, effects=("cable_friction",)).to_json()
+    assert estimated["fit"]["explained"] is None and "relative" in estimated["fit"]["noise"]
