@@ -9,7 +9,6 @@ outputs built by the same functions as the live node's
 
 from __future__ import annotations
 
-import heapq
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,10 +22,8 @@ from .outputs import atomic_directory
 from .conversions import (measured_joints_from_message, measured_tip_from_message, orientation_from_message,
                           tensions_from_message)
 
-__all__ = ["TopicNames", "Measurement", "Recording", "OutputStream", "EXPECTED_TYPES", "read_recording",
-           "recording_messages", "write_recording", "merge_streams", "write_messages", "jazzy_typestore",
-           "STORAGE_FORMATS",
-           "terminal_progress"]
+__all__ = ["TopicNames", "Recording", "EXPECTED_TYPES", "read_recording", "recording_messages", "write_recording",
+           "write_messages", "jazzy_typestore", "STORAGE_FORMATS", "terminal_progress"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
 FloatArray = npt.NDArray[np.float64]
@@ -70,19 +67,6 @@ EXPECTED_TYPES = {
 
 
 @dataclass(frozen=True)
-class Measurement:
-    """One measured_tip_pose or measured_joint_states message: recording time and stamp [ns], values.
-
-    ``tip`` (3,) [m] or None; ``theta`` (n_joints,) [rad], NaN = not measured, or None.
-    """
-
-    log_time: int
-    stamp: int
-    tip: FloatArray | None
-    theta: FloatArray | None
-
-
-@dataclass(frozen=True)
 class Recording:
     """What a recording holds for the estimator; tension rows in recording order.
 
@@ -93,7 +77,6 @@ class Recording:
     tensions : (n, n_cables) [N]
     orientation_stamps : sorted list of int [ns]; orientations : (m, 4) q_wb.
     measured_tips : {stamp_ns: (3,) [m]}; measured_thetas : {stamp_ns: (n_joints,) [rad], NaN = not measured}.
-    measurements : every accepted measurement message in recording order (for the force estimate).
     rejected : {reason: count} of tension/orientation messages that were not used.
     n_messages : int, every message in the recording.
     """
@@ -108,7 +91,6 @@ class Recording:
     rejected: dict[str, int]
     n_messages: int
     source: str
-    measurements: tuple[Measurement, ...] = ()
 
 
 def _reader(path: Path):
@@ -184,7 +166,6 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
     t_log: list[int] = []
     t_vals: list[FloatArray] = []
     o_pairs: list[tuple[int, FloatArray]] = []
-    measurements: list[Measurement] = []
     tips: dict[int, FloatArray] = {}
     thetas: dict[int, FloatArray] = {}
     names = {k: topics.absolute(k) for k in EXPECTED_TYPES}
@@ -233,7 +214,6 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
                     _count(rejected, err)
                     continue
                 tips[stamp] = tip
-                measurements.append(Measurement(int(log_time), stamp, tip, None))
             else:
                 try:
                     stamp, row = measured_joints_from_message(msg, n_joints)
@@ -241,7 +221,6 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
                     _count(rejected, err)
                     continue
                 thetas[stamp] = row
-                measurements.append(Measurement(int(log_time), stamp, None, row))
     except DataFormatError:
         raise
     except Exception as err:
@@ -253,7 +232,7 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
         np.array(t_stamps, dtype=np.int64), np.array(t_log, dtype=np.int64),
         np.array(t_vals, dtype=float).reshape(len(t_vals), n_cables),
         [s for s, _ in o_pairs], np.array([q for _, q in o_pairs]).reshape(len(o_pairs), 4),
-        tips, thetas, rejected, n_messages, str(path), tuple(measurements))
+        tips, thetas, rejected, n_messages, str(path))
 
 
 def _qos(reliable: bool = True) -> Any:
@@ -271,16 +250,6 @@ def _writer(out_path: Path, storage: str):
         raise InputError(f"{out_path} exists: choose a new output recording")
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     return Writer(out_path, version=9, storage_plugin=plugin)
-
-
-@dataclass(frozen=True)
-class OutputStream:
-    """Messages of one output topic to add to a recording: CDR ``data``, one per entry of ``log_times`` [ns]."""
-
-    topic: str
-    msgtype: str
-    log_times: npt.NDArray[np.int64]
-    data: list[bytes]
 
 
 def write_recording(in_path: str | Path, out_path: str | Path, topics: list[tuple[str, str]],
@@ -301,12 +270,6 @@ def write_recording(in_path: str | Path, out_path: str | Path, topics: list[tupl
     ts = jazzy_typestore()
     with atomic_directory(out_path) as tmp:
         return _write_recording(ts, in_path, _writer(tmp, storage), topics, iter(outputs), progress, set(replace))
-
-
-def merge_streams(streams: list[OutputStream]) -> Iterator[tuple[int, int, bytes]]:
-    """(time, stream index, bytes) of in-memory streams, in time order (streams in order at equal times)."""
-    return heapq.merge(*[((int(t), i, d) for t, d in zip(st.log_times, st.data)) for i, st in enumerate(streams)],
-                       key=lambda item: (item[0], item[1]))
 
 
 def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tuple[str, str]],
