@@ -379,18 +379,29 @@ class Estimator:
         """The tip force that explains a ``measured_tip_pose`` (kind 'tip') or ``measured_joint_states``
         (kind 'joints') message, from the latest solved sample at or before its stamp."""
         now = self._now(now)
+        try:
+            stamp, tip, theta = self.convert_measurement(msg, kind, now)
+        except RejectedInput as err:
+            return WrenchOutcome(None, err.reason, str(err))
+        return self.measurement(stamp, tip, theta, now)
+
+    def convert_measurement(self, msg: Any, kind: str, now: float | None = None
+                            ) -> tuple[int, FloatArray | None, FloatArray | None]:
+        """Count and convert a measurement message (kind 'tip' or 'joints'): (stamp, tip or None, theta or None).
+
+        A bad message is counted as rejected and its :class:`RejectedInput` raised.
+        """
+        now = self._now(now)
         self.counts.add("measurements", now)
         try:
             if kind == "tip":
                 stamp, tip = measured_tip_from_message(msg)
-                theta = None
-            else:
-                stamp, theta = measured_joints_from_message(msg, self.params.n_joints)
-                tip = None
+                return stamp, tip, None
+            stamp, theta = measured_joints_from_message(msg, self.params.n_joints)
+            return stamp, None, theta
         except RejectedInput as err:
             self.reject(err.reason, now)
-            return WrenchOutcome(None, err.reason, str(err))
-        return self.measurement(stamp, tip, theta, now)
+            raise
 
     def measurement(self, stamp: int, tip: FloatArray | None, theta: FloatArray | None,
                     now: float | None = None) -> WrenchOutcome:

@@ -151,17 +151,11 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
                 times_l.append(log_time)
                 inputs_l.append(np.concatenate([p.tensions, np.asarray(p.load.gravity), p.orientation]))
         else:
-            est.counts.add("measurements", now)
             try:
-                if key == "measured_tip_pose":
-                    stamp, tip = measured_tip_from_message(msg)
-                    theta_m = None
-                else:
-                    stamp, theta_m = measured_joints_from_message(msg, params.n_joints)
-                    tip = None
-            except RejectedInput as err:
-                est.reject(err.reason, now)
-                continue
+                stamp, tip, theta_m = est.convert_measurement(msg, "tip" if key == "measured_tip_pose" else "joints",
+                                                              now)
+            except RejectedInput:
+                continue                                       # counted by the estimator
             measured.append((log_time, stamp, tip, theta_m, len(stamps_l), epoch))
     n = len(stamps_l)
     stamps = np.array(stamps_l, dtype=np.int64)

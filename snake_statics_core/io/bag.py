@@ -105,11 +105,13 @@ def _count(rejected: dict[str, int], err: RejectedInput) -> None:
     rejected[err.reason.value] = rejected.get(err.reason.value, 0) + 1
 
 
-def recording_messages(path: str | Path, topics: TopicNames = TopicNames()) -> Iterator[tuple[str, int, Any]]:
+def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
+                       info: dict[str, int] | None = None) -> Iterator[tuple[str, int, Any]]:
     """The estimator's messages of a recording in recording order: (key, log time [ns], message).
 
     ``key`` is a field of :class:`TopicNames` (``cable_tensions``, ``base_orientation``,
     ``measured_tip_pose``, ``measured_joint_states``); other topics are skipped.
+    ``info``, if given, receives ``n_messages``: every message of the recording.
 
     Raises
     ------
@@ -136,6 +138,8 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames()) -> I
             if conn is not None and conn.msgtype != EXPECTED_TYPES[key]:
                 raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
         wanted = [c for c in reader.connections if c.topic in keys]
+        if info is not None:
+            info["n_messages"] = sum(c.msgcount for c in reader.connections)
         try:
             for conn, log_time, raw in reader.messages(connections=wanted):
                 yield keys[conn.topic], int(log_time), reader.deserialize(raw, conn.msgtype)
@@ -157,10 +161,6 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
         Not a recording, truncated/corrupt data, no tension topic, or a topic
         of the wrong type. Bad individual messages are counted in ``rejected``.
     """
-    path = Path(path)
-    if not path.exists():
-        raise DataFormatError(f"{path}: no such recording")
-    reader = _reader(path)
     rejected: dict[str, int] = {}
     t_stamps: list[int] = []
     t_log: list[int] = []
@@ -168,65 +168,30 @@ def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
     o_pairs: list[tuple[int, FloatArray]] = []
     tips: dict[int, FloatArray] = {}
     thetas: dict[int, FloatArray] = {}
-    names = {k: topics.absolute(k) for k in EXPECTED_TYPES}
-    try:
-        reader.open()
-    except Exception as err:
-        raise DataFormatError(f"{path}: cannot open the recording: {err}") from err
-    n_messages = 0
-    try:
-        by_topic = {c.topic: c for c in reader.connections}
-        if names["cable_tensions"] not in by_topic:
-            raise DataFormatError(f"{path}: no topic {names['cable_tensions']} in the recording "
-                                  f"(topics: {', '.join(sorted(by_topic)) or 'none'})")
-        for key, topic in names.items():
-            conn = by_topic.get(topic)
-            if conn is not None and conn.msgtype != EXPECTED_TYPES[key]:
-                raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
-        wanted = [c for c in reader.connections if c.topic in names.values()]
-        n_messages = sum(c.msgcount for c in reader.connections)
-        seen: set[int] = set()
-        for conn, log_time, raw in reader.messages(connections=wanted):
-            msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic == names["cable_tensions"]:
-                try:
-                    stamp, t = tensions_from_message(msg, n_cables)
-                    if stamp in seen:
-                        raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: duplicate stamp")
-                except RejectedInput as err:
-                    _count(rejected, err)
-                    continue
+    info: dict[str, int] = {}
+    seen: set[int] = set()
+    for key, log_time, msg in recording_messages(path, topics, info):
+        try:
+            if key == "cable_tensions":
+                stamp, t = tensions_from_message(msg, n_cables)
+                if stamp in seen:
+                    raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: duplicate stamp")
                 seen.add(stamp)
                 t_stamps.append(stamp)
                 t_log.append(log_time)
                 t_vals.append(t)
-            elif conn.topic == names["base_orientation"]:
-                try:
-                    stamp, q, _ = orientation_from_message(msg)
-                except RejectedInput as err:
-                    _count(rejected, err)
-                    continue
+            elif key == "base_orientation":
+                stamp, q, _ = orientation_from_message(msg)
                 o_pairs.append((stamp, q))
-            elif conn.topic == names["measured_tip_pose"]:
-                try:
-                    stamp, tip = measured_tip_from_message(msg)
-                except RejectedInput as err:
-                    _count(rejected, err)
-                    continue
+            elif key == "measured_tip_pose":
+                stamp, tip = measured_tip_from_message(msg)
                 tips[stamp] = tip
             else:
-                try:
-                    stamp, row = measured_joints_from_message(msg, n_joints)
-                except RejectedInput as err:
-                    _count(rejected, err)
-                    continue
+                stamp, row = measured_joints_from_message(msg, n_joints)
                 thetas[stamp] = row
-    except DataFormatError:
-        raise
-    except Exception as err:
-        raise DataFormatError(f"{path}: truncated or corrupt recording: {err}") from err
-    finally:
-        reader.close()
+        except RejectedInput as err:
+            _count(rejected, err)
+    n_messages = info.get("n_messages", 0)
     o_pairs.sort(key=lambda item: item[0])
     return Recording(
         np.array(t_stamps, dtype=np.int64), np.array(t_log, dtype=np.int64),
