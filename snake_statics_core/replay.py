@@ -27,7 +27,7 @@ from .geometry import matrix_to_quaternion
 from .io import messages
 from .io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
 from .io.cdr import CDR_TYPES, OutputEncoder, encode_matrices
-from .io.conversions import make_estimate, measured_joints_from_message, measured_tip_from_message
+from .io.conversions import make_estimate
 from .io.messages import MATRIX_LABELS
 from .kinematics import chain_frames
 from .params import RobotParams
@@ -285,14 +285,15 @@ def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames =
                 p = est.prepare(msg, now)
                 if isinstance(p, Prepared):
                     prepared[p.stamp] = p
-            elif key == "measured_tip_pose":
-                stamp, tip = measured_tip_from_message(msg)
-                tips[stamp] = tip
             else:
-                stamp, row = measured_joints_from_message(msg, params.n_joints)
-                thetas[stamp] = np.where(np.isfinite(row), row, thetas.get(stamp, row))
-        except RejectedInput as err:
-            est.reject(err.reason, now)
+                stamp, tip, row = est.convert_measurement(msg, "tip" if key == "measured_tip_pose" else "joints",
+                                                          now)
+                if tip is not None:
+                    tips[stamp] = tip
+                else:
+                    thetas[stamp] = np.where(np.isfinite(row), row, thetas.get(stamp, row))
+        except RejectedInput:
+            pass                                           # counted by the estimator
     rows = [s for s in prepared if s in tips or s in thetas]
     nan3, nanj = np.full(3, np.nan), np.full(params.n_joints, np.nan)
     return (np.array([prepared[s].tensions for s in rows]).reshape(len(rows), params.n_cables),
