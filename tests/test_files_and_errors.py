@@ -206,3 +206,29 @@ def test_the_node_fails_to_start_with_one_line(tmp_path, setup, words):
     assert res.returncode == 1, res.stderr
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert lines[-1].startswith("error: ") and words in res.stderr and "Traceback" not in res.stderr, res.stderr
+
+
+def test_play_refuses_a_topic_filter_that_matches_nothing():
+    exe = Path(sys.executable).parent / "snake-statics"
+    res = subprocess.run([str(exe), "play", str(ROOT / "msg_examples" / "recordings" / "sweep_ground"),
+                          "--topics", "/nothing", "--wait", "0"], capture_output=True, text=True, timeout=60,
+                         env=dict(os.environ, ROS_DOMAIN_ID="202"))
+    assert res.returncode == 1 and res.stderr.startswith("error: --topics: /nothing not in")
+    assert res.stderr.count("\n") == 1 and "published" not in res.stdout
+
+
+def test_the_diagnosis_summary_of_angles_alone_reads(experiment_robot):
+    from snake_statics_core.identification import diagnose
+    from .test_diagnosis import hidden_effect
+    _, _, data = hidden_effect(0, experiment_robot, n=8)
+    data = type(data)(data.tensions, data.orientations, np.full_like(data.tips, np.nan), data.thetas)
+    first = diagnose(experiment_robot, data, effects=("link_mass",)).summary().splitlines()[0]
+    assert first.startswith("the nominal model misses the angles by")
+
+
+def test_an_infinite_measured_tip_in_a_recording_is_rejected_not_taken_as_unmeasured(tmp_path, experiment_robot):
+    from snake_statics_core.replay import replay
+    items = [("cable_tensions", T0, M.tensions(TYPES, T0, np.array([1.0, 1.0, 1.0, 2.0]))),
+             ("measured_tip_pose", T0 + 1, M.measured_tip(TYPES, T0, np.array([0.0, math.inf, 0.1])))]
+    write_messages(tmp_path / "in", items)
+    assert replay(tmp_path / "in", experiment_robot, None).rejected == {"measurement_values": 1}
