@@ -22,7 +22,8 @@ potential).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -33,16 +34,14 @@ from .params import RobotParams
 from .solvers import BatchSolveResult, solve_batch
 from .statics import gravity_in_base
 
-__all__ = ["EFFECTS", "Effect", "effect", "ModelInputs", "apply_effect", "predict"]
+__all__ = ["EFFECTS", "REGISTRY", "register", "EffectModel", "Effect", "effect", "ModelInputs", "apply_effect",
+           "predict"]
 
 FloatArray = npt.NDArray[np.float64]
 
-EFFECTS = ("none", "link_mass", "tip_payload", "base_tilt", "tension_bias", "cable_friction")
-
-
 @dataclass(frozen=True)
 class Effect:
-    """An effect's parameter vector: names, units, bounds and scale.
+    """An effect's parameter vector for one robot: names, units, bounds and scale.
 
     Attributes
     ----------
@@ -52,6 +51,7 @@ class Effect:
     unit : SI unit of every element
     lower, upper : (k,) bounds of a fit
     scale : (k,) typical size, for finite differences and the optimiser
+    model : the :class:`EffectModel` that defines it
     """
 
     name: str
@@ -61,6 +61,7 @@ class Effect:
     lower: FloatArray
     upper: FloatArray
     scale: FloatArray
+    model: "EffectModel"
 
     @property
     def size(self) -> int:
@@ -68,35 +69,15 @@ class Effect:
 
     def start(self, params: RobotParams) -> FloatArray:
         """The nominal model's value of x (where a fit starts)."""
-        if self.name == "link_mass":
-            return np.array([params.link_mass])
-        if self.name == "tip_payload":
-            return np.array([params.tip_mass])
-        return np.zeros(self.size)
+        return self.model.start(params, self.size)
 
     def report(self, x: FloatArray) -> float | list[float]:
         """x as docs/CONVENTIONS.md writes the parameter: a number or a list."""
-        return float(x[0]) if self.size == 1 and self.name != "tension_bias" else [float(v) for v in x]
+        return float(x[0]) if self.model.scalar else [float(v) for v in x]
 
-
-def effect(name: str, params: RobotParams) -> Effect:
-    """The :class:`Effect` called ``name`` for a robot."""
-    nc = params.n_cables
-    if name == "link_mass":
-        top = max(0.05, 10.0 * params.link_mass)
-        return Effect(name, ("link_mass",), "link_mass", "kg", np.array([0.0]), np.array([top]),
-                      np.array([max(params.link_mass, 1e-3)]))
-    if name == "tip_payload":
-        return Effect(name, ("tip_mass",), "tip_mass", "kg", np.array([0.0]), np.array([0.5]), np.array([5e-3]))
-    if name == "base_tilt":
-        return Effect(name, ("base_tilt_x", "base_tilt_y", "base_tilt_z"), "base_tilt", "rad",
-                      np.full(3, -0.6), np.full(3, 0.6), np.full(3, 0.05))
-    if name == "tension_bias":
-        return Effect(name, tuple(f"tension_bias_{j + 1}" for j in range(nc)), "tension_bias", "N",
-                      np.full(nc, -3.0), np.full(nc, 3.0), np.full(nc, 0.1))
-    if name == "cable_friction":
-        return Effect(name, ("mu",), "mu", "1/rad", np.array([0.0]), np.array([2.0]), np.array([0.05]))
-    raise InputError(f"unknown effect {name!r}; effects are {', '.join(EFFECTS[1:])}")
+    def describe(self, x: FloatArray, std: FloatArray) -> str:
+        """The fitted parameter with its uncertainty, for people (g, deg, N as fits the effect)."""
+        return self.model.describe(x, std)
 
 
 @dataclass(frozen=True)
@@ -109,6 +90,142 @@ class ModelInputs:
     friction: float
 
 
+class EffectModel:
+    """One effect a diagnosis can name: its parameters and how it changes the model's inputs.
+
+    Subclasses set ``name``, ``key`` and ``unit`` and implement
+    :meth:`parameters` and :meth:`apply`; :func:`register` adds them to
+    :data:`REGISTRY`. Nothing else in the project branches on an effect's name.
+    """
+
+    name = ""
+    key = ""
+    unit = ""
+    scalar = True                         #: reported as a number (else a list)
+
+    def parameters(self, params: RobotParams) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray]:
+        """(labels, lower, upper, scale) of the parameter vector."""
+        raise NotImplementedError
+
+    def start(self, params: RobotParams, size: int) -> FloatArray:
+        """The nominal model's value of x."""
+        return np.zeros(size)
+
+    def apply(self, x: FloatArray, inputs: ModelInputs) -> ModelInputs:
+        """The solver inputs with the effect's parameters x applied."""
+        raise NotImplementedError
+
+    def describe(self, x: FloatArray, std: FloatArray) -> str:
+        return f"{self.key} = {x[0]:.4g} +- {std[0]:.2g} {self.unit}"
+
+
+REGISTRY: dict[str, EffectModel] = {}
+
+
+def register(cls: type[EffectModel]) -> type[EffectModel]:
+    """Class decorator: the effect is a candidate of every diagnosis from now on."""
+    REGISTRY[cls.name] = cls()
+    return cls
+
+
+@register
+class LinkMass(EffectModel):
+    name, key, unit = "link_mass", "link_mass", "kg"
+
+    def parameters(self, params):
+        top = max(0.05, 10.0 * params.link_mass)
+        return ("link_mass",), np.array([0.0]), np.array([top]), np.array([max(params.link_mass, 1e-3)])
+
+    def start(self, params, size):
+        return np.array([params.link_mass])
+
+    def apply(self, x, inputs):
+        return replace(inputs, params=inputs.params.replace(link_mass=float(max(x[0], 0.0))))
+
+    def describe(self, x, std):
+        return f"{self.key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
+
+
+@register
+class TipPayload(EffectModel):
+    name, key, unit = "tip_payload", "tip_mass", "kg"
+
+    def parameters(self, params):
+        return ("tip_mass",), np.array([0.0]), np.array([0.5]), np.array([5e-3])
+
+    def start(self, params, size):
+        return np.array([params.tip_mass])
+
+    def apply(self, x, inputs):
+        return replace(inputs, params=inputs.params.replace(tip_mass=float(max(x[0], 0.0))))
+
+    def describe(self, x, std):
+        return f"{self.key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
+
+
+@register
+class BaseTilt(EffectModel):
+    name, key, unit, scalar = "base_tilt", "base_tilt", "rad", False
+
+    def parameters(self, params):
+        return ("base_tilt_x", "base_tilt_y", "base_tilt_z"), np.full(3, -0.6), np.full(3, 0.6), np.full(3, 0.05)
+
+    def apply(self, x, inputs):
+        angle = float(np.linalg.norm(x))
+        if angle == 0.0:
+            return inputs
+        rot = axis_rotation(np.asarray(x) / angle, angle)
+        return replace(inputs, gravity=inputs.gravity @ rot)          # Rot(v)^T g for every row
+
+    def describe(self, x, std):
+        return (f"base_tilt = ({', '.join(f'{math.degrees(v):.2f}' for v in x)}) deg "
+                f"+- ({', '.join(f'{math.degrees(v):.2f}' for v in std)}) deg (rotation vector)")
+
+
+@register
+class TensionBias(EffectModel):
+    name, key, unit, scalar = "tension_bias", "tension_bias", "N", False
+
+    def parameters(self, params):
+        nc = params.n_cables
+        return (tuple(f"tension_bias_{j + 1}" for j in range(nc)), np.full(nc, -3.0), np.full(nc, 3.0),
+                np.full(nc, 0.1))
+
+    def apply(self, x, inputs):
+        return replace(inputs, tensions=np.maximum(inputs.tensions + np.asarray(x)[None, :], 0.0))   # cannot push
+
+    def describe(self, x, std):
+        return (f"tension_bias = ({', '.join(f'{v:+.3f}' for v in x)}) N "
+                f"+- ({', '.join(f'{v:.3f}' for v in std)}) N")
+
+
+@register
+class CableFriction(EffectModel):
+    name, key, unit = "cable_friction", "mu", "1/rad"
+
+    def parameters(self, params):
+        return ("mu",), np.array([0.0]), np.array([2.0]), np.array([0.05])
+
+    def apply(self, x, inputs):
+        return replace(inputs, friction=float(max(x[0], 0.0)))
+
+    def describe(self, x, std):
+        return f"mu = {x[0]:.4f} +- {std[0]:.4f} 1/rad"
+
+
+#: Every name a diagnosis can give: ``none`` and the registered effects, in registration order.
+EFFECTS = ("none", *REGISTRY)
+
+
+def effect(name: str, params: RobotParams) -> Effect:
+    """The :class:`Effect` called ``name`` for a robot."""
+    model = REGISTRY.get(name)
+    if model is None:
+        raise InputError(f"unknown effect {name!r}; effects are {', '.join(REGISTRY)}")
+    labels, lower, upper, scale = model.parameters(params)
+    return Effect(name, labels, model.key, model.unit, lower, upper, scale, model)
+
+
 def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray,
                  orientations: FloatArray, *, gravity: bool = True) -> ModelInputs:
     """The solver inputs of samples (rows) under effect ``name`` with parameters ``x``.
@@ -119,27 +236,14 @@ def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: Flo
     x : (k,) the effect's parameters (SI, see :func:`effect`).
     tensions : (n, n_cables) [N] measured tensions; orientations : (n, 4) reported q_wb.
     """
-    x = np.asarray(x, dtype=float)
-    T = np.asarray(tensions, dtype=float)
     q = np.asarray(orientations, dtype=float)
     g = gravity_in_base(q, params.gravity) if gravity else np.zeros((len(q), 3))
-    mu = 0.0
-    if name == "link_mass":
-        params = params.replace(link_mass=float(max(x[0], 0.0)))
-    elif name == "tip_payload":
-        params = params.replace(tip_mass=float(max(x[0], 0.0)))
-    elif name == "base_tilt":
-        angle = float(np.linalg.norm(x))
-        if angle > 0.0:
-            rot = axis_rotation(x / angle, angle)
-            g = g @ rot                                 # Rot(v)^T g for every row
-    elif name == "tension_bias":
-        T = np.maximum(T + x[None, :], 0.0)             # a cable cannot push
-    elif name == "cable_friction":
-        mu = float(max(x[0], 0.0))
-    elif name != "none":
+    inputs = ModelInputs(params, np.asarray(tensions, dtype=float), g, 0.0)
+    if name == "none":
+        return inputs
+    if name not in REGISTRY:
         raise InputError(f"unknown effect {name!r}; effects are {', '.join(EFFECTS)}")
-    return ModelInputs(params, T, g, mu)
+    return REGISTRY[name].apply(np.asarray(x, dtype=float), inputs)
 
 
 def predict(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,

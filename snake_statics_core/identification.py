@@ -338,7 +338,7 @@ class Diagnosis:
             lines.append("cause: none (no effect explains the errors better than noise)")
         else:
             eff = effect(self.cause, self.params)
-            lines.append("cause: " + _format_parameter(eff, self.fit.x, self.fit.std))
+            lines.append("cause: " + eff.describe(self.fit.x, self.fit.std))
             parts = []
             for key, unit, f in (("tip_rmse", "mm", 1000.0), ("theta_rmse", "deg", math.degrees(1.0))):
                 if f"baseline_{key}" in self.held_out:
@@ -370,18 +370,6 @@ def _plain(value: object) -> object:
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
-
-
-def _format_parameter(eff: Effect, x: FloatArray, std: FloatArray) -> str:
-    if eff.name in ("link_mass", "tip_payload"):
-        return f"{eff.key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
-    if eff.name == "cable_friction":
-        return f"mu = {x[0]:.4f} +- {std[0]:.4f} 1/rad"
-    if eff.name == "base_tilt":
-        return (f"base_tilt = ({', '.join(f'{math.degrees(v):.2f}' for v in x)}) deg "
-                f"+- ({', '.join(f'{math.degrees(v):.2f}' for v in std)}) deg (rotation vector)")
-    return (f"tension_bias = ({', '.join(f'{v:+.3f}' for v in x)}) N "
-            f"+- ({', '.join(f'{v:.3f}' for v in std)}) N")
 
 
 def _folds(n: int, k: int, seed: int) -> list[npt.NDArray[np.intp]]:
