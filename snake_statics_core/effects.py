@@ -213,6 +213,29 @@ class CableFriction(EffectModel):
         return f"mu = {x[0]:.4f} +- {std[0]:.4f} 1/rad"
 
 
+@register
+class TensionGain(EffectModel):
+    """A load cell's scale is off: true tension = g_j x measured (g = 1 nominal); with tension_bias, the
+    load cells' calibration."""
+
+    name, key, unit, scalar = "tension_gain", "tension_gain", "-", False
+
+    def parameters(self, params):
+        nc = params.n_cables
+        return (tuple(f"tension_gain_{j + 1}" for j in range(nc)), np.full(nc, 0.5), np.full(nc, 2.0),
+                np.full(nc, 0.05))
+
+    def start(self, params, size):
+        return np.ones(size)
+
+    def apply(self, x, inputs):
+        return replace(inputs, tensions=inputs.tensions * np.asarray(x)[None, :])
+
+    def describe(self, x, std):
+        return (f"tension_gain = ({', '.join(f'{v:.3f}' for v in x)}) "
+                f"+- ({', '.join(f'{v:.3f}' for v in std)})")
+
+
 #: Every name a diagnosis can give: ``none`` and the registered effects, in registration order.
 EFFECTS = ("none", *REGISTRY)
 

@@ -26,8 +26,8 @@ def experiment_robot():
 
 
 def pytest_addoption(parser):
-    parser.addoption("--diagnosis-seeds", type=int, default=12,
-                     help="hidden-effect diagnosis cases to run (seed k hides effect k mod 6); CI runs 12")
+    parser.addoption("--diagnosis-seeds", type=int, default=14,
+                     help="hidden-effect diagnosis cases to run (seed k hides effect k mod the number of effects); CI runs 14")
 
 
 def pytest_generate_tests(metafunc):

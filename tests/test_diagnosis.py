@@ -33,7 +33,7 @@ def _mountings(rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def hidden_effect(seed: int, params, n: int = 30):
-    """Seed -> (effect name, true parameters, measured data). Seed k hides EFFECTS[k mod 6]."""
+    """Seed -> (effect name, true parameters, measured data). Seed k hides EFFECTS[k mod len(EFFECTS)]."""
     rng = np.random.default_rng(seed)
     name = EFFECTS[seed % len(EFFECTS)]
     if name == "link_mass":
@@ -47,6 +47,9 @@ def hidden_effect(seed: int, params, n: int = 30):
         x = rng.uniform(0.1, 0.3, params.n_cables) * rng.choice([-1.0, 1.0], params.n_cables)
     elif name == "cable_friction":
         x = np.array([rng.uniform(0.05, 0.2)])
+    elif name == "tension_gain":                       # one load cell reads 8-15 % off
+        x = np.ones(params.n_cables)
+        x[rng.integers(params.n_cables)] = 1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.08, 0.15)
     else:
         x = np.zeros(0)
     tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
@@ -210,7 +213,7 @@ def test_the_verdict_against_the_given_noise_is_calibrated(request, experiment_r
     n_seeds = max(6, request.config.getoption("--diagnosis-seeds") // 2)
     explained, p_values = [], []
     for k in range(n_seeds):
-        seed = 6 * k                                   # seed % 6 == 0 hides nothing
+        seed = len(EFFECTS) * k                        # seed % len(EFFECTS) == 0 hides nothing
         name, _, data = hidden_effect(seed, experiment_robot, n=12)
         assert name == "none"
         result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=seed,
