@@ -34,8 +34,8 @@ from .params import RobotParams
 from .solvers import BatchSolveResult, solve_batch
 from .statics import gravity_in_base
 
-__all__ = ["EFFECTS", "REGISTRY", "register", "EffectModel", "Effect", "effect", "ModelInputs", "apply_effect",
-           "predict"]
+__all__ = ["EFFECTS", "REGISTRY", "register", "EffectModel", "Effect", "effect", "causes_of", "report_parameters",
+           "ModelInputs", "apply_effect", "predict"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -240,13 +240,64 @@ class TensionGain(EffectModel):
 EFFECTS = ("none", *REGISTRY)
 
 
+class _Combined(EffectModel):
+    """Several effects at once (a name ``a+b``): their parameters side by side, applied in turn."""
+
+    scalar = False
+
+    def __init__(self, models: list[EffectModel], params: RobotParams) -> None:
+        self.models = models
+        self.name = "+".join(m.name for m in models)
+        self.key = "+".join(m.key for m in models)
+        self.sizes = [len(m.parameters(params)[0]) for m in models]
+
+    def _split(self, x: FloatArray) -> list[FloatArray]:
+        return np.split(np.asarray(x, dtype=float), np.cumsum(self.sizes)[:-1])
+
+    def parameters(self, params):
+        parts = [m.parameters(params) for m in self.models]
+        return (tuple(label for p in parts for label in p[0]), *(np.concatenate([p[i] for p in parts])
+                                                               for i in (1, 2, 3)))
+
+    def start(self, params, size):
+        return np.concatenate([m.start(params, n) for m, n in zip(self.models, self.sizes)])
+
+    def apply(self, x, inputs):
+        for m, part in zip(self.models, self._split(x)):
+            inputs = m.apply(part, inputs)
+        return inputs
+
+    def describe(self, x, std):
+        return "; ".join(m.describe(a, b) for m, a, b in zip(self.models, self._split(x), self._split(std)))
+
+    def report_each(self, x: FloatArray) -> dict[str, float | list[float]]:
+        """Each effect's parameter under its own key."""
+        return {m.key: (float(a[0]) if m.scalar else [float(v) for v in a]) for m, a in zip(self.models,
+                                                                                           self._split(x))}
+
+
+def causes_of(name: str) -> tuple[str, ...]:
+    """The effects of a name: ``()`` for 'none', one, or several joined by '+'."""
+    return () if name == "none" else tuple(name.split("+"))
+
+
 def effect(name: str, params: RobotParams) -> Effect:
-    """The :class:`Effect` called ``name`` for a robot."""
-    model = REGISTRY.get(name)
-    if model is None:
+    """The :class:`Effect` called ``name`` for a robot; ``a+b`` is both effects at once."""
+    names = causes_of(name)
+    unknown = [n for n in names if n not in REGISTRY]
+    if not names or unknown:
         raise InputError(f"unknown effect {name!r}; effects are {', '.join(REGISTRY)}")
+    model = REGISTRY[names[0]] if len(names) == 1 else _Combined([REGISTRY[n] for n in names], params)
     labels, lower, upper, scale = model.parameters(params)
     return Effect(name, labels, model.key, model.unit, lower, upper, scale, model)
+
+
+def report_parameters(name: str, x: FloatArray, params: RobotParams) -> dict[str, float | list[float]]:
+    """The fitted parameters of an effect (or several) by their report keys (docs/CONVENTIONS.md)."""
+    if name == "none":
+        return {}
+    eff = effect(name, params)
+    return eff.model.report_each(x) if isinstance(eff.model, _Combined) else {eff.key: eff.report(x)}
 
 
 def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray,
@@ -264,9 +315,7 @@ def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: Flo
     inputs = ModelInputs(params, np.asarray(tensions, dtype=float), g, 0.0)
     if name == "none":
         return inputs
-    if name not in REGISTRY:
-        raise InputError(f"unknown effect {name!r}; effects are {', '.join(EFFECTS)}")
-    return REGISTRY[name].apply(np.asarray(x, dtype=float), inputs)
+    return effect(name, params).model.apply(np.asarray(x, dtype=float), inputs)
 
 
 def predict(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,

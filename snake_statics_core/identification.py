@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import least_squares
 
-from .effects import EFFECTS, Effect, effect, predict
+from .effects import EFFECTS, Effect, causes_of, effect, predict, report_parameters
 from .errors import InputError
 from .params import RobotParams
 from .statics import gravity_in_base
@@ -237,6 +237,7 @@ class Diagnosis:
     unidentifiable: tuple[str, ...] = ()
     given_tip: float | None = None
     given_theta: float | None = None
+    steps: tuple[dict[str, object], ...] = ()
 
     def fits(self) -> tuple[dict[str, object], dict[str, object]]:
         """The verdict (see :func:`verdict`) of the final and of the nominal model."""
@@ -279,12 +280,8 @@ class Diagnosis:
 
     def to_json(self) -> dict[str, object]:
         """The JSON report (docs/CONVENTIONS.md: cause, parameters, baseline, extended, gain)."""
-        eff = None if self.cause == "none" else effect(self.cause, self.params)
-        parameters: dict[str, object] = {}
-        uncertainty: dict[str, object] = {}
-        if eff is not None:
-            parameters[eff.key] = eff.report(self.fit.x)
-            uncertainty[eff.key] = eff.report(self.fit.std)
+        parameters = report_parameters(self.cause, self.fit.x, self.params)
+        uncertainty = report_parameters(self.cause, self.fit.std, self.params)
         base = self.errors(self.baseline)
         ext = self.errors(self.fit)
         extended = {"in_sample": ext}
@@ -301,14 +298,18 @@ class Diagnosis:
             candidates.append({"effect": c.effect, "parameters": {ce.key: ce.report(c.x)},
                                "std": {ce.key: ce.report(c.std)}, "bic": c.bic, "delta_bic": c.bic - self.baseline.bic,
                                "tip_rss": c.rss_tip, "theta_rss": c.rss_theta, "converged": c.converged})
-        return _plain({"cause": self.cause, "parameters": parameters, "uncertainty": uncertainty,
+        causes = list(causes_of(self.cause))
+        return _plain({"cause": causes[0] if causes else "none", "parameters": parameters,
+                "uncertainty": uncertainty,
+                "selection": [{"added": st["added"], "bic": st["bic"], "held_out_score": st["held_out_score"]}
+                              for st in self.steps],
                 "baseline": base, "extended": extended, "gain": gain,
                 "noise": {"tip_sigma": self.sigma_tip, "theta_sigma": self.sigma_theta,
                           "estimated": self.sigma_estimated},
                 "candidates": candidates, "bic_none": self.baseline.bic,
                 "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
                 "fit": self.fits()[0], "fit_nominal": self.fits()[1],
-                "causes": [] if self.cause == "none" else [self.cause],
+                "causes": causes,
                 "n_samples": len(self.data), "warnings": list(self.warnings),
                 "unidentifiable": list(self.unidentifiable), "summary": self.summary()})
 
@@ -403,8 +404,16 @@ def _rmse(pred: FloatArray, meas: FloatArray, per_row: bool) -> float:
 
 def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
              sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
-             seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True) -> Diagnosis:
-    """Explain what the nominal model gets wrong on ``data`` by one effect, or none.
+             seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+             max_causes: int = 3) -> Diagnosis:
+    """Explain what the nominal model gets wrong on ``data`` by effects, or none.
+
+    The best single effect (lowest BIC, confirmed on held-out samples) is the
+    first cause; then forward selection adds, one at a time, the effect whose
+    joint fit with the causes so far has the lowest BIC, while that BIC drops
+    by more than ``ambiguity`` and the held-out error drops too, up to
+    ``max_causes``, and stops as soon as the model is explained by the given
+    noise (see :func:`verdict`).
 
     Parameters
     ----------
@@ -412,6 +421,7 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     effects : candidates (names from :data:`~snake_statics_core.effects.EFFECTS`).
     folds : k of the k-fold cross-validation (at most one sample per fold).
     ambiguity : BIC difference below which two effects cannot be told apart.
+    max_causes : int, default 3.
 
     Raises
     ------
@@ -467,9 +477,40 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
 
     confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity
                  and score("extended") < score("baseline"))
+    steps: list[dict[str, object]] = []
     if confirmed:
         cause, fit = best.effect, best
         close = tuple(f.effect for f in ranked[1:] if f.bic - best.bic < ambiguity)
+        steps.append({"added": best.effect, "bic": best.bic, "held_out_score": score("extended")})
+        while len(causes_of(cause)) < max_causes:
+            if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
+                break                                           # explained by the noise: nothing more to name
+            trials = []
+            for name in effects:
+                if name in causes_of(cause) or name in unidentified:
+                    continue
+                combo = f"{cause}+{name}"
+                f = fit_effect(combo, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=fit.theta,
+                               solver=solver, gravity=gravity)
+                if f.converged and identifiable(f, effect(combo, params)):
+                    trials.append(f)
+            if not trials:
+                break
+            cand = min(trials, key=lambda f: f.bic)
+            if not cand.bic < fit.bic - ambiguity:
+                break
+            before = dict(held)
+            th, tp = _held_out(cand.effect, params, data, parts, sigma_tip or s_tip, sigma_theta or s_th, theta0,
+                               solver, gravity)
+            for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True),
+                                             ("theta_rmse", th, data.thetas, False)):
+                if f"extended_{key}" in held:
+                    held[f"extended_{key}"] = _rmse(pred, meas, per_row)
+            if not score("extended") < steps[-1]["held_out_score"]:
+                held = before                                   # no held-out gain: not a cause
+                break
+            cause, fit = cand.effect, cand
+            steps.append({"added": causes_of(cand.effect)[-1], "bic": cand.bic, "held_out_score": score("extended")})
     else:                                   # the nominal model stands: extended = baseline
         cause, fit, close = "none", baseline, ()
         held = {k: held[k.replace("extended_", "baseline_")] for k in held}
@@ -477,7 +518,7 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
                        for other in close)
     return Diagnosis(cause, fit, baseline, tuple(fits), close, advice, s_tip, s_th,
                      sigma_tip is None or sigma_theta is None, held, len(parts), params, data, warnings,
-                     unidentified, sigma_tip, sigma_theta)
+                     unidentified, sigma_tip, sigma_theta, tuple(steps))
 
 
 #: The level of the chi-square test of "explained by the noise".

@@ -240,3 +240,30 @@ def test_a_misfit_of_many_times_the_noise_is_never_called_noise(experiment_robot
     assert "NOT consistent with the given noise" in result.summary()
     estimated = diagnose(experiment_robot, data, effects=("cable_friction",)).to_json()
     assert estimated["fit"]["explained"] is None and "relative" in estimated["fit"]["noise"]
+
+
+def test_two_hidden_causes_are_both_named_and_explain_the_data(experiment_robot):
+    """A 10 g tip payload and a base tilted 4 deg about y (24 samples, noise given): one cause left
+    2.4 mm, 8 times the noise; both together explain the data."""
+    from snake_statics_core.identification import diagnose
+    rng = np.random.default_rng(101)
+    n = 24
+    x = np.array([0.010, 0.0, math.radians(4.0), 0.0])
+    T = rng.uniform(0.8, 5.0, (n, 4))
+    q = _mountings(rng, n)
+    res, tips = predict("tip_payload+base_tilt", x, experiment_robot, T, q)
+    for _ in range(100):
+        bad = ~res.converged | res.unstable
+        if not bad.any():
+            break
+        T[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), 4))
+        res, tips = predict("tip_payload+base_tilt", x, experiment_robot, T, q)
+    data = MeasuredSet(T, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
+                       res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
+    result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
+    doc = result.to_json()
+    assert sorted(doc["causes"]) == ["base_tilt", "tip_payload"], result.summary()
+    assert doc["fit"]["explained"] is True and doc["fit_nominal"]["explained"] is False
+    assert doc["parameters"]["tip_mass"] == pytest.approx(0.010, abs=3 * doc["uncertainty"]["tip_mass"] + 2e-4)
+    assert doc["parameters"]["base_tilt"][1] == pytest.approx(math.radians(4.0), abs=math.radians(0.5))
+    assert len(doc["selection"]) == 2 and doc["selection"][1]["held_out_score"] < doc["selection"][0]["held_out_score"]
