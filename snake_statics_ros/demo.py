@@ -24,6 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from snake_statics_core.errors import SnakeStaticsError
 from snake_statics_core.io.config import read_parameter_file
+from snake_statics_core.io.outputs import atomic_output
 
 from .node import SnakeStaticsNode
 from .player import Player, load_messages
@@ -141,6 +142,7 @@ def write_shapes_figure(result: DemoResult, path: str | Path, *, every: int = 20
         ax.legend(loc="best")
     fig.suptitle(f"{len(result.tips)} estimates from the node (every {every}th shape drawn)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return path
