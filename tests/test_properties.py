@@ -46,8 +46,9 @@ def test_solution_balances_every_link_or_is_reported(params, tensions, q, solver
         return                                   # reported, not returned as a result
     assert np.all(np.isfinite(res.theta)) and np.all(np.abs(res.theta) < math.pi / 2)
     forces, moments = link_wrench_residuals(params, load, res.theta)
-    assert np.max(np.abs(forces)) < 1e-9 * max(1.0, sum(tensions))
-    assert np.max(np.abs(moments)) < 1e-8 * torque_scale(params, load)
+    assert np.max(np.abs(forces)) <= 1e-9 * max(1.0, sum(tensions))
+    # <=: with a denormal tension (5e-324 N) and no mass the scale underflows to 0 and so does the residual
+    assert np.max(np.abs(moments)) <= 1e-8 * torque_scale(params, load)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
