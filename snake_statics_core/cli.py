@@ -22,7 +22,7 @@ import numpy as np
 from .errors import InputError, NoEquilibriumError, OutputError, SnakeStaticsError
 from .geometry import normalize_quaternion
 from .io.config import load_robot_params
-from .io.measured import read_measured_csv, write_estimates_csv
+from .io.measured import read_measured_csv
 from .kinematics import chain_frames, tip_pose
 from .compliance import principal_compliance, tip_compliance
 from .io.outputs import check_output, write_text

@@ -12,7 +12,6 @@ from snake_statics_core.effects import EFFECTS, effect, predict
 from snake_statics_core.errors import InputError
 from snake_statics_core.geometry import axis_rotation, matrix_to_quaternion
 from snake_statics_core.identification import MeasuredSet, diagnose
-from snake_statics_core.io import load_robot_params
 
 from .conftest import ROOT, config
 

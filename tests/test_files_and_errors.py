@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_statics_core import make_load, solve
 from snake_statics_core.cli import main
 from snake_statics_core.errors import Rejection
 from snake_statics_core.io import messages as M

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from snake_statics_core import gravity_in_base, make_load, solve, tip_pose
+from snake_statics_core import make_load, solve, tip_pose
 from snake_statics_core.errors import DataFormatError
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages
