@@ -6,6 +6,7 @@ import shutil
 from types import SimpleNamespace as NS
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -151,3 +152,18 @@ def test_measurement_conversions(stamp, position, names, values):
             convert()
         except SnakeStaticsError as err:
             assert isinstance(err, RejectedInput)
+
+
+def test_recording_with_a_damaged_schema_is_refused(tmp_path_factory, tmp_path):
+    """A byte flipped in the embedded Imu schema renames a field: refused, never an AttributeError.
+
+    Found by the fuzz test above: rosbags builds its types from the recording's
+    own schema, so a damaged one yields messages without the fields we read.
+    """
+    blob = _BLOB.setdefault("mcap", _recording_bytes(tmp_path_factory))
+    field = b"float64[9] orientation_covariance"
+    assert field in blob
+    path = tmp_path / "rec.mcap"
+    path.write_bytes(blob.replace(field, b"float64[9] orientation_covariancX"))
+    with pytest.raises(DataFormatError, match="base_orientation: the recording's definition of sensor_msgs/msg/Imu"):
+        read_recording(path, n_cables=4, n_joints=11)

@@ -101,6 +101,29 @@ def _reader(path: Path):
         raise DataFormatError(f"{path}: not a readable rosbag2 recording: {err}") from err
 
 
+def _same_definition(ts: Any, reference: Any, msgtype: str) -> bool:
+    """Whether ``msgtype`` and every type it nests have the same fields in both typestores."""
+    todo, seen = [msgtype], set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        mine, theirs = ts.fielddefs.get(name), reference.fielddefs.get(name)
+        if mine is None or mine != theirs:
+            return False
+        todo.extend(_nested(theirs[1]))
+    return True
+
+
+def _nested(fields: Any) -> Iterator[str]:
+    for _, (kind, sub) in fields:
+        while kind.name == "ARRAY" or kind.name == "SEQUENCE":
+            kind, sub = sub[0]
+        if kind.name == "NAME":
+            yield sub
+
+
 def _count(rejected: dict[str, int], err: RejectedInput) -> None:
     rejected[err.reason.value] = rejected.get(err.reason.value, 0) + 1
 
@@ -133,10 +156,14 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
         if names["cable_tensions"] not in by_topic:
             raise DataFormatError(f"{path}: no topic {names['cable_tensions']} in the recording "
                                   f"(topics: {', '.join(sorted(by_topic)) or 'none'})")
+        jazzy = jazzy_typestore()
         for key, topic in names.items():
             conn = by_topic.get(topic)
             if conn is not None and conn.msgtype != EXPECTED_TYPES[key]:
                 raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
+            if conn is not None and not _same_definition(reader.typestore, jazzy, conn.msgtype):
+                raise DataFormatError(f"{path}: topic {topic}: the recording's definition of {conn.msgtype} "
+                                      "differs from ROS 2 Jazzy's (a damaged or foreign schema)")
         wanted = [c for c in reader.connections if c.topic in keys]
         if info is not None:
             info["n_messages"] = sum(c.msgcount for c in reader.connections)
