@@ -27,7 +27,7 @@ from .kinematics import chain_frames, tip_pose
 from .compliance import principal_compliance, tip_compliance
 from .io.outputs import check_output, write_text
 from .solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
-from .statics import Load, gravity_in_base, make_load
+from .statics import Load, batch_inputs, make_load
 
 __all__ = ["main", "build_parser"]
 
@@ -122,7 +122,10 @@ def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.Argumen
     dg.add_argument("--tip-sigma", type=float, default=None, help="[m] tip noise per coordinate (default: estimated)")
     dg.add_argument("--theta-sigma", type=float, default=None, help="[rad] angle noise (default: estimated)")
     dg.add_argument("--folds", type=int, default=5, help="k of the k-fold cross-validation (default 5)")
-    dg.add_argument("--effects", nargs="*", default=None, help="candidate effects (default: all)")
+    dg.add_argument("--effects", nargs="*", default=None,
+                    help="candidate effects (default: all; 'geometry' = the six geometric parameters)")
+    dg.add_argument("--write-config", default=None, metavar="OUT.yaml",
+                    help="the nominal parameter file with the named causes applied, for every command and the node")
     dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
     dg.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
     dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
@@ -251,19 +254,22 @@ def _measured_set(path: str, params):
 
 
 def _diagnose(args: argparse.Namespace) -> int:
-    from .effects import EFFECTS
+    from .effects import EFFECTS, expand_effects
     from .identification import diagnose
+    from .io.config import parameter_file_text, read_parameter_file, robot_params_from_mapping
     params = load_robot_params(args.config)
+    effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
+    if not effects:
+        raise InputError("--effects: give at least one effect, or leave the option out for all")
     data = _measured_set(args.data, params)
-    effects = tuple(args.effects) if args.effects else EFFECTS[1:]
-    unknown = [e for e in effects if e not in EFFECTS[1:]]
-    if unknown:
-        raise InputError(f"--effects: unknown effect(s) {', '.join(unknown)}; effects are {', '.join(EFFECTS[1:])}")
     _noise(args.tip_sigma, "--tip-sigma")
     _noise(args.theta_sigma, "--theta-sigma")
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
+    if args.write_config:
+        check_output(args.write_config, what="--write-config", inputs=[args.data, args.config, args.json],
+                     force=args.force)
     if args.report:
         from pathlib import Path as _Path
         report = _Path(args.report)
@@ -276,6 +282,15 @@ def _diagnose(args: argparse.Namespace) -> int:
                       folds=args.folds, seed=args.seed, solver=args.solver)
     write_text(args.json, json.dumps(result.to_json(), indent=2, allow_nan=False))
     print(result.summary())
+    if args.write_config:
+        node, values = read_parameter_file(args.config)
+        calibrated = {**values, **result.calibration()}
+        robot_params_from_mapping(calibrated, f"--write-config {args.write_config}")   # validates like any file
+        causes = ", ".join(result.to_json()["causes"]) or "none"
+        write_text(args.write_config, parameter_file_text(node, calibrated, (
+            f"{args.config} calibrated by snake-statics diagnose of {args.data}\n"
+            f"causes: {causes}; changed: {', '.join(result.calibration()) or 'nothing'}")))
+        print(f"calibrated parameters ({causes}) -> {args.write_config}")
     if args.report:
         from .report import write_report
         files = write_report(result, args.report)
@@ -339,9 +354,8 @@ def _solve_file(args: argparse.Namespace) -> int:
     first = next(chunks)
     with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer:
         for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
-            gravity = (np.zeros((len(data), 3)) if args.no_gravity
-                       else gravity_in_base(data.orientations, params.gravity))
-            batch = solve_batch(params, data.tensions, gravity, solver=args.solver, tip_force=data.tip_forces)
+            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+            batch = solve_batch(params, T, gravity, solver=args.solver, tip_force=data.tip_forces)
             tips = np.full((len(data), 3), np.nan)
             ok = np.flatnonzero(batch.converged)
             compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None
@@ -351,7 +365,7 @@ def _solve_file(args: argparse.Namespace) -> int:
                 tips[ok] = batch.tips[ok] if batch.tips is not None else frames.tip     # the solver's own tips
                 if compliance is not None:
                     F = None if data.tip_forces is None else data.tip_forces[ok]
-                    compliance[ok] = tip_compliance(params, Load(data.tensions[ok], gravity[ok], 0.0, F),
+                    compliance[ok] = tip_compliance(params, Load(T[ok], gravity[ok], params.mu, F),
                                                     batch.theta[ok], frames=frames)
             writer.write(data, batch.theta, tips, batch.converged, batch.unstable, compliance)
             n_rows += len(data)
@@ -446,8 +460,8 @@ def _estimate_force(args: argparse.Namespace) -> int:
         raise InputError("--tip-sigma: the data measure the tip (tip_x..tip_z); give its noise [m]")
     if data.theta_measured.any() and args.theta_sigma is None:
         raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad]")
-    gravity = np.zeros((len(data), 3)) if args.no_gravity else gravity_in_base(data.orientations, params.gravity)
-    est = estimate_tip_forces(params, data.tensions, gravity, data.tips, data.thetas, sigma_tip=args.tip_sigma,
+    T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+    est = estimate_tip_forces(params, T, gravity, data.tips, data.thetas, sigma_tip=args.tip_sigma,
                               sigma_theta=args.theta_sigma, solver=args.solver)
     columns = ["est_force_x", "est_force_y", "est_force_z", "cov_force_xx", "cov_force_xy", "cov_force_xz",
                "cov_force_yy", "cov_force_yz", "cov_force_zz", "est_force_chi2", "est_force_dof",

@@ -44,7 +44,7 @@ from .kinematics import ChainFrames, chain_frames
 from .params import RobotParams
 from .solvers import solve_batch
 from .solvers.equations import JointEquations
-from .statics import Load, _cross, gravity_in_base
+from .statics import Load, _cross, base_gravity, true_tensions
 from .solvers.newton import no_gravity_angles
 
 __all__ = ["tip_position_jacobian", "force_sensitivity", "tip_compliance", "PrincipalCompliance",
@@ -209,13 +209,17 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
 
     Parameters
     ----------
-    tensions : (n_cables,) [N]; orientation : (4,) q_wb; levels : (k,) [N].
+    tensions : (n_cables,) [N] load-cell readings; orientation : (4,) reported q_wb; levels : (k,) [N].
+        The robot's calibration applies (docs/CONVENTIONS.md, "Calibrated
+        parameters"): the sweep raises the tensions the cables carry, and
+        reports every level's tensions as readings again.
     max_iterations : int, default 20, Gauss-Newton steps per level.
     xtol : float, default 1e-9, [m] the lateral tip position is held to this.
     """
     T0 = np.asarray(tensions, dtype=float)
     if T0.shape != (params.n_cables,) or not np.all(np.isfinite(T0)) or np.any(T0 < 0.0):
         raise InputError(f"tensions must be {params.n_cables} finite values >= 0 N, got {T0.tolist()}")
+    T0 = true_tensions(params, T0)
     lv = np.asarray(levels, dtype=float).reshape(-1)
     if not np.all(np.isfinite(lv)):
         raise InputError("pretension levels must be finite")
@@ -232,7 +236,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
         diff[i, p], diff[j, p] = 0.5, -0.5
     A = coupling @ diff                                                  # (nj, n_pairs)
     q = np.asarray(orientation, dtype=float)
-    g = gravity_in_base(q, params.gravity) if gravity else np.zeros(3)
+    g = base_gravity(params, q) if gravity else np.zeros(3)
     reference = solve_batch(params, T0[None, :], g[None, :])
     if not reference.converged[0]:
         raise InputError(f"no equilibrium for the tensions {T0.tolist()} N: {reference.messages[0]}")
@@ -261,7 +265,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
                     status[m] = LevelStatus.NO_EQUILIBRIUM
                     break
             th0 = res.theta[0]
-            load = Load(Tm, g)
+            load = Load(Tm, g, params.mu)
             frames = chain_frames(params, th0)
             miss = frames.tip[:2] - held
             if np.max(np.abs(miss)) <= xtol:
@@ -276,4 +280,5 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
             step, *_ = np.linalg.lstsq(J, -miss, rcond=None)
             delta = delta + step
     principal = tuple(principal_compliance(C[m]) if feasible[m] else None for m in range(k))
-    return PretensionSweep(lv, T_levels, feasible, theta, tip, C, principal, tuple(pairs), tuple(status))
+    readings = (T_levels - np.asarray(params.tension_bias)) / np.asarray(params.tension_gain)
+    return PretensionSweep(lv, readings, feasible, theta, tip, C, principal, tuple(pairs), tuple(status))

@@ -2,40 +2,49 @@
 
 Notation:
 
-================  ==============================================  ===========
-name              what is different in reality                    parameters
-================  ==============================================  ===========
-``none``          nothing beyond measurement noise                -
-``link_mass``     each link's mass differs from the nominal one   m [kg]
-``tip_payload``   an unmodelled point mass at the tip             m_tip [kg]
-``base_tilt``     R_true = R(q_wb) Rot(v)                         v [rad] (3)
-``tension_bias``  true tension = measured + b_j                   b [N] (n_cables)
-``cable_friction``  at joint k a cable carries                    mu [1/rad]
-                  T_j exp(-mu sum_{m<k} |theta_m|)
-================  ==============================================  ===========
+=====================  ==============================================  ===========
+name                   what is different in reality                    parameters
+=====================  ==============================================  ===========
+``none``               nothing beyond measurement noise                -
+``link_mass``          each link's mass differs from the nominal one   m [kg]
+``tip_payload``        an unmodelled point mass at the tip             m_tip [kg]
+``base_tilt``          R_true = R(q_wb) Rot(v)                         v [rad] (3)
+``tension_bias``       true tension = measured + b_j                   b [N] (n_cables)
+``cable_friction``     at joint k a cable carries                      mu [1/rad]
+                       T_j exp(-mu sum_{m<k} abs(theta_m))
+``tension_gain``       true tension = g_j x measured                   g [-] (n_cables)
+``orientation_angle``  the angle between the bending planes            alpha [rad]
+``contact_radius``     the rolling surfaces' radius                    R [m]
+``cable_radius``       the cables' distance from the centre line       r [m]
+``link_length``        the links' centre-to-centre distance            L [m]
+``base_offset``        base frame to the base link's bottom face       [m]
+``tip_offset``         the tip point beyond the distal link            [m]
+=====================  ==============================================  ===========
 
-Each effect maps a parameter vector x to the inputs of the ordinary solvers
-(robot parameters, tensions, gravity in base_link, friction), so both solvers
-solve every extension; friction is solved as a force balance (it has no
-potential).
+The last six are the ``geometry`` family (``--effects geometry``). Every
+effect is a change of :class:`~snake_statics_core.params.RobotParams`
+fields, named by their YAML keys: the diagnosis' forward model is the one
+every command and the node run with a calibrated parameter file
+(``diagnose --write-config``), so the loop closes by construction. A value
+the parameters refuse (r >= R, holes that cross) is outside the physical
+range: the fit treats it as a misfit and never reports it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from .errors import InputError
-from .geometry import axis_rotation
 from .params import RobotParams
 from .solvers import BatchSolveResult, solve_batch
-from .statics import gravity_in_base
+from .statics import batch_inputs
 
-__all__ = ["EFFECTS", "REGISTRY", "register", "EffectModel", "Effect", "effect", "causes_of", "report_parameters",
-           "ModelInputs", "apply_effect", "predict"]
+__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "causes_of",
+           "report_parameters", "expand_effects", "ModelInputs", "apply_effect", "predict"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -50,7 +59,8 @@ class Effect:
     key : the parameter name in reports (docs/CONVENTIONS.md)
     unit : SI unit of every element
     lower, upper : (k,) bounds of a fit
-    scale : (k,) typical size, for finite differences and the optimiser
+    scale : (k,) typical size of a deviation, for finite differences, the optimiser and identifiability
+    nominal : (k,) the nominal model's value of x (where a fit starts)
     model : the :class:`EffectModel` that defines it
     """
 
@@ -61,6 +71,7 @@ class Effect:
     lower: FloatArray
     upper: FloatArray
     scale: FloatArray
+    nominal: FloatArray
     model: "EffectModel"
 
     @property
@@ -71,6 +82,13 @@ class Effect:
         """The nominal model's value of x (where a fit starts)."""
         return self.model.start(params, self.size)
 
+    def bound_kind(self, i: int, upper: bool) -> str:
+        """'physical' or 'searched': what bound ``upper`` of parameter i is."""
+        if isinstance(self.model, _Combined):
+            m, j = self.model.locate(i)
+            return "physical" if m.physical[int(upper)] else "searched"
+        return "physical" if self.model.physical[int(upper)] else "searched"
+
     def report(self, x: FloatArray) -> float | list[float]:
         """x as docs/CONVENTIONS.md writes the parameter: a number or a list."""
         return float(x[0]) if self.model.scalar else [float(v) for v in x]
@@ -79,10 +97,14 @@ class Effect:
         """The fitted parameter with its uncertainty, for people (g, deg, N as fits the effect)."""
         return self.model.describe(x, std)
 
+    def apply(self, x: npt.ArrayLike, params: RobotParams) -> RobotParams:
+        """The robot parameters with x applied (ParameterError where x is physically invalid)."""
+        return params.replace(**self.model.changes(np.asarray(x, dtype=float), params))
+
 
 @dataclass(frozen=True)
 class ModelInputs:
-    """What the solvers take for a batch under an effect."""
+    """What the solvers take for a batch under an effect: the changed robot, its calibrated inputs."""
 
     params: RobotParams
     tensions: FloatArray
@@ -91,29 +113,33 @@ class ModelInputs:
 
 
 class EffectModel:
-    """One effect a diagnosis can name: its parameters and how it changes the model's inputs.
+    """One effect a diagnosis can name: its parameters and which robot parameters they change.
 
     Subclasses set ``name``, ``key`` and ``unit`` and implement
-    :meth:`parameters` and :meth:`apply`; :func:`register` adds them to
-    :data:`REGISTRY`. Nothing else in the project branches on an effect's name.
+    :meth:`parameters`, :meth:`start` and :meth:`changes`; :func:`register`
+    adds them to :data:`REGISTRY`. Nothing else in the project branches on
+    an effect's name.
     """
 
     name = ""
     key = ""
     unit = ""
     scalar = True                         #: reported as a number (else a list)
+    #: whether the (lower, upper) bound is a physical limit (a mass >= 0, r < R) or the edge of the search
+    physical = (False, False)
 
     def parameters(self, params: RobotParams) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray]:
         """(labels, lower, upper, scale) of the parameter vector."""
         raise NotImplementedError
 
     def start(self, params: RobotParams, size: int) -> FloatArray:
-        """The nominal model's value of x."""
-        return np.zeros(size)
+        """The nominal model's value of x: the robot parameter as the file gives it."""
+        value = getattr(params, self.key)
+        return np.array([value] if self.scalar else value, dtype=float)
 
-    def apply(self, x: FloatArray, inputs: ModelInputs) -> ModelInputs:
-        """The solver inputs with the effect's parameters x applied."""
-        raise NotImplementedError
+    def changes(self, x: FloatArray, params: RobotParams) -> dict[str, object]:
+        """The RobotParams fields x sets (their YAML keys, so also what ``--write-config`` writes)."""
+        return {self.key: float(x[0]) if self.scalar else tuple(float(v) for v in x)}
 
     def describe(self, x: FloatArray, std: FloatArray) -> str:
         return f"{self.key} = {x[0]:.4g} +- {std[0]:.2g} {self.unit}"
@@ -128,39 +154,33 @@ def register(cls: type[EffectModel]) -> type[EffectModel]:
     return cls
 
 
+def _grams(key: str, x: FloatArray, std: FloatArray) -> str:
+    return f"{key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
+
+
 @register
 class LinkMass(EffectModel):
     name, key, unit = "link_mass", "link_mass", "kg"
+    physical = (True, False)
 
     def parameters(self, params):
         top = max(0.05, 10.0 * params.link_mass)
         return ("link_mass",), np.array([0.0]), np.array([top]), np.array([max(params.link_mass, 1e-3)])
 
-    def start(self, params, size):
-        return np.array([params.link_mass])
-
-    def apply(self, x, inputs):
-        return replace(inputs, params=inputs.params.replace(link_mass=float(max(x[0], 0.0))))
-
     def describe(self, x, std):
-        return f"{self.key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
+        return _grams(self.key, x, std)
 
 
 @register
 class TipPayload(EffectModel):
     name, key, unit = "tip_payload", "tip_mass", "kg"
+    physical = (True, False)
 
     def parameters(self, params):
-        return ("tip_mass",), np.array([0.0]), np.array([0.5]), np.array([5e-3])
-
-    def start(self, params, size):
-        return np.array([params.tip_mass])
-
-    def apply(self, x, inputs):
-        return replace(inputs, params=inputs.params.replace(tip_mass=float(max(x[0], 0.0))))
+        return ("tip_mass",), np.array([0.0]), np.array([max(0.5, 10.0 * params.tip_mass)]), np.array([5e-3])
 
     def describe(self, x, std):
-        return f"{self.key} = {1000 * x[0]:.2f} g +- {1000 * std[0]:.2f} g"
+        return _grams(self.key, x, std)
 
 
 @register
@@ -168,14 +188,8 @@ class BaseTilt(EffectModel):
     name, key, unit, scalar = "base_tilt", "base_tilt", "rad", False
 
     def parameters(self, params):
-        return ("base_tilt_x", "base_tilt_y", "base_tilt_z"), np.full(3, -0.6), np.full(3, 0.6), np.full(3, 0.05)
-
-    def apply(self, x, inputs):
-        angle = float(np.linalg.norm(x))
-        if angle == 0.0:
-            return inputs
-        rot = axis_rotation(np.asarray(x) / angle, angle)
-        return replace(inputs, gravity=inputs.gravity @ rot)          # Rot(v)^T g for every row
+        v = np.asarray(params.base_tilt)
+        return ("base_tilt_x", "base_tilt_y", "base_tilt_z"), v - 0.6, v + 0.6, np.full(3, 0.05)
 
     def describe(self, x, std):
         return (f"base_tilt = ({', '.join(f'{math.degrees(v):.2f}' for v in x)}) deg "
@@ -187,12 +201,8 @@ class TensionBias(EffectModel):
     name, key, unit, scalar = "tension_bias", "tension_bias", "N", False
 
     def parameters(self, params):
-        nc = params.n_cables
-        return (tuple(f"tension_bias_{j + 1}" for j in range(nc)), np.full(nc, -3.0), np.full(nc, 3.0),
-                np.full(nc, 0.1))
-
-    def apply(self, x, inputs):
-        return replace(inputs, tensions=np.maximum(inputs.tensions + np.asarray(x)[None, :], 0.0))   # cannot push
+        nc, b = params.n_cables, np.asarray(params.tension_bias)
+        return tuple(f"tension_bias_{j + 1}" for j in range(nc)), b - 3.0, b + 3.0, np.full(nc, 0.1)
 
     def describe(self, x, std):
         return (f"tension_bias = ({', '.join(f'{v:+.3f}' for v in x)}) N "
@@ -202,12 +212,10 @@ class TensionBias(EffectModel):
 @register
 class CableFriction(EffectModel):
     name, key, unit = "cable_friction", "mu", "1/rad"
+    physical = (True, False)
 
     def parameters(self, params):
-        return ("mu",), np.array([0.0]), np.array([2.0]), np.array([0.05])
-
-    def apply(self, x, inputs):
-        return replace(inputs, friction=float(max(x[0], 0.0)))
+        return ("mu",), np.array([0.0]), np.array([max(2.0, 2.0 * params.mu)]), np.array([0.05])
 
     def describe(self, x, std):
         return f"mu = {x[0]:.4f} +- {std[0]:.4f} 1/rad"
@@ -221,27 +229,119 @@ class TensionGain(EffectModel):
     name, key, unit, scalar = "tension_gain", "tension_gain", "-", False
 
     def parameters(self, params):
-        nc = params.n_cables
-        return (tuple(f"tension_gain_{j + 1}" for j in range(nc)), np.full(nc, 0.5), np.full(nc, 2.0),
-                np.full(nc, 0.05))
-
-    def start(self, params, size):
-        return np.ones(size)
-
-    def apply(self, x, inputs):
-        return replace(inputs, tensions=inputs.tensions * np.asarray(x)[None, :])
+        nc, g = params.n_cables, np.asarray(params.tension_gain)
+        return tuple(f"tension_gain_{j + 1}" for j in range(nc)), 0.5 * g, 2.0 * g, np.full(nc, 0.05)
 
     def describe(self, x, std):
         return (f"tension_gain = ({', '.join(f'{v:.3f}' for v in x)}) "
                 f"+- ({', '.join(f'{v:.3f}' for v in std)})")
 
 
+class _Geometry(EffectModel):
+    """One geometric parameter off its nominal value. Subclasses give ``key`` and :meth:`limits`:
+    (lower, upper, typical deviation) around the nominal value ``v``."""
+
+    unit = "m"
+
+    def limits(self, v: float, params: RobotParams) -> tuple[float, float, float]:
+        raise NotImplementedError
+
+    def parameters(self, params):
+        lo, hi, scale = self.limits(float(getattr(params, self.key)), params)
+        return (self.key,), np.array([lo]), np.array([hi]), np.array([scale])
+
+    def describe(self, x, std):
+        return f"{self.key} = {1000 * x[0]:.3f} mm +- {1000 * std[0]:.3f} mm"
+
+
+@register
+class OrientationAngle(_Geometry):
+    """The paper's default cable layout (no ``cable_angles`` in the file) turns with alpha; an explicit
+    layout stays."""
+
+    name = key = "orientation_angle"
+    unit = "rad"
+    physical = (True, True)
+
+    def limits(self, v, params):
+        return -math.pi / 2, math.pi / 2, math.radians(2.0)
+
+    def describe(self, x, std):
+        return f"orientation_angle = {math.degrees(x[0]):.2f} deg +- {math.degrees(std[0]):.2f} deg"
+
+
+@register
+class ContactRadius(_Geometry):
+    name = key = "contact_radius"
+    physical = (True, False)
+
+    def limits(self, v, params):                  # r < R: the holes lie on the contact surfaces
+        return params.cable_radius * (1.0 + 1e-6), 3.0 * v, 0.03 * v
+
+
+@register
+class CableRadius(_Geometry):
+    name = key = "cable_radius"
+    physical = (False, True)
+
+    def limits(self, v, params):
+        return 1e-3 * v, params.contact_radius * (1.0 - 1e-6), 0.03 * v
+
+
+@register
+class LinkLength(_Geometry):
+    name = key = "link_length"
+
+    def limits(self, v, params):                  # too short a link makes its holes cross: refused
+        return 0.2 * v, 3.0 * v, 0.02 * v
+
+
+@register
+class BaseOffset(_Geometry):
+    name = key = "base_offset"
+
+    def limits(self, v, params):
+        return v - 0.05, v + 0.05, 1e-3
+
+
+@register
+class TipOffset(_Geometry):
+    name = key = "tip_offset"
+
+    def limits(self, v, params):
+        return v - 0.05, v + 0.05, 1e-3
+
+
 #: Every name a diagnosis can give: ``none`` and the registered effects, in registration order.
 EFFECTS = ("none", *REGISTRY)
+#: The geometry family, by YAML key: ``--effects geometry`` means these.
+GEOMETRY = tuple(name for name, model in REGISTRY.items() if isinstance(model, _Geometry))
+#: Names ``--effects`` accepts for several effects at once.
+FAMILIES = {"geometry": GEOMETRY}
+
+
+def expand_effects(names: list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    """Effect names with families (``geometry``) expanded, in order, without repeats.
+
+    Raises
+    ------
+    InputError
+        An unknown name.
+    """
+    out: list[str] = []
+    for name in names:
+        members = FAMILIES.get(name, (name,))
+        for m in members:
+            if m not in REGISTRY:
+                raise InputError(f"--effects: unknown effect {name!r}; effects are {', '.join(REGISTRY)} "
+                                 f"(and {', '.join(FAMILIES)} for {', '.join(GEOMETRY)})")
+            if m not in out:
+                out.append(m)
+    return tuple(out)
 
 
 class _Combined(EffectModel):
-    """Several effects at once (a name ``a+b``): their parameters side by side, applied in turn."""
+    """Several effects at once (a name ``a+b``): their parameters side by side, applied together."""
 
     scalar = False
 
@@ -250,6 +350,14 @@ class _Combined(EffectModel):
         self.name = "+".join(m.name for m in models)
         self.key = "+".join(m.key for m in models)
         self.sizes = [len(m.parameters(params)[0]) for m in models]
+
+    def locate(self, i: int) -> tuple[EffectModel, int]:
+        """The effect that parameter i belongs to, and its index there."""
+        for m, n in zip(self.models, self.sizes):
+            if i < n:
+                return m, i
+            i -= n
+        raise IndexError(i)
 
     def _split(self, x: FloatArray) -> list[FloatArray]:
         return np.split(np.asarray(x, dtype=float), np.cumsum(self.sizes)[:-1])
@@ -262,10 +370,11 @@ class _Combined(EffectModel):
     def start(self, params, size):
         return np.concatenate([m.start(params, n) for m, n in zip(self.models, self.sizes)])
 
-    def apply(self, x, inputs):
+    def changes(self, x, params):
+        out: dict[str, object] = {}
         for m, part in zip(self.models, self._split(x)):
-            inputs = m.apply(part, inputs)
-        return inputs
+            out.update(m.changes(part, params))
+        return out
 
     def describe(self, x, std):
         return "; ".join(m.describe(a, b) for m, a, b in zip(self.models, self._split(x), self._split(std)))
@@ -289,7 +398,8 @@ def effect(name: str, params: RobotParams) -> Effect:
         raise InputError(f"unknown effect {name!r}; effects are {', '.join(REGISTRY)}")
     model = REGISTRY[names[0]] if len(names) == 1 else _Combined([REGISTRY[n] for n in names], params)
     labels, lower, upper, scale = model.parameters(params)
-    return Effect(name, labels, model.key, model.unit, lower, upper, scale, model)
+    nominal = model.start(params, len(labels))
+    return Effect(name, labels, model.key, model.unit, lower, upper, scale, nominal, model)
 
 
 def report_parameters(name: str, x: FloatArray, params: RobotParams) -> dict[str, float | list[float]]:
@@ -306,16 +416,18 @@ def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: Flo
 
     Parameters
     ----------
-    name : one of EFFECTS ('none' ignores x).
+    name : one of EFFECTS ('none' ignores x), or several joined by '+'.
     x : (k,) the effect's parameters (SI, see :func:`effect`).
     tensions : (n, n_cables) [N] measured tensions; orientations : (n, 4) reported q_wb.
+
+    Raises
+    ------
+    ParameterError
+        x is outside the physical range (r >= R, holes that cross, ...).
     """
-    q = np.asarray(orientations, dtype=float)
-    g = gravity_in_base(q, params.gravity) if gravity else np.zeros((len(q), 3))
-    inputs = ModelInputs(params, np.asarray(tensions, dtype=float), g, 0.0)
-    if name == "none":
-        return inputs
-    return effect(name, params).model.apply(np.asarray(x, dtype=float), inputs)
+    p = params if name == "none" else effect(name, params).apply(x, params)
+    T, g = batch_inputs(p, tensions, orientations, gravity=gravity)
+    return ModelInputs(p, T, g, p.mu)
 
 
 def predict(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,

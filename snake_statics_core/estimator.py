@@ -165,6 +165,7 @@ class Counters:
 class Prepared:
     """A tension message that passed validation and pairing: ready to solve.
 
+    ``tensions`` as measured (``load`` holds them calibrated, with the base tilt and mu);
     ``orientation`` (4,) q_wb and its covariance (3, 3) [rad^2] or None; ``orientation_age`` [s]
     or None (the setting was used); ``reset``: time went back before this message.
     """
@@ -358,7 +359,7 @@ class Estimator:
             self.last = out
             return out
         self._theta = res.theta
-        self._history.add(prepared.stamp, prepared.tensions, np.asarray(prepared.load.gravity))
+        self._history.add(prepared.stamp, np.asarray(prepared.load.tensions), np.asarray(prepared.load.gravity))
         frames = res.frames if res.frames is not None else chain_frames(self.params, res.theta)
         cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
                              tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,

@@ -89,13 +89,14 @@ def _check_sigma(name: str, value: float | None, needed: bool) -> float:
 
 def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, tips: npt.ArrayLike,
                         thetas: npt.ArrayLike, *, sigma_tip: float | None = None, sigma_theta: float | None = None,
-                        friction: float = 0.0, max_iterations: int = 30, tol: float = 1e-8, max_turn: float = 0.2,
+                        friction: float | None = None, max_iterations: int = 30, tol: float = 1e-8, max_turn: float = 0.2,
                         rcond: float = 1e-9, solver: str = "newton") -> ForceEstimates:
     """The tip force of every sample that best explains its measurements.
 
     Parameters
     ----------
-    tensions : (n, n_cables) [N]; gravity : (n, 3) [m/s^2] in base_link.
+    tensions : (n, n_cables) [N] the cables carry; gravity : (n, 3) [m/s^2] in base_link (both
+        calibrated, :func:`~snake_statics_core.statics.batch_inputs`); friction : mu [1/rad], None = the robot's.
     tips : (n, 3) [m] measured tips, NaN = not measured (a row measures all three or none).
     thetas : (n, n_joints) [rad] measured angles, NaN = not measured.
     sigma_tip, sigma_theta : noise [m] per tip coordinate, [rad] per angle; required
@@ -165,7 +166,7 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     def evaluate(rows: npt.NDArray[np.intp], F: FloatArray, th: FloatArray):
         """Residuals, their Jacobian A (rows, m, 3) and the tips at equilibria ``th`` under F."""
         frames = chain_frames(params, th)
-        load = Load(T[rows], g[rows], friction, F)
+        load = Load(T[rows], g[rows], params.mu if friction is None else friction, F)
         S = force_sensitivity(params, load, th, frames=frames)          # (rows, nj, 3)
         C = tip_position_jacobian(params, th, frames) @ S              # (rows, 3, 3)
         pred = np.concatenate([frames.tip, th], axis=1)

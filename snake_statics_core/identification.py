@@ -36,7 +36,7 @@ import numpy.typing as npt
 from scipy.optimize import least_squares
 
 from .effects import EFFECTS, Effect, causes_of, effect, predict, report_parameters
-from .errors import InputError
+from .errors import InputError, ParameterError
 from .params import RobotParams
 from .statics import gravity_in_base
 
@@ -58,6 +58,21 @@ ADVICE = {
                                                 "friction does not",
     frozenset({"link_mass", "base_tilt"}): "measure at several base orientations, including wall-mounted",
     frozenset({"tip_payload", "base_tilt"}): "measure at several base orientations, including wall-mounted",
+    frozenset({"tension_gain", "tension_bias"}): "measure over a wide range of tension levels: a gain grows with "
+                                                 "the tension, a bias stays",
+    frozenset({"tension_gain", "cable_friction"}): "measure several bends at the same tensions: friction grows "
+                                                   "with the bend, a gain does not",
+    frozenset({"contact_radius", "cable_radius"}): "measure the joint angles along with the tip: the angles "
+                                                   "follow the ratio r/R, the tip also R itself",
+    frozenset({"link_length", "base_offset"}): "measure strongly bent shapes: a base offset moves the tip along "
+                                               "the base axis only, a link length scales the whole chain",
+    frozenset({"base_offset", "tip_offset"}): "measure strongly bent shapes: a tip offset turns with the distal "
+                                              "link, a base offset does not",
+    frozenset({"link_length", "tip_offset"}): "measure the joint angles along with the tip: a tip offset leaves "
+                                              "the chain's shape alone",
+    frozenset({"orientation_angle", "base_tilt"}): "measure the even joints' angles: alpha turns their axes, "
+                                                   "a tilt turns only gravity",
+    frozenset({"orientation_angle", "tension_bias"}): "measure bends in both planes at several tension levels",
 }
 
 
@@ -118,6 +133,7 @@ class Fit:
     message: str
     theta: FloatArray = field(repr=False)
     tips: FloatArray = field(repr=False)
+    at_bound: tuple[str, ...] = ()      #: parameters the fit pushed onto a bound of their range
 
 
 def _residual_blocks(data: MeasuredSet, theta: FloatArray, tips: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -163,8 +179,12 @@ def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: 
     penalty = 1e3
 
     def model(x: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
-        res, tips = predict(name, x, params, data.tensions, data.orientations, theta0=warm[0], solver=solver,
-                            gravity=gravity)
+        try:
+            res, tips = predict(name, x, params, data.tensions, data.orientations, theta0=warm[0], solver=solver,
+                                gravity=gravity)
+        except ParameterError:                  # outside the physical range (r >= R, crossing holes): a misfit
+            nan = np.full_like(data.thetas, np.nan)
+            return nan, np.full_like(data.tips, np.nan), False
         return res.theta, tips, bool(res.converged.all())
 
     def weighted(x: FloatArray) -> FloatArray:
@@ -187,10 +207,11 @@ def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: 
     x = np.clip(eff.start(params), eff.lower + 0.1 * eff.scale, eff.upper - 0.1 * eff.scale)
     message = ""
     converged = False
+    active = np.zeros(eff.size, dtype=int)
     for _ in range(max(1, reweight)):
         sol = least_squares(weighted, x, jac=jacobian, bounds=(eff.lower, eff.upper), x_scale=eff.scale,
                             method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=60)
-        x, message, converged = sol.x, sol.message, sol.status > 0
+        x, message, converged, active = sol.x, sol.message, sol.status > 0, sol.active_mask
         theta, tips, ok = model(x)
         warm[0] = theta if ok else theta0
         r_tip, r_th = _residual_blocks(data, theta, tips)
@@ -211,9 +232,13 @@ def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: 
     floor = max(1e-9 * (float(s[0]) if s.size else 0.0), 1e-100)
     cov = (vt.T / np.maximum(s, floor) ** 2) @ vt * chi2
     std = np.sqrt(np.abs(np.diag(cov)))
+    # a bound the optimum presses on: within a step of it, or trf's active set
+    near = (x - eff.lower <= 1e-3 * eff.scale) | (eff.upper - x <= 1e-3 * eff.scale)
+    at_bound = tuple(label for label, a, b in zip(eff.labels, active, near) if a != 0 or b)
     return Fit(name, x, std, cov, rss[0], rss[1], n_tip, n_theta,
                _bic(rss, (n_tip, n_theta), eff.size) if ok else math.inf, ok and converged,
-               str(message), theta, tips)
+               str(message) if ok else "no equilibrium, or parameters outside the physical range",
+               theta, tips, at_bound)
 
 
 @dataclass(frozen=True)
@@ -238,6 +263,16 @@ class Diagnosis:
     given_tip: float | None = None
     given_theta: float | None = None
     steps: tuple[dict[str, object], ...] = ()
+    inseparable: tuple[tuple[str, str], ...] = ()
+    refused: tuple[tuple[str, str], ...] = ()
+
+    def calibration(self) -> dict[str, object]:
+        """The robot parameters (YAML keys) the named causes change, with their fitted values: what
+        ``diagnose --write-config`` writes over the nominal file (empty for ``none``)."""
+        if self.cause == "none":
+            return {}
+        changes = effect(self.cause, self.params).model.changes(self.fit.x, self.params)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in changes.items()}
 
     def fits(self) -> tuple[dict[str, object], dict[str, object]]:
         """The verdict (see :func:`verdict`) of the final and of the nominal model."""
@@ -297,17 +332,19 @@ class Diagnosis:
             ce = effect(c.effect, self.params)
             candidates.append({"effect": c.effect, "parameters": {ce.key: ce.report(c.x)},
                                "std": {ce.key: ce.report(c.std)}, "bic": c.bic, "delta_bic": c.bic - self.baseline.bic,
-                               "tip_rss": c.rss_tip, "theta_rss": c.rss_theta, "converged": c.converged})
+                               "tip_rss": c.rss_tip, "theta_rss": c.rss_theta, "converged": c.converged,
+                               "at_bound": list(c.at_bound)})
         causes = list(causes_of(self.cause))
         return _plain({"cause": causes[0] if causes else "none", "parameters": parameters,
                 "uncertainty": uncertainty,
-                "selection": [{"added": st["added"], "bic": st["bic"], "held_out_score": st["held_out_score"]}
-                              for st in self.steps],
+                "selection": [dict(st) for st in self.steps],
                 "baseline": base, "extended": extended, "gain": gain,
                 "noise": {"tip_sigma": self.sigma_tip, "theta_sigma": self.sigma_theta,
                           "estimated": self.sigma_estimated},
                 "candidates": candidates, "bic_none": self.baseline.bic,
                 "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
+                "inseparable": [{"causes": [a, b], "advice": _advice(a, b)} for a, b in self.inseparable],
+                "refused": [{"effect": name, "reason": why} for name, why in self.refused],
                 "fit": self.fits()[0], "fit_nominal": self.fits()[1],
                 "causes": causes,
                 "n_samples": len(self.data), "warnings": list(self.warnings),
@@ -328,8 +365,8 @@ class Diagnosis:
         lines.append(f"the nominal model {' and '.join(what)}{where}")
         final, nominal = self.fits()
         if self.cause == "none" and final["explained"] is False:
-            best = min((c for c in self.candidates if c.effect not in self.unidentifiable), key=lambda c: c.bic,
-                       default=None)
+            skip = set(self.unidentifiable) | {name for name, _ in self.refused}
+            best = min((c for c in self.candidates if c.effect not in skip), key=lambda c: c.bic, default=None)
             partial = "" if best is None else (f"; the best partial candidate, {best.effect}, leaves chi^2 "
                                                f"{verdict(best, self.given_tip, self.given_theta, effect(best.effect, self.params).size)['chi2']:.0f}")
             lines.append(f"cause: none of the candidates explains the errors: the residual is "
@@ -347,9 +384,11 @@ class Diagnosis:
                     parts.append(f"held-out {key.split('_')[0]} error {f * b:.2f} {unit} -> {f * e:.2f} {unit} "
                                  f"({100 * (e / max(b, 1e-300) - 1):+.0f}%)")
             lines.append("; ".join(parts))
-        if self.ambiguous_with:
-            lines.append(f"cannot be told apart with these data from: {', '.join(self.ambiguous_with)}; "
-                         f"{self.advice}")
+        for a, b in self.inseparable:
+            lines.append(f"cannot be told apart with these data: {_advice(a, b)}")
+        if final["explained"] is False:             # what is left unexplained: candidates the physics forbade
+            for name, why in self.refused:
+                lines.append(f"refused: {name}: {why}")
         if final["explained"] is not None:
             word = "consistent with" if final["explained"] else "NOT consistent with"
             lines.append(f"the final model is {word} the given noise: chi^2 = {final['chi2']:.1f} for {final['dof']} "
@@ -451,74 +490,143 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     if unidentified:
         warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
                      f"size): {', '.join(unidentified)}; not named as a cause",)
-    ranked = sorted((f for f in fits if f.effect not in unidentified), key=lambda f: f.bic) or [baseline]
+    # a fit that presses on a bound wants a value outside the physical range (a negative mass, r >= R)
+    # or outside the range searched: never a cause, and reported
+    refused = {f.effect: _refusal(f, params) for f in fits if f.at_bound and f.effect not in unidentified}
+    excluded = set(unidentified) | set(refused)
+    ranked = sorted((f for f in fits if f.effect not in excluded), key=lambda f: f.bic) or [baseline]
     best = ranked[0]
     # noise: given, or from the best model's residuals
     s_tip = sigma_tip or (math.sqrt(best.rss_tip / best.n_tip) if best.n_tip else math.nan)
     s_th = sigma_theta or (math.sqrt(best.rss_theta / best.n_theta) if best.n_theta else math.nan)
     parts = _folds(len(data), folds, seed)
-    held = {}
-    ext_theta, ext_tips = (_held_out(best.effect, params, data, parts, sigma_tip or s_tip, sigma_theta or s_th,
-                                     theta0, solver, gravity) if best is not baseline
-                           else (baseline.theta, baseline.tips))
-    for key, pred_b, pred_e, meas, per_row in (("tip_rmse", baseline.tips, ext_tips, data.tips, True),
-                                               ("theta_rmse", baseline.theta, ext_theta, data.thetas, False)):
-        if (n_tip if key == "tip_rmse" else n_theta):
-            held[f"baseline_{key}"] = _rmse(pred_b, meas, per_row)
-            held[f"extended_{key}"] = _rmse(pred_e, meas, per_row)
-    # confirmed if the held-out error drops (the weighted sum of both channels)
-    def score(prefix: str) -> float:
+    noise = (sigma_tip or s_tip, sigma_theta or s_th)
+
+    def held_out(name: str) -> dict[str, float]:
+        th, tp = ((baseline.theta, baseline.tips) if name == "none" else
+                  _held_out(name, params, data, parts, noise[0], noise[1], theta0, solver, gravity))
+        out = {}
+        for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
+            if (n_tip if key == "tip_rmse" else n_theta):
+                out[key] = _rmse(pred, meas, per_row)
+        return out
+
+    def score(errors: dict[str, float]) -> float:
+        """The held-out misfit of both channels, each in units of its noise."""
         total = 0.0
         if n_tip:
-            total += (held[f"{prefix}_tip_rmse"] / (sigma_tip or s_tip or 1.0)) ** 2 * n_tip
+            total += (errors["tip_rmse"] / (noise[0] or 1.0)) ** 2 * n_tip
         if n_theta:
-            total += (held[f"{prefix}_theta_rmse"] / (sigma_theta or s_th or 1.0)) ** 2 * n_theta
+            total += (errors["theta_rmse"] / (noise[1] or 1.0)) ** 2 * n_theta
         return total
 
+    def joint_fit(names: list[str], start: Fit) -> Fit:
+        return fit_effect("+".join(names), params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
+                          theta0=start.theta, solver=solver, gravity=gravity)
+
+    def usable(f: Fit) -> bool:
+        return f.converged and not f.at_bound and identifiable(f, effect(f.effect, params))
+
+    nominal_errors = held_out("none")
+    best_errors = nominal_errors if best is baseline else held_out(best.effect)
     confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity
-                 and score("extended") < score("baseline"))
+                 and score(best_errors) < score(nominal_errors))
     steps: list[dict[str, object]] = []
+    pairs: list[tuple[str, str]] = []                   # (cause, a candidate the data cannot tell from it)
     if confirmed:
-        cause, fit = best.effect, best
-        close = tuple(f.effect for f in ranked[1:] if f.bic - best.bic < ambiguity)
-        steps.append({"added": best.effect, "bic": best.bic, "held_out_score": score("extended")})
+        cause, fit, errors = best.effect, best, best_errors
+        pairs += [(best.effect, f.effect) for f in ranked[1:] if f.bic - best.bic < ambiguity]
+        steps.append({"added": best.effect, "bic": best.bic, "held_out_score": score(errors)})
         while len(causes_of(cause)) < max_causes:
             if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
                 break                                           # explained by the noise: nothing more to name
-            trials = []
-            for name in effects:
-                if name in causes_of(cause) or name in unidentified:
-                    continue
-                combo = f"{cause}+{name}"
-                f = fit_effect(combo, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=fit.theta,
-                               solver=solver, gravity=gravity)
-                if f.converged and identifiable(f, effect(combo, params)):
-                    trials.append(f)
+            names = list(causes_of(cause))
+            trials = [f for f in (joint_fit(names + [n], fit) for n in effects
+                                  if n not in names and n not in excluded) if usable(f)]
             if not trials:
                 break
             cand = min(trials, key=lambda f: f.bic)
             if not cand.bic < fit.bic - ambiguity:
                 break
-            before = dict(held)
-            th, tp = _held_out(cand.effect, params, data, parts, sigma_tip or s_tip, sigma_theta or s_th, theta0,
-                               solver, gravity)
-            for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True),
-                                             ("theta_rmse", th, data.thetas, False)):
-                if f"extended_{key}" in held:
-                    held[f"extended_{key}"] = _rmse(pred, meas, per_row)
-            if not score("extended") < steps[-1]["held_out_score"]:
-                held = before                                   # no held-out gain: not a cause
+            cand_errors = held_out(cand.effect)
+            if not score(cand_errors) < score(errors):
+                break                                           # no held-out gain: not a cause
+            added = causes_of(cand.effect)[-1]
+            pairs += [(added, causes_of(f.effect)[-1]) for f in trials
+                      if f is not cand and f.bic - cand.bic < ambiguity]
+            cause, fit, errors = cand.effect, cand, cand_errors
+            steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors)})
+        # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
+        while len(causes_of(cause)) > 1:
+            names = list(causes_of(cause))
+            without = [(n, joint_fit([m for m in names if m != n], fit)) for n in names]
+            without = [(n, f) for n, f in without if usable(f) and f.bic < fit.bic + ambiguity]
+            if not without:
                 break
-            cause, fit = cand.effect, cand
-            steps.append({"added": causes_of(cand.effect)[-1], "bic": cand.bic, "held_out_score": score("extended")})
+            removed, fit = min(without, key=lambda item: item[1].bic)
+            cause = fit.effect
+            errors = held_out(cause)
+            steps.append({"removed": removed, "bic": fit.bic, "held_out_score": score(errors)})
+            pairs = [p for p in pairs if p[0] != removed]
+        pairs += _correlated_causes(fit, params)
     else:                                   # the nominal model stands: extended = baseline
-        cause, fit, close = "none", baseline, ()
-        held = {k: held[k.replace("extended_", "baseline_")] for k in held}
-    advice = "; ".join(ADVICE.get(frozenset({cause, other}), "measure at more base orientations and tension levels")
-                       for other in close)
+        cause, fit, errors = "none", baseline, nominal_errors
+    held = {f"baseline_{k}": v for k, v in nominal_errors.items()}
+    held.update({f"extended_{k}": v for k, v in errors.items()})
+    first = causes_of(cause)[0] if cause != "none" else None
+    close = tuple(o for c, o in pairs if c == first)
+    advice = "; ".join(_advice(c, o) for c, o in pairs)
     return Diagnosis(cause, fit, baseline, tuple(fits), close, advice, s_tip, s_th,
                      sigma_tip is None or sigma_theta is None, held, len(parts), params, data, warnings,
-                     unidentified, sigma_tip, sigma_theta, tuple(steps))
+                     unidentified, sigma_tip, sigma_theta, tuple(steps), tuple(pairs), tuple(refused.items()))
+
+
+def _refusal(fit: Fit, params: RobotParams) -> str:
+    eff = effect(fit.effect, params)
+    parts = []
+    for i, (label, value, lo, hi) in enumerate(zip(eff.labels, fit.x, eff.lower, eff.upper)):
+        if label in fit.at_bound:
+            upper = abs(value - hi) < abs(value - lo)
+            kind = eff.bound_kind(i, upper)
+            parts.append(f"{label} {'above' if upper else 'below'} {hi if upper else lo:.6g} "
+                         f"({'its physical limit' if kind == 'physical' else 'the edge of the range searched'})")
+    return f"the fit wants {', '.join(parts)}; not named as a cause"
+
+
+#: |correlation| of two causes' parameters above which the data cannot separate them.
+INSEPARABLE_CORRELATION = 0.95
+
+
+def _correlated_causes(fit: Fit, params: RobotParams) -> list[tuple[str, str]]:
+    """Pairs of named causes whose joint estimates the data cannot separate: the largest canonical
+    correlation of their parameter blocks in the joint covariance exceeds INSEPARABLE_CORRELATION."""
+    names = causes_of(fit.effect)
+    if len(names) < 2:
+        return []
+    sizes = [effect(n, params).size for n in names]
+    edges = np.concatenate([[0], np.cumsum(sizes)])
+    sd = np.sqrt(np.abs(np.diag(fit.covariance)))
+    if not np.all(np.isfinite(sd)) or np.any(sd == 0.0):
+        return []
+    corr = fit.covariance / np.outer(sd, sd)
+    out = []
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            a, b = slice(edges[i], edges[i + 1]), slice(edges[j], edges[j + 1])
+            Caa, Cbb, Cab = corr[a, a], corr[b, b], corr[a, b]
+            try:
+                M = np.linalg.solve(Caa, Cab) @ np.linalg.solve(Cbb, Cab.T)
+            except np.linalg.LinAlgError:
+                continue
+            rho = math.sqrt(max(float(np.max(np.real(np.linalg.eigvals(M)))), 0.0))
+            if rho > INSEPARABLE_CORRELATION:
+                out.append((names[i], names[j]))
+    return out
+
+
+def _advice(cause: str, other: str) -> str:
+    return f"{cause} vs {other}: " + ADVICE.get(frozenset({cause, other}),
+                                                "measure at more base orientations, tension levels and bends")
 
 
 #: The level of the chi-square test of "explained by the noise".
@@ -551,8 +659,10 @@ def verdict(fit: Fit, sigma_tip: float | None, sigma_theta: float | None, n_para
 
 
 def identifiable(fit: Fit, eff: Effect, factor: float = 10.0) -> bool:
-    """Whether every fitted parameter is known to better than ``factor`` times its typical size."""
-    return bool(np.all(np.isfinite(fit.std)) and np.all(fit.std <= factor * np.maximum(np.abs(fit.x), eff.scale)))
+    """Whether every fitted parameter is known to better than ``factor`` times its typical size: the
+    larger of its fitted change from the nominal value and the effect's scale (a typical deviation)."""
+    size = np.maximum(np.abs(fit.x - eff.nominal), eff.scale)
+    return bool(np.all(np.isfinite(fit.std)) and np.all(fit.std <= factor * size))
 
 
 def design_warnings(data: MeasuredSet) -> tuple[str, ...]:

@@ -15,12 +15,18 @@ psi_j                     ``cable_angles``   rad
 g                         ``gravity``        m/s^2
 F_tip                     ``tip_force``      N (3, base_link)
 M_tip                     ``tip_moment``     N m (3, base_link)
+v                         ``base_tilt``      rad (3, rotation vector)
+g_j, b_j                  ``tension_gain``,  -, N (one per cable)
+                          ``tension_bias``
+mu                        ``mu``             1/rad
 ========================  =================  ======
 
 Link 1 is the fixed base link; its mass is ignored. Links 2..n each carry
 ``link_mass`` at their centre; ``tip_mass`` is a point mass at the tip point.
 ``tip_force`` and ``tip_moment`` are a constant load at the tip point, fixed
-in base_link (docs/CONVENTIONS.md, "Tip loads").
+in base_link (docs/CONVENTIONS.md, "Tip loads"). ``base_tilt``, ``tension_gain``,
+``tension_bias`` and ``mu`` are calibrations (docs/CONVENTIONS.md,
+"Calibrated parameters"): they enter the forward model wherever it runs.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from .errors import ParameterError
+from .geometry import axis_rotation
 
 __all__ = ["RobotParams", "default_cable_angles", "MAX_LINKS"]
 
@@ -105,6 +112,16 @@ class RobotParams:
         [N] constant force on the tip point, in base_link (default zero).
     tip_moment : (3,) float
         [N m] constant moment on the distal link, in base_link (default zero).
+    base_tilt : (3,) float
+        [rad] rotation vector v of the base relative to what its IMU reports:
+        R_true = R(q_wb) Rot(v) (default zero; a calibration, e.g. from
+        ``diagnose --write-config``).
+    tension_gain, tension_bias : tuple of float or None
+        Load-cell calibration: true tension = max(gain_j x measured + bias_j, 0)
+        [-], [N], one per cable; ``None`` = 1 and 0.
+    mu : float
+        [1/rad] cable friction: at joint k a cable carries
+        T_j exp(-mu sum_{m<k} abs(theta_m)), >= 0 (default 0, the paper's model).
 
     Examples
     --------
@@ -127,11 +144,18 @@ class RobotParams:
     tip_mass: float = 0.0
     tip_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tip_moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base_tilt: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tension_gain: tuple[float, ...] | None = None
+    tension_bias: tuple[float, ...] | None = None
+    mu: float = 0.0
     # Derived once at construction (not init arguments).
     joint_axes: np.ndarray = field(init=False, repr=False, compare=False)
     bend_directions: np.ndarray = field(init=False, repr=False, compare=False)
     hole_offsets: np.ndarray = field(init=False, repr=False, compare=False)
     hole_heights: np.ndarray = field(init=False, repr=False, compare=False)
+    default_layout: bool = field(init=False, repr=False, compare=False)
+    tilt_matrix: np.ndarray | None = field(init=False, repr=False, compare=False)
+    calibrated_tensions: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if isinstance(self.n_links, bool) or not isinstance(self.n_links, Integral):
@@ -142,12 +166,12 @@ class RobotParams:
             raise ParameterError(f"n_links must be <= {MAX_LINKS} (the documented maximum), got {self.n_links}")
         object.__setattr__(self, "n_links", int(self.n_links))
         for name in ("link_length", "contact_radius", "cable_radius", "orientation_angle",
-                     "link_mass", "base_offset", "tip_offset", "gravity", "tip_mass"):
+                     "link_mass", "base_offset", "tip_offset", "gravity", "tip_mass", "mu"):
             object.__setattr__(self, name, _real(name, getattr(self, name)))
         for name in ("link_length", "contact_radius", "cable_radius"):
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"{name} must be > 0 m, got {getattr(self, name)}")
-        for name in ("link_mass", "gravity", "tip_mass"):
+        for name in ("link_mass", "gravity", "tip_mass", "mu"):
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
         if not -math.pi / 2 - 1e-12 <= self.orientation_angle <= math.pi / 2 + 1e-12:
@@ -168,9 +192,32 @@ class RobotParams:
                     f"cable_angles must be a list of angles [rad], got {self.cable_angles!r}") from err
             if len(angles) < 1:
                 raise ParameterError("cable_angles must list at least one cable")
+        object.__setattr__(self, "default_layout", self.cable_angles is None)
         object.__setattr__(self, "cable_angles", angles)
-        for name in ("tip_force", "tip_moment"):
+        for name in ("tip_force", "tip_moment", "base_tilt"):
             object.__setattr__(self, name, _vector3(name, getattr(self, name)))
+        tilt = float(np.linalg.norm(self.base_tilt))
+        if tilt >= math.pi:
+            raise ParameterError(f"base_tilt must be a rotation vector of less than pi rad, got {tilt} rad")
+        rot = None if tilt == 0.0 else axis_rotation(np.asarray(self.base_tilt) / tilt, tilt)
+        if rot is not None:
+            rot.setflags(write=False)
+        object.__setattr__(self, "tilt_matrix", rot)
+        for name, default in (("tension_gain", 1.0), ("tension_bias", 0.0)):
+            value = getattr(self, name)
+            if value is None:
+                value = (default,) * len(angles)
+            try:
+                items = tuple(_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+            except TypeError:
+                raise ParameterError(f"{name} must be a list of one number per cable, got {value!r}") from None
+            if len(items) != len(angles):
+                raise ParameterError(f"{name} must have one value per cable ({len(angles)}), got {len(items)}")
+            object.__setattr__(self, name, items)
+        if any(g <= 0.0 for g in self.tension_gain):
+            raise ParameterError(f"tension_gain must be > 0 (true = gain x measured + bias), got {self.tension_gain}")
+        object.__setattr__(self, "calibrated_tensions", any(g != 1.0 for g in self.tension_gain)
+                           or any(b != 0.0 for b in self.tension_bias))
 
         psi = np.asarray(angles)
         holes = r * np.stack([np.cos(psi), np.sin(psi)], axis=1)          # (n_cables, 2)
@@ -218,5 +265,7 @@ class RobotParams:
         unknown = set(changes) - set(values)
         if unknown:
             raise ParameterError(f"unknown robot parameter(s): {', '.join(sorted(unknown))}")
+        if self.default_layout and "cable_angles" not in changes:
+            values["cable_angles"] = None          # the paper's layout follows a new orientation_angle
         values.update(changes)
         return RobotParams(**values)

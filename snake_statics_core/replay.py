@@ -149,7 +149,7 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
                     epoch = len(stamps_l)
                 stamps_l.append(p.stamp)
                 times_l.append(log_time)
-                inputs_l.append(np.concatenate([p.tensions, np.asarray(p.load.gravity), p.orientation]))
+                inputs_l.append(np.concatenate([p.load.tensions, np.asarray(p.load.gravity), p.orientation]))
         else:
             try:
                 stamp, tip, theta_m = est.convert_measurement(msg, "tip" if key == "measured_tip_pose" else "joints",
@@ -211,7 +211,7 @@ def _tension_outputs(ts, params: RobotParams, stamps: npt.NDArray[np.int64], tim
         if encoder is None:
             encoder = OutputEncoder(ts, make_estimate(params, theta[rows[0]], int(stamps[rows[0]])), base_frame)
         data = encoder.encode(stamps[rows], theta[rows], backbone, path_q)
-        C = tip_compliance(params, Load(T[rows], G[rows]), theta[rows], frames=frames)
+        C = tip_compliance(params, Load(T[rows], G[rows], params.mu), theta[rows], frames=frames)
         streams = [data[key] for key in CDR_TYPES] + [encode_matrices(ts, C, MATRIX_LABELS["tip_compliance"])]
         for j, r in enumerate(rows):
             t = int(times[r])

@@ -49,6 +49,9 @@ __all__ = [
     "Load",
     "make_load",
     "gravity_in_base",
+    "base_gravity",
+    "true_tensions",
+    "batch_inputs",
     "gravity_in_link_frames",
     "potential_energy",
     "joint_torques",
@@ -136,6 +139,37 @@ def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
     return -g * row
 
 
+def base_gravity(params: RobotParams, orientation: npt.ArrayLike) -> FloatArray:
+    """Gravity in base_link [m/s^2] (..., 3) of reported q_wb (..., 4), the robot's ``base_tilt`` applied.
+
+    R_true = R(q_wb) Rot(v), so g_base = Rot(v)^T R(q_wb)^T (0, 0, -g)
+    (docs/CONVENTIONS.md, "Calibrated parameters").
+    """
+    g = gravity_in_base(orientation, params.gravity)
+    return g if params.tilt_matrix is None else g @ params.tilt_matrix
+
+
+def true_tensions(params: RobotParams, measured: npt.ArrayLike) -> FloatArray:
+    """The tensions [N] (..., n_cables) the cables carry: max(gain x measured + bias, 0).
+
+    The robot's ``tension_gain`` and ``tension_bias`` correct the load cells'
+    readings (identity by default); a cable cannot push, hence the floor.
+    """
+    t = np.asarray(measured, dtype=float)
+    if not params.calibrated_tensions:
+        return t
+    return np.maximum(t * np.asarray(params.tension_gain) + np.asarray(params.tension_bias), 0.0)
+
+
+def batch_inputs(params: RobotParams, tensions: npt.ArrayLike, orientations: npt.ArrayLike, *,
+                 gravity: bool = True) -> tuple[FloatArray, FloatArray]:
+    """The solvers' (true tensions (n, n_cables) [N], gravity in base_link (n, 3) [m/s^2]) of measured
+    samples: the batch twin of :func:`make_load` (no validation), calibration applied."""
+    q = np.atleast_2d(np.asarray(orientations, dtype=float))
+    g = base_gravity(params, q) if gravity else np.zeros((len(q), 3))
+    return true_tensions(params, np.atleast_2d(tensions)), g
+
+
 def make_load(params: RobotParams, tensions: npt.ArrayLike,
               orientation: npt.ArrayLike | None = None, *, gravity: bool = True,
               tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None) -> Load:
@@ -144,7 +178,8 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
     Parameters
     ----------
     params : RobotParams
-    tensions : (n_cables,) [N], finite and >= 0, in cable order.
+    tensions : (n_cables,) [N], finite and >= 0, in cable order, as measured: the load holds
+        them calibrated (:func:`true_tensions`); its gravity has the base tilt and its friction is mu.
     orientation : (4,) q_wb as (x, y, z, w), or None for ground-mounted
         (0, 0, 0, 1). Any finite non-zero quaternion is normalised.
     gravity : bool
@@ -173,10 +208,11 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
                          f"have {t[t < 0.0].tolist()}")
     q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else \
         normalize_quaternion(orientation, name="orientation")
-    g = gravity_in_base(q, params.gravity) if gravity else np.zeros(3)
+    g = base_gravity(params, q) if gravity else np.zeros(3)
+    t = true_tensions(params, t)
     t.setflags(write=False)
     g.setflags(write=False)
-    return Load(tensions=t, gravity=g, tip_force=_vector_input(tip_force, "tip_force"),
+    return Load(tensions=t, gravity=g, friction=params.mu, tip_force=_vector_input(tip_force, "tip_force"),
                 tip_moment=_vector_input(tip_moment, "tip_moment"))
 
 

@@ -45,8 +45,10 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
                       jacobian: FloatArray | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (n_joints, n_cables + 3).
 
-    Columns: one per cable tension [rad/N], then the world-frame tilt of the
-    base about x, y, z [rad/rad].
+    Columns: one per cable tension as measured [rad/N] (times the load
+    cell's ``tension_gain``; zero for a cable whose calibrated tension is
+    floored at 0), then the world-frame tilt of the base about x, y, z
+    [rad/rad] (the IMU's error, before the robot's ``base_tilt``).
     """
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
@@ -56,11 +58,15 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     d_tau_du[:, :nc] = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
     if load.friction:
         d_tau_du[:, :nc] *= tension_factors(load, theta)[:, None]
+    if params.calibrated_tensions:
+        d_tau_du[:, :nc] *= np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
     mass, first = distal_mass_moments(params, frames)
     arm = first - mass[:, None] * frames.contacts
     d_tau_dg = -_cross(frames.axes, arm)                                             # (nj, 3)
     # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
     R = quaternion_to_matrix(np.asarray(orientation, dtype=float))
+    if params.tilt_matrix is not None:
+        R = R @ params.tilt_matrix                                                   # R_true = R(q_wb) Rot(v)
     g_norm = float(np.linalg.norm(load.gravity))
     d_g_d_delta = R.T @ _cross_matrix(np.array([0.0, 0.0, -g_norm]))                 # (3, 3)
     d_tau_du[:, nc:] = d_tau_dg @ d_g_d_delta

@@ -42,7 +42,7 @@ from snake_statics_core.estimator import Estimator, EstimatorSettings, TensionOu
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.config import robot_params_from_mapping
+from snake_statics_core.io.config import LIST_PARAMETERS, robot_params_from_mapping
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.params import RobotParams, default_cable_angles
 from snake_statics_core.solvers import SOLVERS
@@ -66,6 +66,8 @@ _ROBOT_OPTIONAL = {
     "tip_mass": (0.0, "[kg] point mass at the tip"),
     "tip_force": ([0.0, 0.0, 0.0], "[N] constant force on the tip point, base_link (x, y, z)"),
     "tip_moment": ([0.0, 0.0, 0.0], "[N m] constant moment on the distal link, base_link (x, y, z)"),
+    "base_tilt": ([0.0, 0.0, 0.0], "[rad] rotation vector v of the base after the IMU: R_true = R(q_wb) Rot(v)"),
+    "mu": (0.0, "[1/rad] cable friction: T_j exp(-mu sum |theta_m|) at joint k"),
 }
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped")
@@ -197,7 +199,7 @@ class SnakeStaticsNode(Node):
             except rclpy.exceptions.ParameterUninitializedException:
                 missing.append(name)
                 continue
-            values[name] = list(value) if name in ("tip_force", "tip_moment") else value
+            values[name] = list(value) if name in LIST_PARAMETERS else value
         if missing:
             raise SnakeStaticsError(
                 f"missing robot parameter(s) {', '.join(missing)}: pass a parameter file "
@@ -210,6 +212,15 @@ class SnakeStaticsNode(Node):
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
         values["cable_angles"] = list(angles.value)
+        n_cables = len(values["cable_angles"])
+        try:                                   # load-cell calibration: one value per cable, identity by default
+            for name, default, desc in (
+                    ("tension_gain", 1.0, "[-] load-cell gain per cable: true = gain x measured + bias"),
+                    ("tension_bias", 0.0, "[N] load-cell bias per cable: true = gain x measured + bias")):
+                values[name] = list(self.declare_parameter(name, [default] * n_cables, ParameterDescriptor(
+                    description=desc, **ro)).value)
+        except rclpy.exceptions.InvalidParameterTypeException as err:
+            raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
         return robot_params_from_mapping(values, f"node '{self.get_name()}' parameters")
 
     def _declare_runtime(self) -> RuntimeConfig:

@@ -49,6 +49,12 @@ def hidden_effect(seed: int, params, n: int = 30):
     elif name == "tension_gain":                       # one load cell reads 8-15 % off
         x = np.ones(params.n_cables)
         x[rng.integers(params.n_cables)] = 1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.08, 0.15)
+    elif name == "orientation_angle":                  # the planes 4-12 deg short of orthogonal
+        x = np.array([params.orientation_angle - math.radians(rng.uniform(4.0, 12.0))])
+    elif name in ("contact_radius", "cable_radius", "link_length"):   # 4-10 % off
+        x = np.array([getattr(params, name) * (1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.04, 0.10))])
+    elif name in ("base_offset", "tip_offset"):        # 2-5 mm off
+        x = np.array([getattr(params, name) + rng.choice([-1.0, 1.0]) * rng.uniform(2e-3, 5e-3)])
     else:
         x = np.zeros(0)
     tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
@@ -164,13 +170,24 @@ def test_diagnose_rejects_bad_options(tmp_path, capsys):
     base = ["diagnose", str(ROOT / "msg_examples" / "measured" / "paper_table3.csv"), "--config",
             str(config("experiment_12link")), "--json", str(tmp_path / "o.json")]
     assert main(base + ["--effects", "gremlins"]) == 1
-    assert "unknown effect(s) gremlins" in capsys.readouterr().err
+    assert "--effects: unknown effect 'gremlins'" in capsys.readouterr().err
+    assert main(base + ["--effects"]) == 1
+    assert "--effects: give at least one effect" in capsys.readouterr().err
     assert main(base + ["--tip-sigma", "-1"]) == 1
     assert "--tip-sigma must be finite and > 0" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("name,x", [("link_mass", [6e-3]), ("tip_payload", [5e-3]), ("base_tilt", [0.05, -0.08, 0.03]),
-                                    ("tension_bias", [0.2, -0.1, 0.15, -0.2]), ("cable_friction", [0.12])])
+EXTENSIONS = {"link_mass": [6e-3], "tip_payload": [5e-3], "base_tilt": [0.05, -0.08, 0.03],
+              "tension_bias": [0.2, -0.1, 0.15, -0.2], "cable_friction": [0.12], "tension_gain": [1.0, 0.9, 1.1, 1.0],
+              "orientation_angle": [math.radians(80.0)], "contact_radius": [0.0215], "cable_radius": [0.007],
+              "link_length": [0.0125], "base_offset": [0.016], "tip_offset": [0.002]}
+
+
+def test_every_effect_has_a_case():
+    assert set(EXTENSIONS) == set(EFFECTS[1:])
+
+
+@pytest.mark.parametrize("name,x", sorted(EXTENSIONS.items()))
 def test_every_extension_is_solved_by_both_solvers(experiment_robot, name, x):
     rng = np.random.default_rng(9)
     T = rng.uniform(0.8, 5.0, (6, 4))
@@ -180,8 +197,9 @@ def test_every_extension_is_solved_by_both_solvers(experiment_robot, name, x):
     assert a.converged.all() and b.converged.all()
     np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
     np.testing.assert_allclose(tips_a, tips_b, atol=1e-10)
-    none, _ = predict("none", [], experiment_robot, T, q)
-    assert np.max(np.abs(a.theta - none.theta)) > 1e-3          # the extension changes the shape
+    none, tips_none = predict("none", [], experiment_robot, T, q)
+    # the extension changes the shape (an offset moves the tip alone)
+    assert np.max(np.abs(a.theta - none.theta)) > 1e-3 or np.max(np.abs(tips_a - tips_none)) > 1e-3
 
 
 def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause(experiment_robot):

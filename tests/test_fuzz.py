@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from types import SimpleNamespace as NS
 
@@ -17,7 +18,8 @@ from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_mes
 from snake_statics_core.io.conversions import (measured_joints_from_message, measured_tip_from_message,
                                                orientation_from_message, tensions_from_message)
 
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+#: SNAKE_STATICS_FUZZ_EXAMPLES=2000 fuzzes harder than CI does.
+FUZZ = settings(max_examples=int(os.environ.get("SNAKE_STATICS_FUZZ_EXAMPLES", "150")), deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                          HealthCheck.function_scoped_fixture])
 cells = st.one_of(st.sampled_from(["", "nan", "inf", "-1", "1e309", "0x10", "1,2", '"', "\ufeff", "tension_1"]),
                   st.floats(allow_nan=True).map(repr), st.text(max_size=6))

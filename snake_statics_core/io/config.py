@@ -18,13 +18,16 @@ import yaml
 from ..errors import DataFormatError, ParameterError
 from ..params import MAX_LINKS, RobotParams
 
-__all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "MAX_LINKS", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file", "ParameterFileLoader"]
+__all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
+           "robot_params_from_mapping", "read_parameter_file", "parameter_file_text", "ParameterFileLoader"]
 
 ROBOT_PARAMETER_NAMES = (
     "n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle",
     "link_mass", "base_offset", "tip_offset", "gravity", "cable_angles", "tip_mass", "tip_force", "tip_moment",
+    "base_tilt", "tension_gain", "tension_bias", "mu",
 )
+#: Keys whose value is a list of numbers.
+LIST_PARAMETERS = ("cable_angles", "tip_force", "tip_moment", "base_tilt", "tension_gain", "tension_bias")
 REQUIRED = ("n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle")
 
 #: Run-time parameters of the estimator node that may share the file (the node
@@ -109,14 +112,33 @@ def robot_params_from_mapping(values: Mapping[str, Any], source: str = "paramete
     if "cable_angles" in kwargs and not isinstance(kwargs["cable_angles"], (list, tuple)):
         raise DataFormatError(f"{source}: cable_angles must be a list of angles [rad], "
                               f"got {kwargs['cable_angles']!r}")
-    for key, unit in (("tip_force", "N"), ("tip_moment", "N m")):
+    for key, unit in (("tip_force", "N"), ("tip_moment", "N m"), ("base_tilt", "rad")):
         if key in kwargs and not isinstance(kwargs[key], (list, tuple)):
             raise DataFormatError(f"{source}: {key} must be a list of 3 numbers [{unit}] (x, y, z in base_link), "
                                   f"got {kwargs[key]!r}")
+    for key in ("tension_gain", "tension_bias"):
+        if key in kwargs and not isinstance(kwargs[key], (list, tuple)):
+            raise DataFormatError(f"{source}: {key} must be a list of one number per cable, got {kwargs[key]!r}")
     try:
         return RobotParams(**kwargs)
     except ParameterError as err:
         raise DataFormatError(f"{source}: {err}") from err
+
+
+def parameter_file_text(node: str, values: Mapping[str, Any], comment: str = "") -> str:
+    """A ROS 2 parameter file (``node: ros__parameters: ...``) of ``values``, that this module reads back.
+
+    Floats are written in full precision (repr), lists inline; ``comment`` lines lead the file.
+    """
+    def plain(v: Any) -> Any:
+        if isinstance(v, (list, tuple)):
+            return [plain(item) for item in v]
+        return float(v) if isinstance(v, float) else v
+
+    body = yaml.safe_dump({node: {"ros__parameters": {k: plain(v) for k, v in values.items()}}},
+                          default_flow_style=None, sort_keys=False, width=120)
+    head = "".join(f"# {line}\n" if line else "#\n" for line in comment.splitlines())
+    return head + body
 
 
 def load_robot_params(path: str | Path) -> RobotParams:

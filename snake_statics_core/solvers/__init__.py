@@ -50,12 +50,14 @@ def solve(params: RobotParams, load: Load, *, solver: str = DEFAULT_SOLVER,
 
 
 def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
-                solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None, friction: float = 0.0,
+                solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None, friction: float | None = None,
                 tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None,
                 **options: object) -> BatchSolveResult:
     """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2].
 
-    ``friction`` is mu [1/rad] of the cable-friction extension (0 = none);
+    The tensions are those the cables carry (calibrated: see
+    :func:`~snake_statics_core.statics.batch_inputs`). ``friction`` is mu
+    [1/rad] of the cable-friction extension (None = the robot's ``mu``);
     ``tip_force`` (n, 3) [N] and ``tip_moment`` (n, 3) [N m] are external tip
     loads in base_link on top of the robot's constant ones (None = none).
     """
@@ -69,7 +71,8 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
     M = None if tip_moment is None else np.broadcast_to(np.asarray(tip_moment, dtype=float), (n, 3))
     th0 = None if theta0 is None else np.atleast_2d(np.asarray(theta0, dtype=float))
-    results = [solve_gauss_seidel(params, Load(T[i], g[i], friction, None if F is None else F[i],
+    mu = params.mu if friction is None else float(friction)
+    results = [solve_gauss_seidel(params, Load(T[i], g[i], mu, None if F is None else F[i],
                                                None if M is None else M[i]),
                                   theta0=None if th0 is None else th0[i], **options)
                for i in range(n)]

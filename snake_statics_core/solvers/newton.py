@@ -145,7 +145,7 @@ _RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
 def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
                        theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
                        max_iterations: int = 100, max_backtracks: int = 30,
-                       friction: float = 0.0, tip_force: npt.ArrayLike | None = None,
+                       friction: float | None = None, tip_force: npt.ArrayLike | None = None,
                        tip_moment: npt.ArrayLike | None = None, stable_steps: bool = False) -> BatchSolveResult:
     """Solve many samples at once.
 
@@ -172,8 +172,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     max_iterations : int, default 100
     max_backtracks : int, default 30
         Step halvings per line search.
-    friction : float, default 0
-        mu [1/rad] of the cable-friction extension (see
+    friction : float or None
+        mu [1/rad] of the cable-friction extension, None = the robot's ``mu`` (see
         :class:`~snake_statics_core.statics.Load`); with friction the loads
         have no potential, so the step on V is not available.
     tip_force, tip_moment : (n_samples, 3) or (3,) or None
@@ -198,7 +198,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     n, nj = T.shape[0], params.n_joints
     F = None if tip_force is None else np.array(np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3)))
     M = None if tip_moment is None else np.array(np.broadcast_to(np.asarray(tip_moment, dtype=float), (n, 3)))
-    load = Load(T, g, friction, F, M)
+    load = Load(T, g, params.mu if friction is None else float(friction), F, M)
     F_all, M_all = tip_loads(params, load)
     loaded = np.any(np.broadcast_to(F_all, (n, 3)) != 0.0, axis=1) | np.any(np.broadcast_to(M_all, (n, 3)) != 0.0,
                                                                            axis=1)
