@@ -284,3 +284,32 @@ def test_two_hidden_causes_are_both_named_and_explain_the_data(experiment_robot)
     assert doc["parameters"]["tip_mass"] == pytest.approx(0.010, abs=3 * doc["uncertainty"]["tip_mass"] + 2e-4)
     assert doc["parameters"]["base_tilt"][1] == pytest.approx(math.radians(4.0), abs=math.radians(0.5))
     assert len(doc["selection"]) == 2 and doc["selection"][1]["held_out_score"] < doc["selection"][0]["held_out_score"]
+
+
+@pytest.mark.parametrize("name,x", [("orientation_angle", [math.radians(80.0)]), ("contact_radius", [0.0215]),
+                                    ("link_mass+cable_friction", [0.0057, 0.1])])
+def test_geometry_and_pairs_are_named_and_explained(experiment_robot, name, x):
+    """Cases a single-candidate diagnosis got wrong (24 samples, four mountings, the noise given):
+    alpha 80 deg where the file says 90, R = 21.5 mm where it says 20, a heavier link with friction."""
+    rng = np.random.default_rng(5)
+    n = 24
+    T = rng.uniform(0.8, 5.0, (n, 4))
+    q = _mountings(rng, n)
+    res, tips = predict(name, x, experiment_robot, T, q)
+    for _ in range(100):
+        bad = ~res.converged | res.unstable
+        if not bad.any():
+            break
+        T[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), 4))
+        res, tips = predict(name, x, experiment_robot, T, q)
+    data = MeasuredSet(T, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
+                       res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
+    result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
+    doc = result.to_json()
+    assert sorted(doc["causes"]) == sorted(name.split("+")), result.summary()
+    assert doc["fit"]["explained"] is True and doc["fit_nominal"]["explained"] is False
+    eff = effect(result.cause, experiment_robot)
+    truth = dict(zip(name.split("+"), x))
+    for label, value, std in zip(eff.labels, result.fit.x, result.fit.std):
+        key = {"mu": "cable_friction"}.get(label, label)
+        assert abs(value - truth[key]) <= 4.0 * std, (label, value, truth[key], std)

@@ -92,6 +92,11 @@ def test_wildcard_node_name_and_defaults(tmp_path):
     (BASE_YAML.replace("n_links: 6", "n_links: 100000"), "n_links must be <= 1000"),
     (BASE_YAML + "    tip_force: 0.1\n", "tip_force must be a list of 3 numbers"),
     (BASE_YAML + "    tip_force: [0.1, 0.2]\n", "tip_force must have 3 values"),
+    (BASE_YAML + "    tension_gain: [1.0, 1.0]\n", "tension_gain must have one value per cable (4), got 2"),
+    (BASE_YAML + "    tension_gain: [1.0, 0.0, 1.0, 1.0]\n", "tension_gain must be > 0"),
+    (BASE_YAML + "    tension_bias: 0.1\n", "tension_bias must be a list of one number per cable"),
+    (BASE_YAML + "    base_tilt: [0.0, 3.2, 0.0]\n", "base_tilt must be a rotation vector of less than pi rad"),
+    (BASE_YAML + "    mu: -0.1\n", "mu must be >= 0"),
 ])
 def test_parameter_file_errors_name_file_and_key(tmp_path, body, words):
     path = _yaml(tmp_path, body)
