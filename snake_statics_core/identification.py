@@ -18,9 +18,14 @@ BIC                sum_c n_c ln(RSS_c / n_c) + k ln(n)                 -
    squares (weights 1/sigma^2 per channel; sigma given or estimated from the
    residuals, iteratively reweighted), with parameter uncertainties from the
    Jacobian (weak directions show up as large standard deviations).
-3. Cause: the lowest BIC, confirmed by k-fold cross-validation; ``none`` when
-   no effect beats the nominal model on held-out samples.
-4. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
+3. Cause: the lowest BIC, confirmed by k-fold cross-validation and by a
+   likelihood-ratio test corrected for the candidates tried; ``none`` when no
+   effect passes. Fits on a physical limit are refused, parameters known to
+   no better than ten times their typical size are never named.
+4. More causes: forward selection (the same three tests) until the given
+   noise explains the data, then backward checks; pairs the data cannot
+   separate are reported with what to measure.
+5. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
 
 Gaussian likelihood with a variance per channel: profiling the variances
 gives -2 ln L = sum_c n_c ln(RSS_c / n_c) + const, hence the BIC above.
@@ -447,12 +452,15 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
              max_causes: int = 3) -> Diagnosis:
     """Explain what the nominal model gets wrong on ``data`` by effects, or none.
 
-    The best single effect (lowest BIC, confirmed on held-out samples) is the
-    first cause; then forward selection adds, one at a time, the effect whose
-    joint fit with the causes so far has the lowest BIC, while that BIC drops
-    by more than ``ambiguity`` and the held-out error drops too, up to
+    The best single effect (lowest BIC, confirmed on held-out samples and by
+    :func:`_likelihood_ratio`) is the first cause; then forward selection
+    adds, one at a time, the effect whose joint fit with the causes so far
+    has the lowest BIC, while that BIC drops by more than ``ambiguity``, the
+    likelihood-ratio test passes and the held-out error drops too, up to
     ``max_causes``, and stops as soon as the model is explained by the given
-    noise (see :func:`verdict`).
+    noise (see :func:`verdict`). Backward checks then drop a cause whose
+    removal costs less than ``ambiguity`` in BIC. Fits pressing on a bound are
+    refused (``Diagnosis.refused``).
 
     Parameters
     ----------
@@ -529,14 +537,15 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
 
     nominal_errors = held_out("none")
     best_errors = nominal_errors if best is baseline else held_out(best.effect)
+    first_test = _likelihood_ratio(best, baseline, sigma_tip, sigma_theta, len(ranked))
     confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity
-                 and score(best_errors) < score(nominal_errors))
+                 and score(best_errors) < score(nominal_errors) and first_test["significant"])
     steps: list[dict[str, object]] = []
     pairs: list[tuple[str, str]] = []                   # (cause, a candidate the data cannot tell from it)
     if confirmed:
         cause, fit, errors = best.effect, best, best_errors
         pairs += [(best.effect, f.effect) for f in ranked[1:] if f.bic - best.bic < ambiguity]
-        steps.append({"added": best.effect, "bic": best.bic, "held_out_score": score(errors)})
+        steps.append({"added": best.effect, "bic": best.bic, "held_out_score": score(errors), **first_test})
         while len(causes_of(cause)) < max_causes:
             if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
                 break                                           # explained by the noise: nothing more to name
@@ -546,7 +555,8 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
             if not trials:
                 break
             cand = min(trials, key=lambda f: f.bic)
-            if not cand.bic < fit.bic - ambiguity:
+            test = _likelihood_ratio(cand, fit, sigma_tip, sigma_theta, len(trials))
+            if not (cand.bic < fit.bic - ambiguity and test["significant"]):
                 break
             cand_errors = held_out(cand.effect)
             if not score(cand_errors) < score(errors):
@@ -555,7 +565,7 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
             pairs += [(added, causes_of(f.effect)[-1]) for f in trials
                       if f is not cand and f.bic - cand.bic < ambiguity]
             cause, fit, errors = cand.effect, cand, cand_errors
-            steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors)})
+            steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors), **test})
         # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
         while len(causes_of(cause)) > 1:
             names = list(causes_of(cause))
@@ -579,6 +589,31 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     return Diagnosis(cause, fit, baseline, tuple(fits), close, advice, s_tip, s_th,
                      sigma_tip is None or sigma_theta is None, held, len(parts), params, data, warnings,
                      unidentified, sigma_tip, sigma_theta, tuple(steps), tuple(pairs), tuple(refused.items()))
+
+
+def _likelihood_ratio(new: Fit, old: Fit, sigma_tip: float | None, sigma_theta: float | None,
+                      tried: int) -> dict[str, object]:
+    """Whether ``new`` (``old`` plus parameters) fits significantly better, corrected for the ``tried``
+    candidates it was picked from.
+
+    The statistic is the drop of chi^2 against the given noise, or with the
+    noise estimated the profiled likelihood ratio sum_c n_c ln(RSS_c,old /
+    RSS_c,new); under ``old`` it follows chi^2(k), k the added parameters, and
+    the threshold is its quantile at EXPLAINED_LEVEL / tried (Bonferroni): the
+    best of many candidates must beat what the best of that many noise draws
+    would give.
+    """
+    from scipy.stats import chi2 as chi2_dist
+    k = max(new.x.size - old.x.size, 1)
+    given = (sigma_tip or not new.n_tip) and (sigma_theta or not new.n_theta)
+    if given:
+        stat = ((old.rss_tip - new.rss_tip) / sigma_tip ** 2 if new.n_tip else 0.0) + \
+               ((old.rss_theta - new.rss_theta) / sigma_theta ** 2 if new.n_theta else 0.0)
+    else:
+        stat = sum(n * math.log(max(a, 1e-300) / max(b, 1e-300)) for n, a, b in
+                   ((new.n_tip, old.rss_tip, new.rss_tip), (new.n_theta, old.rss_theta, new.rss_theta)) if n)
+    threshold = float(chi2_dist.isf(EXPLAINED_LEVEL / max(tried, 1), k))
+    return {"likelihood_ratio": float(stat), "threshold": threshold, "significant": bool(stat > threshold)}
 
 
 def _refusal(fit: Fit, params: RobotParams) -> str:

@@ -313,3 +313,19 @@ def test_geometry_and_pairs_are_named_and_explained(experiment_robot, name, x):
     for label, value, std in zip(eff.labels, result.fit.x, result.fit.std):
         key = {"mu": "cable_friction"}.get(label, label)
         assert abs(value - truth[key]) <= 4.0 * std, (label, value, truth[key], std)
+
+
+def test_nothing_hidden_names_no_cause_among_every_candidate(request, experiment_robot):
+    """With twelve candidates, the best of them always fits the noise a little better: the selection must
+    not name it (BIC, held-out error and a multiplicity-corrected likelihood-ratio test). CI runs 6 data
+    sets; --diagnosis-seeds N runs N."""
+    n_seeds = max(6, request.config.getoption("--diagnosis-seeds") // 2)
+    named = []
+    for k in range(n_seeds):
+        seed = len(EFFECTS) * k
+        name, _, data = hidden_effect(seed, experiment_robot, n=24)
+        assert name == "none"
+        result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=seed)
+        named.append(result.cause)
+    # each data set names a cause with probability about 1 %: more than one in 6 has P < 0.2 %
+    assert sum(c != "none" for c in named) <= max(1, round(0.03 * n_seeds)), named
