@@ -118,7 +118,12 @@ def bench_robot(name, params, n, rng, random_orientation, slow_every, repeats):
     base = rows["paper Gauss-Seidel, omega=1"]["median_s"]
     for r in rows.values():
         r["speedup_vs_paper_omega1"] = base / r["median_s"]
-    return {"robot": name, "n_samples": n, "rows": rows}
+    # how far the default stopping rule leaves the angles from the root (a tolerance 1e4 times tighter)
+    tight = solve_batch(params, T, g, xtol=1e-14)
+    both = batch.converged & tight.converged
+    root_error = float(np.max(np.abs(batch.theta[both] - tight.theta[both]))) if both.any() else float("nan")
+    return {"robot": name, "n_samples": n, "rows": rows, "root_error_rad": root_error,
+            "mean_iterations": float(np.mean(batch.iterations))}
 
 
 def main(argv=None) -> int:
@@ -127,7 +132,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=2023)
     ap.add_argument("--repeats", type=int, default=7, help="runs of the batched call (median and p95 of them)")
     ap.add_argument("--json", help="write the figures as JSON")
+    ap.add_argument("--default-allocator", action="store_true",
+                    help="leave glibc's thresholds alone (the command line raises them: allocator.py)")
     args = ap.parse_args(argv)
+    if not args.default_allocator:
+        from snake_statics_core.allocator import keep_freed_memory
+        print(f"allocator thresholds raised as the command line does: {keep_freed_memory()}")
     rng = np.random.default_rng(args.seed)
     out = [bench_robot("6-link, Table 2, steel, ground-mounted", paper_data.simulation_robot("spatial", "steel"),
                        args.samples, rng, False, 8, args.repeats),
@@ -139,6 +149,8 @@ def main(argv=None) -> int:
         for label, r in block["rows"].items():
             print(f"  {label:<42}{r['samples']:>5}{r['median_s'] * 1e6:>9.0f}us{r['p95_s'] * 1e6:>9.0f}us"
                   f"{r['solves_per_s']:>11.0f}{r['speedup_vs_paper_omega1']:>9.1f}{r['max_abs_diff_rad']:>10.1e}")
+        print(f"  batched Newton: {block['mean_iterations']:.2f} iterations per sample on average; angles within "
+              f"{block['root_error_rad']:.1e} rad of a solve with xtol = 1e-14 (the default xtol is 1e-10)")
     rows = out[1]["rows"]
     warm = rows["Newton, warm (previous sample)"]
     batch = next(r for label, r in rows.items() if label.startswith("Newton, batched"))

@@ -518,8 +518,10 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
     """
     import signal
     import threading
+    from .allocator import keep_freed_memory
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
+    keep_freed_memory()                        # batched solves reuse their temporaries (allocator.py)
     try:
         return commands[args.command](args)
     except SnakeStaticsError as err:

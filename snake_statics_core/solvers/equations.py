@@ -225,11 +225,12 @@ class JointEquations:
             out = (mono[:, None, :] @ coef).reshape(nj, 21)
         rot = np.empty(lead + (nj + 1, 3, 3))
         rot[..., 0, :, :] = _IDENTITY                                    # Eq. (18)
-        rot[..., 1:, :, :] = out[..., :9].reshape(lead + (nj, 3, 3))     # Rot(a_k, theta_k)
         if lead:                                # R_{k+1} = R_k Rot(a_k, theta_k), Eq. (20)
-            for k in range(1, nj + 1):
-                np.matmul(rot[..., k - 1, :, :], rot[..., k, :, :], out=rot[..., k, :, :])
+            local = out[..., :9].reshape(lead + (nj, 3, 3))              # Rot(a_k, theta_k)
+            for k in range(1, nj + 1):          # (distinct in- and output: no temporary copy)
+                np.matmul(rot[..., k - 1, :, :], local[..., k - 1, :, :], out=rot[..., k, :, :])
         else:                                   # one sample: a prefix scan, fewer calls
+            rot[1:] = out[:, :9].reshape(nj, 3, 3)
             d = 1
             while d <= nj:
                 rot[d:] = rot[:-d] @ rot[d:]

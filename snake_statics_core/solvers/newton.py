@@ -117,19 +117,26 @@ def _line_search(params: RobotParams, load: Load, state: _State, idx: npt.NDArra
     accepted = np.zeros(idx.size, dtype=bool)
     full = np.zeros(idx.size, dtype=bool)
     pending = np.arange(idx.size)
+    every = idx.size == state.theta.shape[0]            # idx is every row of state (it is sorted, unique)
     for attempt in range(max_backtracks):
         if pending.size == 0:
             break
         a = alpha[pending]
         rows = idx[pending]
-        cand = _State(params, _take_load(load, rows), th[pending] + a[:, None] * p[pending],
-                      state.equations.take(rows))
+        if attempt == 0 and every:                       # the common case: no copies of the equations
+            cand = _State(params, load, th + a[:, None] * p, state.equations)
+        else:
+            cand = _State(params, _take_load(load, rows), th[pending] + a[:, None] * p[pending],
+                          state.equations.take(rows))
         if merit == "phi":
             ok = 0.5 * np.sum(cand.tau * cand.tau, axis=1) <= (1.0 - 1e-4 * a) * phi0[pending]
         else:
             ok = cand.V <= V0[pending] + 1e-4 * a * slope[pending]
         ok &= np.all(np.isfinite(cand.tau), axis=1)
-        state.put(idx[pending[ok]], cand.take(np.flatnonzero(ok)))
+        if attempt == 0 and every and ok.all():          # every row moves: the candidate is the state
+            state.theta, state.terms, state._V = cand.theta, cand.terms, None
+        else:
+            state.put(idx[pending[ok]], cand.take(np.flatnonzero(ok)))
         accepted[pending[ok]] = True
         if attempt == 0:
             full[pending[ok]] = a[ok] == 1.0
@@ -137,6 +144,12 @@ def _line_search(params: RobotParams, load: Load, state: _State, idx: npt.NDArra
         alpha[pending] *= 0.5
     return accepted, full
 
+
+#: A chord step is tried only after a full step of at most this times sqrt(xtol) [rad] (1e-3 rad for
+#: the default 1e-10): chord ~ C step^2. Measured on 20,000 random 12-link samples: every chord step
+#: that passed followed a step of at most 5.2e-5 rad (C <= 0.04), and the 1.9 chord solves per sample
+#: after longer steps all failed.
+_CHORD_STEP = 100.0
 
 # sample status codes
 _RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
@@ -226,10 +239,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         if active.size == 0:
             break
         H = state.jacobian()
-        scale = np.max(np.abs(H), axis=(1, 2)) + 1e-300
         try:
             p = -np.linalg.solve(H, state.tau[..., None])[..., 0]
         except np.linalg.LinAlgError:                                 # a singular H in the batch
+            scale = np.max(np.abs(H), axis=(1, 2)) + 1e-300
             p = -np.linalg.solve(H + 1e-12 * scale[:, None, None] * eye, state.tau[..., None])[..., 0]
         iterations[active] += 1
         step = np.max(np.abs(p), axis=1)
@@ -242,9 +255,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         if rows.size:
             accepted[rows], full[rows] = _line_search(params, load_a, state, rows, p[rows], "phi", max_backtracks)
         # After a full step the next Newton step is about H^-1 tau_new with the same H
-        # (a chord step): when that is within xtol the iterate is converged.
+        # (a chord step): when that is within xtol the iterate is converged. It is worth a solve
+        # only after a small step (quadratic convergence: chord ~ step^2; see _CHORD_STEP).
         final = p                                                     # the last step, once done
-        chord = np.flatnonzero(full)
+        chord = np.flatnonzero(full & (step <= _CHORD_STEP * math.sqrt(xtol)))
         if chord.size:
             final = p.copy()
             final[chord] = -np.linalg.solve(H[chord], state.tau[chord][..., None])[..., 0]
@@ -255,7 +269,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         if rescue.size and conservative:                                       # descend V with a convexified H
             Hr = H[rescue]
             lam_min = np.linalg.eigvalsh(0.5 * (Hr + np.swapaxes(Hr, 1, 2)))[:, 0]
-            shift = np.maximum(0.0, 1e-3 * scale[rescue] - lam_min)
+            shift = np.maximum(0.0, 1e-3 * (np.max(np.abs(Hr), axis=(1, 2)) + 1e-300) - lam_min)
             pr = -np.linalg.solve(Hr + shift[:, None, None] * eye, state.tau[rescue][..., None])[..., 0]
             ok, _ = _line_search(params, load_a, state, rescue, pr, "V", max_backtracks)
             accepted[rescue] = ok
