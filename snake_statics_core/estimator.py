@@ -21,7 +21,8 @@ Policies (docs/CONVENTIONS.md, "Estimator policies"):
   one has, never again: a tension message with no orientation at or before
   its stamp is rejected (``orientation_missing``), whether the orientation
   arrives late or is stamped in the future;
-- warm start: the previous solution is only an accelerator. A warm solve
+- warm start: the previous solution, moved to first order by the inputs'
+  change (:meth:`Estimator._warm_start`), is only an accelerator. A warm solve
   that does not converge, or ends on an unstable equilibrium, is solved
   again cold and the cold result is the answer, so the outcome does not
   depend on the history where a cold solve is unambiguous;
@@ -47,14 +48,14 @@ import numpy.typing as npt
 
 from .errors import InputError, Rejection, RejectedInput
 from .force_estimation import ForceStatus, classify_measurement, estimate_measured_forces
-from .geometry import normalize_quaternion
+from .geometry import normalize_quaternion, quaternion_to_matrix
 from .io.conversions import (Estimate, make_estimate, measured_joints_from_message, measured_tip_from_message,
                              orientation_from_message, select_orientation, tensions_from_message)
 from .kinematics import chain_frames
 from .params import RobotParams
 from .solvers import DEFAULT_SOLVER, SOLVERS, SolveResult, solve
 from .statics import Load, make_load
-from .uncertainty import tip_covariance
+from .uncertainty import input_sensitivity, tip_covariance
 
 __all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "Estimator",
            "check_frame_name", "FORCE_REJECTIONS", "ORIENTATION_BUFFER", "HISTORY"]
@@ -256,6 +257,7 @@ class Estimator:
         self.counts = Counters(window)
         self.rejections = Counters(window)
         self._theta: FloatArray | None = None
+        self._inputs: tuple[FloatArray, FloatArray, FloatArray] | None = None   # of _theta: T, R_wb, D
         self._last_stamp = -1
         self._orient_stamps: list[int] = []
         self._orient_values: list[tuple[FloatArray, FloatArray | None]] = []
@@ -341,12 +343,32 @@ class Estimator:
         load = make_load(self.params, tensions, q, gravity=self._settings.gravity_compensation)
         return Prepared(stamp, tensions, q, q_cov, age, load, reset)
 
+    def _warm_start(self, prepared: Prepared) -> FloatArray | None:
+        """The previous solution moved to first order by the inputs' change (a predictor step), or None.
+
+        theta_prev + D (dT, delta), D = d theta / d(tensions, world tilt) at the previous equilibrium
+        (computed for its covariance anyway); delta is the world-frame rotation from the previous
+        orientation to this one. A predicted move beyond 0.2 rad, or toward the joint limits, falls
+        back to theta_prev. Either way it only speeds up the solve (see the policy).
+        """
+        if self._theta is None or self._inputs is None:
+            return self._theta
+        T_old, R_old, D = self._inputs
+        M = quaternion_to_matrix(prepared.orientation) @ R_old.T                   # Exp(delta), delta small
+        delta = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+        step = D @ np.concatenate([prepared.tensions - T_old, delta])
+        guess = self._theta + step
+        if not (np.abs(step).max() <= 0.2 and np.abs(guess).max() < 0.95 * np.pi / 2):
+            return self._theta
+        return guess
+
     def solve(self, prepared: Prepared, now: float | None = None) -> TensionOutcome:
         """Solve a prepared sample (warm, then cold; see the policy) and build its estimate."""
         now = self._now(now)
         cfg = self._settings
         t0 = time.perf_counter()
-        res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._theta, **cfg.solver_options())
+        res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._warm_start(prepared),
+                    **cfg.solver_options())
         if self._theta is not None and (not res.converged or res.unstable):      # only an accelerator
             res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
         solve_time = time.perf_counter() - t0
@@ -361,9 +383,11 @@ class Estimator:
         self._theta = res.theta
         self._history.add(prepared.stamp, np.asarray(prepared.load.tensions), np.asarray(prepared.load.gravity))
         frames = res.frames if res.frames is not None else chain_frames(self.params, res.theta)
+        D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, frames, res.jacobian)
+        self._inputs = (prepared.tensions, quaternion_to_matrix(prepared.orientation), D)
         cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
                              tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
-                             frames=frames, jacobian=res.jacobian)
+                             frames=frames, jacobian=res.jacobian, sensitivity=D)
         estimate = make_estimate(self.params, res.theta, prepared.stamp, cov, frames)
         self.counts.add("estimated", now)
         out = TensionOutcome(prepared.stamp, None, res.message, prepared, res, estimate, solve_time)

@@ -113,18 +113,36 @@ def matrix_to_quaternion(R: FloatArray) -> FloatArray:
     """
     R = np.asarray(R, dtype=float)
     m = R.reshape(-1, 9)
-    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m.T
-    cand = np.stack([1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22, 1 + m00 + m11 + m22])
-    idx = np.argmax(cand, axis=0)
-    s = 2.0 * np.sqrt(np.take_along_axis(cand, idx[None, :], 0)[0])          # 4 |q_i|
-    a, b, c = m01 + m10, m02 + m20, m12 + m21                                 # xy, xz, yz sums (x4)
-    d, e, f = m21 - m12, m02 - m20, m10 - m01                                 # xw, yw, zw differences (x4)
-    opts = np.array([[s / 4, a / s, b / s, d / s], [a / s, s / 4, c / s, e / s],
-                     [b / s, c / s, s / 4, f / s], [d / s, e / s, f / s, s / 4]])   # (case, component, n)
-    q = opts[idx, :, np.arange(len(idx))]                                     # (n, 4)
+    vals = m @ _SHEPPERD_MIX + _SHEPPERD_ONE          # 4 q_x^2, 4 q_y^2, 4 q_z^2, 4 q_w^2, then 4 x (xy, xz, yz,
+    rows = np.arange(len(m))                           # xw, yw, zw): sums and differences of off-diagonals
+    idx = np.argmax(vals[:, :4], axis=1)
+    vals[:, 3] = vals[rows, idx]                       # the largest, 16 |q_i|^2 / 4 = s^2 / 4
+    s = 2.0 * np.sqrt(vals[:, 3])                      # 4 |q_i|
+    q = vals[rows[:, None], _SHEPPERD_TABLE[idx]] / s[:, None]                # component = numerator / s
     q *= np.where(q[:, 3:4] < 0.0, -1.0, 1.0)
     q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
     return q.reshape(R.shape[:-2] + (4,))
+
+
+def _shepperd_mix() -> FloatArray:
+    """(9, 10): row-major R -> 1 + (+-m00 +-m11 +-m22) (4 x the squared x, y, z, w; the 1 is added
+    apart), then m01 + m10, m02 + m20, m12 + m21 (4 xy, 4 xz, 4 yz), m21 - m12, m02 - m20, m10 - m01
+    (4 xw, 4 yw, 4 zw)."""
+    mix = np.zeros((9, 10))
+    for col, signs in enumerate(((1, -1, -1), (-1, 1, -1), (-1, -1, 1), (1, 1, 1))):
+        mix[[0, 4, 8], col] = signs
+    for col, (plus, minus_or_plus, sign) in enumerate(((1, 3, 1), (2, 6, 1), (5, 7, 1),
+                                                       (7, 5, -1), (2, 6, -1), (3, 1, -1)), start=4):
+        mix[plus, col] = 1.0
+        mix[minus_or_plus, col] = sign
+    return mix
+
+
+_SHEPPERD_MIX = _shepperd_mix()
+_SHEPPERD_ONE = np.array([1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+#: For the largest component i (x, y, z, w), the columns of ``vals`` that give (x, y, z, w) x s:
+#: 3 holds s^2 / 4 (the largest), 4-6 the xy, xz, yz sums, 7-9 the xw, yw, zw differences.
+_SHEPPERD_TABLE = np.array([[3, 4, 5, 7], [4, 3, 6, 8], [5, 6, 3, 9], [7, 8, 9, 3]])
 
 
 def gap_lengths(theta: FloatArray, d: FloatArray, h: FloatArray, R: float) -> FloatArray:

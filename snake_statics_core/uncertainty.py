@@ -87,7 +87,8 @@ def tip_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | N
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
                    tension_stddev: float | FloatArray = 0.0,
                    orientation_covariance: FloatArray | None = None,
-                   frames: ChainFrames | None = None, jacobian: FloatArray | None = None) -> FloatArray:
+                   frames: ChainFrames | None = None, jacobian: FloatArray | None = None,
+                   sensitivity: FloatArray | None = None) -> FloatArray:
     """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise.
 
     Parameters
@@ -97,6 +98,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
         rotation about x, y, z, as sensor_msgs/Imu), or None for none.
     frames : the chain's frames at ``theta``, if already computed.
     jacobian : d tau/d theta at ``theta`` (e.g. ``SolveResult.jacobian``), if already computed.
+    sensitivity : :func:`input_sensitivity` at ``theta``, if already computed.
     """
     nc = params.n_cables
     sigma_u = np.zeros((nc + 3, nc + 3))
@@ -105,7 +107,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     if orientation_covariance is not None:
         sigma_u[nc:, nc:] = np.asarray(orientation_covariance, dtype=float).reshape(3, 3)
     frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
-    D = input_sensitivity(params, load, theta, orientation, frames, jacobian)
+    D = input_sensitivity(params, load, theta, orientation, frames, jacobian) if sensitivity is None else sensitivity
     J = tip_jacobian(params, theta, frames) @ D
     cov = J @ sigma_u @ J.T
     return 0.5 * (cov + cov.T)
