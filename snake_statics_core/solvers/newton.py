@@ -150,6 +150,23 @@ def _line_search(params: RobotParams, load: Load, state: _State, idx: npt.NDArra
 #: that passed followed a step of at most 5.2e-5 rad (C <= 0.04), and the 1.9 chord solves per sample
 #: after longer steps all failed.
 _CHORD_STEP = 100.0
+#: A Newton step of at most this times sqrt(xtol) [rad] (1e-7 rad for the default) is the last: taken
+#: without a line search, it leaves the angles within about C step^2 of the root. Measured on the same
+#: 20,000 samples: at most 1e-14 rad from the previous answers (with 1e-6 rad it was 1e-12: C can
+#: reach 1). A predicted warm start usually begins there.
+_FINAL_STEP = 0.01
+
+
+def _final_step(xtol: float) -> float:
+    """[rad] the longest Newton step that ends a solve (see _FINAL_STEP)."""
+    return max(xtol, _FINAL_STEP * math.sqrt(xtol))
+
+
+def _converged_message(step: float, xtol: float) -> str:
+    if step <= xtol:
+        return f"next Newton step {step:.3g} rad <= {xtol:g} rad"
+    return (f"last Newton step {step:.3g} rad <= {_final_step(xtol):.3g} rad, taken (quadratic convergence "
+            f"ends it far within {xtol:g} rad of the root)")
 
 # sample status codes
 _RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
@@ -182,6 +199,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         from the same Jacobian, is at most this long; that last step is then
         taken too (Newton's quadratic convergence puts the angles within
         ~1e-15 rad of the root) and the residual is evaluated where it ends.
+        A Newton step of at most 0.01 sqrt(xtol) ends the solve too, taken
+        without a line search (``_FINAL_STEP``).
     max_iterations : int, default 100
     max_backtracks : int, default 30
         Step halvings per line search.
@@ -246,7 +265,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             p = -np.linalg.solve(H + 1e-12 * scale[:, None, None] * eye, state.tau[..., None])[..., 0]
         iterations[active] += 1
         step = np.max(np.abs(p), axis=1)
-        done = step <= xtol                                           # already at the root
+        done = step <= _final_step(xtol)                              # at the root once this step is taken
         newton = ~done & np.all(np.isfinite(p), axis=1)
         if stable_steps and conservative:         # not positive definite: the step on V instead
             newton &= ~_unstable_batch(H)
@@ -312,7 +331,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         if i in retried:
             messages.append(retried[i])
         elif status[i] == _DONE:
-            messages.append(f"next Newton step {last_step[i]:.3g} rad <= {xtol:g} rad" + (
+            messages.append(_converged_message(float(last_step[i]), xtol) + (
                 "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if unstable[i] else ""))
         elif status[i] == _STUCK:
             messages.append("line search failed: neither the residual nor the potential can be reduced; "
@@ -383,7 +402,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
 
     The same iteration as the batched solver, written for one sample: Newton
     steps backtracked on phi, converged when the chord step after a full
-    step is within ``xtol``. The residuals and Jacobian come from
+    step is within ``xtol`` or a Newton step is within 0.01 sqrt(xtol) (then
+    taken). The residuals and Jacobian come from
     :class:`~snake_statics_core.solvers.equations.JointEquations`. Where the
     residual stalls or the Jacobian is singular, the batched solver (with its
     step on the potential, and its retry with ``stable_steps``) carries on
@@ -430,7 +450,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         final = equations.residual(th)
         tau = final.tau
         step = float(np.abs(last).max())
-        msg = f"next Newton step {step:.3g} rad <= {xtol:g} rad"
+        msg = _converged_message(step, xtol)
         # a Cholesky factor exists only for a positive definite H: stable
         unstable = factors[0] != "cholesky" and (
             bool(_unstable_batch(H[None])[0]) if symmetric else _unstable(H))
@@ -450,7 +470,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         step = float(np.abs(p).max())
         if not math.isfinite(step):
             return batch(theta, max_iterations - it + 1, it - 1)
-        if step <= xtol:
+        if step <= _final_step(xtol):
             return done(theta, H, factors, it, p)
         if step <= 0.95 * (_LIMIT - float(np.abs(theta).max())):
             alpha = 1.0                                # the full step stays well inside the limits
