@@ -340,8 +340,10 @@ class Diagnosis:
                                "tip_rss": c.rss_tip, "theta_rss": c.rss_theta, "converged": c.converged,
                                "at_bound": list(c.at_bound)})
         causes = list(causes_of(self.cause))
+        labels = list(effect(self.cause, self.params).labels) if self.cause != "none" else []
         return _plain({"cause": causes[0] if causes else "none", "parameters": parameters,
                 "uncertainty": uncertainty,
+                "covariance": {"labels": labels, "matrix": np.asarray(self.fit.covariance).tolist()},
                 "selection": [dict(st) for st in self.steps],
                 "baseline": base, "extended": extended, "gain": gain,
                 "noise": {"tip_sigma": self.sigma_tip, "theta_sigma": self.sigma_theta,
