@@ -10,7 +10,8 @@ from pathlib import Path
 import snake_statics_core
 
 CORE = Path(snake_statics_core.__file__).parent
-EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py", "plots.py"}   # the command line, its printout, figures
+# the command line, its printout, figures and its process setting (glibc's thresholds)
+EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py", "plots.py", "allocator.py"}
 # the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots
 PIPELINE = {"estimator.py", "replay.py"}
 PIPELINE_ALLOWED = {"bisect", "re", "time", "pathlib", "heapq"}
