@@ -6,6 +6,8 @@ Jacobian, batched. ``gauss_seidel``: the paper's Algorithm 4.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 
@@ -60,12 +62,36 @@ def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
     return value if value is None or np.ndim(value) < 2 else np.asarray(value)[rows]
 
 
+class _ChainedMessages(Sequence[str]):
+    """The messages of consecutive batches as one sequence, read lazily like each batch's own."""
+
+    def __init__(self, parts: list[Sequence[str]]) -> None:
+        self._parts = parts
+        self._starts = np.cumsum([0] + [len(p) for p in parts])
+
+    def __len__(self) -> int:
+        return int(self._starts[-1])
+
+    def __getitem__(self, i):                           # type: ignore[override]
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        i = range(len(self))[i]
+        k = int(np.searchsorted(self._starts, i, side="right")) - 1
+        return self._parts[k][i - int(self._starts[k])]
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
+
+
 def _concatenate(parts: list[BatchSolveResult]) -> BatchSolveResult:
     """One result of consecutive batches."""
     return BatchSolveResult(
         np.concatenate([r.theta for r in parts]), np.concatenate([r.converged for r in parts]),
         np.concatenate([r.iterations for r in parts]), np.concatenate([r.residual for r in parts]),
-        tuple(m for r in parts for m in r.messages), parts[0].solver,
+        _ChainedMessages([r.messages for r in parts]), parts[0].solver,
         None if any(r.unstable is None for r in parts) else np.concatenate([r.unstable for r in parts]),
         None if any(r.tips is None for r in parts) else np.concatenate([r.tips for r in parts]))
 

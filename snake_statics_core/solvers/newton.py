@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -307,8 +308,9 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         final_H[active[done]] = H[done]                # curvature at the root, for the stability flag
         status[active[~done & ~accepted]] = _STUCK
         keep = np.flatnonzero(~done & accepted)
-        active, load_a = active[keep], _take_load(load_a, keep)
-        state = state.take(keep)
+        if keep.size < active.size:                     # some rows are done (or stuck): the rest go on
+            active, load_a = active[keep], _take_load(load_a, keep)
+            state = state.take(keep)
     unstable = np.zeros(n, dtype=bool)
     fin = np.flatnonzero(status == _DONE)
     if fin.size:
@@ -326,21 +328,44 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             theta[i], residual[i], status[i], unstable[i] = again.theta[j], again.residual[j], _DONE, again.unstable[j]
             tips[i] = again.tips[j]
             retried[int(i)] = again.messages[j]
-    messages = []
-    for i in range(n):
-        if i in retried:
-            messages.append(retried[i])
-        elif status[i] == _DONE:
-            messages.append(_converged_message(float(last_step[i]), xtol) + (
-                "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if unstable[i] else ""))
-        elif status[i] == _STUCK:
-            messages.append("line search failed: neither the residual nor the potential can be reduced; "
-                            "no equilibrium found in (-pi/2, pi/2)")
-        elif status[i] == _DEGENERATE:
-            messages.append("no tension, no gravity and no tip load: the shape is undetermined")
-        else:
-            messages.append(f"no convergence in {max_iterations} iterations: no equilibrium found")
-    return BatchSolveResult(theta, status == _DONE, iterations, residual, tuple(messages), "newton", unstable, tips)
+    messages = _Messages(status, last_step, unstable, retried, xtol, max_iterations)
+    return BatchSolveResult(theta, status == _DONE, iterations, residual, messages, "newton", unstable, tips)
+
+
+class _Messages(Sequence[str]):
+    """The per-sample messages of a batch, each formatted when it is read (callers of a large batch
+    mostly read those of the samples that failed)."""
+
+    def __init__(self, status: npt.NDArray[np.int_], last_step: FloatArray, unstable: npt.NDArray[np.bool_],
+                 retried: dict[int, str], xtol: float, max_iterations: int) -> None:
+        self._status, self._step, self._unstable = status, last_step, unstable
+        self._retried, self._xtol, self._max_iterations = retried, xtol, max_iterations
+
+    def __len__(self) -> int:
+        return len(self._status)
+
+    def __getitem__(self, i):                           # type: ignore[override]
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        i = range(len(self))[i]                         # bounds and negative indices as a tuple's
+        if i in self._retried:
+            return self._retried[i]
+        status = self._status[i]
+        if status == _DONE:
+            return _converged_message(float(self._step[i]), self._xtol) + (
+                "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if self._unstable[i] else "")
+        if status == _STUCK:
+            return ("line search failed: neither the residual nor the potential can be reduced; "
+                    "no equilibrium found in (-pi/2, pi/2)")
+        if status == _DEGENERATE:
+            return "no tension, no gravity and no tip load: the shape is undetermined"
+        return f"no convergence in {self._max_iterations} iterations: no equilibrium found"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
 
 
 def _unstable_batch(H: FloatArray) -> npt.NDArray[np.bool_]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +64,7 @@ class BatchSolveResult:
     converged : (n_samples,) bool
     iterations : (n_samples,) int
     residual : (n_samples,) [N m]
-    messages : tuple of str, one per sample
+    messages : sequence of str, one per sample (formatted when read)
     solver : str
     unstable : (n_samples,) bool, converged to an unstable equilibrium
     tips : (n_samples, 3) [m] or None, the tip point where converged (NaN elsewhere), as the solver
@@ -74,7 +75,7 @@ class BatchSolveResult:
     converged: npt.NDArray[np.bool_]
     iterations: npt.NDArray[np.int64]
     residual: npt.NDArray[np.float64]
-    messages: tuple[str, ...]
+    messages: Sequence[str]
     solver: str
     unstable: npt.NDArray[np.bool_] | None = None
     tips: npt.NDArray[np.float64] | None = None
