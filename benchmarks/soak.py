@@ -47,6 +47,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--config", default=str(ROOT / "msg_examples" / "config" / "experiment_12link.yaml"))
     ap.add_argument("--json")
+    ap.add_argument("--all-outputs", action="store_true",
+                    help="subscribe to joint_states, backbone and tip_pose_with_covariance too (the node computes "
+                         "and publishes only what has subscribers)")
     args = ap.parse_args(argv)
     domain = random.Random(os.getpid()).randrange(100, 200)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
@@ -70,6 +73,12 @@ def main(argv=None) -> int:
 
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     peer.create_subscription(PoseStamped, "tip_pose", on_tip, qos)
+    if args.all_outputs:
+        from geometry_msgs.msg import PoseWithCovarianceStamped
+        from nav_msgs.msg import Path as PathMsg
+        for msg_type, topic in ((JointState, "joint_states"), (PathMsg, "backbone"),
+                                (PoseWithCovarianceStamped, "tip_pose_with_covariance")):
+            peer.create_subscription(msg_type, topic, lambda m: None, qos)
     peer.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
     pub = peer.create_publisher(JointState, "cable_tensions", qos)
     executor = SingleThreadedExecutor()
@@ -78,7 +87,8 @@ def main(argv=None) -> int:
     spinner.start()
     try:
         deadline = time.monotonic() + 30.0
-        while pub.get_subscription_count() == 0 or peer.count_publishers("tip_pose") == 0:
+        while pub.get_subscription_count() == 0 or peer.count_publishers("tip_pose") == 0 or (
+                args.all_outputs and peer.count_publishers("tip_pose_with_covariance") == 0):
             if time.monotonic() > deadline or node_proc.poll() is not None:
                 raise SystemExit("the node did not come up")
             time.sleep(0.05)
@@ -122,7 +132,8 @@ def main(argv=None) -> int:
            "latency_max_ms": float(lat.max() * 1e3) if lat.size else None,
            "node_rss_start_kib": rss_start, "node_rss_end_kib": rss_end, "node_counters": last}
     print(f"soak: {fig['sent']} tension messages at {fig['achieved_send_rate_hz']:.0f} Hz for {args.seconds:g} s "
-          f"into the 12-link node (separate process)")
+          f"into the 12-link node (separate process); subscribed: "
+          f"{'every output' if args.all_outputs else 'tip_pose and /diagnostics'}")
     print(f"  estimated {fig['estimated']}, dropped {fig['dropped']} "
           f"(node: received {last.get('received', '?')}, skipped {last.get('skipped', '?')} latest-wins)")
     if lat.size:

@@ -362,8 +362,12 @@ class Estimator:
             return self._theta
         return guess
 
-    def solve(self, prepared: Prepared, now: float | None = None) -> TensionOutcome:
-        """Solve a prepared sample (warm, then cold; see the policy) and build its estimate."""
+    def solve(self, prepared: Prepared, now: float | None = None, *, covariance: bool = True) -> TensionOutcome:
+        """Solve a prepared sample (warm, then cold; see the policy) and build its estimate.
+
+        ``covariance`` False leaves the estimate's tip covariance None (the node, when nobody
+        subscribes to it); everything else is the same.
+        """
         now = self._now(now)
         cfg = self._settings
         t0 = time.perf_counter()
@@ -387,7 +391,7 @@ class Estimator:
         self._inputs = (prepared.tensions, quaternion_to_matrix(prepared.orientation), D)
         cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
                              tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
-                             frames=frames, jacobian=res.jacobian, sensitivity=D)
+                             frames=frames, jacobian=res.jacobian, sensitivity=D) if covariance else None
         estimate = make_estimate(self.params, res.theta, prepared.stamp, cov, frames)
         self.counts.add("estimated", now)
         out = TensionOutcome(prepared.stamp, None, res.message, prepared, res, estimate, solve_time)

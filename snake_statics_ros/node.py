@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -52,6 +52,9 @@ __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "INPUT_TIMEOUT"]
 NODE_NAME = "snake_statics"
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
 INPUT_TIMEOUT = 1.0
+#: [s] how often the node looks up which outputs have subscribers; it computes and publishes only those
+#: (the covariance too), so a new subscriber gets its first message within this after discovery.
+SUBSCRIBERS_PERIOD = 0.2
 _ROBOT_DOUBLES = {
     "link_length": "L [m]: centre-to-centre distance of two adjacent straight links",
     "contact_radius": "R [m]: radius of both cylindrical contact surfaces",
@@ -165,6 +168,10 @@ class SnakeStaticsNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)
+        self._outputs = {"joint_states": self._pub_joints, "tip_pose": self._pub_tip, "backbone": self._pub_path,
+                         "tip_pose_with_covariance": self._pub_cov}
+        self._wanted: frozenset[str] = frozenset()
+        self._subscribers_checked = -math.inf
         self._pending: JointState | None = None
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
@@ -344,7 +351,9 @@ class SnakeStaticsNode(Node):
         now = self._now()
         prepared = self.estimator.prepare(msg, now)
         t2 = time.perf_counter()
-        out = prepared if isinstance(prepared, TensionOutcome) else self.estimator.solve(prepared, now)
+        wanted = self._subscribed()
+        out = prepared if isinstance(prepared, TensionOutcome) else self.estimator.solve(
+            prepared, now, covariance="tip_pose_with_covariance" in wanted)
         t3 = time.perf_counter()
         self._stage("take", t1 - t0)
         self._stage("validate_pair", t2 - t1)
@@ -358,30 +367,41 @@ class SnakeStaticsNode(Node):
         self._stage("covariance_estimate", t3 - t2 - out.solve_time)
         self._publish(out)
 
+    def _subscribed(self) -> frozenset[str]:
+        """The per-estimate outputs somebody subscribes to, looked up at most every SUBSCRIBERS_PERIOD."""
+        now = time.monotonic()
+        if now - self._subscribers_checked >= SUBSCRIBERS_PERIOD:
+            self._subscribers_checked = now
+            self._wanted = frozenset(key for key, pub in self._outputs.items() if pub.get_subscription_count())
+        return self._wanted
+
     def _publish(self, out: TensionOutcome) -> None:
         est, cfg = out.estimate, self.config
         frame = cfg.base_frame
+        wanted = self._wanted
         # joint_states, tip_pose and backbone go out as the CDR bytes the offline replay writes
         if self._encoder is None or self._encoder_frame != frame:
-            self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), est, frame), frame
+            template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
+            self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
         t0 = time.perf_counter()
         path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
+        cov = None if est.tip_covariance is None else est.tip_covariance[None]
         data = self._encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
-                                    est.tip_covariance[None])
+                                    cov, keys=wanted)
         t1 = time.perf_counter()
-        self._pub_joints.publish(data["joint_states"][0])
-        self._pub_tip.publish(data["tip_pose"][0])
-        self._pub_path.publish(data["backbone"][0])
-        self._pub_cov.publish(data["tip_pose_with_covariance"][0])
+        for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
+            self._outputs[key].publish(payload[0])
         self._stage("encode", t1 - t0)
         self._stage("publish", time.perf_counter() - t1)
         now = time.monotonic()
-        if cfg.publish_markers and (cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
+        if cfg.publish_markers and self._pub_markers.get_subscription_count() and (
+                cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
             self._last_markers = now
             self._pub_markers.publish(messages.markers(
                 self._types, est, frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))
-        if cfg.compliance_rate == 0.0 or now - self._last_compliance >= 1.0 / cfg.compliance_rate:
+        if self._pub_compliance.get_subscription_count() and (
+                cfg.compliance_rate == 0.0 or now - self._last_compliance >= 1.0 / cfg.compliance_rate):
             self._last_compliance = now
             C = tip_compliance(self.robot, out.prepared.load, est.theta)
             self._pub_compliance.publish(messages.matrix3(self._types, C, MATRIX_LABELS["tip_compliance"]))

@@ -367,3 +367,27 @@ def test_an_unstable_equilibrium_is_published_with_a_warning(harness):
     assert _send(h, tensions_msg([0.98, 0.98, 0.98, 1.0045])) == 1
     status = h.node.diagnostic_status()
     assert status.level == DiagnosticStatus.WARN and "unstable" in status.message
+
+
+def test_outputs_without_subscribers_are_neither_computed_nor_published():
+    """Only tip_pose subscribed: no covariance is computed; once tip_pose_with_covariance has a
+    subscriber (and the node's look-up period has passed), it is computed and published."""
+    from snake_statics_ros.node import SUBSCRIBERS_PERIOD
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    try:
+        tips = h.record(PoseStamped, "tip_pose")
+        pub = h.publisher(JointState, "cable_tensions")
+        h.wait_for_subscribers("cable_tensions")
+        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose") > 0)
+        pub.publish(tensions_msg(T1, sec=7))
+        assert h.spin_until(lambda: len(tips) == 1)
+        assert h.node.estimator.last.estimate.tip_covariance is None
+        covs = h.record(PoseWithCovarianceStamped, "tip_pose_with_covariance")
+        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose_with_covariance") > 0)
+        h.spin_for(SUBSCRIBERS_PERIOD + 0.1)
+        pub.publish(tensions_msg(T1, sec=8))
+        assert h.spin_until(lambda: len(covs) == 1 and len(tips) == 2)
+        assert h.node.estimator.last.estimate.tip_covariance is not None
+        assert covs[0].header.stamp.sec == 8 and np.array(covs[0].pose.covariance).reshape(6, 6)[1, 1] > 0
+    finally:
+        h.close()

@@ -12,6 +12,7 @@ replay records them: one encoding for both.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from typing import Any, Callable
 
 import numpy as np
@@ -131,12 +132,14 @@ class OutputEncoder:
                 raise RuntimeError(f"batched CDR of {msgtypes[key]} differs from rosbags' serialisation")
 
     def encode(self, stamps: npt.NDArray[np.int64], theta: np.ndarray, backbone: np.ndarray,
-               orientations: np.ndarray, covariances: np.ndarray | None = None) -> dict[str, list[bytes]]:
+               orientations: np.ndarray, covariances: np.ndarray | None = None,
+               keys: Collection[str] | None = None) -> dict[str, list[bytes]]:
         """CDR bytes of the outputs for every sample.
 
         stamps : (n,) [ns]; theta : (n, n_joints) [rad];
         backbone : (n, n_links + 2, 3) [m]; orientations : (n, n_links + 2, 4), the path's poses;
-        covariances : (n, 6, 6) tip-pose covariances, for tip_pose_with_covariance (None = not encoded).
+        covariances : (n, 6, 6) tip-pose covariances, for tip_pose_with_covariance (None = not encoded);
+        keys : the outputs to encode (None = all).
         """
         stamps = np.asarray(stamps, dtype=np.int64)
         n = len(stamps)
@@ -150,7 +153,7 @@ class OutputEncoder:
                 [values["tip_pose"], np.asarray(covariances, dtype=np.float64).reshape(n, 36)], axis=1)
         out: dict[str, list[bytes]] = {}
         for key, template in self._templates.items():
-            if key not in values:
+            if key not in values or keys is not None and key not in keys:
                 continue
             i_sec, i_nsec, i_dbl, n8, n4 = self._index[key]
             buf = np.tile(template, (n, 1))
