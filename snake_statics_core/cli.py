@@ -14,6 +14,8 @@ import argparse
 import itertools
 import json
 import math
+import os
+import re
 import sys
 from typing import Any, Callable, Sequence
 
@@ -533,6 +535,12 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
     except _Terminated:
         print("error: terminated; no output was left behind", file=sys.stderr)
         return 143
+    except BrokenPipeError:                             # the reader went away (| head): stop quietly
+        try:                                            # nothing left to flush into the closed pipe at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):   # no file descriptor (an embedding, a test's capture)
+            pass
+        return 141
     except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
         if args.debug:
             raise
@@ -541,13 +549,34 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
         return 1
 
 
+#: Options whose value is a comma-separated list of numbers that may start with a minus sign.
+NUMBER_LIST_OPTIONS = ("--tensions", "--orientation", "--tip-force", "--tip-moment", "--pretension-range")
+_NUMBER_LIST = re.compile(r"^-[0-9.]")
+
+
+def number_lists_attached(argv: Sequence[str] | None) -> list[str]:
+    """``--orientation -0.3,0,0,0.95`` as ``--orientation=-0.3,0,0,0.95``: argparse would take a value
+    that starts with a minus sign for an option (it knows only single negative numbers)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        if args[i] in NUMBER_LIST_OPTIONS and i + 1 < len(args) and _NUMBER_LIST.match(args[i + 1]):
+            out.append(f"{args[i]}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(args[i])
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line of the core (no ROS commands); returns the exit status.
 
     ``snake-statics`` itself is :func:`snake_statics_ros.cli.main`, which adds
     ``play`` and ``demo``.
     """
-    return run(build_parser().parse_args(argv))
+    return run(build_parser().parse_args(number_lists_attached(argv)))
 
 
 if __name__ == "__main__":

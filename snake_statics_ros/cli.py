@@ -11,7 +11,7 @@ import argparse
 import sys
 from typing import Any, Sequence
 
-from snake_statics_core.cli import COMMANDS, build_parser, run
+from snake_statics_core.cli import COMMANDS, build_parser, number_lists_attached, run
 from snake_statics_core.errors import InputError
 
 __all__ = ["main"]
@@ -82,7 +82,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``snake-statics``; returns the exit status."""
-    args = build_parser(_add_ros_commands).parse_args(argv)
+    args = build_parser(_add_ros_commands).parse_args(number_lists_attached(argv))
     return run(args, {**COMMANDS, "play": _play, "demo": _demo})
 
 

@@ -105,7 +105,7 @@ def test_every_command_runs_the_calibrated_model(tmp_path, capsys):
     # solve, one sample
     capsys.readouterr()
     assert main(["solve", "--config", str(cal_path), "--tensions", ",".join(repr(float(v)) for v in T[0]),
-                 "--orientation=" + ",".join(repr(float(v)) for v in q[0]), "--json"]) == 0
+                 "--orientation", ",".join(repr(float(v)) for v in q[0]), "--json"]) == 0
     np.testing.assert_allclose(json.loads(capsys.readouterr().out)["theta"], theta[0], atol=1e-9)
     # solve --input
     data = tmp_path / "in.csv"

@@ -231,3 +231,27 @@ def test_an_infinite_measured_tip_in_a_recording_is_rejected_not_taken_as_unmeas
              ("measured_tip_pose", T0 + 1, M.measured_tip(TYPES, T0, np.array([0.0, math.inf, 0.1])))]
     write_messages(tmp_path / "in", items)
     assert replay(tmp_path / "in", experiment_robot, None).rejected == {"measurement_values": 1}
+
+
+def test_a_number_list_may_start_with_a_minus_sign(capsys):
+    """argparse alone takes '-0.3,...' for an option; the command line attaches it to its option."""
+    import json as _json
+    from snake_statics_core.cli import main as core_main
+    from .conftest import config as _config
+    assert core_main(["solve", "--config", str(_config("experiment_12link")), "--tensions", "1,1,1,2",
+                      "--orientation", "-0.0,0,0,1", "--tip-force", "-0.01,0,0", "--json"]) == 0
+    doc = _json.loads(capsys.readouterr().out)
+    assert doc["converged"] is True
+
+
+def test_a_closed_pipe_ends_quietly(capsys):
+    """`snake-statics ... | head`: the reader going away is not an internal error."""
+    import argparse
+    from snake_statics_core import cli
+
+    def writes_to_a_closed_pipe(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    status = cli.run(argparse.Namespace(command="gone", debug=False), {"gone": writes_to_a_closed_pipe})
+    assert status == 141
+    assert "error" not in capsys.readouterr().err
