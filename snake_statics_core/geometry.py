@@ -83,12 +83,16 @@ def normalize_quaternion(q: npt.ArrayLike, *, name: str = "orientation",
         raise InputError(f"{name} must be a quaternion of 4 values (x, y, z, w), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite, got {arr.tolist()}")
-    norm = float(np.linalg.norm(arr))
+    scale = float(np.max(np.abs(arr)))               # scaled first: |q| of huge finite values overflows
+    unit = arr / scale if scale > 0.0 else arr
+    unit_norm = float(np.linalg.norm(unit))
+    with np.errstate(over="ignore"):
+        norm = unit_norm * scale
     if norm < 1e-9:
         raise InputError(f"{name} cannot be normalised: its norm is {norm:g}")
     if tolerance is not None and abs(norm - 1.0) > tolerance:
         raise InputError(f"{name} must be a unit quaternion (|q| = 1 +- {tolerance:g}), got |q| = {norm:.6g}")
-    return arr / norm
+    return unit / unit_norm
 
 
 def quaternion_to_matrix(q: FloatArray) -> FloatArray:

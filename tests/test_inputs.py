@@ -250,3 +250,10 @@ def test_python_dash_m_and_usage_error():
     res = subprocess.run([sys.executable, "-m", "snake_statics_core", "solve"], capture_output=True, text=True,
                          check=False)
     assert res.returncode == 2 and "--config" in res.stderr
+
+
+def test_a_huge_finite_quaternion_is_normalised_not_zeroed():
+    """|q| of (1e300, 0, 0, 1e300) overflows; scaled first, it is the 90 deg turn about x it means."""
+    from snake_statics_core.geometry import normalize_quaternion
+    np.testing.assert_allclose(normalize_quaternion([1e300, 0.0, 0.0, 1e300]),
+                               [math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)], atol=1e-15)
