@@ -21,7 +21,7 @@ from snake_statics_core.solvers import solve_batch
 from snake_statics_core.statics import gravity_in_base
 
 from .conftest import config
-from .test_diagnosis import THETA_NOISE, TIP_NOISE, _mountings
+from .test_diagnosis import THETA_NOISE, TIP_NOISE, _mountings, stable_samples
 
 NOMINAL = config("experiment_12link")
 #: One calibration of every kind (values like a diagnosis finds them).
@@ -31,17 +31,7 @@ CALIBRATION = {"base_tilt": [0.01, -0.05, 0.02], "tension_gain": [1.0, 0.9, 1.05
 
 def _stable_samples(name, x, params, n, seed):
     rng = np.random.default_rng(seed)
-    T = rng.uniform(0.8, 5.0, (n, 4))
-    q = _mountings(rng, n)
-    res, tips = predict(name, x, params, T, q)
-    for _ in range(100):
-        bad = ~res.converged | res.unstable
-        if not bad.any():
-            break
-        T[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), 4))
-        res, tips = predict(name, x, params, T, q)
-    assert res.converged.all() and not res.unstable.any()
-    return rng, T, q, res.theta, tips
+    return (rng, *stable_samples(name, x, params, n, rng))
 
 
 def _write_csv(path, T, q, tips=None, thetas=None):

@@ -31,6 +31,29 @@ def _mountings(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.array(out)
 
 
+def stable_samples(name: str, x, params, n: int, rng: np.random.Generator):
+    """n samples (tensions, q_wb, theta, tips) of the model under an effect, every one a stable equilibrium:
+    random tensions 0.8-5 N and the mountings of :func:`_mountings`; a real robot rests only in a stable
+    equilibrium, so other tensions are drawn where it would not."""
+    tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
+    q = _mountings(rng, n)
+    res, tips = predict(name, x, params, tensions, q)
+    for _ in range(100):
+        bad = ~res.converged | res.unstable
+        if not bad.any():
+            break
+        tensions[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), params.n_cables))
+        res, tips = predict(name, x, params, tensions, q)
+    assert res.converged.all() and not res.unstable.any()
+    return tensions, q, res.theta, tips
+
+
+def noisy(tensions, q, theta, tips, rng: np.random.Generator) -> MeasuredSet:
+    """The measured set of exact samples: TIP_NOISE per tip coordinate, THETA_NOISE per angle."""
+    return MeasuredSet(tensions, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
+                       theta + rng.normal(0.0, THETA_NOISE, theta.shape))
+
+
 def hidden_effect(seed: int, params, n: int = 30):
     """Seed -> (effect name, true parameters, measured data). Seed k hides EFFECTS[k mod len(EFFECTS)]."""
     rng = np.random.default_rng(seed)
@@ -57,20 +80,7 @@ def hidden_effect(seed: int, params, n: int = 30):
         x = np.array([getattr(params, name) + rng.choice([-1.0, 1.0]) * rng.uniform(2e-3, 5e-3)])
     else:
         x = np.zeros(0)
-    tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
-    q = _mountings(rng, n)
-    res, tips = predict(name, x, params, tensions, q)
-    # a real robot rests only in a stable equilibrium: draw other tensions where it would not
-    for _ in range(100):
-        bad = ~res.converged | res.unstable
-        if not bad.any():
-            break
-        tensions[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), params.n_cables))
-        res, tips = predict(name, x, params, tensions, q)
-    assert res.converged.all() and not res.unstable.any()
-    data = MeasuredSet(tensions, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
-                       res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
-    return name, x, data
+    return name, x, noisy(*stable_samples(name, x, params, n, rng), rng)
 
 
 def _identifiable(name: str, x_true, x_est, cov):
@@ -264,19 +274,8 @@ def test_two_hidden_causes_are_both_named_and_explain_the_data(experiment_robot)
     2.4 mm, 8 times the noise; both together explain the data."""
     from snake_statics_core.identification import diagnose
     rng = np.random.default_rng(101)
-    n = 24
     x = np.array([0.010, 0.0, math.radians(4.0), 0.0])
-    T = rng.uniform(0.8, 5.0, (n, 4))
-    q = _mountings(rng, n)
-    res, tips = predict("tip_payload+base_tilt", x, experiment_robot, T, q)
-    for _ in range(100):
-        bad = ~res.converged | res.unstable
-        if not bad.any():
-            break
-        T[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), 4))
-        res, tips = predict("tip_payload+base_tilt", x, experiment_robot, T, q)
-    data = MeasuredSet(T, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
-                       res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
+    data = noisy(*stable_samples("tip_payload+base_tilt", x, experiment_robot, 24, rng), rng)
     result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
     doc = result.to_json()
     assert sorted(doc["causes"]) == ["base_tilt", "tip_payload"], result.summary()
@@ -292,18 +291,7 @@ def test_geometry_and_pairs_are_named_and_explained(experiment_robot, name, x):
     """Cases a single-candidate diagnosis got wrong (24 samples, four mountings, the noise given):
     alpha 80 deg where the file says 90, R = 21.5 mm where it says 20, a heavier link with friction."""
     rng = np.random.default_rng(5)
-    n = 24
-    T = rng.uniform(0.8, 5.0, (n, 4))
-    q = _mountings(rng, n)
-    res, tips = predict(name, x, experiment_robot, T, q)
-    for _ in range(100):
-        bad = ~res.converged | res.unstable
-        if not bad.any():
-            break
-        T[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), 4))
-        res, tips = predict(name, x, experiment_robot, T, q)
-    data = MeasuredSet(T, q, tips + rng.normal(0.0, TIP_NOISE, tips.shape),
-                       res.theta + rng.normal(0.0, THETA_NOISE, res.theta.shape))
+    data = noisy(*stable_samples(name, x, experiment_robot, 24, rng), rng)
     result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
     doc = result.to_json()
     assert sorted(doc["causes"]) == sorted(name.split("+")), result.summary()
