@@ -25,32 +25,17 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from snake_statics_core import chain_frames, gravity_in_base, make_load, solve, solve_batch  # noqa: E402
+from snake_statics_core import make_load, solve  # noqa: E402
 from snake_statics_core.compliance import tip_compliance  # noqa: E402
 from snake_statics_core.io import load_robot_params  # noqa: E402
+from tests.test_force_cli import measured_csv  # noqa: E402
 
 CONFIG = ROOT / "msg_examples" / "config" / "experiment_12link.yaml"
 
 
 def write_data(path: Path, params, n: int, seed: int, tip: bool, angles: bool) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    T = rng.uniform(0.5, 3.0, (n, 4))
-    q = rng.normal(size=(n, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    F = rng.uniform(-0.1, 0.1, (n, 3))
-    res = solve_batch(params, T, gravity_in_base(q, params.gravity), tip_force=F)
-    ok = res.converged
-    tips = chain_frames(params, res.theta).tip + 3e-4 * rng.normal(size=(n, 3))
-    thetas = res.theta + math.radians(0.3) * rng.normal(size=res.theta.shape)
-    head = [f"tension_{j + 1}" for j in range(4)] + ["qx", "qy", "qz", "qw"]
-    head += ["tip_x", "tip_y", "tip_z"] if tip else []
-    head += [f"theta_{k + 1}" for k in range(params.n_joints)] if angles else []
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(head)
-        for i in np.flatnonzero(ok):
-            w.writerow([*T[i], *q[i], *(tips[i] if tip else []), *(thetas[i] if angles else [])])
-    return F[ok]
+    """The tests' generated data (tests/test_force_cli.py), rows without an equilibrium left out."""
+    return measured_csv(path, params, n, seed, tip=tip, angles=angles, converged_only=True)
 
 
 def main(argv=None) -> int:
