@@ -282,16 +282,18 @@ def _diagnose(args: argparse.Namespace) -> int:
                 check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
                       folds=args.folds, seed=args.seed, solver=args.solver)
-    write_text(args.json, json.dumps(result.to_json(), indent=2, allow_nan=False))
-    print(result.summary())
+    doc = result.to_json()
+    write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
+    print(doc["summary"])
     if args.write_config:
         node, values = read_parameter_file(args.config)
-        calibrated = {**values, **result.calibration()}
+        changes = result.calibration()
+        calibrated = {**values, **changes}
         robot_params_from_mapping(calibrated, f"--write-config {args.write_config}")   # validates like any file
-        causes = ", ".join(result.to_json()["causes"]) or "none"
+        causes = ", ".join(doc["causes"]) or "none"
         write_text(args.write_config, parameter_file_text(node, calibrated, (
             f"{args.config} calibrated by snake-statics diagnose of {args.data}\n"
-            f"causes: {causes}; changed: {', '.join(result.calibration()) or 'nothing'}")))
+            f"causes: {causes}; changed: {', '.join(changes) or 'nothing'}")))
         print(f"calibrated parameters ({causes}) -> {args.write_config}")
     if args.report:
         from .report import write_report

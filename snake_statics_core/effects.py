@@ -78,10 +78,6 @@ class Effect:
     def size(self) -> int:
         return len(self.labels)
 
-    def start(self, params: RobotParams) -> FloatArray:
-        """The nominal model's value of x (where a fit starts)."""
-        return self.model.start(params, self.size)
-
     def bound_kind(self, i: int, upper: bool) -> str:
         """'physical' or 'searched': what bound ``upper`` of parameter i is."""
         if isinstance(self.model, _Combined):

@@ -343,18 +343,19 @@ class Estimator:
         load = make_load(self.params, tensions, q, gravity=self._settings.gravity_compensation)
         return Prepared(stamp, tensions, q, q_cov, age, load, reset)
 
-    def _warm_start(self, prepared: Prepared) -> FloatArray | None:
+    def _warm_start(self, prepared: Prepared, rotation: FloatArray) -> FloatArray | None:
         """The previous solution moved to first order by the inputs' change (a predictor step), or None.
 
         theta_prev + D (dT, delta), D = d theta / d(tensions, world tilt) at the previous equilibrium
         (computed for its covariance anyway); delta is the world-frame rotation from the previous
         orientation to this one. A predicted move beyond 0.2 rad, or toward the joint limits, falls
-        back to theta_prev. Either way it only speeds up the solve (see the policy).
+        back to theta_prev. Either way it only speeds up the solve (see the policy). ``rotation`` is
+        R(q_wb) of ``prepared``.
         """
         if self._theta is None or self._inputs is None:
             return self._theta
         T_old, R_old, D = self._inputs
-        M = quaternion_to_matrix(prepared.orientation) @ R_old.T                   # Exp(delta), delta small
+        M = rotation @ R_old.T                                                     # Exp(delta), delta small
         delta = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
         step = D @ np.concatenate([prepared.tensions - T_old, delta])
         guess = self._theta + step
@@ -371,7 +372,8 @@ class Estimator:
         now = self._now(now)
         cfg = self._settings
         t0 = time.perf_counter()
-        res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._warm_start(prepared),
+        rotation = quaternion_to_matrix(prepared.orientation)
+        res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._warm_start(prepared, rotation),
                     **cfg.solver_options())
         if self._theta is not None and (not res.converged or res.unstable):      # only an accelerator
             res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
@@ -388,7 +390,7 @@ class Estimator:
         self._history.add(prepared.stamp, np.asarray(prepared.load.tensions), np.asarray(prepared.load.gravity))
         frames = res.frames if res.frames is not None else chain_frames(self.params, res.theta)
         D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, frames, res.jacobian)
-        self._inputs = (prepared.tensions, quaternion_to_matrix(prepared.orientation), D)
+        self._inputs = (prepared.tensions, rotation, D)
         cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
                              tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
                              frames=frames, jacobian=res.jacobian, sensitivity=D) if covariance else None

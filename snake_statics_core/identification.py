@@ -209,7 +209,7 @@ def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: 
         return np.column_stack(cols)
 
     # start strictly inside the bounds: on a bound the trust region's scaling freezes the step
-    x = np.clip(eff.start(params), eff.lower + 0.1 * eff.scale, eff.upper - 0.1 * eff.scale)
+    x = np.clip(eff.nominal, eff.lower + 0.1 * eff.scale, eff.upper - 0.1 * eff.scale)
     message = ""
     converged = False
     active = np.zeros(eff.size, dtype=int)
@@ -322,6 +322,7 @@ class Diagnosis:
         """The JSON report (docs/CONVENTIONS.md: cause, parameters, baseline, extended, gain)."""
         parameters = report_parameters(self.cause, self.fit.x, self.params)
         uncertainty = report_parameters(self.cause, self.fit.std, self.params)
+        final, nominal = self.fits()
         base = self.errors(self.baseline)
         ext = self.errors(self.fit)
         extended = {"in_sample": ext}
@@ -352,7 +353,7 @@ class Diagnosis:
                 "ambiguous_with": list(self.ambiguous_with), "advice": self.advice,
                 "inseparable": [{"causes": [a, b], "advice": _advice(a, b)} for a, b in self.inseparable],
                 "refused": [{"effect": name, "reason": why} for name, why in self.refused],
-                "fit": self.fits()[0], "fit_nominal": self.fits()[1],
+                "fit": final, "fit_nominal": nominal,
                 "causes": causes,
                 "n_samples": len(self.data), "warnings": list(self.warnings),
                 "unidentifiable": list(self.unidentifiable), "summary": self.summary()})
