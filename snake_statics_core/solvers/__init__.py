@@ -16,7 +16,7 @@ from ..params import RobotParams
 from ..statics import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
 from .newton import no_gravity_angles, solve_newton, solve_newton_batch
-from .result import BatchSolveResult, SolveResult
+from .result import BatchSolveResult, LazyMessages, SolveResult
 
 __all__ = [
     "SOLVERS",
@@ -62,7 +62,7 @@ def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
     return value if value is None or np.ndim(value) < 2 else np.asarray(value)[rows]
 
 
-class _ChainedMessages(Sequence[str]):
+class _ChainedMessages(LazyMessages):
     """The messages of consecutive batches as one sequence, read lazily like each batch's own."""
 
     def __init__(self, parts: list[Sequence[str]]) -> None:
@@ -72,18 +72,9 @@ class _ChainedMessages(Sequence[str]):
     def __len__(self) -> int:
         return int(self._starts[-1])
 
-    def __getitem__(self, i):                           # type: ignore[override]
-        if isinstance(i, slice):
-            return [self[j] for j in range(*i.indices(len(self)))]
-        i = range(len(self))[i]
+    def _message(self, i: int) -> str:
         k = int(np.searchsorted(self._starts, i, side="right")) - 1
         return self._parts[k][i - int(self._starts[k])]
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, Sequence) and list(self) == list(other)
-
-    def __repr__(self) -> str:
-        return repr(tuple(self))
 
 
 def _concatenate(parts: list[BatchSolveResult]) -> BatchSolveResult:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -33,7 +32,7 @@ from ..errors import InputError
 from ..params import RobotParams
 from ..statics import Load, potential_energy, tip_loads
 from .equations import JointEquations
-from .result import BatchSolveResult, SolveResult
+from .result import BatchSolveResult, LazyMessages, SolveResult
 
 __all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles", "is_unstable"]
 
@@ -332,7 +331,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     return BatchSolveResult(theta, status == _DONE, iterations, residual, messages, "newton", unstable, tips)
 
 
-class _Messages(Sequence[str]):
+class _Messages(LazyMessages):
     """The per-sample messages of a batch, each formatted when it is read (callers of a large batch
     mostly read those of the samples that failed)."""
 
@@ -344,10 +343,7 @@ class _Messages(Sequence[str]):
     def __len__(self) -> int:
         return len(self._status)
 
-    def __getitem__(self, i):                           # type: ignore[override]
-        if isinstance(i, slice):
-            return [self[j] for j in range(*i.indices(len(self)))]
-        i = range(len(self))[i]                         # bounds and negative indices as a tuple's
+    def _message(self, i: int) -> str:
         if i in self._retried:
             return self._retried[i]
         status = self._status[i]
@@ -360,12 +356,6 @@ class _Messages(Sequence[str]):
         if status == _DEGENERATE:
             return "no tension, no gravity and no tip load: the shape is undetermined"
         return f"no convergence in {self._max_iterations} iterations: no equilibrium found"
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, Sequence) and list(self) == list(other)
-
-    def __repr__(self) -> str:
-        return repr(tuple(self))
 
 
 def _unstable_batch(H: FloatArray) -> npt.NDArray[np.bool_]:

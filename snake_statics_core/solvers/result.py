@@ -54,6 +54,27 @@ class SolveResult:
     frames: ChainFrames | None = None
 
 
+class LazyMessages(Sequence[str]):
+    """Per-sample messages formatted when read, indexed and compared like a tuple of str.
+
+    Subclasses give ``__len__`` and ``_message(i)`` for 0 <= i < len.
+    """
+
+    def _message(self, i: int) -> str:
+        raise NotImplementedError
+
+    def __getitem__(self, i):                           # type: ignore[override]
+        if isinstance(i, slice):
+            return [self._message(j) for j in range(*i.indices(len(self)))]
+        return self._message(range(len(self))[i])       # bounds and negative indices as a tuple's
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
+
+
 @dataclass(frozen=True)
 class BatchSolveResult:
     """Outcome of a batch of solves; rows = samples.
