@@ -41,6 +41,7 @@ import re
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -399,6 +400,21 @@ class Estimator:
         out = TensionOutcome(prepared.stamp, None, res.message, prepared, res, estimate, solve_time)
         self.last = out
         return out
+
+    def warm_up(self) -> TensionOutcome:
+        """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.
+
+        The first solve of a process pays for imports (scipy's LAPACK wrappers) and
+        first calls: about 0.3 s, which a live node would otherwise spend on its first
+        message while a 1 kHz input overflows. This estimator's state and counters are
+        untouched; the outcome serves only to prepare what depends on an estimate's
+        layout (the node's CDR templates).
+        """
+        twin = Estimator(self.params, self._settings, window=self.counts.window)
+        stamp = SimpleNamespace(sec=1, nanosec=0)
+        msg = SimpleNamespace(header=SimpleNamespace(stamp=stamp, frame_id=""), name=[],
+                              effort=[1.0] * self.params.n_cables, position=[], velocity=[])
+        return twin.tension_message(msg, now=0.0)
 
     def tension_message(self, msg: Any, now: float | None = None) -> TensionOutcome:
         """:meth:`prepare` and :meth:`solve` one ``cable_tensions`` message."""

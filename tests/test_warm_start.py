@@ -36,3 +36,16 @@ def test_a_jump_falls_back_and_still_equals_the_cold_solve(experiment_robot):
         cold = solve(experiment_robot, make_load(experiment_robot, T))
         assert out.estimate is not None
         np.testing.assert_allclose(out.estimate.theta, cold.theta, atol=1e-10)
+
+
+def test_warm_up_leaves_the_estimator_as_it_was(experiment_robot):
+    """warm_up runs the pipeline on a twin: no counts, no history, no warm start left behind."""
+    warmed, fresh = Estimator(experiment_robot), Estimator(experiment_robot)
+    outcome = warmed.warm_up()
+    assert outcome.estimate is not None                  # equal 1 N tensions have an equilibrium here
+    assert warmed.counts.totals == {} and warmed.rejections.totals == {} and warmed.last is None
+    T = [0.98, 0.98, 0.98, 1.96]
+    a, b = warmed.tension_message(_msg(0, T), 0.0), fresh.tension_message(_msg(0, T), 0.0)
+    assert a.result.iterations == b.result.iterations
+    np.testing.assert_array_equal(a.estimate.theta, b.estimate.theta)
+    np.testing.assert_array_equal(a.estimate.tip_covariance, b.estimate.tip_covariance)
