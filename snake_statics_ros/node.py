@@ -42,12 +42,13 @@ from snake_statics_core.estimator import Estimator, EstimatorSettings, TensionOu
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
+from snake_statics_core.io.conversions import Estimate
 from snake_statics_core.io.config import LIST_PARAMETERS, robot_params_from_mapping
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.params import RobotParams, default_cable_angles
 from snake_statics_core.solvers import SOLVERS
 
-__all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "INPUT_TIMEOUT"]
+__all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
 
 NODE_NAME = "snake_statics"
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
@@ -55,6 +56,9 @@ INPUT_TIMEOUT = 1.0
 #: [s] how often the node looks up which outputs have subscribers; it computes and publishes only those
 #: (the covariance too), so a new subscriber gets its first message within this after discovery.
 SUBSCRIBERS_PERIOD = 0.2
+#: The executors ``main`` can spin the node with (the read-only parameter ``executor``): rclpy's
+#: EventsExecutor (rclpy.experimental; C++ dispatch) or its SingleThreadedExecutor (Python dispatch).
+EXECUTORS = ("events", "single_threaded")
 _ROBOT_DOUBLES = {
     "link_length": "L [m]: centre-to-centre distance of two adjacent straight links",
     "contact_radius": "R [m]: radius of both cylindrical contact surfaces",
@@ -137,6 +141,7 @@ class SnakeStaticsNode(Node):
         self.robot = self._declare_robot()
         self.config = self._declare_runtime()
         self.estimator = Estimator(self.robot, self.config.estimator_settings())
+        warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
         self.add_on_set_parameters_callback(self._on_set_parameters)
         depth = self.declare_parameter(
             "input_qos_depth", 5, ParameterDescriptor(description="history depth of the input subscriptions",
@@ -146,6 +151,12 @@ class SnakeStaticsNode(Node):
             "input_qos_reliable", False,
             ParameterDescriptor(description="reliable inputs instead of sensor-data (best effort) QoS",
                                 read_only=True)).value
+        self.executor_kind = self.declare_parameter(
+            "executor", EXECUTORS[0], ParameterDescriptor(
+                description=f"executor of the node's own process: {', '.join(EXECUTORS)} (events: rclpy's "
+                            f"EventsExecutor, which dispatches in C++)", read_only=True)).value
+        if self.executor_kind not in EXECUTORS:
+            raise SnakeStaticsError(f"executor must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
         qos_in = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
                             reliability=ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability)
         qos_out = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -181,6 +192,8 @@ class SnakeStaticsNode(Node):
         self._last_arrival: float | None = None        # steady time of the last tension message
         self._last_diag_time = 0.0
         self._stages: dict[str, tuple[float, int]] = {}      # [s] total and count per stage since the last diagnostics
+        if warm.estimate is not None:          # the CDR templates too (rosbags builds its serialisers on first use)
+            self._encoder_for(warm.estimate)
         self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
@@ -298,8 +311,10 @@ class SnakeStaticsNode(Node):
         return {r: self.estimator.rejections.totals[r.value] for r in Rejection
                 if r.value in self.estimator.rejections.totals}
 
-    def _now(self) -> float:
-        return self._steady.now().nanoseconds * 1e-9
+    @staticmethod
+    def _now() -> float:
+        """[s] steady time: CLOCK_MONOTONIC, the clock of rclpy's STEADY_TIME (read without making a Time)."""
+        return time.monotonic()
 
     # ---- inputs --------------------------------------------------------------------------
     def _warn(self, text: str) -> None:
@@ -375,18 +390,24 @@ class SnakeStaticsNode(Node):
             self._wanted = frozenset(key for key, pub in self._outputs.items() if pub.get_subscription_count())
         return self._wanted
 
+    def _encoder_for(self, est: Estimate) -> OutputEncoder:
+        """The CDR encoder of joint_states, tip_pose and backbone (the bytes the offline replay writes)
+        for the current base_frame, made anew when the frame changes."""
+        frame = self.config.base_frame
+        if self._encoder is None or self._encoder_frame != frame:
+            template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
+            self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
+        return self._encoder
+
     def _publish(self, out: TensionOutcome) -> None:
         est, cfg = out.estimate, self.config
         frame = cfg.base_frame
         wanted = self._wanted
-        # joint_states, tip_pose and backbone go out as the CDR bytes the offline replay writes
-        if self._encoder is None or self._encoder_frame != frame:
-            template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
-            self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
+        encoder = self._encoder_for(est)
         t0 = time.perf_counter()
         path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
         cov = None if est.tip_covariance is None else est.tip_covariance[None]
-        data = self._encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
+        data = encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
                                     cov, keys=wanted)
         t1 = time.perf_counter()
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
@@ -494,6 +515,26 @@ class SnakeStaticsNode(Node):
         self._received_since_check = False
 
 
+def spin(node: SnakeStaticsNode) -> None:
+    """Spin ``node`` until its context shuts down, with the executor its ``executor`` parameter names.
+
+    The EventsExecutor is spun with ``spin_once``: its ``spin`` in rclpy 7.1 holds the GIL
+    while it waits, and a node spun that way never takes a message (tests/test_node.py runs
+    the node's process with both executors).
+    """
+    if node.executor_kind == "single_threaded":
+        rclpy.spin(node)
+        return
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.5)
+    finally:
+        executor.shutdown()
+
+
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``snake_statics_node`` (``ros2 run snake_statics_ros snake_statics_node``).
 
@@ -504,7 +545,7 @@ def main(args: list[str] | None = None) -> int:
     try:
         rclpy.init(args=args)
         node = SnakeStaticsNode()
-        rclpy.spin(node)
+        spin(node)
     except SnakeStaticsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

@@ -326,12 +326,15 @@ def test_missing_robot_parameters_are_a_clear_error():
         Harness(SnakeStaticsNode, [Parameter("n_links", value=12)]).close()
 
 
-def test_node_as_separate_process_over_dds():
+@pytest.mark.parametrize("executor", ["events", "single_threaded"])
+def test_node_as_separate_process_over_dds(executor):
+    """The node's own process answers over DDS with either executor, and SIGINT ends it with status 0."""
     exe = Path(sys.executable).parent / "snake_statics_node"
     domain = next_domain_id()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(ROBOT)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(ROBOT), "-p", f"executor:={executor}"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    status = None
     h = Harness(None, [], domain_id=domain)
     try:
         tips = h.record(PoseStamped, "tip_pose")
@@ -349,9 +352,19 @@ def test_node_as_separate_process_over_dds():
         h.close()
         proc.send_signal(2)
         try:
-            proc.wait(timeout=10)
+            status = proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
+    assert status == 0, proc.stdout.read()
+
+
+def test_an_unknown_executor_is_one_error_line():
+    exe = Path(sys.executable).parent / "snake_statics_node"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id()))
+    done = subprocess.run([str(exe), "--ros-args", "--params-file", str(ROBOT), "-p", "executor:=multi"], env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1
+    assert done.stderr.strip().splitlines()[-1] == "error: executor must be one of events, single_threaded, got 'multi'"
 
 
 def test_the_node_declares_the_parameters_the_parameter_file_may_hold(harness):

@@ -36,7 +36,7 @@ NODE_PARAMETER_NAMES = (
     "solver", "tolerance", "max_iterations", "base_frame", "base_orientation", "max_orientation_age",
     "publish_markers", "marker_rate", "tension_stddev", "gravity_compensation", "compliance_rate",
     "measured_tip_sigma", "measured_theta_sigma", "max_measurement_age", "input_qos_depth",
-    "input_qos_reliable", "use_sim_time",
+    "input_qos_reliable", "executor", "use_sim_time",
 )
 
 
