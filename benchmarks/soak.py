@@ -1,14 +1,18 @@
 """Soak test of the estimator node: tensions at 1 kHz into a separate node process.
 
-    python benchmarks/soak.py [--rate 1000] [--seconds 30] [--json OUT.json]
+    python benchmarks/soak.py [--rate 1000] [--seconds 30] [--executor events|single_threaded]
+                              [--all-outputs] [--json OUT.json]
 
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
 the header stamp, and records every tip pose that comes back. Prints:
 messages sent, estimated, dropped (latest-wins skips plus transport
 losses), end-to-end latency (stamp -> tip pose received) median / p99 /
-max, the node's resident memory at start and end, and its own counters
-from /diagnostics.
+max, the node's resident memory at start and end, the CPU time of the node
+and of this driver while it sends, and the node's own per-stage means from
+/diagnostics (the median over its 1 s periods). The driver sleeps to each
+send time (it does not spin: on two cores a spinning driver takes the
+node's CPU).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import argparse
 import json
 import os
 import random
+import resource
 import subprocess
 import sys
 import threading
@@ -41,12 +46,25 @@ def rss_kib(pid: int) -> int:
     return -1
 
 
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process, all threads [s]."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def own_cpu_seconds() -> float:
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    return use.ru_utime + use.ru_stime
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=float, default=1000.0, help="tension messages per second")
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--config", default=str(ROOT / "msg_examples" / "config" / "experiment_12link.yaml"))
     ap.add_argument("--json")
+    ap.add_argument("--executor", default="events", choices=("events", "single_threaded"),
+                    help="the node's executor parameter")
     ap.add_argument("--all-outputs", action="store_true",
                     help="subscribe to joint_states, backbone and tip_pose_with_covariance too (the node computes "
                          "and publishes only what has subscribers)")
@@ -54,7 +72,8 @@ def main(argv=None) -> int:
     domain = random.Random(os.getpid()).randrange(100, 200)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     exe = Path(sys.executable).parent / "snake_statics_node"
-    node_proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false"],
+    node_proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false",
+                                  "-p", f"executor:={args.executor}"],
                                  env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init(domain_id=domain)
     peer = rclpy.create_node("soak_driver")
@@ -99,12 +118,12 @@ def main(argv=None) -> int:
         msg = JointState()
         msg.name = ["cable_1", "cable_2", "cable_3", "cable_4"]
         sent: list[int] = []
+        cpu_node0, cpu_own0 = cpu_seconds(node_proc.pid), own_cpu_seconds()
         t0 = time.monotonic()
         for i in range(n):
             due = t0 + i * period
-            while (now := time.monotonic()) < due:
-                if due - now > 0.0005:
-                    time.sleep(due - now - 0.0003)
+            if (wait := due - time.monotonic()) > 0.0:
+                time.sleep(wait)
             s = i / n
             msg.effort = [0.98 + 2.0 * s, 0.98, 0.98 + s, 1.96 + 2.0 * (1 - s)]
             stamp = time.time_ns()
@@ -112,6 +131,7 @@ def main(argv=None) -> int:
             pub.publish(msg)
             sent.append(stamp)
         send_time = time.monotonic() - t0
+        cpu_node, cpu_own = cpu_seconds(node_proc.pid) - cpu_node0, own_cpu_seconds() - cpu_own0
         time.sleep(2.0)
         rss_end = rss_kib(node_proc.pid)
     finally:
@@ -125,14 +145,21 @@ def main(argv=None) -> int:
             node_proc.kill()
     lat = np.array([received[s] - s for s in sent if s in received]) * 1e-9
     last = diag[-1] if diag else {}
+    stages = {}                    # the node's per-message means: the median over its diagnostics periods
+    for key in (diag[0] if diag else {}):
+        if key.startswith("stage ") and (values := [float(d[key]) for d in diag if d.get(key)]):
+            stages[key[len("stage "):-len(" [ms]")]] = float(np.median(values))
     fig = {"rate_hz": args.rate, "seconds": args.seconds, "achieved_send_rate_hz": len(sent) / send_time,
            "sent": len(sent), "estimated": int(lat.size), "dropped": len(sent) - int(lat.size),
            "latency_median_ms": float(np.median(lat) * 1e3) if lat.size else None,
            "latency_p99_ms": float(np.percentile(lat, 99) * 1e3) if lat.size else None,
            "latency_max_ms": float(lat.max() * 1e3) if lat.size else None,
-           "node_rss_start_kib": rss_start, "node_rss_end_kib": rss_end, "node_counters": last}
+           "node_rss_start_kib": rss_start, "node_rss_end_kib": rss_end, "node_counters": last,
+           "executor": args.executor, "node_cpu_fraction": cpu_node / send_time,
+           "driver_cpu_fraction": cpu_own / send_time,
+           "node_cpu_us_per_answer": 1e6 * cpu_node / max(int(lat.size), 1)}
     print(f"soak: {fig['sent']} tension messages at {fig['achieved_send_rate_hz']:.0f} Hz for {args.seconds:g} s "
-          f"into the 12-link node (separate process); subscribed: "
+          f"into the 12-link node (separate process, {args.executor} executor); subscribed: "
           f"{'every output' if args.all_outputs else 'tip_pose and /diagnostics'}")
     print(f"  estimated {fig['estimated']}, dropped {fig['dropped']} "
           f"(node: received {last.get('received', '?')}, skipped {last.get('skipped', '?')} latest-wins)")
@@ -140,10 +167,12 @@ def main(argv=None) -> int:
         print(f"  latency stamp -> tip_pose: median {fig['latency_median_ms']:.2f} ms, p99 {fig['latency_p99_ms']:.2f} ms, "
               f"max {fig['latency_max_ms']:.2f} ms")
     print(f"  node memory (RSS): {rss_start / 1024:.1f} MiB at start, {rss_end / 1024:.1f} MiB at end")
-    stages = [(k[len("stage "):-len(" [ms]")], v) for k, v in last.items() if k.startswith("stage ") and v]
-    if stages:     # the node's own per-message means, over its last diagnostics period (about 1 s)
-        print("  node, per message: " + ", ".join(f"{name} {float(v) * 1000:.0f} us" for name, v in stages))
-    fig["node_stages_ms"] = {name: float(v) for name, v in stages}
+    print(f"  CPU while sending: node {100 * fig['node_cpu_fraction']:.0f} % of a core "
+          f"({fig['node_cpu_us_per_answer']:.0f} us per answered message), driver "
+          f"{100 * fig['driver_cpu_fraction']:.0f} %")
+    if stages:
+        print("  node, per message: " + ", ".join(f"{name} {v * 1000:.0f} us" for name, v in stages.items()))
+    fig["node_stages_ms"] = stages
     if args.json:
         Path(args.json).write_text(json.dumps(fig, indent=2))
     return 0
