@@ -22,6 +22,7 @@ import json
 import os
 import random
 import resource
+import struct
 import subprocess
 import sys
 import threading
@@ -80,8 +81,12 @@ def main(argv=None) -> int:
     received: dict[int, int] = {}
     diag: list[dict[str, str]] = []
 
-    def on_tip(msg: PoseStamped) -> None:
-        received[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = time.time_ns()
+    def on_tip(data: bytes) -> None:
+        # raw CDR: the header stamp follows the 4-byte encapsulation (int32 sec, uint32 nanosec);
+        # the driver deserialises nothing more, so its Python work does not take the node's CPU
+        order = "<" if data[1] == 1 else ">"
+        sec, nanosec = struct.unpack_from(order + "iI", data, 4)
+        received[sec * 10**9 + nanosec] = time.time_ns()
 
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -91,13 +96,13 @@ def main(argv=None) -> int:
                     diag.append(values)
 
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    peer.create_subscription(PoseStamped, "tip_pose", on_tip, qos)
+    peer.create_subscription(PoseStamped, "tip_pose", on_tip, qos, raw=True)
     if args.all_outputs:
         from geometry_msgs.msg import PoseWithCovarianceStamped
         from nav_msgs.msg import Path as PathMsg
         for msg_type, topic in ((JointState, "joint_states"), (PathMsg, "backbone"),
                                 (PoseWithCovarianceStamped, "tip_pose_with_covariance")):
-            peer.create_subscription(msg_type, topic, lambda m: None, qos)
+            peer.create_subscription(msg_type, topic, lambda m: None, qos, raw=True)
     peer.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
     pub = peer.create_publisher(JointState, "cable_tensions", qos)
     executor = SingleThreadedExecutor()
