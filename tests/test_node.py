@@ -326,6 +326,14 @@ def test_missing_robot_parameters_are_a_clear_error():
         Harness(SnakeStaticsNode, [Parameter("n_links", value=12)]).close()
 
 
+def test_without_an_events_executor_the_node_says_what_to_set(monkeypatch):
+    from snake_statics_core.errors import SnakeStaticsError
+    from snake_statics_ros import node as node_module
+    monkeypatch.setattr(node_module, "_events_executor", lambda: None)       # an rclpy without one
+    with pytest.raises(SnakeStaticsError, match="set executor:=single_threaded"):
+        Harness(SnakeStaticsNode, overrides_from_file(ROBOT)).close()
+
+
 @pytest.mark.parametrize("executor", ["events", "single_threaded"])
 def test_node_as_separate_process_over_dds(executor):
     """The node's own process answers over DDS with either executor, and SIGINT ends it with status 0."""
