@@ -14,7 +14,7 @@ CORE = Path(snake_statics_core.__file__).parent
 EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py", "plots.py", "allocator.py"}
 # the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots
 PIPELINE = {"estimator.py", "replay.py"}
-PIPELINE_ALLOWED = {"bisect", "re", "time", "pathlib", "heapq"}
+PIPELINE_ALLOWED = {"bisect", "re", "time", "pathlib", "heapq", "types"}
 NEVER = {"rclpy", "rosbags", "matplotlib", "sensor_msgs", "geometry_msgs", "std_msgs", "snake_statics_ros"}
 ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "numbers", "typing", "collections",
            "functools", "itertools", "enum"}
