@@ -405,8 +405,8 @@ class Estimator:
         """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.
 
         The first solve of a process pays for imports (scipy's LAPACK wrappers) and
-        first calls: about 0.3 s, which a live node would otherwise spend on its first
-        message while a 1 kHz input overflows. This estimator's state and counters are
+        first calls: 0.13-0.4 s measured, which a live node would otherwise spend on its
+        first message while a 1 kHz input overflows its queue. This estimator's state and counters are
         untouched; the outcome serves only to prepare what depends on an estimate's
         layout (the node's CDR templates).
         """
