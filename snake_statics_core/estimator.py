@@ -406,9 +406,9 @@ class Estimator:
 
         The first solve of a process pays for imports (scipy's LAPACK wrappers) and
         first calls: 0.13-0.4 s measured, which a live node would otherwise spend on its
-        first message while a 1 kHz input overflows its queue. This estimator's state and counters are
-        untouched; the outcome serves only to prepare what depends on an estimate's
-        layout (the node's CDR templates).
+        first message while a 1 kHz input overflows its queue. This estimator's state
+        and counters are untouched; the outcome serves only to prepare what depends on
+        an estimate's layout (the node's CDR templates).
         """
         twin = Estimator(self.params, self._settings, window=self.counts.window)
         stamp = SimpleNamespace(sec=1, nanosec=0)

@@ -412,7 +412,7 @@ class SnakeStaticsNode(Node):
         path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
         cov = None if est.tip_covariance is None else est.tip_covariance[None]
         data = encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
-                                    cov, keys=wanted)
+                              cov, keys=wanted)
         t1 = time.perf_counter()
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
             self._outputs[key].publish(payload[0])
