@@ -19,9 +19,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from snake_statics_core import paper_data  # noqa: E402
-from snake_statics_core.effects import EFFECTS  # noqa: E402
-from snake_statics_core.identification import diagnose  # noqa: E402
+from snake_statics_core.model import paper_data  # noqa: E402
+from snake_statics_core.diagnosis.effects import EFFECTS  # noqa: E402
+from snake_statics_core.diagnosis.identification import diagnose  # noqa: E402
 from tests.test_diagnosis import THETA_NOISE, TIP_NOISE, hidden_effect  # noqa: E402
 
 

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from snake_statics_core import make_load, solve  # noqa: E402
-from snake_statics_core.compliance import tip_compliance  # noqa: E402
+from snake_statics_core.analysis.compliance import tip_compliance  # noqa: E402
 from snake_statics_core.io import load_robot_params  # noqa: E402
 from tests.test_force_cli import measured_csv  # noqa: E402
 

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from snake_statics_core import paper_data
+from snake_statics_core.model import paper_data
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages  # noqa: E402
-from snake_statics_core.replay import replay
+from snake_statics_core.app.replay import replay
 
 
 def make_recording(path: Path, n: int, storage: str) -> None:

@@ -31,7 +31,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.optimize import root  # noqa: E402
 
-from snake_statics_core import Load, gravity_in_base, joint_torques, paper_data  # noqa: E402
+from snake_statics_core import Load, gravity_in_base, joint_torques  # noqa: E402
+from snake_statics_core.model import paper_data  # noqa: E402
 from snake_statics_core.solvers import (no_gravity_angles, solve_batch, solve_gauss_seidel,  # noqa: E402
                                         solve_newton)
 
@@ -136,7 +137,7 @@ def main(argv=None) -> int:
                     help="leave glibc's thresholds alone (the command line raises them: allocator.py)")
     args = ap.parse_args(argv)
     if not args.default_allocator:
-        from snake_statics_core.allocator import keep_freed_memory
+        from snake_statics_core.cli.allocator import keep_freed_memory
         print(f"allocator thresholds raised as the command line does: {keep_freed_memory()}")
     rng = np.random.default_rng(args.seed)
     out = [bench_robot("6-link, Table 2, steel, ground-mounted", paper_data.simulation_robot("spatial", "steel"),

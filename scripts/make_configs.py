@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from snake_statics_core import paper_data as paper
+from snake_statics_core.model import paper_data as paper
 
 OUT = Path(__file__).resolve().parent.parent / "msg_examples" / "config"
 

@@ -15,11 +15,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from snake_statics_core import gravity_in_base, make_load, paper_data, solve, solve_batch
+from snake_statics_core import gravity_in_base, make_load, solve, solve_batch
+from snake_statics_core.model import paper_data
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
 from snake_statics_core.io.conversions import make_estimate
-from snake_statics_core.uncertainty import tip_covariance
+from snake_statics_core.analysis.uncertainty import tip_covariance
 
 ROOT = Path(__file__).resolve().parent.parent / "msg_examples"
 T0 = 1_700_000_000 * 10**9          # recordings start at a fixed, plausible epoch time [ns]

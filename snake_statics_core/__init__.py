@@ -4,7 +4,7 @@ A pure library (numpy, scipy): robot parameters, link kinematics, cable and
 contact geometry, the static equilibrium and its solvers, after Hu et al.,
 "Static Modeling of a Class of Stiffness-Adjustable Snake-Like Robots with
 Gravity Compensation", Robotics 2023. File formats and the command line live
-in :mod:`snake_statics_core.io` and :mod:`snake_statics_core.cli`.
+in :mod:`snake_statics_core.io` and :mod:`snake_statics_core.cli.commands`.
 
 Examples
 --------
@@ -18,12 +18,12 @@ Examples
 
 from .errors import (DataFormatError, InputError, NoEquilibriumError, OutputError, ParameterError,
                      SnakeStaticsError)
-from .kinematics import ChainFrames, backbone_points, chain_frames, tip_pose
-from .params import RobotParams, default_cable_angles
+from .model.kinematics import ChainFrames, backbone_points, chain_frames, tip_pose
+from .model.params import RobotParams, default_cable_angles
 from .solvers import (DEFAULT_SOLVER, SOLVERS, BatchSolveResult, SolveResult, solve,
                       solve_batch)
-from .statics import (Load, gravity_in_base, joint_torque_jacobian, joint_torques,
-                      link_wrench_residuals, make_load, potential_energy)
+from .model.equations import JointEquations, joint_torque_jacobian, joint_torques
+from .model.loads import Load, gravity_in_base, make_load, potential_energy
 
 __all__ = [
     "RobotParams",
@@ -34,7 +34,7 @@ __all__ = [
     "joint_torques",
     "joint_torque_jacobian",
     "potential_energy",
-    "link_wrench_residuals",
+    "JointEquations",
     "ChainFrames",
     "chain_frames",
     "tip_pose",

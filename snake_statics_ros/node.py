@@ -1,7 +1,7 @@
 """The estimator node ``snake_statics``: cable tensions + base orientation -> shape, compliance, tip force.
 
 Topics, types and stamping follow docs/CONVENTIONS.md ("ROS interface"). The
-per-message pipeline is :class:`snake_statics_core.estimator.Estimator`, the
+per-message pipeline is :class:`snake_statics_core.app.estimator.Estimator`, the
 one the offline replay runs; the node only moves messages in and out of it
 and publishes what it returns (:mod:`snake_statics_core.io.messages`, and
 the replay's CDR bytes for joint_states, tip_pose and backbone). Tension
@@ -37,16 +37,16 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from snake_statics_core.compliance import tip_compliance
+from snake_statics_core.analysis.compliance import tip_compliance
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
-from snake_statics_core.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
+from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
 from snake_statics_core.io.conversions import Estimate
 from snake_statics_core.io.config import LIST_PARAMETERS, robot_params_from_mapping
 from snake_statics_core.io.messages import MATRIX_LABELS
-from snake_statics_core.params import RobotParams, default_cable_angles
+from snake_statics_core.model.params import RobotParams, default_cable_angles
 from snake_statics_core.solvers import SOLVERS
 
 __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
@@ -85,7 +85,7 @@ _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", 
 class RuntimeConfig(EstimatorSettings):
     """Run-time settings of the node: the estimator's plus what only the node publishes.
 
-    Attributes (beyond :class:`~snake_statics_core.estimator.EstimatorSettings`)
+    Attributes (beyond :class:`~snake_statics_core.app.estimator.EstimatorSettings`)
     ----------
     base_frame : str  frame of every output.
     publish_markers : bool

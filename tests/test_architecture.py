@@ -1,4 +1,4 @@
-"""Imports point one way: the core's model and solvers need only numpy and scipy."""
+"""Imports point one way: folders are layers, and the model and solvers need only numpy and scipy."""
 
 from __future__ import annotations
 
@@ -10,20 +10,30 @@ from pathlib import Path
 import snake_statics_core
 
 CORE = Path(snake_statics_core.__file__).parent
-# the command line, its printout, figures and its process setting (glibc's thresholds)
-EDGE = {"cli.py", "__main__.py", "reproduce.py", "report.py", "plots.py", "allocator.py"}
+#: The core's layers, lowest first: a module may import its own layer and the ones below it, never above.
+#: ``io`` (formats) stands beside the analysis: it may read the model (to build robot parameters) and
+#: nothing of the solvers, the analysis, the diagnosis or the applications.
+LAYERS = {"errors": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5, "cli": 6}
+#: What each layer may import besides its own and lower layers (io may not import the solvers' layer).
+NOT_FROM = {"io": {"solvers"}, "solvers": {"io"}}
 # the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots
-PIPELINE = {"estimator.py", "replay.py"}
 PIPELINE_ALLOWED = {"bisect", "re", "time", "pathlib", "heapq", "types"}
 NEVER = {"rclpy", "rosbags", "matplotlib", "sensor_msgs", "geometry_msgs", "std_msgs", "snake_statics_ros"}
 ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "numbers", "typing", "collections",
            "functools", "itertools", "enum"}
 
 
+def _layer(rel: Path) -> str:
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_text())
+
+
 def _imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text())
     names = set()
-    for node in ast.walk(tree):
+    for node in ast.walk(_tree(path)):
         if isinstance(node, ast.Import):
             names.update(a.name.split(".")[0] for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.level == 0:
@@ -31,14 +41,54 @@ def _imports(path: Path) -> set[str]:
     return names
 
 
+def _core_imports(path: Path) -> set[tuple[str, str]]:
+    """(layer, name) of every import of the core's own modules, relative or absolute, with the names taken."""
+    rel = path.relative_to(CORE)
+    here = list(rel.parent.parts)
+    out = set()
+    for node in ast.walk(_tree(path)):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[:len(here) - (node.level - 1)]
+                target = base + (node.module.split(".") if node.module else [])
+            elif node.module and node.module.split(".")[0] == "snake_statics_core":
+                target = node.module.split(".")[1:]
+            else:
+                continue
+            for alias in node.names:
+                full = target + [alias.name]
+                out.add((full[0], alias.name))
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                parts = alias.name.split(".")
+                if parts[0] == "snake_statics_core" and len(parts) > 1:
+                    out.add((parts[1], parts[-1]))
+    return out
+
+
 def test_model_and_solver_modules_import_only_numpy_and_scipy():
     for path in CORE.rglob("*.py"):
         rel = path.relative_to(CORE)
-        if rel.parts[0] == "io" or rel.name in EDGE:
+        layer = _layer(rel)
+        if layer in ("io", "cli", "__main__"):
             assert not _imports(path) & NEVER - {"rosbags", "matplotlib"}, f"{rel} imports ROS client code"
             continue
-        allowed = ALLOWED | PIPELINE_ALLOWED if rel.name in PIPELINE else ALLOWED
+        allowed = ALLOWED | PIPELINE_ALLOWED if layer == "app" else ALLOWED
         assert _imports(path) <= allowed, f"{rel} imports {_imports(path) - allowed}"
+
+
+def test_layers_import_only_downward_and_no_private_name_crosses_a_module():
+    for path in CORE.rglob("*.py"):
+        rel = path.relative_to(CORE)
+        layer = _layer(rel)
+        if layer not in LAYERS:                       # the package's own __init__ and __main__: the top
+            continue
+        for target, name in _core_imports(path):
+            target_layer = target if target in LAYERS else None
+            if target_layer is not None:
+                assert LAYERS[target_layer] <= LAYERS[layer], f"{rel} ({layer}) imports {target} from above"
+                assert target_layer not in NOT_FROM.get(layer, set()), f"{rel} ({layer}) imports {target}"
+            assert not (name.startswith("_") and not name.startswith("__")), f"{rel} imports private {name}"
 
 
 def test_core_imports_with_ros_and_bags_blocked():
@@ -46,7 +96,8 @@ def test_core_imports_with_ros_and_bags_blocked():
             "for m in ('rclpy', 'rosbags', 'matplotlib', 'sensor_msgs', 'geometry_msgs'):\n"
             "    sys.modules[m] = None\n"
             "import snake_statics_core, snake_statics_core.io, snake_statics_core.cli\n"
-            "from snake_statics_core import solve, make_load, paper_data\n"
+            "from snake_statics_core import solve, make_load\n"
+            "from snake_statics_core.model import paper_data\n"
             "p = paper_data.experiment_robot()\n"
             "assert solve(p, make_load(p, [1, 1, 1, 2])).converged\n")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)

@@ -11,14 +11,14 @@ import math
 import numpy as np
 import pytest
 
-from snake_statics_core.cli import main
-from snake_statics_core.effects import predict
-from snake_statics_core.geometry import axis_rotation
+from snake_statics_core.cli.commands import main
+from snake_statics_core.diagnosis.effects import predict
+from snake_statics_core.model.geometry import axis_rotation
 from snake_statics_core.io import load_robot_params
 from snake_statics_core.io.config import read_parameter_file
-from snake_statics_core.kinematics import chain_frames
+from snake_statics_core.model.kinematics import chain_frames
 from snake_statics_core.solvers import solve_batch
-from snake_statics_core.statics import gravity_in_base
+from snake_statics_core.model.loads import gravity_in_base
 
 from .conftest import config
 from .test_diagnosis import THETA_NOISE, TIP_NOISE, _mountings, stable_samples
@@ -132,7 +132,7 @@ def _force_chi2(path):
 def test_replay_and_the_estimator_run_the_calibrated_model(tmp_path):
     from snake_statics_core.io import messages as M
     from snake_statics_core.io.bag import jazzy_typestore, write_messages
-    from snake_statics_core.replay import replay
+    from snake_statics_core.app.replay import replay
     cal = load_robot_params(_calibrated_file(tmp_path, **CALIBRATION))
     _, T, q, theta, _ = _stable_samples("none", [], cal, 5, 9)
     types = M.rosbags_types(jazzy_typestore())
@@ -191,7 +191,7 @@ def test_diagnose_write_config_closes_the_loop(tmp_path, capsys):
 def test_a_physically_invalid_fit_is_refused_and_reported(tmp_path):
     """The tip is pulled up by 6 g's weight (a negative tip mass would fit): tip_payload is refused,
     and nothing explains the data."""
-    from snake_statics_core.identification import MeasuredSet, diagnose
+    from snake_statics_core.diagnosis.identification import MeasuredSet, diagnose
     nominal = load_robot_params(NOMINAL)
     rng = np.random.default_rng(21)
     n = 16

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from snake_statics_core.effects import EFFECTS, effect, predict
+from snake_statics_core.diagnosis.effects import EFFECTS, effect, predict
 from snake_statics_core.errors import InputError
-from snake_statics_core.geometry import axis_rotation, matrix_to_quaternion
-from snake_statics_core.identification import MeasuredSet, diagnose
+from snake_statics_core.model.geometry import axis_rotation, matrix_to_quaternion
+from snake_statics_core.diagnosis.identification import MeasuredSet, diagnose
 
 from .conftest import ROOT, config
 
@@ -122,7 +122,7 @@ def test_hidden_effect_is_found_blind(hidden_seed, experiment_robot):
 
 def test_table3_without_gravity_names_link_mass():
     """Section 4.2.1: the model without gravity; the cause is the links' weight (the paper weighed 3.8 g)."""
-    from snake_statics_core.cli import main
+    from snake_statics_core.cli.commands import main
     import tempfile
     from pathlib import Path
     with tempfile.TemporaryDirectory() as tmp:
@@ -158,7 +158,7 @@ def test_indistinguishable_causes_are_reported(experiment_robot):
 
 
 def test_too_few_samples_is_an_error(experiment_robot, tmp_path, capsys):
-    from snake_statics_core.cli import main
+    from snake_statics_core.cli.commands import main
     path = tmp_path / "one.csv"
     path.write_text("tension_1,tension_2,tension_3,tension_4,theta_2\n1,1,1,2,0.3\n")
     code = main(["diagnose", str(path), "--config", str(config("experiment_12link")), "--json",
@@ -176,7 +176,7 @@ def test_too_few_samples_is_an_error(experiment_robot, tmp_path, capsys):
 
 
 def test_diagnose_rejects_bad_options(tmp_path, capsys):
-    from snake_statics_core.cli import main
+    from snake_statics_core.cli.commands import main
     base = ["diagnose", str(ROOT / "msg_examples" / "measured" / "paper_table3.csv"), "--config",
             str(config("experiment_12link")), "--json", str(tmp_path / "o.json")]
     assert main(base + ["--effects", "gremlins"]) == 1
@@ -217,7 +217,7 @@ def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause
     and a tension bias that equal tensions cannot reveal is never named."""
     import numpy as np
     from snake_statics_core import chain_frames, gravity_in_base, solve_batch
-    from snake_statics_core.identification import MeasuredSet, diagnose
+    from snake_statics_core.diagnosis.identification import MeasuredSet, diagnose
     rng = np.random.default_rng(3)
     T = np.full((10, 4), 1.5)
     q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
@@ -236,7 +236,7 @@ def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause
 def test_the_verdict_against_the_given_noise_is_calibrated(request, experiment_robot):
     """Nothing hidden, the true noise given: explained in about 99 % of seeds (a 1 % test). CI runs 6 seeds;
     --diagnosis-seeds N runs N."""
-    from snake_statics_core.identification import diagnose
+    from snake_statics_core.diagnosis.identification import diagnose
     n_seeds = max(6, request.config.getoption("--diagnosis-seeds") // 2)
     explained, p_values = [], []
     for k in range(n_seeds):
@@ -254,7 +254,7 @@ def test_the_verdict_against_the_given_noise_is_calibrated(request, experiment_r
 
 def test_a_misfit_of_many_times_the_noise_is_never_called_noise(experiment_robot):
     """An effect outside the allowed candidates: explained is false and the summary says so."""
-    from snake_statics_core.identification import diagnose
+    from snake_statics_core.diagnosis.identification import diagnose
     name, truth, data = hidden_effect(3, experiment_robot)          # seed 3 hides base_tilt
     assert name == "base_tilt"
     result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE,
@@ -272,7 +272,7 @@ def test_a_misfit_of_many_times_the_noise_is_never_called_noise(experiment_robot
 def test_two_hidden_causes_are_both_named_and_explain_the_data(experiment_robot):
     """A 10 g tip payload and a base tilted 4 deg about y (24 samples, noise given): one cause left
     2.4 mm, 8 times the noise; both together explain the data."""
-    from snake_statics_core.identification import diagnose
+    from snake_statics_core.diagnosis.identification import diagnose
     rng = np.random.default_rng(101)
     x = np.array([0.010, 0.0, math.radians(4.0), 0.0])
     data = noisy(*stable_samples("tip_payload+base_tilt", x, experiment_robot, 24, rng), rng)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_statics_core.cli import main
+from snake_statics_core.cli.commands import main
 from snake_statics_core.errors import Rejection
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
@@ -150,8 +150,8 @@ def test_a_recording_of_a_live_node_is_replayed_with_its_outputs_replaced(capsys
 def test_the_same_slack_tensions_have_no_equilibrium_everywhere(capsys, tmp_path, experiment_robot):
     """solve, replay and the node's estimator agree on (0.01, 0, 0, 0): no equilibrium, even after a warm start."""
     from types import SimpleNamespace as NS
-    from snake_statics_core.estimator import Estimator
-    from snake_statics_core.replay import replay
+    from snake_statics_core.app.estimator import Estimator
+    from snake_statics_core.app.replay import replay
     code, _, err = run(capsys, "solve", "--config", ROBOT, "--tensions", "0.01,0,0,0")
     one_error_line(code, err, "no equilibrium")
     items = [("cable_tensions", T0, M.tensions(TYPES, T0, np.array([1.0, 1.0, 1.0, 1.0]))),
@@ -180,7 +180,7 @@ def test_unstable_flags_reach_every_output(capsys, tmp_path):
 
 
 def test_an_unexpected_error_is_one_line_without_debug(capsys, monkeypatch):
-    import snake_statics_core.cli as cli
+    import snake_statics_core.cli.commands as cli
     monkeypatch.setitem(cli.COMMANDS, "reproduce", lambda args: 1 / 0)
     code, _, err = run(capsys, "reproduce")
     one_error_line(code, err, "internal error (ZeroDivisionError")
@@ -217,7 +217,7 @@ def test_play_refuses_a_topic_filter_that_matches_nothing():
 
 
 def test_the_diagnosis_summary_of_angles_alone_reads(experiment_robot):
-    from snake_statics_core.identification import diagnose
+    from snake_statics_core.diagnosis.identification import diagnose
     from .test_diagnosis import hidden_effect
     _, _, data = hidden_effect(0, experiment_robot, n=8)
     data = type(data)(data.tensions, data.orientations, np.full_like(data.tips, np.nan), data.thetas)
@@ -226,7 +226,7 @@ def test_the_diagnosis_summary_of_angles_alone_reads(experiment_robot):
 
 
 def test_an_infinite_measured_tip_in_a_recording_is_rejected_not_taken_as_unmeasured(tmp_path, experiment_robot):
-    from snake_statics_core.replay import replay
+    from snake_statics_core.app.replay import replay
     items = [("cable_tensions", T0, M.tensions(TYPES, T0, np.array([1.0, 1.0, 1.0, 2.0]))),
              ("measured_tip_pose", T0 + 1, M.measured_tip(TYPES, T0, np.array([0.0, math.inf, 0.1])))]
     write_messages(tmp_path / "in", items)
@@ -236,7 +236,7 @@ def test_an_infinite_measured_tip_in_a_recording_is_rejected_not_taken_as_unmeas
 def test_a_number_list_may_start_with_a_minus_sign(capsys):
     """argparse alone takes '-0.3,...' for an option; the command line attaches it to its option."""
     import json as _json
-    from snake_statics_core.cli import main as core_main
+    from snake_statics_core.cli.commands import main as core_main
     from .conftest import config as _config
     assert core_main(["solve", "--config", str(_config("experiment_12link")), "--tensions", "1,1,1,2",
                       "--orientation", "-0.0,0,0,1", "--tip-force", "-0.01,0,0", "--json"]) == 0
@@ -247,7 +247,7 @@ def test_a_number_list_may_start_with_a_minus_sign(capsys):
 def test_a_closed_pipe_ends_quietly(capsys):
     """`snake-statics ... | head`: the reader going away is not an internal error."""
     import argparse
-    from snake_statics_core import cli
+    from snake_statics_core.cli import commands as cli
 
     def writes_to_a_closed_pipe(args):
         raise BrokenPipeError(32, "Broken pipe")

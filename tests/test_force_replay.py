@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from snake_statics_core import chain_frames, gravity_in_base, solve_batch
-from snake_statics_core.force_estimation import estimate_tip_forces
+from snake_statics_core.analysis.force_estimation import estimate_tip_forces
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
-from snake_statics_core.replay import replay
-from snake_statics_core.estimator import EstimatorSettings
+from snake_statics_core.app.replay import replay
+from snake_statics_core.app.estimator import EstimatorSettings
 
 TS = jazzy_typestore()
 TYPES = M.rosbags_types(TS)

@@ -112,7 +112,7 @@ def test_table3(experiment_robot, tensions, column, solver):
 
 def test_table3_summary_errors():
     """Section 4.2.1: mean total-bending and tip errors against Table 3's measurements."""
-    from snake_statics_core.reproduce import table3_errors
+    from snake_statics_core.app.reproduce import table3_errors
     err = table3_errors()
     # Section 4.2.1, paragraph under Table 3 (the paper rounds its own estimates first,
     # so agreement is to about 0.01):
@@ -128,7 +128,7 @@ def test_table3_summary_errors():
 
 def test_table4_errors_bound_our_estimates():
     """Table 4 (positions unpublished): | |Est - Est*| - err(Est*) | <= err(Est), every payload and mounting."""
-    from snake_statics_core.reproduce import table4_consistency
+    from snake_statics_core.app.reproduce import table4_consistency
     rows = table4_consistency()
     assert len(rows) == 18
     for r in rows:
@@ -136,7 +136,7 @@ def test_table4_errors_bound_our_estimates():
 
 
 def test_reproduce_states_the_headline(capsys):
-    from snake_statics_core.cli import main
+    from snake_statics_core.cli.commands import main
     assert main(["reproduce"]) == 0
     out = capsys.readouterr().out
     assert "91.5%" in out and "holds for 18 of 18 payloads" in out

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from snake_statics_core import InputError, ParameterError, RobotParams, make_load
-from snake_statics_core.cli import main
+from snake_statics_core.cli.commands import main
 from snake_statics_core.errors import DataFormatError
 from snake_statics_core.io import load_robot_params, read_measured_csv
 
@@ -121,7 +121,7 @@ def test_a_non_utf8_parameter_file_is_one_clear_error(tmp_path):
 
 
 def test_bundled_parameter_files_are_the_papers_robots():
-    from snake_statics_core import paper_data
+    from snake_statics_core.model import paper_data
     for name in ["experiment_12link"] + [f"sim_{k}_{m}" for k in ("planar", "spatial")
                                           for m in paper_data.MATERIAL_DENSITY]:
         assert load_robot_params(config(name)) == paper_data.robot(name)
@@ -254,6 +254,6 @@ def test_python_dash_m_and_usage_error():
 
 def test_a_huge_finite_quaternion_is_normalised_not_zeroed():
     """|q| of (1e300, 0, 0, 1e300) overflows; scaled first, it is the 90 deg turn about x it means."""
-    from snake_statics_core.geometry import normalize_quaternion
+    from snake_statics_core.model.geometry import normalize_quaternion
     np.testing.assert_allclose(normalize_quaternion([1e300, 0.0, 0.0, 1e300]),
                                [math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)], atol=1e-15)

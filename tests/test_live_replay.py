@@ -11,7 +11,7 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from snake_statics_core.replay import replay  # noqa: E402
+from snake_statics_core.app.replay import replay  # noqa: E402
 from snake_statics_ros.demo import run_demo, write_shapes_figure  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 from snake_statics_ros.player import Player, load_messages  # noqa: E402

@@ -15,9 +15,9 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from snake_statics_core import chain_frames, make_load, solve  # noqa: E402
-from snake_statics_core.compliance import tip_compliance  # noqa: E402
+from snake_statics_core.analysis.compliance import tip_compliance  # noqa: E402
 from snake_statics_core.errors import Rejection  # noqa: E402
-from snake_statics_core.force_estimation import estimate_tip_forces  # noqa: E402
+from snake_statics_core.analysis.force_estimation import estimate_tip_forces  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
 from .conftest import config  # noqa: E402

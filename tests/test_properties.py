@@ -9,10 +9,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from snake_statics_core import (RobotParams, chain_frames, joint_torque_jacobian, joint_torques,
-                                link_wrench_residuals, make_load, potential_energy, solve)
-from snake_statics_core.statics import torque_scale
-from snake_statics_core.geometry import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
+from snake_statics_core import (RobotParams, chain_frames, joint_torque_jacobian, joint_torques, make_load,
+                                potential_energy, solve)
+from snake_statics_core.model.loads import torque_scale
+from snake_statics_core.model.geometry import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
+
+from .wrench_balance import joint_axis_moments, link_wrench_residuals
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -207,12 +209,12 @@ def test_friction_solvers_agree_and_balance(experiment_robot, mu):
 
 @SETTINGS
 @given(robots(), tension_sets, quaternions, st.sampled_from([0.0, 0.2]), st.integers(0, 2**32 - 1))
-def test_fused_equations_are_the_reference_model(params, tensions, q, mu, seed):
-    """The Newton solvers' fused residual and Jacobian equal the reference functions
-    (to rounding), for one sample and as a batch, and the Jacobian matches its own
-    finite differences."""
+def test_joint_equations_are_the_wrench_balance(params, tensions, q, mu, seed):
+    """The one model's residual equals minus the moment about each rolling axis of every load distal of
+    it, computed from 3-D vectors by the independent wrench balance (at any angles, not only at an
+    equilibrium), for one sample and as a batch, and the Jacobian matches its own finite differences."""
     from snake_statics_core import Load
-    from snake_statics_core.solvers.equations import JointEquations
+    from snake_statics_core.model.equations import JointEquations
     base = make_load(params, tensions, q)
     load = Load(base.tensions, base.gravity, mu)
     theta = np.random.default_rng(seed).uniform(-1.2, 1.2, params.n_joints)
@@ -220,9 +222,10 @@ def test_fused_equations_are_the_reference_model(params, tensions, q, mu, seed):
     equations = JointEquations(params, load.tensions, load.gravity, mu)
     scale = torque_scale(params, load)
     terms = equations.residual(theta)
-    np.testing.assert_allclose(terms.tau, joint_torques(params, load, theta), rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(terms.tau, joint_axis_moments(params, load, theta), rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(terms.tau, joint_torques(params, load, theta), rtol=0, atol=0)
     H = equations.jacobian(terms, theta)
-    np.testing.assert_allclose(H, joint_torque_jacobian(params, load, theta), rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(H, joint_torque_jacobian(params, load, theta), rtol=0, atol=0)
     batch = JointEquations(params, np.tile(load.tensions, (3, 1)), np.tile(load.gravity, (3, 1)), mu)
     thetas = np.stack([theta, 0.5 * theta, -theta])
     batch_terms = batch.residual(thetas)

@@ -12,8 +12,8 @@ from snake_statics_core import make_load, solve, tip_pose
 from snake_statics_core.errors import DataFormatError
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages
-from snake_statics_core.estimator import EstimatorSettings
-from snake_statics_core.replay import replay
+from snake_statics_core.app.estimator import EstimatorSettings
+from snake_statics_core.app.replay import replay
 
 from .conftest import CEILING, GROUND, ROOT, WALL, config
 
@@ -78,7 +78,7 @@ def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
                 if c.topic == "/tip_pose"]
         compliance = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
                       if c.topic == "/tip_compliance"]
-    from snake_statics_core.compliance import tip_compliance
+    from snake_statics_core.analysis.compliance import tip_compliance
     q = res.orientations[-1]
     C_last = tip_compliance(experiment_robot, make_load(experiment_robot, items[-1][2].effort, q), res.theta[-1])
     np.testing.assert_allclose(np.asarray(compliance[-1].data).reshape(3, 3), C_last, rtol=1e-10)
@@ -95,7 +95,7 @@ def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
 def test_single_file_recording_and_csv(tmp_path, experiment_robot, capsys):
     write_messages(tmp_path / "in", _items(10))
     single = tmp_path / "in" / "in.mcap"
-    from snake_statics_core.cli import main
+    from snake_statics_core.cli.commands import main
     code = main(["replay", str(single), "--config", str(config("experiment_12link")), "--out",
                  str(tmp_path / "out"), "--csv", str(tmp_path / "est.csv"), "--storage", "sqlite3"])
     out, err = capsys.readouterr()
@@ -230,7 +230,7 @@ def test_example_messages_parse_into_ros_messages():
 def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
     """The replay's fast encoder writes exactly what rosbags makes of the shared builders' messages."""
     from snake_statics_core import chain_frames
-    from snake_statics_core.geometry import matrix_to_quaternion
+    from snake_statics_core.model.geometry import matrix_to_quaternion
     from snake_statics_core.io.cdr import CDR_TYPES, encode_outputs
     from snake_statics_core.io.conversions import make_estimates
     rng = np.random.default_rng(11)

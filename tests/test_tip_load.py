@@ -9,17 +9,18 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from snake_statics_core import (Load, chain_frames, gravity_in_base, joint_torque_jacobian, joint_torques,
-                                link_wrench_residuals, make_load, potential_energy, solve, solve_batch)
-from snake_statics_core.compliance import (LevelStatus, opposing_pairs, pretension_sweep,
+from snake_statics_core import (Load, chain_frames, gravity_in_base, joint_torque_jacobian, joint_torques, make_load,
+                                potential_energy, solve, solve_batch)
+from snake_statics_core.analysis.compliance import (LevelStatus, opposing_pairs, pretension_sweep,
                                            principal_compliance, tip_compliance)
 from snake_statics_core.errors import InputError, ParameterError
-from snake_statics_core.force_estimation import estimate_tip_forces
-from snake_statics_core.solvers.equations import JointEquations
+from snake_statics_core.analysis.force_estimation import estimate_tip_forces
+from snake_statics_core.model.equations import JointEquations
 from snake_statics_core.solvers.newton import no_gravity_angles
-from snake_statics_core.statics import torque_scale
+from snake_statics_core.model.loads import torque_scale
 
 from .test_properties import SETTINGS, quaternions, robots, tension_sets
+from .wrench_balance import joint_axis_moments, link_wrench_residuals
 
 vectors = st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3)
 moments = st.lists(st.floats(-0.01, 0.01), min_size=3, max_size=3)
@@ -59,7 +60,7 @@ def test_a_tip_moment_has_no_potential(experiment_robot):
 
 @SETTINGS
 @given(robots(), tension_sets, quaternions, vectors, moments, st.sampled_from([0.0, 0.2]), st.integers(0, 2**32 - 1))
-def test_fused_equations_with_tip_loads_are_the_reference_model(params, tensions, q, force, moment, mu, seed):
+def test_joint_equations_with_tip_loads_are_the_wrench_balance(params, tensions, q, force, moment, mu, seed):
     base = make_load(params, tensions, q, tip_force=force, tip_moment=moment)
     load = Load(base.tensions, base.gravity, mu, base.tip_force, base.tip_moment)
     theta = np.random.default_rng(seed).uniform(-1.2, 1.2, params.n_joints)
@@ -67,9 +68,9 @@ def test_fused_equations_with_tip_loads_are_the_reference_model(params, tensions
     scale = torque_scale(params, load)
     eq = JointEquations(params, load.tensions, load.gravity, mu, load.tip_force, load.tip_moment)
     terms = eq.residual(theta)
-    np.testing.assert_allclose(terms.tau, joint_torques(params, load, theta), rtol=0, atol=1e-13 * scale)
-    np.testing.assert_allclose(eq.jacobian(terms, theta), joint_torque_jacobian(params, load, theta), rtol=0,
-                               atol=1e-13 * scale)
+    np.testing.assert_allclose(terms.tau, joint_axis_moments(params, load, theta), rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(terms.tau, joint_torques(params, load, theta), rtol=0, atol=0)
+    np.testing.assert_allclose(eq.jacobian(terms, theta), joint_torque_jacobian(params, load, theta), rtol=0, atol=0)
     tile = lambda v: np.tile(v, (2, 1))                       # noqa: E731
     batch = JointEquations(params, tile(load.tensions), tile(load.gravity), mu, tile(load.tip_force),
                            tile(load.tip_moment))

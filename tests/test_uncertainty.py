@@ -6,7 +6,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from snake_statics_core import chain_frames, gravity_in_base, make_load, solve, solve_batch
-from snake_statics_core.uncertainty import input_sensitivity, tip_covariance
+from snake_statics_core.analysis.uncertainty import input_sensitivity, tip_covariance
 
 
 def test_tip_covariance_matches_monte_carlo(experiment_robot):

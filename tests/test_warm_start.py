@@ -7,7 +7,7 @@ from types import SimpleNamespace as NS
 import numpy as np
 
 from snake_statics_core import make_load, solve
-from snake_statics_core.estimator import Estimator, EstimatorSettings
+from snake_statics_core.app.estimator import Estimator, EstimatorSettings
 
 
 def _msg(i, tensions):

@@ -2,7 +2,7 @@
 
 The file maps node names (or the ``/**`` wildcard) to ``ros__parameters``; the
 command line reads the first node's. Robot keys build a
-:class:`~snake_statics_core.params.RobotParams`; keys the estimator node
+:class:`~snake_statics_core.model.params.RobotParams`; keys the estimator node
 declares are accepted and left to the node; any other key is an error, so a
 misspelt parameter is never silently ignored.
 """
@@ -16,7 +16,7 @@ from typing import Any, Mapping
 import yaml
 
 from ..errors import DataFormatError, ParameterError
-from ..params import MAX_LINKS, RobotParams
+from ..model.params import MAX_LINKS, RobotParams
 
 __all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
            "robot_params_from_mapping", "read_parameter_file", "parameter_file_text", "ParameterFileLoader"]

@@ -17,9 +17,9 @@ import numpy.typing as npt
 
 from ..errors import InputError, RejectedInput
 from ..errors import Rejection as R
-from ..geometry import matrix_to_quaternion, normalize_quaternion
-from ..kinematics import ChainFrames, chain_frames
-from ..params import RobotParams
+from ..model.geometry import matrix_to_quaternion, normalize_quaternion
+from ..model.kinematics import ChainFrames, chain_frames
+from ..model.params import RobotParams
 
 __all__ = [
     "QUATERNION_TOLERANCE",

@@ -12,8 +12,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from ..params import RobotParams
-from ..statics import Load
+from ..model.params import RobotParams
+from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
 from .newton import no_gravity_angles, solve_newton, solve_newton_batch
 from .result import BatchSolveResult, LazyMessages, SolveResult
@@ -94,7 +94,7 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2].
 
     The tensions are those the cables carry (calibrated: see
-    :func:`~snake_statics_core.statics.batch_inputs`). ``friction`` is mu
+    :func:`~snake_statics_core.model.loads.batch_inputs`). ``friction`` is mu
     [1/rad] of the cable-friction extension (None = the robot's ``mu``);
     ``tip_force`` (n, 3) [N] and ``tip_moment`` (n, 3) [N m] are external tip
     loads in base_link on top of the robot's constant ones (None = none).

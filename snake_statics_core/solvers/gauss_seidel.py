@@ -29,11 +29,11 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..geometry import axis_rotation
-from ..kinematics import chain_frames
-from ..params import RobotParams
-from ..statics import (Load, gravity_in_link_frames, joint_torque_jacobian, joint_torques, tension_factors,
-                       tip_loads, torque_scale)
+from ..model.equations import friction_factors, joint_torque_jacobian, joint_torques
+from ..model.geometry import axis_rotation
+from ..model.kinematics import chain_frames
+from ..model.loads import Load, tip_loads, torque_scale
+from ..model.params import RobotParams
 from .newton import is_unstable, no_gravity_angles
 from .result import SolveResult
 
@@ -47,6 +47,17 @@ FloatArray = npt.NDArray[np.float64]
 DEFAULT_TOLERANCE = 1e-12
 
 _HALF_LIMIT = math.pi / 4.0     # theta in (-pi/2, pi/2) <=> theta/2 in (-pi/4, pi/4)
+
+
+def gravity_in_link_frames(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:
+    """Gravity force of every link in its own frame, G_i(i) [N], (..., n_links, 3).
+
+    Algorithm 1 / Eq. (15): the base-frame gravity carried through the chain.
+    """
+    frames = chain_frames(params, theta)
+    m = params.link_masses
+    g = np.asarray(load.gravity, dtype=float)[..., None, :]        # (..., 1, 3)
+    return m[:, None] * np.einsum("...nji,...nj->...ni", frames.rotations, g)   # Eq. (15)
 
 
 def _solve_eq16(A: float, B: float, C: float, guess_half: float) -> float | None:
@@ -128,7 +139,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     ftol : float, default 1e-10
         Where omega was halved the iteration can crawl and its steps say
         little; converged also needs max |tau| <= ftol x torque_scale (see
-        :func:`~snake_statics_core.statics.torque_scale`), else it goes on.
+        :func:`~snake_statics_core.model.loads.torque_scale`), else it goes on.
 
     Returns
     -------
@@ -136,7 +147,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
 
     Examples
     --------
-    >>> from snake_statics_core.statics import make_load
+    >>> from snake_statics_core.model.loads import make_load
     >>> p = RobotParams(n_links=6, link_length=0.012, contact_radius=0.006,
     ...                 cable_radius=0.0035, orientation_angle=0.0)
     >>> res = solve_gauss_seidel(p, make_load(p, [0.0, 2.4, 0.0, 5.1], gravity=False))
@@ -174,7 +185,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         Rn = chain_frames(params, theta).rotations[-1]
         tip_force = Rn.T @ (params.tip_mass * g + F_ext)                      # in the distal link's frame
         tip_moment = Rn.T @ M_ext if M_ext.any() else None
-        T_joint = T[None, :] * tension_factors(load, theta)[:, None]          # friction: previous angles
+        T_joint = T[None, :] * friction_factors(load.friction, theta)[:, None]          # friction: previous angles
         star, failed = _backward_sweep(params, T_joint, G, tip_force, theta, tip_moment)   # Algorithm 2
         step_ok = star is not None
         if step_ok:

@@ -29,9 +29,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from ..params import RobotParams
-from ..statics import Load, potential_energy, tip_loads
-from .equations import JointEquations
+from ..model.params import RobotParams
+from ..model.loads import Load, potential_energy, tip_loads
+from ..model.equations import JointEquations
 from .result import BatchSolveResult, LazyMessages, SolveResult
 
 __all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles", "is_unstable"]
@@ -206,7 +206,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         Step halvings per line search.
     friction : float or None
         mu [1/rad] of the cable-friction extension, None = the robot's ``mu`` (see
-        :class:`~snake_statics_core.statics.Load`); with friction the loads
+        :class:`~snake_statics_core.model.loads.Load`); with friction the loads
         have no potential, so the step on V is not available.
     tip_force, tip_moment : (n_samples, 3) or (3,) or None
         [N], [N m] external tip load in base_link on top of the robot's
@@ -302,7 +302,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
             eq_f = state.equations.take(fin)
             terms_f = eq_f.residual(theta_f)
             residual[active[fin]] = np.max(np.abs(terms_f.tau), axis=1)
-            tips[active[fin]] = eq_f.frames(terms_f).tip
+            tips[active[fin]] = terms_f.tip
         status[active[done]] = _DONE
         final_H[active[done]] = H[done]                # curvature at the root, for the stability flag
         status[active[~done & ~accepted]] = _STUCK
@@ -419,14 +419,14 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     steps backtracked on phi, converged when the chord step after a full
     step is within ``xtol`` or a Newton step is within 0.01 sqrt(xtol) (then
     taken). The residuals and Jacobian come from
-    :class:`~snake_statics_core.solvers.equations.JointEquations`. Where the
+    :class:`~snake_statics_core.model.equations.JointEquations`. Where the
     residual stalls or the Jacobian is singular, the batched solver (with its
     step on the potential, and its retry with ``stable_steps``) carries on
     from the current iterate.
 
     Examples
     --------
-    >>> from snake_statics_core.statics import make_load
+    >>> from snake_statics_core.model.loads import make_load
     >>> p = RobotParams(n_links=6, link_length=0.012, contact_radius=0.006,
     ...                 cable_radius=0.0035, orientation_angle=0.0, link_mass=7.86 * 0.851e-3)
     >>> res = solve_newton(p, make_load(p, [0.0, 2.4, 0.0, 5.1]))
@@ -472,7 +472,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         if unstable:
             msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
         return SolveResult(th, True, it, float(np.abs(tau).max()), msg, "newton", unstable, H,
-                           equations.frames(final))
+                           final)
 
     terms = equations.residual(theta)
     tau = terms.tau

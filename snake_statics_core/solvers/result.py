@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..kinematics import ChainFrames
+from ..model.equations import JointTerms
+from ..model.kinematics import ChainFrames
 
 __all__ = ["SolveResult", "BatchSolveResult"]
 
@@ -37,10 +38,10 @@ class SolveResult:
         d tau/d theta [N m/rad] where the last Newton step started (one
         converging step, typically < 1e-4 rad, from ``theta``), for
         uncertainty; None where the solver does not form it.
-    frames : ChainFrames or None
-        The chain at ``theta``, as the solver computed it for the last
-        residual (equal to :func:`~snake_statics_core.kinematics.chain_frames`
-        to rounding); None where the solver does not keep it.
+    terms : JointTerms or None
+        The joint equations' terms at ``theta`` (the chain, the distal moments, the
+        friction factors), as the solver computed them for the last residual; None
+        where the solver does not keep them. :attr:`frames` is the chain of them.
     """
 
     theta: npt.NDArray[np.float64]
@@ -51,7 +52,14 @@ class SolveResult:
     solver: str
     unstable: bool = False
     jacobian: npt.NDArray[np.float64] | None = None
-    frames: ChainFrames | None = None
+    terms: JointTerms | None = None
+
+    @property
+    def frames(self) -> ChainFrames | None:
+        """The chain at ``theta`` as the solver computed it (equal to
+        :func:`~snake_statics_core.model.kinematics.chain_frames`), or None."""
+        t = self.terms
+        return None if t is None else ChainFrames(t.positions, t.rotations, t.contacts, t.w, t.tip)
 
 
 class LazyMessages(Sequence[str]):

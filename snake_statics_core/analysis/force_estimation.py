@@ -36,12 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .compliance import force_sensitivity, tip_position_jacobian
-from .errors import InputError
-from .kinematics import chain_frames
-from .params import RobotParams
-from .solvers import solve_batch
-from .statics import Load
+from ..errors import InputError
+from ..model.equations import tip_jacobian
+from ..model.kinematics import chain_frames
+from ..model.loads import Load
+from ..model.params import RobotParams
+from ..solvers import solve_batch
+from .compliance import force_sensitivity
 
 __all__ = ["ForceEstimates", "estimate_tip_forces", "measured_counts", "ForceStatus", "MeasuredForce",
            "classify_measurement", "estimate_measured_forces", "latest_at_or_before"]
@@ -96,7 +97,7 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     Parameters
     ----------
     tensions : (n, n_cables) [N] the cables carry; gravity : (n, 3) [m/s^2] in base_link (both
-        calibrated, :func:`~snake_statics_core.statics.batch_inputs`); friction : mu [1/rad], None = the robot's.
+        calibrated, :func:`~snake_statics_core.model.loads.batch_inputs`); friction : mu [1/rad], None = the robot's.
     tips : (n, 3) [m] measured tips, NaN = not measured (a row measures all three or none).
     thetas : (n, n_joints) [rad] measured angles, NaN = not measured.
     sigma_tip, sigma_theta : noise [m] per tip coordinate, [rad] per angle; required
@@ -168,7 +169,7 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
         frames = chain_frames(params, th)
         load = Load(T[rows], g[rows], params.mu if friction is None else friction, F)
         S = force_sensitivity(params, load, th, frames=frames)          # (rows, nj, 3)
-        C = tip_position_jacobian(params, th, frames) @ S              # (rows, 3, 3)
+        C = tip_jacobian(params, th, frames)[:, :3, :] @ S              # (rows, 3, 3)
         pred = np.concatenate([frames.tip, th], axis=1)
         r = (pred - y[rows]) * w[rows]
         A = np.concatenate([C, S], axis=1) * w[rows][:, :, None]

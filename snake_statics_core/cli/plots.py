@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .compliance import PretensionSweep
-from .io.outputs import atomic_output
+from ..analysis.compliance import PretensionSweep
+from ..io.outputs import atomic_output
 
 __all__ = ["stiffness_figure"]
 

@@ -1,6 +1,6 @@
 """Offline replay: a recording through the estimator, an application beside the node.
 
-Messages are taken in recording order by the same :class:`~snake_statics_core.estimator.Estimator`
+Messages are taken in recording order by the same :class:`~snake_statics_core.app.estimator.Estimator`
 the node uses (validation, time policy, orientation pairing, rejections and
 their counts), so live and offline agree message for message. Only the
 solving differs in form: offline, the prepared samples are solved in
@@ -19,20 +19,20 @@ from typing import Callable, Iterator
 import numpy as np
 import numpy.typing as npt
 
-from .compliance import tip_compliance
-from .errors import Rejection, RejectedInput
+from ..analysis.compliance import tip_compliance
+from ..errors import Rejection, RejectedInput
 from .estimator import FORCE_REJECTIONS, Estimator, EstimatorSettings, Prepared
-from .force_estimation import ForceStatus, MeasuredForce, classify_measurement, estimate_measured_forces
-from .geometry import matrix_to_quaternion
-from .io import messages
-from .io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
-from .io.cdr import CDR_TYPES, OutputEncoder, encode_matrices
-from .io.conversions import make_estimate
-from .io.messages import MATRIX_LABELS
-from .kinematics import chain_frames
-from .params import RobotParams
-from .solvers import BatchSolveResult, solve_batch
-from .statics import Load
+from ..analysis.force_estimation import ForceStatus, MeasuredForce, classify_measurement, estimate_measured_forces
+from ..model.geometry import matrix_to_quaternion
+from ..io import messages
+from ..io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
+from ..io.cdr import CDR_TYPES, OutputEncoder, encode_matrices
+from ..io.conversions import make_estimate
+from ..io.messages import MATRIX_LABELS
+from ..model.kinematics import chain_frames
+from ..model.params import RobotParams
+from ..solvers import BatchSolveResult, solve_batch
+from ..model.loads import Load
 
 __all__ = ["ReplayResult", "replay", "solve_recording", "OUTPUT_TOPICS"]
 

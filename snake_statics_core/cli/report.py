@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .effects import apply_effect
-from .identification import Diagnosis, mounting_of
-from .io.outputs import atomic_output, write_text
-from .kinematics import backbone_points
+from ..diagnosis.effects import apply_effect
+from ..diagnosis.identification import Diagnosis, mounting_of
+from ..io.outputs import atomic_output, write_text
+from ..model.kinematics import backbone_points
 
 __all__ = ["write_report"]
 

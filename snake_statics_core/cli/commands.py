@@ -21,15 +21,15 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .errors import InputError, NoEquilibriumError, OutputError, SnakeStaticsError
-from .geometry import normalize_quaternion
-from .io.config import load_robot_params
-from .io.measured import read_measured_csv
-from .kinematics import chain_frames, tip_pose
-from .compliance import principal_compliance, tip_compliance
-from .io.outputs import check_output, write_text
-from .solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
-from .statics import Load, batch_inputs, make_load
+from ..errors import InputError, NoEquilibriumError, OutputError, SnakeStaticsError
+from ..model.geometry import normalize_quaternion
+from ..io.config import load_robot_params
+from ..io.measured import read_measured_csv
+from ..model.kinematics import chain_frames, tip_pose
+from ..analysis.compliance import principal_compliance, tip_compliance
+from ..io.outputs import check_output, write_text
+from ..solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
+from ..model.loads import Load, batch_inputs, make_load
 
 __all__ = ["main", "build_parser"]
 
@@ -162,8 +162,8 @@ def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.Argumen
 
 
 def _topic_names(pairs: list[str]):
-    from .io.bag import EXPECTED_TYPES, TopicNames
-    from .replay import OUTPUT_TOPICS
+    from ..io.bag import EXPECTED_TYPES, TopicNames
+    from ..app.replay import OUTPUT_TOPICS
     fields = set(TopicNames.__dataclass_fields__)
     values: dict[str, str] = {}
     for pair in pairs:
@@ -185,9 +185,9 @@ def _topic_names(pairs: list[str]):
 
 def _replay(args: argparse.Namespace) -> int:
     from pathlib import Path as _Path
-    from .estimator import EstimatorSettings, check_frame_name
-    from .io.bag import terminal_progress
-    from .replay import replay
+    from ..app.estimator import EstimatorSettings, check_frame_name
+    from ..io.bag import terminal_progress
+    from ..app.replay import replay
     out = _Path(args.out)
     if out.exists() or out.is_symlink():
         raise OutputError(f"--out {out} exists: choose a new output recording")
@@ -223,7 +223,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _write_replay_csv(path: str, params, result) -> None:
-    from .io.measured import write_table_csv
+    from ..io.measured import write_table_csv
     header = (["stamp"] + [f"est_theta_{k + 1}" for k in range(params.n_joints)]
               + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged", "est_unstable"])
     rows = []
@@ -238,14 +238,14 @@ def _write_replay_csv(path: str, params, result) -> None:
 
 def _measured_set(path: str, params):
     from pathlib import Path as _Path
-    from .identification import MeasuredSet
+    from ..diagnosis.identification import MeasuredSet
     if _Path(path).suffix.lower() == ".csv":
         data = read_measured_csv(path, n_cables=params.n_cables, n_joints=params.n_joints)
         if data.tip_forces is not None:
             raise InputError(f"{data.source}: diagnose does not model a tip force per row (columns tip_force_x..z); "
                              f"put a constant tip_force in the parameter file instead")
         return MeasuredSet(data.tensions, data.orientations, data.tips, data.thetas)
-    from .replay import measured_samples
+    from ..app.replay import measured_samples
     tensions, q, tips, thetas, rejected = measured_samples(path, params)
     if not len(tensions):
         raise InputError(f"{path}: no measured_tip_pose or measured_joint_states stamped like a tension message")
@@ -256,9 +256,9 @@ def _measured_set(path: str, params):
 
 
 def _diagnose(args: argparse.Namespace) -> int:
-    from .effects import EFFECTS, expand_effects
-    from .identification import diagnose
-    from .io.config import parameter_file_text, read_parameter_file, robot_params_from_mapping
+    from ..diagnosis.effects import EFFECTS, expand_effects
+    from ..diagnosis.identification import diagnose
+    from ..io.config import parameter_file_text, read_parameter_file, robot_params_from_mapping
     params = load_robot_params(args.config)
     effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
     if not effects:
@@ -351,7 +351,7 @@ def _solve_file(args: argparse.Namespace) -> int:
             raise InputError(f"{flag} does not apply to --input: the CSV's columns give it per row")
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
     params = load_robot_params(args.config)
-    from .io.measured import EstimatesWriter, iter_measured_csv
+    from ..io.measured import EstimatesWriter, iter_measured_csv
     n_rows, n_unstable, failed, source = 0, 0, [], args.input
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False)
@@ -386,7 +386,7 @@ def _solve_file(args: argparse.Namespace) -> int:
 
 def _stiffness(args: argparse.Namespace) -> int:
     from pathlib import Path as _Path
-    from .compliance import LevelStatus, pretension_sweep
+    from ..analysis.compliance import LevelStatus, pretension_sweep
     from .plots import stiffness_figure
     params = load_robot_params(args.config)
     tensions = np.array(_floats(args.tensions, "--tensions", params.n_cables))
@@ -445,8 +445,8 @@ def _stiffness(args: argparse.Namespace) -> int:
 
 
 def _estimate_force(args: argparse.Namespace) -> int:
-    from .force_estimation import estimate_tip_forces, measured_counts
-    from .io.measured import write_lines_with_cells
+    from ..analysis.force_estimation import estimate_tip_forces, measured_counts
+    from ..io.measured import write_lines_with_cells
     check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
     _noise(args.tip_sigma, "--tip-sigma")
     _noise(args.theta_sigma, "--theta-sigma")
@@ -510,7 +510,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce_lines
+    from ..app.reproduce import reproduce_lines
     print("\n".join(reproduce_lines(args.solver)))
     return 0
 

@@ -38,35 +38,18 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InputError
-from .geometry import gap_length_slopes
-from .kinematics import ChainFrames, chain_frames
-from .params import RobotParams
-from .solvers import solve_batch
-from .solvers.equations import JointEquations
-from .statics import Load, _cross, base_gravity, true_tensions
-from .solvers.newton import no_gravity_angles
+from ..errors import InputError
+from ..model.equations import JointEquations, joint_torque_jacobian, tip_jacobian
+from ..model.kinematics import ChainFrames, chain_frames
+from ..model.loads import Load, base_gravity, true_tensions
+from ..model.params import RobotParams
+from ..solvers import solve_batch
+from ..solvers.newton import no_gravity_angles
 
-__all__ = ["tip_position_jacobian", "force_sensitivity", "tip_compliance", "PrincipalCompliance",
+__all__ = ["force_sensitivity", "tip_compliance", "PrincipalCompliance",
            "principal_compliance", "opposing_pairs", "LevelStatus", "PretensionSweep", "pretension_sweep"]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def tip_position_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | None = None) -> FloatArray:
-    """J_p = d p_tip / d theta [m/rad], (..., 3, n_joints).
-
-    Joint k turns everything distal about w_k through c_k, so column k is
-    w_k x (p_tip - c_k).
-    """
-    frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
-    arm = frames.tip[..., None, :] - frames.contacts                         # (..., nj, 3)
-    return np.swapaxes(_cross(frames.axes, arm), -1, -2)
-
-
-def _equilibrium_jacobian(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:
-    eq = JointEquations(params, load.tensions, load.gravity, load.friction, load.tip_force, load.tip_moment)
-    return eq.jacobian(eq.residual(theta), theta)
 
 
 def force_sensitivity(params: RobotParams, load: Load, theta: FloatArray, *, frames: ChainFrames | None = None,
@@ -79,8 +62,8 @@ def force_sensitivity(params: RobotParams, load: Load, theta: FloatArray, *, fra
     """
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
-    H = _equilibrium_jacobian(params, load, theta) if jacobian is None else np.asarray(jacobian, dtype=float)
-    Jp = tip_position_jacobian(params, theta, frames)
+    H = joint_torque_jacobian(params, load, theta) if jacobian is None else np.asarray(jacobian, dtype=float)
+    Jp = tip_jacobian(params, theta, frames)[..., :3, :]                       # J_p = d p_tip / d theta
     return np.linalg.solve(H, np.swapaxes(Jp, -1, -2))
 
 
@@ -101,7 +84,7 @@ def tip_compliance(params: RobotParams, load: Load, theta: FloatArray, *, frames
     theta = np.asarray(theta, dtype=float)
     frames = chain_frames(params, theta) if frames is None else frames
     S = force_sensitivity(params, load, theta, frames=frames, jacobian=jacobian)
-    return tip_position_jacobian(params, theta, frames) @ S
+    return tip_jacobian(params, theta, frames)[..., :3, :] @ S
 
 
 @dataclass(frozen=True)
@@ -273,10 +256,11 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
                 C[m] = tip_compliance(params, load, th0, frames=frames)
                 status[m] = LevelStatus.HELD
                 break
-            H = _equilibrium_jacobian(params, load, th0)
-            slopes = gap_length_slopes(th0, d, h)                         # d tau / d T (nj, nc)
-            d_theta = -np.linalg.solve(H, slopes @ diff)                 # (nj, n_pairs)
-            J = tip_position_jacobian(params, th0, frames)[:2] @ d_theta  # (2, n_pairs)
+            eq = JointEquations.from_load(params, load)
+            terms = eq.residual(th0)
+            H = eq.jacobian(terms, th0)
+            d_theta = -np.linalg.solve(H, eq.tension_jacobian(terms) @ diff)   # (nj, n_pairs)
+            J = tip_jacobian(params, th0, frames)[:2] @ d_theta          # (2, n_pairs)
             step, *_ = np.linalg.lstsq(J, -miss, rcond=None)
             delta = delta + step
     principal = tuple(principal_compliance(C[m]) if feasible[m] else None for m in range(k))

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import paper_data as paper
-from .kinematics import tip_pose
-from .params import RobotParams
-from .solvers import DEFAULT_SOLVER, solve
-from .statics import make_load
+from ..model import paper_data as paper
+from ..model.kinematics import tip_pose
+from ..model.params import RobotParams
+from ..solvers import DEFAULT_SOLVER, solve
+from ..model.loads import make_load
 
 __all__ = ["Estimate", "estimate", "reproduce_lines", "table3_errors", "table4_consistency", "headline_lines"]
 

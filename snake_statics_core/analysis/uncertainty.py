@@ -26,22 +26,19 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .geometry import gap_length_slopes, quaternion_to_matrix
-from .kinematics import ChainFrames, chain_frames
-from .params import RobotParams
-from .statics import Load, _cross, distal_mass_moments, joint_torque_jacobian, tension_factors
+from ..model.equations import JointEquations, JointTerms, tip_jacobian
+from ..model.geometry import quaternion_to_matrix, skew
+from ..model.kinematics import ChainFrames
+from ..model.loads import Load
+from ..model.params import RobotParams
 
-__all__ = ["input_sensitivity", "tip_jacobian", "tip_covariance"]
+__all__ = ["input_sensitivity", "tip_covariance"]
 
 FloatArray = npt.NDArray[np.float64]
 
 
-def _cross_matrix(v: FloatArray) -> FloatArray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
-                      orientation: npt.ArrayLike, frames: ChainFrames | None = None,
+                      orientation: npt.ArrayLike, terms: JointTerms | None = None,
                       jacobian: FloatArray | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (n_joints, n_cables + 3).
 
@@ -49,46 +46,33 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     cell's ``tension_gain``; zero for a cable whose calibrated tension is
     floored at 0), then the world-frame tilt of the base about x, y, z
     [rad/rad] (the IMU's error, before the robot's ``base_tilt``).
+    ``terms`` and ``jacobian``: the joint equations' terms and d tau/d theta at
+    ``theta``, if already computed (e.g. ``SolveResult.terms`` and ``.jacobian``).
     """
     theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta) if frames is None else frames
-    H = joint_torque_jacobian(params, load, theta, frames) if jacobian is None else np.asarray(jacobian)
+    eq = JointEquations.from_load(params, load)
+    terms = eq.residual(theta) if terms is None else terms
+    H = eq.jacobian(terms, theta) if jacobian is None else np.asarray(jacobian)
     nc = params.n_cables
     d_tau_du = np.empty((params.n_joints, nc + 3))
-    d_tau_du[:, :nc] = gap_length_slopes(theta, params.hole_offsets, params.hole_heights)   # (nj, nc)
-    if load.friction:
-        d_tau_du[:, :nc] *= tension_factors(load, theta)[:, None]
+    d_tau_du[:, :nc] = eq.tension_jacobian(terms)                                   # (nj, nc)
     if params.calibrated_tensions:
         d_tau_du[:, :nc] *= np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
-    mass, first = distal_mass_moments(params, frames)
-    arm = first - mass[:, None] * frames.contacts
-    d_tau_dg = -_cross(frames.axes, arm)                                             # (nj, 3)
     # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
     R = quaternion_to_matrix(np.asarray(orientation, dtype=float))
     if params.tilt_matrix is not None:
         R = R @ params.tilt_matrix                                                   # R_true = R(q_wb) Rot(v)
     g_norm = float(np.linalg.norm(load.gravity))
-    d_g_d_delta = R.T @ _cross_matrix(np.array([0.0, 0.0, -g_norm]))                 # (3, 3)
-    d_tau_du[:, nc:] = d_tau_dg @ d_g_d_delta
+    d_g_d_delta = R.T @ skew(np.array([0.0, 0.0, -g_norm]))                         # (3, 3)
+    d_tau_du[:, nc:] = eq.gravity_jacobian(terms) @ d_g_d_delta
     return -np.linalg.solve(H, d_tau_du)
-
-
-def tip_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames | None = None) -> FloatArray:
-    """d(tip position, tip rotation)/d theta, (6, n_joints), in base_link.
-
-    Joint k turns everything distal about w_k through c_k: the tip moves by
-    w_k x (tip - c_k) and rotates by w_k.
-    """
-    frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
-    lin = _cross(frames.axes, frames.tip[None, :] - frames.contacts)               # (nj, 3)
-    return np.vstack([lin.T, frames.axes.T])
 
 
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
                    tension_stddev: float | FloatArray = 0.0,
                    orientation_covariance: FloatArray | None = None,
-                   frames: ChainFrames | None = None, jacobian: FloatArray | None = None,
-                   sensitivity: FloatArray | None = None) -> FloatArray:
+                   frames: ChainFrames | None = None, terms: JointTerms | None = None,
+                   jacobian: FloatArray | None = None, sensitivity: FloatArray | None = None) -> FloatArray:
     """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise.
 
     Parameters
@@ -97,7 +81,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     orientation_covariance : (3, 3) [rad^2] of the base orientation (world-frame
         rotation about x, y, z, as sensor_msgs/Imu), or None for none.
     frames : the chain's frames at ``theta``, if already computed.
-    jacobian : d tau/d theta at ``theta`` (e.g. ``SolveResult.jacobian``), if already computed.
+    terms, jacobian : the joint equations' terms and d tau/d theta at ``theta``, if already computed.
     sensitivity : :func:`input_sensitivity` at ``theta``, if already computed.
     """
     nc = params.n_cables
@@ -106,8 +90,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     sigma_u[:nc, :nc] = np.diag(sd * sd)
     if orientation_covariance is not None:
         sigma_u[nc:, nc:] = np.asarray(orientation_covariance, dtype=float).reshape(3, 3)
-    frames = chain_frames(params, np.asarray(theta, dtype=float)) if frames is None else frames
-    D = input_sensitivity(params, load, theta, orientation, frames, jacobian) if sensitivity is None else sensitivity
+    D = input_sensitivity(params, load, theta, orientation, terms, jacobian) if sensitivity is None else sensitivity
     J = tip_jacobian(params, theta, frames) @ D
     cov = J @ sigma_u @ J.T
     return 0.5 * (cov + cov.T)

@@ -47,16 +47,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InputError, Rejection, RejectedInput
-from .force_estimation import ForceStatus, classify_measurement, estimate_measured_forces
-from .geometry import normalize_quaternion, quaternion_to_matrix
-from .io.conversions import (Estimate, make_estimate, measured_joints_from_message, measured_tip_from_message,
+from ..errors import InputError, Rejection, RejectedInput
+from ..analysis.force_estimation import ForceStatus, classify_measurement, estimate_measured_forces
+from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
+from ..io.conversions import (Estimate, make_estimate, measured_joints_from_message, measured_tip_from_message,
                              orientation_from_message, select_orientation, tensions_from_message)
-from .kinematics import chain_frames
-from .params import RobotParams
-from .solvers import DEFAULT_SOLVER, SOLVERS, SolveResult, solve
-from .statics import Load, make_load
-from .uncertainty import input_sensitivity, tip_covariance
+from ..model.kinematics import chain_frames
+from ..model.params import RobotParams
+from ..solvers import DEFAULT_SOLVER, SOLVERS, SolveResult, solve
+from ..model.loads import Load, make_load
+from ..analysis.uncertainty import input_sensitivity, tip_covariance
 
 __all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "Estimator",
            "check_frame_name", "FORCE_REJECTIONS", "ORIENTATION_BUFFER", "HISTORY"]
@@ -240,7 +240,7 @@ class Estimator:
     Examples
     --------
     >>> from types import SimpleNamespace as NS
-    >>> from snake_statics_core import paper_data
+    >>> from snake_statics_core.model import paper_data
     >>> est = Estimator(paper_data.experiment_robot())
     >>> msg = NS(header=NS(stamp=NS(sec=1, nanosec=0)), name=[], effort=[0.98, 0.98, 0.98, 1.96],
     ...          position=[], velocity=[])
@@ -356,8 +356,7 @@ class Estimator:
         if self._theta is None or self._inputs is None:
             return self._theta
         T_old, R_old, D = self._inputs
-        M = rotation @ R_old.T                                                     # Exp(delta), delta small
-        delta = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+        delta = vex(rotation @ R_old.T)                                            # Exp(delta), delta small
         step = D @ np.concatenate([prepared.tensions - T_old, delta])
         guess = self._theta + step
         if not (np.abs(step).max() <= 0.2 and np.abs(guess).max() < 0.95 * np.pi / 2):
@@ -390,11 +389,11 @@ class Estimator:
         self._theta = res.theta
         self._history.add(prepared.stamp, np.asarray(prepared.load.tensions), np.asarray(prepared.load.gravity))
         frames = res.frames if res.frames is not None else chain_frames(self.params, res.theta)
-        D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, frames, res.jacobian)
+        D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms, res.jacobian)
         self._inputs = (prepared.tensions, rotation, D)
         cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
                              tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
-                             frames=frames, jacobian=res.jacobian, sensitivity=D) if covariance else None
+                             frames=frames, sensitivity=D) if covariance else None
         estimate = make_estimate(self.params, res.theta, prepared.stamp, cov, frames)
         self.counts.add("estimated", now)
         out = TensionOutcome(prepared.stamp, None, res.message, prepared, res, estimate, solve_time)

@@ -22,7 +22,7 @@ name                   what is different in reality                    parameter
 =====================  ==============================================  ===========
 
 The last six are the ``geometry`` family (``--effects geometry``). Every
-effect is a change of :class:`~snake_statics_core.params.RobotParams`
+effect is a change of :class:`~snake_statics_core.model.params.RobotParams`
 fields, named by their YAML keys: the diagnosis' forward model is the one
 every command and the node run with a calibrated parameter file
 (``diagnose --write-config``), so the loop closes by construction. A value
@@ -38,10 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InputError
-from .params import RobotParams
-from .solvers import BatchSolveResult, solve_batch
-from .statics import batch_inputs
+from ..errors import InputError
+from ..model.params import RobotParams
+from ..solvers import BatchSolveResult, solve_batch
+from ..model.loads import batch_inputs
 
 __all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "causes_of",
            "report_parameters", "expand_effects", "ModelInputs", "apply_effect", "predict"]
@@ -430,7 +430,7 @@ def predict(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArr
             theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True
             ) -> tuple[BatchSolveResult, FloatArray]:
     """Equilibria and tip positions (n, 3) [m] of samples under an effect."""
-    from .kinematics import chain_frames
+    from ..model.kinematics import chain_frames
     inputs = apply_effect(name, x, params, tensions, orientations, gravity=gravity)
     res = solve_batch(inputs.params, inputs.tensions, inputs.gravity, solver=solver, theta0=theta0,
                       friction=inputs.friction)

@@ -41,9 +41,9 @@ import numpy.typing as npt
 from scipy.optimize import least_squares
 
 from .effects import EFFECTS, Effect, causes_of, effect, predict, report_parameters
-from .errors import InputError, ParameterError
-from .params import RobotParams
-from .statics import gravity_in_base
+from ..errors import InputError, ParameterError
+from ..model.params import RobotParams
+from ..model.loads import gravity_in_base
 
 __all__ = ["MeasuredSet", "Fit", "Diagnosis", "fit_effect", "diagnose", "mounting_of", "ADVICE", "identifiable",
            "design_warnings", "verdict", "EXPLAINED_LEVEL"]
@@ -468,7 +468,7 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     Parameters
     ----------
     sigma_tip, sigma_theta : measurement noise [m], [rad]; None = estimated.
-    effects : candidates (names from :data:`~snake_statics_core.effects.EFFECTS`).
+    effects : candidates (names from :data:`~snake_statics_core.diagnosis.effects.EFFECTS`).
     folds : k of the k-fold cross-validation (at most one sample per fold).
     ambiguity : BIC difference below which two effects cannot be told apart.
     max_causes : int, default 3.

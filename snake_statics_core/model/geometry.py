@@ -28,9 +28,12 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InputError
+from ..errors import InputError
 
 __all__ = [
+    "skew",
+    "vex",
+    "cross",
     "axis_rotation",
     "quaternion_to_matrix",
     "matrix_to_quaternion",
@@ -41,6 +44,42 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+
+
+def skew(v: FloatArray) -> FloatArray:
+    """[v]_x (..., 3, 3) of vectors ``v`` (..., 3): [v]_x w = v x w; its transpose is [-v]_x.
+
+    Examples
+    --------
+    >>> skew(np.array([1.0, 2.0, 3.0])) @ [0.0, 0.0, 1.0]
+    array([ 2., -1.,  0.])
+    """
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return out
+
+
+def vex(M: FloatArray) -> FloatArray:
+    """The vector (..., 3) of the antisymmetric part of ``M`` (..., 3, 3): the inverse of :func:`skew`.
+
+    For a rotation Exp(delta) it is sin|delta| delta/|delta|, delta to first order.
+
+    Examples
+    --------
+    >>> vex(skew(np.array([1.0, 2.0, 3.0])))
+    array([1., 2., 3.])
+    """
+    M = np.asarray(M, dtype=float)
+    return 0.5 * np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1)
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a x b over the last axis, broadcast (cheaper than np.cross for small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
 
 
 def axis_rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
@@ -56,7 +95,7 @@ def axis_rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
     """
     a = np.asarray(axis, dtype=float)
     t = np.asarray(angle, dtype=float)[..., None, None]
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    K = skew(a)
     return np.eye(3) + np.sin(t) * K + (1.0 - np.cos(t)) * (K @ K)
 
 

@@ -37,7 +37,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from .errors import ParameterError
+from ..errors import ParameterError
 from .geometry import axis_rotation
 
 __all__ = ["RobotParams", "default_cable_angles", "MAX_LINKS"]

@@ -2,7 +2,7 @@
 
 Values are as printed: angles in degrees, positions in millimetres (the
 paper's tables are human-facing); :func:`robot` converts the robot
-descriptions to SI :class:`~snake_statics_core.params.RobotParams`. Used by
+descriptions to SI :class:`~snake_statics_core.model.params.RobotParams`. Used by
 ``snake-statics reproduce`` to print the paper next to this implementation,
 and by the script that writes ``msg_examples/``.
 """

@@ -1,0 +1,232 @@
+"""What acts on the robot: cable tensions, gravity and tip loads, and their potential.
+
+Notation (the paper's Section 2; docs/CONVENTIONS.md):
+
+===========  =====================================================  ======
+symbol       name                                                   unit
+===========  =====================================================  ======
+T_j          tension of cable j at the base, T_{0,j}                N
+g            gravity acceleration vector in base_link,              m/s^2
+             R(q_wb)^T (0, 0, -g)
+F_i          gravity force on link i, m_i g (Eq. (11))              N
+F_tip        external force on the tip point (base_link)            N
+M_tip        external moment on the distal link (base_link)         N m
+V            potential: sum_jk T_j l_jk - sum_i F_i . p_i           J
+             - F_tip . p_tip
+===========  =====================================================  ======
+
+The tip load is the robot's constant ``tip_force``/``tip_moment``
+(:class:`~snake_statics_core.model.params.RobotParams`) plus the sample's own
+(:class:`Load`). A constant force is conservative and keeps d tau/d theta
+symmetric; a moment fixed in base_link is not (finite rotations do not
+commute), so with a moment, as with cable friction, the loads have no
+potential and the Jacobian is not symmetric. The equilibrium equations of a
+load are :mod:`snake_statics_core.model.equations`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import InputError
+from .geometry import gap_lengths, normalize_quaternion
+from .kinematics import ChainFrames, chain_frames
+from .params import RobotParams
+
+__all__ = [
+    "Load",
+    "make_load",
+    "gravity_in_base",
+    "base_gravity",
+    "true_tensions",
+    "batch_inputs",
+    "potential_energy",
+    "torque_scale",
+    "tip_loads",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Load:
+    """What acts on the robot in one static sample (or a batch: leading dims).
+
+    Attributes
+    ----------
+    tensions : (..., n_cables) [N] cable tensions T_j at the base.
+    gravity : (..., 3) [m/s^2] gravity acceleration in base_link (zero = off).
+    friction : float [1/rad]
+        mu of the cable-friction extension: at joint k a cable carries
+        T_j exp(-mu sum_{m<k} |theta_m|) (0 = frictionless, the paper's model).
+    tip_force : (..., 3) [N] or None
+        External force on the tip point in base_link, on top of the robot's
+        constant ``tip_force`` (None = nothing more).
+    tip_moment : (..., 3) [N m] or None
+        External moment on the distal link in base_link, on top of the
+        robot's constant ``tip_moment``.
+    """
+
+    tensions: FloatArray
+    gravity: FloatArray
+    friction: float = 0.0
+    tip_force: FloatArray | None = None
+    tip_moment: FloatArray | None = None
+
+
+def tip_loads(params: RobotParams, load: Load) -> tuple[FloatArray, FloatArray]:
+    """The whole tip force [N] and moment [N m] in base_link, each (..., 3): the robot's plus the load's."""
+    force = np.asarray(params.tip_force, dtype=float)
+    moment = np.asarray(params.tip_moment, dtype=float)
+    if load.tip_force is not None:
+        force = force + np.asarray(load.tip_force, dtype=float)
+    if load.tip_moment is not None:
+        moment = moment + np.asarray(load.tip_moment, dtype=float)
+    return force, moment
+
+
+def _vector_input(value: npt.ArrayLike | None, name: str) -> FloatArray | None:
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float)
+    if v.shape != (3,):
+        raise InputError(f"{name} must have 3 values (x, y, z in base_link), got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{name} must be finite, got {v.tolist()}")
+    v.setflags(write=False)
+    return v
+
+
+def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
+    """Gravity acceleration in base_link, R(q_wb)^T (0, 0, -g) [m/s^2].
+
+    ``orientation`` is q_wb (..., 4) as (x, y, z, w), unit.
+
+    Examples
+    --------
+    >>> gravity_in_base([1.0, 0.0, 0.0, 0.0], 9.8).round(12) + 0.0  # ceiling-mounted
+    array([0. , 0. , 9.8])
+    """
+    q = np.asarray(orientation, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    row = np.empty(q.shape[:-1] + (3,))                  # R^T e_z = the third row of R(q)
+    row[..., 0], row[..., 1], row[..., 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    return -g * row
+
+
+def base_gravity(params: RobotParams, orientation: npt.ArrayLike) -> FloatArray:
+    """Gravity in base_link [m/s^2] (..., 3) of reported q_wb (..., 4), the robot's ``base_tilt`` applied.
+
+    R_true = R(q_wb) Rot(v), so g_base = Rot(v)^T R(q_wb)^T (0, 0, -g)
+    (docs/CONVENTIONS.md, "Calibrated parameters").
+    """
+    g = gravity_in_base(orientation, params.gravity)
+    return g if params.tilt_matrix is None else g @ params.tilt_matrix
+
+
+def true_tensions(params: RobotParams, measured: npt.ArrayLike) -> FloatArray:
+    """The tensions [N] (..., n_cables) the cables carry: max(gain x measured + bias, 0).
+
+    The robot's ``tension_gain`` and ``tension_bias`` correct the load cells'
+    readings (identity by default); a cable cannot push, hence the floor.
+    """
+    t = np.asarray(measured, dtype=float)
+    if not params.calibrated_tensions:
+        return t
+    return np.maximum(t * np.asarray(params.tension_gain) + np.asarray(params.tension_bias), 0.0)
+
+
+def batch_inputs(params: RobotParams, tensions: npt.ArrayLike, orientations: npt.ArrayLike, *,
+                 gravity: bool = True) -> tuple[FloatArray, FloatArray]:
+    """The solvers' (true tensions (n, n_cables) [N], gravity in base_link (n, 3) [m/s^2]) of measured
+    samples: the batch twin of :func:`make_load` (no validation), calibration applied."""
+    q = np.atleast_2d(np.asarray(orientations, dtype=float))
+    g = base_gravity(params, q) if gravity else np.zeros((len(q), 3))
+    return true_tensions(params, np.atleast_2d(tensions)), g
+
+
+def make_load(params: RobotParams, tensions: npt.ArrayLike,
+              orientation: npt.ArrayLike | None = None, *, gravity: bool = True,
+              tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None) -> Load:
+    """Validate one sample's inputs and build its :class:`Load`.
+
+    Parameters
+    ----------
+    params : RobotParams
+    tensions : (n_cables,) [N], finite and >= 0, in cable order, as measured: the load holds
+        them calibrated (:func:`true_tensions`); its gravity has the base tilt and its friction is mu.
+    orientation : (4,) q_wb as (x, y, z, w), or None for ground-mounted
+        (0, 0, 0, 1). Any finite non-zero quaternion is normalised.
+    gravity : bool
+        False gives the model without gravity (the paper's Est.*).
+    tip_force : (3,) [N] or None
+        External force on the tip point, base_link, added to the robot's own.
+    tip_moment : (3,) [N m] or None
+        External moment on the distal link, base_link, added to the robot's own.
+
+    Raises
+    ------
+    InputError
+        A wrong number of tensions, a non-finite or negative tension, a
+        quaternion that cannot be normalised, or a tip load that is not 3
+        finite numbers.
+    """
+    t = np.asarray(tensions, dtype=float)
+    if t.shape != (params.n_cables,):
+        raise InputError(f"tensions must have {params.n_cables} values (one per cable), "
+                         f"got {t.size} (shape {t.shape})")
+    if not np.all(np.isfinite(t)):
+        raise InputError(f"tensions must be finite, got {t.tolist()}")
+    if np.any(t < 0.0):
+        bad = [int(j) + 1 for j in np.flatnonzero(t < 0.0)]
+        raise InputError(f"tensions must be >= 0 N (a cable can only pull); cable(s) {bad} "
+                         f"have {t[t < 0.0].tolist()}")
+    q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else \
+        normalize_quaternion(orientation, name="orientation")
+    g = base_gravity(params, q) if gravity else np.zeros(3)
+    t = true_tensions(params, t)
+    t.setflags(write=False)
+    g.setflags(write=False)
+    return Load(tensions=t, gravity=g, friction=params.mu, tip_force=_vector_input(tip_force, "tip_force"),
+                tip_moment=_vector_input(tip_moment, "tip_moment"))
+
+
+def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
+                     frames: ChainFrames | None = None) -> FloatArray:
+    """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria."""
+    if load.friction:
+        raise InputError("with cable friction the loads have no potential (friction is not conservative)")
+    force, moment = tip_loads(params, load)
+    if np.any(moment):
+        raise InputError("with a tip moment the loads have no potential (a moment fixed in base_link "
+                         "is not conservative)")
+    theta = np.asarray(theta, dtype=float)
+    ell = gap_lengths(theta, params.hole_offsets, params.hole_heights, params.contact_radius)
+    cable = (ell * np.asarray(load.tensions, dtype=float)[..., None, :]).sum(-1).sum(-1)
+    frames = chain_frames(params, theta) if frames is None else frames
+    m, m_tip = params.link_masses, params.tip_mass
+    g = np.asarray(load.gravity, dtype=float)
+    grav = -(m * _dot(frames.positions, g[..., None, :])).sum(-1) - m_tip * _dot(frames.tip, g)
+    return cable + grav - _dot(frames.tip, force)
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def torque_scale(params: RobotParams, load: Load) -> float:
+    """A typical joint torque [N m]: R sum T_j + (g (total mass) + |F_tip|) (robot length) + |M_tip|.
+
+    Residual tolerances are relative to it.
+    """
+    g = float(np.linalg.norm(np.asarray(load.gravity, dtype=float)))
+    mass = float(params.link_masses.sum()) + params.tip_mass
+    length = params.n_links * params.link_length + params.tip_offset
+    force, moment = tip_loads(params, load)
+    return (params.contact_radius * float(np.sum(load.tensions)) + (g * mass + float(np.linalg.norm(force))) * length
+            + float(np.linalg.norm(moment)))
+
+
