@@ -19,7 +19,7 @@ import numpy as np
 
 from snake_statics_core.model import paper_data
 from snake_statics_core.io import messages as M
-from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages  # noqa: E402
+from snake_statics_core.io.bag import jazzy_typestore, recording_messages, write_messages  # noqa: E402
 from snake_statics_core.app.replay import replay
 
 
@@ -49,18 +49,20 @@ def main(argv: list[str] | None = None) -> int:
         src = Path(tmp) / "in"
         make_recording(src, args.messages, args.storage)
         t = time.perf_counter()
-        rec = read_recording(src, n_cables=4, n_joints=11)
+        info: dict[str, int] = {}
+        for _ in recording_messages(src, info=info):
+            pass
         t_read = time.perf_counter() - t
         t = time.perf_counter()
         res = replay(src, params, Path(tmp) / "out", storage=args.storage)
         t_all = time.perf_counter() - t
-    n = len(rec.tension_stamps)
+    n = res.counts["tensions"]
     figures = {"robot": "12-link (Tables 3-4)", "storage": args.storage, "tension_messages": n,
-               "messages_in": rec.n_messages, "messages_written": res.n_written, "converged": int(res.converged.sum()),
+               "messages_in": info["n_messages"], "messages_written": res.n_written, "converged": int(res.converged.sum()),
                "replay_seconds": t_all, "tension_messages_per_second": n / t_all,
-               "read_only_messages_per_second": rec.n_messages / t_read}
+               "read_only_messages_per_second": info["n_messages"] / t_read}
     print(f"offline replay, {figures['robot']}, {args.storage}: {n} tension messages "
-          f"({rec.n_messages} in, {res.n_written} written) in {t_all:.2f} s")
+          f"({info['n_messages']} in, {res.n_written} written) in {t_all:.2f} s")
     print(f"  {figures['tension_messages_per_second']:.0f} tension messages/s end to end "
           f"(read + pair + solve + write); reading alone {figures['read_only_messages_per_second']:.0f} messages/s")
     if args.json:

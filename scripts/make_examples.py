@@ -15,12 +15,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from snake_statics_core import gravity_in_base, make_load, solve, solve_batch
 from snake_statics_core.model import paper_data
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
-from snake_statics_core.io.conversions import make_estimate
-from snake_statics_core.analysis.uncertainty import tip_covariance
+from snake_statics_core.app.estimator import Estimator, EstimatorSettings
 
 ROOT = Path(__file__).resolve().parent.parent / "msg_examples"
 T0 = 1_700_000_000 * 10**9          # recordings start at a fixed, plausible epoch time [ns]
@@ -133,10 +131,8 @@ def example_messages(out: Path, types) -> list[Path]:
     params = paper_data.experiment_robot()
     stamp = T0
     tension = np.array(paper_data.TABLE3_TENSIONS[0])
-    load = make_load(params, tension, GROUND)
-    res = solve(params, load)
-    cov = tip_covariance(params, load, res.theta, np.array(GROUND), tension_stddev=0.01)
-    est = make_estimate(params, res.theta, stamp, cov)
+    # the estimate of this tension message, by the pipeline the node and the replay run
+    est = Estimator(params, EstimatorSettings(tension_stddev=0.01)).tension_message(M.tensions(types, stamp, tension)).estimate
     examples = {
         "cable_tensions": ("sensor_msgs/msg/JointState", M.tensions(types, stamp, tension)),
         "base_orientation": ("sensor_msgs/msg/Imu", M.orientation(types, stamp, np.array(GROUND))),

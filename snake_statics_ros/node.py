@@ -37,13 +37,12 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from snake_statics_core.analysis.compliance import tip_compliance
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
+from snake_statics_core.app.estimates import Estimate, Estimates
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.conversions import Estimate
 from snake_statics_core.io.config import LIST_PARAMETERS, robot_params_from_mapping
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
@@ -370,21 +369,29 @@ class SnakeStaticsNode(Node):
         now = self._now()
         prepared = self.estimator.prepare(msg, now)
         t2 = time.perf_counter()
-        wanted = self._subscribed()
-        out = prepared if isinstance(prepared, TensionOutcome) else self.estimator.solve(
-            prepared, now, covariance="tip_pose_with_covariance" in wanted)
-        t3 = time.perf_counter()
         self._stage("take", t1 - t0)
         self._stage("validate_pair", t2 - t1)
-        if out.estimate is None:
-            if out.rejection is Rejection.NO_EQUILIBRIUM:
-                self.get_logger().error(out.message, throttle_duration_sec=2.0)
-            else:
-                self._warn(out.message)
+        if isinstance(prepared, TensionOutcome):
+            self._warn(prepared.message)
             return
-        self._stage("solve", out.solve_time)
-        self._stage("covariance_estimate", t3 - t2 - out.solve_time)
-        self._publish(out)
+        wanted = self._subscribed()
+        compliance = self._compliance_due(time.monotonic())
+        batch = self.estimator.estimate([prepared], now, covariance="tip_pose_with_covariance" in wanted,
+                                        compliance=compliance)
+        t3 = time.perf_counter()
+        if not batch.converged[0]:
+            assert self.estimator.last is not None
+            self.get_logger().error(self.estimator.last.message, throttle_duration_sec=2.0)
+            return
+        self._stage("solve", batch.solve_time)
+        self._stage("covariance_estimate", t3 - t2 - batch.solve_time)
+        self._publish(batch)
+
+    def _compliance_due(self, now: float) -> bool:
+        """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
+        rate = self.config.compliance_rate
+        return bool(self._pub_compliance.get_subscription_count()) and (
+            rate == 0.0 or now - self._last_compliance >= 1.0 / rate)
 
     def _subscribed(self) -> frozenset[str]:
         """The per-estimate outputs somebody subscribes to, looked up at most every SUBSCRIBERS_PERIOD."""
@@ -403,16 +410,14 @@ class SnakeStaticsNode(Node):
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
         return self._encoder
 
-    def _publish(self, out: TensionOutcome) -> None:
-        est, cfg = out.estimate, self.config
+    def _publish(self, batch: Estimates) -> None:
+        est, cfg = batch.row(0), self.config
         frame = cfg.base_frame
         wanted = self._wanted
         encoder = self._encoder_for(est)
         t0 = time.perf_counter()
-        path_q = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation])
-        cov = None if est.tip_covariance is None else est.tip_covariance[None]
-        data = encoder.encode(np.array([est.stamp_ns]), est.theta[None, :], est.backbone[None], path_q[None],
-                              cov, keys=wanted)
+        data = encoder.encode(batch.stamps, batch.theta, batch.backbone, batch.path_orientations, batch.tip_covariance,
+                              keys=wanted)
         t1 = time.perf_counter()
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
             self._outputs[key].publish(payload[0])
@@ -425,11 +430,9 @@ class SnakeStaticsNode(Node):
             self._pub_markers.publish(messages.markers(
                 self._types, est, frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))
-        if self._pub_compliance.get_subscription_count() and (
-                cfg.compliance_rate == 0.0 or now - self._last_compliance >= 1.0 / cfg.compliance_rate):
+        if est.compliance is not None:
             self._last_compliance = now
-            C = tip_compliance(self.robot, out.prepared.load, est.theta)
-            self._pub_compliance.publish(messages.matrix3(self._types, C, MATRIX_LABELS["tip_compliance"]))
+            self._pub_compliance.publish(messages.matrix3(self._types, est.compliance, MATRIX_LABELS["tip_compliance"]))
 
     def _on_measurement(self, msg: Any, kind: str) -> None:
         out = self.estimator.measurement_message(msg, kind, self._now())

@@ -41,12 +41,22 @@ def _imports(path: Path) -> set[str]:
     return names
 
 
+def _runtime_nodes(tree: ast.Module):
+    """Every node but those under ``if TYPE_CHECKING:`` (imports for type hints only)."""
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            skip.update(id(n) for child in node.body for n in ast.walk(child))
+    return [n for n in ast.walk(tree) if id(n) not in skip]
+
+
 def _core_imports(path: Path) -> set[tuple[str, str]]:
-    """(layer, name) of every import of the core's own modules, relative or absolute, with the names taken."""
+    """(layer, name) of every run-time import of the core's own modules, relative or absolute, with the names
+    taken (imports for type hints only, under ``if TYPE_CHECKING:``, create no dependency)."""
     rel = path.relative_to(CORE)
     here = list(rel.parent.parts)
     out = set()
-    for node in ast.walk(_tree(path)):
+    for node in _runtime_nodes(_tree(path)):
         if isinstance(node, ast.ImportFrom):
             if node.level:
                 base = here[:len(here) - (node.level - 1)]

@@ -14,7 +14,9 @@ from hypothesis import strategies as st
 from snake_statics_core.errors import DataFormatError, RejectedInput, SnakeStaticsError
 from snake_statics_core.io import load_robot_params, read_measured_csv
 from snake_statics_core.io import messages as M
-from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages
+from snake_statics_core.app.replay import measured_samples
+from snake_statics_core.io.bag import jazzy_typestore, write_messages
+from snake_statics_core.model import paper_data
 from snake_statics_core.io.conversions import (measured_joints_from_message, measured_tip_from_message,
                                                orientation_from_message, tensions_from_message)
 
@@ -105,7 +107,7 @@ def test_recording_reader_with_damaged_bytes(tmp_path_factory, data):
     path = tmp_path_factory.mktemp("dam") / "rec.mcap"
     path.write_bytes(bytes(blob[:cut]) if data.draw(st.booleans()) else bytes(blob))
     try:
-        read_recording(path, n_cables=4, n_joints=11)
+        measured_samples(path, paper_data.experiment_robot())      # every message read and converted
     except DataFormatError:
         pass
     shutil.rmtree(path.parent, ignore_errors=True)
@@ -168,4 +170,4 @@ def test_recording_with_a_damaged_schema_is_refused(tmp_path_factory, tmp_path):
     path = tmp_path / "rec.mcap"
     path.write_bytes(blob.replace(field, b"float64[9] orientation_covariancX"))
     with pytest.raises(DataFormatError, match="base_orientation: the recording's definition of sensor_msgs/msg/Imu"):
-        read_recording(path, n_cables=4, n_joints=11)
+        measured_samples(path, paper_data.experiment_robot())

@@ -11,9 +11,10 @@ import pytest
 from snake_statics_core import make_load, solve, tip_pose
 from snake_statics_core.errors import DataFormatError
 from snake_statics_core.io import messages as M
-from snake_statics_core.io.bag import jazzy_typestore, read_recording, write_messages
+from snake_statics_core.io.bag import jazzy_typestore, recording_messages, write_messages
+from snake_statics_core.io.conversions import measured_tip_from_message
 from snake_statics_core.app.estimator import EstimatorSettings
-from snake_statics_core.app.replay import replay
+from snake_statics_core.app.replay import measured_samples, replay
 
 from .conftest import CEILING, GROUND, ROOT, WALL, config
 
@@ -175,28 +176,34 @@ def test_an_interrupted_replay_leaves_nothing_behind(tmp_path, experiment_robot)
 EXAMPLES = ROOT / "msg_examples"
 
 
+def _measured_tips(path) -> dict[int, np.ndarray]:
+    return dict(measured_tip_from_message(msg) for key, _, msg in recording_messages(path) if key == "measured_tip_pose")
+
+
 def test_bundled_recordings_are_small_and_complete(experiment_robot):
     total = sum(f.stat().st_size for f in (EXAMPLES / "recordings").rglob("*") if f.is_file())
     assert total < 5 * 2**20
     for name in ("sweep_ground", "sweep_ceiling"):
-        rec = read_recording(EXAMPLES / "recordings" / name, n_cables=4, n_joints=11)
-        assert len(rec.tension_stamps) > 500 and not rec.rejected
-        assert len(rec.measured_tips) == 3 and len(rec.measured_thetas) == 3   # Table 3's three experiments
-        for stamp in rec.measured_tips:
-            assert stamp in set(rec.tension_stamps.tolist())
-    rec = read_recording(EXAMPLES / "recordings" / "turning_base", n_cables=4, n_joints=11)
-    assert len(rec.orientations) > 1000
+        res = replay(EXAMPLES / "recordings" / name, experiment_robot, None)
+        assert len(res.stamps) > 500 and res.converged.all()
+        assert set(res.rejected) == {"wrench_no_noise"}     # no message refused; no noise given for the wrench
+        tensions, _, tips, thetas, rejected = measured_samples(EXAMPLES / "recordings" / name, experiment_robot)
+        assert len(tips) == 3 and np.isfinite(tips).all() and np.isfinite(thetas).any(axis=1).all()   # Table 3's
+        tips_by_stamp = _measured_tips(EXAMPLES / "recordings" / name)                                # three
+        assert len(tips_by_stamp) == 3 and set(tips_by_stamp) <= set(res.stamps.tolist())             # experiments
+    res = replay(EXAMPLES / "recordings" / "turning_base", experiment_robot, None)
+    assert res.counts["orientations"] > 1000
 
 
 def test_sweep_measurements_match_the_paper(experiment_robot):
     """At Table 3's payloads the replayed estimates are the paper's Est. columns."""
     res = replay(EXAMPLES / "recordings" / "sweep_ceiling", experiment_robot, None)
-    rec = read_recording(EXAMPLES / "recordings" / "sweep_ceiling", n_cables=4, n_joints=11)
+    measured = _measured_tips(EXAMPLES / "recordings" / "sweep_ceiling")
     index = {int(s): i for i, s in enumerate(res.stamps)}
-    first = sorted(rec.measured_tips)[0]
+    first = sorted(measured)[0]
     tip = res.tips[index[first]] * 1000
     np.testing.assert_allclose(tip, [0.0, -35.87, 155.18], atol=0.006)      # Table 3, C-M Est.1, x/y/z [mm]
-    np.testing.assert_allclose(rec.measured_tips[first] * 1000, [0.05, -38.40, 155.12], atol=1e-9)  # C-M Exp.1
+    np.testing.assert_allclose(measured[first] * 1000, [0.05, -38.40, 155.12], atol=1e-9)  # C-M Exp.1
 
 
 def test_example_messages_parse_into_ros_messages():
@@ -232,7 +239,8 @@ def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
     from snake_statics_core import chain_frames
     from snake_statics_core.model.geometry import matrix_to_quaternion
     from snake_statics_core.io.cdr import CDR_TYPES, encode_outputs
-    from snake_statics_core.io.conversions import make_estimates
+    from snake_statics_core.app.estimates import pack_estimates
+    from snake_statics_core.solvers import BatchSolveResult
     rng = np.random.default_rng(11)
     theta = rng.uniform(-0.6, 0.6, (25, 11))
     stamps = rng.integers(1, 2**40, 25) * 1000 + rng.integers(0, 1000, 25)
@@ -240,7 +248,12 @@ def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
     quats = matrix_to_quaternion(fr.rotations)
     backbone = np.concatenate([np.zeros((25, 1, 3)), fr.positions, fr.tip[:, None, :]], axis=1)
     path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (25, 1, 1)), quats, quats[:, -1:, :]], axis=1)
-    ests = make_estimates(experiment_robot, theta, stamps)
+    solved = BatchSolveResult(theta, np.ones(25, dtype=bool), np.zeros(25, dtype=np.int64), np.zeros(25), ("",) * 25,
+                              "newton")
+    batch = pack_estimates(experiment_robot, stamps, solved, fr)
+    ests = [batch.row(i) for i in range(25)]
+    np.testing.assert_array_equal(batch.backbone, backbone)
+    np.testing.assert_array_equal(batch.path_orientations, path_q)
     for frame in ("base_link", "a_much_longer_frame_name_x"):
         fast = encode_outputs(TS, ests[0], frame, stamps, theta, backbone, path_q)
         builders = {"joint_states": M.joint_state, "tip_pose": M.tip_pose, "backbone": M.backbone}

@@ -94,7 +94,7 @@ class PrincipalCompliance:
     Attributes
     ----------
     compliance : (3,) [m/N] eigenvalues of the symmetric part of C, descending.
-    directions : (3, 3) unit eigenvectors as columns, in base_link.
+    directions : (3, 3) unit eigenvectors as columns, in base_link, each with its largest component positive.
     stiffness : (3,) [N/m] 1 / compliance; ``inf`` where the direction is rigid.
     rigid : (3,) bool, compliance <= rtol x the largest (the chain cannot yield there).
     asymmetry : float, |C - C^T| / |C| (0 for conservative loads, to rounding).
@@ -116,6 +116,10 @@ def principal_compliance(C: npt.ArrayLike, *, rtol: float = 1e-6) -> PrincipalCo
     values, vectors = np.linalg.eigh(sym)
     order = np.argsort(values)[::-1]
     values, vectors = values[order], vectors[:, order]
+    # an eigenvector's sign is arbitrary (eigh's choice flips with the last bit of C): each is given
+    # with its largest component positive, so the same compliance always reads the same
+    largest = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(3)]
+    vectors = vectors * np.where(largest < 0.0, -1.0, 1.0)
     top = max(float(values[0]), 0.0)
     rigid = values <= rtol * top
     with np.errstate(divide="ignore"):

@@ -29,7 +29,6 @@ degrees of freedom (the tests check it over many seeds).
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass
 
@@ -43,9 +42,9 @@ from ..model.loads import Load
 from ..model.params import RobotParams
 from ..solvers import solve_batch
 from .compliance import force_sensitivity
+from .least_squares import least_squares_covariance
 
-__all__ = ["ForceEstimates", "estimate_tip_forces", "measured_counts", "ForceStatus", "MeasuredForce",
-           "classify_measurement", "estimate_measured_forces", "latest_at_or_before"]
+__all__ = ["ForceEstimates", "estimate_tip_forces", "measured_counts"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -222,90 +221,8 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
             lam[rows[~better]] *= 4.0
             pending = pending[~better]
         active = np.setdiff1d(active, active[pending])   # no better point at any damping: not converged
-    # covariance (A^T A)^-1 by SVD; an unseen direction gets a huge, not infinite, variance
-    _, s, Vt = np.linalg.svd(A, full_matrices=False)
-    floor = np.maximum(1e-12 * s[:, :1], 1e-300)
-    cov = np.einsum("nki,nk,nkj->nij", Vt, 1.0 / np.maximum(s, floor) ** 2, Vt)
+    cov = least_squares_covariance(A, rcond=1e-12)   # (A^T A)^-1; an unseen direction: huge, not infinite
     chi2 = np.sum(r ** 2, axis=1)
     bad = ~converged
     force[bad], cov[bad], chi2[bad], tip[bad], theta[bad] = np.nan, np.nan, np.nan, np.nan, np.nan
     return ForceEstimates(force, cov, chi2, counts - 3, converged, iterations, theta, tip)
-
-
-def latest_at_or_before(stamps: npt.NDArray[np.int64], stamp_ns: int, max_age: float) -> int | None:
-    """Index of the latest of sorted ``stamps`` [ns] at or before ``stamp_ns``, no more than ``max_age`` [s]
-    older (0 = no limit); None if there is none."""
-    i = int(np.searchsorted(stamps, stamp_ns, side="right"))
-    if i == 0 or (max_age > 0.0 and (stamp_ns - int(stamps[i - 1])) * 1e-9 > max_age):
-        return None
-    return i - 1
-
-
-class ForceStatus(enum.Enum):
-    """Outcome of the force estimate of one measurement message (node and replay alike)."""
-
-    ESTIMATED = "estimated"                    #: force and covariance computed
-    NO_TENSIONS = "no_tensions"                #: no solved tension sample at or before it, within the age
-    NO_NOISE = "no_noise"                      #: the noise of its channel is not set
-    TOO_FEW = "too_few_values"                 #: fewer than 3 measured values
-    NO_FIT = "no_fit"                          #: the estimate did not converge (no equilibrium, no fit)
-
-
-@dataclass(frozen=True)
-class MeasuredForce:
-    """The force estimate of one measurement: its stamp [ns], status, force (3,) [N], covariance (3, 3) [N^2]."""
-
-    stamp: int
-    status: ForceStatus
-    force: FloatArray | None = None
-    covariance: FloatArray | None = None
-    chi2: float = math.nan
-    dof: int = 0
-
-
-def classify_measurement(stamp: int, tip: FloatArray | None, theta: FloatArray | None,
-                         sample_stamps: npt.NDArray[np.int64], *, n_joints: int, sigma_tip: float | None,
-                         sigma_theta: float | None, max_age: float) -> tuple[ForceStatus | None, int]:
-    """Whether a measurement can be estimated, and the index of its sample in ``sample_stamps``.
-
-    Returns (None, index) when it can, else (the status, -1): fewer than 3
-    values, the noise of its channel not set (None or 0), or no sample at or
-    before its stamp within ``max_age`` [s] (0 = no limit). The node and the
-    replay both decide through this function.
-    """
-    tip_v = np.full(3, np.nan) if tip is None else np.asarray(tip, dtype=float)
-    th_v = np.full(n_joints, np.nan) if theta is None else np.asarray(theta, dtype=float)
-    if measured_counts(tip_v[None], th_v[None])[0] < 3:
-        return ForceStatus.TOO_FEW, -1
-    if (tip is not None and not sigma_tip) or (np.isfinite(th_v).any() and not sigma_theta):
-        return ForceStatus.NO_NOISE, -1
-    i = latest_at_or_before(np.asarray(sample_stamps, dtype=np.int64), int(stamp), max_age)
-    if i is None:
-        return ForceStatus.NO_TENSIONS, -1
-    return None, i
-
-
-def estimate_measured_forces(params: RobotParams, sample_tensions: npt.ArrayLike, sample_gravity: npt.ArrayLike,
-                             measurements: list[tuple[int, FloatArray | None, FloatArray | None]], *,
-                             sigma_tip: float | None, sigma_theta: float | None,
-                             solver: str = "newton") -> list[MeasuredForce]:
-    """The tip force of measurements already paired (see :func:`classify_measurement`), in one batch.
-
-    ``sample_tensions`` (k, n_cables) [N] and ``sample_gravity`` (k, 3) [m/s^2] are
-    each measurement's paired sample; ``measurements`` (stamp [ns], tip (3,) [m]
-    or None, theta (n_joints,) [rad] or None). Each message is estimated on its
-    own (a tip and angles stamped alike give two estimates), as the live node
-    does when they arrive.
-    """
-    nj = params.n_joints
-    if not measurements:
-        return []
-    T = np.asarray(sample_tensions, dtype=float).reshape(len(measurements), params.n_cables)
-    g = np.asarray(sample_gravity, dtype=float).reshape(len(measurements), 3)
-    tips = np.array([np.full(3, np.nan) if tip is None else tip for _, tip, _ in measurements], dtype=float)
-    thetas = np.array([np.full(nj, np.nan) if th is None else th for _, _, th in measurements], dtype=float)
-    est = estimate_tip_forces(params, T, g, tips, thetas, sigma_tip=sigma_tip or None,
-                              sigma_theta=sigma_theta or None, solver=solver)
-    return [MeasuredForce(int(stamp), ForceStatus.ESTIMATED, est.force[k], est.covariance[k], float(est.chi2[k]),
-                          int(est.dof[k])) if est.converged[k] else MeasuredForce(int(stamp), ForceStatus.NO_FIT)
-            for k, (stamp, _, _) in enumerate(measurements)]

@@ -39,6 +39,7 @@ import bisect
 import math
 import re
 import time
+from collections.abc import Sequence
 from collections import deque
 from dataclasses import dataclass, field
 from types import SimpleNamespace
@@ -47,19 +48,21 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import InputError, Rejection, RejectedInput
-from ..analysis.force_estimation import ForceStatus, classify_measurement, estimate_measured_forces
-from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
-from ..io.conversions import (Estimate, make_estimate, measured_joints_from_message, measured_tip_from_message,
-                             orientation_from_message, select_orientation, tensions_from_message)
-from ..model.kinematics import chain_frames
-from ..model.params import RobotParams
-from ..solvers import DEFAULT_SOLVER, SOLVERS, SolveResult, solve
-from ..model.loads import Load, make_load
+from ..analysis.compliance import tip_compliance
 from ..analysis.uncertainty import input_sensitivity, tip_covariance
+from ..errors import InputError, Rejection, RejectedInput
+from ..io.conversions import (measured_joints_from_message, measured_tip_from_message, orientation_from_message,
+                              tensions_from_message)
+from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
+from ..model.kinematics import ChainFrames, chain_frames
+from ..model.loads import Load, make_load
+from ..model.params import RobotParams
+from ..solvers import DEFAULT_SOLVER, SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
+from .estimates import Estimate, Estimates, pack_estimates
+from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
-__all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "Estimator",
-           "check_frame_name", "FORCE_REJECTIONS", "ORIENTATION_BUFFER", "HISTORY"]
+__all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "PairedMeasurement",
+           "Estimator", "check_frame_name", "solve_in_order", "FORCE_REJECTIONS", "ORIENTATION_BUFFER", "HISTORY"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -209,6 +212,21 @@ class WrenchOutcome:
     covariance: FloatArray | None = None
 
 
+@dataclass(frozen=True)
+class PairedMeasurement:
+    """A measurement paired with its solved tension sample: ready for its force estimate.
+
+    ``tip`` (3,) [m] or None, ``theta`` (n_joints,) [rad] (NaN = not measured) or None; ``tensions``
+    (n_cables,) [N] and ``gravity`` (3,) [m/s^2] are the paired sample's, calibrated.
+    """
+
+    stamp: int
+    tip: FloatArray | None
+    theta: FloatArray | None
+    tensions: FloatArray
+    gravity: FloatArray
+
+
 @dataclass
 class _History:
     stamps: list[int] = field(default_factory=list)
@@ -305,15 +323,20 @@ class Estimator:
         return None
 
     def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None]:
-        i = select_orientation(self._orient_stamps, stamp, self._settings.max_orientation_age)
-        if i is None:
+        max_age = self._settings.max_orientation_age
+        latest = latest_at_or_before(self._orient_stamps, stamp, max_age)
+        if latest.stale:
+            raise RejectedInput(Rejection.ORIENTATION_STALE, f"base_orientation is stale: the latest before the "
+                                                             f"tensions is older than max_orientation_age {max_age:g} "
+                                                             f"s; got {latest.age:.3f} s")
+        if latest.index is None:
             if self._orientation_seen:
                 raise RejectedInput(Rejection.ORIENTATION_MISSING,
                                     "base_orientation: orientations have arrived, but none stamped at or before "
                                     "the tensions")
             return np.asarray(self._settings.base_orientation), None, None
-        q, cov = self._orient_values[i]
-        return q, cov, (stamp - self._orient_stamps[i]) * 1e-9
+        q, cov = self._orient_values[latest.index]
+        return q, cov, latest.age
 
     # ---- tensions ------------------------------------------------------------------------
     def prepare(self, msg: Any, now: float | None = None) -> Prepared | TensionOutcome:
@@ -330,9 +353,7 @@ class Estimator:
                 raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: the same stamp as the previous "
                                                                "tension message")
             reset = stamp < self._last_stamp
-            if reset:                                   # time went back: a new timeline
-                self._theta = None
-                self._history.clear()
+            if reset:                                   # time went back: a new timeline (see estimate)
                 self.counts.add("time_jumps", now)
             self._last_stamp = stamp
             q, q_cov, age = self._pair(stamp)
@@ -363,42 +384,89 @@ class Estimator:
             return self._theta
         return guess
 
-    def solve(self, prepared: Prepared, now: float | None = None, *, covariance: bool = True) -> TensionOutcome:
-        """Solve a prepared sample (warm, then cold; see the policy) and build its estimate.
+    def estimate(self, prepared: Sequence[Prepared], now: float | Sequence[float] | None = None, *,
+                 covariance: bool = True, compliance: bool = False) -> Estimates:
+        """Solve prepared samples, in order, and build their estimates: one row (the node) or a chunk (the replay).
 
-        ``covariance`` False leaves the estimate's tip covariance None (the node, when nobody
-        subscribes to it); everything else is the same.
+        One sample is solved warm, then cold (see the policy); several are solved together by
+        :func:`solve_in_order`. Either way the rows' counters, the solved-sample history (cleared where
+        time went back) and the warm start are kept here. ``now`` [s] is one time for every row or one
+        per row; ``covariance`` and ``compliance`` False leave those None (the node, when nobody
+        subscribes to them).
         """
-        now = self._now(now)
-        cfg = self._settings
+        n = len(prepared)
+        times = np.broadcast_to(np.asarray(self._now(now) if now is None or np.ndim(now) == 0 else now,
+                                           dtype=float), (n,))
+        if any(p.reset for p in prepared):                 # a new timeline: nothing of the old one helps
+            self._theta, self._inputs = None, None
         t0 = time.perf_counter()
+        single, frames = None, None
+        if n == 1:
+            single, sensitivity = self._solve_one(prepared[0])
+            results = BatchSolveResult.of(single)
+            f = single.frames if single.converged else None
+            if f is not None:                               # the solver's own chain at its answer
+                frames = ChainFrames(f.positions[None], f.rotations[None], f.contacts[None], f.axes[None], f.tip[None])
+        else:
+            T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
+            G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
+            results, sensitivity = solve_in_order(self.params, T, G, self._settings), None
+        solve_time = time.perf_counter() - t0
+        ok = np.flatnonzero(results.converged)
+        if frames is None:
+            frames = chain_frames(self.params, results.theta[ok])
+        cov = comp = None
+        if covariance and ok.size:
+            cov = np.array([tip_covariance(self.params, prepared[i].load, results.theta[i], prepared[i].orientation,
+                                           tension_stddev=self._settings.tension_stddev,
+                                           orientation_covariance=prepared[i].orientation_covariance,
+                                           sensitivity=sensitivity if n == 1 else None) for i in ok])
+        if compliance and ok.size:
+            T = np.array([prepared[i].load.tensions for i in ok])
+            G = np.array([prepared[i].load.gravity for i in ok])
+            comp = tip_compliance(self.params, Load(T, G, self.params.mu), results.theta[ok], frames=frames)
+        out = pack_estimates(self.params, [p.stamp for p in prepared], results, frames, tip_covariance=cov,
+                             compliance=comp, solve_time=solve_time)
+        for i, p in enumerate(prepared):                   # in order: the history follows the timeline
+            if p.reset:
+                self._history.clear()
+            if out.converged[i]:
+                self._history.add(p.stamp, np.asarray(p.load.tensions), np.asarray(p.load.gravity))
+                self.counts.add("estimated", float(times[i]))
+            else:
+                self.reject(Rejection.NO_EQUILIBRIUM, float(times[i]))
+        last = n - 1
+        result = single if single is not None else results.sample(last)
+        if out.converged[last]:
+            self.last = TensionOutcome(prepared[last].stamp, None, results.messages[last], prepared[last], result,
+                                       out.row(last), solve_time)
+        else:
+            self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
+                                       f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
+                                       f"{results.messages[last]}", prepared[last], result, solve_time=solve_time)
+        if n > 1:                                          # the next single solve starts from the last row
+            self._theta = results.theta[last].copy() if out.converged[last] else None
+            self._inputs = None
+        return out
+
+    def _solve_one(self, prepared: Prepared) -> tuple[SolveResult, FloatArray | None]:
+        """Solve one sample warm, then cold (see the policy); its result and its input sensitivity (for the
+        covariance and the next predictor), None where it did not converge."""
+        cfg = self._settings
         rotation = quaternion_to_matrix(prepared.orientation)
         res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._warm_start(prepared, rotation),
                     **cfg.solver_options())
         if self._theta is not None and (not res.converged or res.unstable):      # only an accelerator
             res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
-        solve_time = time.perf_counter() - t0
-        if not res.converged:
+        D = None
+        if res.converged:
+            self._theta = res.theta
+            D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,
+                                  res.jacobian)
+            self._inputs = (prepared.tensions, rotation, D)
+        else:
             self._theta = None
-            self.reject(Rejection.NO_EQUILIBRIUM, now)
-            out = TensionOutcome(prepared.stamp, Rejection.NO_EQUILIBRIUM,
-                                 f"no equilibrium for tensions {prepared.tensions.tolist()} N: {res.message}",
-                                 prepared, res, solve_time=solve_time)
-            self.last = out
-            return out
-        self._theta = res.theta
-        self._history.add(prepared.stamp, np.asarray(prepared.load.tensions), np.asarray(prepared.load.gravity))
-        frames = res.frames if res.frames is not None else chain_frames(self.params, res.theta)
-        D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms, res.jacobian)
-        self._inputs = (prepared.tensions, rotation, D)
-        cov = tip_covariance(self.params, prepared.load, res.theta, prepared.orientation,
-                             tension_stddev=cfg.tension_stddev, orientation_covariance=prepared.orientation_covariance,
-                             frames=frames, sensitivity=D) if covariance else None
-        estimate = make_estimate(self.params, res.theta, prepared.stamp, cov, frames)
-        self.counts.add("estimated", now)
-        out = TensionOutcome(prepared.stamp, None, res.message, prepared, res, estimate, solve_time)
-        self.last = out
-        return out
+        return res, D
 
     def warm_up(self) -> TensionOutcome:
         """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.
@@ -418,7 +486,11 @@ class Estimator:
     def tension_message(self, msg: Any, now: float | None = None) -> TensionOutcome:
         """:meth:`prepare` and :meth:`solve` one ``cable_tensions`` message."""
         prepared = self.prepare(msg, now)
-        return prepared if isinstance(prepared, TensionOutcome) else self.solve(prepared, now)
+        if isinstance(prepared, TensionOutcome):
+            return prepared
+        self.estimate([prepared], now)
+        assert self.last is not None
+        return self.last
 
     # ---- measurements --------------------------------------------------------------------
     def measurement_message(self, msg: Any, kind: str, now: float | None = None) -> WrenchOutcome:
@@ -452,19 +524,89 @@ class Estimator:
     def measurement(self, stamp: int, tip: FloatArray | None, theta: FloatArray | None,
                     now: float | None = None) -> WrenchOutcome:
         """The force estimate of one converted measurement (see :meth:`measurement_message`)."""
+        paired = self.pair_measurement(stamp, tip, theta, now)
+        if isinstance(paired, WrenchOutcome):
+            return paired
+        return self.estimate_forces([paired], now)[0]
+
+    def pair_measurement(self, stamp: int, tip: FloatArray | None, theta: FloatArray | None,
+                         now: float | None = None) -> PairedMeasurement | WrenchOutcome:
+        """Pair a converted measurement with the latest solved tension sample at or before its stamp (of
+        the current timeline, within ``max_measurement_age``); the rejection where it cannot be estimated."""
         now = self._now(now)
         cfg, h = self._settings, self._history
         status, i = classify_measurement(stamp, tip, theta, np.array(h.stamps, dtype=np.int64),
                                          n_joints=self.params.n_joints, sigma_tip=cfg.measured_tip_sigma,
                                          sigma_theta=cfg.measured_theta_sigma, max_age=cfg.max_measurement_age)
-        if status is None:
-            status_force = estimate_measured_forces(self.params, h.tensions[i][None], h.gravity[i][None],
-                                                    [(stamp, tip, theta)], sigma_tip=cfg.measured_tip_sigma,
-                                                    sigma_theta=cfg.measured_theta_sigma, solver=cfg.solver)[0]
-            if status_force.status is ForceStatus.ESTIMATED:
-                self.counts.add("wrenches", now)
-                return WrenchOutcome(stamp, None, "estimated", status_force.force, status_force.covariance)
-            status = status_force.status
+        if status is not None:
+            return self._wrench_rejected(stamp, status, now)
+        return PairedMeasurement(stamp, tip, theta, h.tensions[i], h.gravity[i])
+
+    def estimate_forces(self, paired: Sequence[PairedMeasurement], now: float | Sequence[float] | None = None
+                        ) -> list[WrenchOutcome]:
+        """The tip forces of paired measurements, in one batch; ``now`` [s] one time or one per measurement."""
+        if not paired:
+            return []
+        n = len(paired)
+        times = np.broadcast_to(np.asarray(self._now(now) if now is None or np.ndim(now) == 0 else now,
+                                           dtype=float), (n,))
+        cfg = self._settings
+        forces = estimate_measured_forces(self.params, np.array([m.tensions for m in paired]),
+                                          np.array([m.gravity for m in paired]),
+                                          [(m.stamp, m.tip, m.theta) for m in paired], sigma_tip=cfg.measured_tip_sigma,
+                                          sigma_theta=cfg.measured_theta_sigma, solver=cfg.solver)
+        out = []
+        for f, t in zip(forces, times):
+            if f.status is ForceStatus.ESTIMATED:
+                self.counts.add("wrenches", float(t))
+                out.append(WrenchOutcome(f.stamp, None, "estimated", f.force, f.covariance))
+            else:
+                out.append(self._wrench_rejected(f.stamp, f.status, float(t)))
+        return out
+
+    def _wrench_rejected(self, stamp: int, status: ForceStatus, now: float) -> WrenchOutcome:
         reason = FORCE_REJECTIONS[status]
         self.reject(reason, now)
         return WrenchOutcome(stamp, reason, f"estimated_tip_wrench: {status.value}")
+
+
+def solve_in_order(params: RobotParams, tensions: FloatArray, gravity: FloatArray, settings: EstimatorSettings,
+                   stride: int = 8) -> BatchSolveResult:
+    """Batched solves of samples in time order (a chunk of a recording) with the estimator's warm-start policy.
+
+    Every ``stride``-th sample is solved cold and the others start from the
+    seed before them; a warm result that did not converge or is unstable is
+    solved again cold and the cold result is kept, as for one sample.
+    """
+    n = tensions.shape[0]
+    options = dict(solver=settings.solver, **settings.solver_options())
+    if settings.solver != "newton" or n < 4 * stride:
+        return solve_batch(params, tensions, gravity, **options)
+    seeds = np.arange(0, n, stride)
+    first = solve_batch(params, tensions[seeds], gravity[seeds], **options)
+    seed_of = (np.arange(n) // stride) * stride
+    start = first.theta[np.searchsorted(seeds, seed_of)]
+    rest = np.setdiff1d(np.arange(n), seeds)
+    usable = first.converged[np.searchsorted(seeds, seed_of[rest])]
+    theta = np.empty((n, params.n_joints))
+    conv = np.zeros(n, dtype=bool)
+    unstable = np.zeros(n, dtype=bool)
+    iters = np.zeros(n, dtype=np.int64)
+    resid = np.full(n, np.nan)
+    msgs = [""] * n
+
+    def take(rows: npt.NDArray[np.intp], res: BatchSolveResult) -> None:
+        theta[rows], conv[rows], iters[rows], resid[rows] = res.theta, res.converged, res.iterations, res.residual
+        unstable[rows] = res.unstable
+        for r, m in zip(rows, res.messages):
+            msgs[r] = m
+
+    take(seeds, first)
+    warm_rows = rest[usable]
+    if warm_rows.size:
+        take(warm_rows, solve_batch(params, tensions[warm_rows], gravity[warm_rows], theta0=start[warm_rows],
+                                    **options))
+    cold_rows = np.concatenate([rest[~usable], warm_rows[~conv[warm_rows] | unstable[warm_rows]]])
+    if cold_rows.size:
+        take(cold_rows, solve_batch(params, tensions[cold_rows], gravity[cold_rows], **options))
+    return BatchSolveResult(theta, conv, iters, resid, tuple(msgs), first.solver, unstable)

@@ -42,6 +42,7 @@ from scipy.optimize import least_squares
 
 from .effects import EFFECTS, Effect, causes_of, effect, predict, report_parameters
 from ..errors import InputError, ParameterError
+from ..analysis.least_squares import least_squares_covariance
 from ..model.params import RobotParams
 from ..model.loads import gravity_in_base
 
@@ -232,10 +233,7 @@ def fit_effect(name: str, params: RobotParams, data: MeasuredSet, *, sigma_tip: 
     J = jacobian(x)
     dof = max(n_tip + n_theta - eff.size, 1)
     chi2 = float(np.sum(weighted(x) ** 2)) / dof
-    # (J^T J)^-1 by SVD; a direction the data do not see gets a huge (not infinite) variance
-    _, s, vt = np.linalg.svd(J, full_matrices=False)
-    floor = max(1e-9 * (float(s[0]) if s.size else 0.0), 1e-100)
-    cov = (vt.T / np.maximum(s, floor) ** 2) @ vt * chi2
+    cov = least_squares_covariance(J, rcond=1e-9, tiny=1e-100) * chi2   # an unseen direction: huge variance
     std = np.sqrt(np.abs(np.diag(cov)))
     # a bound the optimum presses on: within a step of it, or trf's active set
     near = (x - eff.lower <= 1e-3 * eff.scale) | (eff.upper - x <= 1e-3 * eff.scale)

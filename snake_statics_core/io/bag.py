@@ -17,13 +17,11 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import DataFormatError, InputError, Rejection, RejectedInput
+from ..errors import DataFormatError, InputError
 from .outputs import atomic_directory
-from .conversions import (measured_joints_from_message, measured_tip_from_message, orientation_from_message,
-                          tensions_from_message)
 
-__all__ = ["TopicNames", "Recording", "EXPECTED_TYPES", "read_recording", "recording_messages", "write_recording",
-           "write_messages", "jazzy_typestore", "STORAGE_FORMATS", "terminal_progress"]
+__all__ = ["TopicNames", "EXPECTED_TYPES", "recording_messages", "write_recording", "write_messages", "jazzy_typestore",
+           "STORAGE_FORMATS", "terminal_progress"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
 FloatArray = npt.NDArray[np.float64]
@@ -66,33 +64,6 @@ EXPECTED_TYPES = {
 }
 
 
-@dataclass(frozen=True)
-class Recording:
-    """What a recording holds for the estimator; tension rows in recording order.
-
-    Attributes
-    ----------
-    tension_stamps : (n,) int [ns] header stamps of the accepted tension messages.
-    tension_log_times : (n,) int [ns] recording times of those messages.
-    tensions : (n, n_cables) [N]
-    orientation_stamps : sorted list of int [ns]; orientations : (m, 4) q_wb.
-    measured_tips : {stamp_ns: (3,) [m]}; measured_thetas : {stamp_ns: (n_joints,) [rad], NaN = not measured}.
-    rejected : {reason: count} of tension/orientation messages that were not used.
-    n_messages : int, every message in the recording.
-    """
-
-    tension_stamps: npt.NDArray[np.int64]
-    tension_log_times: npt.NDArray[np.int64]
-    tensions: FloatArray
-    orientation_stamps: list[int]
-    orientations: FloatArray
-    measured_tips: dict[int, FloatArray]
-    measured_thetas: dict[int, FloatArray]
-    rejected: dict[str, int]
-    n_messages: int
-    source: str
-
-
 def _reader(path: Path):
     from rosbags.highlevel import AnyReader
     try:
@@ -122,10 +93,6 @@ def _nested(fields: Any) -> Iterator[str]:
             kind, sub = sub[0]
         if kind.name == "NAME":
             yield sub
-
-
-def _count(rejected: dict[str, int], err: RejectedInput) -> None:
-    rejected[err.reason.value] = rejected.get(err.reason.value, 0) + 1
 
 
 def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
@@ -178,55 +145,6 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
         reader.close()
 
 
-def read_recording(path: str | Path, *, n_cables: int, n_joints: int,
-                   topics: TopicNames = TopicNames()) -> Recording:
-    """Read the estimator's inputs (and any measured ground truth) from a recording.
-
-    Raises
-    ------
-    DataFormatError
-        Not a recording, truncated/corrupt data, no tension topic, or a topic
-        of the wrong type. Bad individual messages are counted in ``rejected``.
-    """
-    rejected: dict[str, int] = {}
-    t_stamps: list[int] = []
-    t_log: list[int] = []
-    t_vals: list[FloatArray] = []
-    o_pairs: list[tuple[int, FloatArray]] = []
-    tips: dict[int, FloatArray] = {}
-    thetas: dict[int, FloatArray] = {}
-    info: dict[str, int] = {}
-    seen: set[int] = set()
-    for key, log_time, msg in recording_messages(path, topics, info):
-        try:
-            if key == "cable_tensions":
-                stamp, t = tensions_from_message(msg, n_cables)
-                if stamp in seen:
-                    raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: duplicate stamp")
-                seen.add(stamp)
-                t_stamps.append(stamp)
-                t_log.append(log_time)
-                t_vals.append(t)
-            elif key == "base_orientation":
-                stamp, q, _ = orientation_from_message(msg)
-                o_pairs.append((stamp, q))
-            elif key == "measured_tip_pose":
-                stamp, tip = measured_tip_from_message(msg)
-                tips[stamp] = tip
-            else:
-                stamp, row = measured_joints_from_message(msg, n_joints)
-                thetas[stamp] = row
-        except RejectedInput as err:
-            _count(rejected, err)
-    n_messages = info.get("n_messages", 0)
-    o_pairs.sort(key=lambda item: item[0])
-    return Recording(
-        np.array(t_stamps, dtype=np.int64), np.array(t_log, dtype=np.int64),
-        np.array(t_vals, dtype=float).reshape(len(t_vals), n_cables),
-        [s for s, _ in o_pairs], np.array([q for _, q in o_pairs]).reshape(len(o_pairs), 4),
-        tips, thetas, rejected, n_messages, str(path))
-
-
 def _qos(reliable: bool = True) -> Any:
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
     zero = QosTime(sec=0, nsec=0)
@@ -250,7 +168,8 @@ def write_recording(in_path: str | Path, out_path: str | Path, topics: list[tupl
                     replace: Iterable[str] = ()) -> tuple[int, list[str]]:
     """Copy the messages of ``in_path`` and add the output messages, streamed.
 
-    ``topics`` are the output topics (name, type); ``outputs`` yields
+    ``topics`` are the output topics (name, type), each added when its first message comes (a topic
+    without messages is not in the recording); ``outputs`` yields
     (recording time [ns], index into ``topics``, CDR bytes) sorted by time,
     and is consumed as the input is copied, so neither side is held in
     memory. An output message is written right after the input message
@@ -279,8 +198,13 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tup
                     continue
                 qos = getattr(c.ext, "offered_qos_profiles", ()) or (_qos(),)
                 conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=ts, offered_qos_profiles=qos)
-            outs = [writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
-                    for topic, msgtype in topics]
+            outs: dict[int, Any] = {}                 # made on an output topic's first message: no empty topics
+
+            def out(index: int) -> Any:
+                if index not in outs:
+                    topic, msgtype = topics[index]
+                    outs[index] = writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
+                return outs[index]
             total = reader.message_count
             pending = next(outputs, None)
 
@@ -288,7 +212,7 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tup
                 nonlocal pending
                 count = 0
                 while pending is not None and (pending[0] < until or (inclusive and pending[0] == until)):
-                    writer.write(outs[pending[1]], pending[0], pending[2])
+                    writer.write(out(pending[1]), pending[0], pending[2])
                     count += 1
                     pending = next(outputs, None)
                 return count

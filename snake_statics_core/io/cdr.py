@@ -13,13 +13,15 @@ replay records them: one encoding for both.
 from __future__ import annotations
 
 from collections.abc import Collection
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 import numpy.typing as npt
 
 from . import messages
-from .conversions import Estimate
+
+if TYPE_CHECKING:                   # the estimator's record, read field by field (io imports no application)
+    from ..app.estimates import Estimate
 
 __all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES"]
 
@@ -123,7 +125,7 @@ class OutputEncoder:
             payload = layout.pos
             self._index[key] = (np.array(layout.sec) // 4, np.array(layout.nanosec) // 4,
                                 np.array(layout.doubles, dtype=np.intp) // 8, payload // 8 * 8, payload // 4 * 4)
-        q_path = np.vstack([[0.0, 0.0, 0.0, 1.0], template.link_orientations, template.tip_orientation])
+        q_path = template.path_orientations
         cov = None if template.tip_covariance is None else np.asarray(template.tip_covariance)[None]
         check = self.encode(np.array([template.stamp_ns]), template.theta[None, :], template.backbone[None],
                             q_path[None], cov)

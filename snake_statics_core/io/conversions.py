@@ -8,8 +8,6 @@ replay (rosbags messages). Every rejection raises
 
 from __future__ import annotations
 
-import bisect
-from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -17,9 +15,7 @@ import numpy.typing as npt
 
 from ..errors import InputError, RejectedInput
 from ..errors import Rejection as R
-from ..model.geometry import matrix_to_quaternion, normalize_quaternion
-from ..model.kinematics import ChainFrames, chain_frames
-from ..model.params import RobotParams
+from ..model.geometry import normalize_quaternion
 
 __all__ = [
     "QUATERNION_TOLERANCE",
@@ -28,16 +24,12 @@ __all__ = [
     "stamp_to_ns",
     "ns_to_stamp",
     "check_stamp",
-    "select_orientation",
     "tensions_from_message",
     "orientation_from_message",
     "measured_tip_from_message",
     "measured_joints_from_message",
     "tensions_from_joint_state",
     "orientation_from_imu",
-    "Estimate",
-    "make_estimate",
-    "make_estimates",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -133,24 +125,6 @@ def orientation_from_imu(x: float, y: float, z: float, w: float,
     return q, 0.5 * (C + C.T)
 
 
-def select_orientation(orientation_stamps: Sequence[int], stamp_ns: int, max_age: float) -> int | None:
-    """Index of the orientation to pair with a tension stamp, or None for the default.
-
-    The latest orientation stamped at or before ``stamp_ns`` (``orientation_stamps``
-    sorted, in ns); None when there is none. Raises InputError when it is more
-    than ``max_age`` [s] older than the tensions (``max_age`` 0 = no limit).
-    The live node and the offline replay both pair through this function.
-    """
-    i = bisect.bisect_right(orientation_stamps, stamp_ns)
-    if i == 0:
-        return None
-    age = (stamp_ns - orientation_stamps[i - 1]) * 1e-9
-    if max_age > 0.0 and age > max_age:
-        raise RejectedInput(R.ORIENTATION_STALE, f"base_orientation is stale: the latest before the tensions is "
-                                                 f"older than max_orientation_age {max_age:g} s; got {age:.3f} s")
-    return i - 1
-
-
 def measured_tip_from_message(msg: Any) -> tuple[int, FloatArray]:
     """(stamp [ns], tip position [m]) of a ``measured_tip_pose`` PoseStamped (rclpy or rosbags)."""
     stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
@@ -203,62 +177,6 @@ def orientation_from_message(msg: Any) -> tuple[int, FloatArray, FloatArray | No
     o = msg.orientation
     q, cov = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
     return stamp, q, cov
-
-
-
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """Everything the estimator publishes for one tension message, as arrays.
-
-    Attributes
-    ----------
-    stamp_ns : int  header stamp of the tension message [ns].
-    joint_names : tuple of str
-    theta : (n_joints,) [rad]
-    tip_position : (3,) [m]; tip_orientation : (4,) (x, y, z, w); base_link.
-    backbone : (n_links + 2, 3) [m] base origin, link centres, tip.
-    link_positions : (n_links, 3) [m]; link_orientations : (n_links, 4).
-    tip_covariance : (6, 6) or None.
-    """
-
-    stamp_ns: int
-    joint_names: tuple[str, ...]
-    theta: FloatArray
-    tip_position: FloatArray
-    tip_orientation: FloatArray
-    backbone: FloatArray
-    link_positions: FloatArray
-    link_orientations: FloatArray
-    tip_covariance: FloatArray | None
-
-
-def make_estimate(params: RobotParams, theta: FloatArray, stamp_ns: int,
-                  tip_covariance: FloatArray | None = None, frames: ChainFrames | None = None) -> Estimate:
-    """Pack a solution into an :class:`Estimate` (``frames``: the chain at ``theta``, if known)."""
-    theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta) if frames is None else frames
-    batched = ChainFrames(frames.positions[None], frames.rotations[None], frames.contacts[None], frames.axes[None],
-                          frames.tip[None])
-    return make_estimates(params, theta[None, :], [stamp_ns],
-                          None if tip_covariance is None else [tip_covariance], batched)[0]
-
-
-def make_estimates(params: RobotParams, theta: FloatArray, stamps_ns: Sequence[int],
-                   tip_covariances: Sequence[FloatArray] | None = None,
-                   frames: ChainFrames | None = None) -> list[Estimate]:
-    """Pack many solutions, ``theta`` (n, n_joints), into estimates (frames batched)."""
-    theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta) if frames is None else frames
-    quats = matrix_to_quaternion(frames.rotations)                     # (n, n_links, 4)
-    n = theta.shape[0]
-    backbone = np.concatenate([np.zeros((n, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
-    names = tuple(joint_names(params.n_joints))
-    return [Estimate(int(stamps_ns[i]), names, theta[i].copy(), frames.tip[i].copy(), quats[i, -1].copy(),
-                     backbone[i], frames.positions[i], quats[i],
-                     None if tip_covariances is None else tip_covariances[i])
-            for i in range(n)]
 
 
 def check_stamp(sec: int, nanosec: int) -> int:

@@ -1,4 +1,4 @@
-"""Build output messages from an :class:`~snake_statics_core.io.conversions.Estimate`.
+"""Build output messages from an :class:`~snake_statics_core.app.estimates.Estimate`.
 
 One builder for both message libraries: ``types`` maps ROS type names
 ("sensor_msgs/msg/JointState", ...) to message classes, from rclpy's
@@ -10,11 +10,14 @@ so the live node and the offline replay publish identical messages.
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 
-from .conversions import Estimate, ns_to_stamp
+from .conversions import ns_to_stamp
+
+if TYPE_CHECKING:                   # the estimator's record, read field by field (io imports no application)
+    from ..app.estimates import Estimate
 
 __all__ = ["OUTPUT_TYPES", "MATRIX_LABELS", "rclpy_types", "rosbags_types", "joint_state", "tip_pose", "backbone",
            "tip_pose_with_covariance", "markers", "tip_wrench", "matrix3", "tensions", "orientation",
@@ -82,7 +85,7 @@ def tip_pose(types: Types, est: Estimate, frame_id: str) -> Any:
 def backbone(types: Types, est: Estimate, frame_id: str) -> Any:
     """nav_msgs/Path: base origin, every link centre (with its orientation), the tip."""
     header = _header(types, est.stamp_ns, frame_id)
-    quats = np.vstack([[0.0, 0.0, 0.0, 1.0], est.link_orientations, est.tip_orientation]).tolist()
+    quats = np.asarray(est.path_orientations).tolist()
     pose_stamped = types["geometry_msgs/msg/PoseStamped"]
     poses = [pose_stamped(header=header, pose=_pose(types, p, q)) for p, q in zip(est.backbone.tolist(), quats)]
     return types["nav_msgs/msg/Path"](header=header, poses=poses)

@@ -40,7 +40,7 @@ import numpy.typing as npt
 
 from .geometry import cross, skew
 from .kinematics import ChainFrames, chain, chain_coefficients, chain_frames
-from .loads import Load, tip_loads
+from .loads import Load, total_tip_load
 from .params import RobotParams
 
 __all__ = ["JointEquations", "JointTerms", "friction_factors", "joint_torques", "joint_torque_jacobian",
@@ -69,9 +69,7 @@ def _constants(params: RobotParams) -> tuple[object, ...]:
 def _tip_vector(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]
                 ) -> tuple[FloatArray | None, FloatArray | None]:
     """The whole tip force (or moment), broadcast to the samples' shape, and its [.]_x^T; None if zero."""
-    total = np.asarray(constant, dtype=float)
-    if extra is not None:
-        total = total + np.asarray(extra, dtype=float)
+    total = total_tip_load(constant, extra)
     if not np.any(total):
         return None, None
     total = np.array(np.broadcast_to(total, shape))

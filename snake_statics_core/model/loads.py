@@ -46,6 +46,7 @@ __all__ = [
     "potential_energy",
     "torque_scale",
     "tip_loads",
+    "total_tip_load",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -79,13 +80,14 @@ class Load:
 
 def tip_loads(params: RobotParams, load: Load) -> tuple[FloatArray, FloatArray]:
     """The whole tip force [N] and moment [N m] in base_link, each (..., 3): the robot's plus the load's."""
-    force = np.asarray(params.tip_force, dtype=float)
-    moment = np.asarray(params.tip_moment, dtype=float)
-    if load.tip_force is not None:
-        force = force + np.asarray(load.tip_force, dtype=float)
-    if load.tip_moment is not None:
-        moment = moment + np.asarray(load.tip_moment, dtype=float)
-    return force, moment
+    return (total_tip_load(params.tip_force, load.tip_force),
+            total_tip_load(params.tip_moment, load.tip_moment))
+
+
+def total_tip_load(constant: npt.ArrayLike, extra: npt.ArrayLike | None) -> FloatArray:
+    """A tip force or moment (..., 3) in base_link: the robot's ``constant`` (3,) plus a sample's ``extra``."""
+    total = np.asarray(constant, dtype=float)
+    return total if extra is None else total + np.asarray(extra, dtype=float)
 
 
 def _vector_input(value: npt.ArrayLike | None, name: str) -> FloatArray | None:

@@ -116,6 +116,12 @@ class BatchSolveResult:
     def __len__(self) -> int:
         return int(self.theta.shape[0])
 
+    @classmethod
+    def of(cls, result: SolveResult) -> "BatchSolveResult":
+        """One result as a batch of one."""
+        return cls(result.theta[None, :], np.array([result.converged]), np.array([result.iterations], dtype=np.int64),
+                   np.array([result.residual]), (result.message,), result.solver, np.array([result.unstable]))
+
     def sample(self, i: int) -> SolveResult:
         """Result of sample ``i`` as a :class:`SolveResult`."""
         return SolveResult(self.theta[i].copy(), bool(self.converged[i]), int(self.iterations[i]),
