@@ -4,7 +4,7 @@ A pure library (numpy, scipy): robot parameters, link kinematics, cable and
 contact geometry, the static equilibrium and its solvers, after Hu et al.,
 "Static Modeling of a Class of Stiffness-Adjustable Snake-Like Robots with
 Gravity Compensation", Robotics 2023. File formats and the command line live
-in :mod:`snake_statics_core.io` and :mod:`snake_statics_core.cli.commands`.
+in :mod:`snake_statics_core.io` and :mod:`snake_statics_core.cli`.
 
 Examples
 --------

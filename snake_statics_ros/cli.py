@@ -11,7 +11,7 @@ import argparse
 import sys
 from typing import Any, Sequence
 
-from snake_statics_core.cli.commands import COMMANDS, build_parser, number_lists_attached, run
+from snake_statics_core.cli.parser import COMMANDS, build_parser, number_lists_attached, run
 from snake_statics_core.errors import InputError
 
 __all__ = ["main"]

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from snake_statics_core.cli.commands import main
+from snake_statics_core.cli.parser import main
 from snake_statics_core.diagnosis.effects import predict
 from snake_statics_core.model.geometry import axis_rotation
 from snake_statics_core.io import load_robot_params

@@ -122,7 +122,7 @@ def test_hidden_effect_is_found_blind(hidden_seed, experiment_robot):
 
 def test_table3_without_gravity_names_link_mass():
     """Section 4.2.1: the model without gravity; the cause is the links' weight (the paper weighed 3.8 g)."""
-    from snake_statics_core.cli.commands import main
+    from snake_statics_core.cli.parser import main
     import tempfile
     from pathlib import Path
     with tempfile.TemporaryDirectory() as tmp:
@@ -158,7 +158,7 @@ def test_indistinguishable_causes_are_reported(experiment_robot):
 
 
 def test_too_few_samples_is_an_error(experiment_robot, tmp_path, capsys):
-    from snake_statics_core.cli.commands import main
+    from snake_statics_core.cli.parser import main
     path = tmp_path / "one.csv"
     path.write_text("tension_1,tension_2,tension_3,tension_4,theta_2\n1,1,1,2,0.3\n")
     code = main(["diagnose", str(path), "--config", str(config("experiment_12link")), "--json",
@@ -176,7 +176,7 @@ def test_too_few_samples_is_an_error(experiment_robot, tmp_path, capsys):
 
 
 def test_diagnose_rejects_bad_options(tmp_path, capsys):
-    from snake_statics_core.cli.commands import main
+    from snake_statics_core.cli.parser import main
     base = ["diagnose", str(ROOT / "msg_examples" / "measured" / "paper_table3.csv"), "--config",
             str(config("experiment_12link")), "--json", str(tmp_path / "o.json")]
     assert main(base + ["--effects", "gremlins"]) == 1

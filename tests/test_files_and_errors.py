@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snake_statics_core.cli.commands import main
+from snake_statics_core.cli.parser import main
 from snake_statics_core.errors import Rejection
 from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
@@ -180,7 +180,7 @@ def test_unstable_flags_reach_every_output(capsys, tmp_path):
 
 
 def test_an_unexpected_error_is_one_line_without_debug(capsys, monkeypatch):
-    import snake_statics_core.cli.commands as cli
+    import snake_statics_core.cli.parser as cli
     monkeypatch.setitem(cli.COMMANDS, "reproduce", lambda args: 1 / 0)
     code, _, err = run(capsys, "reproduce")
     one_error_line(code, err, "internal error (ZeroDivisionError")
@@ -236,7 +236,7 @@ def test_an_infinite_measured_tip_in_a_recording_is_rejected_not_taken_as_unmeas
 def test_a_number_list_may_start_with_a_minus_sign(capsys):
     """argparse alone takes '-0.3,...' for an option; the command line attaches it to its option."""
     import json as _json
-    from snake_statics_core.cli.commands import main as core_main
+    from snake_statics_core.cli.parser import main as core_main
     from .conftest import config as _config
     assert core_main(["solve", "--config", str(_config("experiment_12link")), "--tensions", "1,1,1,2",
                       "--orientation", "-0.0,0,0,1", "--tip-force", "-0.01,0,0", "--json"]) == 0
@@ -247,7 +247,7 @@ def test_a_number_list_may_start_with_a_minus_sign(capsys):
 def test_a_closed_pipe_ends_quietly(capsys):
     """`snake-statics ... | head`: the reader going away is not an internal error."""
     import argparse
-    from snake_statics_core.cli import commands as cli
+    from snake_statics_core.cli import parser as cli
 
     def writes_to_a_closed_pipe(args):
         raise BrokenPipeError(32, "Broken pipe")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from snake_statics_core import chain_frames, gravity_in_base, make_load, solve, solve_batch
-from snake_statics_core.cli.commands import main
+from snake_statics_core.cli.parser import main
 from snake_statics_core.analysis.compliance import tip_compliance
 
 from .conftest import config

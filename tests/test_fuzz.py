@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from snake_statics_core.errors import DataFormatError, RejectedInput, SnakeStaticsError
 from snake_statics_core.io import load_robot_params, read_measured_csv
 from snake_statics_core.io import messages as M
-from snake_statics_core.app.replay import measured_samples
+from snake_statics_core.app.measured import measured_samples
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
 from snake_statics_core.model import paper_data
 from snake_statics_core.io.conversions import (measured_joints_from_message, measured_tip_from_message,

@@ -136,7 +136,7 @@ def test_table4_errors_bound_our_estimates():
 
 
 def test_reproduce_states_the_headline(capsys):
-    from snake_statics_core.cli.commands import main
+    from snake_statics_core.cli.parser import main
     assert main(["reproduce"]) == 0
     out = capsys.readouterr().out
     assert "91.5%" in out and "holds for 18 of 18 payloads" in out

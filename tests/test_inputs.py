@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from snake_statics_core import InputError, ParameterError, RobotParams, make_load
-from snake_statics_core.cli.commands import main
+from snake_statics_core.cli.parser import main
 from snake_statics_core.errors import DataFormatError
 from snake_statics_core.io import load_robot_params, read_measured_csv
 

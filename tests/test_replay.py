@@ -14,7 +14,8 @@ from snake_statics_core.io import messages as M
 from snake_statics_core.io.bag import jazzy_typestore, recording_messages, write_messages
 from snake_statics_core.io.conversions import measured_tip_from_message
 from snake_statics_core.app.estimator import EstimatorSettings
-from snake_statics_core.app.replay import measured_samples, replay
+from snake_statics_core.app.measured import measured_samples
+from snake_statics_core.app.replay import replay
 
 from .conftest import CEILING, GROUND, ROOT, WALL, config
 
@@ -96,7 +97,7 @@ def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
 def test_single_file_recording_and_csv(tmp_path, experiment_robot, capsys):
     write_messages(tmp_path / "in", _items(10))
     single = tmp_path / "in" / "in.mcap"
-    from snake_statics_core.cli.commands import main
+    from snake_statics_core.cli.parser import main
     code = main(["replay", str(single), "--config", str(config("experiment_12link")), "--out",
                  str(tmp_path / "out"), "--csv", str(tmp_path / "est.csv"), "--storage", "sqlite3"])
     out, err = capsys.readouterr()

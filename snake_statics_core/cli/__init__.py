@@ -4,6 +4,6 @@
 ``snake-statics`` itself (:mod:`snake_statics_ros.cli`) adds ``play`` and ``demo``.
 """
 
-from .commands import main
+from .parser import main
 
 __all__ = ["main"]

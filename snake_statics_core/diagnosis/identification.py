@@ -269,6 +269,11 @@ class Diagnosis:
     inseparable: tuple[tuple[str, str], ...] = ()
     refused: tuple[tuple[str, str], ...] = ()
 
+    @property
+    def causes(self) -> tuple[str, ...]:
+        """The named causes, in the order they were added (empty for ``none``)."""
+        return causes_of(self.cause) if self.cause != "none" else ()
+
     def calibration(self) -> dict[str, object]:
         """The robot parameters (YAML keys) the named causes change, with their fitted values: what
         ``diagnose --write-config`` writes over the nominal file (empty for ``none``)."""

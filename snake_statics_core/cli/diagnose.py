@@ -1,0 +1,76 @@
+"""``snake-statics diagnose``: what the nominal model gets wrong on measured data, its cause and the gain."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from ..errors import InputError, OutputError
+from ..io.config import load_robot_params
+from ..io.outputs import check_output, write_text
+from ..solvers import DEFAULT_SOLVER, SOLVERS
+from .args import noise
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> None:
+    """The ``diagnose`` subcommand."""
+    dg = sub.add_parser("diagnose", help="what the model gets wrong on measured data: cause, fit, gain")
+    dg.add_argument("data", help="measured-data CSV, or a recording with measured_tip_pose/measured_joint_states")
+    dg.add_argument("--config", required=True, help="robot parameter file: the nominal model")
+    dg.add_argument("--json", required=True, help="the diagnosis as JSON")
+    dg.add_argument("--report", help="directory for a summary, the JSON and figures")
+    dg.add_argument("--tip-sigma", type=float, default=None, help="[m] tip noise per coordinate (default: estimated)")
+    dg.add_argument("--theta-sigma", type=float, default=None, help="[rad] angle noise (default: estimated)")
+    dg.add_argument("--folds", type=int, default=5, help="k of the k-fold cross-validation (default 5)")
+    dg.add_argument("--effects", nargs="*", default=None,
+                    help="candidate effects (default: all; 'geometry' = the six geometric parameters)")
+    dg.add_argument("--write-config", default=None, metavar="OUT.yaml",
+                    help="the nominal parameter file with the named causes applied, for every command and the node")
+    dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
+    dg.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..diagnosis.effects import EFFECTS, expand_effects
+    from ..diagnosis.identification import diagnose
+    from ..app.calibration import calibrated_parameter_file
+    from ..app.measured import measured_set
+    params = load_robot_params(args.config)
+    effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
+    if not effects:
+        raise InputError("--effects: give at least one effect, or leave the option out for all")
+    data = measured_set(args.data, params)
+    noise(args.tip_sigma, "--tip-sigma")
+    noise(args.theta_sigma, "--theta-sigma")
+    if args.folds < 2:
+        raise InputError(f"--folds must be >= 2, got {args.folds}")
+    check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
+    if args.write_config:
+        check_output(args.write_config, what="--write-config", inputs=[args.data, args.config, args.json],
+                     force=args.force)
+    if args.report:
+        from pathlib import Path as _Path
+        report = _Path(args.report)
+        if report.exists() and not report.is_dir():
+            raise OutputError(f"--report {report} is a file; give a directory")
+        for name in ("summary.txt", "diagnosis.json", "residuals.png", "shapes.png"):
+            if report.is_dir():
+                check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
+    result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
+                      folds=args.folds, seed=args.seed, solver=args.solver)
+    doc = result.to_json()
+    write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
+    print(doc["summary"])
+    if args.write_config:
+        write_text(args.write_config, calibrated_parameter_file(args.config, args.data, result,
+                                                                what=f"--write-config {args.write_config}"))
+        print(f"calibrated parameters ({', '.join(result.causes) or 'none'}) -> {args.write_config}")
+    if args.report:
+        from .report import write_report
+        files = write_report(result, args.report)
+        print(f"report: {', '.join(str(f) for f in files)}")
+    return 0

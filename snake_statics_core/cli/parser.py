@@ -1,0 +1,122 @@
+"""The command line of the core: ``solve | stiffness | estimate-force | reproduce | replay | diagnose``.
+
+``play`` and ``demo`` need rclpy and live in :mod:`snake_statics_ros.cli`,
+which is the ``snake-statics`` command; ``python -m snake_statics_core`` has
+every command of the core. One module per command (``add_parser`` and
+``run``); the work they do lives in the core.
+
+``main(argv) -> int``; only the project's own errors are caught and printed
+as ``error: ...`` on stderr with exit status 1 (2 for usage errors).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from typing import Any, Callable, Sequence
+
+from ..errors import SnakeStaticsError
+from . import diagnose, estimate_force, replay, reproduce, solve, stiffness
+
+__all__ = ["main", "build_parser", "run", "COMMANDS", "number_lists_attached", "NUMBER_LIST_OPTIONS"]
+
+#: The core's commands, in the order of ``--help``: name -> module (``add_parser``, ``run``).
+_MODULES = {"solve": solve, "reproduce": reproduce, "replay": replay, "diagnose": diagnose, "stiffness": stiffness,
+            "estimate-force": estimate_force}
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {name: m.run for name, m in _MODULES.items()}
+
+
+def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``snake-statics``; ``extra(subparsers)`` may add commands (play, demo)."""
+    parser = argparse.ArgumentParser(
+        prog="snake-statics",
+        description="Shape and tip pose of a cable-driven rolling-joint snake robot from its cable "
+                    "tensions and base orientation, with the links' gravity compensated.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for module in _MODULES.values():
+        module.add_parser(sub)
+
+    if extra is not None:
+        extra(sub)
+    return parser
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised where the process is, so that outputs in progress are removed."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated()
+
+
+def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespace], int]] = COMMANDS) -> int:
+    """Run a parsed command: the project's errors, Ctrl-C and SIGTERM become one ``error:`` line.
+
+    Any other exception is a bug: one line too, unless ``--debug`` asks for the traceback.
+    """
+    import signal
+    import threading
+    from .allocator import keep_freed_memory
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
+    keep_freed_memory()                        # batched solves reuse their temporaries (allocator.py)
+    try:
+        return commands[args.command](args)
+    except SnakeStaticsError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("error: interrupted; no output was left behind", file=sys.stderr)
+        return 130
+    except _Terminated:
+        print("error: terminated; no output was left behind", file=sys.stderr)
+        return 143
+    except BrokenPipeError:                             # the reader went away (| head): stop quietly
+        try:                                            # nothing left to flush into the closed pipe at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):   # no file descriptor (an embedding, a test's capture)
+            pass
+        return 141
+    except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
+        if args.debug:
+            raise
+        print(f"error: internal error ({type(err).__name__}: {' '.join(str(err).split())}); "
+              f"run with --debug for the traceback, and please report it", file=sys.stderr)
+        return 1
+
+
+#: Options whose value is a comma-separated list of numbers that may start with a minus sign.
+NUMBER_LIST_OPTIONS = ("--tensions", "--orientation", "--tip-force", "--tip-moment", "--pretension-range")
+_NUMBER_LIST = re.compile(r"^-[0-9.]")
+
+
+def number_lists_attached(argv: Sequence[str] | None) -> list[str]:
+    """``--orientation -0.3,0,0,0.95`` as ``--orientation=-0.3,0,0,0.95``: argparse would take a value
+    that starts with a minus sign for an option (it knows only single negative numbers)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        if args[i] in NUMBER_LIST_OPTIONS and i + 1 < len(args) and _NUMBER_LIST.match(args[i + 1]):
+            out.append(f"{args[i]}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(args[i])
+        i += 1
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line of the core (no ROS commands); returns the exit status.
+
+    ``snake-statics`` itself is :func:`snake_statics_ros.cli.main`, which adds
+    ``play`` and ``demo``.
+    """
+    return run(build_parser().parse_args(number_lists_attached(argv)))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

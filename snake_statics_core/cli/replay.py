@@ -1,0 +1,116 @@
+"""``snake-statics replay``: every tension and measurement message of a recording through the estimator, offline."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError, NoEquilibriumError, OutputError
+from ..io.config import load_robot_params
+from ..io.outputs import check_output
+from ..solvers import DEFAULT_SOLVER, SOLVERS
+from .args import floats, noise
+
+__all__ = ["add_parser", "run", "topic_names"]
+
+def add_parser(sub: Any) -> None:
+    """The ``replay`` subcommand."""
+    rp = sub.add_parser("replay", help="solve every tension message of a recording offline")
+    rp.add_argument("in_bag", help="rosbag2 recording (directory, or a single .mcap/.db3 file)")
+    rp.add_argument("--config", required=True, help="robot parameter file")
+    rp.add_argument("--out", required=True, help="output recording to write (must not exist)")
+    rp.add_argument("--csv", help="also write the estimates as CSV")
+    rp.add_argument("--force", action="store_true", help="replace an existing --csv")
+    rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
+    rp.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
+    rp.add_argument("--max-orientation-age", type=float, default=1.0,
+                    help="[s] older orientations are stale (0 = no limit; default 1)")
+    rp.add_argument("--no-gravity", action="store_true")
+    rp.add_argument("--base-frame", default="base_link")
+    rp.add_argument("--tip-sigma", type=float, default=None,
+                    help="[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages")
+    rp.add_argument("--theta-sigma", type=float, default=None,
+                    help="[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
+    rp.add_argument("--max-measurement-age", type=float, default=0.1,
+                    help="[s] a measurement pairs with the latest solved tensions at most this much older "
+                         "(0 = no limit; default 0.1)")
+    rp.add_argument("--topics", nargs="*", default=[], metavar="KEY=NAME",
+                    help="rename topics, e.g. cable_tensions=/arm/tensions tip_pose=/arm/tip")
+
+
+def topic_names(pairs: list[str]):
+    from ..io.bag import EXPECTED_TYPES, TopicNames
+    from ..app.replay import OUTPUT_TOPICS
+    fields = set(TopicNames.__dataclass_fields__)
+    values: dict[str, str] = {}
+    for pair in pairs:
+        key, sep, name = pair.partition("=")
+        if not sep or key not in fields or not name:
+            raise InputError(f"--topics: expected KEY=NAME with KEY one of {', '.join(sorted(fields))}, got {pair!r}")
+        if key in values:
+            raise InputError(f"--topics: {key} is renamed twice")
+        values[key] = name
+    names = TopicNames(**values)
+    used: dict[str, str] = {}
+    for key in [*EXPECTED_TYPES, *OUTPUT_TOPICS]:
+        topic = names.absolute(key)
+        if topic in used:
+            raise InputError(f"--topics: {key} and {used[topic]} would both be {topic}; every topic needs its own name")
+        used[topic] = key
+    return names
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path as _Path
+    from ..app.estimator import EstimatorSettings, check_frame_name
+    from ..io.bag import terminal_progress
+    from ..app.replay import replay
+    out = _Path(args.out)
+    if out.exists() or out.is_symlink():
+        raise OutputError(f"--out {out} exists: choose a new output recording")
+    if not out.parent.is_dir():
+        raise OutputError(f"--out {out}: the directory {out.parent} does not exist")
+    if args.csv:
+        check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config, args.out], force=args.force)
+    check_frame_name(args.base_frame, "--base-frame")
+    noise(args.tip_sigma, "--tip-sigma")
+    noise(args.theta_sigma, "--theta-sigma")
+    topics = topic_names(args.topics)
+    q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(floats(args.orientation, "--orientation", 4))
+    settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
+                                 gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
+                                 measured_theta_sigma=args.theta_sigma or 0.0,
+                                 max_measurement_age=args.max_measurement_age)
+    params = load_robot_params(args.config)
+    result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
+                    base_frame=args.base_frame, progress=terminal_progress)
+    if args.csv:
+        _write_replay_csv(args.csv, params, result)
+    n_ok = int(np.count_nonzero(result.converged))
+    n_tensions = result.counts.get("tensions", 0)
+    print(f"{n_ok} of {n_tensions} tension messages estimated; {result.n_written} messages -> {args.out}")
+    if result.replaced:
+        print(f"  replaced the recording's own {', '.join(result.replaced)} with this replay's")
+    for reason, count in sorted(result.rejected.items()):
+        print(f"  not used: {count} x {reason}")
+    if n_ok == 0:
+        raise NoEquilibriumError(f"{args.in_bag}: not one of its {n_tensions} tension messages could be estimated"
+                                 + (f" ({sum(result.rejected.values())} rejected)" if result.rejected else ""))
+    return 0
+
+
+def _write_replay_csv(path: str, params, result) -> None:
+    from ..io.measured import write_table_csv
+    header = (["stamp"] + [f"est_theta_{k + 1}" for k in range(params.n_joints)]
+              + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged", "est_unstable"])
+    rows = []
+    for i, stamp in enumerate(result.stamps):
+        ok = bool(result.converged[i])
+        values = ([repr(float(v)) for v in result.theta[i]] + [repr(float(v)) for v in result.tips[i]]
+                  if ok else [""] * (params.n_joints + 3))
+        rows.append([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
+                    + [str(ok).lower(), str(bool(result.unstable[i])).lower() if ok else ""])
+    write_table_csv(path, header, rows)

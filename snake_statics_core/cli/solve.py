@@ -1,0 +1,131 @@
+"""``snake-statics solve``: one tension set, or every row of a CSV (batched, in chunks)."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from ..analysis.compliance import principal_compliance, tip_compliance
+from ..errors import InputError, NoEquilibriumError
+from ..io.config import load_robot_params
+from ..io.outputs import check_output
+from ..model.geometry import normalize_quaternion
+from ..model.kinematics import chain_frames, tip_pose
+from ..model.loads import Load, batch_inputs, make_load
+from ..solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
+from .args import floats, vector
+
+__all__ = ["add_parser", "run", "principal_json"]
+
+def add_parser(sub: Any) -> None:
+    """The ``solve`` subcommand."""
+    p = sub.add_parser("solve", help="solve one tension set, or every row of a CSV")
+    p.add_argument("--config", required=True, help="robot parameter file (ROS 2 parameter YAML)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--tensions", help="T1,T2,... [N], one per cable in cable order")
+    src.add_argument("--input", help="measured-data CSV; every row is solved (needs --output)")
+    p.add_argument("--output", help="CSV to write: the input rows plus est_theta_*, est_tip_*")
+    p.add_argument("--orientation", default=None,
+                   help="base orientation q_wb as qx,qy,qz,qw (default 0,0,0,1: ground-mounted)")
+    p.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity (the paper's Est.*)")
+    p.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS,
+                   help=f"equilibrium solver (default {DEFAULT_SOLVER}; gauss_seidel = the paper's)")
+    p.add_argument("--tip-force", default=None, metavar="FX,FY,FZ",
+                   help="[N] external force on the tip point, in base_link (added to the robot's tip_force)")
+    p.add_argument("--tip-moment", default=None, metavar="MX,MY,MZ",
+                   help="[N m] external moment on the distal link, in base_link (added to the robot's tip_moment)")
+    p.add_argument("--compliance", action="store_true",
+                   help="with --input: add the tip compliance columns est_compliance_xx..zz [m/N]")
+    p.add_argument("--force", action="store_true", help="replace an existing --output")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    return _solve_one(args) if args.tensions is not None else _solve_file(args)
+
+
+def principal_json(C: np.ndarray) -> dict[str, object]:
+    pc = principal_compliance(C)
+    return {"compliance": pc.compliance.tolist(), "directions": pc.directions.T.tolist(),
+            "stiffness": [None if math.isinf(v) else float(v) for v in pc.stiffness], "rigid": pc.rigid.tolist()}
+
+
+def _solve_one(args: argparse.Namespace) -> int:
+    if args.compliance:
+        raise InputError("--compliance applies to --input (the single solve always reports the compliance)")
+    params = load_robot_params(args.config)
+    tensions = floats(args.tensions, "--tensions")
+    orientation = None if args.orientation is None else \
+        normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
+    force, moment = vector(args.tip_force, "--tip-force"), vector(args.tip_moment, "--tip-moment")
+    load = make_load(params, tensions, orientation, gravity=not args.no_gravity, tip_force=force, tip_moment=moment)
+    res = solve(params, load, solver=args.solver)
+    if not res.converged:
+        loads = "" if force is None and moment is None else f" and tip load {force or [0, 0, 0]} N, " \
+                                                             f"{moment or [0, 0, 0]} N m"
+        raise NoEquilibriumError(f"no equilibrium for tensions {tensions} N{loads}: {res.message}")
+    tip, quat = tip_pose(params, res.theta)
+    C = tip_compliance(params, load, res.theta)
+    out = {"theta": res.theta.tolist(), "tip_position": tip.tolist(), "tip_orientation": quat.tolist(),
+           "converged": res.converged, "unstable": res.unstable, "iterations": res.iterations,
+           "residual": res.residual, "solver": res.solver, "tip_compliance": C.tolist(),
+           "tip_compliance_principal": principal_json(C)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"solver {res.solver}: converged in {res.iterations} iterations (residual {res.residual:.2e} N m)"
+              + ("; UNSTABLE equilibrium: the real robot would not rest there" if res.unstable else ""))
+        print("theta [deg]: " + ", ".join(f"{v:.4f}" for v in np.degrees(res.theta)))
+        print("tip [mm]:    " + ", ".join(f"{1000 * v:.4f}" for v in tip))
+        print("tip q (x, y, z, w): " + ", ".join(f"{v:.6f}" for v in quat))
+        pc = principal_compliance(C)
+        print("tip compliance [mm/N], principal: " + ", ".join(
+            "rigid" if r else f"{1000 * v:.4g}" for v, r in zip(pc.compliance, pc.rigid)))
+    return 0
+
+
+def _solve_file(args: argparse.Namespace) -> int:
+    if not args.output:
+        raise InputError("--input needs --output (the CSV to write)")
+    for flag, value in (("--orientation", args.orientation), ("--tip-force", args.tip_force),
+                        ("--tip-moment", args.tip_moment)):
+        if value is not None:
+            raise InputError(f"{flag} does not apply to --input: the CSV's columns give it per row")
+    check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
+    params = load_robot_params(args.config)
+    from ..io.measured import EstimatesWriter, iter_measured_csv
+    n_rows, n_unstable, failed, source = 0, 0, [], args.input
+    chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
+                               require_measurement=False)
+    first = next(chunks)
+    with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer:
+        for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
+            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+            batch = solve_batch(params, T, gravity, solver=args.solver, tip_force=data.tip_forces)
+            tips = np.full((len(data), 3), np.nan)
+            ok = np.flatnonzero(batch.converged)
+            compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None
+            if ok.size:
+                frames = chain_frames(params, batch.theta[ok]) if compliance is not None or batch.tips is None \
+                    else None
+                tips[ok] = batch.tips[ok] if batch.tips is not None else frames.tip     # the solver's own tips
+                if compliance is not None:
+                    F = None if data.tip_forces is None else data.tip_forces[ok]
+                    compliance[ok] = tip_compliance(params, Load(T[ok], gravity[ok], params.mu, F),
+                                                    batch.theta[ok], frames=frames)
+            writer.write(data, batch.theta, tips, batch.converged, batch.unstable, compliance)
+            n_rows += len(data)
+            n_unstable += int(np.count_nonzero(batch.unstable & batch.converged))
+            failed += [int(data.lines[i]) for i in np.flatnonzero(~batch.converged)]
+    print(f"solved {n_rows - len(failed)} of {n_rows} rows with '{args.solver}' -> {args.output}"
+          + (f"; {n_unstable} on an unstable equilibrium (est_unstable)" if n_unstable else ""))
+    if failed:
+        lines = ", ".join(str(v) for v in failed[:10])
+        raise NoEquilibriumError(f"{len(failed)} row(s) of {source} have no equilibrium "
+                                 f"(line(s) {lines}); their estimate cells are empty")
+    return 0

@@ -1,0 +1,98 @@
+"""``snake-statics stiffness``: the tip compliance against pretension at a fixed bending, as a table and a figure."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.config import load_robot_params
+from ..io.outputs import check_output
+from ..model.geometry import normalize_quaternion
+from ..model.loads import make_load
+from .args import floats
+from .solve import principal_json
+
+__all__ = ["add_parser", "run", "DEFAULT_STIFFNESS_FIGURE"]
+
+DEFAULT_STIFFNESS_FIGURE = "out/stiffness.png"
+
+def add_parser(sub: Any) -> None:
+    """The ``stiffness`` subcommand."""
+    st = sub.add_parser("stiffness", help="tip compliance against pretension at a fixed bending: table and figure")
+    st.add_argument("--config", required=True, help="robot parameter file")
+    st.add_argument("--tensions", required=True, help="T1,T2,... [N]: the bending to hold")
+    st.add_argument("--orientation", default=None, help="base orientation q_wb as qx,qy,qz,qw (default ground)")
+    st.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+    st.add_argument("--pretension-range", default=None, metavar="A,B",
+                    help="[N] pretension added to both cables of every opposing pair, from A to B "
+                         "(default 0 to 3 x the largest tension)")
+    st.add_argument("--steps", type=int, default=9, help="levels in the range (default 9)")
+    st.add_argument("--figure", default=None,
+                    help=f"figure to write (default {DEFAULT_STIFFNESS_FIGURE}, its directory made if missing)")
+    st.add_argument("--force", action="store_true", help="replace an existing figure")
+    st.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path as _Path
+    from ..analysis.compliance import LevelStatus, pretension_sweep
+    from .plots import stiffness_figure
+    params = load_robot_params(args.config)
+    tensions = np.array(floats(args.tensions, "--tensions", params.n_cables))
+    q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
+        normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
+    make_load(params, tensions, q)                              # validates the tensions
+    if args.pretension_range is None:
+        top = 3.0 * float(tensions.max())
+        if top <= 0.0:
+            raise InputError("--tensions are all zero: give --pretension-range A,B")
+        lo, hi = 0.0, top
+    else:
+        lo, hi = floats(args.pretension_range, "--pretension-range", 2)
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+            raise InputError(f"--pretension-range must be A,B with finite A < B [N], got {args.pretension_range!r}")
+    if args.steps < 2:
+        raise InputError(f"--steps must be >= 2, got {args.steps}")
+    figure = _Path(args.figure or DEFAULT_STIFFNESS_FIGURE)
+    if args.figure is None:
+        figure.parent.mkdir(parents=True, exist_ok=True)
+    check_output(figure, what="--figure", inputs=[args.config], force=args.force)
+    sweep = pretension_sweep(params, tensions, q, np.linspace(lo, hi, args.steps), gravity=not args.no_gravity)
+    stiffness_figure(sweep, figure, title=f"tip compliance at the bending of T = {tensions.tolist()} N")
+    if args.json:
+        levels = []
+        for k, level in enumerate(sweep.levels):
+            row: dict[str, object] = {"pretension": float(level), "feasible": bool(sweep.feasible[k]),
+                                      "status": sweep.status[k].value}
+            if sweep.feasible[k]:
+                row.update(tensions=sweep.tensions[k].tolist(), theta=sweep.theta[k].tolist(),
+                           tip_position=sweep.tip[k].tolist(), tip_compliance=sweep.compliance[k].tolist(),
+                           tip_compliance_principal=principal_json(sweep.compliance[k]))
+            levels.append(row)
+        print(json.dumps({"pairs": [[i + 1, j + 1] for i, j in sweep.pairs], "levels": levels,
+                          "figure": str(figure)}))
+        return 0
+    pairs = ", ".join(f"({i + 1}, {j + 1})" for i, j in sweep.pairs)
+    print(f"pretension added to both cables of each opposing pair {pairs}; the differentials hold the tip's "
+          f"lateral position (x, y) of T = {tensions.tolist()} N{'' if args.no_gravity else ', gravity included'}")
+    names = " ".join(f"{'T' + str(j + 1) + ' [N]':>8}" for j in range(params.n_cables))
+    print(f"{'added [N]':>9} {names} {'tip x,y,z [mm]':>24}   compliance, softest to stiffest [mm/N]")
+    for k, level in enumerate(sweep.levels):
+        if not sweep.feasible[k]:
+            why = {LevelStatus.NEEDS_PUSH: "holding the bending needs a negative tension (a cable would push)",
+                   LevelStatus.NO_EQUILIBRIUM: "no equilibrium for the tensions of this level",
+                   LevelStatus.NOT_HELD: "the bending could not be held"}[sweep.status[k]]
+            print(f"{level:9.3f}   infeasible: {why}")
+            continue
+        pc = sweep.principal[k]
+        comp = "  ".join("rigid" if r else f"{1000 * v:9.4g}" for v, r in zip(pc.compliance, pc.rigid))
+        tens = " ".join(f"{t:8.3f}" for t in sweep.tensions[k])
+        tip = ",".join(f"{1000 * v:7.2f}" for v in sweep.tip[k])
+        print(f"{level:9.3f} {tens} {tip:>24}   {comp}")
+    print(f"figure: {figure}")
+    return 0
