@@ -43,10 +43,11 @@ from snake_statics_core.app.estimator import Estimator, EstimatorSettings, Tensi
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.config import LIST_PARAMETERS, robot_params_from_mapping
+from snake_statics_core.io.config import robot_params_from_mapping
+from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
+                                               default)
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
-from snake_statics_core.solvers import SOLVERS
 
 __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
 
@@ -59,23 +60,9 @@ SUBSCRIBERS_PERIOD = 0.2
 #: The executors ``main`` can spin the node with (the read-only parameter ``executor``): rclpy's
 #: EventsExecutor (rclpy.experimental; C++ dispatch) or its SingleThreadedExecutor (Python dispatch).
 EXECUTORS = ("events", "single_threaded")
-_ROBOT_DOUBLES = {
-    "link_length": "L [m]: centre-to-centre distance of two adjacent straight links",
-    "contact_radius": "R [m]: radius of both cylindrical contact surfaces",
-    "cable_radius": "r [m]: distance of every cable from the centre line",
-    "orientation_angle": "alpha [rad]: angle between the two bending planes",
-}
-_ROBOT_OPTIONAL = {
-    "link_mass": (0.0, "[kg] mass of each of links 2..n"),
-    "base_offset": (0.0, "[m] base frame origin to the base link's bottom face, along z"),
-    "tip_offset": (0.0, "[m] tip point beyond the distal link's free end"),
-    "gravity": (9.8, "[m/s^2] gravitational acceleration"),
-    "tip_mass": (0.0, "[kg] point mass at the tip"),
-    "tip_force": ([0.0, 0.0, 0.0], "[N] constant force on the tip point, base_link (x, y, z)"),
-    "tip_moment": ([0.0, 0.0, 0.0], "[N m] constant moment on the distal link, base_link (x, y, z)"),
-    "base_tilt": ([0.0, 0.0, 0.0], "[rad] rotation vector v of the base after the IMU: R_true = R(q_wb) Rot(v)"),
-    "mu": (0.0, "[1/rad] cable friction: T_j exp(-mu sum |theta_m|) at joint k"),
-}
+#: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
+_TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "bool": Parameter.Type.BOOL,
+          "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY}
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped")
 
@@ -92,10 +79,10 @@ class RuntimeConfig(EstimatorSettings):
     compliance_rate : float [Hz]  tip_compliance at most this often (0 = with every estimate).
     """
 
-    base_frame: str = "base_link"
-    publish_markers: bool = True
-    marker_rate: float = 10.0
-    compliance_rate: float = 10.0
+    base_frame: str = default("base_frame")
+    publish_markers: bool = default("publish_markers")
+    marker_rate: float = default("marker_rate")
+    compliance_rate: float = default("compliance_rate")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -109,24 +96,8 @@ class RuntimeConfig(EstimatorSettings):
         return EstimatorSettings(**{f.name: getattr(self, f.name) for f in fields(EstimatorSettings)})
 
 
-_RUNTIME_DESCRIPTIONS = {
-    "solver": f"equilibrium solver: {', '.join(SOLVERS)}",
-    "tolerance": "stopping tolerance: Newton step [rad] or, for gauss_seidel, tip step [m]; "
-                 "0 = the solver's default (1e-10 rad, 1e-12 m)",
-    "max_iterations": "iteration limit of the solver; 0 = its default (newton 100, gauss_seidel 10000)",
-    "base_frame": "frame_id of every output",
-    "base_orientation": "q_wb (x, y, z, w) used until the first base_orientation message (never after)",
-    "max_orientation_age": "[s] an orientation older than this (vs the tensions' stamp) is stale; 0 = never",
-    "publish_markers": "publish visualization markers",
-    "marker_rate": "[Hz] markers at most this often (0 = with every estimate)",
-    "tension_stddev": "[N] per-cable tension noise propagated into tip_pose_with_covariance",
-    "gravity_compensation": "compensate the links' gravity (false = the model without gravity)",
-    "compliance_rate": "[Hz] tip_compliance at most this often (0 = with every estimate)",
-    "measured_tip_sigma": "[m] noise of a measured_tip_pose coordinate, for estimated_tip_wrench (0 = not set)",
-    "measured_theta_sigma": "[rad] noise of a measured_joint_states angle, for estimated_tip_wrench (0 = not set)",
-    "max_measurement_age": "[s] a measurement pairs with the latest solved tensions at most this much older "
-                           "(0 = no limit)",
-}
+#: The run-time parameters: the estimator's settings and the node's own outputs (not read-only).
+_RUNTIME = tuple(p for p in ESTIMATOR + NODE if not p.read_only)
 
 
 class SnakeStaticsNode(Node):
@@ -143,18 +114,9 @@ class SnakeStaticsNode(Node):
         self.estimator = Estimator(self.robot, self.config.estimator_settings())
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        depth = self.declare_parameter(
-            "input_qos_depth", 5, ParameterDescriptor(description="history depth of the input subscriptions",
-                                                      read_only=True, integer_range=[IntegerRange(
-                                                          from_value=1, to_value=1000, step=1)])).value
-        reliable = self.declare_parameter(
-            "input_qos_reliable", False,
-            ParameterDescriptor(description="reliable inputs instead of sensor-data (best effort) QoS",
-                                read_only=True)).value
-        self.executor_kind = self.declare_parameter(
-            "executor", EXECUTORS[0], ParameterDescriptor(
-                description=f"executor of the node's own process: {', '.join(EXECUTORS)} (events: rclpy's "
-                            f"EventsExecutor, which dispatches in C++)", read_only=True)).value
+        depth = self._declare(PARAMETERS["input_qos_depth"]).value
+        reliable = self._declare(PARAMETERS["input_qos_reliable"]).value
+        self.executor_kind = self._declare(PARAMETERS["executor"]).value
         if self.executor_kind not in EXECUTORS:
             raise SnakeStaticsError(f"executor must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
         if self.executor_kind == "events" and _events_executor() is None:
@@ -203,26 +165,37 @@ class SnakeStaticsNode(Node):
             f"waiting for tensions on {self.resolve_topic_name('cable_tensions')}")
 
     # ---- parameters ----------------------------------------------------------------------
+    def _declare(self, spec: ParameterSpec, value: Any = None) -> Parameter:
+        """Declare one parameter of the schema: its default (or ``value``, or only its type where it has
+        none), description, range and read-only flag."""
+        extra: dict[str, Any] = {}
+        if spec.low is not None and spec.kind == "integer":
+            extra["integer_range"] = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+        elif spec.low is not None:
+            extra["floating_point_range"] = [FloatingPointRange(from_value=spec.low, to_value=spec.high)]
+        descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only, **extra)
+        initial = spec.default if value is None else value
+        return self.declare_parameter(spec.name, _TYPES[spec.kind] if initial is None else initial, descriptor)
+
     def _declare_robot(self) -> RobotParams:
-        ro = dict(read_only=True)
         values: dict[str, Any] = {}
+        derived = ("cable_angles", "tension_gain", "tension_bias")    # their defaults follow other parameters
         try:
-            self.declare_parameter("n_links", Parameter.Type.INTEGER, ParameterDescriptor(
-                description="number of links n (link 1 is the base link)", **ro))
-            for name, desc in _ROBOT_DOUBLES.items():
-                self.declare_parameter(name, Parameter.Type.DOUBLE, ParameterDescriptor(description=desc, **ro))
-            for name, (default, desc) in _ROBOT_OPTIONAL.items():
-                self.declare_parameter(name, default, ParameterDescriptor(description=desc, **ro))
+            for spec in ROBOT:
+                if spec.name not in derived:
+                    self._declare(spec)
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
         missing = []
-        for name in ["n_links", *_ROBOT_DOUBLES, *_ROBOT_OPTIONAL]:
-            try:
-                value = self.get_parameter(name).value
-            except rclpy.exceptions.ParameterUninitializedException:
-                missing.append(name)
+        for spec in ROBOT:
+            if spec.name in derived:
                 continue
-            values[name] = list(value) if name in LIST_PARAMETERS else value
+            try:
+                value = self.get_parameter(spec.name).value
+            except rclpy.exceptions.ParameterUninitializedException:
+                missing.append(spec.name)
+                continue
+            values[spec.name] = list(value) if spec.name in LIST_PARAMETERS else value
         if missing:
             raise SnakeStaticsError(
                 f"missing robot parameter(s) {', '.join(missing)}: pass a parameter file "
@@ -230,52 +203,34 @@ class SnakeStaticsNode(Node):
         alpha = values["orientation_angle"]
         layout = list(default_cable_angles(alpha)) if isinstance(alpha, float) and abs(alpha) <= math.pi else []
         try:                                   # every declared parameter has a value: default, the paper's layout
-            angles = self.declare_parameter("cable_angles", layout, ParameterDescriptor(
-                description="[rad] cable angles psi_j (default: the paper's layout for orientation_angle)", **ro))
-        except rclpy.exceptions.InvalidParameterTypeException as err:
-            raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
-        values["cable_angles"] = list(angles.value)
-        n_cables = len(values["cable_angles"])
-        try:                                   # load-cell calibration: one value per cable, identity by default
-            for name, default, desc in (
-                    ("tension_gain", 1.0, "[-] load-cell gain per cable: true = gain x measured + bias"),
-                    ("tension_bias", 0.0, "[N] load-cell bias per cable: true = gain x measured + bias")):
-                values[name] = list(self.declare_parameter(name, [default] * n_cables, ParameterDescriptor(
-                    description=desc, **ro)).value)
+            values["cable_angles"] = list(self._declare(PARAMETERS["cable_angles"], layout).value)
+            n_cables = len(values["cable_angles"])
+            for name, identity in (("tension_gain", 1.0), ("tension_bias", 0.0)):   # load cells: identity
+                values[name] = list(self._declare(PARAMETERS[name], [identity] * n_cables).value)
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
         return robot_params_from_mapping(values, f"node '{self.get_name()}' parameters")
 
     def _declare_runtime(self) -> RuntimeConfig:
-        defaults = RuntimeConfig()
-        ranges = {"tolerance": FloatingPointRange(from_value=0.0, to_value=1e-3),
-                  "max_orientation_age": FloatingPointRange(from_value=0.0, to_value=3600.0),
-                  "marker_rate": FloatingPointRange(from_value=0.0, to_value=1000.0),
-                  "tension_stddev": FloatingPointRange(from_value=0.0, to_value=100.0),
-                  "compliance_rate": FloatingPointRange(from_value=0.0, to_value=1000.0),
-                  "max_measurement_age": FloatingPointRange(from_value=0.0, to_value=3600.0)}
-        for name, desc in _RUNTIME_DESCRIPTIONS.items():
-            default = getattr(defaults, name)
-            if isinstance(default, tuple):
-                default = list(default)
-            extra = {"floating_point_range": [ranges[name]]} if name in ranges else {}
+        for spec in _RUNTIME:
             try:
-                self.declare_parameter(name, default, ParameterDescriptor(description=desc, **extra))
+                self._declare(spec)
             except (rclpy.exceptions.InvalidParameterValueException,
                     rclpy.exceptions.InvalidParameterTypeException) as err:
-                raise SnakeStaticsError(f"invalid parameter {name}: {' '.join(str(err).split())}") from err
+                raise SnakeStaticsError(f"invalid parameter {spec.name}: {' '.join(str(err).split())}") from err
         try:
             return self._config_from({})
         except (InputError, TypeError) as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
 
     def _config_from(self, changes: dict[str, Any]) -> RuntimeConfig:
-        values = {name: changes.get(name, self.get_parameter(name).value) for name in _RUNTIME_DESCRIPTIONS}
+        values = {p.name: changes.get(p.name, self.get_parameter(p.name).value) for p in _RUNTIME}
         values["base_orientation"] = tuple(values["base_orientation"])
         return RuntimeConfig(**values)
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        changes = {p.name: p.value for p in params if p.name in _RUNTIME_DESCRIPTIONS}
+        runtime = {spec.name for spec in _RUNTIME}
+        changes = {p.name: p.value for p in params if p.name in runtime}
         if not changes:
             return SetParametersResult(successful=True)
         try:

@@ -51,13 +51,14 @@ import numpy.typing as npt
 from ..analysis.compliance import tip_compliance
 from ..analysis.uncertainty import input_sensitivity, tip_covariance
 from ..errors import InputError, Rejection, RejectedInput
+from ..io.parameters import default
 from ..io.conversions import (measured_joints_from_message, measured_tip_from_message, orientation_from_message,
                               tensions_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.loads import Load, make_load
 from ..model.params import RobotParams
-from ..solvers import DEFAULT_SOLVER, SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
+from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
 from .estimates import Estimate, Estimates, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -91,7 +92,8 @@ def _non_negative(name: str, value: float, unit: str) -> None:
 
 @dataclass(frozen=True)
 class EstimatorSettings:
-    """What the estimator may be told at run time; validated as a whole (SI).
+    """What the estimator may be told at run time; validated as a whole (SI). The defaults are the
+    node's parameters' (:mod:`snake_statics_core.io.parameters`).
 
     Attributes
     ----------
@@ -106,16 +108,16 @@ class EstimatorSettings:
     max_measurement_age : [s] (0 = no limit).
     """
 
-    solver: str = DEFAULT_SOLVER
-    tolerance: float = 0.0
-    max_iterations: int = 0
-    base_orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
-    max_orientation_age: float = 1.0
-    tension_stddev: float = 0.01
-    gravity_compensation: bool = True
-    measured_tip_sigma: float = 0.0
-    measured_theta_sigma: float = 0.0
-    max_measurement_age: float = 0.1
+    solver: str = default("solver")
+    tolerance: float = default("tolerance")
+    max_iterations: int = default("max_iterations")
+    base_orientation: tuple[float, float, float, float] = default("base_orientation")
+    max_orientation_age: float = default("max_orientation_age")
+    tension_stddev: float = default("tension_stddev")
+    gravity_compensation: bool = default("gravity_compensation")
+    measured_tip_sigma: float = default("measured_tip_sigma")
+    measured_theta_sigma: float = default("measured_theta_sigma")
+    max_measurement_age: float = default("max_measurement_age")
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:

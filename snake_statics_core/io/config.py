@@ -17,28 +17,10 @@ import yaml
 
 from ..errors import DataFormatError, ParameterError
 from ..model.params import MAX_LINKS, RobotParams
+from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
 
 __all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
            "robot_params_from_mapping", "read_parameter_file", "parameter_file_text", "ParameterFileLoader"]
-
-ROBOT_PARAMETER_NAMES = (
-    "n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle",
-    "link_mass", "base_offset", "tip_offset", "gravity", "cable_angles", "tip_mass", "tip_force", "tip_moment",
-    "base_tilt", "tension_gain", "tension_bias", "mu",
-)
-#: Keys whose value is a list of numbers.
-LIST_PARAMETERS = ("cable_angles", "tip_force", "tip_moment", "base_tilt", "tension_gain", "tension_bias")
-REQUIRED = ("n_links", "link_length", "contact_radius", "cable_radius", "orientation_angle")
-
-#: Run-time parameters of the estimator node that may share the file (the node
-#: declares exactly these; a test checks it).
-NODE_PARAMETER_NAMES = (
-    "solver", "tolerance", "max_iterations", "base_frame", "base_orientation", "max_orientation_age",
-    "publish_markers", "marker_rate", "tension_stddev", "gravity_compensation", "compliance_rate",
-    "measured_tip_sigma", "measured_theta_sigma", "max_measurement_age", "input_qos_depth",
-    "input_qos_reliable", "executor", "use_sim_time",
-)
-
 
 class ParameterFileLoader(yaml.SafeLoader):
     """PyYAML's safe loader, reading numbers as ROS 2's parameter parser does, refusing duplicate keys.
