@@ -21,7 +21,7 @@ sys.path.insert(0, str(ROOT))
 
 from snake_statics_core.model import paper_data  # noqa: E402
 from snake_statics_core.diagnosis.effects import EFFECTS  # noqa: E402
-from snake_statics_core.diagnosis.identification import diagnose  # noqa: E402
+from snake_statics_core.diagnosis import diagnose  # noqa: E402
 from tests.test_diagnosis import THETA_NOISE, TIP_NOISE, hidden_effect  # noqa: E402
 
 

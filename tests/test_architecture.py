@@ -20,7 +20,7 @@ NOT_FROM = {"io": {"solvers"}, "solvers": {"io"}}
 PIPELINE_ALLOWED = {"bisect", "re", "time", "pathlib", "heapq", "types"}
 NEVER = {"rclpy", "rosbags", "matplotlib", "sensor_msgs", "geometry_msgs", "std_msgs", "snake_statics_ros"}
 ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "numbers", "typing", "collections",
-           "functools", "itertools", "enum"}
+           "functools", "itertools", "enum", "copy"}
 
 
 def _layer(rel: Path) -> str:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from snake_statics_core.cli.parser import main
-from snake_statics_core.diagnosis.effects import predict
+from snake_statics_core.diagnosis.effects import effect, predict
 from snake_statics_core.model.geometry import axis_rotation
 from snake_statics_core.io import load_robot_params
 from snake_statics_core.io.config import read_parameter_file
@@ -79,11 +79,11 @@ def test_the_calibrated_keys_mean_what_the_conventions_say(tmp_path):
     g = np.einsum("ij,ni->nj", rot, gravity_in_base(q, 9.8))                # Rot(v)^T g, row by row
     T_true = T * CALIBRATION["tension_gain"] + CALIBRATION["tension_bias"]
     oracle = solve_batch(nominal.replace(contact_radius=0.0205), T_true, g, friction=0.08)
-    res, tips = predict("none", [], cal, T, q)
+    res, tips = predict(effect("none", cal), [], cal, T, q)
     assert oracle.converged.all() and res.converged.all()
     np.testing.assert_allclose(res.theta, oracle.theta, atol=1e-10)
     # and they change the answer: a test that cannot fail otherwise
-    plain, _ = predict("none", [], nominal, T, q)
+    plain, _ = predict(effect("none", nominal), [], nominal, T, q)
     assert np.max(np.abs(plain.theta - res.theta)) > 1e-2
 
 
@@ -191,7 +191,8 @@ def test_diagnose_write_config_closes_the_loop(tmp_path, capsys):
 def test_a_physically_invalid_fit_is_refused_and_reported(tmp_path):
     """The tip is pulled up by 6 g's weight (a negative tip mass would fit): tip_payload is refused,
     and nothing explains the data."""
-    from snake_statics_core.diagnosis.identification import MeasuredSet, diagnose
+    from snake_statics_core.diagnosis import diagnose
+    from snake_statics_core.model.measured import MeasuredSet
     nominal = load_robot_params(NOMINAL)
     rng = np.random.default_rng(21)
     n = 16
@@ -223,7 +224,7 @@ def test_the_node_runs_the_calibrated_model(tmp_path):
     cal_path = _calibrated_file(tmp_path, **CALIBRATION)
     cal = load_robot_params(cal_path)
     T, q = np.array([1.2, 0.9, 1.1, 2.0]), np.array([1.0, 0.0, 0.0, 0.0])
-    res, _ = predict("none", [], cal, T[None], q[None])
+    res, _ = predict(effect("none", cal), [], cal, T[None], q[None])
     h = Harness(SnakeStaticsNode, overrides_from_file(cal_path))
     try:
         got = h.record(JointState, "joint_states")

@@ -11,7 +11,8 @@ import pytest
 from snake_statics_core.diagnosis.effects import EFFECTS, effect, predict
 from snake_statics_core.errors import InputError
 from snake_statics_core.model.geometry import axis_rotation, matrix_to_quaternion
-from snake_statics_core.diagnosis.identification import MeasuredSet, diagnose
+from snake_statics_core.diagnosis import diagnose
+from snake_statics_core.model.measured import MeasuredSet
 
 from .conftest import ROOT, config
 
@@ -37,13 +38,13 @@ def stable_samples(name: str, x, params, n: int, rng: np.random.Generator):
     equilibrium, so other tensions are drawn where it would not."""
     tensions = rng.uniform(0.8, 5.0, (n, params.n_cables))
     q = _mountings(rng, n)
-    res, tips = predict(name, x, params, tensions, q)
+    res, tips = predict(effect(name, params), x, params, tensions, q)
     for _ in range(100):
         bad = ~res.converged | res.unstable
         if not bad.any():
             break
         tensions[bad] = rng.uniform(0.8, 5.0, (int(bad.sum()), params.n_cables))
-        res, tips = predict(name, x, params, tensions, q)
+        res, tips = predict(effect(name, params), x, params, tensions, q)
     assert res.converged.all() and not res.unstable.any()
     return tensions, q, res.theta, tips
 
@@ -147,7 +148,7 @@ def test_indistinguishable_causes_are_reported(experiment_robot):
     n = 8
     T = np.tile([0.98, 0.98, 0.98, 2.94], (n, 1))
     q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-    res, _ = predict("tip_payload", [6e-3], experiment_robot, T, q)
+    res, _ = predict(effect("tip_payload", experiment_robot), [6e-3], experiment_robot, T, q)
     thetas = np.full((n, 11), np.nan)
     thetas[:, 1] = res.theta[:, 1] + rng.normal(0, THETA_NOISE, n)
     data = MeasuredSet(T, q, np.full((n, 3), np.nan), thetas)
@@ -202,12 +203,12 @@ def test_every_extension_is_solved_by_both_solvers(experiment_robot, name, x):
     rng = np.random.default_rng(9)
     T = rng.uniform(0.8, 5.0, (6, 4))
     q = _mountings(rng, 6)
-    a, tips_a = predict(name, x, experiment_robot, T, q, solver="newton")
-    b, tips_b = predict(name, x, experiment_robot, T, q, solver="gauss_seidel")
+    a, tips_a = predict(effect(name, experiment_robot), x, experiment_robot, T, q, solver="newton")
+    b, tips_b = predict(effect(name, experiment_robot), x, experiment_robot, T, q, solver="gauss_seidel")
     assert a.converged.all() and b.converged.all()
     np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
     np.testing.assert_allclose(tips_a, tips_b, atol=1e-10)
-    none, tips_none = predict("none", [], experiment_robot, T, q)
+    none, tips_none = predict(effect("none", experiment_robot), [], experiment_robot, T, q)
     # the extension changes the shape (an offset moves the tip alone)
     assert np.max(np.abs(a.theta - none.theta)) > 1e-3 or np.max(np.abs(tips_a - tips_none)) > 1e-3
 
@@ -217,7 +218,8 @@ def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause
     and a tension bias that equal tensions cannot reveal is never named."""
     import numpy as np
     from snake_statics_core import chain_frames, gravity_in_base, solve_batch
-    from snake_statics_core.diagnosis.identification import MeasuredSet, diagnose
+    from snake_statics_core.diagnosis import diagnose
+    from snake_statics_core.model.measured import MeasuredSet
     rng = np.random.default_rng(3)
     T = np.full((10, 4), 1.5)
     q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
@@ -236,7 +238,7 @@ def test_a_degenerate_design_is_named_and_no_unidentifiable_parameter_is_a_cause
 def test_the_verdict_against_the_given_noise_is_calibrated(request, experiment_robot):
     """Nothing hidden, the true noise given: explained in about 99 % of seeds (a 1 % test). CI runs 6 seeds;
     --diagnosis-seeds N runs N."""
-    from snake_statics_core.diagnosis.identification import diagnose
+    from snake_statics_core.diagnosis import diagnose
     n_seeds = max(6, request.config.getoption("--diagnosis-seeds") // 2)
     explained, p_values = [], []
     for k in range(n_seeds):
@@ -254,7 +256,7 @@ def test_the_verdict_against_the_given_noise_is_calibrated(request, experiment_r
 
 def test_a_misfit_of_many_times_the_noise_is_never_called_noise(experiment_robot):
     """An effect outside the allowed candidates: explained is false and the summary says so."""
-    from snake_statics_core.diagnosis.identification import diagnose
+    from snake_statics_core.diagnosis import diagnose
     name, truth, data = hidden_effect(3, experiment_robot)          # seed 3 hides base_tilt
     assert name == "base_tilt"
     result = diagnose(experiment_robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE,
@@ -272,7 +274,7 @@ def test_a_misfit_of_many_times_the_noise_is_never_called_noise(experiment_robot
 def test_two_hidden_causes_are_both_named_and_explain_the_data(experiment_robot):
     """A 10 g tip payload and a base tilted 4 deg about y (24 samples, noise given): one cause left
     2.4 mm, 8 times the noise; both together explain the data."""
-    from snake_statics_core.diagnosis.identification import diagnose
+    from snake_statics_core.diagnosis import diagnose
     rng = np.random.default_rng(101)
     x = np.array([0.010, 0.0, math.radians(4.0), 0.0])
     data = noisy(*stable_samples("tip_payload+base_tilt", x, experiment_robot, 24, rng), rng)

@@ -217,7 +217,7 @@ def test_play_refuses_a_topic_filter_that_matches_nothing():
 
 
 def test_the_diagnosis_summary_of_angles_alone_reads(experiment_robot):
-    from snake_statics_core.diagnosis.identification import diagnose
+    from snake_statics_core.diagnosis import diagnose
     from .test_diagnosis import hidden_effect
     _, _, data = hidden_effect(0, experiment_robot, n=8)
     data = type(data)(data.tensions, data.orientations, np.full_like(data.tips, np.nan), data.thetas)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..diagnosis.identification import Diagnosis
+from ..diagnosis.selection import Diagnosis
 from ..io.config import parameter_file_text, read_parameter_file, robot_params_from_mapping
 
 __all__ = ["calibrated_parameter_file"]

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ..diagnosis.identification import MeasuredSet
 from ..errors import InputError, RejectedInput
 from ..io.bag import TopicNames, recording_messages
 from ..io.measured import read_measured_csv
+from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
 from .estimator import Estimator, Prepared
 
@@ -34,7 +34,7 @@ def measured_set(path: str | Path, params: RobotParams) -> MeasuredSet:
         if data.tip_forces is not None:
             raise InputError(f"{data.source}: diagnose does not model a tip force per row (columns tip_force_x..z); "
                              f"put a constant tip_force in the parameter file instead")
-        return MeasuredSet(data.tensions, data.orientations, data.tips, data.thetas)
+        return data
     tensions, q, tips, thetas, rejected = measured_samples(path, params)
     if not len(tensions):
         raise InputError(f"{path}: no measured_tip_pose or measured_joint_states stamped like a tension message")

@@ -36,7 +36,7 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.effects import EFFECTS, expand_effects
-    from ..diagnosis.identification import diagnose
+    from ..diagnosis.selection import diagnose
     from ..app.calibration import calibrated_parameter_file
     from ..app.measured import measured_set
     params = load_robot_params(args.config)

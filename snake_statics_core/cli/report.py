@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..diagnosis.effects import apply_effect
-from ..diagnosis.identification import Diagnosis, mounting_of
+from ..diagnosis.selection import Diagnosis
+from ..diagnosis.statistics import mounting_of
 from ..io.outputs import atomic_output, write_text
 from ..model.kinematics import backbone_points
 
@@ -27,8 +27,8 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    write_text(out / "summary.txt", diagnosis.summary() + "\n")
-    write_text(out / "diagnosis.json", json.dumps(diagnosis.to_json(), indent=2, allow_nan=False))
+    write_text(out / "summary.txt", diagnosis.summary_text + "\n")
+    write_text(out / "diagnosis.json", json.dumps(diagnosis.report, indent=2, allow_nan=False))
     written += [out / "summary.txt", out / "diagnosis.json"]
 
     d = diagnosis.data
@@ -61,7 +61,7 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     written.append(out / "residuals.png")
 
     params = diagnosis.params
-    inputs_params = params if diagnosis.cause == "none" else _effect_params(diagnosis)
+    inputs_params = diagnosis.fit.model                     # the robot of the final model, as fitted
     bb_base = backbone_points(params, base.theta)
     bb_ext = backbone_points(inputs_params, ext.theta)
     mounts = mounting_of(d.orientations)
@@ -90,9 +90,3 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     plt.close(fig)
     written.append(out / "shapes.png")
     return written
-
-
-def _effect_params(diagnosis: Diagnosis):
-    d = diagnosis.data
-    return apply_effect(diagnosis.cause, diagnosis.fit.x, diagnosis.params, d.tensions[:1], d.orientations[:1]).params
-

@@ -33,6 +33,7 @@ range: the fit treats it as a misfit and never reports it.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,27 +42,31 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..model.params import RobotParams
 from ..solvers import BatchSolveResult, solve_batch
+from ..model.kinematics import chain_frames
 from ..model.loads import batch_inputs
 
-__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "causes_of",
-           "report_parameters", "expand_effects", "ModelInputs", "apply_effect", "predict"]
+__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "combine",
+           "expand_effects", "ModelInputs", "apply_effect", "predict"]
 
 FloatArray = npt.NDArray[np.float64]
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, eq=False)
 class Effect:
-    """An effect's parameter vector for one robot: names, units, bounds and scale.
+    """An effect (or several at once, or none: the nominal model) with its parameter vector for one robot.
 
     Attributes
     ----------
-    name : str
+    name : str, ``none``, one effect's name, or several joined by '+' (as reports write it)
     labels : tuple of str, one per element of x (``base_tilt_x``, ``tension_bias_2``, ...)
     key : the parameter name in reports (docs/CONVENTIONS.md)
     unit : SI unit of every element
     lower, upper : (k,) bounds of a fit
     scale : (k,) typical size of a deviation, for finite differences, the optimiser and identifiability
     nominal : (k,) the nominal model's value of x (where a fit starts)
-    model : the :class:`EffectModel` that defines it
+    model : the :class:`EffectModel` that defines it (None for the nominal model)
+    causes : the names of the effects it is made of, in order (empty for the nominal model)
+    parts : the single effects it is made of (itself for one; empty for none)
     """
 
     name: str
@@ -72,7 +77,9 @@ class Effect:
     upper: FloatArray
     scale: FloatArray
     nominal: FloatArray
-    model: "EffectModel"
+    model: "EffectModel | None"
+    causes: tuple[str, ...] = ()
+    parts: tuple["Effect", ...] = ()
 
     @property
     def size(self) -> int:
@@ -80,22 +87,41 @@ class Effect:
 
     def bound_kind(self, i: int, upper: bool) -> str:
         """'physical' or 'searched': what bound ``upper`` of parameter i is."""
-        if isinstance(self.model, _Combined):
-            m, j = self.model.locate(i)
-            return "physical" if m.physical[int(upper)] else "searched"
-        return "physical" if self.model.physical[int(upper)] else "searched"
+        part, _ = self.locate(i)
+        return "physical" if part.model.physical[int(upper)] else "searched"
 
-    def report(self, x: FloatArray) -> float | list[float]:
-        """x as docs/CONVENTIONS.md writes the parameter: a number or a list."""
-        return float(x[0]) if self.model.scalar else [float(v) for v in x]
+    def locate(self, i: int) -> tuple["Effect", int]:
+        """The single effect that parameter i belongs to, and its index there."""
+        for part in self.parts:
+            if i < part.size:
+                return part, i
+            i -= part.size
+        raise IndexError(i)
 
-    def describe(self, x: FloatArray, std: FloatArray) -> str:
-        """The fitted parameter with its uncertainty, for people (g, deg, N as fits the effect)."""
-        return self.model.describe(x, std)
+    def split(self, x: npt.ArrayLike) -> list[FloatArray]:
+        """x (k,) cut into the parts' parameter vectors."""
+        return np.split(np.asarray(x, dtype=float), np.cumsum([part.size for part in self.parts])[:-1]) \
+            if self.parts else []
+
+    def report(self, x: npt.ArrayLike) -> dict[str, float | list[float]]:
+        """x by the report keys of the parts (docs/CONVENTIONS.md): a number or a list each; {} for none."""
+        return {part.key: float(a[0]) if part.model.scalar else [float(v) for v in a]
+                for part, a in zip(self.parts, self.split(x))}
+
+    def describe(self, x: npt.ArrayLike, std: npt.ArrayLike) -> str:
+        """The fitted parameters with their uncertainty, for people (g, deg, N as fits each effect)."""
+        return "; ".join(part.model.describe(a, b) for part, a, b in zip(self.parts, self.split(x), self.split(std)))
+
+    def changes(self, x: npt.ArrayLike, params: RobotParams) -> dict[str, object]:
+        """The RobotParams fields x sets (their YAML keys, so also what ``--write-config`` writes)."""
+        out: dict[str, object] = {}
+        for part, a in zip(self.parts, self.split(x)):
+            out.update(part.model.changes(a, params))
+        return out
 
     def apply(self, x: npt.ArrayLike, params: RobotParams) -> RobotParams:
         """The robot parameters with x applied (ParameterError where x is physically invalid)."""
-        return params.replace(**self.model.changes(np.asarray(x, dtype=float), params))
+        return params.replace(**self.changes(x, params)) if self.parts else params
 
 
 @dataclass(frozen=True)
@@ -336,84 +362,43 @@ def expand_effects(names: list[str] | tuple[str, ...]) -> tuple[str, ...]:
     return tuple(out)
 
 
-class _Combined(EffectModel):
-    """Several effects at once (a name ``a+b``): their parameters side by side, applied together."""
-
-    scalar = False
-
-    def __init__(self, models: list[EffectModel], params: RobotParams) -> None:
-        self.models = models
-        self.name = "+".join(m.name for m in models)
-        self.key = "+".join(m.key for m in models)
-        self.sizes = [len(m.parameters(params)[0]) for m in models]
-
-    def locate(self, i: int) -> tuple[EffectModel, int]:
-        """The effect that parameter i belongs to, and its index there."""
-        for m, n in zip(self.models, self.sizes):
-            if i < n:
-                return m, i
-            i -= n
-        raise IndexError(i)
-
-    def _split(self, x: FloatArray) -> list[FloatArray]:
-        return np.split(np.asarray(x, dtype=float), np.cumsum(self.sizes)[:-1])
-
-    def parameters(self, params):
-        parts = [m.parameters(params) for m in self.models]
-        return (tuple(label for p in parts for label in p[0]), *(np.concatenate([p[i] for p in parts])
-                                                               for i in (1, 2, 3)))
-
-    def start(self, params, size):
-        return np.concatenate([m.start(params, n) for m, n in zip(self.models, self.sizes)])
-
-    def changes(self, x, params):
-        out: dict[str, object] = {}
-        for m, part in zip(self.models, self._split(x)):
-            out.update(m.changes(part, params))
-        return out
-
-    def describe(self, x, std):
-        return "; ".join(m.describe(a, b) for m, a, b in zip(self.models, self._split(x), self._split(std)))
-
-    def report_each(self, x: FloatArray) -> dict[str, float | list[float]]:
-        """Each effect's parameter under its own key."""
-        return {m.key: (float(a[0]) if m.scalar else [float(v) for v in a]) for m, a in zip(self.models,
-                                                                                           self._split(x))}
+def _single(name: str, params: RobotParams) -> Effect:
+    model = REGISTRY[name]
+    labels, lower, upper, scale = model.parameters(params)
+    single = Effect(name, labels, model.key, model.unit, lower, upper, scale, model.start(params, len(labels)),
+                    model, (name,))
+    object.__setattr__(single, "parts", (single,))     # one effect is its own only part
+    return single
 
 
-def causes_of(name: str) -> tuple[str, ...]:
-    """The effects of a name: ``()`` for 'none', one, or several joined by '+'."""
-    return () if name == "none" else tuple(name.split("+"))
+def combine(effects: Sequence[Effect]) -> Effect:
+    """Several effects at once: their parameters side by side, applied together (none for no effect)."""
+    parts = tuple(part for e in effects for part in e.parts)
+    if len(parts) == 1:
+        return parts[0]
+    cat = lambda name: np.concatenate([getattr(p, name) for p in parts]) if parts else np.zeros(0)   # noqa: E731
+    return Effect("+".join(p.name for p in parts) or "none", tuple(label for p in parts for label in p.labels),
+                  "+".join(p.key for p in parts), "+".join(dict.fromkeys(p.unit for p in parts)), cat("lower"),
+                  cat("upper"), cat("scale"), cat("nominal"), None, tuple(p.name for p in parts), parts)
 
 
 def effect(name: str, params: RobotParams) -> Effect:
-    """The :class:`Effect` called ``name`` for a robot; ``a+b`` is both effects at once."""
-    names = causes_of(name)
+    """The :class:`Effect` called ``name`` for a robot: ``none``, one effect, or ``a+b`` (both at once)."""
+    names = () if name == "none" else tuple(name.split("+"))
     unknown = [n for n in names if n not in REGISTRY]
-    if not names or unknown:
+    if unknown or (not names and name != "none"):
         raise InputError(f"unknown effect {name!r}; effects are {', '.join(REGISTRY)}")
-    model = REGISTRY[names[0]] if len(names) == 1 else _Combined([REGISTRY[n] for n in names], params)
-    labels, lower, upper, scale = model.parameters(params)
-    nominal = model.start(params, len(labels))
-    return Effect(name, labels, model.key, model.unit, lower, upper, scale, nominal, model)
+    return combine([_single(n, params) for n in names])
 
 
-def report_parameters(name: str, x: FloatArray, params: RobotParams) -> dict[str, float | list[float]]:
-    """The fitted parameters of an effect (or several) by their report keys (docs/CONVENTIONS.md)."""
-    if name == "none":
-        return {}
-    eff = effect(name, params)
-    return eff.model.report_each(x) if isinstance(eff.model, _Combined) else {eff.key: eff.report(x)}
-
-
-def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray,
+def apply_effect(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray,
                  orientations: FloatArray, *, gravity: bool = True) -> ModelInputs:
-    """The solver inputs of samples (rows) under effect ``name`` with parameters ``x``.
+    """The solver inputs of samples (rows) under effect ``eff`` with parameters ``x``.
 
     Parameters
     ----------
-    name : one of EFFECTS ('none' ignores x), or several joined by '+'.
-    x : (k,) the effect's parameters (SI, see :func:`effect`).
+    eff : an :class:`Effect` (the nominal model ignores x).
+    x : (k,) the effect's parameters (SI).
     tensions : (n, n_cables) [N] measured tensions; orientations : (n, 4) reported q_wb.
 
     Raises
@@ -421,17 +406,16 @@ def apply_effect(name: str, x: npt.ArrayLike, params: RobotParams, tensions: Flo
     ParameterError
         x is outside the physical range (r >= R, holes that cross, ...).
     """
-    p = params if name == "none" else effect(name, params).apply(x, params)
+    p = eff.apply(x, params)
     T, g = batch_inputs(p, tensions, orientations, gravity=gravity)
     return ModelInputs(p, T, g, p.mu)
 
 
-def predict(name: str, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,
+def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,
             theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True
             ) -> tuple[BatchSolveResult, FloatArray]:
     """Equilibria and tip positions (n, 3) [m] of samples under an effect."""
-    from ..model.kinematics import chain_frames
-    inputs = apply_effect(name, x, params, tensions, orientations, gravity=gravity)
+    inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
     res = solve_batch(inputs.params, inputs.tensions, inputs.gravity, solver=solver, theta0=theta0,
                       friction=inputs.friction)
     tips = chain_frames(inputs.params, res.theta).tip

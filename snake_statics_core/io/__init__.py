@@ -4,7 +4,7 @@ These modules read and write files; the model and solver modules never do.
 """
 
 from .config import NODE_PARAMETER_NAMES, ROBOT_PARAMETER_NAMES, load_robot_params, robot_params_from_mapping
-from .measured import MeasuredData, read_measured_csv, write_estimates_csv
+from .measured import MeasuredData, read_measured_csv
 
 __all__ = [
     "ROBOT_PARAMETER_NAMES",
@@ -13,5 +13,4 @@ __all__ = [
     "robot_params_from_mapping",
     "MeasuredData",
     "read_measured_csv",
-    "write_estimates_csv",
 ]

@@ -16,7 +16,7 @@ import csv
 import io
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
@@ -24,9 +24,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import DataFormatError
+from ..model.measured import MeasuredSet
 from .outputs import atomic_output
 
-__all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_estimates_csv", "write_table_csv",
+__all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_table_csv",
            "EstimatesWriter", "estimate_columns", "write_lines_with_cells", "COMPLIANCE_COLUMNS"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -38,46 +39,22 @@ COMPLIANCE_COLUMNS = tuple(f"est_compliance_{a}{b}" for a in "xyz" for b in "xyz
 
 
 @dataclass(frozen=True)
-class MeasuredData:
-    """Rows of a measured-data file; rows = samples.
+class MeasuredData(MeasuredSet):
+    """The samples of a measured-data file (a :class:`~snake_statics_core.model.measured.MeasuredSet`) with
+    where they came from.
 
-    Attributes
+    Attributes (beyond the measured set's)
     ----------
-    stamps : (n,) [s] or None
-    tensions : (n, n_cables) [N]
-    orientations : (n, 4) q_wb as (x, y, z, w); (0, 0, 0, 1) where not given.
-    tips : (n, 3) [m] measured tips, NaN where not measured.
-    thetas : (n, n_joints) [rad] measured angles, NaN where not measured.
     lines : (n,) the file line of each row (for messages).
     header : the file's columns, in order.
     rows : every row's line as it was in the file (to write it back unchanged).
     source : the file name.
-    tip_forces : (n, 3) [N] known external tip forces, or None without those columns.
     """
 
-    stamps: FloatArray | None
-    tensions: FloatArray
-    orientations: FloatArray
-    tips: FloatArray
-    thetas: FloatArray
-    lines: npt.NDArray[np.int64]
-    header: tuple[str, ...]
-    rows: tuple[tuple[str, ...], ...]
-    source: str
-    tip_forces: FloatArray | None = None
-
-    def __len__(self) -> int:
-        return int(self.tensions.shape[0])
-
-    @property
-    def tip_measured(self) -> npt.NDArray[np.bool_]:
-        """(n,) rows whose tip was measured."""
-        return np.all(np.isfinite(self.tips), axis=1)
-
-    @property
-    def theta_measured(self) -> npt.NDArray[np.bool_]:
-        """(n, n_joints) which angles were measured."""
-        return np.isfinite(self.thetas)
+    lines: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    header: tuple[str, ...] = ()
+    rows: tuple[str, ...] = ()
+    source: str = ""
 
 
 def _number(text: str, where: str) -> float:
@@ -115,10 +92,10 @@ def read_measured_csv(path: str | Path, *, n_cables: int, n_joints: int,
         return chunks[0]
     first = chunks[0]
     cat = lambda name: np.concatenate([getattr(c, name) for c in chunks])      # noqa: E731
-    return MeasuredData(None if first.stamps is None else cat("stamps"), cat("tensions"), cat("orientations"),
-                        cat("tips"), cat("thetas"), cat("lines"), first.header,
-                        tuple(r for c in chunks for r in c.rows), first.source,
-                        None if first.tip_forces is None else cat("tip_forces"))
+    return MeasuredData(cat("tensions"), cat("orientations"), cat("tips"), cat("thetas"),
+                        None if first.stamps is None else cat("stamps"),
+                        None if first.tip_forces is None else cat("tip_forces"), lines=cat("lines"),
+                        header=first.header, rows=tuple(r for c in chunks for r in c.rows), source=first.source)
 
 
 class _Columns:
@@ -246,7 +223,8 @@ def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArr
         return None
     stamps = values[:, c["stamp"]] if "stamp" in c else None
     forces = values[:, [c[name] for name in _FORCE]] if "tip_force_x" in c else None
-    return MeasuredData(stamps, T, Q, tips, thetas, lines, cols.header, texts, str(path), forces)
+    return MeasuredData(T, Q, tips, thetas, stamps, forces, lines=lines, header=cols.header, rows=texts,
+                        source=str(path))
 
 
 def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], require_measurement: bool
@@ -301,7 +279,8 @@ def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], requir
                 thetas[r, k] = value(f"theta_{k + 1}", optional=True)
         if require_measurement and np.all(np.isnan(tips[r])) and np.all(np.isnan(thetas[r])):
             raise DataFormatError(f"{path}:{line}: the row measures neither the tip nor any angle")
-    return MeasuredData(stamps, T, Q, tips, thetas, lines, header, tuple(t for _, t in block), str(path), forces)
+    return MeasuredData(T, Q, tips, thetas, stamps, forces, lines=lines, header=header,
+                        rows=tuple(t for _, t in block), source=str(path))
 
 
 def write_table_csv(path: str | Path, header: list[str], rows: list[list[str]]) -> None:
@@ -375,13 +354,3 @@ class EstimatesWriter:
             self._fh.close()
         finally:
             self._atomic.__exit__(*exc)
-
-
-def write_estimates_csv(path: str | Path, data: MeasuredData, theta: FloatArray, tip: FloatArray,
-                        converged: npt.NDArray[np.bool_], *, unstable: npt.NDArray[np.bool_] | None = None,
-                        compliance: FloatArray | None = None) -> None:
-    """Write ``data``'s rows unchanged plus ``est_theta_*``, ``est_tip_*``, ``est_converged`` and ``est_unstable``
-    (and, with ``compliance`` (n, 3, 3) [m/N], :data:`COMPLIANCE_COLUMNS`), atomically."""
-    flags = np.zeros(len(data), dtype=bool) if unstable is None else unstable
-    with EstimatesWriter(path, data.header, theta.shape[1], compliance is not None) as writer:
-        writer.write(data, theta, tip, converged, flags, compliance)

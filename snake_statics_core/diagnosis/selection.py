@@ -1,0 +1,251 @@
+"""Which causes explain what the nominal model gets wrong: selection over the candidate effects.
+
+1. Baseline: the nominal model's errors per sample and where they gather.
+2. Candidates: every effect of :mod:`.effects` is fitted (:mod:`.fit`).
+3. Cause: the lowest BIC, confirmed by k-fold cross-validation and by a
+   likelihood-ratio test corrected for the candidates tried; ``none`` when no
+   effect passes. Fits on a physical limit are refused, parameters known to
+   no better than ten times their typical size are never named
+   (:mod:`.statistics`).
+4. More causes: forward selection (the same three tests) until the given
+   noise explains the data, then backward checks; pairs the data cannot
+   separate are reported with what to measure.
+5. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
+
+The outcome, :class:`Diagnosis`, holds every result the report reads
+(:mod:`.report` formats it and computes nothing again).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import InputError
+from ..model.measured import MeasuredSet
+from ..model.params import RobotParams
+from .effects import EFFECTS, Effect, combine, effect
+from .fit import Fit, fit_effect, held_out, rmse
+from .fit import folds as make_folds
+from .report import advice, diagnosis_json, summary_text
+from .statistics import (correlated_causes, design_warnings, fit_errors, identifiable, likelihood_ratio, refusal,
+                         verdict)
+
+__all__ = ["Diagnosis", "diagnose"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """The outcome of :func:`diagnose`: every result the report reads (it computes nothing again)."""
+
+    cause: str
+    fit: Fit
+    baseline: Fit
+    candidates: tuple[Fit, ...]
+    ambiguous_with: tuple[str, ...]
+    advice: str
+    sigma_tip: float
+    sigma_theta: float
+    sigma_estimated: bool
+    held_out: dict[str, float]
+    folds: int
+    params: RobotParams = field(repr=False)
+    data: MeasuredSet = field(repr=False)
+    warnings: tuple[str, ...] = ()
+    unidentifiable: tuple[str, ...] = ()
+    given_tip: float | None = None
+    given_theta: float | None = None
+    steps: tuple[dict[str, object], ...] = ()
+    inseparable: tuple[tuple[str, str], ...] = ()
+    refused: tuple[tuple[str, str], ...] = ()
+    verdict: dict[str, object] = field(default_factory=dict)            #: of the final model (see verdict)
+    verdict_nominal: dict[str, object] = field(default_factory=dict)    #: of the nominal model
+    errors_baseline: dict[str, object] = field(default_factory=dict)    #: the nominal model's (fit_errors)
+    errors_extended: dict[str, object] = field(default_factory=dict)    #: the final model's
+    best_partial: tuple[str, float] | None = None    #: with nothing named and no explanation: the best
+                                                     #: candidate's name and chi^2
+    summary_text: str = ""                            #: :func:`~.report.summary_text` of this diagnosis
+    report: dict[str, object] = field(default_factory=dict, repr=False)   #: :func:`~.report.diagnosis_json`
+
+    @property
+    def causes(self) -> tuple[str, ...]:
+        """The named causes, in the order they were added (empty for ``none``)."""
+        return self.fit.effect.causes
+
+    def calibration(self) -> dict[str, object]:
+        """The robot parameters (YAML keys) the named causes change, with their fitted values: what
+        ``diagnose --write-config`` writes over the nominal file (empty for ``none``)."""
+        changes = self.fit.effect.changes(self.fit.x, self.params)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in changes.items()}
+
+    def fits(self) -> tuple[dict[str, object], dict[str, object]]:
+        """The verdict (see :func:`~.statistics.verdict`) of the final and of the nominal model."""
+        return self.verdict, self.verdict_nominal
+
+    def to_json(self) -> dict[str, object]:
+        """The JSON report (docs/CONVENTIONS.md: cause, parameters, baseline, extended, gain), a copy."""
+        return copy.deepcopy(self.report)
+
+    def summary(self) -> str:
+        """A few lines a person reads in ten seconds."""
+        return self.summary_text
+
+
+def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
+             sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
+             seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+             max_causes: int = 3) -> Diagnosis:
+    """Explain what the nominal model gets wrong on ``data`` by effects, or none.
+
+    The best single effect (lowest BIC, confirmed on held-out samples and by
+    :func:`_likelihood_ratio`) is the first cause; then forward selection
+    adds, one at a time, the effect whose joint fit with the causes so far
+    has the lowest BIC, while that BIC drops by more than ``ambiguity``, the
+    likelihood-ratio test passes and the held-out error drops too, up to
+    ``max_causes``, and stops as soon as the model is explained by the given
+    noise (see :func:`verdict`). Backward checks then drop a cause whose
+    removal costs less than ``ambiguity`` in BIC. Fits pressing on a bound are
+    refused (``Diagnosis.refused``).
+
+    Parameters
+    ----------
+    sigma_tip, sigma_theta : measurement noise [m], [rad]; None = estimated.
+    effects : candidates (names from :data:`~snake_statics_core.diagnosis.effects.EFFECTS`).
+    folds : k of the k-fold cross-validation (at most one sample per fold).
+    ambiguity : BIC difference below which two effects cannot be told apart.
+    max_causes : int, default 3.
+
+    Raises
+    ------
+    InputError
+        Fewer samples than the largest candidate's parameters, or nothing measured.
+    """
+    n_tip, n_theta = data.n_values
+    if n_tip + n_theta == 0:
+        raise InputError("the data hold no measured tip or angle")
+    if len(data) < 2:
+        raise InputError(f"{len(data)} sample: a diagnosis needs at least 2 (one to fit, one to check)")
+    candidates = [effect(name, params) for name in effects]
+    too_many = [f"{e.name} ({e.size} parameters)" for e in candidates if n_tip + n_theta <= e.size]
+    if too_many:
+        raise InputError(f"{n_tip + n_theta} measured values are too few for {', '.join(too_many)}: "
+                         f"measure more samples or leave those effects out (--effects)")
+    baseline = fit_effect(effect("none", params), params, data, solver=solver, gravity=gravity)
+    if not baseline.converged:
+        raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
+    theta0 = baseline.theta
+    fits = [fit_effect(e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
+                       solver=solver, gravity=gravity) for e in candidates]
+    warnings = design_warnings(data)
+    # a parameter known to no better than ten times its typical size is not identified by these data:
+    # its effect is never named as the cause
+    unidentified = tuple(f.name for f in fits if not identifiable(f))
+    if unidentified:
+        warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
+                     f"size): {', '.join(unidentified)}; not named as a cause",)
+    # a fit that presses on a bound wants a value outside the physical range (a negative mass, r >= R)
+    # or outside the range searched: never a cause, and reported
+    refused = {f.name: refusal(f) for f in fits if f.at_bound and f.name not in unidentified}
+    excluded = set(unidentified) | set(refused)
+    ranked = sorted((f for f in fits if f.name not in excluded), key=lambda f: f.bic) or [baseline]
+    best = ranked[0]
+    # noise: given, or from the best model's residuals
+    s_tip = sigma_tip or (math.sqrt(best.rss_tip / best.n_tip) if best.n_tip else math.nan)
+    s_th = sigma_theta or (math.sqrt(best.rss_theta / best.n_theta) if best.n_theta else math.nan)
+    parts = make_folds(len(data), folds, seed)
+    noise = (sigma_tip or s_tip, sigma_theta or s_th)
+
+    def held_out_errors(eff: Effect) -> dict[str, float]:
+        th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 else
+                  held_out(eff, params, data, parts, noise[0], noise[1], theta0, solver, gravity))
+        out = {}
+        for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
+            if (n_tip if key == "tip_rmse" else n_theta):
+                out[key] = rmse(pred, meas, per_row)
+        return out
+
+    def score(errors: dict[str, float]) -> float:
+        """The held-out misfit of both channels, each in units of its noise."""
+        total = 0.0
+        if n_tip:
+            total += (errors["tip_rmse"] / (noise[0] or 1.0)) ** 2 * n_tip
+        if n_theta:
+            total += (errors["theta_rmse"] / (noise[1] or 1.0)) ** 2 * n_theta
+        return total
+
+    def joint_fit(chosen: list[Effect], start: Fit) -> Fit:
+        return fit_effect(combine(chosen), params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
+                          theta0=start.theta, solver=solver, gravity=gravity)
+
+    def usable(f: Fit) -> bool:
+        return f.converged and not f.at_bound and identifiable(f)
+
+    nominal_errors = held_out_errors(baseline.effect)
+    best_errors = nominal_errors if best is baseline else held_out_errors(best.effect)
+    first_test = likelihood_ratio(best, baseline, sigma_tip, sigma_theta, len(ranked))
+    confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity
+                 and score(best_errors) < score(nominal_errors) and first_test["significant"])
+    steps: list[dict[str, object]] = []
+    pairs: list[tuple[str, str]] = []                   # (cause, a candidate the data cannot tell from it)
+    if confirmed:
+        fit, errors = best, best_errors
+        pairs += [(best.name, f.name) for f in ranked[1:] if f.bic - best.bic < ambiguity]
+        steps.append({"added": best.name, "bic": best.bic, "held_out_score": score(errors), **first_test})
+        while len(fit.effect.causes) < max_causes:
+            if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
+                break                                           # explained by the noise: nothing more to name
+            chosen = list(fit.effect.parts)
+            trials = [f for f in (joint_fit(chosen + [e], fit) for e in candidates
+                                  if e.name not in fit.effect.causes and e.name not in excluded) if usable(f)]
+            if not trials:
+                break
+            cand = min(trials, key=lambda f: f.bic)
+            test = likelihood_ratio(cand, fit, sigma_tip, sigma_theta, len(trials))
+            if not (cand.bic < fit.bic - ambiguity and test["significant"]):
+                break
+            cand_errors = held_out_errors(cand.effect)
+            if not score(cand_errors) < score(errors):
+                break                                           # no held-out gain: not a cause
+            added = cand.effect.causes[-1]
+            pairs += [(added, f.effect.causes[-1]) for f in trials
+                      if f is not cand and f.bic - cand.bic < ambiguity]
+            fit, errors = cand, cand_errors
+            steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors), **test})
+        # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
+        while len(fit.effect.causes) > 1:
+            chosen = list(fit.effect.parts)
+            without = [(e.name, joint_fit([o for o in chosen if o is not e], fit)) for e in chosen]
+            without = [(n, f) for n, f in without if usable(f) and f.bic < fit.bic + ambiguity]
+            if not without:
+                break
+            removed, fit = min(without, key=lambda item: item[1].bic)
+            errors = held_out_errors(fit.effect)
+            steps.append({"removed": removed, "bic": fit.bic, "held_out_score": score(errors)})
+            pairs = [p for p in pairs if p[0] != removed]
+        pairs += correlated_causes(fit)
+    else:                                   # the nominal model stands: extended = baseline
+        fit, errors = baseline, nominal_errors
+    held = {f"baseline_{k}": v for k, v in nominal_errors.items()}
+    held.update({f"extended_{k}": v for k, v in errors.items()})
+    first = fit.effect.causes[0] if fit.effect.causes else None
+    close = tuple(o for c, o in pairs if c == first)
+    final = verdict(fit, sigma_tip, sigma_theta, fit.x.size)
+    best_partial = None
+    if not fit.effect.causes and final["explained"] is False:
+        skip = set(unidentified) | set(refused)
+        partial = min((f for f in fits if f.name not in skip), key=lambda f: f.bic, default=None)
+        if partial is not None:
+            best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.x.size)["chi2"]))
+    result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(advice(c, o) for c, o in pairs),
+                       s_tip, s_th, sigma_tip is None or sigma_theta is None, held, len(parts), params, data,
+                       warnings, unidentified, sigma_tip, sigma_theta, tuple(steps), tuple(pairs),
+                       tuple(refused.items()), final, verdict(baseline, sigma_tip, sigma_theta, 0),
+                       fit_errors(data, baseline), fit_errors(data, fit), best_partial)
+    text = summary_text(result)
+    return replace(result, summary_text=text, report=diagnosis_json(result, text))

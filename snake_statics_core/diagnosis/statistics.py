@@ -1,0 +1,184 @@
+"""Statistics of fits: verdicts against the noise, likelihood-ratio tests, identifiability, the errors.
+
+A verdict is the chi-square test of "explained by the noise": with the
+noise given it is absolute, with the noise estimated from the same
+residuals there is none (chi^2/dof = 1 by construction), and a misfit of
+many times the noise is never called noise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from ..model.loads import gravity_in_base
+from ..model.measured import MeasuredSet
+from .fit import Fit
+
+__all__ = ["EXPLAINED_LEVEL", "INSEPARABLE_CORRELATION", "verdict", "likelihood_ratio", "identifiable", "refusal",
+           "correlated_causes", "fit_errors", "mounting_of", "design_warnings"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: The level of the chi-square test of "explained by the noise".
+EXPLAINED_LEVEL = 0.01
+
+#: |correlation| of two causes' parameters above which the data cannot separate them.
+INSEPARABLE_CORRELATION = 0.95
+
+
+def verdict(fit: Fit, sigma_tip: float | None, sigma_theta: float | None, n_parameters: int) -> dict[str, object]:
+    """chi^2 of a model against the given noise, its dof, p-value and whether the noise explains it.
+
+    chi^2 = RSS_tip / sigma_tip^2 + RSS_theta / sigma_theta^2 over the measured
+    values, dof = values - fitted parameters. With Gaussian noise of the given
+    sigmas, chi^2 follows chi^2(dof) (exactly for the nominal model, whose
+    parameters are not fitted; to first order for a fitted effect), so
+    ``explained`` is the one-sided test p >= 1 % : a misfit many times the
+    noise gets p near 0 and is never called noise. With the noise estimated
+    from the same residuals, chi^2 / dof is 1 by construction: no verdict
+    against the noise exists, and ``explained`` is None.
+    """
+    from scipy.stats import chi2 as chi2_dist
+    n = fit.n_tip + fit.n_theta
+    dof = max(n - n_parameters, 1)
+    if not sigma_tip and fit.n_tip or not sigma_theta and fit.n_theta:
+        return {"chi2": None, "dof": dof, "p_value": None, "explained": None, "residual_to_noise": None,
+                "noise": "estimated: the verdict is only relative (chi^2/dof = 1 by construction)"}
+    value = (fit.rss_tip / sigma_tip ** 2 if fit.n_tip else 0.0) + (fit.rss_theta / sigma_theta ** 2
+                                                                     if fit.n_theta else 0.0)
+    p = float(chi2_dist.sf(value, dof))
+    return {"chi2": value, "dof": dof, "p_value": p, "explained": bool(p >= EXPLAINED_LEVEL),
+            "residual_to_noise": math.sqrt(value / max(n, 1)), "noise": "given"}
+
+
+def likelihood_ratio(new: Fit, old: Fit, sigma_tip: float | None, sigma_theta: float | None,
+                      tried: int) -> dict[str, object]:
+    """Whether ``new`` (``old`` plus parameters) fits significantly better, corrected for the ``tried``
+    candidates it was picked from.
+
+    The statistic is the drop of chi^2 against the given noise, or with the
+    noise estimated the profiled likelihood ratio sum_c n_c ln(RSS_c,old /
+    RSS_c,new); under ``old`` it follows chi^2(k), k the added parameters, and
+    the threshold is its quantile at EXPLAINED_LEVEL / tried (Bonferroni): the
+    best of many candidates must beat what the best of that many noise draws
+    would give.
+    """
+    from scipy.stats import chi2 as chi2_dist
+    k = max(new.x.size - old.x.size, 1)
+    given = (sigma_tip or not new.n_tip) and (sigma_theta or not new.n_theta)
+    if given:
+        stat = ((old.rss_tip - new.rss_tip) / sigma_tip ** 2 if new.n_tip else 0.0) + \
+               ((old.rss_theta - new.rss_theta) / sigma_theta ** 2 if new.n_theta else 0.0)
+    else:
+        stat = sum(n * math.log(max(a, 1e-300) / max(b, 1e-300)) for n, a, b in
+                   ((new.n_tip, old.rss_tip, new.rss_tip), (new.n_theta, old.rss_theta, new.rss_theta)) if n)
+    threshold = float(chi2_dist.isf(EXPLAINED_LEVEL / max(tried, 1), k))
+    return {"likelihood_ratio": float(stat), "threshold": threshold, "significant": bool(stat > threshold)}
+
+
+def identifiable(fit: Fit, factor: float = 10.0) -> bool:
+    """Whether every fitted parameter is known to better than ``factor`` times its typical size: the
+    larger of its fitted change from the nominal value and the effect's scale (a typical deviation)."""
+    eff = fit.effect
+    size = np.maximum(np.abs(fit.x - eff.nominal), eff.scale)
+    return bool(np.all(np.isfinite(fit.std)) and np.all(fit.std <= factor * size))
+
+
+def refusal(fit: Fit) -> str:
+    """Why a fit that presses on a bound is not named: which parameter, which bound, of what kind."""
+    eff = fit.effect
+    parts = []
+    for i, (label, value, lo, hi) in enumerate(zip(eff.labels, fit.x, eff.lower, eff.upper)):
+        if label in fit.at_bound:
+            upper = abs(value - hi) < abs(value - lo)
+            kind = eff.bound_kind(i, upper)
+            parts.append(f"{label} {'above' if upper else 'below'} {hi if upper else lo:.6g} "
+                         f"({'its physical limit' if kind == 'physical' else 'the edge of the range searched'})")
+    return f"the fit wants {', '.join(parts)}; not named as a cause"
+
+
+def correlated_causes(fit: Fit) -> list[tuple[str, str]]:
+    """Pairs of named causes whose joint estimates the data cannot separate: the largest canonical
+    correlation of their parameter blocks in the joint covariance exceeds INSEPARABLE_CORRELATION."""
+    names = fit.effect.causes
+    if len(names) < 2:
+        return []
+    sizes = [part.size for part in fit.effect.parts]
+    edges = np.concatenate([[0], np.cumsum(sizes)])
+    sd = np.sqrt(np.abs(np.diag(fit.covariance)))
+    if not np.all(np.isfinite(sd)) or np.any(sd == 0.0):
+        return []
+    corr = fit.covariance / np.outer(sd, sd)
+    out = []
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            a, b = slice(edges[i], edges[i + 1]), slice(edges[j], edges[j + 1])
+            Caa, Cbb, Cab = corr[a, a], corr[b, b], corr[a, b]
+            try:
+                M = np.linalg.solve(Caa, Cab) @ np.linalg.solve(Cbb, Cab.T)
+            except np.linalg.LinAlgError:
+                continue
+            rho = math.sqrt(max(float(np.max(np.real(np.linalg.eigvals(M)))), 0.0))
+            if rho > INSEPARABLE_CORRELATION:
+                out.append((names[i], names[j]))
+    return out
+
+
+def fit_errors(data: MeasuredSet, fit: Fit) -> dict[str, object]:
+    """RMSE, mean total-bending error and where the errors gather, for one model."""
+    d = data
+    out: dict[str, object] = {}
+    tip_err = np.linalg.norm(fit.tips - d.tips, axis=1)
+    m_tip = np.all(np.isfinite(d.tips), axis=1)
+    if m_tip.any():
+        out["tip_rmse"] = float(np.sqrt(np.mean(np.sum((fit.tips - d.tips)[m_tip] ** 2, axis=1))))
+        out["tip_error_per_sample"] = [float(v) if ok else None for v, ok in zip(tip_err, m_tip)]
+    m_th = np.isfinite(d.thetas)
+    if m_th.any():
+        diff = np.where(m_th, fit.theta - d.thetas, 0.0)
+        out["theta_rmse"] = float(np.sqrt(np.sum(diff ** 2) / np.count_nonzero(m_th)))
+        rows = m_th.any(axis=1)
+        bend = np.abs(np.sum(np.where(m_th, fit.theta, 0.0), axis=1) - np.sum(np.where(m_th, d.thetas, 0.0), axis=1))
+        out["mean_total_bending_error"] = float(np.mean(bend[rows]))
+        out["theta_rmse_by_joint"] = [float(np.sqrt(np.mean(diff[m_th[:, k], k] ** 2))) if m_th[:, k].any()
+                                      else None for k in range(d.thetas.shape[1])]
+    groups: dict[str, dict[str, float]] = {}
+    mounts = np.array(mounting_of(d.orientations))
+    total = d.tensions.sum(axis=1)
+    edges = np.quantile(total, [1 / 3, 2 / 3]) if len(total) >= 3 else np.array([np.inf, np.inf])
+    level = np.where(total <= edges[0], "low", np.where(total <= edges[1], "mid", "high"))
+    for label, keys in (("by_mounting", mounts), ("by_tension_level", level)):
+        groups[label] = {}
+        for key in dict.fromkeys(keys):
+            sel = (keys == key) & m_tip
+            if sel.any():
+                groups[label][str(key)] = float(np.sqrt(np.mean(np.sum((fit.tips - d.tips)[sel] ** 2, axis=1))))
+    out.update(groups)
+    return out
+
+
+def mounting_of(orientations: FloatArray) -> list[str]:
+    """'ground', 'wall' or 'ceiling' per q_wb: where base_link's +z points (within 30 deg of up/down)."""
+    z_up = -gravity_in_base(orientations, 1.0)[:, 2]            # cos(angle between base z and world up)
+    return ["ground" if c > math.cos(math.radians(30)) else "ceiling" if c < -math.cos(math.radians(30))
+            else "wall" for c in z_up]
+
+
+def design_warnings(data: MeasuredSet) -> tuple[str, ...]:
+    """What about the samples limits any diagnosis: repeated inputs, equal tensions, one mounting."""
+    out = []
+    inputs = np.round(np.hstack([data.tensions, data.orientations]), 9)
+    unique = len(np.unique(inputs, axis=0))
+    if unique == 1:
+        out.append(f"all {len(data)} samples have the same tensions and orientation: they repeat one operating "
+                   f"point, so the parameters' uncertainties describe that point only, and with the noise "
+                   f"estimated they rest on a residual the repeats cannot separate from an effect")
+    elif unique < len(data):
+        out.append(f"{len(data) - unique} of {len(data)} samples repeat the inputs of another")
+    if np.all(np.ptp(data.tensions, axis=1) <= 1e-9 * np.maximum(data.tensions.max(axis=1), 1.0)):
+        out.append("every sample has equal tensions in all cables: a tension bias or gain cannot be told from "
+                   "the shape; vary the tension differences")
+    return tuple(out)
