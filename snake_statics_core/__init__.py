@@ -45,12 +45,8 @@ __all__ = [
     "solve_batch",
     "SolveResult",
     "BatchSolveResult",
-    "SnakeStaticsError",
-    "ParameterError",
-    "InputError",
-    "NoEquilibriumError",
-    "DataFormatError",
-    "OutputError",
+    # errors (snake_statics_core.errors)
+    "SnakeStaticsError", "ParameterError", "InputError", "NoEquilibriumError", "DataFormatError", "OutputError",
 ]
 
 __version__ = "0.1.0"

@@ -61,28 +61,27 @@ keys = st.sampled_from(["n_links", "link_length", "contact_radius", "cable_radiu
                         "link_mass", "tip_force", "tip_moment", "cable_angles", "gravity", "tolerance", "bogus"])
 
 
+def _read_or_refuse(path, text: str) -> None:
+    """A parameter file of ``text``: read, or refused with the project's own error."""
+    path.write_text(text, encoding="utf-8")
+    try:
+        load_robot_params(path)
+    except DataFormatError:
+        pass
+
+
 @FUZZ
 @given(st.dictionaries(keys, yaml_values, max_size=8), st.booleans())
 def test_parameter_file_reader(tmp_path_factory, body, wrap):
     lines = "\n".join(f"    {k}: {v}" for k, v in body.items())
     text = f"snake_statics:\n  ros__parameters:\n{lines}\n" if wrap else lines
-    path = tmp_path_factory.mktemp("yaml") / "robot.yaml"
-    path.write_text(text, encoding="utf-8")
-    try:
-        load_robot_params(path)
-    except DataFormatError:
-        pass
+    _read_or_refuse(tmp_path_factory.mktemp("yaml") / "robot.yaml", text)
 
 
 @FUZZ
 @given(st.text(max_size=300))
 def test_parameter_file_reader_text(tmp_path_factory, text):
-    path = tmp_path_factory.mktemp("yamlt") / "robot.yaml"
-    path.write_text(text, encoding="utf-8")
-    try:
-        load_robot_params(path)
-    except DataFormatError:
-        pass
+    _read_or_refuse(tmp_path_factory.mktemp("yamlt") / "robot.yaml", text)
 
 
 def _recording_bytes(tmp_path_factory):

@@ -166,21 +166,22 @@ def test_bad_orientations_are_rejected(harness, imu, reason):
     assert p.z * 1000 == pytest.approx(86.79, abs=0.006)    # Table 3, G-M Est.1, z
 
 
-def test_stale_orientation_rejects_the_tensions(harness):
-    h = harness
-    h.pub_q.publish(imu_msg(CEILING, sec=1))
+def _imu_then_tensions(h, imu_sec: int, reason: Rejection) -> None:
+    """An IMU stamped at ``imu_sec``, then tensions at 10 s: rejected for ``reason``, nothing published."""
+    h.pub_q.publish(imu_msg(CEILING, sec=imu_sec))
     assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
     assert _send(h, tensions_msg(T1, sec=10), expect=0) == 0
-    assert h.node.rejected == {Rejection.ORIENTATION_STALE: 1}
+    assert h.node.rejected == {reason: 1}
+
+
+def test_stale_orientation_rejects_the_tensions(harness):
+    _imu_then_tensions(harness, 1, Rejection.ORIENTATION_STALE)
 
 
 def test_once_an_imu_was_seen_the_parameter_is_never_used_again(harness):
     """An IMU stamped 500 s after the tensions does not pair with them, and the default does not stand in."""
     h = harness
-    h.pub_q.publish(imu_msg(CEILING, sec=510))
-    assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
-    assert _send(h, tensions_msg(T1, sec=10), expect=0) == 0
-    assert h.node.rejected == {Rejection.ORIENTATION_MISSING: 1}
+    _imu_then_tensions(h, 510, Rejection.ORIENTATION_MISSING)
     assert h.node.diagnostic_status().level == DiagnosticStatus.WARN
     assert _send(h, tensions_msg(T1, sec=510, nanosec=1000)) == 1       # pairs with it: ceiling-mounted
     p = h.outputs["tip_pose"][-1].pose.position

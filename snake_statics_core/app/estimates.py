@@ -8,7 +8,7 @@ messages and nothing else.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import numpy.typing as npt
@@ -24,24 +24,17 @@ __all__ = ["Estimate", "Estimates", "pack_estimates"]
 FloatArray = npt.NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Estimate:
-    """Everything the estimator publishes for one tension message, as arrays.
+@dataclass(frozen=True, kw_only=True)
+class _Shape:
+    """The shape of the robot an estimate publishes (one row, or rows = samples as leading dimension).
 
-    Attributes
-    ----------
-    stamp_ns : int  header stamp of the tension message [ns].
-    joint_names : tuple of str
-    theta : (n_joints,) [rad]
-    tip_position : (3,) [m]; tip_orientation : (4,) (x, y, z, w); base_link.
-    backbone : (n_links + 2, 3) [m] base origin, link centres, tip.
-    link_positions : (n_links, 3) [m]; link_orientations : (n_links, 4).
-    path_orientations : (n_links + 2, 4) the backbone's poses: the base's (identity), the links', the tip's.
-    tip_covariance : (6, 6) or None.
-    compliance : (3, 3) [m/N] tip compliance, or None (not computed).
+    joint_names : tuple of str; theta : (n_joints,) [rad]; tip_position : (3,) [m];
+    tip_orientation : (4,) (x, y, z, w); backbone : (n_links + 2, 3) [m] base origin, link centres, tip;
+    link_positions : (n_links, 3) [m]; link_orientations : (n_links, 4);
+    path_orientations : (n_links + 2, 4) the backbone's poses: the base's (identity), the links', the tip's;
+    tip_covariance : (6, 6) or None (not computed); compliance : (3, 3) [m/N] tip compliance, or None.
     """
 
-    stamp_ns: int
     joint_names: tuple[str, ...]
     theta: FloatArray
     tip_position: FloatArray
@@ -54,46 +47,40 @@ class Estimate:
     compliance: FloatArray | None = None
 
 
-@dataclass(frozen=True)
-class Estimates:
-    """The estimates of a sequence of tension samples; rows = samples, NaN where ``converged`` is False.
+@dataclass(frozen=True, kw_only=True)
+class Estimate(_Shape):
+    """Everything the estimator publishes for one tension message, in base_link (the fields of the shape,
+    one row), and ``stamp_ns``, the header stamp of the tension message [ns]."""
 
-    Attributes
+    stamp_ns: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class Estimates(_Shape):
+    """The estimates of a sequence of tension samples: the fields of the shape with rows = samples, NaN
+    where ``converged`` is False.
+
+    Attributes (beyond the shape's)
     ----------
-    stamps : (n,) [ns]; converged, unstable : (n,) bool; theta : (n, n_joints) [rad];
-    tip_position (n, 3) [m], tip_orientation (n, 4), backbone (n, n_links + 2, 3) [m],
-    link_positions (n, n_links, 3) [m], link_orientations (n, n_links, 4),
-    path_orientations (n, n_links + 2, 4): as in :class:`Estimate`;
-    tip_covariance : (n, 6, 6) or None; compliance : (n, 3, 3) [m/N] or None (not asked for);
+    stamps : (n,) [ns]; converged, unstable : (n,) bool;
     solve : the solver's outcome of every row (iterations, residual, messages);
     solve_time : [s] spent solving the batch.
     """
 
     stamps: npt.NDArray[np.int64]
-    joint_names: tuple[str, ...]
     converged: npt.NDArray[np.bool_]
     unstable: npt.NDArray[np.bool_]
-    theta: FloatArray
-    tip_position: FloatArray
-    tip_orientation: FloatArray
-    backbone: FloatArray
-    link_positions: FloatArray
-    link_orientations: FloatArray
-    path_orientations: FloatArray
     solve: BatchSolveResult
     solve_time: float = 0.0
-    tip_covariance: FloatArray | None = None
-    compliance: FloatArray | None = None
 
     def __len__(self) -> int:
         return int(len(self.stamps))
 
     def row(self, i: int) -> Estimate:
         """Row ``i`` as an :class:`Estimate` (a row that converged)."""
-        return Estimate(int(self.stamps[i]), self.joint_names, self.theta[i], self.tip_position[i],
-                        self.tip_orientation[i], self.backbone[i], self.link_positions[i], self.link_orientations[i],
-                        self.path_orientations[i], None if self.tip_covariance is None else self.tip_covariance[i],
-                        None if self.compliance is None else self.compliance[i])
+        shape = {f.name: getattr(self, f.name) for f in fields(_Shape)}
+        return Estimate(stamp_ns=int(self.stamps[i]), **{k: v if k == "joint_names" or v is None else v[i]
+                                                          for k, v in shape.items()})
 
 
 def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolveResult, frames: ChainFrames, *,
@@ -114,9 +101,11 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
     backbone = np.concatenate([np.zeros((k, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
     path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (k, 1, 1)), quats, quats[:, -1:, :]], axis=1)
     return Estimates(
-        np.asarray(stamps, dtype=np.int64), tuple(joint_names(params.n_joints)), np.asarray(solve.converged),
-        np.asarray(solve.unstable) & np.asarray(solve.converged), spread(solve.theta[ok], (params.n_joints,)),
-        spread(frames.tip, (3,)), spread(quats[:, -1], (4,)), spread(backbone, (nl + 2, 3)),
-        spread(frames.positions, (nl, 3)), spread(quats, (nl, 4)), spread(path_q, (nl + 2, 4)), solve, solve_time,
-        None if tip_covariance is None else spread(tip_covariance, (6, 6)),
-        None if compliance is None else spread(compliance, (3, 3)))
+        stamps=np.asarray(stamps, dtype=np.int64), joint_names=tuple(joint_names(params.n_joints)),
+        converged=np.asarray(solve.converged), unstable=np.asarray(solve.unstable) & np.asarray(solve.converged),
+        theta=spread(solve.theta[ok], (params.n_joints,)), tip_position=spread(frames.tip, (3,)),
+        tip_orientation=spread(quats[:, -1], (4,)), backbone=spread(backbone, (nl + 2, 3)),
+        link_positions=spread(frames.positions, (nl, 3)), link_orientations=spread(quats, (nl, 4)),
+        path_orientations=spread(path_q, (nl + 2, 4)), solve=solve, solve_time=solve_time,
+        tip_covariance=None if tip_covariance is None else spread(tip_covariance, (6, 6)),
+        compliance=None if compliance is None else spread(compliance, (3, 3)))

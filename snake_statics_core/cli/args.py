@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 
 from ..errors import InputError
+from ..solvers import DEFAULT_SOLVER, SOLVERS
 
-__all__ = ["floats", "vector", "noise"]
+__all__ = ["floats", "vector", "noise", "add_noise_options", "check_noise_options", "add_solver_option"]
 
 def floats(text: str, what: str, count: int | None = None) -> list[float]:
     try:
@@ -31,3 +33,20 @@ def vector(text: str | None, what: str) -> list[float] | None:
 def noise(value: float | None, what: str) -> None:
     if value is not None and not (math.isfinite(value) and value > 0.0):
         raise InputError(f"{what} must be finite and > 0, got {value}")
+
+
+def add_noise_options(parser: argparse.ArgumentParser, tip: str, theta: str) -> None:
+    """``--tip-sigma`` [m] and ``--theta-sigma`` [rad], with their help texts."""
+    parser.add_argument("--tip-sigma", type=float, default=None, help=tip)
+    parser.add_argument("--theta-sigma", type=float, default=None, help=theta)
+
+
+def check_noise_options(args: argparse.Namespace) -> None:
+    """Both noise options, where given, finite and > 0."""
+    noise(args.tip_sigma, "--tip-sigma")
+    noise(args.theta_sigma, "--theta-sigma")
+
+
+def add_solver_option(parser: argparse.ArgumentParser, help: str | None = None) -> None:
+    """``--solver``, one of the solvers (default: the default solver)."""
+    parser.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS, **({"help": help} if help else {}))

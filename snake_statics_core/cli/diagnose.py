@@ -9,8 +9,7 @@ from typing import Any
 from ..errors import InputError, OutputError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output, write_text
-from ..solvers import DEFAULT_SOLVER, SOLVERS
-from .args import noise
+from .args import add_noise_options, add_solver_option, check_noise_options
 
 __all__ = ["add_parser", "run"]
 
@@ -22,15 +21,14 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--config", required=True, help="robot parameter file: the nominal model")
     dg.add_argument("--json", required=True, help="the diagnosis as JSON")
     dg.add_argument("--report", help="directory for a summary, the JSON and figures")
-    dg.add_argument("--tip-sigma", type=float, default=None, help="[m] tip noise per coordinate (default: estimated)")
-    dg.add_argument("--theta-sigma", type=float, default=None, help="[rad] angle noise (default: estimated)")
+    add_noise_options(dg, "[m] tip noise per coordinate (default: estimated)", "[rad] angle noise (default: estimated)")
     dg.add_argument("--folds", type=int, default=5, help="k of the k-fold cross-validation (default 5)")
     dg.add_argument("--effects", nargs="*", default=None,
                     help="candidate effects (default: all; 'geometry' = the six geometric parameters)")
     dg.add_argument("--write-config", default=None, metavar="OUT.yaml",
                     help="the nominal parameter file with the named causes applied, for every command and the node")
     dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
-    dg.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    add_solver_option(dg)
     dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
 
 
@@ -44,8 +42,7 @@ def run(args: argparse.Namespace) -> int:
     if not effects:
         raise InputError("--effects: give at least one effect, or leave the option out for all")
     data = measured_set(args.data, params)
-    noise(args.tip_sigma, "--tip-sigma")
-    noise(args.theta_sigma, "--theta-sigma")
+    check_noise_options(args)
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)

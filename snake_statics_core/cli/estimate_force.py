@@ -11,10 +11,10 @@ from ..errors import InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
-from ..solvers import DEFAULT_SOLVER, SOLVERS
-from .args import noise
+from .args import add_noise_options, add_solver_option, check_noise_options
 
 __all__ = ["add_parser", "run"]
+
 
 def add_parser(sub: Any) -> None:
     """The ``estimate-force`` subcommand."""
@@ -22,10 +22,9 @@ def add_parser(sub: Any) -> None:
     ef.add_argument("data", help="measured-data CSV (tensions, orientation, tip and/or joint angles)")
     ef.add_argument("--config", required=True, help="robot parameter file")
     ef.add_argument("--output", required=True, help="CSV to write: the input rows plus est_force_*, cov_force_*")
-    ef.add_argument("--tip-sigma", type=float, default=None, help="[m] noise of a measured tip coordinate")
-    ef.add_argument("--theta-sigma", type=float, default=None, help="[rad] noise of a measured joint angle")
+    add_noise_options(ef, "[m] noise of a measured tip coordinate", "[rad] noise of a measured joint angle")
     ef.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
-    ef.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    add_solver_option(ef)
     ef.add_argument("--force", action="store_true", help="replace an existing --output")
 
 
@@ -33,8 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis.force_estimation import estimate_tip_forces, measured_counts
     from ..io.measured import read_measured_csv, write_lines_with_cells
     check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
-    noise(args.tip_sigma, "--tip-sigma")
-    noise(args.theta_sigma, "--theta-sigma")
+    check_noise_options(args)
     params = load_robot_params(args.config)
     data = read_measured_csv(args.data, n_cables=params.n_cables, n_joints=params.n_joints)
     if data.tip_forces is not None:

@@ -10,10 +10,10 @@ import numpy as np
 from ..errors import InputError, NoEquilibriumError, OutputError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
-from ..solvers import DEFAULT_SOLVER, SOLVERS
-from .args import floats, noise
+from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
 __all__ = ["add_parser", "run", "topic_names"]
+
 
 def add_parser(sub: Any) -> None:
     """The ``replay`` subcommand."""
@@ -24,16 +24,14 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--csv", help="also write the estimates as CSV")
     rp.add_argument("--force", action="store_true", help="replace an existing --csv")
     rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
-    rp.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    add_solver_option(rp)
     rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
     rp.add_argument("--max-orientation-age", type=float, default=1.0,
                     help="[s] older orientations are stale (0 = no limit; default 1)")
     rp.add_argument("--no-gravity", action="store_true")
     rp.add_argument("--base-frame", default="base_link")
-    rp.add_argument("--tip-sigma", type=float, default=None,
-                    help="[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages")
-    rp.add_argument("--theta-sigma", type=float, default=None,
-                    help="[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
+    add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
+                      "[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
     rp.add_argument("--max-measurement-age", type=float, default=0.1,
                     help="[s] a measurement pairs with the latest solved tensions at most this much older "
                          "(0 = no limit; default 0.1)")
@@ -76,8 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.csv:
         check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config, args.out], force=args.force)
     check_frame_name(args.base_frame, "--base-frame")
-    noise(args.tip_sigma, "--tip-sigma")
-    noise(args.theta_sigma, "--theta-sigma")
+    check_noise_options(args)
     topics = topic_names(args.topics)
     q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(floats(args.orientation, "--orientation", 4))
     settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,

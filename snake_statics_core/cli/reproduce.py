@@ -6,14 +6,15 @@ import argparse
 from typing import Any
 
 from ..app.reproduce import reproduce_lines
-from ..solvers import DEFAULT_SOLVER, SOLVERS
+from .args import add_solver_option
 
 __all__ = ["add_parser", "run"]
+
 
 def add_parser(sub: Any) -> None:
     """The ``reproduce`` subcommand."""
     r = sub.add_parser("reproduce", help="print the paper's Tables 1-3 next to ours")
-    r.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS)
+    add_solver_option(r)
 
 
 def run(args: argparse.Namespace) -> int:

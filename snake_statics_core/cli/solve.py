@@ -17,10 +17,11 @@ from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
 from ..model.kinematics import chain_frames, tip_pose
 from ..model.loads import Load, batch_inputs, make_load
-from ..solvers import DEFAULT_SOLVER, SOLVERS, solve, solve_batch
-from .args import floats, vector
+from ..solvers import DEFAULT_SOLVER, solve, solve_batch
+from .args import add_solver_option, floats, vector
 
 __all__ = ["add_parser", "run", "principal_json"]
+
 
 def add_parser(sub: Any) -> None:
     """The ``solve`` subcommand."""
@@ -33,8 +34,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--orientation", default=None,
                    help="base orientation q_wb as qx,qy,qz,qw (default 0,0,0,1: ground-mounted)")
     p.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity (the paper's Est.*)")
-    p.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS,
-                   help=f"equilibrium solver (default {DEFAULT_SOLVER}; gauss_seidel = the paper's)")
+    add_solver_option(p, f"equilibrium solver (default {DEFAULT_SOLVER}; gauss_seidel = the paper's)")
     p.add_argument("--tip-force", default=None, metavar="FX,FY,FZ",
                    help="[N] external force on the tip point, in base_link (added to the robot's tip_force)")
     p.add_argument("--tip-moment", default=None, metavar="MX,MY,MZ",

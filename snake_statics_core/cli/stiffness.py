@@ -21,6 +21,7 @@ __all__ = ["add_parser", "run", "DEFAULT_STIFFNESS_FIGURE"]
 
 DEFAULT_STIFFNESS_FIGURE = "out/stiffness.png"
 
+
 def add_parser(sub: Any) -> None:
     """The ``stiffness`` subcommand."""
     st = sub.add_parser("stiffness", help="tip compliance against pretension at a fixed bending: table and figure")

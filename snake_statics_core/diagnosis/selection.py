@@ -22,8 +22,6 @@ import copy
 import math
 from dataclasses import dataclass, field, replace
 
-import numpy as np
-import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.measured import MeasuredSet
@@ -37,7 +35,6 @@ from .statistics import (correlated_causes, design_warnings, fit_errors, identif
 
 __all__ = ["Diagnosis", "diagnose"]
 
-FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,9 @@ axes (Eqs. (1), (3)), and its length is
 
     l_jk(theta) = 2 (R - d_jk sin(theta/2) - h_jk cos(theta/2)).
 
-All functions accept leading batch dimensions (rows = samples).
+All functions accept leading batch dimensions (rows = samples). The slopes
+dl/dtheta and curvatures of these lengths enter the joint equations in their
+fused form (:mod:`.equations`).
 """
 
 from __future__ import annotations
@@ -39,8 +41,6 @@ __all__ = [
     "matrix_to_quaternion",
     "normalize_quaternion",
     "gap_lengths",
-    "gap_length_slopes",
-    "gap_length_curvatures",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -203,15 +203,3 @@ def gap_lengths(theta: FloatArray, d: FloatArray, h: FloatArray, R: float) -> Fl
     """
     half = np.asarray(theta, dtype=float)[..., None] / 2.0
     return 2.0 * (R - d * np.sin(half) - h * np.cos(half))          # Eqs. (1)-(4)
-
-
-def gap_length_slopes(theta: FloatArray, d: FloatArray, h: FloatArray) -> FloatArray:
-    """d l_jk / d theta_k = h sin(theta/2) - d cos(theta/2) [m/rad], (..., n_joints, n_cables)."""
-    half = np.asarray(theta, dtype=float)[..., None] / 2.0
-    return h * np.sin(half) - d * np.cos(half)
-
-
-def gap_length_curvatures(theta: FloatArray, d: FloatArray, h: FloatArray) -> FloatArray:
-    """d^2 l_jk / d theta_k^2 = (d sin(theta/2) + h cos(theta/2)) / 2 [m/rad^2]."""
-    half = np.asarray(theta, dtype=float)[..., None] / 2.0
-    return 0.5 * (d * np.sin(half) + h * np.cos(half))
