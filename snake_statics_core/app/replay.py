@@ -70,22 +70,24 @@ class ReplayResult:
 
 
 class _Rows:
-    """The rows of a ReplayResult, gathered chunk by chunk."""
+    """The rows of a ReplayResult, gathered chunk by chunk (only what the result holds: memory stays
+    small per message)."""
 
     def __init__(self) -> None:
-        self.parts: list[tuple[Estimates, FloatArray]] = []
+        self.parts: list[tuple[np.ndarray, ...]] = []
 
     def add(self, batch: Estimates, orientations: FloatArray) -> None:
-        self.parts.append((batch, orientations))
+        self.parts.append((batch.stamps, batch.theta, batch.tip_position, batch.converged, orientations,
+                           batch.unstable))
 
     def result(self, params: RobotParams, est: Estimator, n_written: int, replaced: tuple[str, ...]) -> ReplayResult:
-        def cat(values: list[np.ndarray], shape: tuple[int, ...], dtype: type = float) -> np.ndarray:
-            return np.concatenate(values) if values else np.zeros((0,) + shape, dtype=dtype)
-        b = [part for part, _ in self.parts]
-        return ReplayResult(cat([x.stamps for x in b], (), np.int64), cat([x.theta for x in b], (params.n_joints,)),
-                            cat([x.tip_position for x in b], (3,)), cat([x.converged for x in b], (), bool),
-                            cat([q for _, q in self.parts], (4,)), dict(est.rejections.totals), n_written,
-                            cat([x.unstable for x in b], (), bool), dict(est.counts.totals), replaced)
+        shapes = ((), (params.n_joints,), (3,), (), (4,), ())
+        dtypes = (np.int64, float, float, bool, float, bool)
+        cols = [np.concatenate([part[i] for part in self.parts]) if self.parts else np.zeros((0,) + shape, dtype)
+                for i, (shape, dtype) in enumerate(zip(shapes, dtypes))]
+        stamps, theta, tips, converged, orientations, unstable = cols
+        return ReplayResult(stamps, theta, tips, converged, orientations, dict(est.rejections.totals), n_written,
+                            unstable, dict(est.counts.totals), replaced)
 
 
 class _Outputs:
