@@ -5,9 +5,14 @@
   <version>0.1.0</version>
   <description>Live shape and tip-pose estimation of cable-driven rolling-joint snake robots from
     cable tensions and base orientation, with the links' gravity compensated (static model of
-    Hu et al., Robotics 2023). Pure-Python core (snake_statics_core) and a thin rclpy node.</description>
+    Hu et al., Robotics 2023). Python core (snake_statics_core, its model's loops compiled from one C file) and a thin rclpy
+    node.</description>
   <maintainer email="maintainers@snake-statics.invalid">snake-statics maintainers</maintainer>
   <license>BSD-3-Clause</license>
+
+  <!-- the model's compiled loops (snake_statics_core/model/kernel.c): a C compiler and Python's headers -->
+  <build_depend>python3-dev</build_depend>
+  <build_depend>python3-setuptools</build_depend>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -8,7 +8,7 @@ library then comes from the ros-jazzy-* wheels).
 from glob import glob
 from pathlib import Path
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = "snake_statics_ros"
 
@@ -42,7 +42,11 @@ setup(
         "plot": ["matplotlib>=3.7"],
         "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3", "mcap>=1.1", "mcap-ros2-support>=0.5"],
     },
-    zip_safe=True,
+    # the model's compiled loops (snake_statics_core/model/kernel.c: the chain, the joint residuals and their
+    # Jacobian); C99 and the Python C API only, no numpy headers (arrays are taken through the buffer protocol)
+    ext_modules=[Extension("snake_statics_core.model.kernel", ["snake_statics_core/model/kernel.c"],
+                           extra_compile_args=["-O2", "-std=c99"], libraries=["m"])],
+    zip_safe=False,
     entry_points={
         "console_scripts": [
             "snake-statics = snake_statics_ros.cli:main",

@@ -23,11 +23,13 @@ tau_k = dV/dtheta_k and their analytic Jacobian, on the chain of
 :func:`~snake_statics_core.model.kinematics.chain`. Every solver, the
 uncertainty, the compliance, the force estimate and the diagnosis call it;
 the paper's per-link wrench balance (Eqs. (13)-(14)) is kept apart, in the
-tests, as an independent check. Written so that a Newton iteration pays as
-few numpy calls as possible: for one sample the cost is numpy's per-call
-overhead, not arithmetic. The cable term is s (h T) - c (d T) with the sums
-h T, d T fixed for the sample
-(Eqs. (1)-(4)). Leading dimensions of the angles are samples (rows).
+tests, as an independent check. The residual, its chain and the Jacobian are
+computed in compiled loops over the joints (``kernel.c``, built with the
+package): for one sample numpy's per-call overhead, not the arithmetic, set
+the cost of the array form it replaced, which the tests' independent checks
+held it to (rounding: 2e-16 relative). The cable term is s (h T) - c (d T)
+with the sums h T, d T fixed for the sample (Eqs. (1)-(4)). Leading
+dimensions of the angles are samples (rows).
 """
 
 from __future__ import annotations
@@ -38,8 +40,9 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from .geometry import cross, skew
-from .kinematics import ChainFrames, chain, chain_coefficients, chain_frames
+from . import kernel
+from .geometry import cross
+from .kinematics import ChainFrames, chain_coefficients, chain_frames
 from .loads import Load, total_tip_load
 from .params import RobotParams
 
@@ -47,33 +50,34 @@ __all__ = ["JointEquations", "JointTerms", "friction_factors", "joint_torques", 
            "tip_jacobian"]
 
 FloatArray = npt.NDArray[np.float64]
-_IDENTITY = np.eye(3)
-_IDENTITY.setflags(write=False)
 
 
 @functools.lru_cache(maxsize=64)
 def _constants(params: RobotParams) -> tuple[object, ...]:
     """Per-robot constants of :class:`JointEquations` beyond the chain's (cached per robot)."""
     nj = params.n_joints
-    m = params.link_masses
-    # first moment of the distal masses as one product: sum_{i>k} m_i p_i = U @ p[1:]
-    U = np.triu(np.ones((nj, nj))) * m[None, 1:]
-    distal_mass = U.sum(axis=1) + params.tip_mass
-    upper = np.triu(np.ones((nj, nj), dtype=bool))
-    lower = np.tril(np.ones((nj, nj)), -1)
-    for arr in (U, distal_mass, upper, lower):
+    masses = np.ascontiguousarray(params.link_masses, dtype=float)
+    distal_mass = np.cumsum(masses[:0:-1])[::-1] + params.tip_mass               # sum_{i>k} m_i (+ the tip's)
+    for arr in (masses, distal_mass):
         arr.setflags(write=False)
-    return chain_coefficients(params), U, distal_mass, upper, lower
+    return chain_coefficients(params), masses, np.ascontiguousarray(distal_mass), nj
 
 
-def _tip_vector(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]
-                ) -> tuple[FloatArray | None, FloatArray | None]:
-    """The whole tip force (or moment), broadcast to the samples' shape, and its [.]_x^T; None if zero."""
+def _tip_total(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]) -> FloatArray | None:
+    """The whole tip force (or moment), broadcast to the samples' shape (contiguous); None if zero."""
     total = total_tip_load(constant, extra)
     if not np.any(total):
-        return None, None
-    total = np.array(np.broadcast_to(total, shape))
-    return total, skew(-total)                      # [F]_x^T = [-F]_x
+        return None
+    return np.ascontiguousarray(np.broadcast_to(total, shape), dtype=float)
+
+
+def _rows(value: FloatArray | None, lead: tuple[int, ...], tail: tuple[int, ...]) -> FloatArray | None:
+    """A per-sample input (..., *tail) as C-contiguous rows for angles of leading shape ``lead``."""
+    if value is None:
+        return None
+    if value.shape[:-len(tail)] != lead:
+        value = np.broadcast_to(value, lead + tail)
+    return np.ascontiguousarray(value, dtype=float)
 
 
 class JointTerms(NamedTuple):
@@ -134,25 +138,26 @@ class JointEquations:
     True
     """
 
-    __slots__ = ("_nj", "_hT", "_dT", "_g", "_gxT", "_mu", "_m_tip", "_const", "_F", "_FxT", "_M", "_MxT",
-                 "_hole_heights", "_hole_offsets")
+    __slots__ = ("_nj", "_hT", "_dT", "_g", "_mu", "_m_tip", "_const", "_F", "_M", "_hole_heights",
+                 "_hole_offsets", "_scalars")
 
     def __init__(self, params: RobotParams, tensions: FloatArray, gravity: FloatArray,
                  friction: float = 0.0, tip_force: FloatArray | None = None,
                  tip_moment: FloatArray | None = None) -> None:
         T = np.asarray(tensions, dtype=float)
-        g = np.asarray(gravity, dtype=float)
+        g = np.ascontiguousarray(gravity, dtype=float)
         self._nj = params.n_joints
-        self._hT = T @ params.hole_heights.T           # sum_j h_jk T_j (..., n_joints)
-        self._dT = T @ params.hole_offsets.T
+        self._hT = np.ascontiguousarray(T @ params.hole_heights.T)   # sum_j h_jk T_j (..., n_joints)
+        self._dT = np.ascontiguousarray(T @ params.hole_offsets.T)
         self._g = g
-        self._gxT = skew(-g)                           # [g]_x^T: w @ [g]_x^T = g x w
         self._mu = float(friction)
         self._m_tip = params.tip_mass
         self._hole_heights, self._hole_offsets = params.hole_heights, params.hole_offsets
         self._const = _constants(params)
-        self._F, self._FxT = _tip_vector(params.tip_force, tip_force, g.shape)
-        self._M, self._MxT = _tip_vector(params.tip_moment, tip_moment, g.shape)
+        chain_scalars = self._const[0].scalars
+        self._scalars = np.array([chain_scalars[0], chain_scalars[1], chain_scalars[2], self._m_tip, self._mu])
+        self._F = _tip_total(params.tip_force, tip_force, g.shape)
+        self._M = _tip_total(params.tip_moment, tip_moment, g.shape)
 
     @classmethod
     def from_load(cls, params: RobotParams, load: Load) -> "JointEquations":
@@ -167,71 +172,54 @@ class JointEquations:
     def take(self, idx: npt.NDArray[np.intp]) -> "JointEquations":
         """The equations of the rows ``idx`` of a batch."""
         out = object.__new__(JointEquations)
-        out._nj, out._mu, out._m_tip, out._const = self._nj, self._mu, self._m_tip, self._const
+        out._nj, out._mu, out._m_tip, out._const, out._scalars = (self._nj, self._mu, self._m_tip, self._const,
+                                                                  self._scalars)
         out._hole_heights, out._hole_offsets = self._hole_heights, self._hole_offsets
-        out._hT, out._dT, out._g, out._gxT = self._hT[idx], self._dT[idx], self._g[idx], self._gxT[idx]
-        for name in ("_F", "_FxT", "_M", "_MxT"):
-            value = getattr(self, name)
-            setattr(out, name, None if value is None else value[idx])
+        out._hT, out._dT, out._g = self._hT[idx], self._dT[idx], self._g[idx]
+        out._F = None if self._F is None else self._F[idx]
+        out._M = None if self._M is None else self._M[idx]
         return out
 
     def residual(self, theta: FloatArray) -> JointTerms:
-        """tau(theta) [N m] and the terms at ``theta`` (..., n_joints) [rad]."""
-        coefficients, U, distal_mass, _, _ = self._const
-        ch = chain(coefficients, theta)
-        pos, contacts, w = ch.positions, ch.contacts, ch.axes
-        first = U @ pos[..., 1:, :]                                      # sum_{i>k} m_i p_i
-        if self._m_tip:
-            first += self._m_tip * ch.tip[..., None, :]
-        Q = first - distal_mass[:, None] * contacts
-        gw = w @ self._gxT                                               # g x w_k
-        s, c = ch.half_sin, ch.half_cos
-        slope = s * self._hT - c * self._dT              # sum_j T_j dl_jk/dtheta_k, Eqs. (1)-(4)
-        factors = None
-        if self._mu:
-            factors = friction_factors(self._mu, theta)
-            tau = slope * factors
-        else:
-            tau = slope.copy()
-        tau -= np.einsum("...ki,...ki->...k", Q, gw)                    # - w_k . (Q_k x g), Eq. (16)
-        arm = fw = None
-        if self._F is not None:                                          # - w_k . ((p_tip - c_k) x F)
-            arm = ch.tip[..., None, :] - contacts
-            fw = w @ self._FxT
-            tau -= np.einsum("...ki,...ki->...k", arm, fw)
-        if self._M is not None:                                          # - w_k . M
-            tau -= (w @ self._M[..., :, None])[..., 0]
-        return JointTerms(tau, s, c, w, Q, gw, ch.contact_rates, slope, factors, arm, fw, ch.rotations, pos, contacts,
-                          ch.tip)
+        """tau(theta) [N m] and the terms at ``theta`` (..., n_joints) [rad].
+
+        tau_k = sum_j T_j dl_jk/dtheta_k a_k - w_k . (Q_k x g) - w_k . ((p_tip - c_k) x F) - w_k . M
+        (Eq. (16); a_k the friction factors), with Q_k = sum_{i>k} m_i (p_i - c_k).
+        """
+        coefficients, masses, _, nj = self._const
+        theta = np.ascontiguousarray(theta, dtype=float)
+        lead = theta.shape[:-1]
+        rows = theta.size // nj if nj else 0
+        hT, dT = _rows(self._hT, lead, (nj,)), _rows(self._dT, lead, (nj,))
+        g, F, M = _rows(self._g, lead, (3,)), _rows(self._F, lead, (3,)), _rows(self._M, lead, (3,))
+        vec = lead + (nj, 3)
+        tau, s, c, slope = (np.empty(lead + (nj,)) for _ in range(4))
+        w, Q, gw, e, contacts, first = (np.empty(vec) for _ in range(6))
+        factors = np.empty(lead + (nj,)) if self._mu else None
+        arm, fw = (np.empty(vec), np.empty(vec)) if F is not None else (None, None)
+        rot, pos, tip = np.empty(lead + (nj + 1, 3, 3)), np.empty(lead + (nj + 1, 3)), np.empty(lead + (3,))
+        kernel.residual(rows, nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base,
+                        masses, hT, dT, g, F, M, tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts,
+                        tip, first)
+        return JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
 
     def jacobian(self, terms: JointTerms, theta: FloatArray) -> FloatArray:
         """d tau/d theta (..., n_joints, n_joints) [N m/rad] at ``theta``, whose ``terms`` these are.
 
-        For l >= k, H_kl = -(w_k . Q_l)(w_l . g) + (w_k . w_l)(Q_l . g); the
-        matrix is symmetric without friction; the diagonal adds the contact
-        point's own motion and the cable curvature.
+        For l >= k, H_kl = -(w_k . Q_l)(w_l . g) + (w_k . w_l)(Q_l . g) (and the same for the tip force,
+        a unit mass at the tip in the field F); the matrix is symmetric without friction and tip moment;
+        the diagonal adds the contact point's own motion and the cable curvature; a tip moment adds
+        -w_k . (M x w_l) and friction sum_j T_j dl_jk/dtheta_k a_k (-mu sign(theta_l)) below the diagonal.
         """
-        _, _, distal_mass, upper, lower = self._const
-        w, Q, g = terms.w, terms.Q, self._g[..., :, None]
-        wg, Qg = (w @ g).swapaxes(-1, -2), (Q @ g).swapaxes(-1, -2)            # (..., 1, nj)
-        ww = w @ w.swapaxes(-1, -2)
-        M = (w @ Q.swapaxes(-1, -2)) * -wg + ww * Qg
-        if terms.tip_arm is not None:            # the tip force: a unit mass at the tip in the field F
-            F = self._F[..., :, None]
-            wF, aF = (w @ F).swapaxes(-1, -2), (terms.tip_arm @ F).swapaxes(-1, -2)
-            M += (w @ terms.tip_arm.swapaxes(-1, -2)) * -wF + ww * aF
-        H = np.where(upper, M, M.swapaxes(-1, -2))
-        if self._M is not None:                  # d w_k/d theta_l = w_l x w_k (l < k): -w_k . (M x w_l)
-            H -= lower * (w @ (w @ self._MxT).swapaxes(-1, -2))
-        curvature = 0.5 * (terms.s * self._dT + terms.c * self._hT)   # sum_j T_j d^2 l_jk/dtheta_k^2
-        if self._mu:
-            curvature = curvature * terms.factors
-            dfactors = -self._mu * np.sign(theta)            # d a_k/d theta_l = -mu sign(theta_l) a_k, l < k
-            H += lower * ((terms.slope * terms.factors)[..., :, None] * dfactors[..., None, :])
-        diagonal = np.einsum("...ii->...i", H)                          # a writeable view
-        diagonal += distal_mass * np.einsum("...ki,...ki->...k", terms.e, terms.gw) + curvature
-        if terms.fw is not None:
-            diagonal += np.einsum("...ki,...ki->...k", terms.e, terms.fw)
+        _, _, distal_mass, nj = self._const
+        theta = np.ascontiguousarray(theta, dtype=float)
+        lead = theta.shape[:-1]
+        rows = theta.size // nj if nj else 0
+        H = np.empty(lead + (nj, nj))
+        kernel.jacobian(rows, nj, theta, _rows(self._g, lead, (3,)), _rows(self._F, lead, (3,)),
+                        _rows(self._M, lead, (3,)), self._scalars[4:], distal_mass, _rows(self._hT, lead, (nj,)),
+                        _rows(self._dT, lead, (nj,)), terms.s, terms.c, terms.w, terms.Q, terms.gw, terms.e,
+                        terms.slope, terms.factors, terms.tip_arm, terms.fw, H)
         return H
 
     def tension_jacobian(self, terms: JointTerms) -> FloatArray:
