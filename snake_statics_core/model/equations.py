@@ -203,6 +203,34 @@ class JointEquations:
                         tip, first)
         return JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
 
+    def newton(self, theta0: FloatArray, *, xtol: float, final_step: float, max_iterations: int,
+               max_backtracks: int, limit: float) -> tuple[int, FloatArray, JointTerms, FloatArray, int, bool, float]:
+        """Newton's method on one sample from ``theta0`` (n_joints,), compiled with these equations.
+
+        The iteration of :func:`~snake_statics_core.solvers.newton.solve_newton` (which documents it):
+        Newton steps backtracked on phi = |tau|^2 / 2, shortened to stay within +-``limit``; converged
+        when the chord step after a full step is within ``xtol`` or a step is within ``final_step``,
+        that last step taken too. Returns (status, theta, terms at theta, H, iterations, whether H was
+        positive definite (Cholesky), the last step [rad]); status 0 converged, 1 no convergence in
+        ``max_iterations``, 2 stopped where the batched solver's other steps are needed (H singular, a
+        step not finite, no descent of phi), at the iterate it had.
+        """
+        coefficients, masses, distal_mass, nj = self._const
+        theta = np.array(theta0, dtype=float).reshape(nj)
+        vec = (nj, 3)
+        tau, s, c, slope = (np.empty(nj) for _ in range(4))
+        w, Q, gw, e, contacts, first = (np.empty(vec) for _ in range(6))
+        factors = np.empty(nj) if self._mu else None
+        arm, fw = (np.empty(vec), np.empty(vec)) if self._F is not None else (None, None)
+        rot, pos, tip = np.empty((nj + 1, 3, 3)), np.empty((nj + 1, 3)), np.empty(3)
+        H, info = np.empty((nj, nj)), np.empty(4)
+        options = np.array([xtol, final_step, max_iterations, max_backtracks, float(self.conservative), limit])
+        kernel.newton(nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base, masses,
+                      distal_mass, self._hT, self._dT, self._g, self._F, self._M, options, tau, s, c, w, Q, gw, e,
+                      slope, factors, arm, fw, rot, pos, contacts, tip, first, H, info, None)
+        terms = JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
+        return int(info[0]), theta, terms, H, int(info[1]), bool(info[2]), float(info[3])
+
     def jacobian(self, terms: JointTerms, theta: FloatArray) -> FloatArray:
         """d tau/d theta (..., n_joints, n_joints) [N m/rad] at ``theta``, whose ``terms`` these are.
 

@@ -8,6 +8,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct { Py_buffer b; int used; } Buf;
@@ -75,6 +76,127 @@ static void chain_one(Py_ssize_t nj, const double *th, const double *ax, const d
     for (int j = 0; j < 3; j++) ti[j] = pi[3 * nj + j] + tip_arm * Rl[3 * j + 2];  /* the tip */
 }
 
+/* The robot and one sample's loads: what the residual of one sample reads. */
+typedef struct {
+    Py_ssize_t nj;
+    const double *ax, *bd, *base, *mass, *dm;      /* axes, bends (nj, 3), base (3), masses (nj + 1), distal mass (nj) */
+    double L, R, tip_arm, m_tip, mu;
+    const double *hT, *dT, *g, *F, *M;             /* (nj), (nj), (3), (3) or NULL, (3) or NULL */
+} Model;
+
+/* The terms of one sample's residual (pointers into arrays of one sample). */
+typedef struct {
+    double *tau, *s, *c, *w, *Q, *gw, *e, *slope, *fac, *arm, *fw, *rot, *pos, *con, *tip, *first;
+} Terms;
+
+/* Joint residuals tau_k = dV/dtheta_k (Eq. (16)) and their terms at th, for one sample. */
+static void residual_one(const Model *m, const double *th, Terms *t) {
+    const Py_ssize_t nj = m->nj;
+    chain_one(nj, th, m->ax, m->bd, m->L, m->R, m->tip_arm, m->base, t->rot, t->pos, t->w, t->con, t->e, t->s,
+              t->c, t->tip);
+    /* first moment of the distal masses, sum_{i>k} m_i p_i (+ the tip mass), and Q_k = first_k - m_k c_k */
+    double acc[3] = {m->m_tip * t->tip[0], m->m_tip * t->tip[1], m->m_tip * t->tip[2]}, macc = m->m_tip;
+    for (Py_ssize_t k = nj - 1; k >= 0; k--) {
+        double mk = m->mass[k + 1];
+        for (int j = 0; j < 3; j++) acc[j] += mk * t->pos[3 * (k + 1) + j];
+        macc += mk;
+        for (int j = 0; j < 3; j++) {
+            t->first[3 * k + j] = acc[j];
+            t->Q[3 * k + j] = acc[j] - macc * t->con[3 * k + j];
+        }
+    }
+    double wrap = 0.0;
+    for (Py_ssize_t k = 0; k < nj; k++) {
+        double sl = t->s[k] * m->hT[k] - t->c[k] * m->dT[k];                 /* Eqs. (1)-(4) */
+        t->slope[k] = sl;
+        double r = sl;
+        if (t->fac) {
+            double f = exp(-m->mu * wrap);
+            t->fac[k] = f;
+            r = sl * f;
+            wrap += fabs(th[k]);
+        }
+        double *gwk = t->gw + 3 * k;
+        cross3(m->g, t->w + 3 * k, gwk);                                      /* g x w_k */
+        r -= dot3(t->Q + 3 * k, gwk);                                         /* Eq. (16) */
+        if (m->F) {
+            double *ak = t->arm + 3 * k, *fk = t->fw + 3 * k;
+            for (int j = 0; j < 3; j++) ak[j] = t->tip[j] - t->con[3 * k + j];
+            cross3(m->F, t->w + 3 * k, fk);                                   /* F x w_k */
+            r -= dot3(ak, fk);
+        }
+        if (m->M) r -= dot3(t->w + 3 * k, m->M);
+        t->tau[k] = r;
+    }
+}
+
+/* d tau / d theta (nj, nj) of one sample from its residual's terms at th. */
+static void jacobian_one(const Model *m, const double *th, const Terms *t, double *H) {
+    const Py_ssize_t nj = m->nj;
+    for (Py_ssize_t l = 0; l < nj; l++) {
+        const double *wl = t->w + 3 * l, *Ql = t->Q + 3 * l;
+        double wg = dot3(wl, m->g), Qg = dot3(Ql, m->g), wF = 0.0, aF = 0.0;
+        const double *al = NULL;
+        if (m->F) { al = t->arm + 3 * l; wF = dot3(wl, m->F); aF = dot3(al, m->F); }
+        for (Py_ssize_t k = 0; k <= l; k++) {          /* H_kl = -(w_k . Q_l)(w_l . g) + (w_k . w_l)(Q_l . g), l >= k */
+            const double *wk = t->w + 3 * k;
+            double ww = dot3(wk, wl);
+            double h = -dot3(wk, Ql) * wg + ww * Qg;
+            if (m->F) h += -dot3(wk, al) * wF + ww * aF;                    /* the tip force: a unit mass at the tip */
+            H[k * nj + l] = h;
+            H[l * nj + k] = h;
+        }
+    }
+    if (m->M) {                                         /* d w_k/d theta_l = w_l x w_k (l < k): -w_k . (M x w_l) */
+        for (Py_ssize_t l = 0; l < nj; l++) {
+            double mw[3];
+            cross3(m->M, t->w + 3 * l, mw);
+            for (Py_ssize_t k = l + 1; k < nj; k++) H[k * nj + l] -= dot3(t->w + 3 * k, mw);
+        }
+    }
+    for (Py_ssize_t k = 0; k < nj; k++) {
+        double curv = 0.5 * (t->s[k] * m->dT[k] + t->c[k] * m->hT[k]);      /* sum_j T_j d^2 l_jk / dtheta_k^2 */
+        if (t->fac) {
+            curv *= t->fac[k];
+            double st = t->slope[k] * t->fac[k];
+            for (Py_ssize_t l = 0; l < k; l++) {         /* d a_k/d theta_l = -mu sign(theta_l) a_k, l < k */
+                double sg = (th[l] > 0.0) - (th[l] < 0.0);
+                H[k * nj + l] += st * (-m->mu * sg);
+            }
+        }
+        double d = m->dm[k] * dot3(t->e + 3 * k, t->gw + 3 * k) + curv;
+        if (m->F) d += dot3(t->e + 3 * k, t->fw + 3 * k);
+        H[k * nj + k] += d;
+    }
+}
+
+/* The terms of sample i of batch arrays. */
+static Terms terms_of(Buf *buf, int first_index, Py_ssize_t i, Py_ssize_t nj) {
+    const Py_ssize_t n = nj + 1;
+    double **p[16];
+    Terms t;
+    double *const base[16] = {D(first_index), D(first_index + 1), D(first_index + 2), D(first_index + 3),
+                              D(first_index + 4), D(first_index + 5), D(first_index + 6), D(first_index + 7),
+                              D(first_index + 8), D(first_index + 9), D(first_index + 10), D(first_index + 11),
+                              D(first_index + 12), D(first_index + 13), D(first_index + 14), D(first_index + 15)};
+    const Py_ssize_t size[16] = {nj, nj, nj, 3 * nj, 3 * nj, 3 * nj, 3 * nj, nj, nj, 3 * nj, 3 * nj, 9 * n, 3 * n,
+                                 3 * nj, 3, 3 * nj};
+    p[0] = &t.tau; p[1] = &t.s; p[2] = &t.c; p[3] = &t.w; p[4] = &t.Q; p[5] = &t.gw; p[6] = &t.e; p[7] = &t.slope;
+    p[8] = &t.fac; p[9] = &t.arm; p[10] = &t.fw; p[11] = &t.rot; p[12] = &t.pos; p[13] = &t.con; p[14] = &t.tip;
+    p[15] = &t.first;
+    for (int j = 0; j < 16; j++) *p[j] = base[j] ? base[j] + i * size[j] : NULL;
+    return t;
+}
+
+/* The model of sample i (per-sample loads of batch arrays; a (3,) or (nj,) array serves every sample). */
+static Model model_of(Py_ssize_t nj, const double *ax, const double *bd, const double *sc, const double *base,
+                      const double *mass, const double *dm, const double *hT, const double *dT, const double *g,
+                      const double *F, const double *M, Py_ssize_t i) {
+    Model m = {nj, ax, bd, base, mass, dm, sc[0], sc[1], sc[2], sc[3], sc[4], hT + i * nj, dT + i * nj, g + 3 * i,
+               F ? F + 3 * i : NULL, M ? M + 3 * i : NULL};
+    return m;
+}
+
 /* chain(n_samples, n_joints, theta, axes, bends, scalars[L, R, tip_arm], base,
  *       rot, pos, w, contacts, e, s, c, tip) */
 static PyObject *chain(PyObject *self, PyObject *args) {
@@ -102,7 +224,7 @@ static PyObject *chain(PyObject *self, PyObject *args) {
 
 /* residual(n_samples, n_joints, theta, axes, bends, scalars[L, R, tip_arm, m_tip, mu], base, masses,
  *          hT, dT, g, F|None, M|None,
- *          tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip) */
+ *          tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first) */
 static PyObject *residual(PyObject *self, PyObject *args) {
     Py_ssize_t B, nj;
     PyObject *o[27];
@@ -116,53 +238,11 @@ static PyObject *residual(PyObject *self, PyObject *args) {
                                     "rot", "pos", "contacts", "tip", "first"};
     for (int i = 0; i < 27; i++)
         if (get(o[i], &buf[i], i >= 11, names[i]) < 0) { release(buf, i); return NULL; }
-    const double *theta = D(0), *ax = D(1), *bd = D(2), *sc = D(3), *base = D(4), *mass = D(5);
-    const double *hT = D(6), *dT = D(7), *g = D(8), *F = D(9), *Mm = D(10);
-    double *tau = D(11), *s = D(12), *c = D(13), *w = D(14), *Q = D(15), *gw = D(16), *e = D(17);
-    double *slope = D(18), *fac = D(19), *arm = D(20), *fw = D(21), *rot = D(22), *pos = D(23);
-    double *con = D(24), *tip = D(25), *first = D(26);
-    const double L = sc[0], R = sc[1], tip_arm = sc[2], m_tip = sc[3], mu = sc[4];
-    const Py_ssize_t n = nj + 1;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < B; i++) {
-        const double *th = theta + i * nj;
-        double *Ri = rot + i * n * 9, *pi = pos + i * n * 3, *wi = w + i * nj * 3, *ci = con + i * nj * 3;
-        double *ei = e + i * nj * 3, *si = s + i * nj, *cci = c + i * nj, *Qi = Q + i * nj * 3;
-        double *gwi = gw + i * nj * 3, *ti = tip + i * 3, *fi = first + i * nj * 3;
-        const double *gi = g + i * 3;
-        chain_one(nj, th, ax, bd, L, R, tip_arm, base, Ri, pi, wi, ci, ei, si, cci, ti);
-        /* first moment of the distal masses, sum_{i>k} m_i p_i (+ the tip mass), and Q_k = first_k - m_k c_k */
-        double acc[3] = {m_tip * ti[0], m_tip * ti[1], m_tip * ti[2]}, macc = m_tip;
-        for (Py_ssize_t k = nj - 1; k >= 0; k--) {
-            double m = mass[k + 1];
-            for (int j = 0; j < 3; j++) acc[j] += m * pi[3 * (k + 1) + j];
-            macc += m;
-            for (int j = 0; j < 3; j++) { fi[3 * k + j] = acc[j]; Qi[3 * k + j] = acc[j] - macc * ci[3 * k + j]; }
-        }
-        double wrap = 0.0;
-        for (Py_ssize_t k = 0; k < nj; k++) {
-            double sl = si[k] * hT[i * nj + k] - cci[k] * dT[i * nj + k];  /* Eqs. (1)-(4) */
-            slope[i * nj + k] = sl;
-            double t = sl;
-            if (fac) {
-                double f = exp(-mu * wrap);
-                fac[i * nj + k] = f;
-                t = sl * f;
-                wrap += fabs(th[k]);
-            }
-            double *gwk = gwi + 3 * k;
-            cross3(gi, wi + 3 * k, gwk);                                      /* g x w_k */
-            t -= dot3(Qi + 3 * k, gwk);                                       /* Eq. (16) */
-            if (F) {
-                const double *Fi = F + i * 3;
-                double *ak = arm + i * nj * 3 + 3 * k, *fk = fw + i * nj * 3 + 3 * k;
-                for (int j = 0; j < 3; j++) ak[j] = ti[j] - ci[3 * k + j];
-                cross3(Fi, wi + 3 * k, fk);                                    /* F x w_k */
-                t -= dot3(ak, fk);
-            }
-            if (Mm) t -= dot3(wi + 3 * k, Mm + i * 3);
-            tau[i * nj + k] = t;
-        }
+        Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), NULL, D(6), D(7), D(8), D(9), D(10), i);
+        Terms t = terms_of(buf, 11, i, nj);
+        residual_one(&m, D(0) + i * nj, &t);
     }
     Py_END_ALLOW_THREADS
     release(buf, 27);
@@ -183,60 +263,229 @@ static PyObject *jacobian(PyObject *self, PyObject *args) {
                                     "Q", "gw", "e", "slope", "factors", "arm", "fw", "H"};
     for (int i = 0; i < 19; i++)
         if (get(o[i], &buf[i], i == 18, names[i]) < 0) { release(buf, i); return NULL; }
-    const double *theta = D(0), *g = D(1), *F = D(2), *Mm = D(3), mu = D(4)[0], *dm = D(5), *hT = D(6), *dT = D(7);
-    const double *s = D(8), *c = D(9), *w = D(10), *Q = D(11), *gw = D(12), *e = D(13), *slope = D(14);
-    const double *fac = D(15), *arm = D(16), *fw = D(17);
-    double *H = D(18);
+    const double mu = D(4)[0];
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < B; i++) {
-        const double *wi = w + i * nj * 3, *Qi = Q + i * nj * 3, *gi = g + i * 3;
-        double *Hi = H + i * nj * nj;
-        for (Py_ssize_t l = 0; l < nj; l++) {
-            const double *wl = wi + 3 * l, *Ql = Qi + 3 * l;
-            double wg = dot3(wl, gi), Qg = dot3(Ql, gi), wF = 0.0, aF = 0.0;
-            const double *al = NULL;
-            if (F) { al = arm + i * nj * 3 + 3 * l; wF = dot3(wl, F + i * 3); aF = dot3(al, F + i * 3); }
-            for (Py_ssize_t k = 0; k <= l; k++) {      /* H_kl = -(w_k . Q_l)(w_l . g) + (w_k . w_l)(Q_l . g), l >= k */
-                const double *wk = wi + 3 * k;
-                double ww = dot3(wk, wl);
-                double h = -dot3(wk, Ql) * wg + ww * Qg;
-                if (F) h += -dot3(wk, al) * wF + ww * aF;                    /* the tip force: a unit mass at the tip */
-                Hi[k * nj + l] = h;
-                Hi[l * nj + k] = h;
-            }
-        }
-        if (Mm) {                                       /* d w_k/d theta_l = w_l x w_k (l < k): -w_k . (M x w_l) */
-            const double *Mi = Mm + i * 3;
-            for (Py_ssize_t l = 0; l < nj; l++) {
-                double mw[3];
-                cross3(Mi, wi + 3 * l, mw);
-                for (Py_ssize_t k = l + 1; k < nj; k++) Hi[k * nj + l] -= dot3(wi + 3 * k, mw);
-            }
-        }
-        for (Py_ssize_t k = 0; k < nj; k++) {
-            double curv = 0.5 * (s[i * nj + k] * dT[i * nj + k] + c[i * nj + k] * hT[i * nj + k]);
-            if (fac) {
-                curv *= fac[i * nj + k];
-                double st = slope[i * nj + k] * fac[i * nj + k];
-                for (Py_ssize_t l = 0; l < k; l++) {     /* d a_k/d theta_l = -mu sign(theta_l) a_k, l < k */
-                    double th = theta[i * nj + l];
-                    double sg = (th > 0.0) - (th < 0.0);
-                    Hi[k * nj + l] += st * (-mu * sg);
-                }
-            }
-            double d = dm[k] * dot3(e + i * nj * 3 + 3 * k, gw + i * nj * 3 + 3 * k) + curv;
-            if (F) d += dot3(e + i * nj * 3 + 3 * k, fw + i * nj * 3 + 3 * k);
-            Hi[k * nj + k] += d;
-        }
+        const double sc[5] = {0.0, 0.0, 0.0, 0.0, mu};
+        Model m = model_of(nj, NULL, NULL, sc, NULL, NULL, D(5), D(6), D(7), D(1), D(2), D(3), i);
+        Terms t = {NULL, D(8) + i * nj, D(9) + i * nj, D(10) + i * nj * 3, D(11) + i * nj * 3, D(12) + i * nj * 3,
+                   D(13) + i * nj * 3, D(14) + i * nj, D(15) ? D(15) + i * nj : NULL, D(16) ? D(16) + i * nj * 3 : NULL,
+                   D(17) ? D(17) + i * nj * 3 : NULL, NULL, NULL, NULL, NULL, NULL};
+        jacobian_one(&m, D(0) + i * nj, &t, D(18) + i * nj * nj);
     }
     Py_END_ALLOW_THREADS
     release(buf, 19);
     Py_RETURN_NONE;
 }
 
+/* ---- Newton's method for one sample (the single solve of solvers/newton.py) ------------------------------- */
+
+/* Cholesky factor L (lower, row-major) of a symmetric positive definite A; 0 on success, -1 if A is not. */
+static int cholesky(Py_ssize_t n, const double *A, double *L) {
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t j = 0; j <= i; j++) {
+            double s = A[i * n + j];
+            for (Py_ssize_t k = 0; k < j; k++) s -= L[i * n + k] * L[j * n + k];
+            if (i == j) {
+                if (!(s > 0.0)) return -1;
+                L[i * n + i] = sqrt(s);
+            } else {
+                L[i * n + j] = s / L[j * n + j];
+            }
+        }
+    return 0;
+}
+
+/* LU factors (in place of a copy of A, row-major) with partial pivoting; 0, or -1 for an exact zero pivot. */
+static int lu(Py_ssize_t n, const double *A, double *LU, Py_ssize_t *piv) {
+    memcpy(LU, A, (size_t)(n * n) * sizeof(double));
+    for (Py_ssize_t k = 0; k < n; k++) {
+        Py_ssize_t p = k;
+        for (Py_ssize_t i = k + 1; i < n; i++) if (fabs(LU[i * n + k]) > fabs(LU[p * n + k])) p = i;
+        piv[k] = p;
+        if (LU[p * n + k] == 0.0) return -1;
+        if (p != k)
+            for (Py_ssize_t j = 0; j < n; j++) { double x = LU[k * n + j]; LU[k * n + j] = LU[p * n + j]; LU[p * n + j] = x; }
+        for (Py_ssize_t i = k + 1; i < n; i++) {
+            double f = LU[i * n + k] /= LU[k * n + k];
+            for (Py_ssize_t j = k + 1; j < n; j++) LU[i * n + j] -= f * LU[k * n + j];
+        }
+    }
+    return 0;
+}
+
+/* x = -A^-1 b from the factors (chol: L L^T; else LU with pivots). */
+static void minus_solve(Py_ssize_t n, int chol, const double *F, const Py_ssize_t *piv, const double *b, double *x) {
+    for (Py_ssize_t i = 0; i < n; i++) x[i] = -b[i];
+    if (chol) {
+        for (Py_ssize_t i = 0; i < n; i++) {             /* L y = -b */
+            for (Py_ssize_t k = 0; k < i; k++) x[i] -= F[i * n + k] * x[k];
+            x[i] /= F[i * n + i];
+        }
+        for (Py_ssize_t i = n - 1; i >= 0; i--) {        /* L^T x = y */
+            for (Py_ssize_t k = i + 1; k < n; k++) x[i] -= F[k * n + i] * x[k];
+            x[i] /= F[i * n + i];
+        }
+        return;
+    }
+    for (Py_ssize_t k = 0; k < n; k++)
+        if (piv[k] != k) { double t = x[k]; x[k] = x[piv[k]]; x[piv[k]] = t; }
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t k = 0; k < i; k++) x[i] -= F[i * n + k] * x[k];
+    for (Py_ssize_t i = n - 1; i >= 0; i--) {
+        for (Py_ssize_t k = i + 1; k < n; k++) x[i] -= F[i * n + k] * x[k];
+        x[i] /= F[i * n + i];
+    }
+}
+
+static double max_abs(Py_ssize_t n, const double *x) {
+    double m = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double a = fabs(x[i]);
+        if (!(a <= m)) m = a;                            /* NaN propagates */
+    }
+    return m;
+}
+
+static double half_square(Py_ssize_t n, const double *x) {
+    double s = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) s += x[i] * x[i];
+    return 0.5 * s;
+}
+
+/* Terms of one sample in one block of memory (for the iterate and the candidate). */
+static double *terms_alloc(Py_ssize_t nj, Terms *t, int fac, int force) {
+    const Py_ssize_t n = nj + 1;
+    double *mem = malloc((size_t)(5 * nj + 24 * nj + 12 * n + 3) * sizeof(double));   /* 5 of nj, 8 of 3 nj */
+    if (!mem) return NULL;
+    double *q = mem;
+    t->tau = q; q += nj; t->s = q; q += nj; t->c = q; q += nj; t->slope = q; q += nj;
+    t->fac = fac ? q : NULL; q += nj;
+    t->w = q; q += 3 * nj; t->Q = q; q += 3 * nj; t->gw = q; q += 3 * nj; t->e = q; q += 3 * nj;
+    t->con = q; q += 3 * nj; t->first = q; q += 3 * nj;
+    t->arm = force ? q : NULL; q += 3 * nj; t->fw = force ? q : NULL; q += 3 * nj;
+    t->rot = q; q += 9 * n; t->pos = q; q += 3 * n; t->tip = q;
+    return mem;
+}
+
+static void terms_copy(Py_ssize_t nj, const Terms *from, Terms *to) {
+    const Py_ssize_t n = nj + 1;
+    double *const *dst[16] = {&to->tau, &to->s, &to->c, &to->w, &to->Q, &to->gw, &to->e, &to->slope, &to->fac,
+                              &to->arm, &to->fw, &to->rot, &to->pos, &to->con, &to->tip, &to->first};
+    double *const src[16] = {from->tau, from->s, from->c, from->w, from->Q, from->gw, from->e, from->slope, from->fac,
+                             from->arm, from->fw, from->rot, from->pos, from->con, from->tip, from->first};
+    const Py_ssize_t size[16] = {nj, nj, nj, 3 * nj, 3 * nj, 3 * nj, 3 * nj, nj, nj, 3 * nj, 3 * nj, 9 * n, 3 * n,
+                                 3 * nj, 3, 3 * nj};
+    for (int j = 0; j < 16; j++)
+        if (*dst[j] && src[j]) memcpy(*dst[j], src[j], (size_t)size[j] * sizeof(double));
+}
+
+enum { CONVERGED = 0, NOT_CONVERGED = 1, FALLBACK = 2, NO_MEMORY = 3 };
+
+/* Newton's method on one sample: Newton steps backtracked on phi = |tau|^2 / 2, converged when the chord
+ * step after a full step is within xtol, or a step is within final (that last step is taken too). The
+ * same iteration as the batched solver's; where it would need the batched solver's other steps (H singular,
+ * a step not finite, no descent of phi), it stops with FALLBACK at the iterate it has. */
+static int newton_one(const Model *m, double *theta, const double *opt, Terms *out, double *H, double *info) {
+    const Py_ssize_t nj = m->nj;
+    const double xtol = opt[0], final = opt[1], limit = opt[5];
+    const long max_it = (long)opt[2], max_bt = (long)opt[3];
+    const int symmetric = opt[4] != 0.0;
+    Terms A, Bt;
+    double *memA = terms_alloc(nj, &A, out->fac != NULL, out->arm != NULL);
+    double *memB = terms_alloc(nj, &Bt, out->fac != NULL, out->arm != NULL);
+    double *work = malloc((size_t)(nj * nj + 4 * nj) * sizeof(double));
+    Py_ssize_t *piv = malloc((size_t)nj * sizeof(Py_ssize_t));
+    int status = NOT_CONVERGED, chol = 0;
+    long it = 0;
+    double last_step = 0.0;
+    if (!memA || !memB || !work || !piv) { status = NO_MEMORY; goto end; }
+    double *Fac = work, *p = work + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj;
+    Terms *cur = &A, *trial = &Bt, *swap;
+    residual_one(m, theta, cur);
+    for (it = 1; it <= max_it; it++) {
+        jacobian_one(m, theta, cur, H);
+        chol = symmetric && cholesky(nj, H, Fac) == 0;
+        if (!chol && lu(nj, H, Fac, piv) != 0) { status = FALLBACK; goto end; }
+        minus_solve(nj, chol, Fac, piv, cur->tau, p);
+        double step = max_abs(nj, p);
+        if (!isfinite(step)) { status = FALLBACK; goto end; }
+        if (step <= final) { memcpy(last, p, (size_t)nj * sizeof(double)); status = CONVERGED; goto done; }
+        double alpha = 1.0;
+        if (!(step <= 0.95 * (limit - max_abs(nj, theta)))) {
+            double room = INFINITY;
+            for (Py_ssize_t k = 0; k < nj; k++) {
+                double r = (p[k] > 0 ? limit - theta[k] : limit + theta[k]) / fmax(fabs(p[k]), 1e-300);
+                if (r < room) room = r;
+            }
+            alpha = fmin(1.0, 0.95 * room);
+        }
+        double phi0 = half_square(nj, cur->tau);
+        long attempt;
+        for (attempt = 0; attempt < max_bt; attempt++) {
+            for (Py_ssize_t k = 0; k < nj; k++) cand[k] = theta[k] + alpha * p[k];
+            residual_one(m, cand, trial);
+            double phi = half_square(nj, trial->tau);
+            if (isfinite(phi) && phi <= (1.0 - 1e-4 * alpha) * phi0) break;
+            alpha *= 0.5;
+        }
+        if (attempt == max_bt) { status = FALLBACK; goto end; }   /* a local minimum of phi: descend V instead */
+        memcpy(theta, cand, (size_t)nj * sizeof(double));
+        swap = cur; cur = trial; trial = swap;
+        if (attempt == 0 && alpha == 1.0) {
+            minus_solve(nj, chol, Fac, piv, cur->tau, nxt);
+            if (max_abs(nj, nxt) <= xtol) { memcpy(last, nxt, (size_t)nj * sizeof(double)); status = CONVERGED; goto done; }
+        }
+    }
+    it = max_it;
+    status = NOT_CONVERGED;
+    goto end;
+done:                                                      /* take the last (tiny) step too: one more residual */
+    for (Py_ssize_t k = 0; k < nj; k++) theta[k] += last[k];
+    residual_one(m, theta, trial);
+    swap = cur; cur = trial; trial = swap;
+    last_step = max_abs(nj, last);
+end:
+    if (status != NO_MEMORY) terms_copy(nj, cur, out);
+    info[0] = status; info[1] = (double)it; info[2] = chol; info[3] = last_step;
+    free(memA); free(memB); free(work); free(piv);
+    return status;
+}
+
+/* newton(n_joints, theta (in: start, out: result), axes, bends, scalars[L, R, tip_arm, m_tip, mu], base, masses,
+ *        distal_mass, hT, dT, g, F|None, M|None, options[xtol, final, max_iterations, max_backtracks, symmetric,
+ *        limit], tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first,
+ *        H, info[status, iterations, cholesky, last_step]) */
+static PyObject *newton(PyObject *self, PyObject *args) {
+    Py_ssize_t nj;
+    PyObject *o[32];
+    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOO", &nj, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5],
+                          &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16],
+                          &o[17], &o[18], &o[19], &o[20], &o[21], &o[22], &o[23], &o[24], &o[25], &o[26], &o[27],
+                          &o[28], &o[29], &o[30], &o[31]))
+        return NULL;
+    Buf buf[32];
+    static const char *names[32] = {"theta", "axes", "bends", "scalars", "base", "masses", "distal_mass", "hT", "dT",
+                                    "g", "F", "M", "options", "tau", "s", "c", "w", "Q", "gw", "e", "slope",
+                                    "factors", "arm", "fw", "rot", "pos", "contacts", "tip", "first", "H", "info",
+                                    "unused"};
+    for (int i = 0; i < 32; i++)
+        if (get(o[i], &buf[i], i == 0 || i >= 13, names[i]) < 0) { release(buf, i); return NULL; }
+    int status;
+    Py_BEGIN_ALLOW_THREADS
+    Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), 0);
+    Terms t = terms_of(buf, 13, 0, nj);
+    status = newton_one(&m, D(0), D(12), &t, D(29), D(30));
+    Py_END_ALLOW_THREADS
+    release(buf, 32);
+    if (status == NO_MEMORY) return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"chain", chain, METH_VARARGS, "The chain of a batch of joint-angle vectors (see kinematics.py)."},
     {"residual", residual, METH_VARARGS, "The chain and the joint residuals of a batch (see equations.py)."},
+    {"newton", newton, METH_VARARGS, "Newton's method on one sample (see solvers/newton.py)."},
     {"jacobian", jacobian, METH_VARARGS, "d tau / d theta of a batch from the residual's terms (see equations.py)."},
     {NULL, NULL, 0, NULL}};
 

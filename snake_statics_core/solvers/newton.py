@@ -22,7 +22,6 @@ arrays and drop out as they converge.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -380,37 +379,6 @@ def _unstable(H: FloatArray) -> bool:
     return bool(np.min(np.linalg.eigvals(H).real) < -1e-9 * (np.max(np.abs(H)) + 1e-300))
 
 
-@functools.lru_cache(maxsize=1)
-def _lapack():
-    """scipy's LAPACK wrappers, imported on first use: the batched solver never needs them, and the import
-    costs a command line a quarter of a second."""
-    from scipy.linalg import lapack
-    return lapack
-
-
-def _factor(H: FloatArray, symmetric: bool) -> tuple[str, tuple[FloatArray, ...]] | None:
-    """Cholesky factor of a symmetric positive definite H, else its LU factors; None if singular.
-
-    LAPACK directly: for the 11 x 11 matrices of one sample the wrappers of
-    numpy.linalg cost more than the factorisation.
-    """
-    if symmetric:
-        c, info = _lapack().dpotrf(H)
-        if info == 0:
-            return "cholesky", (c,)
-    lu, piv, info = _lapack().dgetrf(H)
-    if info != 0:
-        return None
-    return "lu", (lu, piv)
-
-
-def _apply_inverse(factors: tuple[str, tuple[FloatArray, ...]], b: FloatArray) -> FloatArray:
-    kind, f = factors
-    lapack = _lapack()
-    x, _ = lapack.dpotrs(f[0], b) if kind == "cholesky" else lapack.dgetrs(f[0], f[1], b)
-    return x
-
-
 def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
                  xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30) -> SolveResult:
     """Solve one sample with Newton's method; see :func:`solve_newton_batch`.
@@ -457,56 +425,18 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         if not np.abs(theta).max() < _LIMIT:           # also False for NaN
             raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     equations = JointEquations(params, T, g, load.friction, F, M)
-    symmetric = equations.conservative
-
-    def done(th: FloatArray, H: FloatArray, factors: tuple, it: int, last: FloatArray) -> SolveResult:
-        # the last step is within xtol: take it too, at the cost of one residual
-        th = th + last
-        final = equations.residual(th)
-        tau = final.tau
-        step = float(np.abs(last).max())
-        msg = _converged_message(step, xtol)
-        # a Cholesky factor exists only for a positive definite H: stable
-        unstable = factors[0] != "cholesky" and (
-            bool(_unstable_batch(H[None])[0]) if symmetric else _unstable(H))
-        if unstable:
-            msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-        return SolveResult(th, True, it, float(np.abs(tau).max()), msg, "newton", unstable, H,
-                           final)
-
-    terms = equations.residual(theta)
-    tau = terms.tau
-    for it in range(1, max_iterations + 1):
-        H = equations.jacobian(terms, theta)
-        factors = _factor(H, symmetric)
-        if factors is None:
-            return batch(theta, max_iterations - it + 1, it - 1)
-        p = -_apply_inverse(factors, tau)
-        step = float(np.abs(p).max())
-        if not math.isfinite(step):
-            return batch(theta, max_iterations - it + 1, it - 1)
-        if step <= _final_step(xtol):
-            return done(theta, H, factors, it, p)
-        if step <= 0.95 * (_LIMIT - float(np.abs(theta).max())):
-            alpha = 1.0                                # the full step stays well inside the limits
-        else:
-            room = np.where(p > 0, _LIMIT - theta, _LIMIT + theta) / np.maximum(np.abs(p), 1e-300)
-            alpha = min(1.0, 0.95 * float(np.min(room)))
-        phi0 = 0.5 * float(tau @ tau)
-        for attempt in range(max_backtracks):
-            cand = theta + alpha * p
-            terms_c = equations.residual(cand)
-            phi = 0.5 * float(terms_c.tau @ terms_c.tau)
-            if math.isfinite(phi) and phi <= (1.0 - 1e-4 * alpha) * phi0:
-                break
-            alpha *= 0.5
-        else:                                          # a local minimum of phi: descend V instead
-            return batch(theta, max_iterations - it + 1, it - 1)
-        theta, terms = cand, terms_c
-        tau = terms.tau
-        if attempt == 0 and alpha == 1.0:
-            nxt = -_apply_inverse(factors, tau)
-            if float(np.abs(nxt).max()) <= xtol:
-                return done(theta, H, factors, it, nxt)
-    return SolveResult(theta, False, max_iterations, float(np.max(np.abs(tau))),
-                       f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")
+    status, theta, terms, H, it, positive, step = equations.newton(
+        theta, xtol=xtol, final_step=_final_step(xtol), max_iterations=max_iterations,
+        max_backtracks=max_backtracks, limit=_LIMIT)
+    if status == 2:                                    # singular, not finite or no descent: the batched solver
+        return batch(theta, max_iterations - it + 1, it - 1)
+    residual = float(np.max(np.abs(terms.tau)))
+    if status == 1:
+        return SolveResult(theta, False, max_iterations, residual,
+                           f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")
+    msg = _converged_message(step, xtol)
+    # a Cholesky factor exists only for a positive definite H: stable
+    unstable = not positive and (bool(_unstable_batch(H[None])[0]) if equations.conservative else _unstable(H))
+    if unstable:
+        msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
+    return SolveResult(theta, True, it, residual, msg, "newton", unstable, H, terms)
