@@ -35,11 +35,13 @@ dimensions of the angles are samples (rows).
 from __future__ import annotations
 
 import functools
+import math
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import InputError
 from . import kernel
 from .geometry import cross
 from .kinematics import ChainFrames, chain_coefficients, chain_frames
@@ -65,6 +67,8 @@ def _constants(params: RobotParams) -> tuple[object, ...]:
 
 def _tip_total(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]) -> FloatArray | None:
     """The whole tip force (or moment), broadcast to the samples' shape (contiguous); None if zero."""
+    if extra is None and not any(constant):                  # the usual case, without numpy
+        return None
     total = total_tip_load(constant, extra)
     if not np.any(total):
         return None
@@ -147,8 +151,8 @@ class JointEquations:
         T = np.asarray(tensions, dtype=float)
         g = np.ascontiguousarray(gravity, dtype=float)
         self._nj = params.n_joints
-        self._hT = np.ascontiguousarray(T @ params.hole_heights.T)   # sum_j h_jk T_j (..., n_joints)
-        self._dT = np.ascontiguousarray(T @ params.hole_offsets.T)
+        self._hT = T @ params.hole_heights.T                         # sum_j h_jk T_j (..., n_joints)
+        self._dT = T @ params.hole_offsets.T                         # (contiguous: a matmul's output)
         self._g = g
         self._mu = float(friction)
         self._m_tip = params.tip_mass
@@ -213,7 +217,12 @@ class JointEquations:
         that last step taken too. Returns (status, theta, terms at theta, H, iterations, whether H was
         positive definite (Cholesky), the last step [rad]); status 0 converged, 1 no convergence in
         ``max_iterations``, 2 stopped where the batched solver's other steps are needed (H singular, a
-        step not finite, no descent of phi), at the iterate it had.
+        step not finite, no descent of phi), at the iterate it had; and max_k |tau_k| [N m] at theta.
+
+        Raises
+        ------
+        InputError
+            ``theta0`` not finite or not inside (-``limit``, ``limit``).
         """
         coefficients, masses, distal_mass, nj = self._const
         theta = np.array(theta0, dtype=float).reshape(nj)
@@ -222,14 +231,17 @@ class JointEquations:
         w, Q, gw, e, contacts, first = (np.empty(vec) for _ in range(6))
         factors = np.empty(nj) if self._mu else None
         arm, fw = (np.empty(vec), np.empty(vec)) if self._F is not None else (None, None)
-        rot, pos, tip = np.empty((nj + 1, 3, 3)), np.empty((nj + 1, 3)), np.empty(3)
-        H, info = np.empty((nj, nj)), np.empty(4)
-        options = np.array([xtol, final_step, max_iterations, max_backtracks, float(self.conservative), limit])
-        kernel.newton(nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base, masses,
-                      distal_mass, self._hT, self._dT, self._g, self._F, self._M, options, tau, s, c, w, Q, gw, e,
-                      slope, factors, arm, fw, rot, pos, contacts, tip, first, H, info, None)
+        rot, pos, tip, H = np.empty((nj + 1, 3, 3)), np.empty((nj + 1, 3)), np.empty(3), np.empty((nj, nj))
+        status, iterations, positive, step, residual = kernel.newton(
+            nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base, masses, distal_mass,
+            self._hT, self._dT, self._g, self._F, self._M, xtol, final_step, max_iterations, max_backtracks,
+            float(self.conservative), limit, tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts,
+            tip, first, H)
+        if status == 4:
+            bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
+            raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
         terms = JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
-        return int(info[0]), theta, terms, H, int(info[1]), bool(info[2]), float(info[3])
+        return status, theta, terms, H, iterations, bool(positive), step, residual
 
     def jacobian(self, terms: JointTerms, theta: FloatArray) -> FloatArray:
         """d tau/d theta (..., n_joints, n_joints) [N m/rad] at ``theta``, whose ``terms`` these are.

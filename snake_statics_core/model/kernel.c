@@ -448,38 +448,44 @@ done:                                                      /* take the last (tin
 end:
     if (status != NO_MEMORY) terms_copy(nj, cur, out);
     info[0] = status; info[1] = (double)it; info[2] = chol; info[3] = last_step;
+    info[4] = status == NO_MEMORY ? NAN : max_abs(nj, cur->tau);
     free(memA); free(memB); free(work); free(piv);
     return status;
 }
 
 /* newton(n_joints, theta (in: start, out: result), axes, bends, scalars[L, R, tip_arm, m_tip, mu], base, masses,
- *        distal_mass, hT, dT, g, F|None, M|None, options[xtol, final, max_iterations, max_backtracks, symmetric,
- *        limit], tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first,
- *        H, info[status, iterations, cholesky, last_step]) */
+ *        distal_mass, hT, dT, g, F|None, M|None, xtol, final, max_iterations, max_backtracks, symmetric, limit,
+ *        tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first, H)
+ * -> (status, iterations, cholesky, last_step, max |tau|); status 4: the start is not inside +-limit. */
 static PyObject *newton(PyObject *self, PyObject *args) {
     Py_ssize_t nj;
-    PyObject *o[32];
-    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOO", &nj, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5],
-                          &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16],
-                          &o[17], &o[18], &o[19], &o[20], &o[21], &o[22], &o[23], &o[24], &o[25], &o[26], &o[27],
-                          &o[28], &o[29], &o[30], &o[31]))
+    PyObject *o[29];
+    double opt[6];
+    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOOOddddddOOOOOOOOOOOOOOOOO", &nj, &o[0], &o[1], &o[2], &o[3], &o[4],
+                          &o[5], &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &opt[0], &opt[1], &opt[2], &opt[3],
+                          &opt[4], &opt[5], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18], &o[19], &o[20],
+                          &o[21], &o[22], &o[23], &o[24], &o[25], &o[26], &o[27], &o[28]))
         return NULL;
-    Buf buf[32];
-    static const char *names[32] = {"theta", "axes", "bends", "scalars", "base", "masses", "distal_mass", "hT", "dT",
-                                    "g", "F", "M", "options", "tau", "s", "c", "w", "Q", "gw", "e", "slope",
-                                    "factors", "arm", "fw", "rot", "pos", "contacts", "tip", "first", "H", "info",
-                                    "unused"};
-    for (int i = 0; i < 32; i++)
-        if (get(o[i], &buf[i], i == 0 || i >= 13, names[i]) < 0) { release(buf, i); return NULL; }
+    Buf buf[29];
+    static const char *names[29] = {"theta", "axes", "bends", "scalars", "base", "masses", "distal_mass", "hT", "dT",
+                                    "g", "F", "M", "tau", "s", "c", "w", "Q", "gw", "e", "slope", "factors", "arm",
+                                    "fw", "rot", "pos", "contacts", "tip", "first", "H"};
+    for (int i = 0; i < 29; i++)
+        if (get(o[i], &buf[i], i == 0 || i >= 12, names[i]) < 0) { release(buf, i); return NULL; }
     int status;
-    Py_BEGIN_ALLOW_THREADS
-    Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), 0);
-    Terms t = terms_of(buf, 13, 0, nj);
-    status = newton_one(&m, D(0), D(12), &t, D(29), D(30));
-    Py_END_ALLOW_THREADS
-    release(buf, 32);
+    double info[5] = {0.0, 0.0, 0.0, 0.0, NAN};
+    if (!(max_abs(nj, D(0)) < opt[5])) {
+        status = 4;
+    } else {
+        Py_BEGIN_ALLOW_THREADS
+        Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), 0);
+        Terms t = terms_of(buf, 12, 0, nj);
+        status = newton_one(&m, D(0), opt, &t, D(28), info);
+        Py_END_ALLOW_THREADS
+    }
+    release(buf, 29);
     if (status == NO_MEMORY) return PyErr_NoMemory();
-    Py_RETURN_NONE;
+    return Py_BuildValue("(iiidd)", status, (int)info[1], (int)info[2], info[3], info[4]);
 }
 
 static PyMethodDef methods[] = {

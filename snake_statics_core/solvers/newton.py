@@ -414,23 +414,21 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
                            res.unstable)
 
-    has_gravity = bool(g.any()) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
-    F_all, M_all = tip_loads(params, load)
-    if not has_gravity and not (T > 0.0).any() and not F_all.any() and not M_all.any():
-        return batch(None, max_iterations, 0)          # degenerate: the batched solver says why
+    if not T.max(initial=0.0) > 0.0:                   # no tension: degenerate without gravity or a tip load?
+        has_gravity = bool(g.any()) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
+        F_all, M_all = tip_loads(params, load)
+        if not has_gravity and not F_all.any() and not M_all.any():
+            return batch(None, max_iterations, 0)      # degenerate: the batched solver says why
     if theta0 is None:
         theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
-    else:
-        theta = np.array(theta0, dtype=float).reshape(params.n_joints)
-        if not np.abs(theta).max() < _LIMIT:           # also False for NaN
-            raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
+    else:                                              # checked inside (-pi/2, pi/2) by the compiled solve
+        theta = np.asarray(theta0, dtype=float).reshape(params.n_joints)
     equations = JointEquations(params, T, g, load.friction, F, M)
-    status, theta, terms, H, it, positive, step = equations.newton(
+    status, theta, terms, H, it, positive, step, residual = equations.newton(
         theta, xtol=xtol, final_step=_final_step(xtol), max_iterations=max_iterations,
         max_backtracks=max_backtracks, limit=_LIMIT)
     if status == 2:                                    # singular, not finite or no descent: the batched solver
         return batch(theta, max_iterations - it + 1, it - 1)
-    residual = float(np.max(np.abs(terms.tau)))
     if status == 1:
         return SolveResult(theta, False, max_iterations, residual,
                            f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")
