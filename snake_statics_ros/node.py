@@ -38,7 +38,7 @@ from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
-from snake_statics_core.app.estimates import Estimate, Estimates
+from snake_statics_core.app.estimates import Estimates
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
@@ -157,8 +157,8 @@ class SnakeStaticsNode(Node):
         self._last_arrival: float | None = None        # steady time of the last tension message
         self._last_diag_time = 0.0
         self._stages: dict[str, tuple[float, int]] = {}      # [s] total and count per stage since the last diagnostics
-        if warm.estimate is not None:          # the CDR templates too (rosbags builds its serialisers on first use)
-            self._encoder_for(warm.estimate)
+        if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
+            self._encoder_for(warm.estimates)
         self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
@@ -356,20 +356,21 @@ class SnakeStaticsNode(Node):
             self._wanted = frozenset(key for key, pub in self._outputs.items() if pub.get_subscription_count())
         return self._wanted
 
-    def _encoder_for(self, est: Estimate) -> OutputEncoder:
+    def _encoder_for(self, batch: Estimates) -> OutputEncoder:
         """The CDR encoder of joint_states, tip_pose and backbone (the bytes the offline replay writes)
-        for the current base_frame, made anew when the frame changes."""
+        for the current base_frame, made anew (from the batch's first row) when the frame changes."""
         frame = self.config.base_frame
         if self._encoder is None or self._encoder_frame != frame:
+            est = batch.row(0)
             template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
         return self._encoder
 
     def _publish(self, batch: Estimates) -> None:
-        est, cfg = batch.row(0), self.config
+        cfg = self.config
         frame = cfg.base_frame
         wanted = self._wanted
-        encoder = self._encoder_for(est)
+        encoder = self._encoder_for(batch)
         t0 = time.perf_counter()
         data = encoder.encode(batch.stamps, batch.theta, batch.backbone, batch.path_orientations, batch.tip_covariance,
                               keys=wanted)
@@ -383,11 +384,12 @@ class SnakeStaticsNode(Node):
                 cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
             self._last_markers = now
             self._pub_markers.publish(messages.markers(
-                self._types, est, frame, link_length=self.robot.link_length,
+                self._types, batch.row(0), frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))
-        if est.compliance is not None:
+        if batch.compliance is not None:
             self._last_compliance = now
-            self._pub_compliance.publish(messages.matrix3(self._types, est.compliance, MATRIX_LABELS["tip_compliance"]))
+            self._pub_compliance.publish(messages.matrix3(self._types, batch.compliance[0],
+                                                          MATRIX_LABELS["tip_compliance"]))
 
     def _on_measurement(self, msg: Any, kind: str) -> None:
         out = self.estimator.measurement_message(msg, kind, self._now())

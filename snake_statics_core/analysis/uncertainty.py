@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..model.equations import JointEquations, JointTerms, tip_jacobian
-from ..model.geometry import quaternion_to_matrix, skew
+from ..model.geometry import quaternion_to_matrix, skew, small_solve
 from ..model.kinematics import ChainFrames
 from ..model.loads import Load
 from ..model.params import RobotParams
@@ -39,7 +39,7 @@ FloatArray = npt.NDArray[np.float64]
 
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
                       orientation: npt.ArrayLike, terms: JointTerms | None = None,
-                      jacobian: FloatArray | None = None) -> FloatArray:
+                      jacobian: FloatArray | None = None, rotation: FloatArray | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (n_joints, n_cables + 3).
 
     Columns: one per cable tension as measured [rad/N] (times the load
@@ -47,7 +47,8 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     floored at 0), then the world-frame tilt of the base about x, y, z
     [rad/rad] (the IMU's error, before the robot's ``base_tilt``).
     ``terms`` and ``jacobian``: the joint equations' terms and d tau/d theta at
-    ``theta``, if already computed (e.g. ``SolveResult.terms`` and ``.jacobian``).
+    ``theta``, if already computed (e.g. ``SolveResult.terms`` and ``.jacobian``);
+    ``rotation``: R(q_wb) of ``orientation``, if already computed.
     """
     theta = np.asarray(theta, dtype=float)
     eq = JointEquations.from_load(params, load)
@@ -59,13 +60,13 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     if params.calibrated_tensions:
         d_tau_du[:, :nc] *= np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
     # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
-    R = quaternion_to_matrix(np.asarray(orientation, dtype=float))
+    R = quaternion_to_matrix(np.asarray(orientation, dtype=float)) if rotation is None else rotation
     if params.tilt_matrix is not None:
         R = R @ params.tilt_matrix                                                   # R_true = R(q_wb) Rot(v)
     g_norm = float(np.linalg.norm(load.gravity))
     d_g_d_delta = R.T @ skew(np.array([0.0, 0.0, -g_norm]))                         # (3, 3)
     d_tau_du[:, nc:] = eq.gravity_jacobian(terms) @ d_g_d_delta
-    return -np.linalg.solve(H, d_tau_du)
+    return -small_solve(H, d_tau_du)
 
 
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,

@@ -92,6 +92,8 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
     n, nl = len(solve), params.n_links
 
     def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:
+        if len(ok) == n:                       # every row converged (the node's one row): the values as they are
+            return values
         out = np.full((n,) + shape, np.nan)
         out[ok] = values
         return out

@@ -56,7 +56,7 @@ from ..io.conversions import (measured_joints_from_message, measured_tip_from_me
                               tensions_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
 from ..model.kinematics import ChainFrames, chain_frames
-from ..model.loads import Load, make_load
+from ..model.loads import Load, load_of
 from ..model.params import RobotParams
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
 from .estimates import Estimate, Estimates, pack_estimates
@@ -195,12 +195,17 @@ class TensionOutcome:
     message: str
     prepared: Prepared | None = None
     result: SolveResult | None = None
-    estimate: Estimate | None = None
+    estimates: Estimates | None = None          #: the batch whose last row this message is (None: rejected)
     solve_time: float = 0.0
 
     @property
+    def estimate(self) -> Estimate | None:
+        """The estimate of this message (the batch's last row), or None."""
+        return None if self.estimates is None else self.estimates.row(len(self.estimates) - 1)
+
+    @property
     def ok(self) -> bool:
-        return self.estimate is not None
+        return self.estimates is not None
 
 
 @dataclass(frozen=True)
@@ -364,7 +369,7 @@ class Estimator:
             out = TensionOutcome(stamp, err.reason, str(err))
             self.last = out
             return out
-        load = make_load(self.params, tensions, q, gravity=self._settings.gravity_compensation)
+        load = load_of(self.params, tensions, q, gravity=self._settings.gravity_compensation)   # checked
         return Prepared(stamp, tensions, q, q_cov, age, load, reset)
 
     def _warm_start(self, prepared: Prepared, rotation: FloatArray) -> FloatArray | None:
@@ -397,8 +402,7 @@ class Estimator:
         subscribes to them).
         """
         n = len(prepared)
-        times = np.broadcast_to(np.asarray(self._now(now) if now is None or np.ndim(now) == 0 else now,
-                                           dtype=float), (n,))
+        times = [self._now(now)] * n if now is None or np.ndim(now) == 0 else [float(v) for v in now]
         if any(p.reset for p in prepared):                 # a new timeline: nothing of the old one helps
             self._theta, self._inputs = None, None
         t0 = time.perf_counter()
@@ -434,14 +438,14 @@ class Estimator:
                 self._history.clear()
             if out.converged[i]:
                 self._history.add(p.stamp, np.asarray(p.load.tensions), np.asarray(p.load.gravity))
-                self.counts.add("estimated", float(times[i]))
+                self.counts.add("estimated", times[i])
             else:
-                self.reject(Rejection.NO_EQUILIBRIUM, float(times[i]))
+                self.reject(Rejection.NO_EQUILIBRIUM, times[i])
         last = n - 1
         result = single if single is not None else results.sample(last)
         if out.converged[last]:
             self.last = TensionOutcome(prepared[last].stamp, None, results.messages[last], prepared[last], result,
-                                       out.row(last), solve_time)
+                                       out, solve_time)
         else:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
@@ -464,7 +468,7 @@ class Estimator:
         if res.converged:
             self._theta = res.theta
             D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,
-                                  res.jacobian)
+                                  res.jacobian, rotation)
             self._inputs = (prepared.tensions, rotation, D)
         else:
             self._theta = None

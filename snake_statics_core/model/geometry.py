@@ -31,12 +31,14 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
+from . import kernel
 
 __all__ = [
     "skew",
     "vex",
     "cross",
     "axis_rotation",
+    "small_solve",
     "quaternion_to_matrix",
     "matrix_to_quaternion",
     "normalize_quaternion",
@@ -72,6 +74,8 @@ def vex(M: FloatArray) -> FloatArray:
     array([1., 2., 3.])
     """
     M = np.asarray(M, dtype=float)
+    if M.ndim == 2:                                    # one matrix: three numbers, not three arrays
+        return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
     return 0.5 * np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1)
 
 
@@ -152,40 +156,39 @@ def matrix_to_quaternion(R: FloatArray) -> FloatArray:
 
     Shepperd's method: the largest of the four squared components is taken
     from the trace, the others from off-diagonal sums, so no component is a
-    square root of a rounding error.
+    square root of a rounding error (compiled, ``kernel.c``).
+
+    Examples
+    --------
+    >>> matrix_to_quaternion(axis_rotation(np.array([1.0, 0.0, 0.0]), np.pi / 2)).round(6) + 0.0
+    array([0.707107, 0.      , 0.      , 0.707107])
     """
-    R = np.asarray(R, dtype=float)
-    m = R.reshape(-1, 9)
-    vals = m @ _SHEPPERD_MIX + _SHEPPERD_ONE          # 4 q_x^2, 4 q_y^2, 4 q_z^2, 4 q_w^2, then 4 x (xy, xz, yz,
-    rows = np.arange(len(m))                           # xw, yw, zw): sums and differences of off-diagonals
-    idx = np.argmax(vals[:, :4], axis=1)
-    vals[:, 3] = vals[rows, idx]                       # the largest, 16 |q_i|^2 / 4 = s^2 / 4
-    s = 2.0 * np.sqrt(vals[:, 3])                      # 4 |q_i|
-    q = vals[rows[:, None], _SHEPPERD_TABLE[idx]] / s[:, None]                # component = numerator / s
-    q *= np.where(q[:, 3:4] < 0.0, -1.0, 1.0)
-    q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
-    return q.reshape(R.shape[:-2] + (4,))
+    R = np.ascontiguousarray(R, dtype=float)
+    q = np.empty(R.shape[:-2] + (4,))
+    kernel.quaternions(R.size // 9, R, q)
+    return q
 
 
-def _shepperd_mix() -> FloatArray:
-    """(9, 10): row-major R -> 1 + (+-m00 +-m11 +-m22) (4 x the squared x, y, z, w; the 1 is added
-    apart), then m01 + m10, m02 + m20, m12 + m21 (4 xy, 4 xz, 4 yz), m21 - m12, m02 - m20, m10 - m01
-    (4 xw, 4 yw, 4 zw)."""
-    mix = np.zeros((9, 10))
-    for col, signs in enumerate(((1, -1, -1), (-1, 1, -1), (-1, -1, 1), (1, 1, 1))):
-        mix[[0, 4, 8], col] = signs
-    for col, (plus, minus_or_plus, sign) in enumerate(((1, 3, 1), (2, 6, 1), (5, 7, 1),
-                                                       (7, 5, -1), (2, 6, -1), (3, 1, -1)), start=4):
-        mix[plus, col] = 1.0
-        mix[minus_or_plus, col] = sign
-    return mix
+def small_solve(A: FloatArray, B: FloatArray) -> FloatArray:
+    """A^-1 B for one small dense matrix A (n, n) and B (n,) or (n, m), by LU with partial pivoting (compiled:
+    for the 11 x 11 matrices of one sample numpy's wrappers cost more than the arithmetic).
 
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A is singular.
 
-_SHEPPERD_MIX = _shepperd_mix()
-_SHEPPERD_ONE = np.array([1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-#: For the largest component i (x, y, z, w), the columns of ``vals`` that give (x, y, z, w) x s:
-#: 3 holds s^2 / 4 (the largest), 4-6 the xy, xz, yz sums, 7-9 the xw, yw, zw differences.
-_SHEPPERD_TABLE = np.array([[3, 4, 5, 7], [4, 3, 6, 8], [5, 6, 3, 9], [7, 8, 9, 3]])
+    Examples
+    --------
+    >>> small_solve(np.array([[2.0, 0.0], [0.0, 4.0]]), np.array([1.0, 1.0]))
+    array([0.5 , 0.25])
+    """
+    A = np.ascontiguousarray(A, dtype=float)
+    B = np.ascontiguousarray(B, dtype=float)
+    X = np.empty(B.shape)
+    if not kernel.solve(A.shape[0], 1 if B.ndim == 1 else B.shape[1], A, B, X):
+        raise np.linalg.LinAlgError("Singular matrix")
+    return X
 
 
 def gap_lengths(theta: FloatArray, d: FloatArray, h: FloatArray, R: float) -> FloatArray:

@@ -488,10 +488,71 @@ static PyObject *newton(PyObject *self, PyObject *args) {
     return Py_BuildValue("(iiidd)", status, (int)info[1], (int)info[2], info[3], info[4]);
 }
 
+/* ---- small helpers of the same loops: rotations to quaternions, a linear solve ------------------------------ */
+
+/* quaternions(n, R (n, 3, 3), q (n, 4)): unit (x, y, z, w), w >= 0, by Shepperd's method (geometry.py). */
+static PyObject *quaternions(PyObject *self, PyObject *args) {
+    Py_ssize_t n;
+    PyObject *o[2];
+    if (!PyArg_ParseTuple(args, "nOO", &n, &o[0], &o[1])) return NULL;
+    Buf buf[2];
+    if (get(o[0], &buf[0], 0, "R") < 0) return NULL;
+    if (get(o[1], &buf[1], 1, "q") < 0) { release(buf, 1); return NULL; }
+    const double *R = D(0);
+    double *Q = D(1);
+    static const int table[4][4] = {{3, 4, 5, 7}, {4, 3, 6, 8}, {5, 6, 3, 9}, {7, 8, 9, 3}};
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *m = R + 9 * i;
+        double v[10] = {1.0 + m[0] - m[4] - m[8], 1.0 - m[0] + m[4] - m[8], 1.0 - m[0] - m[4] + m[8],
+                        1.0 + m[0] + m[4] + m[8], m[1] + m[3], m[2] + m[6], m[5] + m[7], m[7] - m[5], m[2] - m[6],
+                        m[3] - m[1]};                    /* 4 q_x^2 .. 4 q_w^2, 4 xy, 4 xz, 4 yz, 4 xw, 4 yw, 4 zw */
+        int big = 0;
+        for (int j = 1; j < 4; j++) if (v[j] > v[big]) big = j;
+        v[3] = v[big];                                   /* s^2 / 4 */
+        double s = 2.0 * sqrt(v[3]), *q = Q + 4 * i;
+        for (int j = 0; j < 4; j++) q[j] = v[table[big][j]] / s;
+        double sign = q[3] < 0.0 ? -1.0 : 1.0, norm = 0.0;
+        for (int j = 0; j < 4; j++) { q[j] *= sign; norm += q[j] * q[j]; }
+        norm = sqrt(norm);
+        for (int j = 0; j < 4; j++) q[j] /= norm;
+    }
+    release(buf, 2);
+    Py_RETURN_NONE;
+}
+
+/* solve(n, m, A (n, n), B (n, m), X (n, m)) -> bool: X = A^-1 B by LU with partial pivoting; False if singular. */
+static PyObject *solve(PyObject *self, PyObject *args) {
+    Py_ssize_t n, m;
+    PyObject *o[3];
+    if (!PyArg_ParseTuple(args, "nnOOO", &n, &m, &o[0], &o[1], &o[2])) return NULL;
+    Buf buf[3];
+    for (int i = 0; i < 3; i++)
+        if (get(o[i], &buf[i], i == 2, i == 0 ? "A" : i == 1 ? "B" : "X") < 0) { release(buf, i); return NULL; }
+    double *LU = malloc((size_t)(n * n + 2 * n) * sizeof(double));
+    Py_ssize_t *piv = malloc((size_t)n * sizeof(Py_ssize_t));
+    int ok = 0;
+    if (LU && piv && lu(n, D(0), LU, piv) == 0) {
+        double *b = LU + n * n, *x = b + n;
+        for (Py_ssize_t j = 0; j < m; j++) {
+            for (Py_ssize_t i = 0; i < n; i++) b[i] = -D(1)[i * m + j];
+            minus_solve(n, 0, LU, piv, b, x);            /* -A^-1 (-b) */
+            for (Py_ssize_t i = 0; i < n; i++) D(2)[i * m + j] = x[i];
+        }
+        ok = 1;
+    }
+    int no_memory = !LU || !piv;
+    free(LU); free(piv);
+    release(buf, 3);
+    if (no_memory) return PyErr_NoMemory();
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
     {"chain", chain, METH_VARARGS, "The chain of a batch of joint-angle vectors (see kinematics.py)."},
     {"residual", residual, METH_VARARGS, "The chain and the joint residuals of a batch (see equations.py)."},
     {"newton", newton, METH_VARARGS, "Newton's method on one sample (see solvers/newton.py)."},
+    {"quaternions", quaternions, METH_VARARGS, "Unit quaternions of rotation matrices (see geometry.py)."},
+    {"solve", solve, METH_VARARGS, "A^-1 B of a small dense matrix by LU with partial pivoting."},
     {"jacobian", jacobian, METH_VARARGS, "d tau / d theta of a batch from the residual's terms (see equations.py)."},
     {NULL, NULL, 0, NULL}};
 

@@ -39,6 +39,7 @@ from .params import RobotParams
 __all__ = [
     "Load",
     "make_load",
+    "load_of",
     "gravity_in_base",
     "base_gravity",
     "true_tensions",
@@ -188,12 +189,21 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
                          f"have {t[t < 0.0].tolist()}")
     q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else \
         normalize_quaternion(orientation, name="orientation")
-    g = base_gravity(params, q) if gravity else np.zeros(3)
-    t = true_tensions(params, t)
+    return load_of(params, t, q, gravity=gravity, tip_force=_vector_input(tip_force, "tip_force"),
+                   tip_moment=_vector_input(tip_moment, "tip_moment"))
+
+
+def load_of(params: RobotParams, tensions: FloatArray, orientation: FloatArray, *, gravity: bool = True,
+            tip_force: FloatArray | None = None, tip_moment: FloatArray | None = None) -> Load:
+    """The :class:`Load` of one sample's inputs already checked (:func:`make_load` checks them): measured
+    tensions (n_cables,) [N] >= 0, a unit q_wb (4,), tip loads (3,) or None; calibrated as make_load does."""
+    g = base_gravity(params, orientation) if gravity else np.zeros(3)
+    t = true_tensions(params, tensions)
+    if t is tensions:
+        t = t.copy()
     t.setflags(write=False)
     g.setflags(write=False)
-    return Load(tensions=t, gravity=g, friction=params.mu, tip_force=_vector_input(tip_force, "tip_force"),
-                tip_moment=_vector_input(tip_moment, "tip_moment"))
+    return Load(tensions=t, gravity=g, friction=params.mu, tip_force=tip_force, tip_moment=tip_moment)
 
 
 def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
