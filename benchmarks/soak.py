@@ -1,7 +1,7 @@
 """Soak test of the estimator node: tensions at 1 kHz into a separate node process.
 
     python benchmarks/soak.py [--rate 1000] [--seconds 30] [--executor events|single_threaded]
-                              [--all-outputs] [--json OUT.json]
+                              [--all-outputs] [--hog] [--json OUT.json]
 
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
@@ -69,7 +69,20 @@ def main(argv=None) -> int:
     ap.add_argument("--all-outputs", action="store_true",
                     help="subscribe to joint_states, backbone and tip_pose_with_covariance too (the node computes "
                          "and publishes only what has subscribers)")
+    ap.add_argument("--hog", action="store_true",
+                    help="run one CPU hog (a busy process) beside the node for the whole soak, as on a robot's "
+                         "computer shared with other work")
     args = ap.parse_args(argv)
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if args.hog else None
+    try:
+        return _soak(args)
+    finally:
+        if hog is not None:
+            hog.kill()
+            hog.wait()
+
+
+def _soak(args: argparse.Namespace) -> int:
     domain = random.Random(os.getpid()).randrange(100, 200)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     exe = Path(sys.executable).parent / "snake_statics_node"
