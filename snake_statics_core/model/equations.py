@@ -243,6 +243,25 @@ class JointEquations:
         terms = JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
         return status, theta, terms, H, iterations, bool(positive), step, residual
 
+    def newton_batch(self, theta0: FloatArray, *, xtol: float, final_step: float, max_iterations: int,
+                     max_backtracks: int, limit: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`newton` on every row of a batch (these equations' rows), in turn, compiled.
+
+        Returns info (n, 5): per row (status, iterations, positive definite, last step, max |tau|) as
+        :meth:`newton` returns them (status 4: the start is not inside +-``limit``), the angles (n, n_joints)
+        at the end, the tip points (n, 3) there and H (n, n_joints, n_joints).
+        """
+        coefficients, masses, distal_mass, nj = self._const
+        theta = np.array(theta0, dtype=float).reshape(-1, nj)
+        n = theta.shape[0]
+        info, tips, H = np.empty((n, 5)), np.empty((n, 3)), np.empty((n, nj, nj))
+        kernel.newton_batch(n, nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base,
+                            masses, distal_mass, _rows(self._hT, (n,), (nj,)), _rows(self._dT, (n,), (nj,)),
+                            _rows(self._g, (n,), (3,)), _rows(self._F, (n,), (3,)), _rows(self._M, (n,), (3,)), xtol,
+                            final_step, max_iterations, max_backtracks, float(self.conservative), limit, info, tips,
+                            H)
+        return info, theta, tips, H
+
     def jacobian(self, terms: JointTerms, theta: FloatArray) -> FloatArray:
         """d tau/d theta (..., n_joints, n_joints) [N m/rad] at ``theta``, whose ``terms`` these are.
 

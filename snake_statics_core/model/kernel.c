@@ -488,6 +488,45 @@ static PyObject *newton(PyObject *self, PyObject *args) {
     return Py_BuildValue("(iiidd)", status, (int)info[1], (int)info[2], info[3], info[4]);
 }
 
+/* newton_batch(n_samples, n_joints, theta (n, nj; in: starts, out: results), axes, bends, scalars, base, masses,
+ *              distal_mass, hT (n, nj), dT (n, nj), g (n, 3), F (n, 3)|None, M (n, 3)|None, xtol, final,
+ *              max_iterations, max_backtracks, symmetric, limit, info (n, 5), tips (n, 3), H (n, nj, nj))
+ * Newton's method on every sample in turn; info per sample as newton's (status, iterations, cholesky,
+ * last_step, max |tau|), tips the tip point at the result. */
+static PyObject *newton_batch(PyObject *self, PyObject *args) {
+    Py_ssize_t B, nj;
+    PyObject *o[15];
+    double opt[6];
+    if (!PyArg_ParseTuple(args, "nnOOOOOOOOOOOOddddddOOO", &B, &nj, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5],
+                          &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &opt[0], &opt[1], &opt[2], &opt[3], &opt[4],
+                          &opt[5], &o[12], &o[13], &o[14]))
+        return NULL;
+    Buf buf[15];
+    static const char *names[15] = {"theta", "axes", "bends", "scalars", "base", "masses", "distal_mass", "hT",
+                                    "dT", "g", "F", "M", "info", "tips", "H"};
+    for (int i = 0; i < 15; i++)
+        if (get(o[i], &buf[i], i == 0 || i >= 12, names[i]) < 0) { release(buf, i); return NULL; }
+    Terms scratch;
+    double *mem = terms_alloc(nj, &scratch, D(3)[4] != 0.0, D(10) != NULL);
+    int no_memory = mem == NULL;
+    if (!no_memory) {
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t i = 0; i < B && !no_memory; i++) {
+            double *th = D(0) + i * nj, *info = D(12) + 5 * i;
+            if (!(max_abs(nj, th) < opt[5])) { info[0] = 4; continue; }
+            Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), i);
+            info[4] = NAN;
+            if (newton_one(&m, th, opt, &scratch, D(14) + i * nj * nj, info) == NO_MEMORY) no_memory = 1;
+            memcpy(D(13) + 3 * i, scratch.tip, 3 * sizeof(double));
+        }
+        Py_END_ALLOW_THREADS
+    }
+    free(mem);
+    release(buf, 15);
+    if (no_memory) return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
 /* ---- small helpers of the same loops: rotations to quaternions, a linear solve ------------------------------ */
 
 /* quaternions(n, R (n, 3, 3), q (n, 4)): unit (x, y, z, w), w >= 0, by Shepperd's method (geometry.py). */
@@ -551,6 +590,7 @@ static PyMethodDef methods[] = {
     {"chain", chain, METH_VARARGS, "The chain of a batch of joint-angle vectors (see kinematics.py)."},
     {"residual", residual, METH_VARARGS, "The chain and the joint residuals of a batch (see equations.py)."},
     {"newton", newton, METH_VARARGS, "Newton's method on one sample (see solvers/newton.py)."},
+    {"newton_batch", newton_batch, METH_VARARGS, "Newton's method on every sample of a batch, in turn."},
     {"quaternions", quaternions, METH_VARARGS, "Unit quaternions of rotation matrices (see geometry.py)."},
     {"solve", solve, METH_VARARGS, "A^-1 B of a small dense matrix by LU with partial pivoting."},
     {"jacobian", jacobian, METH_VARARGS, "d tau / d theta of a batch from the residual's terms (see equations.py)."},

@@ -167,8 +167,8 @@ def _converged_message(step: float, xtol: float) -> str:
     return (f"last Newton step {step:.3g} rad <= {_final_step(xtol):.3g} rad, taken (quadratic convergence "
             f"ends it far within {xtol:g} rad of the root)")
 
-# sample status codes
-_RUNNING, _DONE, _STUCK, _DEGENERATE = 0, 1, 2, 3
+# sample status codes (_MAXED: the compiled iteration ran out of iterations; like _RUNNING once the loop ends)
+_RUNNING, _DONE, _STUCK, _DEGENERATE, _MAXED = 0, 1, 2, 3, 4
 
 
 def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
@@ -250,9 +250,27 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     eye = np.eye(nj)
     final_H = np.zeros((n, nj, nj))
+    positive = np.zeros(n, dtype=bool)             # d tau/d theta was positive definite at the root: stable
+    equations = JointEquations(params, T, g, load.friction, F, M)
+    conservative = equations.conservative
+    if not stable_steps and active.size:           # every row's iteration compiled, in turn (see solve_newton);
+        info, theta_c, tips_c, H_c = equations.take(active).newton_batch(   # where one needs the batch's other
+            theta[active], xtol=xtol, final_step=_final_step(xtol),      # steps it goes on below
+            max_iterations=max_iterations, max_backtracks=max_backtracks, limit=_LIMIT)
+        code, used = info[:, 0], info[:, 1].astype(np.int64)
+        ok, handed = active[code == 0], code == 2
+        theta[ok], tips[ok], final_H[ok] = theta_c[code == 0], tips_c[code == 0], H_c[code == 0]
+        iterations[ok], last_step[ok], residual[ok] = used[code == 0], info[code == 0, 3], info[code == 0, 4]
+        positive[ok] = info[code == 0, 2] != 0.0
+        status[ok] = _DONE
+        theta[active[handed]] = theta_c[handed]                     # the iterate it had
+        iterations[active[handed]] = used[handed] - 1
+        lost = active[code == 1]                                     # no convergence: as the batch's, retried
+        iterations[lost], residual[lost], theta[lost] = max_iterations, info[code == 1, 4], theta_c[code == 1]
+        status[lost] = _MAXED
+        active = active[handed]
     load_a = _take_load(load, active)
-    state = _State(params, load_a, theta[active])
-    conservative = state.equations.conservative
+    state = _State(params, load_a, theta[active], equations.take(active))
     for _ in range(max_iterations):
         if active.size == 0:
             break
@@ -309,8 +327,9 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         if keep.size < active.size:                     # some rows are done (or stuck): the rest go on
             active, load_a = active[keep], _take_load(load_a, keep)
             state = state.take(keep)
+    status[status == _MAXED] = _RUNNING
     unstable = np.zeros(n, dtype=bool)
-    fin = np.flatnonzero(status == _DONE)
+    fin = np.flatnonzero((status == _DONE) & ~positive)
     if fin.size:
         unstable[fin] = _unstable_batch(final_H[fin]) if conservative else [_unstable(Hf) for Hf in final_H[fin]]
     retried: dict[int, str] = {}
