@@ -100,8 +100,10 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
 
     quats = matrix_to_quaternion(frames.rotations)                          # (k, n_links, 4)
     k = len(ok)
-    backbone = np.concatenate([np.zeros((k, 1, 3)), frames.positions, frames.tip[:, None, :]], axis=1)
-    path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (k, 1, 1)), quats, quats[:, -1:, :]], axis=1)
+    backbone = np.empty((k, nl + 2, 3))                     # base origin, link centres, tip
+    backbone[:, 0], backbone[:, 1:-1], backbone[:, -1] = 0.0, frames.positions, frames.tip
+    path_q = np.empty((k, nl + 2, 4))                       # the base's pose (identity), the links', the tip's
+    path_q[:, 0], path_q[:, 1:-1], path_q[:, -1] = (0.0, 0.0, 0.0, 1.0), quats, quats[:, -1]
     return Estimates(
         stamps=np.asarray(stamps, dtype=np.int64), joint_names=tuple(joint_names(params.n_joints)),
         converged=np.asarray(solve.converged), unstable=np.asarray(solve.unstable) & np.asarray(solve.converged),

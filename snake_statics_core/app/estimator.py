@@ -372,16 +372,16 @@ class Estimator:
         load = load_of(self.params, tensions, q, gravity=self._settings.gravity_compensation)   # checked
         return Prepared(stamp, tensions, q, q_cov, age, load, reset)
 
-    def _warm_start(self, prepared: Prepared, rotation: FloatArray) -> FloatArray | None:
+    def _warm_start(self, prepared: Prepared, rotation: FloatArray | None) -> FloatArray | None:
         """The previous solution moved to first order by the inputs' change (a predictor step), or None.
 
         theta_prev + D (dT, delta), D = d theta / d(tensions, world tilt) at the previous equilibrium
         (computed for its covariance anyway); delta is the world-frame rotation from the previous
         orientation to this one. A predicted move beyond 0.2 rad, or toward the joint limits, falls
         back to theta_prev. Either way it only speeds up the solve (see the policy). ``rotation`` is
-        R(q_wb) of ``prepared``.
+        R(q_wb) of ``prepared`` (None only when there is no predictor).
         """
-        if self._theta is None or self._inputs is None:
+        if self._theta is None or self._inputs is None or rotation is None:
             return self._theta
         T_old, R_old, D = self._inputs
         delta = vex(rotation @ R_old.T)                                            # Exp(delta), delta small
@@ -408,7 +408,7 @@ class Estimator:
         t0 = time.perf_counter()
         single, frames = None, None
         if n == 1:
-            single, sensitivity = self._solve_one(prepared[0])
+            single, sensitivity = self._solve_one(prepared[0], sensitivity=covariance)
             results = BatchSolveResult.of(single)
             f = single.frames if single.converged else None
             if f is not None:                               # the solver's own chain at its answer
@@ -455,23 +455,23 @@ class Estimator:
             self._inputs = None
         return out
 
-    def _solve_one(self, prepared: Prepared) -> tuple[SolveResult, FloatArray | None]:
-        """Solve one sample warm, then cold (see the policy); its result and its input sensitivity (for the
-        covariance and the next predictor), None where it did not converge."""
+    def _solve_one(self, prepared: Prepared, *, sensitivity: bool = True) -> tuple[SolveResult, FloatArray | None]:
+        """Solve one sample warm, then cold (see the policy); its result and, with ``sensitivity``, its input
+        sensitivity (for the covariance and the next predictor), None where it did not converge. Without it
+        the next warm start is this solution itself: with the compiled solve, the Newton step the predictor
+        saves costs less than the sensitivity (about 5 against 25 us)."""
         cfg = self._settings
-        rotation = quaternion_to_matrix(prepared.orientation)
+        rotation = quaternion_to_matrix(prepared.orientation) if sensitivity or self._inputs is not None else None
         res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._warm_start(prepared, rotation),
                     **cfg.solver_options())
         if self._theta is not None and (not res.converged or res.unstable):      # only an accelerator
             res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
         D = None
-        if res.converged:
-            self._theta = res.theta
+        self._theta, self._inputs = (res.theta if res.converged else None), None
+        if res.converged and sensitivity:
             D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,
                                   res.jacobian, rotation)
             self._inputs = (prepared.tensions, rotation, D)
-        else:
-            self._theta = None
         return res, D
 
     def warm_up(self) -> TensionOutcome:
