@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from ..errors import InputError, OutputError
 from ..io.config import load_robot_params
-from ..io.outputs import check_output, write_text
+from ..io.outputs import check_apart, check_new_directory, check_output, write_text
 from .args import add_noise_options, add_solver_option, check_noise_options
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "run", "REPORT_FILES"]
+
+#: The files a report directory holds (cli/report.py writes them).
+REPORT_FILES = ("summary.txt", "diagnosis.json", "residuals.png", "shapes.png")
 
 
 def add_parser(sub: Any) -> None:
@@ -45,16 +49,18 @@ def run(args: argparse.Namespace) -> int:
     check_noise_options(args)
     if args.folds < 2:
         raise InputError(f"--folds must be >= 2, got {args.folds}")
+    report_files = {f"--report {name}": None if not args.report else Path(args.report) / name for name in REPORT_FILES}
+    check_apart({"--json": args.json, "--write-config": args.write_config, **report_files})
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
     if args.write_config:
-        check_output(args.write_config, what="--write-config", inputs=[args.data, args.config, args.json],
-                     force=args.force)
+        check_output(args.write_config, what="--write-config", inputs=[args.data, args.config], force=args.force)
     if args.report:
-        from pathlib import Path as _Path
-        report = _Path(args.report)
+        report = Path(args.report)
         if report.exists() and not report.is_dir():
             raise OutputError(f"--report {report} is a file; give a directory")
-        for name in ("summary.txt", "diagnosis.json", "residuals.png", "shapes.png"):
+        if not report.is_dir():                      # made when written: a new directory, not in an input
+            check_new_directory(report, what="--report", inputs=[args.data, args.config])
+        for name in REPORT_FILES:
             if report.is_dir():
                 check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,

@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, NoEquilibriumError, OutputError
+from ..errors import InputError, NoEquilibriumError
 from ..io.config import load_robot_params
-from ..io.outputs import check_output
+from ..io.outputs import check_apart, check_new_directory, check_output
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
 __all__ = ["add_parser", "run", "topic_names"]
@@ -62,17 +62,13 @@ def topic_names(pairs: list[str]):
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path as _Path
     from ..app.estimator import EstimatorSettings, check_frame_name
     from ..io.bag import terminal_progress
     from ..app.replay import replay
-    out = _Path(args.out)
-    if out.exists() or out.is_symlink():
-        raise OutputError(f"--out {out} exists: choose a new output recording")
-    if not out.parent.is_dir():
-        raise OutputError(f"--out {out}: the directory {out.parent} does not exist")
+    check_new_directory(args.out, what="--out", inputs=[args.in_bag, args.config])
+    check_apart({"--out": args.out, "--csv": args.csv})
     if args.csv:
-        check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config, args.out], force=args.force)
+        check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config], force=args.force)
     check_frame_name(args.base_frame, "--base-frame")
     check_noise_options(args)
     topics = topic_names(args.topics)

@@ -25,7 +25,7 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(exist_ok=True)                    # its parent exists: checked before the diagnosis
     written = []
     write_text(out / "summary.txt", diagnosis.summary_text + "\n")
     write_text(out / "diagnosis.json", json.dumps(diagnosis.report, indent=2, allow_nan=False))

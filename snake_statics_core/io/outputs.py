@@ -16,7 +16,8 @@ from typing import Iterator, Sequence
 
 from ..errors import OutputError
 
-__all__ = ["check_output", "atomic_output", "atomic_directory", "write_text"]
+__all__ = ["check_output", "check_new_directory", "check_apart", "input_root", "atomic_output", "atomic_directory",
+           "write_text"]
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -28,17 +29,34 @@ def _same(a: Path, b: Path) -> bool:
     return a.resolve() == b.resolve()
 
 
-def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = (), force: bool = False) -> Path:
-    """Refuse an output that is an input, a directory, in a missing directory, or exists without ``force``.
+def input_root(path: str | Path) -> Path:
+    """What an input stands for: a file of a rosbag2 recording (a directory that holds ``metadata.yaml``) is the
+    whole recording, every file of which is an input; anything else is itself."""
+    src = Path(path)
+    if src.is_file() and (src.parent / "metadata.yaml").is_file():
+        return src.parent
+    return src
 
-    ``what`` names the option in messages (``--output``, ``--figure`` ...).
+
+def _refuse_inputs(out: Path, what: str, inputs: Sequence[str | Path]) -> None:
+    for item in inputs:
+        src = input_root(item)
+        inside = src.is_dir() and out.resolve().is_relative_to(src.resolve())
+        if _same(out, src) or inside:
+            where = "" if _same(out, src) else ", or lies inside it"
+            raise OutputError(f"{what} {out} is the input {src}{where}: a command never writes to its inputs (a "
+                              f"file of a recording stands for the whole recording); choose another place")
+
+
+def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = (), force: bool = False) -> Path:
+    """Refuse an output that is (or is inside) an input, a directory, in a missing directory, or exists without
+    ``force``.
+
+    ``what`` names the option in messages (``--output``, ``--figure`` ...); an input that is a file of a
+    recording stands for the whole recording (:func:`input_root`).
     """
     out = Path(path)
-    for item in inputs:
-        src = Path(item)
-        if _same(out, src) or (src.is_dir() and out.resolve().is_relative_to(src.resolve())):
-            raise OutputError(f"{what} {out} is the input {src}: a command never writes to its inputs; "
-                              f"choose another file")
+    _refuse_inputs(out, what, inputs)
     if out.is_dir():
         raise OutputError(f"{what} {out} is a directory; give a file name")
     if out.exists() and not out.is_file():
@@ -49,6 +67,33 @@ def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = 
     if out.exists() and not force:
         raise OutputError(f"{what} {out} exists: pass --force to replace it")
     return out
+
+
+def check_new_directory(path: str | Path, *, what: str, inputs: Sequence[str | Path] = ()) -> Path:
+    """Refuse an output directory (a recording) that exists, is or is inside an input, or whose parent is missing."""
+    out = Path(path)
+    if not str(path):
+        raise OutputError(f"{what}: give a name")
+    _refuse_inputs(out, what, inputs)
+    if out.exists() or out.is_symlink():
+        raise OutputError(f"{what} {out} exists: choose a new output recording")
+    if not out.parent.is_dir():
+        raise OutputError(f"{what} {out}: the directory {out.parent} does not exist")
+    return out
+
+
+def check_apart(outputs: dict[str, str | Path | None]) -> None:
+    """Refuse outputs of one command that are, or lie inside, one another: ``{what: path}`` (None = not given).
+
+    Every output a command will write is named here, a directory's files included, before any work starts.
+    """
+    given = [(what, Path(p)) for what, p in outputs.items() if p is not None and str(p)]
+    for i, (what_a, a) in enumerate(given):
+        for what_b, b in given[i + 1:]:
+            ra, rb = a.resolve(), b.resolve()
+            if ra == rb or ra.is_relative_to(rb) or rb.is_relative_to(ra):
+                raise OutputError(f"{what_a} {a} and {what_b} {b} would overwrite one another: give each output "
+                                  f"a place of its own")
 
 
 @contextlib.contextmanager
