@@ -26,7 +26,9 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--json", required=True, help="the diagnosis as JSON")
     dg.add_argument("--report", help="directory for a summary, the JSON and figures")
     add_noise_options(dg, "[m] tip noise per coordinate (default: estimated)", "[rad] angle noise (default: estimated)")
-    dg.add_argument("--folds", type=int, default=5, help="k of the k-fold cross-validation (default 5)")
+    dg.add_argument("--folds", type=int, default=None,
+                    help="k of the k-fold cross-validation, at most the number of samples (default 5, or the "
+                         "number of samples where there are fewer)")
     dg.add_argument("--effects", nargs="*", default=None,
                     help="candidate effects (default: all; 'geometry' = the six geometric parameters)")
     dg.add_argument("--write-config", default=None, metavar="OUT.yaml",
@@ -47,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--effects: give at least one effect, or leave the option out for all")
     data = measured_set(args.data, params)
     check_noise_options(args)
-    if args.folds < 2:
-        raise InputError(f"--folds must be >= 2, got {args.folds}")
+    if args.folds is not None and not 2 <= args.folds <= max(len(data), 2):   # (1 sample: the diagnosis says so)
+        raise InputError(f"--folds must be from 2 to the number of samples ({len(data)}), got {args.folds}")
     report_files = {f"--report {name}": None if not args.report else Path(args.report) / name for name in REPORT_FILES}
     check_apart({"--json": args.json, "--write-config": args.write_config, **report_files})
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
@@ -64,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
             if report.is_dir():
                 check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
-                      folds=args.folds, seed=args.seed, solver=args.solver)
+                      folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver)
     doc = result.to_json()
     write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
     print(doc["summary"])

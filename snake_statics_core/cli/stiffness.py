@@ -17,9 +17,11 @@ from ..model.loads import make_load
 from .args import floats
 from .solve import principal_json
 
-__all__ = ["add_parser", "run", "DEFAULT_STIFFNESS_FIGURE"]
+__all__ = ["add_parser", "run", "DEFAULT_STIFFNESS_FIGURE", "MAX_STEPS"]
 
 DEFAULT_STIFFNESS_FIGURE = "out/stiffness.png"
+#: The most pretension levels a sweep takes (each is a few solves; a table of more is not read).
+MAX_STEPS = 1000
 
 
 def add_parser(sub: Any) -> None:
@@ -57,8 +59,8 @@ def run(args: argparse.Namespace) -> int:
         lo, hi = floats(args.pretension_range, "--pretension-range", 2)
         if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
             raise InputError(f"--pretension-range must be A,B with finite A < B [N], got {args.pretension_range!r}")
-    if args.steps < 2:
-        raise InputError(f"--steps must be >= 2, got {args.steps}")
+    if not 2 <= args.steps <= MAX_STEPS:
+        raise InputError(f"--steps must be from 2 to {MAX_STEPS}, got {args.steps}")
     figure = _Path(args.figure or DEFAULT_STIFFNESS_FIGURE)
     if args.figure is None:
         figure.parent.mkdir(parents=True, exist_ok=True)

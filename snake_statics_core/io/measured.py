@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import DataFormatError
+from ..model.geometry import unit_quaternions
 from ..model.measured import MeasuredSet
 from .outputs import atomic_output
 
@@ -209,11 +210,9 @@ def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArr
         return None
     Q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     if "qw" in c:
-        q = values[:, [c[name] for name in _Q]]
-        norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+        Q, norm = unit_quaternions(values[:, [c[name] for name in _Q]])
         if np.any(norm < 1e-9):
             return None
-        Q = q / norm[:, None]
     tips = values[:, [c[name] for name in _TIP]] if "tip_x" in c else np.full((n, 3), np.nan)
     thetas = np.full((n, cols.n_joints), np.nan)
     for k, i in cols.theta_cols.items():
@@ -261,11 +260,10 @@ def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], requir
             if T[r, j] < 0.0:
                 raise DataFormatError(f"{path}:{line}: column {name!r}: a tension must be >= 0 N, got {T[r, j]}")
         if "qw" in col:
-            q = np.array([value(c) for c in _Q])
-            norm = float(np.linalg.norm(q))
+            unit, norm = unit_quaternions(np.array([value(c) for c in _Q]))
             if norm < 1e-9:
                 raise DataFormatError(f"{path}:{line}: columns qx..qw: the quaternion cannot be normalised")
-            Q[r] = q / norm
+            Q[r] = unit
         if "tip_x" in col:
             tip = np.array([value(c, optional=True) for c in _TIP])
             if np.any(np.isnan(tip)) and not np.all(np.isnan(tip)):

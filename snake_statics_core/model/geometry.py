@@ -42,6 +42,7 @@ __all__ = [
     "quaternion_to_matrix",
     "matrix_to_quaternion",
     "normalize_quaternion",
+    "unit_quaternions",
     "gap_lengths",
 ]
 
@@ -103,6 +104,29 @@ def axis_rotation(axis: FloatArray, angle: FloatArray) -> FloatArray:
     return np.eye(3) + np.sin(t) * K + (1.0 - np.cos(t)) * (K @ K)
 
 
+def unit_quaternions(q: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """The unit quaternions (..., 4) of finite quaternions ``q`` (..., 4) and their norms (...,): the one
+    normalisation of every path (command line, CSV, recordings, the node).
+
+    Each is scaled by its largest component first, so a huge (1e200) or tiny (1e-200) finite quaternion
+    is normalised right instead of overflowing to inf or underflowing to zero; a norm that overflows a
+    double is inf. A zero quaternion gives NaN components and norm 0 (the caller refuses it).
+
+    Examples
+    --------
+    >>> unit_quaternions(np.array([1e200, 1e200, 0.0, 0.0]))[0].round(6)
+    array([0.707107, 0.707107, 0.      , 0.      ])
+    """
+    q = np.asarray(q, dtype=float)
+    scale = np.max(np.abs(q), axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        scaled = q / scale
+        scaled_norm = np.sqrt(np.einsum("...i,...i->...", scaled, scaled))
+        unit = scaled / scaled_norm[..., None]
+        norm = np.where(scale[..., 0] > 0.0, scaled_norm * scale[..., 0], 0.0)
+    return unit, norm
+
+
 def normalize_quaternion(q: npt.ArrayLike, *, name: str = "orientation",
                          tolerance: float | None = None) -> FloatArray:
     """Check and normalise a quaternion (x, y, z, w), shape (4,).
@@ -126,16 +150,13 @@ def normalize_quaternion(q: npt.ArrayLike, *, name: str = "orientation",
         raise InputError(f"{name} must be a quaternion of 4 values (x, y, z, w), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite, got {arr.tolist()}")
-    scale = float(np.max(np.abs(arr)))               # scaled first: |q| of huge finite values overflows
-    unit = arr / scale if scale > 0.0 else arr
-    unit_norm = float(np.linalg.norm(unit))
-    with np.errstate(over="ignore"):
-        norm = unit_norm * scale
+    unit, norm = unit_quaternions(arr)
+    norm = float(norm)
     if norm < 1e-9:
         raise InputError(f"{name} cannot be normalised: its norm is {norm:g}")
     if tolerance is not None and abs(norm - 1.0) > tolerance:
         raise InputError(f"{name} must be a unit quaternion (|q| = 1 +- {tolerance:g}), got |q| = {norm:.6g}")
-    return unit / unit_norm
+    return unit
 
 
 def quaternion_to_matrix(q: FloatArray) -> FloatArray:

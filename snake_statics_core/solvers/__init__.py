@@ -31,6 +31,7 @@ __all__ = [
     "SolveResult",
     "BatchSolveResult",
     "BATCH_ROWS",
+    "batch_rows",
 ]
 
 #: Names accepted wherever a solver is chosen.
@@ -52,9 +53,25 @@ def solve(params: RobotParams, load: Load, *, solver: str = DEFAULT_SOLVER,
     return solve_gauss_seidel(params, load, theta0=theta0, **options)
 
 
-#: Rows per batched Newton call; solve_batch slices larger batches. Its temporaries (about 3.6 kB a row)
-#: then stay in cache: measured on 16,384 random 12-link rows, 30.5 us a row at 2048 against 33.0 at 8192.
+#: Rows per batched Newton call; solve_batch slices larger batches. Its temporaries (about 3.6 kB a row for
+#: 12 links) then stay in cache: measured on 16,384 random 12-link rows, 30.5 us a row at 2048 against 33.0 at
+#: 8192. A larger robot gets fewer rows a slice (:func:`batch_rows`).
 BATCH_ROWS = 2048
+#: [bytes] the Jacobians (n_joints^2 doubles a row) of one slice at the most: 1000 links would need 16 GB for
+#: 2048 rows.
+BATCH_BYTES = 64 << 20
+
+
+def batch_rows(n_joints: int) -> int:
+    """Rows per batched Newton call for a robot of ``n_joints``: BATCH_ROWS, fewer where their Jacobians would
+    take more than BATCH_BYTES.
+
+    Examples
+    --------
+    >>> batch_rows(11), batch_rows(999)
+    (2048, 8)
+    """
+    return max(1, min(BATCH_ROWS, BATCH_BYTES // (8 * n_joints * n_joints)))
 
 
 def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
@@ -102,11 +119,12 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     _check_name(solver)
     if solver == "newton":
         T = np.atleast_2d(np.asarray(tensions, dtype=float))
-        if T.shape[0] > BATCH_ROWS:                 # in slices: the batch's temporaries stay in cache
+        size = batch_rows(params.n_joints)
+        if T.shape[0] > size:                       # in slices: the batch's temporaries stay in cache
             g = np.atleast_2d(np.asarray(gravity, dtype=float))
             parts = []
-            for a in range(0, T.shape[0], BATCH_ROWS):
-                rows = slice(a, a + BATCH_ROWS)
+            for a in range(0, T.shape[0], size):
+                rows = slice(a, a + size)
                 parts.append(solve_newton_batch(params, T[rows], g[rows], theta0=_rows(theta0, rows),
                                                 friction=friction, tip_force=_rows(tip_force, rows),
                                                 tip_moment=_rows(tip_moment, rows), **options))

@@ -1,0 +1,66 @@
+"""Inputs at the edge of a double: one normalisation of quaternions for every path, bounded counts."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from .conftest import config
+from .test_files_and_errors import one_error_line, run
+
+ROBOT = str(config("experiment_12link"))
+TENSIONS = "1.0,1.2,0.9,2.0"
+
+
+@pytest.mark.parametrize("q", [(1e200, 1e200, 0.0, 0.0), (1e160, 0.0, 0.0, 0.0), (-1e300, 0.0, 0.0, 1e300)])
+def test_a_huge_quaternion_in_a_csv_is_the_orientation_it_means(capsys, tmp_path, q):
+    """The CSV path normalised |q| directly: 1e200 overflowed to inf and the row was solved as the identity."""
+    path = tmp_path / "in.csv"
+    path.write_text("tension_1,tension_2,tension_3,tension_4,qx,qy,qz,qw\n"
+                    + TENSIONS + "," + ",".join(repr(v) for v in q) + "\n")
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(path), "--output", str(tmp_path / "o.csv"))
+    assert code == 0, err
+    row = next(csv.DictReader((tmp_path / "o.csv").open()))
+    code, out, err = run(capsys, "solve", "--config", ROBOT, "--tensions", TENSIONS, "--orientation",
+                         ",".join(repr(v) for v in q), "--json")
+    assert code == 0, err
+    tip = json.loads(out)["tip_position"]
+    np.testing.assert_allclose([float(row[f"est_tip_{a}"]) for a in "xyz"], tip, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["stiffness", "--config", ROBOT, "--tensions", TENSIONS, "--steps", "100000000"], "--steps must be from 2 to"),
+    (["diagnose", str(config("experiment_12link").parent.parent / "measured" / "paper_table3.csv"), "--config",
+      ROBOT, "--json", "d.json", "--folds", "100"], "--folds must be from 2 to the number of samples (6)"),
+])
+def test_every_count_an_option_takes_is_bounded(capsys, tmp_path, monkeypatch, args, words):
+    """--steps 100000000 grew to 22.7 GB; --folds 100 was accepted with 6 samples."""
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, *args)
+    one_error_line(code, err, words)
+
+
+def test_a_batch_of_a_large_robot_is_sliced_to_its_jacobians_memory():
+    """At n_links 1000 a slice of 2048 rows needed 16 GB of Jacobians: MemoryError."""
+    from snake_statics_core.solvers import BATCH_BYTES, batch_rows
+    for nj in (11, 100, 999):
+        assert 1 <= batch_rows(nj) and batch_rows(nj) * 8 * nj * nj <= max(BATCH_BYTES, 8 * nj * nj)
+    assert batch_rows(999) < batch_rows(100) < batch_rows(11)
+
+
+def test_a_large_robot_solves_a_csv(capsys, tmp_path):
+    import yaml
+    body = yaml.safe_load(open(ROBOT))
+    body[next(iter(body))]["ros__parameters"]["n_links"] = 200
+    robot = tmp_path / "r.yaml"
+    robot.write_text(yaml.safe_dump(body))
+    rows = np.random.default_rng(0).uniform(0.5, 3.0, (20, 4))
+    (tmp_path / "in.csv").write_text("tension_1,tension_2,tension_3,tension_4\n"
+                                     + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    code, out, err = run(capsys, "solve", "--config", str(robot), "--input", str(tmp_path / "in.csv"), "--output",
+                         str(tmp_path / "o.csv"))
+    assert code in (0, 1) and "internal error" not in err and "MemoryError" not in err, err
+    assert (tmp_path / "o.csv").exists()
