@@ -185,7 +185,7 @@ def test_diagnose_rejects_bad_options(tmp_path, capsys):
     assert main(base + ["--effects"]) == 1
     assert "--effects: give at least one effect" in capsys.readouterr().err
     assert main(base + ["--tip-sigma", "-1"]) == 1
-    assert "--tip-sigma must be finite and > 0" in capsys.readouterr().err
+    assert "--tip-sigma must be from 1e-09 to 1 m" in capsys.readouterr().err
 
 
 EXTENSIONS = {"link_mass": [6e-3], "tip_payload": [5e-3], "base_tilt": [0.05, -0.08, 0.03],

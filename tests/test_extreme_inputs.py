@@ -64,3 +64,31 @@ def test_a_large_robot_solves_a_csv(capsys, tmp_path):
                          str(tmp_path / "o.csv"))
     assert code in (0, 1) and "internal error" not in err and "MemoryError" not in err, err
     assert (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["solve", "--config", ROBOT, "--tensions", "1e308,1,1,2", "--json"], "tensions must be at most"),
+    (["solve", "--config", ROBOT, "--tensions", TENSIONS, "--tip-force", "1e308,0,0"], "tip_force must be within"),
+    (["stiffness", "--config", ROBOT, "--tensions", TENSIONS, "--pretension-range", "0,1e300"],
+     "--pretension-range must be"),
+])
+def test_a_value_beyond_the_physical_range_is_one_error_line_and_no_warning(capsys, args, words):
+    """1e308 N overflowed inside the solve: 2 to 14 lines of RuntimeWarnings on stderr, some with rc 0."""
+    code, _, err = run(capsys, *args)
+    one_error_line(code, err, words)
+
+
+@pytest.mark.parametrize("sigma, tip, words", [
+    ("1e300", None, "--tip-sigma must be from"), ("1e-300", None, "--tip-sigma must be from"),
+    ("5e-4", 1e300, "a tip coordinate must be within"),
+])
+def test_estimate_force_refuses_a_noise_or_tip_no_instrument_gives(capsys, tmp_path, sigma, tip, words):
+    """A sigma of 1e300 gave NaN covariances marked converged; 1e-300 m or a tip of 1e300 m chi^2 = inf."""
+    path = tmp_path / "m.csv"
+    path.write_text("tension_1,tension_2,tension_3,tension_4,tip_x,tip_y,tip_z\n"
+                    f"1.0,1.2,0.9,2.0,0.0,{-0.1 if tip is None else tip!r},0.09\n")
+    code, _, err = run(capsys, "estimate-force", str(path), "--config", ROBOT, "--output", str(tmp_path / "o.csv"),
+                       "--tip-sigma", sigma)
+    one_error_line(code, err, words)
+    assert not (tmp_path / "o.csv").exists()
+

@@ -107,7 +107,7 @@ def test_a_csv_with_a_byte_order_mark_reads(capsys, tmp_path):
     (["--max-orientation-age", "-1"], "max_orientation_age must be finite and >= 0"),
     (["--max-orientation-age", "nan"], "max_orientation_age must be finite and >= 0"),
     (["--base-frame", "bad frame!"], "--base-frame must be a frame name"),
-    (["--tip-sigma", "inf"], "--tip-sigma must be finite and > 0"),
+    (["--tip-sigma", "inf"], "--tip-sigma must be from 1e-09 to 1 m"),
     (["--topics", "tip_pose=/cable_tensions"], "would both be /cable_tensions"),
     (["--topics", "tip_pose=/a", "backbone=/a"], "would both be /a"),
 ])
@@ -124,7 +124,7 @@ def test_diagnose_refuses_an_infinite_noise(capsys, tmp_path):
                     encoding="utf-8")
     code, _, err = run(capsys, "diagnose", str(data), "--config", ROBOT, "--json", str(tmp_path / "o.json"),
                        "--tip-sigma", "inf")
-    one_error_line(code, err, "--tip-sigma must be finite and > 0")
+    one_error_line(code, err, "--tip-sigma must be from 1e-09 to 1 m")
 
 
 def test_replay_that_estimates_nothing_fails(capsys, tmp_path):

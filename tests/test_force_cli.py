@@ -147,8 +147,8 @@ def test_estimate_force_writes_the_force_and_its_covariance(capsys, tmp_path, ex
 @pytest.mark.parametrize("extra, words", [
     ([], "--tip-sigma: the data measure the tip"),
     (["--tip-sigma", "0.0003"], "--theta-sigma: the data measure joint angles"),
-    (["--tip-sigma", "inf", "--theta-sigma", "0.01"], "--tip-sigma must be finite and > 0"),
-    (["--tip-sigma", "-1", "--theta-sigma", "0.01"], "--tip-sigma must be finite and > 0"),
+    (["--tip-sigma", "inf", "--theta-sigma", "0.01"], "--tip-sigma must be from 1e-09 to 1 m"),
+    (["--tip-sigma", "-1", "--theta-sigma", "0.01"], "--tip-sigma must be from 1e-09 to 1 m"),
 ])
 def test_estimate_force_needs_the_noise(capsys, tmp_path, experiment_robot, extra, words):
     src = tmp_path / "measured.csv"

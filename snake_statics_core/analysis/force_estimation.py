@@ -38,6 +38,7 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..model.equations import tip_jacobian
 from ..model.kinematics import chain_frames
+from ..model.limits import MAX_POSITION, NOISE_ANGLE, NOISE_LENGTH, check_range
 from ..model.loads import Load
 from ..model.params import RobotParams
 from ..solvers import solve_batch
@@ -77,14 +78,13 @@ def measured_counts(tips: FloatArray, thetas: FloatArray) -> npt.NDArray[np.int6
     return (3 * np.all(np.isfinite(tips), axis=1) + np.count_nonzero(np.isfinite(thetas), axis=1)).astype(np.int64)
 
 
-def _check_sigma(name: str, value: float | None, needed: bool) -> float:
+def _check_sigma(name: str, value: float | None, needed: bool, bounds: tuple[float, float], unit: str) -> float:
     if not needed:
         return math.nan
     if value is None:
-        raise InputError(f"{name}: the data measure this channel; give its noise (a finite value > 0)")
-    if not (math.isfinite(value) and value > 0.0):
-        raise InputError(f"{name} must be finite and > 0, got {value}")
-    return float(value)
+        raise InputError(f"{name}: the data measure this channel; give its noise (from {bounds[0]:g} to "
+                         f"{bounds[1]:g} {unit})")
+    return check_range(name, value, bounds, unit)
 
 
 def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, tips: npt.ArrayLike,
@@ -146,8 +146,11 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     if few.size:
         raise InputError(f"sample {int(few[0])} measures {int(counts[few[0]])} value(s): three force components "
                          f"need at least 3 (the tip, or three angles)")
-    s_tip = _check_sigma("tip noise (sigma_tip)", sigma_tip, bool(m_tip.any()))
-    s_th = _check_sigma("angle noise (sigma_theta)", sigma_theta, bool(m_th.any()))
+    s_tip = _check_sigma("tip noise (sigma_tip)", sigma_tip, bool(m_tip.any()), NOISE_LENGTH, "m")
+    s_th = _check_sigma("angle noise (sigma_theta)", sigma_theta, bool(m_th.any()), NOISE_ANGLE, "rad")
+    if np.any(np.abs(y_tip[m_tip]) > MAX_POSITION):
+        raise InputError(f"a measured tip coordinate must be within +-{MAX_POSITION:g} m, got "
+                         f"{float(np.max(np.abs(y_tip[m_tip]))):g}")
     # weights per residual row: 3 tip coordinates, then the angles; 0 = not measured
     w = np.concatenate([np.where(m_tip[:, None], 1.0 / s_tip if m_tip.any() else 0.0, 0.0) * np.ones((n, 3)),
                         np.where(m_th, 1.0 / s_th if m_th.any() else 0.0, 0.0)], axis=1)
@@ -223,6 +226,8 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
         active = np.setdiff1d(active, active[pending])   # no better point at any damping: not converged
     cov = least_squares_covariance(A, rcond=1e-12)   # (A^T A)^-1; an unseen direction: huge, not infinite
     chi2 = np.sum(r ** 2, axis=1)
+    finite = (np.all(np.isfinite(force), axis=1) & np.all(np.isfinite(cov), axis=(1, 2)) & np.isfinite(chi2))
+    converged &= finite                          # a non-finite result is never an estimate
     bad = ~converged
     force[bad], cov[bad], chi2[bad], tip[bad], theta[bad] = np.nan, np.nan, np.nan, np.nan, np.nan
     return ForceEstimates(force, cov, chi2, counts - 3, converged, iterations, theta, tip)

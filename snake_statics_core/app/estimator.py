@@ -56,6 +56,7 @@ from ..io.conversions import (measured_joints_from_message, measured_tip_from_me
                               tensions_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
 from ..model.kinematics import ChainFrames, chain_frames
+from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
 from ..model.params import RobotParams
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
@@ -133,6 +134,11 @@ class EstimatorSettings:
         for name, unit in (("max_orientation_age", "s"), ("tension_stddev", "N"), ("measured_tip_sigma", "m"),
                            ("measured_theta_sigma", "rad"), ("max_measurement_age", "s")):
             _non_negative(name, getattr(self, name), unit)
+        check_range("tension_stddev", self.tension_stddev, NOISE_TENSION, "N")
+        for name, bounds, unit in (("measured_tip_sigma", NOISE_LENGTH, "m"), ("measured_theta_sigma", NOISE_ANGLE,
+                                                                              "rad")):
+            if getattr(self, name):                     # 0 = not set
+                check_range(name, getattr(self, name), bounds, unit)
 
     def solver_options(self) -> dict[str, Any]:
         """Keyword arguments of the chosen solver."""

@@ -6,9 +6,10 @@ import argparse
 import math
 
 from ..errors import InputError
+from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, check_range
 from ..solvers import DEFAULT_SOLVER, SOLVERS
 
-__all__ = ["floats", "vector", "noise", "add_noise_options", "check_noise_options", "add_solver_option"]
+__all__ = ["floats", "vector", "add_noise_options", "check_noise_options", "add_solver_option"]
 
 def floats(text: str, what: str, count: int | None = None) -> list[float]:
     try:
@@ -30,11 +31,6 @@ def vector(text: str | None, what: str) -> list[float] | None:
     return values
 
 
-def noise(value: float | None, what: str) -> None:
-    if value is not None and not (math.isfinite(value) and value > 0.0):
-        raise InputError(f"{what} must be finite and > 0, got {value}")
-
-
 def add_noise_options(parser: argparse.ArgumentParser, tip: str, theta: str) -> None:
     """``--tip-sigma`` [m] and ``--theta-sigma`` [rad], with their help texts."""
     parser.add_argument("--tip-sigma", type=float, default=None, help=tip)
@@ -42,9 +38,11 @@ def add_noise_options(parser: argparse.ArgumentParser, tip: str, theta: str) -> 
 
 
 def check_noise_options(args: argparse.Namespace) -> None:
-    """Both noise options, where given, finite and > 0."""
-    noise(args.tip_sigma, "--tip-sigma")
-    noise(args.theta_sigma, "--theta-sigma")
+    """Both noise options, where given, within their physical range (snake_statics_core.model.limits)."""
+    if args.tip_sigma is not None:
+        check_range("--tip-sigma", args.tip_sigma, NOISE_LENGTH, "m")
+    if args.theta_sigma is not None:
+        check_range("--theta-sigma", args.theta_sigma, NOISE_ANGLE, "rad")
 
 
 def add_solver_option(parser: argparse.ArgumentParser, help: str | None = None) -> None:

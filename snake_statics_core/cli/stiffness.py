@@ -13,6 +13,7 @@ from ..errors import InputError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
+from ..model.limits import MAX_TENSION
 from ..model.loads import make_load
 from .args import floats
 from .solve import principal_json
@@ -57,8 +58,10 @@ def run(args: argparse.Namespace) -> int:
         lo, hi = 0.0, top
     else:
         lo, hi = floats(args.pretension_range, "--pretension-range", 2)
-        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
-            raise InputError(f"--pretension-range must be A,B with finite A < B [N], got {args.pretension_range!r}")
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo and abs(lo) <= MAX_TENSION
+                and abs(hi) <= MAX_TENSION):
+            raise InputError(f"--pretension-range must be A,B with A < B within +-{MAX_TENSION:g} N, got "
+                             f"{args.pretension_range!r}")
     if not 2 <= args.steps <= MAX_STEPS:
         raise InputError(f"--steps must be from 2 to {MAX_STEPS}, got {args.steps}")
     figure = _Path(args.figure or DEFAULT_STIFFNESS_FIGURE)

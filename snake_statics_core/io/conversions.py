@@ -16,6 +16,7 @@ import numpy.typing as npt
 from ..errors import InputError, RejectedInput
 from ..errors import Rejection as R
 from ..model.geometry import normalize_quaternion
+from ..model.limits import MAX_POSITION, MAX_TENSION
 
 __all__ = [
     "QUATERNION_TOLERANCE",
@@ -88,6 +89,9 @@ def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], pos
         raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite; got {t.tolist()}")
     if np.any(t < 0.0):
         raise RejectedInput(R.TENSIONS_NEGATIVE, f"cable_tensions: tensions must be >= 0 N; got {t.tolist()}")
+    if np.any(t > MAX_TENSION):
+        raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite and at most "
+                                                   f"{MAX_TENSION:g} N; got {t.tolist()}")
     return t
 
 
@@ -132,8 +136,9 @@ def measured_tip_from_message(msg: Any) -> tuple[int, FloatArray]:
         raise RejectedInput(R.MEASUREMENT_STAMP, "measured_tip_pose: header.stamp must be > 0")
     p = msg.pose.position
     tip = np.array([p.x, p.y, p.z], dtype=float)
-    if not np.all(np.isfinite(tip)):
-        raise RejectedInput(R.MEASUREMENT_VALUES, f"measured_tip_pose: the position must be finite; got "
+    if not np.all(np.isfinite(tip)) or np.any(np.abs(tip) > MAX_POSITION):
+        raise RejectedInput(R.MEASUREMENT_VALUES, f"measured_tip_pose: the position must be finite and within "
+                                                  f"+-{MAX_POSITION:g} m; got "
                                                   f"{tip.tolist()}")
     return stamp, tip
 

@@ -25,6 +25,7 @@ import numpy.typing as npt
 
 from ..errors import DataFormatError
 from ..model.geometry import unit_quaternions
+from ..model.limits import MAX_POSITION, MAX_TENSION, MAX_TIP_FORCE
 from ..model.measured import MeasuredSet
 from .outputs import atomic_output
 
@@ -206,7 +207,7 @@ def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArr
     c = cols.col
     n = len(values)
     T = values[:, [c[name] for name in cols.tension_cols]]
-    if np.any(T < 0.0):
+    if np.any(T < 0.0) or np.any(T > MAX_TENSION):
         return None
     Q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     if "qw" in c:
@@ -214,6 +215,8 @@ def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArr
         if np.any(norm < 1e-9):
             return None
     tips = values[:, [c[name] for name in _TIP]] if "tip_x" in c else np.full((n, 3), np.nan)
+    if np.any(np.abs(tips) > MAX_POSITION):
+        return None
     thetas = np.full((n, cols.n_joints), np.nan)
     for k, i in cols.theta_cols.items():
         if i is not None:
@@ -222,6 +225,8 @@ def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArr
         return None
     stamps = values[:, c["stamp"]] if "stamp" in c else None
     forces = values[:, [c[name] for name in _FORCE]] if "tip_force_x" in c else None
+    if forces is not None and np.any(np.abs(forces) > MAX_TIP_FORCE):
+        return None
     return MeasuredData(T, Q, tips, thetas, stamps, forces, lines=lines, header=cols.header, rows=texts,
                         source=str(path))
 
@@ -259,6 +264,9 @@ def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], requir
             T[r, j] = value(name)
             if T[r, j] < 0.0:
                 raise DataFormatError(f"{path}:{line}: column {name!r}: a tension must be >= 0 N, got {T[r, j]}")
+            if T[r, j] > MAX_TENSION:
+                raise DataFormatError(f"{path}:{line}: column {name!r}: a tension must be at most {MAX_TENSION:g} N, "
+                                      f"got {T[r, j]}")
         if "qw" in col:
             unit, norm = unit_quaternions(np.array([value(c) for c in _Q]))
             if norm < 1e-9:
@@ -269,9 +277,17 @@ def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], requir
             if np.any(np.isnan(tip)) and not np.all(np.isnan(tip)):
                 empty = [c for c, v in zip(_TIP, tip) if math.isnan(v)]
                 raise DataFormatError(f"{path}:{line}: column {empty[0]!r} is empty but the tip's other coordinates are not")
+            for c, v in zip(_TIP, tip):
+                if abs(v) > MAX_POSITION:
+                    raise DataFormatError(f"{path}:{line}: column {c!r}: a tip coordinate must be within "
+                                          f"+-{MAX_POSITION:g} m, got {v}")
             tips[r] = tip
         if forces is not None:
             forces[r] = [value(c) for c in _FORCE]
+            for c, v in zip(_FORCE, forces[r]):
+                if abs(v) > MAX_TIP_FORCE:
+                    raise DataFormatError(f"{path}:{line}: column {c!r}: a tip force must be within "
+                                          f"+-{MAX_TIP_FORCE:g} N, got {v}")
         for k, c in cols.theta_cols.items():
             if c is not None:
                 thetas[r, k] = value(f"theta_{k + 1}", optional=True)

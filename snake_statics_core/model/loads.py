@@ -34,6 +34,7 @@ import numpy.typing as npt
 from ..errors import InputError
 from .geometry import gap_lengths, normalize_quaternion
 from .kinematics import ChainFrames, chain_frames
+from .limits import MAX_TIP_FORCE, MAX_TIP_MOMENT, MAX_TENSION
 from .params import RobotParams
 
 __all__ = [
@@ -91,7 +92,7 @@ def total_tip_load(constant: npt.ArrayLike, extra: npt.ArrayLike | None) -> Floa
     return total if extra is None else total + np.asarray(extra, dtype=float)
 
 
-def _vector_input(value: npt.ArrayLike | None, name: str) -> FloatArray | None:
+def _vector_input(value: npt.ArrayLike | None, name: str, limit: float, unit: str) -> FloatArray | None:
     if value is None:
         return None
     v = np.asarray(value, dtype=float)
@@ -99,6 +100,8 @@ def _vector_input(value: npt.ArrayLike | None, name: str) -> FloatArray | None:
         raise InputError(f"{name} must have 3 values (x, y, z in base_link), got shape {v.shape}")
     if not np.all(np.isfinite(v)):
         raise InputError(f"{name} must be finite, got {v.tolist()}")
+    if np.any(np.abs(v) > limit):
+        raise InputError(f"{name} must be within +-{limit:g} {unit} per component, got {v.tolist()}")
     v.setflags(write=False)
     return v
 
@@ -187,10 +190,13 @@ def make_load(params: RobotParams, tensions: npt.ArrayLike,
         bad = [int(j) + 1 for j in np.flatnonzero(t < 0.0)]
         raise InputError(f"tensions must be >= 0 N (a cable can only pull); cable(s) {bad} "
                          f"have {t[t < 0.0].tolist()}")
+    if np.any(t > MAX_TENSION):
+        raise InputError(f"tensions must be at most {MAX_TENSION:g} N, got {t.tolist()}")
     q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else \
         normalize_quaternion(orientation, name="orientation")
-    return load_of(params, t, q, gravity=gravity, tip_force=_vector_input(tip_force, "tip_force"),
-                   tip_moment=_vector_input(tip_moment, "tip_moment"))
+    return load_of(params, t, q, gravity=gravity,
+                   tip_force=_vector_input(tip_force, "tip_force", MAX_TIP_FORCE, "N"),
+                   tip_moment=_vector_input(tip_moment, "tip_moment", MAX_TIP_MOMENT, "N m"))
 
 
 def load_of(params: RobotParams, tensions: FloatArray, orientation: FloatArray, *, gravity: bool = True,
