@@ -36,7 +36,7 @@ setup(
         *_tree("recordings"), *_tree("measured"), *_tree("messages"),
     ],
     python_requires=">=3.10",
-    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "rosbags>=0.11,<0.12"],
+    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "rosbags>=0.11,<0.12", "tqdm>=4.60"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
         "plot": ["matplotlib>=3.7"],

@@ -10,6 +10,7 @@ import numpy as np
 from ..errors import InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.outputs import check_apart, check_new_directory, check_output
+from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
 __all__ = ["add_parser", "run", "topic_names"]
@@ -63,7 +64,6 @@ def topic_names(pairs: list[str]):
 
 def run(args: argparse.Namespace) -> int:
     from ..app.estimator import EstimatorSettings, check_frame_name
-    from ..io.bag import terminal_progress
     from ..app.replay import replay
     check_new_directory(args.out, what="--out", inputs=[args.in_bag, args.config])
     check_apart({"--out": args.out, "--csv": args.csv})
@@ -78,8 +78,9 @@ def run(args: argparse.Namespace) -> int:
                                  measured_theta_sigma=args.theta_sigma or 0.0,
                                  max_measurement_age=args.max_measurement_age)
     params = load_robot_params(args.config)
-    result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
-                    base_frame=args.base_frame, progress=terminal_progress)
+    with progress("replay", "msg") as update:
+        result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
+                        base_frame=args.base_frame, progress=update)
     if args.csv:
         _write_replay_csv(args.csv, params, result)
     n_ok = int(np.count_nonzero(result.converged))

@@ -19,6 +19,7 @@ from ..model.kinematics import chain_frames, tip_pose
 from ..model.loads import Load, batch_inputs, make_load
 from ..solvers import DEFAULT_SOLVER, solve, solve_batch
 from .args import add_solver_option, floats, vector
+from .progress import progress
 
 __all__ = ["add_parser", "run", "principal_json"]
 
@@ -89,6 +90,15 @@ def _solve_one(args: argparse.Namespace) -> int:
     return 0
 
 
+def _data_lines(path: str) -> int | None:
+    """The data rows of a CSV (its lines less the header), for the progress bar's ETA; None if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            return max(sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 20), b"")) - 1, 0)
+    except OSError:
+        return None
+
+
 def _solve_file(args: argparse.Namespace) -> int:
     if not args.output:
         raise InputError("--input needs --output (the CSV to write)")
@@ -103,7 +113,9 @@ def _solve_file(args: argparse.Namespace) -> int:
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False)
     first = next(chunks)
-    with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer:
+    total = _data_lines(args.input)
+    with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer, \
+            progress("solve", "row", total) as update:
         for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
             T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
             batch = solve_batch(params, T, gravity, solver=args.solver, tip_force=data.tip_forces)
@@ -120,6 +132,7 @@ def _solve_file(args: argparse.Namespace) -> int:
                                                     batch.theta[ok], frames=frames)
             writer.write(data, batch.theta, tips, batch.converged, batch.unstable, compliance)
             n_rows += len(data)
+            update(n_rows)
             n_unstable += int(np.count_nonzero(batch.unstable & batch.converged))
             failed += [int(data.lines[i]) for i in np.flatnonzero(~batch.converged)]
     print(f"solved {n_rows - len(failed)} of {n_rows} rows with '{args.solver}' -> {args.output}"

@@ -9,7 +9,6 @@ outputs built by the same functions as the live node's
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
@@ -21,7 +20,7 @@ from ..errors import DataFormatError, InputError
 from .outputs import atomic_directory
 
 __all__ = ["TopicNames", "EXPECTED_TYPES", "recording_messages", "write_recording", "write_messages", "jazzy_typestore",
-           "STORAGE_FORMATS", "terminal_progress"]
+           "STORAGE_FORMATS"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
 FloatArray = npt.NDArray[np.float64]
@@ -230,18 +229,6 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tup
     if progress is not None:
         progress(written, written)
     return written, replaced
-
-
-def terminal_progress(done: int, total: int) -> None:
-    """A one-line progress bar on stderr (only on a terminal)."""
-    if not sys.stderr.isatty():
-        return
-    width = 40
-    frac = 0.0 if total <= 0 else min(1.0, done / total)
-    sys.stderr.write(f"\r[{'#' * int(frac * width):<{width}}] {done}/{total} messages")
-    if done >= total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
 
 
 def write_messages(out_path: str | Path, items: Iterable[tuple[str, int, Any]], *, storage: str = "mcap",

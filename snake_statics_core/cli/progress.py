@@ -1,0 +1,30 @@
+"""Progress of long commands on a terminal: tqdm's bar with a rate and an ETA; nothing when stderr is not a terminal."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from typing import Callable, Iterator
+
+__all__ = ["progress"]
+
+
+@contextlib.contextmanager
+def progress(what: str, unit: str, total: int | None = None) -> Iterator[Callable[[int, int | None], None]]:
+    """A callback ``update(done, total)`` that moves a tqdm bar on stderr to ``done`` of ``total`` ``unit``;
+    quiet (and tqdm not even imported) when stderr is not a terminal."""
+    if not sys.stderr.isatty():
+        yield lambda done, total=None: None
+        return
+    from tqdm import tqdm
+    bar = tqdm(total=total, desc=what, unit=unit, unit_scale=True, dynamic_ncols=True, leave=True)
+
+    def update(done: int, new_total: int | None = None) -> None:
+        if new_total is not None and new_total != bar.total:
+            bar.total = new_total
+        bar.update(done - bar.n)
+
+    try:
+        yield update
+    finally:
+        bar.close()

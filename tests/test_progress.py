@@ -1,0 +1,41 @@
+"""Long commands show tqdm's bar (rate, ETA) on a terminal and nothing elsewhere."""
+
+from __future__ import annotations
+
+import io
+import sys
+
+import numpy as np
+
+from .conftest import config
+from .test_files_and_errors import run
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def _csv(path, n=3000):
+    rows = np.random.default_rng(0).uniform(0.5, 3.0, (n, 4))
+    path.write_text("tension_1,tension_2,tension_3,tension_4\n"
+                    + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+
+
+def test_solve_input_shows_a_bar_with_a_rate_on_a_terminal(tmp_path, monkeypatch):
+    from snake_statics_core.cli.parser import main
+    _csv(tmp_path / "in.csv")
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    code = main(["solve", "--config", str(config("experiment_12link")), "--input", str(tmp_path / "in.csv"),
+                 "--output", str(tmp_path / "o.csv")])
+    assert code == 0
+    shown = terminal.getvalue()
+    assert "solve" in shown and "3.00k/3.00k" in shown and "row/s" in shown, shown
+
+
+def test_nothing_is_shown_when_stderr_is_not_a_terminal(capsys, tmp_path):
+    _csv(tmp_path / "in.csv", 300)
+    code, _, err = run(capsys, "solve", "--config", str(config("experiment_12link")), "--input",
+                       str(tmp_path / "in.csv"), "--output", str(tmp_path / "o.csv"))
+    assert code == 0 and err == ""
