@@ -263,8 +263,10 @@ def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
                 assert fast[key][i] == bytes(TS.serialize_cdr(builders[key](TYPES, est, frame), msgtype)), (key, i)
 
 
-def test_sigterm_during_replay_exits_143_and_leaves_no_output(tmp_path):
-    """A signal from outside, while the output recording is being written."""
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGHUP", "SIGQUIT"])
+def test_a_signal_during_replay_exits_128_plus_it_and_leaves_no_output(tmp_path, name):
+    """A signal from outside, while the output recording is being written (SIGHUP and SIGQUIT left hidden
+    partial files behind forever)."""
     import signal
     import subprocess
     import sys
@@ -282,9 +284,10 @@ def test_sigterm_during_replay_exits_143_and_leaves_no_output(tmp_path):
         partial = [p for p in tmp_path.iterdir() if p.name.startswith(".out.partial-")]
         time.sleep(0.005)
     assert partial, "the replay ended before its output was written"
-    proc.send_signal(signal.SIGTERM)
+    signum = getattr(signal, name)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 143, err
+    assert proc.returncode == 128 + signum, err
     assert err.startswith("error: terminated") and err.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
     assert sorted(p.name for p in (tmp_path / "in").iterdir()) == before

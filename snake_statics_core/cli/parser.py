@@ -45,15 +45,24 @@ def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.Argumen
 
 
 class _Terminated(BaseException):
-    """SIGTERM, raised where the process is, so that outputs in progress are removed."""
+    """A signal that ends the process (SIGTERM, SIGHUP, SIGQUIT), raised where the process is, so that outputs
+    in progress are removed; ``signum`` is the signal's number."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
 
 
-def _on_sigterm(signum: int, frame: object) -> None:
-    raise _Terminated()
+def _on_terminate(signum: int, frame: object) -> None:
+    raise _Terminated(signum)
+
+
+#: The signals that end a command with its outputs in progress removed (SIGINT is Python's KeyboardInterrupt).
+TERMINATING = ("SIGTERM", "SIGHUP", "SIGQUIT")
 
 
 def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespace], int]] = COMMANDS) -> int:
-    """Run a parsed command: the project's errors, Ctrl-C and SIGTERM become one ``error:`` line.
+    """Run a parsed command: the project's errors, Ctrl-C, SIGTERM, SIGHUP and SIGQUIT become one ``error:`` line.
 
     Any other exception is a bug: one line too, unless ``--debug`` asks for the traceback.
     """
@@ -61,7 +70,9 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
     import threading
     from .allocator import keep_freed_memory
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _on_sigterm)
+        for name in TERMINATING:                       # a terminal hanging up, Ctrl-\\ , kill: as Ctrl-C
+            if hasattr(signal, name):
+                signal.signal(getattr(signal, name), _on_terminate)
     keep_freed_memory()                        # batched solves reuse their temporaries (allocator.py)
     try:
         return commands[args.command](args)
@@ -71,9 +82,12 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
     except KeyboardInterrupt:
         print("error: interrupted; no output was left behind", file=sys.stderr)
         return 130
-    except _Terminated:
-        print("error: terminated; no output was left behind", file=sys.stderr)
-        return 143
+    except _Terminated as stop:
+        import signal
+        name = signal.Signals(stop.signum).name
+        print(f"error: terminated{'' if name == 'SIGTERM' else f' ({name})'}; no output was left behind",
+              file=sys.stderr)
+        return 128 + stop.signum
     except BrokenPipeError:                             # the reader went away (| head): stop quietly
         try:                                            # nothing left to flush into the closed pipe at exit
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
