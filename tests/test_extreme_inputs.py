@@ -92,3 +92,58 @@ def test_estimate_force_refuses_a_noise_or_tip_no_instrument_gives(capsys, tmp_p
     one_error_line(code, err, words)
     assert not (tmp_path / "o.csv").exists()
 
+
+
+def test_a_valid_long_output_name_is_written(capsys, tmp_path):
+    """A 249-character output name made a temporary name beyond 255 bytes: an internal error."""
+    _csv = tmp_path / "in.csv"
+    _csv.write_text("tension_1,tension_2,tension_3,tension_4\n" + TENSIONS + "\n")
+    out = tmp_path / ("o" * 245 + ".csv")
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(_csv), "--output", str(out))
+    assert code == 0, err
+    assert out.exists() and [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_huge_csv_cell_is_one_error_line_naming_the_line(capsys, tmp_path):
+    path = tmp_path / "in.csv"
+    path.write_text("tension_1,tension_2,tension_3,tension_4\n" + TENSIONS + "\n" + '"' + "1" * 1_000_000 + '",1,1,2\n')
+    code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(path), "--output", str(tmp_path / "o.csv"))
+    one_error_line(code, err, "in.csv:3:")
+
+
+def test_yaml_nested_deep_is_one_error_line(capsys, tmp_path):
+    path = tmp_path / "deep.yaml"
+    path.write_text("a: " + "[" * 100_000 + "]" * 100_000 + "\n")
+    code, _, err = run(capsys, "solve", "--config", str(path), "--tensions", TENSIONS)
+    one_error_line(code, err, "nested too deep")
+
+
+def test_a_robot_parameter_beyond_its_range_is_one_error_line(capsys, tmp_path):
+    """link_mass: 1e308 gave 14 lines of warnings and a LinAlgError (the command line and the node)."""
+    text = open(ROBOT).read().replace("link_mass: 0.0038", "link_mass: 1.0e+308")
+    assert "1.0e+308" in text
+    path = tmp_path / "heavy.yaml"
+    path.write_text(text)
+    code, _, err = run(capsys, "solve", "--config", str(path), "--tensions", TENSIONS)
+    one_error_line(code, err, "link_mass must be within")
+
+
+def test_every_connection_of_an_input_topic_is_type_checked(capsys, tmp_path):
+    """An Imu connection on /cable_tensions before the JointState one was never checked (only the last): its
+    messages reached the tension conversion, an internal error."""
+    from rosbags.rosbag2 import Writer
+    from snake_statics_core.io import messages as M
+    from snake_statics_core.io.bag import jazzy_typestore
+    ts = jazzy_typestore()
+    types = M.rosbags_types(ts)
+    t0 = 1_700_000_000 * 10**9
+    with Writer(tmp_path / "mixed", version=9) as writer:
+        imu = writer.add_connection("/cable_tensions", "sensor_msgs/msg/Imu", typestore=ts)
+        js = writer.add_connection("/cable_tensions", "sensor_msgs/msg/JointState", typestore=ts)
+        writer.write(imu, t0, ts.serialize_cdr(M.orientation(types, t0, np.array([0.0, 0.0, 0.0, 1.0])),
+                                               "sensor_msgs/msg/Imu"))
+        for i in range(1, 4):
+            writer.write(js, t0 + i, ts.serialize_cdr(M.tensions(types, t0 + i, np.array([1.0] * 4)),
+                                                      "sensor_msgs/msg/JointState"))
+    code, _, err = run(capsys, "replay", str(tmp_path / "mixed"), "--config", ROBOT, "--out", str(tmp_path / "o"))
+    one_error_line(code, err, "has type sensor_msgs/msg/Imu")

@@ -124,12 +124,13 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
                                   f"(topics: {', '.join(sorted(by_topic)) or 'none'})")
         jazzy = jazzy_typestore()
         for key, topic in names.items():
-            conn = by_topic.get(topic)
-            if conn is not None and conn.msgtype != EXPECTED_TYPES[key]:
-                raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected {EXPECTED_TYPES[key]}")
-            if conn is not None and not _same_definition(reader.typestore, jazzy, conn.msgtype):
-                raise DataFormatError(f"{path}: topic {topic}: the recording's definition of {conn.msgtype} "
-                                      "differs from ROS 2 Jazzy's (a damaged or foreign schema)")
+            for conn in (c for c in reader.connections if c.topic == topic):   # every connection, not the last
+                if conn.msgtype != EXPECTED_TYPES[key]:
+                    raise DataFormatError(f"{path}: topic {topic} has type {conn.msgtype}, expected "
+                                          f"{EXPECTED_TYPES[key]}")
+                if not _same_definition(reader.typestore, jazzy, conn.msgtype):
+                    raise DataFormatError(f"{path}: topic {topic}: the recording's definition of {conn.msgtype} "
+                                          "differs from ROS 2 Jazzy's (a damaged or foreign schema)")
         wanted = [c for c in reader.connections if c.topic in keys]
         if info is not None:
             info["n_messages"] = sum(c.msgcount for c in reader.connections)

@@ -69,6 +69,8 @@ def read_parameter_file(path: str | Path) -> tuple[str, dict[str, Any]]:
         doc = yaml.load(text, Loader=ParameterFileLoader)     # noqa: S506 - a safe loader
     except yaml.YAMLError as err:
         raise DataFormatError(f"{path}: not valid YAML: {' '.join(str(err).split())}") from err
+    except RecursionError:                             # a structure nested thousands deep: no parameter file
+        raise DataFormatError(f"{path}: nested too deep to be a parameter file") from None
     if not isinstance(doc, dict) or not doc:
         raise DataFormatError(f"{path}: expected a mapping of node names to 'ros__parameters'")
     node, body = next(iter(doc.items()))

@@ -160,7 +160,10 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
     with fh:
         try:
             first = fh.readline()
-            header_cells = next(csv.reader([first]), None) if first.strip() else None
+            try:
+                header_cells = next(csv.reader([first]), None) if first.strip() else None
+            except csv.Error as err:
+                raise DataFormatError(f"{path}:1: the header is not a CSV row: {err}") from None
             if header_cells is None:
                 raise DataFormatError(f"{path}: empty file (a header line is required)")
             cols = _Columns(path, tuple(c.strip() for c in header_cells), n_cables, n_joints)
@@ -244,7 +247,10 @@ def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], requir
     forces = np.zeros((n, 3)) if "tip_force_x" in col else None
     lines = np.empty(n, dtype=np.int64)
     for r, (line, text) in enumerate(block):
-        row = next(csv.reader([text]))
+        try:
+            row = next(csv.reader([text]))
+        except csv.Error as err:                       # e.g. a cell beyond the csv module's field size limit
+            raise DataFormatError(f"{path}:{line}: not a CSV row: {err}") from None
         if len(row) != len(header):
             raise DataFormatError(f"{path}:{line}: {len(row)} cells, the header has {len(header)}")
         cells = [cell.strip() for cell in row]

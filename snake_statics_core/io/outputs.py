@@ -105,7 +105,7 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     become :class:`~snake_statics_core.errors.OutputError` naming the file.
     """
     target = Path(path)
-    tmp = target.with_name(f".{target.name}.partial-{os.getpid()}")
+    tmp = target.with_name(_partial_name(target.name))
     try:
         yield tmp
         os.replace(tmp, target)
@@ -115,6 +115,17 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     except BaseException:
         _remove(tmp)
         raise
+
+
+def _partial_name(name: str) -> str:
+    """The hidden temporary name beside an output: ``.NAME.partial-PID``, NAME shortened so that the whole stays
+    within 255 bytes (a valid 249-character output name made an impossible temporary one)."""
+    suffix = f".partial-{os.getpid()}"
+    room = 255 - 1 - len(suffix.encode())
+    raw = name.encode()
+    if len(raw) > room:
+        name = raw[:room].decode(errors="ignore")
+    return f".{name}{suffix}"
 
 
 def _remove(tmp: Path) -> None:
@@ -144,7 +155,7 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
         raise OutputError(f"{target} exists: choose a new output recording")
     if not target.parent.is_dir():
         raise OutputError(f"{target}: the directory {target.parent} does not exist")
-    parent = target.with_name(f".{target.name}.partial-{os.getpid()}")
+    parent = target.with_name(_partial_name(target.name))
     try:
         parent.mkdir()
         yield parent / target.name

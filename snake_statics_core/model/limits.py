@@ -15,7 +15,13 @@ name                   value            what
 ``NOISE_LENGTH``       1e-9 .. 1 m      a tip noise (sigma)
 ``NOISE_ANGLE``        1e-9 .. pi rad   an angle noise (sigma)
 ``NOISE_TENSION``      0 .. 1e3 N       a tension noise (sigma; 0 = none)
+``ROBOT``              see below        the robot's parameters (RobotParams)
 =====================  ===============  =========================================
+
+The robot's parameters: lengths and offsets within 10 m, masses at most
+1e3 kg, gravity at most 1e3 m/s^2, mu at most 100 /rad, a load cell's gain
+at most 1e3 and its bias within the tension limit, constant tip loads within
+the tip-load limits.
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ import math
 from ..errors import InputError
 
 __all__ = ["MAX_TENSION", "MAX_TIP_FORCE", "MAX_TIP_MOMENT", "MAX_POSITION", "NOISE_LENGTH", "NOISE_ANGLE",
-           "NOISE_TENSION", "check_range"]
+           "NOISE_TENSION", "ROBOT", "check_range"]
 
 MAX_TENSION = 1e5
 MAX_TIP_FORCE = 1e5
@@ -34,6 +40,11 @@ MAX_POSITION = 1e3
 NOISE_LENGTH = (1e-9, 1.0)
 NOISE_ANGLE = (1e-9, math.pi)
 NOISE_TENSION = (0.0, 1e3)
+#: The largest magnitude of each robot parameter (each element of a list), with its unit.
+ROBOT = {"link_length": (10.0, "m"), "contact_radius": (10.0, "m"), "cable_radius": (10.0, "m"),
+         "base_offset": (10.0, "m"), "tip_offset": (10.0, "m"), "link_mass": (1e3, "kg"), "tip_mass": (1e3, "kg"),
+         "gravity": (1e3, "m/s^2"), "mu": (100.0, "1/rad"), "tip_force": (MAX_TIP_FORCE, "N"),
+         "tip_moment": (MAX_TIP_MOMENT, "N m"), "tension_gain": (1e3, "-"), "tension_bias": (MAX_TENSION, "N")}
 
 
 def check_range(name: str, value: float, bounds: tuple[float, float], unit: str) -> float:

@@ -39,6 +39,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .geometry import axis_rotation
+from .limits import ROBOT as ROBOT_LIMITS
 
 __all__ = ["RobotParams", "default_cable_angles", "MAX_LINKS"]
 
@@ -216,6 +217,11 @@ class RobotParams:
             object.__setattr__(self, name, items)
         if any(g <= 0.0 for g in self.tension_gain):
             raise ParameterError(f"tension_gain must be > 0 (true = gain x measured + bias), got {self.tension_gain}")
+        for name, (limit, unit) in ROBOT_LIMITS.items():           # a physical range (limits.py): no overflow
+            value = getattr(self, name)
+            values = value if isinstance(value, tuple) else (value,)
+            if any(abs(v) > limit for v in values):
+                raise ParameterError(f"{name} must be within +-{limit:g} {unit}, got {value}")
         object.__setattr__(self, "calibrated_tensions", any(g != 1.0 for g in self.tension_gain)
                            or any(b != 0.0 for b in self.tension_bias))
 
