@@ -74,3 +74,15 @@ def test_a_report_in_a_missing_directory_is_refused_like_every_other_output(caps
                        str(tmp_path / "missing" / "rep"))
     one_error_line(code, err, "does not exist")
     assert not (tmp_path / "missing").exists() and not (tmp_path / "d.json").exists()
+
+
+def test_a_damaged_chunk_is_an_error_naming_the_topic_not_a_silent_loss(capsys, tmp_path, recording):
+    """XOR some bytes of a chunk: the reader skipped it and the replay said '80 of 80 estimated' of 720."""
+    mcap = next(recording.glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
+    for i in range(30000, 30400, 7):
+        data[i] ^= 0x5A
+    mcap.write_bytes(bytes(data))
+    code, _, err = run(capsys, "replay", str(recording), "--config", ROBOT, "--out", str(tmp_path / "o"))
+    one_error_line(code, err, "messages the recording lists could be read")
+    assert "topic /" in err and "missing" in err and not (tmp_path / "o").exists()

@@ -134,13 +134,21 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
         wanted = [c for c in reader.connections if c.topic in keys]
         if info is not None:
             info["n_messages"] = sum(c.msgcount for c in reader.connections)
+        read = {c.id: 0 for c in wanted}
         try:
             for conn, log_time, raw in reader.messages(connections=wanted):
+                read[conn.id] += 1
                 yield keys[conn.topic], int(log_time), reader.deserialize(raw, conn.msgtype)
         except DataFormatError:
             raise
         except Exception as err:
             raise DataFormatError(f"{path}: truncated or corrupt recording: {err}") from err
+        for conn in wanted:                            # a damaged chunk is skipped by the reader: say so, never drop
+            if conn.msgcount and read[conn.id] != conn.msgcount:
+                missing = conn.msgcount - read[conn.id]
+                raise DataFormatError(f"{path}: topic {conn.topic}: {read[conn.id]} of the {conn.msgcount} messages "
+                                      f"the recording lists could be read ({missing} missing: a damaged or truncated "
+                                      f"recording)")
     finally:
         reader.close()
 
