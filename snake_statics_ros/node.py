@@ -43,7 +43,7 @@ from snake_statics_core.app.estimator import Estimator, EstimatorSettings, Tensi
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.config import robot_params_from_mapping
+from snake_statics_core.io.config import read_parameter_file, robot_params_from_mapping
 from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
                                                default)
 from snake_statics_core.io.messages import MATRIX_LABELS
@@ -507,14 +507,29 @@ def spin(node: SnakeStaticsNode) -> None:
         executor.shutdown()
 
 
+def _params_files(argv: list[str]) -> list[str]:
+    """The ``--params-file`` paths of the ROS arguments (both spellings rcl takes)."""
+    out = []
+    for i, arg in enumerate(argv):
+        if arg == "--params-file" and i + 1 < len(argv):
+            out.append(argv[i + 1])
+        elif arg.startswith("--params-file:="):
+            out.append(arg.split(":=", 1)[1])
+    return out
+
+
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``snake_statics_node`` (``ros2 run snake_statics_ros snake_statics_node``).
 
     A failure at start-up (a missing or malformed parameter file, an invalid
-    parameter) is one ``error:`` line and exit status 1.
+    parameter) is one ``error:`` line and exit status 1. Every parameter file is read first by the
+    command line's validating reader, which refuses what rcl would take silently (a key given twice:
+    rcl keeps the last).
     """
     node = None
     try:
+        for path in _params_files(sys.argv if args is None else args):
+            read_parameter_file(path)          # the command line's validating reader: duplicate keys, bad YAML
         rclpy.init(args=args)
         node = SnakeStaticsNode()
         # What exists now (modules, the warmed-up pipeline) lives as long as the process: frozen, the

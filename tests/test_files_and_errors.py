@@ -194,6 +194,8 @@ def test_an_unexpected_error_is_one_line_without_debug(capsys, monkeypatch):
      "error: "),
     (lambda d: ["--ros-args", "--params-file", ROBOT, "-p", "tolerance:=5.0"], "error: "),
     (lambda d: ["--ros-args", "--params-file", ROBOT, "-p", "solver:=magic"], "error: invalid parameter: solver"),
+    (lambda d: (d / "twice.yaml").write_text(open(ROBOT).read().replace("n_links: 12", "n_links: 12\n    n_links: 6"))
+     and ["--ros-args", "--params-file", str(d / "twice.yaml")], "duplicate key 'n_links'"),
 ])
 def test_the_node_fails_to_start_with_one_line(tmp_path, setup, words):
     exe = Path(sys.executable).parent / "snake_statics_node"
