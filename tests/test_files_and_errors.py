@@ -167,13 +167,36 @@ def test_the_same_slack_tensions_have_no_equilibrium_everywhere(capsys, tmp_path
     assert est.tension_message(msg(2, [0.01, 0.0, 0.0, 0.0]), now=0.0).rejection is Rejection.NO_EQUILIBRIUM
 
 
-def test_unstable_flags_reach_every_output(capsys, tmp_path):
+def _with_friction(tmp_path) -> str:
+    """The 12-link robot with a little cable friction: no potential, so an unstable root is kept (there is no
+    descent on V to a stable one); the nominal robot's nearly slack sample finds its stable equilibrium."""
+    path = tmp_path / "mu.yaml"
+    path.write_text(open(ROBOT).read().replace("    gravity: 9.8", "    gravity: 9.8\n    mu: 0.01", 1))
+    return str(path)
+
+
+def test_an_unstable_root_gives_way_to_a_stable_equilibrium_on_every_path(capsys, tmp_path):
+    """The nearly slack sample: solve and solve --input both find the stable equilibrium (issue 18: 6)."""
     code, out, _ = run(capsys, "solve", "--config", ROBOT, "--tensions", "0.98,0.98,0.98,1.0045", "--json")
+    one = json.loads(out)
+    assert code == 0 and one["unstable"] is False
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n0.98,0.98,0.98,1.0045\n", encoding="utf-8")
+    code, out, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(tmp_path / "o.csv"))
+    assert code == 0, err
+    cells = (tmp_path / "o.csv").read_text().splitlines()[1].split(",")
+    assert cells[-1] == "false"
+    np.testing.assert_allclose([float(v) for v in cells[4:15]], one["theta"], atol=1e-9)
+
+
+def test_unstable_flags_reach_every_output(capsys, tmp_path):
+    robot = _with_friction(tmp_path)
+    code, out, _ = run(capsys, "solve", "--config", robot, "--tensions", "0.98,0.98,0.98,1.0045", "--json")
     assert code == 0 and json.loads(out)["unstable"] is True
     data = tmp_path / "in.csv"
     data.write_text("tension_1,tension_2,tension_3,tension_4\n0.98,0.98,0.98,1.0045\n0.98,0.98,0.98,1.96\n",
                     encoding="utf-8")
-    code, out, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(tmp_path / "o.csv"))
+    code, out, err = run(capsys, "solve", "--config", robot, "--input", str(data), "--output", str(tmp_path / "o.csv"))
     assert code == 0, err
     rows = (tmp_path / "o.csv").read_text().splitlines()
     assert rows[1].endswith("true,true") and rows[2].endswith("true,false") and "unstable" in out

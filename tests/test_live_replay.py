@@ -120,8 +120,8 @@ def test_live_equals_offline_through_every_policy(experiment_robot, tmp_path):
     assert offline.rejected == {"duplicate_stamp": 1, "tensions_not_finite": 1, "no_equilibrium": 1,
                                 "orientation_covariance": 1, "orientation_stale": 2, "orientation_missing": 1}
     assert offline.counts["time_jumps"] == 1 and int(offline.converged.sum()) == 7
-    assert offline.unstable.sum() == 1
-    _compare(offline, *_live(tmp_path / "troubled"))
+    assert offline.unstable.sum() == 0         # the nearly slack sample: the stable equilibrium beside the unstable
+    _compare(offline, *_live(tmp_path / "troubled"))   # one (every path searches for it), live and offline alike
 
 
 def test_demo_runs_the_node_on_the_bundled_sweep(tmp_path):

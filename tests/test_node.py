@@ -383,12 +383,20 @@ def test_the_node_declares_the_parameters_the_parameter_file_may_hold(harness):
     assert declared == set(NODE_PARAMETER_NAMES) | set(ROBOT_PARAMETER_NAMES)
 
 
-def test_an_unstable_equilibrium_is_published_with_a_warning(harness):
-    """Nearly slack and ground-mounted, the 12-link robot's only equilibrium nearby is unstable."""
-    h = harness
-    assert _send(h, tensions_msg([0.98, 0.98, 0.98, 1.0045])) == 1
-    status = h.node.diagnostic_status()
-    assert status.level == DiagnosticStatus.WARN and "unstable" in status.message
+def test_an_unstable_equilibrium_is_published_with_a_warning():
+    """Nearly slack and ground-mounted, with a little cable friction (no potential: no search for a stable
+    equilibrium), the 12-link robot's equilibrium is unstable."""
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT) + [Parameter("mu", value=0.01)])
+    h.outputs = {"tip_pose": h.record(PoseStamped, "tip_pose")}
+    h.pub_t = h.publisher(JointState, "cable_tensions")
+    try:
+        h.wait_for_subscribers("cable_tensions")
+        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose") > 0)
+        assert _send(h, tensions_msg([0.98, 0.98, 0.98, 1.0045])) == 1
+        status = h.node.diagnostic_status()
+        assert status.level == DiagnosticStatus.WARN and "unstable" in status.message
+    finally:
+        h.close()
 
 
 def test_outputs_without_subscribers_are_neither_computed_nor_published():

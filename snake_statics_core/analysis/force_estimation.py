@@ -209,7 +209,8 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
             step *= np.minimum(1.0, max_turn / np.maximum(turn, 1e-300))[:, None]
             trial = force[rows] + step
             res = solve_batch(params, T[rows], g[rows], solver=solver, theta0=theta[rows], friction=friction,
-                              tip_force=trial, max_iterations=15, max_backtracks=10)   # warm: a few steps
+                              tip_force=trial, max_iterations=15, max_backtracks=10,   # warm: a few steps, on
+                              **({"stable_search": False} if solver == "newton" else {}))   # the fit's branch
             better = np.zeros(pending.size, dtype=bool)
             good = np.flatnonzero(res.converged)                        # no equilibrium there: more damping
             if good.size:

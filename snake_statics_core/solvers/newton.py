@@ -175,7 +175,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
                        theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
                        max_iterations: int = 100, max_backtracks: int = 30,
                        friction: float | None = None, tip_force: npt.ArrayLike | None = None,
-                       tip_moment: npt.ArrayLike | None = None, stable_steps: bool = False) -> BatchSolveResult:
+                       tip_moment: npt.ArrayLike | None = None, stable_steps: bool = False,
+                       stable_search: bool = True) -> BatchSolveResult:
     """Solve many samples at once.
 
     Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
@@ -210,6 +211,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     tip_force, tip_moment : (n_samples, 3) or (3,) or None
         [N], [N m] external tip load in base_link on top of the robot's
         constant one. A tip moment, like friction, leaves no potential.
+    stable_search : bool, default True
+        Where a row ends on an unstable equilibrium, search for a stable one from its start (steps on V);
+        it replaces the unstable root where found. A continuation (a fit that follows one branch of
+        equilibria from warm starts) turns it off: a jump to another branch would break the fit.
     stable_steps : bool, default False
         With a potential, take the step on V wherever d tau/d theta is not
         positive definite, instead of the Newton step: it descends toward a
@@ -333,8 +338,12 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     if fin.size:
         unstable[fin] = _unstable_batch(final_H[fin]) if conservative else [_unstable(Hf) for Hf in final_H[fin]]
     retried: dict[int, str] = {}
-    retry = np.flatnonzero((status == _STUCK) | (status == _RUNNING))
-    if not stable_steps and conservative and retry.size:   # no equilibrium found: steps on V from the start
+    # No equilibrium found, or an unstable one (a real robot would not rest there): steps on V from the start
+    # descend toward a stable equilibrium. Every path that solves (one sample, a batch, the estimator's cold
+    # solve) takes this search, so they agree; an unstable root is kept only where no stable one is found.
+    shaky = (status == _DONE) & unstable if stable_search else np.zeros(n, dtype=bool)
+    retry = np.flatnonzero((status == _STUCK) | (status == _RUNNING) | shaky)
+    if not stable_steps and conservative and retry.size:
         again = solve_newton_batch(params, T[retry], g[retry], theta0=start[retry], xtol=xtol,
                                    max_iterations=max_iterations, max_backtracks=max_backtracks,
                                    friction=friction, tip_force=None if F is None else F[retry],
@@ -342,6 +351,8 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         iterations[retry] += again.iterations
         for j in np.flatnonzero(again.converged):
             i = retry[j]
+            if status[i] == _DONE and again.unstable[j]:
+                continue                                 # no stable one there either: the first root stands
             theta[i], residual[i], status[i], unstable[i] = again.theta[j], again.residual[j], _DONE, again.unstable[j]
             tips[i] = again.tips[j]
             retried[int(i)] = again.messages[j]
@@ -442,6 +453,7 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
     else:                                              # checked inside (-pi/2, pi/2) by the compiled solve
         theta = np.asarray(theta0, dtype=float).reshape(params.n_joints)
+    start = theta
     equations = JointEquations(params, T, g, load.friction, F, M)
     status, theta, terms, H, it, positive, step, residual = equations.newton(
         theta, xtol=xtol, final_step=_final_step(xtol), max_iterations=max_iterations,
@@ -451,9 +463,17 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     if status == 1:
         return SolveResult(theta, False, max_iterations, residual,
                            f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")
-    msg = _converged_message(step, xtol)
     # a Cholesky factor exists only for a positive definite H: stable
     unstable = not positive and (bool(_unstable_batch(H[None])[0]) if equations.conservative else _unstable(H))
+    if unstable and equations.conservative:           # the search for a stable one, as in the batch
+        stable = solve_newton_batch(params, T[None, :], g[None, :], theta0=start[None, :], xtol=xtol,
+                                    max_iterations=max_iterations, max_backtracks=max_backtracks,
+                                    friction=load.friction, tip_force=None if F is None else F[None, :],
+                                    tip_moment=None if M is None else M[None, :], stable_steps=True).sample(0)
+        if stable.converged and not stable.unstable:
+            return SolveResult(stable.theta, True, it + stable.iterations, stable.residual, stable.message,
+                               "newton", False)
+    msg = _converged_message(step, xtol)
     if unstable:
         msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
     return SolveResult(theta, True, it, residual, msg, "newton", unstable, H, terms)
