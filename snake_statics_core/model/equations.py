@@ -116,6 +116,18 @@ class JointTerms(NamedTuple):
         return JointTerms(*(None if f is None else f[idx] for f in self[:11]))
 
 
+def _empty_terms(lead: tuple[int, ...], nj: int, friction: bool, force: bool) -> JointTerms:
+    """Uninitialised arrays of every term for angles of leading shape ``lead``, in the order the compiled
+    kernel fills them (JointTerms' fields): factors only with friction, the tip arm and F x w only with a
+    tip force."""
+    joint, vec = lead + (nj,), lead + (nj, 3)
+    return JointTerms(np.empty(joint), np.empty(joint), np.empty(joint), np.empty(vec), np.empty(vec), np.empty(vec),
+                      np.empty(vec), np.empty(joint), np.empty(joint) if friction else None,
+                      np.empty(vec) if force else None, np.empty(vec) if force else None,
+                      np.empty(lead + (nj + 1, 3, 3)), np.empty(lead + (nj + 1, 3)), np.empty(vec),
+                      np.empty(lead + (3,)))
+
+
 class JointEquations:
     """The equilibrium equations of one robot under one load or a batch of loads (rows).
 
@@ -196,19 +208,14 @@ class JointEquations:
         rows = theta.size // nj if nj else 0
         hT, dT = _rows(self._hT, lead, (nj,)), _rows(self._dT, lead, (nj,))
         g, F, M = _rows(self._g, lead, (3,)), _rows(self._F, lead, (3,)), _rows(self._M, lead, (3,))
-        vec = lead + (nj, 3)
-        tau, s, c, slope = (np.empty(lead + (nj,)) for _ in range(4))
-        w, Q, gw, e, contacts, first = (np.empty(vec) for _ in range(6))
-        factors = np.empty(lead + (nj,)) if self._mu else None
-        arm, fw = (np.empty(vec), np.empty(vec)) if F is not None else (None, None)
-        rot, pos, tip = np.empty(lead + (nj + 1, 3, 3)), np.empty(lead + (nj + 1, 3)), np.empty(lead + (3,))
+        terms = _empty_terms(lead, nj, bool(self._mu), F is not None)
         kernel.residual(rows, nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base,
-                        masses, hT, dT, g, F, M, tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts,
-                        tip, first)
-        return JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
+                        masses, hT, dT, g, F, M, *terms, np.empty(lead + (nj, 3)))   # (last: the kernel's scratch)
+        return terms
 
     def newton(self, theta0: FloatArray, *, xtol: float, final_step: float, max_iterations: int,
-               max_backtracks: int, limit: float) -> tuple[int, FloatArray, JointTerms, FloatArray, int, bool, float]:
+               max_backtracks: int, limit: float
+               ) -> tuple[int, FloatArray, JointTerms, FloatArray, int, bool, float, float]:
         """Newton's method on one sample from ``theta0`` (n_joints,), compiled with these equations.
 
         The iteration of :func:`~snake_statics_core.solvers.newton.solve_newton` (which documents it):
@@ -226,21 +233,14 @@ class JointEquations:
         """
         coefficients, masses, distal_mass, nj = self._const
         theta = np.array(theta0, dtype=float).reshape(nj)
-        vec = (nj, 3)
-        tau, s, c, slope = (np.empty(nj) for _ in range(4))
-        w, Q, gw, e, contacts, first = (np.empty(vec) for _ in range(6))
-        factors = np.empty(nj) if self._mu else None
-        arm, fw = (np.empty(vec), np.empty(vec)) if self._F is not None else (None, None)
-        rot, pos, tip, H = np.empty((nj + 1, 3, 3)), np.empty((nj + 1, 3)), np.empty(3), np.empty((nj, nj))
+        terms, H = _empty_terms((), nj, bool(self._mu), self._F is not None), np.empty((nj, nj))
         status, iterations, positive, step, residual = kernel.newton(
             nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base, masses, distal_mass,
             self._hT, self._dT, self._g, self._F, self._M, xtol, final_step, max_iterations, max_backtracks,
-            float(self.conservative), limit, tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts,
-            tip, first, H)
+            float(self.conservative), limit, *terms, np.empty((nj, 3)), H)
         if status == 4:
             bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
             raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
-        terms = JointTerms(tau, s, c, w, Q, gw, e, slope, factors, arm, fw, rot, pos, contacts, tip)
         return status, theta, terms, H, iterations, bool(positive), step, residual
 
     def newton_batch(self, theta0: FloatArray, *, xtol: float, final_step: float, max_iterations: int,
