@@ -496,7 +496,7 @@ class Estimator:
         return twin.tension_message(msg, now=0.0)
 
     def tension_message(self, msg: Any, now: float | None = None) -> TensionOutcome:
-        """:meth:`prepare` and :meth:`solve` one ``cable_tensions`` message."""
+        """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message."""
         prepared = self.prepare(msg, now)
         if isinstance(prepared, TensionOutcome):
             return prepared
