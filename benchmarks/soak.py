@@ -1,7 +1,7 @@
 """Soak test of the estimator node: tensions at 1 kHz into a separate node process.
 
     python benchmarks/soak.py [--rate 1000] [--seconds 30] [--executor events|single_threaded]
-                              [--all-outputs] [--hog] [--json OUT.json]
+                              [--all-outputs] [--floor] [--hog] [--json OUT.json]
 
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
@@ -69,6 +69,9 @@ def main(argv=None) -> int:
     ap.add_argument("--all-outputs", action="store_true",
                     help="subscribe to joint_states, backbone and tip_pose_with_covariance too (the node computes "
                          "and publishes only what has subscribers)")
+    ap.add_argument("--floor", action="store_true",
+                    help="drive benchmarks/floor_node.py instead of the estimator: a node that only copies each "
+                         "tension's stamp into a fixed tip_pose (what rclpy, the executor and DDS cost alone)")
     ap.add_argument("--hog", action="store_true",
                     help="run one CPU hog (a busy process) beside the node for the whole soak, as on a robot's "
                          "computer shared with other work")
@@ -86,9 +89,12 @@ def _soak(args: argparse.Namespace) -> int:
     domain = random.Random(os.getpid()).randrange(100, 200)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     exe = Path(sys.executable).parent / "snake_statics_node"
-    node_proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false",
-                                  "-p", f"executor:={args.executor}"],
-                                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    if args.floor:
+        command = [sys.executable, str(ROOT / "benchmarks" / "floor_node.py"), "--executor", args.executor]
+    else:
+        command = [str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false",
+                   "-p", f"executor:={args.executor}"]
+    node_proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init(domain_id=domain)
     peer = rclpy.create_node("soak_driver")
     received: dict[int, int] = {}
@@ -176,8 +182,9 @@ def _soak(args: argparse.Namespace) -> int:
            "executor": args.executor, "node_cpu_fraction": cpu_node / send_time,
            "driver_cpu_fraction": cpu_own / send_time,
            "node_cpu_us_per_answer": 1e6 * cpu_node / max(int(lat.size), 1)}
+    target = "the floor node (no estimation)" if args.floor else "the 12-link node"
     print(f"soak: {fig['sent']} tension messages at {fig['achieved_send_rate_hz']:.0f} Hz for {args.seconds:g} s "
-          f"into the 12-link node (separate process, {args.executor} executor); subscribed: "
+          f"into {target} (separate process, {args.executor} executor); subscribed: "
           f"{'every output' if args.all_outputs else 'tip_pose and /diagnostics'}")
     print(f"  estimated {fig['estimated']}, dropped {fig['dropped']} "
           f"(node: received {last.get('received', '?')}, skipped {last.get('skipped', '?')} latest-wins)")

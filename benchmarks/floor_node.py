@@ -1,0 +1,63 @@
+"""The rclpy floor of the node's per-message cost: a node that does no estimation.
+
+    python benchmarks/floor_node.py [--executor events|single_threaded]
+
+It subscribes ``cable_tensions`` (sensor_msgs/JointState) and, for each message,
+publishes a fixed ``tip_pose`` (geometry_msgs/PoseStamped) carrying the tension's
+stamp, as CDR bytes, with the executor the estimator node uses. ``benchmarks/soak.py
+--floor`` drives it exactly as it drives the node, so the CPU per answered message it
+prints is what rclpy, the executor and DDS cost with nothing computed: the part of the
+node's budget no change to the estimator can remove.
+"""
+
+from __future__ import annotations
+
+import argparse
+import struct
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--executor", default="events", choices=("events", "single_threaded"))
+    args, _ = ap.parse_known_args()
+    rclpy.init()
+    node = rclpy.create_node("snake_statics")
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(PoseStamped, "tip_pose", qos)
+    template = PoseStamped()
+    template.header.frame_id = "base_link"
+    template.pose.orientation.w = 1.0
+    payload = bytearray(serialize_message(template))
+
+    def on_tensions(msg: JointState) -> None:
+        struct.pack_into("<iI", payload, 4, msg.header.stamp.sec, msg.header.stamp.nanosec)
+        pub.publish(bytes(payload))
+
+    node.create_subscription(JointState, "cable_tensions", on_tensions, qos)
+    if args.executor == "events":
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
