@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import time
 from typing import Any, Callable
@@ -27,6 +28,21 @@ def overrides_from_file(path, **extra: Any) -> list[Parameter]:
     _, values = read_parameter_file(path)
     values.update(extra)
     return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def non_finite_fields(msg: Any, prefix: str = "") -> list[str]:
+    """The fields of an rclpy message (nested, sequences included) holding a NaN or an infinity."""
+    bad: list[str] = []
+    if hasattr(msg, "get_fields_and_field_types"):
+        for name in msg.get_fields_and_field_types():
+            bad += non_finite_fields(getattr(msg, name), f"{prefix}{name}.")
+    elif isinstance(msg, float):
+        if not math.isfinite(msg):
+            bad.append(prefix.rstrip("."))
+    elif isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
+        for i, item in enumerate(msg.tolist() if hasattr(msg, "tolist") else msg):
+            bad += non_finite_fields(item, f"{prefix}[{i}].")
+    return bad
 
 
 class Harness:

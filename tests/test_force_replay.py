@@ -70,7 +70,7 @@ def test_replay_writes_the_estimated_wrench_of_every_measurement(tmp_path, exper
         for k, est in ((2 * i, by_angles), (2 * i + 1, by_tip)):
             w = wrenches[k]
             assert w.header.stamp.sec * 10**9 + w.header.stamp.nanosec == T0 + i * 100_000_000 + 1_000_000
-            assert w.header.frame_id == "base_link" and math.isnan(w.wrench.torque.x)   # the moment: not estimated
+            assert w.header.frame_id == "base_link" and (w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z) == (0.0, 0.0, 0.0)   # not estimated: zero, never NaN
             f = [w.wrench.force.x, w.wrench.force.y, w.wrench.force.z]
             # to the estimator's tolerance (other rows share its batch here): 1e-6 of mN-sized errors
             np.testing.assert_allclose(f, est.force[i], rtol=1e-6, atol=1e-9)

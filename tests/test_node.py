@@ -29,7 +29,7 @@ from snake_statics_core.io import load_robot_params  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
 from .conftest import CEILING, config  # noqa: E402
-from .ros_harness import Harness, next_domain_id, overrides_from_file  # noqa: E402
+from .ros_harness import Harness, next_domain_id, non_finite_fields, overrides_from_file  # noqa: E402
 
 ROBOT = config("experiment_12link")
 T1 = [0.98, 0.98, 0.98, 1.96]            # Table 3, experiment 1
@@ -99,7 +99,9 @@ def test_outputs_equal_the_core_solution_with_the_input_stamp(harness):
     np.testing.assert_allclose(np.array(got) * 1000, [0.0, -106.23, 86.79], atol=0.006)  # Table 3, G-M Est.1
     o = p.pose.orientation
     np.testing.assert_allclose([o.x, o.y, o.z, o.w], quat, atol=1e-12)
+    assert non_finite_fields(h.outputs["markers"][-1]) == []
     for msg in (js, p, h.outputs["backbone"][-1], h.outputs["cov"][-1]):
+        assert non_finite_fields(msg) == []              # consumers (RViz) reject a message holding a NaN
         assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 123)
         assert msg.header.frame_id == "base_link"
     path = h.outputs["backbone"][-1]

@@ -21,7 +21,7 @@ from snake_statics_core.analysis.force_estimation import estimate_tip_forces  # 
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
 from .conftest import config  # noqa: E402
-from .ros_harness import Harness, overrides_from_file  # noqa: E402
+from .ros_harness import Harness, non_finite_fields, overrides_from_file  # noqa: E402
 
 ROBOT = config("experiment_12link")
 T = [1.2, 0.9, 1.1, 2.0]
@@ -91,6 +91,8 @@ def test_a_measured_tip_and_angles_give_the_estimated_wrench(harness, experiment
                 estimate_tip_forces(p, [T], g, nan3, theta[None], sigma_tip=S_TIP, sigma_theta=S_TH)]
     for w, cov, est, nsec in zip(h.wrench, h.wrench_cov, expected, (5_000_000, 6_000_000)):
         assert (w.header.stamp.sec, w.header.stamp.nanosec) == (20, nsec) and w.header.frame_id == "base_link"
+        assert non_finite_fields(w) == [] and non_finite_fields(cov) == []      # RViz rejects a NaN anywhere
+        assert (w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z) == (0.0, 0.0, 0.0)   # not estimated
         f = [w.wrench.force.x, w.wrench.force.y, w.wrench.force.z]
         np.testing.assert_allclose(f, est.force[0], rtol=1e-6, atol=1e-9)
         np.testing.assert_allclose(np.reshape(cov.data, (3, 3)), est.covariance[0], rtol=1e-5)

@@ -9,7 +9,6 @@ so the live node and the offline replay publish identical messages.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
@@ -103,13 +102,18 @@ def tip_pose_with_covariance(types: Types, est: Estimate, frame_id: str) -> Any:
 
 
 def tip_wrench(types: Types, stamp_ns: int, frame_id: str, force: Any) -> Any:
-    """geometry_msgs/WrenchStamped: the estimated tip force [N]; the moment is not estimated: NaN."""
+    """geometry_msgs/WrenchStamped: the estimated tip force [N]; the moment is not estimated: zero.
+
+    Zero, not NaN: RViz's wrench display and most consumers reject a message holding a NaN.
+    "Not estimated" is stated by the interface (docs/CONVENTIONS.md): the torque is always
+    zero and ``tip_wrench_covariance`` covers the force alone.
+    """
     f = [float(v) for v in force]
     vec = types["geometry_msgs/msg/Vector3"]
     return types["geometry_msgs/msg/WrenchStamped"](
         header=_header(types, stamp_ns, frame_id),
         wrench=types["geometry_msgs/msg/Wrench"](force=vec(x=f[0], y=f[1], z=f[2]),
-                                                 torque=vec(x=math.nan, y=math.nan, z=math.nan)))
+                                                 torque=vec(x=0.0, y=0.0, z=0.0)))
 
 
 def matrix3(types: Types, matrix: Any, labels: tuple[str, str]) -> Any:
