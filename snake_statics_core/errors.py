@@ -53,9 +53,10 @@ class Rejection(enum.Enum):
     message of a :class:`RejectedInput` is for people and may hold numbers.
     """
 
-    TENSIONS_FIELDS = "tensions_fields"                  #: position or velocity set, or names/efforts mismatched
-    TENSIONS_COUNT = "tensions_count"                    #: not one tension per cable
-    TENSIONS_NAMES = "tensions_names"                    #: unknown or duplicate cable names
+    TENSIONS_FIELDS = "tensions_fields"                  #: names and efforts of different lengths
+    TENSIONS_COUNT = "tensions_count"                    #: no names, and not one effort per cable
+    TENSIONS_NAMES = "tensions_names"                    #: a name given twice
+    TENSIONS_NAME_MISSING = "tensions_name_missing"      #: a configured cable name (cable_names) is not in the message
     TENSIONS_NOT_FINITE = "tensions_not_finite"
     TENSIONS_NEGATIVE = "tensions_negative"
     TENSIONS_STAMP = "tensions_stamp"                    #: header.stamp not > 0

@@ -44,6 +44,7 @@ from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
 from snake_statics_core.io.config import read_parameter_file, robot_params_from_mapping
+from snake_statics_core.io.conversions import cable_names
 from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
                                                default)
 from snake_statics_core.io.messages import MATRIX_LABELS
@@ -62,7 +63,8 @@ SUBSCRIBERS_PERIOD = 0.2
 EXECUTORS = ("events", "single_threaded")
 #: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
 _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "bool": Parameter.Type.BOOL,
-          "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY}
+          "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
+          "strings": Parameter.Type.STRING_ARRAY}
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped")
 
@@ -110,8 +112,16 @@ class SnakeStaticsNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self.robot = self._declare_robot()
+        try:                                   # read-only, its default follows n_cables
+            names = self._declare(PARAMETERS["cable_names"], cable_names(self.robot.n_cables)).value
+        except rclpy.exceptions.InvalidParameterTypeException as err:
+            raise SnakeStaticsError(f"cable_names must be a list of names: {err}") from err
+        self._cable_names = tuple(names)
         self.config = self._declare_runtime()
-        self.estimator = Estimator(self.robot, self.config.estimator_settings())
+        try:
+            self.estimator = Estimator(self.robot, self.config.estimator_settings())
+        except InputError as err:
+            raise SnakeStaticsError(f"invalid parameter: {err}") from err
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
         self.add_on_set_parameters_callback(self._on_set_parameters)
         depth = self._declare(PARAMETERS["input_qos_depth"]).value
@@ -226,7 +236,7 @@ class SnakeStaticsNode(Node):
     def _config_from(self, changes: dict[str, Any]) -> RuntimeConfig:
         values = {p.name: changes.get(p.name, self.get_parameter(p.name).value) for p in _RUNTIME}
         values["base_orientation"] = tuple(values["base_orientation"])
-        return RuntimeConfig(**values)
+        return RuntimeConfig(**values, cable_names=self._cable_names)
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         runtime = {spec.name for spec in _RUNTIME}

@@ -124,7 +124,7 @@ def test_tension_conversion(stamp, names, effort, position, velocity):
     msg = NS(header=NS(stamp=NS(sec=stamp[0], nanosec=stamp[1])), name=names, effort=effort, position=position,
              velocity=velocity)
     try:
-        s, t = tensions_from_message(msg, 4)
+        s, t = tensions_from_message(msg, ("cable_1", "cable_2", "cable_3", "cable_4"))
     except RejectedInput:
         return
     assert s > 0 and t.shape == (4,) and np.all(np.isfinite(t)) and np.all(t >= 0)

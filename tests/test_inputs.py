@@ -257,3 +257,37 @@ def test_a_huge_finite_quaternion_is_normalised_not_zeroed():
     from snake_statics_core.model.geometry import normalize_quaternion
     np.testing.assert_allclose(normalize_quaternion([1e300, 0.0, 0.0, 1e300]),
                                [math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)], atol=1e-15)
+
+
+@pytest.mark.parametrize("names,words", [
+    ("cable_1", "cable_names must be a list"), (["a", "", "c", "d"], "non-empty names"),
+    (["a", "b", "a", "d"], "must not repeat"), ([1, 2, 3, 4], "cable_names must be a list"),
+])
+def test_cable_names_are_checked(names, words):
+    from snake_statics_core.app.estimator import EstimatorSettings
+    with pytest.raises(InputError, match=words):
+        EstimatorSettings(cable_names=names)
+
+
+def test_the_replay_reads_cable_names_from_the_parameter_file(tmp_path):
+    """A recording of a driver whose cables are named otherwise is replayed with the file's cable_names."""
+    from dataclasses import replace
+    from rosbags.rosbag2 import Reader
+    from snake_statics_core.io import messages as M
+    from snake_statics_core.io.bag import jazzy_typestore, write_messages
+    robot = tmp_path / "robot.yaml"
+    robot.write_text(config("experiment_12link").read_text().rstrip("\n") + "\n    cable_names: [m4, m3, m2, m1]\n")
+    ts = jazzy_typestore()
+    js = replace(M.tensions(M.rosbags_types(ts), 10 * 10**9, [0.98, 0.98, 0.98, 1.96]), name=["m1", "m2", "m3", "m4"])
+    write_messages(tmp_path / "in", [("/cable_tensions", 10 * 10**9, js)])
+    assert main(["replay", str(tmp_path / "in"), "--out", str(tmp_path / "out"), "--config", str(robot)]) == 0
+    with Reader(tmp_path / "out") as reader:
+        conn = [c for c in reader.connections if c.topic == "/tip_pose"]
+        (_, _, raw), = list(reader.messages(connections=conn))
+    p = ts.deserialize_cdr(raw, "geometry_msgs/msg/PoseStamped").pose.position
+    # the file names the cables in reverse: m4's 1.96 N is cable 1's
+    from snake_statics_core import solve, tip_pose
+    params = load_robot_params(robot)
+    expected = tip_pose(params, solve(params, make_load(params, [1.96, 0.98, 0.98, 0.98])).theta)[0]
+    np.testing.assert_allclose([p.x, p.y, p.z], expected, atol=1e-12)
+    assert abs(expected[0]) > 0.05                  # not the same tip as by index (cable 4 pulling): x = 0 there

@@ -24,7 +24,7 @@ from sensor_msgs.msg import Imu, JointState  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from snake_statics_core import make_load, solve, tip_pose  # noqa: E402
-from snake_statics_core.errors import Rejection  # noqa: E402
+from snake_statics_core.errors import Rejection, SnakeStaticsError  # noqa: E402
 from snake_statics_core.io import load_robot_params  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
@@ -123,16 +123,48 @@ def test_imu_orientation_is_used_and_names_order_the_tensions(harness):
     np.testing.assert_allclose(np.array([p.x, p.y, p.z]) * 1000, [0.0, -35.87, 155.18], atol=0.006)  # Table 3, C-M Est.1
 
 
+def test_a_drivers_joint_state_with_its_own_names_is_read_by_cable_names():
+    """ros2_control's joint_state_broadcaster fills position, velocity and effort and names every joint it has."""
+    names = ["motor_d", "motor_b", "motor_c", "motor_a"]
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT, cable_names=["motor_a", "motor_b", "motor_c", "motor_d"]))
+    try:
+        tip = h.record(PoseStamped, "tip_pose")
+        pub = h.publisher(JointState, "cable_tensions")
+        h.wait_for_subscribers("cable_tensions")
+        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose") > 0)
+        msg = tensions_msg([1.96, 0.98, 0.98, 0.98, 7.0], sec=10)
+        msg.name = names + ["gripper"]                    # a joint that is not a cable: not read
+        msg.position, msg.velocity = [0.1, 0.2, 0.3, 0.4, 0.5], [0.0, 0.01, 0.02, 0.03, 0.04]
+        pub.publish(msg)
+        assert h.spin_until(lambda: len(tip) >= 1, timeout=5.0)
+        p = tip[-1].pose.position
+        np.testing.assert_allclose(np.array([p.x, p.y, p.z]) * 1000, [0.0, -106.23, 86.79], atol=0.006)  # Table 3, G-M Est.1
+        missing = tensions_msg([0.98, 0.98, 0.98], sec=11)
+        missing.name = names[:3]                          # motor_a is configured, and absent
+        pub.publish(missing)
+        assert h.spin_until(lambda: h.node.rejected == {Rejection.TENSIONS_NAME_MISSING: 1}, timeout=5.0)
+        assert h.node.get_parameter("cable_names").value == ["motor_a", "motor_b", "motor_c", "motor_d"]
+    finally:
+        h.close()
+
+
+def test_cable_names_of_the_wrong_count_are_a_clear_error():
+    with pytest.raises(SnakeStaticsError, match="cable_names must name the robot's 4 cables"):
+        Harness(SnakeStaticsNode, overrides_from_file(ROBOT, cable_names=["a", "b", "c"])).close()
+
+
 @pytest.mark.parametrize("mutate,reason", [
+    (lambda m: setattr(m, "effort", [1.0, 1.0, 1.0]) or setattr(m, "name", []), Rejection.TENSIONS_COUNT),
     (lambda m: setattr(m, "effort", [1.0, 1.0, 1.0]) or setattr(m, "name", ["cable_1", "cable_2", "cable_3"]),
-     Rejection.TENSIONS_COUNT),
-    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3", "rope"]), Rejection.TENSIONS_NAMES),
+     Rejection.TENSIONS_NAME_MISSING),
+    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3", "rope"]), Rejection.TENSIONS_NAME_MISSING),
+    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3", "cable_3"]), Rejection.TENSIONS_NAMES),
+    (lambda m: setattr(m, "name", ["cable_1", "cable_2", "cable_3"]), Rejection.TENSIONS_FIELDS),
     (lambda m: setattr(m, "effort", [1.0, math.nan, 1.0, 2.0]), Rejection.TENSIONS_NOT_FINITE),
     (lambda m: setattr(m, "effort", [1.0, math.inf, 1.0, 2.0]), Rejection.TENSIONS_NOT_FINITE),
     (lambda m: setattr(m, "effort", [1.0, -1.0, 1.0, 2.0]), Rejection.TENSIONS_NEGATIVE),
     (lambda m: setattr(m.header, "stamp", Time(sec=0, nanosec=0)), Rejection.TENSIONS_STAMP),
     (lambda m: setattr(m.header, "stamp", Time(sec=-3, nanosec=0)), Rejection.TENSIONS_STAMP),
-    (lambda m: setattr(m, "position", [0.0] * 4), Rejection.TENSIONS_FIELDS),
 ])
 def test_bad_tensions_are_rejected_and_the_node_keeps_running(harness, mutate, reason):
     h = harness

@@ -52,8 +52,8 @@ from ..analysis.compliance import tip_compliance
 from ..analysis.uncertainty import input_sensitivity, tip_covariance
 from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
-from ..io.conversions import (measured_joints_from_message, measured_tip_from_message, orientation_from_message,
-                              tensions_from_message)
+from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
+                              orientation_from_message, tensions_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
@@ -107,6 +107,7 @@ class EstimatorSettings:
     gravity_compensation : False = the model without gravity.
     measured_tip_sigma, measured_theta_sigma : [m], [rad] measurement noise (0 = not set).
     max_measurement_age : [s] (0 = no limit).
+    cable_names : the cables' names in cable_tensions, in cable order; () = cable_1..cable_N.
     """
 
     solver: str = default("solver")
@@ -119,6 +120,7 @@ class EstimatorSettings:
     measured_tip_sigma: float = default("measured_tip_sigma")
     measured_theta_sigma: float = default("measured_theta_sigma")
     max_measurement_age: float = default("max_measurement_age")
+    cable_names: tuple[str, ...] = default("cable_names")
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -129,6 +131,12 @@ class EstimatorSettings:
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or self.max_iterations < 0:
             raise InputError(f"max_iterations must be an integer >= 0 (0 = the solver's default), "
                              f"got {self.max_iterations!r}")
+        names = self.cable_names
+        if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n and n.strip() == n for n in names):
+            raise InputError(f"cable_names must be a list of non-empty names, got {names!r}")
+        if len(set(names)) != len(names):
+            raise InputError(f"cable_names must not repeat a name, got {list(names)}")
+        object.__setattr__(self, "cable_names", tuple(names))
         q = normalize_quaternion(self.base_orientation, name="base_orientation", tolerance=1e-3)
         object.__setattr__(self, "base_orientation", tuple(float(v) for v in q))
         for name, unit in (("max_orientation_age", "s"), ("tension_stddev", "N"), ("measured_tip_sigma", "m"),
@@ -285,6 +293,7 @@ class Estimator:
     def __init__(self, params: RobotParams, settings: EstimatorSettings = EstimatorSettings(), *,
                  window: float = 10.0) -> None:
         self.params = params
+        self._cables = self._cable_names(settings)
         self._settings = settings
         self.counts = Counters(window)
         self.rejections = Counters(window)
@@ -304,9 +313,20 @@ class Estimator:
 
     @settings.setter
     def settings(self, new: EstimatorSettings) -> None:
+        self._cables = self._cable_names(new)
         if new.solver != self._settings.solver or new.gravity_compensation != self._settings.gravity_compensation:
             self._theta = None
         self._settings = new
+
+    def _cable_names(self, settings: EstimatorSettings) -> tuple[str, ...]:
+        """The configured cable names (cable_1..cable_N by default), one per cable, or InputError."""
+        n = self.params.n_cables
+        if not settings.cable_names:
+            return tuple(cable_names(n))
+        if len(settings.cable_names) != n:
+            raise InputError(f"cable_names must name the robot's {n} cables, got {len(settings.cable_names)}: "
+                             f"{list(settings.cable_names)}")
+        return settings.cable_names
 
     # ---- bookkeeping ---------------------------------------------------------------------
     @staticmethod
@@ -361,7 +381,7 @@ class Estimator:
         self.counts.add("tensions", now)
         stamp = None
         try:
-            stamp, tensions = tensions_from_message(msg, self.params.n_cables)
+            stamp, tensions = tensions_from_message(msg, self._cables)
             if stamp == self._last_stamp:
                 raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: the same stamp as the previous "
                                                                "tension message")
@@ -491,7 +511,7 @@ class Estimator:
         """
         twin = Estimator(self.params, self._settings, window=self.counts.window)
         stamp = SimpleNamespace(sec=1, nanosec=0)
-        msg = SimpleNamespace(header=SimpleNamespace(stamp=stamp, frame_id=""), name=[],
+        msg = SimpleNamespace(header=SimpleNamespace(stamp=stamp, frame_id=""), name=list(self._cables),
                               effort=[1.0] * self.params.n_cables, position=[], velocity=[])
         return twin.tension_message(msg, now=0.0)
 

@@ -12,14 +12,15 @@ from ..io.bag import TopicNames, recording_messages
 from ..io.measured import read_measured_csv
 from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
-from .estimator import Estimator, Prepared
+from .estimator import Estimator, EstimatorSettings, Prepared
 
 __all__ = ["measured_set", "measured_samples"]
 
 FloatArray = npt.NDArray[np.float64]
 
 
-def measured_set(path: str | Path, params: RobotParams) -> MeasuredSet:
+def measured_set(path: str | Path, params: RobotParams, settings: EstimatorSettings = EstimatorSettings()
+                 ) -> MeasuredSet:
     """The measured samples of a file: a measured-data CSV (``*.csv``) or a recording (see
     :func:`measured_samples`), for a diagnosis.
 
@@ -35,7 +36,7 @@ def measured_set(path: str | Path, params: RobotParams) -> MeasuredSet:
             raise InputError(f"{data.source}: diagnose does not model a tip force per row (columns tip_force_x..z); "
                              f"put a constant tip_force in the parameter file instead")
         return data
-    tensions, q, tips, thetas, rejected = measured_samples(path, params)
+    tensions, q, tips, thetas, rejected = measured_samples(path, params, settings=settings)
     if not len(tensions):
         raise InputError(f"{path}: no measured_tip_pose or measured_joint_states stamped like a tension message")
     if rejected:
@@ -44,7 +45,8 @@ def measured_set(path: str | Path, params: RobotParams) -> MeasuredSet:
     return MeasuredSet(tensions, q, tips, thetas)
 
 
-def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames = TopicNames()
+def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames = TopicNames(),
+                     settings: EstimatorSettings = EstimatorSettings()
                      ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, int]]:
     """The measured equilibria of a recording, for a diagnosis.
 
@@ -53,7 +55,7 @@ def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames =
     Returns tensions (n, n_cables), q_wb (n, 4), tips (n, 3) and angles
     (n, n_joints) (NaN = not measured), and the rejections by key.
     """
-    est = Estimator(params)
+    est = Estimator(params, settings)
     prepared: dict[int, Prepared] = {}
     tips: dict[int, FloatArray] = {}
     thetas: dict[int, FloatArray] = {}

@@ -43,11 +43,13 @@ def run(args: argparse.Namespace) -> int:
     from ..diagnosis.selection import diagnose
     from ..app.calibration import calibrated_parameter_file
     from ..app.measured import measured_set
+    from ..app.estimator import EstimatorSettings
+    from ..io.config import file_cable_names
     params = load_robot_params(args.config)
     effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
     if not effects:
         raise InputError("--effects: give at least one effect, or leave the option out for all")
-    data = measured_set(args.data, params)
+    data = measured_set(args.data, params, EstimatorSettings(cable_names=file_cable_names(args.config)))
     check_noise_options(args)
     if args.folds is not None and not 2 <= args.folds <= max(len(data), 2):   # (1 sample: the diagnosis says so)
         raise InputError(f"--folds must be from 2 to the number of samples ({len(data)}), got {args.folds}")

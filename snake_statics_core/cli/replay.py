@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, NoEquilibriumError
-from ..io.config import load_robot_params
+from ..io.config import file_cable_names, load_robot_params
 from ..io.outputs import check_apart, check_new_directory, check_output
 from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
@@ -76,7 +76,8 @@ def run(args: argparse.Namespace) -> int:
     settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
                                  gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
                                  measured_theta_sigma=args.theta_sigma or 0.0,
-                                 max_measurement_age=args.max_measurement_age)
+                                 max_measurement_age=args.max_measurement_age,
+                                 cable_names=file_cable_names(args.config))
     params = load_robot_params(args.config)
     with progress("replay", "msg") as update:
         result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,

@@ -20,7 +20,7 @@ from ..model.params import MAX_LINKS, RobotParams
 from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
 
 __all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file", "parameter_file_text", "ParameterFileLoader"]
+           "robot_params_from_mapping", "read_parameter_file", "file_cable_names", "parameter_file_text", "ParameterFileLoader"]
 
 class ParameterFileLoader(yaml.SafeLoader):
     """PyYAML's safe loader, reading numbers as ROS 2's parameter parser does, refusing duplicate keys.
@@ -123,6 +123,11 @@ def parameter_file_text(node: str, values: Mapping[str, Any], comment: str = "")
                           default_flow_style=None, sort_keys=False, width=120)
     head = "".join(f"# {line}\n" if line else "#\n" for line in comment.splitlines())
     return head + body
+
+
+def file_cable_names(path: str | Path) -> Any:
+    """The ``cable_names`` a parameter file gives (as written, checked by the estimator's settings), or ()."""
+    return read_parameter_file(path)[1].get("cable_names", ())
 
 
 def load_robot_params(path: str | Path) -> RobotParams:

@@ -59,40 +59,43 @@ def ns_to_stamp(ns: int) -> tuple[int, int]:
     return int(ns) // 1_000_000_000, int(ns) % 1_000_000_000
 
 
-def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], position: Sequence[float],
-                              velocity: Sequence[float], n_cables: int) -> FloatArray:
-    """Cable tensions [N] in cable order from a JointState's fields.
+def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], cables: Sequence[str]) -> FloatArray:
+    """Cable tensions [N] in cable order from a JointState's ``name`` and ``effort``.
 
-    ``effort`` holds the tensions; with ``name`` given they are ordered by the
-    names ``cable_1..cable_N``, otherwise by index. ``position`` and
-    ``velocity`` must be empty. Raises :class:`RejectedInput`.
+    ``effort`` holds the tensions. With ``name`` given, each of ``cables`` (the
+    configured names, in cable order) must be there once, and other names are
+    left alone: a driver (ros2_control's joint_state_broadcaster) publishes its
+    other joints in the same message. Without names the efforts are the
+    cables' in order. ``position`` and ``velocity`` are not read (drivers fill
+    them). Raises :class:`RejectedInput`.
     """
     t = np.asarray(effort, dtype=float)
-    if len(position) or len(velocity):
-        raise RejectedInput(R.TENSIONS_FIELDS, "cable_tensions: position and velocity must be empty "
-                                               "(tensions go in effort)")
-    if t.shape != (n_cables,):
-        raise RejectedInput(R.TENSIONS_COUNT, f"cable_tensions: effort must hold {n_cables} tensions; got {t.size}")
+    n_cables = len(cables)
     if len(names):
-        expected = cable_names(n_cables)
-        if len(names) != n_cables:
+        if len(names) != t.size:
             raise RejectedInput(R.TENSIONS_FIELDS, f"cable_tensions: one name per effort is required; got "
                                                    f"{len(names)} names for {t.size} efforts")
-        unknown = [n for n in names if n not in expected]
-        if unknown:
-            raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: unknown cable name(s) {unknown}; "
-                                                  f"expected {expected}")
-        if len(set(names)) != len(names):
-            raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: duplicate cable names; got {list(names)}")
-        t = t[[list(names).index(n) for n in expected]]
+        names = list(names)
+        if names != list(cables):
+            if len(set(names)) != len(names):
+                raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: a name is given twice; got {names}")
+            missing = [c for c in cables if c not in names]
+            if missing:
+                raise RejectedInput(R.TENSIONS_NAME_MISSING, f"cable_tensions: no effort named {missing} "
+                                                             f"(cable_names: {list(cables)}); got names {names}")
+            t = t[[names.index(c) for c in cables]]
+    elif t.shape != (n_cables,):
+        raise RejectedInput(R.TENSIONS_COUNT, f"cable_tensions: effort must hold {n_cables} tensions (or name them); "
+                                              f"got {t.size}")
+    low, high = (float(t.min()), float(t.max())) if t.size else (0.0, 0.0)
+    if low >= 0.0 and high <= MAX_TENSION:              # the common case: one pass each, no NaN (NaN fails both)
+        return t
     if not np.all(np.isfinite(t)):
         raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite; got {t.tolist()}")
     if np.any(t < 0.0):
         raise RejectedInput(R.TENSIONS_NEGATIVE, f"cable_tensions: tensions must be >= 0 N; got {t.tolist()}")
-    if np.any(t > MAX_TENSION):
-        raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite and at most "
-                                                   f"{MAX_TENSION:g} N; got {t.tolist()}")
-    return t
+    raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite and at most "
+                                               f"{MAX_TENSION:g} N; got {t.tolist()}")
 
 
 def orientation_from_imu(x: float, y: float, z: float, w: float,
@@ -168,10 +171,11 @@ def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArr
     return stamp, row
 
 
-def tensions_from_message(msg: Any, n_cables: int) -> tuple[int, FloatArray]:
-    """(stamp [ns], tensions [N]) of a ``cable_tensions`` JointState (rclpy or rosbags)."""
+def tensions_from_message(msg: Any, cables: Sequence[str]) -> tuple[int, FloatArray]:
+    """(stamp [ns], tensions [N]) of a ``cable_tensions`` JointState (rclpy or rosbags); ``cables`` are the
+    configured cable names in cable order (see :func:`tensions_from_joint_state`)."""
     stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
-    return stamp, tensions_from_joint_state(msg.name, msg.effort, msg.position, msg.velocity, n_cables)
+    return stamp, tensions_from_joint_state(msg.name, msg.effort, cables)
 
 
 def orientation_from_message(msg: Any) -> tuple[int, FloatArray, FloatArray | None]:

@@ -31,7 +31,8 @@ class ParameterSpec:
     description : what it is, its unit in brackets.
     read_only : fixed once the node runs (every robot parameter, the QoS and the executor).
     low, high : the range a run-time number must lie in (None = none).
-    kind : ``"integer"``, ``"double"``, ``"bool"``, ``"string"``, ``"doubles"`` (a list of numbers).
+    kind : ``"integer"``, ``"double"``, ``"bool"``, ``"string"``, ``"doubles"`` (a list of numbers),
+        ``"strings"`` (a list of names).
     """
 
     name: str
@@ -96,6 +97,9 @@ ESTIMATOR = (
                                                "estimated_tip_wrench (0 = not set)"),
     ParameterSpec("max_measurement_age", 0.1, "[s] a measurement pairs with the latest solved tensions at most "
                                               "this much older (0 = no limit)", low=0.0, high=3600.0),
+    ParameterSpec("cable_names", None, "the names of the cables' efforts in cable_tensions, in cable order (default "
+                                       "cable_1..cable_N); a message's other names are not read", True,
+                  kind="strings"),
 )
 
 #: What only the node has: its outputs' frame and rates, its QoS and its executor.
@@ -125,8 +129,11 @@ NODE_PARAMETER_NAMES = tuple(p.name for p in ESTIMATOR + NODE) + ROS_PARAMETERS
 
 
 def default(name: str) -> Any:
-    """The default of parameter ``name`` (a tuple for a list, so that a frozen record may hold it)."""
+    """The default of parameter ``name`` (a tuple for a list, so that a frozen record may hold it; an empty
+    tuple for a derived list)."""
     value = PARAMETERS[name].default
+    if value is None and PARAMETERS[name].kind == "strings":
+        return ()
     return tuple(value) if isinstance(value, list) else value
 
 
