@@ -14,7 +14,7 @@ OUT = Path(__file__).resolve().parent.parent / "msg_examples" / "config"
 
 TEMPLATE = """# {title}
 # Written by scripts/make_configs.py from the paper's Section {section}; SI units.
-snake_statics:
+/**:
   ros__parameters:
     n_links: {p.n_links}
     link_length: {p.link_length!r}          # L [m]

@@ -17,13 +17,17 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, fields, replace
+from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
 import rclpy
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStamped
 from nav_msgs.msg import Path
@@ -43,7 +47,8 @@ from snake_statics_core.app.estimator import Estimator, EstimatorSettings, Tensi
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.config import read_parameter_file, robot_params_from_mapping
+from snake_statics_core.io.config import (DEFAULT_NODE_NAME, ParameterFileLoader, read_parameter_file,
+                                          robot_params_from_mapping)
 from snake_statics_core.io.conversions import cable_names
 from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
                                                default)
@@ -52,7 +57,7 @@ from snake_statics_core.model.params import RobotParams, default_cable_angles
 
 __all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
 
-NODE_NAME = "snake_statics"
+NODE_NAME = DEFAULT_NODE_NAME
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
 INPUT_TIMEOUT = 1.0
 #: [s] how often the node looks up which outputs have subscribers; it computes and publishes only those
@@ -424,7 +429,8 @@ class SnakeStaticsNode(Node):
         est = self.estimator
         now = self._now()
         window = est.counts.window
-        status = DiagnosticStatus(name=f"{self.get_name()}: estimator", hardware_id=self.get_fully_qualified_name())
+        fqn = self.get_fully_qualified_name()      # two robots' estimators: two statuses an aggregator keeps apart
+        status = DiagnosticStatus(name=f"{fqn}: estimator", hardware_id=fqn)
         recent = est.counts.recent(now)
         recent_rej = est.rejections.recent(now)
         values: dict[str, str] = {"solver": self.config.solver}
@@ -517,14 +523,28 @@ def spin(node: SnakeStaticsNode) -> None:
         executor.shutdown()
 
 
-def _params_files(argv: list[str]) -> list[str]:
-    """The ``--params-file`` paths of the ROS arguments (both spellings rcl takes)."""
-    out = []
+def _namespace_proof(argv: list[str], directory: str) -> list[str]:
+    """``argv`` with every parameter file read by the validating reader, and those holding a section keyed by
+    the node's plain name (``snake_statics`` or ``/snake_statics``) replaced by a copy in ``directory`` whose
+    key is ``/**/snake_statics``: rcl matches a plain key to ``/snake_statics`` only, and the node under a
+    namespace would start without its robot. Other sections are copied as they are."""
+    out = list(argv)
     for i, arg in enumerate(argv):
         if arg == "--params-file" and i + 1 < len(argv):
-            out.append(argv[i + 1])
+            at, path, spelling = i + 1, argv[i + 1], "{}"
         elif arg.startswith("--params-file:="):
-            out.append(arg.split(":=", 1)[1])
+            at, path, spelling = i, arg.split(":=", 1)[1], "--params-file:={}"
+        else:
+            continue
+        read_parameter_file(path)              # the command line's validating reader: duplicate keys, bad YAML
+        doc = yaml.load(FilePath(path).read_text(encoding="utf-8"), Loader=ParameterFileLoader)   # noqa: S506
+        plain = [key for key in doc if str(key).strip("/") == DEFAULT_NODE_NAME]
+        if not plain:
+            continue
+        moved = {(f"/**/{DEFAULT_NODE_NAME}" if key in plain else key): body for key, body in doc.items()}
+        copy = FilePath(directory) / f"{len(os.listdir(directory))}_{FilePath(path).name}"
+        copy.write_text(yaml.safe_dump(moved, sort_keys=False), encoding="utf-8")
+        out[at] = spelling.format(copy)
     return out
 
 
@@ -538,9 +558,9 @@ def main(args: list[str] | None = None) -> int:
     """
     node = None
     try:
-        for path in _params_files(sys.argv if args is None else args):
-            read_parameter_file(path)          # the command line's validating reader: duplicate keys, bad YAML
-        rclpy.init(args=args)
+        with tempfile.TemporaryDirectory(prefix="snake_statics_params_") as directory:
+            argv = _namespace_proof(sys.argv if args is None else args, directory)
+            rclpy.init(args=argv)              # rcl reads the parameter files here: the copies may go after
         node = SnakeStaticsNode()
         # What exists now (modules, the warmed-up pipeline) lives as long as the process: frozen, the
         # collector no longer walks it. On 5000 messages through the estimator: 42 ms of collections,

@@ -455,3 +455,54 @@ def test_outputs_without_subscribers_are_neither_computed_nor_published():
         assert covs[0].header.stamp.sec == 8 and np.array(covs[0].pose.covariance).reshape(6, 6)[1, 1] > 0
     finally:
         h.close()
+
+
+def _node_process(domain: int, *ros_args: str) -> subprocess.Popen:
+    exe = Path(sys.executable).parent / "snake_statics_node"
+    return subprocess.Popen([str(exe), "--ros-args", *ros_args], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(procs) -> list[int | None]:
+    out = []
+    for proc in procs:
+        proc.send_signal(2)
+        try:
+            out.append(proc.wait(timeout=10))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out.append(None)
+    return out
+
+
+def test_two_robots_side_by_side_in_namespaces_with_the_shipped_file(tmp_path):
+    """/left with the shipped file (keyed /**), /right with a file keyed by the node's plain name; each answers
+    on its own topics, and their diagnostics carry their fully qualified names."""
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(ROBOT.read_text().replace("/**:", "snake_statics:"))
+    domain = next_domain_id()
+    procs = [_node_process(domain, "-r", "__ns:=/left", "--params-file", str(ROBOT)),
+             _node_process(domain, "-r", "__ns:=/right", "--params-file", str(plain))]
+    h = Harness(None, [], domain_id=domain)
+    try:
+        tips = {ns: h.record(PoseStamped, f"/{ns}/tip_pose") for ns in ("left", "right")}
+        diag = h.record(DiagnosticArray, "/diagnostics")
+        pubs = {ns: h.publisher(JointState, f"/{ns}/cable_tensions") for ns in ("left", "right")}
+        for ns, pub in pubs.items():
+            assert h.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=20.0), f"/{ns} did not come up"
+        deadline = time.monotonic() + 10.0
+        while not all(tips.values()) and time.monotonic() < deadline:
+            pubs["left"].publish(tensions_msg(T1, sec=3))
+            pubs["right"].publish(tensions_msg([1.96, 0.98, 0.98, 0.98], sec=3))
+            h.spin_for(0.2)
+        assert all(tips.values()), {ns: len(v) for ns, v in tips.items()}
+        assert tips["left"][-1].pose.position.y * 1000 == pytest.approx(-106.23, abs=0.006)   # Table 3, G-M Est.1
+        assert tips["left"][-1].pose.position.y != pytest.approx(tips["right"][-1].pose.position.y, abs=1e-3)
+        names = lambda: {st.name for d in diag for st in d.status}                 # noqa: E731
+        assert h.spin_until(lambda: {"/left/snake_statics: estimator", "/right/snake_statics: estimator"} <= names(),
+                            timeout=10.0), names()
+        assert all(p.poll() is None for p in procs)
+    finally:
+        h.close()
+        status = _stop(procs)
+    assert status == [0, 0], [p.stdout.read() for p in procs]

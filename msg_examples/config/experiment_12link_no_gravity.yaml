@@ -1,6 +1,6 @@
 # The 12-link experimental robot as the model without gravity sees it (link_mass 0): the nominal model of the Table 3 diagnosis
 # Written by scripts/make_configs.py from the paper's Section 4.2; SI units.
-snake_statics:
+/**:
   ros__parameters:
     n_links: 12
     link_length: 0.012          # L [m]

@@ -1,6 +1,6 @@
 # Table 1: 6-link simulated robot, planar (alpha = 0 deg), abs
 # Written by scripts/make_configs.py from the paper's Section 4.1.1; SI units.
-snake_statics:
+/**:
   ros__parameters:
     n_links: 6
     link_length: 0.012          # L [m]

@@ -5,18 +5,19 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..diagnosis.selection import Diagnosis
-from ..io.config import parameter_file_text, read_parameter_file, robot_params_from_mapping
+from ..io.config import NODE_WILDCARD, parameter_file_text, read_parameter_file, robot_params_from_mapping
 
 __all__ = ["calibrated_parameter_file"]
 
 
 def calibrated_parameter_file(config: str | Path, data: str | Path, diagnosis: Diagnosis, *, what: str) -> str:
     """The text of ``config`` (a robot parameter file) with ``diagnosis``' causes applied, for every command
-    and the node; validated like any parameter file (``what`` names it in the error)."""
-    node, values = read_parameter_file(config)
+    and the node; validated like any parameter file (``what`` names it in the error). Keyed ``/**``, so that
+    it serves the node under any namespace and name, as the shipped files do."""
+    _, values = read_parameter_file(config)
     changes = diagnosis.calibration()
     calibrated = {**values, **changes}
     robot_params_from_mapping(calibrated, what)                      # validates like any file
     causes = ", ".join(diagnosis.causes) or "none"
-    return parameter_file_text(node, calibrated, (f"{config} calibrated by snake-statics diagnose of {data}\n"
+    return parameter_file_text(NODE_WILDCARD, calibrated, (f"{config} calibrated by snake-statics diagnose of {data}\n"
                                                   f"causes: {causes}; changed: {', '.join(changes) or 'nothing'}"))

@@ -19,8 +19,15 @@ from ..errors import DataFormatError, ParameterError
 from ..model.params import MAX_LINKS, RobotParams
 from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
 
-__all__ = ["ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
+__all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
            "robot_params_from_mapping", "read_parameter_file", "file_cable_names", "parameter_file_text", "ParameterFileLoader"]
+
+#: The key of a parameter file's section for every node: the shipped files and --write-config use it, so one
+#: file serves the node under any namespace (``-r __ns:=/left``) and name.
+NODE_WILDCARD = "/**"
+#: The node's name when not remapped; a section keyed by it alone also serves the node in any namespace.
+DEFAULT_NODE_NAME = "snake_statics"
+
 
 class ParameterFileLoader(yaml.SafeLoader):
     """PyYAML's safe loader, reading numbers as ROS 2's parameter parser does, refusing duplicate keys.
