@@ -170,7 +170,7 @@ def test_diagnose_write_config_closes_the_loop(tmp_path, capsys):
     assert text.startswith("# ") and "causes: " in text
     node, values = read_parameter_file(out)
     assert node == "/**"                         # serves the node under any namespace, like the shipped files
-    assert node == read_parameter_file(NOMINAL)[0]
+    _, nominal_values = read_parameter_file(NOMINAL)
     assert {k: v for k, v in values.items() if k not in ("base_tilt", "tension_gain")} == nominal_values
     np.testing.assert_allclose(values["base_tilt"], doc["parameters"]["base_tilt"], rtol=0, atol=0)
     cal = load_robot_params(out)
