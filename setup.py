@@ -33,6 +33,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("msg_examples/config/*.yaml"))),
+        (f"share/{PACKAGE}/urdf", sorted(glob("msg_examples/urdf/*.urdf"))),
         *_tree("recordings"), *_tree("measured"), *_tree("messages"),
     ],
     python_requires=">=3.10",
@@ -40,7 +41,8 @@ setup(
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
         "plot": ["matplotlib>=3.7"],
-        "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3", "mcap>=1.1", "mcap-ros2-support>=0.5"],
+        "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3", "mcap>=1.1", "mcap-ros2-support>=0.5",
+                 "yourdfpy>=0.0.56"],
     },
     # the model's compiled loops (snake_statics_core/model/kernel.c: the chain, the joint residuals and their
     # Jacobian); C99 and the Python C API only, no numpy headers (arrays are taken through the buffer protocol)

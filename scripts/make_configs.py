@@ -1,4 +1,4 @@
-"""Write msg_examples/config/*.yaml: parameter files of the paper's robots.
+"""Write msg_examples/config/*.yaml, parameter files of the paper's robots, and msg_examples/urdf/*.urdf, their URDFs.
 
 Run from the repository root: python scripts/make_configs.py
 """
@@ -8,9 +8,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from snake_statics_core.io.config import load_robot_params
+from snake_statics_core.io.urdf import robot_urdf, shipped_urdf_comment
 from snake_statics_core.model import paper_data as paper
 
 OUT = Path(__file__).resolve().parent.parent / "msg_examples" / "config"
+URDF_OUT = OUT.parent / "urdf"
 
 TEMPLATE = """# {title}
 # Written by scripts/make_configs.py from the paper's Section {section}; SI units.
@@ -30,6 +33,7 @@ TEMPLATE = """# {title}
 
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
+    URDF_OUT.mkdir(parents=True, exist_ok=True)
     files = {}
     for kind, table, section in (("planar", "Table 1", "4.1.1"), ("spatial", "Table 2", "4.1.2")):
         for mat, rho in paper.MATERIAL_DENSITY.items():
@@ -48,6 +52,9 @@ def main() -> None:
         text = TEMPLATE.format(title=title, section=section, p=p, alpha_deg=alpha_deg, mass_note=mass_note)
         (OUT / f"{name}.yaml").write_text(text, encoding="utf-8")
         print(OUT / f"{name}.yaml")
+        urdf = robot_urdf(load_robot_params(OUT / f"{name}.yaml"), comment=shipped_urdf_comment(name))
+        (URDF_OUT / f"{name}.urdf").write_text(urdf, encoding="utf-8")
+        print(URDF_OUT / f"{name}.urdf")
 
 
 if __name__ == "__main__":

@@ -175,6 +175,9 @@ def test_diagnose_write_config_closes_the_loop(tmp_path, capsys):
     np.testing.assert_allclose(values["base_tilt"], doc["parameters"]["base_tilt"], rtol=0, atol=0)
     cal = load_robot_params(out)
     assert cal.tension_gain[2] == pytest.approx(1 / 1.1, abs=0.01)
+    from snake_statics_core.io.urdf import robot_urdf             # the calibrated robot description, beside it
+    urdf = out.with_suffix(".urdf").read_text()
+    assert urdf == robot_urdf(cal, comment="calibrated.yaml by snake-statics diagnose")
     # every command with the calibrated file: solve --input gives the diagnosis' in-sample prediction
     assert main(["solve", "--config", str(out), "--input", str(data), "--output", str(tmp_path / "o.csv")]) == 0
     _, _, est_tips = _read_estimates(tmp_path / "o.csv")

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..diagnosis.selection import Diagnosis
-from ..io.config import NODE_WILDCARD, parameter_file_text, read_parameter_file, robot_params_from_mapping
+import yaml
 
-__all__ = ["calibrated_parameter_file"]
+from ..diagnosis.selection import Diagnosis
+from ..io.config import (NODE_WILDCARD, ParameterFileLoader, parameter_file_text, read_parameter_file,
+                         robot_params_from_mapping)
+from ..model.params import RobotParams
+
+__all__ = ["calibrated_parameter_file", "calibrated_params"]
 
 
 def calibrated_parameter_file(config: str | Path, data: str | Path, diagnosis: Diagnosis, *, what: str) -> str:
@@ -21,3 +25,10 @@ def calibrated_parameter_file(config: str | Path, data: str | Path, diagnosis: D
     causes = ", ".join(diagnosis.causes) or "none"
     return parameter_file_text(NODE_WILDCARD, calibrated, (f"{config} calibrated by snake-statics diagnose of {data}\n"
                                                   f"causes: {causes}; changed: {', '.join(changes) or 'nothing'}"))
+
+
+def calibrated_params(text: str, what: str) -> RobotParams:
+    """The robot of a calibrated parameter file's text (:func:`calibrated_parameter_file`), read back as the
+    file will be read: what its URDF is made from."""
+    doc = yaml.load(text, Loader=ParameterFileLoader)     # noqa: S506 - a safe loader
+    return robot_params_from_mapping(next(iter(doc.values()))["ros__parameters"], what)

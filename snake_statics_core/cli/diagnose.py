@@ -32,7 +32,8 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--effects", nargs="*", default=None,
                     help="candidate effects (default: all; 'geometry' = the six geometric parameters)")
     dg.add_argument("--write-config", default=None, metavar="OUT.yaml",
-                    help="the nominal parameter file with the named causes applied, for every command and the node")
+                    help="the nominal parameter file with the named causes applied, for every command and the node; "
+                         "its URDF is written beside it (OUT.urdf)")
     dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
     add_solver_option(dg)
     dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
@@ -41,7 +42,8 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.effects import EFFECTS, expand_effects
     from ..diagnosis.selection import diagnose
-    from ..app.calibration import calibrated_parameter_file
+    from ..app.calibration import calibrated_parameter_file, calibrated_params
+    from ..io.urdf import robot_urdf
     from ..app.measured import measured_set
     from ..app.estimator import EstimatorSettings
     from ..io.config import file_cable_names
@@ -54,10 +56,13 @@ def run(args: argparse.Namespace) -> int:
     if args.folds is not None and not 2 <= args.folds <= max(len(data), 2):   # (1 sample: the diagnosis says so)
         raise InputError(f"--folds must be from 2 to the number of samples ({len(data)}), got {args.folds}")
     report_files = {f"--report {name}": None if not args.report else Path(args.report) / name for name in REPORT_FILES}
-    check_apart({"--json": args.json, "--write-config": args.write_config, **report_files})
+    urdf_out = None if not args.write_config else Path(args.write_config).with_suffix(".urdf")
+    check_apart({"--json": args.json, "--write-config": args.write_config, "--write-config's URDF": urdf_out,
+                 **report_files})
     check_output(args.json, what="--json", inputs=[args.data, args.config], force=args.force)
     if args.write_config:
         check_output(args.write_config, what="--write-config", inputs=[args.data, args.config], force=args.force)
+        check_output(urdf_out, what="--write-config's URDF", inputs=[args.data, args.config], force=args.force)
     if args.report:
         report = Path(args.report)
         if report.exists() and not report.is_dir():
@@ -73,9 +78,11 @@ def run(args: argparse.Namespace) -> int:
     write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
     print(doc["summary"])
     if args.write_config:
-        write_text(args.write_config, calibrated_parameter_file(args.config, args.data, result,
-                                                                what=f"--write-config {args.write_config}"))
-        print(f"calibrated parameters ({', '.join(result.causes) or 'none'}) -> {args.write_config}")
+        text = calibrated_parameter_file(args.config, args.data, result, what=f"--write-config {args.write_config}")
+        write_text(args.write_config, text)
+        write_text(urdf_out, robot_urdf(calibrated_params(text, args.write_config),
+                                        comment=f"{Path(args.write_config).name} by snake-statics diagnose"))
+        print(f"calibrated parameters ({', '.join(result.causes) or 'none'}) -> {args.write_config}, {urdf_out}")
     if args.report:
         from .report import write_report
         files = write_report(result, args.report)

@@ -18,13 +18,13 @@ import sys
 from typing import Any, Callable, Sequence
 
 from ..errors import SnakeStaticsError
-from . import diagnose, estimate_force, replay, reproduce, solve, stiffness
+from . import diagnose, estimate_force, replay, reproduce, solve, stiffness, urdf
 
 __all__ = ["main", "build_parser", "run", "COMMANDS", "number_lists_attached", "NUMBER_LIST_OPTIONS"]
 
 #: The core's commands, in the order of ``--help``: name -> module (``add_parser``, ``run``).
 _MODULES = {"solve": solve, "reproduce": reproduce, "replay": replay, "diagnose": diagnose, "stiffness": stiffness,
-            "estimate-force": estimate_force}
+            "estimate-force": estimate_force, "urdf": urdf}
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {name: m.run for name, m in _MODULES.items()}
 
 
