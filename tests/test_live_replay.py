@@ -7,13 +7,13 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from geometry_msgs.msg import PoseStamped  # noqa: E402
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from snake_statics_core.app.replay import replay  # noqa: E402
 from snake_statics_ros.demo import run_demo, write_shapes_figure  # noqa: E402
-from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
+from snake_statics_ros.node import SUBSCRIBERS_PERIOD, SnakeStaticsNode  # noqa: E402
 from snake_statics_ros.player import Player, load_messages  # noqa: E402
 
 from .conftest import ROOT, config  # noqa: E402
@@ -29,11 +29,14 @@ def _live(recording, extra=()):
     try:
         tips = h.record(PoseStamped, "tip_pose")
         joints = h.record(JointState, "joint_states")
+        covs = h.record(PoseWithCovarianceStamped, "tip_pose_with_covariance")
         player = Player(h.peer, load_messages(recording), rate=float("inf"), clock=True)
         for topic in ("/cable_tensions", "/base_orientation", "/clock"):
             h._pubs[topic] = player.publishers.get(topic, player.clock)
             h.wait_for_subscribers(topic)
-        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose") and h.node.count_subscribers("joint_states"))
+        assert h.spin_until(lambda: all(h.node.count_subscribers(t) for t in
+                                        ("tip_pose", "joint_states", "tip_pose_with_covariance")))
+        h.spin_for(SUBSCRIBERS_PERIOD + 0.05)          # the node has looked its subscribers up
 
         def after(m):
             if m.topic == "/cable_tensions":
@@ -45,21 +48,21 @@ def _live(recording, extra=()):
 
         player.run(wait=lambda dt: None, after=after)
         n_estimated = h.node.counters["estimated"]
-        assert h.spin_until(lambda: len(tips) >= n_estimated and len(joints) >= n_estimated, 10.0)
+        assert h.spin_until(lambda: min(len(tips), len(joints), len(covs)) >= n_estimated, 10.0)
         assert h.node.counters["skipped"] == 0
         assert h.node.get_clock().now().nanoseconds > 0                  # sim time came from /clock
         counters, rejected = h.node.counters, {r.value: n for r, n in h.node.rejected.items()}
     finally:
         h.close()
-    return tips, joints, counters, rejected
+    return tips, joints, covs, counters, rejected
 
 
-def _compare(offline, tips, joints, counters, rejected):
+def _compare(offline, tips, joints, covs, counters, rejected):
     assert rejected == offline.rejected                                   # the same rejections, by reason
     assert counters["time_jumps"] == offline.counts.get("time_jumps", 0)
     assert counters["estimated"] == offline.counts["estimated"] == int(offline.converged.sum())
     done = np.flatnonzero(offline.converged)
-    assert len(tips) == len(joints) == done.size
+    assert len(tips) == len(joints) == len(covs) == done.size
     for k, (tip, js) in enumerate(zip(tips, joints)):
         i = done[k]
         assert tip.header.stamp.sec * 10**9 + tip.header.stamp.nanosec == offline.stamps[i]
@@ -68,9 +71,20 @@ def _compare(offline, tips, joints, counters, rejected):
         np.testing.assert_allclose(js.position, offline.theta[i], atol=1e-9)
 
 
-def test_live_equals_offline(experiment_robot):
-    offline = replay(RECORDING, experiment_robot, None)
-    _compare(offline, *_live(RECORDING))
+def test_live_equals_offline(experiment_robot, tmp_path):
+    offline = replay(RECORDING, experiment_robot, tmp_path / "out")
+    tips, joints, covs, counters, rejected = _live(RECORDING)
+    _compare(offline, tips, joints, covs, counters, rejected)
+    from rosbags.highlevel import AnyReader                 # the replay's tip_pose_with_covariance: the node's
+    from snake_statics_core.io.bag import jazzy_typestore
+    with AnyReader([tmp_path / "out"], default_typestore=jazzy_typestore()) as reader:
+        written = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                   if c.topic == "/tip_pose_with_covariance"]
+    assert len(written) == len(covs)
+    for live, off in zip(covs, written):
+        assert (live.header.stamp.sec, live.header.stamp.nanosec) == (off.header.stamp.sec, off.header.stamp.nanosec)
+        a, b = np.array(live.pose.covariance), np.array(off.pose.covariance)
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * np.abs(b).max())
 
 
 def _troubled_recording(path):

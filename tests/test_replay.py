@@ -75,7 +75,9 @@ def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
     with AnyReader([tmp_path / "out"], default_typestore=TS) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         assert counts == {"/cable_tensions": 30, "/base_orientation": 3, "/joint_states": 30, "/tip_pose": 30,
-                          "/backbone": 30, "/tip_compliance": 30}
+                          "/backbone": 30, "/tip_pose_with_covariance": 30, "/tip_compliance": 30}
+        covs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                if c.topic == "/tip_pose_with_covariance"]
         tips = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
                 if c.topic == "/tip_pose"]
         compliance = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
@@ -85,6 +87,11 @@ def test_replay_equals_direct_solves(tmp_path, experiment_robot, storage):
     C_last = tip_compliance(experiment_robot, make_load(experiment_robot, items[-1][2].effort, q), res.theta[-1])
     np.testing.assert_allclose(np.asarray(compliance[-1].data).reshape(3, 3), C_last, rtol=1e-10)
     assert [d.label for d in compliance[-1].layout.dim] == ["position", "force"]
+    from snake_statics_core.analysis.uncertainty import tip_covariance      # what the node publishes, by default noise
+    cov_last = tip_covariance(experiment_robot, make_load(experiment_robot, items[-1][2].effort, q), res.theta[-1], q,
+                              tension_stddev=0.01)
+    np.testing.assert_allclose(np.asarray(covs[-1].pose.covariance).reshape(6, 6), cov_last, rtol=1e-9, atol=1e-18)
+    assert covs[-1].header.frame_id == "base_link"
     got = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in tips}
     for stamp, (_, tip) in direct.items():
         p = got[stamp].pose.position

@@ -57,3 +57,30 @@ def test_sensitivity_matches_finite_differences(experiment_robot):
         hi = solve(p, make_load(p, T, qh), theta0=res.theta).theta
         lo = solve(p, make_load(p, T, ql), theta0=res.theta).theta
         np.testing.assert_allclose(D[:, 4 + a], (hi - lo) / (2 * eps), atol=1e-6)
+
+
+def test_a_batch_of_covariances_equals_one_at_a_time(experiment_robot):
+    """The replay's chunks take every row at once; the node takes one: the same numbers."""
+    from snake_statics_core.model.loads import Load
+    p = experiment_robot.replace(tension_gain=(1.0, 1.1, 0.9, 1.0), base_tilt=(0.02, -0.01, 0.0))
+    rng = np.random.default_rng(5)
+    T = rng.uniform(0.5, 3.0, (6, 4))
+    q = Rotation.from_rotvec(rng.normal(0.0, 0.3, (6, 3))).as_quat()
+    loads = [make_load(p, T[i], q[i]) for i in range(6)]
+    theta = np.array([solve(p, load).theta for load in loads])
+    q_cov = np.array([np.diag(rng.uniform(1e-6, 1e-4, 3)) for _ in range(6)])
+    each = np.array([tip_covariance(p, loads[i], theta[i], q[i], tension_stddev=0.02, orientation_covariance=q_cov[i])
+                     for i in range(6)])
+    batch = Load(np.array([ld.tensions for ld in loads]), np.array([ld.gravity for ld in loads]), p.mu)
+    together = tip_covariance(p, batch, theta, q, tension_stddev=0.02, orientation_covariance=q_cov)
+    np.testing.assert_allclose(together, each, rtol=1e-10, atol=1e-12 * np.abs(each).max())
+
+
+def test_the_compiled_solve_refuses_shapes_it_would_overrun():
+    import pytest
+    from snake_statics_core.model import kernel
+    from snake_statics_core.model.geometry import small_solve
+    with pytest.raises(ValueError, match="one"):
+        small_solve(np.ones((5, 11, 11)), np.ones((5, 11, 7)))
+    with pytest.raises(ValueError, match="A holds 9 doubles, 121 needed"):
+        kernel.solve(11, 7, np.eye(3), np.ones(3), np.empty(3))

@@ -448,11 +448,21 @@ class Estimator:
         if frames is None:
             frames = chain_frames(self.params, results.theta[ok])
         cov = comp = None
-        if covariance and ok.size:
-            cov = np.array([tip_covariance(self.params, prepared[i].load, results.theta[i], prepared[i].orientation,
-                                           tension_stddev=self._settings.tension_stddev,
-                                           orientation_covariance=prepared[i].orientation_covariance,
-                                           sensitivity=sensitivity if n == 1 else None) for i in ok])
+        if covariance and ok.size == 1:
+            i = int(ok[0])
+            cov = tip_covariance(self.params, prepared[i].load, results.theta[i], prepared[i].orientation,
+                                 tension_stddev=self._settings.tension_stddev,
+                                 orientation_covariance=prepared[i].orientation_covariance,
+                                 sensitivity=sensitivity if n == 1 else None)[None]
+        elif covariance and ok.size:                       # every row at once (a chunk of the replay)
+            rows = [prepared[i] for i in ok]
+            q_cov = np.array([np.zeros((3, 3)) if p.orientation_covariance is None else p.orientation_covariance
+                              for p in rows])
+            load = Load(np.array([p.load.tensions for p in rows]), np.array([p.load.gravity for p in rows]),
+                        self.params.mu)
+            cov = tip_covariance(self.params, load, results.theta[ok], np.array([p.orientation for p in rows]),
+                                 tension_stddev=self._settings.tension_stddev, orientation_covariance=q_cov,
+                                 frames=frames)
         if compliance and ok.size:
             T = np.array([prepared[i].load.tensions for i in ok])
             G = np.array([prepared[i].load.gravity for i in ok])

@@ -24,7 +24,7 @@ import numpy.typing as npt
 from ..errors import RejectedInput
 from ..io import messages
 from ..io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
-from ..io.cdr import CDR_TYPES, OutputEncoder, encode_matrices
+from ..io.cdr import CDR_TYPES, COVARIANCE_TYPE, OutputEncoder, encode_matrices
 from ..io.messages import MATRIX_LABELS
 from ..model.params import RobotParams
 from .estimates import Estimates
@@ -35,7 +35,7 @@ __all__ = ["ReplayResult", "replay", "OUTPUT_TOPICS"]
 FloatArray = npt.NDArray[np.float64]
 
 #: The topics a replay writes (keys of TopicNames), with their types, in the order of their indices.
-OUTPUT_TOPICS = {**CDR_TYPES, "tip_compliance": "std_msgs/msg/Float64MultiArray",
+OUTPUT_TOPICS = {**CDR_TYPES, "tip_pose_with_covariance": COVARIANCE_TYPE, "tip_compliance": "std_msgs/msg/Float64MultiArray",
                  "estimated_tip_wrench": "geometry_msgs/msg/WrenchStamped",
                  "tip_wrench_covariance": "std_msgs/msg/Float64MultiArray"}
 _WRENCH, _WRENCH_COV = list(OUTPUT_TOPICS).index("estimated_tip_wrench"), list(OUTPUT_TOPICS).index(
@@ -100,15 +100,18 @@ class _Outputs:
         self.encoder: OutputEncoder | None = None
 
     def tensions(self, batch: Estimates, times: list[int]) -> list[tuple[int, int, bytes]]:
-        """joint_states, tip_pose, backbone and tip_compliance (topic indices 0-3) of every solved row."""
+        """joint_states, tip_pose, backbone, tip_pose_with_covariance and tip_compliance (topic indices 0-4) of
+        every solved row."""
         ok = np.flatnonzero(batch.converged)
         if not ok.size:
             return []
         if self.encoder is None:
             self.encoder = OutputEncoder(self.ts, batch.row(int(ok[0])), self.base_frame)
-        data = self.encoder.encode(batch.stamps[ok], batch.theta[ok], batch.backbone[ok], batch.path_orientations[ok])
-        streams = [data[key] for key in CDR_TYPES] + [encode_matrices(self.ts, batch.compliance[ok],
-                                                                      MATRIX_LABELS["tip_compliance"])]
+        assert batch.tip_covariance is not None and batch.compliance is not None
+        data = self.encoder.encode(batch.stamps[ok], batch.theta[ok], batch.backbone[ok], batch.path_orientations[ok],
+                                   batch.tip_covariance[ok])
+        streams = [data[key] for key in (*CDR_TYPES, "tip_pose_with_covariance")] + [
+            encode_matrices(self.ts, batch.compliance[ok], MATRIX_LABELS["tip_compliance"])]
         return [(times[r], k, stream[j]) for j, r in enumerate(ok) for k, stream in enumerate(streams)]
 
     def wrenches(self, outcomes: list[WrenchOutcome], times: list[int]) -> list[tuple[int, int, bytes]]:
@@ -136,7 +139,7 @@ def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows
 
     def solve_tensions() -> None:
         if tensions:
-            batch = est.estimate(tensions, [t * 1e-9 for t in tension_times], covariance=False, compliance=True)
+            batch = est.estimate(tensions, [t * 1e-9 for t in tension_times], covariance=True, compliance=True)
             rows.add(batch, np.array([p.orientation for p in tensions]))
             held.extend(outputs.tensions(batch, tension_times))
             tensions.clear()
@@ -188,8 +191,9 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     The new recording (``out_path``; None = do not write) holds every input
     message unchanged (except earlier outputs on the output topics, which are
     replaced and named in ``ReplayResult.replaced``) plus, for each solved
-    tension message, ``joint_states``, ``tip_pose``, ``backbone`` and
-    ``tip_compliance`` stamped with its header stamp and recorded at its
+    tension message, ``joint_states``, ``tip_pose``, ``backbone``,
+    ``tip_pose_with_covariance`` (the noise of ``settings.tension_stddev`` and of
+    the orientations) and ``tip_compliance`` stamped with its header stamp and recorded at its
     recording time, and for every measured_tip_pose or measured_joint_states
     message ``estimated_tip_wrench`` and ``tip_wrench_covariance`` recorded at
     the measurement's time, as the live node publishes them (the node

@@ -9,6 +9,8 @@ import numpy as np
 
 from ..errors import InputError, NoEquilibriumError
 from ..io.config import file_cable_names, load_robot_params
+from ..io.parameters import default
+from ..model.limits import NOISE_TENSION, check_range
 from ..io.outputs import check_apart, check_new_directory, check_output
 from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
@@ -33,6 +35,9 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--base-frame", default="base_link")
     add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
                       "[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
+    rp.add_argument("--tension-stddev", type=float, default=default("tension_stddev"),
+                    help=f"[N] per-cable tension noise propagated into tip_pose_with_covariance (default "
+                         f"{default('tension_stddev'):g}, the node's)")
     rp.add_argument("--max-measurement-age", type=float, default=0.1,
                     help="[s] a measurement pairs with the latest solved tensions at most this much older "
                          "(0 = no limit; default 0.1)")
@@ -71,12 +76,13 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config], force=args.force)
     check_frame_name(args.base_frame, "--base-frame")
     check_noise_options(args)
+    check_range("--tension-stddev", args.tension_stddev, NOISE_TENSION, "N")
     topics = topic_names(args.topics)
     q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(floats(args.orientation, "--orientation", 4))
     settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
                                  gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
                                  measured_theta_sigma=args.theta_sigma or 0.0,
-                                 max_measurement_age=args.max_measurement_age,
+                                 max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,
                                  cable_names=file_cable_names(args.config))
     params = load_robot_params(args.config)
     with progress("replay", "msg") as update:

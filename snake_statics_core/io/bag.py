@@ -45,6 +45,7 @@ class TopicNames:
     joint_states: str = "joint_states"
     tip_pose: str = "tip_pose"
     backbone: str = "backbone"
+    tip_pose_with_covariance: str = "tip_pose_with_covariance"
     measured_tip_pose: str = "measured_tip_pose"
     measured_joint_states: str = "measured_joint_states"
     tip_compliance: str = "tip_compliance"

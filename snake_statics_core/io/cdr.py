@@ -23,11 +23,11 @@ from . import messages
 if TYPE_CHECKING:                   # the estimator's record, read field by field (io imports no application)
     from ..app.estimates import Estimate
 
-__all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES"]
+__all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES", "COVARIANCE_TYPE"]
 
 CDR_TYPES = {"joint_states": "sensor_msgs/msg/JointState", "tip_pose": "geometry_msgs/msg/PoseStamped",
              "backbone": "nav_msgs/msg/Path"}
-_COVARIANCE_TYPE = "geometry_msgs/msg/PoseWithCovarianceStamped"
+COVARIANCE_TYPE = "geometry_msgs/msg/PoseWithCovarianceStamped"
 
 
 class _Layout:
@@ -113,7 +113,7 @@ class OutputEncoder:
         builders: dict[str, Callable[..., Any]] = {"joint_states": messages.joint_state,
                                                    "tip_pose": messages.tip_pose, "backbone": messages.backbone,
                                                    "tip_pose_with_covariance": messages.tip_pose_with_covariance}
-        msgtypes = {**CDR_TYPES, "tip_pose_with_covariance": _COVARIANCE_TYPE}
+        msgtypes = {**CDR_TYPES, "tip_pose_with_covariance": COVARIANCE_TYPE}
         self._layouts = _layouts(template, frame_id)
         self._templates: dict[str, np.ndarray] = {}
         self._index: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int, int]] = {}

@@ -24,6 +24,17 @@ static int get(PyObject *o, Buf *x, int writable, const char *name) {
     return 0;
 }
 
+/* At least ``count`` doubles in a buffer the caller sized (n, m given separately): a ValueError otherwise, so
+ * that a wrong shape from Python is an error, never a read or write past the end. */
+static int need(const Buf *x, Py_ssize_t count, const char *name) {
+    if (x->b.len < count * (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "%s holds %zd doubles, %zd needed", name, x->b.len / (Py_ssize_t)sizeof(double),
+                     count);
+        return -1;
+    }
+    return 0;
+}
+
 static void release(Buf *x, int n) { for (int i = 0; i < n; i++) if (x[i].used) PyBuffer_Release(&x[i].b); }
 
 #define D(i) ((double *)buf[i].b.buf)
@@ -445,6 +456,10 @@ done:                                                      /* take the last (tin
     residual_one(m, theta, trial);
     swap = cur; cur = trial; trial = swap;
     last_step = max_abs(nj, last);
+    /* H at the answer itself, not at the iterate before the last steps: the stability test and the input
+     * sensitivity (covariance, predictor) read it, and the batched path evaluates it there too */
+    jacobian_one(m, theta, cur, H);
+    chol = symmetric && cholesky(nj, H, Fac) == 0;
 end:
     if (status != NO_MEMORY) terms_copy(nj, cur, out);
     info[0] = status; info[1] = (double)it; info[2] = chol; info[3] = last_step;
@@ -537,6 +552,7 @@ static PyObject *quaternions(PyObject *self, PyObject *args) {
     Buf buf[2];
     if (get(o[0], &buf[0], 0, "R") < 0) return NULL;
     if (get(o[1], &buf[1], 1, "q") < 0) { release(buf, 1); return NULL; }
+    if (n < 0 || need(&buf[0], 9 * n, "R") < 0 || need(&buf[1], 4 * n, "q") < 0) { release(buf, 2); return NULL; }
     const double *R = D(0);
     double *Q = D(1);
     static const int table[4][4] = {{3, 4, 5, 7}, {4, 3, 6, 8}, {5, 6, 3, 9}, {7, 8, 9, 3}};
@@ -567,6 +583,10 @@ static PyObject *solve(PyObject *self, PyObject *args) {
     Buf buf[3];
     for (int i = 0; i < 3; i++)
         if (get(o[i], &buf[i], i == 2, i == 0 ? "A" : i == 1 ? "B" : "X") < 0) { release(buf, i); return NULL; }
+    if (n < 0 || m < 0 || need(&buf[0], n * n, "A") < 0 || need(&buf[1], n * m, "B") < 0 || need(&buf[2], n * m, "X") < 0) {
+        release(buf, 3);
+        return NULL;
+    }
     double *LU = malloc((size_t)(n * n + 2 * n) * sizeof(double));
     Py_ssize_t *piv = malloc((size_t)n * sizeof(Py_ssize_t));
     int ok = 0;
