@@ -71,6 +71,7 @@ class Rejection(enum.Enum):
     MEASUREMENT_STAMP = "measurement_stamp"              #: a measured_* header.stamp not > 0
     MEASUREMENT_VALUES = "measurement_values"            #: not finite, or names and positions mismatched
     MEASUREMENT_NAMES = "measurement_names"              #: unknown or repeated joint names
+    MEASUREMENT_FRAME = "measurement_frame_id"           #: measured_tip_pose not in the outputs' frame (base_frame)
     WRENCH_NO_TENSIONS = "wrench_no_tensions"            #: no solved tensions at or before the measurement
     WRENCH_NO_NOISE = "wrench_no_noise"                  #: the measurement's noise is not set
     WRENCH_TOO_FEW = "wrench_too_few_values"             #: fewer than 3 measured values

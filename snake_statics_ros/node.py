@@ -117,14 +117,15 @@ class SnakeStaticsNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self.robot = self._declare_robot()
-        try:                                   # read-only, its default follows n_cables
+        try:                                   # the read-only settings: the cables' names (default by n_cables)
             names = self._declare(PARAMETERS["cable_names"], cable_names(self.robot.n_cables)).value
+            mount = self._declare(PARAMETERS["imu_rotation"]).value        # and the IMU's mounting
         except rclpy.exceptions.InvalidParameterTypeException as err:
-            raise SnakeStaticsError(f"cable_names must be a list of names: {err}") from err
-        self._cable_names = tuple(names)
+            raise SnakeStaticsError(f"a parameter of the wrong type: {err}") from err
+        self._fixed = {"cable_names": tuple(names), "imu_rotation": tuple(mount)}
         self.config = self._declare_runtime()
         try:
-            self.estimator = Estimator(self.robot, self.config.estimator_settings())
+            self.estimator = Estimator(self.robot, self.config.estimator_settings(), frame=self.config.base_frame)
         except InputError as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
@@ -241,7 +242,7 @@ class SnakeStaticsNode(Node):
     def _config_from(self, changes: dict[str, Any]) -> RuntimeConfig:
         values = {p.name: changes.get(p.name, self.get_parameter(p.name).value) for p in _RUNTIME}
         values["base_orientation"] = tuple(values["base_orientation"])
-        return RuntimeConfig(**values, cable_names=self._cable_names)
+        return RuntimeConfig(**values, **self._fixed)
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         runtime = {spec.name for spec in _RUNTIME}
@@ -254,6 +255,7 @@ class SnakeStaticsNode(Node):
             return SetParametersResult(successful=False, reason=str(err))
         self.config = new
         self.estimator.settings = new.estimator_settings()
+        self.estimator.frame = new.base_frame
         return SetParametersResult(successful=True)
 
     def _warn_unknown_overrides(self) -> None:

@@ -145,9 +145,10 @@ def test_orientation_conversion(stamp, q, cov):
 
 @FUZZ
 @given(stamps, st.lists(numbers, min_size=3, max_size=3),
-       st.lists(st.sampled_from(["joint_1", "joint_11", "joint_12", "x"]), max_size=4), st.lists(numbers, max_size=4))
-def test_measurement_conversions(stamp, position, names, values):
-    header = NS(stamp=NS(sec=stamp[0], nanosec=stamp[1]))
+       st.lists(st.sampled_from(["joint_1", "joint_11", "joint_12", "x"]), max_size=4), st.lists(numbers, max_size=4),
+       st.sampled_from(["base_link", "", "world"]))
+def test_measurement_conversions(stamp, position, names, values, frame):
+    header = NS(stamp=NS(sec=stamp[0], nanosec=stamp[1]), frame_id=frame)
     for convert in (lambda: measured_tip_from_message(NS(header=header, pose=NS(position=NS(
                         x=position[0], y=position[1], z=position[2])))),
                     lambda: measured_joints_from_message(NS(header=header, name=names, position=values), 11)):

@@ -78,6 +78,7 @@ def test_a_measured_tip_and_angles_give_the_estimated_wrench(harness, experiment
     assert [d.label for d in h.compliance[-1].layout.dim] == ["position", "force"]
     tip, theta = _measurement(p, np.random.default_rng(1))
     pose = _stamp(PoseStamped(), 20, 5_000_000)            # 5 ms after the tensions
+    pose.header.frame_id = "base_link"
     pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in tip)
     h.pub_tip.publish(pose)
     js = _stamp(JointState(), 20, 6_000_000)
@@ -109,12 +110,17 @@ def test_measurements_without_noise_or_tensions_are_rejected_with_their_reason(h
     h.pub_js.publish(angles)                                # no tensions yet
     assert h.spin_until(lambda: h.node.counters["measurements"] >= 1)
     _tensions(h, 6)
-    h.pub_tip.publish(_stamp(PoseStamped(), 6, 1000))      # measured_tip_sigma is not set
+    unset = _stamp(PoseStamped(), 6, 1000)
+    unset.header.frame_id = "base_link"
+    h.pub_tip.publish(unset)                                 # measured_tip_sigma is not set
     bad = _stamp(JointState(), 6, 2000)
     bad.name, bad.position = ["joint_99"], [0.1]
     h.pub_js.publish(bad)
-    assert h.spin_until(lambda: h.node.counters["measurements"] >= 2 and sum(h.node.rejected.values()) >= 3)
+    world = _stamp(PoseStamped(), 6, 3000)                  # a tip in the world frame: never used as base_link
+    world.header.frame_id = "world"
+    h.pub_tip.publish(world)
+    assert h.spin_until(lambda: h.node.counters["measurements"] >= 3 and sum(h.node.rejected.values()) >= 4)
     assert h.node.rejected == {Rejection.WRENCH_NO_TENSIONS: 1, Rejection.WRENCH_NO_NOISE: 1,
-                               Rejection.MEASUREMENT_NAMES: 1}
+                               Rejection.MEASUREMENT_NAMES: 1, Rejection.MEASUREMENT_FRAME: 1}
     assert not h.wrench
     _tensions(h, 7)                                         # the node keeps estimating

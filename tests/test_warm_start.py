@@ -49,3 +49,24 @@ def test_warm_up_leaves_the_estimator_as_it_was(experiment_robot):
     assert a.result.iterations == b.result.iterations
     np.testing.assert_array_equal(a.estimate.theta, b.estimate.theta)
     np.testing.assert_array_equal(a.estimate.tip_covariance, b.estimate.tip_covariance)
+
+
+def test_an_imu_mounted_rotated_gives_the_base_orientation_through_imu_rotation(experiment_robot):
+    """q_wb = q_wi q_bi^-1: an IMU turned 90 deg about z and 30 deg about x on the base reads q_wb q_bi."""
+    from types import SimpleNamespace as NS
+    from scipy.spatial.transform import Rotation
+    from snake_statics_core import make_load, solve, tip_pose
+    q_bi = Rotation.from_euler("zx", [90, 30], degrees=True).as_quat()
+    q_wb = Rotation.from_rotvec([2.6, 0.4, -0.3]).as_quat()
+    q_wi = (Rotation.from_quat(q_wb) * Rotation.from_quat(q_bi)).as_quat()
+    est = Estimator(experiment_robot, EstimatorSettings(imu_rotation=tuple(q_bi)))
+    o = NS(x=q_wi[0], y=q_wi[1], z=q_wi[2], w=q_wi[3])
+    assert est.orientation_message(NS(header=NS(stamp=NS(sec=1, nanosec=0)), orientation=o,
+                                      orientation_covariance=[0.0] * 9), now=0.0) is None
+    out = est.tension_message(_msg(1, [1.2, 0.9, 1.5, 2.0]), now=0.0)
+    expected = tip_pose(experiment_robot, solve(experiment_robot, make_load(experiment_robot, [1.2, 0.9, 1.5, 2.0],
+                                                                            q_wb)).theta)[0]
+    np.testing.assert_allclose(out.estimate.tip_position, expected, atol=1e-12)
+    unmounted = tip_pose(experiment_robot, solve(experiment_robot, make_load(experiment_robot, [1.2, 0.9, 1.5, 2.0],
+                                                                             q_wi)).theta)[0]
+    assert np.abs(unmounted - expected).max() > 1e-3                # the mounting matters here

@@ -54,7 +54,7 @@ from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
 from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
                               orientation_from_message, tensions_from_message)
-from ..model.geometry import normalize_quaternion, quaternion_to_matrix, vex
+from ..model.geometry import normalize_quaternion, quaternion_multiply, quaternion_to_matrix, vex
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
@@ -102,6 +102,7 @@ class EstimatorSettings:
     tolerance : stopping tolerance (Newton step [rad] or tip step [m]); 0 = the solver's default.
     max_iterations : 0 = the solver's default.
     base_orientation : (4,) q_wb used until the first orientation message.
+    imu_rotation : (4,) q_bi, the IMU's mounting: an orientation message's q_wi becomes q_wi q_bi^-1.
     max_orientation_age : [s] older orientations are stale (0 = no limit).
     tension_stddev : [N] per-cable tension noise for the tip covariance.
     gravity_compensation : False = the model without gravity.
@@ -114,6 +115,7 @@ class EstimatorSettings:
     tolerance: float = default("tolerance")
     max_iterations: int = default("max_iterations")
     base_orientation: tuple[float, float, float, float] = default("base_orientation")
+    imu_rotation: tuple[float, float, float, float] = default("imu_rotation")
     max_orientation_age: float = default("max_orientation_age")
     tension_stddev: float = default("tension_stddev")
     gravity_compensation: bool = default("gravity_compensation")
@@ -139,6 +141,8 @@ class EstimatorSettings:
         object.__setattr__(self, "cable_names", tuple(names))
         q = normalize_quaternion(self.base_orientation, name="base_orientation", tolerance=1e-3)
         object.__setattr__(self, "base_orientation", tuple(float(v) for v in q))
+        q = normalize_quaternion(self.imu_rotation, name="imu_rotation", tolerance=1e-3)
+        object.__setattr__(self, "imu_rotation", tuple(float(v) for v in q))
         for name, unit in (("max_orientation_age", "s"), ("tension_stddev", "N"), ("measured_tip_sigma", "m"),
                            ("measured_theta_sigma", "rad"), ("max_measurement_age", "s")):
             _non_negative(name, getattr(self, name), unit)
@@ -291,8 +295,9 @@ class Estimator:
     """
 
     def __init__(self, params: RobotParams, settings: EstimatorSettings = EstimatorSettings(), *,
-                 window: float = 10.0) -> None:
+                 window: float = 10.0, frame: str = "base_link") -> None:
         self.params = params
+        self.frame = check_frame_name(frame, "frame")   #: measured tips must be stamped in it (the outputs' frame)
         self._cables = self._cable_names(settings)
         self._settings = settings
         self.counts = Counters(window)
@@ -347,6 +352,9 @@ class Estimator:
         except RejectedInput as err:
             self.reject(err.reason, now)
             return err
+        mount = self._settings.imu_rotation
+        if mount != (0.0, 0.0, 0.0, 1.0):                # q_wb = q_wi q_bi^-1 (a world-frame covariance stays)
+            q = quaternion_multiply(q, np.array([-mount[0], -mount[1], -mount[2], mount[3]]))
         i = bisect.bisect_right(self._orient_stamps, stamp)
         self._orient_stamps.insert(i, stamp)
         self._orient_values.insert(i, (q, cov))
@@ -519,7 +527,7 @@ class Estimator:
         and counters are untouched; the outcome serves only to prepare what depends on
         an estimate's layout (the node's CDR templates).
         """
-        twin = Estimator(self.params, self._settings, window=self.counts.window)
+        twin = Estimator(self.params, self._settings, window=self.counts.window, frame=self.frame)
         stamp = SimpleNamespace(sec=1, nanosec=0)
         msg = SimpleNamespace(header=SimpleNamespace(stamp=stamp, frame_id=""), name=list(self._cables),
                               effort=[1.0] * self.params.n_cables, position=[], velocity=[])
@@ -555,7 +563,7 @@ class Estimator:
         self.counts.add("measurements", now)
         try:
             if kind == "tip":
-                stamp, tip = measured_tip_from_message(msg)
+                stamp, tip = measured_tip_from_message(msg, self.frame)
                 return stamp, tip, None
             stamp, theta = measured_joints_from_message(msg, self.params.n_joints)
             return stamp, None, theta

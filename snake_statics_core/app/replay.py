@@ -201,7 +201,7 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     solved and their outputs encoded ``chunk`` at a time while the recording
     is written.
     """
-    est = Estimator(params, settings)
+    est = Estimator(params, settings, frame=base_frame)
     rows = _Rows()
     outputs = _stream(est, in_path, topics, rows, _Outputs(est, base_frame), chunk)
     n_written, replaced = 0, ()

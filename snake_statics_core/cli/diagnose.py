@@ -46,12 +46,12 @@ def run(args: argparse.Namespace) -> int:
     from ..io.urdf import robot_urdf
     from ..app.measured import measured_set
     from ..app.estimator import EstimatorSettings
-    from ..io.config import file_cable_names
+    from ..io.config import file_settings
     params = load_robot_params(args.config)
     effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
     if not effects:
         raise InputError("--effects: give at least one effect, or leave the option out for all")
-    data = measured_set(args.data, params, EstimatorSettings(cable_names=file_cable_names(args.config)))
+    data = measured_set(args.data, params, EstimatorSettings(**file_settings(args.config)))
     check_noise_options(args)
     if args.folds is not None and not 2 <= args.folds <= max(len(data), 2):   # (1 sample: the diagnosis says so)
         raise InputError(f"--folds must be from 2 to the number of samples ({len(data)}), got {args.folds}")

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, NoEquilibriumError
-from ..io.config import file_cable_names, load_robot_params
+from ..io.config import file_settings, load_robot_params
 from ..io.parameters import default
 from ..model.limits import NOISE_TENSION, check_range
 from ..io.outputs import check_apart, check_new_directory, check_output
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
                                  gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
                                  measured_theta_sigma=args.theta_sigma or 0.0,
                                  max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,
-                                 cable_names=file_cable_names(args.config))
+                                 **file_settings(args.config))
     params = load_robot_params(args.config)
     with progress("replay", "msg") as update:
         result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,

@@ -20,7 +20,7 @@ from ..model.params import MAX_LINKS, RobotParams
 from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
 
 __all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file", "file_cable_names", "parameter_file_text", "ParameterFileLoader"]
+           "robot_params_from_mapping", "read_parameter_file", "file_settings", "FILE_SETTINGS", "parameter_file_text", "ParameterFileLoader"]
 
 #: The key of a parameter file's section for every node: the shipped files and --write-config use it, so one
 #: file serves the node under any namespace (``-r __ns:=/left``) and name.
@@ -132,9 +132,16 @@ def parameter_file_text(node: str, values: Mapping[str, Any], comment: str = "")
     return head + body
 
 
-def file_cable_names(path: str | Path) -> Any:
-    """The ``cable_names`` a parameter file gives (as written, checked by the estimator's settings), or ()."""
-    return read_parameter_file(path)[1].get("cable_names", ())
+#: The estimator settings a parameter file gives every command, not only the node: how the robot's inputs
+#: are wired (the cables' names in its tension messages, the IMU's mounting).
+FILE_SETTINGS = ("cable_names", "imu_rotation")
+
+
+def file_settings(path: str | Path) -> dict[str, Any]:
+    """The :data:`FILE_SETTINGS` a parameter file gives, as written (the estimator's settings check them)."""
+    values = read_parameter_file(path)[1]
+    return {key: tuple(values[key]) if isinstance(values[key], list) else values[key]
+            for key in FILE_SETTINGS if key in values}
 
 
 def load_robot_params(path: str | Path) -> RobotParams:

@@ -132,11 +132,16 @@ def orientation_from_imu(x: float, y: float, z: float, w: float,
     return q, 0.5 * (C + C.T)
 
 
-def measured_tip_from_message(msg: Any) -> tuple[int, FloatArray]:
-    """(stamp [ns], tip position [m]) of a ``measured_tip_pose`` PoseStamped (rclpy or rosbags)."""
+def measured_tip_from_message(msg: Any, frame: str = "base_link") -> tuple[int, FloatArray]:
+    """(stamp [ns], tip position [m]) of a ``measured_tip_pose`` PoseStamped (rclpy or rosbags), which must be
+    stamped in ``frame`` (the estimator's base frame: the model's base_link): a tip in another frame
+    (a tracker's, the world) is rejected, never used as if it were in base_link."""
     stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     if stamp <= 0:
         raise RejectedInput(R.MEASUREMENT_STAMP, "measured_tip_pose: header.stamp must be > 0")
+    if msg.header.frame_id != frame:
+        raise RejectedInput(R.MEASUREMENT_FRAME, f"measured_tip_pose: header.frame_id must be {frame!r} (the base "
+                                                 f"frame); got {msg.header.frame_id!r}")
     p = msg.pose.position
     tip = np.array([p.x, p.y, p.z], dtype=float)
     if not np.all(np.isfinite(tip)) or np.any(np.abs(tip) > MAX_POSITION):

@@ -85,6 +85,9 @@ ESTIMATOR = (
                                        "10000)", kind="integer"),
     ParameterSpec("base_orientation", [0.0, 0.0, 0.0, 1.0],
                   "q_wb (x, y, z, w) used until the first base_orientation message (never after)", kind="doubles"),
+    ParameterSpec("imu_rotation", [0.0, 0.0, 0.0, 1.0],
+                  "q_bi (x, y, z, w): the IMU's orientation in base_link (its mounting); a base_orientation q_wi "
+                  "becomes q_wb = q_wi q_bi^-1, before base_tilt", True, kind="doubles"),
     ParameterSpec("max_orientation_age", 1.0, "[s] an orientation older than this (vs the tensions' stamp) is "
                                               "stale; 0 = never", low=0.0, high=3600.0),
     ParameterSpec("tension_stddev", 0.01, "[N] per-cable tension noise propagated into tip_pose_with_covariance",

@@ -159,6 +159,20 @@ def normalize_quaternion(q: npt.ArrayLike, *, name: str = "orientation",
     return unit
 
 
+def quaternion_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The Hamilton product a b of quaternions (..., 4) as (x, y, z, w): the rotation R(a) R(b).
+
+    Examples
+    --------
+    >>> quaternion_multiply(np.array([0.0, 0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0, 0.0])) + 0.0   # 2 x 180 deg
+    array([ 0.,  0.,  0., -1.])
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
+    return np.concatenate([aw * bv + bw * av + np.cross(av, bv), aw * bw - np.sum(av * bv, axis=-1, keepdims=True)],
+                          axis=-1)
+
+
 def quaternion_to_matrix(q: FloatArray) -> FloatArray:
     """Rotation matrix of unit quaternions (..., 4) as (x, y, z, w) -> (..., 3, 3)."""
     q = np.asarray(q, dtype=float)
