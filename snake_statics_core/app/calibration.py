@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
 from ..diagnosis.selection import Diagnosis
-from ..io.config import (NODE_WILDCARD, ParameterFileLoader, parameter_file_text, read_parameter_file,
+from ..io.config import (NODE_WILDCARD, parameter_file_text, parameter_text_values, read_parameter_file,
                          robot_params_from_mapping)
 from ..model.params import RobotParams
 
@@ -30,5 +28,4 @@ def calibrated_parameter_file(config: str | Path, data: str | Path, diagnosis: D
 def calibrated_params(text: str, what: str) -> RobotParams:
     """The robot of a calibrated parameter file's text (:func:`calibrated_parameter_file`), read back as the
     file will be read: what its URDF is made from."""
-    doc = yaml.load(text, Loader=ParameterFileLoader)     # noqa: S506 - a safe loader
-    return robot_params_from_mapping(next(iter(doc.values()))["ros__parameters"], what)
+    return robot_params_from_mapping(parameter_text_values(text), what)

@@ -20,7 +20,7 @@ from ..model.params import MAX_LINKS, RobotParams
 from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
 
 __all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file", "file_settings", "FILE_SETTINGS", "parameter_file_text", "ParameterFileLoader"]
+           "robot_params_from_mapping", "read_parameter_file", "parameter_text_values", "file_settings", "FILE_SETTINGS", "parameter_file_text", "ParameterFileLoader"]
 
 #: The key of a parameter file's section for every node: the shipped files and --write-config use it, so one
 #: file serves the node under any namespace (``-r __ns:=/left``) and name.
@@ -87,6 +87,12 @@ def read_parameter_file(path: str | Path) -> tuple[str, dict[str, Any]]:
     if not isinstance(params, dict):
         raise DataFormatError(f"{path}: '{node}.ros__parameters' must be a mapping")
     return str(node), params
+
+
+def parameter_text_values(text: str) -> dict[str, Any]:
+    """The first node's ``ros__parameters`` of a parameter file's text that :func:`parameter_file_text` wrote."""
+    doc = yaml.load(text, Loader=ParameterFileLoader)     # noqa: S506 - a safe loader
+    return dict(next(iter(doc.values()))["ros__parameters"])
 
 
 def robot_params_from_mapping(values: Mapping[str, Any], source: str = "parameters") -> RobotParams:
