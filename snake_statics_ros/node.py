@@ -71,7 +71,8 @@ _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "b
           "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
           "strings": Parameter.Type.STRING_ARRAY}
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
-_COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped")
+_COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped",
+           "orientation_held")
 
 
 @dataclass(frozen=True)
@@ -171,6 +172,7 @@ class SnakeStaticsNode(Node):
         self._last_compliance = -math.inf
         self._received_since_check = False
         self._last_arrival: float | None = None        # steady time of the last tension message
+        self._last_seen: dict[str, float] = {}         # steady time of the last orientation and measurement
         self._last_diag_time = 0.0
         self._stages: dict[str, tuple[float, int]] = {}      # [s] total and count per stage since the last diagnostics
         if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
@@ -296,6 +298,7 @@ class SnakeStaticsNode(Node):
         self.get_logger().warning(f"rejected: {text}", throttle_duration_sec=2.0)
 
     def _on_orientation(self, msg: Imu) -> None:
+        self._last_seen["orientation"] = self._now()
         err = self.estimator.orientation_message(msg, self._now())
         if err is not None:
             self._warn(str(err))
@@ -409,6 +412,7 @@ class SnakeStaticsNode(Node):
                                                           MATRIX_LABELS["tip_compliance"]))
 
     def _on_measurement(self, msg: Any, kind: str) -> None:
+        self._last_seen["measurement"] = self._now()
         out = self.estimator.measurement_message(msg, kind, self._now())
         if out.force is None:
             self._warn(out.message)
@@ -450,6 +454,9 @@ class SnakeStaticsNode(Node):
         values["input_age"] = "" if age is None else f"{age:.3f}"
         silent = None if self._last_arrival is None else now - self._last_arrival
         values["since_last_tensions"] = "" if silent is None else f"{silent:.3f}"
+        for key in ("orientation", "measurement"):    # each input's age apart: a stale IMU shows as one
+            seen = self._last_seen.get(key)
+            values[f"since_last_{key}"] = "" if seen is None else f"{now - seen:.3f}"
         res = None if last is None else last.result
         for key, value in (("converged", None if res is None else res.converged),
                            ("unstable", None if res is None else res.unstable),
@@ -468,6 +475,16 @@ class SnakeStaticsNode(Node):
         elif res is not None and res.unstable and last.rejection is None:
             status.level = DiagnosticStatus.WARN
             status.message = "converged to an unstable equilibrium: the real robot would not rest there"
+        elif last.prepared is not None and last.prepared.orientation_held:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f"holding the last base_orientation: {last.prepared.orientation_age:.3f} s older than "
+                              f"the tensions (max_orientation_age {self.config.max_orientation_age:g} s)")
+        elif recent_rej.get(Rejection.ORIENTATION_STALE.value):
+            seen = self._last_seen.get("orientation")
+            status.level = DiagnosticStatus.WARN
+            status.message = (f"base_orientation is stale{'' if seen is None else f' (none for {now - seen:.1f} s)'}: "
+                              f"{recent_rej[Rejection.ORIENTATION_STALE.value]} tension message(s) rejected in the "
+                              f"last {window:g} s (orientation_timeout hold would keep the last one)")
         elif n_recent:
             status.level = DiagnosticStatus.WARN
             status.message = f"{n_recent} input(s) rejected in the last {window:g} s"

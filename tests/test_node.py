@@ -210,6 +210,26 @@ def _imu_then_tensions(h, imu_sec: int, reason: Rejection) -> None:
 
 def test_stale_orientation_rejects_the_tensions(harness):
     _imu_then_tensions(harness, 1, Rejection.ORIENTATION_STALE)
+    status = harness.node.diagnostic_status()
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.level == DiagnosticStatus.WARN and status.message.startswith("base_orientation is stale")
+    assert values["since_last_orientation"] != "" and values["since_last_measurement"] == ""
+
+
+def test_a_stale_orientation_is_held_where_orientation_timeout_says_hold(harness):
+    """An IMU dropout: with hold, the last orientation is used, counted and reported with its age."""
+    h = harness
+    assert h.node.set_parameters([Parameter("orientation_timeout", value="hold")])[0].successful
+    h.pub_q.publish(imu_msg(CEILING, sec=1))
+    assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
+    assert _send(h, tensions_msg(T1, sec=10)) == 1
+    p = h.outputs["tip_pose"][-1].pose.position                                    # the ceiling IMU, 9 s old
+    np.testing.assert_allclose(np.array([p.x, p.y, p.z]) * 1000, [0.0, -35.87, 155.18], atol=0.006)  # Table 3, C-M Est.1
+    assert h.node.counters["orientation_held"] == 1 and h.node.rejected == {}
+    status = h.node.diagnostic_status()
+    assert status.level == DiagnosticStatus.WARN
+    assert status.message.startswith("holding the last base_orientation: 9.000 s older")
+    assert not h.node.set_parameters([Parameter("orientation_timeout", value="guess")])[0].successful
 
 
 def test_once_an_imu_was_seen_the_parameter_is_never_used_again(harness):

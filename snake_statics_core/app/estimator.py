@@ -64,7 +64,8 @@ from .estimates import Estimate, Estimates, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
 __all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "PairedMeasurement",
-           "Estimator", "check_frame_name", "solve_in_order", "FORCE_REJECTIONS", "ORIENTATION_BUFFER", "HISTORY"]
+           "Estimator", "check_frame_name", "solve_in_order", "FORCE_REJECTIONS", "ORIENTATION_TIMEOUTS",
+           "ORIENTATION_BUFFER", "HISTORY"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -75,6 +76,9 @@ HISTORY = 1024
 #: The rejection of a measurement whose force estimate did not happen.
 FORCE_REJECTIONS = {ForceStatus.NO_TENSIONS: Rejection.WRENCH_NO_TENSIONS, ForceStatus.NO_NOISE: Rejection.WRENCH_NO_NOISE,
                     ForceStatus.TOO_FEW: Rejection.WRENCH_TOO_FEW, ForceStatus.NO_FIT: Rejection.WRENCH_NO_FIT}
+
+#: What a tension message whose orientation is stale gets (the setting orientation_timeout).
+ORIENTATION_TIMEOUTS = ("reject", "hold")
 
 _FRAME = re.compile(r"[A-Za-z_/][A-Za-z0-9_/]*")
 
@@ -104,6 +108,7 @@ class EstimatorSettings:
     base_orientation : (4,) q_wb used until the first orientation message.
     imu_rotation : (4,) q_bi, the IMU's mounting: an orientation message's q_wi becomes q_wi q_bi^-1.
     max_orientation_age : [s] older orientations are stale (0 = no limit).
+    orientation_timeout : "reject" a tension message whose orientation is stale, or "hold" the last one.
     tension_stddev : [N] per-cable tension noise for the tip covariance.
     gravity_compensation : False = the model without gravity.
     measured_tip_sigma, measured_theta_sigma : [m], [rad] measurement noise (0 = not set).
@@ -117,6 +122,7 @@ class EstimatorSettings:
     base_orientation: tuple[float, float, float, float] = default("base_orientation")
     imu_rotation: tuple[float, float, float, float] = default("imu_rotation")
     max_orientation_age: float = default("max_orientation_age")
+    orientation_timeout: str = default("orientation_timeout")
     tension_stddev: float = default("tension_stddev")
     gravity_compensation: bool = default("gravity_compensation")
     measured_tip_sigma: float = default("measured_tip_sigma")
@@ -125,6 +131,9 @@ class EstimatorSettings:
     cable_names: tuple[str, ...] = default("cable_names")
 
     def __post_init__(self) -> None:
+        if self.orientation_timeout not in ORIENTATION_TIMEOUTS:
+            raise InputError(f"orientation_timeout must be one of {', '.join(ORIENTATION_TIMEOUTS)}, "
+                             f"got {self.orientation_timeout!r}")
         if self.solver not in SOLVERS:
             raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
@@ -192,7 +201,8 @@ class Prepared:
 
     ``tensions`` as measured (``load`` holds them calibrated, with the base tilt and mu);
     ``orientation`` (4,) q_wb and its covariance (3, 3) [rad^2] or None; ``orientation_age`` [s]
-    or None (the setting was used); ``reset``: time went back before this message.
+    or None (the setting was used); ``reset``: time went back before this message; ``orientation_held``:
+    the orientation is stale and was held (``orientation_timeout`` hold).
     """
 
     stamp: int
@@ -202,6 +212,7 @@ class Prepared:
     orientation_age: float | None
     load: Load
     reset: bool
+    orientation_held: bool = False
 
 
 @dataclass(frozen=True)
@@ -363,9 +374,15 @@ class Estimator:
         self._orientation_seen = True
         return None
 
-    def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None]:
+    def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None, bool]:
+        """(q_wb, its covariance or None, its age [s] or None, held) for tensions stamped ``stamp``."""
         max_age = self._settings.max_orientation_age
         latest = latest_at_or_before(self._orient_stamps, stamp, max_age)
+        if latest.stale and self._settings.orientation_timeout == "hold":
+            held = latest_at_or_before(self._orient_stamps, stamp, 0.0)
+            assert held.index is not None
+            q, cov = self._orient_values[held.index]
+            return q, cov, held.age, True
         if latest.stale:
             raise RejectedInput(Rejection.ORIENTATION_STALE, f"base_orientation is stale: the latest before the "
                                                              f"tensions is older than max_orientation_age {max_age:g} "
@@ -375,9 +392,9 @@ class Estimator:
                 raise RejectedInput(Rejection.ORIENTATION_MISSING,
                                     "base_orientation: orientations have arrived, but none stamped at or before "
                                     "the tensions")
-            return np.asarray(self._settings.base_orientation), None, None
+            return np.asarray(self._settings.base_orientation), None, None, False
         q, cov = self._orient_values[latest.index]
-        return q, cov, latest.age
+        return q, cov, latest.age, False
 
     # ---- tensions ------------------------------------------------------------------------
     def prepare(self, msg: Any, now: float | None = None) -> Prepared | TensionOutcome:
@@ -397,14 +414,16 @@ class Estimator:
             if reset:                                   # time went back: a new timeline (see estimate)
                 self.counts.add("time_jumps", now)
             self._last_stamp = stamp
-            q, q_cov, age = self._pair(stamp)
+            q, q_cov, age, held = self._pair(stamp)
+            if held:
+                self.counts.add("orientation_held", now)
         except RejectedInput as err:
             self.reject(err.reason, now)
             out = TensionOutcome(stamp, err.reason, str(err))
             self.last = out
             return out
         load = load_of(self.params, tensions, q, gravity=self._settings.gravity_compensation)   # checked
-        return Prepared(stamp, tensions, q, q_cov, age, load, reset)
+        return Prepared(stamp, tensions, q, q_cov, age, load, reset, held)
 
     def _warm_start(self, prepared: Prepared, rotation: FloatArray | None) -> FloatArray | None:
         """The previous solution moved to first order by the inputs' change (a predictor step), or None.

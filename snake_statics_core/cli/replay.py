@@ -31,6 +31,8 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
     rp.add_argument("--max-orientation-age", type=float, default=1.0,
                     help="[s] older orientations are stale (0 = no limit; default 1)")
+    rp.add_argument("--orientation-timeout", default="reject", choices=("reject", "hold"),
+                    help="tensions whose orientation is stale: reject them (default) or hold the last orientation")
     rp.add_argument("--no-gravity", action="store_true")
     rp.add_argument("--base-frame", default="base_link")
     add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
@@ -80,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     topics = topic_names(args.topics)
     q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(floats(args.orientation, "--orientation", 4))
     settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
+                                 orientation_timeout=args.orientation_timeout,
                                  gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
                                  measured_theta_sigma=args.theta_sigma or 0.0,
                                  max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,

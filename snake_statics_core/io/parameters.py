@@ -90,6 +90,9 @@ ESTIMATOR = (
                   "becomes q_wb = q_wi q_bi^-1, before base_tilt", True, kind="doubles"),
     ParameterSpec("max_orientation_age", 1.0, "[s] an orientation older than this (vs the tensions' stamp) is "
                                               "stale; 0 = never", low=0.0, high=3600.0),
+    ParameterSpec("orientation_timeout", "reject",
+                  "what a tension message whose orientation is stale gets: reject (orientation_stale) or hold "
+                  "(the last orientation, counted and reported with its age)", kind="string"),
     ParameterSpec("tension_stddev", 0.01, "[N] per-cable tension noise propagated into tip_pose_with_covariance",
                   low=0.0, high=100.0),
     ParameterSpec("gravity_compensation", True, "compensate the links' gravity (false = the model without "
