@@ -37,6 +37,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
@@ -139,25 +140,31 @@ class SnakeStaticsNode(Node):
         if self.executor_kind == "events" and _events_executor() is None:
             raise SnakeStaticsError("executor 'events' needs rclpy.experimental.EventsExecutor, which this rclpy "
                                     "lacks: set executor:=single_threaded")
-        qos_in = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
-                            reliability=ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability)
-        qos_out = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        in_reliability = ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability
+        # every topic takes the standard qos_overrides./<topic>.<publisher|subscription>.<history|depth|reliability>
+        # parameters (rclpy's QoSOverridingOptions) on top of these profiles; rclpy writes the overrides into
+        # the profile it is given, so each entity gets a profile of its own
+        overridable = QoSOverridingOptions.with_default_policies()
+        pub = lambda msg_type, topic: self.create_publisher(                                      # noqa: E731
+            msg_type, topic, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                        reliability=ReliabilityPolicy.RELIABLE), qos_overriding_options=overridable)
+        sub = lambda msg_type, topic, callback: self.create_subscription(                        # noqa: E731
+            msg_type, topic, callback, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
+                                                  reliability=in_reliability), qos_overriding_options=overridable)
         self._types = messages.rclpy_types()
-        self._pub_joints = self.create_publisher(JointState, "joint_states", qos_out)
-        self._pub_tip = self.create_publisher(PoseStamped, "tip_pose", qos_out)
-        self._pub_path = self.create_publisher(Path, "backbone", qos_out)
-        self._pub_cov = self.create_publisher(PoseWithCovarianceStamped, "tip_pose_with_covariance", qos_out)
-        self._pub_markers = self.create_publisher(MarkerArray, "markers", qos_out)
-        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos_out)
-        self._pub_compliance = self.create_publisher(Float64MultiArray, "tip_compliance", qos_out)
-        self._pub_wrench = self.create_publisher(WrenchStamped, "estimated_tip_wrench", qos_out)
-        self._pub_wrench_cov = self.create_publisher(Float64MultiArray, "tip_wrench_covariance", qos_out)
-        self._tension_sub = self.create_subscription(JointState, "cable_tensions", self._on_tensions, qos_in)
-        self.create_subscription(Imu, "base_orientation", self._on_orientation, qos_in)
-        self.create_subscription(PoseStamped, "measured_tip_pose",
-                                 lambda m: self._on_measurement(m, "tip"), qos_in)
-        self.create_subscription(JointState, "measured_joint_states",
-                                 lambda m: self._on_measurement(m, "joints"), qos_in)
+        self._pub_joints = pub(JointState, "joint_states")
+        self._pub_tip = pub(PoseStamped, "tip_pose")
+        self._pub_path = pub(Path, "backbone")
+        self._pub_cov = pub(PoseWithCovarianceStamped, "tip_pose_with_covariance")
+        self._pub_markers = pub(MarkerArray, "markers")
+        self._pub_diag = pub(DiagnosticArray, "/diagnostics")
+        self._pub_compliance = pub(Float64MultiArray, "tip_compliance")
+        self._pub_wrench = pub(WrenchStamped, "estimated_tip_wrench")
+        self._pub_wrench_cov = pub(Float64MultiArray, "tip_wrench_covariance")
+        self._tension_sub = sub(JointState, "cable_tensions", self._on_tensions)
+        sub(Imu, "base_orientation", self._on_orientation)
+        sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
+        sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)

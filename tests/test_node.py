@@ -432,9 +432,31 @@ def test_an_unknown_executor_is_one_error_line():
 
 def test_the_node_declares_the_parameters_the_parameter_file_may_hold(harness):
     from snake_statics_core.io.config import NODE_PARAMETER_NAMES, ROBOT_PARAMETER_NAMES
-    declared = {name for name in harness.node._parameters if not name.startswith("qos_overrides")}
+    declared = {name for name in harness.node._parameters if not name.startswith("qos_overrides.")}
     declared.discard("start_type_description_service")
-    assert declared == set(NODE_PARAMETER_NAMES) | set(ROBOT_PARAMETER_NAMES)
+    assert declared == set(NODE_PARAMETER_NAMES) - {"qos_overrides"} | set(ROBOT_PARAMETER_NAMES)
+    qos = {name for name in harness.node._parameters if name.startswith("qos_overrides.")}   # rclpy's, per topic
+    assert "qos_overrides./cable_tensions.subscription.reliability" in qos
+    assert "qos_overrides./tip_pose.publisher.depth" in qos
+
+
+def test_the_standard_qos_overrides_set_the_topics_qos():
+    """qos_overrides./<topic>.<subscription|publisher>.<policy> (rclpy's QoSOverridingOptions), as in a
+    parameter file; input_qos_* give the profile the overrides start from."""
+    from rclpy.qos import ReliabilityPolicy
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT) + [
+        Parameter("qos_overrides./cable_tensions.subscription.reliability", value="reliable"),
+        Parameter("qos_overrides./cable_tensions.subscription.depth", value=50),
+        Parameter("qos_overrides./tip_pose.publisher.reliability", value="best_effort")])
+    try:
+        sub = h.node._tension_sub.qos_profile
+        assert sub.reliability == ReliabilityPolicy.RELIABLE and sub.depth == 50
+        assert h.node._pub_tip.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+        assert h.node._pub_joints.qos_profile.reliability == ReliabilityPolicy.RELIABLE     # not overridden
+        base = h.node.get_subscriptions_info_by_topic("/base_orientation")[0].qos_profile
+        assert base.reliability == ReliabilityPolicy.BEST_EFFORT                              # sensor data
+    finally:
+        h.close()
 
 
 def test_an_unstable_equilibrium_is_published_with_a_warning():

@@ -124,7 +124,7 @@ NODE = (
 )
 
 #: rclpy's own parameters that a parameter file may set for the node.
-ROS_PARAMETERS = ("use_sim_time",)
+ROS_PARAMETERS = ("use_sim_time", "qos_overrides")
 
 PARAMETERS = {p.name: p for p in ROBOT + ESTIMATOR + NODE}
 REQUIRED = tuple(p.name for p in ROBOT if p.default is None and p.name not in ("cable_angles", "tension_gain",
