@@ -34,6 +34,8 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("msg_examples/config/*.yaml"))),
         (f"share/{PACKAGE}/urdf", sorted(glob("msg_examples/urdf/*.urdf"))),
+        (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
+        (f"share/{PACKAGE}/rviz", sorted(glob("rviz/*.rviz"))),
         *_tree("recordings"), *_tree("measured"), *_tree("messages"),
     ],
     python_requires=">=3.10",

@@ -41,6 +41,8 @@ def test_colcon_build_and_run_the_installed_commands(tmp_path):
     share = prefix / "share" / "snake_statics_ros"
     assert (share / "measured" / "paper_table3.csv").exists()
     assert (share / "recordings" / "sweep_ground" / "metadata.yaml").exists()
+    assert (share / "urdf" / "experiment_12link.urdf").exists()            # robot descriptions, launch, RViz
+    assert (share / "launch" / "snake_statics.launch.py").exists() and (share / "rviz" / "snake_statics.rviz").exists()
     env["AMENT_PREFIX_PATH"] = str(prefix)
     env["ROS_DOMAIN_ID"] = str(150 + os.getpid() % 50)
     cli = prefix / "lib" / "snake_statics_ros" / "snake-statics"
