@@ -55,6 +55,7 @@ setup(
         "console_scripts": [
             "snake-statics = snake_statics_ros.cli:main",
             "snake_statics_node = snake_statics_ros.node_main:main",
+            "snake_statics_managed_node = snake_statics_ros.node_main:managed_main",
         ],
     },
 )

@@ -33,11 +33,14 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStam
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.subscription import Subscription
+from rclpy.timer import Timer
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
@@ -56,7 +59,7 @@ from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, 
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
 
-__all__ = ["SnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
+__all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
 
 NODE_NAME = DEFAULT_NODE_NAME
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
@@ -109,15 +112,27 @@ class RuntimeConfig(EstimatorSettings):
 _RUNTIME = tuple(p for p in ESTIMATOR + NODE if not p.read_only)
 
 
-class SnakeStaticsNode(Node):
-    """Live estimator: subscribes ``cable_tensions``, ``base_orientation`` and the ``measured_*`` topics.
+class _EstimatorNode:
+    """The estimator node's behaviour, on an rclpy Node or LifecycleNode (the two classes below).
 
-    Keyword arguments go to :class:`rclpy.node.Node` (``context``,
-    ``parameter_overrides``, ...), so tests can run it on their own context.
+    ``_set_up`` reads the parameters (declaring them the first time) and creates the estimator, the
+    publishers, subscriptions and timers; ``_tear_down`` destroys what it created. Inputs are processed
+    only while ``_active``.
     """
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **kwargs)
+    _active = False
+    _callback_added = False
+
+    def _declare_executor(self) -> None:
+        self.executor_kind = self._declare(PARAMETERS["executor"]).value
+        if self.executor_kind not in EXECUTORS:
+            raise SnakeStaticsError(f"executor must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
+        if self.executor_kind == "events" and _events_executor() is None:
+            raise SnakeStaticsError("executor 'events' needs rclpy.experimental.EventsExecutor, which this rclpy "
+                                    "lacks: set executor:=single_threaded")
+
+    def _set_up(self) -> None:
+        self._entities: list[Any] = []
         self.robot = self._declare_robot()
         try:                                   # the read-only settings: the cables' names (default by n_cables)
             names = self._declare(PARAMETERS["cable_names"], cable_names(self.robot.n_cables)).value
@@ -131,26 +146,31 @@ class SnakeStaticsNode(Node):
         except InputError as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        if not self._callback_added:
+            self.add_on_set_parameters_callback(self._on_set_parameters)
+            self._callback_added = True
         depth = self._declare(PARAMETERS["input_qos_depth"]).value
         reliable = self._declare(PARAMETERS["input_qos_reliable"]).value
-        self.executor_kind = self._declare(PARAMETERS["executor"]).value
-        if self.executor_kind not in EXECUTORS:
-            raise SnakeStaticsError(f"executor must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
-        if self.executor_kind == "events" and _events_executor() is None:
-            raise SnakeStaticsError("executor 'events' needs rclpy.experimental.EventsExecutor, which this rclpy "
-                                    "lacks: set executor:=single_threaded")
         in_reliability = ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability
         # every topic takes the standard qos_overrides./<topic>.<publisher|subscription>.<history|depth|reliability>
         # parameters (rclpy's QoSOverridingOptions) on top of these profiles; rclpy writes the overrides into
         # the profile it is given, so each entity gets a profile of its own
         overridable = QoSOverridingOptions.with_default_policies()
-        pub = lambda msg_type, topic: self.create_publisher(                                      # noqa: E731
-            msg_type, topic, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                                        reliability=ReliabilityPolicy.RELIABLE), qos_overriding_options=overridable)
-        sub = lambda msg_type, topic, callback: self.create_subscription(                        # noqa: E731
-            msg_type, topic, callback, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
-                                                  reliability=in_reliability), qos_overriding_options=overridable)
+        def pub(msg_type: Any, topic: str) -> Any:
+            out = self.create_publisher(msg_type, topic, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                                                    reliability=ReliabilityPolicy.RELIABLE),
+                                        qos_overriding_options=overridable)
+            self._entities.append(out)
+            return out
+
+        def sub(msg_type: Any, topic: str, callback: Any) -> Any:
+            out = self.create_subscription(msg_type, topic, callback,
+                                           QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
+                                                      reliability=in_reliability),
+                                           qos_overriding_options=overridable)
+            self._entities.append(out)
+            return out
+
         self._types = messages.rclpy_types()
         self._pub_joints = pub(JointState, "joint_states")
         self._pub_tip = pub(PoseStamped, "tip_pose")
@@ -166,8 +186,8 @@ class SnakeStaticsNode(Node):
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
-        self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)
+        self._entities += [self.create_timer(1.0, self._publish_diagnostics, clock=self._steady),
+                           self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)]
         self._outputs = {"joint_states": self._pub_joints, "tip_pose": self._pub_tip, "backbone": self._pub_path,
                          "tip_pose_with_covariance": self._pub_cov}
         self._wanted: frozenset[str] = frozenset()
@@ -189,6 +209,18 @@ class SnakeStaticsNode(Node):
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
             f"waiting for tensions on {self.resolve_topic_name('cable_tensions')}")
 
+    def _tear_down(self) -> None:
+        """Destroy the publishers, subscriptions and timers ``_set_up`` made (parameters stay declared)."""
+        self._active = False
+        for entity in getattr(self, "_entities", []):
+            if isinstance(entity, Timer):
+                self.destroy_timer(entity)
+            elif isinstance(entity, Subscription):
+                self.destroy_subscription(entity)
+            else:
+                self.destroy_publisher(entity)
+        self._entities = []
+
     # ---- parameters ----------------------------------------------------------------------
     def _declare(self, spec: ParameterSpec, value: Any = None) -> Parameter:
         """Declare one parameter of the schema: its default (or ``value``, or only its type where it has
@@ -198,6 +230,8 @@ class SnakeStaticsNode(Node):
             extra["integer_range"] = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
         elif spec.low is not None:
             extra["floating_point_range"] = [FloatingPointRange(from_value=spec.low, to_value=spec.high)]
+        if self.has_parameter(spec.name):          # declared by an earlier configure (a managed node)
+            return self.get_parameter(spec.name)
         descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only, **extra)
         initial = spec.default if value is None else value
         return self.declare_parameter(spec.name, _TYPES[spec.kind] if initial is None else initial, descriptor)
@@ -305,6 +339,8 @@ class SnakeStaticsNode(Node):
         self.get_logger().warning(f"rejected: {text}", throttle_duration_sec=2.0)
 
     def _on_orientation(self, msg: Imu) -> None:
+        if not self._active:
+            return
         self._last_seen["orientation"] = self._now()
         err = self.estimator.orientation_message(msg, self._now())
         if err is not None:
@@ -312,6 +348,8 @@ class SnakeStaticsNode(Node):
 
     def _on_tensions(self, msg: JointState) -> None:
         """The subscription's callback: take whatever else is waiting, then process the newest."""
+        if not self._active:
+            return
         self._take(msg)
         self._process_latest()
 
@@ -419,6 +457,8 @@ class SnakeStaticsNode(Node):
                                                           MATRIX_LABELS["tip_compliance"]))
 
     def _on_measurement(self, msg: Any, kind: str) -> None:
+        if not self._active:
+            return
         self._last_seen["measurement"] = self._now()
         out = self.estimator.measurement_message(msg, kind, self._now())
         if out.force is None:
@@ -501,6 +541,8 @@ class SnakeStaticsNode(Node):
         return status
 
     def _publish_diagnostics(self) -> None:
+        if not self._active:
+            return
         t0 = time.perf_counter()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -521,6 +563,66 @@ class SnakeStaticsNode(Node):
         self._received_since_check = False
 
 
+class SnakeStaticsNode(_EstimatorNode, Node):
+    """Live estimator: subscribes ``cable_tensions``, ``base_orientation`` and the ``measured_*`` topics.
+
+    Keyword arguments go to :class:`rclpy.node.Node` (``context``,
+    ``parameter_overrides``, ...), so tests can run it on their own context.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        Node.__init__(self, NODE_NAME, **kwargs)
+        self._declare_executor()
+        self._set_up()
+        self._active = True
+
+
+class ManagedSnakeStaticsNode(_EstimatorNode, LifecycleNode):
+    """The estimator as a managed (lifecycle) node: ``snake_statics_managed_node``.
+
+    configure reads the parameters and creates the estimator and every topic (a bad parameter fails the
+    transition, with the reason logged); activate starts processing inputs; deactivate stops (inputs are
+    dropped, nothing is published); cleanup destroys the topics; shutdown does too and ends the process's
+    spin. Parameters are declared at the first configure and kept.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        LifecycleNode.__init__(self, NODE_NAME, **kwargs)
+        self._declare_executor()
+        self.finalized = False
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            self._set_up()
+        except (SnakeStaticsError, rclpy.exceptions.ParameterException) as err:
+            self.get_logger().error(f"configure failed: {' '.join(str(err).split())}")
+            self._tear_down()
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = True
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = False
+        self._pending = None
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._tear_down()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._tear_down()
+        self.finalized = True
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._tear_down()
+        return TransitionCallbackReturn.SUCCESS
+
+
 def _events_executor() -> Any:
     """rclpy's EventsExecutor factory, or None where this rclpy has none."""
     try:
@@ -530,20 +632,19 @@ def _events_executor() -> Any:
     return EventsExecutor
 
 
-def spin(node: SnakeStaticsNode) -> None:
-    """Spin ``node`` until its context shuts down, with the executor its ``executor`` parameter names.
+def spin(node: _EstimatorNode) -> None:
+    """Spin ``node`` until its context shuts down (or a managed node is shut down), with the executor its
+    ``executor`` parameter names.
 
-    The EventsExecutor is spun with ``spin_once``: with its ``spin`` (rclpy 7.1.6) the node
-    took no message, and the process's other Python threads did not run; ``spin_once`` has
-    neither problem (tests/test_node.py runs the node's process with both executors).
+    Both executors are spun with ``spin_once``: with the EventsExecutor's ``spin`` (rclpy 7.1.6) the node
+    took no message, and the process's other Python threads did not run; ``spin_once`` has neither
+    problem (tests/test_node.py runs the node's process with both executors).
     """
-    if node.executor_kind == "single_threaded":
-        rclpy.spin(node)
-        return
-    executor = _events_executor()(context=node.context)
+    make = SingleThreadedExecutor if node.executor_kind == "single_threaded" else _events_executor()
+    executor = make(context=node.context)
     executor.add_node(node)
     try:
-        while node.context.ok():
+        while node.context.ok() and not getattr(node, "finalized", False):
             executor.spin_once(timeout_sec=0.5)
     finally:
         executor.shutdown()
@@ -574,7 +675,7 @@ def _namespace_proof(argv: list[str], directory: str) -> list[str]:
     return out
 
 
-def main(args: list[str] | None = None) -> int:
+def main(args: list[str] | None = None, *, managed: bool = False) -> int:
     """Entry point of ``snake_statics_node`` (``ros2 run snake_statics_ros snake_statics_node``).
 
     A failure at start-up (a missing or malformed parameter file, an invalid
@@ -587,7 +688,7 @@ def main(args: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory(prefix="snake_statics_params_") as directory:
             argv = _namespace_proof(sys.argv if args is None else args, directory)
             rclpy.init(args=argv)              # rcl reads the parameter files here: the copies may go after
-        node = SnakeStaticsNode()
+        node = ManagedSnakeStaticsNode() if managed else SnakeStaticsNode()
         # What exists now (modules, the warmed-up pipeline) lives as long as the process: frozen, the
         # collector no longer walks it. On 5000 messages through the estimator: 42 ms of collections,
         # one of them a 19 ms full pass over ~8e4 objects, without; 3 ms and no full pass with.

@@ -11,15 +11,20 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["main"]
+__all__ = ["main", "managed_main"]
 
 
-def main(args: list[str] | None = None) -> int:
+def main(args: list[str] | None = None, *, managed: bool = False) -> int:
     """``ros2 run snake_statics_ros snake_statics_node``."""
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
     from .node import main as node_main
-    return node_main(args)
+    return node_main(args, managed=managed)
+
+
+def managed_main(args: list[str] | None = None) -> int:
+    """``ros2 run snake_statics_ros snake_statics_managed_node``: the lifecycle node (configure, activate, ...)."""
+    return main(args, managed=True)
 
 
 if __name__ == "__main__":

@@ -548,3 +548,78 @@ def test_two_robots_side_by_side_in_namespaces_with_the_shipped_file(tmp_path):
         h.close()
         status = _stop(procs)
     assert status == [0, 0], [p.stdout.read() for p in procs]
+
+
+def test_the_managed_node_follows_the_lifecycle_over_dds():
+    """snake_statics_managed_node in its own process, driven by the standard lifecycle services."""
+    from lifecycle_msgs.msg import State, Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    exe = Path(sys.executable).parent / "snake_statics_managed_node"
+    domain = next_domain_id()
+    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(ROBOT)],
+                            env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    h = Harness(None, [], domain_id=domain)
+    status = None
+    try:
+        tips = h.record(PoseStamped, "tip_pose")
+        pub = h.publisher(JointState, "cable_tensions")
+        change = h.peer.create_client(ChangeState, "/snake_statics/change_state")
+        get = h.peer.create_client(GetState, "/snake_statics/get_state")
+        assert h.spin_until(lambda: change.service_is_ready() and get.service_is_ready(), timeout=20.0)
+
+        def call(client, request):
+            future = client.call_async(request)
+            assert h.spin_until(future.done, timeout=20.0)
+            return future.result()
+
+        def state() -> int:
+            return call(get, GetState.Request()).current_state.id
+
+        def transition(tid: int) -> bool:
+            return call(change, ChangeState.Request(transition=Transition(id=tid))).success
+
+        def answered(sec: int, seconds: float) -> bool:
+            deadline = time.monotonic() + seconds
+            while time.monotonic() < deadline:
+                pub.publish(tensions_msg(T1, sec=sec, nanosec=int(1e9 * (deadline - time.monotonic())) % 10**9))
+                h.spin_for(0.1)
+                if any(t.header.stamp.sec == sec for t in tips):
+                    return True
+            return False
+
+        assert state() == State.PRIMARY_STATE_UNCONFIGURED and h.peer.count_publishers("tip_pose") == 0
+        assert transition(Transition.TRANSITION_CONFIGURE) and state() == State.PRIMARY_STATE_INACTIVE
+        assert h.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=10.0)
+        assert not answered(3, 1.0)                                   # inactive: nothing estimated
+        assert transition(Transition.TRANSITION_ACTIVATE) and state() == State.PRIMARY_STATE_ACTIVE
+        assert answered(4, 10.0)
+        assert tips[-1].pose.position.z * 1000 == pytest.approx(86.79, abs=0.006)   # Table 3, G-M Est.1, z
+        assert transition(Transition.TRANSITION_DEACTIVATE) and state() == State.PRIMARY_STATE_INACTIVE
+        assert not answered(5, 1.0)
+        assert transition(Transition.TRANSITION_CLEANUP) and state() == State.PRIMARY_STATE_UNCONFIGURED
+        assert h.spin_until(lambda: h.peer.count_publishers("tip_pose") == 0, timeout=10.0)
+        assert transition(Transition.TRANSITION_CONFIGURE) and transition(Transition.TRANSITION_ACTIVATE)
+        assert answered(6, 10.0)                                      # configured again: the same parameters
+        assert transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)
+        status = proc.wait(timeout=20)                                # finalized: the process ends
+    finally:
+        h.close()
+        if proc.poll() is None:
+            proc.send_signal(2)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+    assert status == 0, proc.stdout.read()
+
+
+def test_a_managed_node_without_its_robot_fails_to_configure_and_says_why():
+    from rclpy.lifecycle import TransitionCallbackReturn
+    from snake_statics_ros.node import ManagedSnakeStaticsNode
+    h = Harness(ManagedSnakeStaticsNode, [Parameter("n_links", value=12)])
+    try:
+        assert h.node.trigger_configure() == TransitionCallbackReturn.FAILURE
+        assert h.node.count_publishers("tip_pose") == 0
+    finally:
+        h.close()

@@ -26,6 +26,7 @@ def test_colcon_build_and_run_the_installed_commands(tmp_path):
     prefix = ws / "install" / "snake_statics_ros"
     site = next(prefix.glob("lib/python3*/site-packages"))
     assert (prefix / "lib" / "snake_statics_ros" / "snake_statics_node").exists()   # where ros2 run looks
+    assert (prefix / "lib" / "snake_statics_ros" / "snake_statics_managed_node").exists()
     assert (prefix / "share" / "snake_statics_ros" / "package.xml").exists()
     assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "snake_statics_ros").exists()
     assert (prefix / "share" / "snake_statics_ros" / "config" / "experiment_12link.yaml").exists()
