@@ -58,3 +58,42 @@ def test_colcon_build_and_run_the_installed_commands(tmp_path):
     assert demo.returncode == 0, demo.stderr
     assert str(share / "recordings" / "sweep_ground") in demo.stdout
     assert (tmp_path / "out" / "demo_shapes.png").exists()
+    # the installed node over DDS in a namespace, with the installed parameter file; the installed urdf command
+    urdf = subprocess.run([sys.executable, str(cli), "urdf", "--config", str(share / "config" / "experiment_12link.yaml")],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, check=False, timeout=60)
+    assert urdf.returncode == 0 and "<robot name=\"snake_statics\">" in urdf.stdout, urdf.stderr
+    _installed_node_answers(prefix, share, env)
+
+
+def _installed_node_answers(prefix: Path, share: Path, env: dict) -> None:
+    pytest.importorskip("rclpy")
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+    from tests.ros_harness import Harness, next_domain_id
+    domain = next_domain_id()
+    node = subprocess.Popen([sys.executable, str(prefix / "lib" / "snake_statics_ros" / "snake_statics_node"),
+                             "--ros-args", "-r", "__ns:=/left", "--params-file",
+                             str(share / "config" / "experiment_12link.yaml")],
+                            env=dict(env, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    h = Harness(None, [], domain_id=domain)
+    try:
+        tips = h.record(PoseStamped, "/left/tip_pose")
+        pub = h.publisher(JointState, "/left/cable_tensions")
+        assert h.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=30.0), "the installed node did not come up"
+        msg = JointState()
+        msg.effort = [0.98, 0.98, 0.98, 1.96]
+        for i in range(100):
+            if tips:
+                break
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 5, 1000 + i
+            pub.publish(msg)
+            h.spin_for(0.1)
+        assert tips and tips[-1].pose.position.y * 1000 == pytest.approx(-106.23, abs=0.006)   # Table 3, G-M Est.1
+    finally:
+        h.close()
+        node.send_signal(2)
+        try:
+            node.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node.kill()
