@@ -35,6 +35,10 @@ class NoEquilibriumError(SnakeStaticsError):
     """No static equilibrium with every joint angle in (-pi/2, pi/2) was found."""
 
 
+class IncompleteResult(NoEquilibriumError):
+    """Some rows had no result, and the outputs say so row by row: they are complete and kept (exit status 1)."""
+
+
 class DataFormatError(SnakeStaticsError, ValueError):
     """A data file (parameter YAML, measured-data CSV) is malformed.
 

@@ -280,3 +280,61 @@ def test_a_closed_pipe_ends_quietly(capsys):
     status = cli.run(argparse.Namespace(command="gone", debug=False), {"gone": writes_to_a_closed_pipe})
     assert status == 141
     assert "error" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, OSError])
+def test_a_replay_interrupted_after_its_recording_leaves_neither_output(capsys, tmp_path, monkeypatch, stop):
+    """--out and --csv appear together or not at all: interrupted (or failing) while the CSV is written, after
+    the recording is complete, nothing is left and a rerun is not refused."""
+    import snake_statics_core.cli.replay as replay_cli
+    rec = _recording(tmp_path / "in")
+
+    def broken(*args, **kwargs):
+        raise stop() if stop is KeyboardInterrupt else stop(28, "No space left on device")
+
+    monkeypatch.setattr(replay_cli, "_write_replay_csv", broken)
+    code, _, err = run(capsys, "replay", str(rec), "--config", ROBOT, "--out", str(tmp_path / "o"), "--csv",
+                       str(tmp_path / "o.csv"))
+    assert code in (1, 130) and err.count("\n") == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]            # no recording, no CSV, no partial file
+    if stop is KeyboardInterrupt:
+        assert "no output was left behind" in err
+    monkeypatch.undo()
+    code, _, err = run(capsys, "replay", str(rec), "--config", ROBOT, "--out", str(tmp_path / "o"), "--csv",
+                       str(tmp_path / "o.csv"))
+    assert code == 0, err
+    assert (tmp_path / "o" / "metadata.yaml").exists() and (tmp_path / "o.csv").exists()
+
+
+def test_a_diagnosis_failing_at_its_report_leaves_no_json_config_or_urdf(capsys, tmp_path, monkeypatch):
+    import snake_statics_core.cli.report as report
+    data = ROOT / "msg_examples" / "measured" / "paper_table3.csv"
+    calls = []
+
+    def broken(*args, **kwargs):
+        calls.append(1)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(report, "_write_files", broken)
+    code, _, err = run(capsys, "diagnose", str(data), "--config", str(config("experiment_12link_no_gravity")),
+                       "--json", str(tmp_path / "d.json"), "--write-config", str(tmp_path / "c.yaml"),
+                       "--report", str(tmp_path / "rep"), "--effects", "link_mass")
+    assert calls and code == 130 and "no output was left behind" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_force_keeps_a_files_permissions_and_writes_through_a_symbolic_link(capsys, tmp_path):
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n1,1,1,2\n", encoding="utf-8")
+    private = tmp_path / "private.csv"
+    private.write_text("old\n")
+    private.chmod(0o600)
+    target = tmp_path / "real.csv"
+    target.write_text("old\n")
+    link = tmp_path / "link.csv"
+    link.symlink_to(target.name)
+    for out in (private, link):
+        code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(out), "--force")
+        assert code == 0, err
+    assert private.stat().st_mode & 0o777 == 0o600 and private.read_text().startswith("tension_1,")
+    assert link.is_symlink() and target.read_text().startswith("tension_1,")

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, NoEquilibriumError
+from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
@@ -72,6 +72,6 @@ def run(args: argparse.Namespace) -> int:
     failed = np.flatnonzero(~ok)
     if failed.size:
         lines = ", ".join(str(int(data.lines[i])) for i in failed[:10])
-        raise NoEquilibriumError(f"{failed.size} row(s) of {data.source} have no force estimate (no equilibrium "
+        raise IncompleteResult(f"{failed.size} row(s) of {data.source} have no force estimate (no equilibrium "
                                  f"or no fit; line(s) {lines}); their estimate cells are empty")
     return 0

@@ -74,19 +74,27 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
             if hasattr(signal, name):
                 signal.signal(getattr(signal, name), _on_terminate)
     keep_freed_memory()                        # batched solves reuse their temporaries (allocator.py)
+    from ..io.outputs import committed_outputs, output_group
+
+    def left() -> str:
+        """What an interruption left: nothing, or every output whole (it came after they were renamed)."""
+        kept = committed_outputs()
+        return "no output was left behind" if not kept else \
+            f"it came after the outputs were complete, which are kept: {', '.join(map(str, kept))}"
+
     try:
-        return commands[args.command](args)
+        with output_group():                            # the command's outputs appear together or not at all
+            return commands[args.command](args)
     except SnakeStaticsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("error: interrupted; no output was left behind", file=sys.stderr)
+        print(f"error: interrupted; {left()}", file=sys.stderr)
         return 130
     except _Terminated as stop:
         import signal
         name = signal.Signals(stop.signum).name
-        print(f"error: terminated{'' if name == 'SIGTERM' else f' ({name})'}; no output was left behind",
-              file=sys.stderr)
+        print(f"error: terminated{'' if name == 'SIGTERM' else f' ({name})'}; {left()}", file=sys.stderr)
         return 128 + stop.signum
     except BrokenPipeError:                             # the reader went away (| head): stop quietly
         try:                                            # nothing left to flush into the closed pipe at exit

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..diagnosis.selection import Diagnosis
 from ..diagnosis.statistics import mounting_of
-from ..io.outputs import atomic_output, write_text
+from ..io.outputs import atomic_directory, atomic_output, write_text
 from ..model.kinematics import backbone_points
 
 __all__ = ["write_report"]
@@ -25,7 +25,16 @@ def write_report(diagnosis: Diagnosis, directory: str | Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     out = Path(directory)
-    out.mkdir(exist_ok=True)                    # its parent exists: checked before the diagnosis
+    if not out.is_dir():                        # a new directory: made whole beside it, then renamed
+        with atomic_directory(out) as tmp:
+            tmp.mkdir()
+            files = _write_files(diagnosis, tmp)
+        return [out / f.name for f in files]
+    return _write_files(diagnosis, out)
+
+
+def _write_files(diagnosis: Diagnosis, out: Path) -> list[Path]:
+    import matplotlib.pyplot as plt
     written = []
     write_text(out / "summary.txt", diagnosis.summary_text + "\n")
     write_text(out / "diagnosis.json", json.dumps(diagnosis.report, indent=2, allow_nan=False))

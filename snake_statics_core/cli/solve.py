@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.compliance import principal_compliance, tip_compliance
-from ..errors import InputError, NoEquilibriumError
+from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
@@ -139,6 +139,6 @@ def _solve_file(args: argparse.Namespace) -> int:
           + (f"; {n_unstable} on an unstable equilibrium (est_unstable)" if n_unstable else ""))
     if failed:
         lines = ", ".join(str(v) for v in failed[:10])
-        raise NoEquilibriumError(f"{len(failed)} row(s) of {source} have no equilibrium "
+        raise IncompleteResult(f"{len(failed)} row(s) of {source} have no equilibrium "
                                  f"(line(s) {lines}); their estimate cells are empty")
     return 0

@@ -3,7 +3,11 @@
 Every file a command writes goes through :func:`check_output` (before any
 work starts) and :func:`atomic_output` (a temporary name in the same
 directory, renamed over the target only once complete; removed on any
-failure or interruption).
+failure or interruption). Inside :func:`output_group` (the command line runs
+every command in one) the renames wait for the group's end: a command's
+outputs appear together, once all are complete, or none does. A replaced
+file keeps its permission bits, and a symbolic link is written through (its
+target is replaced, the link stays).
 """
 
 from __future__ import annotations
@@ -11,13 +15,85 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
+import stat
+import threading
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
-from ..errors import OutputError
+from ..errors import IncompleteResult, OutputError
 
 __all__ = ["check_output", "check_new_directory", "check_apart", "input_root", "atomic_output", "atomic_directory",
-           "write_text"]
+           "write_text", "output_group", "committed_outputs"]
+
+
+class _Group:
+    """The outputs of one command, complete under temporary names, renamed together at the end."""
+
+    def __init__(self) -> None:
+        self.commits: list[tuple[Callable[[], None], Callable[[], None], Path]] = []   # (rename, discard, target)
+        self.committed: list[Path] = []
+
+
+_GROUP: _Group | None = None
+_LAST_COMMITTED: list[Path] = []
+
+
+def committed_outputs() -> list[Path]:
+    """The outputs the last :func:`output_group` put in place (an interruption after them left them whole)."""
+    return list(_LAST_COMMITTED)
+
+
+@contextlib.contextmanager
+def output_group() -> Iterator[None]:
+    """Defer every atomic output's rename to the end of the block: all outputs appear then, or, on an error or
+    an interruption, none (every temporary file and directory is removed). The renames run with SIGINT,
+    SIGTERM, SIGHUP and SIGQUIT held back, so a signal cannot leave some renamed and others not.
+    :class:`~snake_statics_core.errors.IncompleteResult` (outputs complete, some rows without a result)
+    keeps the outputs, then propagates."""
+    global _GROUP
+    outer, group = _GROUP, _Group()
+    _GROUP = group
+    _LAST_COMMITTED.clear()
+    incomplete: IncompleteResult | None = None
+    try:
+        yield
+    except IncompleteResult as err:
+        incomplete = err
+    except BaseException:
+        _GROUP = outer
+        for _, discard, _ in reversed(group.commits):
+            discard()
+        raise
+    _GROUP = outer
+    held = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT") if hasattr(signal, n)]
+    blocking = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
+    if blocking:
+        signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        for i, (rename, discard, target) in enumerate(group.commits):
+            try:
+                rename()
+            except OSError as err:
+                for _, later, _ in group.commits[i:]:
+                    later()
+                raise OutputError(f"{target}: cannot write: {err.strerror or err} (written before it: "
+                                  f"{', '.join(map(str, group.committed)) or 'nothing'})") from err
+            group.committed.append(target)
+            _LAST_COMMITTED.append(target)
+    finally:
+        if blocking:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+    if incomplete is not None:
+        raise incomplete
+
+
+def _settle(rename: Callable[[], None], discard: Callable[[], None], target: Path) -> None:
+    """Rename now, or at the end of the output group."""
+    if _GROUP is None:
+        rename()
+    else:
+        _GROUP.commits.append((rename, discard, target))
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -98,20 +174,34 @@ def check_apart(outputs: dict[str, str | Path | None]) -> None:
 
 @contextlib.contextmanager
 def atomic_output(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it to ``path`` when the block ends without error.
+    """Yield a temporary path beside ``path``; rename it to ``path`` when the block ends without error (or, in an
+    :func:`output_group`, when the group does).
 
     On any exception (an OS error, Ctrl-C, SIGTERM raised as an exception)
     the temporary file is removed and ``path`` is left as it was. OS errors
     become :class:`~snake_statics_core.errors.OutputError` naming the file.
+    A replaced file keeps its permission bits; a symbolic link is written
+    through: its target is replaced.
     """
-    target = Path(path)
+    given = Path(path)
+    target = Path(os.path.realpath(given)) if given.is_symlink() else given
     tmp = target.with_name(_partial_name(target.name))
+
+    def rename() -> None:
+        try:
+            with contextlib.suppress(FileNotFoundError):
+                os.chmod(tmp, stat.S_IMODE(os.stat(target).st_mode))    # the replaced file's permissions
+            os.replace(tmp, target)
+        except BaseException:
+            _remove(tmp)
+            raise
+
     try:
         yield tmp
-        os.replace(tmp, target)
+        _settle(rename, lambda: _remove(tmp), given)
     except OSError as err:
         _remove(tmp)
-        raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err
+        raise OutputError(f"{given}: cannot write: {err.strerror or err}") from err
     except BaseException:
         _remove(tmp)
         raise
@@ -146,9 +236,9 @@ def write_text(path: str | Path, text: str) -> None:
 def atomic_directory(path: str | Path) -> Iterator[Path]:
     """Yield a path, inside a temporary directory beside ``path``, for a writer that makes a directory.
 
-    When the block ends without error the directory is renamed to ``path``
-    (which must not exist); on any exception, or an interruption, the
-    temporary directory is removed with everything in it.
+    When the block ends without error (or, in an :func:`output_group`, when the group does) the directory is
+    renamed to ``path`` (which must not exist); on any exception, or an interruption, the temporary
+    directory is removed with everything in it.
     """
     target = Path(path)
     if target.exists():
@@ -156,14 +246,22 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
     if not target.parent.is_dir():
         raise OutputError(f"{target}: the directory {target.parent} does not exist")
     parent = target.with_name(_partial_name(target.name))
+
+    def rename() -> None:
+        try:
+            if target.exists():
+                raise FileExistsError(17, "it appeared while the command ran")
+            os.rename(parent / target.name, target)
+        finally:
+            shutil.rmtree(parent, ignore_errors=True)
+
     try:
         parent.mkdir()
         yield parent / target.name
-        os.rename(parent / target.name, target)
+        _settle(rename, lambda: shutil.rmtree(parent, ignore_errors=True), target)
     except OSError as err:
         shutil.rmtree(parent, ignore_errors=True)
         raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err
     except BaseException:
         shutil.rmtree(parent, ignore_errors=True)
         raise
-    shutil.rmtree(parent, ignore_errors=True)
