@@ -9,26 +9,33 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any, Sequence
 
 from snake_statics_core.cli.parser import COMMANDS, build_parser, number_lists_attached, run
 from snake_statics_core.errors import InputError
 
-__all__ = ["main"]
+from snake_statics_core.io.numbers import integer, number
+
+__all__ = ["main", "DEFAULT_DEMO_FIGURE"]
+
+#: The demo's figure unless --figure names another (its directory is made; the file is rewritten on every run).
+DEFAULT_DEMO_FIGURE = "out/demo_shapes.png"
 
 
 def _add_ros_commands(sub: Any) -> None:
     pl = sub.add_parser("play", help="publish a recording into the ROS graph at its recorded pace")
     pl.add_argument("bag")
-    pl.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    pl.add_argument("--rate", type=number, default=1.0, help="playback speed factor (default 1)")
     pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
     pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
-    pl.add_argument("--wait", type=float, default=2.0,
+    pl.add_argument("--wait", type=number, default=2.0,
                     help="[s] wait up to this long for a subscriber on every topic before playing (default 2)")
     dm = sub.add_parser("demo", help="run the node in-process on the bundled example recording")
     dm.add_argument("--config", default=None, help="robot parameter file (default: the bundled 12-link robot)")
     dm.add_argument("--recording", default=None, help="recording to play (default: the bundled sweep)")
-    dm.add_argument("--figure", default="out/demo_shapes.png", help="figure of the shapes to write")
+    dm.add_argument("--figure", default=DEFAULT_DEMO_FIGURE,
+                    help=f"figure of the shapes to write, rewritten on every run (default {DEFAULT_DEMO_FIGURE})")
 
 
 def _play(args: argparse.Namespace) -> int:
@@ -61,10 +68,16 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    from snake_statics_core.cli.plots import figure_format
+    from snake_statics_core.io.outputs import check_output
     from .demo import default_example, run_demo, write_shapes_figure
     config, recording = default_example()
     config = args.config or config
     recording = args.recording or recording
+    figure_format(args.figure, "--figure")
+    if args.figure == DEFAULT_DEMO_FIGURE:             # the default's directory is made; any other must exist
+        Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
+    check_output(args.figure, what="--figure", inputs=[config, recording], force=True)     # rewritten each run
     result = run_demo(config, recording)
     print(f"node estimated {len(result.tips)} of {result.tension_messages} tension messages "
           f"from {recording} in {result.wall_time:.1f} s")

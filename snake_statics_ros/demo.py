@@ -26,6 +26,8 @@ from snake_statics_core.errors import SnakeStaticsError
 from snake_statics_core.io.config import read_parameter_file
 from snake_statics_core.io.outputs import atomic_output
 
+from snake_statics_core.cli.plots import figure_format
+
 from .node import SnakeStaticsNode
 from .player import Player, load_messages
 
@@ -127,6 +129,7 @@ def write_shapes_figure(result: DemoResult, path: str | Path, *, every: int = 20
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     path = Path(path)
+    fmt = figure_format(path, "--figure")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, (side, top) = plt.subplots(1, 2, figsize=(10, 5))
     for bb in result.backbones[::every]:
@@ -143,6 +146,6 @@ def write_shapes_figure(result: DemoResult, path: str | Path, *, every: int = 20
     fig.suptitle(f"{len(result.tips)} estimates from the node (every {every}th shape drawn)")
     fig.tight_layout()
     with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format=fmt)
     plt.close(fig)
     return path

@@ -6,6 +6,7 @@ import argparse
 import math
 
 from ..errors import InputError
+from ..io.numbers import number
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, check_range
 from ..solvers import DEFAULT_SOLVER, SOLVERS
 
@@ -13,7 +14,7 @@ __all__ = ["floats", "vector", "add_noise_options", "check_noise_options", "add_
 
 def floats(text: str, what: str, count: int | None = None) -> list[float]:
     try:
-        values = [float(v) for v in text.split(",")]
+        values = [number(v) for v in text.split(",")]
     except ValueError:
         raise InputError(f"{what} must be comma-separated numbers, got {text!r}") from None
     if count is not None and len(values) != count:
@@ -33,8 +34,8 @@ def vector(text: str | None, what: str) -> list[float] | None:
 
 def add_noise_options(parser: argparse.ArgumentParser, tip: str, theta: str) -> None:
     """``--tip-sigma`` [m] and ``--theta-sigma`` [rad], with their help texts."""
-    parser.add_argument("--tip-sigma", type=float, default=None, help=tip)
-    parser.add_argument("--theta-sigma", type=float, default=None, help=theta)
+    parser.add_argument("--tip-sigma", type=number, default=None, help=tip)
+    parser.add_argument("--theta-sigma", type=number, default=None, help=theta)
 
 
 def check_noise_options(args: argparse.Namespace) -> None:

@@ -12,6 +12,8 @@ from ..io.config import load_robot_params
 from ..io.outputs import check_apart, check_new_directory, check_output, write_text
 from .args import add_noise_options, add_solver_option, check_noise_options
 
+from ..io.numbers import integer, number
+
 __all__ = ["add_parser", "run", "REPORT_FILES"]
 
 #: The files a report directory holds (cli/report.py writes them).
@@ -26,7 +28,7 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--json", required=True, help="the diagnosis as JSON")
     dg.add_argument("--report", help="directory for a summary, the JSON and figures")
     add_noise_options(dg, "[m] tip noise per coordinate (default: estimated)", "[rad] angle noise (default: estimated)")
-    dg.add_argument("--folds", type=int, default=None,
+    dg.add_argument("--folds", type=integer, default=None,
                     help="k of the k-fold cross-validation, at most the number of samples (default 5, or the "
                          "number of samples where there are fewer)")
     dg.add_argument("--effects", nargs="*", default=None,
@@ -34,7 +36,10 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--write-config", default=None, metavar="OUT.yaml",
                     help="the nominal parameter file with the named causes applied, for every command and the node; "
                          "its URDF is written beside it (OUT.urdf)")
-    dg.add_argument("--seed", type=int, default=0, help="seed of the fold assignment")
+    dg.add_argument("--keep-outliers", action="store_true",
+                    help="keep every sample (by default a sample whose residual under the final model is improbable "
+                         "at 1 %% after a correction for the number of samples is excluded and named)")
+    dg.add_argument("--seed", type=integer, default=0, help="seed of the fold assignment")
     add_solver_option(dg)
     dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
 
@@ -73,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
             if report.is_dir():
                 check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
     result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
-                      folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver)
+                      folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver,
+                      keep_outliers=args.keep_outliers)
     doc = result.to_json()
     write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
     print(doc["summary"])

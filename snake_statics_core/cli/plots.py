@@ -7,13 +7,28 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.compliance import PretensionSweep
+from ..errors import InputError
 from ..io.outputs import atomic_output
 
-__all__ = ["stiffness_figure"]
+__all__ = ["stiffness_figure", "figure_format", "FIGURE_FORMATS"]
+
+#: The file formats a figure may be written in, by the output name's extension (matplotlib's backends).
+FIGURE_FORMATS = ("png", "pdf", "svg", "eps", "ps")
+
+
+def figure_format(path: str | Path, what: str) -> str:
+    """The format of a figure output named ``path``, from its extension; an InputError for another extension
+    (the figure was written as PNG whatever its name said)."""
+    ext = Path(path).suffix.lower().lstrip(".")
+    if ext not in FIGURE_FORMATS:
+        raise InputError(f"{what} {path}: name a figure .png, .pdf, .svg, .eps or .ps (the extension sets the "
+                         f"format); got {Path(path).suffix or 'no extension'}")
+    return ext
 
 
 def stiffness_figure(sweep: PretensionSweep, path: str | Path, *, title: str = "") -> Path:
-    """Principal tip compliances [mm/N] against the added pretension [N], written atomically as PNG."""
+    """Principal tip compliances [mm/N] against the added pretension [N], written atomically in the format of
+    the name's extension (:func:`figure_format`)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -35,7 +50,8 @@ def stiffness_figure(sweep: PretensionSweep, path: str | Path, *, title: str = "
     ax.legend(loc="best")
     fig.tight_layout()
     out = Path(path)
+    fmt = figure_format(out, "figure")
     with atomic_output(out) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format=fmt)
     plt.close(fig)
     return out

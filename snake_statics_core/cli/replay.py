@@ -15,6 +15,8 @@ from ..io.outputs import check_apart, check_new_directory, check_output
 from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
+from ..io.numbers import integer, number
+
 __all__ = ["add_parser", "run", "topic_names"]
 
 
@@ -29,7 +31,7 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
     add_solver_option(rp)
     rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
-    rp.add_argument("--max-orientation-age", type=float, default=1.0,
+    rp.add_argument("--max-orientation-age", type=number, default=1.0,
                     help="[s] older orientations are stale (0 = no limit; default 1)")
     rp.add_argument("--orientation-timeout", default="reject", choices=("reject", "hold"),
                     help="tensions whose orientation is stale: reject them (default) or hold the last orientation")
@@ -37,10 +39,10 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--base-frame", default="base_link")
     add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
                       "[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
-    rp.add_argument("--tension-stddev", type=float, default=default("tension_stddev"),
+    rp.add_argument("--tension-stddev", type=number, default=default("tension_stddev"),
                     help=f"[N] per-cable tension noise propagated into tip_pose_with_covariance (default "
                          f"{default('tension_stddev'):g}, the node's)")
-    rp.add_argument("--max-measurement-age", type=float, default=0.1,
+    rp.add_argument("--max-measurement-age", type=number, default=0.1,
                     help="[s] a measurement pairs with the latest solved tensions at most this much older "
                          "(0 = no limit; default 0.1)")
     rp.add_argument("--topics", nargs="*", default=[], metavar="KEY=NAME",
@@ -48,7 +50,7 @@ def add_parser(sub: Any) -> None:
 
 
 def topic_names(pairs: list[str]):
-    from ..io.bag import EXPECTED_TYPES, TopicNames
+    from ..io.bag import EXPECTED_TYPES, TopicNames, check_topic_name
     from ..app.replay import OUTPUT_TOPICS
     fields = set(TopicNames.__dataclass_fields__)
     values: dict[str, str] = {}
@@ -58,7 +60,7 @@ def topic_names(pairs: list[str]):
             raise InputError(f"--topics: expected KEY=NAME with KEY one of {', '.join(sorted(fields))}, got {pair!r}")
         if key in values:
             raise InputError(f"--topics: {key} is renamed twice")
-        values[key] = name
+        values[key] = check_topic_name(name, f"--topics {key}")
     names = TopicNames(**values)
     used: dict[str, str] = {}
     for key in [*EXPECTED_TYPES, *OUTPUT_TOPICS]:

@@ -18,6 +18,8 @@ from ..model.loads import make_load
 from .args import floats
 from .solve import principal_json
 
+from ..io.numbers import integer, number
+
 __all__ = ["add_parser", "run", "DEFAULT_STIFFNESS_FIGURE", "MAX_STEPS"]
 
 DEFAULT_STIFFNESS_FIGURE = "out/stiffness.png"
@@ -35,7 +37,7 @@ def add_parser(sub: Any) -> None:
     st.add_argument("--pretension-range", default=None, metavar="A,B",
                     help="[N] pretension added to both cables of every opposing pair, from A to B "
                          "(default 0 to 3 x the largest tension)")
-    st.add_argument("--steps", type=int, default=9, help="levels in the range (default 9)")
+    st.add_argument("--steps", type=integer, default=9, help="levels in the range (default 9)")
     st.add_argument("--figure", default=None,
                     help=f"figure to write (default {DEFAULT_STIFFNESS_FIGURE}, its directory made if missing)")
     st.add_argument("--force", action="store_true", help="replace an existing figure")
@@ -45,7 +47,7 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path as _Path
     from ..analysis.compliance import LevelStatus, pretension_sweep
-    from .plots import stiffness_figure
+    from .plots import figure_format, stiffness_figure
     params = load_robot_params(args.config)
     tensions = np.array(floats(args.tensions, "--tensions", params.n_cables))
     q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
@@ -68,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     if args.figure is None:
         figure.parent.mkdir(parents=True, exist_ok=True)
     check_output(figure, what="--figure", inputs=[args.config], force=args.force)
+    figure_format(figure, "--figure")
     sweep = pretension_sweep(params, tensions, q, np.linspace(lo, hi, args.steps), gravity=not args.no_gravity)
     stiffness_figure(sweep, figure, title=f"tip compliance at the bending of T = {tensions.tolist()} N")
     if args.json:

@@ -173,10 +173,16 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
                theta, tips, at_bound, fitted)
 
 
-def folds(n: int, k: int, seed: int) -> list[npt.NDArray[np.intp]]:
-    """k folds (at most one sample each, sorted indices) of n samples, seeded."""
-    order = np.random.default_rng(seed).permutation(n)
-    return [np.sort(part) for part in np.array_split(order, min(k, n))]
+def folds(n: int, k: int, seed: int, groups: npt.NDArray[np.intp] | None = None) -> list[npt.NDArray[np.intp]]:
+    """k folds (sorted indices) of n samples, seeded. With ``groups`` (an operating point per sample, ids
+    0..m-1) whole operating points are left out together, so a repeat is never checked against its own
+    twin; at most as many folds as points. Without groups (or with every sample its own point) the samples
+    are permuted alone, as before groups existed."""
+    if groups is None:
+        groups = np.arange(n)
+    m = int(groups.max()) + 1 if n else 0
+    order = np.random.default_rng(seed).permutation(m)
+    return [np.sort(np.flatnonzero(np.isin(groups, part))) for part in np.array_split(order, min(k, m))]
 
 
 def held_out(eff: Effect, params: RobotParams, data: MeasuredSet, folds: list[npt.NDArray[np.intp]],

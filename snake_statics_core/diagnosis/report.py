@@ -96,7 +96,10 @@ def diagnosis_json(d: "Diagnosis", summary: str) -> dict[str, object]:
             "selection": [dict(st) for st in d.steps],
             "baseline": base, "extended": extended, "gain": gain,
             "noise": {"tip_sigma": d.sigma_tip, "theta_sigma": d.sigma_theta,
-                      "estimated": d.sigma_estimated},
+                      "estimated": d.sigma_estimated,
+                      "source": d.noise_source.get("tip", d.noise_source.get("theta")),
+                      "sources": dict(d.noise_source), "repeats": d.history},
+            "outliers": [dict(o) for o in d.outliers], "operating_points": d.operating_points,
             "candidates": candidates, "bic_none": d.baseline.bic,
             "ambiguous_with": list(d.ambiguous_with), "advice": d.advice,
             "inseparable": [{"causes": [a, b], "advice": advice(a, b)} for a, b in d.inseparable],
@@ -120,19 +123,34 @@ def summary_text(d: "Diagnosis") -> str:
     worst = base.get("by_mounting", {})
     where = f"; worst {max(worst, key=worst.get)}-mounted" if len(worst) > 1 else ""
     lines.append(f"the nominal model {' and '.join(what)}{where}")
+    if d.history is not None and d.history["disagree"]:          # before any cause: no static model fits that
+        lines.append(f"the repeated inputs disagree by {d.history['ratio']:.1f} times the given noise (chi^2 = "
+                     f"{d.history['chi2']:.0f} for {d.history['dof']} dof, p = {d.history['p_value']:.2g}): the "
+                     f"robot's state depends on its history (hysteresis) or the data drift")
+    for o in d.outliers:
+        at = "" if o["stamp"] is None else f" (stamp {o['stamp']:g} s)"
+        lines.append(f"outlier excluded: sample {o['sample']}{at}, chi^2 = {o['chi2']:.0f} for {o['dof']} dof "
+                     f"(p below 1 % / {len(d.data) + len(d.outliers)} samples); --keep-outliers keeps it")
     final, nominal = d.verdict, d.verdict_nominal
+    by = {"given": "the given noise", "repeats": "the noise the repeats measure"}
+    sources = set(d.noise_source.values())
+    noise_words = by[next(iter(sources))] if len(sources) == 1 and sources <= set(by) else \
+        "the noise (" + ", ".join(f"{k} {v}" for k, v in d.noise_source.items()) + ")"
     if d.cause == "none" and final["explained"] is False:
         partial = "" if d.best_partial is None else (f"; the best partial candidate, {d.best_partial[0]}, leaves "
                                                      f"chi^2 {d.best_partial[1]:.0f}")
         lines.append(f"cause: none of the candidates explains the errors: the residual is "
-                     f"{final['residual_to_noise']:.1f} times the given noise (chi^2 = {final['chi2']:.0f} "
+                     f"{final['residual_to_noise']:.1f} times {noise_words} (chi^2 = {final['chi2']:.0f} "
                      f"for {final['dof']} dof, p = {final['p_value']:.2g}){partial}: a cause outside the list")
     elif d.cause == "none":
         lines.append("cause: none (no effect explains the errors better than noise)")
     else:
         lines.append("cause: " + d.fit.effect.describe(d.fit.x, d.fit.std))
-        parts = []
+        parts = [] if d.operating_points >= 2 else ["no held-out check: every sample is at one operating point "
+                                                     "(the cause rests on the test against the noise alone)"]
         for key, unit, f in (("tip_rmse", "mm", 1000.0), ("theta_rmse", "deg", math.degrees(1.0))):
+            if d.operating_points < 2:
+                break
             if f"baseline_{key}" in d.held_out:
                 b, e = d.held_out[f"baseline_{key}"], d.held_out[f"extended_{key}"]
                 parts.append(f"held-out {key.split('_')[0]} error {f * b:.2f} {unit} -> {f * e:.2f} {unit} "
@@ -145,7 +163,7 @@ def summary_text(d: "Diagnosis") -> str:
             lines.append(f"refused: {name}: {why}")
     if final["explained"] is not None:
         word = "consistent with" if final["explained"] else "NOT consistent with"
-        lines.append(f"the final model is {word} the given noise: chi^2 = {final['chi2']:.1f} for {final['dof']} "
+        lines.append(f"the final model is {word} {noise_words}: chi^2 = {final['chi2']:.1f} for {final['dof']} "
                      f"dof, p = {final['p_value']:.3g} (nominal: chi^2 = {nominal['chi2']:.1f}, "
                      f"p = {nominal['p_value']:.3g}; test at the {100 * EXPLAINED_LEVEL:g} % level)")
     else:

@@ -22,6 +22,7 @@ import copy
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
 
 from ..errors import InputError
 from ..model.measured import MeasuredSet
@@ -30,8 +31,8 @@ from .effects import EFFECTS, Effect, combine, effect
 from .fit import Fit, fit_effect, held_out, rmse
 from .fit import folds as make_folds
 from .report import advice, diagnosis_json, summary_text
-from .statistics import (correlated_causes, design_warnings, fit_errors, identifiable, likelihood_ratio, refusal,
-                         verdict)
+from .statistics import (PureError, correlated_causes, design_warnings, fit_errors, identifiable, likelihood_ratio,
+                         operating_points, outliers, pure_error, refusal, repeats_against_noise, verdict)
 
 __all__ = ["Diagnosis", "diagnose"]
 
@@ -67,6 +68,10 @@ class Diagnosis:
     errors_extended: dict[str, object] = field(default_factory=dict)    #: the final model's
     best_partial: tuple[str, float] | None = None    #: with nothing named and no explanation: the best
                                                      #: candidate's name and chi^2
+    noise_source: dict[str, str] = field(default_factory=dict)   #: per channel: "given", "repeats" or "residuals"
+    history: dict[str, object] | None = None          #: the repeats against the given noise (repeats_against_noise)
+    outliers: tuple[dict[str, object], ...] = ()      #: samples excluded: sample (row in the file), stamp, chi2, dof
+    operating_points: int = 0                         #: distinct (tensions, orientation) among the samples
     summary_text: str = ""                            #: :func:`~.report.summary_text` of this diagnosis
     report: dict[str, object] = field(default_factory=dict, repr=False)   #: :func:`~.report.diagnosis_json`
 
@@ -97,7 +102,40 @@ class Diagnosis:
 def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
              sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
              seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
-             max_causes: int = 3) -> Diagnosis:
+             max_causes: int = 3, keep_outliers: bool = False) -> Diagnosis:
+    """:func:`select` on ``data``; then, unless ``keep_outliers``, the samples whose residual under the final
+    model is improbable (:func:`~.statistics.outliers`: 1 % after a Bonferroni correction, at most a tenth of
+    the samples) are excluded and the selection is made again on the rest; ``Diagnosis.outliers`` names them
+    (their 0-based row in the data, stamp, chi^2 and dof)."""
+    options = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
+                   solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes)
+    first = select(params, data, **options)
+    if keep_outliers:
+        return first
+    used_tip = first.sigma_tip if first.noise_source.get("tip") in ("given", "repeats") else None
+    used_theta = first.sigma_theta if first.noise_source.get("theta") in ("given", "repeats") else None
+    bad = outliers(first.fit, data, used_tip, used_theta)
+    if not bad or len(data) - len(bad) < 2:
+        return first
+    keep = np.setdiff1d(np.arange(len(data)), [i for i, _, _ in bad])
+    found = tuple({"sample": int(i), "stamp": None if data.stamps is None else float(data.stamps[i]),
+                   "chi2": chi2, "dof": dof} for i, chi2, dof in sorted(bad))
+    second = select(params, data.subset(keep), **options)
+    if second.verdict.get("explained") is False:        # a misfit the rest shares: systematic, not a bad sample
+        note = (f"sample(s) {', '.join(str(o['sample']) for o in found)} stand out, but the rest is not explained "
+                f"without them either: the misfit is systematic, and every sample is kept")
+        first = replace(first, warnings=first.warnings + (note,))
+        text = summary_text(first)
+        return replace(first, summary_text=text, report=diagnosis_json(first, text))
+    second = replace(second, outliers=found)
+    text = summary_text(second)
+    return replace(second, summary_text=text, report=diagnosis_json(second, text))
+
+
+def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
+           sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
+           seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+           max_causes: int = 3) -> Diagnosis:
     """Explain what the nominal model gets wrong on ``data`` by effects, or none.
 
     The best single effect (lowest BIC, confirmed on held-out samples and by
@@ -133,6 +171,19 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     if too_many:
         raise InputError(f"{n_tip + n_theta} measured values are too few for {', '.join(too_many)}: "
                          f"measure more samples or leave those effects out (--effects)")
+    groups = operating_points(data)
+    pure = pure_error(data, groups)
+    given_tip, given_theta = sigma_tip, sigma_theta
+    history = repeats_against_noise(pure, given_tip, given_theta)
+    source: dict[str, str] = {}
+    for key, n_values, given, from_repeats in (("tip", n_tip, given_tip, pure.sigma_tip),
+                                               ("theta", n_theta, given_theta, pure.sigma_theta)):
+        if n_values:
+            source[key] = "given" if given else "repeats" if from_repeats else "residuals"
+    if not given_tip and pure.sigma_tip:                  # the repeats measure the noise: an absolute verdict
+        sigma_tip = pure.sigma_tip
+    if not given_theta and pure.sigma_theta:
+        sigma_theta = pure.sigma_theta
     baseline = fit_effect(effect("none", params), params, data, solver=solver, gravity=gravity)
     if not baseline.converged:
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
@@ -140,12 +191,9 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     fits = [fit_effect(e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
                        solver=solver, gravity=gravity) for e in candidates]
     warnings = design_warnings(data)
-    # a parameter known to no better than ten times its typical size is not identified by these data:
-    # its effect is never named as the cause
+    # a parameter known to no better than ten times its typical size is not identified by these data: its
+    # effect alone is never the first cause (on top of a chosen cause it may be: judged at each step)
     unidentified = tuple(f.name for f in fits if not identifiable(f))
-    if unidentified:
-        warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
-                     f"size): {', '.join(unidentified)}; not named as a cause",)
     # a fit that presses on a bound wants a value outside the physical range (a negative mass, r >= R)
     # or outside the range searched: never a cause, and reported
     refused = {f.name: refusal(f) for f in fits if f.at_bound and f.name not in unidentified}
@@ -155,11 +203,11 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     # noise: given, or from the best model's residuals
     s_tip = sigma_tip or (math.sqrt(best.rss_tip / best.n_tip) if best.n_tip else math.nan)
     s_th = sigma_theta or (math.sqrt(best.rss_theta / best.n_theta) if best.n_theta else math.nan)
-    parts = make_folds(len(data), folds, seed)
+    parts = make_folds(len(data), folds, seed, groups)      # whole operating points held out together
     noise = (sigma_tip or s_tip, sigma_theta or s_th)
 
     def held_out_errors(eff: Effect) -> dict[str, float]:
-        th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 else
+        th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 or len(parts) < 2 else   # (one point: none)
                   held_out(eff, params, data, parts, noise[0], noise[1], theta0, solver, gravity))
         out = {}
         for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
@@ -186,20 +234,26 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     nominal_errors = held_out_errors(baseline.effect)
     best_errors = nominal_errors if best is baseline else held_out_errors(best.effect)
     first_test = likelihood_ratio(best, baseline, sigma_tip, sigma_theta, len(ranked))
-    confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity
-                 and score(best_errors) < score(nominal_errors) and first_test["significant"])
+    # held-out checks leave out whole operating points; at one point there is none to leave out, and a cause
+    # then rests on the likelihood-ratio test against a known noise (given, or measured by the repeats) alone
+    checkable = len(parts) >= 2
+    noise_known = bool(source) and set(source.values()) <= {"given", "repeats"}
+    confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity and first_test["significant"]
+                 and (score(best_errors) < score(nominal_errors) if checkable else noise_known))
     steps: list[dict[str, object]] = []
     pairs: list[tuple[str, str]] = []                   # (cause, a candidate the data cannot tell from it)
     if confirmed:
         fit, errors = best, best_errors
         pairs += [(best.name, f.name) for f in ranked[1:] if f.bic - best.bic < ambiguity]
         steps.append({"added": best.name, "bic": best.bic, "held_out_score": score(errors), **first_test})
-        while len(fit.effect.causes) < max_causes:
+        while checkable and len(fit.effect.causes) < max_causes:     # one point: one cause at most
             if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
                 break                                           # explained by the noise: nothing more to name
             chosen = list(fit.effect.parts)
+            # every candidate not chosen, those unidentifiable or refused alone too: identifiability, bounds
+            # and the likelihood-ratio test are judged on top of the causes chosen so far
             trials = [f for f in (joint_fit(chosen + [e], fit) for e in candidates
-                                  if e.name not in fit.effect.causes and e.name not in excluded) if usable(f)]
+                                  if e.name not in fit.effect.causes) if usable(f)]
             if not trials:
                 break
             cand = min(trials, key=lambda f: f.bic)
@@ -228,11 +282,20 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
         pairs += correlated_causes(fit)
     else:                                   # the nominal model stands: extended = baseline
         fit, errors = baseline, nominal_errors
+    named = set(fit.effect.causes)
+    unidentified = tuple(n for n in unidentified if n not in named)
+    refused = {n: why for n, why in refused.items() if n not in named}
+    if unidentified:
+        warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
+                     f"size): {', '.join(unidentified)}; not named as a cause",)
     held = {f"baseline_{k}": v for k, v in nominal_errors.items()}
     held.update({f"extended_{k}": v for k, v in errors.items()})
     first = fit.effect.causes[0] if fit.effect.causes else None
     close = tuple(o for c, o in pairs if c == first)
     final = verdict(fit, sigma_tip, sigma_theta, fit.x.size)
+    if final["explained"] is not None and "repeats" in source.values():    # the noise the verdict is against
+        final["noise"] = "measured by the repeats" if set(source.values()) == {"repeats"} else \
+            ", ".join(f"{k}: {v}" for k, v in source.items())
     best_partial = None
     if not fit.effect.causes and final["explained"] is False:
         skip = set(unidentified) | set(refused)
@@ -240,9 +303,10 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
         if partial is not None:
             best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.x.size)["chi2"]))
     result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(advice(c, o) for c, o in pairs),
-                       s_tip, s_th, sigma_tip is None or sigma_theta is None, held, len(parts), params, data,
-                       warnings, unidentified, sigma_tip, sigma_theta, tuple(steps), tuple(pairs),
+                       s_tip, s_th, "residuals" in source.values(), held, len(parts), params, data,
+                       warnings, unidentified, given_tip, given_theta, tuple(steps), tuple(pairs),
                        tuple(refused.items()), final, verdict(baseline, sigma_tip, sigma_theta, 0),
-                       fit_errors(data, baseline), fit_errors(data, fit), best_partial)
+                       fit_errors(data, baseline), fit_errors(data, fit), best_partial, source, history, (),
+                       int(groups.max()) + 1)
     text = summary_text(result)
     return replace(result, summary_text=text, report=diagnosis_json(result, text))

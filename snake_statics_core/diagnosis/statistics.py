@@ -9,6 +9,7 @@ many times the noise is never called noise.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -18,7 +19,11 @@ from ..model.measured import MeasuredSet
 from .fit import Fit
 
 __all__ = ["EXPLAINED_LEVEL", "INSEPARABLE_CORRELATION", "verdict", "likelihood_ratio", "identifiable", "refusal",
-           "correlated_causes", "fit_errors", "mounting_of", "design_warnings"]
+           "correlated_causes", "fit_errors", "mounting_of", "design_warnings", "operating_points", "PureError",
+           "pure_error", "repeats_against_noise", "MIN_PURE_DOF", "outliers", "OUTLIER_LEVEL"]
+
+#: The level, before the correction for the number of samples, below which a sample's residual is improbable.
+OUTLIER_LEVEL = 0.01
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -167,18 +172,125 @@ def mounting_of(orientations: FloatArray) -> list[str]:
             else "wall" for c in z_up]
 
 
+def operating_points(data: MeasuredSet) -> npt.NDArray[np.intp]:
+    """The operating point of every sample: samples with equal tensions and orientation (to 1e-9, the
+    resolution of any reading) share an id; ids run 0, 1, .. in the order the points first appear, so that
+    samples that are all distinct get 0..n-1."""
+    inputs = np.round(np.hstack([data.tensions, data.orientations]), 9)
+    _, first, inverse = np.unique(inputs, axis=0, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.intp)
+    rank[np.argsort(first)] = np.arange(len(first))
+    return rank[np.asarray(inverse).reshape(-1)]
+
+
+@dataclass(frozen=True)
+class PureError:
+    """The noise the repeats measure: per channel, the pooled spread of the measured values about their
+    operating point's mean (pure error), its sum of squares and degrees of freedom (None/0: no repeats)."""
+
+    sigma_tip: float | None
+    sigma_theta: float | None
+    ss_tip: float
+    ss_theta: float
+    dof_tip: int
+    dof_theta: int
+
+    @property
+    def any(self) -> bool:
+        return bool(self.dof_tip or self.dof_theta)
+
+
+#: Fewest degrees of freedom of a pure-error estimate before it stands for the noise.
+MIN_PURE_DOF = 3
+
+
+def pure_error(data: MeasuredSet, groups: npt.NDArray[np.intp]) -> PureError:
+    """:class:`PureError` of ``data`` over the operating points ``groups`` (see :func:`operating_points`)."""
+    out = {}
+    for key, values in (("tip", data.tips), ("theta", data.thetas)):
+        ss, dof = 0.0, 0
+        for g in np.unique(groups):
+            block = values[groups == g]
+            if len(block) < 2:
+                continue
+            for column in block.T:
+                seen = column[np.isfinite(column)]
+                if seen.size >= 2:
+                    ss += float(np.sum((seen - seen.mean()) ** 2))
+                    dof += seen.size - 1
+        sigma = math.sqrt(ss / dof) if dof >= MIN_PURE_DOF and ss > 0.0 else None
+        out[key] = (sigma, ss, dof)
+    return PureError(out["tip"][0], out["theta"][0], out["tip"][1], out["theta"][1], out["tip"][2], out["theta"][2])
+
+
+def repeats_against_noise(pure: PureError, sigma_tip: float | None, sigma_theta: float | None
+                          ) -> dict[str, object] | None:
+    """Whether the repeats disagree by far more than the given noise (chi^2 of the pure error against it,
+    one-sided at 1 %): then the robot's state depends on its history, or the data drift. None without
+    repeats or without a given noise."""
+    from scipy.stats import chi2 as chi2_dist
+    value, dof, ratios = 0.0, 0, []
+    for ss, n, sigma in ((pure.ss_tip, pure.dof_tip, sigma_tip), (pure.ss_theta, pure.dof_theta, sigma_theta)):
+        if n >= MIN_PURE_DOF and sigma:
+            value += ss / sigma ** 2
+            dof += n
+            ratios.append(math.sqrt(ss / n) / sigma)
+    if not dof:
+        return None
+    p = float(chi2_dist.sf(value, dof))
+    return {"chi2": value, "dof": dof, "p_value": p, "ratio": max(ratios), "disagree": p < EXPLAINED_LEVEL}
+
+
 def design_warnings(data: MeasuredSet) -> tuple[str, ...]:
     """What about the samples limits any diagnosis: repeated inputs, equal tensions, one mounting."""
     out = []
-    inputs = np.round(np.hstack([data.tensions, data.orientations]), 9)
-    unique = len(np.unique(inputs, axis=0))
+    unique = int(operating_points(data).max()) + 1 if len(data) else 0
     if unique == 1:
         out.append(f"all {len(data)} samples have the same tensions and orientation: they repeat one operating "
-                   f"point, so the parameters' uncertainties describe that point only, and with the noise "
-                   f"estimated they rest on a residual the repeats cannot separate from an effect")
+                   f"point, so no effect can be checked on held-out operating points and none is named")
     elif unique < len(data):
-        out.append(f"{len(data) - unique} of {len(data)} samples repeat the inputs of another")
+        out.append(f"{len(data) - unique} of {len(data)} samples repeat the inputs of another (held-out checks "
+                   f"leave out whole operating points)")
     if np.all(np.ptp(data.tensions, axis=1) <= 1e-9 * np.maximum(data.tensions.max(axis=1), 1.0)):
         out.append("every sample has equal tensions in all cables: a tension bias or gain cannot be told from "
                    "the shape; vary the tension differences")
     return tuple(out)
+
+
+def outliers(fit: Fit, data: MeasuredSet, sigma_tip: float | None, sigma_theta: float | None
+             ) -> list[tuple[int, float, int]]:
+    """The samples whose residual under ``fit`` is improbable at OUTLIER_LEVEL after a Bonferroni correction for
+    the number of samples: (sample, chi^2, dof), worst first, at most a tenth of the samples.
+
+    chi^2 of a sample is its residuals over the noise; a channel's noise not given is estimated from the
+    residuals of every other sample (leaving the sample out, so that it cannot hide behind its own error).
+    """
+    from scipy.stats import chi2 as chi2_dist
+    n = len(data)
+    r_tip, r_theta = fit.tips - data.tips, fit.theta - data.thetas
+    m_tip, m_theta = np.isfinite(r_tip), np.isfinite(r_theta)
+    sq_tip = np.where(m_tip, r_tip, 0.0) ** 2
+    sq_theta = np.where(m_theta, r_theta, 0.0) ** 2
+    k = fit.x.size
+    total = m_tip.sum() + m_theta.sum()
+
+    def variance(sq: FloatArray, mask: npt.NDArray[np.bool_], sigma: float | None) -> FloatArray:
+        if sigma:
+            return np.full(n, sigma ** 2)
+        rest_ss = sq.sum() - sq.sum(axis=1)
+        rest_n = mask.sum() - mask.sum(axis=1) - k * mask.sum() / max(total, 1)
+        return np.where(rest_n > 0, rest_ss / np.maximum(rest_n, 1e-300), np.nan)
+
+    v_tip, v_theta = variance(sq_tip, m_tip, sigma_tip), variance(sq_theta, m_theta, sigma_theta)
+    found = []
+    for i in range(n):
+        chi2 = 0.0
+        if m_tip[i].any():
+            chi2 += sq_tip[i].sum() / v_tip[i]
+        if m_theta[i].any():
+            chi2 += sq_theta[i].sum() / v_theta[i]
+        dof = int(m_tip[i].sum() + m_theta[i].sum())
+        if dof and math.isfinite(chi2) and chi2_dist.sf(chi2, dof) < OUTLIER_LEVEL / n:
+            found.append((i, float(chi2), dof))
+    found.sort(key=lambda item: chi2_dist.logsf(item[1], item[2]))          # the most improbable first
+    return found[:n // 10]

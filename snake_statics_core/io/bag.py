@@ -9,6 +9,7 @@ outputs built by the same functions as the live node's
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
@@ -30,6 +31,18 @@ def jazzy_typestore() -> Any:
     """The rosbags typestore of ROS 2 Jazzy."""
     from rosbags.typesys import Stores, get_typestore
     return get_typestore(Stores.ROS2_JAZZY)
+
+
+_TOPIC = re.compile(r"/?[A-Za-z_][A-Za-z0-9_]*(?:/[A-Za-z_][A-Za-z0-9_]*)*")
+
+
+def check_topic_name(name: str, what: str) -> str:
+    """A ROS 2 topic name (tokens of letters, digits and '_', not starting with a digit, joined by single '/',
+    optionally absolute), or InputError: a recording's topic names must be ones a node can subscribe to."""
+    if not isinstance(name, str) or not _TOPIC.fullmatch(name):
+        raise InputError(f"{what}: {name!r} is not a ROS topic name (letters, digits and '_' in tokens that do not "
+                         f"start with a digit, joined by single '/')")
+    return name
 
 
 def _absolute(name: str) -> str:

@@ -29,6 +29,8 @@ from ..model.limits import MAX_POSITION, MAX_TENSION, MAX_TIP_FORCE
 from ..model.measured import MeasuredSet
 from .outputs import atomic_output
 
+from .numbers import number
+
 __all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_table_csv",
            "EstimatesWriter", "estimate_columns", "write_lines_with_cells", "COMPLIANCE_COLUMNS"]
 
@@ -61,7 +63,7 @@ class MeasuredData(MeasuredSet):
 
 def _number(text: str, where: str) -> float:
     try:
-        value = float(text)
+        value = number(text)
     except ValueError:
         raise DataFormatError(f"{where}: not a number: {text!r}") from None
     if not math.isfinite(value):
@@ -159,15 +161,18 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
         raise DataFormatError(f"{path}: cannot read: {err.strerror}") from err
     with fh:
         try:
-            first = fh.readline()
+            first, line_no = fh.readline(), 1
+            while first and not first.strip():                       # blank lines before the header
+                first, line_no = fh.readline(), line_no + 1
             try:
                 header_cells = next(csv.reader([first]), None) if first.strip() else None
             except csv.Error as err:
-                raise DataFormatError(f"{path}:1: the header is not a CSV row: {err}") from None
+                raise DataFormatError(f"{path}:{line_no}: the header is not a CSV row: {err}") from None
             if header_cells is None:
-                raise DataFormatError(f"{path}: empty file (a header line is required)")
+                raise DataFormatError(f"{path}: empty file (a header line is required)" if line_no == 1 else
+                                      f"{path}: {line_no - 1} blank line(s) and no header line")
             cols = _Columns(path, tuple(c.strip() for c in header_cells), n_cables, n_joints)
-            line_no, any_rows = 1, False
+            any_rows = False
             block: list[tuple[int, str]] = []
             for text in fh:
                 line_no += 1

@@ -1,0 +1,131 @@
+"""Diagnosis on bench data: a second cause after the first, outliers, repeats and the robot's history.
+
+Each test hides a situation in generated data and requires the diagnosis to find it, blind.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from snake_statics_core.diagnosis import diagnose
+from snake_statics_core.diagnosis.statistics import identifiable
+from snake_statics_core.io.config import load_robot_params
+from snake_statics_core.model.measured import MeasuredSet
+
+from .conftest import config
+from .test_diagnosis import THETA_NOISE, TIP_NOISE, noisy, stable_samples
+
+NO_GRAVITY = config("experiment_12link_no_gravity")
+
+
+def _repeat(k: int, *arrays):
+    return [np.repeat(a, k, axis=0) for a in arrays]
+
+
+def test_a_cause_unidentifiable_alone_is_named_second_on_top_of_the_first():
+    """Link mass ignored (the nominal file's 0) and cable friction: friction alone is not identifiable, on
+    top of the link mass it is, and both together explain the data."""
+    nominal = load_robot_params(NO_GRAVITY)
+    rng = np.random.default_rng(13)
+    data = noisy(*stable_samples("link_mass+cable_friction", np.array([0.0038, 0.05]), nominal, 12, rng), rng)
+    result = diagnose(nominal, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
+    alone = {c.name: c for c in result.candidates}["cable_friction"]
+    assert not identifiable(alone)                                    # alone: refused as unidentifiable
+    assert result.causes == ("link_mass", "cable_friction"), result.summary()
+    assert result.verdict["explained"] is True
+    assert "cable_friction" not in result.unidentifiable
+    mu = result.to_json()["parameters"]["mu"]
+    assert abs(mu - 0.05) < 0.02
+
+
+def test_one_swapped_marker_is_the_only_outlier_and_nothing_else_is_named():
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(21)
+    data = noisy(*stable_samples("none", np.zeros(0), robot, 30, rng), rng)
+    tips = np.array(data.tips)
+    tips[17] += [0.0, 0.0056, -0.0057]                                # 8 mm off: another marker's position
+    bad = MeasuredSet(data.tensions, data.orientations, tips, data.thetas, stamps=0.5 * np.arange(30))
+    for sigma in ((TIP_NOISE, THETA_NOISE), (None, None)):           # noise given, and estimated
+        result = diagnose(robot, bad, sigma_tip=sigma[0], sigma_theta=sigma[1])
+        assert result.causes == () and [o["sample"] for o in result.outliers] == [17], result.summary()
+        assert result.outliers[0]["stamp"] == 8.5 and result.outliers[0]["dof"] == 14
+        if sigma[0]:
+            assert result.verdict["explained"] is True
+    doc = result.to_json()
+    assert doc["outliers"][0]["sample"] == 17 and doc["n_samples"] == 29
+    kept = diagnose(robot, bad, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, keep_outliers=True)
+    assert kept.outliers == () and kept.verdict["explained"] is False
+
+
+def test_nothing_is_an_outlier_in_clean_data():
+    robot = load_robot_params(config("experiment_12link"))
+    for seed in (31, 32, 33):
+        rng = np.random.default_rng(seed)
+        data = noisy(*stable_samples("none", np.zeros(0), robot, 30, rng), rng)
+        result = diagnose(robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE)
+        assert result.outliers == () and result.causes == ()
+
+
+def test_repeats_measure_the_noise_and_give_an_absolute_verdict():
+    """8 tension sets measured 3 times each, noise not given, a hidden 6 g tip payload."""
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(22)
+    T, q, th, tips = stable_samples("tip_payload", np.array([0.006]), robot, 8, rng)
+    data = noisy(*_repeat(3, T, q, th, tips), rng)
+    result = diagnose(robot, data)
+    assert result.causes == ("tip_payload",)
+    assert result.noise_source == {"tip": "repeats", "theta": "repeats"}
+    assert abs(result.sigma_tip / TIP_NOISE - 1) < 0.3 and abs(result.sigma_theta / THETA_NOISE - 1) < 0.3
+    assert result.verdict["explained"] is True and "the noise the repeats measure" in result.summary()
+    doc = json.loads(json.dumps(result.to_json()))
+    assert doc["noise"]["source"] == "repeats" and doc["operating_points"] == 8
+    given = diagnose(robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE).to_json()
+    assert given["noise"]["source"] == "given" and given["noise"]["repeats"]["disagree"] is False
+
+
+def test_repeats_that_disagree_far_beyond_the_given_noise_are_said_first():
+    """The same inputs three times, the tip 2 mm higher, lower, and in between: a state that depends on the
+    path (hysteresis) or drift, which no static model fits."""
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(23)
+    T, q, th, tips = stable_samples("none", np.zeros(0), robot, 8, rng)
+    data = noisy(*_repeat(3, T, q, th, tips), rng)
+    shift = np.tile([[0.0, 0.0, 0.002], [0.0, 0.0, -0.002], [0.0, 0.0, 0.0]], (8, 1))
+    data = MeasuredSet(data.tensions, data.orientations, data.tips + shift, data.thetas)
+    result = diagnose(robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE)
+    assert result.history["disagree"] is True and result.history["ratio"] > 3
+    assert result.summary().splitlines()[1].startswith("the repeated inputs disagree by")
+    assert "hysteresis" in result.summary()
+
+
+def test_one_operating_point_repeated_names_no_cause():
+    """Six identical rows: nothing can be checked on held-out operating points, and nothing is named."""
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(24)
+    T, q, th, tips = stable_samples("base_tilt", np.array([0.05, 0.0, 0.0]), robot, 1, rng)
+    data = MeasuredSet(*_repeat(6, T, q, tips + 1e-4, th + 1e-3))
+    result = diagnose(robot, data)
+    assert result.causes == () and result.operating_points == 1
+    assert "no effect can be checked on held-out operating points" in result.summary()
+
+
+def test_the_command_line_reports_outliers_and_keeps_them_when_asked(tmp_path, capsys):
+    from snake_statics_core.cli.parser import main
+    robot_file = config("experiment_12link")
+    robot = load_robot_params(robot_file)
+    rng = np.random.default_rng(21)
+    data = noisy(*stable_samples("none", np.zeros(0), robot, 20, rng), rng)
+    tips = np.array(data.tips)
+    tips[4] += [0.008, 0.0, 0.0]
+    head = ",".join([f"tension_{j + 1}" for j in range(4)] + ["qx", "qy", "qz", "qw", "tip_x", "tip_y", "tip_z"])
+    rows = [",".join(repr(float(v)) for v in np.concatenate([data.tensions[i], data.orientations[i], tips[i]]))
+            for i in range(20)]
+    csv = tmp_path / "m.csv"
+    csv.write_text(head + "\n" + "\n".join(rows) + "\n")
+    for extra, expected in (([], [4]), (["--keep-outliers"], [])):
+        out = tmp_path / f"d{len(extra)}.json"
+        assert main(["diagnose", str(csv), "--config", str(robot_file), "--json", str(out), "--tip-sigma",
+                     repr(TIP_NOISE), "--effects", "base_tilt", *extra]) == 0, capsys.readouterr().err
+        assert [o["sample"] for o in json.loads(out.read_text())["outliers"]] == expected
