@@ -11,16 +11,16 @@ import importlib
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from snake_statics_core.errors import DataFormatError, InputError
-from snake_statics_core.io.bag import jazzy_typestore
+from snake_statics_core.io.bag import open_recording
 
-__all__ = ["RecordedMessage", "load_messages", "Player"]
+__all__ = ["RecordedMessage", "Recording", "load_messages", "Player"]
 
 
 @dataclass(frozen=True)
@@ -33,24 +33,40 @@ class RecordedMessage:
     data: bytes
 
 
-def load_messages(path: str | Path, topics: list[str] | None = None) -> list[RecordedMessage]:
-    """Every message of a recording (optionally only ``topics``), in time order."""
-    from rosbags.highlevel import AnyReader
-    path = Path(path)
-    if not path.exists():
-        raise DataFormatError(f"{path}: no such recording")
-    try:
-        with AnyReader([path], default_typestore=jazzy_typestore()) as reader:
-            have = {c.topic for c in reader.connections}
-            unknown = sorted(set(topics or ()) - have)
-            if unknown:        # an empty selection would mean every topic to rosbags: never play what was not asked
-                raise InputError(f"--topics: {', '.join(unknown)} not in {path} (topics: {', '.join(sorted(have))})")
-            wanted = [c for c in reader.connections if topics is None or c.topic in topics]
-            return [RecordedMessage(t, c.topic, c.msgtype, bytes(raw)) for c, t, raw in reader.messages(wanted)]
-    except (DataFormatError, InputError):
-        raise
-    except Exception as err:
-        raise DataFormatError(f"{path}: cannot read the recording: {err}") from err
+class Recording:
+    """The messages of a recording (optionally only ``topics``), streamed in time order: iterating reads them
+    from the file one at a time (memory stays flat however long the recording); ``topics`` maps each topic
+    played to its type, known before the first message is read."""
+
+    def __init__(self, path: str | Path, topics: list[str] | None = None) -> None:
+        self.path = Path(path)
+        reader = open_recording(self.path)
+        try:
+            have = {c.topic: c.msgtype for c in reader.connections}
+        finally:
+            reader.close()
+        unknown = sorted(set(topics or ()) - set(have))
+        if unknown:            # an empty selection would mean every topic to rosbags: never play what was not asked
+            raise InputError(f"--topics: {', '.join(unknown)} not in {path} (topics: {', '.join(sorted(have))})")
+        self.topics = {t: m for t, m in have.items() if topics is None or t in topics}
+
+    def __iter__(self) -> Iterator[RecordedMessage]:
+        reader = open_recording(self.path)
+        try:
+            wanted = [c for c in reader.connections if c.topic in self.topics]
+            try:
+                for c, t, raw in reader.messages(wanted):
+                    yield RecordedMessage(t, c.topic, c.msgtype, bytes(raw))
+            except Exception as err:
+                raise DataFormatError(f"{self.path}: cannot read the recording: {' '.join(str(err).split())}") \
+                    from err
+        finally:
+            reader.close()
+
+
+def load_messages(path: str | Path, topics: list[str] | None = None) -> Recording:
+    """The messages of a recording (optionally only ``topics``), in time order, streamed (:class:`Recording`)."""
+    return Recording(path, topics)
 
 
 def _message_class(msgtype: str):
@@ -72,15 +88,15 @@ class Player:
     clock : bool, publish /clock with the recording time before each message.
     """
 
-    def __init__(self, node: Node, messages: list[RecordedMessage], *, rate: float = 1.0, clock: bool = True):
+    def __init__(self, node: Node, messages: Recording | list[RecordedMessage], *, rate: float = 1.0,
+                 clock: bool = True):
         if not rate > 0.0:
             raise InputError(f"rate must be > 0, got {rate}")
         self.node, self.messages, self.rate = node, messages, rate
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.publishers = {}
-        for m in messages:
-            if m.topic not in self.publishers:
-                self.publishers[m.topic] = node.create_publisher(_message_class(m.msgtype), m.topic, qos)
+        topics = messages.topics if isinstance(messages, Recording) else {m.topic: m.msgtype for m in messages}
+        self.publishers = {topic: node.create_publisher(_message_class(msgtype), topic, qos)
+                           for topic, msgtype in topics.items()}
         self.clock = node.create_publisher(Clock, "/clock", qos) if clock else None
         self.published = 0
 
@@ -103,11 +119,11 @@ class Player:
     def run(self, wait: Callable[[float], None] = time.sleep,
             after: Callable[[RecordedMessage], None] | None = None) -> int:
         """Publish everything; ``wait(seconds)`` paces (spin there if needed); returns the count."""
-        if not self.messages:
-            return 0
         start_wall = time.monotonic()
-        start_log = self.messages[0].log_time
-        for m in self.messages:
+        start_log = None
+        for m in self.messages:                          # streamed: one message in memory at a time
+            if start_log is None:
+                start_log = m.log_time
             due = (m.log_time - start_log) * 1e-9 / self.rate
             delay = due - (time.monotonic() - start_wall)
             if delay > 0.0:

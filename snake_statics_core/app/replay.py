@@ -70,15 +70,19 @@ class ReplayResult:
 
 
 class _Rows:
-    """The rows of a ReplayResult, gathered chunk by chunk (only what the result holds: memory stays
-    small per message)."""
+    """The rows of a ReplayResult, gathered chunk by chunk (``keep`` False: none, memory stays flat however
+    long the recording), each chunk also handed to ``on_rows``."""
 
-    def __init__(self) -> None:
+    def __init__(self, keep: bool = True, on_rows: Callable[[Estimates, FloatArray], None] | None = None) -> None:
         self.parts: list[tuple[np.ndarray, ...]] = []
+        self.keep, self.on_rows = keep, on_rows
 
     def add(self, batch: Estimates, orientations: FloatArray) -> None:
-        self.parts.append((batch.stamps, batch.theta, batch.tip_position, batch.converged, orientations,
-                           batch.unstable))
+        if self.on_rows is not None:
+            self.on_rows(batch, orientations)
+        if self.keep:
+            self.parts.append((batch.stamps, batch.theta, batch.tip_position, batch.converged, orientations,
+                               batch.unstable))
 
     def result(self, params: RobotParams, est: Estimator, n_written: int, replaced: tuple[str, ...]) -> ReplayResult:
         shapes = ((), (params.n_joints,), (3,), (), (4,), ())
@@ -185,7 +189,8 @@ def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows
 def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None, *,
            topics: TopicNames = TopicNames(), storage: str = "mcap",
            settings: EstimatorSettings = EstimatorSettings(), base_frame: str = "base_link",
-           progress: Callable[[int, int], None] | None = None, chunk: int = 4096) -> ReplayResult:
+           progress: Callable[[int, int], None] | None = None, chunk: int = 4096, keep_rows: bool = True,
+           on_rows: Callable[[Estimates, FloatArray], None] | None = None) -> ReplayResult:
     """Estimate every tension and measurement message of a recording; write the outputs next to the inputs.
 
     The new recording (``out_path``; None = do not write) holds every input
@@ -199,10 +204,13 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     the measurement's time, as the live node publishes them (the node
     rate-limits tip_compliance; offline every estimate has one). Samples are
     solved and their outputs encoded ``chunk`` at a time while the recording
-    is written.
+    is written. ``on_rows(estimates, orientations)`` receives every chunk of
+    rows as it is solved (a CSV written as the replay goes); ``keep_rows``
+    False leaves the result's per-row arrays empty (its counts stay), so
+    memory does not grow with the recording.
     """
     est = Estimator(params, settings, frame=base_frame)
-    rows = _Rows()
+    rows = _Rows(keep_rows, on_rows)
     outputs = _stream(est, in_path, topics, rows, _Outputs(est, base_frame), chunk)
     n_written, replaced = 0, ()
     if out_path is None:

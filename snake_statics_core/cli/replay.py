@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 from typing import Any
 
-import numpy as np
 
 from ..errors import InputError, NoEquilibriumError
 from ..io.config import file_settings, load_robot_params
 from ..io.parameters import default
 from ..model.limits import NOISE_TENSION, check_range
-from ..io.outputs import check_apart, check_new_directory, check_output
+from ..io.outputs import atomic_output, check_apart, check_new_directory, check_output
 from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
@@ -90,12 +90,12 @@ def run(args: argparse.Namespace) -> int:
                                  max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,
                                  **file_settings(args.config))
     params = load_robot_params(args.config)
-    with progress("replay", "msg") as update:
+    with progress("replay", "msg") as update, contextlib.ExitStack() as stack:
+        csv = stack.enter_context(_ReplayCsv(args.csv, params.n_joints)) if args.csv else None
         result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
-                        base_frame=args.base_frame, progress=update)
-    if args.csv:
-        _write_replay_csv(args.csv, params, result)
-    n_ok = int(np.count_nonzero(result.converged))
+                        base_frame=args.base_frame, progress=update, keep_rows=False,
+                        on_rows=None if csv is None else csv.write)
+    n_ok = result.counts.get("estimated", 0)
     n_tensions = result.counts.get("tensions", 0)
     print(f"{n_ok} of {n_tensions} tension messages estimated; {result.n_written} messages -> {args.out}")
     if result.replaced:
@@ -108,15 +108,32 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_replay_csv(path: str, params, result) -> None:
-    from ..io.measured import write_table_csv
-    header = (["stamp"] + [f"est_theta_{k + 1}" for k in range(params.n_joints)]
-              + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged", "est_unstable"])
-    rows = []
-    for i, stamp in enumerate(result.stamps):
-        ok = bool(result.converged[i])
-        values = ([repr(float(v)) for v in result.theta[i]] + [repr(float(v)) for v in result.tips[i]]
-                  if ok else [""] * (params.n_joints + 3))
-        rows.append([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
-                    + [str(ok).lower(), str(bool(result.unstable[i])).lower() if ok else ""])
-    write_table_csv(path, header, rows)
+class _ReplayCsv:
+    """replay --csv, written chunk by chunk as the replay solves (memory stays flat), atomically."""
+
+    def __init__(self, path: str, n_joints: int) -> None:
+        self.path, self.nj = path, n_joints
+
+    def __enter__(self) -> "_ReplayCsv":
+        self._atomic = atomic_output(self.path)
+        self._fh = self._atomic.__enter__().open("w", newline="", encoding="utf-8")
+        header = (["stamp"] + [f"est_theta_{k + 1}" for k in range(self.nj)]
+                  + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged", "est_unstable"])
+        self._fh.write(",".join(header) + "\r\n")
+        return self
+
+    def write(self, batch: Any, orientations: Any) -> None:
+        rows = []
+        for i, stamp in enumerate(batch.stamps):
+            ok = bool(batch.converged[i])
+            values = ([repr(float(v)) for v in batch.theta[i]] + [repr(float(v)) for v in batch.tip_position[i]]
+                      if ok else [""] * (self.nj + 3))
+            rows.append(",".join([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
+                                 + [str(ok).lower(), str(bool(batch.unstable[i])).lower() if ok else ""]) + "\r\n")
+        self._fh.write("".join(rows))
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            self._fh.close()
+        finally:
+            self._atomic.__exit__(*exc)

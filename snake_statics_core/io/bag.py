@@ -20,8 +20,8 @@ import numpy.typing as npt
 from ..errors import DataFormatError, InputError
 from .outputs import atomic_directory
 
-__all__ = ["TopicNames", "EXPECTED_TYPES", "recording_messages", "write_recording", "write_messages", "jazzy_typestore",
-           "STORAGE_FORMATS"]
+__all__ = ["open_recording", "TopicNames", "EXPECTED_TYPES", "recording_messages", "write_recording",
+           "write_messages", "jazzy_typestore", "STORAGE_FORMATS"]
 
 STORAGE_FORMATS = ("mcap", "sqlite3")
 FloatArray = npt.NDArray[np.float64]
@@ -85,6 +85,20 @@ def _reader(path: Path):
         raise DataFormatError(f"{path}: not a readable rosbag2 recording: {err}") from err
 
 
+def open_recording(path: str | Path) -> Any:
+    """The recording at ``path`` opened for reading (a rosbags AnyReader; close it), or DataFormatError naming
+    the file: every reader of a recording opens it here, so a damaged metadata.yaml is one clear line."""
+    path = Path(path)
+    if not path.exists():
+        raise DataFormatError(f"{path}: no such recording")
+    reader = _reader(path)
+    try:
+        reader.open()
+    except Exception as err:                               # rosbags raises several kinds
+        raise DataFormatError(f"{path}: cannot open the recording: {' '.join(str(err).split())}") from err
+    return reader
+
+
 def _same_definition(ts: Any, reference: Any, msgtype: str) -> bool:
     """Whether ``msgtype`` and every type it nests have the same fields in both typestores."""
     todo, seen = [msgtype], set()
@@ -122,15 +136,9 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
         Not a recording, truncated/corrupt data, no tension topic, or a topic of the wrong type.
     """
     path = Path(path)
-    if not path.exists():
-        raise DataFormatError(f"{path}: no such recording")
-    reader = _reader(path)
+    reader = open_recording(path)
     names = {k: topics.absolute(k) for k in EXPECTED_TYPES}
     keys = {v: k for k, v in names.items()}
-    try:
-        reader.open()
-    except Exception as err:
-        raise DataFormatError(f"{path}: cannot open the recording: {err}") from err
     try:
         by_topic = {c.topic: c for c in reader.connections}
         if names["cable_tensions"] not in by_topic:
@@ -208,8 +216,7 @@ def write_recording(in_path: str | Path, out_path: str | Path, topics: list[tupl
 def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tuple[str, str]],
                      outputs: Iterator[tuple[int, int, bytes]], progress: Callable[[int, int], None] | None,
                      replace: set[str]) -> tuple[int, list[str]]:
-    reader = _reader(Path(in_path))
-    reader.open()
+    reader = open_recording(in_path)
     written = 0
     try:
         with writer:
