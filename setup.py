@@ -53,7 +53,7 @@ setup(
     zip_safe=False,
     entry_points={
         "console_scripts": [
-            "snake-statics = snake_statics_ros.cli:main",
+            "snake-statics = snake_statics_ros.node_main:cli_main",
             "snake_statics_node = snake_statics_ros.node_main:main",
             "snake_statics_managed_node = snake_statics_ros.node_main:managed_main",
         ],

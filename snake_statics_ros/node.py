@@ -675,6 +675,27 @@ def _namespace_proof(argv: list[str], directory: str) -> list[str]:
     return out
 
 
+def _init_quietly(argv: list[str]) -> None:
+    """rclpy.init with rcl's own log lines held back: on a failure the error line says it all (rcl would print
+    its own lines first); on success they are passed on as they were."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    held = tempfile.TemporaryFile()
+    os.dup2(held.fileno(), 2)
+    ok = False
+    try:
+        rclpy.init(args=argv)
+        ok = True
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        if ok:
+            held.seek(0)
+            sys.stderr.write(held.read().decode(errors="replace"))
+            sys.stderr.flush()
+        held.close()
+
+
 def main(args: list[str] | None = None, *, managed: bool = False) -> int:
     """Entry point of ``snake_statics_node`` (``ros2 run snake_statics_ros snake_statics_node``).
 
@@ -687,7 +708,7 @@ def main(args: list[str] | None = None, *, managed: bool = False) -> int:
     try:
         with tempfile.TemporaryDirectory(prefix="snake_statics_params_") as directory:
             argv = _namespace_proof(sys.argv if args is None else args, directory)
-            rclpy.init(args=argv)              # rcl reads the parameter files here: the copies may go after
+            _init_quietly(argv)                # rcl reads the parameter files here: the copies may go after
         node = ManagedSnakeStaticsNode() if managed else SnakeStaticsNode()
         # What exists now (modules, the warmed-up pipeline) lives as long as the process: frozen, the
         # collector no longer walks it. On 5000 messages through the estimator: 42 ms of collections,

@@ -1,4 +1,7 @@
-"""Entry point of ``snake_statics_node``: one BLAS thread, then the node.
+"""Entry points: ``snake_statics_node``, ``snake_statics_managed_node`` and ``snake-statics``.
+
+Kept light: the heavy imports (numpy, rclpy) happen inside, where a Ctrl-C
+during start-up becomes one line and status 130 instead of a traceback.
 
 The node's matrices are at most n_links x n_links (12 x 12 here): threads of
 the BLAS library only add wake-ups and contend for the cores with the DDS
@@ -11,20 +14,37 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["main", "managed_main"]
+__all__ = ["main", "managed_main", "cli_main"]
+
+
+def _interrupted() -> int:
+    print("error: interrupted during start-up", file=sys.stderr)
+    return 130
 
 
 def main(args: list[str] | None = None, *, managed: bool = False) -> int:
     """``ros2 run snake_statics_ros snake_statics_node``."""
     for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
-    from .node import main as node_main
+    try:
+        from .node import main as node_main
+    except KeyboardInterrupt:
+        return _interrupted()
     return node_main(args, managed=managed)
 
 
 def managed_main(args: list[str] | None = None) -> int:
     """``ros2 run snake_statics_ros snake_statics_managed_node``: the lifecycle node (configure, activate, ...)."""
     return main(args, managed=True)
+
+
+def cli_main(argv: list[str] | None = None) -> int:
+    """``snake-statics``: the command line (:func:`snake_statics_ros.cli.main`)."""
+    try:
+        from .cli import main as cli
+    except KeyboardInterrupt:
+        return _interrupted()
+    return cli(argv)
 
 
 if __name__ == "__main__":

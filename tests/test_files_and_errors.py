@@ -338,3 +338,40 @@ def test_force_keeps_a_files_permissions_and_writes_through_a_symbolic_link(caps
         assert code == 0, err
     assert private.stat().st_mode & 0o777 == 0o600 and private.read_text().startswith("tension_1,")
     assert link.is_symlink() and target.read_text().startswith("tension_1,")
+
+
+@pytest.mark.parametrize("exe", ["snake_statics_node", "snake-statics"])
+def test_ctrl_c_during_start_up_is_at_most_one_line(exe):
+    """SIGINT at any moment of start-up (imports, rcl's init, the warm-up): no traceback, at most one line."""
+    import signal
+    import time
+    args = (["--ros-args", "--params-file", ROBOT] if exe == "snake_statics_node" else
+            ["solve", "--config", ROBOT, "--tensions", "1,1,1,2"])
+    for delay in (0.05, 0.15, 0.3, 0.6, 1.0):
+        proc = subprocess.Popen([str(Path(sys.executable).parent / exe), *args], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True,
+                                env=dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50)))
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        lines = [line for line in err.splitlines() if line.strip() and "[INFO]" not in line]
+        assert "Traceback" not in err and len(lines) <= 1, (delay, err)
+        # (-2: the signal came before the interpreter took it over, on a busy machine: it died silently)
+        assert proc.returncode in (0, 130) or proc.returncode == -signal.SIGINT and not lines, \
+            (delay, proc.returncode, err)
+
+
+def test_a_malformed_metadata_yaml_is_one_line_for_every_reader(capsys, tmp_path):
+    import shutil
+    rec = tmp_path / "rec"
+    shutil.copytree(ROOT / "msg_examples" / "recordings" / "turning_base", rec)
+    for text in ("rosbag2_bagfile_information: [\n", "x: 1\n"):
+        (rec / "metadata.yaml").write_text(text)
+        for args in (["replay", str(rec), "--config", ROBOT, "--out", str(tmp_path / "o")],
+                     ["diagnose", str(rec), "--config", ROBOT, "--json", str(tmp_path / "d.json")]):
+            code, _, err = run(capsys, *args)
+            one_error_line(code, err, "cannot open the recording")
+    from snake_statics_core.errors import DataFormatError
+    from snake_statics_ros.player import load_messages
+    with pytest.raises(DataFormatError, match="cannot open the recording"):
+        load_messages(rec)
