@@ -375,3 +375,22 @@ def test_a_malformed_metadata_yaml_is_one_line_for_every_reader(capsys, tmp_path
     from snake_statics_ros.player import load_messages
     with pytest.raises(DataFormatError, match="cannot open the recording"):
         load_messages(rec)
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc, a directory nobody can write in")
+def test_an_unwritable_directory_is_refused_before_any_work(capsys, tmp_path):
+    """Root may write anywhere a permission check looks: the directory is probed by writing in it."""
+    data = tmp_path / "in.csv"
+    data.write_text("tension_1,tension_2,tension_3,tension_4\n1,1,1,2\n", encoding="utf-8")
+    table3 = str(ROOT / "msg_examples" / "measured" / "paper_table3.csv")
+    cases = [(["solve", "--config", ROBOT, "--input", str(data), "--output", "/proc/x.csv"], "--output"),
+             (["diagnose", table3, "--config", ROBOT, "--json", str(tmp_path / "d.json"), "--report", "/proc/rep"],
+              "--report"),
+             (["replay", str(ROOT / "msg_examples" / "recordings" / "turning_base"), "--config", ROBOT, "--out",
+               "/proc/rec"], "--out"),
+             (["urdf", "--config", ROBOT, "--output", "/proc/r.urdf"], "--output")]
+    for args, what in cases:
+        code, out, err = run(capsys, *args)
+        one_error_line(code, err, f"{what} /proc/")
+        assert "cannot write in /proc" in err and out == ""           # nothing computed, nothing printed
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv"]

@@ -124,6 +124,17 @@ def _refuse_inputs(out: Path, what: str, inputs: Sequence[str | Path]) -> None:
                               f"file of a recording stands for the whole recording); choose another place")
 
 
+def _probe_writable(directory: Path, what: str, out: Path) -> None:
+    """Create and remove a file in ``directory``: an output there must be writable before any work starts (a
+    read-only mount, /proc, a directory without permission; a permission check alone says yes to root)."""
+    import tempfile
+    try:
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as err:
+        raise OutputError(f"{what} {out}: cannot write in {directory}: {err.strerror or err}") from err
+
+
 def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = (), force: bool = False) -> Path:
     """Refuse an output that is (or is inside) an input, a directory, in a missing directory, or exists without
     ``force``.
@@ -142,6 +153,7 @@ def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = 
         raise OutputError(f"{what} {out}: the directory {out.parent} does not exist")
     if out.exists() and not force:
         raise OutputError(f"{what} {out} exists: pass --force to replace it")
+    _probe_writable(out.parent, what, out)
     return out
 
 
@@ -155,6 +167,7 @@ def check_new_directory(path: str | Path, *, what: str, inputs: Sequence[str | P
         raise OutputError(f"{what} {out} exists: choose a new output recording")
     if not out.parent.is_dir():
         raise OutputError(f"{what} {out}: the directory {out.parent} does not exist")
+    _probe_writable(out.parent, what, out)
     return out
 
 
