@@ -39,3 +39,20 @@ def test_nothing_is_shown_when_stderr_is_not_a_terminal(capsys, tmp_path):
     code, _, err = run(capsys, "solve", "--config", str(config("experiment_12link")), "--input",
                        str(tmp_path / "in.csv"), "--output", str(tmp_path / "o.csv"))
     assert code == 0 and err == ""
+
+
+def test_diagnose_and_estimate_force_show_a_bar_on_a_terminal(tmp_path, monkeypatch):
+    from snake_statics_core.cli.parser import main
+    from .conftest import ROOT
+    table3 = str(ROOT / "msg_examples" / "measured" / "paper_table3.csv")
+    for args, words in ((["diagnose", table3, "--config", str(config("experiment_12link_no_gravity")), "--json",
+                          str(tmp_path / "d.json"), "--effects", "link_mass", "base_tilt"], ("diagnose", "fit/s")),
+                        (["estimate-force", table3, "--config", str(config("experiment_12link")), "--output",
+                          str(tmp_path / "f.csv"), "--tip-sigma", "0.001", "--theta-sigma", "0.01"],
+                         ("estimate-force", "row/s"))):
+        terminal = _Terminal()
+        monkeypatch.setattr(sys, "stderr", terminal)
+        assert main(args) in (0, 1)
+        monkeypatch.undo()
+        shown = terminal.getvalue()
+        assert all(w in shown for w in words), shown

@@ -11,6 +11,7 @@ from ..errors import InputError, OutputError
 from ..io.config import load_robot_params
 from ..io.outputs import check_apart, check_new_directory, check_output, write_text
 from .args import add_noise_options, add_solver_option, check_noise_options
+from .progress import progress
 
 from ..io.numbers import integer, number
 
@@ -77,9 +78,10 @@ def run(args: argparse.Namespace) -> int:
         for name in REPORT_FILES:
             if report.is_dir():
                 check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
-    result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
-                      folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver,
-                      keep_outliers=args.keep_outliers)
+    with progress("diagnose", "fit") as update:
+        result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
+                          folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver,
+                          keep_outliers=args.keep_outliers, progress=update)
     doc = result.to_json()
     write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
     print(doc["summary"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -12,8 +13,12 @@ from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
 from .args import add_noise_options, add_solver_option, check_noise_options
+from .progress import progress
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "run", "FORCE_CHUNK"]
+
+#: Rows estimated together (the progress bar moves once a chunk).
+FORCE_CHUNK = 256
 
 
 def add_parser(sub: Any) -> None:
@@ -29,7 +34,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.force_estimation import estimate_tip_forces, measured_counts
+    from ..analysis.force_estimation import ForceEstimates, estimate_tip_forces, measured_counts
     from ..io.measured import read_measured_csv, write_lines_with_cells
     check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
     check_noise_options(args)
@@ -48,8 +53,15 @@ def run(args: argparse.Namespace) -> int:
     if data.theta_measured.any() and args.theta_sigma is None:
         raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad]")
     T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
-    est = estimate_tip_forces(params, T, gravity, data.tips, data.thetas, sigma_tip=args.tip_sigma,
-                              sigma_theta=args.theta_sigma, solver=args.solver)
+    parts = []
+    with progress("estimate-force", "row", len(data)) as update:     # rows are independent: chunks show progress
+        for start in range(0, len(data), FORCE_CHUNK):
+            rows = slice(start, start + FORCE_CHUNK)
+            parts.append(estimate_tip_forces(params, T[rows], gravity[rows], data.tips[rows], data.thetas[rows],
+                                             sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma,
+                                             solver=args.solver))
+            update(min(start + FORCE_CHUNK, len(data)))
+    est = ForceEstimates(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(ForceEstimates)))
     columns = ["est_force_x", "est_force_y", "est_force_z", "cov_force_xx", "cov_force_xy", "cov_force_xz",
                "cov_force_yy", "cov_force_yz", "cov_force_zz", "est_force_chi2", "est_force_dof",
                "est_force_converged"]

@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
@@ -102,13 +103,15 @@ class Diagnosis:
 def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
              sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
              seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
-             max_causes: int = 3, keep_outliers: bool = False) -> Diagnosis:
+             max_causes: int = 3, keep_outliers: bool = False,
+             progress: Callable[[int, int | None], None] | None = None) -> Diagnosis:
     """:func:`select` on ``data``; then, unless ``keep_outliers``, the samples whose residual under the final
     model is improbable (:func:`~.statistics.outliers`: 1 % after a Bonferroni correction, at most a tenth of
     the samples) are excluded and the selection is made again on the rest; ``Diagnosis.outliers`` names them
     (their 0-based row in the data, stamp, chi^2 and dof)."""
     options = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
-                   solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes)
+                   solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
+                   progress=_Progress(progress))
     first = select(params, data, **options)
     if keep_outliers:
         return first
@@ -132,10 +135,27 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     return replace(second, summary_text=text, report=diagnosis_json(second, text))
 
 
+class _Progress:
+    """Counts the fits a diagnosis makes (a fit of the whole data or of one fold's training set) for a
+    ``progress(done, total)`` callback; the total grows as selection goes on (it is not known before)."""
+
+    def __init__(self, callback: Callable[[int, int | None], None] | None) -> None:
+        self.callback, self.done, self.total = callback, 0, 0
+
+    def expect(self, more: int) -> None:
+        self.total += more
+        self.tick(0)
+
+    def tick(self, n: int = 1) -> None:
+        self.done += n
+        if self.callback is not None:
+            self.callback(self.done, max(self.total, self.done))
+
+
 def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
            sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
            seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
-           max_causes: int = 3) -> Diagnosis:
+           max_causes: int = 3, progress: _Progress | None = None) -> Diagnosis:
     """Explain what the nominal model gets wrong on ``data`` by effects, or none.
 
     The best single effect (lowest BIC, confirmed on held-out samples and by
@@ -184,12 +204,18 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         sigma_tip = pure.sigma_tip
     if not given_theta and pure.sigma_theta:
         sigma_theta = pure.sigma_theta
+    bar = progress if progress is not None else _Progress(None)
+    bar.expect(1 + len(candidates) + 2 * min(folds, len(data)))     # the nominal, every candidate, two held-outs
     baseline = fit_effect(effect("none", params), params, data, solver=solver, gravity=gravity)
+    bar.tick()
     if not baseline.converged:
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
     theta0 = baseline.theta
-    fits = [fit_effect(e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
-                       solver=solver, gravity=gravity) for e in candidates]
+    fits = []
+    for e in candidates:
+        fits.append(fit_effect(e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
+                               solver=solver, gravity=gravity))
+        bar.tick()
     warnings = design_warnings(data)
     # a parameter known to no better than ten times its typical size is not identified by these data: its
     # effect alone is never the first cause (on top of a chosen cause it may be: judged at each step)
@@ -209,6 +235,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     def held_out_errors(eff: Effect) -> dict[str, float]:
         th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 or len(parts) < 2 else   # (one point: none)
                   held_out(eff, params, data, parts, noise[0], noise[1], theta0, solver, gravity))
+        bar.tick(len(parts) if eff.size else 0)
         out = {}
         for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
             if (n_tip if key == "tip_rmse" else n_theta):
@@ -225,8 +252,10 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         return total
 
     def joint_fit(chosen: list[Effect], start: Fit) -> Fit:
-        return fit_effect(combine(chosen), params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-                          theta0=start.theta, solver=solver, gravity=gravity)
+        out = fit_effect(combine(chosen), params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
+                         theta0=start.theta, solver=solver, gravity=gravity)
+        bar.tick()
+        return out
 
     def usable(f: Fit) -> bool:
         return f.converged and not f.at_bound and identifiable(f)
@@ -250,6 +279,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
             if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
                 break                                           # explained by the noise: nothing more to name
             chosen = list(fit.effect.parts)
+            bar.expect(len(candidates) - len(chosen) + len(parts))
             # every candidate not chosen, those unidentifiable or refused alone too: identifiability, bounds
             # and the likelihood-ratio test are judged on top of the causes chosen so far
             trials = [f for f in (joint_fit(chosen + [e], fit) for e in candidates
