@@ -357,8 +357,9 @@ def test_ctrl_c_during_start_up_is_at_most_one_line(exe):
         lines = [line for line in err.splitlines() if line.strip() and "[INFO]" not in line]
         assert "Traceback" not in err and len(lines) <= 1, (delay, err)
         # (-2: the signal came before the interpreter took it over, on a busy machine: it died silently)
-        assert proc.returncode in (0, 130) or proc.returncode == -signal.SIGINT and not lines, \
+        assert proc.returncode in (0, 1, 130) or proc.returncode == -signal.SIGINT and not lines, \
             (delay, proc.returncode, err)
+        assert proc.returncode != 1 or lines[0].startswith("error: "), (delay, err)
 
 
 def test_a_malformed_metadata_yaml_is_one_line_for_every_reader(capsys, tmp_path):

@@ -1,4 +1,4 @@
-"""The estimator's predicted warm start: an accelerator only (the same equilibria as cold solves)."""
+"""One answer per input: the estimator solves every sample from the cold start, whatever came before."""
 
 from __future__ import annotations
 
@@ -16,30 +16,50 @@ def _msg(i, tensions):
               effort=list(tensions), position=[], velocity=[])
 
 
-def test_a_slow_ramp_is_solved_in_one_newton_step_and_equals_cold_solves(experiment_robot):
+def test_a_slow_ramp_equals_cold_solves(experiment_robot):
     est = Estimator(experiment_robot, EstimatorSettings())
-    iterations = []
     for i in range(60):
         s = i / 2000
         T = [0.98 + 2.0 * s, 0.98, 0.98 + s, 1.96 + 2.0 * (1 - s)]
         out = est.tension_message(_msg(i, T), 0.0)
         cold = solve(experiment_robot, make_load(experiment_robot, T))
-        np.testing.assert_allclose(out.estimate.theta, cold.theta, atol=1e-10)
-        iterations.append(out.result.iterations)
-    assert all(k == 1 for k in iterations[1:]), iterations       # the predictor lands within the chord test
+        np.testing.assert_array_equal(out.estimate.theta, cold.theta)
 
 
-def test_a_jump_falls_back_and_still_equals_the_cold_solve(experiment_robot):
+def test_inputs_with_two_stable_equilibria_get_one_answer_on_every_path(experiment_robot, tmp_path, capsys):
+    """Random tensions in a row: a warm start from the previous row found another stable equilibrium than
+    the cold solve for some of them (up to 2.6 rad apart); the node's estimator, a chunk of the replay, the
+    single solve and solve --input now agree on every row."""
+    from snake_statics_core.cli.parser import main
+    from snake_statics_core.solvers import solve_batch
+    from snake_statics_core.model.loads import batch_inputs
+    rng = np.random.default_rng(7)
+    T = rng.uniform(0.3, 3.0, (3000, 4))
     est = Estimator(experiment_robot, EstimatorSettings())
-    for i, T in enumerate(([0.98, 0.98, 0.98, 1.96], [4.0, 0.5, 0.5, 0.5], [0.5, 4.0, 0.5, 0.5])):
-        out = est.tension_message(_msg(i, T), 0.0)
-        cold = solve(experiment_robot, make_load(experiment_robot, T))
-        assert out.estimate is not None
-        np.testing.assert_allclose(out.estimate.theta, cold.theta, atol=1e-10)
+    outs = [est.tension_message(_msg(i, T[i]), 0.0) for i in range(len(T))]
+    one = np.array([o.estimate.theta if o.ok else np.full(11, np.nan) for o in outs])
+    chunk = Estimator(experiment_robot, EstimatorSettings())
+    batch = chunk.estimate([chunk.prepare(_msg(i, T[i]), 0.0) for i in range(len(T))], 0.0, covariance=False)
+    Tc, g = batch_inputs(experiment_robot, T, np.tile([0.0, 0.0, 0.0, 1.0], (len(T), 1)))
+    cold = solve_batch(experiment_robot, Tc, g)
+    assert cold.converged.sum() > 2900
+    expected = np.where(cold.converged[:, None], cold.theta, np.nan)
+    np.testing.assert_allclose(one, expected, atol=1e-9)
+    np.testing.assert_allclose(batch.theta, expected, atol=1e-9)
+    csv = tmp_path / "rows.csv"
+    csv.write_text("tension_1,tension_2,tension_3,tension_4\n" + "".join(",".join(repr(float(v)) for v in row)
+                                                                      + "\n" for row in T))
+    from .conftest import config
+    assert main(["solve", "--config", str(config("experiment_12link")), "--input", str(csv), "--output",
+                 str(tmp_path / "o.csv")]) in (0, 1)
+    import csv as csvlib
+    rows = list(csvlib.DictReader(open(tmp_path / "o.csv")))
+    cli = np.array([[float(r[f"est_theta_{k + 1}"] or "nan") for k in range(11)] for r in rows])
+    np.testing.assert_allclose(cli, expected, atol=1e-9)
 
 
 def test_warm_up_leaves_the_estimator_as_it_was(experiment_robot):
-    """warm_up runs the pipeline on a twin: no counts, no history, no warm start left behind."""
+    """warm_up runs the pipeline on a twin: no counts, no history left behind."""
     warmed, fresh = Estimator(experiment_robot), Estimator(experiment_robot)
     outcome = warmed.warm_up()
     assert outcome.estimate is not None                  # equal 1 N tensions have an equilibrium here

@@ -3,7 +3,7 @@
 It takes the input messages (rclpy or rosbags objects alike: only their
 fields are read) and returns typed outcomes. For each ``cable_tensions``
 message it validates the tensions, applies the time policy, pairs the
-message with an orientation, solves (warm, then cold), propagates the
+message with an orientation, solves (from the cold start), propagates the
 input noise and packs the estimate; for each ``measured_*`` message it
 estimates the tip force. Nothing here imports ROS.
 
@@ -11,8 +11,8 @@ Policies (docs/CONVENTIONS.md, "Estimator policies"):
 
 - duplicate: a tension message stamped like the previous accepted one is
   rejected (``duplicate_stamp``);
-- time going back (a replay restarting, or one stamp glitching): the warm
-  start and the solved-sample history are cleared, the jump is counted and
+- time going back (a replay restarting, or one stamp glitching): the
+  solved-sample history is cleared, the jump is counted and
   the message is processed; orientations are kept (they pair by stamp, so
   one stamped after a tension is never used for it);
 - orientation: the latest orientation stamped at or before the tensions,
@@ -21,11 +21,12 @@ Policies (docs/CONVENTIONS.md, "Estimator policies"):
   one has, never again: a tension message with no orientation at or before
   its stamp is rejected (``orientation_missing``), whether the orientation
   arrives late or is stamped in the future;
-- warm start: the previous solution, moved to first order by the inputs'
-  change (:meth:`Estimator._warm_start`), is only an accelerator. A warm solve
-  that does not converge, or ends on an unstable equilibrium, is solved
-  again cold and the cold result is the answer, so the outcome does not
-  depend on the history where a cold solve is unambiguous;
+- one answer per input: every sample is solved from the same cold start (the
+  no-gravity angles), never from the previous solution, so the node, the
+  replay, ``solve`` and ``solve --input`` give the same equilibrium. Where an
+  input has more than one stable equilibrium a warm start picked the one nearest
+  the previous sample (91 of 50,000 random rows disagreed with the cold solve by
+  up to 2.6 rad);
 - measurements pair with the latest solved tension sample of the current
   timeline at or before their stamp, at most ``max_measurement_age`` older.
 
@@ -54,7 +55,7 @@ from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
 from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
                               orientation_from_message, tensions_from_message)
-from ..model.geometry import normalize_quaternion, quaternion_multiply, quaternion_to_matrix, vex
+from ..model.geometry import normalize_quaternion, quaternion_multiply, quaternion_to_matrix
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
@@ -64,7 +65,7 @@ from .estimates import Estimate, Estimates, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
 __all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "PairedMeasurement",
-           "Estimator", "check_frame_name", "solve_in_order", "FORCE_REJECTIONS", "ORIENTATION_TIMEOUTS",
+           "Estimator", "check_frame_name", "FORCE_REJECTIONS", "ORIENTATION_TIMEOUTS",
            "ORIENTATION_BUFFER", "HISTORY"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -313,8 +314,6 @@ class Estimator:
         self._settings = settings
         self.counts = Counters(window)
         self.rejections = Counters(window)
-        self._theta: FloatArray | None = None
-        self._inputs: tuple[FloatArray, FloatArray, FloatArray] | None = None   # of _theta: T, R_wb, D
         self._last_stamp = -1
         self._orient_stamps: list[int] = []
         self._orient_values: list[tuple[FloatArray, FloatArray | None]] = []
@@ -330,8 +329,6 @@ class Estimator:
     @settings.setter
     def settings(self, new: EstimatorSettings) -> None:
         self._cables = self._cable_names(new)
-        if new.solver != self._settings.solver or new.gravity_compensation != self._settings.gravity_compensation:
-            self._theta = None
         self._settings = new
 
     def _cable_names(self, settings: EstimatorSettings) -> tuple[str, ...]:
@@ -425,39 +422,17 @@ class Estimator:
         load = load_of(self.params, tensions, q, gravity=self._settings.gravity_compensation)   # checked
         return Prepared(stamp, tensions, q, q_cov, age, load, reset, held)
 
-    def _warm_start(self, prepared: Prepared, rotation: FloatArray | None) -> FloatArray | None:
-        """The previous solution moved to first order by the inputs' change (a predictor step), or None.
-
-        theta_prev + D (dT, delta), D = d theta / d(tensions, world tilt) at the previous equilibrium
-        (computed for its covariance anyway); delta is the world-frame rotation from the previous
-        orientation to this one. A predicted move beyond 0.2 rad, or toward the joint limits, falls
-        back to theta_prev. Either way it only speeds up the solve (see the policy). ``rotation`` is
-        R(q_wb) of ``prepared`` (None only when there is no predictor).
-        """
-        if self._theta is None or self._inputs is None or rotation is None:
-            return self._theta
-        T_old, R_old, D = self._inputs
-        delta = vex(rotation @ R_old.T)                                            # Exp(delta), delta small
-        step = D @ np.concatenate([prepared.tensions - T_old, delta])
-        guess = self._theta + step
-        if not (np.abs(step).max() <= 0.2 and np.abs(guess).max() < 0.95 * np.pi / 2):
-            return self._theta
-        return guess
-
     def estimate(self, prepared: Sequence[Prepared], now: float | Sequence[float] | None = None, *,
                  covariance: bool = True, compliance: bool = False) -> Estimates:
         """Solve prepared samples, in order, and build their estimates: one row (the node) or a chunk (the replay).
 
-        One sample is solved warm, then cold (see the policy); several are solved together by
-        :func:`solve_in_order`. Either way the rows' counters, the solved-sample history (cleared where
-        time went back) and the warm start are kept here. ``now`` [s] is one time for every row or one
+        Every sample is solved from the cold start (see the policy), one alone or several batched. The
+        rows' counters and the solved-sample history (cleared where time went back) are kept here. ``now`` [s] is one time for every row or one
         per row; ``covariance`` and ``compliance`` False leave those None (the node, when nobody
         subscribes to them).
         """
         n = len(prepared)
         times = [self._now(now)] * n if now is None or np.ndim(now) == 0 else [float(v) for v in now]
-        if any(p.reset for p in prepared):                 # a new timeline: nothing of the old one helps
-            self._theta, self._inputs = None, None
         t0 = time.perf_counter()
         single, frames = None, None
         if n == 1:
@@ -469,7 +444,8 @@ class Estimator:
         else:
             T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
             G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
-            results, sensitivity = solve_in_order(self.params, T, G, self._settings), None
+            cfg = self._settings
+            results, sensitivity = solve_batch(self.params, T, G, solver=cfg.solver, **cfg.solver_options()), None
         solve_time = time.perf_counter() - t0
         ok = np.flatnonzero(results.converged)
         if frames is None:
@@ -513,28 +489,17 @@ class Estimator:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
                                        f"{results.messages[last]}", prepared[last], result, solve_time=solve_time)
-        if n > 1:                                          # the next single solve starts from the last row
-            self._theta = results.theta[last].copy() if out.converged[last] else None
-            self._inputs = None
         return out
 
     def _solve_one(self, prepared: Prepared, *, sensitivity: bool = True) -> tuple[SolveResult, FloatArray | None]:
-        """Solve one sample warm, then cold (see the policy); its result and, with ``sensitivity``, its input
-        sensitivity (for the covariance and the next predictor), None where it did not converge. Without it
-        the next warm start is this solution itself: with the compiled solve, the Newton step the predictor
-        saves costs less than the sensitivity (about 5 against 25 us)."""
+        """Solve one sample from the cold start; its result and, with ``sensitivity``, its input sensitivity
+        (for the covariance), None where it did not converge."""
         cfg = self._settings
-        rotation = quaternion_to_matrix(prepared.orientation) if sensitivity or self._inputs is not None else None
-        res = solve(self.params, prepared.load, solver=cfg.solver, theta0=self._warm_start(prepared, rotation),
-                    **cfg.solver_options())
-        if self._theta is not None and (not res.converged or res.unstable):      # only an accelerator
-            res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
+        res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
         D = None
-        self._theta, self._inputs = (res.theta if res.converged else None), None
         if res.converged and sensitivity:
             D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,
-                                  res.jacobian, rotation)
-            self._inputs = (prepared.tensions, rotation, D)
+                                  res.jacobian, quaternion_to_matrix(prepared.orientation))
         return res, D
 
     def warm_up(self) -> TensionOutcome:
@@ -637,45 +602,3 @@ class Estimator:
         reason = FORCE_REJECTIONS[status]
         self.reject(reason, now)
         return WrenchOutcome(stamp, reason, f"estimated_tip_wrench: {status.value}")
-
-
-def solve_in_order(params: RobotParams, tensions: FloatArray, gravity: FloatArray, settings: EstimatorSettings,
-                   stride: int = 8) -> BatchSolveResult:
-    """Batched solves of samples in time order (a chunk of a recording) with the estimator's warm-start policy.
-
-    Every ``stride``-th sample is solved cold and the others start from the
-    seed before them; a warm result that did not converge or is unstable is
-    solved again cold and the cold result is kept, as for one sample.
-    """
-    n = tensions.shape[0]
-    options = dict(solver=settings.solver, **settings.solver_options())
-    if settings.solver != "newton" or n < 4 * stride:
-        return solve_batch(params, tensions, gravity, **options)
-    seeds = np.arange(0, n, stride)
-    first = solve_batch(params, tensions[seeds], gravity[seeds], **options)
-    seed_of = (np.arange(n) // stride) * stride
-    start = first.theta[np.searchsorted(seeds, seed_of)]
-    rest = np.setdiff1d(np.arange(n), seeds)
-    usable = first.converged[np.searchsorted(seeds, seed_of[rest])]
-    theta = np.empty((n, params.n_joints))
-    conv = np.zeros(n, dtype=bool)
-    unstable = np.zeros(n, dtype=bool)
-    iters = np.zeros(n, dtype=np.int64)
-    resid = np.full(n, np.nan)
-    msgs = [""] * n
-
-    def take(rows: npt.NDArray[np.intp], res: BatchSolveResult) -> None:
-        theta[rows], conv[rows], iters[rows], resid[rows] = res.theta, res.converged, res.iterations, res.residual
-        unstable[rows] = res.unstable
-        for r, m in zip(rows, res.messages):
-            msgs[r] = m
-
-    take(seeds, first)
-    warm_rows = rest[usable]
-    if warm_rows.size:
-        take(warm_rows, solve_batch(params, tensions[warm_rows], gravity[warm_rows], theta0=start[warm_rows],
-                                    **options))
-    cold_rows = np.concatenate([rest[~usable], warm_rows[~conv[warm_rows] | unstable[warm_rows]]])
-    if cold_rows.size:
-        take(cold_rows, solve_batch(params, tensions[cold_rows], gravity[cold_rows], **options))
-    return BatchSolveResult(theta, conv, iters, resid, tuple(msgs), first.solver, unstable)

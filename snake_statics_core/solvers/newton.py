@@ -460,9 +460,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         max_backtracks=max_backtracks, limit=_LIMIT)
     if status == 2:                                    # singular, not finite or no descent: the batched solver
         return batch(theta, max_iterations - it + 1, it - 1)
-    if status == 1:
-        return SolveResult(theta, False, max_iterations, residual,
-                           f"no convergence in {max_iterations} iterations: no equilibrium found", "newton")
+    if status == 1:                                    # the batched solver's other steps may still find it:
+        return batch(None if theta0 is None else start, max_iterations, 0)   # from the same start, as the batch
     # a Cholesky factor exists only for a positive definite H: stable
     unstable = not positive and (bool(_unstable_batch(H[None])[0]) if equations.conservative else _unstable(H))
     if unstable and equations.conservative:           # the search for a stable one, as in the batch
