@@ -129,3 +129,29 @@ def test_the_command_line_reports_outliers_and_keeps_them_when_asked(tmp_path, c
         assert main(["diagnose", str(csv), "--config", str(robot_file), "--json", str(out), "--tip-sigma",
                      repr(TIP_NOISE), "--effects", "base_tilt", *extra]) == 0, capsys.readouterr().err
         assert [o["sample"] for o in json.loads(out.read_text())["outliers"]] == expected
+
+
+def test_a_tracker_registered_off_base_link_is_named_with_its_rotation_and_translation(tmp_path):
+    """Tips measured in a frame 3 deg and about 2 mm off base_link: measurement_frame, both parts named; the
+    calibrated file moves measured tips back into base_link for every command."""
+    import math
+    from snake_statics_core.app.calibration import calibrated_parameter_file
+    from snake_statics_core.io.config import parameter_text_values, robot_params_from_mapping
+    from snake_statics_core.model.measured import tips_as_measured, tips_in_base
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(41)
+    axis = np.array([0.3, -0.8, 0.5]) / np.linalg.norm([0.3, -0.8, 0.5])
+    x = np.concatenate([axis * math.radians(3.0), [0.0012, -0.0014, 0.0008]])
+    data = noisy(*stable_samples("measurement_frame", x, robot, 24, rng), rng)
+    result = diagnose(robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE)
+    assert result.causes == ("measurement_frame",), result.summary()
+    fitted = np.array(result.to_json()["parameters"]["measurement_frame"])
+    std = np.array(result.to_json()["uncertainty"]["measurement_frame"])
+    assert np.all(np.abs(fitted - x) < 4 * std + 1e-9), (fitted, x, std)
+    assert result.verdict["explained"] is True
+    values = parameter_text_values(calibrated_parameter_file(config("experiment_12link"), "data", result,
+                                                             what="test"))
+    calibrated = robot_params_from_mapping(values)
+    np.testing.assert_allclose(calibrated.frame_rotation, fitted[:3])
+    p = np.array([[0.01, -0.02, 0.1]])
+    np.testing.assert_allclose(tips_in_base(calibrated, tips_as_measured(calibrated, p)), p, atol=1e-15)

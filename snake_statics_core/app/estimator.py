@@ -59,6 +59,7 @@ from ..model.geometry import normalize_quaternion, quaternion_multiply, quaterni
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
+from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
 from .estimates import Estimate, Estimates, pack_estimates
@@ -537,18 +538,21 @@ class Estimator:
             return WrenchOutcome(None, err.reason, str(err))
         return self.measurement(stamp, tip, theta, now)
 
-    def convert_measurement(self, msg: Any, kind: str, now: float | None = None
+    def convert_measurement(self, msg: Any, kind: str, now: float | None = None, *, as_measured: bool = False
                             ) -> tuple[int, FloatArray | None, FloatArray | None]:
         """Count and convert a measurement message (kind 'tip' or 'joints'): (stamp, tip or None, theta or None).
 
-        A bad message is counted as rejected and its :class:`RejectedInput` raised.
+        A measured tip is moved from the robot's calibrated measurement frame into base_link
+        (``frame_rotation``, ``frame_translation``; unchanged by default), unless ``as_measured`` (the
+        diagnosis fits that frame itself). A bad message is counted as rejected and its
+        :class:`RejectedInput` raised.
         """
         now = self._now(now)
         self.counts.add("measurements", now)
         try:
             if kind == "tip":
                 stamp, tip = measured_tip_from_message(msg, self.frame)
-                return stamp, tip, None
+                return stamp, tip if as_measured else tips_in_base(self.params, tip), None
             stamp, theta = measured_joints_from_message(msg, self.params.n_joints)
             return stamp, None, theta
         except RejectedInput as err:

@@ -70,7 +70,7 @@ def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames =
                     prepared[p.stamp] = p
             else:
                 stamp, tip, row = est.convert_measurement(msg, "tip" if key == "measured_tip_pose" else "joints",
-                                                          now)
+                                                          now, as_measured=True)    # the diagnosis fits the frame
                 if tip is not None:
                     tips[stamp] = tip
                 else:

@@ -12,6 +12,7 @@ from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
+from ..model.measured import tips_in_base
 from .args import add_noise_options, add_solver_option, check_noise_options
 from .progress import progress
 
@@ -53,11 +54,12 @@ def run(args: argparse.Namespace) -> int:
     if data.theta_measured.any() and args.theta_sigma is None:
         raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad]")
     T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+    tips = tips_in_base(params, data.tips)            # from the calibrated measurement frame into base_link
     parts = []
     with progress("estimate-force", "row", len(data)) as update:     # rows are independent: chunks show progress
         for start in range(0, len(data), FORCE_CHUNK):
             rows = slice(start, start + FORCE_CHUNK)
-            parts.append(estimate_tip_forces(params, T[rows], gravity[rows], data.tips[rows], data.thetas[rows],
+            parts.append(estimate_tip_forces(params, T[rows], gravity[rows], tips[rows], data.thetas[rows],
                                              sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma,
                                              solver=args.solver))
             update(min(start + FORCE_CHUNK, len(data)))

@@ -19,6 +19,8 @@ name                   what is different in reality                    parameter
 ``link_length``        the links' centre-to-centre distance            L [m]
 ``base_offset``        base frame to the base link's bottom face       [m]
 ``tip_offset``         the tip point beyond the distal link            [m]
+``measurement_frame``  measured tips are in a frame off base_link:     rotation vector [rad] (3),
+                       p_measured = R(rotation) p + translation        translation [m] (3)
 =====================  ==============================================  ===========
 
 The last six are the ``geometry`` family (``--effects geometry``). Every
@@ -44,6 +46,7 @@ from ..model.params import RobotParams
 from ..solvers import BatchSolveResult, solve_batch
 from ..model.kinematics import chain_frames
 from ..model.loads import batch_inputs
+from ..model.measured import tips_as_measured
 
 __all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "combine",
            "expand_effects", "ModelInputs", "apply_effect", "predict"]
@@ -334,6 +337,35 @@ class TipOffset(_Geometry):
         return v - 0.05, v + 0.05, 1e-3
 
 
+@register
+class MeasurementFrame(EffectModel):
+    """The tracker's frame is a fixed rigid transform off base_link: p_measured = R(frame_rotation) p +
+    frame_translation (its registration to the robot's base is off)."""
+
+    name, key, unit, scalar = "measurement_frame", "measurement_frame", "rad, m", False
+
+    def parameters(self, params):
+        v, t = np.asarray(params.frame_rotation), np.asarray(params.frame_translation)
+        labels = ("frame_rotation_x", "frame_rotation_y", "frame_rotation_z", "frame_translation_x",
+                  "frame_translation_y", "frame_translation_z")
+        return (labels, np.concatenate([v - 0.5, t - 0.05]), np.concatenate([v + 0.5, t + 0.05]),
+                np.array([0.01] * 3 + [1e-3] * 3))
+
+    def start(self, params, size):
+        return np.concatenate([np.asarray(params.frame_rotation, dtype=float),
+                               np.asarray(params.frame_translation, dtype=float)])
+
+    def changes(self, x, params):
+        return {"frame_rotation": tuple(float(v) for v in x[:3]), "frame_translation": tuple(float(v) for v in x[3:])}
+
+    def describe(self, x, std):
+        return (f"measurement_frame: rotation ({', '.join(f'{math.degrees(v):.2f}' for v in x[:3])}) deg "
+                f"+- ({', '.join(f'{math.degrees(v):.2f}' for v in std[:3])}) deg (rotation vector), translation "
+                f"({', '.join(f'{1000 * v:.2f}' for v in x[3:])}) mm +- "
+                f"({', '.join(f'{1000 * v:.2f}' for v in std[3:])}) mm")
+
+
+
 #: Every name a diagnosis can give: ``none`` and the registered effects, in registration order.
 EFFECTS = ("none", *REGISTRY)
 #: The geometry family, by YAML key: ``--effects geometry`` means these.
@@ -414,9 +446,10 @@ def apply_effect(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: F
 def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,
             theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True
             ) -> tuple[BatchSolveResult, FloatArray]:
-    """Equilibria and tip positions (n, 3) [m] of samples under an effect."""
+    """Equilibria and tip positions (n, 3) [m] of samples under an effect, the tips in the frame they are
+    measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
     res = solve_batch(inputs.params, inputs.tensions, inputs.gravity, solver=solver, theta0=theta0,
                       friction=inputs.friction)
-    tips = chain_frames(inputs.params, res.theta).tip
+    tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

@@ -111,7 +111,8 @@ def robot_params_from_mapping(values: Mapping[str, Any], source: str = "paramete
     if "cable_angles" in kwargs and not isinstance(kwargs["cable_angles"], (list, tuple)):
         raise DataFormatError(f"{source}: cable_angles must be a list of angles [rad], "
                               f"got {kwargs['cable_angles']!r}")
-    for key, unit in (("tip_force", "N"), ("tip_moment", "N m"), ("base_tilt", "rad")):
+    for key, unit in (("tip_force", "N"), ("tip_moment", "N m"), ("base_tilt", "rad"), ("frame_rotation", "rad"),
+                      ("frame_translation", "m")):
         if key in kwargs and not isinstance(kwargs[key], (list, tuple)):
             raise DataFormatError(f"{source}: {key} must be a list of 3 numbers [{unit}] (x, y, z in base_link), "
                                   f"got {kwargs[key]!r}")

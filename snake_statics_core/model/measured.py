@@ -14,10 +14,41 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
+from .geometry import axis_rotation
 
-__all__ = ["MeasuredSet"]
+__all__ = ["MeasuredSet", "tips_as_measured", "tips_in_base"]
 
 FloatArray = npt.NDArray[np.float64]
+
+
+def _frame(params) -> tuple[FloatArray, FloatArray] | None:
+    """(R, t) of the measurement frame (``frame_rotation``, ``frame_translation``), None when it is base_link."""
+    v, t = np.asarray(params.frame_rotation, dtype=float), np.asarray(params.frame_translation, dtype=float)
+    if not v.any() and not t.any():
+        return None
+    angle = float(np.linalg.norm(v))
+    R = np.eye(3) if angle == 0.0 else axis_rotation(v / angle, angle)
+    return R, t
+
+
+def tips_as_measured(params, tips: FloatArray) -> FloatArray:
+    """Tip positions (..., 3) [m] in base_link as the tracker measures them: R(frame_rotation) p +
+    frame_translation (the robot's calibrated measurement frame; unchanged where it is base_link)."""
+    frame = _frame(params)
+    if frame is None:
+        return tips
+    R, t = frame
+    return np.asarray(tips, dtype=float) @ R.T + t
+
+
+def tips_in_base(params, measured: FloatArray) -> FloatArray:
+    """Measured tip positions (..., 3) [m] in base_link: R^T (p_measured - frame_translation) (the inverse
+    of :func:`tips_as_measured`; NaN stays NaN)."""
+    frame = _frame(params)
+    if frame is None:
+        return measured
+    R, t = frame
+    return (np.asarray(measured, dtype=float) - t) @ R
 
 
 @dataclass(frozen=True)

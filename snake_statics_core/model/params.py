@@ -123,6 +123,10 @@ class RobotParams:
     mu : float
         [1/rad] cable friction: at joint k a cable carries
         T_j exp(-mu sum_{m<k} abs(theta_m)), >= 0 (default 0, the paper's model).
+    frame_rotation, frame_translation : (3,) float
+        [rad], [m] the frame measured tips are given in (a tracker's), relative to
+        base_link: p_measured = R(frame_rotation) p + frame_translation (default
+        zero: base_link itself; a calibration, e.g. from ``diagnose --write-config``).
 
     Examples
     --------
@@ -149,6 +153,8 @@ class RobotParams:
     tension_gain: tuple[float, ...] | None = None
     tension_bias: tuple[float, ...] | None = None
     mu: float = 0.0
+    frame_rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    frame_translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # Derived once at construction (not init arguments).
     joint_axes: np.ndarray = field(init=False, repr=False, compare=False)
     bend_directions: np.ndarray = field(init=False, repr=False, compare=False)
@@ -195,8 +201,13 @@ class RobotParams:
                 raise ParameterError("cable_angles must list at least one cable")
         object.__setattr__(self, "default_layout", self.cable_angles is None)
         object.__setattr__(self, "cable_angles", angles)
-        for name in ("tip_force", "tip_moment", "base_tilt"):
+        for name in ("tip_force", "tip_moment", "base_tilt", "frame_rotation", "frame_translation"):
             object.__setattr__(self, name, _vector3(name, getattr(self, name)))
+        if float(np.linalg.norm(self.frame_rotation)) >= math.pi:
+            raise ParameterError(f"frame_rotation must be a rotation vector of less than pi rad, got "
+                                 f"{float(np.linalg.norm(self.frame_rotation))} rad")
+        if max(abs(v) for v in self.frame_translation) > 1000.0:
+            raise ParameterError(f"frame_translation must be within +-1000 m, got {self.frame_translation}")
         tilt = float(np.linalg.norm(self.base_tilt))
         if tilt >= math.pi:
             raise ParameterError(f"base_tilt must be a rotation vector of less than pi rad, got {tilt} rad")
