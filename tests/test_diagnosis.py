@@ -137,6 +137,7 @@ def test_table3_without_gravity_names_link_mass():
         assert code == 0
         report = json.loads(out.read_text())
         assert (Path(tmp) / "r" / "shapes.png").stat().st_size > 10_000
+        assert (Path(tmp) / "r" / "loop.png").stat().st_size > 10_000
     assert report["cause"] == "link_mass"
     assert report["parameters"]["link_mass"] == pytest.approx(3.8e-3, abs=0.2e-3)
     assert report["gain"]["tip_rmse_reduction"] > 0.9

@@ -155,3 +155,26 @@ def test_a_tracker_registered_off_base_link_is_named_with_its_rotation_and_trans
     np.testing.assert_allclose(calibrated.frame_rotation, fitted[:3])
     p = np.array([[0.01, -0.02, 0.1]])
     np.testing.assert_allclose(tips_in_base(calibrated, tips_as_measured(calibrated, p)), p, atol=1e-15)
+
+
+def test_a_sweep_up_and_down_is_marked_loaded_and_unloaded_and_drawn_as_a_loop(tmp_path):
+    """The report shows the history: repeats joined, each sample's last tension change, and the loop."""
+    from snake_statics_core.cli.report import write_report
+    from snake_statics_core.diagnosis.effects import effect, predict
+    from snake_statics_core.diagnosis.statistics import loading, operating_points
+    robot = load_robot_params(config("experiment_12link"))
+    up = np.linspace(1.0, 3.0, 6)
+    sweep = np.concatenate([up, up[::-1][1:], up[1:]])                   # up, down, up: 16 samples
+    T = np.column_stack([np.full_like(sweep, 0.98), np.full_like(sweep, 0.98), np.full_like(sweep, 0.98), sweep])
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (len(sweep), 1))
+    res, tips = predict(effect("none", robot), [], robot, T, q)
+    lag = 0.0015 * np.sign(np.gradient(sweep))[:, None] * [0.0, 1.0, 0.0]   # the tip lags behind the sweep
+    data = MeasuredSet(T, q, tips + lag, np.full_like(res.theta, np.nan), stamps=np.arange(len(sweep)) * 1.0)
+    marks = loading(data)
+    assert marks[0] == 0 and list(marks[1:6]) == [1] * 5 and list(marks[6:11]) == [-1] * 5
+    assert int(operating_points(data).max()) + 1 == 6                       # each tension visited 2-3 times
+    result = diagnose(robot, data, sigma_tip=TIP_NOISE)
+    assert result.history is not None and result.history["disagree"] is True
+    files = write_report(result, tmp_path / "rep")
+    assert {f.name for f in files} == {"summary.txt", "diagnosis.json", "residuals.png", "shapes.png", "loop.png"}
+    assert all(f.stat().st_size > 10_000 for f in files if f.suffix == ".png")

@@ -18,7 +18,7 @@ from ..io.numbers import integer, number
 __all__ = ["add_parser", "run", "REPORT_FILES"]
 
 #: The files a report directory holds (cli/report.py writes them).
-REPORT_FILES = ("summary.txt", "diagnosis.json", "residuals.png", "shapes.png")
+REPORT_FILES = ("summary.txt", "diagnosis.json", "residuals.png", "shapes.png", "loop.png")
 
 
 def add_parser(sub: Any) -> None:

@@ -20,7 +20,7 @@ from .fit import Fit
 
 __all__ = ["EXPLAINED_LEVEL", "INSEPARABLE_CORRELATION", "verdict", "likelihood_ratio", "identifiable", "refusal",
            "correlated_causes", "fit_errors", "mounting_of", "design_warnings", "operating_points", "PureError",
-           "pure_error", "repeats_against_noise", "MIN_PURE_DOF", "outliers", "OUTLIER_LEVEL"]
+           "pure_error", "repeats_against_noise", "MIN_PURE_DOF", "outliers", "OUTLIER_LEVEL", "loading"]
 
 #: The level, before the correction for the number of samples, below which a sample's residual is improbable.
 OUTLIER_LEVEL = 0.01
@@ -294,3 +294,17 @@ def outliers(fit: Fit, data: MeasuredSet, sigma_tip: float | None, sigma_theta: 
             found.append((i, float(chi2), dof))
     found.sort(key=lambda item: chi2_dist.logsf(item[1], item[2]))          # the most improbable first
     return found[:n // 10]
+
+
+def loading(data: MeasuredSet) -> npt.NDArray[np.int8]:
+    """Per sample, whether the last change of the tensions before it loaded the robot (+1: their sum rose),
+    unloaded it (-1) or left them alone (0; the first sample too), in stamp order (file order without
+    stamps): with hysteresis, loaded and unloaded repeats of one input disagree."""
+    order = np.arange(len(data)) if data.stamps is None else np.argsort(data.stamps, kind="stable")
+    total = np.asarray(data.tensions, dtype=float).sum(axis=1)[order]
+    change = np.zeros(len(data))
+    change[1:] = np.diff(total)
+    scale = 1e-9 * max(float(np.abs(total).max(initial=0.0)), 1.0)
+    out = np.zeros(len(data), dtype=np.int8)
+    out[order] = np.where(change > scale, 1, np.where(change < -scale, -1, 0))
+    return out
