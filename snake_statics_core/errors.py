@@ -80,6 +80,7 @@ class Rejection(enum.Enum):
     WRENCH_NO_NOISE = "wrench_no_noise"                  #: the measurement's noise is not set
     WRENCH_TOO_FEW = "wrench_too_few_values"             #: fewer than 3 measured values
     WRENCH_NO_FIT = "wrench_no_fit"                      #: the force estimate did not converge
+    WRENCH_JOINT_FRICTION = "wrench_joint_friction"      #: the force estimate does not model joint friction
 
 
 class RejectedInput(InputError):

@@ -62,6 +62,7 @@ from ..model.loads import Load, load_of
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
+from ..solvers.joint_friction import incremental_step
 from .estimates import Estimate, Estimates, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -77,7 +78,8 @@ HISTORY = 1024
 
 #: The rejection of a measurement whose force estimate did not happen.
 FORCE_REJECTIONS = {ForceStatus.NO_TENSIONS: Rejection.WRENCH_NO_TENSIONS, ForceStatus.NO_NOISE: Rejection.WRENCH_NO_NOISE,
-                    ForceStatus.TOO_FEW: Rejection.WRENCH_TOO_FEW, ForceStatus.NO_FIT: Rejection.WRENCH_NO_FIT}
+                    ForceStatus.TOO_FEW: Rejection.WRENCH_TOO_FEW, ForceStatus.NO_FIT: Rejection.WRENCH_NO_FIT,
+                    ForceStatus.JOINT_FRICTION: Rejection.WRENCH_JOINT_FRICTION}
 
 #: What a tension message whose orientation is stale gets (the setting orientation_timeout).
 ORIENTATION_TIMEOUTS = ("reject", "hold")
@@ -320,6 +322,7 @@ class Estimator:
         self._orient_values: list[tuple[FloatArray, FloatArray | None]] = []
         self._orientation_seen = False
         self._history = _History()
+        self._state: FloatArray | None = None         # the last solved state (used with joint friction)
         self.last: TensionOutcome | None = None
 
     # ---- settings ------------------------------------------------------------------------
@@ -427,8 +430,10 @@ class Estimator:
                  covariance: bool = True, compliance: bool = False) -> Estimates:
         """Solve prepared samples, in order, and build their estimates: one row (the node) or a chunk (the replay).
 
-        Every sample is solved from the cold start (see the policy), one alone or several batched. The
-        rows' counters and the solved-sample history (cleared where time went back) are kept here. ``now`` [s] is one time for every row or one
+        Every sample is solved from the cold start (see the policy), one alone or several batched; with
+        joint friction (``joint_friction`` > 0) each is reached from the state before it (the state is
+        kept here, and starts at rest again where time went back). The rows' counters and the solved-sample
+        history (cleared where time went back) are kept here. ``now`` [s] is one time for every row or one
         per row; ``covariance`` and ``compliance`` False leave those None (the node, when nobody
         subscribes to them).
         """
@@ -442,6 +447,10 @@ class Estimator:
             f = single.frames if single.converged else None
             if f is not None:                               # the solver's own chain at its answer
                 frames = ChainFrames(f.positions[None], f.rotations[None], f.contacts[None], f.axes[None], f.tip[None])
+        elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
+            results = BatchSolveResult.of_many([self._solve_one(p, sensitivity=False)[0] for p in prepared],
+                                               self._settings.solver)
+            sensitivity = None
         else:
             T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
             G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
@@ -493,10 +502,18 @@ class Estimator:
         return out
 
     def _solve_one(self, prepared: Prepared, *, sensitivity: bool = True) -> tuple[SolveResult, FloatArray | None]:
-        """Solve one sample from the cold start; its result and, with ``sensitivity``, its input sensitivity
-        (for the covariance), None where it did not converge."""
+        """Solve one sample from the cold start (with joint friction: from the state before it); its result
+        and, with ``sensitivity``, its input sensitivity (for the covariance; with joint friction that of the
+        frictionless model at the state), None where it did not converge."""
         cfg = self._settings
-        res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
+        tau_c = self.params.joint_friction
+        if prepared.reset:                                 # time went back: the robot starts at rest again
+            self._state = None
+        if tau_c > 0.0 and self._state is not None:        # joint friction: from the state before (hysteresis)
+            res = incremental_step(self.params, prepared.load, self._state, tau_c)
+        else:
+            res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
+        self._state = res.theta.copy() if res.converged else None
         D = None
         if res.converged and sensitivity:
             D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,
@@ -573,6 +590,8 @@ class Estimator:
         the current timeline, within ``max_measurement_age``); the rejection where it cannot be estimated."""
         now = self._now(now)
         cfg, h = self._settings, self._history
+        if self.params.joint_friction > 0.0:               # a stuck joint carries any force in its band
+            return self._wrench_rejected(stamp, ForceStatus.JOINT_FRICTION, now)
         status, i = classify_measurement(stamp, tip, theta, np.array(h.stamps, dtype=np.int64),
                                          n_joints=self.params.n_joints, sigma_tip=cfg.measured_tip_sigma,
                                          sigma_theta=cfg.measured_theta_sigma, max_age=cfg.max_measurement_age)

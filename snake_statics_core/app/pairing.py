@@ -66,6 +66,7 @@ class ForceStatus(enum.Enum):
     NO_NOISE = "no_noise"                      #: the noise of its channel is not set
     TOO_FEW = "too_few_values"                 #: fewer than 3 measured values
     NO_FIT = "no_fit"                          #: the estimate did not converge (no equilibrium, no fit)
+    JOINT_FRICTION = "joint_friction"          #: the robot has joint friction, which the estimate does not model
 
 
 @dataclass(frozen=True)

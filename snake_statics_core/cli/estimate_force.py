@@ -44,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
     if data.tip_forces is not None:
         raise InputError(f"{data.source}: columns tip_force_x..z give the force that estimate-force estimates; "
                          f"remove them")
+    if params.joint_friction > 0.0:
+        raise InputError(f"{args.config}: joint_friction {params.joint_friction:g} N m: the force estimate does not "
+                         f"model joint friction (a stuck joint carries any force within its band)")
     counts = measured_counts(data.tips, data.thetas)
     few = np.flatnonzero(counts < 3)
     if few.size:

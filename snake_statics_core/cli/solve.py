@@ -17,7 +17,8 @@ from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
 from ..model.kinematics import chain_frames, tip_pose
 from ..model.loads import Load, batch_inputs, make_load
-from ..solvers import DEFAULT_SOLVER, solve, solve_batch
+from ..solvers import DEFAULT_SOLVER, BatchSolveResult, solve, solve_batch
+from ..solvers.joint_friction import solve_history
 from .args import add_solver_option, floats, vector
 from .progress import progress
 
@@ -99,6 +100,18 @@ def _data_lines(path: str) -> int | None:
         return None
 
 
+def _check_in_order(data, last: float, source: str) -> float:
+    """With joint friction the rows are one history: their stamps (where given) must not go back."""
+    if data.stamps is None:
+        return last
+    stamps = np.concatenate([[last], data.stamps])
+    back = np.flatnonzero(np.diff(stamps) < 0)
+    if back.size:
+        raise InputError(f"{source}:{int(data.lines[back[0]])}: with joint_friction the rows are one history in time "
+                         f"order, and this stamp goes back; sort the rows by stamp")
+    return float(stamps[-1])
+
+
 def _solve_file(args: argparse.Namespace) -> int:
     if not args.output:
         raise InputError("--input needs --output (the CSV to write)")
@@ -116,9 +129,18 @@ def _solve_file(args: argparse.Namespace) -> int:
     total = _data_lines(args.input)
     with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer, \
             progress("solve", "row", total) as update:
+        state, last_stamp = None, -math.inf
         for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
             T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
-            batch = solve_batch(params, T, gravity, solver=args.solver, tip_force=data.tip_forces)
+            if params.joint_friction > 0.0:                  # the rows are one history, in time order
+                last_stamp = _check_in_order(data, last_stamp, source)
+                loads = [Load(T[i], gravity[i], params.mu, None if data.tip_forces is None else data.tip_forces[i])
+                         for i in range(len(data))]
+                history = solve_history(params, loads, params.joint_friction, start=state, solver=args.solver)
+                batch = BatchSolveResult.of_many(history, args.solver)
+                state = history[-1].theta if history and history[-1].converged else None
+            else:
+                batch = solve_batch(params, T, gravity, solver=args.solver, tip_force=data.tip_forces)
             tips = np.full((len(data), 3), np.nan)
             ok = np.flatnonzero(batch.converged)
             compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None

@@ -74,6 +74,8 @@ ROBOT = (
     _robot("tension_gain", "[-] load-cell gain per cable: true = gain x measured + bias (default 1)", "doubles"),
     _robot("tension_bias", "[N] load-cell bias per cable: true = gain x measured + bias (default 0)", "doubles"),
     _robot("mu", "[1/rad] cable friction: T_j exp(-mu sum |theta_m|) at joint k"),
+    _robot("joint_friction", "[N m] Coulomb friction torque of every rolling joint: each sample is reached from "
+                             "the one before (hysteresis); 0 = none"),
     _robot("frame_rotation", "[rad] rotation vector of the frame measured tips are in (a tracker's): p_measured = "
                              "R(frame_rotation) p + frame_translation", "doubles"),
     _robot("frame_translation", "[m] origin of the frame measured tips are in, in base_link (see frame_rotation)",

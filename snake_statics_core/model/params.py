@@ -123,6 +123,9 @@ class RobotParams:
     mu : float
         [1/rad] cable friction: at joint k a cable carries
         T_j exp(-mu sum_{m<k} abs(theta_m)), >= 0 (default 0, the paper's model).
+    joint_friction : float
+        [N m] Coulomb friction torque of every rolling joint, >= 0 (default 0): the
+        state then depends on the path (:mod:`snake_statics_core.solvers.joint_friction`).
     frame_rotation, frame_translation : (3,) float
         [rad], [m] the frame measured tips are given in (a tracker's), relative to
         base_link: p_measured = R(frame_rotation) p + frame_translation (default
@@ -155,6 +158,7 @@ class RobotParams:
     mu: float = 0.0
     frame_rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     frame_translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    joint_friction: float = 0.0
     # Derived once at construction (not init arguments).
     joint_axes: np.ndarray = field(init=False, repr=False, compare=False)
     bend_directions: np.ndarray = field(init=False, repr=False, compare=False)
@@ -173,12 +177,12 @@ class RobotParams:
             raise ParameterError(f"n_links must be <= {MAX_LINKS} (the documented maximum), got {self.n_links}")
         object.__setattr__(self, "n_links", int(self.n_links))
         for name in ("link_length", "contact_radius", "cable_radius", "orientation_angle",
-                     "link_mass", "base_offset", "tip_offset", "gravity", "tip_mass", "mu"):
+                     "link_mass", "base_offset", "tip_offset", "gravity", "tip_mass", "mu", "joint_friction"):
             object.__setattr__(self, name, _real(name, getattr(self, name)))
         for name in ("link_length", "contact_radius", "cable_radius"):
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"{name} must be > 0 m, got {getattr(self, name)}")
-        for name in ("link_mass", "gravity", "tip_mass", "mu"):
+        for name in ("link_mass", "gravity", "tip_mass", "mu", "joint_friction"):
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
         if not -math.pi / 2 - 1e-12 <= self.orientation_angle <= math.pi / 2 + 1e-12:

@@ -35,8 +35,8 @@ class SolveResult:
         The equilibrium found is unstable (d tau/d theta has an eigenvalue
         with a negative real part): a real robot would not rest there.
     jacobian : (n_joints, n_joints) or None
-        d tau/d theta [N m/rad] where the last Newton step started (one
-        converging step, typically < 1e-4 rad, from ``theta``), for
+        d tau/d theta [N m/rad] at ``theta`` (the compiled single solve
+        evaluates it at the answer), for the stability test and the
         uncertainty; None where the solver does not form it.
     terms : JointTerms or None
         The joint equations' terms at ``theta`` (the chain, the distal moments, the
@@ -121,6 +121,14 @@ class BatchSolveResult:
         """One result as a batch of one."""
         return cls(result.theta[None, :], np.array([result.converged]), np.array([result.iterations], dtype=np.int64),
                    np.array([result.residual]), (result.message,), result.solver, np.array([result.unstable]))
+
+    @classmethod
+    def of_many(cls, results: Sequence[SolveResult], solver: str) -> "BatchSolveResult":
+        """Results of samples solved one by one (a history) as one batch."""
+        return cls(np.array([r.theta for r in results]), np.array([r.converged for r in results], dtype=bool),
+                   np.array([r.iterations for r in results], dtype=np.int64),
+                   np.array([r.residual for r in results], dtype=float), tuple(r.message for r in results), solver,
+                   np.array([r.unstable for r in results], dtype=bool))
 
     def sample(self, i: int) -> SolveResult:
         """Result of sample ``i`` as a :class:`SolveResult`."""
