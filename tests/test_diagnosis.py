@@ -79,6 +79,8 @@ def hidden_effect(seed: int, params, n: int = 30):
         x = np.array([getattr(params, name) * (1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.04, 0.10))])
     elif name in ("base_offset", "tip_offset"):        # 2-5 mm off
         x = np.array([getattr(params, name) + rng.choice([-1.0, 1.0]) * rng.uniform(2e-3, 5e-3)])
+    elif name == "joint_friction":                     # 1-3 mN m of Coulomb friction per joint
+        x = np.array([rng.uniform(1e-3, 3e-3)])
     elif name == "measurement_frame":                  # a tracker registered 2-4 deg and 1-3 mm off
         axis, shift = rng.normal(size=3), rng.normal(size=3)
         x = np.concatenate([axis / np.linalg.norm(axis) * math.radians(rng.uniform(2.0, 4.0)),
@@ -197,7 +199,7 @@ EXTENSIONS = {"link_mass": [6e-3], "tip_payload": [5e-3], "base_tilt": [0.05, -0
               "tension_bias": [0.2, -0.1, 0.15, -0.2], "cable_friction": [0.12], "tension_gain": [1.0, 0.9, 1.1, 1.0],
               "orientation_angle": [math.radians(80.0)], "contact_radius": [0.0215], "cable_radius": [0.007],
               "link_length": [0.0125], "base_offset": [0.016], "tip_offset": [0.002],
-              "measurement_frame": [0.03, -0.04, 0.02, 0.0015, -0.002, 0.001]}
+              "measurement_frame": [0.03, -0.04, 0.02, 0.0015, -0.002, 0.001], "joint_friction": [2e-3]}
 
 
 def test_every_effect_has_a_case():

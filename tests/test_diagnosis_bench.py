@@ -178,3 +178,38 @@ def test_a_sweep_up_and_down_is_marked_loaded_and_unloaded_and_drawn_as_a_loop(t
     files = write_report(result, tmp_path / "rep")
     assert {f.name for f in files} == {"summary.txt", "diagnosis.json", "residuals.png", "shapes.png", "loop.png"}
     assert all(f.stat().st_size > 10_000 for f in files if f.suffix == ".png")
+
+
+def test_sweeps_of_a_robot_with_joint_friction_name_the_friction_torque_and_are_explained():
+    """Up/down sweeps of two cables, ground and wall mounted, 52 samples (24 repeat inputs), a hidden
+    Coulomb friction of 2 mN m in every joint: the repeats disagree (said first), joint_friction is named,
+    and the history model explains the data. The rows are shuffled in the file: the stamps order them."""
+    import math
+    from snake_statics_core.diagnosis.effects import effect, predict
+    from snake_statics_core.model.geometry import axis_rotation, matrix_to_quaternion
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(51)
+    levels = np.linspace(1.0, 3.2, 7)
+    sweep = np.concatenate([levels, levels[::-1][1:], levels[1:]])
+    T = []
+    for cable in (3, 1):
+        for t in sweep:
+            row = [0.98] * 4
+            row[cable] = t
+            T.append(row)
+    T = np.array(T + T[:52 - len(T)])
+    n = len(T)
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    q[n // 2:] = matrix_to_quaternion(axis_rotation(np.array([1.0, 0.0, 0.0]), math.pi / 2))
+    res, tips = predict(effect("joint_friction", robot), [2e-3], robot, T, q)
+    assert res.converged.all()
+    shuffle = rng.permutation(n)
+    data = MeasuredSet(T[shuffle], q[shuffle], (tips + rng.normal(0, TIP_NOISE, tips.shape))[shuffle],
+                       (res.theta + rng.normal(0, THETA_NOISE, res.theta.shape))[shuffle],
+                       stamps=np.arange(n, dtype=float)[shuffle])
+    result = diagnose(robot, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE)
+    assert result.causes == ("joint_friction",), result.summary()
+    tau, std = result.to_json()["parameters"]["joint_friction"], result.to_json()["uncertainty"]["joint_friction"]
+    assert abs(tau - 2e-3) < 4 * std + 1e-6
+    assert result.verdict["explained"] is True and result.history["disagree"] is True
+    assert result.summary().splitlines()[1].startswith("the repeated inputs disagree")

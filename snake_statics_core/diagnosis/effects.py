@@ -21,6 +21,8 @@ name                   what is different in reality                    parameter
 ``tip_offset``         the tip point beyond the distal link            [m]
 ``measurement_frame``  measured tips are in a frame off base_link:     rotation vector [rad] (3),
                        p_measured = R(rotation) p + translation        translation [m] (3)
+``joint_friction``     Coulomb friction in every rolling joint: each   tau_c [N m]
+                       sample reached from the one before
 =====================  ==============================================  ===========
 
 The last six are the ``geometry`` family (``--effects geometry``). Every
@@ -44,8 +46,9 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..model.params import RobotParams
 from ..solvers import BatchSolveResult, solve_batch
+from ..solvers.joint_friction import solve_history
 from ..model.kinematics import chain_frames
-from ..model.loads import batch_inputs
+from ..model.loads import Load, batch_inputs
 from ..model.measured import tips_as_measured
 
 __all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "combine",
@@ -366,6 +369,22 @@ class MeasurementFrame(EffectModel):
 
 
 
+@register
+class JointFriction(EffectModel):
+    """Coulomb friction in every rolling joint: the samples, in time order, are one quasi-static history and
+    each state depends on the path (hysteresis; :mod:`snake_statics_core.solvers.joint_friction`)."""
+
+    name, key, unit = "joint_friction", "joint_friction", "N m"
+    physical = (True, False)
+
+    def parameters(self, params):
+        return ("joint_friction",), np.array([0.0]), np.array([max(0.05, 10.0 * params.joint_friction)]), \
+            np.array([1e-3])
+
+    def describe(self, x, std):
+        return f"joint_friction = {1000 * x[0]:.3f} mN m +- {1000 * std[0]:.3f} mN m"
+
+
 #: Every name a diagnosis can give: ``none`` and the registered effects, in registration order.
 EFFECTS = ("none", *REGISTRY)
 #: The geometry family, by YAML key: ``--effects geometry`` means these.
@@ -447,9 +466,15 @@ def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatA
             theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True
             ) -> tuple[BatchSolveResult, FloatArray]:
     """Equilibria and tip positions (n, 3) [m] of samples under an effect, the tips in the frame they are
-    measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated)."""
+    measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated). With
+    joint friction the samples are one history in the order given (each reached from the one before)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
-    res = solve_batch(inputs.params, inputs.tensions, inputs.gravity, solver=solver, theta0=theta0,
-                      friction=inputs.friction)
+    if inputs.params.joint_friction > 0.0:             # the samples are one history, in the order given
+        loads = [Load(inputs.tensions[i], inputs.gravity[i], inputs.friction) for i in range(len(inputs.tensions))]
+        res = BatchSolveResult.of_many(solve_history(inputs.params, loads, inputs.params.joint_friction,
+                                                     solver=solver), solver)
+    else:
+        res = solve_batch(inputs.params, inputs.tensions, inputs.gravity, solver=solver, theta0=theta0,
+                          friction=inputs.friction)
     tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

@@ -195,6 +195,10 @@ def held_out(eff: Effect, params: RobotParams, data: MeasuredSet, folds: list[np
         train = np.setdiff1d(np.arange(len(data)), test)
         fit = fit_effect(eff, params, data.subset(train), sigma_tip=sigma_tip, sigma_theta=sigma_theta,
                          theta0=theta0[train], solver=solver, gravity=gravity)
+        if eff.apply(fit.x, params).joint_friction > 0.0:   # a history: the held-out samples in their place in it
+            res, t = predict(eff, fit.x, params, data.tensions, data.orientations, solver=solver, gravity=gravity)
+            theta[test], tips[test] = res.theta[test], t[test]
+            continue
         res, t = predict(eff, fit.x, params, data.tensions[test], data.orientations[test], theta0=theta0[test],
                          solver=solver, gravity=gravity)
         theta[test], tips[test] = res.theta, t

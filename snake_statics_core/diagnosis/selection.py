@@ -108,10 +108,15 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     """:func:`select` on ``data``; then, unless ``keep_outliers``, the samples whose residual under the final
     model is improbable (:func:`~.statistics.outliers`: 1 % after a Bonferroni correction, at most a tenth of
     the samples) are excluded and the selection is made again on the rest; ``Diagnosis.outliers`` names them
-    (their 0-based row in the data, stamp, chi^2 and dof)."""
+    (their 0-based row in the data, stamp, chi^2 and dof). The samples are taken in stamp order (the data's
+    order without stamps): with joint friction they are one history."""
     options = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
                    solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
                    progress=_Progress(progress))
+    rows = np.arange(len(data))                # the samples in stamp order: a history (joint friction) runs so
+    if data.stamps is not None and np.any(np.diff(data.stamps) < 0):
+        rows = np.argsort(data.stamps, kind="stable")
+        data = data.subset(rows)
     first = select(params, data, **options)
     if keep_outliers:
         return first
@@ -121,8 +126,8 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     if not bad or len(data) - len(bad) < 2:
         return first
     keep = np.setdiff1d(np.arange(len(data)), [i for i, _, _ in bad])
-    found = tuple({"sample": int(i), "stamp": None if data.stamps is None else float(data.stamps[i]),
-                   "chi2": chi2, "dof": dof} for i, chi2, dof in sorted(bad))
+    found = tuple({"sample": int(rows[i]), "stamp": None if data.stamps is None else float(data.stamps[i]),
+                   "chi2": chi2, "dof": dof} for i, chi2, dof in sorted(bad, key=lambda item: rows[item[0]]))
     second = select(params, data.subset(keep), **options)
     if second.verdict.get("explained") is False:        # a misfit the rest shares: systematic, not a bad sample
         note = (f"sample(s) {', '.join(str(o['sample']) for o in found)} stand out, but the rest is not explained "
