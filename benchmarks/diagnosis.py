@@ -44,7 +44,7 @@ def main(argv=None) -> int:
             print(f"  hidden {name:<15} named {result.cause:<28} noise {'given' if given else 'estimated':<9} "
                   f"{dt:6.2f} s")
     worst = max(r["seconds"] for r in rows)
-    print(f"slowest {worst:.2f} s (every candidate, selection of up to 3 causes; target: under 30 s for 24 samples)")
+    print(f"slowest {worst:.2f} s (every candidate, selection of up to 3 causes; targets: 30 s for 24 samples, 60 s for 52)")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
     return 0
