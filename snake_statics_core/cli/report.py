@@ -11,6 +11,7 @@ from ..diagnosis.selection import Diagnosis
 from ..diagnosis.statistics import loading, mounting_of, operating_points
 from ..io.outputs import atomic_directory, atomic_output, write_text
 from ..model.kinematics import backbone_points
+from ..model.measured import tips_in_base
 
 __all__ = ["write_report"]
 
@@ -102,9 +103,10 @@ def _write_files(diagnosis: Diagnosis, out: Path) -> list[Path]:
         side.plot(1000 * bb_ext[i, :, 1], 1000 * bb_ext[i, :, 2], "-", color="tab:blue", alpha=0.6, lw=1)
         top.plot(1000 * bb_base[i, :, 0], 1000 * bb_base[i, :, 1], "-", color="tab:orange", alpha=0.6, lw=1)
         top.plot(1000 * bb_ext[i, :, 0], 1000 * bb_ext[i, :, 1], "-", color="tab:blue", alpha=0.6, lw=1)
-    if np.isfinite(d.tips).any():
-        side.plot(1000 * d.tips[:, 1], 1000 * d.tips[:, 2], "k+", ms=8, label="measured tip")
-        top.plot(1000 * d.tips[:, 0], 1000 * d.tips[:, 1], "k+", ms=8, label="measured tip")
+    if np.isfinite(d.tips).any():                     # in base_link, through the final model's measurement frame
+        seen = tips_in_base(inputs_params, d.tips)
+        side.plot(1000 * seen[:, 1], 1000 * seen[:, 2], "k+", ms=8, label="measured tip")
+        top.plot(1000 * seen[:, 0], 1000 * seen[:, 1], "k+", ms=8, label="measured tip")
     side.plot([], [], "-", color="tab:orange", label="nominal model")
     side.plot([], [], "-", color="tab:blue", label=f"extended: {diagnosis.cause}")
     side.set(xlabel="y [mm]", ylabel="z [mm]", title="measured vs predicted, side view (base_link)")
