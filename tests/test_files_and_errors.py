@@ -292,7 +292,7 @@ def test_a_replay_interrupted_after_its_recording_leaves_neither_output(capsys, 
     def broken(*args, **kwargs):
         raise stop() if stop is KeyboardInterrupt else stop(28, "No space left on device")
 
-    monkeypatch.setattr(replay_cli._ReplayCsv, "write", broken)
+    monkeypatch.setattr(replay_cli.StampedEstimatesWriter, "write", broken)
     code, _, err = run(capsys, "replay", str(rec), "--config", ROBOT, "--out", str(tmp_path / "o"), "--csv",
                        str(tmp_path / "o.csv"))
     assert code in (1, 130) and err.count("\n") == 1, err

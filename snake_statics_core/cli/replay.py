@@ -11,7 +11,8 @@ from ..errors import InputError, NoEquilibriumError
 from ..io.config import file_settings, load_robot_params
 from ..io.parameters import default
 from ..model.limits import NOISE_TENSION, check_range
-from ..io.outputs import atomic_output, check_apart, check_new_directory, check_output
+from ..io.measured import StampedEstimatesWriter
+from ..io.outputs import check_apart, check_new_directory, check_output
 from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
@@ -91,10 +92,11 @@ def run(args: argparse.Namespace) -> int:
                                  **file_settings(args.config))
     params = load_robot_params(args.config)
     with progress("replay", "msg") as update, contextlib.ExitStack() as stack:
-        csv = stack.enter_context(_ReplayCsv(args.csv, params.n_joints)) if args.csv else None
+        csv = stack.enter_context(StampedEstimatesWriter(args.csv, params.n_joints)) if args.csv else None
+        on_rows = None if csv is None else (lambda batch, orientations: csv.write(
+            batch.stamps, batch.theta, batch.tip_position, batch.converged, batch.unstable))
         result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
-                        base_frame=args.base_frame, progress=update, keep_rows=False,
-                        on_rows=None if csv is None else csv.write)
+                        base_frame=args.base_frame, progress=update, keep_rows=False, on_rows=on_rows)
     n_ok = result.counts.get("estimated", 0)
     n_tensions = result.counts.get("tensions", 0)
     print(f"{n_ok} of {n_tensions} tension messages estimated; {result.n_written} messages -> {args.out}")
@@ -106,34 +108,3 @@ def run(args: argparse.Namespace) -> int:
         raise NoEquilibriumError(f"{args.in_bag}: not one of its {n_tensions} tension messages could be estimated"
                                  + (f" ({sum(result.rejected.values())} rejected)" if result.rejected else ""))
     return 0
-
-
-class _ReplayCsv:
-    """replay --csv, written chunk by chunk as the replay solves (memory stays flat), atomically."""
-
-    def __init__(self, path: str, n_joints: int) -> None:
-        self.path, self.nj = path, n_joints
-
-    def __enter__(self) -> "_ReplayCsv":
-        self._atomic = atomic_output(self.path)
-        self._fh = self._atomic.__enter__().open("w", newline="", encoding="utf-8")
-        header = (["stamp"] + [f"est_theta_{k + 1}" for k in range(self.nj)]
-                  + ["est_tip_x", "est_tip_y", "est_tip_z", "est_converged", "est_unstable"])
-        self._fh.write(",".join(header) + "\r\n")
-        return self
-
-    def write(self, batch: Any, orientations: Any) -> None:
-        rows = []
-        for i, stamp in enumerate(batch.stamps):
-            ok = bool(batch.converged[i])
-            values = ([repr(float(v)) for v in batch.theta[i]] + [repr(float(v)) for v in batch.tip_position[i]]
-                      if ok else [""] * (self.nj + 3))
-            rows.append(",".join([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
-                                 + [str(ok).lower(), str(bool(batch.unstable[i])).lower() if ok else ""]) + "\r\n")
-        self._fh.write("".join(rows))
-
-    def __exit__(self, *exc: object) -> None:
-        try:
-            self._fh.close()
-        finally:
-            self._atomic.__exit__(*exc)

@@ -31,8 +31,8 @@ from .outputs import atomic_output
 
 from .numbers import number
 
-__all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_table_csv",
-           "EstimatesWriter", "estimate_columns", "write_lines_with_cells", "COMPLIANCE_COLUMNS"]
+__all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_table_csv", "EstimatesWriter",
+           "StampedEstimatesWriter", "estimate_columns", "write_lines_with_cells", "COMPLIANCE_COLUMNS"]
 
 FloatArray = npt.NDArray[np.float64]
 _Q = ("qx", "qy", "qz", "qw")
@@ -335,26 +335,45 @@ def estimate_columns(n_joints: int, compliance: bool) -> list[str]:
     return extra + (list(COMPLIANCE_COLUMNS) if compliance else [])
 
 
-class EstimatesWriter:
+class _StreamingCsv:
+    """A CSV written chunk by chunk as a context manager: it appears (atomically) only when the block ends
+    without error. Subclasses give ``_header_cells``, their ``write`` and the line ending."""
+
+    eol = "\n"
+
+    def __init__(self, path: str | Path) -> None:
+        self._path = path
+
+    def _header_cells(self) -> list[str]:
+        raise NotImplementedError
+
+    def __enter__(self):
+        self._atomic = atomic_output(self._path)
+        self._fh = self._atomic.__enter__().open("w", newline="", encoding="utf-8")
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator=self.eol).writerow(self._header_cells())
+        self._fh.write(buf.getvalue())
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            self._fh.close()
+        finally:
+            self._atomic.__exit__(*exc)
+
+
+class EstimatesWriter(_StreamingCsv):
     """Writes ``solve --input``'s CSV chunk by chunk: each input line unchanged, then the estimates.
 
-    Use as a context manager; the file appears (atomically) only when the
-    block ends without error. Rows whose solve did not converge get empty
-    estimate cells (nothing made up).
+    Rows whose solve did not converge get empty estimate cells (nothing made up).
     """
 
     def __init__(self, path: str | Path, header: tuple[str, ...], n_joints: int, compliance: bool) -> None:
-        self._path, self._header, self._nj, self._compliance = path, header, n_joints, compliance
+        super().__init__(path)
+        self._header, self._nj, self._compliance = header, n_joints, compliance
 
-    def __enter__(self) -> "EstimatesWriter":
-        self._atomic = atomic_output(self._path)
-        tmp = self._atomic.__enter__()
-        self._fh = tmp.open("w", newline="", encoding="utf-8")
-        buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow(list(self._header) + estimate_columns(self._nj,
-                                                                                            self._compliance))
-        self._fh.write(buf.getvalue())
-        return self
+    def _header_cells(self) -> list[str]:
+        return list(self._header) + estimate_columns(self._nj, self._compliance)
 
     def write(self, data: MeasuredData, theta: FloatArray, tip: FloatArray, converged: npt.NDArray[np.bool_],
               unstable: npt.NDArray[np.bool_], compliance: FloatArray | None = None) -> None:
@@ -374,8 +393,27 @@ class EstimatesWriter:
             out.append(f"{line},{est}\n")
         self._fh.write("".join(out))
 
-    def __exit__(self, *exc: object) -> None:
-        try:
-            self._fh.close()
-        finally:
-            self._atomic.__exit__(*exc)
+
+class StampedEstimatesWriter(_StreamingCsv):
+    """Writes ``replay --csv`` chunk by chunk: per tension message its stamp [s], the estimated angles and tip,
+    converged and unstable (empty estimate cells where it did not converge)."""
+
+    eol = "\r\n"                                       # as the csv module writes (the file's form so far)
+
+    def __init__(self, path: str | Path, n_joints: int) -> None:
+        super().__init__(path)
+        self._nj = n_joints
+
+    def _header_cells(self) -> list[str]:
+        return ["stamp"] + estimate_columns(self._nj, False)
+
+    def write(self, stamps: npt.NDArray[np.int64], theta: FloatArray, tip: FloatArray,
+              converged: npt.NDArray[np.bool_], unstable: npt.NDArray[np.bool_]) -> None:
+        out = []
+        for i, stamp in enumerate(stamps):
+            ok = bool(converged[i])
+            values = ([repr(float(v)) for v in theta[i]] + [repr(float(v)) for v in tip[i]] if ok
+                      else [""] * (self._nj + 3))
+            out.append(",".join([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
+                                + [str(ok).lower(), str(bool(unstable[i])).lower() if ok else ""]) + self.eol)
+        self._fh.write("".join(out))
