@@ -51,8 +51,7 @@ from snake_statics_core.app.estimator import Estimator, EstimatorSettings, Tensi
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
-from snake_statics_core.io.config import (DEFAULT_NODE_NAME, ParameterFileLoader, read_parameter_file,
-                                          robot_params_from_mapping)
+from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
 from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
                                                default)
@@ -663,8 +662,7 @@ def _namespace_proof(argv: list[str], directory: str) -> list[str]:
             at, path, spelling = i, arg.split(":=", 1)[1], "--params-file:={}"
         else:
             continue
-        read_parameter_file(path)              # the command line's validating reader: duplicate keys, bad YAML
-        doc = yaml.load(FilePath(path).read_text(encoding="utf-8"), Loader=ParameterFileLoader)   # noqa: S506
+        doc = read_parameter_document(path)    # the command line's validating reader: duplicate keys, bad YAML
         plain = [key for key in doc if str(key).strip("/") == DEFAULT_NODE_NAME]
         if not plain:
             continue

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError, OutputError
-from ..io.config import load_robot_params
+from ..io.config import load_robot_and_settings
 from ..io.outputs import check_apart, check_new_directory, check_output, write_text
 from .args import add_noise_options, add_solver_option, check_noise_options
 from .progress import progress
@@ -52,12 +52,11 @@ def run(args: argparse.Namespace) -> int:
     from ..io.urdf import robot_urdf
     from ..app.measured import measured_set
     from ..app.estimator import EstimatorSettings
-    from ..io.config import file_settings
-    params = load_robot_params(args.config)
+    params, from_file = load_robot_and_settings(args.config)
     effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
     if not effects:
         raise InputError("--effects: give at least one effect, or leave the option out for all")
-    data = measured_set(args.data, params, EstimatorSettings(**file_settings(args.config)))
+    data = measured_set(args.data, params, EstimatorSettings(**from_file))
     check_noise_options(args)
     if args.folds is not None and not 2 <= args.folds <= max(len(data), 2):   # (1 sample: the diagnosis says so)
         raise InputError(f"--folds must be from 2 to the number of samples ({len(data)}), got {args.folds}")

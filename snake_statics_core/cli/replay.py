@@ -8,7 +8,7 @@ from typing import Any
 
 
 from ..errors import InputError, NoEquilibriumError
-from ..io.config import file_settings, load_robot_params
+from ..io.config import load_robot_and_settings
 from ..io.parameters import default
 from ..model.limits import NOISE_TENSION, check_range
 from ..io.measured import StampedEstimatesWriter
@@ -84,13 +84,13 @@ def run(args: argparse.Namespace) -> int:
     check_range("--tension-stddev", args.tension_stddev, NOISE_TENSION, "N")
     topics = topic_names(args.topics)
     q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(floats(args.orientation, "--orientation", 4))
+    params, from_file = load_robot_and_settings(args.config)
     settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
                                  orientation_timeout=args.orientation_timeout,
                                  gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
                                  measured_theta_sigma=args.theta_sigma or 0.0,
                                  max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,
-                                 **file_settings(args.config))
-    params = load_robot_params(args.config)
+                                 **from_file)
     with progress("replay", "msg") as update, contextlib.ExitStack() as stack:
         csv = stack.enter_context(StampedEstimatesWriter(args.csv, params.n_joints)) if args.csv else None
         on_rows = None if csv is None else (lambda batch, orientations: csv.write(

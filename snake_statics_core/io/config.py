@@ -20,7 +20,8 @@ from ..model.params import MAX_LINKS, RobotParams
 from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
 
 __all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file", "parameter_text_values", "file_settings", "FILE_SETTINGS", "parameter_file_text", "ParameterFileLoader"]
+           "robot_params_from_mapping", "read_parameter_file", "read_parameter_document", "parameter_text_values", "load_robot_and_settings",
+           "FILE_SETTINGS", "parameter_file_text", "ParameterFileLoader"]
 
 #: The key of a parameter file's section for every node: the shipped files and --write-config use it, so one
 #: file serves the node under any namespace (``-r __ns:=/left``) and name.
@@ -67,6 +68,12 @@ ParameterFileLoader.add_implicit_resolver(
 
 def read_parameter_file(path: str | Path) -> tuple[str, dict[str, Any]]:
     """The first node's name and ``ros__parameters`` from a parameter file (see :class:`ParameterFileLoader`)."""
+    return _first_node(Path(path), read_parameter_document(path))
+
+
+def read_parameter_document(path: str | Path) -> dict[Any, Any]:
+    """The whole parameter file (every node's section), read and checked as :func:`read_parameter_file` reads
+    it (its first node must have a ``ros__parameters`` mapping)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -82,6 +89,11 @@ def read_parameter_file(path: str | Path) -> tuple[str, dict[str, Any]]:
         raise DataFormatError(f"{path}: nested too deep to be a parameter file") from None
     if not isinstance(doc, dict) or not doc:
         raise DataFormatError(f"{path}: expected a mapping of node names to 'ros__parameters'")
+    _first_node(path, doc)
+    return doc
+
+
+def _first_node(path: Path, doc: dict[Any, Any]) -> tuple[str, dict[str, Any]]:
     node, body = next(iter(doc.items()))
     if not isinstance(body, dict) or "ros__parameters" not in body:
         raise DataFormatError(f"{path}: node '{node}' has no 'ros__parameters' mapping")
@@ -146,11 +158,13 @@ def parameter_file_text(node: str, values: Mapping[str, Any], comment: str = "")
 FILE_SETTINGS = ("cable_names", "imu_rotation")
 
 
-def file_settings(path: str | Path) -> dict[str, Any]:
-    """The :data:`FILE_SETTINGS` a parameter file gives, as written (the estimator's settings check them)."""
-    values = read_parameter_file(path)[1]
-    return {key: tuple(values[key]) if isinstance(values[key], list) else values[key]
-            for key in FILE_SETTINGS if key in values}
+def load_robot_and_settings(path: str | Path) -> tuple[RobotParams, dict[str, Any]]:
+    """The robot of a parameter file (:func:`load_robot_params`) and the :data:`FILE_SETTINGS` it gives, as
+    written (the estimator's settings check them), from one reading of the file."""
+    node, values = read_parameter_file(path)
+    settings = {key: tuple(values[key]) if isinstance(values[key], list) else values[key]
+                for key in FILE_SETTINGS if key in values}
+    return robot_params_from_mapping(values, f"{path} ({node})"), settings
 
 
 def load_robot_params(path: str | Path) -> RobotParams:
