@@ -268,6 +268,22 @@ def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
         for key, msgtype in CDR_TYPES.items():
             for i, est in enumerate(ests):
                 assert fast[key][i] == bytes(TS.serialize_cdr(builders[key](TYPES, est, frame), msgtype)), (key, i)
+    # one row at a time (the live node's path: kept buffers, written in place), the covariance message too,
+    # in an order that would show a number left behind by the row before
+    from dataclasses import replace
+    from snake_statics_core.io.cdr import COVARIANCE_TYPE, OutputEncoder
+    covs = rng.normal(size=(25, 6, 6))
+    encoder = OutputEncoder(TS, replace(ests[0], tip_covariance=covs[0]), "base_link")
+    builders["tip_pose_with_covariance"] = M.tip_pose_with_covariance
+    types = {**CDR_TYPES, "tip_pose_with_covariance": COVARIANCE_TYPE}
+    for i in [3, 0, 24, 3, 7]:
+        for keys in (None, {"tip_pose"}, {"backbone", "tip_pose_with_covariance"}):
+            row = encoder.encode(stamps[i:i + 1], theta[i:i + 1], backbone[i:i + 1], path_q[i:i + 1], covs[i:i + 1],
+                                 keys=keys)
+            assert set(row) == (set(types) if keys is None else keys)
+            est = replace(ests[i], tip_covariance=covs[i])
+            for key, data in row.items():
+                assert data == [bytes(TS.serialize_cdr(builders[key](TYPES, est, "base_link"), types[key]))], (key, i)
 
 
 @pytest.mark.parametrize("name", ["SIGTERM", "SIGHUP", "SIGQUIT"])

@@ -125,12 +125,25 @@ class OutputEncoder:
             payload = layout.pos
             self._index[key] = (np.array(layout.sec) // 4, np.array(layout.nanosec) // 4,
                                 np.array(layout.doubles, dtype=np.intp) // 8, payload // 8 * 8, payload // 4 * 4)
+        self._row: dict[str, tuple[bytearray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]] = {}
+        for key, template_bytes in self._templates.items():
+            buf = bytearray(template_bytes.tobytes())
+            i_sec, i_nsec, i_dbl, n8, n4 = self._index[key]
+            self._row[key] = (buf, np.frombuffer(buf, dtype="<u4", count=n4 // 4, offset=4),
+                              np.frombuffer(buf, dtype="<f8", count=n8 // 8, offset=4), self._index[key])
+        if "tip_pose" in self._index:                    # the row path writes the pose's doubles as one run
+            i_dbl = self._index["tip_pose"][2]
+            if not np.array_equal(i_dbl, np.arange(i_dbl[0], i_dbl[0] + 7)):
+                raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: the pose is not 7 doubles in a row")
         q_path = template.path_orientations
         cov = None if template.tip_covariance is None else np.asarray(template.tip_covariance)[None]
         check = self.encode(np.array([template.stamp_ns]), template.theta[None, :], template.backbone[None],
                             q_path[None], cov)
-        for key, data in check.items():
-            if data[0] != self._templates[key].tobytes():
+        twice = self.encode(np.array([template.stamp_ns] * 2), np.repeat(template.theta[None, :], 2, axis=0),
+                            np.repeat(template.backbone[None], 2, axis=0), np.repeat(q_path[None], 2, axis=0),
+                            None if cov is None else np.repeat(cov, 2, axis=0))
+        for key, data in check.items():              # the row path, and the batch path, against rosbags
+            if data[0] != self._templates[key].tobytes() or twice[key][1] != data[0]:
                 raise RuntimeError(f"batched CDR of {msgtypes[key]} differs from rosbags' serialisation")
 
     def encode(self, stamps: npt.NDArray[np.int64], theta: np.ndarray, backbone: np.ndarray,
@@ -145,25 +158,53 @@ class OutputEncoder:
         """
         stamps = np.asarray(stamps, dtype=np.int64)
         n = len(stamps)
+        wanted = [key for key in self._templates if (keys is None or key in keys)
+                  and (key != "tip_pose_with_covariance" or covariances is not None)]
+        if n == 1:                                       # one row (the live node): into the kept buffers
+            return self._encode_row(int(stamps[0]), theta, backbone, orientations, covariances, wanted)
         sec = (stamps // 1_000_000_000).astype(np.int32)
         nsec = (stamps % 1_000_000_000).astype(np.uint32)
-        values = {"joint_states": np.asarray(theta, dtype=np.float64),
-                  "tip_pose": np.concatenate([backbone[:, -1, :], orientations[:, -1, :]], axis=1),
-                  "backbone": np.concatenate([backbone, orientations], axis=2).reshape(n, -1)}
-        if covariances is not None and "tip_pose_with_covariance" in self._templates:
-            values["tip_pose_with_covariance"] = np.concatenate(
-                [values["tip_pose"], np.asarray(covariances, dtype=np.float64).reshape(n, 36)], axis=1)
         out: dict[str, list[bytes]] = {}
-        for key, template in self._templates.items():
-            if key not in values or keys is not None and key not in keys:
-                continue
+        for key in wanted:
             i_sec, i_nsec, i_dbl, n8, n4 = self._index[key]
-            buf = np.tile(template, (n, 1))
+            buf = np.tile(self._templates[key], (n, 1))
             words = buf[:, 4:4 + n4].view("<u4")
             words[:, i_sec] = sec.view(np.uint32)[:, None]
             words[:, i_nsec] = nsec[:, None]
-            buf[:, 4:4 + n8].view("<f8")[:, i_dbl] = values[key]
+            buf[:, 4:4 + n8].view("<f8")[:, i_dbl] = self._values(key, n, theta, backbone, orientations, covariances)
             out[key] = [row.tobytes() for row in buf]
+        return out
+
+    @staticmethod
+    def _values(key: str, n: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
+                covariances: np.ndarray | None) -> np.ndarray:
+        """The doubles of output ``key`` for n samples, (n, count), in the layout's order."""
+        if key == "joint_states":
+            return np.asarray(theta, dtype=np.float64).reshape(n, -1)
+        if key == "backbone":
+            return np.concatenate([backbone, orientations], axis=2).reshape(n, -1)
+        tip = np.concatenate([backbone[:, -1, :], orientations[:, -1, :]], axis=1)
+        if key == "tip_pose":
+            return tip
+        assert covariances is not None
+        return np.concatenate([tip, np.asarray(covariances, dtype=np.float64).reshape(n, 36)], axis=1)
+
+    def _encode_row(self, stamp: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
+                    covariances: np.ndarray | None, wanted: list[str]) -> dict[str, list[bytes]]:
+        """:meth:`encode` of one sample: the numbers written into one kept copy of each template (the same
+        offsets and the same bytes as the batch's; tests/test_cdr.py holds them equal)."""
+        sec, nsec = divmod(stamp, 1_000_000_000)
+        out: dict[str, list[bytes]] = {}
+        for key in wanted:
+            buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
+            words[i_sec] = sec & 0xFFFFFFFF                  # int32 seconds as their two's-complement word
+            words[i_nsec] = nsec
+            if key == "tip_pose":                            # 7 doubles, one after another
+                doubles[i_dbl[0]:i_dbl[0] + 3] = backbone[0, -1]
+                doubles[i_dbl[0] + 3:i_dbl[0] + 7] = orientations[0, -1]
+            else:
+                doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
+            out[key] = [bytes(buf)]
         return out
 
 
