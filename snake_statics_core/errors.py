@@ -57,6 +57,7 @@ class Rejection(enum.Enum):
     message of a :class:`RejectedInput` is for people and may hold numbers.
     """
 
+    TENSIONS_CDR = "tensions_cdr"                        #: the bytes received are not a sensor_msgs/JointState
     TENSIONS_FIELDS = "tensions_fields"                  #: names and efforts of different lengths
     TENSIONS_COUNT = "tensions_count"                    #: no names, and not one effort per cable
     TENSIONS_NAMES = "tensions_names"                    #: a name given twice

@@ -50,7 +50,7 @@ from snake_statics_core.app.estimates import Estimates
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
-from snake_statics_core.io.cdr import OutputEncoder
+from snake_statics_core.io.cdr import JointStateReader, OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
 from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
@@ -162,11 +162,11 @@ class _EstimatorNode:
             self._entities.append(out)
             return out
 
-        def sub(msg_type: Any, topic: str, callback: Any) -> Any:
+        def sub(msg_type: Any, topic: str, callback: Any, raw: bool = False) -> Any:
             out = self.create_subscription(msg_type, topic, callback,
                                            QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
                                                       reliability=in_reliability),
-                                           qos_overriding_options=overridable)
+                                           qos_overriding_options=overridable, raw=raw)
             self._entities.append(out)
             return out
 
@@ -180,7 +180,10 @@ class _EstimatorNode:
         self._pub_compliance = pub(Float64MultiArray, "tip_compliance")
         self._pub_wrench = pub(WrenchStamped, "estimated_tip_wrench")
         self._pub_wrench_cov = pub(Float64MultiArray, "tip_wrench_covariance")
-        self._tension_sub = sub(JointState, "cable_tensions", self._on_tensions)
+        # the tensions as CDR bytes, read by io.cdr.JointStateReader: rclpy's message object costs a third of
+        # the node's per-message budget to build, and the estimator reads four of its fields
+        self._tension_sub = sub(JointState, "cable_tensions", self._on_tensions, raw=True)
+        self._reader = JointStateReader()
         sub(Imu, "base_orientation", self._on_orientation)
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
@@ -188,10 +191,11 @@ class _EstimatorNode:
         self._entities += [self.create_timer(1.0, self._publish_diagnostics, clock=self._steady),
                            self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)]
         self._outputs = {"joint_states": self._pub_joints, "tip_pose": self._pub_tip, "backbone": self._pub_path,
-                         "tip_pose_with_covariance": self._pub_cov}
+                         "tip_pose_with_covariance": self._pub_cov, "tip_compliance": self._pub_compliance,
+                         "markers": self._pub_markers}
         self._wanted: frozenset[str] = frozenset()
         self._subscribers_checked = -math.inf
-        self._pending: JointState | None = None
+        self._pending: bytes | JointState | None = None
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
         self._last_markers = -math.inf
@@ -345,14 +349,14 @@ class _EstimatorNode:
         if err is not None:
             self._warn(str(err))
 
-    def _on_tensions(self, msg: JointState) -> None:
+    def _on_tensions(self, msg: bytes | JointState) -> None:
         """The subscription's callback: take whatever else is waiting, then process the newest."""
         if not self._active:
             return
         self._take(msg)
         self._process_latest()
 
-    def _take(self, msg: JointState) -> None:
+    def _take(self, msg: bytes | JointState) -> None:
         self._received_since_check = True
         self._last_arrival = self._now()
         self.estimator.counts.add("received", self._last_arrival)
@@ -386,6 +390,13 @@ class _EstimatorNode:
             return
         t1 = time.perf_counter()
         now = self._now()
+        if isinstance(msg, bytes):                     # the raw subscription's (a test may hand a message)
+            try:
+                msg = self._reader.read(msg)
+            except ValueError as err:
+                self.estimator.reject(Rejection.TENSIONS_CDR, now)
+                self._warn(f"cable_tensions: {err}")
+                return
         prepared = self.estimator.prepare(msg, now)
         t2 = time.perf_counter()
         self._stage("take", t1 - t0)
@@ -409,11 +420,11 @@ class _EstimatorNode:
     def _compliance_due(self, now: float) -> bool:
         """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
         rate = self.config.compliance_rate
-        return bool(self._pub_compliance.get_subscription_count()) and (
-            rate == 0.0 or now - self._last_compliance >= 1.0 / rate)
+        return "tip_compliance" in self._subscribed() and (rate == 0.0 or now - self._last_compliance >= 1.0 / rate)
 
     def _subscribed(self) -> frozenset[str]:
-        """The per-estimate outputs somebody subscribes to, looked up at most every SUBSCRIBERS_PERIOD."""
+        """The outputs somebody subscribes to (the per-estimate ones, tip_compliance and markers), looked up at
+        most every SUBSCRIBERS_PERIOD."""
         now = time.monotonic()
         if now - self._subscribers_checked >= SUBSCRIBERS_PERIOD:
             self._subscribers_checked = now
@@ -444,7 +455,7 @@ class _EstimatorNode:
         self._stage("encode", t1 - t0)
         self._stage("publish", time.perf_counter() - t1)
         now = time.monotonic()
-        if cfg.publish_markers and self._pub_markers.get_subscription_count() and (
+        if cfg.publish_markers and "markers" in wanted and (
                 cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
             self._last_markers = now
             self._pub_markers.publish(messages.markers(

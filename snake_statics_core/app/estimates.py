@@ -8,6 +8,7 @@ messages and nothing else.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -83,33 +84,43 @@ class Estimates(_Shape):
                                                           for k, v in shape.items()})
 
 
+@functools.lru_cache(maxsize=16)
+def _joint_names(n_joints: int) -> tuple[str, ...]:
+    return tuple(joint_names(n_joints))
+
+
 def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolveResult, frames: ChainFrames, *,
                    tip_covariance: FloatArray | None = None, compliance: FloatArray | None = None,
                    solve_time: float = 0.0) -> Estimates:
     """The estimates of a solved batch; ``frames`` (k, ...) is the chain at the converged rows' angles, in order,
     and ``tip_covariance`` (k, 6, 6), ``compliance`` (k, 3, 3) are theirs (None = not computed)."""
-    ok = np.flatnonzero(solve.converged)
-    n, nl = len(solve), params.n_links
+    converged = np.asarray(solve.converged)
+    n, nl = len(converged), params.n_links
+    ok = None if converged.all() else np.flatnonzero(converged)   # None: every row (the node's one row)
+    k = n if ok is None else len(ok)
 
     def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:
-        if len(ok) == n:                       # every row converged (the node's one row): the values as they are
+        if ok is None:                         # every row converged: the values as they are
             return values
         out = np.full((n,) + shape, np.nan)
         out[ok] = values
         return out
 
-    quats = matrix_to_quaternion(frames.rotations)                          # (k, n_links, 4)
-    k = len(ok)
     backbone = np.empty((k, nl + 2, 3))                     # base origin, link centres, tip
-    backbone[:, 0], backbone[:, 1:-1], backbone[:, -1] = 0.0, frames.positions, frames.tip
+    backbone[:, 0] = 0.0
+    backbone[:, 1:-1] = frames.positions
+    backbone[:, -1] = frames.tip
     path_q = np.empty((k, nl + 2, 4))                       # the base's pose (identity), the links', the tip's
-    path_q[:, 0], path_q[:, 1:-1], path_q[:, -1] = (0.0, 0.0, 0.0, 1.0), quats, quats[:, -1]
+    path_q[:, 0] = (0.0, 0.0, 0.0, 1.0)
+    path_q[:, 1:-1] = matrix_to_quaternion(frames.rotations)                # (k, n_links, 4)
+    path_q[:, -1] = path_q[:, -2]
+    theta = solve.theta if ok is None else solve.theta[ok]
     return Estimates(
-        stamps=np.asarray(stamps, dtype=np.int64), joint_names=tuple(joint_names(params.n_joints)),
-        converged=np.asarray(solve.converged), unstable=np.asarray(solve.unstable) & np.asarray(solve.converged),
-        theta=spread(solve.theta[ok], (params.n_joints,)), tip_position=spread(frames.tip, (3,)),
-        tip_orientation=spread(quats[:, -1], (4,)), backbone=spread(backbone, (nl + 2, 3)),
-        link_positions=spread(frames.positions, (nl, 3)), link_orientations=spread(quats, (nl, 4)),
+        stamps=np.asarray(stamps, dtype=np.int64), joint_names=_joint_names(params.n_joints),
+        converged=converged, unstable=np.asarray(solve.unstable) & converged,
+        theta=spread(theta, (params.n_joints,)), tip_position=spread(backbone[:, -1], (3,)),
+        tip_orientation=spread(path_q[:, -1], (4,)), backbone=spread(backbone, (nl + 2, 3)),
+        link_positions=spread(backbone[:, 1:-1], (nl, 3)), link_orientations=spread(path_q[:, 1:-1], (nl, 4)),
         path_orientations=spread(path_q, (nl + 2, 4)), solve=solve, solve_time=solve_time,
         tip_covariance=None if tip_covariance is None else spread(tip_covariance, (6, 6)),
         compliance=None if compliance is None else spread(compliance, (3, 3)))

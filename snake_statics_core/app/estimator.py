@@ -61,7 +61,7 @@ from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
-from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch
+from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch, solve_newton
 from ..solvers.joint_friction import incremental_step
 from .estimates import Estimate, Estimates, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
@@ -315,6 +315,7 @@ class Estimator:
         self.frame = check_frame_name(frame, "frame")   #: measured tips must be stamped in it (the outputs' frame)
         self._cables = self._cable_names(settings)
         self._settings = settings
+        self._solver_options = settings.solver_options()
         self.counts = Counters(window)
         self.rejections = Counters(window)
         self._last_stamp = -1
@@ -334,6 +335,7 @@ class Estimator:
     def settings(self, new: EstimatorSettings) -> None:
         self._cables = self._cable_names(new)
         self._settings = new
+        self._solver_options = new.solver_options()
 
     def _cable_names(self, settings: EstimatorSettings) -> tuple[str, ...]:
         """The configured cable names (cable_1..cable_N by default), one per cable, or InputError."""
@@ -438,15 +440,16 @@ class Estimator:
         subscribes to them).
         """
         n = len(prepared)
-        times = [self._now(now)] * n if now is None or np.ndim(now) == 0 else [float(v) for v in now]
+        times = [float(v) for v in now] if isinstance(now, Sequence) or isinstance(now, np.ndarray) and now.ndim \
+            else [self._now(now)] * n                    # one time per row, or one for every row
         t0 = time.perf_counter()
         single, frames = None, None
         if n == 1:
             single, sensitivity = self._solve_one(prepared[0], sensitivity=covariance)
             results = BatchSolveResult.of(single)
-            f = single.frames if single.converged else None
-            if f is not None:                               # the solver's own chain at its answer
-                frames = ChainFrames(f.positions[None], f.rotations[None], f.contacts[None], f.axes[None], f.tip[None])
+            t = single.terms if single.converged else None
+            if t is not None:                               # the solver's own chain at its answer (its frames)
+                frames = ChainFrames(t.positions[None], t.rotations[None], t.contacts[None], t.w[None], t.tip[None])
         elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
             results = BatchSolveResult.of_many([self._solve_one(p, sensitivity=False)[0] for p in prepared],
                                                self._settings.solver)
@@ -457,7 +460,8 @@ class Estimator:
             cfg = self._settings
             results, sensitivity = solve_batch(self.params, T, G, solver=cfg.solver, **cfg.solver_options()), None
         solve_time = time.perf_counter() - t0
-        ok = np.flatnonzero(results.converged)
+        ok = (np.arange(1) if single.converged else np.arange(0)) if single is not None \
+            else np.flatnonzero(results.converged)
         if frames is None:
             frames = chain_frames(self.params, results.theta[ok])
         cov = comp = None
@@ -486,7 +490,7 @@ class Estimator:
             if p.reset:
                 self._history.clear()
             if out.converged[i]:
-                self._history.add(p.stamp, np.asarray(p.load.tensions), np.asarray(p.load.gravity))
+                self._history.add(p.stamp, p.load.tensions, p.load.gravity)
                 self.counts.add("estimated", times[i])
             else:
                 self.reject(Rejection.NO_EQUILIBRIUM, times[i])
@@ -511,8 +515,10 @@ class Estimator:
             self._state = None
         if tau_c > 0.0 and self._state is not None:        # joint friction: from the state before (hysteresis)
             res = incremental_step(self.params, prepared.load, self._state, tau_c)
+        elif cfg.solver == "newton":
+            res = solve_newton(self.params, prepared.load, **self._solver_options)
         else:
-            res = solve(self.params, prepared.load, solver=cfg.solver, **cfg.solver_options())
+            res = solve(self.params, prepared.load, solver=cfg.solver, **self._solver_options)
         self._state = res.theta.copy() if res.converged else None
         D = None
         if res.converged and sensitivity:

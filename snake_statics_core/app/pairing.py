@@ -10,6 +10,7 @@ estimate it then asks for (:func:`classify_measurement`,
 
 from __future__ import annotations
 
+import bisect
 import enum
 import math
 from dataclasses import dataclass
@@ -51,7 +52,10 @@ def latest_at_or_before(stamps: Sequence[int] | npt.NDArray[np.int64], stamp_ns:
     >>> latest_at_or_before([10, 20, 30], 25, 1e-9).stale
     True
     """
-    i = int(np.searchsorted(np.asarray(stamps, dtype=np.int64), stamp_ns, side="right"))
+    if isinstance(stamps, list):                       # the estimator's buffers (sorted lists of int)
+        i = bisect.bisect_right(stamps, stamp_ns)
+    else:
+        i = int(np.searchsorted(np.asarray(stamps, dtype=np.int64), stamp_ns, side="right"))
     if i == 0:
         return Latest(None, None)
     age = (int(stamp_ns) - int(stamps[i - 1])) * 1e-9

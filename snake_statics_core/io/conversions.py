@@ -87,9 +87,8 @@ def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], cab
     elif t.shape != (n_cables,):
         raise RejectedInput(R.TENSIONS_COUNT, f"cable_tensions: effort must hold {n_cables} tensions (or name them); "
                                               f"got {t.size}")
-    low, high = (float(t.min()), float(t.max())) if t.size else (0.0, 0.0)
-    if low >= 0.0 and high <= MAX_TENSION:              # the common case: one pass each, no NaN (NaN fails both)
-        return t
+    if all(0.0 <= v <= MAX_TENSION for v in t.tolist()):  # the common case (NaN fails it); a few values:
+        return t                                           # cheaper in Python than numpy's reductions
     if not np.all(np.isfinite(t)):
         raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite; got {t.tolist()}")
     if np.any(t < 0.0):

@@ -60,9 +60,13 @@ def _constants(params: RobotParams) -> tuple[object, ...]:
     nj = params.n_joints
     masses = np.ascontiguousarray(params.link_masses, dtype=float)
     distal_mass = np.cumsum(masses[:0:-1])[::-1] + params.tip_mass               # sum_{i>k} m_i (+ the tip's)
-    for arr in (masses, distal_mass):
+    coefficients = chain_coefficients(params)
+    chain_scalars = coefficients.scalars
+    scalars = np.array([chain_scalars[0], chain_scalars[1], chain_scalars[2], params.tip_mass, params.mu])
+    distal_mass = np.ascontiguousarray(distal_mass)
+    for arr in (masses, distal_mass, scalars):
         arr.setflags(write=False)
-    return chain_coefficients(params), masses, np.ascontiguousarray(distal_mass), nj
+    return coefficients, masses, distal_mass, nj, scalars        # scalars: the kernel's, with the robot's own mu
 
 
 def _tip_total(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]) -> FloatArray | None:
@@ -170,8 +174,8 @@ class JointEquations:
         self._m_tip = params.tip_mass
         self._hole_heights, self._hole_offsets = params.hole_heights, params.hole_offsets
         self._const = _constants(params)
-        chain_scalars = self._const[0].scalars
-        self._scalars = np.array([chain_scalars[0], chain_scalars[1], chain_scalars[2], self._m_tip, self._mu])
+        scalars = self._const[4]
+        self._scalars = scalars if self._mu == scalars[4] else np.array([*scalars[:4], self._mu])
         self._F = _tip_total(params.tip_force, tip_force, g.shape)
         self._M = _tip_total(params.tip_moment, tip_moment, g.shape)
 
@@ -202,7 +206,7 @@ class JointEquations:
         tau_k = sum_j T_j dl_jk/dtheta_k a_k - w_k . (Q_k x g) - w_k . ((p_tip - c_k) x F) - w_k . M
         (Eq. (16); a_k the friction factors), with Q_k = sum_{i>k} m_i (p_i - c_k).
         """
-        coefficients, masses, _, nj = self._const
+        coefficients, masses, _, nj, _ = self._const
         theta = np.ascontiguousarray(theta, dtype=float)
         lead = theta.shape[:-1]
         rows = theta.size // nj if nj else 0
@@ -213,10 +217,12 @@ class JointEquations:
                         masses, hT, dT, g, F, M, *terms, np.empty(lead + (nj, 3)))   # (last: the kernel's scratch)
         return terms
 
-    def newton(self, theta0: FloatArray, *, xtol: float, final_step: float, max_iterations: int,
+    def newton(self, theta0: FloatArray | None, *, xtol: float, final_step: float, max_iterations: int,
                max_backtracks: int, limit: float
                ) -> tuple[int, FloatArray, JointTerms, FloatArray, int, bool, float, float]:
-        """Newton's method on one sample from ``theta0`` (n_joints,), compiled with these equations.
+        """Newton's method on one sample from ``theta0`` (n_joints,), compiled with these equations; None starts
+        from the shape without gravity, 2 atan2(sum T d, sum T h) per joint, clipped to +-0.95 ``limit`` (the
+        cold start of :func:`~snake_statics_core.solvers.newton.solve_newton`).
 
         The iteration of :func:`~snake_statics_core.solvers.newton.solve_newton` (which documents it):
         Newton steps backtracked on phi = |tau|^2 / 2, shortened to stay within +-``limit``; converged
@@ -231,13 +237,13 @@ class JointEquations:
         InputError
             ``theta0`` not finite or not inside (-``limit``, ``limit``).
         """
-        coefficients, masses, distal_mass, nj = self._const
-        theta = np.array(theta0, dtype=float).reshape(nj)
+        coefficients, masses, distal_mass, nj, _ = self._const
+        theta = np.empty(nj) if theta0 is None else np.array(theta0, dtype=float).reshape(nj)
         terms, H = _empty_terms((), nj, bool(self._mu), self._F is not None), np.empty((nj, nj))
         status, iterations, positive, step, residual = kernel.newton(
             nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base, masses, distal_mass,
             self._hT, self._dT, self._g, self._F, self._M, xtol, final_step, max_iterations, max_backtracks,
-            float(self.conservative), limit, *terms, np.empty((nj, 3)), H)
+            float(self.conservative), limit, theta0 is None, *terms, np.empty((nj, 3)), H)
         if status == 4:
             bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
             raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
@@ -251,7 +257,7 @@ class JointEquations:
         :meth:`newton` returns them (status 4: the start is not inside +-``limit``), the angles (n, n_joints)
         at the end, the tip points (n, 3) there and H (n, n_joints, n_joints).
         """
-        coefficients, masses, distal_mass, nj = self._const
+        coefficients, masses, distal_mass, nj, _ = self._const
         theta = np.array(theta0, dtype=float).reshape(-1, nj)
         n = theta.shape[0]
         info, tips, H = np.empty((n, 5)), np.empty((n, 3)), np.empty((n, nj, nj))
@@ -270,7 +276,7 @@ class JointEquations:
         the diagonal adds the contact point's own motion and the cable curvature; a tip moment adds
         -w_k . (M x w_l) and friction sum_j T_j dl_jk/dtheta_k a_k (-mu sign(theta_l)) below the diagonal.
         """
-        _, _, distal_mass, nj = self._const
+        _, _, distal_mass, nj, _ = self._const
         theta = np.ascontiguousarray(theta, dtype=float)
         lead = theta.shape[:-1]
         rows = theta.size // nj if nj else 0

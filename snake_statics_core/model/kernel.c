@@ -470,16 +470,19 @@ end:
 
 /* newton(n_joints, theta (in: start, out: result), axes, bends, scalars[L, R, tip_arm, m_tip, mu], base, masses,
  *        distal_mass, hT, dT, g, F|None, M|None, xtol, final, max_iterations, max_backtracks, symmetric, limit,
- *        tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first, H)
- * -> (status, iterations, cholesky, last_step, max |tau|); status 4: the start is not inside +-limit. */
+ *        cold, tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first, H)
+ * -> (status, iterations, cholesky, last_step, max |tau|); status 4: the start is not inside +-limit. With
+ * ``cold`` true theta's values are not read: the start is the shape without gravity, per joint in closed form,
+ * theta_k = 2 atan2(dT_k, hT_k) (solvers/newton.py, no_gravity_angles), clipped to +-0.95 limit. */
 static PyObject *newton(PyObject *self, PyObject *args) {
     Py_ssize_t nj;
     PyObject *o[29];
     double opt[6];
-    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOOOddddddOOOOOOOOOOOOOOOOO", &nj, &o[0], &o[1], &o[2], &o[3], &o[4],
+    int cold;
+    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOOOddddddpOOOOOOOOOOOOOOOOO", &nj, &o[0], &o[1], &o[2], &o[3], &o[4],
                           &o[5], &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &opt[0], &opt[1], &opt[2], &opt[3],
-                          &opt[4], &opt[5], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18], &o[19], &o[20],
-                          &o[21], &o[22], &o[23], &o[24], &o[25], &o[26], &o[27], &o[28]))
+                          &opt[4], &opt[5], &cold, &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18], &o[19],
+                          &o[20], &o[21], &o[22], &o[23], &o[24], &o[25], &o[26], &o[27], &o[28]))
         return NULL;
     Buf buf[29];
     static const char *names[29] = {"theta", "axes", "bends", "scalars", "base", "masses", "distal_mass", "hT", "dT",
@@ -489,6 +492,14 @@ static PyObject *newton(PyObject *self, PyObject *args) {
         if (get(o[i], &buf[i], i == 0 || i >= 12, names[i]) < 0) { release(buf, i); return NULL; }
     int status;
     double info[5] = {0.0, 0.0, 0.0, 0.0, NAN};
+    if (need(&buf[0], nj, "theta") < 0 || need(&buf[7], nj, "hT") < 0 || need(&buf[8], nj, "dT") < 0) {
+        release(buf, 29);
+        return NULL;
+    }
+    if (cold) {
+        const double bound = 0.95 * opt[5];
+        for (Py_ssize_t k = 0; k < nj; k++) D(0)[k] = fmin(fmax(2.0 * atan2(D(8)[k], D(7)[k]), -bound), bound);
+    }
     if (!(max_abs(nj, D(0)) < opt[5])) {
         status = 4;
     } else {

@@ -117,6 +117,9 @@ def gravity_in_base(orientation: npt.ArrayLike, g: float) -> FloatArray:
     array([0. , 0. , 9.8])
     """
     q = np.asarray(orientation, dtype=float)
+    if q.shape == (4,):                                  # one sample: the same arithmetic on floats
+        x, y, z, w = q.tolist()
+        return np.array([-g * (2 * (x * z - y * w)), -g * (2 * (y * z + x * w)), -g * (1 - 2 * (x * x + y * y))])
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     row = np.empty(q.shape[:-1] + (3,))                  # R^T e_z = the third row of R(q)
     row[..., 0], row[..., 1], row[..., 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)

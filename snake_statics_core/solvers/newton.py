@@ -444,28 +444,27 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
                            res.unstable)
 
-    if not T.max(initial=0.0) > 0.0:                   # no tension: degenerate without gravity or a tip load?
+    if not max(T.tolist(), default=0.0) > 0.0:         # no tension: degenerate without gravity or a tip load?
         has_gravity = bool(g.any()) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
         F_all, M_all = tip_loads(params, load)
         if not has_gravity and not F_all.any() and not M_all.any():
             return batch(None, max_iterations, 0)      # degenerate: the batched solver says why
-    if theta0 is None:
-        theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
-    else:                                              # checked inside (-pi/2, pi/2) by the compiled solve
-        theta = np.asarray(theta0, dtype=float).reshape(params.n_joints)
-    start = theta
+    # the start: theta0 (checked inside (-pi/2, pi/2) by the compiled solve), or None, the shape without
+    # gravity clipped to +-0.95 pi/2, which the compiled solve forms from the equations' sums (as the batch does)
+    start = None if theta0 is None else np.asarray(theta0, dtype=float).reshape(params.n_joints)
     equations = JointEquations(params, T, g, load.friction, F, M)
     status, theta, terms, H, it, positive, step, residual = equations.newton(
-        theta, xtol=xtol, final_step=_final_step(xtol), max_iterations=max_iterations,
+        start, xtol=xtol, final_step=_final_step(xtol), max_iterations=max_iterations,
         max_backtracks=max_backtracks, limit=_LIMIT)
     if status == 2:                                    # singular, not finite or no descent: the batched solver
         return batch(theta, max_iterations - it + 1, it - 1)
     if status == 1:                                    # the batched solver's other steps may still find it:
-        return batch(None if theta0 is None else start, max_iterations, 0)   # from the same start, as the batch
+        return batch(start, max_iterations, 0)         # from the same start, as the batch
     # a Cholesky factor exists only for a positive definite H: stable
     unstable = not positive and (bool(_unstable_batch(H[None])[0]) if equations.conservative else _unstable(H))
     if unstable and equations.conservative:           # the search for a stable one, as in the batch
-        stable = solve_newton_batch(params, T[None, :], g[None, :], theta0=start[None, :], xtol=xtol,
+        stable = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
+                                    xtol=xtol,
                                     max_iterations=max_iterations, max_backtracks=max_backtracks,
                                     friction=load.friction, tip_force=None if F is None else F[None, :],
                                     tip_moment=None if M is None else M[None, :], stable_steps=True).sample(0)
