@@ -54,9 +54,26 @@ __all__ = ["JointEquations", "JointTerms", "friction_factors", "joint_torques", 
 FloatArray = npt.NDArray[np.float64]
 
 
-@functools.lru_cache(maxsize=64)
+#: _constants by the robot object's identity (with the robot, so that the id stays its own): a robot's
+#: dataclass hash, which the lru_cache below computes on every call, cost more than the rest of the lookup
+_CONSTANTS_BY_ID: dict[int, tuple[RobotParams, tuple[object, ...]]] = {}
+
+
 def _constants(params: RobotParams) -> tuple[object, ...]:
     """Per-robot constants of :class:`JointEquations` beyond the chain's (cached per robot)."""
+    hit = _CONSTANTS_BY_ID.get(id(params))
+    if hit is not None and hit[0] is params:
+        return hit[1]
+    out = _constants_of(params)
+    if len(_CONSTANTS_BY_ID) >= 64:
+        _CONSTANTS_BY_ID.clear()
+    _CONSTANTS_BY_ID[id(params)] = (params, out)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _constants_of(params: RobotParams) -> tuple[object, ...]:
+    """:func:`_constants`, by the robot's value."""
     nj = params.n_joints
     masses = np.ascontiguousarray(params.link_masses, dtype=float)
     distal_mass = np.cumsum(masses[:0:-1])[::-1] + params.tip_mass               # sum_{i>k} m_i (+ the tip's)
