@@ -410,8 +410,10 @@ def test_node_as_separate_process_over_dds(executor):
         assert h.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=20.0), "node did not come up"
         assert h.spin_until(lambda: h.peer.count_publishers("tip_pose") >= 1, timeout=10.0)
         deadline = time.monotonic() + 10.0
+        i = 0
         while not tips and time.monotonic() < deadline:
-            pub.publish(tensions_msg(T1, sec=3))
+            i += 1                                     # a new stamp each time (the same one is a duplicate)
+            pub.publish(tensions_msg(T1, sec=3, nanosec=i))
             h.spin_for(0.2)
         assert tips, "no tip pose from the node process"
         assert tips[-1].pose.position.z * 1000 == pytest.approx(86.79, abs=0.006)   # Table 3, G-M Est.1, z
@@ -538,9 +540,13 @@ def test_two_robots_side_by_side_in_namespaces_with_the_shipped_file(tmp_path):
         for ns, pub in pubs.items():
             assert h.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=20.0), f"/{ns} did not come up"
         deadline = time.monotonic() + 10.0
+        i = 0
         while not all(tips.values()) and time.monotonic() < deadline:
-            pubs["left"].publish(tensions_msg(T1, sec=3))
-            pubs["right"].publish(tensions_msg([1.96, 0.98, 0.98, 0.98], sec=3))
+            # a new stamp each time: a node answers only once it has seen the tip_pose subscriber, and the
+            # same stamp again would be a duplicate
+            i += 1
+            pubs["left"].publish(tensions_msg(T1, sec=3, nanosec=i))
+            pubs["right"].publish(tensions_msg([1.96, 0.98, 0.98, 0.98], sec=3, nanosec=i))
             h.spin_for(0.2)
         assert all(tips.values()), {ns: len(v) for ns, v in tips.items()}
         assert tips["left"][-1].pose.position.y * 1000 == pytest.approx(-106.23, abs=0.006)   # Table 3, G-M Est.1

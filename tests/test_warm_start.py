@@ -90,3 +90,40 @@ def test_an_imu_mounted_rotated_gives_the_base_orientation_through_imu_rotation(
     unmounted = tip_pose(experiment_robot, solve(experiment_robot, make_load(experiment_robot, [1.2, 0.9, 1.5, 2.0],
                                                                              q_wi)).theta)[0]
     assert np.abs(unmounted - expected).max() > 1e-3                # the mounting matters here
+
+
+def test_the_compiled_single_solve_gives_what_the_batch_and_the_equations_give(experiment_robot):
+    """One sample's compiled solve (model.equations.newton_sample: the sums h T, d T, the iteration, the
+    backbone and its quaternions in one call) against the batched solve, the equations' own residual terms
+    at its answer and the estimates packed from the chain, over random tensions, orientations, a tip force
+    and cable friction."""
+    from dataclasses import replace
+    from snake_statics_core.app.estimates import pack_estimates
+    from snake_statics_core.model.equations import JointEquations
+    from snake_statics_core.model.kinematics import chain_frames
+    from snake_statics_core.solvers import BatchSolveResult, solve_batch
+    rng = np.random.default_rng(21)
+    robots = [experiment_robot, replace(experiment_robot, mu=0.05), replace(experiment_robot, tip_force=(0.0, 0.1, -0.2))]
+    handed_on = 0
+    for robot in robots:
+        for _ in range(60):
+            q = rng.normal(size=4)
+            load = make_load(robot, rng.uniform(0.3, 5.0, robot.n_cables), q / np.linalg.norm(q))
+            res = solve(robot, load)
+            batch = solve_batch(robot, load.tensions[None], load.gravity[None])
+            assert res.converged and batch.converged[0]
+            np.testing.assert_allclose(res.theta, batch.theta[0], rtol=0, atol=1e-14)
+            if res.shape is None:               # the batched solver's other steps took it on: no compiled terms
+                handed_on += 1
+                continue
+            ref = JointEquations.from_load(robot, load).residual(res.theta)
+            for name, got, want in zip(ref._fields, res.terms, ref):
+                assert (got is None) == (want is None), name
+                if got is not None:
+                    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15, err_msg=name)
+            packed = pack_estimates(robot, [1], BatchSolveResult.of(res), chain_frames(robot, res.theta[None]))
+            np.testing.assert_allclose(res.shape[0], packed.backbone[0], rtol=0, atol=1e-15)
+            np.testing.assert_allclose(res.shape[1], packed.path_orientations[0], rtol=0, atol=1e-15)
+            lean = solve(robot, load, terms=False)
+            assert lean.terms is None and np.array_equal(lean.theta, res.theta)
+    assert handed_on < 18, handed_on

@@ -89,11 +89,14 @@ def _joint_names(n_joints: int) -> tuple[str, ...]:
     return tuple(joint_names(n_joints))
 
 
-def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolveResult, frames: ChainFrames, *,
-                   tip_covariance: FloatArray | None = None, compliance: FloatArray | None = None,
-                   solve_time: float = 0.0) -> Estimates:
+def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolveResult, frames: ChainFrames | None,
+                   *, tip_covariance: FloatArray | None = None, compliance: FloatArray | None = None,
+                   solve_time: float = 0.0,
+                   shape: tuple[FloatArray, FloatArray] | None = None) -> Estimates:
     """The estimates of a solved batch; ``frames`` (k, ...) is the chain at the converged rows' angles, in order,
-    and ``tip_covariance`` (k, 6, 6), ``compliance`` (k, 3, 3) are theirs (None = not computed)."""
+    and ``tip_covariance`` (k, 6, 6), ``compliance`` (k, 3, 3) are theirs (None = not computed). ``shape``, the
+    backbone (k, n_links + 2, 3) and its orientations (k, n_links + 2, 4) as the solver formed them, stands
+    for what they are made of here from ``frames`` (which may then be None)."""
     converged = np.asarray(solve.converged)
     n, nl = len(converged), params.n_links
     ok = None if converged.all() else np.flatnonzero(converged)   # None: every row (the node's one row)
@@ -106,14 +109,18 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
         out[ok] = values
         return out
 
-    backbone = np.empty((k, nl + 2, 3))                     # base origin, link centres, tip
-    backbone[:, 0] = 0.0
-    backbone[:, 1:-1] = frames.positions
-    backbone[:, -1] = frames.tip
-    path_q = np.empty((k, nl + 2, 4))                       # the base's pose (identity), the links', the tip's
-    path_q[:, 0] = (0.0, 0.0, 0.0, 1.0)
-    path_q[:, 1:-1] = matrix_to_quaternion(frames.rotations)                # (k, n_links, 4)
-    path_q[:, -1] = path_q[:, -2]
+    if shape is not None:
+        backbone, path_q = shape
+    else:
+        assert frames is not None
+        backbone = np.empty((k, nl + 2, 3))                 # base origin, link centres, tip
+        backbone[:, 0] = 0.0
+        backbone[:, 1:-1] = frames.positions
+        backbone[:, -1] = frames.tip
+        path_q = np.empty((k, nl + 2, 4))                   # the base's pose (identity), the links', the tip's
+        path_q[:, 0] = (0.0, 0.0, 0.0, 1.0)
+        path_q[:, 1:-1] = matrix_to_quaternion(frames.rotations)            # (k, n_links, 4)
+        path_q[:, -1] = path_q[:, -2]
     theta = solve.theta if ok is None else solve.theta[ok]
     return Estimates(
         stamps=np.asarray(stamps, dtype=np.int64), joint_names=_joint_names(params.n_joints),

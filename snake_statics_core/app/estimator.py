@@ -443,13 +443,15 @@ class Estimator:
         times = [float(v) for v in now] if isinstance(now, Sequence) or isinstance(now, np.ndarray) and now.ndim \
             else [self._now(now)] * n                    # one time per row, or one for every row
         t0 = time.perf_counter()
-        single, frames = None, None
+        single, frames, shape = None, None, None
         if n == 1:
             single, sensitivity = self._solve_one(prepared[0], sensitivity=covariance)
             results = BatchSolveResult.of(single)
             t = single.terms if single.converged else None
             if t is not None:                               # the solver's own chain at its answer (its frames)
                 frames = ChainFrames(t.positions[None], t.rotations[None], t.contacts[None], t.w[None], t.tip[None])
+            if single.converged and single.shape is not None:   # and its backbone, with the orientations
+                shape = (single.shape[0][None], single.shape[1][None])
         elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
             results = BatchSolveResult.of_many([self._solve_one(p, sensitivity=False)[0] for p in prepared],
                                                self._settings.solver)
@@ -462,7 +464,7 @@ class Estimator:
         solve_time = time.perf_counter() - t0
         ok = (np.arange(1) if single.converged else np.arange(0)) if single is not None \
             else np.flatnonzero(results.converged)
-        if frames is None:
+        if frames is None and (shape is None or compliance):
             frames = chain_frames(self.params, results.theta[ok])
         cov = comp = None
         if covariance and ok.size == 1:
@@ -485,7 +487,7 @@ class Estimator:
             G = np.array([prepared[i].load.gravity for i in ok])
             comp = tip_compliance(self.params, Load(T, G, self.params.mu), results.theta[ok], frames=frames)
         out = pack_estimates(self.params, [p.stamp for p in prepared], results, frames, tip_covariance=cov,
-                             compliance=comp, solve_time=solve_time)
+                             compliance=comp, solve_time=solve_time, shape=shape)
         for i, p in enumerate(prepared):                   # in order: the history follows the timeline
             if p.reset:
                 self._history.clear()
@@ -515,8 +517,8 @@ class Estimator:
             self._state = None
         if tau_c > 0.0 and self._state is not None:        # joint friction: from the state before (hysteresis)
             res = incremental_step(self.params, prepared.load, self._state, tau_c)
-        elif cfg.solver == "newton":
-            res = solve_newton(self.params, prepared.load, **self._solver_options)
+        elif cfg.solver == "newton":                      # its terms only for the input sensitivity
+            res = solve_newton(self.params, prepared.load, terms=sensitivity, **self._solver_options)
         else:
             res = solve(self.params, prepared.load, solver=cfg.solver, **self._solver_options)
         self._state = res.theta.copy() if res.converged else None

@@ -48,8 +48,8 @@ from .kinematics import ChainFrames, chain_coefficients, chain_frames
 from .loads import Load, total_tip_load
 from .params import RobotParams
 
-__all__ = ["JointEquations", "JointTerms", "friction_factors", "joint_torques", "joint_torque_jacobian",
-           "tip_jacobian"]
+__all__ = ["JointEquations", "JointTerms", "SampleSolution", "friction_factors", "joint_torques",
+           "joint_torque_jacobian", "newton_sample", "tip_jacobian"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -81,9 +81,14 @@ def _constants_of(params: RobotParams) -> tuple[object, ...]:
     chain_scalars = coefficients.scalars
     scalars = np.array([chain_scalars[0], chain_scalars[1], chain_scalars[2], params.tip_mass, params.mu])
     distal_mass = np.ascontiguousarray(distal_mass)
-    for arr in (masses, distal_mass, scalars):
+    # one sample's compiled solve takes the robot as one array (kernel.c, newton_sample, lists the order)
+    robot = np.concatenate([coefficients.axes.ravel(), coefficients.bends.ravel(), scalars[:4], coefficients.base,
+                            masses, distal_mass, np.ascontiguousarray(params.hole_heights, dtype=float).ravel(),
+                            np.ascontiguousarray(params.hole_offsets, dtype=float).ravel()])
+    for arr in (masses, distal_mass, scalars, robot):
         arr.setflags(write=False)
-    return coefficients, masses, distal_mass, nj, scalars        # scalars: the kernel's, with the robot's own mu
+    # scalars: the kernel's, with the robot's own mu
+    return coefficients, masses, distal_mass, nj, scalars, robot
 
 
 def _tip_total(constant: tuple[float, ...], extra: FloatArray | None, shape: tuple[int, ...]) -> FloatArray | None:
@@ -223,7 +228,7 @@ class JointEquations:
         tau_k = sum_j T_j dl_jk/dtheta_k a_k - w_k . (Q_k x g) - w_k . ((p_tip - c_k) x F) - w_k . M
         (Eq. (16); a_k the friction factors), with Q_k = sum_{i>k} m_i (p_i - c_k).
         """
-        coefficients, masses, _, nj, _ = self._const
+        coefficients, masses, _, nj = self._const[:4]
         theta = np.ascontiguousarray(theta, dtype=float)
         lead = theta.shape[:-1]
         rows = theta.size // nj if nj else 0
@@ -234,47 +239,15 @@ class JointEquations:
                         masses, hT, dT, g, F, M, *terms, np.empty(lead + (nj, 3)))   # (last: the kernel's scratch)
         return terms
 
-    def newton(self, theta0: FloatArray | None, *, xtol: float, final_step: float, max_iterations: int,
-               max_backtracks: int, limit: float
-               ) -> tuple[int, FloatArray, JointTerms, FloatArray, int, bool, float, float]:
-        """Newton's method on one sample from ``theta0`` (n_joints,), compiled with these equations; None starts
-        from the shape without gravity, 2 atan2(sum T d, sum T h) per joint, clipped to +-0.95 ``limit`` (the
-        cold start of :func:`~snake_statics_core.solvers.newton.solve_newton`).
-
-        The iteration of :func:`~snake_statics_core.solvers.newton.solve_newton` (which documents it):
-        Newton steps backtracked on phi = |tau|^2 / 2, shortened to stay within +-``limit``; converged
-        when the chord step after a full step is within ``xtol`` or a step is within ``final_step``,
-        that last step taken too. Returns (status, theta, terms at theta, H, iterations, whether H was
-        positive definite (Cholesky), the last step [rad]); status 0 converged, 1 no convergence in
-        ``max_iterations``, 2 stopped where the batched solver's other steps are needed (H singular, a
-        step not finite, no descent of phi), at the iterate it had; and max_k |tau_k| [N m] at theta.
-
-        Raises
-        ------
-        InputError
-            ``theta0`` not finite or not inside (-``limit``, ``limit``).
-        """
-        coefficients, masses, distal_mass, nj, _ = self._const
-        theta = np.empty(nj) if theta0 is None else np.array(theta0, dtype=float).reshape(nj)
-        terms, H = _empty_terms((), nj, bool(self._mu), self._F is not None), np.empty((nj, nj))
-        status, iterations, positive, step, residual = kernel.newton(
-            nj, theta, coefficients.axes, coefficients.bends, self._scalars, coefficients.base, masses, distal_mass,
-            self._hT, self._dT, self._g, self._F, self._M, xtol, final_step, max_iterations, max_backtracks,
-            float(self.conservative), limit, theta0 is None, *terms, np.empty((nj, 3)), H)
-        if status == 4:
-            bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
-            raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
-        return status, theta, terms, H, iterations, bool(positive), step, residual
-
     def newton_batch(self, theta0: FloatArray, *, xtol: float, final_step: float, max_iterations: int,
                      max_backtracks: int, limit: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """:meth:`newton` on every row of a batch (these equations' rows), in turn, compiled.
+        """:func:`newton_sample`'s iteration on every row of a batch (these equations' rows), in turn, compiled.
 
         Returns info (n, 5): per row (status, iterations, positive definite, last step, max |tau|) as
-        :meth:`newton` returns them (status 4: the start is not inside +-``limit``), the angles (n, n_joints)
+        :func:`newton_sample` gives them (status 4: the start is not inside +-``limit``), the angles (n, n_joints)
         at the end, the tip points (n, 3) there and H (n, n_joints, n_joints).
         """
-        coefficients, masses, distal_mass, nj, _ = self._const
+        coefficients, masses, distal_mass, nj = self._const[:4]
         theta = np.array(theta0, dtype=float).reshape(-1, nj)
         n = theta.shape[0]
         info, tips, H = np.empty((n, 5)), np.empty((n, 3)), np.empty((n, nj, nj))
@@ -293,7 +266,7 @@ class JointEquations:
         the diagonal adds the contact point's own motion and the cable curvature; a tip moment adds
         -w_k . (M x w_l) and friction sum_j T_j dl_jk/dtheta_k a_k (-mu sign(theta_l)) below the diagonal.
         """
-        _, _, distal_mass, nj, _ = self._const
+        _, _, distal_mass, nj = self._const[:4]
         theta = np.ascontiguousarray(theta, dtype=float)
         lead = theta.shape[:-1]
         rows = theta.size // nj if nj else 0
@@ -314,6 +287,95 @@ class JointEquations:
     def gravity_jacobian(terms: JointTerms) -> FloatArray:
         """d tau / d g (..., n_joints, 3) [kg m]: tau_k holds -g . (w_k x Q_k)."""
         return -cross(terms.w, terms.Q)
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_layout(nj: int, friction: bool, force: bool) -> np.dtype:
+    """The block newton_sample fills, as a structured dtype of float64 fields in the kernel's order (its
+    fields are the views: numpy makes one in a quarter of the time of a slice and a reshape)."""
+    n, vec = nj + 1, (nj, 3)
+    fields: list[tuple[str, tuple[int, ...]]] = [
+        ("H", (nj, nj)), ("hT", (nj,)), ("dT", (nj,)), ("backbone", (nj + 3, 3)), ("path", (nj + 3, 4)),
+        ("tau", (nj,)), ("s", (nj,)), ("c", (nj,)), ("w", vec), ("Q", vec), ("gw", vec), ("e", vec),
+        ("slope", (nj,))]
+    fields += [("factors", (nj,))] if friction else []
+    fields += [("tip_arm", vec), ("fw", vec)] if force else []
+    fields += [("rotations", (n, 3, 3)), ("positions", (n, 3)), ("contacts", vec), ("tip", (3,)), ("first", vec)]
+    return np.dtype([(name, np.float64, shape) for name, shape in fields])
+
+
+class SampleSolution:
+    """What :func:`newton_sample` found for one sample: ``status`` (0 converged, 1 no convergence in the
+    iterations, 2 stopped where the batched solver's other steps are needed: H singular, a step not finite, no
+    descent of phi), ``theta`` (n_joints,) [rad] at the end, ``iterations``, ``positive`` (H positive definite:
+    a Cholesky factor exists), ``step`` [rad] the last step, ``residual`` max_k |tau_k| [N m] there,
+    ``conservative`` (no friction, no tip moment: H symmetric). The compiled solve wrote the rest into one
+    block; :meth:`jacobian`, :meth:`terms` and :meth:`shape` are views of it (formed only when asked for)."""
+
+    __slots__ = ("status", "theta", "iterations", "positive", "step", "residual", "conservative", "_out")
+
+    def __init__(self, status: int, theta: FloatArray, iterations: int, positive: bool, step: float,
+                 residual: float, conservative: bool, out: np.ndarray) -> None:
+        self.status, self.theta, self.iterations, self.positive = status, theta, iterations, positive
+        self.step, self.residual, self.conservative, self._out = step, residual, conservative, out
+
+    def jacobian(self) -> FloatArray:
+        """d tau/d theta (n_joints, n_joints) [N m/rad] at ``theta`` (evaluated at the answer when converged)."""
+        return self._out["H"]
+
+    def shape(self) -> tuple[FloatArray, FloatArray]:
+        """(backbone (n_links + 2, 3) [m]: the base origin, the link centres, the tip; its orientations
+        (n_links + 2, 4): identity, the links', the tip's) at ``theta``; only where ``status`` is 0."""
+        return self._out["backbone"], self._out["path"]
+
+    def terms(self) -> JointTerms:
+        """The equations' terms at ``theta`` (as :meth:`JointEquations.residual` gives them)."""
+        out = self._out
+        names = out.dtype.names
+        assert names is not None
+        return JointTerms(out["tau"], out["s"], out["c"], out["w"], out["Q"], out["gw"], out["e"], out["slope"],
+                          out["factors"] if "factors" in names else None,
+                          out["tip_arm"] if "tip_arm" in names else None, out["fw"] if "fw" in names else None,
+                          out["rotations"], out["positions"], out["contacts"], out["tip"])
+
+
+def newton_sample(params: RobotParams, tensions: FloatArray, gravity: FloatArray, friction: float = 0.0,
+                  tip_force: FloatArray | None = None, tip_moment: FloatArray | None = None,
+                  theta0: FloatArray | None = None, *, xtol: float, final_step: float, max_iterations: int,
+                  max_backtracks: int, limit: float) -> SampleSolution:
+    """Newton's method on one sample, compiled: the equations of ``params`` under tensions (n_cables,) [N],
+    gravity (3,) [m/s^2] in base_link, cable friction mu [1/rad] and tip loads (3,) beyond the robot's own
+    (None = none), from ``theta0`` (n_joints,) or, None, from the shape without gravity, 2 atan2(sum T d,
+    sum T h) per joint, clipped to +-0.95 ``limit``.
+
+    The iteration of :func:`~snake_statics_core.solvers.newton.solve_newton` (which documents it): Newton
+    steps backtracked on phi = |tau|^2 / 2, shortened to stay within +-``limit``; converged when the chord step
+    after a full step is within ``xtol`` or a step is within ``final_step``, that last step taken too. The
+    sums h T and d T, the chain, the residual, H and, at the answer, the backbone and its quaternions are
+    formed in the one compiled call (``kernel.c``, ``newton_sample``; :meth:`JointEquations.newton_batch` runs
+    the same iteration on the rows of a batch).
+
+    Raises
+    ------
+    InputError
+        ``theta0`` not finite or not inside (-``limit``, ``limit``).
+    """
+    const = _constants(params)
+    nj, robot = const[3], const[5]
+    T = np.ascontiguousarray(tensions, dtype=float)
+    g = np.ascontiguousarray(gravity, dtype=float)
+    F = _tip_total(params.tip_force, tip_force, (3,))
+    M = _tip_total(params.tip_moment, tip_moment, (3,))
+    mu = float(friction)
+    theta = np.empty(nj) if theta0 is None else np.array(theta0, dtype=float).reshape(nj)
+    out = np.empty((), dtype=_sample_layout(nj, bool(mu), F is not None))
+    status, iterations, positive, step, residual = kernel.newton_sample(
+        nj, params.n_cables, theta0 is None, theta, robot, T, g, F, M, mu, xtol, final_step, max_iterations,
+        max_backtracks, limit, out)
+    if status == 4:
+        bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
+        raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
+    return SampleSolution(status, theta, iterations, bool(positive), step, residual, not mu and M is None, out)
 
 
 def friction_factors(mu: float, theta: FloatArray) -> FloatArray:

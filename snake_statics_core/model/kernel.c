@@ -555,6 +555,23 @@ static PyObject *newton_batch(PyObject *self, PyObject *args) {
 
 /* ---- small helpers of the same loops: rotations to quaternions, a linear solve ------------------------------ */
 
+/* The unit quaternion (x, y, z, w), w >= 0, of one rotation matrix m (3, 3), by Shepperd's method. */
+static void quaternion_of(const double *m, double *q) {
+    static const int table[4][4] = {{3, 4, 5, 7}, {4, 3, 6, 8}, {5, 6, 3, 9}, {7, 8, 9, 3}};
+    double v[10] = {1.0 + m[0] - m[4] - m[8], 1.0 - m[0] + m[4] - m[8], 1.0 - m[0] - m[4] + m[8],
+                    1.0 + m[0] + m[4] + m[8], m[1] + m[3], m[2] + m[6], m[5] + m[7], m[7] - m[5], m[2] - m[6],
+                    m[3] - m[1]};                        /* 4 q_x^2 .. 4 q_w^2, 4 xy, 4 xz, 4 yz, 4 xw, 4 yw, 4 zw */
+    int big = 0;
+    for (int j = 1; j < 4; j++) if (v[j] > v[big]) big = j;
+    v[3] = v[big];                                       /* s^2 / 4 */
+    double s = 2.0 * sqrt(v[3]);
+    for (int j = 0; j < 4; j++) q[j] = v[table[big][j]] / s;
+    double sign = q[3] < 0.0 ? -1.0 : 1.0, norm = 0.0;
+    for (int j = 0; j < 4; j++) { q[j] *= sign; norm += q[j] * q[j]; }
+    norm = sqrt(norm);
+    for (int j = 0; j < 4; j++) q[j] /= norm;
+}
+
 /* quaternions(n, R (n, 3, 3), q (n, 4)): unit (x, y, z, w), w >= 0, by Shepperd's method (geometry.py). */
 static PyObject *quaternions(PyObject *self, PyObject *args) {
     Py_ssize_t n;
@@ -564,24 +581,7 @@ static PyObject *quaternions(PyObject *self, PyObject *args) {
     if (get(o[0], &buf[0], 0, "R") < 0) return NULL;
     if (get(o[1], &buf[1], 1, "q") < 0) { release(buf, 1); return NULL; }
     if (n < 0 || need(&buf[0], 9 * n, "R") < 0 || need(&buf[1], 4 * n, "q") < 0) { release(buf, 2); return NULL; }
-    const double *R = D(0);
-    double *Q = D(1);
-    static const int table[4][4] = {{3, 4, 5, 7}, {4, 3, 6, 8}, {5, 6, 3, 9}, {7, 8, 9, 3}};
-    for (Py_ssize_t i = 0; i < n; i++) {
-        const double *m = R + 9 * i;
-        double v[10] = {1.0 + m[0] - m[4] - m[8], 1.0 - m[0] + m[4] - m[8], 1.0 - m[0] - m[4] + m[8],
-                        1.0 + m[0] + m[4] + m[8], m[1] + m[3], m[2] + m[6], m[5] + m[7], m[7] - m[5], m[2] - m[6],
-                        m[3] - m[1]};                    /* 4 q_x^2 .. 4 q_w^2, 4 xy, 4 xz, 4 yz, 4 xw, 4 yw, 4 zw */
-        int big = 0;
-        for (int j = 1; j < 4; j++) if (v[j] > v[big]) big = j;
-        v[3] = v[big];                                   /* s^2 / 4 */
-        double s = 2.0 * sqrt(v[3]), *q = Q + 4 * i;
-        for (int j = 0; j < 4; j++) q[j] = v[table[big][j]] / s;
-        double sign = q[3] < 0.0 ? -1.0 : 1.0, norm = 0.0;
-        for (int j = 0; j < 4; j++) { q[j] *= sign; norm += q[j] * q[j]; }
-        norm = sqrt(norm);
-        for (int j = 0; j < 4; j++) q[j] /= norm;
-    }
+    for (Py_ssize_t i = 0; i < n; i++) quaternion_of(D(0) + 9 * i, D(1) + 4 * i);
     release(buf, 2);
     Py_RETURN_NONE;
 }
@@ -617,7 +617,84 @@ static PyObject *solve(PyObject *self, PyObject *args) {
     return PyBool_FromLong(ok);
 }
 
+/* newton_sample(n_joints, n_cables, cold, theta (nj; in: start unless cold, out: result), robot, T (nc), g (3),
+ *               F (3)|None, M (3)|None, mu, xtol, final, max_iterations, max_backtracks, limit, out)
+ * -> (status, iterations, cholesky, last_step, max |tau|), as newton's, for one sample given by its tensions.
+ * robot: the packed constants of one robot, axes (nj, 3), bends (nj, 3), scalars [L, R, tip_arm, m_tip],
+ * base (3), masses (nj + 1), distal_mass (nj), hole_heights (nj, nc), hole_offsets (nj, nc) (equations.py,
+ * _SampleLayout, packs them). out, in this order: H (nj, nj), hT (nj), dT (nj), the backbone (nj + 3, 3) (base
+ * origin, link centres, tip), its orientations (nj + 3, 4) (identity, the links', the tip's = the last link's),
+ * then the terms of newton in their order (tau .. tip, first; factors only with mu, arm and fw only with F).
+ * hT_k = sum_j h_kj T_j and dT_k = sum_j d_kj T_j, summed over the cables in order. */
+static PyObject *newton_sample(PyObject *self, PyObject *args) {
+    Py_ssize_t nj, nc;
+    int cold;
+    PyObject *o[7];
+    double mu, opt[6];
+    if (!PyArg_ParseTuple(args, "nnpOOOOOOddddddO", &nj, &nc, &cold, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &mu,
+                          &opt[0], &opt[1], &opt[2], &opt[3], &opt[5], &o[6]))
+        return NULL;
+    Buf buf[7];
+    static const char *names[7] = {"theta", "robot", "T", "g", "F", "M", "out"};
+    for (int i = 0; i < 7; i++)
+        if (get(o[i], &buf[i], i == 0 || i == 6, names[i]) < 0) { release(buf, i); return NULL; }
+    const Py_ssize_t n = nj + 1, force = buf[4].b.buf != NULL;
+    const Py_ssize_t robot_size = 6 * nj + 4 + 3 + n + nj + 2 * nj * nc;
+    const Py_ssize_t out_size = nj * nj + 2 * nj + 7 * (nj + 3) + 22 * nj + (mu != 0.0 ? nj : 0) +
+                                (force ? 6 * nj : 0) + 12 * n + 3;
+    if (nj < 1 || nc < 0 || need(&buf[0], nj, "theta") < 0 || need(&buf[1], robot_size, "robot") < 0 ||
+        need(&buf[2], nc, "T") < 0 || need(&buf[3], 3, "g") < 0 || (force && need(&buf[4], 3, "F") < 0) ||
+        (buf[5].b.buf && need(&buf[5], 3, "M") < 0) || need(&buf[6], out_size, "out") < 0) {
+        release(buf, 7);
+        return NULL;
+    }
+    int status;
+    double info[5] = {0.0, 0.0, 0.0, 0.0, NAN};
+    Py_BEGIN_ALLOW_THREADS
+    const double *r = D(1), *T = D(2);
+    const double *ax = r, *bd = r + 3 * nj, *sc4 = r + 6 * nj, *base = sc4 + 4, *mass = base + 3, *dm = mass + n,
+                 *heights = dm + nj, *offsets = heights + nj * nc;
+    double *H = D(6), *hT = H + nj * nj, *dT = hT + nj, *bb = dT + nj, *pq = bb + 3 * (nj + 3), *q = pq + 4 * (nj + 3);
+    for (Py_ssize_t k = 0; k < nj; k++) {
+        double h = 0.0, d = 0.0;
+        for (Py_ssize_t j = 0; j < nc; j++) { h += heights[k * nc + j] * T[j]; d += offsets[k * nc + j] * T[j]; }
+        hT[k] = h; dT[k] = d;
+    }
+    Terms t;
+    t.tau = q; q += nj; t.s = q; q += nj; t.c = q; q += nj; t.w = q; q += 3 * nj; t.Q = q; q += 3 * nj;
+    t.gw = q; q += 3 * nj; t.e = q; q += 3 * nj; t.slope = q; q += nj;
+    t.fac = mu != 0.0 ? q : NULL; q += mu != 0.0 ? nj : 0;
+    t.arm = force ? q : NULL; q += force ? 3 * nj : 0; t.fw = force ? q : NULL; q += force ? 3 * nj : 0;
+    t.rot = q; q += 9 * n; t.pos = q; q += 3 * n; t.con = q; q += 3 * nj; t.tip = q; q += 3; t.first = q;
+    const double sc[5] = {sc4[0], sc4[1], sc4[2], sc4[3], mu};
+    Model m = {nj, ax, bd, base, mass, dm, sc[0], sc[1], sc[2], sc[3], sc[4], hT, dT, D(3), D(4), D(5)};
+    double *theta = D(0);
+    opt[4] = mu == 0.0 && D(5) == NULL;                       /* symmetric: no friction, no tip moment */
+    if (cold) {
+        const double bound = 0.95 * opt[5];
+        for (Py_ssize_t k = 0; k < nj; k++) theta[k] = fmin(fmax(2.0 * atan2(dT[k], hT[k]), -bound), bound);
+    }
+    if (!(max_abs(nj, theta) < opt[5])) {
+        status = 4;
+    } else {
+        status = newton_one(&m, theta, opt, &t, H, info);
+        if (status == CONVERGED) {
+            for (int j = 0; j < 3; j++) bb[j] = 0.0;
+            memcpy(bb + 3, t.pos, (size_t)(3 * n) * sizeof(double));
+            memcpy(bb + 3 * (n + 1), t.tip, 3 * sizeof(double));
+            pq[0] = pq[1] = pq[2] = 0.0; pq[3] = 1.0;
+            for (Py_ssize_t k = 0; k < n; k++) quaternion_of(t.rot + 9 * k, pq + 4 * (k + 1));
+            memcpy(pq + 4 * (n + 1), pq + 4 * n, 4 * sizeof(double));
+        }
+    }
+    Py_END_ALLOW_THREADS
+    release(buf, 7);
+    if (status == NO_MEMORY) return PyErr_NoMemory();
+    return Py_BuildValue("(iiidd)", status, (int)info[1], (int)info[2], info[3], info[4]);
+}
+
 static PyMethodDef methods[] = {
+    {"newton_sample", newton_sample, METH_VARARGS, "Newton's method on one sample from its tensions (see equations.py)."},
     {"chain", chain, METH_VARARGS, "The chain of a batch of joint-angle vectors (see kinematics.py)."},
     {"residual", residual, METH_VARARGS, "The chain and the joint residuals of a batch (see equations.py)."},
     {"newton", newton, METH_VARARGS, "Newton's method on one sample (see solvers/newton.py)."},

@@ -30,7 +30,7 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..model.params import RobotParams
 from ..model.loads import Load, potential_energy, tip_loads
-from ..model.equations import JointEquations
+from ..model.equations import JointEquations, newton_sample
 from .result import BatchSolveResult, LazyMessages, SolveResult
 
 __all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles", "is_unstable"]
@@ -410,17 +410,20 @@ def _unstable(H: FloatArray) -> bool:
 
 
 def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
-                 xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30) -> SolveResult:
+                 xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30,
+                 terms: bool = True) -> SolveResult:
     """Solve one sample with Newton's method; see :func:`solve_newton_batch`.
 
     The same iteration as the batched solver, written for one sample: Newton
     steps backtracked on phi, converged when the chord step after a full
     step is within ``xtol`` or a Newton step is within 0.01 sqrt(xtol) (then
-    taken). The residuals and Jacobian come from
-    :class:`~snake_statics_core.model.equations.JointEquations`. Where the
+    taken), compiled in one call with the model's equations
+    (:func:`~snake_statics_core.model.equations.newton_sample`). Where the
     residual stalls or the Jacobian is singular, the batched solver (with its
     step on the potential, and its retry with ``stable_steps``) carries on
-    from the current iterate.
+    from the current iterate. ``terms`` False leaves the result's ``terms``
+    (and so its ``frames``) None where they are not needed: its ``shape``
+    holds the backbone and its orientations either way.
 
     Examples
     --------
@@ -452,17 +455,18 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     # the start: theta0 (checked inside (-pi/2, pi/2) by the compiled solve), or None, the shape without
     # gravity clipped to +-0.95 pi/2, which the compiled solve forms from the equations' sums (as the batch does)
     start = None if theta0 is None else np.asarray(theta0, dtype=float).reshape(params.n_joints)
-    equations = JointEquations(params, T, g, load.friction, F, M)
-    status, theta, terms, H, it, positive, step, residual = equations.newton(
-        start, xtol=xtol, final_step=_final_step(xtol), max_iterations=max_iterations,
-        max_backtracks=max_backtracks, limit=_LIMIT)
+    sol = newton_sample(params, T, g, load.friction, F, M, start, xtol=xtol, final_step=_final_step(xtol),
+                        max_iterations=max_iterations, max_backtracks=max_backtracks, limit=_LIMIT)
+    status, theta, it, positive, step, residual = sol.status, sol.theta, sol.iterations, sol.positive, sol.step, \
+        sol.residual
     if status == 2:                                    # singular, not finite or no descent: the batched solver
         return batch(theta, max_iterations - it + 1, it - 1)
     if status == 1:                                    # the batched solver's other steps may still find it:
         return batch(start, max_iterations, 0)         # from the same start, as the batch
     # a Cholesky factor exists only for a positive definite H: stable
-    unstable = not positive and (bool(_unstable_batch(H[None])[0]) if equations.conservative else _unstable(H))
-    if unstable and equations.conservative:           # the search for a stable one, as in the batch
+    H = sol.jacobian()
+    unstable = not positive and (bool(_unstable_batch(H[None])[0]) if sol.conservative else _unstable(H))
+    if unstable and sol.conservative:                 # the search for a stable one, as in the batch
         stable = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
                                     xtol=xtol,
                                     max_iterations=max_iterations, max_backtracks=max_backtracks,
@@ -474,4 +478,5 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     msg = _converged_message(step, xtol)
     if unstable:
         msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-    return SolveResult(theta, True, it, residual, msg, "newton", unstable, H, terms)
+    return SolveResult(theta, True, it, residual, msg, "newton", unstable, H, sol.terms() if terms else None,
+                       sol.shape())

@@ -42,6 +42,10 @@ class SolveResult:
         The joint equations' terms at ``theta`` (the chain, the distal moments, the
         friction factors), as the solver computed them for the last residual; None
         where the solver does not keep them. :attr:`frames` is the chain of them.
+    shape : (backbone (n_links + 2, 3) [m], its orientations (n_links + 2, 4)) or None
+        The backbone (base origin, link centres, tip) and its poses' quaternions
+        (identity, the links', the tip's) at ``theta``, as the compiled single solve
+        formed them; None where the solver does not.
     """
 
     theta: npt.NDArray[np.float64]
@@ -53,6 +57,7 @@ class SolveResult:
     unstable: bool = False
     jacobian: npt.NDArray[np.float64] | None = None
     terms: JointTerms | None = None
+    shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None
 
     @property
     def frames(self) -> ChainFrames | None:
