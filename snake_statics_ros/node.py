@@ -378,9 +378,12 @@ class _EstimatorNode:
             while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                 self._take(info[0])
 
-    def _stage(self, name: str, seconds: float) -> None:
-        total, count = self._stages.get(name, (0.0, 0))
-        self._stages[name] = (total + seconds, count + 1)
+    def _stage_times(self, seconds: tuple[float, ...]) -> None:
+        """Add one estimated message's times [s] of the _STAGES, in their order."""
+        stages = self._stages
+        for name, value in zip(_STAGES, seconds):
+            total, count = stages.get(name, (0.0, 0))
+            stages[name] = (total + value, count + 1)
 
     def _process_latest(self) -> None:
         t0 = time.perf_counter()
@@ -399,8 +402,6 @@ class _EstimatorNode:
                 return
         prepared = self.estimator.prepare(msg, now)
         t2 = time.perf_counter()
-        self._stage("take", t1 - t0)
-        self._stage("validate_pair", t2 - t1)
         if isinstance(prepared, TensionOutcome):
             self._warn(prepared.message)
             return
@@ -413,9 +414,7 @@ class _EstimatorNode:
             assert self.estimator.last is not None
             self.get_logger().error(self.estimator.last.message, throttle_duration_sec=2.0)
             return
-        self._stage("solve", batch.solve_time)
-        self._stage("covariance_estimate", t3 - t2 - batch.solve_time)
-        self._publish(batch)
+        self._publish(batch, (t1 - t0, t2 - t1, batch.solve_time, t3 - t2 - batch.solve_time))
 
     def _compliance_due(self, now: float) -> bool:
         """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
@@ -441,7 +440,9 @@ class _EstimatorNode:
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
         return self._encoder
 
-    def _publish(self, batch: Estimates) -> None:
+    def _publish(self, batch: Estimates, stages: tuple[float, float, float, float]) -> None:
+        """Publish the estimate of one tension message; ``stages`` [s] are its take, validate_pair, solve and
+        covariance_estimate times (the diagnostics' per-stage means add them with encode and publish)."""
         cfg = self.config
         frame = cfg.base_frame
         wanted = self._wanted
@@ -452,8 +453,7 @@ class _EstimatorNode:
         t1 = time.perf_counter()
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
             self._outputs[key].publish(payload[0])
-        self._stage("encode", t1 - t0)
-        self._stage("publish", time.perf_counter() - t1)
+        self._stage_times(stages + (t1 - t0, time.perf_counter() - t1))
         now = time.monotonic()
         if cfg.publish_markers and "markers" in wanted and (
                 cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):

@@ -99,7 +99,8 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
     for what they are made of here from ``frames`` (which may then be None)."""
     converged = np.asarray(solve.converged)
     n, nl = len(converged), params.n_links
-    ok = None if converged.all() else np.flatnonzero(converged)   # None: every row (the node's one row)
+    every = bool(converged[0]) if n == 1 else bool(converged.all())      # (one row: no numpy reduction)
+    ok = None if every else np.flatnonzero(converged)   # None: every row (the node's one row)
     k = n if ok is None else len(ok)
 
     def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:
