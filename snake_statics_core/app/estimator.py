@@ -314,6 +314,7 @@ class Estimator:
         self.params = params
         self.frame = check_frame_name(frame, "frame")   #: measured tips must be stamped in it (the outputs' frame)
         self._cables = self._cable_names(settings)
+        self._cable_list = list(self._cables)          # (the form a message's names compare equal to)
         self._settings = settings
         self._solver_options = settings.solver_options()
         self.counts = Counters(window)
@@ -334,6 +335,7 @@ class Estimator:
     @settings.setter
     def settings(self, new: EstimatorSettings) -> None:
         self._cables = self._cable_names(new)
+        self._cable_list = list(self._cables)
         self._settings = new
         self._solver_options = new.solver_options()
 
@@ -409,7 +411,7 @@ class Estimator:
         self.counts.add("tensions", now)
         stamp = None
         try:
-            stamp, tensions = tensions_from_message(msg, self._cables)
+            stamp, tensions = tensions_from_message(msg, self._cable_list)
             if stamp == self._last_stamp:
                 raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: the same stamp as the previous "
                                                                "tension message")
@@ -521,7 +523,7 @@ class Estimator:
             res = solve_newton(self.params, prepared.load, terms=sensitivity, **self._solver_options)
         else:
             res = solve(self.params, prepared.load, solver=cfg.solver, **self._solver_options)
-        self._state = res.theta.copy() if res.converged else None
+        self._state = res.theta.copy() if res.converged and tau_c > 0.0 else None   # (read only then)
         D = None
         if res.converged and sensitivity:
             D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,

@@ -76,7 +76,7 @@ def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], cab
             raise RejectedInput(R.TENSIONS_FIELDS, f"cable_tensions: one name per effort is required; got "
                                                    f"{len(names)} names for {t.size} efforts")
         names = list(names)
-        if names != list(cables):
+        if names != cables and names != list(cables):       # (a list of the cables is equal at once)
             if len(set(names)) != len(names):
                 raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: a name is given twice; got {names}")
             missing = [c for c in cables if c not in names]

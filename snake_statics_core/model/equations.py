@@ -291,8 +291,8 @@ class JointEquations:
 
 @functools.lru_cache(maxsize=64)
 def _sample_layout(nj: int, friction: bool, force: bool) -> np.dtype:
-    """The block newton_sample fills, as a structured dtype of float64 fields in the kernel's order (its
-    fields are the views: numpy makes one in a quarter of the time of a slice and a reshape)."""
+    """The block newton_sample fills, as a structured dtype of float64 fields in the kernel's order: the
+    terms are its fields' views (numpy makes one in a quarter of the time of a slice and a reshape)."""
     n, vec = nj + 1, (nj, 3)
     fields: list[tuple[str, tuple[int, ...]]] = [
         ("H", (nj, nj)), ("hT", (nj,)), ("dT", (nj,)), ("backbone", (nj + 3, 3)), ("path", (nj + 3, 4)),
@@ -312,25 +312,30 @@ class SampleSolution:
     ``conservative`` (no friction, no tip moment: H symmetric). The compiled solve wrote the rest into one
     block; :meth:`jacobian`, :meth:`terms` and :meth:`shape` are views of it (formed only when asked for)."""
 
-    __slots__ = ("status", "theta", "iterations", "positive", "step", "residual", "conservative", "_out")
+    __slots__ = ("status", "theta", "iterations", "positive", "step", "residual", "conservative", "_out", "_layout")
 
     def __init__(self, status: int, theta: FloatArray, iterations: int, positive: bool, step: float,
-                 residual: float, conservative: bool, out: np.ndarray) -> None:
+                 residual: float, conservative: bool, out: FloatArray, layout: np.dtype) -> None:
         self.status, self.theta, self.iterations, self.positive = status, theta, iterations, positive
-        self.step, self.residual, self.conservative, self._out = step, residual, conservative, out
+        self.step, self.residual, self.conservative, self._out, self._layout = step, residual, conservative, out, \
+            layout
 
     def jacobian(self) -> FloatArray:
         """d tau/d theta (n_joints, n_joints) [N m/rad] at ``theta`` (evaluated at the answer when converged)."""
-        return self._out["H"]
+        nj = len(self.theta)
+        return self._out[:nj * nj].reshape(nj, nj)
 
     def shape(self) -> tuple[FloatArray, FloatArray]:
         """(backbone (n_links + 2, 3) [m]: the base origin, the link centres, the tip; its orientations
         (n_links + 2, 4): identity, the links', the tip's) at ``theta``; only where ``status`` is 0."""
-        return self._out["backbone"], self._out["path"]
+        nj = len(self.theta)
+        at = nj * nj + 2 * nj
+        return (self._out[at:at + 3 * (nj + 3)].reshape(nj + 3, 3),
+                self._out[at + 3 * (nj + 3):at + 7 * (nj + 3)].reshape(nj + 3, 4))
 
     def terms(self) -> JointTerms:
         """The equations' terms at ``theta`` (as :meth:`JointEquations.residual` gives them)."""
-        out = self._out
+        out = self._out.view(self._layout).reshape(())
         names = out.dtype.names
         assert names is not None
         return JointTerms(out["tau"], out["s"], out["c"], out["w"], out["Q"], out["gw"], out["e"], out["slope"],
@@ -368,14 +373,16 @@ def newton_sample(params: RobotParams, tensions: FloatArray, gravity: FloatArray
     M = _tip_total(params.tip_moment, tip_moment, (3,))
     mu = float(friction)
     theta = np.empty(nj) if theta0 is None else np.array(theta0, dtype=float).reshape(nj)
-    out = np.empty((), dtype=_sample_layout(nj, bool(mu), F is not None))
+    layout = _sample_layout(nj, bool(mu), F is not None)
+    out = np.empty(layout.itemsize // 8)             # (a structured array costs 5 times as much to make)
     status, iterations, positive, step, residual = kernel.newton_sample(
         nj, params.n_cables, theta0 is None, theta, robot, T, g, F, M, mu, xtol, final_step, max_iterations,
         max_backtracks, limit, out)
     if status == 4:
         bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
         raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
-    return SampleSolution(status, theta, iterations, bool(positive), step, residual, not mu and M is None, out)
+    return SampleSolution(status, theta, iterations, bool(positive), step, residual, not mu and M is None, out,
+                          layout)
 
 
 def friction_factors(mu: float, theta: FloatArray) -> FloatArray:
