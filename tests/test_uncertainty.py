@@ -76,11 +76,77 @@ def test_a_batch_of_covariances_equals_one_at_a_time(experiment_robot):
     np.testing.assert_allclose(together, each, rtol=1e-10, atol=1e-12 * np.abs(each).max())
 
 
-def test_the_compiled_solve_refuses_shapes_it_would_overrun():
+def test_the_compiled_entry_points_refuse_sizes_they_would_overrun():
+    """The kernel trusts no size passed beside a buffer: a buffer shorter than the sizes say is a ValueError,
+    never a read or a write past its end."""
+    import math
     import pytest
     from snake_statics_core.model import kernel
-    from snake_statics_core.model.geometry import small_solve
-    with pytest.raises(ValueError, match="one"):
-        small_solve(np.ones((5, 11, 11)), np.ones((5, 11, 7)))
-    with pytest.raises(ValueError, match="A holds 9 doubles, 121 needed"):
-        kernel.solve(11, 7, np.eye(3), np.ones(3), np.empty(3))
+    nj, nc = 11, 4
+    ones = lambda *shape: np.ones(shape)             # noqa: E731
+    with pytest.raises(ValueError, match="H holds 9 doubles, 121 needed"):
+        kernel.sensitivity(1, nj, nc, ones(nj), ones(nj), ones(nj, 3), ones(nj, 3), None, np.eye(3), ones(nj, nc),
+                           ones(nj, nc), ones(nc), np.eye(3), None, None, None, np.empty((nj, nc + 3)), None)
+    with pytest.raises(ValueError, match="D holds"):
+        kernel.sensitivity(2, nj, nc, ones(2, nj), ones(2, nj), ones(2, nj, 3), ones(2, nj, 3), None, ones(2, nj, nj),
+                           ones(nj, nc), ones(nj, nc), ones(2, nc), ones(2, 3, 3), None, None, None,
+                           np.empty((nj, nc + 3)), None)
+    with pytest.raises(ValueError, match="robot holds"):
+        kernel.newton_sample(nj, nc, True, np.empty(nj), np.ones(10), ones(nc), ones(3), None, None, 0.0, 1e-10,
+                             1e-7, 10, 10, math.pi / 2, np.empty(10_000))
+    with pytest.raises(ValueError, match="out holds"):
+        kernel.newton_sample(nj, nc, True, np.empty(nj), np.ones(10_000), ones(nc), ones(3), None, None, 0.0, 1e-10,
+                             1e-7, 10, 10, math.pi / 2, np.empty(100))
+
+def _reference_covariance(p, load, theta, q, tension_stddev, orientation_covariance):
+    """The tip covariance in numpy array operations, apart from the compiled loop: J D Sigma D^T J^T with
+    D = -H^-1 [d tau/d T, d tau/d g d g/d delta] from the equations' own tension and gravity Jacobians."""
+    from snake_statics_core.model.equations import JointEquations, tip_jacobian
+    from snake_statics_core.model.geometry import quaternion_to_matrix, skew
+    eq = JointEquations.from_load(p, load)
+    terms = eq.residual(theta)
+    H = eq.jacobian(terms, theta)
+    nc = p.n_cables
+    d_tau_du = np.empty(theta.shape + (nc + 3,))
+    d_tau_du[..., :nc] = eq.tension_jacobian(terms)
+    if p.calibrated_tensions:
+        d_tau_du[..., :nc] *= np.where(np.asarray(load.tensions) > 0.0, np.asarray(p.tension_gain), 0.0)[..., None, :]
+    R = quaternion_to_matrix(q)
+    if p.tilt_matrix is not None:
+        R = R @ p.tilt_matrix
+    g_norm = np.linalg.norm(load.gravity, axis=-1)
+    A = np.swapaxes(R, -1, -2) @ skew(np.array([0.0, 0.0, -1.0])) * np.asarray(g_norm)[..., None, None]
+    d_tau_du[..., nc:] = eq.gravity_jacobian(terms) @ A
+    D = -np.linalg.solve(H, d_tau_du)
+    sigma = np.zeros(theta.shape[:-1] + (nc + 3, nc + 3))
+    sigma[..., :nc, :nc] = np.diag(np.broadcast_to(tension_stddev, (nc,)) ** 2)
+    sigma[..., nc:, nc:] = orientation_covariance
+    J = tip_jacobian(p, theta) @ D
+    cov = J @ sigma @ np.swapaxes(J, -1, -2)
+    return D, 0.5 * (cov + np.swapaxes(cov, -1, -2))
+
+
+def test_the_compiled_covariance_equals_the_array_formulas(experiment_robot):
+    """The compiled sensitivity and covariance loop against the same formulas in numpy (above), one sample
+    and a batch, with calibrated tensions (one floored at 0 N), a base tilt, cable friction and a tip force."""
+    from snake_statics_core.model.loads import Load
+    rng = np.random.default_rng(8)
+    robots = [experiment_robot,
+              experiment_robot.replace(tension_gain=(1.0, 1.1, 0.9, 1.0), tension_bias=(0.0, 0.0, -5.0, 0.0),
+                                       base_tilt=(0.02, -0.01, 0.0)),
+              experiment_robot.replace(mu=0.04, tip_force=(0.05, 0.0, -0.1))]
+    for p in robots:
+        T = rng.uniform(0.5, 3.0, (5, 4))
+        q = Rotation.from_rotvec(rng.normal(0.0, 0.5, (5, 3))).as_quat()
+        loads = [make_load(p, T[i], q[i]) for i in range(5)]
+        theta = np.array([solve(p, load).theta for load in loads])
+        q_cov = np.array([np.diag(rng.uniform(1e-6, 1e-4, 3)) for _ in range(5)])
+        batch = Load(np.array([ld.tensions for ld in loads]), np.array([ld.gravity for ld in loads]), p.mu)
+        D_ref, cov_ref = _reference_covariance(p, batch, theta, q, 0.02, q_cov)
+        scale = np.abs(cov_ref).max()
+        together = tip_covariance(p, batch, theta, q, tension_stddev=0.02, orientation_covariance=q_cov)
+        np.testing.assert_allclose(together, cov_ref, rtol=1e-11, atol=1e-14 * scale)
+        np.testing.assert_allclose(input_sensitivity(p, batch, theta, q), D_ref, rtol=1e-11, atol=1e-14)
+        for i in range(5):
+            one = tip_covariance(p, loads[i], theta[i], q[i], tension_stddev=0.02, orientation_covariance=q_cov[i])
+            np.testing.assert_allclose(one, cov_ref[i], rtol=1e-11, atol=1e-14 * scale)

@@ -23,18 +23,87 @@ R^T (g_w x delta).
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 import numpy.typing as npt
 
-from ..model.equations import JointEquations, JointTerms, tip_jacobian
-from ..model.geometry import quaternion_to_matrix, skew, small_solve
-from ..model.kinematics import ChainFrames
+from ..model import kernel
+from ..model.equations import JointEquations, JointTerms
+from ..model.geometry import quaternion_to_matrix, skew
+from ..model.kinematics import ChainFrames, chain_frames
 from ..model.loads import Load
 from ..model.params import RobotParams
 
 __all__ = ["input_sensitivity", "tip_covariance"]
 
 FloatArray = npt.NDArray[np.float64]
+
+
+def _inputs(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike,
+            terms: JointTerms | None, jacobian: FloatArray | None, rotation: FloatArray | None
+            ) -> tuple[tuple[int, ...], JointTerms, FloatArray, FloatArray, FloatArray]:
+    """(leading dims, terms, H, active tension gains (..., n_cables), d g_base / d delta (..., 3, 3)) of samples."""
+    lead = theta.shape[:-1]
+    if terms is None or jacobian is None:
+        eq = JointEquations.from_load(params, load)
+        terms = eq.residual(theta) if terms is None else terms
+        jacobian = eq.jacobian(terms, theta) if jacobian is None else jacobian
+    nc = params.n_cables
+    if params.calibrated_tensions:                  # a cable floored at 0 N does not feel its load cell
+        active = np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
+    else:
+        active = np.ones(nc)
+    # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
+    R = quaternion_to_matrix(np.asarray(orientation, dtype=float)) if rotation is None else np.asarray(rotation)
+    if params.tilt_matrix is not None:
+        R = R @ params.tilt_matrix                                                   # R_true = R(q_wb) Rot(v)
+    g = np.asarray(load.gravity, dtype=float)
+    if g.shape == (3,):                                 # one sample: on floats
+        A = R.T @ _DOWN_SKEW * math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    else:
+        A = np.swapaxes(R, -1, -2) @ _DOWN_SKEW * np.linalg.norm(g, axis=-1)[..., None, None]
+    return lead, terms, np.asarray(jacobian, dtype=float), active, A
+
+
+def _compiled(params: RobotParams, lead: tuple[int, ...], terms: JointTerms, H: FloatArray, active: FloatArray,
+              A: FloatArray, tip: FloatArray | None = None, contacts: FloatArray | None = None,
+              sigma: FloatArray | None = None) -> tuple[FloatArray, FloatArray | None]:
+    """D (..., n_joints, n_cables + 3) and, with tip, contacts and sigma, the tip covariance (..., 6, 6):
+    the compiled loop over the samples (``kernel.c``, ``sensitivity``)."""
+    nj, nc = params.n_joints, params.n_cables
+    rows = math.prod(lead)
+
+    def per_row(value: FloatArray | None, tail: tuple[int, ...]) -> FloatArray | None:
+        if value is None:
+            return None
+        if isinstance(value, np.ndarray) and value.shape == lead + tail and value.dtype == np.float64 \
+                and value.flags.c_contiguous:            # (one sample's arrays, usually: as they are)
+            return value
+        return np.ascontiguousarray(np.broadcast_to(value, lead + tail), dtype=float)
+
+    D = np.empty(lead + (nj, nc + 3))
+    cov = None if sigma is None else np.empty(lead + (6, 6))
+    ok = kernel.sensitivity(rows, nj, nc, per_row(terms.s, (nj,)), per_row(terms.c, (nj,)), per_row(terms.w, (nj, 3)),
+                            per_row(terms.Q, (nj, 3)), per_row(terms.factors, (nj,)), per_row(H, (nj, nj)),
+                            *_robot_holes(params), per_row(active, (nc,)),
+                            per_row(A, (3, 3)), per_row(tip, (3,)), per_row(contacts, (nj, 3)),
+                            per_row(sigma, (nc + 3, nc + 3)), D, cov)
+    if not ok:
+        raise np.linalg.LinAlgError("Singular matrix: d tau/d theta at the equilibrium")
+    return D, cov
+
+
+@functools.lru_cache(maxsize=64)
+def _robot_holes(params: RobotParams) -> tuple[FloatArray, FloatArray]:
+    """The robot's hole heights and offsets (n_joints, n_cables), contiguous."""
+    return (np.ascontiguousarray(params.hole_heights, dtype=float),
+            np.ascontiguousarray(params.hole_offsets, dtype=float))
+
+
+#: [(0, 0, -1)]_x: with R^T and |g|, d g_base / d delta
+_DOWN_SKEW = skew(np.array([0.0, 0.0, -1.0]))
 
 
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
@@ -49,34 +118,31 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     [rad/rad] (the IMU's error, before the robot's ``base_tilt``).
     ``terms`` and ``jacobian``: the joint equations' terms and d tau/d theta at
     ``theta``, if already computed (e.g. ``SolveResult.terms`` and ``.jacobian``);
-    ``rotation``: R(q_wb) of ``orientation``, if already computed.
+    ``rotation``: R(q_wb) of ``orientation``, if already computed. d tau/d u is
+    [d tau/d T (the equations' tension Jacobian), d tau/d g d g/d delta] and D is
+    -H^-1 d tau/d u, per sample in a compiled loop (``kernel.c``; tests/test_uncertainty.py
+    holds it to finite differences).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        d tau/d theta is singular.
     """
     theta = np.asarray(theta, dtype=float)
-    eq = JointEquations.from_load(params, load)
-    terms = eq.residual(theta) if terms is None else terms
-    H = eq.jacobian(terms, theta) if jacobian is None else np.asarray(jacobian)
-    nc = params.n_cables
-    d_tau_du = np.empty(theta.shape + (nc + 3,))
-    d_tau_du[..., :nc] = eq.tension_jacobian(terms)                                 # (..., nj, nc)
-    if params.calibrated_tensions:
-        active = np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
-        d_tau_du[..., :nc] *= active[..., None, :]
-    # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
-    R = quaternion_to_matrix(np.asarray(orientation, dtype=float)) if rotation is None else np.asarray(rotation)
-    if params.tilt_matrix is not None:
-        R = R @ params.tilt_matrix                                                   # R_true = R(q_wb) Rot(v)
-    g_norm = np.linalg.norm(np.asarray(load.gravity, dtype=float), axis=-1)
-    d_g_d_delta = np.swapaxes(R, -1, -2) @ skew(np.array([0.0, 0.0, -1.0])) * np.asarray(g_norm)[..., None, None]
-    d_tau_du[..., nc:] = eq.gravity_jacobian(terms) @ d_g_d_delta
-    return -(small_solve(H, d_tau_du) if H.ndim == 2 else np.linalg.solve(H, d_tau_du))
+    lead, terms, H, active, A = _inputs(params, load, theta, orientation, terms, jacobian, rotation)
+    return _compiled(params, lead, terms, H, active, A)[0]
 
 
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
                    tension_stddev: float | FloatArray = 0.0,
                    orientation_covariance: FloatArray | None = None,
                    frames: ChainFrames | None = None, terms: JointTerms | None = None,
-                   jacobian: FloatArray | None = None, sensitivity: FloatArray | None = None) -> FloatArray:
+                   jacobian: FloatArray | None = None) -> FloatArray:
     """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise: (..., 6, 6) for samples (..., n_joints).
+
+    J D Sigma_u D^T J^T made symmetric, with J the tip Jacobian
+    (:func:`~snake_statics_core.model.equations.tip_jacobian`) and D the input
+    sensitivity (:func:`input_sensitivity`), per sample in one compiled loop.
 
     Parameters
     ----------
@@ -85,16 +151,21 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
         rotation about x, y, z, as sensor_msgs/Imu), or None for none.
     frames : the chain's frames at ``theta``, if already computed.
     terms, jacobian : the joint equations' terms and d tau/d theta at ``theta``, if already computed.
-    sensitivity : :func:`input_sensitivity` at ``theta``, if already computed.
     """
     nc = params.n_cables
     theta = np.asarray(theta, dtype=float)
     sigma_u = np.zeros(theta.shape[:-1] + (nc + 3, nc + 3))
-    sd = np.broadcast_to(np.asarray(tension_stddev, dtype=float), (nc,))
-    sigma_u[..., :nc, :nc] = np.diag(sd * sd)
+    if isinstance(tension_stddev, (int, float)):          # the same for every cable (the node's setting)
+        variance = float(tension_stddev) ** 2
+        for j in range(nc):
+            sigma_u[..., j, j] = variance
+    else:
+        sd = np.broadcast_to(np.asarray(tension_stddev, dtype=float), (nc,))
+        sigma_u[..., :nc, :nc] = np.diag(sd * sd)
     if orientation_covariance is not None:
         sigma_u[..., nc:, nc:] = np.asarray(orientation_covariance, dtype=float)
-    D = input_sensitivity(params, load, theta, orientation, terms, jacobian) if sensitivity is None else sensitivity
-    J = tip_jacobian(params, theta, frames) @ D
-    cov = J @ sigma_u @ np.swapaxes(J, -1, -2)
-    return 0.5 * (cov + np.swapaxes(cov, -1, -2))
+    lead, terms, H, active, A = _inputs(params, load, theta, orientation, terms, jacobian, None)
+    frames = chain_frames(params, theta) if frames is None else frames
+    _, cov = _compiled(params, lead, terms, H, active, A, frames.tip, frames.contacts, sigma_u)
+    assert cov is not None
+    return cov

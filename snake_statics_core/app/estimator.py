@@ -50,12 +50,12 @@ import numpy as np
 import numpy.typing as npt
 
 from ..analysis.compliance import tip_compliance
-from ..analysis.uncertainty import input_sensitivity, tip_covariance
+from ..analysis.uncertainty import tip_covariance
 from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
 from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
                               orientation_from_message, tensions_from_message)
-from ..model.geometry import normalize_quaternion, quaternion_multiply, quaternion_to_matrix
+from ..model.geometry import normalize_quaternion, quaternion_multiply
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
@@ -447,7 +447,7 @@ class Estimator:
         t0 = time.perf_counter()
         single, frames, shape = None, None, None
         if n == 1:
-            single, sensitivity = self._solve_one(prepared[0], sensitivity=covariance)
+            single = self._solve_one(prepared[0], terms=covariance)
             results = BatchSolveResult.of(single)
             t = single.terms if single.converged else None
             if t is not None:                               # the solver's own chain at its answer (its frames)
@@ -455,14 +455,13 @@ class Estimator:
             if single.converged and single.shape is not None:   # and its backbone, with the orientations
                 shape = (single.shape[0][None], single.shape[1][None])
         elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
-            results = BatchSolveResult.of_many([self._solve_one(p, sensitivity=False)[0] for p in prepared],
+            results = BatchSolveResult.of_many([self._solve_one(p, terms=False) for p in prepared],
                                                self._settings.solver)
-            sensitivity = None
         else:
             T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
             G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
             cfg = self._settings
-            results, sensitivity = solve_batch(self.params, T, G, solver=cfg.solver, **cfg.solver_options()), None
+            results = solve_batch(self.params, T, G, solver=cfg.solver, **cfg.solver_options())
         solve_time = time.perf_counter() - t0
         ok = (np.arange(1) if single.converged else np.arange(0)) if single is not None \
             else np.flatnonzero(results.converged)
@@ -471,10 +470,13 @@ class Estimator:
         cov = comp = None
         if covariance and ok.size == 1:
             i = int(ok[0])
+            t = None if single is None else single.terms     # the solver's terms, H and chain at its answer
             cov = tip_covariance(self.params, prepared[i].load, results.theta[i], prepared[i].orientation,
                                  tension_stddev=self._settings.tension_stddev,
                                  orientation_covariance=prepared[i].orientation_covariance,
-                                 sensitivity=sensitivity if n == 1 else None)[None]
+                                 frames=None if t is None else ChainFrames(t.positions, t.rotations, t.contacts, t.w,
+                                                                           t.tip),
+                                 terms=t, jacobian=None if t is None else single.jacobian)[None]
         elif covariance and ok.size:                       # every row at once (a chunk of the replay)
             rows = [prepared[i] for i in ok]
             q_cov = np.array([np.zeros((3, 3)) if p.orientation_covariance is None else p.orientation_covariance
@@ -509,26 +511,22 @@ class Estimator:
                                        f"{results.messages[last]}", prepared[last], result, solve_time=solve_time)
         return out
 
-    def _solve_one(self, prepared: Prepared, *, sensitivity: bool = True) -> tuple[SolveResult, FloatArray | None]:
-        """Solve one sample from the cold start (with joint friction: from the state before it); its result
-        and, with ``sensitivity``, its input sensitivity (for the covariance; with joint friction that of the
-        frictionless model at the state), None where it did not converge."""
+    def _solve_one(self, prepared: Prepared, *, terms: bool = True) -> SolveResult:
+        """Solve one sample from the cold start (with joint friction: from the state before it); ``terms``
+        False: Newton need not return its equations' terms (the covariance reads them; with joint friction
+        they are those of the frictionless model at the state)."""
         cfg = self._settings
         tau_c = self.params.joint_friction
         if prepared.reset:                                 # time went back: the robot starts at rest again
             self._state = None
         if tau_c > 0.0 and self._state is not None:        # joint friction: from the state before (hysteresis)
             res = incremental_step(self.params, prepared.load, self._state, tau_c)
-        elif cfg.solver == "newton":                      # its terms only for the input sensitivity
-            res = solve_newton(self.params, prepared.load, terms=sensitivity, **self._solver_options)
+        elif cfg.solver == "newton":
+            res = solve_newton(self.params, prepared.load, terms=terms, **self._solver_options)
         else:
             res = solve(self.params, prepared.load, solver=cfg.solver, **self._solver_options)
         self._state = res.theta.copy() if res.converged and tau_c > 0.0 else None   # (read only then)
-        D = None
-        if res.converged and sensitivity:
-            D = input_sensitivity(self.params, prepared.load, res.theta, prepared.orientation, res.terms,
-                                  res.jacobian, quaternion_to_matrix(prepared.orientation))
-        return res, D
+        return res
 
     def warm_up(self) -> TensionOutcome:
         """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.

@@ -38,7 +38,6 @@ __all__ = [
     "vex",
     "cross",
     "axis_rotation",
-    "small_solve",
     "quaternion_to_matrix",
     "matrix_to_quaternion",
     "normalize_quaternion",
@@ -202,31 +201,6 @@ def matrix_to_quaternion(R: FloatArray) -> FloatArray:
     q = np.empty(R.shape[:-2] + (4,))
     kernel.quaternions(R.size // 9, R, q)
     return q
-
-
-def small_solve(A: FloatArray, B: FloatArray) -> FloatArray:
-    """A^-1 B for one small dense matrix A (n, n) and B (n,) or (n, m), by LU with partial pivoting (compiled:
-    for the 11 x 11 matrices of one sample numpy's wrappers cost more than the arithmetic). Other shapes are
-    a ValueError (the compiled solve reads exactly these sizes); a batch goes to :func:`numpy.linalg.solve`.
-
-    Raises
-    ------
-    numpy.linalg.LinAlgError
-        A is singular.
-
-    Examples
-    --------
-    >>> small_solve(np.array([[2.0, 0.0], [0.0, 4.0]]), np.array([1.0, 1.0]))
-    array([0.5 , 0.25])
-    """
-    A = np.ascontiguousarray(A, dtype=float)
-    B = np.ascontiguousarray(B, dtype=float)
-    if A.ndim != 2 or A.shape[0] != A.shape[1] or B.ndim not in (1, 2) or B.shape[0] != A.shape[0]:
-        raise ValueError(f"small_solve takes one (n, n) matrix and (n,) or (n, m); got {A.shape} and {B.shape}")
-    X = np.empty(B.shape)
-    if not kernel.solve(A.shape[0], 1 if B.ndim == 1 else B.shape[1], A, B, X):
-        raise np.linalg.LinAlgError("Singular matrix")
-    return X
 
 
 def gap_lengths(theta: FloatArray, d: FloatArray, h: FloatArray, R: float) -> FloatArray:

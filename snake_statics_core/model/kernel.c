@@ -586,37 +586,6 @@ static PyObject *quaternions(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
-/* solve(n, m, A (n, n), B (n, m), X (n, m)) -> bool: X = A^-1 B by LU with partial pivoting; False if singular. */
-static PyObject *solve(PyObject *self, PyObject *args) {
-    Py_ssize_t n, m;
-    PyObject *o[3];
-    if (!PyArg_ParseTuple(args, "nnOOO", &n, &m, &o[0], &o[1], &o[2])) return NULL;
-    Buf buf[3];
-    for (int i = 0; i < 3; i++)
-        if (get(o[i], &buf[i], i == 2, i == 0 ? "A" : i == 1 ? "B" : "X") < 0) { release(buf, i); return NULL; }
-    if (n < 0 || m < 0 || need(&buf[0], n * n, "A") < 0 || need(&buf[1], n * m, "B") < 0 || need(&buf[2], n * m, "X") < 0) {
-        release(buf, 3);
-        return NULL;
-    }
-    double *LU = malloc((size_t)(n * n + 2 * n) * sizeof(double));
-    Py_ssize_t *piv = malloc((size_t)n * sizeof(Py_ssize_t));
-    int ok = 0;
-    if (LU && piv && lu(n, D(0), LU, piv) == 0) {
-        double *b = LU + n * n, *x = b + n;
-        for (Py_ssize_t j = 0; j < m; j++) {
-            for (Py_ssize_t i = 0; i < n; i++) b[i] = -D(1)[i * m + j];
-            minus_solve(n, 0, LU, piv, b, x);            /* -A^-1 (-b) */
-            for (Py_ssize_t i = 0; i < n; i++) D(2)[i * m + j] = x[i];
-        }
-        ok = 1;
-    }
-    int no_memory = !LU || !piv;
-    free(LU); free(piv);
-    release(buf, 3);
-    if (no_memory) return PyErr_NoMemory();
-    return PyBool_FromLong(ok);
-}
-
 /* newton_sample(n_joints, n_cables, cold, theta (nj; in: start unless cold, out: result), robot, T (nc), g (3),
  *               F (3)|None, M (3)|None, mu, xtol, final, max_iterations, max_backtracks, limit, out)
  * -> (status, iterations, cholesky, last_step, max |tau|), as newton's, for one sample given by its tensions.
@@ -693,14 +662,110 @@ static PyObject *newton_sample(PyObject *self, PyObject *args) {
     return Py_BuildValue("(iiidd)", status, (int)info[1], (int)info[2], info[3], info[4]);
 }
 
+/* sensitivity(n_samples, n_joints, n_cables, s, c, w, Q, factors|None, H, hole_heights, hole_offsets, active, A,
+ *             tip|None, contacts|None, sigma|None, D, cov|None) -> bool (False: an H is singular)
+ * The input sensitivity and the tip covariance of analysis/uncertainty.py (which documents them), per sample:
+ * d tau/d u = [(s_k h_kj - c_k d_kj) a_k active_j | -(w_k x Q_k) A], D = -H^-1 d tau/d u (n_joints, n_cables + 3);
+ * with tip, contacts and sigma (n_cables + 3, n_cables + 3), J = [w_k x (tip - c_k); w_k] (6, n_joints) and
+ * cov = sym(J D sigma D^T J^T) (6, 6). Per-sample arrays are rows; hole_heights, hole_offsets (nj, nc) the
+ * robot's; A (3, 3) per sample: d g_base / d delta. */
+static PyObject *sensitivity(PyObject *self, PyObject *args) {
+    Py_ssize_t B, nj, nc;
+    PyObject *o[15];
+    if (!PyArg_ParseTuple(args, "nnnOOOOOOOOOOOOOOO", &B, &nj, &nc, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                          &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14]))
+        return NULL;
+    Buf buf[15];
+    static const char *names[15] = {"s", "c", "w", "Q", "factors", "H", "hole_heights", "hole_offsets", "active", "A",
+                                    "tip", "contacts", "sigma", "D", "cov"};
+    for (int i = 0; i < 15; i++)
+        if (get(o[i], &buf[i], i >= 13, names[i]) < 0) { release(buf, i); return NULL; }
+    const Py_ssize_t nu = nc + 3;
+    const int with_cov = buf[14].b.buf != NULL;
+    if (B < 0 || nj < 1 || nc < 0 || need(&buf[0], B * nj, "s") < 0 || need(&buf[1], B * nj, "c") < 0 ||
+        need(&buf[2], 3 * B * nj, "w") < 0 || need(&buf[3], 3 * B * nj, "Q") < 0 ||
+        (buf[4].b.buf && need(&buf[4], B * nj, "factors") < 0) || need(&buf[5], B * nj * nj, "H") < 0 ||
+        need(&buf[6], nj * nc, "hole_heights") < 0 || need(&buf[7], nj * nc, "hole_offsets") < 0 ||
+        need(&buf[8], B * nc, "active") < 0 || need(&buf[9], 9 * B, "A") < 0 || need(&buf[13], B * nj * nu, "D") < 0 ||
+        (with_cov && (!buf[10].b.buf || !buf[11].b.buf || !buf[12].b.buf || need(&buf[10], 3 * B, "tip") < 0 ||
+                      need(&buf[11], 3 * B * nj, "contacts") < 0 || need(&buf[12], B * nu * nu, "sigma") < 0 ||
+                      need(&buf[14], 36 * B, "cov") < 0))) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "cov needs tip, contacts and sigma");
+        release(buf, 15);
+        return NULL;
+    }
+    double *LU = malloc((size_t)(nj * nj + nj * nu + 2 * nj + 6 * nj + 12 * nu) * sizeof(double));
+    Py_ssize_t *piv = malloc((size_t)nj * sizeof(Py_ssize_t));
+    int ok = 1;
+    if (LU && piv) {
+        Py_BEGIN_ALLOW_THREADS
+        double *M = LU + nj * nj, *b = M + nj * nu, *x = b + nj, *J = x + nj, *JD = J + 6 * nj, *JDS = JD + 6 * nu;
+        const double *hh = D(6), *ho = D(7);
+        for (Py_ssize_t i = 0; i < B && ok; i++) {
+            const double *si = D(0) + i * nj, *ci = D(1) + i * nj, *wi = D(2) + 3 * i * nj, *Qi = D(3) + 3 * i * nj;
+            const double *fi = buf[4].b.buf ? D(4) + i * nj : NULL, *act = D(8) + i * nc, *A = D(9) + 9 * i;
+            double *Di = D(13) + i * nj * nu;
+            for (Py_ssize_t k = 0; k < nj; k++) {          /* d tau / d u (nj, nu) */
+                double f = fi ? fi[k] : 1.0;
+                for (Py_ssize_t j = 0; j < nc; j++)
+                    M[k * nu + j] = (si[k] * hh[k * nc + j] - ci[k] * ho[k * nc + j]) * f * act[j];
+                double gj[3];
+                cross3(wi + 3 * k, Qi + 3 * k, gj);
+                for (int m = 0; m < 3; m++)
+                    M[k * nu + nc + m] = -(gj[0] * A[m] + gj[1] * A[3 + m] + gj[2] * A[6 + m]);
+            }
+            if (lu(nj, D(5) + i * nj * nj, LU, piv) != 0) { ok = 0; break; }
+            for (Py_ssize_t col = 0; col < nu; col++) {    /* D = -H^-1 d tau/d u, a column at a time */
+                for (Py_ssize_t k = 0; k < nj; k++) b[k] = M[k * nu + col];
+                minus_solve(nj, 0, LU, piv, b, x);
+                for (Py_ssize_t k = 0; k < nj; k++) Di[k * nu + col] = x[k];
+            }
+            if (!with_cov) continue;
+            const double *tip = D(10) + 3 * i, *con = D(11) + 3 * i * nj, *S = D(12) + i * nu * nu;
+            for (Py_ssize_t k = 0; k < nj; k++) {          /* J (6, nj): w_k x (tip - c_k) and w_k */
+                double arm[3] = {tip[0] - con[3 * k], tip[1] - con[3 * k + 1], tip[2] - con[3 * k + 2]}, lin[3];
+                cross3(wi + 3 * k, arm, lin);
+                for (int r = 0; r < 3; r++) { J[r * nj + k] = lin[r]; J[(r + 3) * nj + k] = wi[3 * k + r]; }
+            }
+            for (int r = 0; r < 6; r++)                    /* JD = J D (6, nu) */
+                for (Py_ssize_t col = 0; col < nu; col++) {
+                    double acc = 0.0;
+                    for (Py_ssize_t k = 0; k < nj; k++) acc += J[r * nj + k] * Di[k * nu + col];
+                    JD[r * nu + col] = acc;
+                }
+            for (int r = 0; r < 6; r++)                    /* JDS = JD sigma (6, nu) */
+                for (Py_ssize_t col = 0; col < nu; col++) {
+                    double acc = 0.0;
+                    for (Py_ssize_t l = 0; l < nu; l++) acc += JD[r * nu + l] * S[l * nu + col];
+                    JDS[r * nu + col] = acc;
+                }
+            double *C = D(14) + 36 * i;
+            for (int r = 0; r < 6; r++)                    /* C = JDS JD^T, made symmetric */
+                for (int q = 0; q < 6; q++) {
+                    double acc = 0.0;
+                    for (Py_ssize_t l = 0; l < nu; l++) acc += JDS[r * nu + l] * JD[q * nu + l];
+                    C[r * 6 + q] = acc;
+                }
+            for (int r = 0; r < 6; r++)
+                for (int q = 0; q < r; q++) C[r * 6 + q] = C[q * 6 + r] = 0.5 * (C[r * 6 + q] + C[q * 6 + r]);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    int no_memory = !LU || !piv;
+    free(LU); free(piv);
+    release(buf, 15);
+    if (no_memory) return PyErr_NoMemory();
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
+    {"sensitivity", sensitivity, METH_VARARGS, "The input sensitivity and the tip covariance (see uncertainty.py)."},
     {"newton_sample", newton_sample, METH_VARARGS, "Newton's method on one sample from its tensions (see equations.py)."},
     {"chain", chain, METH_VARARGS, "The chain of a batch of joint-angle vectors (see kinematics.py)."},
     {"residual", residual, METH_VARARGS, "The chain and the joint residuals of a batch (see equations.py)."},
     {"newton", newton, METH_VARARGS, "Newton's method on one sample (see solvers/newton.py)."},
     {"newton_batch", newton_batch, METH_VARARGS, "Newton's method on every sample of a batch, in turn."},
     {"quaternions", quaternions, METH_VARARGS, "Unit quaternions of rotation matrices (see geometry.py)."},
-    {"solve", solve, METH_VARARGS, "A^-1 B of a small dense matrix by LU with partial pivoting."},
     {"jacobian", jacobian, METH_VARARGS, "d tau / d theta of a batch from the residual's terms (see equations.py)."},
     {NULL, NULL, 0, NULL}};
 
