@@ -159,7 +159,10 @@ def _soak(args: argparse.Namespace) -> int:
         time.sleep(2.0)
         rss_end = rss_kib(node_proc.pid)
     finally:
-        executor.shutdown()
+        # the spinning thread first (a node destroyed under it ended the process in a C++ terminate, and a
+        # driver whose node had died kept spinning at full CPU instead of exiting)
+        executor.shutdown(timeout_sec=5.0)
+        spinner.join(timeout=5.0)
         peer.destroy_node()
         rclpy.try_shutdown()
         node_proc.send_signal(2)
