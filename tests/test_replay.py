@@ -314,3 +314,44 @@ def test_a_signal_during_replay_exits_128_plus_it_and_leaves_no_output(tmp_path,
     assert err.startswith("error: terminated") and err.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
     assert sorted(p.name for p in (tmp_path / "in").iterdir()) == before
+
+
+def test_a_recordings_tensions_read_from_their_bytes_as_rosbags_reads_them():
+    """The replay and diagnose read cable_tensions with the node's reader (io.cdr.JointStateReader), from
+    the recorded bytes: for random JointStates serialised by rosbags it gives what rosbags' own
+    deserialiser gives (an independent reader)."""
+    from snake_statics_core.io.cdr import JointStateReader
+    rng = np.random.default_rng(17)
+    reader = JointStateReader()
+    js = TS.types["sensor_msgs/msg/JointState"]
+    header, stamp = TS.types["std_msgs/msg/Header"], TS.types["builtin_interfaces/msg/Time"]
+    for i in range(200):
+        n = int(rng.integers(0, 6))
+        names = [f"c{j}" * int(rng.integers(1, 4)) for j in range(n)] if i % 3 else []
+        msg = js(header=header(stamp=stamp(sec=int(rng.integers(0, 2**31)), nanosec=int(rng.integers(0, 10**9))),
+                               frame_id=["", "base_link", "x"][i % 3]),
+                 name=names, position=rng.normal(size=n * int(rng.integers(0, 2))),
+                 velocity=rng.normal(size=n * int(rng.integers(0, 2))), effort=rng.uniform(0, 5, n))
+        data = bytes(TS.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+        got, want = reader.read(data), TS.deserialize_cdr(data, "sensor_msgs/msg/JointState")
+        assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id, got.name) == (
+            want.header.stamp.sec, want.header.stamp.nanosec, want.header.frame_id, list(want.name))
+        np.testing.assert_array_equal(got.effort, want.effort)
+
+
+def test_a_recorded_tension_message_that_is_no_joint_state_is_a_damaged_recording(tmp_path, capsys):
+    """Bytes on cable_tensions that do not read as a JointState: one error line naming the recording,
+    no output and no traceback."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from snake_statics_core.cli.parser import main
+    good = bytes(TS.serialize_cdr(M.tensions(TYPES, T0, np.array([1.0, 1.0, 1.0, 2.0])), "sensor_msgs/msg/JointState"))
+    with Writer(tmp_path / "in", version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/cable_tensions", "sensor_msgs/msg/JointState", typestore=TS)
+        writer.write(conn, T0, good)
+        writer.write(conn, T0 + 10**6, good[:30])                    # cut short inside the names
+    rc = main(["replay", str(tmp_path / "in"), "--config", str(config("experiment_12link")), "--out",
+               str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc != 0 and not (tmp_path / "out").exists()
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:") and "in" in lines[0] and "Traceback" not in err, err

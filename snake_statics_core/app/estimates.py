@@ -103,13 +103,6 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
     ok = None if every else np.flatnonzero(converged)   # None: every row (the node's one row)
     k = n if ok is None else len(ok)
 
-    def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:
-        if ok is None:                         # every row converged: the values as they are
-            return values
-        out = np.full((n,) + shape, np.nan)
-        out[ok] = values
-        return out
-
     if shape is not None:
         backbone, path_q = shape
     else:
@@ -123,8 +116,22 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
         path_q[:, 1:-1] = matrix_to_quaternion(frames.rotations)            # (k, n_links, 4)
         path_q[:, -1] = path_q[:, -2]
     theta = solve.theta if ok is None else solve.theta[ok]
+    stamps = np.asarray(stamps, dtype=np.int64)
+    if ok is None:                                  # every row: the arrays as they are (the node's one row)
+        return Estimates(
+            stamps=stamps, joint_names=_joint_names(params.n_joints), converged=converged,
+            unstable=np.asarray(solve.unstable) & converged, theta=theta, tip_position=backbone[:, -1],
+            tip_orientation=path_q[:, -1], backbone=backbone, link_positions=backbone[:, 1:-1],
+            link_orientations=path_q[:, 1:-1], path_orientations=path_q, solve=solve, solve_time=solve_time,
+            tip_covariance=tip_covariance, compliance=compliance)
+
+    def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:      # NaN where a row did not converge
+        out = np.full((n,) + shape, np.nan)
+        out[ok] = values
+        return out
+
     return Estimates(
-        stamps=np.asarray(stamps, dtype=np.int64), joint_names=_joint_names(params.n_joints),
+        stamps=stamps, joint_names=_joint_names(params.n_joints),
         converged=converged, unstable=np.asarray(solve.unstable) & converged,
         theta=spread(theta, (params.n_joints,)), tip_position=spread(backbone[:, -1], (3,)),
         tip_orientation=spread(path_q[:, -1], (4,)), backbone=spread(backbone, (nl + 2, 3)),

@@ -136,8 +136,11 @@ class OutputEncoder:
                               np.frombuffer(buf, dtype="<f8", count=n8 // 8, offset=4), self._index[key])
         if "tip_pose" in self._index:                    # the row path writes the pose's doubles as one run
             i_dbl = self._index["tip_pose"][2]
-            if not np.array_equal(i_dbl, np.arange(i_dbl[0], i_dbl[0] + 7)):
-                raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: the pose is not 7 doubles in a row")
+            i_sec, i_nsec = self._index["tip_pose"][:2]
+            if not np.array_equal(i_dbl, np.arange(i_dbl[0], i_dbl[0] + 7)) or len(i_sec) != 1 \
+                    or i_nsec[0] != i_sec[0] + 1 or self._templates["tip_pose"][1] != 1:
+                raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: not one stamp and 7 doubles in a "
+                                   "row, little-endian")
         q_path = template.path_orientations
         cov = None if template.tip_covariance is None else np.asarray(template.tip_covariance)[None]
         check = self.encode(np.array([template.stamp_ns]), template.theta[None, :], template.backbone[None],
@@ -195,18 +198,19 @@ class OutputEncoder:
     def _encode_row(self, stamp: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
                     covariances: np.ndarray | None, wanted: list[str]) -> dict[str, list[bytes]]:
         """:meth:`encode` of one sample: the numbers written into one kept copy of each template (the same
-        offsets and the same bytes as the batch's; tests/test_cdr.py holds them equal)."""
+        offsets and the same bytes as the batch's; tests/test_replay.py holds them equal)."""
         sec, nsec = divmod(stamp, 1_000_000_000)
         out: dict[str, list[bytes]] = {}
         for key in wanted:
             buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
+            if key == "tip_pose":                            # one header, then 7 doubles one after another
+                _STAMP.pack_into(buf, 4 + 4 * int(i_sec[0]), sec, nsec)
+                _POSE.pack_into(buf, 4 + 8 * int(i_dbl[0]), *backbone[0, -1].tolist(), *orientations[0, -1].tolist())
+                out[key] = [bytes(buf)]
+                continue
             words[i_sec] = sec & 0xFFFFFFFF                  # int32 seconds as their two's-complement word
             words[i_nsec] = nsec
-            if key == "tip_pose":                            # 7 doubles, one after another
-                doubles[i_dbl[0]:i_dbl[0] + 3] = backbone[0, -1]
-                doubles[i_dbl[0] + 3:i_dbl[0] + 7] = orientations[0, -1]
-            else:
-                doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
+            doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
             out[key] = [bytes(buf)]
         return out
 
@@ -259,6 +263,7 @@ class _Header(NamedTuple):
 
 
 _LITTLE = (struct.Struct("<I"), struct.Struct("<iI"), np.dtype("<f8"))
+_STAMP, _POSE = struct.Struct("<iI"), struct.Struct("<7d")     # the outputs' (little-endian, as rosbags writes)
 _BIG = (struct.Struct(">I"), struct.Struct(">iI"), np.dtype(">f8"))
 
 

@@ -88,6 +88,12 @@ class LazyMessages(Sequence[str]):
         return repr(tuple(self))
 
 
+#: a batch of one's flags, False and True, read-only
+_ONE_FLAG = (np.zeros(1, dtype=bool), np.ones(1, dtype=bool))
+for _flag in _ONE_FLAG:
+    _flag.setflags(write=False)
+
+
 @dataclass(frozen=True)
 class BatchSolveResult:
     """Outcome of a batch of solves; rows = samples.
@@ -123,9 +129,10 @@ class BatchSolveResult:
 
     @classmethod
     def of(cls, result: SolveResult) -> "BatchSolveResult":
-        """One result as a batch of one."""
-        return cls(result.theta[None, :], np.array([result.converged]), np.array([result.iterations], dtype=np.int64),
-                   np.array([result.residual]), (result.message,), result.solver, np.array([result.unstable]))
+        """One result as a batch of one (its flags are shared read-only arrays: one sample a message)."""
+        return cls(result.theta[None, :], _ONE_FLAG[bool(result.converged)],
+                   np.array([result.iterations], dtype=np.int64), np.array([result.residual]), (result.message,),
+                   result.solver, _ONE_FLAG[bool(result.unstable)])
 
     @classmethod
     def of_many(cls, results: Sequence[SolveResult], solver: str) -> "BatchSolveResult":
