@@ -87,8 +87,10 @@ def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], cab
     elif t.shape != (n_cables,):
         raise RejectedInput(R.TENSIONS_COUNT, f"cable_tensions: effort must hold {n_cables} tensions (or name them); "
                                               f"got {t.size}")
-    if all(0.0 <= v <= MAX_TENSION for v in t.tolist()):  # the common case (NaN fails it); a few values:
-        return t                                           # cheaper in Python than numpy's reductions
+    values = t.tolist()                               # a few values: Python's builtins beat numpy's reductions
+    total = sum(values)
+    if values and min(values) >= 0.0 and max(values) <= MAX_TENSION and total == total:   # (a NaN makes the sum NaN)
+        return t
     if not np.all(np.isfinite(t)):
         raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite; got {t.tolist()}")
     if np.any(t < 0.0):
