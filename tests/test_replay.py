@@ -355,3 +355,15 @@ def test_a_recorded_tension_message_that_is_no_joint_state_is_a_damaged_recordin
     assert rc != 0 and not (tmp_path / "out").exists()
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and "in" in lines[0] and "Traceback" not in err, err
+
+
+def test_a_replay_that_writes_nothing_gives_the_rows_of_one_that_writes(tmp_path, experiment_robot):
+    """Without an output recording the replay makes no output messages, covariances or compliances; its
+    rows, counts and rejections are those of the replay that writes them."""
+    write_messages(tmp_path / "in", _items(40, nan_at=5, dup_at=9))
+    quiet = replay(tmp_path / "in", experiment_robot, None)
+    written = replay(tmp_path / "in", experiment_robot, tmp_path / "out")
+    assert quiet.n_written == 0 and written.n_written > 0
+    for name in ("stamps", "theta", "tips", "converged", "orientations", "unstable"):
+        np.testing.assert_array_equal(getattr(quiet, name), getattr(written, name), err_msg=name)
+    assert quiet.counts == written.counts and quiet.rejected == written.rejected

@@ -132,9 +132,10 @@ class _Outputs:
         return out
 
 
-def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows, outputs: _Outputs,
+def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows, outputs: _Outputs | None,
             chunk: int) -> Iterator[tuple[int, int, bytes]]:
-    """Take the recording's messages in order through the estimator; yield the outputs in time order."""
+    """Take the recording's messages in order through the estimator; yield the outputs in time order (None:
+    nothing is written, so neither the output messages nor the covariances and compliances are made)."""
     tensions: list[Prepared] = []
     tension_times: list[int] = []
     measurements: list[PairedMeasurement] = []
@@ -143,16 +144,18 @@ def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows
 
     def solve_tensions() -> None:
         if tensions:
-            batch = est.estimate(tensions, [t * 1e-9 for t in tension_times], covariance=True, compliance=True)
+            writing = outputs is not None
+            batch = est.estimate(tensions, [t * 1e-9 for t in tension_times], covariance=writing, compliance=writing)
             rows.add(batch, np.array([p.orientation for p in tensions]))
-            held.extend(outputs.tensions(batch, tension_times))
+            if outputs is not None:
+                held.extend(outputs.tensions(batch, tension_times))
             tensions.clear()
             tension_times.clear()
 
     def release() -> list[tuple[int, int, bytes]]:
         solve_tensions()
         forces = est.estimate_forces(measurements, [t * 1e-9 for t in measurement_times])
-        wrenches = outputs.wrenches(forces, measurement_times)
+        wrenches = [] if outputs is None else outputs.wrenches(forces, measurement_times)
         measurements.clear()
         measurement_times.clear()
         out = list(heapq.merge(held, wrenches, key=lambda item: (item[0], item[1])))
@@ -193,8 +196,8 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
            on_rows: Callable[[Estimates, FloatArray], None] | None = None) -> ReplayResult:
     """Estimate every tension and measurement message of a recording; write the outputs next to the inputs.
 
-    The new recording (``out_path``; None = do not write) holds every input
-    message unchanged (except earlier outputs on the output topics, which are
+    The new recording (``out_path``; None = do not write, and then no output message, covariance or
+    compliance is made) holds every input message unchanged (except earlier outputs on the output topics, which are
     replaced and named in ``ReplayResult.replaced``) plus, for each solved
     tension message, ``joint_states``, ``tip_pose``, ``backbone``,
     ``tip_pose_with_covariance`` (the noise of ``settings.tension_stddev`` and of
@@ -211,7 +214,7 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     """
     est = Estimator(params, settings, frame=base_frame)
     rows = _Rows(keep_rows, on_rows)
-    outputs = _stream(est, in_path, topics, rows, _Outputs(est, base_frame), chunk)
+    outputs = _stream(est, in_path, topics, rows, None if out_path is None else _Outputs(est, base_frame), chunk)
     n_written, replaced = 0, ()
     if out_path is None:
         for _ in outputs:
