@@ -325,7 +325,22 @@ class Estimator:
         self._orientation_seen = False
         self._history = _History()
         self._state: FloatArray | None = None         # the last solved state (used with joint friction)
-        self.last: TensionOutcome | None = None
+        self._last: TensionOutcome | None = None
+        self._last_estimated: tuple[Any, ...] | None = None  # the last estimate's outcome, made when read
+
+    # ---- the last outcome ----------------------------------------------------------------
+    @property
+    def last(self) -> TensionOutcome | None:
+        """What the last tension message gave (an estimate, or its rejection); None before the first."""
+        if self._last_estimated is not None:           # made when read: the node reads it once a second
+            stamp, messages, i, prepared, result, estimates, solve_time = self._last_estimated
+            self._last, self._last_estimated = TensionOutcome(stamp, None, messages[i], prepared, result, estimates,
+                                                              solve_time), None
+        return self._last
+
+    @last.setter
+    def last(self, outcome: TensionOutcome | None) -> None:
+        self._last, self._last_estimated = outcome, None
 
     # ---- settings ------------------------------------------------------------------------
     @property
@@ -442,8 +457,9 @@ class Estimator:
         subscribes to them).
         """
         n = len(prepared)
-        times = [float(v) for v in now] if isinstance(now, Sequence) or isinstance(now, np.ndarray) and now.ndim \
-            else [self._now(now)] * n                    # one time per row, or one for every row
+        per_row = isinstance(now, (list, tuple)) or (now is not None and not isinstance(now, (float, int))
+                                                      and (isinstance(now, Sequence) or np.ndim(now) > 0))
+        times = [float(v) for v in now] if per_row else [self._now(now)] * n   # (a float first: the node's)
         t0 = time.perf_counter()
         single, frames, shape = None, None, None
         if n == 1:
@@ -503,8 +519,8 @@ class Estimator:
         last = n - 1
         result = single if single is not None else results.sample(last)
         if out.converged[last]:
-            self.last = TensionOutcome(prepared[last].stamp, None, results.messages[last], prepared[last], result,
-                                       out, solve_time)
+            self._last_estimated = (prepared[last].stamp, results.messages, last, prepared[last], result, out,
+                                    solve_time)
         else:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
