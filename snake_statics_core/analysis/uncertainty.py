@@ -23,7 +23,6 @@ R^T (g_w x delta).
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -87,19 +86,12 @@ def _compiled(params: RobotParams, lead: tuple[int, ...], terms: JointTerms, H: 
     cov = None if sigma is None else np.empty(lead + (6, 6))
     ok = kernel.sensitivity(rows, nj, nc, per_row(terms.s, (nj,)), per_row(terms.c, (nj,)), per_row(terms.w, (nj, 3)),
                             per_row(terms.Q, (nj, 3)), per_row(terms.factors, (nj,)), per_row(H, (nj, nj)),
-                            *_robot_holes(params), per_row(active, (nc,)),
+                            params.hole_heights, params.hole_offsets, per_row(active, (nc,)),
                             per_row(A, (3, 3)), per_row(tip, (3,)), per_row(contacts, (nj, 3)),
                             per_row(sigma, (nc + 3, nc + 3)), D, cov)
     if not ok:
         raise np.linalg.LinAlgError("Singular matrix: d tau/d theta at the equilibrium")
     return D, cov
-
-
-@functools.lru_cache(maxsize=64)
-def _robot_holes(params: RobotParams) -> tuple[FloatArray, FloatArray]:
-    """The robot's hole heights and offsets (n_joints, n_cables), contiguous."""
-    return (np.ascontiguousarray(params.hole_heights, dtype=float),
-            np.ascontiguousarray(params.hole_offsets, dtype=float))
 
 
 #: [(0, 0, -1)]_x: with R^T and |g|, d g_base / d delta

@@ -457,17 +457,17 @@ class Estimator:
         subscribes to them).
         """
         n = len(prepared)
-        per_row = isinstance(now, (list, tuple)) or (now is not None and not isinstance(now, (float, int))
-                                                      and (isinstance(now, Sequence) or np.ndim(now) > 0))
-        times = [float(v) for v in now] if per_row else [self._now(now)] * n   # (a float first: the node's)
+        one_time = now is None or isinstance(now, (float, int)) or np.ndim(now) == 0    # (a float first: the node's)
+        times = [self._now(now)] * n if one_time else [float(v) for v in now]
         t0 = time.perf_counter()
-        single, frames, shape = None, None, None
+        single, one, frames, shape = None, None, None, None     # one: the single row's chain, frames: the rows'
         if n == 1:
             single = self._solve_one(prepared[0], terms=covariance)
             results = BatchSolveResult.of(single)
-            t = single.terms if single.converged else None
-            if t is not None:                               # the solver's own chain at its answer (its frames)
-                frames = ChainFrames(t.positions[None], t.rotations[None], t.contacts[None], t.w[None], t.tip[None])
+            one = single.frames if single.converged else None   # the solver's own chain at its answer
+            if one is not None:
+                frames = ChainFrames(one.positions[None], one.rotations[None], one.contacts[None], one.axes[None],
+                                     one.tip[None])
             if single.converged and single.shape is not None:   # and its backbone, with the orientations
                 shape = (single.shape[0][None], single.shape[1][None])
         elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
@@ -489,10 +489,8 @@ class Estimator:
             t = None if single is None else single.terms     # the solver's terms, H and chain at its answer
             cov = tip_covariance(self.params, prepared[i].load, results.theta[i], prepared[i].orientation,
                                  tension_stddev=self._settings.tension_stddev,
-                                 orientation_covariance=prepared[i].orientation_covariance,
-                                 frames=None if t is None else ChainFrames(t.positions, t.rotations, t.contacts, t.w,
-                                                                           t.tip),
-                                 terms=t, jacobian=None if t is None else single.jacobian)[None]
+                                 orientation_covariance=prepared[i].orientation_covariance, frames=one, terms=t,
+                                 jacobian=None if t is None else single.jacobian)[None]
         elif covariance and ok.size:                       # every row at once (a chunk of the replay)
             rows = [prepared[i] for i in ok]
             q_cov = np.array([np.zeros((3, 3)) if p.orientation_covariance is None else p.orientation_covariance

@@ -197,8 +197,8 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     """Estimate every tension and measurement message of a recording; write the outputs next to the inputs.
 
     The new recording (``out_path``; None = do not write, and then no output message, covariance or
-    compliance is made) holds every input message unchanged (except earlier outputs on the output topics, which are
-    replaced and named in ``ReplayResult.replaced``) plus, for each solved
+    compliance is made) holds every input message unchanged (except earlier outputs on the output topics,
+    which are replaced and named in ``ReplayResult.replaced``) plus, for each solved
     tension message, ``joint_states``, ``tip_pose``, ``backbone``,
     ``tip_pose_with_covariance`` (the noise of ``settings.tension_stddev`` and of
     the orientations) and ``tip_compliance`` stamped with its header stamp and recorded at its

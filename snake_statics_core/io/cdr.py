@@ -204,7 +204,7 @@ class OutputEncoder:
         for key in wanted:
             buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
             if key == "tip_pose":                            # one header, then 7 doubles one after another
-                _STAMP.pack_into(buf, 4 + 4 * int(i_sec[0]), sec, nsec)
+                _LITTLE[1].pack_into(buf, 4 + 4 * int(i_sec[0]), sec, nsec)
                 _POSE.pack_into(buf, 4 + 8 * int(i_dbl[0]), *backbone[0, -1].tolist(), *orientations[0, -1].tolist())
                 out[key] = [bytes(buf)]
                 continue
@@ -263,7 +263,7 @@ class _Header(NamedTuple):
 
 
 _LITTLE = (struct.Struct("<I"), struct.Struct("<iI"), np.dtype("<f8"))
-_STAMP, _POSE = struct.Struct("<iI"), struct.Struct("<7d")     # the outputs' (little-endian, as rosbags writes)
+_POSE = struct.Struct("<7d")                     # the outputs' pose (little-endian, as rosbags writes them)
 _BIG = (struct.Struct(">I"), struct.Struct(">iI"), np.dtype(">f8"))
 
 
