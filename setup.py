@@ -51,11 +51,8 @@ setup(
     ext_modules=[Extension("snake_statics_core.model.kernel", ["snake_statics_core/model/kernel.c"],
                            extra_compile_args=["-O2", "-std=c99"], libraries=["m"])],
     zip_safe=False,
-    entry_points={
-        "console_scripts": [
-            "snake-statics = snake_statics_ros.node_main:cli_main",
-            "snake_statics_node = snake_statics_ros.node_main:main",
-            "snake_statics_managed_node = snake_statics_ros.node_main:managed_main",
-        ],
-    },
+    # the executables are the project's own wrappers (bin/), not generated console scripts: those import the
+    # package before any of its code runs, and a Ctrl-C there was a traceback; setuptools points their
+    # "#!python" at the environment's interpreter, and colcon installs them where ros2 run looks (setup.cfg)
+    scripts=["bin/snake-statics", "bin/snake_statics_node", "bin/snake_statics_managed_node"],
 )
