@@ -50,41 +50,52 @@ static inline void matvec(const double *Rm, const double *v, double *o) {       
 }
 
 /* The chain of one sample: link orientations Ri (n_links, 3, 3), centres pi (n_links, 3), rolling axes wi,
- * contact points ci and their rates ei (n_joints, 3), half-angle sines si and cosines cci, the tip ti. */
+ * contact points ci and their rates ei (n_joints, 3), half-angle sines si and cosines cci, the tip ti.
+ * The current link's orientation and centre are carried in locals (the outputs are only written): the same
+ * operations in the same order as the matrix form in the comments, so the same bits, in about half the
+ * instructions (the compiler cannot keep values in registers across stores through pointers that may alias). */
 static void chain_one(Py_ssize_t nj, const double *th, const double *ax, const double *bd, double L, double R,
                       double tip_arm, const double *base, double *Ri, double *pi, double *wi, double *ci,
                       double *ei, double *si, double *cci, double *ti) {
-    memset(Ri, 0, 9 * sizeof(double));
-    Ri[0] = Ri[4] = Ri[8] = 1.0;                     /* Eq. (18) */
-    pi[0] = base[0]; pi[1] = base[1]; pi[2] = base[2];
+    double r0 = 1.0, r1 = 0.0, r2 = 0.0, r3 = 0.0, r4 = 1.0, r5 = 0.0, r6 = 0.0, r7 = 0.0, r8 = 1.0;   /* Eq. (18) */
+    double p0 = base[0], p1 = base[1], p2 = base[2];
+    const double span = L - 2.0 * R, half = L / 2.0 - R;
+    for (int j = 0; j < 9; j++) Ri[j] = (j % 4 == 0);
+    pi[0] = p0; pi[1] = p1; pi[2] = p2;
     for (Py_ssize_t k = 0; k < nj; k++) {
-        const double *a = ax + 3 * k, *b = bd + 3 * k, *Rk = Ri + 9 * k;
-        double sh = sin(0.5 * th[k]), ch = cos(0.5 * th[k]);
+        const double a0 = ax[3 * k], a1 = ax[3 * k + 1], a2 = ax[3 * k + 2];
+        const double b0 = bd[3 * k], b1 = bd[3 * k + 1], b2 = bd[3 * k + 2];
+        const double sh = sin(0.5 * th[k]), ch = cos(0.5 * th[k]);
         si[k] = sh; cci[k] = ch;
-        double rho = (L - 2.0 * R) * ch + 2.0 * R;              /* Eq. (19) */
-        double nl[3] = {sh * b[0], sh * b[1], sh * b[2] + ch};       /* n = s b + c z (b in x-y) */
-        double u[3] = {rho * nl[0], rho * nl[1], rho * nl[2]};
-        double v[3] = {R * nl[0], R * nl[1], (L / 2.0 - R) + R * nl[2]};
-        double el[3] = {0.5 * R * ch * b[0], 0.5 * R * ch * b[1], 0.5 * R * (ch * b[2] - sh)};
-        double uw[3], vw[3];
-        matvec(Rk, u, uw); matvec(Rk, v, vw); matvec(Rk, el, ei + 3 * k); matvec(Rk, a, wi + 3 * k);
-        for (int j = 0; j < 3; j++) {
-        pi[3 * (k + 1) + j] = pi[3 * k + j] + uw[j];
-        ci[3 * k + j] = pi[3 * k + j] + vw[j];
-        }
+        const double rho = span * ch + 2.0 * R;                          /* Eq. (19) */
+        const double n0 = sh * b0, n1 = sh * b1, n2 = sh * b2 + ch;      /* n = s b + c z (b in x-y) */
+        const double u0 = rho * n0, u1 = rho * n1, u2 = rho * n2;
+        const double v0 = R * n0, v1 = R * n1, v2 = half + R * n2;
+        const double e0 = 0.5 * R * ch * b0, e1 = 0.5 * R * ch * b1, e2 = 0.5 * R * (ch * b2 - sh);
+        double *e = ei + 3 * k, *w = wi + 3 * k, *c = ci + 3 * k, *pn = pi + 3 * (k + 1);
+        e[0] = r0 * e0 + r1 * e1 + r2 * e2; e[1] = r3 * e0 + r4 * e1 + r5 * e2; e[2] = r6 * e0 + r7 * e1 + r8 * e2;
+        w[0] = r0 * a0 + r1 * a1 + r2 * a2; w[1] = r3 * a0 + r4 * a1 + r5 * a2; w[2] = r6 * a0 + r7 * a1 + r8 * a2;
+        c[0] = p0 + (r0 * v0 + r1 * v1 + r2 * v2);                       /* c_k = p_k + R_k v */
+        c[1] = p1 + (r3 * v0 + r4 * v1 + r5 * v2);
+        c[2] = p2 + (r6 * v0 + r7 * v1 + r8 * v2);
+        p0 = p0 + (r0 * u0 + r1 * u1 + r2 * u2);                         /* p_{k+1} = p_k + R_k u */
+        p1 = p1 + (r3 * u0 + r4 * u1 + r5 * u2);
+        p2 = p2 + (r6 * u0 + r7 * u1 + r8 * u2);
+        pn[0] = p0; pn[1] = p1; pn[2] = p2;
         /* Rot(a, theta) = I + sin(theta) K + (1 - cos(theta)) K^2, K = [a]_x, K^2 = a a^T - I */
-        double st = 2.0 * sh * ch, omc = 2.0 * sh * sh;
-        double K[9] = {0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0}, Rot[9];
-        for (int r = 0; r < 3; r++)
-        for (int q = 0; q < 3; q++)
-            Rot[3 * r + q] = (r == q) + st * K[3 * r + q] + omc * (a[r] * a[q] - (r == q));
-        double *Rn = Ri + 9 * (k + 1);                   /* R_{k+1} = R_k Rot, Eq. (20) */
-        for (int r = 0; r < 3; r++)
-        for (int q = 0; q < 3; q++)
-            Rn[3 * r + q] = Rk[3 * r] * Rot[q] + Rk[3 * r + 1] * Rot[3 + q] + Rk[3 * r + 2] * Rot[6 + q];
+        const double st = 2.0 * sh * ch, omc = 2.0 * sh * sh;
+        const double q0 = 1.0 + omc * (a0 * a0 - 1.0), q1 = st * -a2 + omc * (a0 * a1), q2 = st * a1 + omc * (a0 * a2);
+        const double q3 = st * a2 + omc * (a1 * a0), q4 = 1.0 + omc * (a1 * a1 - 1.0), q5 = st * -a0 + omc * (a1 * a2);
+        const double q6 = st * -a1 + omc * (a2 * a0), q7 = st * a0 + omc * (a2 * a1), q8 = 1.0 + omc * (a2 * a2 - 1.0);
+        /* R_{k+1} = R_k Rot, Eq. (20) */
+        const double m0 = r0 * q0 + r1 * q3 + r2 * q6, m1 = r0 * q1 + r1 * q4 + r2 * q7, m2 = r0 * q2 + r1 * q5 + r2 * q8;
+        const double m3 = r3 * q0 + r4 * q3 + r5 * q6, m4 = r3 * q1 + r4 * q4 + r5 * q7, m5 = r3 * q2 + r4 * q5 + r5 * q8;
+        const double m6 = r6 * q0 + r7 * q3 + r8 * q6, m7 = r6 * q1 + r7 * q4 + r8 * q7, m8 = r6 * q2 + r7 * q5 + r8 * q8;
+        r0 = m0; r1 = m1; r2 = m2; r3 = m3; r4 = m4; r5 = m5; r6 = m6; r7 = m7; r8 = m8;
+        double *Rn = Ri + 9 * (k + 1);
+        Rn[0] = r0; Rn[1] = r1; Rn[2] = r2; Rn[3] = r3; Rn[4] = r4; Rn[5] = r5; Rn[6] = r6; Rn[7] = r7; Rn[8] = r8;
     }
-    const double *Rl = Ri + 9 * nj;
-    for (int j = 0; j < 3; j++) ti[j] = pi[3 * nj + j] + tip_arm * Rl[3 * j + 2];  /* the tip */
+    ti[0] = p0 + tip_arm * r2; ti[1] = p1 + tip_arm * r5; ti[2] = p2 + tip_arm * r8;   /* the tip */
 }
 
 /* The robot and one sample's loads: what the residual of one sample reads. */
@@ -144,18 +155,33 @@ static void residual_one(const Model *m, const double *th, Terms *t) {
 /* d tau / d theta (nj, nj) of one sample from its residual's terms at th. */
 static void jacobian_one(const Model *m, const double *th, const Terms *t, double *H) {
     const Py_ssize_t nj = m->nj;
+    const double *restrict w = t->w, *restrict g = m->g, *restrict F = m->F;
+    double *restrict Hr = H;                            /* (the terms' arrays and H never overlap) */
+    const double g0 = g[0], g1 = g[1], g2 = g[2];
     for (Py_ssize_t l = 0; l < nj; l++) {
-        const double *wl = t->w + 3 * l, *Ql = t->Q + 3 * l;
-        double wg = dot3(wl, m->g), Qg = dot3(Ql, m->g), wF = 0.0, aF = 0.0;
-        const double *al = NULL;
-        if (m->F) { al = t->arm + 3 * l; wF = dot3(wl, m->F); aF = dot3(al, m->F); }
-        for (Py_ssize_t k = 0; k <= l; k++) {          /* H_kl = -(w_k . Q_l)(w_l . g) + (w_k . w_l)(Q_l . g), l >= k */
-            const double *wk = t->w + 3 * k;
-            double ww = dot3(wk, wl);
-            double h = -dot3(wk, Ql) * wg + ww * Qg;
-            if (m->F) h += -dot3(wk, al) * wF + ww * aF;                    /* the tip force: a unit mass at the tip */
-            H[k * nj + l] = h;
-            H[l * nj + k] = h;
+        const double wl0 = w[3 * l], wl1 = w[3 * l + 1], wl2 = w[3 * l + 2];
+        const double Ql0 = t->Q[3 * l], Ql1 = t->Q[3 * l + 1], Ql2 = t->Q[3 * l + 2];
+        const double wg = wl0 * g0 + wl1 * g1 + wl2 * g2, Qg = Ql0 * g0 + Ql1 * g1 + Ql2 * g2;
+        if (F) {
+            const double *al = t->arm + 3 * l;
+            const double al0 = al[0], al1 = al[1], al2 = al[2];
+            const double wF = dot3(w + 3 * l, F), aF = dot3(al, F);
+            for (Py_ssize_t k = 0; k <= l; k++) {      /* H_kl = -(w_k . Q_l)(w_l . g) + (w_k . w_l)(Q_l . g), l >= k */
+                const double *wk = w + 3 * k;
+                const double ww = wk[0] * wl0 + wk[1] * wl1 + wk[2] * wl2;
+                double h = -(wk[0] * Ql0 + wk[1] * Ql1 + wk[2] * Ql2) * wg + ww * Qg;
+                h += -(wk[0] * al0 + wk[1] * al1 + wk[2] * al2) * wF + ww * aF;   /* the tip force: a unit mass at the tip */
+                Hr[k * nj + l] = h;
+                Hr[l * nj + k] = h;
+            }
+        } else {
+            for (Py_ssize_t k = 0; k <= l; k++) {
+                const double *wk = w + 3 * k;
+                const double ww = wk[0] * wl0 + wk[1] * wl1 + wk[2] * wl2;
+                const double h = -(wk[0] * Ql0 + wk[1] * Ql1 + wk[2] * Ql2) * wg + ww * Qg;
+                Hr[k * nj + l] = h;
+                Hr[l * nj + k] = h;
+            }
         }
     }
     if (m->M) {                                         /* d w_k/d theta_l = w_l x w_k (l < k): -w_k . (M x w_l) */
@@ -292,18 +318,21 @@ static PyObject *jacobian(PyObject *self, PyObject *args) {
 /* ---- Newton's method for one sample (the single solve of solvers/newton.py) ------------------------------- */
 
 /* Cholesky factor L (lower, row-major) of a symmetric positive definite A; 0 on success, -1 if A is not. */
-static int cholesky(Py_ssize_t n, const double *A, double *L) {
-    for (Py_ssize_t i = 0; i < n; i++)
+static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L) {
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double *Li = L + i * n;
         for (Py_ssize_t j = 0; j <= i; j++) {
+            const double *Lj = L + j * n;
             double s = A[i * n + j];
-            for (Py_ssize_t k = 0; k < j; k++) s -= L[i * n + k] * L[j * n + k];
+            for (Py_ssize_t k = 0; k < j; k++) s -= Li[k] * Lj[k];
             if (i == j) {
                 if (!(s > 0.0)) return -1;
-                L[i * n + i] = sqrt(s);
+                Li[i] = sqrt(s);
             } else {
-                L[i * n + j] = s / L[j * n + j];
+                Li[j] = s / Lj[j];
             }
         }
+    }
     return 0;
 }
 
@@ -326,26 +355,36 @@ static int lu(Py_ssize_t n, const double *A, double *LU, Py_ssize_t *piv) {
 }
 
 /* x = -A^-1 b from the factors (chol: L L^T; else LU with pivots). */
-static void minus_solve(Py_ssize_t n, int chol, const double *F, const Py_ssize_t *piv, const double *b, double *x) {
+static void minus_solve(Py_ssize_t n, int chol, const double *restrict F, const Py_ssize_t *restrict piv,
+                        const double *restrict b, double *restrict x) {
     for (Py_ssize_t i = 0; i < n; i++) x[i] = -b[i];
     if (chol) {
         for (Py_ssize_t i = 0; i < n; i++) {             /* L y = -b */
-            for (Py_ssize_t k = 0; k < i; k++) x[i] -= F[i * n + k] * x[k];
-            x[i] /= F[i * n + i];
+            const double *Fi = F + i * n;
+            double xi = x[i];
+            for (Py_ssize_t k = 0; k < i; k++) xi -= Fi[k] * x[k];
+            x[i] = xi / Fi[i];
         }
         for (Py_ssize_t i = n - 1; i >= 0; i--) {        /* L^T x = y */
-            for (Py_ssize_t k = i + 1; k < n; k++) x[i] -= F[k * n + i] * x[k];
-            x[i] /= F[i * n + i];
+            double xi = x[i];
+            for (Py_ssize_t k = i + 1; k < n; k++) xi -= F[k * n + i] * x[k];
+            x[i] = xi / F[i * n + i];
         }
         return;
     }
     for (Py_ssize_t k = 0; k < n; k++)
         if (piv[k] != k) { double t = x[k]; x[k] = x[piv[k]]; x[piv[k]] = t; }
-    for (Py_ssize_t i = 0; i < n; i++)
-        for (Py_ssize_t k = 0; k < i; k++) x[i] -= F[i * n + k] * x[k];
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *Fi = F + i * n;
+        double xi = x[i];
+        for (Py_ssize_t k = 0; k < i; k++) xi -= Fi[k] * x[k];
+        x[i] = xi;
+    }
     for (Py_ssize_t i = n - 1; i >= 0; i--) {
-        for (Py_ssize_t k = i + 1; k < n; k++) x[i] -= F[i * n + k] * x[k];
-        x[i] /= F[i * n + i];
+        const double *Fi = F + i * n;
+        double xi = x[i];
+        for (Py_ssize_t k = i + 1; k < n; k++) xi -= Fi[k] * x[k];
+        x[i] = xi / Fi[i];
     }
 }
 
