@@ -127,3 +127,26 @@ def test_the_compiled_single_solve_gives_what_the_batch_and_the_equations_give(e
             lean = solve(robot, load, terms=False)
             assert lean.terms is None and np.array_equal(lean.theta, res.theta)
     assert handed_on < 18, handed_on
+
+
+def test_a_single_solve_forms_its_message_and_terms_when_read_and_stays_immutable(experiment_robot):
+    """The compiled single solve hands SolveResult its message and terms as functions (formed on first read):
+    read, they are what a result built with them as values holds, read twice they are the same objects, and
+    the result cannot be changed."""
+    import pickle
+
+    import pytest
+    from snake_statics_core.solvers import SolveResult
+    load = make_load(experiment_robot, [1.0, 2.5, 0.7, 3.1], [0.2, -0.1, 0.05, 0.97])
+    res = solve(experiment_robot, load)
+    assert res.converged and res.message.startswith(("next Newton step", "last Newton step"))
+    assert res.message is res.message and res.terms is res.terms
+    eager = SolveResult(res.theta, True, res.iterations, res.residual, res.message, res.solver, res.unstable,
+                        res.jacobian, res.terms, res.shape)
+    assert eager.message == res.message and eager.terms is res.terms
+    np.testing.assert_array_equal(res.frames.tip, res.terms.tip)
+    with pytest.raises(AttributeError, match="immutable"):
+        res.theta = np.zeros(experiment_robot.n_joints)
+    copy = pickle.loads(pickle.dumps(res))
+    assert copy.message == res.message and np.array_equal(copy.terms.tau, res.terms.tau)
+    assert "converged=True" in repr(res)

@@ -22,6 +22,7 @@ arrays and drop out as they converge.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -475,8 +476,11 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         if stable.converged and not stable.unstable:
             return SolveResult(stable.theta, True, it + stable.iterations, stable.residual, stable.message,
                                "newton", False)
+    return SolveResult(theta, True, it, residual, functools.partial(_single_message, step, xtol, unstable), "newton",
+                       unstable, H, sol.terms if terms else None, sol.shape())
+
+
+def _single_message(step: float, xtol: float, unstable: bool) -> str:
+    """A converged single solve's message (formed when read)."""
     msg = _converged_message(step, xtol)
-    if unstable:
-        msg += "; unstable equilibrium (d tau/d theta has a negative eigenvalue)"
-    return SolveResult(theta, True, it, residual, msg, "newton", unstable, H, sol.terms() if terms else None,
-                       sol.shape())
+    return msg + "; unstable equilibrium (d tau/d theta has a negative eigenvalue)" if unstable else msg

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,9 +14,8 @@ from ..model.kinematics import ChainFrames
 __all__ = ["SolveResult", "BatchSolveResult"]
 
 
-@dataclass(frozen=True)
 class SolveResult:
-    """Outcome of one equilibrium solve.
+    """Outcome of one equilibrium solve (immutable).
 
     Attributes
     ----------
@@ -46,18 +45,61 @@ class SolveResult:
         The backbone (base origin, link centres, tip) and its poses' quaternions
         (identity, the links', the tip's) at ``theta``, as the compiled single solve
         formed them; None where the solver does not.
+
+    A solver may pass ``message`` and ``terms`` as functions of no arguments that
+    form them (the compiled single solve does: its terms are views of the block it
+    wrote, and most callers read neither); they are called once, when first read.
     """
+
+    __slots__ = ("theta", "converged", "iterations", "residual", "_message", "solver", "unstable", "jacobian",
+                 "_terms", "shape")
 
     theta: npt.NDArray[np.float64]
     converged: bool
     iterations: int
     residual: float
-    message: str
     solver: str
-    unstable: bool = False
-    jacobian: npt.NDArray[np.float64] | None = None
-    terms: JointTerms | None = None
-    shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None
+    unstable: bool
+    jacobian: npt.NDArray[np.float64] | None
+    shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None
+
+    def __init__(self, theta: npt.NDArray[np.float64], converged: bool, iterations: int, residual: float,
+                 message: str | Callable[[], str], solver: str, unstable: bool = False,
+                 jacobian: npt.NDArray[np.float64] | None = None,
+                 terms: JointTerms | Callable[[], JointTerms] | None = None,
+                 shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None) -> None:
+        _set(self, "theta", theta)
+        _set(self, "converged", converged)
+        _set(self, "iterations", iterations)
+        _set(self, "residual", residual)
+        _set(self, "_message", message)
+        _set(self, "solver", solver)
+        _set(self, "unstable", unstable)
+        _set(self, "jacobian", jacobian)
+        _set(self, "_terms", terms)
+        _set(self, "shape", shape)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"SolveResult is immutable: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"SolveResult is immutable: cannot delete {name!r}")
+
+    @property
+    def message(self) -> str:
+        m = self._message
+        if not isinstance(m, str):
+            m = m()
+            _set(self, "_message", m)
+        return m
+
+    @property
+    def terms(self) -> JointTerms | None:
+        t = self._terms
+        if t is not None and not isinstance(t, tuple):
+            t = t()
+            _set(self, "_terms", t)
+        return t
 
     @property
     def frames(self) -> ChainFrames | None:
@@ -65,6 +107,18 @@ class SolveResult:
         :func:`~snake_statics_core.model.kinematics.chain_frames`), or None."""
         t = self.terms
         return None if t is None else ChainFrames(t.positions, t.rotations, t.contacts, t.w, t.tip)
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (SolveResult, (self.theta, self.converged, self.iterations, self.residual, self.message, self.solver,
+                              self.unstable, self.jacobian, self.terms, self.shape))
+
+    def __repr__(self) -> str:
+        return (f"SolveResult(theta={self.theta!r}, converged={self.converged!r}, iterations={self.iterations!r}, "
+                f"residual={self.residual!r}, message={self.message!r}, solver={self.solver!r}, "
+                f"unstable={self.unstable!r})")
+
+
+_set = object.__setattr__
 
 
 class LazyMessages(Sequence[str]):
