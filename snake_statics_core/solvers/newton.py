@@ -255,17 +255,22 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     if np.any(~np.isfinite(theta[active])) or np.any(np.abs(theta[active]) >= _LIMIT):
         raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     eye = np.eye(nj)
-    final_H = np.zeros((n, nj, nj))
+    final_H = None                                 # d tau/d theta at each root, for the stability flag
     positive = np.zeros(n, dtype=bool)             # d tau/d theta was positive definite at the root: stable
     equations = JointEquations(params, T, g, load.friction, F, M)
     conservative = equations.conservative
     if not stable_steps and active.size:           # every row's iteration compiled, in turn (see solve_newton);
-        info, theta_c, tips_c, H_c = equations.take(active).newton_batch(   # where one needs the batch's other
+        info, theta_c, tips_c, H_c = (equations if active.size == n else equations.take(active)).newton_batch(   # where one needs the batch's other
             theta[active], xtol=xtol, final_step=_final_step(xtol),      # steps it goes on below
             max_iterations=max_iterations, max_backtracks=max_backtracks, limit=_LIMIT)
         code, used = info[:, 0], info[:, 1].astype(np.int64)
+        if active.size == n and not code.any():         # every row converged there (the usual case): its arrays
+            theta, tips, final_H = theta_c, tips_c, H_c  # are the batch's, not copied row by row
+        else:
+            final_H = np.zeros((n, nj, nj))
+            theta[active[code == 0]], tips[active[code == 0]] = theta_c[code == 0], tips_c[code == 0]
+            final_H[active[code == 0]] = H_c[code == 0]
         ok, handed = active[code == 0], code == 2
-        theta[ok], tips[ok], final_H[ok] = theta_c[code == 0], tips_c[code == 0], H_c[code == 0]
         iterations[ok], last_step[ok], residual[ok] = used[code == 0], info[code == 0, 3], info[code == 0, 4]
         positive[ok] = info[code == 0, 2] != 0.0
         status[ok] = _DONE
@@ -275,8 +280,11 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         iterations[lost], residual[lost], theta[lost] = max_iterations, info[code == 1, 4], theta_c[code == 1]
         status[lost] = _MAXED
         active = active[handed]
-    load_a = _take_load(load, active)
-    state = _State(params, load_a, theta[active], equations.take(active))
+    if final_H is None:
+        final_H = np.zeros((n, nj, nj))
+    if active.size:                                # the rows the compiled iteration handed on (or all, with stable_steps)
+        load_a = _take_load(load, active)
+        state = _State(params, load_a, theta[active], equations.take(active))
     for _ in range(max_iterations):
         if active.size == 0:
             break
