@@ -204,7 +204,8 @@ class _EstimatorNode:
         self._last_arrival: float | None = None        # steady time of the last tension message
         self._last_seen: dict[str, float] = {}         # steady time of the last orientation and measurement
         self._last_diag_time = 0.0
-        self._stages: dict[str, tuple[float, int]] = {}      # [s] total and count per stage since the last diagnostics
+        # [s] total per stage (in _STAGES' order) and the estimated messages since the last diagnostics
+        self._stages: tuple[list[float], int] = ([0.0] * len(_STAGES), 0)
         if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
             self._encoder_for(warm.estimates)
         self._warn_unknown_overrides()
@@ -380,10 +381,8 @@ class _EstimatorNode:
 
     def _stage_times(self, seconds: tuple[float, ...]) -> None:
         """Add one estimated message's times [s] of the _STAGES, in their order."""
-        stages = self._stages
-        for name, value in zip(_STAGES, seconds):
-            total, count = stages.get(name, (0.0, 0))
-            stages[name] = (total + value, count + 1)
+        totals, count = self._stages
+        self._stages = ([a + b for a, b in zip(totals, seconds)], count + 1)
 
     def _process_latest(self) -> None:
         t0 = time.perf_counter()
@@ -557,9 +556,8 @@ class _EstimatorNode:
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         status = self.diagnostic_status()
-        stages, self._stages = self._stages, {}
-        for name in _STAGES:                     # mean time per message of each stage since the last diagnostics
-            total, count = stages.get(name, (0.0, 0))
+        (totals, count), self._stages = self._stages, ([0.0] * len(_STAGES), 0)
+        for name, total in zip(_STAGES, totals):   # mean time per message of each stage since the last diagnostics
             status.values.append(KeyValue(key=f"stage {name} [ms]", value=f"{1e3 * total / count:.4f}" if count else ""))
         status.values.append(KeyValue(key="stage diagnostics [ms]", value=f"{1e3 * self._last_diag_time:.4f}"))
         msg.status = [status]

@@ -142,6 +142,21 @@ class LazyMessages(Sequence[str]):
         return repr(tuple(self))
 
 
+class _OneMessage(LazyMessages):
+    """The messages of a batch of one: the result's (formed when read, as the result's own)."""
+
+    __slots__ = ("_result",)
+
+    def __init__(self, result: SolveResult) -> None:
+        self._result = result
+
+    def __len__(self) -> int:
+        return 1
+
+    def _message(self, i: int) -> str:
+        return self._result.message
+
+
 #: a batch of one's flags, False and True, read-only
 _ONE_FLAG = (np.zeros(1, dtype=bool), np.ones(1, dtype=bool))
 for _flag in _ONE_FLAG:
@@ -185,7 +200,7 @@ class BatchSolveResult:
     def of(cls, result: SolveResult) -> "BatchSolveResult":
         """One result as a batch of one (its flags are shared read-only arrays: one sample a message)."""
         return cls(result.theta[None, :], _ONE_FLAG[bool(result.converged)],
-                   np.array([result.iterations], dtype=np.int64), np.array([result.residual]), (result.message,),
+                   np.array([result.iterations], dtype=np.int64), np.array([result.residual]), _OneMessage(result),
                    result.solver, _ONE_FLAG[bool(result.unstable)])
 
     @classmethod
