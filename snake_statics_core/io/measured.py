@@ -381,16 +381,15 @@ class EstimatesWriter(_StreamingCsv):
         head = ",".join(["%.17g"] * (self._nj + 3))
         tail = ("," + ",".join(["%.17g"] * 9)) if self._compliance else ""
         empty = "," * (self._nj + 3) + "false," + ("," * 9 if self._compliance else "")
-        flags = np.where(unstable, ",true,true", ",true,false")
         main = np.hstack([theta, tip]).tolist()
-        extra = compliance.reshape(len(theta), 9).tolist() if self._compliance else None
-        out = []
-        for i, line in enumerate(data.rows):
-            if converged[i]:
-                est = head % tuple(main[i]) + flags[i] + (tail % tuple(extra[i]) if extra is not None else "")
-            else:
-                est = empty
-            out.append(f"{line},{est}\n")
+        flags = [",true,true" if u else ",true,false" for u in unstable.tolist()]   # (lists: no numpy scalars)
+        if self._compliance:
+            extra = compliance.reshape(len(theta), 9).tolist()
+            out = [f"{line},{head % tuple(m)}{f}{tail % tuple(x)}\n" if ok else f"{line},{empty}\n"
+                   for line, m, f, x, ok in zip(data.rows, main, flags, extra, converged.tolist())]
+        else:
+            out = [f"{line},{head % tuple(m)}{f}\n" if ok else f"{line},{empty}\n"
+                   for line, m, f, ok in zip(data.rows, main, flags, converged.tolist())]
         self._fh.write("".join(out))
 
 
