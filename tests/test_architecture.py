@@ -13,7 +13,7 @@ CORE = Path(snake_statics_core.__file__).parent
 #: The core's layers, lowest first: a module may import its own layer and the ones below it, never above.
 #: ``io`` (formats) stands beside the analysis: it may read the model (to build robot parameters) and
 #: nothing of the solvers, the analysis, the diagnosis or the applications.
-LAYERS = {"errors": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5, "cli": 6}
+LAYERS = {"errors": 0, "records": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5, "cli": 6}
 #: What each layer may import besides its own and lower layers (io may not import the solvers' layer).
 NOT_FROM = {"io": {"solvers"}, "solvers": {"io"}}
 # the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots

@@ -150,3 +150,37 @@ def test_a_single_solve_forms_its_message_and_terms_when_read_and_stays_immutabl
     copy = pickle.loads(pickle.dumps(res))
     assert copy.message == res.message and np.array_equal(copy.terms.tau, res.terms.tau)
     assert "converged=True" in repr(res)
+
+
+def test_records_made_without_their_constructor_equal_the_constructors(experiment_robot):
+    """The per-message records built by make_record (the load, the prepared sample, the batch of one, its
+    estimates) hold exactly the fields their dataclass constructor sets, with the same values."""
+    from dataclasses import fields
+    from snake_statics_core.app.estimates import Estimates
+    from snake_statics_core.app.estimator import Prepared
+    from snake_statics_core.model.loads import Load, load_of
+    from snake_statics_core.solvers import BatchSolveResult
+
+    def same(record, cls):
+        assert type(record) is cls
+        names = {f.name for f in fields(cls)}
+        assert set(vars(record)) == names
+        rebuilt = cls(**vars(record))
+        for name in names:
+            a, b = getattr(record, name), getattr(rebuilt, name)
+            assert a is b or (isinstance(a, np.ndarray) and np.array_equal(a, b)), name
+        with pytest.raises(AttributeError):
+            setattr(record, next(iter(names)), None)
+
+    import pytest
+    est = Estimator(experiment_robot, EstimatorSettings())
+    prepared = est.prepare(NS(header=NS(stamp=NS(sec=5, nanosec=0), frame_id=""), name=["cable_1", "cable_2",
+                                                                                         "cable_3", "cable_4"],
+                              effort=[1.0, 2.0, 0.5, 3.0]), 0.0)
+    same(prepared, Prepared)
+    same(prepared.load, Load)
+    same(load_of(experiment_robot, np.array([1.0, 2.0, 0.5, 3.0]), np.array([0.0, 0.0, 0.0, 1.0])), Load)
+    out = est.estimate([prepared], 0.0, covariance=False)
+    same(out, Estimates)
+    same(out.solve, BatchSolveResult)
+    assert out.solve.messages[0] == est.last.result.message

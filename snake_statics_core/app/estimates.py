@@ -18,6 +18,7 @@ from ..io.conversions import joint_names
 from ..model.geometry import matrix_to_quaternion
 from ..model.kinematics import ChainFrames
 from ..model.params import RobotParams
+from ..records import make_record
 from ..solvers import BatchSolveResult
 
 __all__ = ["Estimate", "Estimates", "pack_estimates"]
@@ -118,12 +119,12 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
     theta = solve.theta if ok is None else solve.theta[ok]
     stamps = np.asarray(stamps, dtype=np.int64)
     if ok is None:                                  # every row: the arrays as they are (the node's one row)
-        return Estimates(
-            stamps=stamps, joint_names=_joint_names(params.n_joints), converged=converged,
-            unstable=np.asarray(solve.unstable) & converged, theta=theta, tip_position=backbone[:, -1],
-            tip_orientation=path_q[:, -1], backbone=backbone, link_positions=backbone[:, 1:-1],
-            link_orientations=path_q[:, 1:-1], path_orientations=path_q, solve=solve, solve_time=solve_time,
-            tip_covariance=tip_covariance, compliance=compliance)
+        return make_record(Estimates, {
+            "stamps": stamps, "joint_names": _joint_names(params.n_joints), "converged": converged,
+            "unstable": np.asarray(solve.unstable) & converged, "theta": theta, "tip_position": backbone[:, -1],
+            "tip_orientation": path_q[:, -1], "backbone": backbone, "link_positions": backbone[:, 1:-1],
+            "link_orientations": path_q[:, 1:-1], "path_orientations": path_q, "solve": solve,
+            "solve_time": solve_time, "tip_covariance": tip_covariance, "compliance": compliance})
 
     def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:      # NaN where a row did not converge
         out = np.full((n,) + shape, np.nan)

@@ -42,7 +42,7 @@ import re
 import time
 from collections.abc import Sequence
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
 
@@ -59,6 +59,7 @@ from ..model.geometry import normalize_quaternion, quaternion_multiply
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
+from ..records import make_record
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch, solve_newton
@@ -267,18 +268,18 @@ class PairedMeasurement:
     gravity: FloatArray
 
 
-@dataclass
 class _History:
-    stamps: list[int] = field(default_factory=list)
-    tensions: list[FloatArray] = field(default_factory=list)
-    gravity: list[FloatArray] = field(default_factory=list)
+    """The last HISTORY solved samples of the timeline (stamp [ns], calibrated tensions, gravity), oldest first."""
+
+    def __init__(self) -> None:
+        self.stamps: deque[int] = deque(maxlen=HISTORY)
+        self.tensions: deque[FloatArray] = deque(maxlen=HISTORY)
+        self.gravity: deque[FloatArray] = deque(maxlen=HISTORY)
 
     def add(self, stamp: int, tensions: FloatArray, gravity: FloatArray) -> None:
         self.stamps.append(stamp)
         self.tensions.append(tensions)
         self.gravity.append(gravity)
-        if len(self.stamps) > HISTORY:
-            del self.stamps[:-HISTORY], self.tensions[:-HISTORY], self.gravity[:-HISTORY]
 
     def clear(self) -> None:
         self.stamps.clear()
@@ -443,7 +444,9 @@ class Estimator:
             self.last = out
             return out
         load = load_of(self.params, tensions, q, gravity=self._settings.gravity_compensation)   # checked
-        return Prepared(stamp, tensions, q, q_cov, age, load, reset, held)
+        return make_record(Prepared, {"stamp": stamp, "tensions": tensions, "orientation": q,
+                                      "orientation_covariance": q_cov, "orientation_age": age, "load": load,
+                                      "reset": reset, "orientation_held": held})
 
     def estimate(self, prepared: Sequence[Prepared], now: float | Sequence[float] | None = None, *,
                  covariance: bool = True, compliance: bool = False) -> Estimates:

@@ -32,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
+from ..records import make_record
 from .geometry import gap_lengths, normalize_quaternion
 from .kinematics import ChainFrames, chain_frames
 from .limits import MAX_TIP_FORCE, MAX_TIP_MOMENT, MAX_TENSION
@@ -212,7 +213,8 @@ def load_of(params: RobotParams, tensions: FloatArray, orientation: FloatArray, 
         t = t.copy()
     t.setflags(write=False)
     g.setflags(write=False)
-    return Load(tensions=t, gravity=g, friction=params.mu, tip_force=tip_force, tip_moment=tip_moment)
+    return make_record(Load, {"tensions": t, "gravity": g, "friction": params.mu, "tip_force": tip_force,
+                              "tip_moment": tip_moment})
 
 
 def potential_energy(params: RobotParams, load: Load, theta: FloatArray,

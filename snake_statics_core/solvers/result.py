@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..model.equations import JointTerms
+from ..records import make_record
 from ..model.kinematics import ChainFrames
 
 __all__ = ["SolveResult", "BatchSolveResult"]
@@ -199,9 +200,11 @@ class BatchSolveResult:
     @classmethod
     def of(cls, result: SolveResult) -> "BatchSolveResult":
         """One result as a batch of one (its flags are shared read-only arrays: one sample a message)."""
-        return cls(result.theta[None, :], _ONE_FLAG[bool(result.converged)],
-                   np.array([result.iterations], dtype=np.int64), np.array([result.residual]), _OneMessage(result),
-                   result.solver, _ONE_FLAG[bool(result.unstable)])
+        return make_record(cls, {"theta": result.theta[None, :], "converged": _ONE_FLAG[bool(result.converged)],
+                                 "iterations": np.array([result.iterations], dtype=np.int64),
+                                 "residual": np.array([result.residual]), "messages": _OneMessage(result),
+                                 "solver": result.solver, "unstable": _ONE_FLAG[bool(result.unstable)],
+                                 "tips": None})
 
     @classmethod
     def of_many(cls, results: Sequence[SolveResult], solver: str) -> "BatchSolveResult":
