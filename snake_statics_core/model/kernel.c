@@ -319,18 +319,21 @@ static PyObject *jacobian(PyObject *self, PyObject *args) {
 
 /* Cholesky factor L (lower, row-major) of a symmetric positive definite A; 0 on success, -1 if A is not. */
 static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L) {
-    for (Py_ssize_t i = 0; i < n; i++) {
-        double *Li = L + i * n;
-        for (Py_ssize_t j = 0; j <= i; j++) {
-            const double *Lj = L + j * n;
-            double s = A[i * n + j];
-            for (Py_ssize_t k = 0; k < j; k++) s -= Li[k] * Lj[k];
-            if (i == j) {
-                if (!(s > 0.0)) return -1;
-                Li[i] = sqrt(s);
-            } else {
-                Li[j] = s / Lj[j];
-            }
+    /* column by column ("right-looking"): once column j is known, every entry below and right of it is
+     * updated independently of the others (the processor overlaps them), where the row-by-row form waits on
+     * each entry in turn; each entry takes the same subtractions in the same order, so the same bits */
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t j = 0; j <= i; j++) L[i * n + j] = A[i * n + j];
+    for (Py_ssize_t j = 0; j < n; j++) {
+        const double s = L[j * n + j];
+        if (!(s > 0.0)) return -1;
+        const double d = sqrt(s);
+        L[j * n + j] = d;
+        for (Py_ssize_t i = j + 1; i < n; i++) L[i * n + j] /= d;
+        for (Py_ssize_t i = j + 1; i < n; i++) {
+            const double lij = L[i * n + j];
+            double *Li = L + i * n;
+            for (Py_ssize_t k = j + 1; k <= i; k++) Li[k] -= lij * L[k * n + j];
         }
     }
     return 0;
@@ -359,11 +362,10 @@ static void minus_solve(Py_ssize_t n, int chol, const double *restrict F, const 
                         const double *restrict b, double *restrict x) {
     for (Py_ssize_t i = 0; i < n; i++) x[i] = -b[i];
     if (chol) {
-        for (Py_ssize_t i = 0; i < n; i++) {             /* L y = -b */
-            const double *Fi = F + i * n;
-            double xi = x[i];
-            for (Py_ssize_t k = 0; k < i; k++) xi -= Fi[k] * x[k];
-            x[i] = xi / Fi[i];
+        for (Py_ssize_t k = 0; k < n; k++) {             /* L y = -b, column by column (as the factor) */
+            const double xk = x[k] / F[k * n + k];
+            x[k] = xk;
+            for (Py_ssize_t i = k + 1; i < n; i++) x[i] -= F[i * n + k] * xk;
         }
         for (Py_ssize_t i = n - 1; i >= 0; i--) {        /* L^T x = y */
             double xi = x[i];
