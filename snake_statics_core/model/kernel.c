@@ -367,10 +367,11 @@ static void minus_solve(Py_ssize_t n, int chol, const double *restrict F, const 
             x[k] = xk;
             for (Py_ssize_t i = k + 1; i < n; i++) x[i] -= F[i * n + k] * xk;
         }
-        for (Py_ssize_t i = n - 1; i >= 0; i--) {        /* L^T x = y */
-            double xi = x[i];
-            for (Py_ssize_t k = i + 1; k < n; k++) xi -= F[k * n + i] * x[k];
-            x[i] = xi / F[i * n + i];
+        for (Py_ssize_t i = n - 1; i >= 0; i--) {        /* L^T x = y, column by column */
+            const double *Fi = F + i * n;
+            const double xi = x[i] / Fi[i];
+            x[i] = xi;
+            for (Py_ssize_t k = 0; k < i; k++) x[k] -= Fi[k] * xi;
         }
         return;
     }
