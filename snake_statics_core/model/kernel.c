@@ -317,8 +317,9 @@ static PyObject *jacobian(PyObject *self, PyObject *args) {
 
 /* ---- Newton's method for one sample (the single solve of solvers/newton.py) ------------------------------- */
 
-/* Cholesky factor L (lower, row-major) of a symmetric positive definite A; 0 on success, -1 if A is not. */
-static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L) {
+/* Cholesky factor L (lower, row-major) of a symmetric positive definite A, and inv, the reciprocals of its
+ * diagonal; 0 on success, -1 if A is not. */
+static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L, double *restrict inv) {
     /* column by column ("right-looking"): once column j is known, every entry below and right of it is
      * updated independently of the others (the processor overlaps them), where the row-by-row form waits on
      * each entry in turn; each entry takes the same subtractions in the same order, so the same bits */
@@ -327,9 +328,10 @@ static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L) 
     for (Py_ssize_t j = 0; j < n; j++) {
         const double s = L[j * n + j];
         if (!(s > 0.0)) return -1;
-        const double d = sqrt(s);
+        const double d = sqrt(s), r = 1.0 / d;          /* one division a column, then products */
         L[j * n + j] = d;
-        for (Py_ssize_t i = j + 1; i < n; i++) L[i * n + j] /= d;
+        inv[j] = r;
+        for (Py_ssize_t i = j + 1; i < n; i++) L[i * n + j] *= r;
         for (Py_ssize_t i = j + 1; i < n; i++) {
             const double lij = L[i * n + j];
             double *Li = L + i * n;
@@ -357,19 +359,19 @@ static int lu(Py_ssize_t n, const double *A, double *LU, Py_ssize_t *piv) {
     return 0;
 }
 
-/* x = -A^-1 b from the factors (chol: L L^T; else LU with pivots). */
-static void minus_solve(Py_ssize_t n, int chol, const double *restrict F, const Py_ssize_t *restrict piv,
+/* x = -A^-1 b from the factors (inv given: L L^T, inv the reciprocals of L's diagonal; else LU with pivots). */
+static void minus_solve(Py_ssize_t n, const double *restrict inv, const double *restrict F, const Py_ssize_t *restrict piv,
                         const double *restrict b, double *restrict x) {
     for (Py_ssize_t i = 0; i < n; i++) x[i] = -b[i];
-    if (chol) {
+    if (inv) {
         for (Py_ssize_t k = 0; k < n; k++) {             /* L y = -b, column by column (as the factor) */
-            const double xk = x[k] / F[k * n + k];
+            const double xk = x[k] * inv[k];
             x[k] = xk;
             for (Py_ssize_t i = k + 1; i < n; i++) x[i] -= F[i * n + k] * xk;
         }
         for (Py_ssize_t i = n - 1; i >= 0; i--) {        /* L^T x = y, column by column */
             const double *Fi = F + i * n;
-            const double xi = x[i] / Fi[i];
+            const double xi = x[i] * inv[i];
             x[i] = xi;
             for (Py_ssize_t k = 0; k < i; k++) x[k] -= Fi[k] * xi;
         }
@@ -447,20 +449,20 @@ static int newton_one(const Model *m, double *theta, const double *opt, Terms *o
     Terms A, Bt;
     double *memA = terms_alloc(nj, &A, out->fac != NULL, out->arm != NULL);
     double *memB = terms_alloc(nj, &Bt, out->fac != NULL, out->arm != NULL);
-    double *work = malloc((size_t)(nj * nj + 4 * nj) * sizeof(double));
+    double *work = malloc((size_t)(nj * nj + 5 * nj) * sizeof(double));
     Py_ssize_t *piv = malloc((size_t)nj * sizeof(Py_ssize_t));
     int status = NOT_CONVERGED, chol = 0;
     long it = 0;
     double last_step = 0.0;
     if (!memA || !memB || !work || !piv) { status = NO_MEMORY; goto end; }
-    double *Fac = work, *p = work + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj;
+    double *Fac = work, *p = work + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj, *inv = last + nj;
     Terms *cur = &A, *trial = &Bt, *swap;
     residual_one(m, theta, cur);
     for (it = 1; it <= max_it; it++) {
         jacobian_one(m, theta, cur, H);
-        chol = symmetric && cholesky(nj, H, Fac) == 0;
+        chol = symmetric && cholesky(nj, H, Fac, inv) == 0;
         if (!chol && lu(nj, H, Fac, piv) != 0) { status = FALLBACK; goto end; }
-        minus_solve(nj, chol, Fac, piv, cur->tau, p);
+        minus_solve(nj, chol ? inv : NULL, Fac, piv, cur->tau, p);
         double step = max_abs(nj, p);
         if (!isfinite(step)) { status = FALLBACK; goto end; }
         if (step <= final) { memcpy(last, p, (size_t)nj * sizeof(double)); status = CONVERGED; goto done; }
@@ -486,7 +488,7 @@ static int newton_one(const Model *m, double *theta, const double *opt, Terms *o
         memcpy(theta, cand, (size_t)nj * sizeof(double));
         swap = cur; cur = trial; trial = swap;
         if (attempt == 0 && alpha == 1.0) {
-            minus_solve(nj, chol, Fac, piv, cur->tau, nxt);
+            minus_solve(nj, chol ? inv : NULL, Fac, piv, cur->tau, nxt);
             if (max_abs(nj, nxt) <= xtol) { memcpy(last, nxt, (size_t)nj * sizeof(double)); status = CONVERGED; goto done; }
         }
     }
@@ -501,7 +503,7 @@ done:                                                      /* take the last (tin
     /* H at the answer itself, not at the iterate before the last steps: the stability test and the input
      * sensitivity (covariance, predictor) read it, and the batched path evaluates it there too */
     jacobian_one(m, theta, cur, H);
-    chol = symmetric && cholesky(nj, H, Fac) == 0;
+    chol = symmetric && cholesky(nj, H, Fac, inv) == 0;
 end:
     if (status != NO_MEMORY) terms_copy(nj, cur, out);
     info[0] = status; info[1] = (double)it; info[2] = chol; info[3] = last_step;
@@ -759,7 +761,7 @@ static PyObject *sensitivity(PyObject *self, PyObject *args) {
             if (lu(nj, D(5) + i * nj * nj, LU, piv) != 0) { ok = 0; break; }
             for (Py_ssize_t col = 0; col < nu; col++) {    /* D = -H^-1 d tau/d u, a column at a time */
                 for (Py_ssize_t k = 0; k < nj; k++) b[k] = M[k * nu + col];
-                minus_solve(nj, 0, LU, piv, b, x);
+                minus_solve(nj, NULL, LU, piv, b, x);
                 for (Py_ssize_t k = 0; k < nj; k++) Di[k * nu + col] = x[k];
             }
             if (!with_cov) continue;
