@@ -435,28 +435,46 @@ static void terms_copy(Py_ssize_t nj, const Terms *from, Terms *to) {
         if (*dst[j] && src[j]) memcpy(*dst[j], src[j], (size_t)size[j] * sizeof(double));
 }
 
-enum { CONVERGED = 0, NOT_CONVERGED = 1, FALLBACK = 2, NO_MEMORY = 3 };
+enum { CONVERGED = 0, NOT_CONVERGED = 1, FALLBACK = 2, NO_MEMORY = 3 };   /* (NO_MEMORY: of the callers) */
 
 /* Newton's method on one sample: Newton steps backtracked on phi = |tau|^2 / 2, converged when the chord
  * step after a full step is within xtol, or a step is within final (that last step is taken too). The
  * same iteration as the batched solver's; where it would need the batched solver's other steps (H singular,
  * a step not finite, no descent of phi), it stops with FALLBACK at the iterate it has. */
-static int newton_one(const Model *m, double *theta, const double *opt, Terms *out, double *H, double *info) {
+typedef struct {
+    Terms A, B;                 /* the iterate's and the candidate's terms */
+    double *memA, *memB, *work;
+    Py_ssize_t *piv;
+} Scratch;
+
+/* The working memory of newton_one for one robot's size (reused by every sample of a batch); 0, or -1 when
+ * out of memory (then nothing is held). */
+static int scratch_alloc(Py_ssize_t nj, int fac, int force, Scratch *s) {
+    s->memA = terms_alloc(nj, &s->A, fac, force);
+    s->memB = terms_alloc(nj, &s->B, fac, force);
+    s->work = malloc((size_t)(nj * nj + 5 * nj) * sizeof(double));
+    s->piv = malloc((size_t)nj * sizeof(Py_ssize_t));
+    if (s->memA && s->memB && s->work && s->piv) return 0;
+    free(s->memA); free(s->memB); free(s->work); free(s->piv);
+    return -1;
+}
+
+static void scratch_free(Scratch *s) { free(s->memA); free(s->memB); free(s->work); free(s->piv); }
+
+/* ... with the scratch memory of scratch_alloc (made with out's friction factors and tip force or without), and
+ * every term at the end copied into out (all_terms), or only the tip point. */
+static int newton_one(const Model *m, double *theta, const double *opt, Terms *out, int all_terms, double *H,
+                      double *info, Scratch *sc) {
     const Py_ssize_t nj = m->nj;
     const double xtol = opt[0], final = opt[1], limit = opt[5];
     const long max_it = (long)opt[2], max_bt = (long)opt[3];
     const int symmetric = opt[4] != 0.0;
-    Terms A, Bt;
-    double *memA = terms_alloc(nj, &A, out->fac != NULL, out->arm != NULL);
-    double *memB = terms_alloc(nj, &Bt, out->fac != NULL, out->arm != NULL);
-    double *work = malloc((size_t)(nj * nj + 5 * nj) * sizeof(double));
-    Py_ssize_t *piv = malloc((size_t)nj * sizeof(Py_ssize_t));
+    Py_ssize_t *piv = sc->piv;
     int status = NOT_CONVERGED, chol = 0;
     long it = 0;
     double last_step = 0.0;
-    if (!memA || !memB || !work || !piv) { status = NO_MEMORY; goto end; }
-    double *Fac = work, *p = work + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj, *inv = last + nj;
-    Terms *cur = &A, *trial = &Bt, *swap;
+    double *Fac = sc->work, *p = Fac + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj, *inv = last + nj;
+    Terms *cur = &sc->A, *trial = &sc->B, *swap;
     residual_one(m, theta, cur);
     for (it = 1; it <= max_it; it++) {
         jacobian_one(m, theta, cur, H);
@@ -505,57 +523,11 @@ done:                                                      /* take the last (tin
     jacobian_one(m, theta, cur, H);
     chol = symmetric && cholesky(nj, H, Fac, inv) == 0;
 end:
-    if (status != NO_MEMORY) terms_copy(nj, cur, out);
+    if (all_terms) terms_copy(nj, cur, out);
+    else memcpy(out->tip, cur->tip, 3 * sizeof(double));
     info[0] = status; info[1] = (double)it; info[2] = chol; info[3] = last_step;
-    info[4] = status == NO_MEMORY ? NAN : max_abs(nj, cur->tau);
-    free(memA); free(memB); free(work); free(piv);
+    info[4] = max_abs(nj, cur->tau);
     return status;
-}
-
-/* newton(n_joints, theta (in: start, out: result), axes, bends, scalars[L, R, tip_arm, m_tip, mu], base, masses,
- *        distal_mass, hT, dT, g, F|None, M|None, xtol, final, max_iterations, max_backtracks, symmetric, limit,
- *        cold, tau, s, c, w, Q, gw, e, slope, factors|None, arm|None, fw|None, rot, pos, contacts, tip, first, H)
- * -> (status, iterations, cholesky, last_step, max |tau|); status 4: the start is not inside +-limit. With
- * ``cold`` true theta's values are not read: the start is the shape without gravity, per joint in closed form,
- * theta_k = 2 atan2(dT_k, hT_k) (solvers/newton.py, no_gravity_angles), clipped to +-0.95 limit. */
-static PyObject *newton(PyObject *self, PyObject *args) {
-    Py_ssize_t nj;
-    PyObject *o[29];
-    double opt[6];
-    int cold;
-    if (!PyArg_ParseTuple(args, "nOOOOOOOOOOOOddddddpOOOOOOOOOOOOOOOOO", &nj, &o[0], &o[1], &o[2], &o[3], &o[4],
-                          &o[5], &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &opt[0], &opt[1], &opt[2], &opt[3],
-                          &opt[4], &opt[5], &cold, &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18], &o[19],
-                          &o[20], &o[21], &o[22], &o[23], &o[24], &o[25], &o[26], &o[27], &o[28]))
-        return NULL;
-    Buf buf[29];
-    static const char *names[29] = {"theta", "axes", "bends", "scalars", "base", "masses", "distal_mass", "hT", "dT",
-                                    "g", "F", "M", "tau", "s", "c", "w", "Q", "gw", "e", "slope", "factors", "arm",
-                                    "fw", "rot", "pos", "contacts", "tip", "first", "H"};
-    for (int i = 0; i < 29; i++)
-        if (get(o[i], &buf[i], i == 0 || i >= 12, names[i]) < 0) { release(buf, i); return NULL; }
-    int status;
-    double info[5] = {0.0, 0.0, 0.0, 0.0, NAN};
-    if (need(&buf[0], nj, "theta") < 0 || need(&buf[7], nj, "hT") < 0 || need(&buf[8], nj, "dT") < 0) {
-        release(buf, 29);
-        return NULL;
-    }
-    if (cold) {
-        const double bound = 0.95 * opt[5];
-        for (Py_ssize_t k = 0; k < nj; k++) D(0)[k] = fmin(fmax(2.0 * atan2(D(8)[k], D(7)[k]), -bound), bound);
-    }
-    if (!(max_abs(nj, D(0)) < opt[5])) {
-        status = 4;
-    } else {
-        Py_BEGIN_ALLOW_THREADS
-        Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), 0);
-        Terms t = terms_of(buf, 12, 0, nj);
-        status = newton_one(&m, D(0), opt, &t, D(28), info);
-        Py_END_ALLOW_THREADS
-    }
-    release(buf, 29);
-    if (status == NO_MEMORY) return PyErr_NoMemory();
-    return Py_BuildValue("(iiidd)", status, (int)info[1], (int)info[2], info[3], info[4]);
 }
 
 /* newton_batch(n_samples, n_joints, theta (n, nj; in: starts, out: results), axes, bends, scalars, base, masses,
@@ -576,24 +548,20 @@ static PyObject *newton_batch(PyObject *self, PyObject *args) {
                                     "dT", "g", "F", "M", "info", "tips", "H"};
     for (int i = 0; i < 15; i++)
         if (get(o[i], &buf[i], i == 0 || i >= 12, names[i]) < 0) { release(buf, i); return NULL; }
-    Terms scratch;
-    double *mem = terms_alloc(nj, &scratch, D(3)[4] != 0.0, D(10) != NULL);
-    int no_memory = mem == NULL;
-    if (!no_memory) {
-        Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t i = 0; i < B && !no_memory; i++) {
-            double *th = D(0) + i * nj, *info = D(12) + 5 * i;
-            if (!(max_abs(nj, th) < opt[5])) { info[0] = 4; continue; }
-            Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), i);
-            info[4] = NAN;
-            if (newton_one(&m, th, opt, &scratch, D(14) + i * nj * nj, info) == NO_MEMORY) no_memory = 1;
-            memcpy(D(13) + 3 * i, scratch.tip, 3 * sizeof(double));
-        }
-        Py_END_ALLOW_THREADS
+    Scratch sc;                                          /* one working memory for every row */
+    if (scratch_alloc(nj, D(3)[4] != 0.0, D(10) != NULL, &sc) < 0) { release(buf, 15); return PyErr_NoMemory(); }
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < B; i++) {
+        double *th = D(0) + i * nj, *info = D(12) + 5 * i;
+        if (!(max_abs(nj, th) < opt[5])) { info[0] = 4; continue; }
+        Model m = model_of(nj, D(1), D(2), D(3), D(4), D(5), D(6), D(7), D(8), D(9), D(10), D(11), i);
+        Terms tip = {0};
+        tip.tip = D(13) + 3 * i;                         /* of the terms at the end, only the tip point */
+        newton_one(&m, th, opt, &tip, 0, D(14) + i * nj * nj, info, &sc);
     }
-    free(mem);
+    Py_END_ALLOW_THREADS
+    scratch_free(&sc);
     release(buf, 15);
-    if (no_memory) return PyErr_NoMemory();
     Py_RETURN_NONE;
 }
 
@@ -687,10 +655,14 @@ static PyObject *newton_sample(PyObject *self, PyObject *args) {
         const double bound = 0.95 * opt[5];
         for (Py_ssize_t k = 0; k < nj; k++) theta[k] = fmin(fmax(2.0 * atan2(dT[k], hT[k]), -bound), bound);
     }
+    Scratch mem;
     if (!(max_abs(nj, theta) < opt[5])) {
         status = 4;
+    } else if (scratch_alloc(nj, mu != 0.0, force, &mem) < 0) {
+        status = NO_MEMORY;
     } else {
-        status = newton_one(&m, theta, opt, &t, H, info);
+        status = newton_one(&m, theta, opt, &t, 1, H, info, &mem);
+        scratch_free(&mem);
         if (status == CONVERGED) {
             for (int j = 0; j < 3; j++) bb[j] = 0.0;
             memcpy(bb + 3, t.pos, (size_t)(3 * n) * sizeof(double));
@@ -807,7 +779,6 @@ static PyMethodDef methods[] = {
     {"newton_sample", newton_sample, METH_VARARGS, "Newton's method on one sample from its tensions (see equations.py)."},
     {"chain", chain, METH_VARARGS, "The chain of a batch of joint-angle vectors (see kinematics.py)."},
     {"residual", residual, METH_VARARGS, "The chain and the joint residuals of a batch (see equations.py)."},
-    {"newton", newton, METH_VARARGS, "Newton's method on one sample (see solvers/newton.py)."},
     {"newton_batch", newton_batch, METH_VARARGS, "Newton's method on every sample of a batch, in turn."},
     {"quaternions", quaternions, METH_VARARGS, "Unit quaternions of rotation matrices (see geometry.py)."},
     {"jacobian", jacobian, METH_VARARGS, "d tau / d theta of a batch from the residual's terms (see equations.py)."},
