@@ -400,3 +400,25 @@ def test_an_unwritable_directory_is_refused_before_any_work(capsys, tmp_path):
         one_error_line(code, err, f"{what} /proc/")
         assert "cannot write in /proc" in err and out == ""           # nothing computed, nothing printed
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv"]
+
+
+def test_the_compiled_csv_numbers_are_pythons_percent_17g_byte_for_byte():
+    """io.csvtext.rows writes each number as '%.17g' % x does (the same C function underneath): random
+    magnitudes, random bit patterns (subnormals, NaNs, infinities among them) and the edge values; it refuses
+    what is not a C-contiguous float64 array of the sizes given."""
+    from snake_statics_core.io import csvtext
+    rng = np.random.default_rng(17)
+    bits = rng.integers(0, 2**64, 70_000, dtype=np.uint64).view(np.float64)
+    edges = [0.0, -0.0, 1.0, -1.0, 0.1, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, math.nan, math.inf,
+             -math.inf, 1e16, 1e17, 123456789012345678.0, 2.0 ** 53 + 1]
+    values = np.concatenate([rng.normal(size=70_000) * 10.0 ** rng.integers(-40, 40, 70_000), bits, edges])
+    values = values[: len(values) // 7 * 7].reshape(-1, 7)
+    assert csvtext.rows(len(values), 7, values) == [",".join("%.17g" % x for x in row) for row in values.tolist()]
+    assert csvtext.rows(0, 7, np.empty((0, 7))) == []
+    with pytest.raises(ValueError, match="needed"):
+        csvtext.rows(3, 7, values[:2])
+    with pytest.raises(TypeError, match="float64"):
+        csvtext.rows(1, 2, np.ones(2, dtype=np.float32))
+    with pytest.raises(TypeError, match="float64"):
+        csvtext.rows(1, 2, np.ones(2, dtype=np.int64))
+

@@ -27,6 +27,7 @@ from ..errors import DataFormatError
 from ..model.geometry import unit_quaternions
 from ..model.limits import MAX_POSITION, MAX_TENSION, MAX_TIP_FORCE
 from ..model.measured import MeasuredSet
+from . import csvtext
 from .outputs import atomic_output
 
 from .numbers import number
@@ -377,18 +378,18 @@ class EstimatesWriter(_StreamingCsv):
 
     def write(self, data: MeasuredData, theta: FloatArray, tip: FloatArray, converged: npt.NDArray[np.bool_],
               unstable: npt.NDArray[np.bool_], compliance: FloatArray | None = None) -> None:
-        # %.17g: 17 significant digits read back as the same double
-        head = ",".join(["%.17g"] * (self._nj + 3))
-        tail = ("," + ",".join(["%.17g"] * 9)) if self._compliance else ""
+        # each number as '%.17g' % x (17 significant digits, read back as the same double), formatted by
+        # csvtext.rows, a row at a time (the compiled form of that expression, byte for byte)
+        n = len(theta)
         empty = "," * (self._nj + 3) + "false," + ("," * 9 if self._compliance else "")
-        main = np.hstack([theta, tip]).tolist()
+        main = csvtext.rows(n, self._nj + 3, np.ascontiguousarray(np.hstack([theta, tip]), dtype=float))
         flags = [",true,true" if u else ",true,false" for u in unstable.tolist()]   # (lists: no numpy scalars)
         if self._compliance:
-            extra = compliance.reshape(len(theta), 9).tolist()
-            out = [f"{line},{head % tuple(m)}{f}{tail % tuple(x)}\n" if ok else f"{line},{empty}\n"
+            extra = csvtext.rows(n, 9, np.ascontiguousarray(compliance, dtype=float).reshape(n, 9))
+            out = [f"{line},{m}{f},{x}\n" if ok else f"{line},{empty}\n"
                    for line, m, f, x, ok in zip(data.rows, main, flags, extra, converged.tolist())]
         else:
-            out = [f"{line},{head % tuple(m)}{f}\n" if ok else f"{line},{empty}\n"
+            out = [f"{line},{m}{f}\n" if ok else f"{line},{empty}\n"
                    for line, m, f, ok in zip(data.rows, main, flags, converged.tolist())]
         self._fh.write("".join(out))
 
