@@ -58,6 +58,8 @@ from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, 
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
 
+from .node_main import interrupted
+
 __all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
 
 NODE_NAME = DEFAULT_NODE_NAME
@@ -730,7 +732,9 @@ def main(args: list[str] | None = None, *, managed: bool = False) -> int:
     except rclpy.exceptions.ParameterException as err:
         print(f"error: parameter: {' '.join(str(err).split())}", file=sys.stderr)
         return 1
-    except (RuntimeError, ValueError, TypeError) as err:        # rcl's own errors (e.g. the params file)
+    except (RuntimeError, ValueError, TypeError, ImportError) as err:   # rcl's own errors (e.g. the params file)
+        if interrupted(err):                           # a Ctrl-C that a C extension turned into another error
+            return 0
         print(f"error: {' '.join(str(err).split()) or type(err).__name__}", file=sys.stderr)
         return 1
     finally:

@@ -14,12 +14,25 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["main", "managed_main", "cli_main"]
+__all__ = ["main", "managed_main", "cli_main", "interrupted"]
 
 
 def _interrupted() -> int:
     print("error: interrupted during start-up", file=sys.stderr)
     return 130
+
+
+def interrupted(err: BaseException) -> bool:
+    """Whether ``err`` is a Ctrl-C, or another exception raised while one was handled or from one: a C
+    extension's import (rclpy's pybind11 module) turns the KeyboardInterrupt it caught into an ImportError."""
+    seen: set[int] = set()
+    cur: BaseException | None = err
+    while cur is not None and id(cur) not in seen:
+        if isinstance(cur, KeyboardInterrupt):
+            return True
+        seen.add(id(cur))
+        cur = cur.__cause__ or cur.__context__
+    return False
 
 
 def main(args: list[str] | None = None, *, managed: bool = False) -> int:
@@ -28,8 +41,10 @@ def main(args: list[str] | None = None, *, managed: bool = False) -> int:
         os.environ.setdefault(name, "1")
     try:
         from .node import main as node_main
-    except KeyboardInterrupt:
-        return _interrupted()
+    except BaseException as err:                     # noqa: BLE001 - a Ctrl-C, however it arrives
+        if interrupted(err):
+            return _interrupted()
+        raise
     return node_main(args, managed=managed)
 
 
@@ -42,8 +57,10 @@ def cli_main(argv: list[str] | None = None) -> int:
     """``snake-statics``: the command line (:func:`snake_statics_ros.cli.main`)."""
     try:
         from .cli import main as cli
-    except KeyboardInterrupt:
-        return _interrupted()
+    except BaseException as err:                     # noqa: BLE001 - a Ctrl-C, however it arrives
+        if interrupted(err):
+            return _interrupted()
+        raise
     return cli(argv)
 
 

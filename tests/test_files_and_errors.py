@@ -422,3 +422,26 @@ def test_the_compiled_csv_numbers_are_pythons_percent_17g_byte_for_byte():
     with pytest.raises(TypeError, match="float64"):
         csvtext.rows(1, 2, np.ones(2, dtype=np.int64))
 
+
+def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_interruption(capsys, monkeypatch):
+    """rclpy's compiled module, imported while a SIGINT arrives, raises ImportError from the KeyboardInterrupt
+    it caught (seen on a busy machine): the start-up and the command line take it as the interruption."""
+    from snake_statics_ros import node_main
+
+    def chained():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as err:
+            raise ImportError("initialization failed") from err
+
+    try:
+        chained()
+    except ImportError as err:
+        assert node_main.interrupted(err)
+    assert not node_main.interrupted(ImportError("a real one"))
+    from snake_statics_core.cli import parser
+    args = parser.build_parser().parse_args(["solve", "--config", ROBOT, "--tensions", "1,1,1,2"])
+    assert parser.run(args, {"solve": lambda a: chained()}) == 130
+    assert capsys.readouterr().err.startswith("error: interrupted; no output was left behind")
+    assert parser.run(args, {"solve": lambda a: (_ for _ in ()).throw(ImportError("a real one"))}) == 1
+    assert "internal error (ImportError: a real one)" in capsys.readouterr().err

@@ -103,6 +103,9 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
             pass
         return 141
     except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
+        if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):   # a Ctrl-C that a C extension's
+            print(f"error: interrupted; {left()}", file=sys.stderr)            # import turned into another error
+            return 130
         if args.debug:
             raise
         print(f"error: internal error ({type(err).__name__}: {' '.join(str(err).split())}); "
