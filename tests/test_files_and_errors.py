@@ -445,3 +445,32 @@ def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_inte
     assert capsys.readouterr().err.startswith("error: interrupted; no output was left behind")
     assert parser.run(args, {"solve": lambda a: (_ for _ in ()).throw(ImportError("a real one"))}) == 1
     assert "internal error (ImportError: a real one)" in capsys.readouterr().err
+
+
+def test_the_csv_reader_keeps_line_numbers_across_blank_rows_batches_and_chunks(tmp_path, monkeypatch):
+    """Rows are read a batch of lines at a time and parsed in chunks: blank rows (or only separators) are
+    skipped wherever they fall, every row keeps its line number in the file, and a bad cell past several
+    batches is named by its line."""
+    from snake_statics_core.errors import DataFormatError
+    from snake_statics_core.io import measured
+    monkeypatch.setattr(measured, "_READ_BYTES", 64)           # a few lines a batch
+    lines = ["tension_1,tension_2,tension_3,tension_4"]
+    want = []
+    for i in range(200):
+        if i % 7 == 3:
+            lines.append(",,," if i % 2 else "   ")
+        else:
+            lines.append(f"{1 + i % 5},1,1,2")
+            want.append(len(lines))
+    path = tmp_path / "rows.csv"
+    path.write_text("\n".join(lines) + "\n")
+    got = [int(v) for data in measured.iter_measured_csv(path, n_cables=4, n_joints=11, require_measurement=False,
+                                                         chunk_rows=16) for v in data.lines]
+    assert got == want
+    rows = [r for data in measured.iter_measured_csv(path, n_cables=4, n_joints=11, require_measurement=False,
+                                                     chunk_rows=16) for r in data.rows]
+    assert rows == [lines[n - 1] for n in want]
+    lines[150] = "1,x,1,2"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataFormatError, match=r"rows\.csv:151: column 'tension_2'"):
+        list(measured.iter_measured_csv(path, n_cables=4, n_joints=11, require_measurement=False, chunk_rows=16))

@@ -145,6 +145,10 @@ class _Columns:
         self.n_joints = n_joints
 
 
+#: [bytes] of lines the reader takes at a time (about 2,000 rows of a typical CSV)
+_READ_BYTES = 1 << 18
+
+
 def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require_measurement: bool = True,
                       chunk_rows: int = 8192) -> Iterator[MeasuredData]:
     """Read a measured-data CSV in chunks of ``chunk_rows`` rows, each a :class:`MeasuredData`.
@@ -174,18 +178,25 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
                                       f"{path}: {line_no - 1} blank line(s) and no header line")
             cols = _Columns(path, tuple(c.strip() for c in header_cells), n_cables, n_joints)
             any_rows = False
-            block: list[tuple[int, str]] = []
-            for text in fh:
-                line_no += 1
-                text = text.rstrip("\r\n")
-                if not text.strip().strip(","):
-                    continue                                         # a blank row (or only separators)
-                block.append((line_no, text))
-                if len(block) >= chunk_rows:
-                    yield _parse_block(path, cols, block, require_measurement)
-                    any_rows, block = True, []
-            if block:
-                yield _parse_block(path, cols, block, require_measurement)
+            numbers: list[int] = []                                  # the lines waiting for a chunk
+            texts: list[str] = []
+            while batch := fh.readlines(_READ_BYTES):                # lines a batch at a time (no loop per line)
+                got = [t.rstrip("\r\n") for t in batch]
+                first_no, line_no = line_no + 1, line_no + len(got)
+                blank = [i for i, t in enumerate(got) if not t.strip().strip(",")]  # (only separators: no row)
+                if blank:
+                    drop = set(blank)
+                    numbers += [first_no + i for i in range(len(got)) if i not in drop]
+                    texts += [t for i, t in enumerate(got) if i not in drop]
+                else:
+                    numbers += range(first_no, line_no + 1)
+                    texts += got
+                while len(texts) >= chunk_rows:
+                    yield _parse_block(path, cols, numbers[:chunk_rows], texts[:chunk_rows], require_measurement)
+                    any_rows = True
+                    del numbers[:chunk_rows], texts[:chunk_rows]
+            if texts:
+                yield _parse_block(path, cols, numbers, texts, require_measurement)
                 any_rows = True
         except UnicodeDecodeError as err:
             raise DataFormatError(f"{path}: not UTF-8 text") from err
@@ -195,19 +206,20 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
         raise DataFormatError(f"{path}: no data rows")
 
 
-def _parse_block(path: Path, cols: _Columns, block: list[tuple[int, str]], require_measurement: bool
+def _parse_block(path: Path, cols: _Columns, numbers: list[int], rows: list[str], require_measurement: bool
                  ) -> MeasuredData:
-    lines = np.array([n for n, _ in block], dtype=np.int64)
-    texts = tuple(t for _, t in block)
+    """One chunk: its lines' numbers in the file and their texts."""
+    lines = np.array(numbers, dtype=np.int64)
+    texts = tuple(rows)
     try:
         values = np.loadtxt(io.StringIO("\n".join(texts)), delimiter=",", dtype=float, ndmin=2, comments=None)
     except ValueError:
         values = None
-    if values is not None and values.shape == (len(block), len(cols.header)) and np.all(np.isfinite(values)):
+    if values is not None and values.shape == (len(texts), len(cols.header)) and np.all(np.isfinite(values)):
         fast = _from_array(path, cols, values, lines, texts, require_measurement)
         if fast is not None:
             return fast
-    return _parse_rows(path, cols, block, require_measurement)
+    return _parse_rows(path, cols, list(zip(numbers, texts)), require_measurement)
 
 
 def _from_array(path: Path, cols: _Columns, values: FloatArray, lines: npt.NDArray[np.int64],
