@@ -28,7 +28,6 @@ independent URDF reader to it at random angles.
 from __future__ import annotations
 
 import math
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -85,6 +84,7 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz, axis=None, *, mim
 
 def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = "") -> str:
     """The URDF (XML text) of ``params``: see the module notes. ``comment`` goes into an XML comment."""
+    from xml.sax.saxutils import quoteattr        # (here: it imports urllib and http, 35 ms of every command's start)
     L, R = params.link_length, params.contact_radius
     radius = params.cable_radius
     links = link_names(params.n_links)
