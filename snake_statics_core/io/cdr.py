@@ -134,13 +134,17 @@ class OutputEncoder:
             i_sec, i_nsec, i_dbl, n8, n4 = self._index[key]
             self._row[key] = (buf, np.frombuffer(buf, dtype="<u4", count=n4 // 4, offset=4),
                               np.frombuffer(buf, dtype="<f8", count=n8 // 8, offset=4), self._index[key])
-        if "tip_pose" in self._index:                    # the row path writes the pose's doubles as one run
-            i_dbl = self._index["tip_pose"][2]
-            i_sec, i_nsec = self._index["tip_pose"][:2]
-            if not np.array_equal(i_dbl, np.arange(i_dbl[0], i_dbl[0] + 7)) or len(i_sec) != 1 \
-                    or i_nsec[0] != i_sec[0] + 1 or self._templates["tip_pose"][1] != 1:
-                raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: not one stamp and 7 doubles in a "
-                                   "row, little-endian")
+        # the row path: where an output has one stamp and its doubles in one run (joint_states, tip_pose,
+        # tip_pose_with_covariance; little-endian, as rosbags writes them), two struct calls write them
+        self._runs: dict[str, tuple[int, struct.Struct, int]] = {}
+        for key, (i_sec, i_nsec, i_dbl, _, _) in self._index.items():
+            if len(i_sec) == 1 and len(i_nsec) == 1 and i_nsec[0] == i_sec[0] + 1 and len(i_dbl) \
+                    and np.array_equal(i_dbl, np.arange(i_dbl[0], i_dbl[0] + len(i_dbl))) \
+                    and self._templates[key][1] == 1:
+                self._runs[key] = (4 + 4 * int(i_sec[0]), struct.Struct(f"<{len(i_dbl)}d"), 4 + 8 * int(i_dbl[0]))
+        if "tip_pose" not in self._runs:
+            raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: not one stamp and 7 doubles in a "
+                               "row, little-endian")
         q_path = template.path_orientations
         cov = None if template.tip_covariance is None else np.asarray(template.tip_covariance)[None]
         check = self.encode(np.array([template.stamp_ns]), template.theta[None, :], template.backbone[None],
@@ -201,16 +205,25 @@ class OutputEncoder:
         offsets and the same bytes as the batch's; tests/test_replay.py holds them equal)."""
         sec, nsec = divmod(stamp, 1_000_000_000)
         out: dict[str, list[bytes]] = {}
+        tip: list[float] | None = None
         for key in wanted:
             buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
-            if key == "tip_pose":                            # one header, then 7 doubles one after another
-                _LITTLE[1].pack_into(buf, 4 + 4 * int(i_sec[0]), sec, nsec)
-                _POSE.pack_into(buf, 4 + 8 * int(i_dbl[0]), *backbone[0, -1].tolist(), *orientations[0, -1].tolist())
+            run = self._runs.get(key)
+            if run is None:                                  # (the backbone: a stamp and a pose per point)
+                words[i_sec] = sec & 0xFFFFFFFF              # int32 seconds as their two's-complement word
+                words[i_nsec] = nsec
+                doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
                 out[key] = [bytes(buf)]
                 continue
-            words[i_sec] = sec & 0xFFFFFFFF                  # int32 seconds as their two's-complement word
-            words[i_nsec] = nsec
-            doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
+            at_stamp, values, at_values = run                # one header, then the doubles one after another
+            _LITTLE[1].pack_into(buf, at_stamp, sec, nsec)
+            if key == "joint_states":
+                numbers = theta[0].tolist()
+            else:
+                if tip is None:
+                    tip = backbone[0, -1].tolist() + orientations[0, -1].tolist()
+                numbers = tip if key == "tip_pose" else tip + np.ravel(covariances[0]).tolist()
+            values.pack_into(buf, at_values, *numbers)
             out[key] = [bytes(buf)]
         return out
 
@@ -263,7 +276,6 @@ class _Header(NamedTuple):
 
 
 _LITTLE = (struct.Struct("<I"), struct.Struct("<iI"), np.dtype("<f8"))
-_POSE = struct.Struct("<7d")                     # the outputs' pose (little-endian, as rosbags writes them)
 _BIG = (struct.Struct(">I"), struct.Struct(">iI"), np.dtype(">f8"))
 
 
