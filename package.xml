@@ -10,7 +10,8 @@
   <maintainer email="maintainers@snake-statics.invalid">snake-statics maintainers</maintainer>
   <license>BSD-3-Clause</license>
 
-  <!-- the model's compiled loops (snake_statics_core/model/kernel.c): a C compiler and Python's headers -->
+  <!-- the compiled code (snake_statics_core/model/kernel.c, snake_statics_core/io/csvtext.c): a C compiler and
+       Python's headers -->
   <build_depend>python3-dev</build_depend>
   <build_depend>python3-setuptools</build_depend>
 

@@ -403,7 +403,7 @@ def test_an_unwritable_directory_is_refused_before_any_work(capsys, tmp_path):
 
 
 def test_the_compiled_csv_numbers_are_pythons_percent_17g_byte_for_byte():
-    """io.csvtext.rows writes each number as '%.17g' % x does (the same C function underneath): random
+    """io.csvtext.rows writes each number as '%.17g' % x does, or as repr(x) (the same C function underneath): random
     magnitudes, random bit patterns (subnormals, NaNs, infinities among them) and the edge values; it refuses
     what is not a C-contiguous float64 array of the sizes given."""
     from snake_statics_core.io import csvtext
@@ -414,6 +414,7 @@ def test_the_compiled_csv_numbers_are_pythons_percent_17g_byte_for_byte():
     values = np.concatenate([rng.normal(size=70_000) * 10.0 ** rng.integers(-40, 40, 70_000), bits, edges])
     values = values[: len(values) // 7 * 7].reshape(-1, 7)
     assert csvtext.rows(len(values), 7, values) == [",".join("%.17g" % x for x in row) for row in values.tolist()]
+    assert csvtext.rows(len(values), 7, values, True) == [",".join(map(repr, row)) for row in values.tolist()]
     assert csvtext.rows(0, 7, np.empty((0, 7))) == []
     with pytest.raises(ValueError, match="needed"):
         csvtext.rows(3, 7, values[:2])

@@ -1,6 +1,6 @@
 /* CSV text of float64 rows, for the writers of snake_statics_core.io.measured: each number as Python's
- * '%.17g' % x writes it (17 significant digits, read back as the same double), through the same function
- * (PyOS_double_to_string, 'g', precision 17, no flags), so the bytes are those of the Python expression;
+ * '%.17g' % x (17 significant digits, read back as the same double) or repr(x) writes it, through the same
+ * function (PyOS_double_to_string, with the same arguments), so the bytes are those of the Python expression;
  * without the interpreter's per-number work (a Python float, a format tuple, a string per number).
  *
  * The array is taken through the buffer protocol (C-contiguous float64), as in model/kernel.c.
@@ -9,12 +9,16 @@
 #include <Python.h>
 #include <string.h>
 
-/* rows(n_rows, n_columns, values (n_rows, n_columns) float64) -> list of str: each row's numbers joined by
- * commas. */
+/* rows(n_rows, n_columns, values (n_rows, n_columns) float64, shortest=False) -> list of str: each row's
+ * numbers joined by commas, as '%.17g' % x writes them, or with shortest as repr(x) does (the shortest digits
+ * that read back as the same double: PyOS_double_to_string 'r' with Py_DTSF_ADD_DOT_0, as float's repr). */
 static PyObject *rows(PyObject *self, PyObject *args) {
     Py_ssize_t n, m;
     PyObject *o;
-    if (!PyArg_ParseTuple(args, "nnO", &n, &m, &o)) return NULL;
+    int shortest = 0;
+    if (!PyArg_ParseTuple(args, "nnO|p", &n, &m, &o, &shortest)) return NULL;
+    const char code = shortest ? 'r' : 'g';
+    const int precision = shortest ? 0 : 17, flags = shortest ? Py_DTSF_ADD_DOT_0 : 0;
     Py_buffer b;
     if (PyObject_GetBuffer(o, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
     if (b.itemsize != (Py_ssize_t)sizeof(double) || !b.format || strcmp(b.format, "d") != 0) {
@@ -30,7 +34,7 @@ static PyObject *rows(PyObject *self, PyObject *args) {
     }
     const double *v = (const double *)b.buf;
     PyObject *out = PyList_New(n);
-    char *line = PyMem_Malloc((size_t)(m > 0 ? m : 1) * 32);   /* %.17g: at most 24 characters, and a comma */
+    char *line = PyMem_Malloc((size_t)(m > 0 ? m : 1) * 32);   /* at most 24 characters a number, and a comma */
     if (!out || !line) {
         Py_XDECREF(out);
         PyMem_Free(line);
@@ -40,7 +44,7 @@ static PyObject *rows(PyObject *self, PyObject *args) {
     for (Py_ssize_t i = 0; i < n; i++) {
         size_t at = 0;
         for (Py_ssize_t j = 0; j < m; j++) {
-            char *s = PyOS_double_to_string(v[i * m + j], 'g', 17, 0, NULL);
+            char *s = PyOS_double_to_string(v[i * m + j], code, precision, flags, NULL);
             if (!s) { Py_DECREF(out); PyMem_Free(line); PyBuffer_Release(&b); return NULL; }
             size_t len = strlen(s);
             if (j) line[at++] = ',';
@@ -58,7 +62,7 @@ static PyObject *rows(PyObject *self, PyObject *args) {
 }
 
 static PyMethodDef methods[] = {
-    {"rows", rows, METH_VARARGS, "Each row of a float64 array as '%.17g' numbers joined by commas."},
+    {"rows", rows, METH_VARARGS, "Each row of a float64 array as '%.17g' (or repr) numbers joined by commas."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "csvtext",

@@ -421,11 +421,13 @@ class StampedEstimatesWriter(_StreamingCsv):
 
     def write(self, stamps: npt.NDArray[np.int64], theta: FloatArray, tip: FloatArray,
               converged: npt.NDArray[np.bool_], unstable: npt.NDArray[np.bool_]) -> None:
-        out = []
-        for i, stamp in enumerate(stamps):
-            ok = bool(converged[i])
-            values = ([repr(float(v)) for v in theta[i]] + [repr(float(v)) for v in tip[i]] if ok
-                      else [""] * (self._nj + 3))
-            out.append(",".join([f"{int(stamp) // 10**9}.{int(stamp) % 10**9:09d}"] + values
-                                + [str(ok).lower(), str(bool(unstable[i])).lower() if ok else ""]) + self.eol)
+        # each number as repr(x) writes it (the shortest digits that read back as the same double), formatted
+        # by csvtext.rows a row at a time (the compiled form of that expression, byte for byte)
+        n, eol = len(stamps), self.eol
+        numbers = csvtext.rows(n, self._nj + 3, np.ascontiguousarray(np.hstack([theta, tip]), dtype=float), True)
+        empty = ",".join([""] * (self._nj + 3) + ["false", ""])
+        out = [f"{stamp // 10**9}.{stamp % 10**9:09d},{m},true,{'true' if u else 'false'}{eol}" if ok
+               else f"{stamp // 10**9}.{stamp % 10**9:09d},{empty}{eol}"
+               for stamp, m, ok, u in zip(np.asarray(stamps, dtype=np.int64).tolist(), numbers, converged.tolist(),
+                                          unstable.tolist())]
         self._fh.write("".join(out))
