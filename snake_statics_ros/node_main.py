@@ -12,19 +12,39 @@ OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS wins).
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 __all__ = ["main", "managed_main", "cli_main", "interrupted"]
 
 
-def _interrupted() -> int:
-    print("error: interrupted during start-up", file=sys.stderr)
+def _interrupted(what: str = "interrupted during start-up") -> int:
+    print(f"error: {what}", file=sys.stderr)
     return 130
 
 
+#: SIGINTs this process received (recorded from here on: the executables import this module first)
+_SIGINTS: list[int] = []
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    _SIGINTS.append(signum)
+    signal.default_int_handler(signum, frame)        # KeyboardInterrupt, as Python's own handler
+
+
+try:
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:   # (an embedding's own handler stays)
+        signal.signal(signal.SIGINT, _on_sigint)
+except ValueError:                                   # not the main thread: nothing to record there
+    pass
+
+
 def interrupted(err: BaseException) -> bool:
-    """Whether ``err`` is a Ctrl-C, or another exception raised while one was handled or from one: a C
-    extension's import (rclpy's pybind11 module) turns the KeyboardInterrupt it caught into an ImportError."""
+    """Whether ``err`` comes of a Ctrl-C: a KeyboardInterrupt, another exception raised while one was handled
+    or from one (rclpy's pybind11 module, imported, turns it into an ImportError), or any error after this
+    process received a SIGINT (numpy, imported, loses it: "PyCapsule_Import could not import module")."""
+    if _SIGINTS:
+        return True
     seen: set[int] = set()
     cur: BaseException | None = err
     while cur is not None and id(cur) not in seen:
@@ -45,7 +65,12 @@ def main(args: list[str] | None = None, *, managed: bool = False) -> int:
         if interrupted(err):
             return _interrupted()
         raise
-    return node_main(args, managed=managed)
+    try:                                             # (its own handler takes a Ctrl-C while it spins)
+        return node_main(args, managed=managed)
+    except BaseException as err:                     # noqa: BLE001 - one that lands outside it (its clean-up)
+        if interrupted(err):
+            return _interrupted("interrupted")
+        raise
 
 
 def managed_main(args: list[str] | None = None) -> int:
@@ -55,13 +80,13 @@ def managed_main(args: list[str] | None = None) -> int:
 
 def cli_main(argv: list[str] | None = None) -> int:
     """``snake-statics``: the command line (:func:`snake_statics_ros.cli.main`)."""
-    try:
+    try:                                             # (a command's own Ctrl-C is its run's: outputs removed)
         from .cli import main as cli
+        return cli(argv)                             # (the parser is built and the arguments read here too)
     except BaseException as err:                     # noqa: BLE001 - a Ctrl-C, however it arrives
         if interrupted(err):
             return _interrupted()
         raise
-    return cli(argv)
 
 
 if __name__ == "__main__":

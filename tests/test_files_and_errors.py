@@ -440,12 +440,34 @@ def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_inte
     except ImportError as err:
         assert node_main.interrupted(err)
     assert not node_main.interrupted(ImportError("a real one"))
+    # numpy's import, interrupted, raises an ImportError that has lost the KeyboardInterrupt: the SIGINT
+    # the process received says it
+    monkeypatch.setattr(node_main, "_SIGINTS", [2])
+    assert node_main.interrupted(ImportError('PyCapsule_Import could not import module "datetime"'))
+    monkeypatch.setattr(node_main, "_SIGINTS", [])
     from snake_statics_core.cli import parser
     args = parser.build_parser().parse_args(["solve", "--config", ROBOT, "--tensions", "1,1,1,2"])
     assert parser.run(args, {"solve": lambda a: chained()}) == 130
     assert capsys.readouterr().err.startswith("error: interrupted; no output was left behind")
     assert parser.run(args, {"solve": lambda a: (_ for _ in ()).throw(ImportError("a real one"))}) == 1
     assert "internal error (ImportError: a real one)" in capsys.readouterr().err
+
+
+def test_a_ctrl_c_while_the_command_line_is_parsed_is_one_line(capsys, monkeypatch):
+    """Between the import and a command's own handler (the parser being built, the arguments read): seen on
+    a busy machine once the imports had got faster; one line and 130, from both entry points."""
+    from snake_statics_core.cli import parser
+    from snake_statics_ros import cli, node_main
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "build_parser", interrupt)
+    assert node_main.cli_main(["solve", "--config", ROBOT, "--tensions", "1,1,1,2"]) == 130
+    assert capsys.readouterr().err == "error: interrupted during start-up\n"
+    monkeypatch.setattr(parser, "build_parser", interrupt)
+    assert parser.main(["solve", "--config", ROBOT, "--tensions", "1,1,1,2"]) == 130
+    assert capsys.readouterr().err == "error: interrupted\n"
 
 
 def test_the_csv_reader_keeps_line_numbers_across_blank_rows_batches_and_chunks(tmp_path, monkeypatch):

@@ -140,7 +140,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ``snake-statics`` itself is :func:`snake_statics_ros.cli.main`, which adds
     ``play`` and ``demo``.
     """
-    return run(build_parser().parse_args(number_lists_attached(argv)))
+    try:
+        args = build_parser().parse_args(number_lists_attached(argv))
+    except KeyboardInterrupt:                          # before the command runs: nothing to remove
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    return run(args)
 
 
 if __name__ == "__main__":
