@@ -59,9 +59,9 @@ from ..model.geometry import normalize_quaternion, quaternion_multiply
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
-from ..records import make_record
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
+from ..records import make_record
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch, solve_newton
 from ..solvers.joint_friction import incremental_step
 from .estimates import Estimate, Estimates, pack_estimates

@@ -45,9 +45,6 @@ static inline void cross3(const double *a, const double *b, double *o) {
     o[2] = a[0] * b[1] - a[1] * b[0];
 }
 static inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-static inline void matvec(const double *Rm, const double *v, double *o) {       /* o = Rm v, Rm row-major */
-    for (int i = 0; i < 3; i++) o[i] = Rm[3 * i] * v[0] + Rm[3 * i + 1] * v[1] + Rm[3 * i + 2] * v[2];
-}
 
 /* The chain of one sample: link orientations Ri (n_links, 3, 3), centres pi (n_links, 3), rolling axes wi,
  * contact points ci and their rates ei (n_joints, 3), half-angle sines si and cosines cci, the tip ti.

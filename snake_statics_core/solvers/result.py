@@ -9,8 +9,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..model.equations import JointTerms
-from ..records import make_record
 from ..model.kinematics import ChainFrames
+from ..records import make_record
 
 __all__ = ["SolveResult", "BatchSolveResult"]
 
