@@ -3,7 +3,7 @@
 A frozen dataclass's ``__init__`` sets every field through ``object.__setattr__``
 (about 0.4 us a field here): for the records the live node makes on every message
 (a load, a prepared sample, a batch of one, its estimates: some 40 fields) that
-was a tenth of its CPU per message. :func:`make_record` fills the instance's
+was about 15 us, a tenth of the node's tension callback measured in-process. :func:`make_record` fills the instance's
 ``__dict__`` in one step instead. The caller gives every field; the tests hold
 each use to the constructor's result (tests/test_warm_start.py).
 """

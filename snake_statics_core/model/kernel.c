@@ -49,8 +49,9 @@ static inline double dot3(const double *a, const double *b) { return a[0] * b[0]
 /* The chain of one sample: link orientations Ri (n_links, 3, 3), centres pi (n_links, 3), rolling axes wi,
  * contact points ci and their rates ei (n_joints, 3), half-angle sines si and cosines cci, the tip ti.
  * The current link's orientation and centre are carried in locals (the outputs are only written): the same
- * operations in the same order as the matrix form in the comments, so the same bits, in about half the
- * instructions (the compiler cannot keep values in registers across stores through pointers that may alias). */
+ * operations in the same order as the matrix form in the comments, so the same bits, in about two thirds of the
+ * instructions (the compiler cannot keep values in registers across stores through pointers that may alias);
+ * not in less time, measured: the chain's latency, not its instruction count, bounds it. */
 static void chain_one(Py_ssize_t nj, const double *th, const double *ax, const double *bd, double L, double R,
                       double tip_arm, const double *base, double *Ri, double *pi, double *wi, double *ci,
                       double *ei, double *si, double *cci, double *ti) {
