@@ -424,6 +424,26 @@ def test_the_compiled_csv_numbers_are_pythons_percent_17g_byte_for_byte():
         csvtext.rows(1, 2, np.ones(2, dtype=np.int64))
 
 
+def test_the_compiled_csv_numbers_in_the_exact_integer_range_are_percent_17g_byte_for_byte():
+    """Magnitudes in [1e-5, 2^53) are formatted in 128-bit integers (io/csvtext.c, g17_exact), not by dtoa: random
+    bit patterns with every binary exponent of that range and both signs, the exact ties of the 18th digit (m/4
+    and m/2 for m near 2^53, which round half to even), the powers of ten and of two and their neighbours (where
+    the decimal exponent's estimate is one low, or the rounding carries into a new digit), and the range's ends."""
+    from snake_statics_core.io import csvtext
+    rng = np.random.default_rng(2023)
+    n = 70_000
+    exponents = rng.integers(1023 - 18, 1023 + 54, n).astype(np.uint64) << np.uint64(52)
+    bits = rng.integers(0, 2**52, n, dtype=np.uint64) | exponents | (rng.integers(0, 2, n).astype(np.uint64) << np.uint64(63))
+    m = rng.integers(2**51, 2**53, n // 2).astype(np.float64)
+    p10, p2 = 10.0 ** np.arange(-6, 17), 2.0 ** np.arange(-18, 54)
+    edges = np.concatenate([p10, p2, np.nextafter(p10, 0), np.nextafter(p10, np.inf), np.nextafter(p2, 0), -p10,
+                            [1e-5, 9.9999999999999995e-06, 2.0 ** 53 - 1, 2.0 ** 53, 0.1, 1 / 3, 2251799813685247.75,
+                             2251799813685246.25]])
+    values = np.concatenate([bits.view(np.float64), m / 4, m / 2, edges])
+    values = values[: len(values) // 7 * 7].reshape(-1, 7)
+    assert csvtext.rows(len(values), 7, values) == [",".join("%.17g" % x for x in row) for row in values.tolist()]
+
+
 def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_interruption(capsys, monkeypatch):
     """rclpy's compiled module, imported while a SIGINT arrives, raises ImportError from the KeyboardInterrupt
     it caught (seen on a busy machine): the start-up and the command line take it as the interruption."""
