@@ -316,8 +316,9 @@ static PyObject *jacobian(PyObject *self, PyObject *args) {
 /* ---- Newton's method for one sample (the single solve of solvers/newton.py) ------------------------------- */
 
 /* Cholesky factor L (lower, row-major) of a symmetric positive definite A, and inv, the reciprocals of its
- * diagonal; 0 on success, -1 if A is not. */
-static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L, double *restrict inv) {
+ * diagonal (col: n doubles of scratch); 0 on success, -1 if A is not. */
+static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L, double *restrict col,
+                    double *restrict inv) {
     /* column by column ("right-looking"): once column j is known, every entry below and right of it is
      * updated independently of the others (the processor overlaps them), where the row-by-row form waits on
      * each entry in turn; each entry takes the same subtractions in the same order, so the same bits */
@@ -329,11 +330,11 @@ static int cholesky(Py_ssize_t n, const double *restrict A, double *restrict L, 
         const double d = sqrt(s), r = 1.0 / d;          /* one division a column, then products */
         L[j * n + j] = d;
         inv[j] = r;
-        for (Py_ssize_t i = j + 1; i < n; i++) L[i * n + j] *= r;
+        for (Py_ssize_t i = j + 1; i < n; i++) col[i] = L[i * n + j] *= r;   /* (a copy in order: */
         for (Py_ssize_t i = j + 1; i < n; i++) {
-            const double lij = L[i * n + j];
+            const double lij = col[i];
             double *Li = L + i * n;
-            for (Py_ssize_t k = j + 1; k <= i; k++) Li[k] -= lij * L[k * n + j];
+            for (Py_ssize_t k = j + 1; k <= i; k++) Li[k] -= lij * col[k];   /* read so, 0.96 of the time) */
         }
     }
     return 0;
@@ -450,7 +451,7 @@ typedef struct {
 static int scratch_alloc(Py_ssize_t nj, int fac, int force, Scratch *s) {
     s->memA = terms_alloc(nj, &s->A, fac, force);
     s->memB = terms_alloc(nj, &s->B, fac, force);
-    s->work = malloc((size_t)(nj * nj + 5 * nj) * sizeof(double));
+    s->work = malloc((size_t)(nj * nj + 6 * nj) * sizeof(double));
     s->piv = malloc((size_t)nj * sizeof(Py_ssize_t));
     if (s->memA && s->memB && s->work && s->piv) return 0;
     free(s->memA); free(s->memB); free(s->work); free(s->piv);
@@ -471,12 +472,13 @@ static int newton_one(const Model *m, double *theta, const double *opt, Terms *o
     int status = NOT_CONVERGED, chol = 0;
     long it = 0;
     double last_step = 0.0;
-    double *Fac = sc->work, *p = Fac + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj, *inv = last + nj;
+    double *Fac = sc->work, *p = Fac + nj * nj, *cand = p + nj, *nxt = cand + nj, *last = nxt + nj, *inv = last + nj,
+           *col = inv + nj;
     Terms *cur = &sc->A, *trial = &sc->B, *swap;
     residual_one(m, theta, cur);
     for (it = 1; it <= max_it; it++) {
         jacobian_one(m, theta, cur, H);
-        chol = symmetric && cholesky(nj, H, Fac, inv) == 0;
+        chol = symmetric && cholesky(nj, H, Fac, col, inv) == 0;
         if (!chol && lu(nj, H, Fac, piv) != 0) { status = FALLBACK; goto end; }
         minus_solve(nj, chol ? inv : NULL, Fac, piv, cur->tau, p);
         double step = max_abs(nj, p);
@@ -519,7 +521,7 @@ done:                                                      /* take the last (tin
     /* H at the answer itself, not at the iterate before the last steps: the stability test and the input
      * sensitivity (covariance, predictor) read it, and the batched path evaluates it there too */
     jacobian_one(m, theta, cur, H);
-    chol = symmetric && cholesky(nj, H, Fac, inv) == 0;
+    chol = symmetric && cholesky(nj, H, Fac, col, inv) == 0;
 end:
     if (all_terms) terms_copy(nj, cur, out);
     else memcpy(out->tip, cur->tip, 3 * sizeof(double));

@@ -237,8 +237,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     M = None if tip_moment is None else np.array(np.broadcast_to(np.asarray(tip_moment, dtype=float), (n, 3)))
     load = Load(T, g, params.mu if friction is None else float(friction), F, M)
     F_all, M_all = tip_loads(params, load)
-    loaded = np.any(np.broadcast_to(F_all, (n, 3)) != 0.0, axis=1) | np.any(np.broadcast_to(M_all, (n, 3)) != 0.0,
-                                                                           axis=1)
+    loaded = np.broadcast_to(np.any(F_all != 0.0, axis=-1) | np.any(M_all != 0.0, axis=-1), (n,))   # (3,) or (n, 3)
     if theta0 is None:    # without gravity the shape may lie beyond the joint limits: start inside
         theta = np.clip(no_gravity_angles(params, T), -0.95 * _LIMIT, 0.95 * _LIMIT)
     else:
@@ -252,7 +251,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     has_gravity = np.any(g != 0.0, axis=1) & (params.link_mass > 0.0 or params.tip_mass > 0.0)
     status[~has_gravity & ~loaded & ~np.any(T > 0.0, axis=1)] = _DEGENERATE
     active = np.flatnonzero(status == _RUNNING)
-    if np.any(~np.isfinite(theta[active])) or np.any(np.abs(theta[active]) >= _LIMIT):
+    if not (np.abs(theta if active.size == n else theta[active]) < _LIMIT).all():    # (NaN: False)
         raise InputError("theta0 must be finite and inside (-pi/2, pi/2) rad")
     eye = np.eye(nj)
     final_H = None                                 # d tau/d theta at each root, for the stability flag
