@@ -444,33 +444,23 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     """
     T = np.asarray(load.tensions, dtype=float)
     g = np.asarray(load.gravity, dtype=float)
-
     F, M = load.tip_force, load.tip_moment
-
-    def batch(start: FloatArray | None, iterations: int, used: int) -> SolveResult:
-        res = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
-                                 xtol=xtol, max_iterations=iterations, max_backtracks=max_backtracks,
-                                 friction=load.friction, tip_force=None if F is None else F[None, :],
-                                 tip_moment=None if M is None else M[None, :]).sample(0)
-        return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
-                           res.unstable)
-
     if not max(T.tolist(), default=0.0) > 0.0:         # no tension: degenerate without gravity or a tip load?
         has_gravity = bool(g.any()) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
         F_all, M_all = tip_loads(params, load)
-        if not has_gravity and not F_all.any() and not M_all.any():
-            return batch(None, max_iterations, 0)      # degenerate: the batched solver says why
+        if not has_gravity and not F_all.any() and not M_all.any():    # degenerate: the batched solver says why
+            return _batch_single(params, load, None, max_iterations, 0, xtol, max_backtracks)
     # the start: theta0 (checked inside (-pi/2, pi/2) by the compiled solve), or None, the shape without
     # gravity clipped to +-0.95 pi/2, which the compiled solve forms from the equations' sums (as the batch does)
     start = None if theta0 is None else np.asarray(theta0, dtype=float).reshape(params.n_joints)
-    sol = newton_sample(params, T, g, load.friction, F, M, start, xtol=xtol, final_step=_final_step(xtol),
-                        max_iterations=max_iterations, max_backtracks=max_backtracks, limit=_LIMIT)
-    status, theta, it, positive, step, residual = sol.status, sol.theta, sol.iterations, sol.positive, sol.step, \
-        sol.residual
+    sol = newton_sample(params, T, g, load.friction, F, M, start, xtol=xtol,
+                        final_step=_FINAL_STEPS.get(xtol) or _final_step(xtol), max_iterations=max_iterations,
+                        max_backtracks=max_backtracks, limit=_LIMIT)
+    status, theta, it, positive = sol.status, sol.theta, sol.iterations, sol.positive
     if status == 2:                                    # singular, not finite or no descent: the batched solver
-        return batch(theta, max_iterations - it + 1, it - 1)
+        return _batch_single(params, load, theta, max_iterations - it + 1, it - 1, xtol, max_backtracks)
     if status == 1:                                    # the batched solver's other steps may still find it:
-        return batch(start, max_iterations, 0)         # from the same start, as the batch
+        return _batch_single(params, load, start, max_iterations, 0, xtol, max_backtracks)   # as the batch
     # a Cholesky factor exists only for a positive definite H: stable
     H = sol.jacobian()
     unstable = not positive and (bool(_unstable_batch(H[None])[0]) if sol.conservative else _unstable(H))
@@ -483,8 +473,27 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         if stable.converged and not stable.unstable:
             return SolveResult(stable.theta, True, it + stable.iterations, stable.residual, stable.message,
                                "newton", False)
-    return SolveResult(theta, True, it, residual, functools.partial(_single_message, step, xtol, unstable), "newton",
-                       unstable, H, sol.terms if terms else None, sol.shape())
+    return SolveResult(theta, True, it, sol.residual, functools.partial(_single_message, sol.step, xtol, unstable),
+                       "newton", unstable, H, sol.terms if terms else None, sol.shape())
+
+
+#: _final_step of the default xtol (a single solve's, on every message of the node)
+_FINAL_STEPS = {1e-10: _final_step(1e-10)}
+
+
+def _batch_single(params: RobotParams, load: Load, start: FloatArray | None, iterations: int, used: int,
+                  xtol: float, max_backtracks: int) -> SolveResult:
+    """One sample's solve continued by the batched solver, from ``start`` (None: the cold start), with
+    ``iterations`` left and ``used`` already spent."""
+    T = np.asarray(load.tensions, dtype=float)[None, :]
+    g = np.asarray(load.gravity, dtype=float)[None, :]
+    F, M = load.tip_force, load.tip_moment
+    res = solve_newton_batch(params, T, g, theta0=None if start is None else start[None, :], xtol=xtol,
+                             max_iterations=iterations, max_backtracks=max_backtracks, friction=load.friction,
+                             tip_force=None if F is None else F[None, :],
+                             tip_moment=None if M is None else M[None, :]).sample(0)
+    return SolveResult(res.theta, res.converged, res.iterations + used, res.residual, res.message, res.solver,
+                       res.unstable)
 
 
 def _single_message(step: float, xtol: float, unstable: bool) -> str:
