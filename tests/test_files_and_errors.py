@@ -473,6 +473,48 @@ def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_inte
     assert "internal error (ImportError: a real one)" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])
+def test_a_signal_whose_exception_python_discards_still_ends_the_command(tmp_path, capsys, monkeypatch, name):
+    """A signal whose handler runs inside a finalizer: Python prints "Exception ignored" and drops the
+    exception (a replay under SIGHUP once ran on to its end, kept its output and exited 0). The signal is
+    recorded: the command's next progress update raises it, and without one it ends the command before its
+    outputs are kept; 128 + the signal (130 for Ctrl-C) and nothing left behind, either way."""
+    import os
+    import signal
+    from snake_statics_core.cli import parser
+    from snake_statics_core.cli.progress import progress
+    from snake_statics_core.io.outputs import atomic_output
+    signum = getattr(signal, name)
+
+    class SignalledWhenCollected:
+        def __del__(self):
+            os.kill(os.getpid(), signum)
+            for _ in range(1000):                     # the handler runs here: its exception is discarded
+                pass
+
+    def command(with_progress):
+        def run(args):
+            with atomic_output(tmp_path / "out.txt") as tmp:
+                tmp.write_text("written\n")
+                SignalledWhenCollected()             # collected at once
+                with progress("work", "row", 2) as update:
+                    if with_progress:
+                        update(1)
+                        raise AssertionError("the update went on past the signal")
+            return 0
+        return run
+
+    discarded = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda info: discarded.append(info.exc_type))
+    args = parser.build_parser().parse_args(["solve", "--config", ROBOT, "--tensions", "1,1,1,2"])
+    for with_progress in (True, False):
+        assert parser.run(args, {"solve": command(with_progress)}) == 128 + signum
+        assert discarded.pop().__name__ == ("KeyboardInterrupt" if name == "SIGINT" else "Terminated")
+        assert "no output was left behind" in capsys.readouterr().err
+        assert sorted(p.name for p in tmp_path.iterdir()) == []
+    assert parser.run(args, {"solve": lambda a: 0}) == 0         # nothing stays recorded for the next command
+
+
 def test_a_ctrl_c_while_the_command_line_is_parsed_is_one_line(capsys, monkeypatch):
     """Between the import and a command's own handler (the parser being built, the arguments read): seen on
     a busy machine once the imports had got faster; one line and 130, from both entry points."""

@@ -18,7 +18,7 @@ import sys
 from typing import Any, Callable, Sequence
 
 from ..errors import SnakeStaticsError
-from . import diagnose, estimate_force, replay, reproduce, solve, stiffness, urdf
+from . import diagnose, estimate_force, replay, reproduce, signals, solve, stiffness, urdf
 
 __all__ = ["main", "build_parser", "run", "COMMANDS", "number_lists_attached", "NUMBER_LIST_OPTIONS"]
 
@@ -44,21 +44,8 @@ def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.Argumen
     return parser
 
 
-class _Terminated(BaseException):
-    """A signal that ends the process (SIGTERM, SIGHUP, SIGQUIT), raised where the process is, so that outputs
-    in progress are removed; ``signum`` is the signal's number."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _on_terminate(signum: int, frame: object) -> None:
-    raise _Terminated(signum)
-
-
 #: The signals that end a command with its outputs in progress removed (SIGINT is Python's KeyboardInterrupt).
-TERMINATING = ("SIGTERM", "SIGHUP", "SIGQUIT")
+TERMINATING = signals.TERMINATING
 
 
 def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespace], int]] = COMMANDS) -> int:
@@ -66,13 +53,8 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
 
     Any other exception is a bug: one line too, unless ``--debug`` asks for the traceback.
     """
-    import signal
-    import threading
     from .allocator import keep_freed_memory
-    if threading.current_thread() is threading.main_thread():
-        for name in TERMINATING:                       # a terminal hanging up, Ctrl-\\ , kill: as Ctrl-C
-            if hasattr(signal, name):
-                signal.signal(getattr(signal, name), _on_terminate)
+    signals.install()                                   # SIGTERM, SIGHUP, SIGQUIT as Ctrl-C; each one recorded
     keep_freed_memory()                        # batched solves reuse their temporaries (allocator.py)
     from ..io.outputs import committed_outputs, output_group
 
@@ -84,15 +66,19 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
 
     try:
         with output_group():                            # the command's outputs appear together or not at all
-            return commands[args.command](args)
+            status = commands[args.command](args)
+            signals.raise_pending()                     # a signal whose exception Python discarded: not kept
+            return status
     except SnakeStaticsError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
+        signals.handled()
         print(f"error: interrupted; {left()}", file=sys.stderr)
         return 130
-    except _Terminated as stop:
+    except signals.Terminated as stop:
         import signal
+        signals.handled()
         name = signal.Signals(stop.signum).name
         print(f"error: terminated{'' if name == 'SIGTERM' else f' ({name})'}; {left()}", file=sys.stderr)
         return 128 + stop.signum
@@ -104,7 +90,8 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
         return 141
     except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
         if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):   # a Ctrl-C that a C extension's
-            print(f"error: interrupted; {left()}", file=sys.stderr)            # import turned into another error
+            signals.handled()                                                   # import turned into another
+            print(f"error: interrupted; {left()}", file=sys.stderr)            # error
             return 130
         if args.debug:
             raise

@@ -6,20 +6,24 @@ import contextlib
 import sys
 from typing import Callable, Iterator
 
+from .signals import raise_pending
+
 __all__ = ["progress"]
 
 
 @contextlib.contextmanager
 def progress(what: str, unit: str, total: int | None = None) -> Iterator[Callable[[int, int | None], None]]:
     """A callback ``update(done, total)`` that moves a tqdm bar on stderr to ``done`` of ``total`` ``unit``;
-    quiet (and tqdm not even imported) when stderr is not a terminal."""
+    quiet (and tqdm not even imported) when stderr is not a terminal. Either way each update first raises
+    the exception of a signal that was received and lost (``signals.py``): the long loops stop there."""
     if not sys.stderr.isatty():
-        yield lambda done, total=None: None
+        yield lambda done, total=None: raise_pending()
         return
     from tqdm import tqdm
     bar = tqdm(total=total, desc=what, unit=unit, unit_scale=True, dynamic_ncols=True, leave=True)
 
     def update(done: int, new_total: int | None = None) -> None:
+        raise_pending()
         if new_total is not None and new_total != bar.total:
             bar.total = new_total
         bar.update(done - bar.n)

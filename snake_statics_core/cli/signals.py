@@ -1,0 +1,77 @@
+"""The signals that end a command (Ctrl-C, SIGTERM, SIGHUP, SIGQUIT), kept so that none is lost.
+
+A signal's handler raises its exception where the process is: KeyboardInterrupt for SIGINT,
+:class:`Terminated` for the others, so that the outputs in progress are removed on the way out. But Python
+discards an exception raised while it runs a weakref callback, a ``__del__`` or another finalizer (it prints
+"Exception ignored in ..." and goes on), and with it the signal: the command ran on to its end and kept its
+outputs, with exit status 0 (a replay, once, in the test that sends SIGHUP). So each handler also records its
+signal here, and :func:`raise_pending` raises one that was recorded and not handled: the long commands'
+loops call it with every progress update (``progress.py``), and the command line calls it before a command's
+outputs are kept (``parser.run``).
+"""
+
+from __future__ import annotations
+
+import signal
+from typing import Any
+
+__all__ = ["Terminated", "install", "handled", "raise_pending", "TERMINATING"]
+
+#: The signals that end a command with its outputs in progress removed, besides SIGINT (KeyboardInterrupt).
+TERMINATING = ("SIGTERM", "SIGHUP", "SIGQUIT")
+
+#: signals received whose exception may not have reached the command line (cleared once raised or handled)
+_PENDING: list[int] = []
+
+
+class Terminated(BaseException):
+    """A signal that ends the process (SIGTERM, SIGHUP, SIGQUIT), raised where the process is, so that outputs
+    in progress are removed; ``signum`` is the signal's number."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_terminate(signum: int, frame: object) -> None:
+    _PENDING.append(signum)
+    raise Terminated(signum)
+
+
+def install() -> None:
+    """Handle SIGTERM, SIGHUP and SIGQUIT as :class:`Terminated`, and record SIGINT too (its handler stays the
+    one in place: Python's KeyboardInterrupt, or the executables' own, which records it for the start-up);
+    only in the main thread (signals are delivered there). Forgets what an earlier command left recorded."""
+    import threading
+    _PENDING.clear()
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for name in TERMINATING:                       # a terminal hanging up, Ctrl-\\ , kill: as Ctrl-C
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _on_terminate)
+    previous = signal.getsignal(signal.SIGINT)
+    if callable(previous) and not getattr(previous, "_records_sigint", False):   # (ignored or default: left so)
+
+        def on_sigint(signum: int, frame: Any) -> None:
+            _PENDING.append(signum)
+            previous(signum, frame)                 # raises KeyboardInterrupt
+
+        on_sigint._records_sigint = True            # type: ignore[attr-defined]
+        signal.signal(signal.SIGINT, on_sigint)
+
+
+def handled() -> None:
+    """The command line has handled the signal's exception: nothing is pending any more."""
+    _PENDING.clear()
+
+
+def raise_pending() -> None:
+    """Raise the exception of a signal received whose exception was lost (KeyboardInterrupt for SIGINT,
+    :class:`Terminated` for the others); nothing when none is pending."""
+    if not _PENDING:
+        return
+    signum = _PENDING[0]
+    _PENDING.clear()
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise Terminated(signum)
