@@ -58,7 +58,7 @@ from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, 
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
 
-from .node_main import interrupted
+from .node_main import interrupted, sigint_received
 
 __all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
 
@@ -723,6 +723,8 @@ def main(args: list[str] | None = None, *, managed: bool = False) -> int:
         # collector no longer walks it. On 5000 messages through the estimator: 42 ms of collections,
         # one of them a 19 ms full pass over ~8e4 objects, without; 3 ms and no full pass with.
         gc.freeze()
+        if sigint_received():                  # a Ctrl-C before rclpy's handler was in place, whose
+            raise KeyboardInterrupt            # KeyboardInterrupt Python discarded (raised in a finalizer)
         spin(node)
     except SnakeStaticsError as err:
         print(f"error: {err}", file=sys.stderr)

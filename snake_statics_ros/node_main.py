@@ -15,7 +15,7 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "managed_main", "cli_main", "interrupted"]
+__all__ = ["main", "managed_main", "cli_main", "interrupted", "sigint_received"]
 
 
 def _interrupted(what: str = "interrupted during start-up") -> int:
@@ -37,6 +37,13 @@ try:
         signal.signal(signal.SIGINT, _on_sigint)
 except ValueError:                                   # not the main thread: nothing to record there
     pass
+
+
+def sigint_received() -> bool:
+    """Whether this process has received a SIGINT since the executable started. A Ctrl-C whose
+    KeyboardInterrupt Python discarded (its handler ran inside a finalizer, e.g. importlib's module-lock
+    callback: "Exception ignored in ...") is seen here: the node, started, would otherwise spin on."""
+    return bool(_SIGINTS)
 
 
 def interrupted(err: BaseException) -> bool:

@@ -444,6 +444,22 @@ def test_the_compiled_csv_numbers_in_the_exact_integer_range_are_percent_17g_byt
     assert csvtext.rows(len(values), 7, values) == [",".join("%.17g" % x for x in row) for row in values.tolist()]
 
 
+def test_a_ctrl_c_at_start_up_whose_keyboardinterrupt_was_discarded_still_stops_the_node(monkeypatch):
+    """A SIGINT before rclpy's handler is in place whose KeyboardInterrupt Python discarded (raised inside a
+    finalizer, as importlib's module-lock callback: "Exception ignored"): the executable recorded it, and the
+    node, started, exits instead of spinning (once in about 150 spawns a node ran on after a Ctrl-C)."""
+    import random
+    from snake_statics_ros import node, node_main
+
+    def spun(n):
+        raise AssertionError("the node spun after a Ctrl-C")
+
+    monkeypatch.setattr(node, "spin", spun)
+    monkeypatch.setattr(node_main, "_SIGINTS", [2])
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(random.randrange(100, 200)))
+    assert node.main(["snake_statics_node", "--ros-args", "--params-file", ROBOT]) == 0
+
+
 def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_interruption(capsys, monkeypatch):
     """rclpy's compiled module, imported while a SIGINT arrives, raises ImportError from the KeyboardInterrupt
     it caught (seen on a busy machine): the start-up and the command line take it as the interruption."""
