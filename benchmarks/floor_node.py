@@ -1,6 +1,6 @@
 """The rclpy floor of the node's per-message cost: a node that does no estimation.
 
-    python benchmarks/floor_node.py [--executor events|single_threaded]
+    python benchmarks/floor_node.py [--executor events|single_threaded] [--raw]
 
 It subscribes ``cable_tensions`` (sensor_msgs/JointState) and, for each message,
 publishes a fixed ``tip_pose`` (geometry_msgs/PoseStamped) carrying the tension's
@@ -8,6 +8,12 @@ stamp, as CDR bytes, with the executor the estimator node uses. ``benchmarks/soa
 --floor`` drives it exactly as it drives the node, so the CPU per answered message it
 prints is what rclpy, the executor and DDS cost with nothing computed: the part of the
 node's budget no change to the estimator can remove.
+
+By default it takes each tension as rclpy's message (deserialised), with reliable
+QoS of depth 10: the floor every figure in the README was measured against. ``--raw``
+takes it as the estimator node does, as CDR bytes with the node's input QoS (best
+effort, depth 5): the floor without the deserialisation the node does not pay
+(``soak.py --raw-floor``).
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from sensor_msgs.msg import JointState
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--executor", default="events", choices=("events", "single_threaded"))
+    ap.add_argument("--raw", action="store_true", help="take the tensions as CDR bytes, with the node's input QoS")
     args, _ = ap.parse_known_args()
     rclpy.init()
     node = rclpy.create_node("snake_statics")
@@ -40,7 +47,16 @@ def main() -> int:
         struct.pack_into("<iI", payload, 4, msg.header.stamp.sec, msg.header.stamp.nanosec)
         pub.publish(bytes(payload))
 
-    node.create_subscription(JointState, "cable_tensions", on_tensions, qos)
+    def on_raw(data: bytes) -> None:        # the stamp follows the 4-byte encapsulation
+        sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+        struct.pack_into("<iI", payload, 4, sec, nanosec)
+        pub.publish(bytes(payload))
+
+    if args.raw:
+        node.create_subscription(JointState, "cable_tensions", on_raw,
+                                 QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+    else:
+        node.create_subscription(JointState, "cable_tensions", on_tensions, qos)
     if args.executor == "events":
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor()

@@ -1,7 +1,7 @@
 """Soak test of the estimator node: tensions at 1 kHz into a separate node process.
 
     python benchmarks/soak.py [--rate 1000] [--seconds 30] [--executor events|single_threaded]
-                              [--all-outputs] [--floor] [--hog] [--json OUT.json]
+                              [--all-outputs] [--floor | --raw-floor] [--hog] [--json OUT.json]
 
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
@@ -72,6 +72,9 @@ def main(argv=None) -> int:
     ap.add_argument("--floor", action="store_true",
                     help="drive benchmarks/floor_node.py instead of the estimator: a node that only copies each "
                          "tension's stamp into a fixed tip_pose (what rclpy, the executor and DDS cost alone)")
+    ap.add_argument("--raw-floor", action="store_true",
+                    help="--floor with the floor node taking the tensions as the estimator node does: CDR bytes, "
+                         "its input QoS (no deserialisation)")
     ap.add_argument("--hog", action="store_true",
                     help="run one CPU hog (a busy process) beside the node for the whole soak, as on a robot's "
                          "computer shared with other work")
@@ -89,8 +92,9 @@ def _soak(args: argparse.Namespace) -> int:
     domain = random.Random(os.getpid()).randrange(100, 200)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     exe = Path(sys.executable).parent / "snake_statics_node"
-    if args.floor:
-        command = [sys.executable, str(ROOT / "benchmarks" / "floor_node.py"), "--executor", args.executor]
+    if args.floor or args.raw_floor:
+        command = [sys.executable, str(ROOT / "benchmarks" / "floor_node.py"), "--executor", args.executor] + (
+            ["--raw"] if args.raw_floor else [])
     else:
         command = [str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false",
                    "-p", f"executor:={args.executor}"]
@@ -185,7 +189,8 @@ def _soak(args: argparse.Namespace) -> int:
            "executor": args.executor, "node_cpu_fraction": cpu_node / send_time,
            "driver_cpu_fraction": cpu_own / send_time,
            "node_cpu_us_per_answer": 1e6 * cpu_node / max(int(lat.size), 1)}
-    target = "the floor node (no estimation)" if args.floor else "the 12-link node"
+    target = ("the raw floor node (no estimation, no deserialisation)" if args.raw_floor else
+              "the floor node (no estimation)" if args.floor else "the 12-link node")
     print(f"soak: {fig['sent']} tension messages at {fig['achieved_send_rate_hz']:.0f} Hz for {args.seconds:g} s "
           f"into {target} (separate process, {args.executor} executor); subscribed: "
           f"{'every output' if args.all_outputs else 'tip_pose and /diagnostics'}")
