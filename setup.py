@@ -49,11 +49,14 @@ setup(
     # the model's compiled loops (snake_statics_core/model/kernel.c: the chain, the joint residuals and their
     # Jacobian); C99 and the Python C API only, no numpy headers (arrays are taken through the buffer protocol);
     # and the CSV writers' number formatting (snake_statics_core/io/csvtext.c: the bytes of Python's '%.17g', per row;
-    # 128-bit integers where the C compiler has them)
+    # 128-bit integers where the C compiler has them); and the reading of the tension input, sensor_msgs/JointState,
+    # from its CDR bytes (snake_statics_core/io/cdrread.c)
     ext_modules=[Extension("snake_statics_core.model.kernel", ["snake_statics_core/model/kernel.c"],
                            extra_compile_args=["-O3", "-std=c99", "-fno-math-errno"], libraries=["m"]),
                  Extension("snake_statics_core.io.csvtext", ["snake_statics_core/io/csvtext.c"],
-                           extra_compile_args=["-O2", "-std=c99"], libraries=["m"])],
+                           extra_compile_args=["-O2", "-std=c99"], libraries=["m"]),
+                 Extension("snake_statics_core.io.cdrread", ["snake_statics_core/io/cdrread.c"],
+                           extra_compile_args=["-O2", "-std=c99"])],
     zip_safe=False,
     # the executables are the project's own wrappers (bin/), not generated console scripts: those import the
     # package before any of its code runs, and a Ctrl-C there was a traceback; setuptools points their

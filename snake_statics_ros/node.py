@@ -182,8 +182,8 @@ class _EstimatorNode:
         self._pub_compliance = pub(Float64MultiArray, "tip_compliance")
         self._pub_wrench = pub(WrenchStamped, "estimated_tip_wrench")
         self._pub_wrench_cov = pub(Float64MultiArray, "tip_wrench_covariance")
-        # the tensions as CDR bytes, read by io.cdr.JointStateReader (10 us here, where rclpy's message object
-        # took 39 us to build); the estimator reads four of its fields
+        # the tensions as CDR bytes, read by io.cdr.JointStateReader (one compiled call, cdrread.c, where rclpy's
+        # message object took 39 us to build); the estimator reads four of its fields
         self._tension_sub = sub(JointState, "cable_tensions", self._on_tensions, raw=True)
         self._reader = JointStateReader()
         sub(Imu, "base_orientation", self._on_orientation)

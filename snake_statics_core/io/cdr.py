@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Callable, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from . import messages
+from . import cdrread, messages
 
 if TYPE_CHECKING:                   # the estimator's record, read field by field (io imports no application)
     from ..app.estimates import Estimate
@@ -216,7 +216,7 @@ class OutputEncoder:
                 out[key] = [bytes(buf)]
                 continue
             at_stamp, values, at_values = run                # one header, then the doubles one after another
-            _LITTLE[1].pack_into(buf, at_stamp, sec, nsec)
+            _STAMP.pack_into(buf, at_stamp, sec, nsec)
             if key == "joint_states":
                 numbers = theta[0].tolist()
             else:
@@ -275,8 +275,7 @@ class _Header(NamedTuple):
     frame_id: str
 
 
-_LITTLE = (struct.Struct("<I"), struct.Struct("<iI"), np.dtype("<f8"))
-_BIG = (struct.Struct(">I"), struct.Struct(">iI"), np.dtype(">f8"))
+_STAMP = struct.Struct("<iI")                   # the outputs' stamp (sec, nanosec), little-endian
 
 
 def read_joint_state(data: bytes) -> JointStateFields:
@@ -291,83 +290,12 @@ class JointStateReader:
     after the last field, the serialiser's padding, are ignored).
 
     It reads what rclpy's deserialiser reads, without building a message: the live node's raw subscription
-    (tests/test_node.py holds it to rclpy's for random messages). A stream of messages from one driver has
-    the same frame and names each time: the strings' bytes of the last message are kept, and a message that
-    starts with the same bytes (same encoding) takes its strings from them without decoding them again.
+    (tests/test_node.py holds it to rclpy's for random messages, tests/test_replay.py to rosbags'), in one
+    compiled call (``cdrread.c``). The efforts are a read-only float64 array over the call's bytes.
     :meth:`read` raises ValueError, naming the field, for bytes that are not a JointState (cut short, a
     length past the end, a string without its terminator or not UTF-8).
     """
 
-    def __init__(self) -> None:
-        # the last message's strings: (encoding byte, all their bytes, [(payload offset, length word + bytes)],
-        # frame, names, payload offset after them); where the bytes differ, the strings alone are compared
-        # (serialisers leave the padding between them undefined)
-        self._strings: tuple[int, bytes, list[tuple[int, bytes]], str, list[str], int] | None = None
-
     def read(self, data: bytes) -> JointStateFields:
-        view = memoryview(data)
-        size = len(view)
-        if size < 12 or view[0] != 0 or view[1] not in (0, 1):
-            raise ValueError("JointState CDR: not a CDR encapsulation header (00 00 or 00 01) and a stamp")
-        u32, stamp_words, f8 = _LITTLE if view[1] == 1 else _BIG
-        sec, nanosec = stamp_words.unpack_from(view, 4)
-        kept = self._strings
-        if kept is not None and view[1] == kept[0] and (
-                view[12:4 + kept[5]] == kept[1]                 # the same bytes, padding too (the usual case)
-                or all(view[4 + at:4 + at + len(seg)] == seg for at, seg in kept[2])):
-            frame_id, names, pos = kept[3], list(kept[4]), kept[5]
-        else:
-            segments: list[tuple[int, bytes]] = []
-            frame_id, names, pos = self._strings_at(view, u32, segments)
-            self._strings = (view[1], bytes(view[12:4 + pos]), segments, frame_id, list(names), pos)
-        end = size - 4
-        effort = None
-        for field in ("position", "velocity", "effort"):
-            pos = (pos + 3) & -4
-            if pos + 4 > end:
-                raise ValueError(f"JointState CDR: cut short at {field}")
-            n = u32.unpack_from(view, 4 + pos)[0]
-            pos += 4
-            if n:                                       # the elements are 8-aligned; an empty sequence is not
-                pos = (pos + 7) & -8
-            if n > (end - pos) // 8:
-                raise ValueError(f"JointState CDR: {field} holds more values than the message has bytes")
-            if field == "effort":
-                effort = np.frombuffer(view, dtype=f8, count=n, offset=4 + pos).astype(np.float64)
-            pos += 8 * n
-        assert effort is not None
-        return JointStateFields(_Header(_Stamp(sec, nanosec), frame_id), names, effort)
-
-    @staticmethod
-    def _strings_at(view: memoryview, u32: struct.Struct, segments: list[tuple[int, bytes]]
-                    ) -> tuple[str, list[str], int]:
-        """header.frame_id and name, decoded, and the payload offset after them; ``segments`` gets the
-        name count's and every string's (payload offset, bytes)."""
-        end = len(view) - 4
-
-        def count_at(pos: int, field: str) -> tuple[int, int]:
-            pos = (pos + 3) & -4
-            if pos + 4 > end:
-                raise ValueError(f"JointState CDR: cut short at {field}")
-            return u32.unpack_from(view, 4 + pos)[0], pos + 4
-
-        def string_at(pos: int, field: str) -> tuple[str, int]:
-            n, pos = count_at(pos, field)
-            if n == 0 or pos + n > end or view[4 + pos + n - 1] != 0:
-                raise ValueError(f"JointState CDR: {field} is not a terminated string inside the message")
-            segments.append((pos - 4, bytes(view[pos:4 + pos + n])))
-            try:
-                return bytes(view[4 + pos:4 + pos + n - 1]).decode(), pos + n
-            except UnicodeDecodeError:
-                raise ValueError(f"JointState CDR: {field} is not UTF-8") from None
-
-        frame_id, pos = string_at(8, "header.frame_id")
-        n_names, pos = count_at(pos, "name")
-        segments.append((pos - 4, bytes(view[pos:4 + pos])))
-        if n_names > end:
-            raise ValueError("JointState CDR: name holds more strings than the message has bytes")
-        names = []
-        for i in range(n_names):
-            name, pos = string_at(pos, f"name[{i}]")
-            names.append(name)
-        return frame_id, names, pos
+        sec, nanosec, frame_id, names, effort = cdrread.joint_state(data)
+        return JointStateFields(_Header(_Stamp(sec, nanosec), frame_id), names, np.frombuffer(effort))
