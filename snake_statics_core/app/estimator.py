@@ -468,11 +468,11 @@ class Estimator:
             single = self._solve_one(prepared[0], terms=covariance)
             results = BatchSolveResult.of(single)
             one = single.frames if single.converged else None   # the solver's own chain at its answer
-            if one is not None:
-                frames = ChainFrames(one.positions[None], one.rotations[None], one.contacts[None], one.axes[None],
-                                     one.tip[None])
             if single.converged and single.shape is not None:   # and its backbone, with the orientations
                 shape = (single.shape[0][None], single.shape[1][None])
+            if one is not None and (compliance or shape is None):   # (the row's frames: only where read)
+                frames = ChainFrames(one.positions[None], one.rotations[None], one.contacts[None], one.axes[None],
+                                     one.tip[None])
         elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
             results = BatchSolveResult.of_many([self._solve_one(p, terms=False) for p in prepared],
                                                self._settings.solver)
