@@ -291,3 +291,72 @@ def test_the_replay_reads_cable_names_from_the_parameter_file(tmp_path):
     expected = tip_pose(params, solve(params, make_load(params, [1.96, 0.98, 0.98, 0.98])).theta)[0]
     np.testing.assert_allclose([p.x, p.y, p.z], expected, atol=1e-12)
     assert abs(expected[0]) > 0.05                  # not the same tip as by index (cable 4 pulling): x = 0 there
+
+
+def _joint_state_cdr(order: str, frame: bytes = b"base_link", names: tuple[bytes, ...] = (b"cable_1", b"c2"),
+                     position: tuple[float, ...] = (), effort: tuple[float, ...] = (1.5, -0.0, float("nan"))) -> bytes:
+    """A sensor_msgs/JointState as XCDR1 bytes, laid out by hand (``order`` '<' or '>'): each field aligned to
+    its size from the payload's start, the strings with their terminator, no padding after the last field."""
+    import struct
+    out = bytearray(struct.pack(order + "iI", 7, 9))
+
+    def align(n: int) -> None:
+        out.extend(b"\0" * (-len(out) % n))
+
+    def string(text: bytes) -> None:
+        align(4)
+        out.extend(struct.pack(order + "I", len(text) + 1) + text + b"\0")
+
+    def doubles(values: tuple[float, ...]) -> None:
+        align(4)
+        out.extend(struct.pack(order + "I", len(values)))
+        if values:
+            align(8)
+            out.extend(struct.pack(order + f"{len(values)}d", *values))
+
+    string(frame)
+    align(4)
+    out.extend(struct.pack(order + "I", len(names)))
+    for name in names:
+        string(name)
+    doubles(position)
+    doubles(())
+    doubles(effort)
+    return (b"\0\1\0\0" if order == "<" else b"\0\0\0\0") + bytes(out)
+
+
+@pytest.mark.parametrize("order", ["<", ">"])
+def test_the_compiled_tension_reader_reads_both_byte_orders_and_names_the_field_of_every_fault(order):
+    """io.cdr.JointStateReader (io/cdrread.c): the header, the names and the efforts bit for bit (a NaN and
+    a negative zero among them) in either byte order, positions skipped, the efforts read-only; and each way
+    the bytes can fail to be a JointState is a ValueError naming that field."""
+    import struct
+    from snake_statics_core.io.cdr import JointStateReader
+    read = JointStateReader().read
+    got = read(_joint_state_cdr(order, position=(3.0, 4.0)))
+    assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id, got.name) == (
+        7, 9, "base_link", ["cable_1", "c2"])
+    assert got.effort.dtype == np.float64 and not got.effort.flags.writeable
+    assert got.effort.view(np.uint64).tolist() == np.array([1.5, -0.0, float("nan")]).view(np.uint64).tolist()
+    assert read(_joint_state_cdr(order, frame=b"", names=(), effort=())).name == []
+    assert read(_joint_state_cdr(order, frame="ü".encode())).header.frame_id == "ü"
+    good = _joint_state_cdr(order)
+    u32 = order + "I"
+    names_at = 4 + 8 + 4 + len(b"base_link") + 1 + 2         # the name count (aligned to 4)
+    faults = {
+        "not a CDR encapsulation header": [b"", good[:11], b"\1" + good[1:], good[:1] + b"\2" + good[2:]],
+        "cut short at header.frame_id": [good[:12] + b"\0"],
+        "header.frame_id is not a terminated string": [good[:12] + struct.pack(u32, 0) + good[16:],
+                                                       good[:12] + struct.pack(u32, 2**31) + good[16:],
+                                                       good[:12] + struct.pack(u32, 9) + good[16:]],
+        "header.frame_id is not UTF-8": [good[:16] + b"\xff" + good[17:]],
+        "cut short at name": [good[:names_at]],
+        "name holds more strings": [good[:names_at] + struct.pack(u32, 2**30) + good[names_at + 4:]],
+        r"name\[1\] is not a terminated string": [good[:names_at + 16] + struct.pack(u32, 45) + good[names_at + 20:]],
+        "cut short at position": [good[:names_at + 16 + 7]],
+        "effort holds more values": [good[:-8]],
+    }
+    for words, cases in faults.items():
+        for bad in cases:
+            with pytest.raises(ValueError, match=f"JointState CDR: {words}"):
+                read(bad)
