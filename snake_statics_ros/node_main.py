@@ -15,7 +15,7 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "managed_main", "cli_main", "interrupted", "sigint_received"]
+__all__ = ["main", "managed_main", "cli_main", "interrupted", "sigint_received", "quiet_discarded_interrupts"]
 
 
 def _interrupted(what: str = "interrupted during start-up") -> int:
@@ -37,6 +37,24 @@ try:
         signal.signal(signal.SIGINT, _on_sigint)
 except ValueError:                                   # not the main thread: nothing to record there
     pass
+
+
+def quiet_discarded_interrupts(previous: object) -> object:
+    """``sys.unraisablehook`` that says nothing of a KeyboardInterrupt Python discarded after this process
+    received a SIGINT (the start-up acts on the recorded SIGINT: :func:`sigint_received`; Python would print
+    "Exception ignored in ..." and a traceback before the one line) and hands every other to ``previous``.
+    The command line's own (``snake_statics_core.cli.signals``) does the same for its signals; this one is
+    in place before the core is imported (which loads numpy: after the BLAS thread limit below)."""
+
+    def hook(unraisable: object) -> None:
+        if _SIGINTS and isinstance(getattr(unraisable, "exc_value", None), KeyboardInterrupt):
+            return
+        previous(unraisable)                         # type: ignore[operator]
+
+    return hook
+
+
+sys.unraisablehook = quiet_discarded_interrupts(sys.unraisablehook)
 
 
 def sigint_received() -> bool:

@@ -491,22 +491,27 @@ def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_inte
 
 @pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])
 def test_a_signal_whose_exception_python_discards_still_ends_the_command(tmp_path, capsys, monkeypatch, name):
-    """A signal whose handler runs inside a finalizer: Python prints "Exception ignored" and drops the
-    exception (a replay under SIGHUP once ran on to its end, kept its output and exited 0). The signal is
-    recorded: the command's next progress update raises it, and without one it ends the command before its
-    outputs are kept; 128 + the signal (130 for Ctrl-C) and nothing left behind, either way."""
+    """A signal whose handler runs inside a finalizer: Python drops the exception and prints it, "Exception
+    ignored in ..." with a traceback (a replay under SIGHUP once ran on to its end, kept its output and
+    exited 0; later it ended right, after that traceback). The signal is recorded: the command's next progress
+    update raises it, and without one it ends the command before its outputs are kept; 128 + the signal (130
+    for Ctrl-C), one error line and nothing left behind, either way. Other exceptions Python discards are
+    still printed by the hook that was in place."""
     import os
     import signal
     from snake_statics_core.cli import parser
     from snake_statics_core.cli.progress import progress
     from snake_statics_core.io.outputs import atomic_output
     signum = getattr(signal, name)
+    raised_inside: list[bool] = []
 
     class SignalledWhenCollected:
         def __del__(self):
+            raised_inside.append(True)
             os.kill(os.getpid(), signum)
             for _ in range(1000):                     # the handler runs here: its exception is discarded
                 pass
+            raised_inside[-1] = False                 # (not reached when it was raised inside)
 
     def command(with_progress):
         def run(args):
@@ -520,15 +525,50 @@ def test_a_signal_whose_exception_python_discards_still_ends_the_command(tmp_pat
             return 0
         return run
 
-    discarded = []
-    monkeypatch.setattr(sys, "unraisablehook", lambda info: discarded.append(info.exc_type))
+    printed = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda info: printed.append(info.exc_type))
     args = parser.build_parser().parse_args(["solve", "--config", ROBOT, "--tensions", "1,1,1,2"])
     for with_progress in (True, False):
         assert parser.run(args, {"solve": command(with_progress)}) == 128 + signum
-        assert discarded.pop().__name__ == ("KeyboardInterrupt" if name == "SIGINT" else "Terminated")
-        assert "no output was left behind" in capsys.readouterr().err
+        assert raised_inside.pop() is True
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and err.count("\n") == 1 and "no output was left behind" in err
+        assert printed == []
         assert sorted(p.name for p in tmp_path.iterdir()) == []
     assert parser.run(args, {"solve": lambda a: 0}) == 0         # nothing stays recorded for the next command
+
+    class FailsWhenCollected:
+        def __del__(self):
+            raise ValueError("a finalizer's own error")
+
+    FailsWhenCollected()
+    assert printed == [ValueError]
+
+
+def test_the_node_says_nothing_of_a_ctrl_c_python_discarded_and_everything_else(monkeypatch):
+    """The executables' hook for exceptions Python discards: a KeyboardInterrupt after a SIGINT (the start-up
+    acts on the recorded SIGINT) is not printed; anything else, or a KeyboardInterrupt without a SIGINT, goes
+    to the hook that was in place."""
+    from snake_statics_ros import node_main
+    printed = []
+    monkeypatch.setattr(sys, "unraisablehook", node_main.quiet_discarded_interrupts(
+        lambda info: printed.append(info.exc_type)))
+
+    class Raises:
+        def __init__(self, err):
+            self.err = err
+
+        def __del__(self):
+            raise self.err
+
+    monkeypatch.setattr(node_main, "_SIGINTS", [2])
+    Raises(KeyboardInterrupt())
+    assert printed == []
+    Raises(ValueError("a finalizer's own error"))
+    assert printed == [ValueError]
+    monkeypatch.setattr(node_main, "_SIGINTS", [])
+    Raises(KeyboardInterrupt())
+    assert printed == [ValueError, KeyboardInterrupt]
 
 
 def test_a_ctrl_c_while_the_command_line_is_parsed_is_one_line(capsys, monkeypatch):

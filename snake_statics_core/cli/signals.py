@@ -7,12 +7,15 @@ discards an exception raised while it runs a weakref callback, a ``__del__`` or 
 outputs, with exit status 0 (a replay, once, in the test that sends SIGHUP). So each handler also records its
 signal here, and :func:`raise_pending` raises one that was recorded and not handled: the long commands'
 loops call it with every progress update (``progress.py``), and the command line calls it before a command's
-outputs are kept (``parser.run``).
+outputs are kept (``parser.run``). Python also prints the discarded exception with its traceback ("Exception
+ignored in ...", seen in CI before the command's own one line): :func:`install` keeps those of the signals it
+recorded off the terminal, and every other one goes to the hook that was in place.
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 from typing import Any
 
 __all__ = ["Terminated", "install", "handled", "raise_pending", "TERMINATING"]
@@ -41,7 +44,8 @@ def _on_terminate(signum: int, frame: object) -> None:
 def install() -> None:
     """Handle SIGTERM, SIGHUP and SIGQUIT as :class:`Terminated`, and record SIGINT too (its handler stays the
     one in place: Python's KeyboardInterrupt, or the executables' own, which records it for the start-up);
-    only in the main thread (signals are delivered there). Forgets what an earlier command left recorded."""
+    only in the main thread (signals are delivered there); and keep the recorded signals' discarded exceptions
+    off the terminal. Forgets what an earlier command left recorded."""
     import threading
     _PENDING.clear()
     if threading.current_thread() is not threading.main_thread():
@@ -58,6 +62,21 @@ def install() -> None:
 
         on_sigint._records_sigint = True            # type: ignore[attr-defined]
         signal.signal(signal.SIGINT, on_sigint)
+    if not getattr(sys.unraisablehook, "_quiets_signals", False):
+        sys.unraisablehook = _quiet_signals(sys.unraisablehook)
+
+
+def _quiet_signals(previous: Any) -> Any:
+    """``sys.unraisablehook`` that says nothing of a recorded signal's exception Python discarded (it is raised
+    again: :func:`raise_pending`) and hands every other to ``previous``."""
+
+    def hook(unraisable: Any) -> None:
+        if _PENDING and isinstance(unraisable.exc_value, (Terminated, KeyboardInterrupt)):
+            return
+        previous(unraisable)
+
+    hook._quiets_signals = True                     # type: ignore[attr-defined]
+    return hook
 
 
 def handled() -> None:
