@@ -487,6 +487,28 @@ def test_a_ctrl_c_that_a_c_extension_turned_into_another_error_is_still_the_inte
     assert capsys.readouterr().err.startswith("error: interrupted; no output was left behind")
     assert parser.run(args, {"solve": lambda a: (_ for _ in ()).throw(ImportError("a real one"))}) == 1
     assert "internal error (ImportError: a real one)" in capsys.readouterr().err
+    # deeper in the chain, a SIGTERM's too, and behind the project's own error (a read that an interruption
+    # cut short is not a corrupt recording)
+    from snake_statics_core.cli.signals import Terminated
+    from snake_statics_core.errors import DataFormatError
+
+    def deeper(first, outer):
+        try:
+            chained() if first is None else (_ for _ in ()).throw(first)
+        except BaseException as err:
+            try:
+                raise RuntimeError("cleaning up") from err
+            except RuntimeError as again:
+                raise outer from again
+
+    assert parser.run(args, {"solve": lambda a: deeper(None, ValueError("x"))}) == 130
+    assert capsys.readouterr().err.count("\n") == 1
+    assert parser.run(args, {"solve": lambda a: deeper(Terminated(15), ValueError("x"))}) == 143
+    assert capsys.readouterr().err.startswith("error: terminated; no output was left behind")
+    assert parser.run(args, {"solve": lambda a: deeper(None, DataFormatError("in.mcap: corrupt"))}) == 130
+    assert "corrupt" not in capsys.readouterr().err
+    assert parser.run(args, {"solve": lambda a: deeper(ValueError("y"), DataFormatError("in.mcap: corrupt"))}) == 1
+    assert capsys.readouterr().err == "error: in.mcap: corrupt\n"
 
 
 @pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])

@@ -64,24 +64,31 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
         return "no output was left behind" if not kept else \
             f"it came after the outputs were complete, which are kept: {', '.join(map(str, kept))}"
 
+    def ended(err: BaseException) -> int:
+        """The one line and the status (128 + the signal) of a command that a signal ended."""
+        import signal
+        signum = signals.signal_behind(err)
+        assert signum is not None
+        signals.handled()
+        if signum == signal.SIGINT:
+            print(f"error: interrupted; {left()}", file=sys.stderr)
+        else:
+            name = signal.Signals(signum).name
+            print(f"error: terminated{'' if name == 'SIGTERM' else f' ({name})'}; {left()}", file=sys.stderr)
+        return 128 + signum
+
     try:
         with output_group():                            # the command's outputs appear together or not at all
             status = commands[args.command](args)
             signals.raise_pending()                     # a signal whose exception Python discarded: not kept
             return status
     except SnakeStaticsError as err:
+        if signals.signal_behind(err) is not None:      # (a recording "corrupt" because a read was interrupted)
+            return ended(err)
         print(f"error: {err}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        signals.handled()
-        print(f"error: interrupted; {left()}", file=sys.stderr)
-        return 130
-    except signals.Terminated as stop:
-        import signal
-        signals.handled()
-        name = signal.Signals(stop.signum).name
-        print(f"error: terminated{'' if name == 'SIGTERM' else f' ({name})'}; {left()}", file=sys.stderr)
-        return 128 + stop.signum
+    except (KeyboardInterrupt, signals.Terminated) as stop:
+        return ended(stop)
     except BrokenPipeError:                             # the reader went away (| head): stop quietly
         try:                                            # nothing left to flush into the closed pipe at exit
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -89,10 +96,8 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
             pass
         return 141
     except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
-        if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):   # a Ctrl-C that a C extension's
-            signals.handled()                                                   # import turned into another
-            print(f"error: interrupted; {left()}", file=sys.stderr)            # error
-            return 130
+        if signals.signal_behind(err) is not None:      # a signal that became another error (a C extension's
+            return ended(err)                           # import turns a Ctrl-C into an ImportError)
         if args.debug:
             raise
         print(f"error: internal error ({type(err).__name__}: {' '.join(str(err).split())}); "

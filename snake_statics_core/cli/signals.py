@@ -18,7 +18,7 @@ import signal
 import sys
 from typing import Any
 
-__all__ = ["Terminated", "install", "handled", "raise_pending", "TERMINATING"]
+__all__ = ["Terminated", "install", "handled", "raise_pending", "signal_behind", "TERMINATING"]
 
 #: The signals that end a command with its outputs in progress removed, besides SIGINT (KeyboardInterrupt).
 TERMINATING = ("SIGTERM", "SIGHUP", "SIGQUIT")
@@ -94,3 +94,19 @@ def raise_pending() -> None:
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
     raise Terminated(signum)
+
+
+def signal_behind(err: BaseException) -> int | None:
+    """The signal that ``err`` comes of, or None: SIGINT for a KeyboardInterrupt anywhere in its chain of causes
+    and contexts (a C extension's import turns a Ctrl-C into an ImportError), the signal of a :class:`Terminated`
+    there, or else one recorded and not yet handled (an error raised after its exception was lost)."""
+    seen: set[int] = set()
+    cur: BaseException | None = err
+    while cur is not None and id(cur) not in seen:
+        if isinstance(cur, KeyboardInterrupt):
+            return int(signal.SIGINT)
+        if isinstance(cur, Terminated):
+            return cur.signum
+        seen.add(id(cur))
+        cur = cur.__cause__ or cur.__context__
+    return _PENDING[0] if _PENDING else None
