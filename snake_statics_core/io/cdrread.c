@@ -25,11 +25,19 @@ static uint32_t u32_at(const Cdr *c, Py_ssize_t pos) {
                      : (uint32_t)b[3] | (uint32_t)b[2] << 8 | (uint32_t)b[1] << 16 | (uint32_t)b[0] << 24;
 }
 
+/* A field's name for an error message: field, or field[index] for index >= 0 (formatted into buf). */
+static const char *field_name(char *buf, size_t size, const char *field, Py_ssize_t index) {
+    if (index < 0) return field;
+    snprintf(buf, size, "%s[%zd]", field, index);
+    return buf;
+}
+
 /* The count (a uint32 aligned to 4) at pos; the position after it, or -1 with a ValueError. */
-static Py_ssize_t count_at(const Cdr *c, Py_ssize_t pos, const char *field, uint32_t *n) {
+static Py_ssize_t count_at(const Cdr *c, Py_ssize_t pos, const char *field, Py_ssize_t index, uint32_t *n) {
     pos = (pos + 3) & ~(Py_ssize_t)3;
     if (pos + 4 > c->end) {
-        PyErr_Format(PyExc_ValueError, "JointState CDR: cut short at %s", field);
+        char buf[48];
+        PyErr_Format(PyExc_ValueError, "JointState CDR: cut short at %s", field_name(buf, sizeof buf, field, index));
         return -1;
     }
     *n = u32_at(c, pos);
@@ -38,18 +46,20 @@ static Py_ssize_t count_at(const Cdr *c, Py_ssize_t pos, const char *field, uint
 
 /* The string at pos (its length with the terminator, then its bytes) decoded as UTF-8 into *out; the position
  * after it, or -1 with a ValueError. */
-static Py_ssize_t string_at(const Cdr *c, Py_ssize_t pos, const char *field, PyObject **out) {
+static Py_ssize_t string_at(const Cdr *c, Py_ssize_t pos, const char *field, Py_ssize_t index, PyObject **out) {
     uint32_t n;
-    if ((pos = count_at(c, pos, field, &n)) < 0) return -1;
+    char buf[48];
+    if ((pos = count_at(c, pos, field, index, &n)) < 0) return -1;
     if (n == 0 || (Py_ssize_t)n > c->end - pos || c->p[pos + n - 1] != 0) {
-        PyErr_Format(PyExc_ValueError, "JointState CDR: %s is not a terminated string inside the message", field);
+        PyErr_Format(PyExc_ValueError, "JointState CDR: %s is not a terminated string inside the message",
+                     field_name(buf, sizeof buf, field, index));
         return -1;
     }
     *out = PyUnicode_DecodeUTF8((const char *)c->p + pos, (Py_ssize_t)n - 1, NULL);
     if (*out == NULL) {
         if (PyErr_ExceptionMatches(PyExc_UnicodeDecodeError)) {
             PyErr_Clear();
-            PyErr_Format(PyExc_ValueError, "JointState CDR: %s is not UTF-8", field);
+            PyErr_Format(PyExc_ValueError, "JointState CDR: %s is not UTF-8", field_name(buf, sizeof buf, field, index));
         }
         return -1;
     }
@@ -69,26 +79,24 @@ static PyObject *joint_state(PyObject *self, PyObject *arg) {
     Cdr c = {b + 4, view.len - 4, b[1] == 1};
     const int32_t sec = (int32_t)u32_at(&c, 0);
     const uint32_t nanosec = u32_at(&c, 4);
-    Py_ssize_t pos = string_at(&c, 8, "header.frame_id", &frame);
+    Py_ssize_t pos = string_at(&c, 8, "header.frame_id", -1, &frame);
     if (pos < 0) goto done;
     uint32_t n_names;
-    if ((pos = count_at(&c, pos, "name", &n_names)) < 0) goto done;
+    if ((pos = count_at(&c, pos, "name", -1, &n_names)) < 0) goto done;
     if ((Py_ssize_t)n_names > c.end) {
         PyErr_SetString(PyExc_ValueError, "JointState CDR: name holds more strings than the message has bytes");
         goto done;
     }
     if ((names = PyList_New(n_names)) == NULL) goto done;
     for (uint32_t i = 0; i < n_names; i++) {
-        char field[32];
         PyObject *name;
-        snprintf(field, sizeof field, "name[%u]", (unsigned)i);
-        if ((pos = string_at(&c, pos, field, &name)) < 0) goto done;
+        if ((pos = string_at(&c, pos, "name", (Py_ssize_t)i, &name)) < 0) goto done;
         PyList_SET_ITEM(names, i, name);
     }
     static const char *const fields[3] = {"position", "velocity", "effort"};
     for (int f = 0; f < 3; f++) {
         uint32_t n;
-        if ((pos = count_at(&c, pos, fields[f], &n)) < 0) goto done;
+        if ((pos = count_at(&c, pos, fields[f], -1, &n)) < 0) goto done;
         if (n) pos = (pos + 7) & ~(Py_ssize_t)7;             /* the elements are 8-aligned; an empty sequence is not */
         if (n && (c.end - pos < 0 || (Py_ssize_t)n > (c.end - pos) / 8)) {
             PyErr_Format(PyExc_ValueError, "JointState CDR: %s holds more values than the message has bytes",
