@@ -43,14 +43,15 @@ def main() -> int:
     template.pose.orientation.w = 1.0
     payload = bytearray(serialize_message(template))
 
-    def on_tensions(msg: JointState) -> None:
-        struct.pack_into("<iI", payload, 4, msg.header.stamp.sec, msg.header.stamp.nanosec)
-        pub.publish(bytes(payload))
-
-    def on_raw(data: bytes) -> None:        # the stamp follows the 4-byte encapsulation
-        sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    def answer(sec: int, nanosec: int) -> None:
         struct.pack_into("<iI", payload, 4, sec, nanosec)
         pub.publish(bytes(payload))
+
+    def on_tensions(msg: JointState) -> None:
+        answer(msg.header.stamp.sec, msg.header.stamp.nanosec)
+
+    def on_raw(data: bytes) -> None:        # the stamp follows the 4-byte encapsulation
+        answer(*struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4))
 
     if args.raw:
         node.create_subscription(JointState, "cable_tensions", on_raw,

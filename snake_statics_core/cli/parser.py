@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import signal
 import sys
 from typing import Any, Callable, Sequence
 
@@ -64,11 +65,8 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
         return "no output was left behind" if not kept else \
             f"it came after the outputs were complete, which are kept: {', '.join(map(str, kept))}"
 
-    def ended(err: BaseException) -> int:
-        """The one line and the status (128 + the signal) of a command that a signal ended."""
-        import signal
-        signum = signals.signal_behind(err)
-        assert signum is not None
+    def ended(signum: int) -> int:
+        """The one line and the status (128 + the signal) of a command that signal ``signum`` ended."""
         signals.handled()
         if signum == signal.SIGINT:
             print(f"error: interrupted; {left()}", file=sys.stderr)
@@ -83,12 +81,14 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
             signals.raise_pending()                     # a signal whose exception Python discarded: not kept
             return status
     except SnakeStaticsError as err:
-        if signals.signal_behind(err) is not None:      # (a recording "corrupt" because a read was interrupted)
-            return ended(err)
+        if (signum := signals.signal_behind(err)) is not None:   # (a recording "corrupt" because a read was
+            return ended(signum)                                 # interrupted)
         print(f"error: {err}", file=sys.stderr)
         return 1
-    except (KeyboardInterrupt, signals.Terminated) as stop:
-        return ended(stop)
+    except KeyboardInterrupt:
+        return ended(signal.SIGINT)
+    except signals.Terminated as stop:
+        return ended(stop.signum)
     except BrokenPipeError:                             # the reader went away (| head): stop quietly
         try:                                            # nothing left to flush into the closed pipe at exit
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -96,8 +96,8 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
             pass
         return 141
     except Exception as err:                            # noqa: BLE001 - a bug: one line unless --debug
-        if signals.signal_behind(err) is not None:      # a signal that became another error (a C extension's
-            return ended(err)                           # import turns a Ctrl-C into an ImportError)
+        if (signum := signals.signal_behind(err)) is not None:   # a signal that became another error (a C
+            return ended(signum)                                 # extension's import turns a Ctrl-C into one)
         if args.debug:
             raise
         print(f"error: internal error ({type(err).__name__}: {' '.join(str(err).split())}); "
