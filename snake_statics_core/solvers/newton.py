@@ -31,10 +31,10 @@ import numpy.typing as npt
 from ..errors import InputError
 from ..model.params import RobotParams
 from ..model.loads import Load, potential_energy, tip_loads
-from ..model.equations import JointEquations, newton_sample
+from ..model.equations import JointEquations, SampleNewton, SampleSolution, newton_sample
 from .result import BatchSolveResult, LazyMessages, SolveResult
 
-__all__ = ["solve_newton", "solve_newton_batch", "no_gravity_angles", "is_unstable"]
+__all__ = ["solve_newton", "solve_newton_batch", "NewtonSampler", "no_gravity_angles", "is_unstable"]
 
 FloatArray = npt.NDArray[np.float64]
 _LIMIT = math.pi / 2.0
@@ -456,9 +456,9 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     sol = newton_sample(params, T, g, load.friction, F, M, start, xtol=xtol,
                         final_step=_FINAL_STEPS.get(xtol) or _final_step(xtol), max_iterations=max_iterations,
                         max_backtracks=max_backtracks, limit=_LIMIT)
-    status, theta, it, positive = sol.status, sol.theta, sol.iterations, sol.positive
+    status, it, positive = sol.status, sol.iterations, sol.positive
     if status == 2:                                    # singular, not finite or no descent: the batched solver
-        return _batch_single(params, load, theta, max_iterations - it + 1, it - 1, xtol, max_backtracks)
+        return _batch_single(params, load, sol.theta, max_iterations - it + 1, it - 1, xtol, max_backtracks)
     if status == 1:                                    # the batched solver's other steps may still find it:
         return _batch_single(params, load, start, max_iterations, 0, xtol, max_backtracks)   # as the batch
     # a Cholesky factor exists only for a positive definite H: stable
@@ -473,8 +473,44 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         if stable.converged and not stable.unstable:
             return SolveResult(stable.theta, True, it + stable.iterations, stable.residual, stable.message,
                                "newton", False)
-    return SolveResult(theta, True, it, sol.residual, functools.partial(_single_message, sol.step, xtol, unstable),
-                       "newton", unstable, H, sol.terms if terms else None, sol.shape())
+    return _converged(sol, xtol, unstable, terms)
+
+
+def _converged(sol: SampleSolution, xtol: float, unstable: bool, terms: bool) -> SolveResult:
+    """The result of a single solve that converged (its message formed when read)."""
+    return SolveResult(sol.theta, True, sol.iterations, sol.residual,
+                       functools.partial(_single_message, sol.step, xtol, unstable), "newton", unstable,
+                       sol.jacobian(), sol.terms if terms else None, sol.shape())
+
+
+class NewtonSampler:
+    """:func:`solve_newton` of one robot and its settings, sample after sample (the live node's, every
+    message): the robot's constants looked up once (:class:`~snake_statics_core.model.equations.SampleNewton`).
+
+    :meth:`first` is the compiled solve alone, for the usual sample: its answer where it converged at once
+    to a stable equilibrium (H positive definite), else None, where :func:`solve_newton` (its other steps)
+    is the answer; :meth:`result` is then what :func:`solve_newton` returns for it.
+    """
+
+    __slots__ = ("params", "xtol", "_sample")
+
+    def __init__(self, params: RobotParams, *, xtol: float = 1e-10, max_iterations: int = 100,
+                 max_backtracks: int = 30) -> None:
+        self.params, self.xtol = params, xtol
+        self._sample = SampleNewton(params, params.mu, xtol=xtol,
+                                    final_step=_FINAL_STEPS.get(xtol) or _final_step(xtol),
+                                    max_iterations=max_iterations, max_backtracks=max_backtracks, limit=_LIMIT)
+
+    def first(self, tensions: FloatArray, gravity: FloatArray) -> SampleSolution | None:
+        """The compiled solve of one sample (tensions (n_cables,) [N], some > 0, calibrated; gravity (3,)
+        [m/s^2] in base_link; the robot's cable friction and tip loads) from the cold start, where it
+        converged to a stable equilibrium; None otherwise."""
+        sol = self._sample.solve(tensions, gravity)
+        return sol if sol.status == 0 and sol.positive else None
+
+    def result(self, sol: SampleSolution, *, terms: bool = True) -> SolveResult:
+        """:func:`solve_newton`'s result of a sample :meth:`first` solved."""
+        return _converged(sol, self.xtol, False, terms)
 
 
 #: _final_step of the default xtol (a single solve's, on every message of the node)
