@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -21,7 +22,7 @@ from ..model.params import RobotParams
 from ..records import make_record
 from ..solvers import BatchSolveResult
 
-__all__ = ["Estimate", "Estimates", "pack_estimates"]
+__all__ = ["Estimate", "Estimates", "RowEstimate", "pack_estimates"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -83,6 +84,27 @@ class Estimates(_Shape):
         shape = {f.name: getattr(self, f.name) for f in fields(_Shape)}
         return Estimate(stamp_ns=int(self.stamps[i]), **{k: v if k == "joint_names" or v is None else v[i]
                                                           for k, v in shape.items()})
+
+
+class RowEstimate(NamedTuple):
+    """One tension message's estimate as the live node publishes it: the arrays of a batch of one (what
+    :class:`~snake_statics_core.io.cdr.OutputEncoder` encodes), and where its time went.
+
+    stamp [ns]; theta (1, n_joints) [rad]; backbone (1, n_links + 2, 3) [m]; path_orientations
+    (1, n_links + 2, 4); tip_covariance (1, 6, 6) or None (not computed); compliance (1, 3, 3) [m/N] or None;
+    prepare_time, solve_time, rest_time [s]: validation and pairing, the solve, the covariance, compliance and
+    bookkeeping. The whole :class:`Estimates` of it is the estimator's ``last`` (formed when read).
+    """
+
+    stamp: int
+    theta: FloatArray
+    backbone: FloatArray
+    path_orientations: FloatArray
+    tip_covariance: FloatArray | None
+    compliance: FloatArray | None
+    prepare_time: float
+    solve_time: float
+    rest_time: float
 
 
 @functools.lru_cache(maxsize=16)

@@ -37,6 +37,7 @@ the caller's clock).
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 import re
 import time
@@ -60,11 +61,13 @@ from ..model.kinematics import ChainFrames, chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
 from ..model.measured import tips_in_base
+from ..model.equations import SampleSolution
 from ..model.params import RobotParams
 from ..records import make_record
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch, solve_newton
+from ..solvers.newton import NewtonSampler
 from ..solvers.joint_friction import incremental_step
-from .estimates import Estimate, Estimates, pack_estimates
+from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
 __all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "PairedMeasurement",
@@ -268,6 +271,12 @@ class PairedMeasurement:
     gravity: FloatArray
 
 
+def _estimated(stamp: int, messages: Sequence[str], i: int, prepared: Prepared, result: SolveResult,
+               estimates: Estimates, solve_time: float) -> TensionOutcome:
+    """The outcome of a row :meth:`Estimator.estimate` solved (formed when read: its message too)."""
+    return TensionOutcome(stamp, None, messages[i], prepared, result, estimates, solve_time)
+
+
 class _History:
     """The last HISTORY solved samples of the timeline (stamp [ns], calibrated tensions, gravity), oldest first."""
 
@@ -318,6 +327,7 @@ class Estimator:
         self._cable_list = list(self._cables)          # (the form a message's names compare equal to)
         self._settings = settings
         self._solver_options = settings.solver_options()
+        self._sampler = self._sampler_of(settings)
         self.counts = Counters(window)
         self.rejections = Counters(window)
         self._last_stamp = -1
@@ -327,16 +337,14 @@ class Estimator:
         self._history = _History()
         self._state: FloatArray | None = None         # the last solved state (used with joint friction)
         self._last: TensionOutcome | None = None
-        self._last_estimated: tuple[Any, ...] | None = None  # the last estimate's outcome, made when read
+        self._last_estimated: functools.partial[TensionOutcome] | None = None  # the last estimate's, made when read
 
     # ---- the last outcome ----------------------------------------------------------------
     @property
     def last(self) -> TensionOutcome | None:
         """What the last tension message gave (an estimate, or its rejection); None before the first."""
         if self._last_estimated is not None:           # made when read: the node reads it once a second
-            stamp, messages, i, prepared, result, estimates, solve_time = self._last_estimated
-            self._last, self._last_estimated = TensionOutcome(stamp, None, messages[i], prepared, result, estimates,
-                                                              solve_time), None
+            self._last, self._last_estimated = self._last_estimated(), None
         return self._last
 
     @last.setter
@@ -354,6 +362,16 @@ class Estimator:
         self._cable_list = list(self._cables)
         self._settings = new
         self._solver_options = new.solver_options()
+        self._sampler = self._sampler_of(new)
+
+    def _sampler_of(self, settings: EstimatorSettings) -> NewtonSampler | None:
+        """The single-sample Newton of :meth:`estimate_message`'s usual way, or None where every message takes
+        the general one: another solver, joint friction, or loads without a potential (cable friction, a tip
+        moment), whose H is not symmetric (the compiled solve's Cholesky test of stability needs it)."""
+        p = self.params
+        if settings.solver != "newton" or p.joint_friction > 0.0 or p.mu or any(p.tip_moment):
+            return None
+        return NewtonSampler(self.params, **settings.solver_options())
 
     def _cable_names(self, settings: EstimatorSettings) -> tuple[str, ...]:
         """The configured cable names (cable_1..cable_N by default), one per cable, or InputError."""
@@ -489,11 +507,7 @@ class Estimator:
         cov = comp = None
         if covariance and ok.size == 1:
             i = int(ok[0])
-            t = None if single is None else single.terms     # the solver's terms, H and chain at its answer
-            cov = tip_covariance(self.params, prepared[i].load, results.theta[i], prepared[i].orientation,
-                                 tension_stddev=self._settings.tension_stddev,
-                                 orientation_covariance=prepared[i].orientation_covariance, frames=one, terms=t,
-                                 jacobian=None if t is None else single.jacobian)[None]
+            cov = self._covariance_one(prepared[i], results.theta[i], single)
         elif covariance and ok.size:                       # every row at once (a chunk of the replay)
             rows = [prepared[i] for i in ok]
             q_cov = np.array([np.zeros((3, 3)) if p.orientation_covariance is None else p.orientation_covariance
@@ -520,13 +534,94 @@ class Estimator:
         last = n - 1
         result = single if single is not None else results.sample(last)
         if out.converged[last]:
-            self._last_estimated = (prepared[last].stamp, results.messages, last, prepared[last], result, out,
-                                    solve_time)
+            self._last_estimated = functools.partial(_estimated, prepared[last].stamp, results.messages, last,
+                                                     prepared[last], result, out, solve_time)
         else:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
                                        f"{results.messages[last]}", prepared[last], result, solve_time=solve_time)
         return out
+
+    def _covariance_one(self, prepared: Prepared, theta: FloatArray, single: SolveResult | None) -> FloatArray:
+        """The tip pose's covariance (1, 6, 6) of one solved sample; ``single``, its own solve's result, gives
+        the equations' terms, H and chain at its answer (None: formed here)."""
+        t = None if single is None else single.terms
+        return tip_covariance(self.params, prepared.load, theta, prepared.orientation,
+                              tension_stddev=self._settings.tension_stddev,
+                              orientation_covariance=prepared.orientation_covariance,
+                              frames=None if single is None else single.frames, terms=t,
+                              jacobian=None if t is None else single.jacobian)[None]
+
+    def estimate_message(self, msg: Any, now: float | None = None, *, covariance: bool = True,
+                         compliance: bool = False) -> RowEstimate | TensionOutcome:
+        """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message (the live node's step): its
+        outputs, or the rejecting :class:`TensionOutcome` (``no_equilibrium`` too). :attr:`last` is its
+        outcome either way.
+
+        The usual message, solved with Newton's method (loads with a potential, no joint friction) and
+        converged at once to a stable equilibrium, takes a shorter way to the same result: the compiled solve alone
+        (:class:`~snake_statics_core.solvers.newton.NewtonSampler`), without the batch of one
+        :meth:`estimate` packs (formed when :attr:`last` is read). Every other message, from the same
+        :meth:`prepare`, is :meth:`estimate`'s (the compiled solve then runs again: a sample it did not finish
+        is rare). The two ways give the same bits, counters and history (tests/test_estimator_paths.py).
+        """
+        now = self._now(now)
+        t0 = time.perf_counter()
+        prepared = self.prepare(msg, now)
+        t1 = time.perf_counter()
+        if isinstance(prepared, TensionOutcome):
+            return prepared
+        sampler = self._sampler
+        load = prepared.load
+        sol = None
+        if sampler is not None and not prepared.reset and max(load.tensions.tolist()) > 0.0:
+            sol = sampler.first(load.tensions, load.gravity)
+        t2 = time.perf_counter()
+        if sol is None:                                 # the general way (this sample, or this estimator)
+            batch = self.estimate([prepared], now, covariance=covariance, compliance=compliance)
+            if not batch.converged[0]:
+                out = self.last
+                assert out is not None
+                return out
+            t3 = time.perf_counter()
+            return RowEstimate(prepared.stamp, batch.theta, batch.backbone, batch.path_orientations,
+                               batch.tip_covariance, batch.compliance, t1 - t0, batch.solve_time,
+                               t3 - t1 - batch.solve_time)
+        solve_time = t2 - t1
+        # as estimate: the solver's terms where the covariance reads them, its chain (or the chain) for the compliance
+        result = sampler.result(sol, terms=covariance) if covariance or compliance else None
+        theta = sol.theta[None]
+        cov = None if not covariance else self._covariance_one(prepared, sol.theta, result)
+        comp = None
+        if compliance:
+            assert result is not None
+            one = result.frames
+            frames = chain_frames(self.params, theta) if one is None else ChainFrames(
+                one.positions[None], one.rotations[None], one.contacts[None], one.axes[None], one.tip[None])
+            comp = tip_compliance(self.params, Load(load.tensions[None], load.gravity[None], self.params.mu), theta,
+                                  frames=frames)
+        backbone, path_q = sol.shape()
+        self._history.add(prepared.stamp, load.tensions, load.gravity)
+        self.counts.add("estimated", now)
+        self._state = None
+        self._last_estimated = functools.partial(self._estimated_one, sampler, prepared, sol, result, cov, comp,
+                                                 solve_time)
+        return RowEstimate(prepared.stamp, theta, backbone[None], path_q[None], cov, comp, t1 - t0, solve_time,
+                           time.perf_counter() - t2)
+
+    @staticmethod
+    def _estimated_one(sampler: NewtonSampler, prepared: Prepared, sol: SampleSolution, result: SolveResult | None,
+                       cov: FloatArray | None, comp: FloatArray | None, solve_time: float) -> TensionOutcome:
+        """The outcome of a message :meth:`estimate_message` solved the usual way: what :meth:`estimate`
+        would have left (formed when :attr:`last` is read, by the sampler that solved it, whatever the
+        settings are by then; ``result`` None: without the solver's terms)."""
+        if result is None:
+            result = sampler.result(sol, terms=False)
+        backbone, path_q = sol.shape()
+        estimates = pack_estimates(sampler.params, [prepared.stamp], BatchSolveResult.of(result), None,
+                                   tip_covariance=cov, compliance=comp, solve_time=solve_time,
+                                   shape=(backbone[None], path_q[None]))
+        return TensionOutcome(prepared.stamp, None, result.message, prepared, result, estimates, solve_time)
 
     def _solve_one(self, prepared: Prepared, *, terms: bool = True) -> SolveResult:
         """Solve one sample from the cold start (with joint friction: from the state before it); ``terms``
@@ -561,11 +656,9 @@ class Estimator:
         return twin.tension_message(msg, now=0.0)
 
     def tension_message(self, msg: Any, now: float | None = None) -> TensionOutcome:
-        """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message."""
-        prepared = self.prepare(msg, now)
-        if isinstance(prepared, TensionOutcome):
-            return prepared
-        self.estimate([prepared], now)
+        """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message (with its covariance): its
+        outcome (:meth:`estimate_message`'s, as a whole)."""
+        self.estimate_message(msg, now)
         assert self.last is not None
         return self.last
 
