@@ -23,7 +23,7 @@ import tempfile
 import time
 from dataclasses import dataclass, fields, replace
 from pathlib import Path as FilePath
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import rclpy
@@ -46,7 +46,7 @@ from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
-from snake_statics_core.app.estimates import Estimates
+from snake_statics_core.app.estimates import Estimate, RowEstimate
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
@@ -209,7 +209,7 @@ class _EstimatorNode:
         # [s] total per stage (in _STAGES' order) and the estimated messages since the last diagnostics
         self._stages: tuple[list[float], int] = ([0.0] * len(_STAGES), 0)
         if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
-            self._encoder_for(warm.estimates)
+            self._encoder_for(lambda: warm.estimates.row(0))
         self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
@@ -401,21 +401,17 @@ class _EstimatorNode:
                 self.estimator.reject(Rejection.TENSIONS_CDR, now)
                 self._warn(f"cable_tensions: {err}")
                 return
-        prepared = self.estimator.prepare(msg, now)
         t2 = time.perf_counter()
-        if isinstance(prepared, TensionOutcome):
-            self._warn(prepared.message)
-            return
         wanted = self._subscribed()
-        compliance = self._compliance_due(time.monotonic())
-        batch = self.estimator.estimate([prepared], now, covariance="tip_pose_with_covariance" in wanted,
-                                        compliance=compliance)
-        t3 = time.perf_counter()
-        if not batch.converged[0]:
-            assert self.estimator.last is not None
-            self.get_logger().error(self.estimator.last.message, throttle_duration_sec=2.0)
+        row = self.estimator.estimate_message(msg, now, covariance="tip_pose_with_covariance" in wanted,
+                                              compliance=self._compliance_due(time.monotonic()))
+        if isinstance(row, TensionOutcome):
+            if row.rejection is Rejection.NO_EQUILIBRIUM:
+                self.get_logger().error(row.message, throttle_duration_sec=2.0)
+            else:
+                self._warn(row.message)
             return
-        self._publish(batch, (t1 - t0, t2 - t1, batch.solve_time, t3 - t2 - batch.solve_time))
+        self._publish(row, (t1 - t0, t2 - t1 + row.prepare_time, row.solve_time, row.rest_time))
 
     def _compliance_due(self, now: float) -> bool:
         """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
@@ -431,26 +427,32 @@ class _EstimatorNode:
             self._wanted = frozenset(key for key, pub in self._outputs.items() if pub.get_subscription_count())
         return self._wanted
 
-    def _encoder_for(self, batch: Estimates) -> OutputEncoder:
+    def _encoder_for(self, estimate: Callable[[], Estimate]) -> OutputEncoder:
         """The CDR encoder of joint_states, tip_pose and backbone (the bytes the offline replay writes)
-        for the current base_frame, made anew (from the batch's first row) when the frame changes."""
+        for the current base_frame, made anew (from the ``estimate`` it then asks for) when the frame changes."""
         frame = self.config.base_frame
         if self._encoder is None or self._encoder_frame != frame:
-            est = batch.row(0)
+            est = estimate()
             template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
         return self._encoder
 
-    def _publish(self, batch: Estimates, stages: tuple[float, float, float, float]) -> None:
+    def _last_estimate(self) -> Estimate:
+        """The estimate of the message being published (the estimator's last outcome, formed when read)."""
+        last = self.estimator.last
+        assert last is not None and last.estimate is not None
+        return last.estimate
+
+    def _publish(self, row: RowEstimate, stages: tuple[float, float, float, float]) -> None:
         """Publish the estimate of one tension message; ``stages`` [s] are its take, validate_pair, solve and
         covariance_estimate times (the diagnostics' per-stage means add them with encode and publish)."""
         cfg = self.config
         frame = cfg.base_frame
         wanted = self._wanted
-        encoder = self._encoder_for(batch)
+        encoder = self._encoder_for(self._last_estimate)
         t0 = time.perf_counter()
-        data = encoder.encode(batch.stamps, batch.theta, batch.backbone, batch.path_orientations, batch.tip_covariance,
-                              keys=wanted)
+        data = encoder.encode_one(row.stamp, row.theta, row.backbone, row.path_orientations, row.tip_covariance,
+                                  keys=wanted)
         t1 = time.perf_counter()
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
             self._outputs[key].publish(payload[0])
@@ -460,11 +462,11 @@ class _EstimatorNode:
                 cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
             self._last_markers = now
             self._pub_markers.publish(messages.markers(
-                self._types, batch.row(0), frame, link_length=self.robot.link_length,
+                self._types, self._last_estimate(), frame, link_length=self.robot.link_length,
                 diameter=2.0 * self.robot.cable_radius))
-        if batch.compliance is not None:
+        if row.compliance is not None:
             self._last_compliance = now
-            self._pub_compliance.publish(messages.matrix3(self._types, batch.compliance[0],
+            self._pub_compliance.publish(messages.matrix3(self._types, row.compliance[0],
                                                           MATRIX_LABELS["tip_compliance"]))
 
     def _on_measurement(self, msg: Any, kind: str) -> None:

@@ -168,10 +168,9 @@ class OutputEncoder:
         """
         stamps = np.asarray(stamps, dtype=np.int64)
         n = len(stamps)
-        wanted = [key for key in self._templates if (keys is None or key in keys)
-                  and (key != "tip_pose_with_covariance" or covariances is not None)]
-        if n == 1:                                       # one row (the live node): into the kept buffers
-            return self._encode_row(int(stamps[0]), theta, backbone, orientations, covariances, wanted)
+        if n == 1:                                       # one row (the live node's): into the kept buffers
+            return self.encode_one(int(stamps[0]), theta, backbone, orientations, covariances, keys)
+        wanted = self._wanted(keys, covariances is not None)
         sec = (stamps // 1_000_000_000).astype(np.int32)
         nsec = (stamps % 1_000_000_000).astype(np.uint32)
         out: dict[str, list[bytes]] = {}
@@ -184,6 +183,17 @@ class OutputEncoder:
             buf[:, 4:4 + n8].view("<f8")[:, i_dbl] = self._values(key, n, theta, backbone, orientations, covariances)
             out[key] = [row.tobytes() for row in buf]
         return out
+
+    def encode_one(self, stamp: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
+                   covariances: np.ndarray | None = None, keys: Collection[str] | None = None) -> dict[str, list[bytes]]:
+        """:meth:`encode` of one sample stamped ``stamp`` [ns] (the arrays of a batch of one, as there)."""
+        return self._encode_row(stamp, theta, backbone, orientations, covariances,
+                                self._wanted(keys, covariances is not None))
+
+    def _wanted(self, keys: Collection[str] | None, covariance: bool) -> list[str]:
+        """The outputs to encode, in the templates' order: ``keys`` (None = all), the covariance's if given."""
+        return [key for key in self._templates if (keys is None or key in keys)
+                and (key != "tip_pose_with_covariance" or covariance)]
 
     @staticmethod
     def _values(key: str, n: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
