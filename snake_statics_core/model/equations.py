@@ -366,26 +366,46 @@ def newton_sample(params: RobotParams, tensions: FloatArray, gravity: FloatArray
     InputError
         ``theta0`` not finite or not inside (-``limit``, ``limit``).
     """
+    const = _constants(params)
+    nj = const[3]
     F = _tip_total(params.tip_force, tip_force, (3,))
     M = _tip_total(params.tip_moment, tip_moment, (3,))
-    return SampleNewton(params, friction, F is not None, xtol=xtol, final_step=final_step,
-                        max_iterations=max_iterations, max_backtracks=max_backtracks, limit=limit).solve(
-        tensions, gravity, F, M, theta0)
+    mu = float(friction)
+    return _run_sample(nj, params.n_cables, const[5], _sample_layout(nj, bool(mu), F is not None), tensions,
+                       gravity, F, M, mu, theta0, xtol, final_step, max_iterations, max_backtracks, limit)
+
+
+def _run_sample(nj: int, n_cables: int, robot: FloatArray, layout: np.dtype, tensions: FloatArray,
+                gravity: FloatArray, F: FloatArray | None, M: FloatArray | None, mu: float,
+                theta0: FloatArray | None, xtol: float, final_step: float, max_iterations: int,
+                max_backtracks: int, limit: float) -> SampleSolution:
+    """The compiled call of :func:`newton_sample` and :meth:`SampleNewton.solve` (the robot's constants,
+    the block's layout and the whole tip loads given)."""
+    T = np.ascontiguousarray(tensions, dtype=float)
+    g = np.ascontiguousarray(gravity, dtype=float)
+    theta = np.empty(nj) if theta0 is None else np.array(theta0, dtype=float).reshape(nj)
+    out = np.empty(layout.itemsize // 8)             # (a structured array costs 5 times as much to make)
+    status, iterations, positive, step, residual = kernel.newton_sample(
+        nj, n_cables, theta0 is None, theta, robot, T, g, F, M, mu, xtol, final_step, max_iterations,
+        max_backtracks, limit, out)
+    if status == 4:
+        bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
+        raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
+    return SampleSolution(status, theta, iterations, bool(positive), step, residual, not mu and M is None, out,
+                          layout)
 
 
 class SampleNewton:
     """:func:`newton_sample` of one robot, cable friction and settings: what does not change from sample to
     sample (the robot's constants, the block's layout) looked up once, for a caller that solves one sample
     at a time (the live node, every message). ``force``: the samples have a tip force (the robot's own or
-    one passed), which sets the block's layout."""
+    one passed; None: the robot's own), which sets the block's layout."""
 
-    __slots__ = ("_nj", "_n_cables", "_robot", "_mu", "_settings", "_layout", "_size", "_conservative",
-                 "_own_force", "_own_moment", "_params")
+    __slots__ = ("_nj", "_n_cables", "_robot", "_mu", "_settings", "_layout", "_own_force", "_own_moment")
 
     def __init__(self, params: RobotParams, friction: float, force: bool | None = None, *, xtol: float,
                  final_step: float, max_iterations: int, max_backtracks: int, limit: float) -> None:
         const = _constants(params)
-        self._params = params
         self._nj, self._robot, self._n_cables = const[3], const[5], params.n_cables
         self._mu = float(friction)
         self._own_force = _tip_total(params.tip_force, None, (3,))
@@ -393,29 +413,15 @@ class SampleNewton:
         force = self._own_force is not None if force is None else force
         self._settings = (float(xtol), float(final_step), int(max_iterations), int(max_backtracks), float(limit))
         self._layout = _sample_layout(self._nj, bool(self._mu), bool(force))
-        self._size = self._layout.itemsize // 8
-        self._conservative = not self._mu
 
     def solve(self, tensions: FloatArray, gravity: FloatArray, tip_force: FloatArray | None | bool = False,
               tip_moment: FloatArray | None | bool = False, theta0: FloatArray | None = None) -> SampleSolution:
-        """The solve of one sample (see :func:`newton_sample`): tip loads as :func:`newton_sample` totals
-        them (False: the robot's own)."""
-        nj = self._nj
+        """The solve of one sample (see :func:`newton_sample`): the whole tip loads (3,) or None (none);
+        False: the robot's own."""
         F = self._own_force if tip_force is False else tip_force
         M = self._own_moment if tip_moment is False else tip_moment
-        T = np.ascontiguousarray(tensions, dtype=float)
-        g = np.ascontiguousarray(gravity, dtype=float)
-        theta = np.empty(nj) if theta0 is None else np.array(theta0, dtype=float).reshape(nj)
-        out = np.empty(self._size)                     # (a structured array costs 5 times as much to make)
-        xtol, final_step, max_iterations, max_backtracks, limit = self._settings
-        status, iterations, positive, step, residual = kernel.newton_sample(
-            nj, self._n_cables, theta0 is None, theta, self._robot, T, g, F, M, self._mu, xtol, final_step,
-            max_iterations, max_backtracks, limit, out)
-        if status == 4:
-            bound = "pi/2" if limit == math.pi / 2 else f"{limit:g}"
-            raise InputError(f"theta0 must be finite and inside (-{bound}, {bound}) rad")
-        return SampleSolution(status, theta, iterations, bool(positive), step, residual,
-                              self._conservative and M is None, out, self._layout)
+        return _run_sample(self._nj, self._n_cables, self._robot, self._layout, tensions, gravity, F, M,
+                           self._mu, theta0, *self._settings)
 
 
 def friction_factors(mu: float, theta: FloatArray) -> FloatArray:

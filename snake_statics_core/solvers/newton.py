@@ -461,9 +461,10 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
         return _batch_single(params, load, sol.theta, max_iterations - it + 1, it - 1, xtol, max_backtracks)
     if status == 1:                                    # the batched solver's other steps may still find it:
         return _batch_single(params, load, start, max_iterations, 0, xtol, max_backtracks)   # as the batch
-    # a Cholesky factor exists only for a positive definite H: stable
-    H = sol.jacobian()
-    unstable = not positive and (bool(_unstable_batch(H[None])[0]) if sol.conservative else _unstable(H))
+    unstable = False
+    if not positive:                                   # a Cholesky factor exists only for a positive definite H
+        H = sol.jacobian()
+        unstable = bool(_unstable_batch(H[None])[0]) if sol.conservative else _unstable(H)
     if unstable and sol.conservative:                 # the search for a stable one, as in the batch
         stable = solve_newton_batch(params, T[None, :], g[None, :], theta0=None if start is None else start[None, :],
                                     xtol=xtol,
