@@ -57,7 +57,7 @@ from ..io.parameters import default
 from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
                               orientation_from_message, tensions_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_multiply
-from ..model.kinematics import ChainFrames, chain_frames
+from ..model.kinematics import chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
 from ..model.measured import tips_in_base
@@ -489,8 +489,7 @@ class Estimator:
             if single.converged and single.shape is not None:   # and its backbone, with the orientations
                 shape = (single.shape[0][None], single.shape[1][None])
             if one is not None and (compliance or shape is None):   # (the row's frames: only where read)
-                frames = ChainFrames(one.positions[None], one.rotations[None], one.contacts[None], one.axes[None],
-                                     one.tip[None])
+                frames = one.batch_of_one()
         elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
             results = BatchSolveResult.of_many([self._solve_one(p, terms=False) for p in prepared],
                                                self._settings.solver)
@@ -574,7 +573,7 @@ class Estimator:
         sampler = self._sampler
         load = prepared.load
         sol = None
-        if sampler is not None and not prepared.reset and max(load.tensions.tolist()) > 0.0:
+        if sampler is not None and not prepared.reset:
             sol = sampler.first(load.tensions, load.gravity)
         t2 = time.perf_counter()
         if sol is None:                                 # the general way (this sample, or this estimator)
@@ -596,8 +595,7 @@ class Estimator:
         if compliance:
             assert result is not None
             one = result.frames
-            frames = chain_frames(self.params, theta) if one is None else ChainFrames(
-                one.positions[None], one.rotations[None], one.contacts[None], one.axes[None], one.tip[None])
+            frames = chain_frames(self.params, theta) if one is None else one.batch_of_one()
             comp = tip_compliance(self.params, Load(load.tensions[None], load.gravity[None], self.params.mu), theta,
                                   frames=frames)
         backbone, path_q = sol.shape()

@@ -66,6 +66,11 @@ class ChainFrames:
     axes: FloatArray
     tip: FloatArray
 
+    def batch_of_one(self) -> ChainFrames:
+        """One sample's frames as a batch of one (a leading axis of length 1 on every array)."""
+        return ChainFrames(self.positions[None], self.rotations[None], self.contacts[None], self.axes[None],
+                           self.tip[None])
+
 
 class ChainCoefficients(NamedTuple):
     """Per-robot constants of :func:`chain` (cached per robot by :func:`chain_coefficients`).

@@ -503,9 +503,12 @@ class NewtonSampler:
                                     max_iterations=max_iterations, max_backtracks=max_backtracks, limit=_LIMIT)
 
     def first(self, tensions: FloatArray, gravity: FloatArray) -> SampleSolution | None:
-        """The compiled solve of one sample (tensions (n_cables,) [N], some > 0, calibrated; gravity (3,)
+        """The compiled solve of one sample (tensions (n_cables,) [N], calibrated; gravity (3,)
         [m/s^2] in base_link; the robot's cable friction and tip loads) from the cold start, where it
-        converged to a stable equilibrium; None otherwise."""
+        converged to a stable equilibrium; None otherwise, and where no tension is > 0 (:func:`solve_newton`
+        may then take the batched solver's way at once)."""
+        if not max(tensions.tolist(), default=0.0) > 0.0:
+            return None
         sol = self._sample.solve(tensions, gravity)
         return sol if sol.status == 0 and sol.positive else None
 
