@@ -16,9 +16,9 @@ esac
 
 venv=.venv
 python="${PYTHON:-python3}"
-# The project is reinstalled only when its packaging, its compiled code (the kernel, the CSV text), its
+# The project is reinstalled only when its packaging, its compiled code (the engine, the CSV text, the reader), its
 # executables (bin/: installed as copies) or its set of packages changes.
-key=$( (cat setup.py package.xml snake_statics_core/*/*.c bin/*; ls -d ./*/__init__.py) | sha256sum | cut -c1-16)
+key=$( (cat setup.py package.xml snake_statics_core/*/*.c snake_statics_core/*/*.h bin/*; ls -d ./*/__init__.py) | sha256sum | cut -c1-16)
 stamp="$venv/.snake-statics-installed-$key"
 if [ ! -x "$venv/bin/python" ]; then
   echo "setting up $venv (first run only)" >&2

@@ -9,8 +9,22 @@ from glob import glob
 from pathlib import Path
 
 from setuptools import Extension, find_packages, setup
+from setuptools.command.build_ext import build_ext
+
 
 PACKAGE = "snake_statics_ros"
+
+
+class BuildExt(build_ext):
+    """build_ext whose failure for want of a C compiler or Python's headers says so in one line."""
+
+    def run(self) -> None:
+        try:
+            super().run()
+        except Exception as err:                        # distutils' CompileError, CCompilerError, PlatformError
+            raise SystemExit(f"error: snake_statics_ros needs a C99 compiler (gcc or clang) and Python's headers "
+                             f"(Debian/Ubuntu: python3-dev; rosdep key python3-dev) to build its compiled engine: "
+                             f"{err}") from None
 
 
 def _tree(folder: str) -> list[tuple[str, list[str]]]:
@@ -46,17 +60,21 @@ setup(
         "test": ["pytest>=8", "hypothesis>=6", "colcon-common-extensions>=0.3", "mcap>=1.1", "mcap-ros2-support>=0.5",
                  "yourdfpy>=0.0.56"],
     },
-    # the model's compiled loops (snake_statics_core/model/kernel.c: the chain, the joint residuals and their
-    # Jacobian); C99 and the Python C API only, no numpy headers (arrays are taken through the buffer protocol);
-    # and the CSV writers' number formatting (snake_statics_core/io/csvtext.c: the bytes of Python's '%.17g', per row;
-    # 128-bit integers where the C compiler has them); and the reading of the tension input, sensor_msgs/JointState,
-    # from its CDR bytes (snake_statics_core/io/cdrread.c)
-    ext_modules=[Extension("snake_statics_core.model.kernel", ["snake_statics_core/model/kernel.c"],
+    # the compiled engine (snake_statics_core/native: the model, Newton's method, the sensitivity; C99 and the
+    # Python C API only, no numpy headers: arrays are taken through the buffer protocol); the CSV writers' number
+    # formatting (snake_statics_core/io/csvtext.c: the bytes of Python's '%.17g'; 128-bit integers where the
+    # compiler has them); the reading of the tension input, sensor_msgs/JointState, from its CDR bytes
+    # (snake_statics_core/io/cdrread.c)
+    ext_modules=[Extension("snake_statics_core.native._engine",
+                           [f"snake_statics_core/native/{name}.c" for name in ("module", "model", "linalg", "newton",
+                                                                               "sensitivity")],
+                           depends=["snake_statics_core/native/engine.h"],
                            extra_compile_args=["-O3", "-std=c99", "-fno-math-errno"], libraries=["m"]),
                  Extension("snake_statics_core.io.csvtext", ["snake_statics_core/io/csvtext.c"],
                            extra_compile_args=["-O2", "-std=c99"], libraries=["m"]),
                  Extension("snake_statics_core.io.cdrread", ["snake_statics_core/io/cdrread.c"],
                            extra_compile_args=["-O2", "-std=c99"])],
+    cmdclass={"build_ext": BuildExt},
     zip_safe=False,
     # the executables are the project's own wrappers (bin/), not generated console scripts: those import the
     # package before any of its code runs, and a Ctrl-C there was a traceback; setuptools points their

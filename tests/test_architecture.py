@@ -11,9 +11,10 @@ import snake_statics_core
 
 CORE = Path(snake_statics_core.__file__).parent
 #: The core's layers, lowest first: a module may import its own layer and the ones below it, never above.
+#: ``native`` is the compiled engine's Python mirror (numpy only), below the model that wraps it.
 #: ``io`` (formats) stands beside the analysis: it may read the model (to build robot parameters) and
 #: nothing of the solvers, the analysis, the diagnosis or the applications.
-LAYERS = {"errors": 0, "records": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5, "cli": 6}
+LAYERS = {"errors": 0, "records": 0, "native": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5, "cli": 6}
 #: What each layer may import besides its own and lower layers (io may not import the solvers' layer).
 NOT_FROM = {"io": {"solvers"}, "solvers": {"io"}}
 # the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots
@@ -88,6 +89,7 @@ def test_model_and_solver_modules_import_only_numpy_and_scipy():
 
 
 def test_layers_import_only_downward_and_no_private_name_crosses_a_module():
+    # (a package's __init__ may import its own private module: native/__init__.py wraps native/_engine)
     for path in CORE.rglob("*.py"):
         rel = path.relative_to(CORE)
         layer = _layer(rel)
@@ -98,7 +100,8 @@ def test_layers_import_only_downward_and_no_private_name_crosses_a_module():
             if target_layer is not None:
                 assert LAYERS[target_layer] <= LAYERS[layer], f"{rel} ({layer}) imports {target} from above"
                 assert target_layer not in NOT_FROM.get(layer, set()), f"{rel} ({layer}) imports {target}"
-            assert not (name.startswith("_") and not name.startswith("__")), f"{rel} imports private {name}"
+            own = rel.name == "__init__.py" and target == rel.parent.parts[0] and len(rel.parts) == 2
+            assert own or not (name.startswith("_") and not name.startswith("__")), f"{rel} imports private {name}"
 
 
 def test_core_imports_with_ros_and_bags_blocked():

@@ -1,14 +1,12 @@
-"""The estimator's two ways through a tension message give the same outcome, bit for bit.
+"""The node's one row and the replay's chunk go through the same code and give the same bits.
 
-``Estimator.estimate_message`` (the live node's step) takes the usual message,
-solved with Newton's method and converged at once to a stable equilibrium, the
-short way: the compiled solve alone, the batch of one formed only when ``last``
-is read. Every other message goes through ``Estimator.estimate``, as the replay's
-rows do. Two estimators fed the same random sequences (duplicates, time going
-back, stale and missing orientations, zero tensions, solves cut short, every
-combination of covariance and compliance; loads without a potential, which
-always take the general way), one by each way, must agree on every
-output, every counter, the history and the last outcome.
+``Estimator.estimate_message`` (the live node's step) prepares one message and
+estimates it as a batch of one; the replay prepares a chunk of messages and
+estimates them together (``Estimator.estimate``). Two estimators fed the same
+random sequences (duplicates, time going back, stale and missing orientations,
+zero tensions, solves cut short; loads without a potential; joint friction),
+one message by message and one in chunks of random sizes, must agree on every
+output, every counter, the history and the last outcome, bit for bit.
 """
 
 from __future__ import annotations
@@ -75,8 +73,9 @@ def _same_outcome(a: TensionOutcome | None, b: TensionOutcome | None) -> None:
     if a.result is not None or b.result is not None:
         assert a.result is not None and b.result is not None
         ra, rb = a.result, b.result
-        assert (ra.converged, ra.iterations, ra.residual, ra.solver, ra.unstable) == \
-            (rb.converged, rb.iterations, rb.residual, rb.solver, rb.unstable)
+        assert (ra.converged, ra.iterations, ra.solver, ra.unstable) == (rb.converged, rb.iterations, rb.solver,
+                                                                         rb.unstable)
+        np.testing.assert_array_equal(ra.residual, rb.residual)          # (NaN where there is none)
         _same(ra.theta, rb.theta)
         _same(ra.jacobian, rb.jacobian)
         assert (ra.terms is None) == (rb.terms is None)
@@ -85,19 +84,13 @@ def _same_outcome(a: TensionOutcome | None, b: TensionOutcome | None) -> None:
         ea, eb = a.estimate, b.estimate
         assert ea is not None and eb is not None
         for field in dataclasses.fields(ea):
-            _same(getattr(ea, field.name), getattr(eb, field.name))
-        _same(a.estimates.converged, b.estimates.converged)
-        _same(a.estimates.unstable, b.estimates.unstable)
-        assert list(a.estimates.solve.messages) == list(b.estimates.solve.messages)
-
-
-def _general(est: Estimator, msg: object, now: float, covariance: bool, compliance: bool) -> object:
-    """A tension message through prepare and estimate, as the replay's rows go."""
-    prepared = est.prepare(msg, now)
-    if isinstance(prepared, TensionOutcome):
-        return prepared
-    batch = est.estimate([prepared], now, covariance=covariance, compliance=compliance)
-    return batch if batch.converged[0] else est.last
+            x, y = getattr(ea, field.name), getattr(eb, field.name)
+            if field.name in ("tip_covariance", "compliance") and x is None:
+                continue                               # the live row computed it only where asked for
+            _same(x, y)
+        _same(a.estimates.converged[-1:], b.estimates.converged[-1:])      # (the batch it is the last row of)
+        _same(a.estimates.unstable[-1:], b.estimates.unstable[-1:])
+        assert a.estimates.solve.messages[-1] == b.estimates.solve.messages[-1]
 
 
 ROBOTS = {
@@ -107,6 +100,7 @@ ROBOTS = {
         base_tilt=(0.02, -0.01, 0.0), tip_mass=0.002, tip_force=(0.01, -0.02, 0.005)),
     "cable friction": dataclasses.replace(paper_data.experiment_robot(), mu=0.05),
     "a tip moment": dataclasses.replace(paper_data.experiment_robot(), tip_moment=(0.0, 0.001, 0.0)),
+    "joint friction": dataclasses.replace(paper_data.experiment_robot(), joint_friction=0.002),
 }
 SETTINGS = {
     "defaults": EstimatorSettings(),
@@ -122,50 +116,62 @@ CASES = [(r, s, seed, 120) for r in ROBOTS for s in SETTINGS if s != "paper's so
 
 
 @pytest.mark.parametrize(("robot", "setting", "seed", "n"), CASES)
-def test_the_short_way_and_the_general_way_agree_on_every_output_counter_and_outcome(robot, setting, seed, n,
-                                                                                       monkeypatch):
+def test_one_row_at_a_time_and_chunks_agree_on_every_output_counter_and_outcome(robot, setting, seed, n):
     params, settings = ROBOTS[robot], SETTINGS[setting]
     rng = np.random.default_rng(seed)
-    short, general = Estimator(params, settings), Estimator(params, settings)
-    general_ways = []                                  # how often the short estimator took the general way
-    estimate = Estimator.estimate
+    live, replay = Estimator(params, settings), Estimator(params, settings)
+    events = _events(rng, n)
+    rows: list[tuple[int, object]] = []                 # the live estimate of each tension message, in order
+    pending: list[tuple[object, float, int]] = []       # the replay's prepared messages not yet estimated
+    estimated = 0
 
-    def counted(self, *args, **kwargs):
-        if self is short:
-            general_ways.append(1)
-        return estimate(self, *args, **kwargs)
+    def flush() -> None:
+        if not pending:
+            return
+        batch = replay.estimate([p for p, _, _ in pending], [t for _, t, _ in pending], covariance=True,
+                                compliance=True)
+        for r, (_, _, k) in enumerate(pending):
+            kind, want, cov, comp = rows[k]
+            assert kind == "estimate" and batch.converged[r] == (want is not None)
+            if want is None:
+                continue
+            got = batch.row(r)
+            assert got.stamp_ns == want.stamp
+            for name in ("theta", "backbone", "path_orientations"):
+                _same(getattr(got, name if name != "path_orientations" else name), np.asarray(getattr(want, name))[0])
+            if cov:
+                _same(got.tip_covariance, want.tip_covariance[0])
+            if comp:
+                _same(got.compliance, want.compliance[0])
+        pending.clear()
 
-    monkeypatch.setattr(Estimator, "estimate", counted)
-    usual = 0
-    for i, (kind, msg, covariance, compliance) in enumerate(_events(rng, n)):
+    for i, (kind, msg, covariance, compliance) in enumerate(events):
         now = 0.001 * i
         if kind == "orientation":
-            a, b = short.orientation_message(msg, now), general.orientation_message(msg, now)
+            flush()
+            a, b = live.orientation_message(msg, now), replay.orientation_message(msg, now)
             assert (a is None) == (b is None)
             continue
-        before = len(general_ways)
-        row = short.estimate_message(msg, now, covariance=covariance, compliance=compliance)
-        ref = _general(general, msg, now, covariance, compliance)
-        if isinstance(ref, TensionOutcome):
-            assert isinstance(row, TensionOutcome)
-            assert (row.stamp, row.rejection, row.message) == (ref.stamp, ref.rejection, ref.message)
-        else:
-            assert not isinstance(row, TensionOutcome)
-            assert row.stamp == int(ref.stamps[0])
-            for name in ("theta", "backbone", "path_orientations", "tip_covariance", "compliance"):
-                _same(getattr(row, name), getattr(ref, name))
-            usual += len(general_ways) == before
-        _same_outcome(short.last, general.last)
-        assert short.counts.totals == general.counts.totals
-        assert short.rejections.totals == general.rejections.totals
-        assert list(short._history.stamps) == list(general._history.stamps)
-        for x, y in zip(short._history.tensions, general._history.tensions):
-            _same(x, y)
-        for x, y in zip(short._history.gravity, general._history.gravity):
-            _same(x, y)
-    estimated = short.counts.totals.get("estimated", 0)
-    if settings.solver == "newton" and not params.mu and not any(params.tip_moment):
-        assert usual >= estimated // 2 > 0              # the short way is the usual one, not an unused branch
-    else:
-        assert usual == 0 and estimated > 0
-
+        row = live.estimate_message(msg, now, covariance=covariance, compliance=compliance)
+        prepared = replay.prepare(msg, now)
+        if isinstance(prepared, TensionOutcome):
+            assert isinstance(row, TensionOutcome) and row.rejection is not None
+            assert (row.stamp, row.rejection, row.message) == (prepared.stamp, prepared.rejection, prepared.message)
+            rows.append(("rejected", None, False, False))
+            continue
+        estimated += not isinstance(row, TensionOutcome)
+        rows.append(("estimate", None if isinstance(row, TensionOutcome) else row, covariance, compliance))
+        pending.append((prepared, now, len(rows) - 1))
+        if rng.random() < 0.3 or params.joint_friction:   # chunks of random sizes (a history: in order anyway)
+            flush()
+            _same_outcome(live.last, replay.last)          # (the last message was estimated: both end on it)
+            assert live.counts.totals == replay.counts.totals
+            assert live.rejections.totals == replay.rejections.totals
+            assert list(live._history.stamps) == list(replay._history.stamps)
+            for x, y in zip(live._history.tensions, replay._history.tensions):
+                _same(x, y)
+    flush()
+    if rows and rows[-1][0] == "estimate":
+        _same_outcome(live.last, replay.last)
+    assert live.counts.totals == replay.counts.totals and live.rejections.totals == replay.rejections.totals
+    assert estimated > 0

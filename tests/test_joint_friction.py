@@ -9,7 +9,7 @@ from scipy.optimize import minimize
 from snake_statics_core import make_load, solve
 from snake_statics_core.model.equations import JointEquations
 from snake_statics_core.model.loads import potential_energy
-from snake_statics_core.solvers.joint_friction import incremental_step, solve_history
+from snake_statics_core.solvers.joint_friction import incremental_step
 
 
 def _oracle(params, load, prev, tau_c):
@@ -59,6 +59,17 @@ def test_a_stuck_joint_and_a_moving_one_in_one_step(experiment_robot):
     res = incremental_step(p, make_load(p, [0.98, 0.98, 0.98, 2.6]), prev, 2e-3)
     stuck = np.isclose(res.theta, prev, rtol=0.0, atol=1e-14)
     assert stuck.any() and (~stuck).any()
+
+
+def solve_history(params, loads, tau_c):
+    """The history by its definition (docs/CONVENTIONS.md, "Joint friction"): the first at rest, each later one
+    reached from the one before; after a sample without a state the next starts at rest again."""
+    out, prev = [], None
+    for load in loads:
+        res = solve(params, load) if prev is None else incremental_step(params, load, prev, tau_c)
+        out.append(res)
+        prev = res.theta if res.converged else None
+    return out
 
 
 def test_up_and_down_again_leaves_the_robot_elsewhere_than_where_it_started(experiment_robot):

@@ -258,7 +258,8 @@ def test_batched_cdr_is_byte_identical_to_rosbags(experiment_robot):
     path_q = np.concatenate([np.tile([0.0, 0.0, 0.0, 1.0], (25, 1, 1)), quats, quats[:, -1:, :]], axis=1)
     solved = BatchSolveResult(theta, np.ones(25, dtype=bool), np.zeros(25, dtype=np.int64), np.zeros(25), ("",) * 25,
                               "newton")
-    batch = pack_estimates(experiment_robot, stamps, solved, fr)
+    from snake_statics_core.model.kinematics import backbone_points
+    batch = pack_estimates(experiment_robot, stamps, solved, (backbone_points(experiment_robot, theta), path_q))
     ests = [batch.row(i) for i in range(25)]
     np.testing.assert_array_equal(batch.backbone, backbone)
     np.testing.assert_array_equal(batch.path_orientations, path_q)

@@ -16,7 +16,7 @@ from snake_statics_core.analysis.compliance import (LevelStatus, opposing_pairs,
 from snake_statics_core.errors import InputError, ParameterError
 from snake_statics_core.analysis.force_estimation import estimate_tip_forces
 from snake_statics_core.model.equations import JointEquations
-from snake_statics_core.solvers.newton import no_gravity_angles
+from snake_statics_core.model.equations import no_gravity_angles
 from snake_statics_core.model.loads import torque_scale
 
 from .test_properties import SETTINGS, quaternions, robots, tension_sets

@@ -76,28 +76,6 @@ def test_a_batch_of_covariances_equals_one_at_a_time(experiment_robot):
     np.testing.assert_allclose(together, each, rtol=1e-10, atol=1e-12 * np.abs(each).max())
 
 
-def test_the_compiled_entry_points_refuse_sizes_they_would_overrun():
-    """The kernel trusts no size passed beside a buffer: a buffer shorter than the sizes say is a ValueError,
-    never a read or a write past its end."""
-    import math
-    import pytest
-    from snake_statics_core.model import kernel
-    nj, nc = 11, 4
-    ones = lambda *shape: np.ones(shape)             # noqa: E731
-    with pytest.raises(ValueError, match="H holds 9 doubles, 121 needed"):
-        kernel.sensitivity(1, nj, nc, ones(nj), ones(nj), ones(nj, 3), ones(nj, 3), None, np.eye(3), ones(nj, nc),
-                           ones(nj, nc), ones(nc), np.eye(3), None, None, None, np.empty((nj, nc + 3)), None)
-    with pytest.raises(ValueError, match="D holds"):
-        kernel.sensitivity(2, nj, nc, ones(2, nj), ones(2, nj), ones(2, nj, 3), ones(2, nj, 3), None, ones(2, nj, nj),
-                           ones(nj, nc), ones(nj, nc), ones(2, nc), ones(2, 3, 3), None, None, None,
-                           np.empty((nj, nc + 3)), None)
-    with pytest.raises(ValueError, match="robot holds"):
-        kernel.newton_sample(nj, nc, True, np.empty(nj), np.ones(10), ones(nc), ones(3), None, None, 0.0, 1e-10,
-                             1e-7, 10, 10, math.pi / 2, np.empty(10_000))
-    with pytest.raises(ValueError, match="out holds"):
-        kernel.newton_sample(nj, nc, True, np.empty(nj), np.ones(10_000), ones(nc), ones(3), None, None, 0.0, 1e-10,
-                             1e-7, 10, 10, math.pi / 2, np.empty(100))
-
 def _reference_covariance(p, load, theta, q, tension_stddev, orientation_covariance):
     """The tip covariance in numpy array operations, apart from the compiled loop: J D Sigma D^T J^T with
     D = -H^-1 [d tau/d T, d tau/d g d g/d delta] from the equations' own tension and gravity Jacobians."""
@@ -116,7 +94,7 @@ def _reference_covariance(p, load, theta, q, tension_stddev, orientation_covaria
         R = R @ p.tilt_matrix
     g_norm = np.linalg.norm(load.gravity, axis=-1)
     A = np.swapaxes(R, -1, -2) @ skew(np.array([0.0, 0.0, -1.0])) * np.asarray(g_norm)[..., None, None]
-    d_tau_du[..., nc:] = eq.gravity_jacobian(terms) @ A
+    d_tau_du[..., nc:] = -np.cross(terms.w, terms.Q) @ A                 # tau_k holds -g . (w_k x Q_k)
     D = -np.linalg.solve(H, d_tau_du)
     sigma = np.zeros(theta.shape[:-1] + (nc + 3, nc + 3))
     sigma[..., :nc, :nc] = np.diag(np.broadcast_to(tension_stddev, (nc,)) ** 2)

@@ -92,47 +92,43 @@ def test_an_imu_mounted_rotated_gives_the_base_orientation_through_imu_rotation(
     assert np.abs(unmounted - expected).max() > 1e-3                # the mounting matters here
 
 
-def test_the_compiled_single_solve_gives_what_the_batch_and_the_equations_give(experiment_robot):
-    """One sample's compiled solve (model.equations.newton_sample: the sums h T, d T, the iteration, the
-    backbone and its quaternions in one call) against the batched solve, the equations' own residual terms
-    at its answer and the estimates packed from the chain, over random tensions, orientations, a tip force
-    and cable friction."""
+def test_the_single_solve_is_the_batch_and_its_terms_are_the_equations(experiment_robot):
+    """One sample's solve is the batched solve's row, bit for bit (one compiled iteration), and the terms, H
+    and backbone it returns are the equations' own at its answer and the chain's, over random tensions,
+    orientations, a tip force and cable friction."""
     from dataclasses import replace
-    from snake_statics_core.app.estimates import pack_estimates
     from snake_statics_core.model.equations import JointEquations
     from snake_statics_core.model.kinematics import chain_frames
-    from snake_statics_core.solvers import BatchSolveResult, solve_batch
+    from snake_statics_core.solvers import solve_batch
     rng = np.random.default_rng(21)
     robots = [experiment_robot, replace(experiment_robot, mu=0.05), replace(experiment_robot, tip_force=(0.0, 0.1, -0.2))]
-    handed_on = 0
     for robot in robots:
+        loads = []
         for _ in range(60):
             q = rng.normal(size=4)
-            load = make_load(robot, rng.uniform(0.3, 5.0, robot.n_cables), q / np.linalg.norm(q))
+            loads.append(make_load(robot, rng.uniform(0.3, 5.0, robot.n_cables), q / np.linalg.norm(q)))
+        batch = solve_batch(robot, np.array([ld.tensions for ld in loads]), np.array([ld.gravity for ld in loads]))
+        for i, load in enumerate(loads):
             res = solve(robot, load)
-            batch = solve_batch(robot, load.tensions[None], load.gravity[None])
-            assert res.converged and batch.converged[0]
-            np.testing.assert_allclose(res.theta, batch.theta[0], rtol=0, atol=1e-14)
-            if res.shape is None:               # the batched solver's other steps took it on: no compiled terms
-                handed_on += 1
-                continue
-            ref = JointEquations.from_load(robot, load).residual(res.theta)
-            for name, got, want in zip(ref._fields, res.terms, ref):
+            assert res.converged and batch.converged[i]
+            np.testing.assert_array_equal(res.theta, batch.theta[i])
+            eq = JointEquations.from_load(robot, load)
+            ref = eq.residual(res.theta)
+            for name in ("tau", "s", "c", "w", "Q", "gw", "e", "slope", "factors", "tip_arm", "fw", "rotations",
+                         "positions", "contacts", "tip"):
+                got, want = getattr(res.terms, name), getattr(ref, name)
                 assert (got is None) == (want is None), name
                 if got is not None:
-                    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15, err_msg=name)
-            packed = pack_estimates(robot, [1], BatchSolveResult.of(res), chain_frames(robot, res.theta[None]))
-            np.testing.assert_allclose(res.shape[0], packed.backbone[0], rtol=0, atol=1e-15)
-            np.testing.assert_allclose(res.shape[1], packed.path_orientations[0], rtol=0, atol=1e-15)
-            lean = solve(robot, load, terms=False)
-            assert lean.terms is None and np.array_equal(lean.theta, res.theta)
-    assert handed_on < 18, handed_on
+                    np.testing.assert_array_equal(got, want, err_msg=name)
+            np.testing.assert_array_equal(res.jacobian, eq.jacobian(ref, res.theta))
+            frames = chain_frames(robot, res.theta)
+            np.testing.assert_array_equal(res.shape[0][1:-1], frames.positions)
+            np.testing.assert_array_equal(res.shape[0][-1], frames.tip)
 
 
 def test_a_single_solve_forms_its_message_and_terms_when_read_and_stays_immutable(experiment_robot):
-    """The compiled single solve hands SolveResult its message and terms as functions (formed on first read):
-    read, they are what a result built with them as values holds, read twice they are the same objects, and
-    the result cannot be changed."""
+    """The compiled solve hands SolveResult its message as a function (formed on first read): read, it is what
+    a result built with it as a value holds, read twice the same object, and the result cannot be changed."""
     import pickle
 
     import pytest
@@ -147,8 +143,8 @@ def test_a_single_solve_forms_its_message_and_terms_when_read_and_stays_immutabl
     np.testing.assert_array_equal(res.frames.tip, res.terms.tip)
     with pytest.raises(AttributeError, match="immutable"):
         res.theta = np.zeros(experiment_robot.n_joints)
-    copy = pickle.loads(pickle.dumps(res))
-    assert copy.message == res.message and np.array_equal(copy.terms.tau, res.terms.tau)
+    copy = pickle.loads(pickle.dumps(res))         # (its terms stay behind: views of the engine's blocks)
+    assert copy.message == res.message and np.array_equal(copy.jacobian, res.jacobian) and copy.terms is None
     assert "converged=True" in repr(res)
 
 

@@ -39,12 +39,11 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from ..model.equations import JointEquations, joint_torque_jacobian, tip_jacobian
-from ..model.kinematics import ChainFrames, chain_frames
+from ..model.equations import JointEquations, JointTerms, no_gravity_angles, tip_jacobian
+from ..model.kinematics import chain_frames
 from ..model.loads import Load, base_gravity, true_tensions
 from ..model.params import RobotParams
 from ..solvers import solve_batch
-from ..solvers.newton import no_gravity_angles
 
 __all__ = ["force_sensitivity", "tip_compliance", "PrincipalCompliance",
            "principal_compliance", "opposing_pairs", "LevelStatus", "PretensionSweep", "pretension_sweep"]
@@ -52,24 +51,26 @@ __all__ = ["force_sensitivity", "tip_compliance", "PrincipalCompliance",
 FloatArray = npt.NDArray[np.float64]
 
 
-def force_sensitivity(params: RobotParams, load: Load, theta: FloatArray, *, frames: ChainFrames | None = None,
-                      jacobian: FloatArray | None = None) -> FloatArray:
+def force_sensitivity(params: RobotParams, load: Load, theta: FloatArray, *,
+                      terms: JointTerms | None = None) -> FloatArray:
     """S = d theta / d F = H^-1 J_p^T [rad/N], (..., n_joints, 3), at an equilibrium ``theta``.
 
-    ``load`` may be a batch (leading dimensions of ``theta``); ``jacobian`` is
-    H at ``theta`` if already known (e.g. ``SolveResult.jacobian`` is H one
-    converging step away, close enough for uncertainty, not for a test).
+    ``load`` may be a batch (leading dimensions of ``theta``); ``terms``: the joint equations' terms at ``theta``
+    with H in their blocks (a solve's), if already computed.
     """
     theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta) if frames is None else frames
-    H = joint_torque_jacobian(params, load, theta) if jacobian is None else np.asarray(jacobian, dtype=float)
-    Jp = tip_jacobian(params, theta, frames)[..., :3, :]                       # J_p = d p_tip / d theta
-    return np.linalg.solve(H, np.swapaxes(Jp, -1, -2))
+    if terms is None:
+        eq = JointEquations.from_load(params, load)
+        terms = eq.residual(theta)
+        eq.jacobian(terms, theta)
+    Jp = tip_jacobian(params, theta, terms.frames())[..., :3, :]            # J_p = d p_tip / d theta
+    return np.linalg.solve(terms.jacobian(), np.swapaxes(Jp, -1, -2))
 
 
-def tip_compliance(params: RobotParams, load: Load, theta: FloatArray, *, frames: ChainFrames | None = None,
-                   jacobian: FloatArray | None = None) -> FloatArray:
-    """C = d p_tip / d F = J_p H^-1 J_p^T [m/N], (..., 3, 3), in base_link.
+def tip_compliance(params: RobotParams, load: Load, theta: FloatArray, *,
+                   terms: JointTerms | None = None) -> FloatArray:
+    """C = d p_tip / d F = J_p H^-1 J_p^T [m/N], (..., 3, 3), in base_link; ``terms`` as for
+    :func:`force_sensitivity`.
 
     Examples
     --------
@@ -82,9 +83,12 @@ def tip_compliance(params: RobotParams, load: Load, theta: FloatArray, *, frames
     (True, True)
     """
     theta = np.asarray(theta, dtype=float)
-    frames = chain_frames(params, theta) if frames is None else frames
-    S = force_sensitivity(params, load, theta, frames=frames, jacobian=jacobian)
-    return tip_jacobian(params, theta, frames)[..., :3, :] @ S
+    if terms is None:
+        eq = JointEquations.from_load(params, load)
+        terms = eq.residual(theta)
+        eq.jacobian(terms, theta)
+    S = force_sensitivity(params, load, theta, terms=terms)
+    return tip_jacobian(params, theta, terms.frames())[..., :3, :] @ S
 
 
 @dataclass(frozen=True)
@@ -257,7 +261,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
             miss = frames.tip[:2] - held
             if np.max(np.abs(miss)) <= xtol:
                 T_levels[m], theta[m], tip[m], feasible[m] = Tm, th0, frames.tip, True
-                C[m] = tip_compliance(params, load, th0, frames=frames)
+                C[m] = tip_compliance(params, load, th0, terms=res.sample(0).terms)
                 status[m] = LevelStatus.HELD
                 break
             eq = JointEquations.from_load(params, load)

@@ -36,8 +36,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from ..model.equations import tip_jacobian
-from ..model.kinematics import chain_frames
+from ..model.equations import JointEquations, JointTerms, tip_jacobian
 from ..model.limits import MAX_POSITION, NOISE_ANGLE, NOISE_LENGTH, check_range
 from ..model.loads import Load
 from ..model.params import RobotParams
@@ -166,11 +165,16 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     alive = first.converged.copy()                 # rows whose model has an equilibrium at the current F
     theta[alive] = first.theta[alive]
 
-    def evaluate(rows: npt.NDArray[np.intp], F: FloatArray, th: FloatArray):
-        """Residuals, their Jacobian A (rows, m, 3) and the tips at equilibria ``th`` under F."""
-        frames = chain_frames(params, th)
+    def evaluate(rows: npt.NDArray[np.intp], F: FloatArray, th: FloatArray, terms: JointTerms | None):
+        """Residuals, their Jacobian A (rows, m, 3) and the tips at equilibria ``th`` under F (``terms``: the
+        solve's there, with H, or None)."""
         load = Load(T[rows], g[rows], params.mu if friction is None else friction, F)
-        S = force_sensitivity(params, load, th, frames=frames)          # (rows, nj, 3)
+        if terms is None:
+            eq = JointEquations.from_load(params, load)
+            terms = eq.residual(th)
+            eq.jacobian(terms, th)
+        frames = terms.frames()
+        S = force_sensitivity(params, load, th, terms=terms)            # (rows, nj, 3)
         C = tip_jacobian(params, th, frames)[:, :3, :] @ S              # (rows, 3, 3)
         pred = np.concatenate([frames.tip, th], axis=1)
         r = (pred - y[rows]) * w[rows]
@@ -183,7 +187,8 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     S = np.zeros((n, nj, 3))                    # d theta / d F [rad/N], to keep steps where Newton is at home
     tip = np.full((n, 3), np.nan)
     if active.size:
-        r[active], A[active], tip[active], S[active] = evaluate(active, force[active], theta[active])
+        r[active], A[active], tip[active], S[active] = evaluate(active, force[active], theta[active],
+                                                                 first.terms(active))
     lam = np.zeros(n)                           # Levenberg-Marquardt damping [1/N^2], per sample
     for _ in range(max_iterations):
         if active.size == 0:
@@ -214,7 +219,7 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
             better = np.zeros(pending.size, dtype=bool)
             good = np.flatnonzero(res.converged)                        # no equilibrium there: more damping
             if good.size:
-                rr, AA, tt, SS = evaluate(rows[good], trial[good], res.theta[good])
+                rr, AA, tt, SS = evaluate(rows[good], trial[good], res.theta[good], res.terms(good))
                 win = np.sum(rr ** 2, axis=1) <= chi_old[pending[good]] * (1.0 + 1e-12)
                 sel = good[win]
                 idx = rows[sel]

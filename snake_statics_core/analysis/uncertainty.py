@@ -28,10 +28,9 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..model import kernel
-from ..model.equations import JointEquations, JointTerms
+from .. import native
+from ..model.equations import JointEquations, JointTerms, rows_of
 from ..model.geometry import quaternion_to_matrix, skew
-from ..model.kinematics import ChainFrames, chain_frames
 from ..model.loads import Load
 from ..model.params import RobotParams
 
@@ -41,14 +40,16 @@ FloatArray = npt.NDArray[np.float64]
 
 
 def _inputs(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike,
-            terms: JointTerms | None, jacobian: FloatArray | None, rotation: FloatArray | None
-            ) -> tuple[tuple[int, ...], JointTerms, FloatArray, FloatArray, FloatArray]:
-    """(leading dims, terms, H, active tension gains (..., n_cables), d g_base / d delta (..., 3, 3)) of samples."""
+            terms: JointTerms | None, rotation: FloatArray | None
+            ) -> tuple[tuple[int, ...], JointTerms, FloatArray, FloatArray]:
+    """(leading dims, terms with H in their blocks, active tension gains (rows, n_cables), d g_base / d delta
+    (rows, 3, 3)) of samples."""
     lead = theta.shape[:-1]
-    if terms is None or jacobian is None:
+    rows = math.prod(lead)
+    if terms is None:
         eq = JointEquations.from_load(params, load)
-        terms = eq.residual(theta) if terms is None else terms
-        jacobian = eq.jacobian(terms, theta) if jacobian is None else jacobian
+        terms = eq.residual(theta)
+        eq.jacobian(terms, theta)
     nc = params.n_cables
     if params.calibrated_tensions:                  # a cable floored at 0 N does not feel its load cell
         active = np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
@@ -63,35 +64,21 @@ def _inputs(params: RobotParams, load: Load, theta: FloatArray, orientation: npt
         A = R.T @ _DOWN_SKEW * math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
     else:
         A = np.swapaxes(R, -1, -2) @ _DOWN_SKEW * np.linalg.norm(g, axis=-1)[..., None, None]
-    return lead, terms, np.asarray(jacobian, dtype=float), active, A
+    return lead, terms, rows_of(active, lead, rows, (nc,)), rows_of(A, lead, rows, (3, 3))
 
 
-def _compiled(params: RobotParams, lead: tuple[int, ...], terms: JointTerms, H: FloatArray, active: FloatArray,
-              A: FloatArray, tip: FloatArray | None = None, contacts: FloatArray | None = None,
-              sigma: FloatArray | None = None) -> tuple[FloatArray, FloatArray | None]:
-    """D (..., n_joints, n_cables + 3) and, with tip, contacts and sigma, the tip covariance (..., 6, 6):
-    the compiled loop over the samples (``kernel.c``, ``sensitivity``)."""
+def _compiled(params: RobotParams, lead: tuple[int, ...], terms: JointTerms, active: FloatArray, A: FloatArray,
+              mu: float, sigma: FloatArray | None = None) -> tuple[FloatArray, FloatArray | None]:
+    """D (..., n_joints, n_cables + 3) and, with sigma, the tip covariance (..., 6, 6): the compiled loop over
+    the samples (``native/sensitivity.c``) on the terms' blocks (which hold H)."""
     nj, nc = params.n_joints, params.n_cables
-    rows = math.prod(lead)
-
-    def per_row(value: FloatArray | None, tail: tuple[int, ...]) -> FloatArray | None:
-        if value is None:
-            return None
-        if isinstance(value, np.ndarray) and value.shape == lead + tail and value.dtype == np.float64 \
-                and value.flags.c_contiguous:            # (one sample's arrays, usually: as they are)
-            return value
-        return np.ascontiguousarray(np.broadcast_to(value, lead + tail), dtype=float)
-
-    D = np.empty(lead + (nj, nc + 3))
-    cov = None if sigma is None else np.empty(lead + (6, 6))
-    ok = kernel.sensitivity(rows, nj, nc, per_row(terms.s, (nj,)), per_row(terms.c, (nj,)), per_row(terms.w, (nj, 3)),
-                            per_row(terms.Q, (nj, 3)), per_row(terms.factors, (nj,)), per_row(H, (nj, nj)),
-                            params.hole_heights, params.hole_offsets, per_row(active, (nc,)),
-                            per_row(A, (3, 3)), per_row(tip, (3,)), per_row(contacts, (nj, 3)),
-                            per_row(sigma, (nc + 3, nc + 3)), D, cov)
-    if not ok:
+    rows = terms.blocks.shape[0]
+    D = np.empty((rows, nj, nc + 3))
+    cov = None if sigma is None else np.empty((rows, 6, 6))
+    S = None if sigma is None else rows_of(sigma, lead, rows, (nc + 3, nc + 3))
+    if not native.sensitivity(params.engine, terms.blocks, mu, active, A, S, D, cov):
         raise np.linalg.LinAlgError("Singular matrix: d tau/d theta at the equilibrium")
-    return D, cov
+    return D.reshape(lead + (nj, nc + 3)), None if cov is None else cov.reshape(lead + (6, 6))
 
 
 #: [(0, 0, -1)]_x: with R^T and |g|, d g_base / d delta
@@ -100,7 +87,7 @@ _DOWN_SKEW = skew(np.array([0.0, 0.0, -1.0]))
 
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
                       orientation: npt.ArrayLike, terms: JointTerms | None = None,
-                      jacobian: FloatArray | None = None, rotation: FloatArray | None = None) -> FloatArray:
+                      rotation: FloatArray | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (..., n_joints, n_cables + 3); leading dims of ``theta`` (..., n_joints),
     of the load and of ``orientation`` (..., 4) are samples.
 
@@ -108,12 +95,11 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     cell's ``tension_gain``; zero for a cable whose calibrated tension is
     floored at 0), then the world-frame tilt of the base about x, y, z
     [rad/rad] (the IMU's error, before the robot's ``base_tilt``).
-    ``terms`` and ``jacobian``: the joint equations' terms and d tau/d theta at
-    ``theta``, if already computed (e.g. ``SolveResult.terms`` and ``.jacobian``);
-    ``rotation``: R(q_wb) of ``orientation``, if already computed. d tau/d u is
-    [d tau/d T (the equations' tension Jacobian), d tau/d g d g/d delta] and D is
-    -H^-1 d tau/d u, per sample in a compiled loop (``kernel.c``; tests/test_uncertainty.py
-    holds it to finite differences).
+    ``terms``: the joint equations' terms at ``theta`` with d tau/d theta in their blocks, if already computed
+    (a solve's: ``SolveResult.terms``, ``BatchSolveResult.terms()``); ``rotation``: R(q_wb) of ``orientation``,
+    if already computed. d tau/d u is [d tau/d T (the equations' tension Jacobian), d tau/d g d g/d delta] and D
+    is -H^-1 d tau/d u, per sample in a compiled loop (``native/sensitivity.c``; tests/test_uncertainty.py holds
+    it to finite differences).
 
     Raises
     ------
@@ -121,15 +107,14 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
         d tau/d theta is singular.
     """
     theta = np.asarray(theta, dtype=float)
-    lead, terms, H, active, A = _inputs(params, load, theta, orientation, terms, jacobian, rotation)
-    return _compiled(params, lead, terms, H, active, A)[0]
+    lead, terms, active, A = _inputs(params, load, theta, orientation, terms, rotation)
+    return _compiled(params, lead, terms, active, A, load.friction)[0]
 
 
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
                    tension_stddev: float | FloatArray = 0.0,
                    orientation_covariance: FloatArray | None = None,
-                   frames: ChainFrames | None = None, terms: JointTerms | None = None,
-                   jacobian: FloatArray | None = None) -> FloatArray:
+                   terms: JointTerms | None = None) -> FloatArray:
     """6 x 6 tip-pose covariance [m^2, m rad, rad^2] from the input noise: (..., 6, 6) for samples (..., n_joints).
 
     J D Sigma_u D^T J^T made symmetric, with J the tip Jacobian
@@ -141,8 +126,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     tension_stddev : float or (n_cables,) [N], independent per cable.
     orientation_covariance : (..., 3, 3) [rad^2] of the base orientation (world-frame
         rotation about x, y, z, as sensor_msgs/Imu), or None for none.
-    frames : the chain's frames at ``theta``, if already computed.
-    terms, jacobian : the joint equations' terms and d tau/d theta at ``theta``, if already computed.
+    terms : the joint equations' terms at ``theta`` with d tau/d theta in their blocks, if already computed.
     """
     nc = params.n_cables
     theta = np.asarray(theta, dtype=float)
@@ -156,8 +140,7 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
         sigma_u[..., :nc, :nc] = np.diag(sd * sd)
     if orientation_covariance is not None:
         sigma_u[..., nc:, nc:] = np.asarray(orientation_covariance, dtype=float)
-    lead, terms, H, active, A = _inputs(params, load, theta, orientation, terms, jacobian, None)
-    frames = chain_frames(params, theta) if frames is None else frames
-    _, cov = _compiled(params, lead, terms, H, active, A, frames.tip, frames.contacts, sigma_u)
+    lead, terms, active, A = _inputs(params, load, theta, orientation, terms, None)
+    _, cov = _compiled(params, lead, terms, active, A, load.friction, sigma_u)
     assert cov is not None
     return cov

@@ -16,8 +16,6 @@ import numpy as np
 import numpy.typing as npt
 
 from ..io.conversions import joint_names
-from ..model.geometry import matrix_to_quaternion
-from ..model.kinematics import ChainFrames
 from ..model.params import RobotParams
 from ..records import make_record
 from ..solvers import BatchSolveResult
@@ -112,32 +110,20 @@ def _joint_names(n_joints: int) -> tuple[str, ...]:
     return tuple(joint_names(n_joints))
 
 
-def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolveResult, frames: ChainFrames | None,
-                   *, tip_covariance: FloatArray | None = None, compliance: FloatArray | None = None,
-                   solve_time: float = 0.0,
-                   shape: tuple[FloatArray, FloatArray] | None = None) -> Estimates:
-    """The estimates of a solved batch; ``frames`` (k, ...) is the chain at the converged rows' angles, in order,
-    and ``tip_covariance`` (k, 6, 6), ``compliance`` (k, 3, 3) are theirs (None = not computed). ``shape``, the
-    backbone (k, n_links + 2, 3) and its orientations (k, n_links + 2, 4) as the solver formed them, stands
-    for what they are made of here from ``frames`` (which may then be None)."""
+def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolveResult,
+                   shape: tuple[FloatArray, FloatArray] | None, *, tip_covariance: FloatArray | None = None,
+                   compliance: FloatArray | None = None, solve_time: float = 0.0) -> Estimates:
+    """The estimates of a solved batch; ``shape`` is the backbone (k, n_links + 2, 3) and its orientations
+    (k, n_links + 2, 4) at the converged rows' angles, in order, as the engine formed them (None where none
+    converged), and ``tip_covariance`` (k, 6, 6), ``compliance`` (k, 3, 3) are theirs (None = not computed)."""
     converged = np.asarray(solve.converged)
     n, nl = len(converged), params.n_links
     every = bool(converged[0]) if n == 1 else bool(converged.all())      # (one row: no numpy reduction)
     ok = None if every else np.flatnonzero(converged)   # None: every row (the node's one row)
-    k = n if ok is None else len(ok)
-
-    if shape is not None:
-        backbone, path_q = shape
+    if shape is None:
+        backbone, path_q = np.empty((0, nl + 2, 3)), np.empty((0, nl + 2, 4))
     else:
-        assert frames is not None
-        backbone = np.empty((k, nl + 2, 3))                 # base origin, link centres, tip
-        backbone[:, 0] = 0.0
-        backbone[:, 1:-1] = frames.positions
-        backbone[:, -1] = frames.tip
-        path_q = np.empty((k, nl + 2, 4))                   # the base's pose (identity), the links', the tip's
-        path_q[:, 0] = (0.0, 0.0, 0.0, 1.0)
-        path_q[:, 1:-1] = matrix_to_quaternion(frames.rotations)            # (k, n_links, 4)
-        path_q[:, -1] = path_q[:, -2]
+        backbone, path_q = shape
     theta = solve.theta if ok is None else solve.theta[ok]
     stamps = np.asarray(stamps, dtype=np.int64)
     if ok is None:                                  # every row: the arrays as they are (the node's one row)

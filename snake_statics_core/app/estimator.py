@@ -52,21 +52,18 @@ import numpy.typing as npt
 
 from ..analysis.compliance import tip_compliance
 from ..analysis.uncertainty import tip_covariance
+from ..model.equations import JointEquations
 from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
 from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
                               orientation_from_message, tensions_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_multiply
-from ..model.kinematics import chain_frames
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
 from ..model.loads import Load, load_of
 from ..model.measured import tips_in_base
-from ..model.equations import SampleSolution
 from ..model.params import RobotParams
 from ..records import make_record
-from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch, solve_newton
-from ..solvers.newton import NewtonSampler
-from ..solvers.joint_friction import incremental_step
+from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve_batch, solve_sequence
 from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -271,10 +268,28 @@ class PairedMeasurement:
     gravity: FloatArray
 
 
-def _estimated(stamp: int, messages: Sequence[str], i: int, prepared: Prepared, result: SolveResult,
-               estimates: Estimates, solve_time: float) -> TensionOutcome:
-    """The outcome of a row :meth:`Estimator.estimate` solved (formed when read: its message too)."""
-    return TensionOutcome(stamp, None, messages[i], prepared, result, estimates, solve_time)
+def _estimated(prepared: Prepared, results: BatchSolveResult, i: int, estimates: Estimates,
+               solve_time: float) -> TensionOutcome:
+    """The outcome of row ``i`` of a batch :meth:`Estimator.estimate` solved (formed when read: its message too)."""
+    return TensionOutcome(prepared.stamp, None, results.messages[i], prepared, results.sample(i), estimates,
+                          solve_time)
+
+
+def _stacked_load(rows: Sequence[Prepared], mu: float) -> Load:
+    """The loads of prepared samples as one batch (rows)."""
+    if len(rows) == 1:
+        load = rows[0].load
+        return Load(load.tensions[None], load.gravity[None], mu)
+    return Load(np.array([p.load.tensions for p in rows]), np.array([p.load.gravity for p in rows]), mu)
+
+
+#: the converged rows of a batch of one, and none (read-only)
+_FIRST, _NONE = np.arange(1), np.arange(0)
+_FIRST.setflags(write=False)
+_NONE.setflags(write=False)
+#: the covariance of an orientation given without one (the setting, before any IMU)
+_NO_COVARIANCE = np.zeros((3, 3))
+_NO_COVARIANCE.setflags(write=False)
 
 
 class _History:
@@ -327,7 +342,6 @@ class Estimator:
         self._cable_list = list(self._cables)          # (the form a message's names compare equal to)
         self._settings = settings
         self._solver_options = settings.solver_options()
-        self._sampler = self._sampler_of(settings)
         self.counts = Counters(window)
         self.rejections = Counters(window)
         self._last_stamp = -1
@@ -362,16 +376,6 @@ class Estimator:
         self._cable_list = list(self._cables)
         self._settings = new
         self._solver_options = new.solver_options()
-        self._sampler = self._sampler_of(new)
-
-    def _sampler_of(self, settings: EstimatorSettings) -> NewtonSampler | None:
-        """The single-sample Newton of :meth:`estimate_message`'s usual way, or None where every message takes
-        the general one: another solver, joint friction, or loads without a potential (cable friction, a tip
-        moment), whose H is not symmetric (the compiled solve's Cholesky test of stability needs it)."""
-        p = self.params
-        if settings.solver != "newton" or p.joint_friction > 0.0 or p.mu or any(p.tip_moment):
-            return None
-        return NewtonSampler(self.params, **settings.solver_options())
 
     def _cable_names(self, settings: EstimatorSettings) -> tuple[str, ...]:
         """The configured cable names (cable_1..cable_N by default), one per cable, or InputError."""
@@ -468,175 +472,100 @@ class Estimator:
 
     def estimate(self, prepared: Sequence[Prepared], now: float | Sequence[float] | None = None, *,
                  covariance: bool = True, compliance: bool = False) -> Estimates:
-        """Solve prepared samples, in order, and build their estimates: one row (the node) or a chunk (the replay).
+        """Solve prepared samples, in order, and build their estimates: one row (the node) or a chunk (the replay),
+        through the same code.
 
-        Every sample is solved from the cold start (see the policy), one alone or several batched; with
-        joint friction (``joint_friction`` > 0) each is reached from the state before it (the state is
-        kept here, and starts at rest again where time went back). The rows' counters and the solved-sample
-        history (cleared where time went back) are kept here. ``now`` [s] is one time for every row or one
-        per row; ``covariance`` and ``compliance`` False leave those None (the node, when nobody
-        subscribes to them).
+        Every sample is solved from the cold start (see the policy), batched; with joint friction
+        (``joint_friction`` > 0) each is reached from the state before it (the state is kept here, and starts
+        at rest again where time went back). The rows' counters and the solved-sample history (cleared where
+        time went back) are kept here. ``now`` [s] is one time for every row or one per row; ``covariance`` and
+        ``compliance`` False leave those None (the node, when nobody subscribes to them).
         """
         n = len(prepared)
         one_time = now is None or isinstance(now, (float, int)) or np.ndim(now) == 0    # (a float first: the node's)
         times = [self._now(now)] * n if one_time else [float(v) for v in now]
         t0 = time.perf_counter()
-        single, one, frames, shape = None, None, None, None     # one: the single row's chain, frames: the rows'
-        if n == 1:
-            single = self._solve_one(prepared[0], terms=covariance)
-            results = BatchSolveResult.of(single)
-            one = single.frames if single.converged else None   # the solver's own chain at its answer
-            if single.converged and single.shape is not None:   # and its backbone, with the orientations
-                shape = (single.shape[0][None], single.shape[1][None])
-            if one is not None and (compliance or shape is None):   # (the row's frames: only where read)
-                frames = one.batch_of_one()
-        elif self.params.joint_friction > 0.0:              # a history: each from the state before it, in order
-            results = BatchSolveResult.of_many([self._solve_one(p, terms=False) for p in prepared],
-                                               self._settings.solver)
-        else:
-            T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
-            G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
-            cfg = self._settings
-            results = solve_batch(self.params, T, G, solver=cfg.solver, **cfg.solver_options())
+        results = self._solve(prepared)
         solve_time = time.perf_counter() - t0
-        ok = (np.arange(1) if single.converged else np.arange(0)) if single is not None \
-            else np.flatnonzero(results.converged)
-        if frames is None and (shape is None or compliance):
-            frames = chain_frames(self.params, results.theta[ok])
-        cov = comp = None
-        if covariance and ok.size == 1:
-            i = int(ok[0])
-            cov = self._covariance_one(prepared[i], results.theta[i], single)
-        elif covariance and ok.size:                       # every row at once (a chunk of the replay)
-            rows = [prepared[i] for i in ok]
-            q_cov = np.array([np.zeros((3, 3)) if p.orientation_covariance is None else p.orientation_covariance
-                              for p in rows])
-            load = Load(np.array([p.load.tensions for p in rows]), np.array([p.load.gravity for p in rows]),
-                        self.params.mu)
-            cov = tip_covariance(self.params, load, results.theta[ok], np.array([p.orientation for p in rows]),
-                                 tension_stddev=self._settings.tension_stddev, orientation_covariance=q_cov,
-                                 frames=frames)
-        if compliance and ok.size:
-            T = np.array([prepared[i].load.tensions for i in ok])
-            G = np.array([prepared[i].load.gravity for i in ok])
-            comp = tip_compliance(self.params, Load(T, G, self.params.mu), results.theta[ok], frames=frames)
-        out = pack_estimates(self.params, [p.stamp for p in prepared], results, frames, tip_covariance=cov,
-                             compliance=comp, solve_time=solve_time, shape=shape)
+        converged = results.converged
+        ok = (_FIRST if converged[0] else _NONE) if n == 1 else np.flatnonzero(converged)
+        terms = cov = comp = None
+        if ok.size:
+            rows = prepared if n == 1 else [prepared[i] for i in ok]
+            theta = results.theta if n == 1 else results.theta[ok]
+            load = _stacked_load(rows, self.params.mu)
+            # the solver's own terms and H at its answers; where it keeps none (joint friction, the paper's
+            # solver), those of the model without joint friction at the states
+            terms = results.terms(None if n == 1 else ok) if results.blocks is not None else None
+            if terms is None:
+                eq = JointEquations.from_load(self.params, load)
+                terms = eq.residual(theta)
+                eq.jacobian(terms, theta)
+            if covariance:
+                q = np.array([p.orientation for p in rows])
+                q_cov = None if all(p.orientation_covariance is None for p in rows) else np.array(
+                    [_NO_COVARIANCE if p.orientation_covariance is None else p.orientation_covariance for p in rows])
+                cov = tip_covariance(self.params, load, theta, q, tension_stddev=self._settings.tension_stddev,
+                                     orientation_covariance=q_cov, terms=terms)
+            if compliance:
+                comp = tip_compliance(self.params, load, theta, terms=terms)
+        out = pack_estimates(self.params, [p.stamp for p in prepared], results,
+                             None if terms is None else terms.shape(), tip_covariance=cov, compliance=comp,
+                             solve_time=solve_time)
+        history = self._history
         for i, p in enumerate(prepared):                   # in order: the history follows the timeline
             if p.reset:
-                self._history.clear()
-            if out.converged[i]:
-                self._history.add(p.stamp, p.load.tensions, p.load.gravity)
+                history.clear()
+            if converged[i]:
+                history.add(p.stamp, p.load.tensions, p.load.gravity)
                 self.counts.add("estimated", times[i])
             else:
                 self.reject(Rejection.NO_EQUILIBRIUM, times[i])
         last = n - 1
-        result = single if single is not None else results.sample(last)
-        if out.converged[last]:
-            self._last_estimated = functools.partial(_estimated, prepared[last].stamp, results.messages, last,
-                                                     prepared[last], result, out, solve_time)
+        if converged[last]:
+            self._last_estimated = functools.partial(_estimated, prepared[last], results, last, out, solve_time)
         else:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
-                                       f"{results.messages[last]}", prepared[last], result, solve_time=solve_time)
+                                       f"{results.messages[last]}", prepared[last], results.sample(last),
+                                       solve_time=solve_time)
         return out
 
-    def _covariance_one(self, prepared: Prepared, theta: FloatArray, single: SolveResult | None) -> FloatArray:
-        """The tip pose's covariance (1, 6, 6) of one solved sample; ``single``, its own solve's result, gives
-        the equations' terms, H and chain at its answer (None: formed here)."""
-        t = None if single is None else single.terms
-        return tip_covariance(self.params, prepared.load, theta, prepared.orientation,
-                              tension_stddev=self._settings.tension_stddev,
-                              orientation_covariance=prepared.orientation_covariance,
-                              frames=None if single is None else single.frames, terms=t,
-                              jacobian=None if t is None else single.jacobian)[None]
+    def _solve(self, prepared: Sequence[Prepared]) -> BatchSolveResult:
+        """The equilibria of prepared samples, in order: every one from the cold start, in one batch; with joint
+        friction each reached from the state before it (:func:`~snake_statics_core.solvers.solve_sequence`)."""
+        cfg = self._settings
+        n = len(prepared)
+        if n == 1:
+            load = prepared[0].load
+            T, G = load.tensions[None], load.gravity[None]
+        else:
+            T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
+            G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
+        resets = None if self.params.joint_friction <= 0.0 else [p.reset for p in prepared]
+        results, self._state = solve_sequence(self.params, T, G, state=self._state, resets=resets, solver=cfg.solver,
+                                              **self._solver_options)
+        return results
 
     def estimate_message(self, msg: Any, now: float | None = None, *, covariance: bool = True,
                          compliance: bool = False) -> RowEstimate | TensionOutcome:
         """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message (the live node's step): its
         outputs, or the rejecting :class:`TensionOutcome` (``no_equilibrium`` too). :attr:`last` is its
-        outcome either way.
-
-        The usual message, solved with Newton's method (loads with a potential, no joint friction) and
-        converged at once to a stable equilibrium, takes a shorter way to the same result: the compiled solve alone
-        (:class:`~snake_statics_core.solvers.newton.NewtonSampler`), without the batch of one
-        :meth:`estimate` packs (formed when :attr:`last` is read). Every other message, from the same
-        :meth:`prepare`, is :meth:`estimate`'s (the compiled solve then runs again: a sample it did not finish
-        is rare). The two ways give the same bits, counters and history (tests/test_estimator_paths.py).
-        """
+        outcome either way (formed when read)."""
         now = self._now(now)
         t0 = time.perf_counter()
         prepared = self.prepare(msg, now)
         t1 = time.perf_counter()
         if isinstance(prepared, TensionOutcome):
             return prepared
-        sampler = self._sampler
-        load = prepared.load
-        sol = None
-        if sampler is not None and not prepared.reset:
-            sol = sampler.first(load.tensions, load.gravity)
-        t2 = time.perf_counter()
-        if sol is None:                                 # the general way (this sample, or this estimator)
-            batch = self.estimate([prepared], now, covariance=covariance, compliance=compliance)
-            if not batch.converged[0]:
-                out = self.last
-                assert out is not None
-                return out
-            t3 = time.perf_counter()
-            return RowEstimate(prepared.stamp, batch.theta, batch.backbone, batch.path_orientations,
-                               batch.tip_covariance, batch.compliance, t1 - t0, batch.solve_time,
-                               t3 - t1 - batch.solve_time)
-        solve_time = t2 - t1
-        # as estimate: the solver's terms where the covariance reads them, its chain (or the chain) for the compliance
-        result = sampler.result(sol, terms=covariance) if covariance or compliance else None
-        theta = sol.theta[None]
-        cov = None if not covariance else self._covariance_one(prepared, sol.theta, result)
-        comp = None
-        if compliance:
-            assert result is not None
-            one = result.frames
-            frames = chain_frames(self.params, theta) if one is None else one.batch_of_one()
-            comp = tip_compliance(self.params, Load(load.tensions[None], load.gravity[None], self.params.mu), theta,
-                                  frames=frames)
-        backbone, path_q = sol.shape()
-        self._history.add(prepared.stamp, load.tensions, load.gravity)
-        self.counts.add("estimated", now)
-        self._state = None
-        self._last_estimated = functools.partial(self._estimated_one, sampler, prepared, sol, result, cov, comp,
-                                                 solve_time)
-        return RowEstimate(prepared.stamp, theta, backbone[None], path_q[None], cov, comp, t1 - t0, solve_time,
-                           time.perf_counter() - t2)
-
-    @staticmethod
-    def _estimated_one(sampler: NewtonSampler, prepared: Prepared, sol: SampleSolution, result: SolveResult | None,
-                       cov: FloatArray | None, comp: FloatArray | None, solve_time: float) -> TensionOutcome:
-        """The outcome of a message :meth:`estimate_message` solved the usual way: what :meth:`estimate`
-        would have left (formed when :attr:`last` is read, by the sampler that solved it, whatever the
-        settings are by then; ``result`` None: without the solver's terms)."""
-        if result is None:
-            result = sampler.result(sol, terms=False)
-        backbone, path_q = sol.shape()
-        estimates = pack_estimates(sampler.params, [prepared.stamp], BatchSolveResult.of(result), None,
-                                   tip_covariance=cov, compliance=comp, solve_time=solve_time,
-                                   shape=(backbone[None], path_q[None]))
-        return TensionOutcome(prepared.stamp, None, result.message, prepared, result, estimates, solve_time)
-
-    def _solve_one(self, prepared: Prepared, *, terms: bool = True) -> SolveResult:
-        """Solve one sample from the cold start (with joint friction: from the state before it); ``terms``
-        False: Newton need not return its equations' terms (the covariance reads them; with joint friction
-        they are those of the frictionless model at the state)."""
-        cfg = self._settings
-        tau_c = self.params.joint_friction
-        if prepared.reset:                                 # time went back: the robot starts at rest again
-            self._state = None
-        if tau_c > 0.0 and self._state is not None:        # joint friction: from the state before (hysteresis)
-            res = incremental_step(self.params, prepared.load, self._state, tau_c)
-        elif cfg.solver == "newton":
-            res = solve_newton(self.params, prepared.load, terms=terms, **self._solver_options)
-        else:
-            res = solve(self.params, prepared.load, solver=cfg.solver, **self._solver_options)
-        self._state = res.theta.copy() if res.converged and tau_c > 0.0 else None   # (read only then)
-        return res
+        batch = self.estimate([prepared], now, covariance=covariance, compliance=compliance)
+        if not batch.converged[0]:
+            out = self.last
+            assert out is not None
+            return out
+        return RowEstimate(prepared.stamp, batch.theta, batch.backbone, batch.path_orientations,
+                           batch.tip_covariance, batch.compliance, t1 - t0, batch.solve_time,
+                           time.perf_counter() - t1 - batch.solve_time)
 
     def warm_up(self) -> TensionOutcome:
         """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.

@@ -17,8 +17,7 @@ from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
 from ..model.kinematics import chain_frames, tip_pose
 from ..model.loads import Load, batch_inputs, make_load
-from ..solvers import DEFAULT_SOLVER, BatchSolveResult, solve, solve_batch
-from ..solvers.joint_friction import solve_history
+from ..solvers import DEFAULT_SOLVER, solve, solve_sequence
 from .args import add_solver_option, floats, vector
 from .progress import progress
 
@@ -71,8 +70,8 @@ def _solve_one(args: argparse.Namespace) -> int:
         loads = "" if force is None and moment is None else f" and tip load {force or [0, 0, 0]} N, " \
                                                              f"{moment or [0, 0, 0]} N m"
         raise NoEquilibriumError(f"no equilibrium for tensions {tensions} N{loads}: {res.message}")
-    tip, quat = tip_pose(params, res.theta)
-    C = tip_compliance(params, load, res.theta)
+    tip, quat = tip_pose(params, res.theta) if res.shape is None else (res.shape[0][-1], res.shape[1][-1])
+    C = tip_compliance(params, load, res.theta, terms=res.terms)
     out = {"theta": res.theta.tolist(), "tip_position": tip.tolist(), "tip_orientation": quat.tolist(),
            "converged": res.converged, "unstable": res.unstable, "iterations": res.iterations,
            "residual": res.residual, "solver": res.solver, "tip_compliance": C.tolist(),
@@ -134,24 +133,21 @@ def _solve_file(args: argparse.Namespace) -> int:
             T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
             if params.joint_friction > 0.0:                  # the rows are one history, in time order
                 last_stamp = _check_in_order(data, last_stamp, source)
-                loads = [Load(T[i], gravity[i], params.mu, None if data.tip_forces is None else data.tip_forces[i])
-                         for i in range(len(data))]
-                history = solve_history(params, loads, params.joint_friction, start=state, solver=args.solver)
-                batch = BatchSolveResult.of_many(history, args.solver)
-                state = history[-1].theta if history and history[-1].converged else None
-            else:
-                batch = solve_batch(params, T, gravity, solver=args.solver, tip_force=data.tip_forces)
+            batch, state = solve_sequence(params, T, gravity, tip_force=data.tip_forces, state=state,
+                                          solver=args.solver)
             tips = np.full((len(data), 3), np.nan)
             ok = np.flatnonzero(batch.converged)
             compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None
             if ok.size:
-                frames = chain_frames(params, batch.theta[ok]) if compliance is not None or batch.tips is None \
-                    else None
-                tips[ok] = batch.tips[ok] if batch.tips is not None else frames.tip     # the solver's own tips
+                terms = batch.terms(ok)
+                if batch.tips is not None:
+                    tips[ok] = batch.tips[ok]                  # the solver's own tips
+                else:
+                    tips[ok] = chain_frames(params, batch.theta[ok]).tip
                 if compliance is not None:
                     F = None if data.tip_forces is None else data.tip_forces[ok]
-                    compliance[ok] = tip_compliance(params, Load(T[ok], gravity[ok], params.mu, F),
-                                                    batch.theta[ok], frames=frames)
+                    compliance[ok] = tip_compliance(params, Load(T[ok], gravity[ok], params.mu, F), batch.theta[ok],
+                                                    terms=terms)
             writer.write(data, batch.theta, tips, batch.converged, batch.unstable, compliance)
             n_rows += len(data)
             update(n_rows)

@@ -45,8 +45,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.params import RobotParams
-from ..solvers import BatchSolveResult, solve_batch
-from ..solvers.joint_friction import solve_history
+from ..solvers import BatchSolveResult, solve_sequence
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, batch_inputs
 from ..model.measured import tips_as_measured
@@ -469,12 +468,6 @@ def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatA
     measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated). With
     joint friction the samples are one history in the order given (each reached from the one before)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
-    if inputs.params.joint_friction > 0.0:             # the samples are one history, in the order given
-        loads = [Load(inputs.tensions[i], inputs.gravity[i], inputs.friction) for i in range(len(inputs.tensions))]
-        res = BatchSolveResult.of_many(solve_history(inputs.params, loads, inputs.params.joint_friction,
-                                                     solver=solver), solver)
-    else:
-        res = solve_batch(inputs.params, inputs.tensions, inputs.gravity, solver=solver, theta0=theta0,
-                          friction=inputs.friction)
+    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, theta0=theta0, solver=solver)
     tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

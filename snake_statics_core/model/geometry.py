@@ -20,9 +20,10 @@ axes (Eqs. (1), (3)), and its length is
 
     l_jk(theta) = 2 (R - d_jk sin(theta/2) - h_jk cos(theta/2)).
 
-All functions accept leading batch dimensions (rows = samples). The slopes
-dl/dtheta and curvatures of these lengths enter the joint equations in their
-fused form (:mod:`.equations`).
+All functions accept leading batch dimensions (rows = samples). The lengths,
+their slopes dl/dtheta and curvatures enter the joint equations and the
+potential in their fused form, in the compiled engine (:mod:`.equations`,
+:func:`.loads.potential_energy`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from . import kernel
+from .. import native
 
 __all__ = [
     "skew",
@@ -42,7 +43,6 @@ __all__ = [
     "matrix_to_quaternion",
     "normalize_quaternion",
     "unit_quaternions",
-    "gap_lengths",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -197,7 +197,7 @@ def matrix_to_quaternion(R: FloatArray) -> FloatArray:
 
     Shepperd's method: the largest of the four squared components is taken
     from the trace, the others from off-diagonal sums, so no component is a
-    square root of a rounding error (compiled, ``kernel.c``).
+    square root of a rounding error (compiled: ``native/model.c``, ``quaternion_of``).
 
     Examples
     --------
@@ -206,22 +206,5 @@ def matrix_to_quaternion(R: FloatArray) -> FloatArray:
     """
     R = np.ascontiguousarray(R, dtype=float)
     q = np.empty(R.shape[:-2] + (4,))
-    kernel.quaternions(R.size // 9, R, q)
+    native.quaternions(R.reshape(-1, 3, 3), q.reshape(-1, 4))
     return q
-
-
-def gap_lengths(theta: FloatArray, d: FloatArray, h: FloatArray, R: float) -> FloatArray:
-    """Cable length across every joint gap, l_jk(theta_k) [m].
-
-    Parameters
-    ----------
-    theta : (..., n_joints) [rad]
-    d, h : (n_joints, n_cables) [m], see the module notation.
-    R : float [m]
-
-    Returns
-    -------
-    (..., n_joints, n_cables) [m]
-    """
-    half = np.asarray(theta, dtype=float)[..., None] / 2.0
-    return 2.0 * (R - d * np.sin(half) - h * np.cos(half))          # Eqs. (1)-(4)

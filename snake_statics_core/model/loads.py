@@ -33,8 +33,8 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..records import make_record
-from .geometry import gap_lengths, normalize_quaternion
-from .kinematics import ChainFrames, chain_frames
+from .. import native
+from .geometry import normalize_quaternion
 from .limits import MAX_TIP_FORCE, MAX_TIP_MOMENT, MAX_TENSION
 from .params import RobotParams
 
@@ -217,27 +217,30 @@ def load_of(params: RobotParams, tensions: FloatArray, orientation: FloatArray, 
                               "tip_moment": tip_moment})
 
 
-def potential_energy(params: RobotParams, load: Load, theta: FloatArray,
-                     frames: ChainFrames | None = None) -> FloatArray:
-    """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria."""
+def potential_energy(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:
+    """V(theta) [J] (...,): cable work plus gravity potential; its stationary points are equilibria.
+
+    V = sum_j T_j sum_k l_jk(theta_k) - sum_i m_i g . p_i - m_tip g . p_tip - F_tip . p_tip over the gaps k each
+    cable crosses, l_jk = 2 (R - d_jk sin(theta_k/2) - h_jk cos(theta_k/2)) (Eqs. (1)-(4)); computed by the
+    engine (``native/model.c``, ``potential_one``), which Newton's method descends where the residual stalls.
+    """
     if load.friction:
         raise InputError("with cable friction the loads have no potential (friction is not conservative)")
     force, moment = tip_loads(params, load)
     if np.any(moment):
         raise InputError("with a tip moment the loads have no potential (a moment fixed in base_link "
                          "is not conservative)")
-    theta = np.asarray(theta, dtype=float)
-    ell = gap_lengths(theta, params.hole_offsets, params.hole_heights, params.contact_radius)
-    cable = (ell * np.asarray(load.tensions, dtype=float)[..., None, :]).sum(-1).sum(-1)
-    frames = chain_frames(params, theta) if frames is None else frames
-    m, m_tip = params.link_masses, params.tip_mass
-    g = np.asarray(load.gravity, dtype=float)
-    grav = -(m * _dot(frames.positions, g[..., None, :])).sum(-1) - m_tip * _dot(frames.tip, g)
-    return cable + grav - _dot(frames.tip, force)
-
-
-def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+    theta = np.ascontiguousarray(theta, dtype=float)
+    lead = theta.shape[:-1]
+    rows = int(np.prod(lead, dtype=np.int64))
+    out = np.empty(rows)
+    F = None if not np.any(force) else np.ascontiguousarray(np.broadcast_to(force, lead + (3,)).reshape(rows, 3))
+    native.potential(params.engine, theta.reshape(rows, params.n_joints),
+                     np.ascontiguousarray(np.broadcast_to(np.asarray(load.tensions, dtype=float),
+                                                          lead + (params.n_cables,)).reshape(rows, params.n_cables)),
+                     np.ascontiguousarray(np.broadcast_to(np.asarray(load.gravity, dtype=float),
+                                                          lead + (3,)).reshape(rows, 3)), F, out)
+    return out.reshape(lead)
 
 
 def torque_scale(params: RobotParams, load: Load) -> float:

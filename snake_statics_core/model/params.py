@@ -37,6 +37,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from .. import native
 from ..errors import ParameterError
 from .geometry import axis_rotation
 from .limits import ROBOT as ROBOT_LIMITS
@@ -167,6 +168,7 @@ class RobotParams:
     default_layout: bool = field(init=False, repr=False, compare=False)
     tilt_matrix: np.ndarray | None = field(init=False, repr=False, compare=False)
     calibrated_tensions: bool = field(init=False, repr=False, compare=False)
+    engine: native.Robot = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if isinstance(self.n_links, bool) or not isinstance(self.n_links, Integral):
@@ -261,6 +263,15 @@ class RobotParams:
                             ("hole_offsets", d), ("hole_heights", h)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
+        # the robot as the compiled engine takes it, made once (native/engine.h, Robot): every call of the
+        # model, the solver and the sensitivity hands this over instead of the arrays
+        object.__setattr__(self, "engine", native.Robot(
+            n_joints=self.n_joints, n_cables=self.n_cables, link_length=L, contact_radius=R,
+            tip_arm=L / 2.0 + self.tip_offset, tip_mass=self.tip_mass,
+            base=np.array([0.0, 0.0, self.base_offset + L / 2.0]),                        # Eq. (18)
+            axes=np.ascontiguousarray(axes, dtype=float), bends=np.ascontiguousarray(bends, dtype=float),
+            masses=np.ascontiguousarray(self.link_masses, dtype=float), heights=np.ascontiguousarray(h, dtype=float),
+            offsets=np.ascontiguousarray(d, dtype=float), crossed=[self.n_joints] * self.n_cables))
 
     # ------------------------------------------------------------------
     @property
@@ -280,6 +291,13 @@ class RobotParams:
         m[0] = 0.0
         return m
 
+    def __reduce__(self) -> tuple[object, ...]:
+        """Pickled by its parameters (the derived arrays and the engine's robot are made again)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+        if self.default_layout:
+            values["cable_angles"] = None
+        return (_rebuild, (values,))
+
     def replace(self, **changes: object) -> "RobotParams":
         """A copy with some parameters changed (validated again)."""
         values = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
@@ -290,3 +308,8 @@ class RobotParams:
             values["cable_angles"] = None          # the paper's layout follows a new orientation_angle
         values.update(changes)
         return RobotParams(**values)
+
+
+def _rebuild(values: dict[str, object]) -> RobotParams:
+    """A pickled RobotParams (see RobotParams.__reduce__)."""
+    return RobotParams(**values)

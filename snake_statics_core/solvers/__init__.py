@@ -15,8 +15,11 @@ from ..errors import InputError
 from ..model.params import RobotParams
 from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
-from .newton import no_gravity_angles, solve_newton, solve_newton_batch
-from .result import BatchSolveResult, LazyMessages, SolveResult
+from .joint_friction import incremental_step
+from .newton import solve_newton, solve_newton_batch
+from .result import BatchSolveResult, SolveResult
+
+FloatArray = npt.NDArray[np.float64]
 
 __all__ = [
     "SOLVERS",
@@ -24,10 +27,10 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "solve",
     "solve_batch",
+    "solve_sequence",
     "solve_gauss_seidel",
     "solve_newton",
     "solve_newton_batch",
-    "no_gravity_angles",
     "SolveResult",
     "BatchSolveResult",
     "BATCH_ROWS",
@@ -79,31 +82,6 @@ def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
     return value if value is None or np.ndim(value) < 2 else np.asarray(value)[rows]
 
 
-class _ChainedMessages(LazyMessages):
-    """The messages of consecutive batches as one sequence, read lazily like each batch's own."""
-
-    def __init__(self, parts: list[Sequence[str]]) -> None:
-        self._parts = parts
-        self._starts = np.cumsum([0] + [len(p) for p in parts])
-
-    def __len__(self) -> int:
-        return int(self._starts[-1])
-
-    def _message(self, i: int) -> str:
-        k = int(np.searchsorted(self._starts, i, side="right")) - 1
-        return self._parts[k][i - int(self._starts[k])]
-
-
-def _concatenate(parts: list[BatchSolveResult]) -> BatchSolveResult:
-    """One result of consecutive batches."""
-    return BatchSolveResult(
-        np.concatenate([r.theta for r in parts]), np.concatenate([r.converged for r in parts]),
-        np.concatenate([r.iterations for r in parts]), np.concatenate([r.residual for r in parts]),
-        _ChainedMessages([r.messages for r in parts]), parts[0].solver,
-        None if any(r.unstable is None for r in parts) else np.concatenate([r.unstable for r in parts]),
-        None if any(r.tips is None for r in parts) else np.concatenate([r.tips for r in parts]))
-
-
 def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
                 solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None, friction: float | None = None,
                 tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None,
@@ -128,7 +106,7 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
                 parts.append(solve_newton_batch(params, T[rows], g[rows], theta0=_rows(theta0, rows),
                                                 friction=friction, tip_force=_rows(tip_force, rows),
                                                 tip_moment=_rows(tip_moment, rows), **options))
-            return _concatenate(parts)
+            return BatchSolveResult.concatenate(parts)
         return solve_newton_batch(params, tensions, gravity, theta0=theta0, friction=friction,
                                   tip_force=tip_force, tip_moment=tip_moment, **options)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
@@ -148,3 +126,38 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
         np.array([r.iterations for r in results], dtype=np.int64),
         np.array([r.residual for r in results], dtype=float),
         tuple(r.message for r in results), "gauss_seidel", np.array([r.unstable for r in results], dtype=bool))
+
+
+def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
+                   tip_force: npt.ArrayLike | None = None, theta0: npt.ArrayLike | None = None,
+                   state: npt.ArrayLike | None = None, resets: Sequence[bool] | None = None,
+                   solver: str = DEFAULT_SOLVER,
+                   **options: object) -> tuple[BatchSolveResult, FloatArray | None]:
+    """The equilibria of samples in their order (rows: tensions (n, n_cables) [N], calibrated; gravity (n, 3)
+    [m/s^2]; tip_force (n, 3) [N] or None), and the state after the last: the one dispatch of every caller.
+
+    Without joint friction every sample is solved from the cold start (or from its row of ``theta0``), batched
+    (:func:`solve_batch`; the state is None). With ``joint_friction`` > 0 the samples are one quasi-static history: each is reached from the state
+    before it (:func:`~snake_statics_core.solvers.joint_friction.incremental_step`), the first from ``state`` (the
+    history's state before it) or, where there is none, at rest at its equilibrium without joint friction; a
+    sample whose ``resets`` entry is True (time went back) and a sample after one without a state start at rest
+    again.
+    """
+    T = np.atleast_2d(np.asarray(tensions, dtype=float))
+    g = np.atleast_2d(np.asarray(gravity, dtype=float))
+    tau_c = params.joint_friction
+    if tau_c <= 0.0:
+        return solve_batch(params, T, g, solver=solver, theta0=theta0, tip_force=tip_force, **options), None
+    n = T.shape[0]
+    F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
+    prev = None if state is None else np.asarray(state, dtype=float)
+    results = []
+    for i in range(n):
+        load = Load(T[i], g[i], params.mu, None if F is None else F[i])
+        if resets is not None and resets[i]:
+            prev = None
+        res = solve(params, load, solver=solver, **options) if prev is None else \
+            incremental_step(params, load, prev, tau_c)
+        results.append(res)
+        prev = res.theta.copy() if res.converged else None
+    return BatchSolveResult.of_many(results, solver), prev

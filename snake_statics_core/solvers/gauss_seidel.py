@@ -29,12 +29,12 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..model.equations import friction_factors, joint_torque_jacobian, joint_torques
+from ..model.equations import JointEquations, joint_torque_jacobian, joint_torques, no_gravity_angles
 from ..model.geometry import axis_rotation
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, tip_loads, torque_scale
 from ..model.params import RobotParams
-from .newton import is_unstable, no_gravity_angles
+from .newton import is_unstable
 from .result import SolveResult
 
 __all__ = ["solve_gauss_seidel", "DEFAULT_TOLERANCE"]
@@ -185,7 +185,11 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
         Rn = chain_frames(params, theta).rotations[-1]
         tip_force = Rn.T @ (params.tip_mass * g + F_ext)                      # in the distal link's frame
         tip_moment = Rn.T @ M_ext if M_ext.any() else None
-        T_joint = T[None, :] * friction_factors(load.friction, theta)[:, None]          # friction: previous angles
+        if load.friction:                                                     # friction: previous angles
+            factors = JointEquations.from_load(params, load).residual(theta).factors
+            T_joint = T[None, :] * factors[:, None]
+        else:
+            T_joint = np.broadcast_to(T, (params.n_joints, T.size))
         star, failed = _backward_sweep(params, T_joint, G, tip_force, theta, tip_moment)   # Algorithm 2
         step_ok = star is not None
         if step_ok:

@@ -36,7 +36,7 @@ from ..model.loads import Load
 from ..model.params import RobotParams
 from .result import SolveResult
 
-__all__ = ["incremental_step", "solve_history"]
+__all__ = ["incremental_step"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -99,17 +99,3 @@ def incremental_step(params: RobotParams, load: Load, theta_prev: npt.ArrayLike,
                            "newton", False)
     return SolveResult(theta, False, steps, float("nan"), "the active set did not settle", "newton", False)
 
-
-def solve_history(params: RobotParams, loads: list[Load], tau_c: float, *, start: npt.ArrayLike | None = None,
-                  **options: object) -> list[SolveResult]:
-    """The states of a quasi-static history under joint friction ``tau_c`` [N m], in order: the first at rest
-    at its frictionless equilibrium (or reached from ``start``, the state before it), each later one from
-    the one before (:func:`incremental_step`). After a sample without a state the next starts at rest again."""
-    from . import solve
-    out: list[SolveResult] = []
-    prev = None if start is None else np.asarray(start, dtype=float)
-    for load in loads:
-        res = solve(params, load, **options) if prev is None else incremental_step(params, load, prev, tau_c)
-        out.append(res)
-        prev = res.theta if res.converged else None
-    return out

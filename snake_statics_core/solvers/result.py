@@ -12,7 +12,7 @@ from ..model.equations import JointTerms
 from ..model.kinematics import ChainFrames
 from ..records import make_record
 
-__all__ = ["SolveResult", "BatchSolveResult"]
+__all__ = ["SolveResult", "BatchSolveResult", "LazyMessages"]
 
 
 class SolveResult:
@@ -35,25 +35,24 @@ class SolveResult:
         The equilibrium found is unstable (d tau/d theta has an eigenvalue
         with a negative real part): a real robot would not rest there.
     jacobian : (n_joints, n_joints) or None
-        d tau/d theta [N m/rad] at ``theta`` (the compiled single solve
-        evaluates it at the answer), for the stability test and the
-        uncertainty; None where the solver does not form it.
+        d tau/d theta [N m/rad] at ``theta`` (Newton's compiled solve evaluates
+        it at the answer), for the stability test and the uncertainty; None
+        where the solver does not form it.
     terms : JointTerms or None
         The joint equations' terms at ``theta`` (the chain, the distal moments, the
-        friction factors), as the solver computed them for the last residual; None
-        where the solver does not keep them. :attr:`frames` is the chain of them.
+        friction factors) as the solver computed them, with ``jacobian`` in their
+        blocks; None where the solver does not keep them. :attr:`frames` is their chain.
     shape : (backbone (n_links + 2, 3) [m], its orientations (n_links + 2, 4)) or None
         The backbone (base origin, link centres, tip) and its poses' quaternions
-        (identity, the links', the tip's) at ``theta``, as the compiled single solve
+        (identity, the links', the tip's) at ``theta``, as the compiled solve
         formed them; None where the solver does not.
 
-    A solver may pass ``message`` and ``terms`` as functions of no arguments that
-    form them (the compiled single solve does: its terms are views of the block it
-    wrote, and most callers read neither); they are called once, when first read.
+    A solver may pass ``message`` as a function of no arguments that forms it
+    (most callers never read it); it is called once, when first read.
     """
 
     __slots__ = ("theta", "converged", "iterations", "residual", "_message", "solver", "unstable", "jacobian",
-                 "_terms", "shape")
+                 "terms", "shape")
 
     theta: npt.NDArray[np.float64]
     converged: bool
@@ -62,12 +61,12 @@ class SolveResult:
     solver: str
     unstable: bool
     jacobian: npt.NDArray[np.float64] | None
+    terms: JointTerms | None
     shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None
 
     def __init__(self, theta: npt.NDArray[np.float64], converged: bool, iterations: int, residual: float,
                  message: str | Callable[[], str], solver: str, unstable: bool = False,
-                 jacobian: npt.NDArray[np.float64] | None = None,
-                 terms: JointTerms | Callable[[], JointTerms] | None = None,
+                 jacobian: npt.NDArray[np.float64] | None = None, terms: JointTerms | None = None,
                  shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None) -> None:
         _set(self, "theta", theta)
         _set(self, "converged", converged)
@@ -77,7 +76,7 @@ class SolveResult:
         _set(self, "solver", solver)
         _set(self, "unstable", unstable)
         _set(self, "jacobian", jacobian)
-        _set(self, "_terms", terms)
+        _set(self, "terms", terms)
         _set(self, "shape", shape)
 
     def __setattr__(self, name: str, value: object) -> None:
@@ -95,23 +94,14 @@ class SolveResult:
         return m
 
     @property
-    def terms(self) -> JointTerms | None:
-        t = self._terms
-        if t is not None and not isinstance(t, tuple):
-            t = t()
-            _set(self, "_terms", t)
-        return t
-
-    @property
     def frames(self) -> ChainFrames | None:
         """The chain at ``theta`` as the solver computed it (equal to
         :func:`~snake_statics_core.model.kinematics.chain_frames`), or None."""
-        t = self.terms
-        return None if t is None else ChainFrames(t.positions, t.rotations, t.contacts, t.w, t.tip)
+        return None if self.terms is None else self.terms.frames()
 
     def __reduce__(self) -> tuple[object, ...]:
         return (SolveResult, (self.theta, self.converged, self.iterations, self.residual, self.message, self.solver,
-                              self.unstable, self.jacobian, self.terms, self.shape))
+                              self.unstable, self.jacobian, None, self.shape))
 
     def __repr__(self) -> str:
         return (f"SolveResult(theta={self.theta!r}, converged={self.converged!r}, iterations={self.iterations!r}, "
@@ -143,25 +133,19 @@ class LazyMessages(Sequence[str]):
         return repr(tuple(self))
 
 
-class _OneMessage(LazyMessages):
-    """The messages of a batch of one: the result's (formed when read, as the result's own)."""
+class _ChainedMessages(LazyMessages):
+    """The messages of consecutive batches as one sequence, read lazily like each batch's own."""
 
-    __slots__ = ("_result",)
-
-    def __init__(self, result: SolveResult) -> None:
-        self._result = result
+    def __init__(self, parts: list[Sequence[str]]) -> None:
+        self._parts = parts
+        self._starts = np.cumsum([0] + [len(p) for p in parts])
 
     def __len__(self) -> int:
-        return 1
+        return int(self._starts[-1])
 
     def _message(self, i: int) -> str:
-        return self._result.message
-
-
-#: a batch of one's flags, False and True, read-only
-_ONE_FLAG = (np.zeros(1, dtype=bool), np.ones(1, dtype=bool))
-for _flag in _ONE_FLAG:
-    _flag.setflags(write=False)
+        k = int(np.searchsorted(self._starts, i, side="right")) - 1
+        return self._parts[k][i - int(self._starts[k])]
 
 
 @dataclass(frozen=True)
@@ -179,6 +163,11 @@ class BatchSolveResult:
     unstable : (n_samples,) bool, converged to an unstable equilibrium
     tips : (n_samples, 3) [m] or None, the tip point where converged (NaN elsewhere), as the solver
         computed it for the last residual; None where the solver does not keep it
+    blocks : (n_samples, block size) or None, the engine's blocks of every row as Newton's compiled solve left
+        them (the equations' terms and H at each answer, and where converged the backbone's poses:
+        ``native/engine.h``); None where the solver keeps none
+    friction, force : whether those terms hold cable-friction factors and tip-force terms
+    status : (n_samples,) int or None, each row's :class:`~snake_statics_core.native.SolveStatus` (Newton's)
     """
 
     theta: npt.NDArray[np.float64]
@@ -189,6 +178,10 @@ class BatchSolveResult:
     solver: str
     unstable: npt.NDArray[np.bool_] | None = None
     tips: npt.NDArray[np.float64] | None = None
+    blocks: npt.NDArray[np.float64] | None = None
+    friction: bool = False
+    force: bool = False
+    status: npt.NDArray[np.int64] | None = None
 
     def __post_init__(self) -> None:
         if self.unstable is None:
@@ -197,14 +190,13 @@ class BatchSolveResult:
     def __len__(self) -> int:
         return int(self.theta.shape[0])
 
-    @classmethod
-    def of(cls, result: SolveResult) -> "BatchSolveResult":
-        """One result as a batch of one (its flags are shared read-only arrays: one sample a message)."""
-        return make_record(cls, {"theta": result.theta[None, :], "converged": _ONE_FLAG[bool(result.converged)],
-                                 "iterations": np.array([result.iterations], dtype=np.int64),
-                                 "residual": np.array([result.residual]), "messages": _OneMessage(result),
-                                 "solver": result.solver, "unstable": _ONE_FLAG[bool(result.unstable)],
-                                 "tips": None})
+    def terms(self, rows: npt.NDArray[np.intp] | slice | None = None) -> JointTerms | None:
+        """The equations' terms (with H) at the answers of ``rows`` (None: every row), as the engine's solve left
+        them; None where the solver keeps no blocks."""
+        if self.blocks is None:
+            return None
+        blocks = self.blocks if rows is None else self.blocks[rows]
+        return JointTerms(blocks, self.theta.shape[1], (blocks.shape[0],), self.friction, self.force)
 
     @classmethod
     def of_many(cls, results: Sequence[SolveResult], solver: str) -> "BatchSolveResult":
@@ -214,7 +206,33 @@ class BatchSolveResult:
                    np.array([r.residual for r in results], dtype=float), tuple(r.message for r in results), solver,
                    np.array([r.unstable for r in results], dtype=bool))
 
+    @classmethod
+    def concatenate(cls, parts: Sequence["BatchSolveResult"]) -> "BatchSolveResult":
+        """One result of consecutive batches (of one solver)."""
+        if len(parts) == 1:
+            return parts[0]
+        first = parts[0]
+
+        def joined(name: str) -> np.ndarray | None:
+            values = [getattr(r, name) for r in parts]
+            return None if any(v is None for v in values) else np.concatenate(values)
+
+        return make_record(cls, {
+            "theta": np.concatenate([r.theta for r in parts]), "converged": np.concatenate([r.converged for r in parts]),
+            "iterations": np.concatenate([r.iterations for r in parts]),
+            "residual": np.concatenate([r.residual for r in parts]),
+            "messages": _ChainedMessages([r.messages for r in parts]), "solver": first.solver,
+            "unstable": np.concatenate([r.unstable for r in parts]), "tips": joined("tips"), "blocks": joined("blocks"),
+            "friction": first.friction, "force": first.force, "status": joined("status")})
+
     def sample(self, i: int) -> SolveResult:
-        """Result of sample ``i`` as a :class:`SolveResult`."""
-        return SolveResult(self.theta[i].copy(), bool(self.converged[i]), int(self.iterations[i]),
-                           float(self.residual[i]), self.messages[i], self.solver, bool(self.unstable[i]))
+        """Result of sample ``i`` as a :class:`SolveResult` (with its terms, H and backbone where the solver
+        keeps blocks and the sample converged: elsewhere the blocks hold no answer)."""
+        terms = jacobian = shape = None
+        converged = bool(self.converged[i])
+        if self.blocks is not None and converged:
+            terms = JointTerms(self.blocks[i:i + 1], self.theta.shape[1], (), self.friction, self.force)
+            jacobian = terms.jacobian()
+            shape = terms.shape()
+        return SolveResult(self.theta[i].copy(), converged, int(self.iterations[i]), float(self.residual[i]),
+                           lambda: self.messages[i], self.solver, bool(self.unstable[i]), jacobian, terms, shape)

@@ -1,0 +1,104 @@
+"""The compiled engine: the model, Newton's method and the input sensitivity of every robot, in C.
+
+Files (each with a header that says what it holds):
+
+================  ==========================================================================
+``engine.h``      the data layout, described once: the Robot and Loads structs, the fields of
+                  one sample's block, the statuses and the columns of a solve's info rows
+``model.c``       the chain (Eqs. 18-20), the joint residuals (Eq. 16) and their Jacobian, the
+                  potential, the backbone's poses, the tip and tension Jacobians
+``linalg.c``      Cholesky, LU, the least eigenvalue, the stability test
+``newton.c``      Newton's method on one sample (the one iteration of every solve)
+``sensitivity.c`` input noise through the equilibrium (the analysis layer's covariance)
+``module.c``      the Python entry points; each checks every array it is handed (dtype,
+                  contiguity, shape, writability, overlap): a wrong call is a ValueError
+================  ==========================================================================
+
+This package is the Python mirror of ``engine.h``: :data:`SolveStatus` and :data:`INFO` name what the C
+enums number (checked against the module's own tables on import), and :func:`block_dtype` lays out one
+sample's block from the table the module exports (``block_fields``), so the layout is written in C only.
+The model, the solvers and the analysis call the entry points through their thin, typed wrappers
+(:mod:`snake_statics_core.model.equations`, :mod:`snake_statics_core.solvers.newton`,
+:mod:`snake_statics_core.analysis.uncertainty`); nothing else calls them.
+
+Building it needs a C99 compiler and Python's headers (``python3-dev``); ``pip install`` and ``colcon
+build`` compile it with the package. Without it the package cannot be imported, and says so in one line.
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+
+import numpy as np
+
+try:
+    from . import _engine
+except ImportError as err:                      # a source tree never built: say what is missing, once
+    raise ImportError("snake_statics_core's compiled engine (snake_statics_core/native/_engine) is not built: "
+                      "install the package with a C compiler and Python's headers (python3-dev), e.g. "
+                      "'pip install -e .' or './run.sh setup'") from err
+
+__all__ = ["Robot", "SolveStatus", "INFO", "block_dtype", "new_blocks", "fields_of", "evaluate", "solve",
+           "stability", "sensitivity", "tip_jacobian", "tension_jacobian", "quaternions", "no_gravity_angles",
+           "potential", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
+
+Robot = _engine.Robot
+evaluate = _engine.evaluate
+solve = _engine.solve
+stability = _engine.stability
+sensitivity = _engine.sensitivity
+tip_jacobian = _engine.tip_jacobian
+tension_jacobian = _engine.tension_jacobian
+quaternions = _engine.quaternions
+no_gravity_angles = _engine.no_gravity_angles
+potential = _engine.potential
+LEVEL_CHAIN, LEVEL_RESIDUAL, LEVEL_JACOBIAN, LEVEL_BOTH = (_engine.LEVEL_CHAIN, _engine.LEVEL_RESIDUAL,
+                                                           _engine.LEVEL_JACOBIAN, _engine.LEVEL_BOTH)
+
+
+class SolveStatus(enum.IntEnum):
+    """How a solve of one sample ended (``engine.h``, enum Status)."""
+
+    CONVERGED = 0        #: an equilibrium inside the joint limits
+    NOT_CONVERGED = 1    #: the iterations ran out
+    STUCK = 2            #: neither the residual nor the potential could be reduced: no equilibrium found
+    DEGENERATE = 3       #: no tension, no gravity and no tip load: the shape is undetermined
+    BAD_START = 4        #: the start is not finite or not inside the joint limits
+    AT_LIMIT = 5         #: the iteration converged onto a joint limit: no equilibrium inside
+
+
+class INFO(enum.IntEnum):
+    """The columns of a solve's info rows (``engine.h``): per sample its status, Newton iterations, whether H
+    at the answer is positive definite, whether the equilibrium is unstable, the last step [rad], max |tau|
+    [N m] there, and whether the search for a stable equilibrium replaced the first answer."""
+
+    STATUS = 0
+    ITERATIONS = 1
+    POSITIVE = 2
+    UNSTABLE = 3
+    LAST_STEP = 4
+    RESIDUAL = 5
+    RETRIED = 6
+
+
+if {s.name.lower(): s.value for s in SolveStatus} != dict(_engine.STATUSES) or \
+        tuple(i.name.lower() for i in INFO) != tuple(_engine.INFO_FIELDS):
+    raise ImportError("snake_statics_core.native: the Python mirror of engine.h's statuses or info columns differs "
+                      "from the compiled module's (rebuild the package)")
+
+
+@functools.lru_cache(maxsize=64)
+def block_dtype(n_joints: int) -> np.dtype:
+    """One sample's block as a structured dtype of float64 fields, in ``engine.h``'s order and shapes."""
+    return np.dtype([(name, np.float64, shape) for name, shape, _ in _engine.block_fields(n_joints)])
+
+
+def new_blocks(rows: int, n_joints: int) -> np.ndarray:
+    """Uninitialised blocks of ``rows`` samples, (rows, block size) float64, as the entry points take them."""
+    return np.empty((rows, block_dtype(n_joints).itemsize // 8))
+
+
+def fields_of(blocks: np.ndarray, n_joints: int) -> np.ndarray:
+    """The blocks (rows, block size) as a structured array (rows,): ``fields_of(b, nj)["tip"]`` is (rows, 3)."""
+    return blocks.view(block_dtype(n_joints)).reshape(blocks.shape[:-1])
