@@ -33,8 +33,8 @@ from scipy.optimize import root  # noqa: E402
 
 from snake_statics_core import Load, gravity_in_base, joint_torques  # noqa: E402
 from snake_statics_core.model import paper_data  # noqa: E402
-from snake_statics_core.solvers import (no_gravity_angles, solve_batch, solve_gauss_seidel,  # noqa: E402
-                                        solve_newton)
+from snake_statics_core.model.equations import no_gravity_angles  # noqa: E402
+from snake_statics_core.solvers import SolverOptions, solve_batch, solve_gauss_seidel, solve_newton  # noqa: E402
 
 
 def sweep(n: int, rng: np.random.Generator, random_orientation: bool, segment: int = 50):
@@ -84,7 +84,7 @@ def bench_robot(name, params, n, rng, random_orientation, slow_every, repeats):
 
     slow = np.arange(0, n, slow_every)
     for omega in (1.0, 0.1):
-        t, res = _time_each(lambda j: solve_gauss_seidel(params, loads[slow[j]], omega=omega), len(slow))
+        t, res = _time_each(lambda j: solve_gauss_seidel(params, loads[slow[j]], SolverOptions(solver="gauss_seidel", omega=omega)), len(slow))
         record(f"paper Gauss-Seidel, omega={omega:g}", t, np.array([r.theta for r in res]),
                np.array([r.converged for r in res]), slow)
     record("Newton, cold (no-gravity start)", t_cold, reference, ok, np.arange(n))
@@ -120,7 +120,7 @@ def bench_robot(name, params, n, rng, random_orientation, slow_every, repeats):
     for r in rows.values():
         r["speedup_vs_paper_omega1"] = base / r["median_s"]
     # how far the default stopping rule leaves the angles from the root (a tolerance 1e4 times tighter)
-    tight = solve_batch(params, T, g, xtol=1e-14)
+    tight = solve_batch(params, T, g, SolverOptions(tolerance=1e-14))
     both = batch.converged & tight.converged
     root_error = float(np.max(np.abs(batch.theta[both] - tight.theta[both]))) if both.any() else float("nan")
     return {"robot": name, "n_samples": n, "rows": rows, "root_error_rad": root_error,

@@ -20,7 +20,7 @@ from .errors import (DataFormatError, InputError, NoEquilibriumError, OutputErro
                      SnakeStaticsError)
 from .model.kinematics import ChainFrames, backbone_points, chain_frames, tip_pose
 from .model.params import RobotParams, default_cable_angles
-from .solvers import (DEFAULT_SOLVER, SOLVERS, BatchSolveResult, SolveResult, solve,
+from .solvers import (DEFAULT_SOLVER, SOLVERS, BatchSolveResult, SolverOptions, SolveResult, SolveStatus, solve,
                       solve_batch)
 from .model.equations import JointEquations, joint_torque_jacobian, joint_torques
 from .model.loads import Load, gravity_in_base, make_load, potential_energy
@@ -41,6 +41,8 @@ __all__ = [
     "backbone_points",
     "SOLVERS",
     "DEFAULT_SOLVER",
+    "SolverOptions",
+    "SolveStatus",
     "solve",
     "solve_batch",
     "SolveResult",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from snake_statics_core import make_load, solve, tip_pose
+from snake_statics_core import SolverOptions, make_load, solve, tip_pose
 from snake_statics_core.io import load_robot_params
 
 from .conftest import CEILING, GROUND, config
@@ -63,7 +63,7 @@ MATERIALS = ("abs", "aluminium", "titanium", "steel")
 
 
 def _ours(params, tensions, orientation, gravity, solver):
-    res = solve(params, make_load(params, tensions, orientation, gravity=gravity), solver=solver)
+    res = solve(params, make_load(params, tensions, orientation, gravity=gravity), SolverOptions(solver=solver))
     assert res.converged, res.message
     tip, _ = tip_pose(params, res.theta)
     return np.degrees(res.theta), 1000.0 * tip
@@ -157,6 +157,6 @@ def test_both_solvers_agree_on_every_golden_case():
     for robot, tensions, q, gravity in _all_golden_cases():
         params = load_robot_params(config(robot))
         load = make_load(params, tensions, q, gravity=gravity)
-        a, b = solve(params, load, solver="newton"), solve(params, load, solver="gauss_seidel")
+        a, b = solve(params, load, SolverOptions(solver="newton")), solve(params, load, SolverOptions(solver="gauss_seidel"))
         assert a.converged and b.converged
         np.testing.assert_allclose(a.theta, b.theta, atol=1e-9, rtol=0, err_msg=f"{robot} {tensions} {q}")

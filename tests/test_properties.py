@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from snake_statics_core import (RobotParams, chain_frames, joint_torque_jacobian, joint_torques, make_load,
+from snake_statics_core import (RobotParams, SolverOptions, chain_frames, joint_torque_jacobian, joint_torques, make_load,
                                 potential_energy, solve)
 from snake_statics_core.model.loads import torque_scale
 from snake_statics_core.model.geometry import axis_rotation, matrix_to_quaternion, quaternion_to_matrix
@@ -42,7 +42,7 @@ tension_sets = st.lists(st.floats(0.0, 8.0), min_size=4, max_size=4)
 @given(robots(), tension_sets, quaternions, st.sampled_from(["newton", "gauss_seidel"]))
 def test_solution_balances_every_link_or_is_reported(params, tensions, q, solver):
     load = make_load(params, tensions, q)
-    res = solve(params, load, solver=solver)
+    res = solve(params, load, SolverOptions(solver=solver))
     assert isinstance(res.converged, bool) and res.message
     if not res.converged:
         return                                   # reported, not returned as a result
@@ -57,8 +57,8 @@ def test_solution_balances_every_link_or_is_reported(params, tensions, q, solver
 @given(robots(), tension_sets, quaternions)
 def test_two_solvers_agree(params, tensions, q):
     load = make_load(params, tensions, q)
-    a = solve(params, load, solver="newton")
-    b = solve(params, load, solver="gauss_seidel", omega=1.0)
+    a = solve(params, load, SolverOptions(solver="newton"))
+    b = solve(params, load, SolverOptions(solver="gauss_seidel", omega=1.0))
     if a.converged and b.converged and not np.allclose(a.theta, b.theta, atol=1e-9, rtol=0):
         # A heavy, slack robot can have several equilibria (it may fall to either
         # side); then each solver's answer must still be one, and they are far apart
@@ -79,8 +79,8 @@ def test_two_solvers_agree_on_random_realistic_loads(robot):
         T = rng.uniform(0.5, 9.0, 4)
         q = rng.normal(size=4)
         load = make_load(params, T, q)
-        a = solve(params, load, solver="newton")
-        b = solve(params, load, solver="gauss_seidel")
+        a = solve(params, load, SolverOptions(solver="newton"))
+        b = solve(params, load, SolverOptions(solver="gauss_seidel"))
         assert a.converged and b.converged, (T, q, a.message, b.message)
         np.testing.assert_allclose(a.theta, b.theta, atol=1e-9, rtol=0)
 
@@ -101,7 +101,7 @@ def test_turning_the_base_about_the_world_vertical_changes_nothing(params, tensi
 @SETTINGS
 @given(robots(), st.floats(0.01, 10.0), st.sampled_from(["newton", "gauss_seidel"]))
 def test_equal_tensions_without_gravity_give_a_straight_robot(params, t, solver):
-    res = solve(params, make_load(params, [t] * 4, gravity=False), solver=solver)
+    res = solve(params, make_load(params, [t] * 4, gravity=False), SolverOptions(solver=solver))
     assert res.converged
     np.testing.assert_allclose(res.theta, 0.0, atol=1e-12)
     frames = chain_frames(params, res.theta)
@@ -151,20 +151,20 @@ def test_batch_agrees_with_single_solves(experiment_robot):
 @pytest.mark.parametrize("solver", ["newton", "gauss_seidel"])
 def test_no_equilibrium_is_reported_not_returned(experiment_robot, solver):
     # a ground-mounted robot with almost no tension collapses: no equilibrium in (-pi/2, pi/2)
-    res = solve(experiment_robot, make_load(experiment_robot, [0.01, 0.0, 0.0, 0.0]), solver=solver)
+    res = solve(experiment_robot, make_load(experiment_robot, [0.01, 0.0, 0.0, 0.0]), SolverOptions(solver=solver))
     assert not res.converged
     assert "no equilibrium" in res.message
 
 
 @pytest.mark.parametrize("solver", ["newton", "gauss_seidel"])
 def test_no_tension_no_gravity_is_undetermined(experiment_robot, solver):
-    res = solve(experiment_robot, make_load(experiment_robot, [0.0] * 4, gravity=False), solver=solver)
+    res = solve(experiment_robot, make_load(experiment_robot, [0.0] * 4, gravity=False), SolverOptions(solver=solver))
     assert not res.converged and "undetermined" in res.message
 
 
 @pytest.mark.parametrize("solver", ["newton", "gauss_seidel"])
 def test_hanging_robot_without_tension_is_straight(experiment_robot, solver):
-    res = solve(experiment_robot, make_load(experiment_robot, [0.0] * 4, (1.0, 0.0, 0.0, 0.0)), solver=solver)
+    res = solve(experiment_robot, make_load(experiment_robot, [0.0] * 4, (1.0, 0.0, 0.0, 0.0)), SolverOptions(solver=solver))
     assert res.converged
     np.testing.assert_allclose(res.theta, 0.0, atol=1e-12)
     if solver == "newton":       # with R > L/2 the untensioned hanging chain is unstable: say so
@@ -193,7 +193,7 @@ def test_friction_solvers_agree_and_balance(experiment_robot, mu):
     for _ in range(20):
         base = make_load(experiment_robot, rng.uniform(0.5, 6.0, 4), rng.normal(size=4))
         load = Load(base.tensions, base.gravity, mu)
-        a, b = solve(experiment_robot, load), solve(experiment_robot, load, solver="gauss_seidel")
+        a, b = solve(experiment_robot, load), solve(experiment_robot, load, SolverOptions(solver="gauss_seidel"))
         assert a.converged and b.converged, (a.message, b.message)
         np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
         _, moments = link_wrench_residuals(experiment_robot, load, a.theta)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from snake_statics_core import (Load, chain_frames, gravity_in_base, joint_torque_jacobian, joint_torques, make_load,
+from snake_statics_core import (Load, SolverOptions, chain_frames, gravity_in_base, joint_torque_jacobian, joint_torques, make_load,
                                 potential_energy, solve, solve_batch)
 from snake_statics_core.analysis.compliance import (LevelStatus, opposing_pairs, pretension_sweep,
                                            principal_compliance, tip_compliance)
@@ -88,7 +88,7 @@ def test_both_solvers_agree_and_balance_every_link_under_tip_loads(experiment_ro
     for _ in range(25):
         load = make_load(experiment_robot, rng.uniform(0.5, 6.0, 4), rng.normal(size=4),
                          tip_force=rng.uniform(-0.1, 0.1, 3), tip_moment=rng.uniform(-0.003, 0.003, 3))
-        a, b = solve(experiment_robot, load), solve(experiment_robot, load, solver="gauss_seidel")
+        a, b = solve(experiment_robot, load), solve(experiment_robot, load, SolverOptions(solver="gauss_seidel"))
         assert a.converged and b.converged, (a.message, b.message)
         np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
         forces, moments_ = link_wrench_residuals(experiment_robot, load, a.theta)   # independent 3-D balance
@@ -101,8 +101,8 @@ def test_a_tip_mass_and_its_weight_as_a_force_are_the_same_load(experiment_robot
     m = 0.01
     heavy = experiment_robot.replace(tip_mass=m)
     weight = m * gravity_in_base(np.asarray(q) / np.linalg.norm(q), experiment_robot.gravity)
-    a = solve(heavy, make_load(heavy, [1.0, 1.0, 1.0, 2.0], q), solver=solver)
-    b = solve(experiment_robot, make_load(experiment_robot, [1.0, 1.0, 1.0, 2.0], q, tip_force=weight), solver=solver)
+    a = solve(heavy, make_load(heavy, [1.0, 1.0, 1.0, 2.0], q), SolverOptions(solver=solver))
+    b = solve(experiment_robot, make_load(experiment_robot, [1.0, 1.0, 1.0, 2.0], q, tip_force=weight), SolverOptions(solver=solver))
     assert a.converged and b.converged, (a.message, b.message)
     np.testing.assert_allclose(a.theta, b.theta, atol=1e-9, rtol=0)
 

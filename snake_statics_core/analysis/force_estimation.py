@@ -40,7 +40,7 @@ from ..model.equations import JointEquations, JointTerms, tip_jacobian
 from ..model.limits import MAX_POSITION, NOISE_ANGLE, NOISE_LENGTH, check_range
 from ..model.loads import Load
 from ..model.params import RobotParams
-from ..solvers import solve_batch
+from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
 from .compliance import force_sensitivity
 from .least_squares import least_squares_covariance
 
@@ -89,7 +89,7 @@ def _check_sigma(name: str, value: float | None, needed: bool, bounds: tuple[flo
 def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, tips: npt.ArrayLike,
                         thetas: npt.ArrayLike, *, sigma_tip: float | None = None, sigma_theta: float | None = None,
                         friction: float | None = None, max_iterations: int = 30, tol: float = 1e-8, max_turn: float = 0.2,
-                        rcond: float = 1e-9, solver: str = "newton") -> ForceEstimates:
+                        rcond: float = 1e-9, options: SolverOptions = DEFAULT_OPTIONS) -> ForceEstimates:
     """The tip force of every sample that best explains its measurements.
 
     Parameters
@@ -161,7 +161,10 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     theta = np.full((n, nj), np.nan)
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
-    first = solve_batch(params, T, g, solver=solver, friction=friction, tip_force=force)
+    first = solve_batch(params, T, g, options, friction=friction, tip_force=force)
+    # the fit's trial solves: warm, a few Newton steps, on the fit's branch of equilibria
+    trial_options = options.replace(max_iterations=15, max_backtracks=10, stable_search=False) \
+        if options.solver == "newton" else options
     alive = first.converged.copy()                 # rows whose model has an equilibrium at the current F
     theta[alive] = first.theta[alive]
 
@@ -213,9 +216,8 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
             turn = np.max(np.abs(np.einsum("aji,ai->aj", S[rows], step)), axis=1)     # predicted |d theta|
             step *= np.minimum(1.0, max_turn / np.maximum(turn, 1e-300))[:, None]
             trial = force[rows] + step
-            res = solve_batch(params, T[rows], g[rows], solver=solver, theta0=theta[rows], friction=friction,
-                              tip_force=trial, max_iterations=15, max_backtracks=10,   # warm: a few steps, on
-                              **({"stable_search": False} if solver == "newton" else {}))   # the fit's branch
+            res = solve_batch(params, T[rows], g[rows], trial_options, theta0=theta[rows], friction=friction,
+                              tip_force=trial)
             better = np.zeros(pending.size, dtype=bool)
             good = np.flatnonzero(res.converged)                        # no equilibrium there: more damping
             if good.size:

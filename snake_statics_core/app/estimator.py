@@ -63,7 +63,7 @@ from ..model.loads import Load, load_of
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..records import make_record
-from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve_batch, solve_sequence
+from ..solvers import SOLVERS, BatchSolveResult, SolverOptions, solve_sequence
 from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -139,14 +139,7 @@ class EstimatorSettings:
         if self.orientation_timeout not in ORIENTATION_TIMEOUTS:
             raise InputError(f"orientation_timeout must be one of {', '.join(ORIENTATION_TIMEOUTS)}, "
                              f"got {self.orientation_timeout!r}")
-        if self.solver not in SOLVERS:
-            raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
-        if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
-                and 0.0 <= self.tolerance < 1e-3):
-            raise InputError(f"tolerance must be in [0, 1e-3) (0 = the solver's default), got {self.tolerance!r}")
-        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or self.max_iterations < 0:
-            raise InputError(f"max_iterations must be an integer >= 0 (0 = the solver's default), "
-                             f"got {self.max_iterations!r}")
+        self.solver_options()                          # the solver, tolerance and max_iterations, validated there
         names = self.cable_names
         if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n and n.strip() == n for n in names):
             raise InputError(f"cable_names must be a list of non-empty names, got {names!r}")
@@ -166,12 +159,9 @@ class EstimatorSettings:
             if getattr(self, name):                     # 0 = not set
                 check_range(name, getattr(self, name), bounds, unit)
 
-    def solver_options(self) -> dict[str, Any]:
-        """Keyword arguments of the chosen solver."""
-        out: dict[str, Any] = {"max_iterations": self.max_iterations} if self.max_iterations else {}
-        if self.tolerance:
-            out["xtol" if self.solver == "newton" else "tol"] = self.tolerance
-        return out
+    def solver_options(self) -> SolverOptions:
+        """The options of the chosen solver."""
+        return SolverOptions(solver=self.solver, tolerance=self.tolerance, max_iterations=self.max_iterations)
 
 
 class Counters:
@@ -534,7 +524,6 @@ class Estimator:
     def _solve(self, prepared: Sequence[Prepared]) -> BatchSolveResult:
         """The equilibria of prepared samples, in order: every one from the cold start, in one batch; with joint
         friction each reached from the state before it (:func:`~snake_statics_core.solvers.solve_sequence`)."""
-        cfg = self._settings
         n = len(prepared)
         if n == 1:
             load = prepared[0].load
@@ -543,8 +532,8 @@ class Estimator:
             T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
             G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
         resets = None if self.params.joint_friction <= 0.0 else [p.reset for p in prepared]
-        results, self._state = solve_sequence(self.params, T, G, state=self._state, resets=resets, solver=cfg.solver,
-                                              **self._solver_options)
+        results, self._state = solve_sequence(self.params, T, G, self._solver_options, state=self._state,
+                                              resets=resets)
         return results
 
     def estimate_message(self, msg: Any, now: float | None = None, *, covariance: bool = True,
@@ -656,7 +645,7 @@ class Estimator:
         forces = estimate_measured_forces(self.params, np.array([m.tensions for m in paired]),
                                           np.array([m.gravity for m in paired]),
                                           [(m.stamp, m.tip, m.theta) for m in paired], sigma_tip=cfg.measured_tip_sigma,
-                                          sigma_theta=cfg.measured_theta_sigma, solver=cfg.solver)
+                                          sigma_theta=cfg.measured_theta_sigma, options=self._solver_options)
         out = []
         for f, t in zip(forces, times):
             if f.status is ForceStatus.ESTIMATED:

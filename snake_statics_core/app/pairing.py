@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from ..analysis.force_estimation import estimate_tip_forces, measured_counts
 from ..model.params import RobotParams
+from ..solvers import DEFAULT_OPTIONS, SolverOptions
 
 __all__ = ["Latest", "latest_at_or_before", "ForceStatus", "MeasuredForce", "classify_measurement",
            "estimate_measured_forces"]
@@ -109,7 +110,7 @@ def classify_measurement(stamp: int, tip: FloatArray | None, theta: FloatArray |
 def estimate_measured_forces(params: RobotParams, sample_tensions: npt.ArrayLike, sample_gravity: npt.ArrayLike,
                              measurements: list[tuple[int, FloatArray | None, FloatArray | None]], *,
                              sigma_tip: float | None, sigma_theta: float | None,
-                             solver: str = "newton") -> list[MeasuredForce]:
+                             options: SolverOptions = DEFAULT_OPTIONS) -> list[MeasuredForce]:
     """The tip force of measurements already paired (see :func:`classify_measurement`), in one batch.
 
     ``sample_tensions`` (k, n_cables) [N] and ``sample_gravity`` (k, 3) [m/s^2] are
@@ -126,7 +127,7 @@ def estimate_measured_forces(params: RobotParams, sample_tensions: npt.ArrayLike
     tips = np.array([np.full(3, np.nan) if tip is None else tip for _, tip, _ in measurements], dtype=float)
     thetas = np.array([np.full(nj, np.nan) if th is None else th for _, _, th in measurements], dtype=float)
     est = estimate_tip_forces(params, T, g, tips, thetas, sigma_tip=sigma_tip or None,
-                              sigma_theta=sigma_theta or None, solver=solver)
+                              sigma_theta=sigma_theta or None, options=options)
     return [MeasuredForce(int(stamp), ForceStatus.ESTIMATED, est.force[k], est.covariance[k], float(est.chi2[k]),
                           int(est.dof[k])) if est.converged[k] else MeasuredForce(int(stamp), ForceStatus.NO_FIT)
             for k, (stamp, _, _) in enumerate(measurements)]

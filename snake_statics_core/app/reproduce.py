@@ -13,7 +13,7 @@ import numpy as np
 from ..model import paper_data as paper
 from ..model.kinematics import tip_pose
 from ..model.params import RobotParams
-from ..solvers import DEFAULT_SOLVER, solve
+from ..solvers import DEFAULT_SOLVER, SolverOptions, solve
 from ..model.loads import make_load
 
 __all__ = ["Estimate", "estimate", "reproduce_lines", "table3_errors", "table4_consistency", "headline_lines"]
@@ -34,7 +34,7 @@ def estimate(params: RobotParams, tensions: tuple[float, ...], mounting: str, *,
              solver: str = DEFAULT_SOLVER) -> Estimate:
     """Solve one of the paper's cases (``mounting``: 'ground' or 'ceiling')."""
     load = make_load(params, tensions, paper.MOUNTINGS[mounting], gravity=gravity)
-    res = solve(params, load, solver=solver)
+    res = solve(params, load, SolverOptions(solver=solver))
     tip, _ = tip_pose(params, res.theta)
     return Estimate(np.degrees(res.theta), 1000.0 * tip, res.converged)
 

@@ -13,6 +13,7 @@ from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
 from ..model.measured import tips_in_base
+from ..solvers import SolverOptions
 from .args import add_noise_options, add_solver_option, check_noise_options
 from .progress import progress
 
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             rows = slice(start, start + FORCE_CHUNK)
             parts.append(estimate_tip_forces(params, T[rows], gravity[rows], tips[rows], data.thetas[rows],
                                              sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma,
-                                             solver=args.solver))
+                                             options=SolverOptions(solver=args.solver)))
             update(min(start + FORCE_CHUNK, len(data)))
     est = ForceEstimates(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(ForceEstimates)))
     columns = ["est_force_x", "est_force_y", "est_force_z", "cov_force_xx", "cov_force_xy", "cov_force_xz",

@@ -17,7 +17,7 @@ from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
 from ..model.kinematics import chain_frames, tip_pose
 from ..model.loads import Load, batch_inputs, make_load
-from ..solvers import DEFAULT_SOLVER, solve, solve_sequence
+from ..solvers import DEFAULT_SOLVER, SolverOptions, solve, solve_sequence
 from .args import add_solver_option, floats, vector
 from .progress import progress
 
@@ -65,7 +65,7 @@ def _solve_one(args: argparse.Namespace) -> int:
         normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
     force, moment = vector(args.tip_force, "--tip-force"), vector(args.tip_moment, "--tip-moment")
     load = make_load(params, tensions, orientation, gravity=not args.no_gravity, tip_force=force, tip_moment=moment)
-    res = solve(params, load, solver=args.solver)
+    res = solve(params, load, SolverOptions(solver=args.solver))
     if not res.converged:
         loads = "" if force is None and moment is None else f" and tip load {force or [0, 0, 0]} N, " \
                                                              f"{moment or [0, 0, 0]} N m"
@@ -121,6 +121,7 @@ def _solve_file(args: argparse.Namespace) -> int:
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
     params = load_robot_params(args.config)
     from ..io.measured import EstimatesWriter, iter_measured_csv
+    options = SolverOptions(solver=args.solver)
     n_rows, n_unstable, failed, source = 0, 0, [], args.input
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False)
@@ -133,8 +134,7 @@ def _solve_file(args: argparse.Namespace) -> int:
             T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
             if params.joint_friction > 0.0:                  # the rows are one history, in time order
                 last_stamp = _check_in_order(data, last_stamp, source)
-            batch, state = solve_sequence(params, T, gravity, tip_force=data.tip_forces, state=state,
-                                          solver=args.solver)
+            batch, state = solve_sequence(params, T, gravity, options, tip_force=data.tip_forces, state=state)
             tips = np.full((len(data), 3), np.nan)
             ok = np.flatnonzero(batch.converged)
             compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None

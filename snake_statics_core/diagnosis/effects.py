@@ -45,7 +45,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.params import RobotParams
-from ..solvers import BatchSolveResult, solve_sequence
+from ..solvers import BatchSolveResult, SolverOptions, solve_sequence
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, batch_inputs
 from ..model.measured import tips_as_measured
@@ -468,6 +468,7 @@ def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatA
     measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated). With
     joint friction the samples are one history in the order given (each reached from the one before)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
-    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, theta0=theta0, solver=solver)
+    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, SolverOptions(solver=solver),
+                            theta0=theta0)
     tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

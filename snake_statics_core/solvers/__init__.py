@@ -1,7 +1,12 @@
-"""Equilibrium solvers, selectable by name.
+"""The equilibrium solvers: ``newton`` (default; Newton's method on all joints at once, compiled, for one
+sample or a batch) and ``gauss_seidel`` (the paper's Algorithm 4), chosen and set by one options type.
 
-``newton`` (default): Newton's method on all joints at once, analytic
-Jacobian, batched. ``gauss_seidel``: the paper's Algorithm 4.
+Modules: ``options`` (:class:`SolverOptions`, the statuses), ``newton`` (the wrapper of the engine's
+iteration), ``gauss_seidel`` (the paper's solver), ``joint_friction`` (the incremental step of a history with
+Coulomb friction in the joints), ``result`` (:class:`SolveResult`, :class:`BatchSolveResult`). This module
+dispatches by name: :func:`solve` (one sample), :func:`solve_batch` (rows), :func:`solve_sequence` (rows in
+their order: a history where the joints have friction). Every solver takes its settings as one
+:class:`SolverOptions` and reports a :class:`SolveStatus`.
 """
 
 from __future__ import annotations
@@ -11,12 +16,12 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import InputError
 from ..model.params import RobotParams
 from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
 from .joint_friction import incremental_step
-from .newton import solve_newton, solve_newton_batch
+from .newton import is_unstable, solve_newton, solve_newton_batch
+from .options import DEFAULT_OPTIONS, DEFAULT_SOLVER, SOLVERS, SolverOptions, SolveStatus
 from .result import BatchSolveResult, SolveResult
 
 FloatArray = npt.NDArray[np.float64]
@@ -24,36 +29,32 @@ FloatArray = npt.NDArray[np.float64]
 __all__ = [
     "SOLVERS",
     "DEFAULT_SOLVER",
+    "DEFAULT_OPTIONS",
     "DEFAULT_TOLERANCE",
+    "SolverOptions",
+    "SolveStatus",
     "solve",
     "solve_batch",
     "solve_sequence",
     "solve_gauss_seidel",
     "solve_newton",
     "solve_newton_batch",
+    "is_unstable",
+    "incremental_step",
     "SolveResult",
     "BatchSolveResult",
     "BATCH_ROWS",
     "batch_rows",
 ]
 
-#: Names accepted wherever a solver is chosen.
-SOLVERS = ("newton", "gauss_seidel")
-DEFAULT_SOLVER = "newton"
 
-
-def _check_name(solver: str) -> None:
-    if solver not in SOLVERS:
-        raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
-
-
-def solve(params: RobotParams, load: Load, *, solver: str = DEFAULT_SOLVER,
-          theta0: npt.ArrayLike | None = None, **options: object) -> SolveResult:
-    """Solve one sample with the named solver; ``options`` go to that solver."""
-    _check_name(solver)
-    if solver == "newton":
-        return solve_newton(params, load, theta0=theta0, **options)
-    return solve_gauss_seidel(params, load, theta0=theta0, **options)
+def solve(params: RobotParams, load: Load, options: SolverOptions = DEFAULT_OPTIONS, *,
+          theta0: npt.ArrayLike | None = None) -> SolveResult:
+    """Solve one sample with the solver ``options`` name, from ``theta0`` (n_joints,) [rad] or its default
+    start."""
+    if options.solver == "newton":
+        return solve_newton(params, load, options, theta0=theta0)
+    return solve_gauss_seidel(params, load, options, theta0=theta0)
 
 
 #: Rows per batched Newton call; solve_batch slices larger batches. Its temporaries (about 3.6 kB a row for
@@ -82,10 +83,10 @@ def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
     return value if value is None or np.ndim(value) < 2 else np.asarray(value)[rows]
 
 
-def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
-                solver: str = DEFAULT_SOLVER, theta0: npt.ArrayLike | None = None, friction: float | None = None,
-                tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None,
-                **options: object) -> BatchSolveResult:
+def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
+                options: SolverOptions = DEFAULT_OPTIONS, *, theta0: npt.ArrayLike | None = None,
+                friction: float | None = None, tip_force: npt.ArrayLike | None = None,
+                tip_moment: npt.ArrayLike | None = None) -> BatchSolveResult:
     """Solve many samples (rows): tensions (n, n_cables) [N], gravity (n, 3) [m/s^2].
 
     The tensions are those the cables carry (calibrated: see
@@ -94,8 +95,7 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     ``tip_force`` (n, 3) [N] and ``tip_moment`` (n, 3) [N m] are external tip
     loads in base_link on top of the robot's constant ones (None = none).
     """
-    _check_name(solver)
-    if solver == "newton":
+    if options.solver == "newton":
         T = np.atleast_2d(np.asarray(tensions, dtype=float))
         size = batch_rows(params.n_joints)
         if T.shape[0] > size:                       # in slices: the batch's temporaries stay in cache
@@ -103,12 +103,12 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
             parts = []
             for a in range(0, T.shape[0], size):
                 rows = slice(a, a + size)
-                parts.append(solve_newton_batch(params, T[rows], g[rows], theta0=_rows(theta0, rows),
+                parts.append(solve_newton_batch(params, T[rows], g[rows], options, theta0=_rows(theta0, rows),
                                                 friction=friction, tip_force=_rows(tip_force, rows),
-                                                tip_moment=_rows(tip_moment, rows), **options))
+                                                tip_moment=_rows(tip_moment, rows)))
             return BatchSolveResult.concatenate(parts)
-        return solve_newton_batch(params, tensions, gravity, theta0=theta0, friction=friction,
-                                  tip_force=tip_force, tip_moment=tip_moment, **options)
+        return solve_newton_batch(params, tensions, gravity, options, theta0=theta0, friction=friction,
+                                  tip_force=tip_force, tip_moment=tip_moment)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
@@ -117,22 +117,18 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     th0 = None if theta0 is None else np.atleast_2d(np.asarray(theta0, dtype=float))
     mu = params.mu if friction is None else float(friction)
     results = [solve_gauss_seidel(params, Load(T[i], g[i], mu, None if F is None else F[i],
-                                               None if M is None else M[i]),
-                                  theta0=None if th0 is None else th0[i], **options)
+                                               None if M is None else M[i]), options,
+                                  theta0=None if th0 is None else th0[i])
                for i in range(n)]
-    return BatchSolveResult(
-        np.array([r.theta for r in results]).reshape(T.shape[0], params.n_joints),
-        np.array([r.converged for r in results], dtype=bool),
-        np.array([r.iterations for r in results], dtype=np.int64),
-        np.array([r.residual for r in results], dtype=float),
-        tuple(r.message for r in results), "gauss_seidel", np.array([r.unstable for r in results], dtype=bool))
+    return BatchSolveResult.of_many(results, "gauss_seidel") if results else BatchSolveResult(
+        np.empty((0, params.n_joints)), np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64), np.zeros(0), (),
+        "gauss_seidel")
 
 
-def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
-                   tip_force: npt.ArrayLike | None = None, theta0: npt.ArrayLike | None = None,
-                   state: npt.ArrayLike | None = None, resets: Sequence[bool] | None = None,
-                   solver: str = DEFAULT_SOLVER,
-                   **options: object) -> tuple[BatchSolveResult, FloatArray | None]:
+def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
+                   options: SolverOptions = DEFAULT_OPTIONS, *, tip_force: npt.ArrayLike | None = None,
+                   theta0: npt.ArrayLike | None = None, state: npt.ArrayLike | None = None,
+                   resets: Sequence[bool] | None = None) -> tuple[BatchSolveResult, FloatArray | None]:
     """The equilibria of samples in their order (rows: tensions (n, n_cables) [N], calibrated; gravity (n, 3)
     [m/s^2]; tip_force (n, 3) [N] or None), and the state after the last: the one dispatch of every caller.
 
@@ -147,7 +143,7 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     tau_c = params.joint_friction
     if tau_c <= 0.0:
-        return solve_batch(params, T, g, solver=solver, theta0=theta0, tip_force=tip_force, **options), None
+        return solve_batch(params, T, g, options, theta0=theta0, tip_force=tip_force), None
     n = T.shape[0]
     F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
     prev = None if state is None else np.asarray(state, dtype=float)
@@ -156,8 +152,7 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
         load = Load(T[i], g[i], params.mu, None if F is None else F[i])
         if resets is not None and resets[i]:
             prev = None
-        res = solve(params, load, solver=solver, **options) if prev is None else \
-            incremental_step(params, load, prev, tau_c)
+        res = solve(params, load, options) if prev is None else incremental_step(params, load, prev, tau_c)
         results.append(res)
         prev = res.theta.copy() if res.converged else None
-    return BatchSolveResult.of_many(results, solver), prev
+    return BatchSolveResult.of_many(results, options.solver), prev

@@ -35,16 +35,18 @@ from ..model.kinematics import chain_frames
 from ..model.loads import Load, tip_loads, torque_scale
 from ..model.params import RobotParams
 from .newton import is_unstable
+from .options import GAUSS_SEIDEL_TOLERANCE, SolverOptions, SolveStatus
 from .result import SolveResult
+
+#: The paper's solver with its defaults.
+PAPER = SolverOptions(solver="gauss_seidel")
 
 __all__ = ["solve_gauss_seidel", "DEFAULT_TOLERANCE"]
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Default epsilon [m] on the tip step. The paper uses 1e-12 mm for tips of
-#: ~0.1 m, i.e. ~1e-4 of double-precision resolution; 1e-12 m (1e-9 mm) stays
-#: four orders above rounding and puts the angles within ~1e-10 rad.
-DEFAULT_TOLERANCE = 1e-12
+#: Default epsilon [m] on the tip step (:data:`~snake_statics_core.solvers.options.GAUSS_SEIDEL_TOLERANCE`).
+DEFAULT_TOLERANCE = GAUSS_SEIDEL_TOLERANCE
 
 _HALF_LIMIT = math.pi / 4.0     # theta in (-pi/2, pi/2) <=> theta/2 in (-pi/4, pi/4)
 
@@ -111,9 +113,8 @@ def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, ti
     return theta, 0
 
 
-def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
-                       tol: float = DEFAULT_TOLERANCE, max_iterations: int = 10_000,
-                       min_omega: float = 1e-6, theta0: npt.ArrayLike | None = None,
+def solve_gauss_seidel(params: RobotParams, load: Load, options: SolverOptions = PAPER, *,
+                       theta0: npt.ArrayLike | None = None, min_omega: float = 1e-6,
                        ftol: float = 1e-10) -> SolveResult:
     """Equilibrium by the paper's Algorithm 4.
 
@@ -122,20 +123,18 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     params : RobotParams
     load : Load
         One sample (tensions (n_cables,), gravity (3,)).
-    omega : float, default 1.0
-        Initial relaxation parameter, Eq. (23), in (0, 1].
-    tol : float, default 1e-12
-        epsilon [m]: stop when the tip moves less than ``omega * tol`` in one
-        iteration (the paper's test, Algorithm 4 line 10, for omega = 1) and
-        the estimated distance still to go (step rho / (1 - rho), rho the
-        observed contraction rate) is below ``tol`` as well.
-    max_iterations : int, default 10000
-        Gravity updates before giving up.
-    min_omega : float, default 1e-6
-        Give up when halving takes omega below this.
+    options : SolverOptions
+        ``omega`` (default 1.0): initial relaxation parameter, Eq. (23), in (0, 1];
+        ``tol`` (``tolerance``, default 1e-12): epsilon [m], stop when the tip moves
+        less than ``omega * tol`` in one iteration (the paper's test, Algorithm 4
+        line 10, for omega = 1) and the estimated distance still to go
+        (step rho / (1 - rho), rho the observed contraction rate) is below ``tol``
+        as well; ``max_iterations`` (default 10000): gravity updates before giving up.
     theta0 : (n_joints,) or None
         Angles to start the gravity update from; default: the shape without
         gravity (the paper's initial guess, Algorithm 4 lines 2-4).
+    min_omega : float, default 1e-6
+        Give up when halving takes omega below this.
     ftol : float, default 1e-10
         Where omega was halved the iteration can crawl and its steps say
         little; converged also needs max |tau| <= ftol x torque_scale (see
@@ -154,8 +153,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     >>> round(math.degrees(res.theta[0]), 2), res.converged      # Table 1, Est.*
     (28.99, True)
     """
-    if not 0.0 < omega <= 1.0:
-        raise ValueError(f"omega must be in (0, 1], got {omega}")
+    omega, tol, max_iterations = float(options.omega), options.tol, options.iterations
     T = np.asarray(load.tensions, dtype=float)
     g = np.asarray(load.gravity, dtype=float)
     name = "gauss_seidel"
@@ -163,7 +161,8 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
     F_ext, M_ext = tip_loads(params, load)
     if not has_gravity and not np.any(T > 0.0) and not F_ext.any() and not M_ext.any():
         return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
-                           "no tension, no gravity and no tip load: the shape is undetermined", name)
+                           "no tension, no gravity and no tip load: the shape is undetermined", name,
+                           status=SolveStatus.DEGENERATE)
     zeros = np.zeros((params.n_links, 3))
     if theta0 is None and not np.any(T > 0.0):
         theta = np.zeros(params.n_joints)           # nothing pulls: start straight
@@ -172,9 +171,13 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
                                         no_gravity_angles(params, T))
         if theta is None:
             return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
-                               f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed} without gravity", name)
+                               f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed} without gravity", name,
+                               status=SolveStatus.STUCK)
     else:
         theta = np.array(theta0, dtype=float)
+        if theta.shape != (params.n_joints,) or not np.all(np.abs(theta) < math.pi / 2):
+            return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
+                               "theta0 must be finite and inside (-pi/2, pi/2) rad", name, status=SolveStatus.BAD_START)
     tip = chain_frames(params, theta).tip
     last_step = math.inf
     scale = torque_scale(params, load)
@@ -203,7 +206,8 @@ def solve_gauss_seidel(params: RobotParams, load: Load, *, omega: float = 1.0,
                 why = (f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed}" if star is None
                        else "the iteration does not contract")
                 return SolveResult(theta, False, iterations, _residual(params, load, theta),
-                                   f"{why} even with omega < {min_omega:g}: no equilibrium found", name)
+                                   f"{why} even with omega < {min_omega:g}: no equilibrium found", name,
+                                   status=SolveStatus.STUCK)
             continue
         # The paper stops when the relaxed tip step is below epsilon. Scaling epsilon
         # by omega keeps a halved omega from faking convergence, and where the

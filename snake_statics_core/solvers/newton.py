@@ -42,6 +42,7 @@ from ..model.equations import rows_of
 from ..model.loads import Load, total_tip_load
 from ..model.params import RobotParams
 from ..native import INFO, SolveStatus
+from .options import DEFAULT_OPTIONS, SolverOptions
 from .result import BatchSolveResult, LazyMessages, SolveResult
 
 __all__ = ["solve_newton", "solve_newton_batch", "is_unstable", "final_step", "LIMIT"]
@@ -105,11 +106,10 @@ class _Messages(LazyMessages):
         return _message(self._info[i], self._xtol, self._max_iterations)
 
 
-def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *,
-                       theta0: npt.ArrayLike | None = None, xtol: float = 1e-10,
-                       max_iterations: int = 100, max_backtracks: int = 30,
+def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
+                       options: SolverOptions = DEFAULT_OPTIONS, *, theta0: npt.ArrayLike | None = None,
                        friction: float | None = None, tip_force: npt.ArrayLike | None = None,
-                       tip_moment: npt.ArrayLike | None = None, stable_search: bool = True) -> BatchSolveResult:
+                       tip_moment: npt.ArrayLike | None = None) -> BatchSolveResult:
     """Solve many samples (rows), each on its own.
 
     Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
@@ -126,19 +126,21 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     params : RobotParams
     tensions : (n_samples, n_cables) [N]
     gravity : (n_samples, 3) [m/s^2] gravity in base_link of each sample.
+    options : SolverOptions
+        ``xtol`` [rad] (``tolerance``, default 1e-10): converged when the next step,
+        estimated after a full Newton step from the same Jacobian, is at most this
+        long; that last step is then taken too (Newton's quadratic convergence puts
+        the angles within ~1e-15 rad of the root) and the residual is evaluated
+        where it ends. A Newton step of at most 0.01 sqrt(xtol) ends the solve too,
+        taken without a line search (:func:`final_step`). ``max_iterations``
+        (default 100), ``max_backtracks`` (step halvings per line search, 30),
+        ``stable_search``: where a row ends on an unstable equilibrium, search for a
+        stable one from its start (steps on V); it replaces the unstable root where
+        found. A continuation (a fit that follows one branch of equilibria from warm
+        starts) turns it off: a jump to another branch would break the fit.
     theta0 : (n_samples, n_joints) or (n_joints,) or None
         Warm start; default: the shape without gravity, clipped to 95% of the joint limits. A row whose start is
         not finite or not inside (-pi/2, pi/2) is not solved (status ``bad_start``).
-    xtol : float, default 1e-10
-        [rad] converged when the next step, estimated after a full Newton step
-        from the same Jacobian, is at most this long; that last step is then
-        taken too (Newton's quadratic convergence puts the angles within
-        ~1e-15 rad of the root) and the residual is evaluated where it ends.
-        A Newton step of at most 0.01 sqrt(xtol) ends the solve too, taken
-        without a line search (:func:`final_step`).
-    max_iterations : int, default 100
-    max_backtracks : int, default 30
-        Step halvings per line search.
     friction : float or None
         mu [1/rad] of the cable-friction extension, None = the robot's ``mu`` (see
         :class:`~snake_statics_core.model.loads.Load`); with friction the loads
@@ -146,10 +148,6 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     tip_force, tip_moment : (n_samples, 3) or (3,) or None
         [N], [N m] external tip load in base_link on top of the robot's
         constant one. A tip moment, like friction, leaves no potential.
-    stable_search : bool, default True
-        Where a row ends on an unstable equilibrium, search for a stable one from its start (steps on V);
-        it replaces the unstable root where found. A continuation (a fit that follows one branch of
-        equilibria from warm starts) turns it off: a jump to another branch would break the fit.
 
     Returns
     -------
@@ -171,9 +169,10 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
     info = np.empty((n, len(INFO)))
     blocks = native.new_blocks(n, nj)
+    xtol, max_iterations = options.xtol, options.iterations
     native.solve(params.engine, T, g, F, M, mu, theta, info, blocks, cold=cold, xtol=xtol, final_step=final_step(xtol),
-                 max_iterations=max_iterations, max_backtracks=max_backtracks, limit=LIMIT,
-                 stable_search=stable_search)
+                 max_iterations=max_iterations, max_backtracks=options.max_backtracks, limit=LIMIT,
+                 stable_search=options.stable_search)
     converged = info[:, INFO.STATUS] == SolveStatus.CONVERGED
     tips = np.full((n, 3), math.nan)
     tips[converged] = native.fields_of(blocks, nj)["tip"][converged]
@@ -192,9 +191,8 @@ def is_unstable(H: FloatArray) -> bool:
     return bool(out[0])
 
 
-def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | None = None,
-                 xtol: float = 1e-10, max_iterations: int = 100, max_backtracks: int = 30,
-                 stable_search: bool = True) -> SolveResult:
+def solve_newton(params: RobotParams, load: Load, options: SolverOptions = DEFAULT_OPTIONS, *,
+                 theta0: npt.ArrayLike | None = None) -> SolveResult:
     """Solve one sample with Newton's method: :func:`solve_newton_batch` of one row.
 
     The result carries d tau/d theta at the answer (``jacobian``), the equations' terms there (``terms``, and
@@ -219,10 +217,8 @@ def solve_newton(params: RobotParams, load: Load, *, theta0: npt.ArrayLike | Non
     g = np.asarray(load.gravity, dtype=float).reshape(1, 3)
     F = None if load.tip_force is None else np.asarray(load.tip_force, dtype=float).reshape(1, 3)
     M = None if load.tip_moment is None else np.asarray(load.tip_moment, dtype=float).reshape(1, 3)
-    batch = solve_newton_batch(params, T, g, theta0=start, xtol=xtol, max_iterations=max_iterations,
-                               max_backtracks=max_backtracks, friction=load.friction, tip_force=F, tip_moment=M,
-                               stable_search=stable_search)
-    if batch.status is not None and batch.status[0] == SolveStatus.BAD_START:
+    batch = solve_newton_batch(params, T, g, options, theta0=start, friction=load.friction, tip_force=F, tip_moment=M)
+    if batch.status[0] == SolveStatus.BAD_START:
         raise InputError(batch.messages[0])
     return batch.sample(0)
 

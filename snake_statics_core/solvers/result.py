@@ -10,6 +10,7 @@ import numpy.typing as npt
 
 from ..model.equations import JointTerms
 from ..model.kinematics import ChainFrames
+from ..native import SolveStatus
 from ..records import make_record
 
 __all__ = ["SolveResult", "BatchSolveResult", "LazyMessages"]
@@ -46,13 +47,16 @@ class SolveResult:
         The backbone (base origin, link centres, tip) and its poses' quaternions
         (identity, the links', the tip's) at ``theta``, as the compiled solve
         formed them; None where the solver does not.
+    status : SolveStatus
+        How the solve ended (``converged`` is ``status is SolveStatus.CONVERGED``); given as None, it is
+        CONVERGED or NOT_CONVERGED by ``converged``.
 
     A solver may pass ``message`` as a function of no arguments that forms it
     (most callers never read it); it is called once, when first read.
     """
 
     __slots__ = ("theta", "converged", "iterations", "residual", "_message", "solver", "unstable", "jacobian",
-                 "terms", "shape")
+                 "terms", "shape", "status")
 
     theta: npt.NDArray[np.float64]
     converged: bool
@@ -63,11 +67,17 @@ class SolveResult:
     jacobian: npt.NDArray[np.float64] | None
     terms: JointTerms | None
     shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None
+    status: SolveStatus
 
     def __init__(self, theta: npt.NDArray[np.float64], converged: bool, iterations: int, residual: float,
                  message: str | Callable[[], str], solver: str, unstable: bool = False,
                  jacobian: npt.NDArray[np.float64] | None = None, terms: JointTerms | None = None,
-                 shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None) -> None:
+                 shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None,
+                 status: SolveStatus | None = None) -> None:
+        if status is None:
+            status = SolveStatus.CONVERGED if converged else SolveStatus.NOT_CONVERGED
+        elif (status is SolveStatus.CONVERGED) != bool(converged):
+            raise ValueError(f"a result with status {status.name} cannot have converged={converged}")
         _set(self, "theta", theta)
         _set(self, "converged", converged)
         _set(self, "iterations", iterations)
@@ -78,6 +88,7 @@ class SolveResult:
         _set(self, "jacobian", jacobian)
         _set(self, "terms", terms)
         _set(self, "shape", shape)
+        _set(self, "status", SolveStatus(status))
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"SolveResult is immutable: cannot set {name!r}")
@@ -101,7 +112,7 @@ class SolveResult:
 
     def __reduce__(self) -> tuple[object, ...]:
         return (SolveResult, (self.theta, self.converged, self.iterations, self.residual, self.message, self.solver,
-                              self.unstable, self.jacobian, None, self.shape))
+                              self.unstable, self.jacobian, None, self.shape, self.status))
 
     def __repr__(self) -> str:
         return (f"SolveResult(theta={self.theta!r}, converged={self.converged!r}, iterations={self.iterations!r}, "
@@ -167,7 +178,8 @@ class BatchSolveResult:
         them (the equations' terms and H at each answer, and where converged the backbone's poses:
         ``native/engine.h``); None where the solver keeps none
     friction, force : whether those terms hold cable-friction factors and tip-force terms
-    status : (n_samples,) int or None, each row's :class:`~snake_statics_core.native.SolveStatus` (Newton's)
+    status : (n_samples,) int, each row's :class:`~snake_statics_core.native.SolveStatus` (given as None: by
+        ``converged``, CONVERGED or NOT_CONVERGED)
     """
 
     theta: npt.NDArray[np.float64]
@@ -186,6 +198,9 @@ class BatchSolveResult:
     def __post_init__(self) -> None:
         if self.unstable is None:
             object.__setattr__(self, "unstable", np.zeros(len(self.converged), dtype=bool))
+        if self.status is None:
+            object.__setattr__(self, "status", np.where(self.converged, SolveStatus.CONVERGED,
+                                                        SolveStatus.NOT_CONVERGED).astype(np.int64))
 
     def __len__(self) -> int:
         return int(self.theta.shape[0])
@@ -204,7 +219,8 @@ class BatchSolveResult:
         return cls(np.array([r.theta for r in results]), np.array([r.converged for r in results], dtype=bool),
                    np.array([r.iterations for r in results], dtype=np.int64),
                    np.array([r.residual for r in results], dtype=float), tuple(r.message for r in results), solver,
-                   np.array([r.unstable for r in results], dtype=bool))
+                   np.array([r.unstable for r in results], dtype=bool),
+                   status=np.array([int(r.status) for r in results], dtype=np.int64))
 
     @classmethod
     def concatenate(cls, parts: Sequence["BatchSolveResult"]) -> "BatchSolveResult":
@@ -235,4 +251,5 @@ class BatchSolveResult:
             jacobian = terms.jacobian()
             shape = terms.shape()
         return SolveResult(self.theta[i].copy(), converged, int(self.iterations[i]), float(self.residual[i]),
-                           lambda: self.messages[i], self.solver, bool(self.unstable[i]), jacobian, terms, shape)
+                           lambda: self.messages[i], self.solver, bool(self.unstable[i]), jacobian, terms, shape,
+                           SolveStatus(int(self.status[i])))
