@@ -113,6 +113,7 @@ import numpy.typing as npt
 from scipy import linalg, optimize
 
 __all__ = [
+    "OracleError",
     "Robot",
     "Equilibrium",
     "robot",
