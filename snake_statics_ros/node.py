@@ -602,6 +602,35 @@ class ManagedSnakeStaticsNode(_EstimatorNode, LifecycleNode):
         LifecycleNode.__init__(self, NODE_NAME, **kwargs)
         self._declare_executor()
         self.finalized = False
+        service = self._service_change_state           # (rclpy's, not public API: tests/test_node_edges.py)
+        service.callback = self._checked_change_state(service.callback)
+
+    def _checked_change_state(self, handle: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+        """The ``change_state`` service's callback ``handle`` with the requested transition checked first.
+
+        rclpy 7.1.6 lets "Transition is not registered" (a transition id the current state does not have:
+        activate while unconfigured, configure twice) escape the service callback, and the spinning process
+        dies; lifecycle managers send ids. Such a request is answered ``success=False`` with a warning, as
+        rclpy answers a label it does not know, and the node stays in its state.
+        """
+        def callback(request: Any, response: Any) -> Any:
+            state = self._state_machine.current_state[1]
+            available = self._state_machine.available_transitions      # (id, label, start, ..., goal, ...)
+            wanted = request.transition
+            if not wanted.label and wanted.id not in {t[0] for t in available}:
+                offered = ", ".join(f"{t[0]} ({t[1]})" for t in available) or "none"
+                self.get_logger().warning(f"change_state: transition {wanted.id} is not available in state "
+                                          f"'{state}' (available: {offered}); refused")
+                response.success = False
+                return response
+            try:
+                return handle(request, response)
+            except RuntimeError as err:                 # rclpy's RCLError: refused by the state machine itself
+                self.get_logger().warning(f"change_state: transition {wanted.id or wanted.label!r} refused in "
+                                          f"state '{state}': {' '.join(str(err).split())}")
+                response.success = False
+                return response
+        return callback
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:

@@ -1,0 +1,94 @@
+"""The node at the edges of its ROS interface: lifecycle requests, parameters, remaps, clocks and services.
+
+The node runs in its own process wherever the case is about the node dying, and must stay alive there.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from .conftest import config  # noqa: E402
+from .ros_harness import Harness, next_domain_id  # noqa: E402
+
+ROBOT = config("experiment_12link")
+T1 = [0.98, 0.98, 0.98, 1.96]            # Table 3, experiment 1
+EXE = Path(sys.executable).parent
+
+
+def tensions_msg(tensions, sec=10, nanosec=500):
+    msg = JointState()
+    msg.header.stamp = Time(sec=sec, nanosec=nanosec)
+    msg.name = [f"cable_{j + 1}" for j in range(len(tensions))]
+    msg.effort = [float(t) for t in tensions]
+    return msg
+
+
+def _process(executable: str, domain: int, *ros_args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(EXE / executable), "--ros-args", *ros_args],
+                            env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    if proc.poll() is None:
+        proc.send_signal(2)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.stdout.read()
+
+
+def test_an_out_of_order_transition_by_id_is_refused_and_the_managed_node_keeps_running():
+    """Lifecycle managers send transitions by id: activate while unconfigured, and configure twice, are
+    answered success=False (rclpy 7.1.6 let "Transition is not registered" end the process); the node stays
+    in its state and goes on through the lifecycle."""
+    from lifecycle_msgs.msg import State, Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    domain = next_domain_id()
+    proc = _process("snake_statics_managed_node", domain, "--params-file", str(ROBOT))
+    h = Harness(None, [], domain_id=domain)
+    try:
+        change = h.peer.create_client(ChangeState, "/snake_statics/change_state")
+        get = h.peer.create_client(GetState, "/snake_statics/get_state")
+        assert h.spin_until(lambda: change.service_is_ready() and get.service_is_ready(), timeout=20.0)
+
+        def call(client, request):
+            future = client.call_async(request)
+            assert h.spin_until(future.done, timeout=20.0), "no answer: the node died"
+            return future.result()
+
+        def state() -> int:
+            return call(get, GetState.Request()).current_state.id
+
+        def transition(tid: int) -> bool:
+            return call(change, ChangeState.Request(transition=Transition(id=tid))).success
+
+        assert not transition(Transition.TRANSITION_ACTIVATE)                 # while unconfigured
+        assert state() == State.PRIMARY_STATE_UNCONFIGURED and proc.poll() is None
+        assert not transition(Transition.TRANSITION_DEACTIVATE)
+        assert not transition(250)                                            # no such transition at all
+        assert transition(Transition.TRANSITION_CONFIGURE)
+        assert not transition(Transition.TRANSITION_CONFIGURE)                # configure twice
+        assert state() == State.PRIMARY_STATE_INACTIVE and proc.poll() is None
+        assert transition(Transition.TRANSITION_ACTIVATE) and state() == State.PRIMARY_STATE_ACTIVE
+        assert not transition(Transition.TRANSITION_ACTIVATE)                 # activate twice
+        assert state() == State.PRIMARY_STATE_ACTIVE and proc.poll() is None
+    finally:
+        h.close()
+        output = _stop(proc)
+    assert "is not available in state 'unconfigured'" in output, output
+    assert "Traceback" not in output, output
