@@ -89,7 +89,7 @@ def test_a_write_error_is_one_line_and_leaves_nothing(capsys, tmp_path, monkeypa
     def full(*args):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(outputs.os, "replace", full)
+    monkeypatch.setattr(outputs, "_rename", full)
     code, _, err = run(capsys, "solve", "--config", ROBOT, "--input", str(data), "--output", str(tmp_path / "o.csv"))
     one_error_line(code, err, "No space left on device")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv"]

@@ -8,11 +8,19 @@ every command in one) the renames wait for the group's end: a command's
 outputs appear together, once all are complete, or none does. A replaced
 file keeps its permission bits, and a symbolic link is written through (its
 target is replaced, the link stays).
+
+The final rename replaces a file only where :func:`check_output` allowed it
+(``force``); otherwise it refuses a target that appeared while the command ran
+(``renameat2(RENAME_NOREPLACE)``, or a hard link and an unlink where the file
+system lacks it): the user's new file stays, and the complete result is kept
+beside it under another name (:func:`kept_name`), said in one error line.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
 import os
 import shutil
 import signal
@@ -24,7 +32,22 @@ from typing import Callable, Iterator, Sequence
 from ..errors import IncompleteResult, OutputError
 
 __all__ = ["check_output", "check_new_directory", "check_apart", "input_root", "atomic_output", "atomic_directory",
-           "write_text", "output_group", "committed_outputs"]
+           "write_text", "output_group", "committed_outputs", "kept_name", "OutputAppeared"]
+
+
+class OutputAppeared(FileExistsError):
+    """The target of a final rename exists although it did not when the command checked it (another program
+    made it while the command ran) and replacing it was not allowed: it stays, and the result is ``kept``
+    under another name (None: removed, where it could not be kept)."""
+
+    def __init__(self, target: Path, kept: Path | None, what: str) -> None:
+        super().__init__(errno.EEXIST, "it appeared while the command ran", str(target))
+        self.target, self.kept, self.what = target, kept, what
+
+    def __str__(self) -> str:
+        where = f"the result is kept as {self.kept}" if self.kept is not None else "the result is discarded"
+        return (f"{self.what + ' ' if self.what else ''}{self.target} appeared while the command ran and is not "
+                f"replaced (an existing output needs --force); {where}")
 
 
 class _Group:
@@ -33,10 +56,18 @@ class _Group:
     def __init__(self) -> None:
         self.commits: list[tuple[Callable[[], None], Callable[[], None], Path]] = []   # (rename, discard, target)
         self.committed: list[Path] = []
+        self.checked: dict[str, tuple[str, bool]] = {}   # real path -> (its option, may it be replaced)
 
 
 _GROUP: _Group | None = None
 _LAST_COMMITTED: list[Path] = []
+#: What :func:`check_output` decided outside any output group (real path -> (its option, may it be replaced)).
+_CHECKED: dict[str, tuple[str, bool]] = {}
+
+
+def _checked() -> dict[str, tuple[str, bool]]:
+    """The current group's record of the outputs :func:`check_output` checked (or the one outside groups)."""
+    return _GROUP.checked if _GROUP is not None else _CHECKED
 
 
 def committed_outputs() -> list[Path]:
@@ -70,10 +101,14 @@ def output_group() -> Iterator[None]:
     blocking = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
     if blocking:
         signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    appeared: list[OutputAppeared] = []
     try:
         for i, (rename, discard, target) in enumerate(group.commits):
             try:
                 rename()
+            except OutputAppeared as err:              # that one is kept aside; the others are placed
+                appeared.append(err)
+                continue
             except OSError as err:
                 for _, later, _ in group.commits[i:]:
                     later()
@@ -84,6 +119,8 @@ def output_group() -> Iterator[None]:
     finally:
         if blocking:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+    if appeared:
+        raise OutputError("; ".join(map(str, appeared))) from appeared[0]
     if incomplete is not None:
         raise incomplete
 
@@ -154,6 +191,7 @@ def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = 
     if out.exists() and not force:
         raise OutputError(f"{what} {out} exists: pass --force to replace it")
     _probe_writable(out.parent, what, out)
+    _checked()[os.path.realpath(out)] = (what, force)   # what the final rename may do (atomic_output)
     return out
 
 
@@ -168,6 +206,7 @@ def check_new_directory(path: str | Path, *, what: str, inputs: Sequence[str | P
     if not out.parent.is_dir():
         raise OutputError(f"{what} {out}: the directory {out.parent} does not exist")
     _probe_writable(out.parent, what, out)
+    _checked()[os.path.realpath(out)] = (what, False)   # (a directory is never replaced)
     return out
 
 
@@ -185,8 +224,85 @@ def check_apart(outputs: dict[str, str | Path | None]) -> None:
                                   f"a place of its own")
 
 
+#: renameat2's flag: fail with EEXIST where the new name exists (Linux 3.15; glibc 2.28 has the call)
+_RENAME_NOREPLACE = 1
+_AT_FDCWD = -100
+
+
+def _renameat2() -> Callable[..., int] | None:
+    """libc's ``renameat2``, or None where this C library has none."""
+    try:
+        call = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return None
+    call.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    call.restype = ctypes.c_int
+    return call
+
+
+_RENAMEAT2 = _renameat2()
+
+
+def _rename_new(src: Path, dst: Path) -> None:
+    """Rename ``src`` to ``dst``, which must not exist: FileExistsError where it does, never replaced.
+
+    ``renameat2(RENAME_NOREPLACE)`` is one atomic step; where the kernel or the file system lacks it, a file
+    is hard-linked to the new name (which fails where that exists) and its old name unlinked. Only a file
+    system that has neither (no hard links, e.g. FAT) leaves the check and the rename two steps apart.
+    """
+    if _RENAMEAT2 is not None:
+        if _RENAMEAT2(_AT_FDCWD, os.fsencode(src), _AT_FDCWD, os.fsencode(dst), _RENAME_NOREPLACE) == 0:
+            return
+        code = ctypes.get_errno()
+        if code not in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP, errno.ENOTSUP):   # (else: no such flag)
+            raise OSError(code, os.strerror(code), str(dst))
+    if not src.is_dir():
+        try:
+            os.link(src, dst, follow_symlinks=False)
+        except FileExistsError:
+            raise
+        except OSError as err:
+            if err.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EMLINK, errno.ENOSYS):
+                raise
+        else:
+            os.unlink(src)
+            return
+    if os.path.lexists(dst):
+        raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(dst))
+    os.rename(src, dst)
+
+
+def _rename(src: Path, dst: Path, replace: bool) -> None:
+    """The final rename of an output: over an existing ``dst`` only where ``replace``."""
+    if replace:
+        os.replace(src, dst)
+    else:
+        _rename_new(src, dst)
+
+
+def kept_name(target: Path) -> Path:
+    """Where a complete result whose target appeared meanwhile is kept: ``NAME.new-PID`` before the target's
+    extension (``out.new-4242.csv``), within 255 bytes."""
+    suffix = target.suffix if target.suffix != target.name else ""
+    stem = target.name[:len(target.name) - len(suffix)] if suffix else target.name
+    tail = f".new-{os.getpid()}{suffix}"
+    room = 255 - len(tail.encode())
+    return target.with_name(stem.encode()[:room].decode(errors="ignore") + tail)
+
+
+def _keep(result: Path, target: Path, what: str) -> OutputAppeared:
+    """The error of a target that appeared, with ``result`` moved to :func:`kept_name` (or removed, where that
+    name is taken too or the move fails)."""
+    kept: Path | None = kept_name(target)
+    try:
+        _rename_new(result, kept)
+    except OSError:
+        kept = None
+    return OutputAppeared(target, kept, what)
+
+
 @contextlib.contextmanager
-def atomic_output(path: str | Path) -> Iterator[Path]:
+def atomic_output(path: str | Path, *, replace: bool | None = None) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` when the block ends without error (or, in an
     :func:`output_group`, when the group does).
 
@@ -195,16 +311,28 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     become :class:`~snake_statics_core.errors.OutputError` naming the file.
     A replaced file keeps its permission bits; a symbolic link is written
     through: its target is replaced.
+
+    ``replace``: whether the rename may replace an existing file; None (the default) = what
+    :func:`check_output` allowed for ``path`` (its ``force``), and no where it was not checked. A file that
+    appeared meanwhile and may not be replaced stays: the result is kept beside it (:func:`kept_name`) and
+    :class:`OutputAppeared` raised (an :class:`~snake_statics_core.errors.OutputError` where the rename
+    runs at once, outside an output group).
     """
     given = Path(path)
     target = Path(os.path.realpath(given)) if given.is_symlink() else given
     tmp = target.with_name(_partial_name(target.name))
+    what, forced = _checked().get(os.path.realpath(given), ("", False))
+    may_replace = forced if replace is None else replace
 
     def rename() -> None:
         try:
-            with contextlib.suppress(FileNotFoundError):
-                os.chmod(tmp, stat.S_IMODE(os.stat(target).st_mode))    # the replaced file's permissions
-            os.replace(tmp, target)
+            if may_replace:
+                with contextlib.suppress(FileNotFoundError):
+                    os.chmod(tmp, stat.S_IMODE(os.stat(target).st_mode))    # the replaced file's permissions
+            try:
+                _rename(tmp, target, may_replace)
+            except FileExistsError:
+                raise _keep(tmp, given, what) from None
         except BaseException:
             _remove(tmp)
             raise
@@ -212,6 +340,8 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         _settle(rename, lambda: _remove(tmp), given)
+    except OutputAppeared as err:
+        raise OutputError(str(err)) from err
     except OSError as err:
         _remove(tmp)
         raise OutputError(f"{given}: cannot write: {err.strerror or err}") from err
@@ -259,12 +389,14 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
     if not target.parent.is_dir():
         raise OutputError(f"{target}: the directory {target.parent} does not exist")
     parent = target.with_name(_partial_name(target.name))
+    what = _checked().get(os.path.realpath(target), ("", False))[0]
 
     def rename() -> None:
         try:
-            if target.exists():
-                raise FileExistsError(17, "it appeared while the command ran")
-            os.rename(parent / target.name, target)
+            try:
+                _rename_new(parent / target.name, target)      # never over what appeared meanwhile
+            except FileExistsError:
+                raise _keep(parent / target.name, target, what) from None
         finally:
             shutil.rmtree(parent, ignore_errors=True)
 
@@ -272,6 +404,8 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
         parent.mkdir()
         yield parent / target.name
         _settle(rename, lambda: shutil.rmtree(parent, ignore_errors=True), target)
+    except OutputAppeared as err:
+        raise OutputError(str(err)) from err
     except OSError as err:
         shutil.rmtree(parent, ignore_errors=True)
         raise OutputError(f"{target}: cannot write: {err.strerror or err}") from err
