@@ -3,23 +3,25 @@
 from __future__ import annotations
 
 import argparse
-from dataclasses import fields
+import itertools
 from typing import Any
 
 import numpy as np
 
-from ..errors import IncompleteResult, InputError, NoEquilibriumError
+from ..errors import IncompleteResult, InputError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
 from ..model.measured import tips_in_base
 from .args import add_noise_options, add_solver_option, check_noise_options
-from .progress import progress
+from .progress import data_rows, progress
 
-__all__ = ["add_parser", "run", "FORCE_CHUNK"]
+__all__ = ["add_parser", "run", "FORCE_CHUNK", "READ_CHUNK"]
 
 #: Rows estimated together (the progress bar moves once a chunk).
 FORCE_CHUNK = 256
+#: Rows read, estimated and written at a time: the memory the command needs does not grow with the file.
+READ_CHUNK = 4096
 
 
 def add_parser(sub: Any) -> None:
@@ -34,19 +36,9 @@ def add_parser(sub: Any) -> None:
     ef.add_argument("--force", action="store_true", help="replace an existing --output")
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..analysis.force_estimation import ForceEstimates, estimate_tip_forces, measured_counts
-    from ..io.measured import read_measured_csv, write_lines_with_cells
-    check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
-    check_noise_options(args)
-    params = load_robot_params(args.config)
-    data = read_measured_csv(args.data, n_cables=params.n_cables, n_joints=params.n_joints)
-    if data.tip_forces is not None:
-        raise InputError(f"{data.source}: columns tip_force_x..z give the force that estimate-force estimates; "
-                         f"remove them")
-    if params.joint_friction > 0.0:
-        raise InputError(f"{args.config}: joint_friction {params.joint_friction:g} N m: the force estimate does not "
-                         f"model joint friction (a stuck joint carries any force within its band)")
+def _check_rows(data: Any, args: argparse.Namespace) -> None:
+    """A chunk's rows: each measures at least 3 values, and the noise of what they measure is given."""
+    from ..analysis.force_estimation import measured_counts
     counts = measured_counts(data.tips, data.thetas)
     few = np.flatnonzero(counts < 3)
     if few.size:
@@ -56,39 +48,52 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--tip-sigma: the data measure the tip (tip_x..tip_z); give its noise [m]")
     if data.theta_measured.any() and args.theta_sigma is None:
         raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad]")
-    T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
-    tips = tips_in_base(params, data.tips)            # from the calibrated measurement frame into base_link
-    parts = []
-    with progress("estimate-force", "row", len(data)) as update:     # rows are independent: chunks show progress
-        for start in range(0, len(data), FORCE_CHUNK):
-            rows = slice(start, start + FORCE_CHUNK)
-            parts.append(estimate_tip_forces(params, T[rows], gravity[rows], tips[rows], data.thetas[rows],
-                                             sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma,
-                                             solver=args.solver))
-            update(min(start + FORCE_CHUNK, len(data)))
-    est = ForceEstimates(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(ForceEstimates)))
-    columns = ["est_force_x", "est_force_y", "est_force_z", "cov_force_xx", "cov_force_xy", "cov_force_xz",
-               "cov_force_yy", "cov_force_yz", "cov_force_zz", "est_force_chi2", "est_force_dof",
-               "est_force_converged"]
-    upper = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
-    rows = []
-    for i in range(len(data)):
-        if est.converged[i]:
-            cells = ([repr(float(v)) for v in est.force[i]] + [repr(float(est.covariance[i][a, b])) for a, b in upper]
-                     + [repr(float(est.chi2[i])), str(int(est.dof[i])), "true"])
-        else:
-            cells = [""] * 11 + ["false"]
-        rows.append(cells)
-    write_lines_with_cells(args.output, data.header, columns, data, rows)
-    ok = est.converged
-    print(f"estimated the tip force of {int(ok.sum())} of {len(data)} rows -> {args.output}")
-    if ok.any():
-        sd = np.sqrt(np.clip(np.linalg.eigvalsh(est.covariance[ok]), 0.0, None))
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..analysis.force_estimation import estimate_tip_forces
+    from ..io.measured import ForceEstimatesWriter, iter_measured_csv
+    check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
+    check_noise_options(args)
+    params = load_robot_params(args.config)
+    if params.joint_friction > 0.0:
+        raise InputError(f"{args.config}: joint_friction {params.joint_friction:g} N m: the force estimate does not "
+                         f"model joint friction (a stuck joint carries any force within its band)")
+    chunks = iter_measured_csv(args.data, n_cables=params.n_cables, n_joints=params.n_joints,
+                               chunk_rows=READ_CHUNK)
+    first = next(chunks)
+    if first.tip_forces is not None:
+        raise InputError(f"{first.source}: columns tip_force_x..z give the force that estimate-force estimates; "
+                         f"remove them")
+    n_rows, failed, n_failed = 0, [], 0
+    spread: list[np.ndarray] = []                  # per converged row: the best and worst standard deviation [N]
+    with ForceEstimatesWriter(args.output, first.header) as writer, \
+            progress("estimate-force", "row", data_rows(args.data)) as update:
+        for data in itertools.chain([first], chunks):    # in chunks: memory stays flat in the rows
+            _check_rows(data, args)
+            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+            tips = tips_in_base(params, data.tips)    # from the calibrated measurement frame into base_link
+            for start in range(0, len(data), FORCE_CHUNK):      # rows are independent: progress once a chunk
+                rows = slice(start, start + FORCE_CHUNK)
+                est = estimate_tip_forces(params, T[rows], gravity[rows], tips[rows], data.thetas[rows],
+                                          sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma,
+                                          solver=args.solver)
+                writer.write(data.rows[rows], est.force, est.covariance, est.chi2, est.dof, est.converged)
+                ok = est.converged
+                if ok.any():
+                    sd = np.sqrt(np.clip(np.linalg.eigvalsh(est.covariance[ok]), 0.0, None))
+                    spread.append(sd[:, [0, 2]])
+                bad = np.flatnonzero(~ok)
+                n_failed += bad.size
+                failed += [int(v) for v in data.lines[rows][bad[:max(0, 10 - len(failed))]]]
+                n_rows += len(ok)
+                update(n_rows)
+    print(f"estimated the tip force of {n_rows - n_failed} of {n_rows} rows -> {args.output}")
+    if spread:
+        sd = np.concatenate(spread)
         print(f"standard deviation, median over rows: best direction {1000 * np.median(sd[:, 0]):.2f} mN, "
-              f"worst {1000 * np.median(sd[:, 2]):.3g} mN")
-    failed = np.flatnonzero(~ok)
-    if failed.size:
-        lines = ", ".join(str(int(data.lines[i])) for i in failed[:10])
-        raise IncompleteResult(f"{failed.size} row(s) of {data.source} have no force estimate (no equilibrium "
-                                 f"or no fit; line(s) {lines}); their estimate cells are empty")
+              f"worst {1000 * np.median(sd[:, 1]):.3g} mN")
+    if n_failed:
+        raise IncompleteResult(f"{n_failed} row(s) of {first.source} have no force estimate (no equilibrium "
+                               f"or no fit; line(s) {', '.join(map(str, failed))}); their estimate cells are empty")
     return 0

@@ -8,7 +8,7 @@ from typing import Callable, Iterator
 
 from .signals import raise_pending
 
-__all__ = ["progress"]
+__all__ = ["progress", "data_rows"]
 
 
 @contextlib.contextmanager
@@ -32,3 +32,12 @@ def progress(what: str, unit: str, total: int | None = None) -> Iterator[Callabl
         yield update
     finally:
         bar.close()
+
+
+def data_rows(path: str) -> int | None:
+    """The data rows of a CSV (its lines less the header), for a progress bar's ETA; None if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            return max(sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 20), b"")) - 1, 0)
+    except OSError:
+        return None

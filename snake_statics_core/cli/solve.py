@@ -20,7 +20,7 @@ from ..model.loads import Load, batch_inputs, make_load
 from ..solvers import DEFAULT_SOLVER, BatchSolveResult, solve, solve_batch
 from ..solvers.joint_friction import solve_history
 from .args import add_solver_option, floats, vector
-from .progress import progress
+from .progress import data_rows, progress
 
 __all__ = ["add_parser", "run", "principal_json"]
 
@@ -91,15 +91,6 @@ def _solve_one(args: argparse.Namespace) -> int:
     return 0
 
 
-def _data_lines(path: str) -> int | None:
-    """The data rows of a CSV (its lines less the header), for the progress bar's ETA; None if unreadable."""
-    try:
-        with open(path, "rb") as fh:
-            return max(sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 20), b"")) - 1, 0)
-    except OSError:
-        return None
-
-
 def _check_in_order(data, last: float, source: str) -> float:
     """With joint friction the rows are one history: their stamps (where given) must not go back."""
     if data.stamps is None:
@@ -126,7 +117,7 @@ def _solve_file(args: argparse.Namespace) -> int:
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False)
     first = next(chunks)
-    total = _data_lines(args.input)
+    total = data_rows(args.input)
     with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer, \
             progress("solve", "row", total) as update:
         state, last_stamp = None, -math.inf

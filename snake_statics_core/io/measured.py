@@ -33,7 +33,8 @@ from .outputs import atomic_output
 from .numbers import number
 
 __all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_table_csv", "EstimatesWriter",
-           "StampedEstimatesWriter", "estimate_columns", "write_lines_with_cells", "COMPLIANCE_COLUMNS"]
+           "StampedEstimatesWriter", "ForceEstimatesWriter", "estimate_columns", "COMPLIANCE_COLUMNS",
+           "FORCE_COLUMNS"]
 
 FloatArray = npt.NDArray[np.float64]
 _Q = ("qx", "qy", "qz", "qw")
@@ -41,6 +42,12 @@ _TIP = ("tip_x", "tip_y", "tip_z")
 _FORCE = ("tip_force_x", "tip_force_y", "tip_force_z")
 #: The 3 x 3 tip compliance columns of an estimates CSV, row-major: d p_tip,a / d F_b [m/N].
 COMPLIANCE_COLUMNS = tuple(f"est_compliance_{a}{b}" for a in "xyz" for b in "xyz")
+#: The columns ``estimate-force`` adds to the input's: the force [N], its covariance's upper triangle [N^2],
+#: chi^2, its degrees of freedom and whether the fit converged.
+FORCE_COLUMNS = ("est_force_x", "est_force_y", "est_force_z", "cov_force_xx", "cov_force_xy", "cov_force_xz",
+                 "cov_force_yy", "cov_force_yz", "cov_force_zz", "est_force_chi2", "est_force_dof",
+                 "est_force_converged")
+_UPPER = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 
 @dataclass(frozen=True)
@@ -330,17 +337,6 @@ def write_table_csv(path: str | Path, header: list[str], rows: list[list[str]]) 
             w.writerows(rows)
 
 
-def write_lines_with_cells(path: str | Path, header: tuple[str, ...], extra: list[str], data: MeasuredData,
-                           cells: list[list[str]]) -> None:
-    """Write ``data``'s lines unchanged, each followed by its ``cells`` under the ``extra`` columns, atomically."""
-    with atomic_output(path) as tmp:
-        with tmp.open("w", newline="", encoding="utf-8") as fh:
-            buf = io.StringIO()
-            csv.writer(buf, lineterminator="\n").writerow(list(header) + extra)
-            fh.write(buf.getvalue())
-            fh.write("".join(f"{line},{','.join(row)}\n" for line, row in zip(data.rows, cells)))
-
-
 def estimate_columns(n_joints: int, compliance: bool) -> list[str]:
     """The columns ``solve --input`` adds to the input's."""
     extra = [f"est_theta_{k + 1}" for k in range(n_joints)] + ["est_tip_x", "est_tip_y", "est_tip_z",
@@ -431,3 +427,31 @@ class StampedEstimatesWriter(_StreamingCsv):
                for stamp, m, ok, u in zip(np.asarray(stamps, dtype=np.int64).tolist(), numbers, converged.tolist(),
                                           unstable.tolist())]
         self._fh.write("".join(out))
+
+
+class ForceEstimatesWriter(_StreamingCsv):
+    """Writes ``estimate-force``'s CSV chunk by chunk: each input line unchanged, then :data:`FORCE_COLUMNS`
+    (empty cells and ``false`` where the fit did not converge: nothing made up)."""
+
+    def __init__(self, path: str | Path, header: tuple[str, ...]) -> None:
+        super().__init__(path)
+        self._header = header
+
+    def _header_cells(self) -> list[str]:
+        return list(self._header) + list(FORCE_COLUMNS)
+
+    def write(self, lines: tuple[str, ...], force: FloatArray, covariance: FloatArray, chi2: FloatArray,
+              dof: npt.NDArray[np.int64], converged: npt.NDArray[np.bool_]) -> None:
+        """One chunk: the input ``lines``, force (n, 3) [N], covariance (n, 3, 3) [N^2], chi2 (n,), dof (n,)
+        and converged (n,)."""
+        # each number as repr(x) writes it (the shortest digits that read back as the same double), formatted by
+        # csvtext.rows a row at a time (the compiled form of that expression, byte for byte)
+        n = len(lines)
+        cov = np.asarray(covariance, dtype=float)
+        values = np.hstack([np.asarray(force, dtype=float), np.stack([cov[:, a, b] for a, b in _UPPER], axis=1),
+                            np.asarray(chi2, dtype=float)[:, None]])
+        numbers = csvtext.rows(n, 10, np.ascontiguousarray(values), True)
+        empty = "," * 11 + "false"
+        self._fh.write("".join(f"{line},{m},{d},true\n" if ok else f"{line},{empty}\n"
+                               for line, m, d, ok in zip(lines, numbers, np.asarray(dof).tolist(),
+                                                         np.asarray(converged).tolist())))
