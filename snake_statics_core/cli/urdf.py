@@ -9,7 +9,7 @@ from typing import Any
 
 from ..io.config import load_robot_params
 from ..io.outputs import check_output, write_text
-from ..io.urdf import robot_urdf
+from ..io.urdf import check_robot_name, robot_urdf
 
 __all__ = ["add_parser", "run"]
 
@@ -25,6 +25,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_robot_name(args.name, "--name")
     if args.output is not None:
         check_output(args.output, what="--output", inputs=[args.config], force=args.force)
     params = load_robot_params(args.config)

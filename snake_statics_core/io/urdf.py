@@ -28,16 +28,54 @@ independent URDF reader to it at random angles.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
+from ..errors import InputError
 from ..model.params import RobotParams
 from .conversions import joint_names
 
-__all__ = ["robot_urdf", "link_names", "shipped_urdf_comment"]
+__all__ = ["robot_urdf", "link_names", "shipped_urdf_comment", "check_robot_name", "xml_comment"]
 
 #: The joint range of the model, (-pi/2, pi/2): a rolling joint cannot roll further.
 _LIMIT = math.pi / 2
+
+# XML 1.0 (fifth edition): a Name (NameStartChar NameChar*), and the characters a document may hold (Char)
+_NAME_START = ("A-Z_a-z:\u00C0-\u00D6\u00D8-\u00F6\u00F8-\u02FF\u0370-\u037D\u037F-\u1FFF\u200C-\u200D"
+               "\u2070-\u218F\u2C00-\u2FEF\u3001-\uD7FF\uF900-\uFDCF\uFDF0-\uFFFD\U00010000-\U000EFFFF")
+_XML_NAME = re.compile(f"[{_NAME_START}][{_NAME_START}\\-.0-9\u00B7\u0300-\u036F\u203F-\u2040]*")
+_NOT_XML_CHAR = re.compile("[^\t\n\r\u0020-\uD7FF\uE000-\uFFFD\U00010000-\U0010FFFF]")
+
+
+def check_robot_name(name: str, what: str = "the robot's name") -> str:
+    """``name`` if it is an XML name, as the URDF's ``<robot name=...>`` (and an SRDF naming the same robot)
+    needs: a letter, ``_`` or ``:`` first, then letters, digits, ``-``, ``.``, ``_``, ``:``; else InputError.
+
+    >>> check_robot_name("snake_statics")
+    'snake_statics'
+    >>> check_robot_name("")
+    Traceback (most recent call last):
+    ...
+    snake_statics_core.errors.InputError: the robot's name must not be empty
+    """
+    if not isinstance(name, str) or not name:
+        raise InputError(f"{what} must not be empty")
+    if not _XML_NAME.fullmatch(name):
+        raise InputError(f"{what} must be an XML name (a letter, '_' or ':' first, then letters, digits, '-', '.', "
+                         f"'_', ':'), got {ascii(name)}")
+    return name
+
+
+def xml_comment(text: str) -> str:
+    """``text`` as XML comment lines: characters XML cannot hold (control characters, a file name's undecodable
+    bytes) written as ``\\xNN`` escapes, ``--`` (which would end the comment) broken up."""
+    def escape(match: re.Match[str]) -> str:
+        code = ord(match.group())
+        return f"\\x{code - 0xDC00:02x}" if 0xDC80 <= code <= 0xDCFF else ascii(match.group())[1:-1]
+
+    lines = (_NOT_XML_CHAR.sub(escape, line).replace("--", "- -") for line in text.splitlines())
+    return "".join(f"<!-- {line} -->\n" for line in lines if line)
 
 
 def link_names(n_links: int) -> list[str]:
@@ -83,14 +121,16 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz, axis=None, *, mim
 
 
 def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = "") -> str:
-    """The URDF (XML text) of ``params``: see the module notes. ``comment`` goes into an XML comment."""
+    """The URDF (XML text) of ``params``: see the module notes. ``name`` must be an XML name
+    (:func:`check_robot_name`); ``comment`` goes into XML comments (:func:`xml_comment`)."""
     from xml.sax.saxutils import quoteattr        # (here: it imports urllib and http, 35 ms of every command's start)
+    check_robot_name(name)
     L, R = params.link_length, params.contact_radius
     radius = params.cable_radius
     links = link_names(params.n_links)
     joints = joint_names(params.n_joints)
     axes = np.asarray(params.joint_axes, dtype=float)
-    note = "".join(f"<!-- {line.replace('--', '- -')} -->\n" for line in comment.splitlines() if line)
+    note = xml_comment(comment)
     parts = ['<?xml version="1.0"?>\n', note, f"<robot name={quoteattr(name)}>\n",
              '  <material name="snake_statics_link">\n    <color rgba="0.55 0.6 0.65 1.0"/>\n  </material>\n',
              '  <link name="base_link"/>\n', _body(links[0], params.link_mass, L, radius),
