@@ -26,7 +26,8 @@ DEFAULT_DEMO_FIGURE = "out/demo_shapes.png"
 def _add_ros_commands(sub: Any) -> None:
     pl = sub.add_parser("play", help="publish a recording into the ROS graph at its recorded pace")
     pl.add_argument("bag")
-    pl.add_argument("--rate", type=number, default=1.0, help="playback speed factor (default 1)")
+    pl.add_argument("--rate", type=number, default=1.0,
+                    help="playback speed factor, at least 1e-6; inf = as fast as possible (default 1)")
     pl.add_argument("--clock", action="store_true", help="publish /clock with the recording time")
     pl.add_argument("--topics", nargs="*", default=None, help="only these topics (absolute names)")
     pl.add_argument("--wait", type=number, default=2.0,
@@ -43,9 +44,10 @@ def _play(args: argparse.Namespace) -> int:
 
     import rclpy
 
-    from .player import Player, load_messages
-    if not (args.rate > 0.0 and not math.isnan(args.rate)):
-        raise InputError(f"--rate must be > 0, got {args.rate}")
+    from .player import MIN_RATE, Player, load_messages
+    if not args.rate >= MIN_RATE:                 # (NaN too)
+        raise InputError(f"--rate must be at least {MIN_RATE:g} (one second of recording in {1 / MIN_RATE:g} s; "
+                         f"inf: as fast as possible), got {args.rate:g}")
     if not (args.wait >= 0.0 and math.isfinite(args.wait)):
         raise InputError(f"--wait must be finite and >= 0 s, got {args.wait}")
     messages = load_messages(args.bag, args.topics)

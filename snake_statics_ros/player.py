@@ -20,7 +20,14 @@ from rosgraph_msgs.msg import Clock
 from snake_statics_core.errors import DataFormatError, InputError
 from snake_statics_core.io.bag import open_recording
 
-__all__ = ["RecordedMessage", "Recording", "load_messages", "Player"]
+__all__ = ["RecordedMessage", "Recording", "load_messages", "Player", "MIN_RATE"]
+
+#: The slowest playback: one second of recording in 1e6 s (11.6 days); a slower rate is a mistake (``--rate
+#: 1e-300`` made waits that no clock can hold). ``math.inf`` plays as fast as possible.
+MIN_RATE = 1e-6
+#: [s] the longest single wait between two messages: a longer one is waited in steps (time.sleep overflows
+#: past about 9.2e9 s).
+_WAIT_STEP = 1e6
 
 
 @dataclass(frozen=True)
@@ -90,8 +97,8 @@ class Player:
 
     def __init__(self, node: Node, messages: Recording | list[RecordedMessage], *, rate: float = 1.0,
                  clock: bool = True):
-        if not rate > 0.0:
-            raise InputError(f"rate must be > 0, got {rate}")
+        if not rate >= MIN_RATE:
+            raise InputError(f"rate must be at least {MIN_RATE:g} (inf: as fast as possible), got {rate}")
         self.node, self.messages, self.rate = node, messages, rate
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         topics = messages.topics if isinstance(messages, Recording) else {m.topic: m.msgtype for m in messages}
@@ -125,9 +132,8 @@ class Player:
             if start_log is None:
                 start_log = m.log_time
             due = (m.log_time - start_log) * 1e-9 / self.rate
-            delay = due - (time.monotonic() - start_wall)
-            if delay > 0.0:
-                wait(delay)
+            while (delay := due - (time.monotonic() - start_wall)) > 0.0:
+                wait(min(delay, _WAIT_STEP))
             if self.clock is not None:
                 sec, nsec = divmod(m.log_time, 1_000_000_000)
                 msg = Clock()
