@@ -53,8 +53,8 @@ from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import JointStateReader, OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
-from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
-                                               default)
+from snake_statics_core.io.parameters import (ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT,
+                                               ParameterSpec, default, empty_list_message)
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
 
@@ -240,7 +240,10 @@ class _EstimatorNode:
             return self.get_parameter(spec.name)
         descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only, **extra)
         initial = spec.default if value is None else value
-        return self.declare_parameter(spec.name, _TYPES[spec.kind] if initial is None else initial, descriptor)
+        declared = self.declare_parameter(spec.name, _TYPES[spec.kind] if initial is None else initial, descriptor)
+        if spec.kind in LIST_KINDS and initial is not None and declared.type_ == Parameter.Type.NOT_SET:
+            raise SnakeStaticsError(f"invalid parameter: {empty_list_message(spec.name)}")   # given as []
+        return declared
 
     def _declare_robot(self) -> RobotParams:
         values: dict[str, Any] = {}

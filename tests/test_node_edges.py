@@ -92,3 +92,32 @@ def test_an_out_of_order_transition_by_id_is_refused_and_the_managed_node_keeps_
         output = _stop(proc)
     assert "is not available in state 'unconfigured'" in output, output
     assert "Traceback" not in output, output
+
+
+def _with(tmp_path: Path, line: str) -> Path:
+    """The 12-link robot's parameter file with one more line among its ros__parameters."""
+    path = tmp_path / "robot.yaml"
+    path.write_text(ROBOT.read_text().replace("  ros__parameters:\n", f"  ros__parameters:\n    {line}\n", 1))
+    return path
+
+
+@pytest.mark.parametrize("key", ["cable_names", "base_orientation", "tip_force"])
+def test_an_empty_list_is_one_rule_for_the_node_and_the_command_line(key, tmp_path, capsys):
+    """`cable_names: []` stopped the node with "'NoneType' object is not iterable" and the command line took
+    it for the default; every list key given empty is one error line naming it, in both."""
+    from snake_statics_core.cli.parser import main
+    params = _with(tmp_path, f"{key}: []")
+    words = f"{key} is an empty list: give its "
+    node = subprocess.run([str(EXE / "snake_statics_node"), "--ros-args", "--params-file", str(params)],
+                          env=dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id())), capture_output=True, text=True,
+                          timeout=60)
+    assert node.returncode == 1 and node.stderr.count("\n") == 1 and node.stderr.startswith("error: "), node.stderr
+    assert words in node.stderr and node.stdout == ""
+    recording = ROBOT.parent.parent / "recordings" / "turning_base"
+    for argv in (["solve", "--config", str(params), "--tensions", "1,1,1,2"],
+                 ["replay", str(recording), "--config", str(params), "--out", str(tmp_path / "out")]):
+        code = main(argv)
+        err = capsys.readouterr().err
+        assert code == 1 and err.startswith("error: ") and err.count("\n") == 1 and words in err, err
+    assert not (tmp_path / "out").exists()
+

@@ -17,7 +17,8 @@ import yaml
 
 from ..errors import DataFormatError, ParameterError
 from ..model.params import MAX_LINKS, RobotParams
-from .parameters import LIST_PARAMETERS, NODE_PARAMETER_NAMES, REQUIRED, ROBOT_PARAMETER_NAMES
+from .parameters import (LIST_KINDS, LIST_PARAMETERS, NODE_PARAMETER_NAMES, PARAMETERS, REQUIRED,
+                         ROBOT_PARAMETER_NAMES, empty_list_message)
 
 __all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
            "robot_params_from_mapping", "read_parameter_file", "read_parameter_document", "parameter_text_values", "load_robot_and_settings",
@@ -119,6 +120,9 @@ def robot_params_from_mapping(values: Mapping[str, Any], source: str = "paramete
     missing = [k for k in REQUIRED if k not in values]
     if missing:
         raise DataFormatError(f"{source}: missing required parameter(s) {', '.join(missing)}")
+    for key, value in values.items():          # the node cannot be given an empty list: one rule for both
+        if key in PARAMETERS and PARAMETERS[key].kind in LIST_KINDS and isinstance(value, list) and not value:
+            raise DataFormatError(f"{source}: {empty_list_message(key)}")
     kwargs = {k: values[k] for k in ROBOT_PARAMETER_NAMES if k in values}
     if "cable_angles" in kwargs and not isinstance(kwargs["cable_angles"], (list, tuple)):
         raise DataFormatError(f"{source}: cable_angles must be a list of angles [rad], "

@@ -16,7 +16,8 @@ from typing import Any
 from ..model.params import RobotParams
 
 __all__ = ["ParameterSpec", "ROBOT", "ESTIMATOR", "NODE", "PARAMETERS", "REQUIRED", "LIST_PARAMETERS",
-           "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "ROS_PARAMETERS", "default", "markdown_table"]
+           "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "ROS_PARAMETERS", "LIST_KINDS", "default",
+           "empty_list_message", "markdown_table"]
 
 
 @dataclass(frozen=True)
@@ -138,6 +139,17 @@ REQUIRED = tuple(p.name for p in ROBOT if p.default is None and p.name not in ("
 LIST_PARAMETERS = tuple(p.name for p in ROBOT if p.kind == "doubles")
 ROBOT_PARAMETER_NAMES = tuple(p.name for p in ROBOT)
 NODE_PARAMETER_NAMES = tuple(p.name for p in ESTIMATOR + NODE) + ROS_PARAMETERS
+
+
+#: The kinds of the parameters whose value is a list.
+LIST_KINDS = ("doubles", "strings")
+
+
+def empty_list_message(name: str) -> str:
+    """The one error of list parameter ``name`` given as an empty list, on the command line as in the node: an
+    empty list names nothing, and ROS 2 cannot even type it (the node sees no value at all)."""
+    what = "names" if PARAMETERS[name].kind == "strings" else "numbers"
+    return f"{name} is an empty list: give its {what}, or leave the key out for its default"
 
 
 def default(name: str) -> Any:
