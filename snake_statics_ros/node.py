@@ -152,6 +152,7 @@ class _EstimatorNode:
             self._callback_added = True
         depth = self._declare(PARAMETERS["input_qos_depth"]).value
         reliable = self._declare(PARAMETERS["input_qos_reliable"]).value
+        self._check_qos_overrides()
         in_reliability = ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability
         # every topic takes the standard qos_overrides./<topic>.<publisher|subscription>.<history|depth|reliability>
         # parameters (rclpy's QoSOverridingOptions) on top of these profiles; rclpy writes the overrides into
@@ -309,6 +310,26 @@ class _EstimatorNode:
         self.estimator.settings = new.estimator_settings()
         self.estimator.frame = new.base_frame
         return SetParametersResult(successful=True)
+
+    def _check_qos_overrides(self) -> None:
+        """Refuse a ``qos_overrides./<topic>.<publisher|subscription>.<policy>`` that rclpy would take with a
+        warning (a depth of 0: "interpreted as SYSTEM_DEFAULT"), or end in an error that does not name it (a
+        policy that does not exist, a depth the DDS type cannot hold): a depth must lie in the range of
+        ``input_qos_depth``, a history or reliability must be one of rclpy's policies. Read before any topic
+        is made, from the same overrides rclpy reads (``Node._parameter_overrides``)."""
+        spec = PARAMETERS["input_qos_depth"]
+        choices = {"history": ("keep_last", "keep_all", "system_default"),
+                   "reliability": ("reliable", "best_effort", "best_available", "system_default")}
+        for name, param in sorted(getattr(self, "_parameter_overrides", {}).items()):
+            if not name.startswith("qos_overrides."):
+                continue
+            policy, value = name.rsplit(".", 1)[-1], param.value
+            if policy == "depth" and not (type(value) is int and spec.low <= value <= spec.high):
+                raise SnakeStaticsError(f"invalid parameter: {name} must be an integer from {spec.low:g} to "
+                                        f"{spec.high:g} (as input_qos_depth), got {value!r}")
+            if policy in choices and not (isinstance(value, str) and value.lower() in choices[policy]):
+                raise SnakeStaticsError(f"invalid parameter: {name} must be one of {', '.join(choices[policy])}, "
+                                        f"got {value!r}")
 
     def _warn_unknown_overrides(self) -> None:
         """Parameters given to the node that it does not declare (a misspelt key) are named once.

@@ -121,3 +121,34 @@ def test_an_empty_list_is_one_rule_for_the_node_and_the_command_line(key, tmp_pa
         assert code == 1 and err.startswith("error: ") and err.count("\n") == 1 and words in err, err
     assert not (tmp_path / "out").exists()
 
+
+
+def _node_exits(params: Path, *extra: str, timeout: float = 40.0) -> subprocess.CompletedProcess:
+    """The node's process with ``params``: it must end by itself (killed after ``timeout`` otherwise)."""
+    proc = subprocess.Popen([str(EXE / "snake_statics_node"), "--ros-args", "--params-file", str(params), *extra],
+                            env=dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id())), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail(f"the node ran on: {err}")
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+@pytest.mark.parametrize("override, words", [
+    ("qos_overrides: {/cable_tensions: {subscription: {depth: 0}}}",
+     "qos_overrides./cable_tensions.subscription.depth must be an integer from 1 to 1000 (as input_qos_depth), got 0"),
+    ("qos_overrides: {/tip_pose: {publisher: {depth: -3}}}",
+     "qos_overrides./tip_pose.publisher.depth must be an integer from 1 to 1000"),
+    ("qos_overrides: {/cable_tensions: {subscription: {reliability: sometimes}}}",
+     "qos_overrides./cable_tensions.subscription.reliability must be one of reliable, best_effort"),
+    ("input_qos_depth: 0", "input_qos_depth"),
+])
+def test_a_qos_override_no_topic_can_have_is_refused_in_one_line_like_input_qos_depth(override, words, tmp_path):
+    """A depth of 0 ran with the system default after a two-line Python warning; -3 and an unknown policy
+    ended in rcutils' and rclpy's lines that did not name the parameter."""
+    done = _node_exits(_with(tmp_path, override))
+    assert done.returncode == 1 and done.stdout == "", done
+    assert done.stderr.startswith("error: ") and done.stderr.count("\n") == 1 and words in done.stderr, done.stderr
