@@ -86,13 +86,16 @@ class RuntimeConfig(EstimatorSettings):
 
     Attributes (beyond :class:`~snake_statics_core.app.estimator.EstimatorSettings`)
     ----------
-    base_frame : str  frame of every output.
+    base_frame : str  frame of every output, after ``frame_prefix``.
+    frame_prefix : str  robot_state_publisher's ``frame_prefix`` of the same robot ("left/"): the outputs are in
+        ``output_frame`` = frame_prefix + base_frame.
     publish_markers : bool
     marker_rate : float [Hz]  markers at most this often (0 = with every estimate).
     compliance_rate : float [Hz]  tip_compliance at most this often (0 = with every estimate).
     """
 
     base_frame: str = default("base_frame")
+    frame_prefix: str = default("frame_prefix")
     publish_markers: bool = default("publish_markers")
     marker_rate: float = default("marker_rate")
     compliance_rate: float = default("compliance_rate")
@@ -100,10 +103,18 @@ class RuntimeConfig(EstimatorSettings):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_frame_name(self.base_frame)
+        if not isinstance(self.frame_prefix, str):
+            raise InputError(f"frame_prefix must be a string, got {self.frame_prefix!r}")
+        check_frame_name(self.output_frame, "frame_prefix + base_frame")
         for name in ("marker_rate", "compliance_rate"):
             value = getattr(self, name)
             if isinstance(value, bool) or not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"{name} must be finite and >= 0 Hz, got {value!r}")
+
+    @property
+    def output_frame(self) -> str:
+        """The frame_id of every output: frame_prefix + base_frame."""
+        return self.frame_prefix + self.base_frame
 
     def estimator_settings(self) -> EstimatorSettings:
         return EstimatorSettings(**{f.name: getattr(self, f.name) for f in fields(EstimatorSettings)})
@@ -143,7 +154,7 @@ class _EstimatorNode:
         self._fixed = {"cable_names": tuple(names), "imu_rotation": tuple(mount)}
         self.config = self._declare_runtime()
         try:
-            self.estimator = Estimator(self.robot, self.config.estimator_settings(), frame=self.config.base_frame)
+            self.estimator = Estimator(self.robot, self.config.estimator_settings(), frame=self.config.output_frame)
         except InputError as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
@@ -308,7 +319,7 @@ class _EstimatorNode:
             return SetParametersResult(successful=False, reason=str(err))
         self.config = new
         self.estimator.settings = new.estimator_settings()
-        self.estimator.frame = new.base_frame
+        self.estimator.frame = new.output_frame
         return SetParametersResult(successful=True)
 
     def _check_qos_overrides(self) -> None:
@@ -453,8 +464,8 @@ class _EstimatorNode:
 
     def _encoder_for(self, estimate: Callable[[], Estimate]) -> OutputEncoder:
         """The CDR encoder of joint_states, tip_pose and backbone (the bytes the offline replay writes)
-        for the current base_frame, made anew (from the ``estimate`` it then asks for) when the frame changes."""
-        frame = self.config.base_frame
+        for the current output frame, made anew (from the ``estimate`` it then asks for) when the frame changes."""
+        frame = self.config.output_frame
         if self._encoder is None or self._encoder_frame != frame:
             est = estimate()
             template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
@@ -471,7 +482,7 @@ class _EstimatorNode:
         """Publish the estimate of one tension message; ``stages`` [s] are its take, validate_pair, solve and
         covariance_estimate times (the diagnostics' per-stage means add them with encode and publish)."""
         cfg = self.config
-        frame = cfg.base_frame
+        frame = cfg.output_frame
         wanted = self._wanted
         encoder = self._encoder_for(self._last_estimate)
         t0 = time.perf_counter()
@@ -501,7 +512,7 @@ class _EstimatorNode:
         if out.force is None:
             self._warn(out.message)
             return
-        frame = self.config.base_frame
+        frame = self.config.output_frame
         self._pub_wrench.publish(messages.tip_wrench(self._types, out.stamp, frame, out.force))
         self._pub_wrench_cov.publish(messages.matrix3(self._types, out.covariance,
                                                       MATRIX_LABELS["tip_wrench_covariance"]))

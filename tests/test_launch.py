@@ -11,7 +11,9 @@ import yaml
 
 from snake_statics_core.io.config import load_robot_params
 from snake_statics_core.io.urdf import robot_urdf
-from snake_statics_ros.launch_support import default_params_file, frame_prefix, robot_description
+from snake_statics_core.errors import InputError
+from snake_statics_ros.launch_support import (default_params_file, frame_prefix, launch_frame_prefix, parse_remappings,
+                                              robot_description, rviz_config, state_publisher_remappings)
 
 ROOT = Path(__file__).resolve().parent.parent
 LAUNCH = ROOT / "launch" / "snake_statics.launch.py"
@@ -36,7 +38,8 @@ def test_the_launch_description_declares_its_arguments():
     spec.loader.exec_module(module)
     description = module.generate_launch_description()
     names = {a.name for a in description.entities if isinstance(a, DeclareLaunchArgument)}
-    assert names == {"namespace", "params_file", "use_sim_time", "rviz"}
+    assert names == {"namespace", "params_file", "extra_params_file", "frame_prefix", "remappings", "managed",
+                     "autostart", "use_sim_time", "rviz"}
 
 
 def _topics(node) -> list[str]:
@@ -72,3 +75,30 @@ def test_the_rviz_configuration_parses_and_names_only_topics_the_node_publishes(
     assert len(topics) >= 5
     # robot_description: robot_state_publisher's, which the launch file starts with the node's URDF
     assert set(topics) - {"robot_description"} <= published, set(topics) - published
+
+
+def test_the_frame_prefix_is_the_namespaces_unless_given_and_rviz_follows_it():
+    """Two robots in /left and /right: robot_state_publisher prefixes their TF frames, the node's outputs carry
+    the same prefix (one launch argument for both), and RViz's fixed frame and RobotModel follow it."""
+    assert launch_frame_prefix("auto", "/left") == "left/" and launch_frame_prefix("auto", "") == ""
+    assert launch_frame_prefix("", "/left") == "" and launch_frame_prefix("arm_a/", "/left") == "arm_a/"
+    with pytest.raises(InputError, match="frame_prefix must be empty or end with '/'"):
+        launch_frame_prefix("left_", "/left")
+    shipped = RVIZ.read_text()
+    for prefix, fixed, tf_prefix in (("left/", "left/base_link", "left"), ("", "base_link", "")):
+        doc = yaml.safe_load(rviz_config(shipped, prefix))
+        assert doc["Visualization Manager"]["Global Options"]["Fixed Frame"] == fixed
+        models = [d for d in doc["Visualization Manager"]["Displays"] if d["Class"].endswith("/RobotModel")]
+        assert models and all(d["TF Prefix"] == tf_prefix for d in models)
+        assert _topics(doc["Visualization Manager"]["Displays"]) == _topics(yaml.safe_load(shipped)
+                                                                           ["Visualization Manager"]["Displays"])
+
+
+def test_the_remappings_argument_and_robot_state_publisher_following_joint_states():
+    remaps = parse_remappings(" cable_tensions:=/joint_states  joint_states:=estimated_joint_states ")
+    assert remaps == [("cable_tensions", "/joint_states"), ("joint_states", "estimated_joint_states")]
+    assert state_publisher_remappings(remaps) == [("joint_states", "estimated_joint_states")]
+    assert parse_remappings("") == [] and state_publisher_remappings([("cable_tensions", "x")]) == []
+    for bad in ("cable_tensions", "cable_tensions:=", ":=x", "a:=b:=c"):
+        with pytest.raises(InputError, match="remappings: each remap is FROM:=TO"):
+            parse_remappings(bad)

@@ -152,3 +152,45 @@ def test_a_qos_override_no_topic_can_have_is_refused_in_one_line_like_input_qos_
     done = _node_exits(_with(tmp_path, override))
     assert done.returncode == 1 and done.stdout == "", done
     assert done.stderr.startswith("error: ") and done.stderr.count("\n") == 1 and words in done.stderr, done.stderr
+
+
+def test_every_output_carries_the_frame_prefix_robot_state_publisher_shares():
+    """Namespaced robots published in the unprefixed base_link while their TF frames were left/...; with the
+    prefix the launch file gives both, every output is in left/base_link, and a measured tip must be too."""
+    from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401
+    from geometry_msgs.msg import PoseWithCovarianceStamped, WrenchStamped
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.parameter import Parameter
+    from visualization_msgs.msg import MarkerArray
+    from snake_statics_ros.node import SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT, frame_prefix="left/", measured_tip_sigma=0.001))
+    try:
+        got = {name: h.record(kind, name) for name, kind in (
+            ("tip_pose", PoseStamped), ("backbone", PathMsg), ("tip_pose_with_covariance", PoseWithCovarianceStamped),
+            ("markers", MarkerArray), ("estimated_tip_wrench", WrenchStamped))}
+        pub = h.publisher(JointState, "cable_tensions")
+        tip_pub = h.publisher(PoseStamped, "measured_tip_pose")
+        h.wait_for_subscribers("cable_tensions")
+        h.wait_for_subscribers("measured_tip_pose")
+        assert h.spin_until(lambda: all(h.node.count_subscribers(t) for t in got), timeout=10.0)
+        h.spin_for(0.3)                                   # the node's look-up of its subscribers
+        pub.publish(tensions_msg(T1, sec=10))
+        assert h.spin_until(lambda: all(got[k] for k in ("tip_pose", "backbone", "tip_pose_with_covariance",
+                                                         "markers")), timeout=10.0)
+        assert {got[k][-1].header.frame_id for k in ("tip_pose", "backbone", "tip_pose_with_covariance")} == \
+            {"left/base_link"}
+        assert {m.header.frame_id for m in got["markers"][-1].markers} == {"left/base_link"}
+        measured = PoseStamped()
+        measured.header.stamp = Time(sec=10, nanosec=500)
+        measured.header.frame_id = "base_link"                      # not the robot's frame any more
+        measured.pose.position = got["tip_pose"][-1].pose.position
+        tip_pub.publish(measured)
+        assert h.spin_until(lambda: h.node.estimator.rejections.totals.get("measurement_frame_id") == 1)
+        measured.header.frame_id = "left/base_link"
+        tip_pub.publish(measured)
+        assert h.spin_until(lambda: got["estimated_tip_wrench"], timeout=10.0)
+        assert got["estimated_tip_wrench"][-1].header.frame_id == "left/base_link"
+        assert not h.node.set_parameters([Parameter("frame_prefix", value="bad prefix/")])[0].successful
+    finally:
+        h.close()

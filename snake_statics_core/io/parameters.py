@@ -117,7 +117,10 @@ ESTIMATOR = (
 
 #: What only the node has: its outputs' frame and rates, its QoS and its executor.
 NODE = (
-    ParameterSpec("base_frame", "base_link", "frame_id of every output", kind="string"),
+    ParameterSpec("base_frame", "base_link", "frame_id of every output, after frame_prefix", kind="string"),
+    ParameterSpec("frame_prefix", "", "prefix of every output's frame_id (frame_prefix + base_frame), "
+                                      "robot_state_publisher's frame_prefix for the same robot (left/ under the "
+                                      "namespace left: left/base_link)", kind="string"),
     ParameterSpec("publish_markers", True, "publish visualization markers", kind="bool"),
     ParameterSpec("marker_rate", 10.0, "[Hz] markers at most this often (0 = with every estimate)", low=0.0,
                   high=1000.0),
