@@ -60,7 +60,8 @@ from snake_statics_core.model.params import RobotParams, default_cable_angles
 
 from .node_main import interrupted, sigint_received
 
-__all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
+__all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS",
+           "INPUTS", "OUTPUTS"]
 
 NODE_NAME = DEFAULT_NODE_NAME
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
@@ -75,6 +76,10 @@ EXECUTORS = ("events", "single_threaded")
 _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "bool": Parameter.Type.BOOL,
           "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
           "strings": Parameter.Type.STRING_ARRAY}
+#: The topics the node subscribes and those it publishes (relative names, as remaps name them).
+INPUTS = ("cable_tensions", "base_orientation", "measured_tip_pose", "measured_joint_states")
+OUTPUTS = ("joint_states", "tip_pose", "backbone", "tip_pose_with_covariance", "markers", "/diagnostics",
+           "tip_compliance", "estimated_tip_wrench", "tip_wrench_covariance")
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped",
            "orientation_held")
@@ -164,6 +169,7 @@ class _EstimatorNode:
         depth = self._declare(PARAMETERS["input_qos_depth"]).value
         reliable = self._declare(PARAMETERS["input_qos_reliable"]).value
         self._check_qos_overrides()
+        self._check_topics_apart()
         in_reliability = ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability
         # every topic takes the standard qos_overrides./<topic>.<publisher|subscription>.<history|depth|reliability>
         # parameters (rclpy's QoSOverridingOptions) on top of these profiles; rclpy writes the overrides into
@@ -321,6 +327,20 @@ class _EstimatorNode:
         self.estimator.settings = new.estimator_settings()
         self.estimator.frame = new.output_frame
         return SetParametersResult(successful=True)
+
+    def _check_topics_apart(self) -> None:
+        """Refuse remaps that make an input one of the node's own outputs (``-r cable_tensions:=joint_states``,
+        the obvious remap for ros2_control's joint_state_broadcaster, made the node read its own joint_states
+        and reject every message): the outputs keep their names, so remap the output too (README, "A
+        ros2_control driver"). Checked on the resolved names, before any topic is made."""
+        outputs = {self.resolve_topic_name(name): name for name in OUTPUTS}
+        for name in INPUTS:
+            resolved = self.resolve_topic_name(name)
+            if resolved in outputs:
+                raise SnakeStaticsError(
+                    f"the input {name} resolves to {resolved}, which the node publishes (its {outputs[resolved]} "
+                    f"output): it would read its own output; remap that output elsewhere too (e.g. -r "
+                    f"{outputs[resolved].lstrip('/')}:=estimated_{outputs[resolved].lstrip('/')})")
 
     def _check_qos_overrides(self) -> None:
         """Refuse a ``qos_overrides./<topic>.<publisher|subscription>.<policy>`` that rclpy would take with a

@@ -194,3 +194,58 @@ def test_every_output_carries_the_frame_prefix_robot_state_publisher_shares():
         assert not h.node.set_parameters([Parameter("frame_prefix", value="bad prefix/")])[0].successful
     finally:
         h.close()
+
+
+def test_the_node_declares_its_topics_as_inputs_and_outputs():
+    """The remap check reads INPUTS and OUTPUTS: they are every topic the node subscribes and publishes."""
+    from snake_statics_ros.node import INPUTS, OUTPUTS, SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    try:
+        subs = {s.topic_name for s in h.node.subscriptions} - {"/parameter_events"}
+        pubs = {p.topic_name for p in h.node.publishers} - {"/parameter_events", "/rosout"}
+        assert subs == {h.node.resolve_topic_name(t) for t in INPUTS}
+        assert pubs == {h.node.resolve_topic_name(t) for t in OUTPUTS}
+    finally:
+        h.close()
+
+
+@pytest.mark.parametrize("remap, words", [
+    ("cable_tensions:=joint_states", "the input cable_tensions resolves to /joint_states, which the node publishes "
+                                     "(its joint_states output)"),
+    ("joint_states:=cable_tensions", "the input cable_tensions resolves to /cable_tensions, which the node "
+                                     "publishes (its joint_states output)"),
+    ("measured_joint_states:=/left/joint_states", "the input measured_joint_states resolves to /left/joint_states"),
+])
+def test_a_remap_that_points_an_input_at_an_output_is_refused_in_one_line(remap, words):
+    done = _node_exits(ROBOT, "-r", "__ns:=/left" if "/left" in remap else "__ns:=/", "-r", remap)
+    assert done.returncode == 1 and done.stderr.count("\n") == 1 and done.stderr.startswith("error: "), done
+    assert words in done.stderr and "remap that output elsewhere too" in done.stderr, done.stderr
+
+
+def test_the_ros2_control_set_up_reads_the_drivers_joint_states_and_publishes_elsewhere():
+    """joint_state_broadcaster publishes the motors' efforts on joint_states: cable_tensions:=joint_states with
+    the output remapped (joint_states:=estimated_joint_states) and the motors' names as cable_names."""
+    from snake_statics_ros.node import SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    motors = ["motor_a", "motor_b", "motor_c", "motor_d"]
+    remaps = ["--ros-args", "-r", "cable_tensions:=joint_states", "-r", "joint_states:=estimated_joint_states"]
+    h = Harness(lambda **kw: SnakeStaticsNode(cli_args=remaps, **kw), overrides_from_file(ROBOT, cable_names=motors))
+    try:
+        estimated = h.record(JointState, "estimated_joint_states")
+        tips = h.record(PoseStamped, "tip_pose")
+        driver = h.publisher(JointState, "joint_states")
+        h.wait_for_subscribers("joint_states")
+        assert h.spin_until(lambda: h.node.count_subscribers("estimated_joint_states") > 0, timeout=10.0)
+        assert h.node.count_subscribers("/joint_states") == 1 and h.node.count_publishers("/joint_states") == 1
+        msg = tensions_msg(T1, sec=12)
+        msg.name = motors + ["gripper"]
+        msg.effort = T1 + [3.0]
+        msg.position, msg.velocity = [0.0] * 5, [0.0] * 5
+        driver.publish(msg)
+        assert h.spin_until(lambda: estimated and tips, timeout=10.0)
+        assert estimated[-1].name[0] == "joint_1" and estimated[-1].header.stamp.sec == 12
+        assert tips[-1].pose.position.y * 1000 == pytest.approx(-106.23, abs=0.006)   # Table 3, G-M Est.1
+        assert h.node.rejected == {}
+    finally:
+        h.close()
