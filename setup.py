@@ -9,8 +9,27 @@ from glob import glob
 from pathlib import Path
 
 from setuptools import Extension, find_packages, setup
+from setuptools.command.develop import develop as _develop
 
 PACKAGE = "snake_statics_ros"
+
+
+class develop(_develop):
+    """``setup.py develop`` (what ``colcon build --symlink-install`` runs) installing the project's own wrappers.
+
+    setuptools' develop replaces each of ``scripts`` by a wrapper that calls
+    ``pkg_resources.require`` on the whole dependency tree at every start,
+    which fails where a dependency's metadata is not where pkg_resources looks
+    (``DistributionNotFound: 'ruamel.yaml'``, required by rosbags): the
+    executables did not start. Here each is written as a plain install writes
+    it, the file itself under the interpreter's ``#!`` line; it imports the
+    package from the source tree, so edits there still take effect.
+    """
+
+    def install_script(self, dist, script_name, script_text, dev_path=None):
+        from setuptools.command.easy_install import ScriptWriter
+        body = script_text.partition("\n")[2]
+        self.write_script(script_name, (ScriptWriter.get_header(script_text) + body).encode(), "b")
 
 
 def _tree(folder: str) -> list[tuple[str, list[str]]]:
@@ -58,6 +77,7 @@ setup(
                  Extension("snake_statics_core.io.cdrread", ["snake_statics_core/io/cdrread.c"],
                            extra_compile_args=["-O2", "-std=c99"])],
     zip_safe=False,
+    cmdclass={"develop": develop},
     # the executables are the project's own wrappers (bin/), not generated console scripts: those import the
     # package before any of its code runs, and a Ctrl-C there was a traceback; setuptools points their
     # "#!python" at the environment's interpreter, and colcon installs them where ros2 run looks (setup.cfg)

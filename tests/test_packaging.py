@@ -97,3 +97,36 @@ def _installed_node_answers(prefix: Path, share: Path, env: dict) -> None:
             node.wait(timeout=10)
         except subprocess.TimeoutExpired:
             node.kill()
+
+
+@pytest.mark.skipif(not COLCON.exists(), reason="colcon is installed with the test extra")
+def test_colcon_build_with_symlink_install_installs_executables_that_start(tmp_path):
+    """`colcon build --symlink-install` (setup.py develop): setuptools' own wrappers called
+    pkg_resources.require at start-up and stopped with DistributionNotFound ('ruamel.yaml', rosbags'); the
+    executables are the project's wrappers in both build modes, and import the package from the source."""
+    src = tmp_path / "ws" / "src" / "snake_statics"
+    ignore = shutil.ignore_patterns(".venv", ".git", "build", "install", "log", "__pycache__", "*.egg-info", "*.so")
+    shutil.copytree(ROOT, src, ignore=ignore)
+    ws = tmp_path / "ws"
+    res = subprocess.run([str(COLCON), "build", "--symlink-install", "--base-paths", "src"], cwd=ws,
+                         capture_output=True, text=True, check=False, timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    prefix = ws / "install" / "snake_statics_ros"
+    lib = prefix / "lib" / "snake_statics_ros"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50))
+
+    def in_workspace(*cmd: str) -> subprocess.CompletedProcess:     # as a user runs it: the setup sourced
+        return subprocess.run(["bash", "-c", f'. "{ws}/install/local_setup.sh" && exec "$@"', "-", *cmd],
+                              cwd=tmp_path, env=env, capture_output=True, text=True, check=False, timeout=120)
+
+    for name in ("snake-statics", "snake_statics_node", "snake_statics_managed_node"):
+        installed = (lib / name).read_text()
+        assert installed.partition("\n")[2] == (ROOT / "bin" / name).read_text().partition("\n")[2], name
+        assert "pkg_resources" not in installed and os.access(lib / name, os.X_OK)
+    urdf = in_workspace(str(lib / "snake-statics"), "urdf", "--config",
+                        str(prefix / "share" / "snake_statics_ros" / "config" / "experiment_12link.yaml"))
+    assert urdf.returncode == 0 and "<robot name=\"snake_statics\">" in urdf.stdout, urdf.stderr
+    node = in_workspace(str(lib / "snake_statics_node"), "--ros-args", "-p", "executor:=multi")
+    assert node.returncode == 1 and node.stderr.startswith("error: executor must be one of"), node.stderr
+    where = in_workspace(sys.executable, "-c", "import snake_statics_ros; print(snake_statics_ros.__file__)")
+    assert Path(where.stdout.strip()).resolve().is_relative_to(src), where    # the source itself: edits count
