@@ -39,10 +39,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.service import Service
 from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
@@ -207,6 +209,7 @@ class _EstimatorNode:
         sub(Imu, "base_orientation", self._on_orientation)
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
+        self._entities.append(self.create_service(Trigger, "~/reset", self._on_reset))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._entities += [self.create_timer(1.0, self._publish_diagnostics, clock=self._steady),
                            self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)]
@@ -241,6 +244,8 @@ class _EstimatorNode:
                 self.destroy_timer(entity)
             elif isinstance(entity, Subscription):
                 self.destroy_subscription(entity)
+            elif isinstance(entity, Service):
+                self.destroy_service(entity)
             else:
                 self.destroy_publisher(entity)
         self._entities = []
@@ -536,6 +541,18 @@ class _EstimatorNode:
         self._pub_wrench.publish(messages.tip_wrench(self._types, out.stamp, frame, out.force))
         self._pub_wrench_cov.publish(messages.matrix3(self._types, out.covariance,
                                                       MATRIX_LABELS["tip_wrench_covariance"]))
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """``~/reset`` (std_srvs/Trigger): the estimator starts again (:meth:`Estimator.reset`): the
+        ``base_orientation`` parameter until the next IMU message, the history cleared; counters are kept."""
+        self.estimator.reset()
+        self._pending = None
+        q = ", ".join(f"{v:g}" for v in self.config.base_orientation)
+        response.success = True
+        response.message = (f"reset: base_orientation ({q}) until the next base_orientation message; the history "
+                            f"of tension messages cleared")
+        self.get_logger().info(response.message)
+        return response
 
     # ---- diagnostics ---------------------------------------------------------------------
     def diagnostic_status(self) -> DiagnosticStatus:

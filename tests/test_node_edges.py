@@ -249,3 +249,41 @@ def test_the_ros2_control_set_up_reads_the_drivers_joint_states_and_publishes_el
         assert h.node.rejected == {}
     finally:
         h.close()
+
+
+def test_the_reset_service_returns_to_the_base_orientation_parameter_and_clears_the_history():
+    """After an IMU was seen the parameter is never used again; ~/reset (std_srvs/Trigger) starts the
+    estimator over: the parameter until the next IMU message, no history (an earlier stamp is no time jump,
+    the same stamp no duplicate)."""
+    from sensor_msgs.msg import Imu
+    from std_srvs.srv import Trigger
+    from snake_statics_ros.node import SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    try:
+        tips = h.record(PoseStamped, "tip_pose")
+        pub, imu = h.publisher(JointState, "cable_tensions"), h.publisher(Imu, "base_orientation")
+        reset = h.peer.create_client(Trigger, "/snake_statics/reset")
+        h.wait_for_subscribers("cable_tensions")
+        h.wait_for_subscribers("base_orientation")
+        assert h.spin_until(lambda: reset.service_is_ready() and h.node.count_subscribers("tip_pose"), 10.0)
+        h.spin_for(0.3)
+        ceiling = Imu()
+        ceiling.header.stamp = Time(sec=10)
+        ceiling.orientation.x, ceiling.orientation.w = 1.0, 0.0
+        imu.publish(ceiling)
+        assert h.spin_until(lambda: h.node.counters["orientations"] == 1)
+        pub.publish(tensions_msg(T1, sec=10))
+        assert h.spin_until(lambda: len(tips) == 1)
+        assert tips[-1].pose.position.z * 1000 == pytest.approx(155.18, abs=0.006)   # Table 3, C-M Est.1, z
+        future = reset.call_async(Trigger.Request())
+        assert h.spin_until(future.done, timeout=10.0) and future.result().success
+        assert "base_orientation (0, 0, 0, 1)" in future.result().message
+        pub.publish(tensions_msg(T1, sec=10))                  # the same stamp: no duplicate after the reset
+        assert h.spin_until(lambda: len(tips) == 2)
+        assert tips[-1].pose.position.z * 1000 == pytest.approx(86.79, abs=0.006)    # Table 3, G-M Est.1, z
+        pub.publish(tensions_msg(T1, sec=5))
+        assert h.spin_until(lambda: len(tips) == 3)
+        assert h.node.counters["time_jumps"] == 1 and h.node.rejected == {}          # 10 -> 5 after the reset
+    finally:
+        h.close()

@@ -384,6 +384,17 @@ class Estimator:
         return settings.cable_names
 
     # ---- bookkeeping ---------------------------------------------------------------------
+    def reset(self) -> None:
+        """Start again as at construction, the counters and the settings kept: the orientations received are
+        forgotten (the ``base_orientation`` setting is used again until the next one), and the timeline (the
+        last stamp, the solved-sample history, the joint-friction state) is cleared."""
+        self._orient_stamps.clear()
+        self._orient_values.clear()
+        self._orientation_seen = False
+        self._last_stamp = -1
+        self._history.clear()
+        self._state = None
+
     @staticmethod
     def _now(now: float | None) -> float:
         return time.monotonic() if now is None else now
