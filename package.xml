@@ -16,7 +16,10 @@
   <build_depend>python3-setuptools</build_depend>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -27,12 +30,13 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the versions setup.py's install_requires states (tests/test_packaging.py holds them equal) -->
+  <exec_depend version_gte="1.24">python3-numpy</exec_depend>
+  <exec_depend version_gte="1.10">python3-scipy</exec_depend>
+  <exec_depend version_gte="6">python3-yaml</exec_depend>
+  <exec_depend version_gte="0.11" version_lt="0.12">python3-rosbags-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend version_gte="4.60">python3-tqdm</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -130,3 +130,56 @@ def test_colcon_build_with_symlink_install_installs_executables_that_start(tmp_p
     assert node.returncode == 1 and node.stderr.startswith("error: executor must be one of"), node.stderr
     where = in_workspace(sys.executable, "-c", "import snake_statics_ros; print(snake_statics_ros.__file__)")
     assert Path(where.stdout.strip()).resolve().is_relative_to(src), where    # the source itself: edits count
+
+
+#: The rosdep key of each Python distribution the code imports (its import name -> key).
+ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+               "rosbags": "python3-rosbags-pip", "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm"}
+#: setup.py's distribution names, by import name.
+DISTRIBUTIONS = {"numpy": "numpy", "scipy": "scipy", "yaml": "PyYAML", "rosbags": "rosbags", "matplotlib": "matplotlib",
+                 "tqdm": "tqdm"}
+
+
+def _exec_depends() -> dict[str, dict[str, str]]:
+    import xml.etree.ElementTree as ET
+    root = ET.parse(ROOT / "package.xml").getroot()
+    return {e.text.strip(): dict(e.attrib) for e in root.iter("exec_depend")}
+
+
+def test_package_xml_declares_every_ros_package_and_python_distribution_the_code_imports():
+    """lifecycle_msgs and rcl_interfaces were imported and not declared: every package imported by the node, the
+    launch file, the executables and the core is an exec_depend (ROS packages by name, Python ones by key)."""
+    import ast
+    files = [*ROOT.glob("snake_statics_ros/*.py"), *ROOT.glob("launch/*.py"), *ROOT.glob("bin/*"),
+             *ROOT.glob("snake_statics_core/**/*.py")]
+    imported: set[str] = set()
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                imported |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                imported.add(node.module.split(".")[0])
+    imported -= set(sys.stdlib_module_names) | {"snake_statics_core", "snake_statics_ros"}
+    assert {"rclpy", "lifecycle_msgs", "rcl_interfaces", "std_srvs", "numpy"} <= imported
+    declared = set(_exec_depends())
+    missing = sorted(ROSDEP_KEYS.get(name, name) for name in imported if ROSDEP_KEYS.get(name, name) not in declared)
+    assert missing == [], f"package.xml lacks exec_depend {missing}"
+
+
+def test_package_xml_states_the_versions_setup_py_requires():
+    """setup.py needs rosbags < 0.12 (0.12 changed the writer): the rosdep key carries the same bounds, and so
+    does every other Python requirement."""
+    import ast
+    from packaging.requirements import Requirement
+    call = next(n for n in ast.walk(ast.parse((ROOT / "setup.py").read_text())) if isinstance(n, ast.Call)
+                and getattr(n.func, "id", "") == "setup")
+    requires = ast.literal_eval(next(k.value for k in call.keywords if k.arg == "install_requires"))
+    depends = _exec_depends()
+    by_distribution = {dist.lower(): name for name, dist in DISTRIBUTIONS.items()}
+    attributes = {">=": "version_gte", "<": "version_lt", ">": "version_gt", "<=": "version_lte", "==": "version_eq"}
+    for text in requires:
+        req = Requirement(text)
+        key = ROSDEP_KEYS[by_distribution[req.name.lower()]]
+        wanted = {attributes[s.operator]: s.version for s in req.specifier}
+        assert depends[key] == wanted, (text, key, depends[key])
+    assert depends["python3-rosbags-pip"] == {"version_gte": "0.11", "version_lt": "0.12"}
