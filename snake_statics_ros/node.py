@@ -68,6 +68,9 @@ __all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main
 NODE_NAME = DEFAULT_NODE_NAME
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
 INPUT_TIMEOUT = 1.0
+#: [s] under use_sim_time, tension stamps this far from the simulation's clock, and nearer the wall clock, are
+#: taken for wall-clock stamps (the diagnostics WARN and a warning says so: input_age would read -1.7e9 s).
+CLOCK_MISMATCH = 60.0
 #: [s] how often the node looks up which outputs have subscribers; it computes and publishes only those
 #: (the covariance too), so a new subscriber gets its first message within this after discovery.
 SUBSCRIBERS_PERIOD = 0.2
@@ -224,6 +227,7 @@ class _EstimatorNode:
         self._last_markers = -math.inf
         self._last_compliance = -math.inf
         self._received_since_check = False
+        self._silence_told = False                     # the warning of the current silence was given
         self._last_arrival: float | None = None        # steady time of the last tension message
         self._last_seen: dict[str, float] = {}         # steady time of the last orientation and measurement
         self._last_diag_time = 0.0
@@ -598,10 +602,13 @@ class _EstimatorNode:
                            ("orientation_age", None if last is None or last.prepared is None
                             else last.prepared.orientation_age)):
             values[key] = "" if value is None else str(value)
+        mismatch = self._clock_mismatch()
         if last is None:
             status.level, status.message = DiagnosticStatus.WARN, "waiting for tensions"
         elif last.rejection is Rejection.NO_EQUILIBRIUM:
             status.level, status.message = DiagnosticStatus.ERROR, f"no equilibrium for the last tensions: {last.message}"
+        elif mismatch is not None:
+            status.level, status.message = DiagnosticStatus.WARN, mismatch
         elif silent is not None and silent > INPUT_TIMEOUT:
             status.level, status.message = DiagnosticStatus.WARN, f"no tensions for {silent:.1f} s"
         elif res is not None and res.unstable and last.rejection is None:
@@ -625,10 +632,28 @@ class _EstimatorNode:
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         return status
 
+    def _clock_mismatch(self) -> str | None:
+        """What to say when, under use_sim_time, the last tension stamp follows the wall clock instead (more
+        than CLOCK_MISMATCH from the simulation's clock, and nearer the wall clock); None otherwise."""
+        clock = self.get_clock()
+        last = self.estimator.last
+        if last is None or last.stamp is None or not getattr(clock, "ros_time_is_active", False):
+            return None
+        sim, wall = clock.now().nanoseconds, time.time_ns()
+        off_sim, off_wall = abs(last.stamp - sim) * 1e-9, abs(last.stamp - wall) * 1e-9
+        if off_sim <= CLOCK_MISMATCH or off_wall >= off_sim:
+            return None
+        return (f"cable_tensions are stamped by the wall clock ({last.stamp * 1e-9:.3f} s, {off_wall:.3g} s from it) "
+                f"while the node follows /clock (use_sim_time; {sim * 1e-9:.3f} s): stamp them with the "
+                f"simulation's clock, or run without use_sim_time")
+
     def _publish_diagnostics(self) -> None:
         if not self._active:
             return
         t0 = time.perf_counter()
+        mismatch = self._clock_mismatch()
+        if mismatch is not None:
+            self.get_logger().warning(mismatch, throttle_duration_sec=10.0)
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         status = self.diagnostic_status()
@@ -641,9 +666,17 @@ class _EstimatorNode:
         self._last_diag_time = time.perf_counter() - t0
 
     def _warn_if_waiting(self) -> None:
-        if not self._received_since_check:
-            self.get_logger().warning(
-                f"still waiting for tensions on {self.resolve_topic_name('cable_tensions')}")
+        """Every 5 s of steady time: until the first tension message, "still waiting"; once they came and
+        stopped, one warning for the whole silence (the diagnostics keep saying WARN), again after they resume."""
+        topic = self.resolve_topic_name("cable_tensions")
+        if self._received_since_check:
+            self._silence_told = False
+        elif self._last_arrival is None:
+            self.get_logger().warning(f"still waiting for tensions on {topic}")
+        elif not self._silence_told:
+            self._silence_told = True
+            self.get_logger().warning(f"no tensions on {topic} for {self._now() - self._last_arrival:.1f} s; "
+                                      f"the estimates stop until they resume")
         self._received_since_check = False
 
 

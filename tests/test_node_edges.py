@@ -287,3 +287,67 @@ def test_the_reset_service_returns_to_the_base_orientation_parameter_and_clears_
         assert h.node.counters["time_jumps"] == 1 and h.node.rejected == {}          # 10 -> 5 after the reset
     finally:
         h.close()
+
+
+class _Logger:
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def warning(self, text: str, **kwargs) -> None:
+        self.lines.append(text)
+
+    info = error = warning
+
+
+def test_still_waiting_is_said_until_tensions_come_and_a_silence_once():
+    from rclpy.serialization import serialize_message
+    from snake_statics_ros.node import SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    try:
+        node, log = h.node, _Logger()
+        node.get_logger = lambda: log
+        node._warn_if_waiting()
+        node._warn_if_waiting()
+        assert log.lines == ["still waiting for tensions on /cable_tensions"] * 2   # none came yet
+        node._on_tensions(serialize_message(tensions_msg(T1, sec=3)))
+        log.lines.clear()
+        for _ in range(4):                                  # they came, then stopped
+            node._warn_if_waiting()
+        assert len(log.lines) == 1 and log.lines[0].startswith("no tensions on /cable_tensions for"), log.lines
+        node._on_tensions(serialize_message(tensions_msg(T1, sec=4)))
+        node._warn_if_waiting()
+        node._warn_if_waiting()
+        node._warn_if_waiting()
+        assert len(log.lines) == 2 and log.lines[1].startswith("no tensions on"), log.lines   # a new silence
+    finally:
+        h.close()
+
+
+def test_wall_clock_stamps_under_sim_time_are_said_and_warned():
+    """input_age went to -1.8e9 s without a word: stamps far from /clock and near the wall clock WARN."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+    from snake_statics_ros.node import SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    try:
+        node, log = h.node, _Logger()
+        node.set_parameters([Parameter("use_sim_time", value=True)])
+        clock = h.publisher(Clock, "/clock")
+        h.wait_for_subscribers("/clock")
+        clock.publish(Clock(clock=Time(sec=100)))
+        assert h.spin_until(lambda: node.get_clock().now().nanoseconds == 100 * 10**9, timeout=5.0)
+        wall = time.time_ns()
+        from rclpy.serialization import serialize_message
+        node._on_tensions(serialize_message(tensions_msg(T1, sec=wall // 10**9, nanosec=wall % 10**9)))
+        status = node.diagnostic_status()
+        assert status.level == DiagnosticStatus.WARN and "stamped by the wall clock" in status.message, status
+        node.get_logger = lambda: log
+        node._publish_diagnostics()
+        assert len(log.lines) == 1 and "use_sim_time" in log.lines[0]
+        node._on_tensions(serialize_message(tensions_msg(T1, sec=99, nanosec=500_000_000)))   # the sim's clock
+        assert node._clock_mismatch() is None and node.diagnostic_status().level == DiagnosticStatus.OK
+    finally:
+        h.close()
