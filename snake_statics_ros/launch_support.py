@@ -12,8 +12,8 @@ from pathlib import Path
 import yaml
 
 from snake_statics_core.errors import InputError
-from snake_statics_core.io.config import load_robot_params
-from snake_statics_core.io.urdf import robot_urdf
+from snake_statics_core.io.config import read_parameter_file, robot_params_from_mapping
+from snake_statics_core.io.urdf import joint_limits, robot_urdf
 
 __all__ = ["PACKAGE", "ROOT_FRAME", "robot_description", "default_params_file", "frame_prefix",
            "launch_frame_prefix", "rviz_config", "parse_remappings", "state_publisher_remappings"]
@@ -24,8 +24,11 @@ ROOT_FRAME = "base_link"
 
 
 def robot_description(params_file: str | Path, name: str = "snake_statics") -> str:
-    """The URDF of the robot in ``params_file``, for robot_state_publisher's ``robot_description``."""
-    return robot_urdf(load_robot_params(params_file), name, comment=f"{Path(params_file).name} at launch")
+    """The URDF of the robot in ``params_file`` (its joint limits too), for robot_state_publisher's
+    ``robot_description``."""
+    node, values = read_parameter_file(params_file)
+    params = robot_params_from_mapping(values, f"{params_file} ({node})")
+    return robot_urdf(params, name, comment=f"{Path(params_file).name} at launch", limits=joint_limits(params, values))
 
 
 def default_params_file(share: str | Path) -> Path:

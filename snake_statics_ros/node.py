@@ -55,8 +55,9 @@ from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import JointStateReader, OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
-from snake_statics_core.io.parameters import (ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT,
+from snake_statics_core.io.parameters import (ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, URDF,
                                                ParameterSpec, default, empty_list_message)
+from snake_statics_core.io.urdf import joint_limits
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
 
@@ -162,6 +163,12 @@ class _EstimatorNode:
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"a parameter of the wrong type: {err}") from err
         self._fixed = {"cable_names": tuple(names), "imu_rotation": tuple(mount)}
+        try:                                   # the URDF's joint limits (the shared file's; not used here)
+            joint_limits(self.robot, {spec.name: self._declare(spec, joint_limits(self.robot).effort
+                                                               if spec.default is None else None).value
+                                      for spec in URDF})
+        except (InputError, rclpy.exceptions.InvalidParameterTypeException) as err:
+            raise SnakeStaticsError(f"invalid parameter: {err}") from err
         self.config = self._declare_runtime()
         try:
             self.estimator = Estimator(self.robot, self.config.estimator_settings(), frame=self.config.output_frame)

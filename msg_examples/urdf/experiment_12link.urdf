@@ -50,14 +50,14 @@
     <child link="link_1_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_1_unroll" type="revolute">
     <parent link="link_1_top"/>
     <child link="link_1_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_1" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_1_roll" type="revolute">
@@ -65,7 +65,7 @@
     <child link="link_2_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_1" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_2_centre" type="fixed">
@@ -97,14 +97,14 @@
     <child link="link_2_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_2_unroll" type="revolute">
     <parent link="link_2_top"/>
     <child link="link_2_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_2" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_2_roll" type="revolute">
@@ -112,7 +112,7 @@
     <child link="link_3_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_2" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_3_centre" type="fixed">
@@ -144,14 +144,14 @@
     <child link="link_3_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_3_unroll" type="revolute">
     <parent link="link_3_top"/>
     <child link="link_3_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_3" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_3_roll" type="revolute">
@@ -159,7 +159,7 @@
     <child link="link_4_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_3" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_4_centre" type="fixed">
@@ -191,14 +191,14 @@
     <child link="link_4_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_4_unroll" type="revolute">
     <parent link="link_4_top"/>
     <child link="link_4_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_4" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_4_roll" type="revolute">
@@ -206,7 +206,7 @@
     <child link="link_5_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_4" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_5_centre" type="fixed">
@@ -238,14 +238,14 @@
     <child link="link_5_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_5_unroll" type="revolute">
     <parent link="link_5_top"/>
     <child link="link_5_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_5" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_5_roll" type="revolute">
@@ -253,7 +253,7 @@
     <child link="link_6_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_5" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_6_centre" type="fixed">
@@ -285,14 +285,14 @@
     <child link="link_6_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_6_unroll" type="revolute">
     <parent link="link_6_top"/>
     <child link="link_6_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_6" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_6_roll" type="revolute">
@@ -300,7 +300,7 @@
     <child link="link_7_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_6" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_7_centre" type="fixed">
@@ -332,14 +332,14 @@
     <child link="link_7_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_7_unroll" type="revolute">
     <parent link="link_7_top"/>
     <child link="link_7_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_7" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_7_roll" type="revolute">
@@ -347,7 +347,7 @@
     <child link="link_8_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_7" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_8_centre" type="fixed">
@@ -379,14 +379,14 @@
     <child link="link_8_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_8_unroll" type="revolute">
     <parent link="link_8_top"/>
     <child link="link_8_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_8" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_8_roll" type="revolute">
@@ -394,7 +394,7 @@
     <child link="link_9_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_8" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_9_centre" type="fixed">
@@ -426,14 +426,14 @@
     <child link="link_9_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_9_unroll" type="revolute">
     <parent link="link_9_top"/>
     <child link="link_9_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_9" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_9_roll" type="revolute">
@@ -441,7 +441,7 @@
     <child link="link_10_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_9" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_10_centre" type="fixed">
@@ -473,14 +473,14 @@
     <child link="link_10_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_10_unroll" type="revolute">
     <parent link="link_10_top"/>
     <child link="link_10_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_10" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_10_roll" type="revolute">
@@ -488,7 +488,7 @@
     <child link="link_11_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_10" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_11_centre" type="fixed">
@@ -520,14 +520,14 @@
     <child link="link_11_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_11_unroll" type="revolute">
     <parent link="link_11_top"/>
     <child link="link_11_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_11" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_11_roll" type="revolute">
@@ -535,7 +535,7 @@
     <child link="link_12_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_11" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_12_centre" type="fixed">

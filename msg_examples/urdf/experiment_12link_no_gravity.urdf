@@ -40,14 +40,14 @@
     <child link="link_1_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_1_unroll" type="revolute">
     <parent link="link_1_top"/>
     <child link="link_1_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_1" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_1_roll" type="revolute">
@@ -55,7 +55,7 @@
     <child link="link_2_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_1" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_2_centre" type="fixed">
@@ -82,14 +82,14 @@
     <child link="link_2_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_2_unroll" type="revolute">
     <parent link="link_2_top"/>
     <child link="link_2_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_2" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_2_roll" type="revolute">
@@ -97,7 +97,7 @@
     <child link="link_3_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_2" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_3_centre" type="fixed">
@@ -124,14 +124,14 @@
     <child link="link_3_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_3_unroll" type="revolute">
     <parent link="link_3_top"/>
     <child link="link_3_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_3" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_3_roll" type="revolute">
@@ -139,7 +139,7 @@
     <child link="link_4_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_3" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_4_centre" type="fixed">
@@ -166,14 +166,14 @@
     <child link="link_4_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_4_unroll" type="revolute">
     <parent link="link_4_top"/>
     <child link="link_4_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_4" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_4_roll" type="revolute">
@@ -181,7 +181,7 @@
     <child link="link_5_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_4" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_5_centre" type="fixed">
@@ -208,14 +208,14 @@
     <child link="link_5_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_5_unroll" type="revolute">
     <parent link="link_5_top"/>
     <child link="link_5_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_5" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_5_roll" type="revolute">
@@ -223,7 +223,7 @@
     <child link="link_6_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_5" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_6_centre" type="fixed">
@@ -250,14 +250,14 @@
     <child link="link_6_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_6_unroll" type="revolute">
     <parent link="link_6_top"/>
     <child link="link_6_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_6" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_6_roll" type="revolute">
@@ -265,7 +265,7 @@
     <child link="link_7_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_6" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_7_centre" type="fixed">
@@ -292,14 +292,14 @@
     <child link="link_7_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_7_unroll" type="revolute">
     <parent link="link_7_top"/>
     <child link="link_7_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_7" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_7_roll" type="revolute">
@@ -307,7 +307,7 @@
     <child link="link_8_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_7" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_8_centre" type="fixed">
@@ -334,14 +334,14 @@
     <child link="link_8_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_8_unroll" type="revolute">
     <parent link="link_8_top"/>
     <child link="link_8_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_8" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_8_roll" type="revolute">
@@ -349,7 +349,7 @@
     <child link="link_9_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_8" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_9_centre" type="fixed">
@@ -376,14 +376,14 @@
     <child link="link_9_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_9_unroll" type="revolute">
     <parent link="link_9_top"/>
     <child link="link_9_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_9" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_9_roll" type="revolute">
@@ -391,7 +391,7 @@
     <child link="link_10_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_9" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_10_centre" type="fixed">
@@ -418,14 +418,14 @@
     <child link="link_10_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_10_unroll" type="revolute">
     <parent link="link_10_top"/>
     <child link="link_10_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_10" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_10_roll" type="revolute">
@@ -433,7 +433,7 @@
     <child link="link_11_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_10" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_11_centre" type="fixed">
@@ -460,14 +460,14 @@
     <child link="link_11_top"/>
     <origin xyz="0.0 0.0 -0.014" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3000.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_11_unroll" type="revolute">
     <parent link="link_11_top"/>
     <child link="link_11_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_11" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_11_roll" type="revolute">
@@ -475,7 +475,7 @@
     <child link="link_12_bottom"/>
     <origin xyz="0.0 0.0 0.04" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="3000.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_11" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_12_centre" type="fixed">

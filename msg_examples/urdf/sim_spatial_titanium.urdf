@@ -50,14 +50,14 @@
     <child link="link_1_top"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="1400.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_1_unroll" type="revolute">
     <parent link="link_1_top"/>
     <child link="link_1_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_1" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_1_roll" type="revolute">
@@ -65,7 +65,7 @@
     <child link="link_2_bottom"/>
     <origin xyz="0.0 0.0 0.012" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_1" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_2_centre" type="fixed">
@@ -97,14 +97,14 @@
     <child link="link_2_top"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="1400.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_2_unroll" type="revolute">
     <parent link="link_2_top"/>
     <child link="link_2_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_2" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_2_roll" type="revolute">
@@ -112,7 +112,7 @@
     <child link="link_3_bottom"/>
     <origin xyz="0.0 0.0 0.012" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_2" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_3_centre" type="fixed">
@@ -144,14 +144,14 @@
     <child link="link_3_top"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="1400.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_3_unroll" type="revolute">
     <parent link="link_3_top"/>
     <child link="link_3_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_3" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_3_roll" type="revolute">
@@ -159,7 +159,7 @@
     <child link="link_4_bottom"/>
     <origin xyz="0.0 0.0 0.012" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_3" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_4_centre" type="fixed">
@@ -191,14 +191,14 @@
     <child link="link_4_top"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="1400.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_4_unroll" type="revolute">
     <parent link="link_4_top"/>
     <child link="link_4_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_4" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_4_roll" type="revolute">
@@ -206,7 +206,7 @@
     <child link="link_5_bottom"/>
     <origin xyz="0.0 0.0 0.012" rpy="0 0 0"/>
     <axis xyz="1.0 6.123233995736766e-17 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_4" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_5_centre" type="fixed">
@@ -238,14 +238,14 @@
     <child link="link_5_top"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="0.0" velocity="0.0"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="1400.0" velocity="3.141592653589793"/>
   </joint>
   <joint name="joint_5_unroll" type="revolute">
     <parent link="link_5_top"/>
     <child link="link_5_rolled"/>
     <origin xyz="0.0 0.0 0.0" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_5" multiplier="-0.5" offset="0.0"/>
   </joint>
   <joint name="joint_5_roll" type="revolute">
@@ -253,7 +253,7 @@
     <child link="link_6_bottom"/>
     <origin xyz="0.0 0.0 0.012" rpy="0 0 0"/>
     <axis xyz="0.0 1.0 0.0"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="0.0" velocity="0.0"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1400.0" velocity="1.5707963267948966"/>
     <mimic joint="joint_5" multiplier="0.5" offset="0.0"/>
   </joint>
   <joint name="link_6_centre" type="fixed">

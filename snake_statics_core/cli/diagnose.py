@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     from ..diagnosis.effects import EFFECTS, expand_effects
     from ..diagnosis.selection import diagnose
     from ..app.calibration import calibrated_parameter_file, calibrated_params
-    from ..io.urdf import robot_urdf
+    from ..io.config import parameter_text_values
+    from ..io.urdf import joint_limits, robot_urdf
     from ..app.measured import measured_set
     from ..app.estimator import EstimatorSettings
     params, from_file = load_robot_and_settings(args.config)
@@ -87,8 +88,9 @@ def run(args: argparse.Namespace) -> int:
     if args.write_config:
         text = calibrated_parameter_file(args.config, args.data, result, what=f"--write-config {args.write_config}")
         write_text(args.write_config, text)
-        write_text(urdf_out, robot_urdf(calibrated_params(text, args.write_config),
-                                        comment=f"{Path(args.write_config).name} by snake-statics diagnose"))
+        calibrated = calibrated_params(text, args.write_config)
+        write_text(urdf_out, robot_urdf(calibrated, comment=f"{Path(args.write_config).name} by snake-statics diagnose",
+                                        limits=joint_limits(calibrated, parameter_text_values(text))))
         print(f"calibrated parameters ({', '.join(result.causes) or 'none'}) -> {args.write_config}, {urdf_out}")
     if args.report:
         from .report import write_report

@@ -7,9 +7,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..io.config import load_robot_params
+from ..errors import InputError
+from ..io.config import read_parameter_file, robot_params_from_mapping
 from ..io.outputs import check_output, write_text
-from ..io.urdf import check_robot_name, robot_urdf
+from ..io.urdf import check_robot_name, joint_limits, robot_urdf
 
 __all__ = ["add_parser", "run"]
 
@@ -28,8 +29,13 @@ def run(args: argparse.Namespace) -> int:
     check_robot_name(args.name, "--name")
     if args.output is not None:
         check_output(args.output, what="--output", inputs=[args.config], force=args.force)
-    params = load_robot_params(args.config)
-    text = robot_urdf(params, args.name, comment=f"{Path(args.config).name} by snake-statics urdf")
+    node, values = read_parameter_file(args.config)
+    params = robot_params_from_mapping(values, f"{args.config} ({node})")
+    try:
+        limits = joint_limits(params, values)
+    except InputError as err:
+        raise InputError(f"{args.config} ({node}): {err}") from err
+    text = robot_urdf(params, args.name, comment=f"{Path(args.config).name} by snake-statics urdf", limits=limits)
     if args.output is None:
         sys.stdout.write(text)
     else:

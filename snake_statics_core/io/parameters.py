@@ -13,9 +13,10 @@ from __future__ import annotations
 from dataclasses import MISSING, dataclass, fields
 from typing import Any
 
+from ..model.limits import MAX_TENSION
 from ..model.params import RobotParams
 
-__all__ = ["ParameterSpec", "ROBOT", "ESTIMATOR", "NODE", "PARAMETERS", "REQUIRED", "LIST_PARAMETERS",
+__all__ = ["ParameterSpec", "ROBOT", "ESTIMATOR", "NODE", "URDF", "PARAMETERS", "REQUIRED", "LIST_PARAMETERS",
            "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "ROS_PARAMETERS", "LIST_KINDS", "default",
            "empty_list_message", "markdown_table"]
 
@@ -133,15 +134,25 @@ NODE = (
                                         "rclpy's EventsExecutor, which dispatches in C++)", True, kind="string"),
 )
 
+#: The URDF's joint limits (read-only; the node declares them so that the launch file's parameter file is its own).
+URDF = (
+    ParameterSpec("joint_effort_limit", None, f"[N m] effort limit of every rolling joint in the URDF (MoveIt and "
+                                              f"ros2_control read it; default: the most the cables can exert, "
+                                              f"n_cables x {MAX_TENSION:g} N x cable_radius)", True),
+    ParameterSpec("joint_velocity_limit", 3.141592653589793, "[rad/s] velocity limit of every rolling joint in the "
+                                                             "URDF (the quasi-static model sets none; default: the "
+                                                             "joint's whole range, pi rad, in 1 s)", True),
+)
+
 #: rclpy's own parameters that a parameter file may set for the node.
 ROS_PARAMETERS = ("use_sim_time", "qos_overrides")
 
-PARAMETERS = {p.name: p for p in ROBOT + ESTIMATOR + NODE}
+PARAMETERS = {p.name: p for p in ROBOT + ESTIMATOR + NODE + URDF}
 REQUIRED = tuple(p.name for p in ROBOT if p.default is None and p.name not in ("cable_angles", "tension_gain",
                                                                               "tension_bias"))
 LIST_PARAMETERS = tuple(p.name for p in ROBOT if p.kind == "doubles")
 ROBOT_PARAMETER_NAMES = tuple(p.name for p in ROBOT)
-NODE_PARAMETER_NAMES = tuple(p.name for p in ESTIMATOR + NODE) + ROS_PARAMETERS
+NODE_PARAMETER_NAMES = tuple(p.name for p in ESTIMATOR + NODE + URDF) + ROS_PARAMETERS
 
 
 #: The kinds of the parameters whose value is a list.
@@ -167,7 +178,7 @@ def default(name: str) -> Any:
 def markdown_table() -> str:
     """The table of every parameter, as docs/CONVENTIONS.md lists them."""
     rows = ["| parameter | default | read-only | meaning |", "|---|---|---|---|"]
-    for group, specs in (("robot", ROBOT), ("estimator", ESTIMATOR), ("node", NODE)):
+    for group, specs in (("robot", ROBOT), ("estimator", ESTIMATOR), ("node", NODE), ("urdf", URDF)):
         for p in specs:
             if p.default is None:
                 shown = "required" if p.name in REQUIRED else "derived"

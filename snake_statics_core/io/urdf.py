@@ -29,14 +29,19 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
 
 from ..errors import InputError
+from ..model.limits import MAX_TENSION
 from ..model.params import RobotParams
 from .conversions import joint_names
+from .parameters import PARAMETERS
 
-__all__ = ["robot_urdf", "link_names", "shipped_urdf_comment", "check_robot_name", "xml_comment"]
+__all__ = ["robot_urdf", "link_names", "shipped_urdf_comment", "check_robot_name", "xml_comment", "JointLimits",
+           "joint_limits"]
 
 #: The joint range of the model, (-pi/2, pi/2): a rolling joint cannot roll further.
 _LIMIT = math.pi / 2
@@ -78,6 +83,36 @@ def xml_comment(text: str) -> str:
     return "".join(f"<!-- {line} -->\n" for line in lines if line)
 
 
+@dataclass(frozen=True)
+class JointLimits:
+    """The effort [N m] and velocity [rad/s] limits of every rolling joint in the URDF (MoveIt and ros2_control
+    read them; 0 would forbid any motion)."""
+
+    effort: float
+    velocity: float
+
+
+def joint_limits(params: RobotParams, values: Mapping[str, Any] | None = None) -> JointLimits:
+    """The joint limits a parameter file's ``values`` give (``joint_effort_limit``, ``joint_velocity_limit``),
+    each finite and > 0, or InputError naming the key. Defaults: the most torque the cables can exert about a
+    joint at the largest tension the model accepts (n_cables x MAX_TENSION x cable_radius: a cable acts at
+    most cable_radius from a rolling axis), and the schema's velocity.
+
+    >>> from snake_statics_core.model import paper_data
+    >>> joint_limits(paper_data.experiment_robot())
+    JointLimits(effort=3000.0, velocity=3.141592653589793)
+    """
+    values = {} if values is None else values
+    out = {}
+    for name, fallback in (("joint_effort_limit", params.n_cables * MAX_TENSION * params.cable_radius),
+                           ("joint_velocity_limit", PARAMETERS["joint_velocity_limit"].default)):
+        value = values.get(name, fallback)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be a finite number > 0, got {value!r}")
+        out[name] = float(value)
+    return JointLimits(out["joint_effort_limit"], out["joint_velocity_limit"])
+
+
 def link_names(n_links: int) -> list[str]:
     """``link_1`` .. ``link_n``: the URDF's link frames, in chain order (the tip is ``tip``)."""
     return [f"link_{i + 1}" for i in range(n_links)]
@@ -108,23 +143,30 @@ def _body(name: str, mass: float, length: float, radius: float) -> str:
 
 
 def _joint(name: str, kind: str, parent: str, child: str, xyz, axis=None, *, mimic: tuple[str, float] | None = None,
-           limit: float = _LIMIT) -> str:
+           limits: JointLimits | None = None, share: float = 1.0) -> str:
+    """A URDF joint; a revolute one (``axis``) turns ``share`` of a rolling joint's angle (a mimic joint's
+    multiplier), within that share of its range and velocity, with its effort limit."""
     out = [f'  <joint name="{name}" type="{kind}">', f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
            f'    <origin xyz="{_vec(xyz)}" rpy="0 0 0"/>']
     if axis is not None:
+        assert limits is not None
         out.append(f'    <axis xyz="{_vec(axis)}"/>')
-        out.append(f'    <limit lower="{-limit!r}" upper="{limit!r}" effort="0.0" velocity="0.0"/>')
+        out.append(f'    <limit lower="{-_LIMIT * share!r}" upper="{_LIMIT * share!r}" effort="{limits.effort!r}" '
+                   f'velocity="{limits.velocity * share!r}"/>')
     if mimic is not None:
         out.append(f'    <mimic joint="{mimic[0]}" multiplier="{mimic[1]!r}" offset="0.0"/>')
     out.append("  </joint>")
     return "\n".join(out) + "\n"
 
 
-def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = "") -> str:
+def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = "",
+               limits: JointLimits | None = None) -> str:
     """The URDF (XML text) of ``params``: see the module notes. ``name`` must be an XML name
-    (:func:`check_robot_name`); ``comment`` goes into XML comments (:func:`xml_comment`)."""
+    (:func:`check_robot_name`); ``comment`` goes into XML comments (:func:`xml_comment`); ``limits``: the
+    joints' (None: :func:`joint_limits`' defaults)."""
     from xml.sax.saxutils import quoteattr        # (here: it imports urllib and http, 35 ms of every command's start)
     check_robot_name(name)
+    limits = joint_limits(params) if limits is None else limits
     L, R = params.link_length, params.contact_radius
     radius = params.cable_radius
     links = link_names(params.n_links)
@@ -140,11 +182,11 @@ def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = 
         a = axes[k]
         parts += [f'  <link name="{top}"/>\n', f'  <link name="{rolled}"/>\n', f'  <link name="{bottom}"/>\n',
                   _body(links[k + 1], params.link_mass, L, radius),
-                  _joint(joint, "revolute", links[k], top, (0.0, 0.0, L / 2.0 - R), a),
+                  _joint(joint, "revolute", links[k], top, (0.0, 0.0, L / 2.0 - R), a, limits=limits),
                   _joint(f"{joint}_unroll", "revolute", top, rolled, (0.0, 0.0, 0.0), a, mimic=(joint, -0.5),
-                         limit=_LIMIT / 2.0),
+                         limits=limits, share=0.5),
                   _joint(f"{joint}_roll", "revolute", rolled, bottom, (0.0, 0.0, 2.0 * R), a, mimic=(joint, 0.5),
-                         limit=_LIMIT / 2.0),
+                         limits=limits, share=0.5),
                   _joint(f"{links[k + 1]}_centre", "fixed", bottom, links[k + 1], (0.0, 0.0, L / 2.0 - R))]
     tip_inertial = _inertial(params.tip_mass, 0.0, 0.0)
     parts += [f'  <link name="tip">\n{tip_inertial}  </link>\n' if tip_inertial else '  <link name="tip"/>\n',
