@@ -10,7 +10,7 @@ from pathlib import Path
 
 from setuptools import Extension, find_packages, setup
 from setuptools.command.build_ext import build_ext
-
+from setuptools.command.develop import develop as _develop
 
 PACKAGE = "snake_statics_ros"
 
@@ -25,6 +25,24 @@ class BuildExt(build_ext):
             raise SystemExit(f"error: snake_statics_ros needs a C99 compiler (gcc or clang) and Python's headers "
                              f"(Debian/Ubuntu: python3-dev; rosdep key python3-dev) to build its compiled engine: "
                              f"{err}") from None
+
+
+class develop(_develop):
+    """``setup.py develop`` (what ``colcon build --symlink-install`` runs) installing the project's own wrappers.
+
+    setuptools' develop replaces each of ``scripts`` by a wrapper that calls
+    ``pkg_resources.require`` on the whole dependency tree at every start,
+    which fails where a dependency's metadata is not where pkg_resources looks
+    (``DistributionNotFound: 'ruamel.yaml'``, required by rosbags): the
+    executables did not start. Here each is written as a plain install writes
+    it, the file itself under the interpreter's ``#!`` line; it imports the
+    package from the source tree, so edits there still take effect.
+    """
+
+    def install_script(self, dist, script_name, script_text, dev_path=None):
+        from setuptools.command.easy_install import ScriptWriter
+        body = script_text.partition("\n")[2]
+        self.write_script(script_name, (ScriptWriter.get_header(script_text) + body).encode(), "b")
 
 
 def _tree(folder: str) -> list[tuple[str, list[str]]]:
@@ -74,7 +92,7 @@ setup(
                            extra_compile_args=["-O2", "-std=c99"], libraries=["m"]),
                  Extension("snake_statics_core.io.cdrread", ["snake_statics_core/io/cdrread.c"],
                            extra_compile_args=["-O2", "-std=c99"])],
-    cmdclass={"build_ext": BuildExt},
+    cmdclass={"build_ext": BuildExt, "develop": develop},
     zip_safe=False,
     # the executables are the project's own wrappers (bin/), not generated console scripts: those import the
     # package before any of its code runs, and a Ctrl-C there was a traceback; setuptools points their

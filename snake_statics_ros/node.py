@@ -39,10 +39,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.service import Service
 from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
@@ -53,18 +55,23 @@ from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import JointStateReader, OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
-from snake_statics_core.io.parameters import (ESTIMATOR, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, ParameterSpec,
-                                               default)
+from snake_statics_core.io.parameters import (ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, URDF,
+                                               ParameterSpec, default, empty_list_message)
+from snake_statics_core.io.urdf import joint_limits
 from snake_statics_core.io.messages import MATRIX_LABELS
 from snake_statics_core.model.params import RobotParams, default_cable_angles
 
 from .node_main import interrupted, sigint_received
 
-__all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS"]
+__all__ = ["SnakeStaticsNode", "ManagedSnakeStaticsNode", "RuntimeConfig", "main", "spin", "INPUT_TIMEOUT", "EXECUTORS",
+           "INPUTS", "OUTPUTS"]
 
 NODE_NAME = DEFAULT_NODE_NAME
 #: [s] without a tension message for longer than this, the diagnostics turn WARN (and the age keeps growing).
 INPUT_TIMEOUT = 1.0
+#: [s] under use_sim_time, tension stamps this far from the simulation's clock, and nearer the wall clock, are
+#: taken for wall-clock stamps (the diagnostics WARN and a warning says so: input_age would read -1.7e9 s).
+CLOCK_MISMATCH = 60.0
 #: [s] how often the node looks up which outputs have subscribers; it computes and publishes only those
 #: (the covariance too), so a new subscriber gets its first message within this after discovery.
 SUBSCRIBERS_PERIOD = 0.2
@@ -75,6 +82,10 @@ EXECUTORS = ("events", "single_threaded")
 _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "bool": Parameter.Type.BOOL,
           "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
           "strings": Parameter.Type.STRING_ARRAY}
+#: The topics the node subscribes and those it publishes (relative names, as remaps name them).
+INPUTS = ("cable_tensions", "base_orientation", "measured_tip_pose", "measured_joint_states")
+OUTPUTS = ("joint_states", "tip_pose", "backbone", "tip_pose_with_covariance", "markers", "/diagnostics",
+           "tip_compliance", "estimated_tip_wrench", "tip_wrench_covariance")
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped",
            "orientation_held")
@@ -86,13 +97,16 @@ class RuntimeConfig(EstimatorSettings):
 
     Attributes (beyond :class:`~snake_statics_core.app.estimator.EstimatorSettings`)
     ----------
-    base_frame : str  frame of every output.
+    base_frame : str  frame of every output, after ``frame_prefix``.
+    frame_prefix : str  robot_state_publisher's ``frame_prefix`` of the same robot ("left/"): the outputs are in
+        ``output_frame`` = frame_prefix + base_frame.
     publish_markers : bool
     marker_rate : float [Hz]  markers at most this often (0 = with every estimate).
     compliance_rate : float [Hz]  tip_compliance at most this often (0 = with every estimate).
     """
 
     base_frame: str = default("base_frame")
+    frame_prefix: str = default("frame_prefix")
     publish_markers: bool = default("publish_markers")
     marker_rate: float = default("marker_rate")
     compliance_rate: float = default("compliance_rate")
@@ -100,10 +114,18 @@ class RuntimeConfig(EstimatorSettings):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_frame_name(self.base_frame)
+        if not isinstance(self.frame_prefix, str):
+            raise InputError(f"frame_prefix must be a string, got {self.frame_prefix!r}")
+        check_frame_name(self.output_frame, "frame_prefix + base_frame")
         for name in ("marker_rate", "compliance_rate"):
             value = getattr(self, name)
             if isinstance(value, bool) or not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"{name} must be finite and >= 0 Hz, got {value!r}")
+
+    @property
+    def output_frame(self) -> str:
+        """The frame_id of every output: frame_prefix + base_frame."""
+        return self.frame_prefix + self.base_frame
 
     def estimator_settings(self) -> EstimatorSettings:
         return EstimatorSettings(**{f.name: getattr(self, f.name) for f in fields(EstimatorSettings)})
@@ -141,9 +163,15 @@ class _EstimatorNode:
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"a parameter of the wrong type: {err}") from err
         self._fixed = {"cable_names": tuple(names), "imu_rotation": tuple(mount)}
+        try:                                   # the URDF's joint limits (the shared file's; not used here)
+            joint_limits(self.robot, {spec.name: self._declare(spec, joint_limits(self.robot).effort
+                                                               if spec.default is None else None).value
+                                      for spec in URDF})
+        except (InputError, rclpy.exceptions.InvalidParameterTypeException) as err:
+            raise SnakeStaticsError(f"invalid parameter: {err}") from err
         self.config = self._declare_runtime()
         try:
-            self.estimator = Estimator(self.robot, self.config.estimator_settings(), frame=self.config.base_frame)
+            self.estimator = Estimator(self.robot, self.config.estimator_settings(), frame=self.config.output_frame)
         except InputError as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
@@ -152,6 +180,8 @@ class _EstimatorNode:
             self._callback_added = True
         depth = self._declare(PARAMETERS["input_qos_depth"]).value
         reliable = self._declare(PARAMETERS["input_qos_reliable"]).value
+        self._check_qos_overrides()
+        self._check_topics_apart()
         in_reliability = ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability
         # every topic takes the standard qos_overrides./<topic>.<publisher|subscription>.<history|depth|reliability>
         # parameters (rclpy's QoSOverridingOptions) on top of these profiles; rclpy writes the overrides into
@@ -189,6 +219,7 @@ class _EstimatorNode:
         sub(Imu, "base_orientation", self._on_orientation)
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
+        self._entities.append(self.create_service(Trigger, "~/reset", self._on_reset))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._entities += [self.create_timer(1.0, self._publish_diagnostics, clock=self._steady),
                            self.create_timer(5.0, self._warn_if_waiting, clock=self._steady)]
@@ -203,6 +234,7 @@ class _EstimatorNode:
         self._last_markers = -math.inf
         self._last_compliance = -math.inf
         self._received_since_check = False
+        self._silence_told = False                     # the warning of the current silence was given
         self._last_arrival: float | None = None        # steady time of the last tension message
         self._last_seen: dict[str, float] = {}         # steady time of the last orientation and measurement
         self._last_diag_time = 0.0
@@ -223,6 +255,8 @@ class _EstimatorNode:
                 self.destroy_timer(entity)
             elif isinstance(entity, Subscription):
                 self.destroy_subscription(entity)
+            elif isinstance(entity, Service):
+                self.destroy_service(entity)
             else:
                 self.destroy_publisher(entity)
         self._entities = []
@@ -240,7 +274,10 @@ class _EstimatorNode:
             return self.get_parameter(spec.name)
         descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only, **extra)
         initial = spec.default if value is None else value
-        return self.declare_parameter(spec.name, _TYPES[spec.kind] if initial is None else initial, descriptor)
+        declared = self.declare_parameter(spec.name, _TYPES[spec.kind] if initial is None else initial, descriptor)
+        if spec.kind in LIST_KINDS and initial is not None and declared.type_ == Parameter.Type.NOT_SET:
+            raise SnakeStaticsError(f"invalid parameter: {empty_list_message(spec.name)}")   # given as []
+        return declared
 
     def _declare_robot(self) -> RobotParams:
         values: dict[str, Any] = {}
@@ -304,8 +341,42 @@ class _EstimatorNode:
             return SetParametersResult(successful=False, reason=str(err))
         self.config = new
         self.estimator.settings = new.estimator_settings()
-        self.estimator.frame = new.base_frame
+        self.estimator.frame = new.output_frame
         return SetParametersResult(successful=True)
+
+    def _check_topics_apart(self) -> None:
+        """Refuse remaps that make an input one of the node's own outputs (``-r cable_tensions:=joint_states``,
+        the obvious remap for ros2_control's joint_state_broadcaster, made the node read its own joint_states
+        and reject every message): the outputs keep their names, so remap the output too (README, "A
+        ros2_control driver"). Checked on the resolved names, before any topic is made."""
+        outputs = {self.resolve_topic_name(name): name for name in OUTPUTS}
+        for name in INPUTS:
+            resolved = self.resolve_topic_name(name)
+            if resolved in outputs:
+                raise SnakeStaticsError(
+                    f"the input {name} resolves to {resolved}, which the node publishes (its {outputs[resolved]} "
+                    f"output): it would read its own output; remap that output elsewhere too (e.g. -r "
+                    f"{outputs[resolved].lstrip('/')}:=estimated_{outputs[resolved].lstrip('/')})")
+
+    def _check_qos_overrides(self) -> None:
+        """Refuse a ``qos_overrides./<topic>.<publisher|subscription>.<policy>`` that rclpy would take with a
+        warning (a depth of 0: "interpreted as SYSTEM_DEFAULT"), or end in an error that does not name it (a
+        policy that does not exist, a depth the DDS type cannot hold): a depth must lie in the range of
+        ``input_qos_depth``, a history or reliability must be one of rclpy's policies. Read before any topic
+        is made, from the same overrides rclpy reads (``Node._parameter_overrides``)."""
+        spec = PARAMETERS["input_qos_depth"]
+        choices = {"history": ("keep_last", "keep_all", "system_default"),
+                   "reliability": ("reliable", "best_effort", "best_available", "system_default")}
+        for name, param in sorted(getattr(self, "_parameter_overrides", {}).items()):
+            if not name.startswith("qos_overrides."):
+                continue
+            policy, value = name.rsplit(".", 1)[-1], param.value
+            if policy == "depth" and not (type(value) is int and spec.low <= value <= spec.high):
+                raise SnakeStaticsError(f"invalid parameter: {name} must be an integer from {spec.low:g} to "
+                                        f"{spec.high:g} (as input_qos_depth), got {value!r}")
+            if policy in choices and not (isinstance(value, str) and value.lower() in choices[policy]):
+                raise SnakeStaticsError(f"invalid parameter: {name} must be one of {', '.join(choices[policy])}, "
+                                        f"got {value!r}")
 
     def _warn_unknown_overrides(self) -> None:
         """Parameters given to the node that it does not declare (a misspelt key) are named once.
@@ -429,8 +500,8 @@ class _EstimatorNode:
 
     def _encoder_for(self, estimate: Callable[[], Estimate]) -> OutputEncoder:
         """The CDR encoder of joint_states, tip_pose and backbone (the bytes the offline replay writes)
-        for the current base_frame, made anew (from the ``estimate`` it then asks for) when the frame changes."""
-        frame = self.config.base_frame
+        for the current output frame, made anew (from the ``estimate`` it then asks for) when the frame changes."""
+        frame = self.config.output_frame
         if self._encoder is None or self._encoder_frame != frame:
             est = estimate()
             template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
@@ -447,7 +518,7 @@ class _EstimatorNode:
         """Publish the estimate of one tension message; ``stages`` [s] are its take, validate_pair, solve and
         covariance_estimate times (the diagnostics' per-stage means add them with encode and publish)."""
         cfg = self.config
-        frame = cfg.base_frame
+        frame = cfg.output_frame
         wanted = self._wanted
         encoder = self._encoder_for(self._last_estimate)
         t0 = time.perf_counter()
@@ -477,10 +548,22 @@ class _EstimatorNode:
         if out.force is None:
             self._warn(out.message)
             return
-        frame = self.config.base_frame
+        frame = self.config.output_frame
         self._pub_wrench.publish(messages.tip_wrench(self._types, out.stamp, frame, out.force))
         self._pub_wrench_cov.publish(messages.matrix3(self._types, out.covariance,
                                                       MATRIX_LABELS["tip_wrench_covariance"]))
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """``~/reset`` (std_srvs/Trigger): the estimator starts again (:meth:`Estimator.reset`): the
+        ``base_orientation`` parameter until the next IMU message, the history cleared; counters are kept."""
+        self.estimator.reset()
+        self._pending = None
+        q = ", ".join(f"{v:g}" for v in self.config.base_orientation)
+        response.success = True
+        response.message = (f"reset: base_orientation ({q}) until the next base_orientation message; the history "
+                            f"of tension messages cleared")
+        self.get_logger().info(response.message)
+        return response
 
     # ---- diagnostics ---------------------------------------------------------------------
     def diagnostic_status(self) -> DiagnosticStatus:
@@ -526,10 +609,13 @@ class _EstimatorNode:
                            ("orientation_age", None if last is None or last.prepared is None
                             else last.prepared.orientation_age)):
             values[key] = "" if value is None else str(value)
+        mismatch = self._clock_mismatch()
         if last is None:
             status.level, status.message = DiagnosticStatus.WARN, "waiting for tensions"
         elif last.rejection is Rejection.NO_EQUILIBRIUM:
             status.level, status.message = DiagnosticStatus.ERROR, f"no equilibrium for the last tensions: {last.message}"
+        elif mismatch is not None:
+            status.level, status.message = DiagnosticStatus.WARN, mismatch
         elif silent is not None and silent > INPUT_TIMEOUT:
             status.level, status.message = DiagnosticStatus.WARN, f"no tensions for {silent:.1f} s"
         elif res is not None and res.unstable and last.rejection is None:
@@ -553,10 +639,28 @@ class _EstimatorNode:
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         return status
 
+    def _clock_mismatch(self) -> str | None:
+        """What to say when, under use_sim_time, the last tension stamp follows the wall clock instead (more
+        than CLOCK_MISMATCH from the simulation's clock, and nearer the wall clock); None otherwise."""
+        clock = self.get_clock()
+        last = self.estimator.last
+        if last is None or last.stamp is None or not getattr(clock, "ros_time_is_active", False):
+            return None
+        sim, wall = clock.now().nanoseconds, time.time_ns()
+        off_sim, off_wall = abs(last.stamp - sim) * 1e-9, abs(last.stamp - wall) * 1e-9
+        if off_sim <= CLOCK_MISMATCH or off_wall >= off_sim:
+            return None
+        return (f"cable_tensions are stamped by the wall clock ({last.stamp * 1e-9:.3f} s, {off_wall:.3g} s from it) "
+                f"while the node follows /clock (use_sim_time; {sim * 1e-9:.3f} s): stamp them with the "
+                f"simulation's clock, or run without use_sim_time")
+
     def _publish_diagnostics(self) -> None:
         if not self._active:
             return
         t0 = time.perf_counter()
+        mismatch = self._clock_mismatch()
+        if mismatch is not None:
+            self.get_logger().warning(mismatch, throttle_duration_sec=10.0)
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         status = self.diagnostic_status()
@@ -569,9 +673,17 @@ class _EstimatorNode:
         self._last_diag_time = time.perf_counter() - t0
 
     def _warn_if_waiting(self) -> None:
-        if not self._received_since_check:
-            self.get_logger().warning(
-                f"still waiting for tensions on {self.resolve_topic_name('cable_tensions')}")
+        """Every 5 s of steady time: until the first tension message, "still waiting"; once they came and
+        stopped, one warning for the whole silence (the diagnostics keep saying WARN), again after they resume."""
+        topic = self.resolve_topic_name("cable_tensions")
+        if self._received_since_check:
+            self._silence_told = False
+        elif self._last_arrival is None:
+            self.get_logger().warning(f"still waiting for tensions on {topic}")
+        elif not self._silence_told:
+            self._silence_told = True
+            self.get_logger().warning(f"no tensions on {topic} for {self._now() - self._last_arrival:.1f} s; "
+                                      f"the estimates stop until they resume")
         self._received_since_check = False
 
 
@@ -602,6 +714,35 @@ class ManagedSnakeStaticsNode(_EstimatorNode, LifecycleNode):
         LifecycleNode.__init__(self, NODE_NAME, **kwargs)
         self._declare_executor()
         self.finalized = False
+        service = self._service_change_state           # (rclpy's, not public API: tests/test_node_edges.py)
+        service.callback = self._checked_change_state(service.callback)
+
+    def _checked_change_state(self, handle: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+        """The ``change_state`` service's callback ``handle`` with the requested transition checked first.
+
+        rclpy 7.1.6 lets "Transition is not registered" (a transition id the current state does not have:
+        activate while unconfigured, configure twice) escape the service callback, and the spinning process
+        dies; lifecycle managers send ids. Such a request is answered ``success=False`` with a warning, as
+        rclpy answers a label it does not know, and the node stays in its state.
+        """
+        def callback(request: Any, response: Any) -> Any:
+            state = self._state_machine.current_state[1]
+            available = self._state_machine.available_transitions      # (id, label, start, ..., goal, ...)
+            wanted = request.transition
+            if not wanted.label and wanted.id not in {t[0] for t in available}:
+                offered = ", ".join(f"{t[0]} ({t[1]})" for t in available) or "none"
+                self.get_logger().warning(f"change_state: transition {wanted.id} is not available in state "
+                                          f"'{state}' (available: {offered}); refused")
+                response.success = False
+                return response
+            try:
+                return handle(request, response)
+            except RuntimeError as err:                 # rclpy's RCLError: refused by the state machine itself
+                self.get_logger().warning(f"change_state: transition {wanted.id or wanted.label!r} refused in "
+                                          f"state '{state}': {' '.join(str(err).split())}")
+                response.success = False
+                return response
+        return callback
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:

@@ -28,16 +28,89 @@ independent URDF reader to it at random angles.
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
 
+from ..errors import InputError
+from ..model.limits import MAX_TENSION
 from ..model.params import RobotParams
 from .conversions import joint_names
+from .parameters import PARAMETERS
 
-__all__ = ["robot_urdf", "link_names", "shipped_urdf_comment"]
+__all__ = ["robot_urdf", "link_names", "shipped_urdf_comment", "check_robot_name", "xml_comment", "JointLimits",
+           "joint_limits"]
 
 #: The joint range of the model, (-pi/2, pi/2): a rolling joint cannot roll further.
 _LIMIT = math.pi / 2
+
+# XML 1.0 (fifth edition): a Name (NameStartChar NameChar*), and the characters a document may hold (Char)
+_NAME_START = ("A-Z_a-z:\u00C0-\u00D6\u00D8-\u00F6\u00F8-\u02FF\u0370-\u037D\u037F-\u1FFF\u200C-\u200D"
+               "\u2070-\u218F\u2C00-\u2FEF\u3001-\uD7FF\uF900-\uFDCF\uFDF0-\uFFFD\U00010000-\U000EFFFF")
+_XML_NAME = re.compile(f"[{_NAME_START}][{_NAME_START}\\-.0-9\u00B7\u0300-\u036F\u203F-\u2040]*")
+_NOT_XML_CHAR = re.compile("[^\t\n\r\u0020-\uD7FF\uE000-\uFFFD\U00010000-\U0010FFFF]")
+
+
+def check_robot_name(name: str, what: str = "the robot's name") -> str:
+    """``name`` if it is an XML name, as the URDF's ``<robot name=...>`` (and an SRDF naming the same robot)
+    needs: a letter, ``_`` or ``:`` first, then letters, digits, ``-``, ``.``, ``_``, ``:``; else InputError.
+
+    >>> check_robot_name("snake_statics")
+    'snake_statics'
+    >>> check_robot_name("")
+    Traceback (most recent call last):
+    ...
+    snake_statics_core.errors.InputError: the robot's name must not be empty
+    """
+    if not isinstance(name, str) or not name:
+        raise InputError(f"{what} must not be empty")
+    if not _XML_NAME.fullmatch(name):
+        raise InputError(f"{what} must be an XML name (a letter, '_' or ':' first, then letters, digits, '-', '.', "
+                         f"'_', ':'), got {ascii(name)}")
+    return name
+
+
+def xml_comment(text: str) -> str:
+    """``text`` as XML comment lines: characters XML cannot hold (control characters, a file name's undecodable
+    bytes) written as ``\\xNN`` escapes, ``--`` (which would end the comment) broken up."""
+    def escape(match: re.Match[str]) -> str:
+        code = ord(match.group())
+        return f"\\x{code - 0xDC00:02x}" if 0xDC80 <= code <= 0xDCFF else ascii(match.group())[1:-1]
+
+    lines = (_NOT_XML_CHAR.sub(escape, line).replace("--", "- -") for line in text.splitlines())
+    return "".join(f"<!-- {line} -->\n" for line in lines if line)
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """The effort [N m] and velocity [rad/s] limits of every rolling joint in the URDF (MoveIt and ros2_control
+    read them; 0 would forbid any motion)."""
+
+    effort: float
+    velocity: float
+
+
+def joint_limits(params: RobotParams, values: Mapping[str, Any] | None = None) -> JointLimits:
+    """The joint limits a parameter file's ``values`` give (``joint_effort_limit``, ``joint_velocity_limit``),
+    each finite and > 0, or InputError naming the key. Defaults: the most torque the cables can exert about a
+    joint at the largest tension the model accepts (n_cables x MAX_TENSION x cable_radius: a cable acts at
+    most cable_radius from a rolling axis), and the schema's velocity.
+
+    >>> from snake_statics_core.model import paper_data
+    >>> joint_limits(paper_data.experiment_robot())
+    JointLimits(effort=3000.0, velocity=3.141592653589793)
+    """
+    values = {} if values is None else values
+    out = {}
+    for name, fallback in (("joint_effort_limit", params.n_cables * MAX_TENSION * params.cable_radius),
+                           ("joint_velocity_limit", PARAMETERS["joint_velocity_limit"].default)):
+        value = values.get(name, fallback)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be a finite number > 0, got {value!r}")
+        out[name] = float(value)
+    return JointLimits(out["joint_effort_limit"], out["joint_velocity_limit"])
 
 
 def link_names(n_links: int) -> list[str]:
@@ -70,27 +143,36 @@ def _body(name: str, mass: float, length: float, radius: float) -> str:
 
 
 def _joint(name: str, kind: str, parent: str, child: str, xyz, axis=None, *, mimic: tuple[str, float] | None = None,
-           limit: float = _LIMIT) -> str:
+           limits: JointLimits | None = None, share: float = 1.0) -> str:
+    """A URDF joint; a revolute one (``axis``) turns ``share`` of a rolling joint's angle (a mimic joint's
+    multiplier), within that share of its range and velocity, with its effort limit."""
     out = [f'  <joint name="{name}" type="{kind}">', f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
            f'    <origin xyz="{_vec(xyz)}" rpy="0 0 0"/>']
     if axis is not None:
+        assert limits is not None
         out.append(f'    <axis xyz="{_vec(axis)}"/>')
-        out.append(f'    <limit lower="{-limit!r}" upper="{limit!r}" effort="0.0" velocity="0.0"/>')
+        out.append(f'    <limit lower="{-_LIMIT * share!r}" upper="{_LIMIT * share!r}" effort="{limits.effort!r}" '
+                   f'velocity="{limits.velocity * share!r}"/>')
     if mimic is not None:
         out.append(f'    <mimic joint="{mimic[0]}" multiplier="{mimic[1]!r}" offset="0.0"/>')
     out.append("  </joint>")
     return "\n".join(out) + "\n"
 
 
-def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = "") -> str:
-    """The URDF (XML text) of ``params``: see the module notes. ``comment`` goes into an XML comment."""
+def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = "",
+               limits: JointLimits | None = None) -> str:
+    """The URDF (XML text) of ``params``: see the module notes. ``name`` must be an XML name
+    (:func:`check_robot_name`); ``comment`` goes into XML comments (:func:`xml_comment`); ``limits``: the
+    joints' (None: :func:`joint_limits`' defaults)."""
     from xml.sax.saxutils import quoteattr        # (here: it imports urllib and http, 35 ms of every command's start)
+    check_robot_name(name)
+    limits = joint_limits(params) if limits is None else limits
     L, R = params.link_length, params.contact_radius
     radius = params.cable_radius
     links = link_names(params.n_links)
     joints = joint_names(params.n_joints)
     axes = np.asarray(params.joint_axes, dtype=float)
-    note = "".join(f"<!-- {line.replace('--', '- -')} -->\n" for line in comment.splitlines() if line)
+    note = xml_comment(comment)
     parts = ['<?xml version="1.0"?>\n', note, f"<robot name={quoteattr(name)}>\n",
              '  <material name="snake_statics_link">\n    <color rgba="0.55 0.6 0.65 1.0"/>\n  </material>\n',
              '  <link name="base_link"/>\n', _body(links[0], params.link_mass, L, radius),
@@ -100,11 +182,11 @@ def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = 
         a = axes[k]
         parts += [f'  <link name="{top}"/>\n', f'  <link name="{rolled}"/>\n', f'  <link name="{bottom}"/>\n',
                   _body(links[k + 1], params.link_mass, L, radius),
-                  _joint(joint, "revolute", links[k], top, (0.0, 0.0, L / 2.0 - R), a),
+                  _joint(joint, "revolute", links[k], top, (0.0, 0.0, L / 2.0 - R), a, limits=limits),
                   _joint(f"{joint}_unroll", "revolute", top, rolled, (0.0, 0.0, 0.0), a, mimic=(joint, -0.5),
-                         limit=_LIMIT / 2.0),
+                         limits=limits, share=0.5),
                   _joint(f"{joint}_roll", "revolute", rolled, bottom, (0.0, 0.0, 2.0 * R), a, mimic=(joint, 0.5),
-                         limit=_LIMIT / 2.0),
+                         limits=limits, share=0.5),
                   _joint(f"{links[k + 1]}_centre", "fixed", bottom, links[k + 1], (0.0, 0.0, L / 2.0 - R))]
     tip_inertial = _inertial(params.tip_mass, 0.0, 0.0)
     parts += [f'  <link name="tip">\n{tip_inertial}  </link>\n' if tip_inertial else '  <link name="tip"/>\n',
