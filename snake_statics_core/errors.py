@@ -64,16 +64,17 @@ class Rejection(enum.Enum):
     TENSIONS_NAME_MISSING = "tensions_name_missing"      #: a configured cable name (cable_names) is not in the message
     TENSIONS_NOT_FINITE = "tensions_not_finite"
     TENSIONS_NEGATIVE = "tensions_negative"
-    TENSIONS_STAMP = "tensions_stamp"                    #: header.stamp not > 0
+    TENSIONS_OUT_OF_RANGE = "tensions_out_of_range"      #: a finite tension above the physical range (MAX_TENSION)
+    TENSIONS_STAMP = "tensions_stamp"                    #: header.stamp not after the epoch, or not a valid Time
     DUPLICATE_STAMP = "duplicate_stamp"                  #: the same stamp as the previous tension message
-    ORIENTATION_STAMP = "orientation_stamp"              #: header.stamp not > 0
+    ORIENTATION_STAMP = "orientation_stamp"              #: header.stamp not after the epoch, or not a valid Time
     ORIENTATION_QUATERNION = "orientation_quaternion"    #: not finite, or not a unit quaternion
     ORIENTATION_ABSENT = "orientation_absent"            #: orientation_covariance[0] = -1: the IMU has none
     ORIENTATION_COVARIANCE = "orientation_covariance"    #: not 9 finite values of a symmetric PSD matrix
     ORIENTATION_STALE = "orientation_stale"              #: the latest orientation before the tensions is too old
     ORIENTATION_MISSING = "orientation_missing"          #: orientations were seen, none at or before the stamp
     NO_EQUILIBRIUM = "no_equilibrium"                    #: the tensions have no equilibrium in (-pi/2, pi/2)
-    MEASUREMENT_STAMP = "measurement_stamp"              #: a measured_* header.stamp not > 0
+    MEASUREMENT_STAMP = "measurement_stamp"              #: a measured_* header.stamp not after the epoch, or invalid
     MEASUREMENT_VALUES = "measurement_values"            #: not finite, or names and positions mismatched
     MEASUREMENT_NAMES = "measurement_names"              #: unknown or repeated joint names
     MEASUREMENT_FRAME = "measurement_frame_id"           #: measured_tip_pose not in the outputs' frame (base_frame)

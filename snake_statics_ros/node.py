@@ -52,7 +52,7 @@ from snake_statics_core.app.estimates import Estimate, RowEstimate
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
-from snake_statics_core.io.cdr import JointStateReader, OutputEncoder
+from snake_statics_core.io.cdr import OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
 from snake_statics_core.io.parameters import (ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, URDF,
@@ -212,10 +212,9 @@ class _EstimatorNode:
         self._pub_compliance = pub(Float64MultiArray, "tip_compliance")
         self._pub_wrench = pub(WrenchStamped, "estimated_tip_wrench")
         self._pub_wrench_cov = pub(Float64MultiArray, "tip_wrench_covariance")
-        # the tensions as CDR bytes, read by io.cdr.JointStateReader (one compiled call, cdrread.c, where rclpy's
-        # message object took 39 us to build); the estimator reads four of its fields
+        # the tensions as CDR bytes, read and checked by the estimator in one compiled call (io/cdrread.c; rclpy's
+        # message object took 39 us to build)
         self._tension_sub = sub(JointState, "cable_tensions", self._on_tensions, raw=True)
-        self._reader = JointStateReader()
         sub(Imu, "base_orientation", self._on_orientation)
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
@@ -465,34 +464,27 @@ class _EstimatorNode:
             return
         t1 = time.perf_counter()
         now = self._now()
-        if isinstance(msg, bytes):                     # the raw subscription's (a test may hand a message)
-            try:
-                msg = self._reader.read(msg)
-            except ValueError as err:
-                self.estimator.reject(Rejection.TENSIONS_CDR, now)
-                self._warn(f"cable_tensions: {err}")
-                return
-        t2 = time.perf_counter()
-        wanted = self._subscribed()
+        wanted = self._subscribed(now)
+        # the raw subscription's CDR bytes (a test may hand a message): read, checked and estimated in one call
         row = self.estimator.estimate_message(msg, now, covariance="tip_pose_with_covariance" in wanted,
-                                              compliance=self._compliance_due(time.monotonic()))
+                                              compliance=self._compliance_due(now))
         if isinstance(row, TensionOutcome):
             if row.rejection is Rejection.NO_EQUILIBRIUM:
                 self.get_logger().error(row.message, throttle_duration_sec=2.0)
             else:
                 self._warn(row.message)
             return
-        self._publish(row, (t1 - t0, t2 - t1 + row.prepare_time, row.solve_time, row.rest_time))
+        self._publish(row, (t1 - t0, row.prepare_time, row.solve_time, row.rest_time))
 
     def _compliance_due(self, now: float) -> bool:
         """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
         rate = self.config.compliance_rate
-        return "tip_compliance" in self._subscribed() and (rate == 0.0 or now - self._last_compliance >= 1.0 / rate)
+        return "tip_compliance" in self._wanted and (rate == 0.0 or now - self._last_compliance >= 1.0 / rate)
 
-    def _subscribed(self) -> frozenset[str]:
+    def _subscribed(self, now: float | None = None) -> frozenset[str]:
         """The outputs somebody subscribes to (the per-estimate ones, tip_compliance and markers), looked up at
-        most every SUBSCRIBERS_PERIOD."""
-        now = time.monotonic()
+        most every SUBSCRIBERS_PERIOD (``now``: the steady clock's time [s], if read already)."""
+        now = time.monotonic() if now is None else now
         if now - self._subscribers_checked >= SUBSCRIBERS_PERIOD:
             self._subscribers_checked = now
             self._wanted = frozenset(key for key, pub in self._outputs.items() if pub.get_subscription_count())

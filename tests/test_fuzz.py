@@ -18,7 +18,7 @@ from snake_statics_core.app.measured import measured_samples
 from snake_statics_core.io.bag import jazzy_typestore, write_messages
 from snake_statics_core.model import paper_data
 from snake_statics_core.io.conversions import (measured_joints_from_message, measured_tip_from_message,
-                                               orientation_from_message, tensions_from_message)
+                                               orientation_from_message, TensionInput)
 
 #: SNAKE_STATICS_FUZZ_EXAMPLES=2000 fuzzes harder than CI does.
 FUZZ = settings(max_examples=int(os.environ.get("SNAKE_STATICS_FUZZ_EXAMPLES", "150")), deadline=None, suppress_health_check=[HealthCheck.too_slow,
@@ -123,11 +123,12 @@ stamps = st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 10**9 - 1))
 def test_tension_conversion(stamp, names, effort, position, velocity):
     msg = NS(header=NS(stamp=NS(sec=stamp[0], nanosec=stamp[1])), name=names, effort=effort, position=position,
              velocity=velocity)
+    t = np.full(4, np.nan)
     try:
-        s, t = tensions_from_message(msg, ("cable_1", "cable_2", "cable_3", "cable_4"))
+        s = TensionInput(("cable_1", "cable_2", "cable_3", "cable_4")).read(msg, t)
     except RejectedInput:
         return
-    assert s > 0 and t.shape == (4,) and np.all(np.isfinite(t)) and np.all(t >= 0)
+    assert s > 0 and np.all(np.isfinite(t)) and np.all(t >= 0) and np.all(t <= 1e5)
 
 
 @FUZZ

@@ -327,19 +327,19 @@ def _joint_state_cdr(order: str, frame: bytes = b"base_link", names: tuple[bytes
 
 @pytest.mark.parametrize("order", ["<", ">"])
 def test_the_compiled_tension_reader_reads_both_byte_orders_and_names_the_field_of_every_fault(order):
-    """io.cdr.JointStateReader (io/cdrread.c): the header, the names and the efforts bit for bit (a NaN and
-    a negative zero among them) in either byte order, positions skipped, the efforts read-only; and each way
-    the bytes can fail to be a JointState is a ValueError naming that field."""
+    """io.conversions.TensionInput (io/cdrread.c): the stamp and the efforts by name, bit for bit (a negative
+    zero among them), in either byte order, positions skipped, a driver's other joints left alone; each way
+    the bytes can fail to be a JointState is a tensions_cdr rejection naming that field, and each way its
+    content can fail is the rejection of that reason."""
     import struct
-    from snake_statics_core.io.cdr import JointStateReader
-    read = JointStateReader().read
-    got = read(_joint_state_cdr(order, position=(3.0, 4.0)))
-    assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id, got.name) == (
-        7, 9, "base_link", ["cable_1", "c2"])
-    assert got.effort.dtype == np.float64 and not got.effort.flags.writeable
-    assert got.effort.view(np.uint64).tolist() == np.array([1.5, -0.0, float("nan")]).view(np.uint64).tolist()
-    assert read(_joint_state_cdr(order, frame=b"", names=(), effort=())).name == []
-    assert read(_joint_state_cdr(order, frame="ü".encode())).header.frame_id == "ü"
+    from snake_statics_core.errors import RejectedInput, Rejection
+    from snake_statics_core.io.conversions import TensionInput
+    reader = TensionInput(("c2", "cable_1"))
+    out = np.empty(2)
+    assert reader.read(_joint_state_cdr(order, position=(3.0, 4.0), effort=(1.5, -0.0)), out) == 7 * 10**9 + 9
+    assert out.view(np.uint64).tolist() == np.array([-0.0, 1.5]).view(np.uint64).tolist()
+    driver = _joint_state_cdr(order, names=(b"wrist", b"cable_1", b"c2"), effort=(9.0, 2.0, 3.0), frame="ü".encode())
+    assert reader.read(driver, out) and out.tolist() == [3.0, 2.0]
     good = _joint_state_cdr(order)
     u32 = order + "I"
     names_at = 4 + 8 + 4 + len(b"base_link") + 1 + 2         # the name count (aligned to 4)
@@ -358,5 +358,43 @@ def test_the_compiled_tension_reader_reads_both_byte_orders_and_names_the_field_
     }
     for words, cases in faults.items():
         for bad in cases:
-            with pytest.raises(ValueError, match=f"JointState CDR: {words}"):
-                read(bad)
+            with pytest.raises(RejectedInput, match=f"JointState CDR: {words}") as err:
+                reader.read(bad, out)
+            assert err.value.reason is Rejection.TENSIONS_CDR
+    content = {
+        Rejection.TENSIONS_FIELDS: _joint_state_cdr(order, names=(b"c2", b"cable_1"), effort=(1.0,)),
+        Rejection.TENSIONS_NAMES: _joint_state_cdr(order, names=(b"c2", b"c2", b"cable_1"), effort=(1.0, 1.0, 1.0)),
+        Rejection.TENSIONS_NAME_MISSING: _joint_state_cdr(order, names=(b"c2", b"x"), effort=(1.0, 1.0)),
+        Rejection.TENSIONS_COUNT: _joint_state_cdr(order, names=(), effort=(1.0, 2.0, 3.0)),
+        Rejection.TENSIONS_NOT_FINITE: _joint_state_cdr(order, names=(), effort=(1.0, float("nan"))),
+        Rejection.TENSIONS_NEGATIVE: _joint_state_cdr(order, names=(), effort=(1.0, -0.5)),
+        Rejection.TENSIONS_OUT_OF_RANGE: _joint_state_cdr(order, names=(), effort=(1.0, 1e6)),
+    }
+    for reason, data in content.items():
+        with pytest.raises(RejectedInput) as err:
+            reader.read(data, out)
+        assert err.value.reason is reason, (reason, str(err.value))
+        assert str(err.value).startswith("cable_tensions: ")
+
+
+def test_every_input_s_stamp_follows_one_rule():
+    """A stamp the outputs could not carry unchanged is rejected, for every input: nanosec >= 1e9 (never folded
+    into the seconds), seconds beyond int32 or negative, and the unset stamp 0; a stamp at the int32 and
+    uint32 edges that is a valid Time is kept as it is."""
+    from types import SimpleNamespace as NS
+    from snake_statics_core.errors import RejectedInput, Rejection
+    from snake_statics_core.io.conversions import (TensionInput, check_stamp, measured_tip_from_message,
+                                                   orientation_from_message)
+    assert check_stamp(2**31 - 1, 999_999_999) == (2**31 - 1) * 10**9 + 999_999_999
+    for sec, nanosec in ((1, 2 * 10**9), (2**31 - 1, 2**32 - 1), (1, 10**9), (2**31, 0), (-1, 5), (0, 0), (1.0, 0)):
+        header = NS(stamp=NS(sec=sec, nanosec=nanosec), frame_id="base_link")
+        cases = [(lambda: TensionInput(("a",)).read(NS(header=header, name=[], effort=[1.0]), np.empty(1)),
+                  Rejection.TENSIONS_STAMP),
+                 (lambda: orientation_from_message(NS(header=header, orientation=NS(x=0.0, y=0.0, z=0.0, w=1.0),
+                                                      orientation_covariance=[0.0] * 9)), Rejection.ORIENTATION_STAMP),
+                 (lambda: measured_tip_from_message(NS(header=header, pose=NS(position=NS(x=0.0, y=0.0, z=0.1)))),
+                  Rejection.MEASUREMENT_STAMP)]
+        for call, reason in cases:
+            with pytest.raises(RejectedInput) as err:
+                call()
+            assert err.value.reason is reason, (sec, nanosec, reason)

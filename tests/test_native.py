@@ -32,10 +32,10 @@ SCRIPT = textwrap.dedent(r'''
     from snake_statics_core import native
 
     ENTRY = ("Robot", "evaluate", "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian",
-             "quaternions", "no_gravity_angles", "potential")
-    OUTPUTS = {"evaluate": {"blocks"}, "solve": {"theta", "info", "blocks"}, "stability": {1},
-               "sensitivity": {6, 7}, "tip_jacobian": {2}, "tension_jacobian": {3}, "quaternions": {1},
-               "no_gravity_angles": {2}, "potential": {5}}
+             "quaternions", "rotations", "no_gravity_angles", "potential")
+    OUTPUTS = {"evaluate": {8}, "solve": {6, 7, 8}, "stability": {1}, "sensitivity": {9, 10}, "tip_jacobian": {2},
+               "tension_jacobian": {3}, "quaternions": {1}, "rotations": {1}, "no_gravity_angles": {2},
+               "potential": {5}}
     calls = {name: [] for name in ENTRY}
     RobotType = native.Robot
 
@@ -74,6 +74,8 @@ SCRIPT = textwrap.dedent(r'''
     from snake_statics_core.io.config import load_robot_params
     params = load_robot_params(config)
     potential_energy(params, make_load(params, [1.0, 2.0, 0.5, 3.0]), np.zeros((2, params.n_joints)))
+    from snake_statics_core.model.geometry import quaternion_to_matrix
+    quaternion_to_matrix(np.array([[0.0, 0.0, 0.0, 1.0], [0.6, 0.0, 0.0, 0.8]]))
 
     def variants(value, output, must_be_positive=True):
         """(what, value made wrong) for one argument."""
@@ -89,6 +91,14 @@ SCRIPT = textwrap.dedent(r'''
             if axis is not None:                     # every other element of a doubled array: the same shape
                 wide = np.repeat(value, 2, axis=axis)
                 out.append(("a non-contiguous view", wide[(slice(None),) * axis + (slice(None, None, 2),)]))
+            if output:
+                ro = value.copy()
+                ro.setflags(write=False)
+                out.append(("read-only", ro))
+            return out
+        if isinstance(value, np.ndarray) and value.dtype == np.uint8:      # records seen as bytes (the outcomes)
+            out = [("a byte short", np.zeros(value.size - 1, np.uint8)), ("float64", np.zeros(value.size // 8)),
+                   ("two-dimensional", value.reshape(1, -1).copy())]
             if output:
                 ro = value.copy()
                 ro.setflags(write=False)

@@ -366,10 +366,10 @@ def test_the_rclpy_internals_the_node_relies_on_are_still_there(harness):
     for i in range(5):
         h.pub_t.publish(tensions_msg(T1, sec=30 + i))
     deadline = time.monotonic() + 10.0                    # no executor spins: only the drain takes messages
-    from snake_statics_core.io.cdr import read_joint_state
+    import struct
 
-    def pending_sec():                                    # the subscription is raw: CDR bytes wait
-        return None if node._pending is None else read_joint_state(node._pending).header.stamp.sec
+    def pending_sec():                                    # the subscription is raw: CDR bytes wait (the stamp: after
+        return None if node._pending is None else struct.unpack_from("<i", node._pending, 4)[0]   # the header)
 
     while pending_sec() != 34 and time.monotonic() < deadline:
         node._drain_tensions()
@@ -637,41 +637,43 @@ def test_a_managed_node_without_its_robot_fails_to_configure_and_says_why():
 
 
 def test_the_tension_reader_reads_what_rclpy_deserialises():
-    """The node reads cable_tensions from the CDR bytes (io.cdr.JointStateReader); for random JointStates
-    (any frame, names, positions and velocities, in one stream so that the kept strings are reused and
-    renewed) it reads what rclpy's own deserialiser gives, and bytes that are no JointState are a ValueError."""
+    """The node reads cable_tensions from the CDR bytes (io.conversions.TensionInput, compiled); for random
+    JointStates (any frame, names in any order among a driver's other joints, positions and velocities) the
+    bytes give what the fields of rclpy's own deserialisation give: the same stamp and tensions, or the same
+    rejection; a big-endian message built by hand is read too."""
     from rclpy.serialization import deserialize_message, serialize_message
-    from snake_statics_core.io.cdr import JointStateReader
+    from snake_statics_core.errors import RejectedInput
+    from snake_statics_core.io.conversions import TensionInput
     rng = np.random.default_rng(5)
-    reader = JointStateReader()
+    reader = TensionInput(("cable_1", "cable_2", "cable_3", "cable_4"))
     frames = ["", "a", "base_link", "ü_frame"]
-    names = [[], ["cable_1", "cable_2", "cable_3", "cable_4"], ["j", "cable_2", "a_longer_joint_name"]]
+    names = [[], ["cable_1", "cable_2", "cable_3", "cable_4"], ["j", "cable_2", "cable_4", "cable_1", "cable_3"],
+             ["cable_4", "cable_3", "cable_2", "cable_1"], ["cable_1", "cable_1", "cable_2", "cable_3"]]
     for i in range(300):
         msg = JointState()
         msg.header.stamp.sec, msg.header.stamp.nanosec = int(rng.integers(-5, 2**31 - 1)), int(rng.integers(0, 10**9))
         msg.header.frame_id = frames[int(rng.integers(len(frames)))] if i % 7 else frames[i % 4]
         msg.name = list(names[int(rng.integers(len(names)))])
-        n = len(msg.name) or int(rng.integers(0, 6))
+        n = len(msg.name) or int(rng.integers(3, 6))
         msg.position = rng.normal(size=int(rng.integers(0, 2)) * n).tolist()
         msg.velocity = rng.normal(size=int(rng.integers(0, 2)) * n).tolist()
         msg.effort = rng.uniform(-1, 10, n).tolist()
         data = serialize_message(msg)
-        expected = deserialize_message(data, JointState)
-        got = reader.read(data)
-        assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id, got.name) == (
-            expected.header.stamp.sec, expected.header.stamp.nanosec, expected.header.frame_id, list(expected.name))
-        np.testing.assert_array_equal(got.effort, np.asarray(expected.effort))
+        outcome = []
+        for given in (data, deserialize_message(data, JointState)):
+            out = np.full(4, np.nan)
+            try:
+                outcome.append((reader.read(given, out), out.tolist()))
+            except RejectedInput as err:
+                outcome.append((err.reason, str(err)))
+        assert outcome[0] == outcome[1], (i, outcome)
     # the same message big-endian (CDR_BE), built by hand: stamp, frame "ab", one name, no position or
-    # velocity, two efforts
+    # velocity, one effort
     import struct
     payload = struct.pack(">iI", 7, 9) + struct.pack(">I", 3) + b"ab\0" + b"\0" + struct.pack(">I", 1) + \
-        struct.pack(">I", 2) + b"x\0" + b"\0\0" + struct.pack(">III", 0, 0, 2) + struct.pack(">dd", 1.5, 2.5)
-    got = JointStateReader().read(b"\0\0\0\0" + payload)
-    assert (got.header.stamp.sec, got.header.frame_id, got.name, got.effort.tolist()) == (7, "ab", ["x"], [1.5, 2.5])
-    good = serialize_message(JointState(name=["a"], effort=[1.0]))
-    for bad in (b"", b"\1\1\0\0" + good[4:], good[:20], good[:-12], good[:12] + b"\xff\xff\xff\x7f" + good[16:]):
-        with pytest.raises(ValueError, match="JointState CDR"):
-            JointStateReader().read(bad)
+        struct.pack(">I", 2) + b"x\0" + b"\0\0" + struct.pack(">III", 0, 0, 1) + struct.pack(">d", 1.5)
+    out = np.empty(1)
+    assert TensionInput(("x",)).read(b"\0\0\0\0" + payload, out) == 7 * 10**9 + 9 and out.tolist() == [1.5]
 
 
 def test_tension_bytes_that_are_no_joint_state_are_counted_not_a_traceback(harness):

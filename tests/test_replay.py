@@ -318,26 +318,33 @@ def test_a_signal_during_replay_exits_128_plus_it_and_leaves_no_output(tmp_path,
 
 
 def test_a_recordings_tensions_read_from_their_bytes_as_rosbags_reads_them():
-    """The replay and diagnose read cable_tensions with the node's reader (io.cdr.JointStateReader), from
-    the recorded bytes: for random JointStates serialised by rosbags it gives what rosbags' own
-    deserialiser gives (an independent reader)."""
-    from snake_statics_core.io.cdr import JointStateReader
+    """The replay and diagnose take cable_tensions as the node does, as bytes read by the compiled reader
+    (io.conversions.TensionInput): for random JointStates serialised by rosbags (names in any order, a driver's
+    other joints among them, or none) the bytes give what the fields of rosbags' own deserialisation give (an
+    independent reader): the same tensions, or the same rejection."""
+    from snake_statics_core.errors import RejectedInput
+    from snake_statics_core.io.conversions import TensionInput
     rng = np.random.default_rng(17)
-    reader = JointStateReader()
+    reader = TensionInput(("cable_1", "cable_2", "cable_3", "cable_4"))
     js = TS.types["sensor_msgs/msg/JointState"]
     header, stamp = TS.types["std_msgs/msg/Header"], TS.types["builtin_interfaces/msg/Time"]
-    for i in range(200):
-        n = int(rng.integers(0, 6))
-        names = [f"c{j}" * int(rng.integers(1, 4)) for j in range(n)] if i % 3 else []
+    pool = ["cable_1", "cable_2", "cable_3", "cable_4", "wrist", "ü_joint"]
+    for i in range(300):
+        names = list(rng.permutation(pool)[:int(rng.integers(3, 7))]) if i % 3 else []
+        n = len(names) or int(rng.integers(3, 6))
         msg = js(header=header(stamp=stamp(sec=int(rng.integers(0, 2**31)), nanosec=int(rng.integers(0, 10**9))),
                                frame_id=["", "base_link", "x"][i % 3]),
                  name=names, position=rng.normal(size=n * int(rng.integers(0, 2))),
-                 velocity=rng.normal(size=n * int(rng.integers(0, 2))), effort=rng.uniform(0, 5, n))
+                 velocity=rng.normal(size=n * int(rng.integers(0, 2))), effort=rng.uniform(-0.2, 5, n))
         data = bytes(TS.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
-        got, want = reader.read(data), TS.deserialize_cdr(data, "sensor_msgs/msg/JointState")
-        assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id, got.name) == (
-            want.header.stamp.sec, want.header.stamp.nanosec, want.header.frame_id, list(want.name))
-        np.testing.assert_array_equal(got.effort, want.effort)
+        outcome = []
+        for given in (data, TS.deserialize_cdr(data, "sensor_msgs/msg/JointState")):
+            out = np.full(4, np.nan)
+            try:
+                outcome.append((reader.read(given, out), out.tolist()))
+            except RejectedInput as err:
+                outcome.append((err.reason, str(err)))
+        assert outcome[0] == outcome[1], (i, outcome)
 
 
 def test_a_recorded_tension_message_that_is_no_joint_state_is_a_damaged_recording(tmp_path, capsys):

@@ -30,7 +30,6 @@ import numpy.typing as npt
 
 from .. import native
 from ..model.equations import JointEquations, JointTerms, rows_of
-from ..model.geometry import quaternion_to_matrix, skew
 from ..model.loads import Load
 from ..model.params import RobotParams
 
@@ -39,55 +38,43 @@ __all__ = ["input_sensitivity", "tip_covariance"]
 FloatArray = npt.NDArray[np.float64]
 
 
-def _inputs(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike,
-            terms: JointTerms | None, rotation: FloatArray | None
-            ) -> tuple[tuple[int, ...], JointTerms, FloatArray, FloatArray]:
-    """(leading dims, terms with H in their blocks, active tension gains (rows, n_cables), d g_base / d delta
-    (rows, 3, 3)) of samples."""
+def _noise(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike,
+           terms: JointTerms | None) -> tuple[tuple[int, ...], JointTerms, FloatArray, FloatArray, FloatArray | None]:
+    """(leading dims, terms with H in their blocks, q_wb (rows, 4), gravity (rows, 3), active tension gains
+    (rows, n_cables) or None: every gain 1) of samples."""
     lead = theta.shape[:-1]
     rows = math.prod(lead)
     if terms is None:
         eq = JointEquations.from_load(params, load)
         terms = eq.residual(theta)
         eq.jacobian(terms, theta)
-    nc = params.n_cables
+    active = None
     if params.calibrated_tensions:                  # a cable floored at 0 N does not feel its load cell
-        active = np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0)
-    else:
-        active = np.ones(nc)
-    # a world-frame tilt delta moves gravity in base_link by R^T (g_w x delta), g_w = (0, 0, -|g|)
-    R = quaternion_to_matrix(np.asarray(orientation, dtype=float)) if rotation is None else np.asarray(rotation)
-    if params.tilt_matrix is not None:
-        R = R @ params.tilt_matrix                                                   # R_true = R(q_wb) Rot(v)
-    g = np.asarray(load.gravity, dtype=float)
-    if g.shape == (3,):                                 # one sample: on floats
-        A = R.T @ _DOWN_SKEW * math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
-    else:
-        A = np.swapaxes(R, -1, -2) @ _DOWN_SKEW * np.linalg.norm(g, axis=-1)[..., None, None]
-    return lead, terms, rows_of(active, lead, rows, (nc,)), rows_of(A, lead, rows, (3, 3))
+        active = rows_of(np.where(np.asarray(load.tensions) > 0.0, np.asarray(params.tension_gain), 0.0), lead, rows,
+                         (params.n_cables,))
+    q = rows_of(orientation, lead, rows, (4,))
+    g = rows_of(load.gravity, lead, rows, (3,))
+    assert q is not None and g is not None
+    return lead, terms, q, g, active
 
 
-def _compiled(params: RobotParams, lead: tuple[int, ...], terms: JointTerms, active: FloatArray, A: FloatArray,
-              mu: float, sigma: FloatArray | None = None) -> tuple[FloatArray, FloatArray | None]:
-    """D (..., n_joints, n_cables + 3) and, with sigma, the tip covariance (..., 6, 6): the compiled loop over
-    the samples (``native/sensitivity.c``) on the terms' blocks (which hold H)."""
+def _compiled(params: RobotParams, lead: tuple[int, ...], terms: JointTerms, q: FloatArray, g: FloatArray,
+              active: FloatArray | None, mu: float, tension_variance: FloatArray | None = None,
+              orientation_covariance: FloatArray | None = None) -> tuple[FloatArray, FloatArray | None]:
+    """D (..., n_joints, n_cables + 3) and, with the tensions' variances, the tip covariance (..., 6, 6): the
+    compiled loop over the samples (``native/sensitivity.c``) on the terms' blocks (which hold H)."""
     nj, nc = params.n_joints, params.n_cables
     rows = terms.blocks.shape[0]
     D = np.empty((rows, nj, nc + 3))
-    cov = None if sigma is None else np.empty((rows, 6, 6))
-    S = None if sigma is None else rows_of(sigma, lead, rows, (nc + 3, nc + 3))
-    if not native.sensitivity(params.engine, terms.blocks, mu, active, A, S, D, cov):
+    cov = None if tension_variance is None else np.empty((rows, 6, 6))
+    if not native.sensitivity(params.engine, terms.blocks, mu, q, g, params.tilt_matrix_c, active, tension_variance,
+                              orientation_covariance, D, cov):
         raise np.linalg.LinAlgError("Singular matrix: d tau/d theta at the equilibrium")
     return D.reshape(lead + (nj, nc + 3)), None if cov is None else cov.reshape(lead + (6, 6))
 
 
-#: [(0, 0, -1)]_x: with R^T and |g|, d g_base / d delta
-_DOWN_SKEW = skew(np.array([0.0, 0.0, -1.0]))
-
-
 def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
-                      orientation: npt.ArrayLike, terms: JointTerms | None = None,
-                      rotation: FloatArray | None = None) -> FloatArray:
+                      orientation: npt.ArrayLike, terms: JointTerms | None = None) -> FloatArray:
     """D = d theta / d u at an equilibrium, (..., n_joints, n_cables + 3); leading dims of ``theta`` (..., n_joints),
     of the load and of ``orientation`` (..., 4) are samples.
 
@@ -96,10 +83,10 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
     floored at 0), then the world-frame tilt of the base about x, y, z
     [rad/rad] (the IMU's error, before the robot's ``base_tilt``).
     ``terms``: the joint equations' terms at ``theta`` with d tau/d theta in their blocks, if already computed
-    (a solve's: ``SolveResult.terms``, ``BatchSolveResult.terms()``); ``rotation``: R(q_wb) of ``orientation``,
-    if already computed. d tau/d u is [d tau/d T (the equations' tension Jacobian), d tau/d g d g/d delta] and D
-    is -H^-1 d tau/d u, per sample in a compiled loop (``native/sensitivity.c``; tests/test_uncertainty.py holds
-    it to finite differences).
+    (a solve's: ``SolveResult.terms``, ``BatchSolveResult.terms()``). d tau/d u is [d tau/d T (the equations'
+    tension Jacobian), d tau/d g d g/d delta] and D is -H^-1 d tau/d u, per sample in a compiled loop
+    (``native/sensitivity.c``, which also forms d g/d delta from q_wb and the base tilt;
+    tests/test_uncertainty.py holds it to finite differences).
 
     Raises
     ------
@@ -107,8 +94,8 @@ def input_sensitivity(params: RobotParams, load: Load, theta: FloatArray,
         d tau/d theta is singular.
     """
     theta = np.asarray(theta, dtype=float)
-    lead, terms, active, A = _inputs(params, load, theta, orientation, terms, rotation)
-    return _compiled(params, lead, terms, active, A, load.friction)[0]
+    lead, terms, q, g, active = _noise(params, load, theta, orientation, terms)
+    return _compiled(params, lead, terms, q, g, active, load.friction)[0]
 
 
 def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientation: npt.ArrayLike, *,
@@ -130,17 +117,13 @@ def tip_covariance(params: RobotParams, load: Load, theta: FloatArray, orientati
     """
     nc = params.n_cables
     theta = np.asarray(theta, dtype=float)
-    sigma_u = np.zeros(theta.shape[:-1] + (nc + 3, nc + 3))
     if isinstance(tension_stddev, (int, float)):          # the same for every cable (the node's setting)
-        variance = float(tension_stddev) ** 2
-        for j in range(nc):
-            sigma_u[..., j, j] = variance
+        variance = np.full(nc, float(tension_stddev) ** 2)
     else:
         sd = np.broadcast_to(np.asarray(tension_stddev, dtype=float), (nc,))
-        sigma_u[..., :nc, :nc] = np.diag(sd * sd)
-    if orientation_covariance is not None:
-        sigma_u[..., nc:, nc:] = np.asarray(orientation_covariance, dtype=float)
-    lead, terms, active, A = _inputs(params, load, theta, orientation, terms, None)
-    _, cov = _compiled(params, lead, terms, active, A, load.friction, sigma_u)
+        variance = np.ascontiguousarray(sd * sd)
+    lead, terms, q, g, active = _noise(params, load, theta, orientation, terms)
+    q_cov = None if orientation_covariance is None else rows_of(orientation_covariance, lead, math.prod(lead), (3, 3))
+    _, cov = _compiled(params, lead, terms, q, g, active, load.friction, variance, q_cov)
     assert cov is not None
     return cov

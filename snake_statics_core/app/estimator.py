@@ -55,11 +55,11 @@ from ..analysis.uncertainty import tip_covariance
 from ..model.equations import JointEquations
 from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
-from ..io.conversions import (cable_names, measured_joints_from_message, measured_tip_from_message,
-                              orientation_from_message, tensions_from_message)
+from ..io.conversions import (TensionInput, cable_names, measured_joints_from_message, measured_tip_from_message,
+                              orientation_from_message)
 from ..model.geometry import normalize_quaternion, quaternion_multiply
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, NOISE_TENSION, check_range
-from ..model.loads import Load, load_of
+from ..model.loads import Load, base_gravity, load_in_base, true_tensions
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..records import make_record
@@ -328,15 +328,12 @@ class Estimator:
                  window: float = 10.0, frame: str = "base_link") -> None:
         self.params = params
         self.frame = check_frame_name(frame, "frame")   #: measured tips must be stamped in it (the outputs' frame)
-        self._cables = self._cable_names(settings)
-        self._cable_list = list(self._cables)          # (the form a message's names compare equal to)
-        self._settings = settings
-        self._solver_options = settings.solver_options()
+        self._orient_stamps: list[int] = []
+        self._orient_values: list[tuple[FloatArray, FloatArray | None, FloatArray]] = []   # q, covariance, gravity
+        self._apply(settings)
         self.counts = Counters(window)
         self.rejections = Counters(window)
         self._last_stamp = -1
-        self._orient_stamps: list[int] = []
-        self._orient_values: list[tuple[FloatArray, FloatArray | None]] = []
         self._orientation_seen = False
         self._history = _History()
         self._state: FloatArray | None = None         # the last solved state (used with joint friction)
@@ -362,10 +359,19 @@ class Estimator:
 
     @settings.setter
     def settings(self, new: EstimatorSettings) -> None:
+        self._apply(new)
+
+    def _apply(self, new: EstimatorSettings) -> None:
+        """Take new settings: the cable names' reader, the solver's options, and gravity under every orientation
+        kept and under the setting's (which depends on gravity_compensation)."""
         self._cables = self._cable_names(new)
-        self._cable_list = list(self._cables)
+        self._input = TensionInput(self._cables)
         self._settings = new
         self._solver_options = new.solver_options()
+        self._setting_orientation = np.asarray(new.base_orientation, dtype=float)
+        self._setting_orientation.setflags(write=False)
+        self._setting_gravity = self._gravity_of(self._setting_orientation)
+        self._orient_values = [(q, cov, self._gravity_of(q)) for q, cov, _ in self._orient_values]
 
     def _cable_names(self, settings: EstimatorSettings) -> tuple[str, ...]:
         """The configured cable names (cable_1..cable_N by default), one per cable, or InputError."""
@@ -412,21 +418,29 @@ class Estimator:
             q = quaternion_multiply(q, np.array([-mount[0], -mount[1], -mount[2], mount[3]]))
         i = bisect.bisect_right(self._orient_stamps, stamp)
         self._orient_stamps.insert(i, stamp)
-        self._orient_values.insert(i, (q, cov))
+        self._orient_values.insert(i, (q, cov, self._gravity_of(q)))
         if len(self._orient_stamps) > ORIENTATION_BUFFER:
             del self._orient_stamps[:-ORIENTATION_BUFFER], self._orient_values[:-ORIENTATION_BUFFER]
         self._orientation_seen = True
         return None
 
-    def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None, bool]:
-        """(q_wb, its covariance or None, its age [s] or None, held) for tensions stamped ``stamp``."""
+    def _gravity_of(self, q: FloatArray) -> FloatArray:
+        """Gravity in base_link [m/s^2] (read-only) under q_wb for the current settings: formed once per
+        orientation (when it arrives, or when the settings change), not once per tension message."""
+        g = base_gravity(self.params, q) if self._settings.gravity_compensation else np.zeros(3)
+        g.setflags(write=False)
+        return g
+
+    def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None, bool, FloatArray]:
+        """(q_wb, its covariance or None, its age [s] or None, held, gravity in base_link) for tensions stamped
+        ``stamp``."""
         max_age = self._settings.max_orientation_age
         latest = latest_at_or_before(self._orient_stamps, stamp, max_age)
         if latest.stale and self._settings.orientation_timeout == "hold":
             held = latest_at_or_before(self._orient_stamps, stamp, 0.0)
             assert held.index is not None
-            q, cov = self._orient_values[held.index]
-            return q, cov, held.age, True
+            q, cov, g = self._orient_values[held.index]
+            return q, cov, held.age, True, g
         if latest.stale:
             raise RejectedInput(Rejection.ORIENTATION_STALE, f"base_orientation is stale: the latest before the "
                                                              f"tensions is older than max_orientation_age {max_age:g} "
@@ -436,9 +450,9 @@ class Estimator:
                 raise RejectedInput(Rejection.ORIENTATION_MISSING,
                                     "base_orientation: orientations have arrived, but none stamped at or before "
                                     "the tensions")
-            return np.asarray(self._settings.base_orientation), None, None, False
-        q, cov = self._orient_values[latest.index]
-        return q, cov, latest.age, False
+            return self._setting_orientation, None, None, False, self._setting_gravity
+        q, cov, g = self._orient_values[latest.index]
+        return q, cov, latest.age, False, g
 
     # ---- tensions ------------------------------------------------------------------------
     def prepare(self, msg: Any, now: float | None = None) -> Prepared | TensionOutcome:
@@ -449,8 +463,9 @@ class Estimator:
         now = self._now(now)
         self.counts.add("tensions", now)
         stamp = None
+        tensions = np.empty(self.params.n_cables)
         try:
-            stamp, tensions = tensions_from_message(msg, self._cable_list)
+            stamp = self._input.read(msg, tensions)
             if stamp == self._last_stamp:
                 raise RejectedInput(Rejection.DUPLICATE_STAMP, "cable_tensions: the same stamp as the previous "
                                                                "tension message")
@@ -458,7 +473,7 @@ class Estimator:
             if reset:                                   # time went back: a new timeline (see estimate)
                 self.counts.add("time_jumps", now)
             self._last_stamp = stamp
-            q, q_cov, age, held = self._pair(stamp)
+            q, q_cov, age, held, g = self._pair(stamp)
             if held:
                 self.counts.add("orientation_held", now)
         except RejectedInput as err:
@@ -466,7 +481,9 @@ class Estimator:
             out = TensionOutcome(stamp, err.reason, str(err))
             self.last = out
             return out
-        load = load_of(self.params, tensions, q, gravity=self._settings.gravity_compensation)   # checked
+        calibrated = true_tensions(self.params, tensions)
+        tensions.setflags(write=False)
+        load = load_in_base(self.params, calibrated.copy() if calibrated is tensions else calibrated, g)
         return make_record(Prepared, {"stamp": stamp, "tensions": tensions, "orientation": q,
                                       "orientation_covariance": q_cov, "orientation_age": age, "load": load,
                                       "reset": reset, "orientation_held": held})

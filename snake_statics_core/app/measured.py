@@ -13,6 +13,7 @@ from ..io.measured import read_measured_csv
 from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
 from .estimator import Estimator, EstimatorSettings, Prepared
+from .replay import recorded_tensions
 
 __all__ = ["measured_set", "measured_samples"]
 
@@ -65,7 +66,7 @@ def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames =
             if key == "base_orientation":
                 est.orientation_message(msg, now)
             elif key == "cable_tensions":
-                p = est.prepare(msg, now)
+                p = recorded_tensions(est, msg, now, path)
                 if isinstance(p, Prepared):
                     prepared[p.stamp] = p
             else:

@@ -21,16 +21,16 @@ from typing import Callable, Iterator
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import RejectedInput
+from ..errors import DataFormatError, Rejection, RejectedInput
 from ..io import messages
 from ..io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
 from ..io.cdr import CDR_TYPES, COVARIANCE_TYPE, OutputEncoder, encode_matrices
 from ..io.messages import MATRIX_LABELS
 from ..model.params import RobotParams
 from .estimates import Estimates
-from .estimator import Estimator, EstimatorSettings, PairedMeasurement, Prepared, WrenchOutcome
+from .estimator import Estimator, EstimatorSettings, PairedMeasurement, Prepared, TensionOutcome, WrenchOutcome
 
-__all__ = ["ReplayResult", "replay", "OUTPUT_TOPICS"]
+__all__ = ["recorded_tensions", "ReplayResult", "replay", "OUTPUT_TOPICS"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -132,6 +132,16 @@ class _Outputs:
         return out
 
 
+def recorded_tensions(est: Estimator, data: bytes, now: float, path: str | Path) -> Prepared | TensionOutcome:
+    """A recorded cable_tensions message (its CDR bytes) prepared by the estimator, as the live node's; bytes
+    that do not read as a JointState at all are a damaged recording, not a rejection (DataFormatError)."""
+    p = est.prepare(data, now)
+    if isinstance(p, TensionOutcome) and p.rejection is Rejection.TENSIONS_CDR:
+        raise DataFormatError(f"{path}: truncated or corrupt recording: a cable_tensions message is no JointState "
+                              f"({p.message})")
+    return p
+
+
 def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows, outputs: _Outputs | None,
             chunk: int) -> Iterator[tuple[int, int, bytes]]:
     """Take the recording's messages in order through the estimator; yield the outputs in time order (None:
@@ -167,7 +177,7 @@ def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows
         if key == "base_orientation":
             est.orientation_message(msg, now)
         elif key == "cable_tensions":
-            p = est.prepare(msg, now)
+            p = recorded_tensions(est, msg, now, in_path)
             if isinstance(p, Prepared):
                 tensions.append(p)
                 tension_times.append(log_time)

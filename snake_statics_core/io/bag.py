@@ -19,7 +19,6 @@ import numpy.typing as npt
 
 from ..errors import DataFormatError, InputError
 from .outputs import atomic_directory
-from .cdr import JointStateReader
 
 __all__ = ["open_recording", "TopicNames", "EXPECTED_TYPES", "recording_messages", "write_recording",
            "write_messages", "jazzy_typestore", "STORAGE_FORMATS"]
@@ -126,8 +125,8 @@ def _nested(fields: Any) -> Iterator[str]:
 def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
                        info: dict[str, int] | None = None) -> Iterator[tuple[str, int, Any]]:
     """The estimator's messages of a recording in recording order: (key, log time [ns], message); a
-    ``cable_tensions`` message is read from its bytes as the live node reads it
-    (:class:`~snake_statics_core.io.cdr.JointStateFields`: header, name, effort).
+    ``cable_tensions`` message is its CDR bytes, as the live node takes it (the estimator reads and checks
+    them: :class:`~snake_statics_core.io.conversions.TensionInput`).
 
     ``key`` is a field of :class:`TopicNames` (``cable_tensions``, ``base_orientation``,
     ``measured_tip_pose``, ``measured_joint_states``); other topics are skipped.
@@ -160,12 +159,12 @@ def recording_messages(path: str | Path, topics: TopicNames = TopicNames(),
         if info is not None:
             info["n_messages"] = sum(c.msgcount for c in reader.connections)
         read = {c.id: 0 for c in wanted}
-        tensions = JointStateReader()                  # the tensions as the live node reads them, from the bytes
         try:
             for conn, log_time, raw in reader.messages(connections=wanted):
                 read[conn.id] += 1
                 key = keys[conn.topic]
-                yield key, int(log_time), (tensions.read(raw) if key == "cable_tensions" else
+                # the tensions as the live node takes them: their CDR bytes (the estimator reads and checks them)
+                yield key, int(log_time), (bytes(raw) if key == "cable_tensions" else
                                            reader.deserialize(raw, conn.msgtype))
         except DataFormatError:
             raise

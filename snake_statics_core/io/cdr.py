@@ -1,5 +1,6 @@
-"""CDR: the batched encoding of the estimator's outputs (joint_states, tip_pose, backbone), and the
-reading of its tension input (sensor_msgs/JointState) from the bytes.
+"""CDR: the batched encoding of the estimator's outputs (joint_states, tip_pose, backbone). (The tension
+input, sensor_msgs/JointState, is read from its bytes by :class:`~snake_statics_core.io.conversions.TensionInput`,
+compiled in ``io/cdrread.c``.)
 
 Every output message of one robot and frame has the same layout (same frame
 name, joint names and path length), so the bytes of one message, serialised
@@ -20,13 +21,12 @@ from typing import TYPE_CHECKING, Any, Callable, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from . import cdrread, messages
+from . import messages
 
 if TYPE_CHECKING:                   # the estimator's record, read field by field (io imports no application)
     from ..app.estimates import Estimate
 
-__all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES", "COVARIANCE_TYPE", "JointStateFields",
-           "read_joint_state"]
+__all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES", "COVARIANCE_TYPE"]
 
 CDR_TYPES = {"joint_states": "sensor_msgs/msg/JointState", "tip_pose": "geometry_msgs/msg/PoseStamped",
              "backbone": "nav_msgs/msg/Path"}
@@ -266,46 +266,4 @@ def encode_matrices(typestore: Any, matrices: np.ndarray, labels: tuple[str, str
     return [row.tobytes() for row in buf]
 
 
-class JointStateFields(NamedTuple):
-    """What the estimator reads of a sensor_msgs/JointState: ``header`` (``header.stamp.sec``, ``.nanosec``,
-    ``header.frame_id``), ``name``, ``effort``; ``position`` and ``velocity`` are skipped (not read)."""
-
-    header: Any
-    name: list[str]
-    effort: npt.NDArray[np.float64]
-
-
-class _Stamp(NamedTuple):
-    sec: int
-    nanosec: int
-
-
-class _Header(NamedTuple):
-    stamp: _Stamp
-    frame_id: str
-
-
 _STAMP = struct.Struct("<iI")                   # the outputs' stamp (sec, nanosec), little-endian
-
-
-def read_joint_state(data: bytes) -> JointStateFields:
-    """The header, names and efforts of a sensor_msgs/JointState from its CDR bytes (see
-    :class:`JointStateReader`, of which this is one use)."""
-    return JointStateReader().read(data)
-
-
-class JointStateReader:
-    """Reads sensor_msgs/JointState from CDR bytes (XCDR1, as rmw hands them over and rosbag2 stores them:
-    the 4-byte encapsulation header, then the fields aligned to their size from the payload's start; bytes
-    after the last field, the serialiser's padding, are ignored).
-
-    It reads what rclpy's deserialiser reads, without building a message: the live node's raw subscription
-    (tests/test_node.py holds it to rclpy's for random messages, tests/test_replay.py to rosbags'), in one
-    compiled call (``cdrread.c``). The efforts are a read-only float64 array over the call's bytes.
-    :meth:`read` raises ValueError, naming the field, for bytes that are not a JointState (cut short, a
-    length past the end, a string without its terminator or not UTF-8).
-    """
-
-    def read(self, data: bytes) -> JointStateFields:
-        sec, nanosec, frame_id, names, effort = cdrread.joint_state(data)
-        return JointStateFields(_Header(_Stamp(sec, nanosec), frame_id), names, np.frombuffer(effort))

@@ -8,15 +8,17 @@ replay (rosbags messages). Every rejection raises
 
 from __future__ import annotations
 
+from numbers import Integral
 from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
 
+from . import cdrread
 from ..errors import InputError, RejectedInput
 from ..errors import Rejection as R
 from ..model.geometry import normalize_quaternion
-from ..model.limits import MAX_POSITION, MAX_TENSION
+from ..model.limits import MAX_ORIENTATION_VARIANCE, MAX_POSITION, MAX_TENSION
 
 __all__ = [
     "QUATERNION_TOLERANCE",
@@ -25,11 +27,10 @@ __all__ = [
     "stamp_to_ns",
     "ns_to_stamp",
     "check_stamp",
-    "tensions_from_message",
+    "TensionInput",
     "orientation_from_message",
     "measured_tip_from_message",
     "measured_joints_from_message",
-    "tensions_from_joint_state",
     "orientation_from_imu",
 ]
 
@@ -59,46 +60,6 @@ def ns_to_stamp(ns: int) -> tuple[int, int]:
     return int(ns) // 1_000_000_000, int(ns) % 1_000_000_000
 
 
-def tensions_from_joint_state(names: Sequence[str], effort: Sequence[float], cables: Sequence[str]) -> FloatArray:
-    """Cable tensions [N] in cable order from a JointState's ``name`` and ``effort``.
-
-    ``effort`` holds the tensions. With ``name`` given, each of ``cables`` (the
-    configured names, in cable order) must be there once, and other names are
-    left alone: a driver (ros2_control's joint_state_broadcaster) publishes its
-    other joints in the same message. Without names the efforts are the
-    cables' in order. ``position`` and ``velocity`` are not read (drivers fill
-    them). Raises :class:`RejectedInput`.
-    """
-    t = np.asarray(effort, dtype=float)
-    n_cables = len(cables)
-    if len(names):
-        if len(names) != t.size:
-            raise RejectedInput(R.TENSIONS_FIELDS, f"cable_tensions: one name per effort is required; got "
-                                                   f"{len(names)} names for {t.size} efforts")
-        names = list(names)
-        if names != cables and names != list(cables):       # (a list of the cables is equal at once)
-            if len(set(names)) != len(names):
-                raise RejectedInput(R.TENSIONS_NAMES, f"cable_tensions: a name is given twice; got {names}")
-            missing = [c for c in cables if c not in names]
-            if missing:
-                raise RejectedInput(R.TENSIONS_NAME_MISSING, f"cable_tensions: no effort named {missing} "
-                                                             f"(cable_names: {list(cables)}); got names {names}")
-            t = t[[names.index(c) for c in cables]]
-    elif t.shape != (n_cables,):
-        raise RejectedInput(R.TENSIONS_COUNT, f"cable_tensions: effort must hold {n_cables} tensions (or name them); "
-                                              f"got {t.size}")
-    values = t.tolist()                               # a few values: Python's builtins beat numpy's reductions
-    total = sum(values)
-    if values and min(values) >= 0.0 and max(values) <= MAX_TENSION and total == total:   # (a NaN makes the sum NaN)
-        return t
-    if not np.all(np.isfinite(t)):
-        raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite; got {t.tolist()}")
-    if np.any(t < 0.0):
-        raise RejectedInput(R.TENSIONS_NEGATIVE, f"cable_tensions: tensions must be >= 0 N; got {t.tolist()}")
-    raise RejectedInput(R.TENSIONS_NOT_FINITE, f"cable_tensions: tensions must be finite and at most "
-                                               f"{MAX_TENSION:g} N; got {t.tolist()}")
-
-
 def orientation_from_imu(x: float, y: float, z: float, w: float,
                          covariance: Sequence[float]) -> tuple[FloatArray, FloatArray | None]:
     """q_wb (x, y, z, w) and its 3 x 3 covariance [rad^2] (or None if unknown) from an Imu.
@@ -120,8 +81,10 @@ def orientation_from_imu(x: float, y: float, z: float, w: float,
                                  tolerance=QUATERNION_TOLERANCE)
     except InputError as err:
         raise RejectedInput(R.ORIENTATION_QUATERNION, str(err)) from None
-    if not np.all(np.isfinite(cov)):
-        raise RejectedInput(R.ORIENTATION_COVARIANCE, "base_orientation: orientation_covariance must be finite")
+    if not np.all(np.isfinite(cov)) or np.any(np.abs(cov) > MAX_ORIENTATION_VARIANCE):
+        raise RejectedInput(R.ORIENTATION_COVARIANCE, f"base_orientation: orientation_covariance must be finite and "
+                                                      f"within +-{MAX_ORIENTATION_VARIANCE:g} rad^2 (a physical range); "
+                                                      f"got {cov.tolist()}")
     if not np.any(cov):
         return q, None
     C = cov.reshape(3, 3)
@@ -137,9 +100,7 @@ def measured_tip_from_message(msg: Any, frame: str = "base_link") -> tuple[int, 
     """(stamp [ns], tip position [m]) of a ``measured_tip_pose`` PoseStamped (rclpy or rosbags), which must be
     stamped in ``frame`` (the estimator's base frame: the model's base_link): a tip in another frame
     (a tracker's, the world) is rejected, never used as if it were in base_link."""
-    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-    if stamp <= 0:
-        raise RejectedInput(R.MEASUREMENT_STAMP, "measured_tip_pose: header.stamp must be > 0")
+    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec, R.MEASUREMENT_STAMP, "measured_tip_pose")
     if msg.header.frame_id != frame:
         raise RejectedInput(R.MEASUREMENT_FRAME, f"measured_tip_pose: header.frame_id must be {frame!r} (the base "
                                                  f"frame); got {msg.header.frame_id!r}")
@@ -154,9 +115,7 @@ def measured_tip_from_message(msg: Any, frame: str = "base_link") -> tuple[int, 
 
 def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArray]:
     """(stamp [ns], angles [rad], NaN = not measured) of a ``measured_joint_states`` JointState."""
-    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-    if stamp <= 0:
-        raise RejectedInput(R.MEASUREMENT_STAMP, "measured_joint_states: header.stamp must be > 0")
+    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec, R.MEASUREMENT_STAMP, "measured_joint_states")
     names, values = list(msg.name), np.asarray(msg.position, dtype=float)
     if len(names) != values.size:
         raise RejectedInput(R.MEASUREMENT_VALUES, f"measured_joint_states: one name per position is required; "
@@ -177,27 +136,81 @@ def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArr
     return stamp, row
 
 
-def tensions_from_message(msg: Any, cables: Sequence[str]) -> tuple[int, FloatArray]:
-    """(stamp [ns], tensions [N]) of a ``cable_tensions`` JointState (rclpy or rosbags); ``cables`` are the
-    configured cable names in cable order (see :func:`tensions_from_joint_state`)."""
-    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec)
-    return stamp, tensions_from_joint_state(msg.name, msg.effort, cables)
-
-
 def orientation_from_message(msg: Any) -> tuple[int, FloatArray, FloatArray | None]:
     """(stamp [ns], q_wb, covariance or None) of a ``base_orientation`` Imu (rclpy or rosbags)."""
-    stamp = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-    if stamp <= 0:
-        raise RejectedInput(R.ORIENTATION_STAMP, f"base_orientation: header.stamp must be > 0; got {stamp} ns")
+    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec, R.ORIENTATION_STAMP, "base_orientation")
     o = msg.orientation
     q, cov = orientation_from_imu(o.x, o.y, o.z, o.w, msg.orientation_covariance)
     return stamp, q, cov
 
 
-def check_stamp(sec: int, nanosec: int) -> int:
-    """Stamp in ns; a stamp <= 0 is rejected (outputs carry the input's stamp)."""
-    ns = stamp_to_ns(sec, nanosec)
-    if ns <= 0:
-        raise RejectedInput(R.TENSIONS_STAMP, f"cable_tensions: header.stamp must be > 0 (outputs carry it); "
-                                              f"got {ns} ns")
-    return ns
+def check_stamp(sec: int, nanosec: int, reason: R = R.TENSIONS_STAMP, topic: str = "cable_tensions") -> int:
+    """The stamp [ns] of a message's header (sec, nanosec): the one rule of every input (tensions, orientations,
+    measurements). A stamp is a builtin_interfaces/Time the outputs can carry unchanged: sec a non-negative
+    int32, nanosec in [0, 1e9) (never folded into the seconds), and after the epoch (outputs carry it, and 0
+    is an unset stamp). Anything else is rejected under ``reason``."""
+    if not (_integer(sec) and _integer(nanosec) and 0 <= sec <= _INT32_MAX
+            and 0 <= nanosec < 1_000_000_000 and (sec or nanosec)):
+        raise RejectedInput(reason, f"{topic}: header.stamp must be after the epoch with sec an int32 and nanosec in "
+                                    f"[0, 1e9) (outputs carry it); got sec {sec!r}, nanosec {nanosec!r}")
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def _integer(value: Any) -> bool:
+    return isinstance(value, Integral) and not isinstance(value, bool)
+
+
+#: the largest seconds of a builtin_interfaces/Time
+_INT32_MAX = 2_147_483_647
+
+
+class TensionInput:
+    """Reads ``cable_tensions`` messages (sensor_msgs/JointState) into tensions in cable order, for the estimator.
+
+    ``cables`` are the configured cable names (``cable_names``), in cable order. :meth:`read` takes a message's
+    CDR bytes (the live node's raw subscription, a recording) or a message object (rclpy, rosbags, or any with
+    ``header.stamp``, ``name`` and ``effort``); either way the content is checked by the one compiled check
+    (``io/cdrread.c``, ``pick``): with names given, each cable must be named once among them and a driver's
+    other joints are left alone (``position`` and ``velocity`` are not read: drivers fill them); without names
+    the efforts are the cables' in order; every tension finite, >= 0 and at most ``MAX_TENSION``. The stamp
+    follows :func:`check_stamp`. A message that fails raises :class:`RejectedInput` with its reason.
+    """
+
+    __slots__ = ("cables", "_wire")
+
+    def __init__(self, cables: Sequence[str]) -> None:
+        self.cables = tuple(cables)
+        self._wire = tuple(name.encode() for name in self.cables)
+
+    def read(self, msg: Any, out: FloatArray) -> int:
+        """The message's stamp [ns], its tensions [N] written into ``out`` (n_cables,) float64."""
+        try:
+            if isinstance(msg, (bytes, bytearray, memoryview)):
+                sec, nanosec = cdrread.tensions(msg, self._wire, MAX_TENSION, out)
+            else:
+                cdrread.tensions_of(msg.name, msg.effort, self._wire, MAX_TENSION, out)
+                sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
+        except cdrread.Rejected as err:
+            raise self._rejected(*err.args) from None
+        return check_stamp(sec, nanosec)
+
+    def _rejected(self, key: str, detail: Any) -> RejectedInput:
+        """The rejection of a message the compiled check refused, with its message for people."""
+        reason = R(key)
+        if isinstance(detail, str):
+            return RejectedInput(reason, detail if detail.startswith("cable_tensions") else f"cable_tensions: {detail}")
+        if reason is R.TENSIONS_FIELDS:
+            text = f"one name per effort is required; got {detail[0]} names for {detail[1]} efforts"
+        elif reason is R.TENSIONS_NAMES:
+            text = f"a name is given twice; got {detail}"
+        elif reason is R.TENSIONS_NAME_MISSING:
+            text = f"no effort named {detail[0]} (cable_names: {list(self.cables)}); got names {detail[1]}"
+        elif reason is R.TENSIONS_COUNT:
+            text = f"effort must hold {len(self.cables)} tensions (or name them); got {detail[0]}"
+        elif reason is R.TENSIONS_NOT_FINITE:
+            text = f"tensions must be finite; got {detail[0]}"
+        elif reason is R.TENSIONS_NEGATIVE:
+            text = f"tensions must be >= 0 N; got {detail[0]}"
+        else:
+            text = f"tensions must be at most {MAX_TENSION:g} N (a physical range); got {detail[0]}"
+        return RejectedInput(reason, f"cable_tensions: {text}")

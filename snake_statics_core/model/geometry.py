@@ -173,22 +173,11 @@ def quaternion_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def quaternion_to_matrix(q: FloatArray) -> FloatArray:
-    """Rotation matrix of unit quaternions (..., 4) as (x, y, z, w) -> (..., 3, 3)."""
-    q = np.asarray(q, dtype=float)
-    if q.shape == (4,):                                  # one quaternion: the same arithmetic on floats
-        x, y, z, w = q.tolist()
-        xx, yy, zz = x * x, y * y, z * z
-        xy, xz, yz, xw, yw, zw = x * y, x * z, y * z, x * w, y * w, z * w
-        return np.array([[1 - 2 * (yy + zz), 2 * (xy - zw), 2 * (xz + yw)],
-                         [2 * (xy + zw), 1 - 2 * (xx + zz), 2 * (yz - xw)],
-                         [2 * (xz - yw), 2 * (yz + xw), 1 - 2 * (xx + yy)]])
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    """Rotation matrix of unit quaternions (..., 4) as (x, y, z, w) -> (..., 3, 3) (compiled:
+    ``native/sensitivity.c``, ``rotation_of``, which the sensitivity applies too)."""
+    q = np.ascontiguousarray(q, dtype=float)
     out = np.empty(q.shape[:-1] + (3, 3))
-    xx, yy, zz = x * x, y * y, z * z
-    xy, xz, yz, xw, yw, zw = x * y, x * z, y * z, x * w, y * w, z * w
-    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = 1 - 2 * (yy + zz), 2 * (xy - zw), 2 * (xz + yw)
-    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = 2 * (xy + zw), 1 - 2 * (xx + zz), 2 * (yz - xw)
-    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = 2 * (xz - yw), 2 * (yz + xw), 1 - 2 * (xx + yy)
+    native.rotations(q.reshape(-1, 4), out.reshape(-1, 3, 3))
     return out
 
 

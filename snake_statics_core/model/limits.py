@@ -15,6 +15,8 @@ name                   value            what
 ``NOISE_LENGTH``       1e-9 .. 1 m      a tip noise (sigma)
 ``NOISE_ANGLE``        1e-9 .. pi rad   an angle noise (sigma)
 ``NOISE_TENSION``      0 .. 1e3 N       a tension noise (sigma; 0 = none)
+``MAX_ORIENTATION_     1e2 rad^2        an entry of an IMU's orientation covariance
+VARIANCE``                              (a variance beyond pi^2 says nothing more)
 ``ROBOT``              see below        the robot's parameters (RobotParams)
 =====================  ===============  =========================================
 
@@ -31,7 +33,7 @@ import math
 from ..errors import InputError
 
 __all__ = ["MAX_TENSION", "MAX_TIP_FORCE", "MAX_TIP_MOMENT", "MAX_POSITION", "NOISE_LENGTH", "NOISE_ANGLE",
-           "NOISE_TENSION", "ROBOT", "check_range"]
+           "NOISE_TENSION", "MAX_ORIENTATION_VARIANCE", "ROBOT", "check_range"]
 
 MAX_TENSION = 1e5
 MAX_TIP_FORCE = 1e5
@@ -40,6 +42,7 @@ MAX_POSITION = 1e3
 NOISE_LENGTH = (1e-9, 1.0)
 NOISE_ANGLE = (1e-9, math.pi)
 NOISE_TENSION = (0.0, 1e3)
+MAX_ORIENTATION_VARIANCE = 1e2
 #: The largest magnitude of each robot parameter (each element of a list), with its unit.
 ROBOT = {"link_length": (10.0, "m"), "contact_radius": (10.0, "m"), "cable_radius": (10.0, "m"),
          "base_offset": (10.0, "m"), "tip_offset": (10.0, "m"), "link_mass": (1e3, "kg"), "tip_mass": (1e3, "kg"),

@@ -42,6 +42,7 @@ __all__ = [
     "Load",
     "make_load",
     "load_of",
+    "load_in_base",
     "gravity_in_base",
     "base_gravity",
     "true_tensions",
@@ -208,12 +209,18 @@ def load_of(params: RobotParams, tensions: FloatArray, orientation: FloatArray, 
     """The :class:`Load` of one sample's inputs already checked (:func:`make_load` checks them): measured
     tensions (n_cables,) [N] >= 0, a unit q_wb (4,), tip loads (3,) or None; calibrated as make_load does."""
     g = base_gravity(params, orientation) if gravity else np.zeros(3)
-    t = true_tensions(params, tensions)
-    if t is tensions:
-        t = t.copy()
-    t.setflags(write=False)
     g.setflags(write=False)
-    return make_record(Load, {"tensions": t, "gravity": g, "friction": params.mu, "tip_force": tip_force,
+    t = true_tensions(params, tensions)
+    return load_in_base(params, t.copy() if t is tensions else t, g, tip_force=tip_force, tip_moment=tip_moment)
+
+
+def load_in_base(params: RobotParams, tensions: FloatArray, gravity: FloatArray, *,
+                 tip_force: FloatArray | None = None, tip_moment: FloatArray | None = None) -> Load:
+    """The :class:`Load` of the tensions the cables carry (n_cables,) [N] (calibrated: :func:`true_tensions`;
+    the array becomes the load's, read-only) and gravity in base_link (3,) [m/s^2] (read-only, as
+    :func:`base_gravity` gives it), with the robot's cable friction."""
+    tensions.setflags(write=False)
+    return make_record(Load, {"tensions": tensions, "gravity": gravity, "friction": params.mu, "tip_force": tip_force,
                               "tip_moment": tip_moment})
 
 

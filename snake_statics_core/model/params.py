@@ -169,6 +169,9 @@ class RobotParams:
     tilt_matrix: np.ndarray | None = field(init=False, repr=False, compare=False)
     calibrated_tensions: bool = field(init=False, repr=False, compare=False)
     engine: native.Robot = field(init=False, repr=False, compare=False)
+    tilt_matrix_c: np.ndarray | None = field(init=False, repr=False, compare=False)
+    tip_force_given: bool = field(init=False, repr=False, compare=False)
+    tip_moment_given: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if isinstance(self.n_links, bool) or not isinstance(self.n_links, Integral):
@@ -209,6 +212,8 @@ class RobotParams:
         object.__setattr__(self, "cable_angles", angles)
         for name in ("tip_force", "tip_moment", "base_tilt", "frame_rotation", "frame_translation"):
             object.__setattr__(self, name, _vector3(name, getattr(self, name)))
+        object.__setattr__(self, "tip_force_given", any(self.tip_force))
+        object.__setattr__(self, "tip_moment_given", any(self.tip_moment))
         if float(np.linalg.norm(self.frame_rotation)) >= math.pi:
             raise ParameterError(f"frame_rotation must be a rotation vector of less than pi rad, got "
                                  f"{float(np.linalg.norm(self.frame_rotation))} rad")
@@ -221,6 +226,7 @@ class RobotParams:
         if rot is not None:
             rot.setflags(write=False)
         object.__setattr__(self, "tilt_matrix", rot)
+        object.__setattr__(self, "tilt_matrix_c", None if rot is None else np.ascontiguousarray(rot))   # (the engine's)
         for name, default in (("tension_gain", 1.0), ("tension_bias", 0.0)):
             value = getattr(self, name)
             if value is None:

@@ -14,9 +14,10 @@ Files (each with a header that says what it holds):
                   contiguity, shape, writability, overlap): a wrong call is a ValueError
 ================  ==========================================================================
 
-This package is the Python mirror of ``engine.h``: :data:`SolveStatus` and :data:`INFO` name what the C
-enums number (checked against the module's own tables on import), and :func:`block_dtype` lays out one
-sample's block from the table the module exports (``block_fields``), so the layout is written in C only.
+This package is the Python mirror of ``engine.h``: :data:`SolveStatus` names what the C enum numbers
+(checked against the module's own table on import), :data:`OUTCOME` is the numpy dtype of a solve's outcome
+record and :func:`block_dtype` lays out one sample's block, both from the tables the module exports
+(``OUTCOME_FIELDS``, ``block_fields``), so the layout is written in C only.
 The model, the solvers and the analysis call the entry points through their thin, typed wrappers
 (:mod:`snake_statics_core.model.equations`, :mod:`snake_statics_core.solvers.newton`,
 :mod:`snake_statics_core.analysis.uncertainty`); nothing else calls them.
@@ -39,9 +40,9 @@ except ImportError as err:                      # a source tree never built: say
                       "install the package with a C compiler and Python's headers (python3-dev), e.g. "
                       "'pip install -e .' or './run.sh setup'") from err
 
-__all__ = ["Robot", "SolveStatus", "INFO", "block_dtype", "new_blocks", "fields_of", "evaluate", "solve",
-           "stability", "sensitivity", "tip_jacobian", "tension_jacobian", "quaternions", "no_gravity_angles",
-           "potential", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
+__all__ = ["Robot", "SolveStatus", "OUTCOME", "block_dtype", "new_blocks", "new_outcomes", "fields_of", "evaluate",
+           "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian", "quaternions", "rotations",
+           "no_gravity_angles", "potential", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
 
 Robot = _engine.Robot
 evaluate = _engine.evaluate
@@ -51,6 +52,7 @@ sensitivity = _engine.sensitivity
 tip_jacobian = _engine.tip_jacobian
 tension_jacobian = _engine.tension_jacobian
 quaternions = _engine.quaternions
+rotations = _engine.rotations
 no_gravity_angles = _engine.no_gravity_angles
 potential = _engine.potential
 LEVEL_CHAIN, LEVEL_RESIDUAL, LEVEL_JACOBIAN, LEVEL_BOTH = (_engine.LEVEL_CHAIN, _engine.LEVEL_RESIDUAL,
@@ -66,26 +68,31 @@ class SolveStatus(enum.IntEnum):
     DEGENERATE = 3       #: no tension, no gravity and no tip load: the shape is undetermined
     BAD_START = 4        #: the start is not finite or not inside the joint limits
     AT_LIMIT = 5         #: the iteration converged onto a joint limit: no equilibrium inside
+    FAILED = 6           #: the method stopped without settling where an equilibrium may exist (a defect of the
+    #: method, not a statement about the equilibrium: the joint-friction step's)
+
+    @property
+    def no_equilibrium(self) -> bool:
+        """The solve ended without an equilibrium and says there is none to be found (every status but CONVERGED
+        and FAILED)."""
+        return self not in (SolveStatus.CONVERGED, SolveStatus.FAILED)
 
 
-class INFO(enum.IntEnum):
-    """The columns of a solve's info rows (``engine.h``): per sample its status, Newton iterations, whether H
-    at the answer is positive definite, whether the equilibrium is unstable, the last step [rad], max |tau|
-    [N m] there, and whether the search for a stable equilibrium replaced the first answer."""
+if {s.name.lower(): s.value for s in SolveStatus} != dict(_engine.STATUSES):
+    raise ImportError("snake_statics_core.native: the Python mirror of engine.h's statuses differs from the compiled "
+                      "module's (rebuild the package)")
 
-    STATUS = 0
-    ITERATIONS = 1
-    POSITIVE = 2
-    UNSTABLE = 3
-    LAST_STEP = 4
-    RESIDUAL = 5
-    RETRIED = 6
+#: One sample's outcome of a solve (engine.h, Outcome): status (SolveStatus), iterations, last_step [rad],
+#: residual [N m], converged, unstable, positive (H positive definite at the answer), retried (the search for a
+#: stable equilibrium replaced the first answer).
+OUTCOME = np.dtype({"names": [name for name, _, _ in _engine.OUTCOME_FIELDS],
+                    "formats": [kind for _, _, kind in _engine.OUTCOME_FIELDS],
+                    "offsets": [offset for _, offset, _ in _engine.OUTCOME_FIELDS], "itemsize": _engine.OUTCOME_SIZE})
 
 
-if {s.name.lower(): s.value for s in SolveStatus} != dict(_engine.STATUSES) or \
-        tuple(i.name.lower() for i in INFO) != tuple(_engine.INFO_FIELDS):
-    raise ImportError("snake_statics_core.native: the Python mirror of engine.h's statuses or info columns differs "
-                      "from the compiled module's (rebuild the package)")
+def new_outcomes(rows: int) -> np.ndarray:
+    """Outcome records (rows,) of dtype :data:`OUTCOME`; the engine takes them as ``outcomes.view(np.uint8)``."""
+    return np.empty(rows, dtype=OUTCOME)
 
 
 @functools.lru_cache(maxsize=64)

@@ -14,6 +14,7 @@
 #define SNAKE_STATICS_ENGINE_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 typedef ptrdiff_t idx;
 
@@ -96,13 +97,34 @@ enum Status {
     S_DEGENERATE = 3,     /* no tension, no gravity and no tip load: the shape is undetermined */
     S_BAD_START = 4,      /* the start is not finite or not inside the joint limits */
     S_AT_LIMIT = 5,       /* the iteration converged onto a joint limit: no equilibrium inside */
+    S_FAILED = 6,         /* the method stopped without settling where an equilibrium may exist (a defect of the
+                           * method, not a statement about the equilibrium; the joint-friction step reports it) */
     N_STATUS
 };
-#define STATUS_NAMES {"converged", "not_converged", "stuck", "degenerate", "bad_start", "at_limit"}
+#define STATUS_NAMES {"converged", "not_converged", "stuck", "degenerate", "bad_start", "at_limit", "failed"}
 
-/* One solve's outcome per sample, the columns of the info rows (doubles). */
-enum { I_STATUS, I_ITERATIONS, I_POSITIVE, I_UNSTABLE, I_LAST_STEP, I_RESIDUAL, I_RETRIED, N_INFO };
-#define INFO_NAMES {"status", "iterations", "positive", "unstable", "last_step", "residual", "retried"}
+/* One sample's outcome of a solve, a fixed record (40 bytes; the Python mirror, native.OUTCOME, is built from
+ * OUTCOME_FIELDS, which the module exports: names, offsets and numpy type codes). */
+typedef struct {
+    int64_t status;                  /* enum Status */
+    int64_t iterations;              /* Newton iterations, both runs counted */
+    double last_step;                /* [rad] the last Newton step (the chord step where that ended it) */
+    double residual;                 /* [N m] max |tau| at the end */
+    uint8_t converged;               /* status == S_CONVERGED */
+    uint8_t unstable;                /* converged to an unstable equilibrium */
+    uint8_t positive;                /* H at the answer positive definite (a Cholesky factor exists) */
+    uint8_t retried;                 /* the search for a stable equilibrium replaced the first answer */
+    uint8_t pad[4];
+} Outcome;
+
+typedef struct { const char *name; size_t offset; const char *type; } OutcomeField;
+#define OUTCOME_FIELDS_TABLE {                                                                                    \
+    {"status", offsetof(Outcome, status), "<i8"}, {"iterations", offsetof(Outcome, iterations), "<i8"},          \
+    {"last_step", offsetof(Outcome, last_step), "<f8"}, {"residual", offsetof(Outcome, residual), "<f8"},        \
+    {"converged", offsetof(Outcome, converged), "?"}, {"unstable", offsetof(Outcome, unstable), "?"},            \
+    {"positive", offsetof(Outcome, positive), "?"}, {"retried", offsetof(Outcome, retried), "?"},                \
+}
+#define N_OUTCOME_FIELDS 8
 
 /* The settings of Newton's method (solvers/newton.py documents each). */
 typedef struct {
@@ -137,11 +159,19 @@ typedef struct Work Work;
 Work *work_new(idx nj);
 void work_free(Work *w);
 void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Options *o, Work *w, double *block,
-               double *info);
+               Outcome *out);
 
 /* ---- sensitivity.c: input noise through the equilibrium (the analysis layer's) --------------------------- */
+/* The inputs of one sample's sensitivity: its reported base orientation q_wb (x, y, z, w) and gravity in base_link,
+ * the robot's base tilt (3, 3) or NULL, each cable's load-cell gain where its tension is not floored (NULL: all
+ * 1), the tensions' variances (NULL: no covariance) and the orientation's covariance (NULL: none). */
+typedef struct {
+    const double *q, *g, *tilt, *active, *tension_variance, *orientation_covariance;
+} Noise;
+
+void rotation_of(const double *q, double *R);
 idx sensitivity_work_size(idx nj, idx nc);
-int sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, const double *active, const double *A,
-                    const double *sigma, double *D, double *cov, double *work, idx *piv);
+int sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, const Noise *noise,
+                    double *D, double *cov, double *work, idx *piv);
 
 #endif

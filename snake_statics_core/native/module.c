@@ -101,6 +101,27 @@ static int no_overlap(Arg *a, int n) {
     return 0;
 }
 
+/* A writable, C-contiguous buffer of exactly n records of size bytes (a numpy structured array seen as uint8). */
+static int take_records(PyObject *obj, Arg *a, const char *name, Py_ssize_t n, size_t size) {
+    a->held = 0;
+    a->name = name;
+    a->output = 1;
+    if (obj == Py_None || PyObject_GetBuffer(obj, &a->view, PyBUF_RECORDS) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s must be a writable uint8 array of %zd records of %zu bytes", name, n, size);
+        return -1;
+    }
+    a->held = 1;
+    const char *f = a->view.format ? a->view.format : "B";
+    if (a->view.itemsize != 1 || strcmp(f, "B") != 0 || a->view.ndim != 1 || !PyBuffer_IsContiguous(&a->view, 'C') ||
+        a->view.len != n * (Py_ssize_t)size) {
+        PyErr_Format(PyExc_ValueError, "%s must be a one-dimensional C-contiguous uint8 array of %zd records of %zu bytes (%zd bytes), "
+                     "got %zd bytes of format '%s'", name, n, size, n * (Py_ssize_t)size, a->view.len, f);
+        return -1;
+    }
+    return 0;
+}
+
 #define DATA(a) ((double *)(a).view.buf)
 #define OPT(a) ((a).held ? (double *)(a).view.buf : NULL)
 
@@ -351,11 +372,11 @@ static PyObject *evaluate(PyObject *self, PyObject *args, PyObject *kw) {
 }
 
 /* solve(robot, tensions (B, nc), gravity (B, 3), force|None, moment|None, mu, theta (B, nj) in: starts (unless
- *       cold) out: answers, info (B, N_INFO), blocks (B, size), *, cold, xtol, final_step, max_iterations,
- *       max_backtracks, limit, stable_search) */
+ *       cold) out: answers, outcomes (B Outcome records as bytes: B * 40 uint8), blocks (B, size), *, cold, xtol,
+ *       final_step, max_iterations, max_backtracks, limit, stable_search) */
 static PyObject *solve(PyObject *self, PyObject *args, PyObject *kw) {
     (void)self;
-    static char *names[] = {"robot", "tensions", "gravity", "force", "moment", "mu", "theta", "info", "blocks",
+    static char *names[] = {"robot", "tensions", "gravity", "force", "moment", "mu", "theta", "outcomes", "blocks",
                             "cold", "xtol", "final_step", "max_iterations", "max_backtracks", "limit",
                             "stable_search", NULL};
     PyObject *ro, *o[7];
@@ -379,12 +400,12 @@ static PyObject *solve(PyObject *self, PyObject *args, PyObject *kw) {
     Py_ssize_t d_T[2] = {-1, r->nc};
     if (take(o[0], &a[0], "tensions", 0, 0, 2, d_T) < 0) { release_all(a, 7); return NULL; }
     const Py_ssize_t B = d_T[0];
-    Py_ssize_t d_g[2] = {B, 3}, d_F[2] = {B, 3}, d_M[2] = {B, 3}, d_th[2] = {B, r->nj}, d_info[2] = {B, N_INFO},
+    Py_ssize_t d_g[2] = {B, 3}, d_F[2] = {B, 3}, d_M[2] = {B, 3}, d_th[2] = {B, r->nj},
                d_b[2] = {B, block_size(r->nj)};
     if (take(o[1], &a[1], "gravity", 0, 0, 2, d_g) < 0 || take(o[2], &a[2], "force", 0, 1, 2, d_F) < 0 ||
         take(o[3], &a[3], "moment", 0, 1, 2, d_M) < 0 || take(o[4], &a[4], "theta", 1, 0, 2, d_th) < 0 ||
-        take(o[5], &a[5], "info", 1, 0, 2, d_info) < 0 || take(o[6], &a[6], "blocks", 1, 0, 2, d_b) < 0 ||
-        no_overlap(a, 7) < 0) {
+        take_records(o[5], &a[5], "outcomes", B, sizeof(Outcome)) < 0 ||
+        take(o[6], &a[6], "blocks", 1, 0, 2, d_b) < 0 || no_overlap(a, 7) < 0) {
         release_all(a, 7);
         return NULL;
     }
@@ -395,7 +416,7 @@ static PyObject *solve(PyObject *self, PyObject *args, PyObject *kw) {
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < B; i++) {
         Loads l = loads_of(r, &a[0], &a[1], &a[2], &a[3], mu, i);
-        solve_one(r, &l, DATA(a[4]) + i * r->nj, cold, &opt, w, DATA(a[6]) + i * size, DATA(a[5]) + i * N_INFO);
+        solve_one(r, &l, DATA(a[4]) + i * r->nj, cold, &opt, w, DATA(a[6]) + i * size, (Outcome *)a[5].view.buf + i);
     }
     Py_END_ALLOW_THREADS
     work_free(w);
@@ -432,51 +453,58 @@ static PyObject *stability(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
-/* sensitivity(robot, blocks (B, size), mu, active (B, nc), A (B, 3, 3), sigma (B, nu, nu)|None, D (B, nj, nu),
- *             cov (B, 6, 6)|None) -> bool (False: an H is singular); nu = nc + 3 */
+/* sensitivity(robot, blocks (B, size), mu, orientation (B, 4), gravity (B, 3), tilt (3, 3)|None, active (B, nc)|None,
+ *             tension_variance (nc,)|None, orientation_covariance (B, 3, 3)|None, D (B, nj, nu), cov (B, 6, 6)|None)
+ * -> bool (False: an H is singular); nu = nc + 3 (sensitivity.c). cov needs tension_variance. */
 static PyObject *sensitivity(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *ro, *o[6];
+    PyObject *ro, *o[9];
     double mu;
-    if (!PyArg_ParseTuple(args, "OOdOOOOO", &ro, &o[0], &mu, &o[1], &o[2], &o[3], &o[4], &o[5])) return NULL;
+    if (!PyArg_ParseTuple(args, "OOdOOOOOOOO", &ro, &o[0], &mu, &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
+                          &o[8]))
+        return NULL;
     const Robot *r = robot_of(ro);
     if (!r) return NULL;
     if (finite_scalar(mu, "mu", 0.0, 0) < 0) return NULL;
     const idx nj = r->nj, nc = r->nc, nu = nc + 3;
-    Arg a[6];
+    Arg a[9];
     memset(a, 0, sizeof a);
     Py_ssize_t d_b[2] = {-1, block_size(nj)};
-    if (take(o[0], &a[0], "blocks", 0, 0, 2, d_b) < 0) { release_all(a, 6); return NULL; }
+    if (take(o[0], &a[0], "blocks", 0, 0, 2, d_b) < 0) { release_all(a, 9); return NULL; }
     const Py_ssize_t B = d_b[0];
-    Py_ssize_t d_act[2] = {B, nc}, d_A[3] = {B, 3, 3}, d_S[3] = {B, nu, nu}, d_D[3] = {B, nj, nu}, d_C[3] = {B, 6, 6};
-    if (take(o[1], &a[1], "active", 0, 0, 2, d_act) < 0 || take(o[2], &a[2], "A", 0, 0, 3, d_A) < 0 ||
-        take(o[3], &a[3], "sigma", 0, 1, 3, d_S) < 0 || take(o[4], &a[4], "D", 1, 0, 3, d_D) < 0 ||
-        take(o[5], &a[5], "cov", 1, 1, 3, d_C) < 0 || no_overlap(a, 6) < 0) {
-        release_all(a, 6);
+    Py_ssize_t d_q[2] = {B, 4}, d_g[2] = {B, 3}, d_tilt[2] = {3, 3}, d_act[2] = {B, nc}, d_var[1] = {nc},
+               d_oc[3] = {B, 3, 3}, d_D[3] = {B, nj, nu}, d_C[3] = {B, 6, 6};
+    if (take(o[1], &a[1], "orientation", 0, 0, 2, d_q) < 0 || take(o[2], &a[2], "gravity", 0, 0, 2, d_g) < 0 ||
+        take(o[3], &a[3], "tilt", 0, 1, 2, d_tilt) < 0 || take(o[4], &a[4], "active", 0, 1, 2, d_act) < 0 ||
+        take(o[5], &a[5], "tension_variance", 0, 1, 1, d_var) < 0 ||
+        take(o[6], &a[6], "orientation_covariance", 0, 1, 3, d_oc) < 0 || take(o[7], &a[7], "D", 1, 0, 3, d_D) < 0 ||
+        take(o[8], &a[8], "cov", 1, 1, 3, d_C) < 0 || no_overlap(a, 9) < 0) {
+        release_all(a, 9);
         return NULL;
     }
-    if (a[5].held != a[3].held) {
-        PyErr_SetString(PyExc_ValueError, "cov and sigma go together: give both or neither");
-        release_all(a, 6);
+    if (a[8].held && !a[5].held) {
+        PyErr_SetString(PyExc_ValueError, "cov needs tension_variance (the covariance of the inputs)");
+        release_all(a, 9);
         return NULL;
     }
     double *work = malloc((size_t)sensitivity_work_size(nj, nc) * sizeof(double));
     idx *piv = malloc((size_t)nj * sizeof(idx));
-    if (!work || !piv) { free(work); free(piv); release_all(a, 6); return PyErr_NoMemory(); }
+    if (!work || !piv) { free(work); free(piv); release_all(a, 9); return PyErr_NoMemory(); }
     int ok = 1;
     const Layout lay = layout_of(nj);
     const idx size = lay.size;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < B && ok; i++) {
-        const double *S = OPT(a[3]);
-        double *C = OPT(a[5]);
-        ok = sensitivity_one(r, &lay, DATA(a[0]) + i * size, mu != 0.0, DATA(a[1]) + i * nc, DATA(a[2]) + 9 * i,
-                             S ? S + i * nu * nu : NULL, DATA(a[4]) + i * nj * nu, C ? C + 36 * i : NULL, work,
-                             piv) == 0;
+        const double *act = OPT(a[4]), *oc = OPT(a[6]);
+        double *C = OPT(a[8]);
+        Noise noise = {DATA(a[1]) + 4 * i, DATA(a[2]) + 3 * i, OPT(a[3]), act ? act + i * nc : NULL, OPT(a[5]),
+                       oc ? oc + 9 * i : NULL};
+        ok = sensitivity_one(r, &lay, DATA(a[0]) + i * size, mu != 0.0, &noise, DATA(a[7]) + i * nj * nu,
+                             C ? C + 36 * i : NULL, work, piv) == 0;
     }
     Py_END_ALLOW_THREADS
     free(work); free(piv);
-    release_all(a, 6);
+    release_all(a, 9);
     return PyBool_FromLong(ok);
 }
 
@@ -538,6 +566,22 @@ static PyObject *quaternions(PyObject *self, PyObject *args) {
     Py_ssize_t d_q[2] = {d_R[0], 4};
     if (take(o[1], &a[1], "q", 1, 0, 2, d_q) < 0 || no_overlap(a, 2) < 0) { release_all(a, 2); return NULL; }
     for (Py_ssize_t i = 0; i < d_R[0]; i++) quaternion_of(DATA(a[0]) + 9 * i, DATA(a[1]) + 4 * i);
+    release_all(a, 2);
+    Py_RETURN_NONE;
+}
+
+/* rotations(q (B, 4), R (B, 3, 3)): the rotation matrices of unit quaternions (x, y, z, w). */
+static PyObject *rotations(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *o[2];
+    if (!PyArg_ParseTuple(args, "OO", &o[0], &o[1])) return NULL;
+    Arg a[2];
+    memset(a, 0, sizeof a);
+    Py_ssize_t d_q[2] = {-1, 4};
+    if (take(o[0], &a[0], "q", 0, 0, 2, d_q) < 0) { release_all(a, 2); return NULL; }
+    Py_ssize_t d_R[3] = {d_q[0], 3, 3};
+    if (take(o[1], &a[1], "R", 1, 0, 3, d_R) < 0 || no_overlap(a, 2) < 0) { release_all(a, 2); return NULL; }
+    for (Py_ssize_t i = 0; i < d_q[0]; i++) rotation_of(DATA(a[0]) + 4 * i, DATA(a[1]) + 9 * i);
     release_all(a, 2);
     Py_RETURN_NONE;
 }
@@ -613,6 +657,7 @@ static PyMethodDef methods[] = {
     {"tip_jacobian", tip_jacobian, METH_VARARGS, "d(tip position, rotation) / d theta of every row."},
     {"tension_jacobian", tension_jacobian, METH_VARARGS, "d tau / d T of every row."},
     {"quaternions", quaternions, METH_VARARGS, "Unit quaternions of rotation matrices."},
+    {"rotations", rotations, METH_VARARGS, "Rotation matrices of unit quaternions."},
     {"no_gravity_angles", no_gravity_angles, METH_VARARGS, "The shape without gravity (Eqs. (1)-(4))."},
     {"potential", potential, METH_VARARGS, "The potential V of every row."},
     {NULL, NULL, 0, NULL}};
@@ -627,17 +672,20 @@ PyMODINIT_FUNC PyInit__engine(void) {
     if (!m) return NULL;
     Py_INCREF(&RobotType);
     if (PyModule_AddObject(m, "Robot", (PyObject *)&RobotType) < 0) { Py_DECREF(&RobotType); Py_DECREF(m); return NULL; }
-    static const char *status[] = STATUS_NAMES, *info[] = INFO_NAMES;
-    PyObject *st = PyDict_New(), *inf = PyTuple_New(N_INFO);
+    static const char *status[] = STATUS_NAMES;
+    static const OutcomeField outcome[N_OUTCOME_FIELDS] = OUTCOME_FIELDS_TABLE;
+    PyObject *st = PyDict_New(), *inf = PyTuple_New(N_OUTCOME_FIELDS);
     if (!st || !inf) { Py_XDECREF(st); Py_XDECREF(inf); Py_DECREF(m); return NULL; }
     for (int i = 0; i < N_STATUS; i++) {
         PyObject *v = PyLong_FromLong(i);
         if (!v || PyDict_SetItemString(st, status[i], v) < 0) { Py_XDECREF(v); Py_DECREF(st); Py_DECREF(inf); Py_DECREF(m); return NULL; }
         Py_DECREF(v);
     }
-    for (int i = 0; i < N_INFO; i++) PyTuple_SET_ITEM(inf, i, PyUnicode_FromString(info[i]));
+    for (int i = 0; i < N_OUTCOME_FIELDS; i++)
+        PyTuple_SET_ITEM(inf, i, Py_BuildValue("(sns)", outcome[i].name, (Py_ssize_t)outcome[i].offset, outcome[i].type));
     if (PyModule_AddObject(m, "STATUSES", st) < 0) { Py_DECREF(st); Py_DECREF(inf); Py_DECREF(m); return NULL; }
-    if (PyModule_AddObject(m, "INFO_FIELDS", inf) < 0) { Py_DECREF(inf); Py_DECREF(m); return NULL; }
+    if (PyModule_AddObject(m, "OUTCOME_FIELDS", inf) < 0) { Py_DECREF(inf); Py_DECREF(m); return NULL; }
+    PyModule_AddIntConstant(m, "OUTCOME_SIZE", (long)sizeof(Outcome));
     PyModule_AddIntConstant(m, "LEVEL_CHAIN", LEVEL_CHAIN);
     PyModule_AddIntConstant(m, "LEVEL_RESIDUAL", LEVEL_RESIDUAL);
     PyModule_AddIntConstant(m, "LEVEL_JACOBIAN", LEVEL_JACOBIAN);

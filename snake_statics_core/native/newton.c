@@ -179,28 +179,28 @@ static void keep_run(const Robot *r, const Run *run, Work *w, double *block) {
 /* One sample: from theta (cold: from the shape without gravity, clipped to +-0.95 limit), the answer into theta,
  * its block (every field at the end: the terms, H, and where converged the backbone's poses) and its info row. */
 void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Options *o, Work *w, double *block,
-               double *info) {
+               Outcome *info) {
     const idx nj = r->nj;
     Block out = block_at(block, &w->lay), cur = block_at(w->cur, &w->lay), trial = block_at(w->trial, &w->lay);
     tension_sums(r, l->T, cur.hT, cur.dT);
     memcpy(trial.hT, cur.hT, (size_t)nj * sizeof(double));
     memcpy(trial.dT, cur.dT, (size_t)nj * sizeof(double));
     if (cold) cold_start(r, cur.hT, cur.dT, 0.95 * o->limit, theta);
-    for (int i = 0; i < N_INFO; i++) info[i] = 0.0;
-    info[I_RESIDUAL] = NAN;
+    memset(info, 0, sizeof *info);
+    info->residual = NAN;
     int pulled = 0;
     for (idx j = 0; j < r->nc; j++) if (l->T[j] > 0.0) pulled = 1;
     int gravity = r->massive && (l->g[0] != 0.0 || l->g[1] != 0.0 || l->g[2] != 0.0);
     int loaded = (l->F && (l->F[0] != 0.0 || l->F[1] != 0.0 || l->F[2] != 0.0)) ||
                  (l->M && (l->M[0] != 0.0 || l->M[1] != 0.0 || l->M[2] != 0.0));
     if (!pulled && !gravity && !loaded) {
-        info[I_STATUS] = S_DEGENERATE;
+        info->status = S_DEGENERATE;
         memcpy(out.hT, cur.hT, (size_t)nj * sizeof(double));
         memcpy(out.dT, cur.dT, (size_t)nj * sizeof(double));
         return;
     }
     if (!(max_abs(nj, theta) < o->limit)) {
-        info[I_STATUS] = S_BAD_START;
+        info->status = S_BAD_START;
         memcpy(out.hT, cur.hT, (size_t)nj * sizeof(double));
         memcpy(out.dT, cur.dT, (size_t)nj * sizeof(double));
         return;
@@ -230,11 +230,12 @@ void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Op
             memcpy(theta, w->first_theta, (size_t)nj * sizeof(double));
         }
     }
-    info[I_STATUS] = chosen.status;
-    info[I_ITERATIONS] = (double)iterations;
-    info[I_POSITIVE] = chosen.positive;
-    info[I_UNSTABLE] = chosen.status == S_CONVERGED && unstable;
-    info[I_LAST_STEP] = chosen.last_step;
-    info[I_RESIDUAL] = chosen.residual;
-    info[I_RETRIED] = retried;
+    info->status = chosen.status;
+    info->iterations = iterations;
+    info->last_step = chosen.last_step;
+    info->residual = chosen.residual;
+    info->converged = chosen.status == S_CONVERGED;
+    info->unstable = chosen.status == S_CONVERGED && unstable;
+    info->positive = (uint8_t)chosen.positive;
+    info->retried = (uint8_t)retried;
 }

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+
 #include "engine.h"
 
 static inline void cross3(const double *a, const double *b, double *o) {
@@ -15,22 +16,61 @@ static inline void cross3(const double *a, const double *b, double *o) {
 
 idx sensitivity_work_size(idx nj, idx nc) {
     const idx nu = nc + 3;
-    return nj * nj + nj * nu + 2 * nj + 6 * nj + 12 * nu + nj * nc;
+    return nj * nj + nj * nu + 2 * nj + 6 * nj + 12 * nu + nj * nc + nu * nu;
 }
 
-/* 0, or -1 where H is singular. active (nc): d T_true / d T_measured per cable; A (3, 3): d g_base / d delta. */
-int sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, const double *active, const double *A,
-                    const double *sigma, double *D, double *cov, double *work, idx *piv) {
+/* R(q) (3, 3) of a unit quaternion (x, y, z, w): the rotation it stands for. */
+void rotation_of(const double *q, double *R) {
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, xw = x * w, yw = y * w,
+                 zw = z * w;
+    R[0] = 1 - 2 * (yy + zz); R[1] = 2 * (xy - zw); R[2] = 2 * (xz + yw);
+    R[3] = 2 * (xy + zw); R[4] = 1 - 2 * (xx + zz); R[5] = 2 * (yz - xw);
+    R[6] = 2 * (xz - yw); R[7] = 2 * (yz + xw); R[8] = 1 - 2 * (xx + yy);
+}
+
+/* 0, or -1 where H is singular. The inputs u: each cable's tension as measured (times its gain where it is not
+ * floored, noise->active), then a small world-frame rotation delta of the reported base orientation: the true
+ * one is Exp(delta) R(q_wb) Rot(v), so gravity in base_link moves by A delta with A = R_true^T [g_w]_x,
+ * g_w = (0, 0, -|g|): column 0 of A is -|g| R_true[1, :], column 1 is |g| R_true[0, :], column 2 zero.
+ * With noise->tension_variance, the covariance of u is diag(variances) and noise->orientation_covariance (or 0),
+ * and cov the tip pose's, J D Sigma_u D^T J^T made symmetric. */
+int sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, const Noise *noise,
+                    double *D, double *cov, double *work, idx *piv) {
     const idx nj = r->nj, nc = r->nc, nu = nc + 3;
     const Block b = block_at((double *)block, lay);
     double *LU = work, *M = LU + nj * nj, *rhs = M + nj * nu, *x = rhs + nj, *J = x + nj, *JD = J + 6 * nj,
-           *JDS = JD + 6 * nu, *Dt = JDS + 6 * nu;
+           *JDS = JD + 6 * nu, *Dt = JDS + 6 * nu, *S = Dt + nj * nc;
+    double R[9], Rt[9], A[9];
+    rotation_of(noise->q, R);
+    if (noise->tilt) {                                   /* R_true = R(q_wb) Rot(v) */
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                Rt[3 * i + j] = R[3 * i] * noise->tilt[j] + R[3 * i + 1] * noise->tilt[3 + j] +
+                                R[3 * i + 2] * noise->tilt[6 + j];
+        memcpy(R, Rt, sizeof R);
+    }
+    const double *g = noise->g, gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    for (int i = 0; i < 3; i++) {                        /* A = R^T [(0, 0, -1)]_x |g| */
+        A[3 * i] = -R[3 + i] * gn;
+        A[3 * i + 1] = R[i] * gn;
+        A[3 * i + 2] = 0.0 * gn;
+    }
     tension_jacobian_one(r, &b, friction, Dt);
     for (idx k = 0; k < nj; k++) {                       /* d tau / d u (nj, nu) */
-        for (idx j = 0; j < nc; j++) M[k * nu + j] = Dt[k * nc + j] * active[j];
+        for (idx j = 0; j < nc; j++) M[k * nu + j] = Dt[k * nc + j] * (noise->active ? noise->active[j] : 1.0);
         double gj[3];
         cross3(b.w + 3 * k, b.Q + 3 * k, gj);
         for (int m = 0; m < 3; m++) M[k * nu + nc + m] = -(gj[0] * A[m] + gj[1] * A[3 + m] + gj[2] * A[6 + m]);
+    }
+    const double *sigma = NULL;
+    if (cov) {                                           /* Sigma_u (nu, nu) */
+        for (idx i = 0; i < nu * nu; i++) S[i] = 0.0;
+        for (idx j = 0; j < nc; j++) S[j * nu + j] = noise->tension_variance[j];
+        if (noise->orientation_covariance)
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) S[(nc + i) * nu + nc + j] = noise->orientation_covariance[3 * i + j];
+        sigma = S;
     }
     if (lu(nj, b.H, LU, piv) != 0) return -1;
     for (idx col = 0; col < nu; col++) {                 /* D = -H^-1 d tau/d u, a column at a time */

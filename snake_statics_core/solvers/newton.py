@@ -38,12 +38,12 @@ import numpy.typing as npt
 
 from .. import native
 from ..errors import InputError
-from ..model.equations import rows_of
 from ..model.loads import Load, total_tip_load
 from ..model.params import RobotParams
-from ..native import INFO, SolveStatus
+from ..native import SolveStatus
 from .options import DEFAULT_OPTIONS, SolverOptions
 from .result import BatchSolveResult, LazyMessages, SolveResult
+from ..records import make_record
 
 __all__ = ["solve_newton", "solve_newton_batch", "is_unstable", "final_step", "LIMIT"]
 
@@ -82,11 +82,11 @@ _FAILED = {
 }
 
 
-def _message(info: FloatArray, xtol: float, max_iterations: int) -> str:
-    """The message of one sample's info row."""
-    status = SolveStatus(int(info[INFO.STATUS]))
+def _message(outcome: np.void, xtol: float, max_iterations: int) -> str:
+    """The message of one sample's outcome (a record of :data:`~snake_statics_core.native.OUTCOME`)."""
+    status = SolveStatus(int(outcome["status"]))
     if status is SolveStatus.CONVERGED:
-        return _converged_message(float(info[INFO.LAST_STEP]), xtol) + (_UNSTABLE if info[INFO.UNSTABLE] else "")
+        return _converged_message(float(outcome["last_step"]), xtol) + (_UNSTABLE if outcome["unstable"] else "")
     if status is SolveStatus.NOT_CONVERGED:
         return f"no convergence in {max_iterations} iterations: no equilibrium found"
     return _FAILED[status]
@@ -96,14 +96,14 @@ class _Messages(LazyMessages):
     """The per-sample messages of a batch, each formatted when it is read (callers of a large batch mostly read
     those of the samples that failed)."""
 
-    def __init__(self, info: FloatArray, xtol: float, max_iterations: int) -> None:
-        self._info, self._xtol, self._max_iterations = info, xtol, max_iterations
+    def __init__(self, outcomes: np.ndarray, xtol: float, max_iterations: int) -> None:
+        self._outcomes, self._xtol, self._max_iterations = outcomes, xtol, max_iterations
 
     def __len__(self) -> int:
-        return len(self._info)
+        return len(self._outcomes)
 
     def _message(self, i: int) -> str:
-        return _message(self._info[i], self._xtol, self._max_iterations)
+        return _message(self._outcomes[i], self._xtol, self._max_iterations)
 
 
 def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
@@ -156,29 +156,62 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         answer).
     """
     nj, nc = params.n_joints, params.n_cables
-    T = np.asarray(tensions, dtype=float)
-    n = T.shape[0] if T.ndim == 2 else 1
-    T = rows_of(T, (n,), n, (nc,))
-    g = rows_of(gravity, (n,), n, (3,))
-    F = total_tip_load(params.tip_force, tip_force)
-    M = total_tip_load(params.tip_moment, tip_moment)
-    F = rows_of(F, (n,), n, (3,)) if np.any(F) else None
-    M = rows_of(M, (n,), n, (3,)) if np.any(M) else None
+    T = _rows(tensions, nc)
+    n = T.shape[0]
+    g = _rows(gravity, 3, n)
+    F = None if tip_force is None and not params.tip_force_given else \
+        _loaded(total_tip_load(params.tip_force, tip_force), n)
+    M = None if tip_moment is None and not params.tip_moment_given else \
+        _loaded(total_tip_load(params.tip_moment, tip_moment), n)
     mu = params.mu if friction is None else float(friction)
     cold = theta0 is None
     theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
-    info = np.empty((n, len(INFO)))
+    outcomes = np.empty(n, dtype=native.OUTCOME)
     blocks = native.new_blocks(n, nj)
     xtol, max_iterations = options.xtol, options.iterations
-    native.solve(params.engine, T, g, F, M, mu, theta, info, blocks, cold=cold, xtol=xtol, final_step=final_step(xtol),
-                 max_iterations=max_iterations, max_backtracks=options.max_backtracks, limit=LIMIT,
-                 stable_search=options.stable_search)
-    converged = info[:, INFO.STATUS] == SolveStatus.CONVERGED
-    tips = np.full((n, 3), math.nan)
-    tips[converged] = native.fields_of(blocks, nj)["tip"][converged]
-    return BatchSolveResult(theta, converged, info[:, INFO.ITERATIONS].astype(np.int64), info[:, INFO.RESIDUAL],
-                            _Messages(info, xtol, max_iterations), "newton", info[:, INFO.UNSTABLE] != 0.0, tips,
-                            blocks, mu != 0.0, F is not None, info[:, INFO.STATUS].astype(np.int64))
+    native.solve(params.engine, T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold=cold, xtol=xtol,
+                 final_step=final_step(xtol), max_iterations=max_iterations, max_backtracks=options.max_backtracks,
+                 limit=LIMIT, stable_search=options.stable_search)
+    converged = outcomes["converged"]
+    tip = blocks[:, _TIP_SPAN[nj][0]:_TIP_SPAN[nj][1]]          # the tips the engine left, views of the blocks
+    if n == 1 and converged[0] or n > 1 and converged.all():
+        tips = tip
+    else:
+        tips = np.full((n, 3), math.nan)
+        tips[converged] = tip[converged]
+    return make_record(BatchSolveResult, {
+        "theta": theta, "converged": converged, "iterations": outcomes["iterations"], "residual": outcomes["residual"],
+        "messages": _Messages(outcomes, xtol, max_iterations), "solver": "newton", "unstable": outcomes["unstable"],
+        "tips": tips, "blocks": blocks, "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
+
+
+def _rows(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
+    """Per-row inputs (n, width) as the engine takes them (C-contiguous float64; a single row (width,) is one
+    row, or every row's where ``n`` is given)."""
+    if type(value) is np.ndarray and value.ndim == 2 and value.dtype == np.float64 and value.flags.c_contiguous \
+            and (n is None or value.shape[0] == n):
+        return value
+    v = np.asarray(value, dtype=float)
+    if v.ndim == 1:
+        v = v[None, :] if n is None else np.broadcast_to(v, (n, width))
+    return np.ascontiguousarray(v)
+
+
+def _loaded(total: FloatArray, n: int) -> FloatArray | None:
+    """A whole tip force or moment (3,) or (n, 3) as rows, None where it is zero everywhere."""
+    return _rows(total, 3, n) if np.any(total) else None
+
+
+#: where a block's tip point lies, by the robot's n_joints
+class _TipSpans(dict):
+    def __missing__(self, nj: int) -> tuple[int, int]:
+        dtype = native.block_dtype(nj)
+        start = dtype.fields["tip"][1] // 8                     # type: ignore[index]
+        self[nj] = (start, start + 3)
+        return self[nj]
+
+
+_TIP_SPAN = _TipSpans()
 
 
 def is_unstable(H: FloatArray) -> bool:

@@ -1,0 +1,89 @@
+"""The node's tension callback in-process: CPU per message of the real node, without the executor or DDS.
+
+    python benchmarks/callback.py [--messages 3000] [--outputs tip_pose|all] [--pause 0] [--repeat 3]
+
+Makes the estimator node (12-link robot) on a context of its own, marks the chosen outputs as subscribed,
+and hands its tension callback the CDR bytes of tension messages one after another (a slow sweep of the
+tensions, stamps 1 ms apart), as the executor would; prints the process CPU time per message (median of the
+repeats) and the node's own per-stage means. ``--pause`` [s] sleeps between messages (the node idles between
+messages on a robot, and this machine's processor comes back slower from a longer idle). The same script runs
+against any build of the package (the one the interpreter imports), so two builds are compared by running
+it with each environment's Python, alternately.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--messages", type=int, default=3000)
+    ap.add_argument("--outputs", default="tip_pose", choices=("tip_pose", "all"))
+    ap.add_argument("--pause", type=float, default=0.0, help="[s] between messages")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--config", default=str(ROOT / "msg_examples" / "config" / "experiment_12link.yaml"))
+    args = ap.parse_args(argv)
+    from snake_statics_core.io.config import read_parameter_file
+    from snake_statics_ros.node import SnakeStaticsNode
+    _, values = read_parameter_file(args.config)
+    values["publish_markers"] = False
+    context = Context()
+    rclpy.init(context=context, domain_id=199)
+    node = SnakeStaticsNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    wanted = {"tip_pose"} if args.outputs == "tip_pose" else {"joint_states", "tip_pose", "backbone",
+                                                              "tip_pose_with_covariance"}
+    node._subscribed = lambda now=None: frozenset(wanted)  # as if these had subscribers (no discovery here)
+    node._wanted = frozenset(wanted)
+    msg = JointState()
+    msg.name = ["cable_1", "cable_2", "cable_3", "cable_4"]
+    payloads = []
+    for i in range(args.messages):
+        s = i / args.messages
+        msg.effort = [0.98 + 2.0 * s, 0.98, 0.98 + s, 1.96 + 2.0 * (1 - s)]
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1000 + i // 1000, (i % 1000) * 1_000_000
+        payloads.append(bytes(serialize_message(msg)))
+    per_message = []
+    offset = 0
+    for _ in range(args.repeat):
+        t0 = time.process_time()
+        for data in payloads:
+            node._on_tensions(_restamped(data, offset))
+            offset += 1
+            if args.pause:
+                time.sleep(args.pause)
+        per_message.append((time.process_time() - t0) / len(payloads))
+    totals, count = node._stages
+    stages = {name: 1e6 * t / max(count, 1) for name, t in zip(("take", "validate_pair", "solve", "covariance_estimate",
+                                                                 "encode", "publish"), totals)}
+    print(f"node callback in-process, {args.messages} messages x {args.repeat}, outputs {sorted(wanted)}, pause "
+          f"{args.pause:g} s: {1e6 * statistics.median(per_message):.1f} us CPU a message (runs: "
+          + ", ".join(f"{1e6 * v:.1f}" for v in per_message) + ")")
+    print("  stages [us]: " + ", ".join(f"{k} {v:.1f}" for k, v in stages.items()))
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+    return 0
+
+
+def _restamped(data: bytes, k: int) -> bytes:
+    """The message with a stamp of its own (k ms after 1000 s), so that no repeat is a duplicate."""
+    buf = bytearray(data)
+    sec, nsec = divmod(1_000_000_000_000 + k * 1_000_000, 1_000_000_000)
+    buf[4:12] = np.array([sec], "<i4").tobytes() + np.array([nsec], "<u4").tobytes()
+    return bytes(buf)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
