@@ -73,6 +73,7 @@ class Rejection(enum.Enum):
     ORIENTATION_STALE = "orientation_stale"              #: the latest orientation before the tensions is too old
     ORIENTATION_MISSING = "orientation_missing"          #: orientations were seen, none at or before the stamp
     NO_EQUILIBRIUM = "no_equilibrium"                    #: the tensions have no equilibrium in (-pi/2, pi/2)
+    SOLVER_FAILED = "solver_failed"                      #: the solver did not settle where an equilibrium may exist
     MEASUREMENT_STAMP = "measurement_stamp"              #: a measured_* header.stamp not > 0
     MEASUREMENT_VALUES = "measurement_values"            #: not finite, or names and positions mismatched
     MEASUREMENT_NAMES = "measurement_names"              #: unknown or repeated joint names

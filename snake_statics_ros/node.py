@@ -406,7 +406,7 @@ class _EstimatorNode:
         row = self.estimator.estimate_message(msg, now, covariance="tip_pose_with_covariance" in wanted,
                                               compliance=self._compliance_due(time.monotonic()))
         if isinstance(row, TensionOutcome):
-            if row.rejection is Rejection.NO_EQUILIBRIUM:
+            if row.rejection in (Rejection.NO_EQUILIBRIUM, Rejection.SOLVER_FAILED):
                 self.get_logger().error(row.message, throttle_duration_sec=2.0)
             else:
                 self._warn(row.message)
@@ -490,7 +490,7 @@ class _EstimatorNode:
         tension message came for more than INPUT_TIMEOUT of steady time
         (``since_last_tensions``; ``input_age``, the node's clock minus the last
         stamp, keeps growing too), on an unstable equilibrium or with recent
-        rejections; ERROR when the last tension message had no equilibrium.
+        rejections; ERROR when the last tension message had no equilibrium, or the solver failed on it.
         """
         est = self.estimator
         now = self._now()
@@ -530,6 +530,9 @@ class _EstimatorNode:
             status.level, status.message = DiagnosticStatus.WARN, "waiting for tensions"
         elif last.rejection is Rejection.NO_EQUILIBRIUM:
             status.level, status.message = DiagnosticStatus.ERROR, f"no equilibrium for the last tensions: {last.message}"
+        elif last.rejection is Rejection.SOLVER_FAILED:
+            status.level = DiagnosticStatus.ERROR
+            status.message = f"the solver failed on the last tensions: {last.message}"
         elif silent is not None and silent > INPUT_TIMEOUT:
             status.level, status.message = DiagnosticStatus.WARN, f"no tensions for {silent:.1f} s"
         elif res is not None and res.unstable and last.rejection is None:

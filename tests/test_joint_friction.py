@@ -139,3 +139,61 @@ def test_the_estimators_force_estimate_refuses_joint_friction(tmp_path):
     est = Estimator(p, EstimatorSettings(measured_tip_sigma=1e-3))
     out = est.measurement(10**9, np.array([0.0, -0.1, 0.08]), None, 0.0)
     assert out.rejection is Rejection.WRENCH_JOINT_FRICTION and out.force is None
+
+
+# ---- a failure is not a missing equilibrium ------------------------------------------------------------
+
+def test_a_results_status_is_typed_and_kept_by_the_batches(experiment_robot):
+    import pickle
+    from snake_statics_core.solvers.result import BatchSolveResult, SolveResult, SolveStatus
+    p = experiment_robot
+    none = solve(p, make_load(p, [0.01, 0.0, 0.0, 0.0]))                 # the frictionless solvers' none
+    assert none.status is SolveStatus.NO_EQUILIBRIUM and _solve_ok(p).status is SolveStatus.CONVERGED
+    failed = SolveResult(none.theta, False, 3, float("nan"), "did not settle", "newton", status=SolveStatus.FAILED)
+    one, many = BatchSolveResult.of(failed), BatchSolveResult.of_many([none, failed], "newton")
+    assert one.failed.tolist() == [True] and not BatchSolveResult.of(none).failed[0]
+    assert many.failed.tolist() == [False, True] and many.status(0) is SolveStatus.NO_EQUILIBRIUM
+    assert many.sample(1).status is SolveStatus.FAILED and pickle.loads(pickle.dumps(failed)).status is SolveStatus.FAILED
+    with pytest.raises(ValueError, match="contradicts"):
+        SolveResult(none.theta, True, 3, 0.0, "?", "newton", status=SolveStatus.FAILED)
+
+
+def _solve_ok(p):
+    return solve(p, make_load(p, [0.98, 0.98, 0.98, 1.96]))
+
+
+def _failed_step(params, load, theta_prev, tau_c, **options):
+    """A joint-friction step that did not settle (a solver failure), in place of the real one."""
+    from snake_statics_core.solvers.result import SolveResult, SolveStatus
+    return SolveResult(np.asarray(theta_prev, dtype=float), False, 1, float("nan"), "the active set did not settle",
+                       "newton", status=SolveStatus.FAILED)
+
+
+def test_the_estimator_and_solve_count_a_solver_failure_apart(tmp_path, capsys, monkeypatch):
+    """A step that fails is counted as solver_failed, not no_equilibrium (the node's diagnostics and the
+    replay count these keys), and solve --input names its lines apart."""
+    from types import SimpleNamespace as NS
+    from snake_statics_core.app import estimator
+    from snake_statics_core.cli.parser import main
+    from snake_statics_core.errors import Rejection
+    from snake_statics_core.io.config import load_robot_params
+    from snake_statics_core.solvers import joint_friction
+    robot_file = _friction_robot(tmp_path)
+    p = load_robot_params(robot_file)
+    monkeypatch.setattr(estimator, "incremental_step", _failed_step)
+    monkeypatch.setattr(joint_friction, "incremental_step", _failed_step)
+    rows = [[0.98, 0.98, 0.98, 1.96], [1.5, 0.5, 1.0, 2.6], [0.01, 0.0, 0.0, 0.0]]
+    est = estimator.Estimator(p)
+    outs = [est.tension_message(NS(header=NS(stamp=NS(sec=1, nanosec=i + 1)), name=[], effort=T, position=[],
+                                   velocity=[]), 0.0) for i, T in enumerate(rows)]
+    assert outs[0].rejection is None and outs[1].rejection is Rejection.SOLVER_FAILED
+    assert "solver failed" in outs[1].message
+    assert outs[2].rejection is Rejection.NO_EQUILIBRIUM                  # at rest again: the frictionless none
+    assert est.rejections.totals["solver_failed"] == 1 and est.rejections.totals["no_equilibrium"] == 1
+    path = tmp_path / "rows.csv"
+    path.write_text("tension_1,tension_2,tension_3,tension_4\n" + "".join(",".join(map(repr, T)) + "\n" for T in rows))
+    code = main(["solve", "--config", str(robot_file), "--input", str(path), "--output", str(tmp_path / "o.csv")])
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1, err
+    assert "1 row(s) of" in err and "have no equilibrium (line(s) 4)" in err and "where the solver failed " \
+        "(line(s) 3)" in err

@@ -251,6 +251,29 @@ def test_no_equilibrium_publishes_nothing_and_reports_error(harness):
     assert _send(h, tensions_msg(T1, sec=12)) == 1
 
 
+def test_a_solver_failure_reports_error_apart_from_no_equilibrium(monkeypatch):
+    """With joint friction, a step that does not settle is an ERROR of its own, counted under solver_failed,
+    not no_equilibrium."""
+    from snake_statics_core.app import estimator
+    from .test_joint_friction import _failed_step
+    monkeypatch.setattr(estimator, "incremental_step", _failed_step)
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT, joint_friction=2e-3))
+    h.outputs = {"tip_pose": h.record(PoseStamped, "tip_pose")}
+    h.pub_t = h.publisher(JointState, "cable_tensions")
+    try:
+        h.wait_for_subscribers("cable_tensions")
+        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose") > 0)
+        assert _send(h, tensions_msg(T1, sec=11)) == 1                   # at rest: the frictionless solve
+        h.pub_t.publish(tensions_msg([1.5, 0.5, 1.0, 2.6], sec=12))
+        rejected = h.node.estimator.rejections.totals
+        assert h.spin_until(lambda: rejected.get("solver_failed", 0) == 1, timeout=3.0)
+        status = h.node.diagnostic_status()
+        assert status.level == DiagnosticStatus.ERROR and "the solver failed" in status.message
+        assert rejected.get("no_equilibrium", 0) == 0
+    finally:
+        h.close()
+
+
 def test_parameter_updates_are_validated_and_take_effect(harness):
     h = harness
     node = h.node

@@ -528,17 +528,20 @@ class Estimator:
             if out.converged[i]:
                 self._history.add(p.stamp, p.load.tensions, p.load.gravity)
                 self.counts.add("estimated", times[i])
-            else:
-                self.reject(Rejection.NO_EQUILIBRIUM, times[i])
+            else:                                          # none, or the solver failed (not counted as none)
+                self.reject(Rejection.SOLVER_FAILED if results.failed[i] else Rejection.NO_EQUILIBRIUM, times[i])
         last = n - 1
         result = single if single is not None else results.sample(last)
         if out.converged[last]:
             self._last_estimated = functools.partial(_estimated, prepared[last].stamp, results.messages, last,
                                                      prepared[last], result, out, solve_time)
         else:
-            self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
-                                       f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
-                                       f"{results.messages[last]}", prepared[last], result, solve_time=solve_time)
+            failed = bool(results.failed[last])
+            self.last = TensionOutcome(prepared[last].stamp, Rejection.SOLVER_FAILED if failed else
+                                       Rejection.NO_EQUILIBRIUM,
+                                       f"{'the solver failed' if failed else 'no equilibrium'} for tensions "
+                                       f"{prepared[last].tensions.tolist()} N: {results.messages[last]}",
+                                       prepared[last], result, solve_time=solve_time)
         return out
 
     def _covariance_one(self, prepared: Prepared, theta: FloatArray, single: SolveResult | None) -> FloatArray:

@@ -122,7 +122,7 @@ def _solve_file(args: argparse.Namespace) -> int:
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
     params = load_robot_params(args.config)
     from ..io.measured import EstimatesWriter, iter_measured_csv
-    n_rows, n_unstable, failed, source = 0, 0, [], args.input
+    n_rows, n_unstable, without, failed, source = 0, 0, [], [], args.input   # no equilibrium, the solver failed
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False)
     first = next(chunks)
@@ -156,11 +156,12 @@ def _solve_file(args: argparse.Namespace) -> int:
             n_rows += len(data)
             update(n_rows)
             n_unstable += int(np.count_nonzero(batch.unstable & batch.converged))
-            failed += [int(data.lines[i]) for i in np.flatnonzero(~batch.converged)]
-    print(f"solved {n_rows - len(failed)} of {n_rows} rows with '{args.solver}' -> {args.output}"
+            without += [int(data.lines[i]) for i in np.flatnonzero(~batch.converged & ~batch.failed)]
+            failed += [int(data.lines[i]) for i in np.flatnonzero(batch.failed)]
+    print(f"solved {n_rows - len(without) - len(failed)} of {n_rows} rows with '{args.solver}' -> {args.output}"
           + (f"; {n_unstable} on an unstable equilibrium (est_unstable)" if n_unstable else ""))
-    if failed:
-        lines = ", ".join(str(v) for v in failed[:10])
-        raise IncompleteResult(f"{len(failed)} row(s) of {source} have no equilibrium "
-                                 f"(line(s) {lines}); their estimate cells are empty")
+    if without or failed:
+        said = [f"{len(rows)} row(s) of {source} {what} (line(s) {', '.join(str(v) for v in rows[:10])})"
+                for rows, what in ((without, "have no equilibrium"), (failed, "where the solver failed")) if rows]
+        raise IncompleteResult("; ".join(said) + "; their estimate cells are empty")
     return 0

@@ -34,7 +34,7 @@ import numpy.typing as npt
 from ..model.equations import JointEquations
 from ..model.loads import Load
 from ..model.params import RobotParams
-from .result import SolveResult
+from .result import SolveResult, SolveStatus
 
 __all__ = ["incremental_step", "solve_history"]
 
@@ -69,7 +69,7 @@ def incremental_step(params: RobotParams, load: Load, theta_prev: npt.ArrayLike,
                 step = -np.linalg.solve(H, r)
             except np.linalg.LinAlgError:
                 return SolveResult(theta, False, steps, float(np.max(np.abs(r))), "singular Jacobian of the moving "
-                                   "joints", "newton", False)
+                                   "joints", "newton", False, status=SolveStatus.FAILED)
             alpha, phi0 = 1.0, float(r @ r)
             for _ in range(40):                      # backtracking on the moving joints' balance
                 cand = theta.copy()
@@ -97,7 +97,8 @@ def incremental_step(params: RobotParams, load: Load, theta_prev: npt.ArrayLike,
         residual = float(np.max(np.abs(np.where(moving, tau + tau_c * sign, 0.0)))) if nj else 0.0
         return SolveResult(theta, True, steps, residual, f"converged: {int(moving.sum())} of {nj} joints moved",
                            "newton", False)
-    return SolveResult(theta, False, steps, float("nan"), "the active set did not settle", "newton", False)
+    return SolveResult(theta, False, steps, float("nan"), "the active set did not settle", "newton", False,
+                       status=SolveStatus.FAILED)
 
 
 def solve_history(params: RobotParams, loads: list[Load], tau_c: float, *, start: npt.ArrayLike | None = None,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -12,7 +13,15 @@ from ..model.equations import JointTerms
 from ..model.kinematics import ChainFrames
 from ..records import make_record
 
-__all__ = ["SolveResult", "BatchSolveResult"]
+__all__ = ["SolveStatus", "SolveResult", "BatchSolveResult"]
+
+
+class SolveStatus(enum.Enum):
+    """How a solve ended (scipy's ``OptimizeResult.status``, named): callers branch on it, not on the message."""
+
+    CONVERGED = "converged"            #: an equilibrium, within the solver's tolerance
+    NO_EQUILIBRIUM = "no_equilibrium"  #: the solver's search ended without one (left the joints' range, no convergence)
+    FAILED = "failed"                  #: the solver stopped without settling where an equilibrium may exist: a defect
 
 
 class SolveResult:
@@ -33,7 +42,9 @@ class SolveResult:
         Name of the solver that produced the result.
     unstable : bool
         The equilibrium found is unstable (d tau/d theta has an eigenvalue
-        with a negative real part): a real robot would not rest there.
+        with a negative real part): a real robot would not rest there. With
+        joint friction, that of the joints at the friction band's edge
+        (:mod:`snake_statics_core.solvers.joint_friction`).
     jacobian : (n_joints, n_joints) or None
         d tau/d theta [N m/rad] at ``theta`` (the compiled single solve
         evaluates it at the answer), for the stability test and the
@@ -46,6 +57,9 @@ class SolveResult:
         The backbone (base origin, link centres, tip) and its poses' quaternions
         (identity, the links', the tip's) at ``theta``, as the compiled single solve
         formed them; None where the solver does not.
+    status : SolveStatus
+        CONVERGED exactly where ``converged``; otherwise NO_EQUILIBRIUM unless the
+        solver says it FAILED (default: derived from ``converged``).
 
     A solver may pass ``message`` and ``terms`` as functions of no arguments that
     form them (the compiled single solve does: its terms are views of the block it
@@ -53,7 +67,7 @@ class SolveResult:
     """
 
     __slots__ = ("theta", "converged", "iterations", "residual", "_message", "solver", "unstable", "jacobian",
-                 "_terms", "shape")
+                 "_terms", "shape", "status")
 
     theta: npt.NDArray[np.float64]
     converged: bool
@@ -63,12 +77,18 @@ class SolveResult:
     unstable: bool
     jacobian: npt.NDArray[np.float64] | None
     shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None
+    status: SolveStatus
 
     def __init__(self, theta: npt.NDArray[np.float64], converged: bool, iterations: int, residual: float,
                  message: str | Callable[[], str], solver: str, unstable: bool = False,
                  jacobian: npt.NDArray[np.float64] | None = None,
                  terms: JointTerms | Callable[[], JointTerms] | None = None,
-                 shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None) -> None:
+                 shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None,
+                 status: SolveStatus | None = None) -> None:
+        if status is None:
+            status = SolveStatus.CONVERGED if converged else SolveStatus.NO_EQUILIBRIUM
+        elif (status is SolveStatus.CONVERGED) != bool(converged):
+            raise ValueError(f"status {status.value} contradicts converged={converged!r}")
         _set(self, "theta", theta)
         _set(self, "converged", converged)
         _set(self, "iterations", iterations)
@@ -79,6 +99,7 @@ class SolveResult:
         _set(self, "jacobian", jacobian)
         _set(self, "_terms", terms)
         _set(self, "shape", shape)
+        _set(self, "status", status)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"SolveResult is immutable: cannot set {name!r}")
@@ -111,12 +132,12 @@ class SolveResult:
 
     def __reduce__(self) -> tuple[object, ...]:
         return (SolveResult, (self.theta, self.converged, self.iterations, self.residual, self.message, self.solver,
-                              self.unstable, self.jacobian, self.terms, self.shape))
+                              self.unstable, self.jacobian, self.terms, self.shape, self.status))
 
     def __repr__(self) -> str:
         return (f"SolveResult(theta={self.theta!r}, converged={self.converged!r}, iterations={self.iterations!r}, "
                 f"residual={self.residual!r}, message={self.message!r}, solver={self.solver!r}, "
-                f"unstable={self.unstable!r})")
+                f"unstable={self.unstable!r}, status={self.status!r})")
 
 
 _set = object.__setattr__
@@ -179,6 +200,8 @@ class BatchSolveResult:
     unstable : (n_samples,) bool, converged to an unstable equilibrium
     tips : (n_samples, 3) [m] or None, the tip point where converged (NaN elsewhere), as the solver
         computed it for the last residual; None where the solver does not keep it
+    failed : (n_samples,) bool, the solver FAILED there (:class:`SolveStatus`); a row neither converged nor
+        failed has no equilibrium (default: none failed)
     """
 
     theta: npt.NDArray[np.float64]
@@ -189,10 +212,18 @@ class BatchSolveResult:
     solver: str
     unstable: npt.NDArray[np.bool_] | None = None
     tips: npt.NDArray[np.float64] | None = None
+    failed: npt.NDArray[np.bool_] | None = None
 
     def __post_init__(self) -> None:
         if self.unstable is None:
             object.__setattr__(self, "unstable", np.zeros(len(self.converged), dtype=bool))
+        if self.failed is None:
+            object.__setattr__(self, "failed", np.zeros(len(self.converged), dtype=bool))
+
+    def status(self, i: int) -> SolveStatus:
+        """How sample ``i``'s solve ended."""
+        return SolveStatus.CONVERGED if self.converged[i] else \
+            SolveStatus.FAILED if self.failed[i] else SolveStatus.NO_EQUILIBRIUM
 
     def __len__(self) -> int:
         return int(self.theta.shape[0])
@@ -204,7 +235,7 @@ class BatchSolveResult:
                                  "iterations": np.array([result.iterations], dtype=np.int64),
                                  "residual": np.array([result.residual]), "messages": _OneMessage(result),
                                  "solver": result.solver, "unstable": _ONE_FLAG[bool(result.unstable)],
-                                 "tips": None})
+                                 "tips": None, "failed": _ONE_FLAG[result.status is SolveStatus.FAILED]})
 
     @classmethod
     def of_many(cls, results: Sequence[SolveResult], solver: str) -> "BatchSolveResult":
@@ -212,9 +243,11 @@ class BatchSolveResult:
         return cls(np.array([r.theta for r in results]), np.array([r.converged for r in results], dtype=bool),
                    np.array([r.iterations for r in results], dtype=np.int64),
                    np.array([r.residual for r in results], dtype=float), tuple(r.message for r in results), solver,
-                   np.array([r.unstable for r in results], dtype=bool))
+                   np.array([r.unstable for r in results], dtype=bool), None,
+                   np.array([r.status is SolveStatus.FAILED for r in results], dtype=bool))
 
     def sample(self, i: int) -> SolveResult:
         """Result of sample ``i`` as a :class:`SolveResult`."""
         return SolveResult(self.theta[i].copy(), bool(self.converged[i]), int(self.iterations[i]),
-                           float(self.residual[i]), self.messages[i], self.solver, bool(self.unstable[i]))
+                           float(self.residual[i]), self.messages[i], self.solver, bool(self.unstable[i]),
+                           status=self.status(i))
