@@ -1,19 +1,43 @@
-"""Coulomb friction in the rolling joints: the incremental step against an independent solution."""
+"""Coulomb friction in the rolling joints: the incremental step against independent solutions.
+
+Independent checks: scipy's L-BFGS-B minimises the friction-regularised potential from theta_prev (split
+variables, the joints' range as bounds) and scipy's root finishes the moving joints' balance it identifies;
+without a potential, every active set of a small robot is enumerated and solved by scipy's root; the band
+conditions are checked with the paper's wrench balance (tests/wrench_balance.py).
+"""
 
 from __future__ import annotations
 
+import functools
+import itertools
+import math
+
 import numpy as np
 import pytest
-from scipy.optimize import minimize
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import minimize, root
 
-from snake_statics_core import make_load, solve
+from snake_statics_core import Load, gravity_in_base, make_load, solve
 from snake_statics_core.model.equations import JointEquations
-from snake_statics_core.model.loads import potential_energy
-from snake_statics_core.solvers.joint_friction import incremental_step, solve_history
+from snake_statics_core.model.loads import potential_energy, torque_scale
+from snake_statics_core.solvers import joint_friction
+from snake_statics_core.solvers.joint_friction import (RTOL, band_violation, held_unstable, history_step,
+                                                       incremental_step, solve_history)
+from snake_statics_core.solvers.result import BatchSolveResult, SolveStatus
+
+from .conftest import config
+from .test_properties import quaternions, robots, tension_sets
+from .wrench_balance import joint_axis_moments
+
+HALF_PI = math.pi / 2
 
 
-def _oracle(params, load, prev, tau_c):
-    """argmin V(prev + u - v) + tau_c sum(u + v) over u, v >= 0, by L-BFGS-B with the exact gradient (tau)."""
+def friction_oracle(params, load, prev, tau_c):
+    """(theta, polished): argmin V(prev + u - v) + tau_c sum(u + v) over u, v >= 0 with theta in [-pi/2, pi/2],
+    by L-BFGS-B from theta_prev with the exact gradient (tau); then, where its stuck joints (|x| <= 1e-6) and
+    moving ones are clear, the moving joints' balance tau_j + tau_c sign(x_j) = 0 solved by scipy's root
+    (polished True: to about 1e-12 rad; False: L-BFGS-B's own answer, to about 1e-6)."""
     nj = prev.size
     eq = JointEquations.from_load(params, load)
 
@@ -23,9 +47,48 @@ def _oracle(params, load, prev, tau_c):
         return (float(potential_energy(params, load, theta)) + tau_c * z.sum(),
                 np.concatenate([tau + tau_c, -tau + tau_c]))
 
-    res = minimize(f, np.zeros(2 * nj), jac=True, method="L-BFGS-B", bounds=[(0.0, 0.6)] * (2 * nj),
+    bounds = [(0.0, HALF_PI - a) for a in prev] + [(0.0, HALF_PI + a) for a in prev]
+    res = minimize(f, np.zeros(2 * nj), jac=True, method="L-BFGS-B", bounds=bounds,
                    options={"ftol": 1e-15, "gtol": 1e-13, "maxiter": 20000, "maxcor": 50})
-    return prev + res.x[:nj] - res.x[nj:]
+    theta = prev + res.x[:nj] - res.x[nj:]
+    moving = np.abs(theta - prev) > 1e-6
+    if not moving.any():
+        return prev.copy(), True
+    if np.any(np.abs(theta) >= HALF_PI - 1e-9):                       # on the joints' limit: as it is
+        return theta, False
+    sign = np.sign(theta - prev)[moving]
+
+    def balance(y):
+        th = prev.copy()
+        th[moving] = y
+        return eq.residual(th).tau[moving] + tau_c * sign
+
+    sol = root(balance, theta[moving], method="hybr", options={"xtol": 1e-13})
+    polished = prev.copy()
+    polished[moving] = sol.x
+    tau = eq.residual(polished).tau
+    ok = (np.abs(balance(sol.x)).max() < 1e-13 and np.all(np.sign(polished - prev)[moving] == sign)
+          and np.all(np.abs(tau[~moving]) <= tau_c * (1 + 1e-9)) and np.abs(polished - theta).max() < 1e-4)
+    return (polished, True) if ok else (theta, False)
+
+
+def _assert_in_band(params, load, prev, theta, tau_c, atol=1e-10, independent=True):
+    """The band conditions at ``theta``: by the paper's wrench balance (independent of the joint residual),
+    or (``independent`` False, a hundred times faster) by the joint residual."""
+    tau = joint_axis_moments(params, load, theta) if independent else \
+        JointEquations.from_load(params, load).residual(theta).tau
+    stuck = theta == prev
+    assert np.all(np.abs(tau[stuck]) <= tau_c + atol), (tau[stuck], tau_c)
+    np.testing.assert_allclose(tau[~stuck], -tau_c * np.sign(theta - prev)[~stuck], rtol=0.0, atol=atol)
+
+
+def random_rows(params, n, seed, tensions=(0.1, 2.0)):
+    """n random tension sets [N] (uniform) and base orientations (uniform on the sphere): each row a jump."""
+    rng = np.random.default_rng(seed)
+    T = rng.uniform(*tensions, (n, params.n_cables))
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return T, gravity_in_base(q, params.gravity)
 
 
 def _prev(params, T):
@@ -44,8 +107,9 @@ def test_the_incremental_step_equals_an_independent_minimisation(experiment_robo
     load = make_load(p, T_to)
     res = incremental_step(p, load, prev, tau_c)
     assert res.converged, res.message
-    expected = _oracle(p, load, prev, tau_c)
-    np.testing.assert_allclose(res.theta, expected, atol=2e-6)
+    expected, polished = friction_oracle(p, load, prev, tau_c)
+    assert polished
+    np.testing.assert_allclose(res.theta, expected, rtol=0.0, atol=1e-9)
     tau = JointEquations.from_load(p, load).residual(res.theta).tau
     stuck = np.isclose(res.theta, prev, rtol=0.0, atol=1e-14)
     assert np.all(np.abs(tau[stuck]) <= tau_c * (1 + 1e-9))           # inside the band
@@ -141,14 +205,134 @@ def test_the_estimators_force_estimate_refuses_joint_friction(tmp_path):
     assert out.rejection is Rejection.WRENCH_JOINT_FRICTION and out.force is None
 
 
+# ---- the step's termination (a random history where the old active set cycled) -------------------------
+
+def test_a_random_history_settles_where_the_old_active_set_cycled(experiment_robot):
+    """300 random rows (tensions 0.1-2 N, any orientation) as one history with 2 mN m: every row with a stable
+    frictionless equilibrium reaches a state, equal to the independent minimiser's from its theta_prev and
+    in the band (by the wrench balance on every 10th row and the rows below); a row without one is
+    NO_EQUILIBRIUM with the minimiser on the limit. (The active set of the code before cycled on rows 93,
+    151, 165 and 290 of this history, 'the active set did not settle', reported as no equilibrium.)"""
+    p, tau_c = experiment_robot, 2e-3
+    cycled = {93, 151, 165, 290}
+    T, g = random_rows(p, 300, seed=9)
+    prev, reached = None, 0
+    for i in range(len(T)):
+        load = Load(T[i], g[i])
+        res = history_step(p, load, prev, tau_c)
+        if prev is not None:
+            cold = solve(p, load)
+            if cold.converged and not cold.unstable:
+                assert res.status is SolveStatus.CONVERGED, (i, res.message)
+            expected, polished = friction_oracle(p, load, prev, tau_c)
+            if res.converged:
+                reached += 1
+                np.testing.assert_allclose(res.theta, expected, rtol=0.0, atol=1e-9 if polished else 1e-5,
+                                           err_msg=f"row {i}")
+                _assert_in_band(p, load, prev, res.theta, tau_c, independent=i in cycled or i % 10 == 0)
+            else:
+                assert res.status is SolveStatus.NO_EQUILIBRIUM, (i, res.message)
+                assert np.any(np.abs(expected) >= HALF_PI - 1e-9), i               # it falls to the stops too
+        prev = res.theta if res.converged else None
+    assert reached >= 290
+
+
+def test_without_a_potential_the_step_is_one_of_the_enumerated_solutions():
+    """Cable friction and a tip moment (no potential) on the 6-link robot (5 joints): every active set (each
+    joint stuck, moving forward or back: 3^5) solved by scipy's root from theta_prev; the step's state is one
+    of the consistent solutions found, and in the band by the wrench balance."""
+    from dataclasses import replace
+    from snake_statics_core.io import load_robot_params
+    p = replace(load_robot_params(config("sim_spatial_steel")), mu=0.1)
+    tau_c = 2e-3
+    rng = np.random.default_rng(4)
+    checked = 0
+    for _ in range(6):
+        T0, T1 = rng.uniform(0.5, 6.0, (2, 4))
+        q = rng.normal(size=4)
+        g = gravity_in_base(q / np.linalg.norm(q), p.gravity)
+        moment = rng.normal(size=3) * 2e-3
+        prev = solve(p, Load(T0, g, p.mu)).theta
+        load = Load(T1, g, p.mu, None, moment)
+        res = incremental_step(p, load, prev, tau_c)
+        assert res.converged, res.message
+        _assert_in_band(p, load, prev, res.theta, tau_c)
+        eq = JointEquations.from_load(p, load)
+        found = []
+        for pattern in itertools.product((0, 1, -1), repeat=p.n_joints):
+            s = np.array(pattern, dtype=float)
+            moving = s != 0
+            if not moving.any():
+                if np.all(np.abs(eq.residual(prev).tau) <= tau_c):
+                    found.append(prev.copy())
+                continue
+
+            def balance(y, moving=moving, s=s):
+                th = prev.copy()
+                th[moving] = y
+                return eq.residual(th).tau[moving] + tau_c * s[moving]
+
+            for a in (0.02, 0.2, 0.6):
+                sol = root(balance, (prev + a * s)[moving], method="hybr", options={"xtol": 1e-13})
+                th = prev.copy()
+                th[moving] = sol.x
+                if (np.abs(balance(sol.x)).max() < 1e-12 and np.all(np.abs(th) < HALF_PI)
+                        and np.all(np.sign(th - prev)[moving] == s[moving])
+                        and np.all(np.abs(eq.residual(th).tau[~moving]) <= tau_c)):
+                    found.append(th)
+        assert found
+        assert min(np.abs(th - res.theta).max() for th in found) < 1e-9
+        checked += 1
+    assert checked == 6
+
+
+def test_without_a_potential_a_random_history_settles(experiment_robot):
+    """Cable friction mu = 0.2 and random tip moments (no potential): 150 random rows as one history, every
+    row with a stable frictionless equilibrium reaches a state in the band (the wrench balance)."""
+    from dataclasses import replace
+    p, tau_c = replace(experiment_robot, mu=0.2), 2e-3
+    T, g = random_rows(p, 150, seed=4, tensions=(0.0, 3.0))
+    moments = np.random.default_rng(5).normal(size=(len(T), 3)) * 0.01
+    prev = None
+    for i in range(len(T)):
+        load = Load(T[i], g[i], p.mu, None, moments[i])
+        res = history_step(p, load, prev, tau_c)
+        if prev is not None and res.converged:
+            _assert_in_band(p, load, prev, res.theta, tau_c, independent=i % 10 == 0)
+        elif prev is not None:
+            cold = solve(p, load)
+            assert not (cold.converged and not cold.unstable), (i, res.message)
+            assert res.status is SolveStatus.NO_EQUILIBRIUM, (i, res.message)
+        prev = res.theta if res.converged else None
+
+
+def test_a_robot_that_falls_to_its_joint_stops_has_no_equilibrium(experiment_robot):
+    """Almost no tension (the frictionless model has no equilibrium): the step from a bent state descends to
+    the joints' limit, NO_EQUILIBRIUM (not FAILED), where the independent minimiser ends too."""
+    p = experiment_robot
+    prev = _prev(p, [0.98, 0.98, 0.98, 1.96])
+    load = make_load(p, [0.01, 0.0, 0.0, 0.0])
+    res = incremental_step(p, load, prev, 2e-3)
+    assert res.status is SolveStatus.NO_EQUILIBRIUM and not res.converged
+    assert "limit" in res.message and np.any(np.abs(res.theta) >= HALF_PI - 1e-12)
+    expected, _ = friction_oracle(p, load, prev, 2e-3)
+    assert np.any(np.abs(expected) >= HALF_PI - 1e-9)
+
+
 # ---- a failure is not a missing equilibrium ------------------------------------------------------------
+
+def failing(monkeypatch):
+    """Every incremental step cut to one iteration: a step that does not settle (a solver failure)."""
+    monkeypatch.setattr(joint_friction, "incremental_step",
+                        functools.partial(joint_friction.incremental_step, max_iterations=1))
+
 
 def test_a_results_status_is_typed_and_kept_by_the_batches(experiment_robot):
     import pickle
-    from snake_statics_core.solvers.result import BatchSolveResult, SolveResult, SolveStatus
+    from snake_statics_core.solvers.result import SolveResult
     p = experiment_robot
     none = solve(p, make_load(p, [0.01, 0.0, 0.0, 0.0]))                 # the frictionless solvers' none
-    assert none.status is SolveStatus.NO_EQUILIBRIUM and _solve_ok(p).status is SolveStatus.CONVERGED
+    assert none.status is SolveStatus.NO_EQUILIBRIUM and _prev_result(p).status is SolveStatus.CONVERGED
     failed = SolveResult(none.theta, False, 3, float("nan"), "did not settle", "newton", status=SolveStatus.FAILED)
     one, many = BatchSolveResult.of(failed), BatchSolveResult.of_many([none, failed], "newton")
     assert one.failed.tolist() == [True] and not BatchSolveResult.of(none).failed[0]
@@ -158,32 +342,30 @@ def test_a_results_status_is_typed_and_kept_by_the_batches(experiment_robot):
         SolveResult(none.theta, True, 3, 0.0, "?", "newton", status=SolveStatus.FAILED)
 
 
-def _solve_ok(p):
+def _prev_result(p):
     return solve(p, make_load(p, [0.98, 0.98, 0.98, 1.96]))
 
 
-def _failed_step(params, load, theta_prev, tau_c, **options):
-    """A joint-friction step that did not settle (a solver failure), in place of the real one."""
-    from snake_statics_core.solvers.result import SolveResult, SolveStatus
-    return SolveResult(np.asarray(theta_prev, dtype=float), False, 1, float("nan"), "the active set did not settle",
-                       "newton", status=SolveStatus.FAILED)
+def test_a_step_cut_short_is_a_failure_not_a_missing_equilibrium(experiment_robot):
+    p = experiment_robot
+    res = incremental_step(p, make_load(p, [1.5, 0.5, 1.0, 2.6]), _prev_result(p).theta, 2e-3, max_iterations=1)
+    assert res.status is SolveStatus.FAILED and not res.converged and "solver failure" in res.message
+    assert BatchSolveResult.of(res).failed[0]
 
 
 def test_the_estimator_and_solve_count_a_solver_failure_apart(tmp_path, capsys, monkeypatch):
     """A step that fails is counted as solver_failed, not no_equilibrium (the node's diagnostics and the
     replay count these keys), and solve --input names its lines apart."""
     from types import SimpleNamespace as NS
-    from snake_statics_core.app import estimator
+    from snake_statics_core.app.estimator import Estimator
     from snake_statics_core.cli.parser import main
     from snake_statics_core.errors import Rejection
     from snake_statics_core.io.config import load_robot_params
-    from snake_statics_core.solvers import joint_friction
     robot_file = _friction_robot(tmp_path)
     p = load_robot_params(robot_file)
-    monkeypatch.setattr(estimator, "incremental_step", _failed_step)
-    monkeypatch.setattr(joint_friction, "incremental_step", _failed_step)
+    failing(monkeypatch)
     rows = [[0.98, 0.98, 0.98, 1.96], [1.5, 0.5, 1.0, 2.6], [0.01, 0.0, 0.0, 0.0]]
-    est = estimator.Estimator(p)
+    est = Estimator(p)
     outs = [est.tension_message(NS(header=NS(stamp=NS(sec=1, nanosec=i + 1)), name=[], effort=T, position=[],
                                    velocity=[]), 0.0) for i, T in enumerate(rows)]
     assert outs[0].rejection is None and outs[1].rejection is Rejection.SOLVER_FAILED
@@ -197,3 +379,96 @@ def test_the_estimator_and_solve_count_a_solver_failure_apart(tmp_path, capsys, 
     assert code == 1 and err.count("\n") == 1, err
     assert "1 row(s) of" in err and "have no equilibrium (line(s) 4)" in err and "where the solver failed " \
         "(line(s) 3)" in err
+
+
+# ---- stability of a state held by friction -----------------------------------------------------------
+
+def test_a_state_held_by_friction_is_flagged_the_same_in_every_row(tmp_path, capsys):
+    """The straight robot upright under equal tensions is an unstable frictionless equilibrium. With 2 mN m of
+    joint friction the band holds it: stable at rest (row 1) and after a step that moves nothing (row 2).
+    With friction within the band's tolerance of 0 it is unstable in both rows. (The code before: unstable in
+    row 1, the frictionless solver's flag, and never in a later row.)"""
+    import csv
+    from snake_statics_core.cli.parser import main
+    from snake_statics_core.io.config import load_robot_params
+    for tau_c, unstable in ((2e-3, False), (1e-16, True)):
+        robot_file = _friction_robot(tmp_path, tau_c)
+        p = load_robot_params(robot_file)
+        load = make_load(p, [1.0, 1.0, 1.0, 1.0])
+        assert solve(p, load).unstable                                   # without friction
+        assert tau_c > RTOL * torque_scale(p, load) or unstable
+        history = solve_history(p, [load, load], tau_c)
+        assert [r.unstable for r in history] == [unstable, unstable], [r.message for r in history]
+        np.testing.assert_array_equal(history[1].theta, history[0].theta)
+        rows = tmp_path / "same.csv"
+        rows.write_text("stamp,tension_1,tension_2,tension_3,tension_4\n1,1,1,1,1\n2,1,1,1,1\n")
+        out = tmp_path / f"o{tau_c}.csv"
+        assert main(["solve", "--config", str(robot_file), "--input", str(rows), "--output", str(out)]) == 0
+        capsys.readouterr()
+        flags = [r["est_unstable"] for r in csv.DictReader(open(out))]
+        assert flags == [str(unstable).lower()] * 2
+
+
+def test_the_stability_rule_reads_the_joints_at_the_bands_edge(experiment_robot):
+    """held_unstable: a joint strictly inside its band is held; the joints at its edge (every joint that
+    moved) need a reduced d tau/d theta without negative eigenvalues."""
+    p = experiment_robot
+    load = make_load(p, [1.0, 1.0, 1.0, 1.0])
+    cold = solve(p, load)
+    eq = JointEquations.from_load(p, load)
+    terms = eq.residual(cold.theta)
+    H = eq.jacobian(terms, cold.theta)
+    still = np.zeros(p.n_joints)
+    assert not held_unstable(H, still, terms.tau, 2e-3, 1e-12)            # every joint held
+    assert held_unstable(H, still, terms.tau, 0.0, 1e-12)                 # no band: the frictionless rule
+    assert held_unstable(H, np.full(p.n_joints, 1e-3), terms.tau, 2e-3, 1e-12)   # all moved: at the edge
+    w, V = np.linalg.eigh(H)
+    falling = np.abs(V[:, 0]) > 0.2                                       # the joints of the falling mode
+    assert held_unstable(H, np.where(falling, 1e-3, 0.0), terms.tau, 2e-3, 1e-12)
+    assert not held_unstable(H, np.where(falling, 0.0, 1e-3), terms.tau, 2e-3, 1e-12) or \
+        np.linalg.eigvalsh(H[np.ix_(~falling, ~falling)])[0] < 0
+
+
+def test_repeating_a_sample_keeps_the_state_and_its_flag(experiment_robot):
+    """A sample repeated (the same load again) moves no joint and keeps the state's flag, row after row."""
+    p, tau_c = experiment_robot, 2e-3
+    T, g = random_rows(p, 60, seed=12)
+    prev = None
+    for i in range(len(T)):
+        load = Load(T[i], g[i])
+        res = history_step(p, load, prev, tau_c)
+        if res.converged:
+            again = history_step(p, load, res.theta, tau_c)
+            assert again.converged and again.message.startswith("converged: 0 of"), again.message
+            np.testing.assert_array_equal(again.theta, res.theta)
+            assert again.unstable == res.unstable, i
+            assert float(band_violation(np.zeros(p.n_joints), again.terms.tau, tau_c).max()) <= \
+                RTOL * torque_scale(p, load)
+        prev = res.theta if res.converged else None
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(robots(), tension_sets, tension_sets, quaternions, st.floats(0.0, 5e-3),
+       st.one_of(st.just(None), st.tuples(st.floats(0.0, 0.3), st.lists(st.floats(-0.01, 0.01), min_size=3,
+                                                                         max_size=3))))
+def test_the_step_reaches_a_state_in_the_band_or_the_joint_stops(params, T0, T1, q, tau_c, no_potential):
+    """Any robot, any two loads, any friction: from the first load's equilibrium the step's state is in the
+    band by the wrench balance, or NO_EQUILIBRIUM on the joints' limit; with a potential it never fails
+    (without one, cable friction mu [1/rad] and a tip moment [N m] drawn, a failure is reported as such)."""
+    from dataclasses import replace
+    moment = None
+    if no_potential is not None:
+        params, moment = replace(params, mu=no_potential[0]), no_potential[1]
+    first = solve(params, make_load(params, T0, q))
+    if not first.converged:
+        return
+    load = make_load(params, T1, q, tip_moment=moment)
+    res = incremental_step(params, load, first.theta, tau_c)
+    if no_potential is None:
+        assert res.status is not SolveStatus.FAILED, res.message
+    if res.converged:
+        _assert_in_band(params, load, first.theta, res.theta, tau_c, atol=1e-9 * torque_scale(params, load))
+    elif res.status is SolveStatus.NO_EQUILIBRIUM:
+        assert np.any(np.abs(res.theta) >= HALF_PI - 1e-12)
+    else:
+        assert "did not settle" in res.message

@@ -252,11 +252,10 @@ def test_no_equilibrium_publishes_nothing_and_reports_error(harness):
 
 
 def test_a_solver_failure_reports_error_apart_from_no_equilibrium(monkeypatch):
-    """With joint friction, a step that does not settle is an ERROR of its own, counted under solver_failed,
-    not no_equilibrium."""
-    from snake_statics_core.app import estimator
-    from .test_joint_friction import _failed_step
-    monkeypatch.setattr(estimator, "incremental_step", _failed_step)
+    """With joint friction, a step that does not settle (cut to one iteration here) is an ERROR of its own,
+    counted under solver_failed, not no_equilibrium."""
+    from .test_joint_friction import failing
+    failing(monkeypatch)
     h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT, joint_friction=2e-3))
     h.outputs = {"tip_pose": h.record(PoseStamped, "tip_pose")}
     h.pub_t = h.publisher(JointState, "cable_tensions")

@@ -66,7 +66,7 @@ from ..model.params import RobotParams
 from ..records import make_record
 from ..solvers import SOLVERS, BatchSolveResult, SolveResult, solve, solve_batch, solve_newton
 from ..solvers.newton import NewtonSampler
-from ..solvers.joint_friction import incremental_step
+from ..solvers.joint_friction import history_step
 from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -632,8 +632,10 @@ class Estimator:
         tau_c = self.params.joint_friction
         if prepared.reset:                                 # time went back: the robot starts at rest again
             self._state = None
-        if tau_c > 0.0 and self._state is not None:        # joint friction: from the state before (hysteresis)
-            res = incremental_step(self.params, prepared.load, self._state, tau_c)
+        if tau_c > 0.0:                                    # joint friction: from the state before (hysteresis),
+                                                           # or at rest (the first, or after a time jump)
+            res = history_step(self.params, prepared.load, self._state, tau_c, solver=cfg.solver,
+                               **self._solver_options)
         elif cfg.solver == "newton":
             res = solve_newton(self.params, prepared.load, terms=terms, **self._solver_options)
         else:
