@@ -63,7 +63,7 @@ from ..model.loads import Load, base_gravity, load_in_base, true_tensions
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..records import make_record
-from ..solvers import SOLVERS, BatchSolveResult, SolverOptions, solve_sequence
+from ..solvers import SOLVERS, BatchSolveResult, SolverOptions, SolveStatus, solve_sequence
 from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -537,11 +537,17 @@ class Estimator:
             if converged[i]:
                 history.add(p.stamp, p.load.tensions, p.load.gravity)
                 self.counts.add("estimated", times[i])
-            else:
-                self.reject(Rejection.NO_EQUILIBRIUM, times[i])
+            else:                                          # none, or the solver failed (not counted as none)
+                self.reject(Rejection.SOLVER_FAILED if results.status[i] == SolveStatus.FAILED
+                            else Rejection.NO_EQUILIBRIUM, times[i])
         last = n - 1
         if converged[last]:
             self._last_estimated = functools.partial(_estimated, prepared[last], results, last, out, solve_time)
+        elif results.status[last] == SolveStatus.FAILED:
+            self.last = TensionOutcome(prepared[last].stamp, Rejection.SOLVER_FAILED,
+                                       f"the solver failed on tensions {prepared[last].tensions.tolist()} N: "
+                                       f"{results.messages[last]}", prepared[last], results.sample(last),
+                                       solve_time=solve_time)
         else:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "

@@ -19,7 +19,7 @@ import numpy.typing as npt
 from ..model.params import RobotParams
 from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
-from .joint_friction import incremental_step
+from .joint_friction import history_step, incremental_step
 from .newton import is_unstable, solve_newton, solve_newton_batch
 from .options import DEFAULT_OPTIONS, DEFAULT_SOLVER, SOLVERS, SolverOptions, SolveStatus
 from .result import BatchSolveResult, SolveResult
@@ -41,6 +41,7 @@ __all__ = [
     "solve_newton_batch",
     "is_unstable",
     "incremental_step",
+    "history_step",
     "SolveResult",
     "BatchSolveResult",
     "BATCH_ROWS",
@@ -134,7 +135,7 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
 
     Without joint friction every sample is solved from the cold start (or from its row of ``theta0``), batched
     (:func:`solve_batch`; the state is None). With ``joint_friction`` > 0 the samples are one quasi-static history: each is reached from the state
-    before it (:func:`~snake_statics_core.solvers.joint_friction.incremental_step`), the first from ``state`` (the
+    before it (:func:`~snake_statics_core.solvers.joint_friction.history_step`), the first from ``state`` (the
     history's state before it) or, where there is none, at rest at its equilibrium without joint friction; a
     sample whose ``resets`` entry is True (time went back) and a sample after one without a state start at rest
     again.
@@ -152,7 +153,7 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
         load = Load(T[i], g[i], params.mu, None if F is None else F[i])
         if resets is not None and resets[i]:
             prev = None
-        res = solve(params, load, options) if prev is None else incremental_step(params, load, prev, tau_c)
+        res = history_step(params, load, prev, tau_c, options)
         results.append(res)
         prev = res.theta.copy() if res.converged else None
     return BatchSolveResult.of_many(results, options.solver), prev

@@ -205,6 +205,12 @@ class BatchSolveResult:
     def __len__(self) -> int:
         return int(self.theta.shape[0])
 
+    @property
+    def failed(self) -> npt.NDArray[np.bool_]:
+        """(n_samples,) bool: the solver FAILED there (did not settle where an equilibrium may exist); a row
+        neither converged nor failed has no equilibrium."""
+        return np.asarray(self.status) == SolveStatus.FAILED
+
     def terms(self, rows: npt.NDArray[np.intp] | slice | None = None) -> JointTerms | None:
         """The equations' terms (with H) at the answers of ``rows`` (None: every row), as the engine's solve left
         them; None where the solver keeps no blocks."""
