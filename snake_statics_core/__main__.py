@@ -4,4 +4,5 @@ import sys
 
 from .cli.parser import main
 
-sys.exit(main())
+if __name__ == "__main__":          # a process multiprocessing spawns imports the parent's main module: define only
+    sys.exit(main())

@@ -637,3 +637,13 @@ def test_the_csv_reader_keeps_line_numbers_across_blank_rows_batches_and_chunks(
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(DataFormatError, match=r"rows\.csv:151: column 'tension_2'"):
         list(measured.iter_measured_csv(path, n_cables=4, n_joints=11, require_measurement=False, chunk_rows=16))
+
+
+def test_the_entry_points_only_define_their_command_when_a_spawned_process_imports_them():
+    """multiprocessing's spawn (a local Dask cluster's workers) runs the parent's main module as __mp_main__:
+    the executables and ``python -m snake_statics_core`` ran their command again there, and each worker of
+    ``replay --out-dir`` started a dataset replay of its own."""
+    import runpy
+    for script in sorted((ROOT / "bin").iterdir()):
+        runpy.run_path(str(script), run_name="__mp_main__")          # returns: nothing ran (no SystemExit)
+    runpy.run_module("snake_statics_core.__main__", run_name="__mp_main__")
