@@ -56,3 +56,17 @@ def test_diagnose_and_estimate_force_show_a_bar_on_a_terminal(tmp_path, monkeypa
         monkeypatch.undo()
         shown = terminal.getvalue()
         assert all(w in shown for w in words), shown
+
+
+def test_the_replay_bar_counts_the_recordings_messages_of_their_total(tmp_path, monkeypatch):
+    """The bar moved by the messages written (inputs and outputs: 4,687) against the recording's 1,087, then
+    set its total to whatever it had reached: now it counts the input messages copied, of all of them."""
+    from snake_statics_core.cli.parser import main
+    from .conftest import ROOT
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    code = main(["replay", str(ROOT / "msg_examples" / "recordings" / "sweep_ground"), "--config",
+                 str(config("experiment_12link")), "--out", str(tmp_path / "o")])
+    assert code == 0
+    shown = terminal.getvalue()
+    assert "1.09k/1.09k" in shown and "4.69k" not in shown, shown

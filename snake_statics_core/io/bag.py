@@ -211,8 +211,10 @@ def write_recording(in_path: str | Path, out_path: str | Path, topics: list[tupl
     memory. An output message is written right after the input message
     recorded at the same time (the one it answers). Input messages on a
     topic of ``replace`` are not copied (earlier outputs of the same kind,
-    e.g. a recording of a live node). Returns the messages written and the
-    topics replaced that the input held.
+    e.g. a recording of a live node). ``progress(done, total)`` counts the
+    input messages copied, of all those to copy (the last call: every one
+    copied). Returns the messages written and the topics replaced that the
+    input held.
     """
     ts = jazzy_typestore()
     with atomic_directory(out_path) as tmp:
@@ -240,7 +242,9 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tup
                     topic, msgtype = topics[index]
                     outs[index] = writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=(_qos(),))
                 return outs[index]
-            total = reader.message_count
+            copying = [c for c in reader.connections if c.id in conns]
+            total = sum(c.msgcount for c in copying)   # progress counts the input messages copied, of these
+            copied = 0
             pending = next(outputs, None)
 
             def flush(until: int, inclusive: bool) -> int:
@@ -252,18 +256,18 @@ def _write_recording(ts: Any, in_path: str | Path, writer: Any, topics: list[tup
                     pending = next(outputs, None)
                 return count
 
-            for conn, log_time, raw in reader.messages(connections=[c for c in reader.connections
-                                                                     if c.id in conns]):
+            for conn, log_time, raw in reader.messages(connections=copying):
                 written += flush(log_time, False)
                 writer.write(conns[conn.id], log_time, raw)
                 written += 1 + flush(log_time, True)
-                if progress is not None and written % 4096 < 4:
-                    progress(written, total)
+                copied += 1
+                if progress is not None and copied % 1024 == 0:
+                    progress(copied, total)
             written += flush(2**63 - 1, True)
     finally:
         reader.close()
     if progress is not None:
-        progress(written, written)
+        progress(copied, copied)
     return written, replaced
 
 
