@@ -647,3 +647,54 @@ def test_the_entry_points_only_define_their_command_when_a_spawned_process_impor
     for script in sorted((ROOT / "bin").iterdir()):
         runpy.run_path(str(script), run_name="__mp_main__")          # returns: nothing ran (no SystemExit)
     runpy.run_module("snake_statics_core.__main__", run_name="__mp_main__")
+
+
+def test_each_thread_keeps_its_own_output_group():
+    """A worker process runs tasks in threads: one task's outputs went into another's group, so a task that
+    failed after another had finished had its outputs put in place anyway. Each thread's group is its own."""
+    import tempfile
+    import threading
+    from snake_statics_core.io.outputs import output_group, write_text
+    folder = Path(tempfile.mkdtemp())
+    a_open, b_open, a_wrote, b_done = (threading.Event() for _ in range(4))
+
+    def task_a() -> None:
+        try:
+            with output_group():
+                a_open.set()
+                b_open.wait(60)
+                write_text(folder / "a.txt", "a")          # while b's group is open too
+                a_wrote.set()
+                b_done.wait(60)
+                raise RuntimeError("task a fails after b finished")
+        except RuntimeError:
+            pass
+
+    def task_b() -> None:
+        a_open.wait(60)
+        with output_group():
+            b_open.set()
+            a_wrote.wait(60)
+            write_text(folder / "b.txt", "b")
+        b_done.set()
+
+    threads = [threading.Thread(target=task_a), threading.Thread(target=task_b)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    assert sorted(p.name for p in folder.iterdir()) == ["b.txt"]      # a's output discarded with a's failure
+
+
+def test_leftover_partials_are_the_temporary_names_of_the_outputs_given():
+    import tempfile
+    from snake_statics_core.io.outputs import leftover_partials
+    folder = Path(tempfile.mkdtemp())
+    long = "x" * 250                                  # its temporary name is shortened to fit in 255 bytes
+    made = [folder / ".rec.partial-123", folder / ".rec.csv.partial-9", folder / f".{long[:243]}.partial-77"]
+    for p in made:
+        p.mkdir()
+    for p in (folder / ".other.partial-1", folder / ".rec.partial-x", folder / "rec"):
+        p.mkdir()
+    assert leftover_partials([folder / "rec", folder / "rec.csv", folder / long]) == sorted(made)
+

@@ -5,26 +5,32 @@ work starts) and :func:`atomic_output` (a temporary name in the same
 directory, renamed over the target only once complete; removed on any
 failure or interruption). Inside :func:`output_group` (the command line runs
 every command in one) the renames wait for the group's end: a command's
-outputs appear together, once all are complete, or none does. A replaced
-file keeps its permission bits, and a symbolic link is written through (its
-target is replaced, the link stays).
+outputs appear together, once all are complete, or none does. A group
+belongs to the thread that opened it (a worker process that runs several
+tasks in threads keeps each task's outputs apart). A replaced file keeps its
+permission bits, and a symbolic link is written through (its target is
+replaced, the link stays). The temporary name of an output NAME is
+``.NAME.partial-PID``; :func:`leftover_partials` finds those a killed process
+left.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import stat
 import threading
 from pathlib import Path
-from typing import Callable, Iterator, Sequence
+from typing import Callable, Iterable, Iterator, Sequence
 
 from ..errors import IncompleteResult, OutputError
 
-__all__ = ["check_output", "check_new_directory", "check_apart", "input_root", "atomic_output", "atomic_directory",
-           "write_text", "output_group", "committed_outputs"]
+__all__ = ["check_output", "check_new_directory", "check_apart", "input_root", "refuse_inputs", "atomic_output",
+           "atomic_directory", "write_text", "output_group", "committed_outputs", "mark_kept", "leftover_partials",
+           "probe_writable"]
 
 
 class _Group:
@@ -35,13 +41,28 @@ class _Group:
         self.committed: list[Path] = []
 
 
-_GROUP: _Group | None = None
-_LAST_COMMITTED: list[Path] = []
+class _ThreadGroups(threading.local):
+    """Each thread's open output group (None: outputs are renamed at once) and what its last group renamed."""
+
+    def __init__(self) -> None:
+        self.group: _Group | None = None
+        self.last_committed: list[Path] = []
+
+
+_STATE = _ThreadGroups()
 
 
 def committed_outputs() -> list[Path]:
-    """The outputs the last :func:`output_group` put in place (an interruption after them left them whole)."""
-    return list(_LAST_COMMITTED)
+    """The outputs the last :func:`output_group` of this thread put in place (an interruption after them left
+    them whole), and those :func:`mark_kept` named in it."""
+    return list(_STATE.last_committed)
+
+
+def mark_kept(paths: Sequence[str | Path]) -> None:
+    """Outputs this thread's command completed outside its group (a dataset's recordings, each put in place by
+    the worker that replayed it): they stay whatever ends the command, and :func:`committed_outputs` names
+    them."""
+    _STATE.last_committed.extend(Path(p) for p in paths)
 
 
 @contextlib.contextmanager
@@ -51,21 +72,21 @@ def output_group() -> Iterator[None]:
     SIGTERM, SIGHUP and SIGQUIT held back, so a signal cannot leave some renamed and others not.
     :class:`~snake_statics_core.errors.IncompleteResult` (outputs complete, some rows without a result)
     keeps the outputs, then propagates."""
-    global _GROUP
-    outer, group = _GROUP, _Group()
-    _GROUP = group
-    _LAST_COMMITTED.clear()
+    state = _STATE
+    outer, group = state.group, _Group()
+    state.group = group
+    state.last_committed.clear()
     incomplete: IncompleteResult | None = None
     try:
         yield
     except IncompleteResult as err:
         incomplete = err
     except BaseException:
-        _GROUP = outer
+        state.group = outer
         for _, discard, _ in reversed(group.commits):
             discard()
         raise
-    _GROUP = outer
+    state.group = outer
     held = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT") if hasattr(signal, n)]
     blocking = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
     if blocking:
@@ -80,7 +101,7 @@ def output_group() -> Iterator[None]:
                 raise OutputError(f"{target}: cannot write: {err.strerror or err} (written before it: "
                                   f"{', '.join(map(str, group.committed)) or 'nothing'})") from err
             group.committed.append(target)
-            _LAST_COMMITTED.append(target)
+            state.last_committed.append(target)
     finally:
         if blocking:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
@@ -89,11 +110,12 @@ def output_group() -> Iterator[None]:
 
 
 def _settle(rename: Callable[[], None], discard: Callable[[], None], target: Path) -> None:
-    """Rename now, or at the end of the output group."""
-    if _GROUP is None:
+    """Rename now, or at the end of this thread's output group."""
+    group = _STATE.group
+    if group is None:
         rename()
     else:
-        _GROUP.commits.append((rename, discard, target))
+        group.commits.append((rename, discard, target))
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -114,7 +136,10 @@ def input_root(path: str | Path) -> Path:
     return src
 
 
-def _refuse_inputs(out: Path, what: str, inputs: Sequence[str | Path]) -> None:
+def refuse_inputs(out: str | Path, what: str, inputs: Sequence[str | Path]) -> None:
+    """OutputError if ``out`` is, or lies inside, one of ``inputs`` (a file of a recording stands for the whole
+    recording: :func:`input_root`); ``what`` names the option in the message."""
+    out = Path(out)
     for item in inputs:
         src = input_root(item)
         inside = src.is_dir() and out.resolve().is_relative_to(src.resolve())
@@ -122,6 +147,11 @@ def _refuse_inputs(out: Path, what: str, inputs: Sequence[str | Path]) -> None:
             where = "" if _same(out, src) else ", or lies inside it"
             raise OutputError(f"{what} {out} is the input {src}{where}: a command never writes to its inputs (a "
                               f"file of a recording stands for the whole recording); choose another place")
+
+
+def probe_writable(directory: str | Path, what: str) -> None:
+    """OutputError naming ``what`` unless a file can be created (and is removed) in ``directory``."""
+    _probe_writable(Path(directory), what, Path(directory))
 
 
 def _probe_writable(directory: Path, what: str, out: Path) -> None:
@@ -143,7 +173,7 @@ def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = 
     recording stands for the whole recording (:func:`input_root`).
     """
     out = Path(path)
-    _refuse_inputs(out, what, inputs)
+    refuse_inputs(out, what, inputs)
     if out.is_dir():
         raise OutputError(f"{what} {out} is a directory; give a file name")
     if out.exists() and not out.is_file():
@@ -162,7 +192,7 @@ def check_new_directory(path: str | Path, *, what: str, inputs: Sequence[str | P
     out = Path(path)
     if not str(path):
         raise OutputError(f"{what}: give a name")
-    _refuse_inputs(out, what, inputs)
+    refuse_inputs(out, what, inputs)
     if out.exists() or out.is_symlink():
         raise OutputError(f"{what} {out} exists: choose a new output recording")
     if not out.parent.is_dir():
@@ -220,15 +250,42 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
         raise
 
 
-def _partial_name(name: str) -> str:
-    """The hidden temporary name beside an output: ``.NAME.partial-PID``, NAME shortened so that the whole stays
-    within 255 bytes (a valid 249-character output name made an impossible temporary one)."""
-    suffix = f".partial-{os.getpid()}"
+def _partial_name(name: str, pid: int | None = None) -> str:
+    """The hidden temporary name beside an output: ``.NAME.partial-PID`` (this process's PID unless ``pid`` is
+    given), NAME shortened so that the whole stays within 255 bytes (a valid 249-character output name made an
+    impossible temporary one)."""
+    suffix = f".partial-{os.getpid() if pid is None else pid}"
     room = 255 - 1 - len(suffix.encode())
     raw = name.encode()
     if len(raw) > room:
         name = raw[:room].decode(errors="ignore")
     return f".{name}{suffix}"
+
+
+_PARTIAL = re.compile(r"\..+\.partial-(?P<pid>[0-9]+)")
+
+
+def leftover_partials(paths: Iterable[str | Path]) -> list[Path]:
+    """The temporary files and directories of the outputs ``paths`` beside them (``.NAME.partial-PID``, whatever
+    the process's PID): what a process killed while it wrote one left. Only a caller that knows no writer of
+    these outputs is running (every worker of a run has stopped) may remove them."""
+    by_parent: dict[Path, set[str]] = {}
+    for path in paths:
+        by_parent.setdefault(Path(path).parent, set()).add(Path(path).name)
+    found = []
+    for parent, names in by_parent.items():
+        expected: dict[int, set[str]] = {}                # the partial names of these outputs, per PID seen
+        with contextlib.suppress(OSError):
+            for entry in parent.iterdir():
+                m = _PARTIAL.fullmatch(entry.name)
+                if m is None:
+                    continue
+                pid = int(m["pid"])
+                if pid not in expected:
+                    expected[pid] = {_partial_name(name, pid) for name in names}
+                if entry.name in expected[pid]:
+                    found.append(entry)
+    return sorted(found)
 
 
 def _remove(tmp: Path) -> None:
