@@ -39,7 +39,10 @@ setup(
         *_tree("recordings"), *_tree("measured"), *_tree("messages"),
     ],
     python_requires=">=3.10",
-    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "rosbags>=0.11,<0.12", "tqdm>=4.60"],
+    # dask and distributed: the engine of a dataset replay and of diagnose --jobs (snake_statics_core/parallel/),
+    # imported only when a command runs on several processes or on a cluster
+    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "rosbags>=0.11,<0.12", "tqdm>=4.60",
+                      "dask>=2024.1", "distributed>=2024.1"],
     extras_require={
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
         "plot": ["matplotlib>=3.7"],

@@ -16,6 +16,7 @@ __all__ = [
     "NoEquilibriumError",
     "DataFormatError",
     "OutputError",
+    "ClusterError",
 ]
 
 
@@ -39,6 +40,11 @@ class IncompleteResult(NoEquilibriumError):
     """Some rows had no result, and the outputs say so row by row: they are complete and kept (exit status 1)."""
 
 
+class FailedRecordings(IncompleteResult):
+    """Some recordings of a dataset replay failed, each reported with its error; the others' outputs and the
+    summary are complete and kept (exit status 1)."""
+
+
 class DataFormatError(SnakeStaticsError, ValueError):
     """A data file (parameter YAML, measured-data CSV) is malformed.
 
@@ -48,6 +54,10 @@ class DataFormatError(SnakeStaticsError, ValueError):
 
 class OutputError(SnakeStaticsError):
     """An output cannot be written: it is an input, exists without ``--force``, or the OS refused it."""
+
+
+class ClusterError(SnakeStaticsError):
+    """The Dask cluster a command runs on cannot start, cannot be reached, or has no worker."""
 
 
 class Rejection(enum.Enum):

@@ -13,7 +13,9 @@ CORE = Path(snake_statics_core.__file__).parent
 #: The core's layers, lowest first: a module may import its own layer and the ones below it, never above.
 #: ``io`` (formats) stands beside the analysis: it may read the model (to build robot parameters) and
 #: nothing of the solvers, the analysis, the diagnosis or the applications.
-LAYERS = {"errors": 0, "records": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5, "cli": 6}
+#: ``parallel`` (the Dask engine and a dataset's tasks) stands above the applications it runs, below the command line.
+LAYERS = {"errors": 0, "records": 0, "model": 1, "io": 2, "solvers": 2, "analysis": 3, "diagnosis": 4, "app": 5,
+          "parallel": 6, "cli": 7}
 #: What each layer may import besides its own and lower layers (io may not import the solvers' layer).
 NOT_FROM = {"io": {"solvers"}, "solvers": {"io"}}
 # the per-message pipeline and the offline replay: the standard library too, never ROS, bags or plots
@@ -82,6 +84,9 @@ def test_model_and_solver_modules_import_only_numpy_and_scipy():
         layer = _layer(rel)
         if layer in ("io", "cli", "__main__"):
             assert not _imports(path) & NEVER - {"rosbags", "matplotlib"}, f"{rel} imports ROS client code"
+            continue
+        if layer == "parallel":                       # dask and the standard library; recordings through io
+            assert not _imports(path) & NEVER, f"{rel} imports {_imports(path) & NEVER}"
             continue
         allowed = ALLOWED | PIPELINE_ALLOWED if layer == "app" else ALLOWED
         assert _imports(path) <= allowed, f"{rel} imports {_imports(path) - allowed}"

@@ -286,13 +286,13 @@ def test_a_closed_pipe_ends_quietly(capsys):
 def test_a_replay_interrupted_after_its_recording_leaves_neither_output(capsys, tmp_path, monkeypatch, stop):
     """--out and --csv appear together or not at all: interrupted (or failing) while the CSV is written, after
     the recording is complete, nothing is left and a rerun is not refused."""
-    import snake_statics_core.cli.replay as replay_cli
+    from snake_statics_core.io.measured import StampedEstimatesWriter
     rec = _recording(tmp_path / "in")
 
     def broken(*args, **kwargs):
         raise stop() if stop is KeyboardInterrupt else stop(28, "No space left on device")
 
-    monkeypatch.setattr(replay_cli.StampedEstimatesWriter, "write", broken)
+    monkeypatch.setattr(StampedEstimatesWriter, "write", broken)
     code, _, err = run(capsys, "replay", str(rec), "--config", ROBOT, "--out", str(tmp_path / "o"), "--csv",
                        str(tmp_path / "o.csv"))
     assert code in (1, 130) and err.count("\n") == 1, err
@@ -639,16 +639,6 @@ def test_the_csv_reader_keeps_line_numbers_across_blank_rows_batches_and_chunks(
         list(measured.iter_measured_csv(path, n_cables=4, n_joints=11, require_measurement=False, chunk_rows=16))
 
 
-def test_the_entry_points_only_define_their_command_when_a_spawned_process_imports_them():
-    """multiprocessing's spawn (a local Dask cluster's workers) runs the parent's main module as __mp_main__:
-    the executables and ``python -m snake_statics_core`` ran their command again there, and each worker of
-    ``replay --out-dir`` started a dataset replay of its own."""
-    import runpy
-    for script in sorted((ROOT / "bin").iterdir()):
-        runpy.run_path(str(script), run_name="__mp_main__")          # returns: nothing ran (no SystemExit)
-    runpy.run_module("snake_statics_core.__main__", run_name="__mp_main__")
-
-
 def test_each_thread_keeps_its_own_output_group():
     """A worker process runs tasks in threads: one task's outputs went into another's group, so a task that
     failed after another had finished had its outputs put in place anyway. Each thread's group is its own."""
@@ -698,3 +688,12 @@ def test_leftover_partials_are_the_temporary_names_of_the_outputs_given():
         p.mkdir()
     assert leftover_partials([folder / "rec", folder / "rec.csv", folder / long]) == sorted(made)
 
+
+def test_the_entry_points_only_define_their_command_when_a_spawned_process_imports_them():
+    """multiprocessing's spawn (a local Dask cluster's workers) runs the parent's main module as __mp_main__:
+    the executables and ``python -m snake_statics_core`` ran their command again there, and each worker of
+    ``replay --out-dir`` started a dataset replay of its own."""
+    import runpy
+    for script in sorted((ROOT / "bin").iterdir()):
+        runpy.run_path(str(script), run_name="__mp_main__")          # returns: nothing ran (no SystemExit)
+    runpy.run_module("snake_statics_core.__main__", run_name="__mp_main__")

@@ -21,16 +21,17 @@ from typing import Callable, Iterator
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import RejectedInput
+from ..errors import NoEquilibriumError, RejectedInput
 from ..io import messages
 from ..io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
 from ..io.cdr import CDR_TYPES, COVARIANCE_TYPE, OutputEncoder, encode_matrices
+from ..io.measured import StampedEstimatesWriter
 from ..io.messages import MATRIX_LABELS
 from ..model.params import RobotParams
 from .estimates import Estimates
 from .estimator import Estimator, EstimatorSettings, PairedMeasurement, Prepared, WrenchOutcome
 
-__all__ = ["ReplayResult", "replay", "OUTPUT_TOPICS"]
+__all__ = ["ReplayResult", "replay", "replay_files", "check_estimated", "OUTPUT_TOPICS"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -224,3 +225,31 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
         n_written, replaced = write_recording(in_path, out_path, out_topics, outputs, storage=storage,
                                               progress=progress, replace=[topics.absolute(k) for k in OUTPUT_TOPICS])
     return rows.result(params, est, n_written, tuple(replaced))
+
+
+def replay_files(in_path: str | Path, params: RobotParams, out_path: str | Path, csv_path: str | Path | None = None,
+                 *, topics: TopicNames = TopicNames(), storage: str = "mcap",
+                 settings: EstimatorSettings = EstimatorSettings(), base_frame: str = "base_link",
+                 progress: Callable[[int, int], None] | None = None) -> ReplayResult:
+    """What ``snake-statics replay`` does with one recording: :func:`replay` into the recording ``out_path`` and,
+    if given, the estimates as CSV (``csv_path``: ``replay --csv``'s columns, written as the replay goes); the
+    result keeps counts, no per-row arrays. Both outputs are atomic; in an
+    :func:`~snake_statics_core.io.outputs.output_group` they appear together at its end (the command line and
+    a dataset's tasks run it in one), so that :func:`check_estimated` raising there keeps neither."""
+    if csv_path is None:
+        return replay(in_path, params, out_path, topics=topics, storage=storage, settings=settings,
+                      base_frame=base_frame, progress=progress, keep_rows=False)
+    with StampedEstimatesWriter(csv_path, params.n_joints) as csv:
+        return replay(in_path, params, out_path, topics=topics, storage=storage, settings=settings,
+                      base_frame=base_frame, progress=progress, keep_rows=False,
+                      on_rows=lambda batch, orientations: csv.write(batch.stamps, batch.theta, batch.tip_position,
+                                                                    batch.converged, batch.unstable))
+
+
+def check_estimated(result: ReplayResult, in_path: str | Path) -> None:
+    """NoEquilibriumError naming the recording if not one of its tension messages was estimated (a replay that
+    estimates nothing fails: its outputs would hold no estimate)."""
+    n_tensions = result.counts.get("tensions", 0) if result.counts else 0
+    if not (result.counts or {}).get("estimated", 0):
+        raise NoEquilibriumError(f"{in_path}: not one of its {n_tensions} tension messages could be estimated"
+                                 + (f" ({sum(result.rejected.values())} rejected)" if result.rejected else ""))

@@ -62,8 +62,9 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
     def left() -> str:
         """What an interruption left: nothing, or every output whole (it came after they were renamed)."""
         kept = committed_outputs()
+        named = ", ".join(map(str, kept[:5])) + (f" and {len(kept) - 5} more" if len(kept) > 5 else "")
         return "no output was left behind" if not kept else \
-            f"it came after the outputs were complete, which are kept: {', '.join(map(str, kept))}"
+            f"it came after the outputs were complete, which are kept: {named}"
 
     def ended(signum: int) -> int:
         """The one line and the status (128 + the signal) of a command that signal ``signum`` ended."""

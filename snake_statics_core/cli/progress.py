@@ -8,27 +8,44 @@ from typing import Callable, Iterator
 
 from .signals import raise_pending
 
-__all__ = ["progress"]
+__all__ = ["progress", "say"]
+
+#: the bars open now (a line said goes above them)
+_OPEN: list[object] = []
 
 
 @contextlib.contextmanager
-def progress(what: str, unit: str, total: int | None = None) -> Iterator[Callable[[int, int | None], None]]:
-    """A callback ``update(done, total)`` that moves a tqdm bar on stderr to ``done`` of ``total`` ``unit``;
-    quiet (and tqdm not even imported) when stderr is not a terminal. Either way each update first raises
-    the exception of a signal that was received and lost (``signals.py``): the long loops stop there."""
+def progress(what: str, unit: str, total: int | None = None) -> Iterator[Callable[..., None]]:
+    """A callback ``update(done, total=None, note=None)`` that moves a tqdm bar on stderr to ``done`` of
+    ``total`` ``unit`` (``note``: a few words after the rate, e.g. recordings done); quiet (and tqdm not even
+    imported) when stderr is not a terminal. Either way each update first raises the exception of a signal
+    that was received and lost (``signals.py``): the long loops stop there."""
     if not sys.stderr.isatty():
-        yield lambda done, total=None: raise_pending()
+        yield lambda done, total=None, note=None: raise_pending()
         return
     from tqdm import tqdm
     bar = tqdm(total=total, desc=what, unit=unit, unit_scale=True, dynamic_ncols=True, leave=True)
 
-    def update(done: int, new_total: int | None = None) -> None:
+    def update(done: int, new_total: int | None = None, note: str | None = None) -> None:
         raise_pending()
         if new_total is not None and new_total != bar.total:
             bar.total = new_total
+        if note is not None:
+            bar.set_postfix_str(note, refresh=False)
         bar.update(done - bar.n)
 
+    _OPEN.append(bar)
     try:
         yield update
     finally:
+        _OPEN.remove(bar)
         bar.close()
+
+
+def say(line: str) -> None:
+    """One line on stderr, above the bar while one is shown (a line printed under it would break it)."""
+    if _OPEN:
+        from tqdm import tqdm
+        tqdm.write(line, file=sys.stderr)
+    else:
+        print(line, file=sys.stderr)

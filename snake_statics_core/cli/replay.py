@@ -3,32 +3,46 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 from typing import Any
 
 
-from ..errors import InputError, NoEquilibriumError
+from ..errors import InputError
 from ..io.config import load_robot_and_settings
 from ..io.parameters import default
 from ..model.limits import NOISE_TENSION, check_range
-from ..io.measured import StampedEstimatesWriter
 from ..io.outputs import check_apart, check_new_directory, check_output
 from .progress import progress
 from .args import add_noise_options, add_solver_option, check_noise_options, floats
 
 from ..io.numbers import integer, number
 
-__all__ = ["add_parser", "run", "topic_names"]
+__all__ = ["add_parser", "run", "topic_names", "replay_settings", "check_single"]
 
 
 def add_parser(sub: Any) -> None:
     """The ``replay`` subcommand."""
     rp = sub.add_parser("replay", help="solve every tension message of a recording offline")
-    rp.add_argument("in_bag", help="rosbag2 recording (directory, or a single .mcap/.db3 file)")
+    rp.add_argument("in_bag", nargs="+", metavar="REC",
+                    help="rosbag2 recording (directory, or a single .mcap/.db3 file); with --out-dir one or more, "
+                         "each a recording or a folder holding recordings")
     rp.add_argument("--config", required=True, help="robot parameter file")
-    rp.add_argument("--out", required=True, help="output recording to write (must not exist)")
-    rp.add_argument("--csv", help="also write the estimates as CSV")
-    rp.add_argument("--force", action="store_true", help="replace an existing --csv")
+    where = rp.add_mutually_exclusive_group(required=True)
+    where.add_argument("--out", help="output recording to write (must not exist); one recording")
+    where.add_argument("--out-dir", help="replay every recording into this directory, each output named after its "
+                                         "recording (made if missing; recordings whose outputs are there are skipped)")
+    rp.add_argument("--csv", help="also write the estimates as CSV (with --out)")
+    rp.add_argument("--csv-dir", help="with --out-dir: also each recording's estimates as CSV, NAME.csv here")
+    rp.add_argument("--jobs", type=integer, default=None,
+                    help="with --out-dir: recordings replayed at once on this machine, one process each (default: "
+                         "the number of cores)")
+    rp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="with --out-dir: run the recordings on this Dask cluster (tcp://HOST:PORT), whose workers "
+                         "see the same paths")
+    rp.add_argument("--summary", default=None, metavar="FILE.csv",
+                    help="with --out-dir: one row per recording (counts, rejections by reason, seconds, error)")
+    rp.add_argument("--force", action="store_true",
+                    help="replace an existing --csv; with --out-dir, replay recordings whose outputs exist again "
+                         "and replace them and the --summary")
     rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
     add_solver_option(rp)
     rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
@@ -72,13 +86,10 @@ def topic_names(pairs: list[str]):
     return names
 
 
-def run(args: argparse.Namespace) -> int:
+def replay_settings(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """The robot, the estimator's settings and the topic names of a replay's options, every one checked
+    (the single replay and a dataset's alike)."""
     from ..app.estimator import EstimatorSettings, check_frame_name
-    from ..app.replay import replay
-    check_new_directory(args.out, what="--out", inputs=[args.in_bag, args.config])
-    check_apart({"--out": args.out, "--csv": args.csv})
-    if args.csv:
-        check_output(args.csv, what="--csv", inputs=[args.in_bag, args.config], force=args.force)
     check_frame_name(args.base_frame, "--base-frame")
     check_noise_options(args)
     check_range("--tension-stddev", args.tension_stddev, NOISE_TENSION, "N")
@@ -91,12 +102,24 @@ def run(args: argparse.Namespace) -> int:
                                  measured_theta_sigma=args.theta_sigma or 0.0,
                                  max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,
                                  **from_file)
-    with progress("replay", "msg") as update, contextlib.ExitStack() as stack:
-        csv = stack.enter_context(StampedEstimatesWriter(args.csv, params.n_joints)) if args.csv else None
-        on_rows = None if csv is None else (lambda batch, orientations: csv.write(
-            batch.stamps, batch.theta, batch.tip_position, batch.converged, batch.unstable))
-        result = replay(args.in_bag, params, args.out, topics=topics, storage=args.storage, settings=settings,
-                        base_frame=args.base_frame, progress=update, keep_rows=False, on_rows=on_rows)
+    return params, settings, topics
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.out_dir is not None:
+        from .dataset import run_dataset
+        return run_dataset(args)
+    from ..app.replay import check_estimated, replay_files
+    check_single(args)
+    in_bag = args.in_bag[0]
+    check_new_directory(args.out, what="--out", inputs=[in_bag, args.config])
+    check_apart({"--out": args.out, "--csv": args.csv})
+    if args.csv:
+        check_output(args.csv, what="--csv", inputs=[in_bag, args.config], force=args.force)
+    params, settings, topics = replay_settings(args)
+    with progress("replay", "msg") as update:
+        result = replay_files(in_bag, params, args.out, args.csv, topics=topics, storage=args.storage,
+                              settings=settings, base_frame=args.base_frame, progress=update)
     n_ok = result.counts.get("estimated", 0)
     n_tensions = result.counts.get("tensions", 0)
     print(f"{n_ok} of {n_tensions} tension messages estimated; {result.n_written} messages -> {args.out}")
@@ -104,7 +127,17 @@ def run(args: argparse.Namespace) -> int:
         print(f"  replaced the recording's own {', '.join(result.replaced)} with this replay's")
     for reason, count in sorted(result.rejected.items()):
         print(f"  not used: {count} x {reason}")
-    if n_ok == 0:
-        raise NoEquilibriumError(f"{args.in_bag}: not one of its {n_tensions} tension messages could be estimated"
-                                 + (f" ({sum(result.rejected.values())} rejected)" if result.rejected else ""))
+    check_estimated(result, in_bag)
     return 0
+
+
+def check_single(args: argparse.Namespace) -> None:
+    """The options of one recording into ``--out``: the dataset's options (``--csv-dir``, ``--jobs``,
+    ``--scheduler``, ``--summary``) need ``--out-dir``."""
+    if len(args.in_bag) > 1:
+        raise InputError(f"--out takes one recording, got {len(args.in_bag)}: give --out-dir DIR to replay several "
+                         f"(each into DIR, named after it)")
+    for flag, value in (("--csv-dir", args.csv_dir), ("--jobs", args.jobs), ("--scheduler", args.scheduler),
+                        ("--summary", args.summary)):
+        if value is not None:
+            raise InputError(f"{flag} is for a dataset replay: give --out-dir DIR instead of --out")
