@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 from pathlib import Path
 from typing import Any
@@ -43,11 +44,16 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--seed", type=integer, default=0, help="seed of the fold assignment")
     add_solver_option(dg)
     dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
+    dg.add_argument("--jobs", type=integer, default=None,
+                    help="fit the candidates of each step in parallel on this many local processes (the same JSON "
+                         "as one job)")
+    dg.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="fit the candidates of each step on this Dask cluster (tcp://HOST:PORT)")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.effects import EFFECTS, expand_effects
-    from ..diagnosis.selection import diagnose
+    from ..diagnosis.selection import diagnose, in_turn
     from ..app.calibration import calibrated_parameter_file, calibrated_params
     from ..io.urdf import robot_urdf
     from ..app.measured import measured_set
@@ -77,10 +83,24 @@ def run(args: argparse.Namespace) -> int:
         for name in REPORT_FILES:
             if report.is_dir():
                 check_output(report / name, what="--report", inputs=[args.data, args.config], force=args.force)
-    with progress("diagnose", "fit") as update:
+    with contextlib.ExitStack() as stack:
+        run_fits = in_turn
+        if args.jobs is not None or args.scheduler is not None:
+            from ..parallel import Engine, check_jobs, check_scheduler
+            from .allocator import keep_freed_memory
+            if args.jobs is not None:
+                check_jobs(args.jobs)
+                if args.scheduler is not None:
+                    raise InputError("--jobs is for the local cluster: the cluster at --scheduler runs as many fits "
+                                     "at once as its workers have threads")
+            if args.scheduler is not None:
+                check_scheduler(args.scheduler)
+            run_fits = stack.enter_context(Engine(jobs=args.jobs, scheduler=args.scheduler, setup=keep_freed_memory,
+                                                  quiet=not args.debug)).map_calls
+        update = stack.enter_context(progress("diagnose", "fit"))
         result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
                           folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver,
-                          keep_outliers=args.keep_outliers, progress=update)
+                          keep_outliers=args.keep_outliers, progress=update, run_fits=run_fits)
     doc = result.to_json()
     write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
     print(doc["summary"])

@@ -19,9 +19,10 @@ The outcome, :class:`Diagnosis`, holds every result the report reads
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from dataclasses import dataclass, field, replace
-from typing import Callable
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -35,7 +36,17 @@ from .report import advice, diagnosis_json, summary_text
 from .statistics import (PureError, correlated_causes, design_warnings, fit_errors, identifiable, likelihood_ratio,
                          operating_points, outliers, pure_error, refusal, repeats_against_noise, verdict)
 
-__all__ = ["Diagnosis", "diagnose"]
+__all__ = ["Diagnosis", "diagnose", "FitRunner", "in_turn"]
+
+#: Runs the fits of one step (each a call without arguments that returns a :class:`~.fit.Fit`) and yields their
+#: results in the calls' order: :func:`in_turn` here, or in parallel (``diagnose --jobs``: a Dask engine's ordered
+#: map). Each fit depends on its arguments alone, so every runner gives the same results.
+FitRunner = Callable[[Sequence[Callable[[], Fit]]], Iterable[Fit]]
+
+
+def in_turn(calls: Sequence[Callable[[], Fit]]) -> Iterable[Fit]:
+    """The fits one after the other, in this process."""
+    return (call() for call in calls)
 
 
 
@@ -104,15 +115,17 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
              sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
              seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
              max_causes: int = 3, keep_outliers: bool = False,
-             progress: Callable[[int, int | None], None] | None = None) -> Diagnosis:
+             progress: Callable[[int, int | None], None] | None = None, run_fits: FitRunner = in_turn) -> Diagnosis:
     """:func:`select` on ``data``; then, unless ``keep_outliers``, the samples whose residual under the final
     model is improbable (:func:`~.statistics.outliers`: 1 % after a Bonferroni correction, at most a tenth of
     the samples) are excluded and the selection is made again on the rest; ``Diagnosis.outliers`` names them
     (their 0-based row in the data, stamp, chi^2 and dof). The samples are taken in stamp order (the data's
-    order without stamps): with joint friction they are one history."""
+    order without stamps): with joint friction they are one history. ``run_fits`` runs the candidate fits of each
+    step (the first, every forward step, the backward checks): :func:`in_turn`, or in parallel, with the same
+    results."""
     options = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
                    solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
-                   progress=_Progress(progress))
+                   progress=_Progress(progress), run_fits=run_fits)
     rows = np.arange(len(data))                # the samples in stamp order: a history (joint friction) runs so
     if data.stamps is not None and np.any(np.diff(data.stamps) < 0):
         rows = np.argsort(data.stamps, kind="stable")
@@ -160,7 +173,7 @@ class _Progress:
 def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
            sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
            seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
-           max_causes: int = 3, progress: _Progress | None = None) -> Diagnosis:
+           max_causes: int = 3, progress: _Progress | None = None, run_fits: FitRunner = in_turn) -> Diagnosis:
     """Explain what the nominal model gets wrong on ``data`` by effects, or none.
 
     The best single effect (lowest BIC, confirmed on held-out samples and by
@@ -180,6 +193,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     folds : k of the k-fold cross-validation (at most one sample per fold).
     ambiguity : BIC difference below which two effects cannot be told apart.
     max_causes : int, default 3.
+    run_fits : runs the candidate fits of a step (:data:`FitRunner`; default :func:`in_turn`).
 
     Raises
     ------
@@ -217,9 +231,9 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
     theta0 = baseline.theta
     fits = []
-    for e in candidates:
-        fits.append(fit_effect(e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta, theta0=theta0,
-                               solver=solver, gravity=gravity))
+    for f in run_fits([functools.partial(fit_effect, e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
+                                         theta0=theta0, solver=solver, gravity=gravity) for e in candidates]):
+        fits.append(f)
         bar.tick()
     warnings = design_warnings(data)
     # a parameter known to no better than ten times its typical size is not identified by these data: its
@@ -256,10 +270,14 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
             total += (errors["theta_rmse"] / (noise[1] or 1.0)) ** 2 * n_theta
         return total
 
-    def joint_fit(chosen: list[Effect], start: Fit) -> Fit:
-        out = fit_effect(combine(chosen), params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-                         theta0=start.theta, solver=solver, gravity=gravity)
-        bar.tick()
+    def joint_fits(sets: list[list[Effect]], start: Fit) -> list[Fit]:
+        """The joint fits of these sets of effects, each from ``start``'s angles, as one step (``run_fits``)."""
+        out = []
+        for f in run_fits([functools.partial(fit_effect, combine(chosen), params, data, sigma_tip=sigma_tip,
+                                             sigma_theta=sigma_theta, theta0=start.theta, solver=solver,
+                                             gravity=gravity) for chosen in sets]):
+            out.append(f)
+            bar.tick()
         return out
 
     def usable(f: Fit) -> bool:
@@ -287,8 +305,8 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
             bar.expect(len(candidates) - len(chosen) + len(parts))
             # every candidate not chosen, those unidentifiable or refused alone too: identifiability, bounds
             # and the likelihood-ratio test are judged on top of the causes chosen so far
-            trials = [f for f in (joint_fit(chosen + [e], fit) for e in candidates
-                                  if e.name not in fit.effect.causes) if usable(f)]
+            trials = [f for f in joint_fits([chosen + [e] for e in candidates if e.name not in fit.effect.causes], fit)
+                      if usable(f)]
             if not trials:
                 break
             cand = min(trials, key=lambda f: f.bic)
@@ -306,7 +324,8 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
         while len(fit.effect.causes) > 1:
             chosen = list(fit.effect.parts)
-            without = [(e.name, joint_fit([o for o in chosen if o is not e], fit)) for e in chosen]
+            without = list(zip([e.name for e in chosen],
+                               joint_fits([[o for o in chosen if o is not e] for e in chosen], fit)))
             without = [(n, f) for n, f in without if usable(f) and f.bic < fit.bic + ambiguity]
             if not without:
                 break
