@@ -74,13 +74,16 @@ def cluster(tmp_path):
 
 
 def test_a_cluster_of_separate_processes_writes_the_same_bytes(tmp_path, cluster):
+    """The paths given relative to the command's directory, which is not the workers'."""
     recordings = bundled_dataset(tmp_path / "data")
     single_replays(recordings, tmp_path / "ref")
-    code, out, err = finish(command("replay", *map(str, recordings), "--config", CONFIG, "--out-dir",
-                                    str(tmp_path / "out"), "--csv-dir", str(tmp_path / "out"), "--scheduler",
-                                    cluster.address))
+    assert os.getcwd() != str(tmp_path)                           # (the workers' directory)
+    code, out, err = finish(command("replay", *(f"data/{r.name}" for r in recordings), "--config", CONFIG,
+                                    "--out-dir", "out", "--csv-dir", "out", "--scheduler", cluster.address,
+                                    "--summary", "s.csv", cwd=tmp_path))
     assert code == 0, err
     assert f"4 replayed on the Dask cluster at {cluster.address}" in out
+    assert (tmp_path / "s.csv").read_text().splitlines()[1].startswith("data/sweep_ceiling,replayed,")
     assert files(tmp_path / "out") == files(tmp_path / "ref")
     assert hidden(tmp_path / "out") == []
 

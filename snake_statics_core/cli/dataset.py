@@ -74,8 +74,8 @@ def run_dataset(args: argparse.Namespace) -> int:
     failed = [r for r in results if r.status is Status.FAILED]
     if failed:
         names = ", ".join(str(r.recording) for r in failed[:5]) + (", ..." if len(failed) > 5 else "")
-        raise FailedRecordings(f"{len(failed)} of {len(results)} recordings failed ({names}); the others' outputs "
-                               f"are complete")
+        others = "" if len(failed) == len(results) else "; the others' outputs are complete"
+        raise FailedRecordings(f"{len(failed)} of {len(results)} recordings failed ({names}){others}")
     return 0
 
 

@@ -32,7 +32,7 @@ import queue
 import shutil
 import time
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -399,12 +399,22 @@ def replay_dataset(tasks: Sequence[RecordingTask], job: ReplayJob, engine: Engin
     todo = [t for t in tasks if t.index not in results]
     if todo:
         sizes = {t.index: _size(t.source) for t in todo}
+        # a user's cluster's workers have working directories of their own: they get absolute paths (the results
+        # name the recordings as given)
+        shipped = todo if engine.scheduler is None else [_absolute(t) for t in todo]
+        given = {t.index: t for t in todo}
         try:
             with engine:
-                results.update(_run(todo, job, engine.client, sizes, progress, on_result))
+                for i, result in _run(shipped, job, engine.client, sizes, progress, on_result, given).items():
+                    results[i] = result
         finally:
             settle_outputs(todo)
     return [results[t.index] for t in tasks]
+
+
+def _absolute(task: RecordingTask) -> RecordingTask:
+    return RecordingTask(task.index, task.source.absolute(), task.out.absolute(),
+                         None if task.csv is None else task.csv.absolute(), task.complete)
 
 
 def _size(path: Path) -> int:
@@ -416,7 +426,8 @@ def _size(path: Path) -> int:
 
 def _run(todo: Sequence[RecordingTask], job: ReplayJob, client: Any, sizes: dict[int, int],
          progress: Callable[[DatasetProgress], None] | None,
-         on_result: Callable[[RecordingResult], None] | None) -> dict[int, RecordingResult]:
+         on_result: Callable[[RecordingResult], None] | None,
+         given: dict[int, RecordingTask]) -> dict[int, RecordingResult]:
     from distributed import Event
     run = _Run()
     stop = Event(run.stop, client=client)
@@ -443,6 +454,8 @@ def _run(todo: Sequence[RecordingTask], job: ReplayJob, client: Any, sizes: dict
             elif item is not None and item[0] == "finished" and item[1] not in out:
                 i, future = item[1], item[2]
                 result = _result_of(future, by_index[i])
+                result = replace(result, recording=given[i].source,
+                                 outputs=given[i].outputs if result.status is Status.REPLAYED else ())
                 out[i] = result
                 total[i] = done[i] = total[i] if result.status is Status.REPLAYED else done[i]
                 if on_result is not None:
