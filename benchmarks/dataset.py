@@ -8,7 +8,8 @@ process (its local Dask cluster's start included), ``--rounds`` times in the ord
 noisy machine falls on both sides alike). Prints each run's wall time, the ratio (target: at most 0.6), the
 rate per core (tension messages a second: end to end with one process, and inside the workers from the
 summary's seconds), and how many machines of two cores like this one replay a fleet's day of data at that
-rate, with the arithmetic. The load average before each run shows what else the machine was running.
+rate, with the arithmetic. The CPU seconds of each run (the command and its workers) against its wall time
+say how many cores it had on average, and the load average before it what else the machine was running.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import argparse
 import csv
 import math
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -51,21 +53,30 @@ def make_recording(path: Path, n: int) -> None:
     write_messages(path, items)
 
 
-def run(folder: Path, out: Path, jobs: int) -> tuple[float, list[dict[str, str]]]:
-    """One dataset replay as a process: its wall time [s] and its summary's rows."""
+def _cpu_of_children() -> float:
+    """CPU seconds of the processes this one waited for, and of theirs (a local cluster's workers)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run(folder: Path, out: Path, jobs: int) -> tuple[float, float, list[dict[str, str]]]:
+    """One dataset replay as a process: its wall time [s], the CPU seconds of it and its workers, and its summary's
+    rows."""
     summary = out.with_suffix(".csv")
+    cpu = _cpu_of_children()
     t = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "snake_statics_core", "replay", str(folder), "--config", str(CONFIG),
                            "--out-dir", str(out), "--jobs", str(jobs), "--summary", str(summary)],
                           capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t
+    cpu = _cpu_of_children() - cpu
     if proc.returncode != 0:
         raise SystemExit(f"the replay failed ({proc.returncode}): {proc.stderr}")
     with open(summary, newline="") as fh:
         rows = list(csv.DictReader(fh))
     shutil.rmtree(out)
     summary.unlink()
-    return wall, rows
+    return wall, cpu, rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,12 +99,13 @@ def main(argv: list[str] | None = None) -> int:
         for k in range(args.rounds):
             for jobs in (1, 2, 2, 1):
                 load = os.getloadavg()[0]          # others' work on the cores shows here (a shared machine)
-                wall, rows = run(folder, Path(tmp) / f"out_{k}_{jobs}_{len(walls[jobs])}", jobs)
+                wall, cpu, rows = run(folder, Path(tmp) / f"out_{k}_{jobs}_{len(walls[jobs])}", jobs)
                 walls[jobs].append(wall)
                 inside[jobs].append(sum(float(r["seconds"]) for r in rows))
                 tensions = sum(int(r["tensions"]) for r in rows)
                 print(f"  --jobs {jobs}: {wall:.1f} s ({args.recordings} recordings, {tensions} tension messages; "
-                      f"{inside[jobs][-1]:.1f} s inside the workers; load average {load:.1f} before)", flush=True)
+                      f"{inside[jobs][-1]:.1f} s inside the workers; CPU {cpu:.1f} s = {cpu / wall:.2f} cores on "
+                      f"average; load average {load:.1f} before)", flush=True)
     one, two = statistics.median(walls[1]), statistics.median(walls[2])
     ratio = [b / a for a, b in zip(walls[1], walls[2])]
     print(f"{args.recordings} recordings, paired in one run: --jobs 1 {one:.1f} s, --jobs 2 {two:.1f} s (medians): "
