@@ -115,11 +115,31 @@ def test_ctrl_c_stops_the_tasks_and_the_cluster_and_leaves_no_temporary_output(t
     assert code == 130, err
     assert err.startswith("error: interrupted") and err.count("\n") == 1, err
     assert hidden(tmp_path / "out") == []                     # nothing partial
-    done = sorted(p.name for p in (tmp_path / "out").iterdir())
-    assert all(name in done for name in done if name.endswith(".csv")) and \
-        sorted(n for n in done if not n.endswith(".csv")) == sorted(n[:-4] for n in done if n.endswith(".csv"))
-    if done:                                                # finished before the Ctrl-C: kept, and said so
+    done = {p.name for p in (tmp_path / "out").iterdir() if not p.name.endswith(".csv")}
+    assert {p.name[:-4] for p in (tmp_path / "out").iterdir() if p.name.endswith(".csv")} == done   # both, or none
+    if done:                                                # finished before the Ctrl-C: kept whole, and said so
         assert "which are kept" in err
+        single_replays([data / name for name in sorted(done)], tmp_path / "ref")
+        assert files(tmp_path / "out") == files(tmp_path / "ref")
+    wait_for(lambda: not alive_in_group(proc.pid), 120, "the cluster's processes to end")
+
+
+def test_ctrl_c_while_the_cluster_starts_is_the_one_line_too(tmp_path):
+    """The Ctrl-C reaches the workers before they ignore SIGINT and the command while the cluster is half
+    started: it printed the workers' tracebacks, and one of the cluster's own at exit."""
+    bundled_dataset(tmp_path / "data")
+    proc = command("replay", str(tmp_path / "data"), "--config", CONFIG, "--out-dir", str(tmp_path / "out"),
+                   "--jobs", "2")
+    try:
+        wait_for(lambda: len(alive_in_group(proc.pid)) > 1, 600, "the cluster's first process", proc)
+        os.killpg(proc.pid, signal.SIGINT)
+        code, out, err = finish(proc)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert code == 130, err
+    assert err.startswith("error: interrupted") and err.count("\n") == 1, err
+    assert not (tmp_path / "out").exists() or hidden(tmp_path / "out") == []
     wait_for(lambda: not alive_in_group(proc.pid), 120, "the cluster's processes to end")
 
 

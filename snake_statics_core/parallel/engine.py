@@ -22,6 +22,9 @@ import contextlib
 import logging
 import os
 import re
+import signal
+import sys
+import threading
 from typing import Any, Callable, Iterator, Sequence
 
 from ..errors import ClusterError, InputError
@@ -113,22 +116,27 @@ class Engine:
 
     def _start_local(self) -> None:
         from distributed import Client, LocalCluster
-        try:
-            # no dashboard; the scheduler's own HTTP server (health, metrics) on a free port of the loopback, not on
-            # 8787, which another program may hold
-            cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                                   silence_logs=logging.CRITICAL if self.quiet else logging.WARNING)
-        except Exception as err:                 # noqa: BLE001 - distributed raises several kinds
-            raise ClusterError(f"cannot start a local Dask cluster of {self.jobs} processes: "
-                               f"{' '.join(str(err).split()) or type(err).__name__}") from err
-        self._stack.callback(_close, cluster)
-        self.cluster = cluster
-        client = Client(cluster)
-        self._stack.callback(_close, client)
-        self.client = client
         from .workers import LocalWorkerStart       # (imports distributed: a module of its own)
-        client.register_plugin(LocalWorkerStart(self.setup), name="snake-statics-local-worker")
+        # While the cluster starts, a signal that ends the command is recorded and raised once the cluster is
+        # whole and in the stack that closes it (raised in the middle, it left a half-started cluster that
+        # failed to close at exit, with a traceback); and the workers start with /dev/null as their output, so
+        # that one that gets the terminal's Ctrl-C before it ignores SIGINT dies without a traceback there.
+        with _signals_deferred(), _output_of_children_discarded(self.quiet):
+            try:
+                # no dashboard; the scheduler's own HTTP server (health, metrics) on a free port of the loopback,
+                # not on 8787, which another program may hold
+                cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                       dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                       silence_logs=logging.CRITICAL if self.quiet else logging.WARNING)
+            except Exception as err:             # noqa: BLE001 - distributed raises several kinds
+                raise ClusterError(f"cannot start a local Dask cluster of {self.jobs} processes: "
+                                   f"{' '.join(str(err).split()) or type(err).__name__}") from err
+            self._stack.callback(_close, cluster)
+            self.cluster = cluster
+            client = Client(cluster)
+            self._stack.callback(_close, client)
+            self.client = client
+            client.register_plugin(LocalWorkerStart(self.setup), name="snake-statics-local-worker")
 
     def _connect(self) -> None:
         from distributed import Client
@@ -161,6 +169,62 @@ def _close(thing: Any) -> None:
     """Close a client or a cluster, whatever state it is in (the command is ending either way)."""
     with contextlib.suppress(Exception):
         thing.close()
+
+
+#: The signals that end a command (the command line raises them as exceptions where the process is).
+_ENDING = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT")
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """The ending signals received in the block are recorded, and raised again (to this process, for the handlers
+    that were in place) when it ends; only in the main thread, where handlers run."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    numbers = [getattr(signal, n) for n in _ENDING if hasattr(signal, n)]
+    previous = {}
+    for signum in numbers:
+        handler = signal.getsignal(signum)
+        if handler is signal.SIG_IGN or handler is None:          # ignored (or not Python's): left as it is
+            continue
+        previous[signum] = handler
+        signal.signal(signum, lambda number, frame: received.append(number))
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(received):
+            signal.raise_signal(signum)
+
+
+@contextlib.contextmanager
+def _output_of_children_discarded(discard: bool) -> Iterator[None]:
+    """This process's stdout and stderr on /dev/null for the block (the processes it starts keep that), then back;
+    nothing when ``discard`` is false."""
+    if not discard:
+        yield
+        return
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    try:
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:                                   # (no such descriptors: an embedding; nothing to discard)
+        yield
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)
 
 
 @contextlib.contextmanager
