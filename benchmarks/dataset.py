@@ -110,14 +110,16 @@ def main(argv: list[str] | None = None) -> int:
     ratio = [b / a for a, b in zip(walls[1], walls[2])]
     print(f"{args.recordings} recordings, paired in one run: --jobs 1 {one:.1f} s, --jobs 2 {two:.1f} s (medians): "
           f"--jobs 2 / --jobs 1 = {two / one:.2f} (pairs: {', '.join(f'{r:.2f}' for r in ratio)}; target <= 0.6)")
-    per_core = tensions / two / 2            # both cores busy, the cluster's start included: what a fleet's machine does
+    per_core = tensions / two / 2            # both cores busy, the cluster's start included: a fleet's machine
+    worker = tensions / statistics.median(inside[1])
     print(f"rate per core: {per_core:,.0f} tension messages/s with --jobs 2 on two cores, end to end "
-          f"({tensions / one:,.0f}/s with --jobs 1; inside one worker {tensions / statistics.median(inside[1]):,.0f}/s)")
+          f"({tensions / one:,.0f}/s with --jobs 1; inside one worker {worker:,.0f}/s)")
     day = args.robots * args.hours * 3600 * 1000                 # tension messages a day, 1 kHz
     cores = day / (86400 * per_core)                             # cores busy all day at the rate per core
     print(f"fleet: {args.robots} robots x {args.hours:g} h/day x 3,600 s/h x 1,000 messages/s = {day:.3g} tension "
-          f"messages a day; / (86,400 s/day x {per_core:,.0f} messages/s a core) = {cores:.1f} cores busy all day "
-          f"-> {math.ceil(cores / 2)} machines of two cores like this one ({math.ceil(cores / 2 * 3)} to finish in 8 h)")
+          f"messages a day; / (86,400 s/day x {per_core:,.0f} messages/s a core) = {cores:.1f} cores busy all "
+          f"day -> {math.ceil(cores / 2)} machines of two cores like this one ({math.ceil(cores / 2 * 3)} to "
+          f"finish in 8 h)")
     return 0
 
 

@@ -231,7 +231,8 @@ def test_a_recording_replayed_as_a_task_is_the_single_replay_and_fails_as_it_doe
     recordings = [tmp_path / "data" / "sweep_ceiling"]
     types = M.rosbags_types(jazzy_typestore())
     bad = tmp_path / "data" / "all_negative"
-    write_messages(bad, [("cable_tensions", 10**9 + i, M.tensions(types, 10**9 + i, [-1.0, 1, 1, 1])) for i in range(5)])
+    write_messages(bad, [("cable_tensions", 10**9 + i, M.tensions(types, 10**9 + i, [-1.0, 1, 1, 1]))
+                         for i in range(5)])
     single_replays(recordings, tmp_path / "ref")
     tasks = plan_dataset(find_recordings([tmp_path / "data"]), tmp_path / "out", tmp_path / "out")
     assert [t.out.name for t in tasks] == ["all_negative", "sweep_ceiling"]

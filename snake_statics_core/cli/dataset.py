@@ -37,16 +37,17 @@ def run_dataset(args: argparse.Namespace) -> int:
     inputs = [*args.in_bag, args.config]
     if args.summary is not None:
         check_output(args.summary, what="--summary", inputs=inputs, force=args.force)
-    tasks = plan_dataset(recordings, args.out_dir, args.csv_dir, force=args.force, inputs=inputs,
-                         others={"--summary": args.summary})
     params, settings, topics = replay_settings(args)
+    tasks = plan_dataset(recordings, args.out_dir, args.csv_dir, force=args.force, inputs=inputs,
+                         others={"--summary": args.summary})      # (settles what a killed run left: last check)
     job = ReplayJob(params, settings, topics, args.storage, args.base_frame, args.force)
     todo = [t for t in tasks if args.force or not t.complete]
     for folder, what in ((args.out_dir, "--out-dir"), (args.csv_dir, "--csv-dir")):
         if folder is not None and todo:               # writable before any work (a task makes it if missing)
             probe_writable(folder if Path(folder).is_dir() else Path(folder).parent, what)
     jobs = None if args.scheduler is not None else min(args.jobs or _cores(), max(len(todo), 1))
-    engine = Engine(jobs=jobs, scheduler=args.scheduler, setup=keep_freed_memory, quiet=not args.debug)
+    engine = Engine(jobs=jobs, scheduler=args.scheduler, setup=keep_freed_memory,
+                    quiet=not getattr(args, "debug", False))
     started = time.monotonic()
     with progress("replay", "msg") as update:
         def moved(p) -> None:

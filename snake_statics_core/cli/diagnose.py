@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
             if args.scheduler is not None:
                 check_scheduler(args.scheduler)
             run_fits = stack.enter_context(Engine(jobs=args.jobs, scheduler=args.scheduler, setup=keep_freed_memory,
-                                                  quiet=not args.debug)).map_calls
+                                                  quiet=not getattr(args, "debug", False))).map_calls
         update = stack.enter_context(progress("diagnose", "fit"))
         result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
                           folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver,

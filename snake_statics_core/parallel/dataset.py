@@ -310,7 +310,8 @@ def _message_count(path: Path) -> int:
 
 def replay_recording(task: RecordingTask, job: ReplayJob, run: _Run | None = None) -> RecordingResult:
     """Replay one recording into its outputs, their directories made if missing (in a Dask worker; without
-    ``run``, here): the single replay's work (:func:`~snake_statics_core.app.replay.replay_files`, :func:`~snake_statics_core.app.replay.check_estimated`)
+    ``run``, here): the single replay's work (:func:`~snake_statics_core.app.replay.replay_files`,
+    :func:`~snake_statics_core.app.replay.check_estimated`)
     in an output group. The project's errors and any other are the recording's FAILED result, with one line;
     an interruption of the run is its CANCELLED result. Nothing of a recording that did not succeed is kept."""
     started = time.perf_counter()
