@@ -35,8 +35,8 @@
   <exec_depend>python3-tqdm</exec_depend>
   <!-- dask.distributed: the engine of a dataset replay and of a parallel diagnosis (a local cluster of
        processes, or the user's) -->
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
+  <exec_depend version_gte="2024.1">python3-dask</exec_depend>
+  <exec_depend version_gte="2024.1">python3-distributed</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -40,7 +40,7 @@ from ..app.estimator import EstimatorSettings
 from ..app.replay import check_estimated, replay_files
 from ..errors import DataFormatError, InputError, OutputError, SnakeStaticsError
 from ..io.bag import TopicNames, open_recording
-from ..io.outputs import input_root, leftover_partials, output_group
+from ..io.outputs import check_new_directory, check_output, input_root, leftover_partials, output_group
 from ..model.params import RobotParams
 from .engine import Engine
 
@@ -345,6 +345,11 @@ def replay_recording(task: RecordingTask, job: ReplayJob, run: _Run | None = Non
             os.rename(task.out, aside)
         try:
             with output_group():
+                # the outputs checked here too, where they are written (a worker of a user's cluster sees the files
+                # as they are now; in the group, the check is what allows the CSV to be replaced with --force)
+                check_new_directory(task.out, what="--out-dir", inputs=[task.source])
+                if task.csv is not None:
+                    check_output(task.csv, what="--csv-dir", inputs=[task.source], force=job.force)
                 result = replay_files(task.source, job.params, task.out, task.csv, topics=job.topics,
                                       storage=job.storage, settings=job.settings, base_frame=job.base_frame,
                                       progress=report)
