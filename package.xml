@@ -37,6 +37,10 @@
   <exec_depend version_gte="0.11" version_lt="0.12">python3-rosbags-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend version_gte="4.60">python3-tqdm</exec_depend>
+  <!-- dask.distributed: the engine of a dataset replay and of a parallel diagnosis (a local cluster of
+       processes, or the user's) -->
+  <exec_depend version_gte="2024.1">python3-dask</exec_depend>
+  <exec_depend version_gte="2024.1">python3-distributed</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

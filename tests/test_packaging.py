@@ -134,10 +134,11 @@ def test_colcon_build_with_symlink_install_installs_executables_that_start(tmp_p
 
 #: The rosdep key of each Python distribution the code imports (its import name -> key).
 ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
-               "rosbags": "python3-rosbags-pip", "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm"}
+               "rosbags": "python3-rosbags-pip", "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm",
+               "dask": "python3-dask", "distributed": "python3-distributed"}
 #: setup.py's distribution names, by import name.
 DISTRIBUTIONS = {"numpy": "numpy", "scipy": "scipy", "yaml": "PyYAML", "rosbags": "rosbags", "matplotlib": "matplotlib",
-                 "tqdm": "tqdm"}
+                 "tqdm": "tqdm", "dask": "dask", "distributed": "distributed"}
 
 
 def _exec_depends() -> dict[str, dict[str, str]]:
