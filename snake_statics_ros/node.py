@@ -454,7 +454,9 @@ class _EstimatorNode:
     def _stage_times(self, seconds: tuple[float, ...]) -> None:
         """Add one estimated message's times [s] of the _STAGES, in their order."""
         totals, count = self._stages
-        self._stages = ([a + b for a, b in zip(totals, seconds)], count + 1)
+        for k, v in enumerate(seconds):
+            totals[k] += v
+        self._stages = (totals, count + 1)
 
     def _process_latest(self) -> None:
         t0 = time.perf_counter()

@@ -31,13 +31,13 @@ SCRIPT = textwrap.dedent(r'''
     import numpy as np
     from snake_statics_core import native
 
-    ENTRY = ("Robot", "evaluate", "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian",
+    ENTRY = ("Robot", "Settings", "evaluate", "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian",
              "quaternions", "rotations", "no_gravity_angles", "potential")
-    OUTPUTS = {"evaluate": {8}, "solve": {6, 7, 8}, "stability": {1}, "sensitivity": {9, 10}, "tip_jacobian": {2},
+    OUTPUTS = {"evaluate": {8}, "solve": {7, 8, 9}, "stability": {1}, "sensitivity": {9, 10}, "tip_jacobian": {2},
                "tension_jacobian": {3}, "quaternions": {1}, "rotations": {1}, "no_gravity_angles": {2},
                "potential": {5}}
     calls = {name: [] for name in ENTRY}
-    RobotType = native.Robot
+    RobotType, SettingsType = native.Robot, native.Settings
 
     def snapshot(value):
         return np.array(value, copy=True) if isinstance(value, np.ndarray) else value
@@ -106,6 +106,8 @@ SCRIPT = textwrap.dedent(r'''
             return out
         if isinstance(value, RobotType):
             return [("not a robot", object()), ("None", None)]
+        if isinstance(value, SettingsType):
+            return [("not settings", object())]
         if isinstance(value, float):
             return [("NaN", float("nan"))] + ([("negative", -1.0)] if must_be_positive else [])
         return []
@@ -121,13 +123,15 @@ SCRIPT = textwrap.dedent(r'''
                     cases = [("level 4", 4), ("level -1", -1)]
                 elif name == "Robot" and key == "crossed":
                     cases = [("crossed 0", [0] * len(value)), ("crossed too many", list(value) + [1])]
-                elif name == "solve" and key in ("max_iterations", "max_backtracks"):
+                elif name == "Settings" and key in ("max_iterations", "max_backtracks"):
                     cases = [("zero", 0)]
-                elif name == "solve" and key == "limit":
+                elif name == "Settings" and key == "limit":
                     cases = [("beyond pi/2", 2.0), ("zero", 0.0)]
-                elif name == "solve" and key in ("cold", "stable_search"):
+                elif name == "Settings" and key == "stable_search" or name == "solve" and i == 10:
                     cases = []
-                elif name in ("evaluate", "solve") and key == "mu" or (name == "evaluate" and i == 7):
+                elif name == "solve" and i == 1:
+                    cases = [("not settings", object())]
+                elif (name == "evaluate" and i == 7) or (name == "solve" and i == 6):
                     cases = [("NaN", float("nan")), ("negative", -1.0)]
                 elif isinstance(value, float) and name != "Robot" and key not in ("xtol", "final_step"):
                     cases = []

@@ -29,23 +29,35 @@ FloatArray = npt.NDArray[np.float64]
 class _Shape:
     """The shape of the robot an estimate publishes (one row, or rows = samples as leading dimension).
 
-    joint_names : tuple of str; theta : (n_joints,) [rad]; tip_position : (3,) [m];
-    tip_orientation : (4,) (x, y, z, w); backbone : (n_links + 2, 3) [m] base origin, link centres, tip;
-    link_positions : (n_links, 3) [m]; link_orientations : (n_links, 4);
-    path_orientations : (n_links + 2, 4) the backbone's poses: the base's (identity), the links', the tip's;
-    tip_covariance : (6, 6) or None (not computed); compliance : (3, 3) [m/N] tip compliance, or None.
+    joint_names : tuple of str; theta : (n_joints,) [rad]; backbone : (n_links + 2, 3) [m] base origin, link
+    centres, tip; path_orientations : (n_links + 2, 4) the backbone's poses: the base's (identity), the links',
+    the tip's; tip_covariance : (6, 6) or None (not computed); compliance : (3, 3) [m/N] tip compliance, or None.
+    Read off them (views, made when read): tip_position (3,) [m], tip_orientation (4,) (x, y, z, w),
+    link_positions (n_links, 3) [m], link_orientations (n_links, 4).
     """
 
     joint_names: tuple[str, ...]
     theta: FloatArray
-    tip_position: FloatArray
-    tip_orientation: FloatArray
     backbone: FloatArray
-    link_positions: FloatArray
-    link_orientations: FloatArray
     path_orientations: FloatArray
     tip_covariance: FloatArray | None = None
     compliance: FloatArray | None = None
+
+    @property
+    def tip_position(self) -> FloatArray:
+        return self.backbone[..., -1, :]
+
+    @property
+    def tip_orientation(self) -> FloatArray:
+        return self.path_orientations[..., -1, :]
+
+    @property
+    def link_positions(self) -> FloatArray:
+        return self.backbone[..., 1:-1, :]
+
+    @property
+    def link_orientations(self) -> FloatArray:
+        return self.path_orientations[..., 1:-1, :]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -126,12 +138,11 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
         backbone, path_q = shape
     theta = solve.theta if ok is None else solve.theta[ok]
     stamps = np.asarray(stamps, dtype=np.int64)
+    unstable = solve.unstable if every else np.asarray(solve.unstable) & converged
     if ok is None:                                  # every row: the arrays as they are (the node's one row)
         return make_record(Estimates, {
             "stamps": stamps, "joint_names": _joint_names(params.n_joints), "converged": converged,
-            "unstable": np.asarray(solve.unstable) & converged, "theta": theta, "tip_position": backbone[:, -1],
-            "tip_orientation": path_q[:, -1], "backbone": backbone, "link_positions": backbone[:, 1:-1],
-            "link_orientations": path_q[:, 1:-1], "path_orientations": path_q, "solve": solve,
+            "unstable": unstable, "theta": theta, "backbone": backbone, "path_orientations": path_q, "solve": solve,
             "solve_time": solve_time, "tip_covariance": tip_covariance, "compliance": compliance})
 
     def spread(values: FloatArray, shape: tuple[int, ...]) -> FloatArray:      # NaN where a row did not converge
@@ -140,11 +151,8 @@ def pack_estimates(params: RobotParams, stamps: npt.ArrayLike, solve: BatchSolve
         return out
 
     return Estimates(
-        stamps=stamps, joint_names=_joint_names(params.n_joints),
-        converged=converged, unstable=np.asarray(solve.unstable) & converged,
-        theta=spread(theta, (params.n_joints,)), tip_position=spread(backbone[:, -1], (3,)),
-        tip_orientation=spread(path_q[:, -1], (4,)), backbone=spread(backbone, (nl + 2, 3)),
-        link_positions=spread(backbone[:, 1:-1], (nl, 3)), link_orientations=spread(path_q[:, 1:-1], (nl, 4)),
+        stamps=stamps, joint_names=_joint_names(params.n_joints), converged=converged, unstable=unstable,
+        theta=spread(theta, (params.n_joints,)), backbone=spread(backbone, (nl + 2, 3)),
         path_orientations=spread(path_q, (nl + 2, 4)), solve=solve, solve_time=solve_time,
         tip_covariance=None if tip_covariance is None else spread(tip_covariance, (6, 6)),
         compliance=None if compliance is None else spread(compliance, (3, 3)))

@@ -174,10 +174,14 @@ class Counters:
         self._in_window: dict[str, int] = {}
 
     def add(self, key: str, now: float) -> None:
-        self.totals[key] = self.totals.get(key, 0) + 1
-        self._recent.append((now, key))
-        self._in_window[key] = self._in_window.get(key, 0) + 1
-        self._prune(now)
+        totals = self.totals
+        totals[key] = totals.get(key, 0) + 1
+        recent = self._recent
+        recent.append((now, key))
+        counts = self._in_window
+        counts[key] = counts.get(key, 0) + 1
+        if recent[0][0] < now - self.window:                # (the oldest left the window: prune)
+            self._prune(now)
 
     def _prune(self, now: float) -> None:
         recent, counts, start = self._recent, self._in_window, now - self.window
@@ -434,6 +438,8 @@ class Estimator:
     def _pair(self, stamp: int) -> tuple[FloatArray, FloatArray | None, float | None, bool, FloatArray]:
         """(q_wb, its covariance or None, its age [s] or None, held, gravity in base_link) for tensions stamped
         ``stamp``."""
+        if not self._orientation_seen:                 # (no IMU yet: the setting's, at once)
+            return self._setting_orientation, None, None, False, self._setting_gravity
         max_age = self._settings.max_orientation_age
         latest = latest_at_or_before(self._orient_stamps, stamp, max_age)
         if latest.stale and self._settings.orientation_timeout == "hold":
@@ -481,9 +487,8 @@ class Estimator:
             out = TensionOutcome(stamp, err.reason, str(err))
             self.last = out
             return out
-        calibrated = true_tensions(self.params, tensions)
-        tensions.setflags(write=False)
-        load = load_in_base(self.params, calibrated.copy() if calibrated is tensions else calibrated, g)
+        load = load_in_base(self.params, true_tensions(self.params, tensions), g)   # (read-only: tensions too, if
+        tensions.setflags(write=False)                                          # uncalibrated, the same array)
         return make_record(Prepared, {"stamp": stamp, "tensions": tensions, "orientation": q,
                                       "orientation_covariance": q_cov, "orientation_age": age, "load": load,
                                       "reset": reset, "orientation_held": held})
@@ -507,29 +512,31 @@ class Estimator:
         solve_time = time.perf_counter() - t0
         converged = results.converged
         ok = (_FIRST if converged[0] else _NONE) if n == 1 else np.flatnonzero(converged)
-        terms = cov = comp = None
+        shape = cov = comp = None
         if ok.size:
             rows = prepared if n == 1 else [prepared[i] for i in ok]
             theta = results.theta if n == 1 else results.theta[ok]
-            load = _stacked_load(rows, self.params.mu)
             # the solver's own terms and H at its answers; where it keeps none (joint friction, the paper's
             # solver), those of the model without joint friction at the states
             terms = results.terms(None if n == 1 else ok) if results.blocks is not None else None
+            load = None
+            if terms is None or covariance or compliance:
+                load = _stacked_load(rows, self.params.mu)
             if terms is None:
                 eq = JointEquations.from_load(self.params, load)
                 terms = eq.residual(theta)
                 eq.jacobian(terms, theta)
+            shape = terms.shape()
             if covariance:
-                q = np.array([p.orientation for p in rows])
+                q = rows[0].orientation[None] if n == 1 else np.array([p.orientation for p in rows])
                 q_cov = None if all(p.orientation_covariance is None for p in rows) else np.array(
                     [_NO_COVARIANCE if p.orientation_covariance is None else p.orientation_covariance for p in rows])
                 cov = tip_covariance(self.params, load, theta, q, tension_stddev=self._settings.tension_stddev,
                                      orientation_covariance=q_cov, terms=terms)
             if compliance:
                 comp = tip_compliance(self.params, load, theta, terms=terms)
-        out = pack_estimates(self.params, [p.stamp for p in prepared], results,
-                             None if terms is None else terms.shape(), tip_covariance=cov, compliance=comp,
-                             solve_time=solve_time)
+        out = pack_estimates(self.params, (prepared[0].stamp,) if n == 1 else [p.stamp for p in prepared], results,
+                             shape, tip_covariance=cov, compliance=comp, solve_time=solve_time)
         history = self._history
         for i, p in enumerate(prepared):                   # in order: the history follows the timeline
             if p.reset:

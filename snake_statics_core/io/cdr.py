@@ -128,6 +128,7 @@ class OutputEncoder:
             payload = layout.pos
             self._index[key] = (np.array(layout.sec) // 4, np.array(layout.nanosec) // 4,
                                 np.array(layout.doubles, dtype=np.intp) // 8, payload // 8 * 8, payload // 4 * 4)
+        self._wanted_cache: dict[tuple[frozenset[str] | None, bool], list[str]] = {}
         self._row: dict[str, tuple[bytearray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]] = {}
         for key, template_bytes in self._templates.items():
             buf = bytearray(template_bytes.tobytes())
@@ -171,6 +172,9 @@ class OutputEncoder:
         if n == 1:                                       # one row (the live node's): into the kept buffers
             return self.encode_one(int(stamps[0]), theta, backbone, orientations, covariances, keys)
         wanted = self._wanted(keys, covariances is not None)
+        if n and not (stamps.min() > 0 and stamps.max() < (_INT32_MAX + 1) * 1_000_000_000):
+            raise ValueError("an output stamp must be a builtin_interfaces/Time after the epoch (sec an int32): "
+                             "the outputs carry their input's stamp, never another")
         sec = (stamps // 1_000_000_000).astype(np.int32)
         nsec = (stamps % 1_000_000_000).astype(np.uint32)
         out: dict[str, list[bytes]] = {}
@@ -191,9 +195,16 @@ class OutputEncoder:
                                 self._wanted(keys, covariances is not None))
 
     def _wanted(self, keys: Collection[str] | None, covariance: bool) -> list[str]:
-        """The outputs to encode, in the templates' order: ``keys`` (None = all), the covariance's if given."""
-        return [key for key in self._templates if (keys is None or key in keys)
-                and (key != "tip_pose_with_covariance" or covariance)]
+        """The outputs to encode, in the templates' order: ``keys`` (None = all), the covariance's if given
+        (kept for each set of keys: the node asks with the same few sets again and again)."""
+        known = keys if keys is None or isinstance(keys, frozenset) else frozenset(keys)
+        hit = self._wanted_cache.get((known, covariance))
+        if hit is None:
+            hit = [key for key in self._templates if (keys is None or key in keys)
+                   and (key != "tip_pose_with_covariance" or covariance)]
+            if len(self._wanted_cache) < 64:
+                self._wanted_cache[(known, covariance)] = hit
+        return hit
 
     @staticmethod
     def _values(key: str, n: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
@@ -266,4 +277,5 @@ def encode_matrices(typestore: Any, matrices: np.ndarray, labels: tuple[str, str
     return [row.tobytes() for row in buf]
 
 
-_STAMP = struct.Struct("<iI")                   # the outputs' stamp (sec, nanosec), little-endian
+_STAMP = struct.Struct("<iI")
+_INT32_MAX = 2**31 - 1                   # the outputs' stamp (sec, nanosec), little-endian

@@ -157,7 +157,7 @@ def check_stamp(sec: int, nanosec: int, reason: R = R.TENSIONS_STAMP, topic: str
 
 
 def _integer(value: Any) -> bool:
-    return isinstance(value, Integral) and not isinstance(value, bool)
+    return type(value) is int or (isinstance(value, Integral) and not isinstance(value, bool))
 
 
 #: the largest seconds of a builtin_interfaces/Time

@@ -40,11 +40,12 @@ except ImportError as err:                      # a source tree never built: say
                       "install the package with a C compiler and Python's headers (python3-dev), e.g. "
                       "'pip install -e .' or './run.sh setup'") from err
 
-__all__ = ["Robot", "SolveStatus", "OUTCOME", "block_dtype", "new_blocks", "new_outcomes", "fields_of", "evaluate",
+__all__ = ["Robot", "Settings", "SolveStatus", "OUTCOME", "block_dtype", "new_blocks", "new_outcomes", "fields_of", "evaluate",
            "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian", "quaternions", "rotations",
            "no_gravity_angles", "potential", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
 
 Robot = _engine.Robot
+Settings = _engine.Settings
 evaluate = _engine.evaluate
 solve = _engine.solve
 stability = _engine.stability

@@ -279,6 +279,44 @@ static const Robot *robot_of(PyObject *o) {
     return &((RobotObject *)o)->robot;
 }
 
+/* ---- the Settings type: Newton's settings, checked once ------------------------------------------------------ */
+
+typedef struct {
+    PyObject_HEAD
+    Options options;
+} SettingsObject;
+
+static PyObject *settings_new(PyTypeObject *type, PyObject *args, PyObject *kw) {
+    static char *names[] = {"xtol", "final_step", "max_iterations", "max_backtracks", "limit", "stable_search", NULL};
+    double xtol, final_step, limit;
+    long max_it, max_bt;
+    int stable_search;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "$ddlldp", names, &xtol, &final_step, &max_it, &max_bt, &limit,
+                                     &stable_search))
+        return NULL;
+    if (finite_scalar(xtol, "xtol", 0.0, 1) < 0 || finite_scalar(final_step, "final_step", 0.0, 1) < 0 ||
+        finite_scalar(limit, "limit", 0.0, 1) < 0)
+        return NULL;
+    if (limit > 0.5 * M_PI) return PyErr_Format(PyExc_ValueError, "limit must be at most pi/2, got %g", limit);
+    if (max_it < 1) return PyErr_Format(PyExc_ValueError, "max_iterations must be >= 1, got %ld", max_it);
+    if (max_bt < 1) return PyErr_Format(PyExc_ValueError, "max_backtracks must be >= 1, got %ld", max_bt);
+    SettingsObject *self = (SettingsObject *)type->tp_alloc(type, 0);
+    if (!self) return NULL;
+    Options o = {xtol, final_step, limit, max_it, max_bt, stable_search};
+    self->options = o;
+    return (PyObject *)self;
+}
+
+static PyTypeObject SettingsType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "snake_statics_core.native._engine.Settings",
+    .tp_basicsize = sizeof(SettingsObject),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "Newton's settings: Settings(*, xtol, final_step, max_iterations, max_backtracks, limit, stable_search), "
+              "checked once.",
+    .tp_new = settings_new,
+};
+
 /* The loads of row i. */
 static Loads loads_of(const Robot *r, Arg *T, Arg *g, Arg *F, Arg *M, double mu, Py_ssize_t i) {
     Loads l;
@@ -371,30 +409,25 @@ static PyObject *evaluate(PyObject *self, PyObject *args, PyObject *kw) {
     Py_RETURN_NONE;
 }
 
-/* solve(robot, tensions (B, nc), gravity (B, 3), force|None, moment|None, mu, theta (B, nj) in: starts (unless
- *       cold) out: answers, outcomes (B Outcome records as bytes: B * 40 uint8), blocks (B, size), *, cold, xtol,
- *       final_step, max_iterations, max_backtracks, limit, stable_search) */
-static PyObject *solve(PyObject *self, PyObject *args, PyObject *kw) {
+/* solve(robot, settings, tensions (B, nc), gravity (B, 3), force|None, moment|None, mu, theta (B, nj) in: starts
+ *       (unless cold) out: answers, outcomes (B Outcome records as bytes: B * 40 uint8), blocks (B, size), cold) */
+static PyObject *solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    static char *names[] = {"robot", "tensions", "gravity", "force", "moment", "mu", "theta", "outcomes", "blocks",
-                            "cold", "xtol", "final_step", "max_iterations", "max_backtracks", "limit",
-                            "stable_search", NULL};
-    PyObject *ro, *o[7];
-    double mu, xtol, final_step, limit;
-    long max_it, max_bt;
-    int cold, stable_search;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOOOOdOOO$pddlldp", names, &ro, &o[0], &o[1], &o[2], &o[3], &mu,
-                                     &o[4], &o[5], &o[6], &cold, &xtol, &final_step, &max_it, &max_bt, &limit,
-                                     &stable_search))
-        return NULL;
-    const Robot *r = robot_of(ro);
+    if (nargs != 11) return PyErr_Format(PyExc_ValueError, "solve takes 11 arguments (robot, settings, tensions, "
+                                                           "gravity, force, moment, mu, theta, outcomes, blocks, cold), "
+                                                           "got %zd", nargs);
+    const Robot *r = robot_of(args[0]);
     if (!r) return NULL;
-    if (finite_scalar(mu, "mu", 0.0, 0) < 0 || finite_scalar(xtol, "xtol", 0.0, 1) < 0 ||
-        finite_scalar(final_step, "final_step", 0.0, 1) < 0 || finite_scalar(limit, "limit", 0.0, 1) < 0)
-        return NULL;
-    if (limit > 0.5 * M_PI) return PyErr_Format(PyExc_ValueError, "limit must be at most pi/2, got %g", limit);
-    if (max_it < 1) return PyErr_Format(PyExc_ValueError, "max_iterations must be >= 1, got %ld", max_it);
-    if (max_bt < 1) return PyErr_Format(PyExc_ValueError, "max_backtracks must be >= 1, got %ld", max_bt);
+    if (!PyObject_TypeCheck(args[1], &SettingsType))
+        return PyErr_Format(PyExc_ValueError, "settings must be an engine Settings, got %.100s",
+                            Py_TYPE(args[1])->tp_name);
+    const Options opt = ((SettingsObject *)args[1])->options;
+    const double mu = PyFloat_AsDouble(args[6]);
+    if (mu == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return PyErr_Format(PyExc_ValueError, "mu must be a number"); }
+    if (finite_scalar(mu, "mu", 0.0, 0) < 0) return NULL;
+    const int cold = PyObject_IsTrue(args[10]);
+    if (cold < 0) return NULL;
+    PyObject *const *o = args + 2;
     Arg a[7];
     memset(a, 0, sizeof a);
     Py_ssize_t d_T[2] = {-1, r->nc};
@@ -403,15 +436,14 @@ static PyObject *solve(PyObject *self, PyObject *args, PyObject *kw) {
     Py_ssize_t d_g[2] = {B, 3}, d_F[2] = {B, 3}, d_M[2] = {B, 3}, d_th[2] = {B, r->nj},
                d_b[2] = {B, block_size(r->nj)};
     if (take(o[1], &a[1], "gravity", 0, 0, 2, d_g) < 0 || take(o[2], &a[2], "force", 0, 1, 2, d_F) < 0 ||
-        take(o[3], &a[3], "moment", 0, 1, 2, d_M) < 0 || take(o[4], &a[4], "theta", 1, 0, 2, d_th) < 0 ||
-        take_records(o[5], &a[5], "outcomes", B, sizeof(Outcome)) < 0 ||
-        take(o[6], &a[6], "blocks", 1, 0, 2, d_b) < 0 || no_overlap(a, 7) < 0) {
+        take(o[3], &a[3], "moment", 0, 1, 2, d_M) < 0 || take(o[5], &a[4], "theta", 1, 0, 2, d_th) < 0 ||
+        take_records(o[6], &a[5], "outcomes", B, sizeof(Outcome)) < 0 ||
+        take(o[7], &a[6], "blocks", 1, 0, 2, d_b) < 0 || no_overlap(a, 7) < 0) {
         release_all(a, 7);
         return NULL;
     }
     Work *w = work_new(r->nj);
     if (!w) { release_all(a, 7); return PyErr_NoMemory(); }
-    Options opt = {xtol, final_step, limit, max_it, max_bt, stable_search};
     const idx size = block_size(r->nj);
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < B; i++) {
@@ -651,7 +683,7 @@ static PyMethodDef methods[] = {
     {"block_fields", block_fields, METH_VARARGS, "The fields of one sample's block: ((name, shape, doc), ...)."},
     {"evaluate", (PyCFunction)(void (*)(void))evaluate, METH_VARARGS | METH_KEYWORDS,
      "The chain, the residual's terms and/or H of every row into its block."},
-    {"solve", (PyCFunction)(void (*)(void))solve, METH_VARARGS | METH_KEYWORDS, "Newton's method on every row."},
+    {"solve", (PyCFunction)(void (*)(void))solve, METH_FASTCALL, "Newton's method on every row."},
     {"stability", stability, METH_VARARGS, "Whether equilibria of Jacobians H are unstable."},
     {"sensitivity", sensitivity, METH_VARARGS, "The input sensitivity and the tip covariance of every row."},
     {"tip_jacobian", tip_jacobian, METH_VARARGS, "d(tip position, rotation) / d theta of every row."},
@@ -667,11 +699,15 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_engine",
                                     methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__engine(void) {
-    if (PyType_Ready(&RobotType) < 0) return NULL;
+    if (PyType_Ready(&RobotType) < 0 || PyType_Ready(&SettingsType) < 0) return NULL;
     PyObject *m = PyModule_Create(&module);
     if (!m) return NULL;
     Py_INCREF(&RobotType);
     if (PyModule_AddObject(m, "Robot", (PyObject *)&RobotType) < 0) { Py_DECREF(&RobotType); Py_DECREF(m); return NULL; }
+    Py_INCREF(&SettingsType);
+    if (PyModule_AddObject(m, "Settings", (PyObject *)&SettingsType) < 0) {
+        Py_DECREF(&SettingsType); Py_DECREF(m); return NULL;
+    }
     static const char *status[] = STATUS_NAMES;
     static const OutcomeField outcome[N_OUTCOME_FIELDS] = OUTCOME_FIELDS_TABLE;
     PyObject *st = PyDict_New(), *inf = PyTuple_New(N_OUTCOME_FIELDS);

@@ -97,7 +97,8 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     loads in base_link on top of the robot's constant ones (None = none).
     """
     if options.solver == "newton":
-        T = np.atleast_2d(np.asarray(tensions, dtype=float))
+        T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 else \
+            np.atleast_2d(np.asarray(tensions, dtype=float))
         size = batch_rows(params.n_joints)
         if T.shape[0] > size:                       # in slices: the batch's temporaries stay in cache
             g = np.atleast_2d(np.asarray(gravity, dtype=float))
@@ -140,11 +141,11 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
     sample whose ``resets`` entry is True (time went back) and a sample after one without a state start at rest
     again.
     """
-    T = np.atleast_2d(np.asarray(tensions, dtype=float))
-    g = np.atleast_2d(np.asarray(gravity, dtype=float))
     tau_c = params.joint_friction
     if tau_c <= 0.0:
-        return solve_batch(params, T, g, options, theta0=theta0, tip_force=tip_force), None
+        return solve_batch(params, tensions, gravity, options, theta0=theta0, tip_force=tip_force), None
+    T = np.atleast_2d(np.asarray(tensions, dtype=float))
+    g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
     F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
     prev = None if state is None else np.asarray(state, dtype=float)

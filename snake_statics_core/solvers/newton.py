@@ -168,10 +168,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
     outcomes = np.empty(n, dtype=native.OUTCOME)
     blocks = native.new_blocks(n, nj)
-    xtol, max_iterations = options.xtol, options.iterations
-    native.solve(params.engine, T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold=cold, xtol=xtol,
-                 final_step=final_step(xtol), max_iterations=max_iterations, max_backtracks=options.max_backtracks,
-                 limit=LIMIT, stable_search=options.stable_search)
+    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold)
     converged = outcomes["converged"]
     tip = blocks[:, _TIP_SPAN[nj][0]:_TIP_SPAN[nj][1]]          # the tips the engine left, views of the blocks
     if n == 1 and converged[0] or n > 1 and converged.all():
@@ -181,8 +178,16 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         tips[converged] = tip[converged]
     return make_record(BatchSolveResult, {
         "theta": theta, "converged": converged, "iterations": outcomes["iterations"], "residual": outcomes["residual"],
-        "messages": _Messages(outcomes, xtol, max_iterations), "solver": "newton", "unstable": outcomes["unstable"],
+        "messages": _Messages(outcomes, options.xtol, options.iterations), "solver": "newton", "unstable": outcomes["unstable"],
         "tips": tips, "blocks": blocks, "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
+
+
+@functools.lru_cache(maxsize=32)
+def _settings(options: SolverOptions) -> native.Settings:
+    """The engine's settings of Newton's method for ``options`` (made once for each)."""
+    xtol = options.xtol
+    return native.Settings(xtol=xtol, final_step=final_step(xtol), max_iterations=options.iterations,
+                           max_backtracks=options.max_backtracks, limit=LIMIT, stable_search=options.stable_search)
 
 
 def _rows(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
