@@ -31,6 +31,30 @@ TEMPLATE = """# {title}
 """
 
 
+#: A robot of two segments of six links (the experimental robot's links): eight cables, four ending on each
+#: segment's last link, the distal four turned 45 deg from the proximal ones; the distal links lighter.
+TWO_SEGMENT = """# A two-segment 12-link robot: links 1-6 the proximal segment, 7-12 the distal one, each with the
+# experimental robot's links (Section 4.2) and bending planes at 90 deg. Cables 1-4 end on link 6
+# (at 0, 90, 180, 270 deg), cables 5-8 run on through the proximal segment and end on link 12 (at 45,
+# 135, 225, 315 deg). The distal links are lighter (2.6 g: thinner walls), a design example, not a
+# robot of the paper. Written by scripts/make_configs.py; SI units; docs/CONVENTIONS.md, "Segments".
+/**:
+  ros__parameters:
+    n_links: 12
+    link_length: 0.012          # L [m]
+    contact_radius: 0.02        # R [m]
+    cable_radius: 0.0075        # r [m], every cable
+    segment_links: [6, 6]       # links per segment, base to tip
+    segment_orientation_angle: [1.5707963267948966, 1.5707963267948966]   # alpha_s [rad] = 90 deg each
+    cable_angles: {angles}   # psi_j [rad]
+    cable_segment: [1, 1, 1, 1, 2, 2, 2, 2]   # the segment on whose last link each cable ends
+    link_masses: [0.0038, 0.0038, 0.0038, 0.0038, 0.0038, 0.0026, 0.0026, 0.0026, 0.0026, 0.0026, 0.0026]   # links 2..12 [kg]
+    base_offset: 0.013          # [m]
+    tip_offset: 0.005           # [m]
+    gravity: 9.8                # [m/s^2]
+"""
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     URDF_OUT.mkdir(parents=True, exist_ok=True)
@@ -55,6 +79,12 @@ def main() -> None:
         urdf = robot_urdf(load_robot_params(OUT / f"{name}.yaml"), comment=shipped_urdf_comment(name))
         (URDF_OUT / f"{name}.urdf").write_text(urdf, encoding="utf-8")
         print(URDF_OUT / f"{name}.urdf")
+    name = "two_segment_12link"
+    angles = [math.radians(45.0 * j) for j in (0, 2, 4, 6, 1, 3, 5, 7)]
+    (OUT / f"{name}.yaml").write_text(TWO_SEGMENT.format(angles=[float(a) for a in angles]), encoding="utf-8")
+    urdf = robot_urdf(load_robot_params(OUT / f"{name}.yaml"), comment=shipped_urdf_comment(name))
+    (URDF_OUT / f"{name}.urdf").write_text(urdf, encoding="utf-8")
+    print(OUT / f"{name}.yaml", URDF_OUT / f"{name}.urdf", sep="\n")
 
 
 if __name__ == "__main__":

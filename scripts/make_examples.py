@@ -113,6 +113,73 @@ def measured_csv(path: Path) -> int:
     return len(rows)
 
 
+TWO_SEGMENT = ROOT / "config" / "two_segment_12link.yaml"
+#: The two-segment robot's pretension [N] on every cable and its bends: (cables pulled, to [N]), held in turn.
+TWO_SEGMENT_PRETENSION = 0.5
+TWO_SEGMENT_BENDS = (((4,), 3.0), ((4, 6), 2.5), ((2, 8), 2.0), ((1, 5), 2.5), ((), 0.0))
+
+
+def _two_segment_profile() -> tuple[np.ndarray, np.ndarray]:
+    """Tensions (n, 8) at TENSION_RATE [N] and their times [s]: from the pretension, each bend of
+    TWO_SEGMENT_BENDS reached in MOVE and held for HOLD."""
+    rows = []
+    prev = np.full(8, TWO_SEGMENT_PRETENSION)
+    for cables, value in TWO_SEGMENT_BENDS:
+        target = np.full(8, TWO_SEGMENT_PRETENSION)
+        target[[j - 1 for j in cables]] = value
+        for k in range(int(MOVE * TENSION_RATE)):
+            rows.append(prev + (target - prev) * (k + 1) / (MOVE * TENSION_RATE))
+        rows.extend([target] * int(HOLD * TENSION_RATE))
+        prev = target
+    return np.array(rows), np.arange(len(rows)) / TENSION_RATE
+
+
+def two_segment_sweep(out: Path, types) -> int:
+    """The two-segment robot, ground-mounted, through TWO_SEGMENT_BENDS: each segment bent on its own, then
+    both (an S and a C), then released."""
+    tensions, times = _two_segment_profile()
+    items = []
+    for k in range(int(times[-1] * ORIENTATION_RATE) + 2):
+        t = T0 + int(round(k / ORIENTATION_RATE * 1e9)) - 1_000_000        # 1 ms before the tensions
+        items.append(("base_orientation", t, M.orientation(types, t, np.array(GROUND))))
+    for tension, time_s in zip(tensions, times):
+        t = T0 + int(round(time_s * 1e9))
+        items.append(("cable_tensions", t, M.tensions(types, t, tension)))
+    return write_messages(out, items)
+
+
+def two_segment_simulated_csv(path: Path, rows: int = 40, noise: float = 2e-4, seed: int = 7) -> int:
+    """A measured-data CSV of the two-segment robot made by the model itself: random tensions (0.3-3 N) at
+    random base orientations within 60 deg of upright, the model's tips plus ``noise`` [m] of Gaussian noise
+    per axis (seed ``seed``); no joint angles. What a diagnosis of it should find: nothing beyond noise."""
+    from snake_statics_core.io.config import load_robot_params
+    from snake_statics_core.model.kinematics import chain_frames
+    from snake_statics_core.model.loads import batch_inputs
+    from snake_statics_core.solvers import solve_batch
+    params = load_robot_params(TWO_SEGMENT)
+    rng = np.random.default_rng(seed)
+    tensions = rng.uniform(0.3, 3.0, (rows, params.n_cables))
+    axis = rng.normal(size=(rows, 3))
+    axis[:, 2] = 0.0
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    angle = rng.uniform(0.0, math.radians(60.0), rows)
+    q = np.column_stack([axis * np.sin(angle / 2)[:, None], np.cos(angle / 2)])
+    T, g = batch_inputs(params, tensions, q)
+    res = solve_batch(params, T, g)
+    if not res.converged.all():
+        raise RuntimeError("the two-segment example: a sample did not converge")
+    tips = chain_frames(params, res.theta).tip + rng.normal(0.0, noise, (rows, 3))
+    header = (["stamp"] + [f"tension_{j}" for j in range(1, params.n_cables + 1)] + ["qx", "qy", "qz", "qw", "tip_x",
+                                                                                     "tip_y", "tip_z"])
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for i in range(rows):
+            w.writerow([f"{i + 1}.0"] + [repr(float(v)) for v in tensions[i]] + [repr(float(v)) for v in q[i]]
+                       + [repr(float(v)) for v in tips[i]])
+    return rows
+
+
 def _to_plain(msg) -> object:
     """A rosbags message as the plain YAML that `ros2 topic pub` takes."""
     if hasattr(msg, "__dataclass_fields__"):
@@ -166,7 +233,10 @@ def main() -> None:
     print("sweep_ground:", sweep("ground", rec / "sweep_ground", types), "messages")
     print("sweep_ceiling:", sweep("ceiling", rec / "sweep_ceiling", types), "messages")
     print("turning_base:", turning_base(rec / "turning_base", types), "messages")
+    print("two_segment_sweep:", two_segment_sweep(rec / "two_segment_sweep", types), "messages")
     print("measured/paper_table3.csv:", measured_csv(ROOT / "measured" / "paper_table3.csv"), "rows")
+    print("measured/two_segment_simulated.csv:",
+          two_segment_simulated_csv(ROOT / "measured" / "two_segment_simulated.csv"), "rows")
     print("messages/:", len(example_messages(ROOT / "messages", types)), "files")
 
 

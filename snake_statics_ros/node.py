@@ -55,11 +55,11 @@ from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
-from snake_statics_core.io.parameters import (ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT, URDF,
-                                               ParameterSpec, default, empty_list_message)
+from snake_statics_core.io.parameters import (DERIVED, ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT,
+                                               URDF, ParameterSpec, default, empty_list_message)
 from snake_statics_core.io.urdf import joint_limits
 from snake_statics_core.io.messages import MATRIX_LABELS
-from snake_statics_core.model.params import RobotParams, default_cable_angles
+from snake_statics_core.model.params import RobotParams
 
 from .node_main import interrupted, sigint_received
 
@@ -81,6 +81,7 @@ EXECUTORS = ("events", "single_threaded")
 #: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
 _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "bool": Parameter.Type.BOOL,
           "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
+          "integers": Parameter.Type.INTEGER_ARRAY,
           "strings": Parameter.Type.STRING_ARRAY}
 #: The topics the node subscribes and those it publishes (relative names, as remaps name them).
 INPUTS = ("cable_tensions", "base_orientation", "measured_tip_pose", "measured_joint_states")
@@ -279,17 +280,21 @@ class _EstimatorNode:
         return declared
 
     def _declare_robot(self) -> RobotParams:
+        """The robot of the node's parameters. The given ones are declared as given; a derived one (the paper's
+        cable layout, the load cells' identity, the segments' keys, a common value of a list) not given is
+        declared afterwards with the robot's own value, so that every declared parameter has one (a common
+        value the robot does not have, such as orientation_angle of segments at different angles, is not
+        declared)."""
         values: dict[str, Any] = {}
-        derived = ("cable_angles", "tension_gain", "tension_bias")    # their defaults follow other parameters
         try:
             for spec in ROBOT:
-                if spec.name not in derived:
+                if spec.name not in DERIVED:
                     self._declare(spec)
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
         missing = []
         for spec in ROBOT:
-            if spec.name in derived:
+            if spec.name in DERIVED:
                 continue
             try:
                 value = self.get_parameter(spec.name).value
@@ -301,16 +306,22 @@ class _EstimatorNode:
             raise SnakeStaticsError(
                 f"missing robot parameter(s) {', '.join(missing)}: pass a parameter file "
                 f"(--ros-args --params-file ROBOT.yaml)")
-        alpha = values["orientation_angle"]
-        layout = list(default_cable_angles(alpha)) if isinstance(alpha, float) and abs(alpha) <= math.pi else []
-        try:                                   # every declared parameter has a value: default, the paper's layout
-            values["cable_angles"] = list(self._declare(PARAMETERS["cable_angles"], layout).value)
-            n_cables = len(values["cable_angles"])
-            for name, identity in (("tension_gain", 1.0), ("tension_bias", 0.0)):   # load cells: identity
-                values[name] = list(self._declare(PARAMETERS[name], [identity] * n_cables).value)
+        # the derived ones given (rclpy keeps a node's overrides in Node._parameter_overrides: tests/test_node.py
+        # fails if that attribute goes away)
+        overrides = getattr(self, "_parameter_overrides", {})
+        for name in DERIVED:
+            if name in overrides:
+                value = overrides[name].value
+                values[name] = list(value) if name in LIST_PARAMETERS and value is not None else value
+        robot = robot_params_from_mapping(values, f"node '{self.get_name()}' parameters")
+        try:                                   # every declared parameter has a value: the given, or the robot's
+            for name in DERIVED:
+                value = values[name] if name in values else getattr(robot, name)
+                if value is not None:
+                    self._declare(PARAMETERS[name], list(value) if isinstance(value, tuple) else value)
         except rclpy.exceptions.InvalidParameterTypeException as err:
             raise SnakeStaticsError(f"robot parameter of the wrong type: {err}") from err
-        return robot_params_from_mapping(values, f"node '{self.get_name()}' parameters")
+        return robot
 
     def _declare_runtime(self) -> RuntimeConfig:
         for spec in _RUNTIME:
@@ -528,7 +539,7 @@ class _EstimatorNode:
             self._last_markers = now
             self._pub_markers.publish(messages.markers(
                 self._types, self._last_estimate(), frame, link_length=self.robot.link_length,
-                diameter=2.0 * self.robot.cable_radius))
+                diameter=2.0 * max(self.robot.cable_radii)))
         if row.compliance is not None:
             self._last_compliance = now
             self._pub_compliance.publish(messages.matrix3(self._types, row.compliance[0],

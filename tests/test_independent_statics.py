@@ -641,7 +641,10 @@ def test_robot_from_yaml_reads_the_shipped_files() -> None:
     np.testing.assert_allclose(planar.cable_angles, [0, math.pi, math.pi, 2 * math.pi], atol=1e-15)
     assert planar.link_masses[0] == pytest.approx(7.86e-3 * 0.851)  # steel 7.86 g/cm^3 x 0.851 cm^3
     for path in sorted(CONFIG.glob("*.yaml")):
-        assert ind.robot_from_yaml(path).n_cables == 4
+        rob = ind.robot_from_yaml(path)
+        assert rob.n_cables == 4 * len(rob.segment_links), path      # four cables per segment, every shipped robot
+    two = ind.robot_from_yaml(CONFIG / "two_segment_12link.yaml")
+    assert two.segment_links == (6, 6) and two.cable_segment == (1, 1, 1, 1, 2, 2, 2, 2)
 
 
 def test_robot_from_yaml_passes_over_runtime_parameters(tmp_path: Path) -> None:

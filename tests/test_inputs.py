@@ -82,7 +82,7 @@ def test_wildcard_node_name_and_defaults(tmp_path):
 
 
 @pytest.mark.parametrize("body,words", [
-    (BASE_YAML.replace("    cable_radius: 0.0035\n", ""), "missing required parameter(s) cable_radius"),
+    (BASE_YAML.replace("    cable_radius: 0.0035\n", ""), "cable_radius (or cable_radii, one per cable) must be given"),
     (BASE_YAML + "    link_lenght: 0.01\n", "unknown parameter(s) link_lenght"),
     (BASE_YAML.replace("0.0035", "0.0065"), "cable_radius must be smaller"),
     (BASE_YAML.replace("n_links: 6", "n_links: six"), "n_links must be an integer"),
@@ -90,11 +90,30 @@ def test_wildcard_node_name_and_defaults(tmp_path):
     ("a: b: c", "not valid YAML"),
     (BASE_YAML + "    link_length: 0.013\n", "found duplicate key 'link_length'"),
     (BASE_YAML.replace("n_links: 6", "n_links: 100000"), "n_links must be <= 1000"),
-    (BASE_YAML + "    tip_force: 0.1\n", "tip_force must be a list of 3 numbers"),
+    (BASE_YAML + "    tip_force: 0.1\n", "tip_force must be a list (3 numbers [N]"),
     (BASE_YAML + "    tip_force: [0.1, 0.2]\n", "tip_force must have 3 values"),
     (BASE_YAML + "    tension_gain: [1.0, 1.0]\n", "tension_gain must have one value per cable (4), got 2"),
     (BASE_YAML + "    tension_gain: [1.0, 0.0, 1.0, 1.0]\n", "tension_gain must be > 0"),
-    (BASE_YAML + "    tension_bias: 0.1\n", "tension_bias must be a list of one number per cable"),
+    (BASE_YAML + "    tension_bias: 0.1\n", "tension_bias must be a list (one number per cable"),
+    (BASE_YAML + "    segment_links: [3, 2]\n", "segment_links must be links per segment, each >= 1, adding up to "
+                                             "n_links (6), got [3, 2]"),
+    (BASE_YAML + "    segment_links: 6\n", "segment_links must be a list (links per segment"),
+    (BASE_YAML + "    segment_links: [3, 3]\n", "cable_angles must list every cable's angle on a robot of several "
+                                             "segments"),
+    (BASE_YAML + "    segment_links: [3, 3]\n    cable_angles: [0.0, 1.0]\n", "cable_segment must give, for each "
+                                                                             "cable"),
+    (BASE_YAML + "    segment_links: [3, 3]\n    cable_angles: [0.0, 1.0]\n    cable_segment: [1, 3]\n",
+     "cable_segment[1] must be a segment, 1 to 2, got 3"),
+    (BASE_YAML + "    segment_links: [1, 5]\n    cable_angles: [0.0, 1.0]\n    cable_segment: [1, 2]\n",
+     "cable_segment[0]: cable 1 would end on link 1, the base"),
+    (BASE_YAML + "    segment_links: [3, 3]\n    cable_angles: [0.0, 1.0]\n    cable_segment: [1.0, 2]\n",
+     "cable_segment[0] must be an integer"),
+    (BASE_YAML + "    segment_orientation_angle: [0.1, 0.2]\n", "segment_orientation_angle must have one value per "
+                                                              "segment (1), got 2"),
+    (BASE_YAML + "    cable_radii: [0.003, 0.003, 0.003]\n", "cable_radii must have one value per cable (4), got 3"),
+    (BASE_YAML + "    cable_radii: [0.003, 0.003, 0.003, 0.003]\n", "give cable_radius or cable_radii, not both"),
+    (BASE_YAML + "    link_masses: [0.01, 0.01, 0.01, 0.01, -0.01]\n", "link_masses[4] must be >= 0"),
+    (BASE_YAML + "    link_masses: [0.01]\n", "link_masses must have one value per link of 2..n (5), got 1"),
     (BASE_YAML + "    base_tilt: [0.0, 3.2, 0.0]\n", "base_tilt must be a rotation vector of less than pi rad"),
     (BASE_YAML + "    mu: -0.1\n", "mu must be >= 0"),
 ])

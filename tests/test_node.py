@@ -707,3 +707,32 @@ def test_tension_bytes_that_are_no_joint_state_are_counted_not_a_traceback(harne
     from rclpy.serialization import serialize_message
     node._on_tensions(serialize_message(tensions_msg(T1, sec=40)))
     assert node.counters.get("estimated", 0) >= 1
+
+
+def test_a_robot_of_two_segments_runs_with_its_lists_declared_and_equals_the_core():
+    """The two-segment example: the common values the robot has (cable_radius, orientation_angle) and every
+    list are declared; link_mass, which its links do not share, is not; eight cables by default names."""
+    path = config("two_segment_12link")
+    h = Harness(SnakeStaticsNode, overrides_from_file(path))
+    try:
+        poses = h.record(PoseStamped, "tip_pose")
+        pub = h.publisher(JointState, "cable_tensions")
+        h.wait_for_subscribers("cable_tensions")
+        assert h.spin_until(lambda: h.node.count_subscribers("tip_pose") > 0)
+        node = h.node
+        assert list(node.get_parameter("segment_links").value) == [6, 6]
+        assert list(node.get_parameter("cable_segment").value) == [1, 1, 1, 1, 2, 2, 2, 2]
+        assert node.get_parameter("orientation_angle").value == math.pi / 2
+        assert node.get_parameter("cable_radius").value == 0.0075
+        assert len(node.get_parameter("link_masses").value) == 11
+        assert not node.has_parameter("link_mass")
+        assert list(node.get_parameter("cable_names").value) == [f"cable_{j}" for j in range(1, 9)]
+        T = [0.5, 0.5, 0.5, 3.0, 0.5, 2.5, 0.5, 0.5]
+        pub.publish(tensions_msg(T))
+        assert h.spin_until(lambda: len(poses) > 0, timeout=5.0)
+        params = load_robot_params(path)
+        tip, _ = tip_pose(params, solve(params, make_load(params, T)).theta)
+        p = poses[-1].pose.position
+        np.testing.assert_allclose([p.x, p.y, p.z], tip, rtol=0, atol=1e-12)
+    finally:
+        h.close()

@@ -25,6 +25,6 @@ def test_the_estimator_takes_its_defaults_and_names_from_the_schema():
 
 def test_every_parameter_has_a_unit_or_says_what_it_counts():
     for p in ROBOT + ESTIMATOR + NODE:
-        assert p.description and (p.kind in ("bool", "string", "strings", "integer") or "[" in p.description
+        assert p.description and (p.kind in ("bool", "string", "strings", "integer", "integers") or "[" in p.description
                                   or p.name in ("tolerance", "base_orientation", "imu_rotation")), p.name
         assert (p.low is None) == (p.high is None), p.name

@@ -30,7 +30,7 @@ def _distal_loads(params: RobotParams, load: Load, theta: np.ndarray):
     xy = params.cable_radius * np.stack([np.cos(psi), np.sin(psi)], 1)
     h = params.hole_heights
     T = np.asarray(load.tensions, dtype=float)
-    m, m_tip = params.link_masses, params.tip_mass
+    m, m_tip = params.masses, params.tip_mass
     g = np.asarray(load.gravity, dtype=float)
 
     def hole(link: int, joint: int, top: bool) -> np.ndarray:   # (n_cables, 3), base frame

@@ -40,7 +40,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.equations import JointEquations, JointTerms, no_gravity_angles, tip_jacobian
-from ..model.kinematics import chain_frames
+from ..model.kinematics import ChainFrames, chain_frames
 from ..model.loads import Load, base_gravity, true_tensions
 from ..model.params import RobotParams
 from ..solvers import solve_batch
@@ -134,19 +134,40 @@ def principal_compliance(C: npt.ArrayLike, *, rtol: float = 1e-6) -> PrincipalCo
 
 
 def opposing_pairs(params: RobotParams) -> list[tuple[int, int]]:
-    """Pairs (i, j) of cable indices (0-based) whose angles differ by pi: the antagonistic pairs."""
-    psi = np.asarray(params.cable_angles)
+    """Pairs (i, j) of cable indices (0-based) ending on the same segment whose angles differ by pi: the
+    antagonistic pairs."""
+    psi, ends = np.asarray(params.cable_angles), params.cable_segment
     used: set[int] = set()
     pairs = []
     for i in range(len(psi)):
         if i in used:
             continue
         for j in range(i + 1, len(psi)):
-            if j not in used and abs(math.remainder(psi[j] - psi[i] - math.pi, 2.0 * math.pi)) < 1e-9:
+            if j not in used and ends[i] == ends[j] and abs(math.remainder(psi[j] - psi[i] - math.pi,
+                                                                           2.0 * math.pi)) < 1e-9:
                 pairs.append((i, j))
                 used.update((i, j))
                 break
     return pairs
+
+
+def _segment_ends(params: RobotParams, frames: ChainFrames) -> FloatArray:
+    """(2 S,) [m] the lateral position (x, y in base_link) of every segment's end, base to tip: its last link's
+    centre, the tip point for the distal segment (one segment: the tip's x, y)."""
+    ends = np.cumsum(params.segment_links)[:-1] - 1                     # the last links (0-based) but the distal
+    return np.concatenate([frames.positions[ends, :2].reshape(-1), frames.tip[:2]])
+
+
+def _segment_ends_jacobian(params: RobotParams, theta: FloatArray, frames: ChainFrames) -> FloatArray:
+    """d :func:`_segment_ends` / d theta (2 S, n_joints): joint k moves link i > k by w_k x (p_i - c_k)."""
+    rows = []
+    for i in np.cumsum(params.segment_links)[:-1] - 1:
+        J = np.zeros((2, params.n_joints))
+        arm = frames.positions[i] - frames.contacts[:i]                  # joints 1..i move link i + 1
+        J[:, :i] = np.cross(frames.axes[:i], arm)[:, :2].T
+        rows.append(J)
+    rows.append(tip_jacobian(params, theta, frames)[:2])
+    return np.concatenate(rows)
 
 
 class LevelStatus(enum.Enum):
@@ -231,7 +252,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
     reference = solve_batch(params, T0[None, :], g[None, :])
     if not reference.converged[0]:
         raise InputError(f"no equilibrium for the tensions {T0.tolist()} N: {reference.messages[0]}")
-    held = chain_frames(params, reference.theta[0]).tip[:2]
+    held = _segment_ends(params, chain_frames(params, reference.theta[0]))
     nj, k = params.n_joints, lv.size
     T_levels = np.full((k, params.n_cables), np.nan)
     feasible = np.zeros(k, dtype=bool)
@@ -258,7 +279,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
             th0 = res.theta[0]
             load = Load(Tm, g, params.mu)
             frames = chain_frames(params, th0)
-            miss = frames.tip[:2] - held
+            miss = _segment_ends(params, frames) - held
             if np.max(np.abs(miss)) <= xtol:
                 T_levels[m], theta[m], tip[m], feasible[m] = Tm, th0, frames.tip, True
                 C[m] = tip_compliance(params, load, th0, terms=res.sample(0).terms)
@@ -268,7 +289,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
             terms = eq.residual(th0)
             H = eq.jacobian(terms, th0)
             d_theta = -np.linalg.solve(H, eq.tension_jacobian(terms) @ diff)   # (nj, n_pairs)
-            J = tip_jacobian(params, th0, frames)[:2] @ d_theta          # (2, n_pairs)
+            J = _segment_ends_jacobian(params, th0, frames) @ d_theta   # (2 segments, n_pairs)
             step, *_ = np.linalg.lstsq(J, -miss, rcond=None)
             delta = delta + step
     principal = tuple(principal_compliance(C[m]) if feasible[m] else None for m in range(k))

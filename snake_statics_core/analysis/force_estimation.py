@@ -156,7 +156,7 @@ def estimate_tip_forces(params: RobotParams, tensions: npt.ArrayLike, gravity: n
     y = np.concatenate([np.where(m_tip[:, None], y_tip, 0.0), np.where(m_th, y_th, 0.0)], axis=1)
 
     # the loads the robot carries [N]: a direction of F whose standard deviation exceeds them is not fitted
-    scale = T.sum(axis=1) + np.linalg.norm(g, axis=1) * (float(params.link_masses.sum()) + params.tip_mass)
+    scale = T.sum(axis=1) + np.linalg.norm(g, axis=1) * (float(params.masses.sum()) + params.tip_mass)
     force = np.zeros((n, 3))
     theta = np.full((n, nj), np.nan)
     converged = np.zeros(n, dtype=bool)

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..diagnosis.selection import Diagnosis
 from ..io.config import (NODE_WILDCARD, parameter_file_text, parameter_text_values, read_parameter_file,
                          robot_params_from_mapping)
-from ..model.params import RobotParams
+from ..model.params import PAIRED_KEYS, RobotParams
 
 __all__ = ["calibrated_parameter_file", "calibrated_params"]
 
@@ -18,6 +18,10 @@ def calibrated_parameter_file(config: str | Path, data: str | Path, diagnosis: D
     it serves the node under any namespace and name, as the shipped files do."""
     _, values = read_parameter_file(config)
     changes = diagnosis.calibration()
+    for pair in PAIRED_KEYS:                 # a common value changed replaces the file's list, and a list its value
+        for key in pair:
+            if key in changes:
+                values = {k: v for k, v in values.items() if k in changes or k not in pair}
     calibrated = {**values, **changes}
     robot_params_from_mapping(calibrated, what)                      # validates like any file
     causes = ", ".join(diagnosis.causes) or "none"

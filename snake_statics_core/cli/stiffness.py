@@ -87,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
                           "figure": str(figure)}))
         return 0
     pairs = ", ".join(f"({i + 1}, {j + 1})" for i, j in sweep.pairs)
-    print(f"pretension added to both cables of each opposing pair {pairs}; the differentials hold the tip's "
+    held = "the tip's" if len(params.segment_links) == 1 else "every segment end's"
+    print(f"pretension added to both cables of each opposing pair {pairs}; the differentials hold {held} "
           f"lateral position (x, y) of T = {tensions.tolist()} N{'' if args.no_gravity else ', gravity included'}")
     names = " ".join(f"{'T' + str(j + 1) + ' [N]':>8}" for j in range(params.n_cables))
     print(f"{'added [N]':>9} {names} {'tip x,y,z [mm]':>24}   compliance, softest to stiffest [mm/N]")

@@ -6,16 +6,18 @@ Notation:
 name                   what is different in reality                    parameters
 =====================  ==============================================  ===========
 ``none``               nothing beyond measurement noise                -
-``link_mass``          each link's mass differs from the nominal one   m [kg]
+``link_mass``          the links' masses differ from the nominal ones  m [kg] (their mean)
+                       by a common factor
 ``tip_payload``        an unmodelled point mass at the tip             m_tip [kg]
 ``base_tilt``          R_true = R(q_wb) Rot(v)                         v [rad] (3)
 ``tension_bias``       true tension = measured + b_j                   b [N] (n_cables)
 ``cable_friction``     at joint k a cable carries                      mu [1/rad]
                        T_j exp(-mu sum_{m<k} abs(theta_m))
 ``tension_gain``       true tension = g_j x measured                   g [-] (n_cables)
-``orientation_angle``  the angle between the bending planes            alpha [rad]
+``orientation_angle``  the angle between the bending planes            alpha [rad] (one per segment)
 ``contact_radius``     the rolling surfaces' radius                    R [m]
-``cable_radius``       the cables' distance from the centre line       r [m]
+``cable_radius``       the cables' distance from the centre line       r [m] (their mean)
+                       (by a common factor)
 ``link_length``        the links' centre-to-centre distance            L [m]
 ``base_offset``        base frame to the base link's bottom face       [m]
 ``tip_offset``         the tip point beyond the distal link            [m]
@@ -110,7 +112,7 @@ class Effect:
 
     def report(self, x: npt.ArrayLike) -> dict[str, float | list[float]]:
         """x by the report keys of the parts (docs/CONVENTIONS.md): a number or a list each; {} for none."""
-        return {part.key: float(a[0]) if part.model.scalar else [float(v) for v in a]
+        return {part.key: float(a[0]) if part.model.scalar and part.size == 1 else [float(v) for v in a]
                 for part, a in zip(self.parts, self.split(x))}
 
     def describe(self, x: npt.ArrayLike, std: npt.ArrayLike) -> str:
@@ -187,12 +189,24 @@ def _grams(key: str, x: FloatArray, std: FloatArray) -> str:
 
 @register
 class LinkMass(EffectModel):
+    """The links' masses are off by a common factor: x is the mean mass of links 2..n (their ratios kept), so
+    on a robot of one ``link_mass`` it is that mass."""
+
     name, key, unit = "link_mass", "link_mass", "kg"
     physical = (True, False)
 
     def parameters(self, params):
-        top = max(0.05, 10.0 * params.link_mass)
-        return ("link_mass",), np.array([0.0]), np.array([top]), np.array([max(params.link_mass, 1e-3)])
+        mean = float(np.mean(params.link_masses))
+        return ("link_mass",), np.array([0.0]), np.array([max(0.05, 10.0 * mean)]), np.array([max(mean, 1e-3)])
+
+    def start(self, params, size):
+        return np.array([np.mean(params.link_masses)])
+
+    def changes(self, x, params):
+        if params.link_mass is not None:                       # one mass: that mass
+            return {"link_mass": float(x[0])}
+        nominal = np.asarray(params.link_masses)
+        return {"link_masses": tuple(float(m) for m in nominal * (float(x[0]) / float(np.mean(nominal))))}
 
     def describe(self, x, std):
         return _grams(self.key, x, std)
@@ -283,18 +297,33 @@ class _Geometry(EffectModel):
 
 @register
 class OrientationAngle(_Geometry):
-    """The paper's default cable layout (no ``cable_angles`` in the file) turns with alpha; an explicit
+    """The angle between the bending planes, one per segment (``segment_orientation_angle``) on a robot of
+    several. The paper's default cable layout (no ``cable_angles`` in the file) turns with alpha; an explicit
     layout stays."""
 
     name = key = "orientation_angle"
     unit = "rad"
     physical = (True, True)
 
-    def limits(self, v, params):
-        return -math.pi / 2, math.pi / 2, math.radians(2.0)
+    def parameters(self, params):
+        count = len(params.segment_links)
+        labels = ("orientation_angle",) if count == 1 else tuple(f"orientation_angle_{s + 1}" for s in range(count))
+        return (labels, np.full(count, -math.pi / 2), np.full(count, math.pi / 2),
+                np.full(count, math.radians(2.0)))
+
+    def start(self, params, size):
+        return np.asarray(params.segment_orientation_angle, dtype=float)
+
+    def changes(self, x, params):
+        if len(x) == 1:
+            return {"orientation_angle": float(x[0])}
+        return {"segment_orientation_angle": tuple(float(v) for v in x)}
 
     def describe(self, x, std):
-        return f"orientation_angle = {math.degrees(x[0]):.2f} deg +- {math.degrees(std[0]):.2f} deg"
+        if len(x) == 1:
+            return f"orientation_angle = {math.degrees(x[0]):.2f} deg +- {math.degrees(std[0]):.2f} deg"
+        return (f"segment_orientation_angle = ({', '.join(f'{math.degrees(v):.2f}' for v in x)}) deg "
+                f"+- ({', '.join(f'{math.degrees(v):.2f}' for v in std)}) deg")
 
 
 @register
@@ -303,16 +332,32 @@ class ContactRadius(_Geometry):
     physical = (True, False)
 
     def limits(self, v, params):                  # r < R: the holes lie on the contact surfaces
-        return params.cable_radius * (1.0 + 1e-6), 3.0 * v, 0.03 * v
+        return max(params.cable_radii) * (1.0 + 1e-6), 3.0 * v, 0.03 * v
 
 
 @register
 class CableRadius(_Geometry):
+    """The cables' distance from the centre line is off by a common factor: x is their mean radius (their
+    ratios kept), so on a robot of one ``cable_radius`` it is that radius."""
+
     name = key = "cable_radius"
     physical = (False, True)
 
-    def limits(self, v, params):
-        return 1e-3 * v, params.contact_radius * (1.0 - 1e-6), 0.03 * v
+    def limits(self, v, params):                  # the largest radius stays below R
+        return 1e-3 * v, params.contact_radius * (1.0 - 1e-6) * v / max(params.cable_radii), 0.03 * v
+
+    def parameters(self, params):
+        lo, hi, scale = self.limits(float(np.mean(params.cable_radii)), params)
+        return (self.key,), np.array([lo]), np.array([hi]), np.array([scale])
+
+    def start(self, params, size):
+        return np.array([np.mean(params.cable_radii)])
+
+    def changes(self, x, params):
+        if params.cable_radius is not None:
+            return {"cable_radius": float(x[0])}
+        nominal = np.asarray(params.cable_radii)
+        return {"cable_radii": tuple(float(r) for r in nominal * (float(x[0]) / float(np.mean(nominal))))}
 
 
 @register

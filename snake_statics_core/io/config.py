@@ -110,6 +110,17 @@ def parameter_text_values(text: str) -> dict[str, Any]:
     return dict(next(iter(doc.values()))["ros__parameters"])
 
 
+#: What a robot list parameter lists, for the error that it was given one value.
+_LISTS = {"cable_angles": "angles [rad], one per cable", "tip_force": "3 numbers [N], x, y, z in base_link",
+          "tip_moment": "3 numbers [N m], x, y, z in base_link", "base_tilt": "3 numbers [rad], x, y, z in base_link",
+          "frame_rotation": "3 numbers [rad], x, y, z in base_link",
+          "frame_translation": "3 numbers [m], x, y, z in base_link",
+          "tension_gain": "one number per cable", "tension_bias": "one number per cable [N]",
+          "segment_links": "links per segment, base to tip", "segment_orientation_angle": "one angle [rad] per segment",
+          "cable_radii": "one radius [m] per cable", "cable_segment": "one segment (1-based) per cable",
+          "link_masses": "one mass [kg] per link of 2..n"}
+
+
 def robot_params_from_mapping(values: Mapping[str, Any], source: str = "parameters") -> RobotParams:
     """Build :class:`RobotParams` from a parameter mapping; errors name ``source`` and the key."""
     unknown = sorted(set(values) - set(ROBOT_PARAMETER_NAMES) - set(NODE_PARAMETER_NAMES))
@@ -124,17 +135,10 @@ def robot_params_from_mapping(values: Mapping[str, Any], source: str = "paramete
         if key in PARAMETERS and PARAMETERS[key].kind in LIST_KINDS and isinstance(value, list) and not value:
             raise DataFormatError(f"{source}: {empty_list_message(key)}")
     kwargs = {k: values[k] for k in ROBOT_PARAMETER_NAMES if k in values}
-    if "cable_angles" in kwargs and not isinstance(kwargs["cable_angles"], (list, tuple)):
-        raise DataFormatError(f"{source}: cable_angles must be a list of angles [rad], "
-                              f"got {kwargs['cable_angles']!r}")
-    for key, unit in (("tip_force", "N"), ("tip_moment", "N m"), ("base_tilt", "rad"), ("frame_rotation", "rad"),
-                      ("frame_translation", "m")):
-        if key in kwargs and not isinstance(kwargs[key], (list, tuple)):
-            raise DataFormatError(f"{source}: {key} must be a list of 3 numbers [{unit}] (x, y, z in base_link), "
-                                  f"got {kwargs[key]!r}")
-    for key in ("tension_gain", "tension_bias"):
-        if key in kwargs and not isinstance(kwargs[key], (list, tuple)):
-            raise DataFormatError(f"{source}: {key} must be a list of one number per cable, got {kwargs[key]!r}")
+    for key, value in kwargs.items():          # a list key given one value: named here, with what it lists
+        if PARAMETERS[key].kind in LIST_KINDS and value is not None and not isinstance(value, (list, tuple)):
+            raise DataFormatError(f"{source}: {key} must be a list ({_LISTS.get(key, PARAMETERS[key].description)}), "
+                                  f"got {value!r}")
     try:
         return RobotParams(**kwargs)
     except ParameterError as err:

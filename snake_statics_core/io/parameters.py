@@ -16,7 +16,7 @@ from typing import Any
 from ..model.limits import MAX_TENSION
 from ..model.params import RobotParams
 
-__all__ = ["ParameterSpec", "ROBOT", "ESTIMATOR", "NODE", "URDF", "PARAMETERS", "REQUIRED", "LIST_PARAMETERS",
+__all__ = ["ParameterSpec", "ROBOT", "ESTIMATOR", "NODE", "URDF", "PARAMETERS", "REQUIRED", "DERIVED", "LIST_PARAMETERS",
            "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "ROS_PARAMETERS", "LIST_KINDS", "default",
            "empty_list_message", "markdown_table"]
 
@@ -34,7 +34,7 @@ class ParameterSpec:
     read_only : fixed once the node runs (every robot parameter, the QoS and the executor).
     low, high : the range a run-time number must lie in (None = none).
     kind : ``"integer"``, ``"double"``, ``"bool"``, ``"string"``, ``"doubles"`` (a list of numbers),
-        ``"strings"`` (a list of names).
+        ``"integers"`` (a list of integers), ``"strings"`` (a list of names).
     """
 
     name: str
@@ -53,8 +53,10 @@ def _robot_default(name: str) -> object:
     return list(value) if isinstance(value, tuple) else value
 
 
-def _robot(name: str, description: str, kind: str = "double") -> ParameterSpec:
-    return ParameterSpec(name, _robot_default(name), description, True, kind=kind)
+def _robot(name: str, description: str, kind: str = "double", derived: bool = False) -> ParameterSpec:
+    """A robot parameter (read-only) with RobotParams' default; ``derived``: its value follows others where not
+    given (the node then declares it with the robot's value)."""
+    return ParameterSpec(name, None if derived else _robot_default(name), description, True, kind=kind)
 
 
 #: The robot's geometry, masses, constant tip load and calibrations (read-only).
@@ -62,9 +64,10 @@ ROBOT = (
     _robot("n_links", "number of links n (link 1 is the base link)", "integer"),
     _robot("link_length", "L [m]: centre-to-centre distance of two adjacent straight links"),
     _robot("contact_radius", "R [m]: radius of both cylindrical contact surfaces"),
-    _robot("cable_radius", "r [m]: distance of every cable from the centre line"),
-    _robot("orientation_angle", "alpha [rad]: angle between the two bending planes"),
-    _robot("link_mass", "[kg] mass of each of links 2..n"),
+    _robot("cable_radius", "r [m]: distance of every cable from the centre line (or cable_radii)", derived=True),
+    _robot("orientation_angle", "alpha [rad]: angle between the two bending planes (or "
+                                "segment_orientation_angle)", derived=True),
+    _robot("link_mass", "[kg] mass of each of links 2..n (default 0: gravity ignored; or link_masses)", derived=True),
     _robot("base_offset", "[m] base frame origin to the base link's bottom face, along z"),
     _robot("tip_offset", "[m] tip point beyond the distal link's free end"),
     _robot("gravity", "[m/s^2] gravitational acceleration"),
@@ -82,6 +85,16 @@ ROBOT = (
                              "R(frame_rotation) p + frame_translation", "doubles"),
     _robot("frame_translation", "[m] origin of the frame measured tips are in, in base_link (see frame_rotation)",
            "doubles"),
+    _robot("segment_links", "links per segment, base to tip, adding up to n_links (default: one segment)",
+           "integers", derived=True),
+    _robot("segment_orientation_angle", "[rad] alpha of each segment (default: orientation_angle for each)",
+           "doubles", derived=True),
+    _robot("cable_radii", "[m] each cable's distance from the centre line (default: cable_radius for each)",
+           "doubles", derived=True),
+    _robot("cable_segment", "the segment (1-based) on whose last link each cable ends, pulling on that link "
+                            "(required with several segments; default: the distal link)", "integers", derived=True),
+    _robot("link_masses", "[kg] the masses of links 2..n, n - 1 values (default: link_mass each)", "doubles",
+           derived=True),
 )
 
 #: The estimator's run-time settings (:class:`~snake_statics_core.app.estimator.EstimatorSettings`).
@@ -138,7 +151,7 @@ NODE = (
 URDF = (
     ParameterSpec("joint_effort_limit", None, f"[N m] effort limit of every rolling joint in the URDF (MoveIt and "
                                               f"ros2_control read it; default: the most the cables can exert, "
-                                              f"n_cables x {MAX_TENSION:g} N x cable_radius)", True),
+                                              f"n_cables x {MAX_TENSION:g} N x the largest cable radius)", True),
     ParameterSpec("joint_velocity_limit", 3.141592653589793, "[rad/s] velocity limit of every rolling joint in the "
                                                              "URDF (the quasi-static model sets none; default: the "
                                                              "joint's whole range, pi rad, in 1 s)", True),
@@ -148,15 +161,18 @@ URDF = (
 ROS_PARAMETERS = ("use_sim_time", "qos_overrides")
 
 PARAMETERS = {p.name: p for p in ROBOT + ESTIMATOR + NODE + URDF}
-REQUIRED = tuple(p.name for p in ROBOT if p.default is None and p.name not in ("cable_angles", "tension_gain",
-                                                                              "tension_bias"))
-LIST_PARAMETERS = tuple(p.name for p in ROBOT if p.kind == "doubles")
+#: The robot parameters a file must give (cable_radius or cable_radii, and orientation_angle or
+#: segment_orientation_angle with cable_angles, are checked by RobotParams).
+REQUIRED = ("n_links", "link_length", "contact_radius")
+#: The robot parameters derived where not given (the node declares them with the robot's values).
+DERIVED = tuple(p.name for p in ROBOT if p.default is None and p.name not in REQUIRED)
+LIST_PARAMETERS = tuple(p.name for p in ROBOT if p.kind in ("doubles", "integers"))
 ROBOT_PARAMETER_NAMES = tuple(p.name for p in ROBOT)
 NODE_PARAMETER_NAMES = tuple(p.name for p in ESTIMATOR + NODE + URDF) + ROS_PARAMETERS
 
 
 #: The kinds of the parameters whose value is a list.
-LIST_KINDS = ("doubles", "strings")
+LIST_KINDS = ("doubles", "integers", "strings")
 
 
 def empty_list_message(name: str) -> str:

@@ -3,9 +3,9 @@
 Links: ``base_link``, ``link_1`` .. ``link_n`` (frames at the link centres p_i
 with orientations R_i, docs/CONVENTIONS.md "Frames") and ``tip`` (the tip
 point, oriented like link n). Each link carries a cylinder of length L and
-radius ``cable_radius`` (visual and collision) and the link mass as a solid
-cylinder's inertia; link 1, the fixed base link, carries the same mass (the
-model ignores it: it does not move).
+radius the largest cable radius (visual and collision) and its mass
+(``link_masses``) as a solid cylinder's inertia; link 1, the fixed base link,
+carries link 2's mass (the model ignores it: it does not move).
 
 A rolling joint turns theta/2 about the axis a_k through the centre of
 curvature of link k's top surface, and theta/2 about the parallel axis
@@ -95,8 +95,8 @@ class JointLimits:
 def joint_limits(params: RobotParams, values: Mapping[str, Any] | None = None) -> JointLimits:
     """The joint limits a parameter file's ``values`` give (``joint_effort_limit``, ``joint_velocity_limit``),
     each finite and > 0, or InputError naming the key. Defaults: the most torque the cables can exert about a
-    joint at the largest tension the model accepts (n_cables x MAX_TENSION x cable_radius: a cable acts at
-    most cable_radius from a rolling axis), and the schema's velocity.
+    joint at the largest tension the model accepts (n_cables x MAX_TENSION x the largest cable radius: a cable
+    acts at most its radius from a rolling axis), and the schema's velocity.
 
     >>> from snake_statics_core.model import paper_data
     >>> joint_limits(paper_data.experiment_robot())
@@ -104,7 +104,7 @@ def joint_limits(params: RobotParams, values: Mapping[str, Any] | None = None) -
     """
     values = {} if values is None else values
     out = {}
-    for name, fallback in (("joint_effort_limit", params.n_cables * MAX_TENSION * params.cable_radius),
+    for name, fallback in (("joint_effort_limit", params.n_cables * MAX_TENSION * max(params.cable_radii)),
                            ("joint_velocity_limit", PARAMETERS["joint_velocity_limit"].default)):
         value = values.get(name, fallback)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
@@ -168,20 +168,21 @@ def robot_urdf(params: RobotParams, name: str = "snake_statics", comment: str = 
     check_robot_name(name)
     limits = joint_limits(params) if limits is None else limits
     L, R = params.link_length, params.contact_radius
-    radius = params.cable_radius
+    radius = max(params.cable_radii)
+    masses = params.masses
     links = link_names(params.n_links)
     joints = joint_names(params.n_joints)
     axes = np.asarray(params.joint_axes, dtype=float)
     note = xml_comment(comment)
     parts = ['<?xml version="1.0"?>\n', note, f"<robot name={quoteattr(name)}>\n",
              '  <material name="snake_statics_link">\n    <color rgba="0.55 0.6 0.65 1.0"/>\n  </material>\n',
-             '  <link name="base_link"/>\n', _body(links[0], params.link_mass, L, radius),
+             '  <link name="base_link"/>\n', _body(links[0], float(masses[1]), L, radius),
              _joint(f"{links[0]}_mount", "fixed", "base_link", links[0], (0.0, 0.0, params.base_offset + L / 2.0))]
     for k, joint in enumerate(joints):
         top, rolled, bottom = f"{links[k]}_top", f"{links[k]}_rolled", f"{links[k + 1]}_bottom"
         a = axes[k]
         parts += [f'  <link name="{top}"/>\n', f'  <link name="{rolled}"/>\n', f'  <link name="{bottom}"/>\n',
-                  _body(links[k + 1], params.link_mass, L, radius),
+                  _body(links[k + 1], float(masses[k + 1]), L, radius),
                   _joint(joint, "revolute", links[k], top, (0.0, 0.0, L / 2.0 - R), a, limits=limits),
                   _joint(f"{joint}_unroll", "revolute", top, rolled, (0.0, 0.0, 0.0), a, mimic=(joint, -0.5),
                          limits=limits, share=0.5),

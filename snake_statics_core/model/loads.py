@@ -256,7 +256,7 @@ def torque_scale(params: RobotParams, load: Load) -> float:
     Residual tolerances are relative to it.
     """
     g = float(np.linalg.norm(np.asarray(load.gravity, dtype=float)))
-    mass = float(params.link_masses.sum()) + params.tip_mass
+    mass = float(params.masses.sum()) + params.tip_mass
     length = params.n_links * params.link_length + params.tip_offset
     force, moment = tip_loads(params, load)
     return (params.contact_radius * float(np.sum(load.tensions)) + (g * mass + float(np.linalg.norm(force))) * length
