@@ -32,8 +32,8 @@ SCRIPT = textwrap.dedent(r'''
     from snake_statics_core import native
 
     ENTRY = ("Robot", "Settings", "evaluate", "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian",
-             "quaternions", "rotations", "no_gravity_angles", "potential")
-    OUTPUTS = {"evaluate": {8}, "solve": {7, 8, 9}, "stability": {1}, "sensitivity": {9, 10}, "tip_jacobian": {2},
+             "quaternions", "rotations", "no_gravity_angles", "potential", "backward_sweep")
+    OUTPUTS = {"backward_sweep": {7}, "evaluate": {8}, "solve": {7, 8, 9}, "stability": {1}, "sensitivity": {9, 10}, "tip_jacobian": {2},
                "tension_jacobian": {3}, "quaternions": {1}, "rotations": {1}, "no_gravity_angles": {2},
                "potential": {5}}
     calls = {name: [] for name in ENTRY}

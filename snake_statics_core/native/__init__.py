@@ -42,7 +42,7 @@ except ImportError as err:                      # a source tree never built: say
 
 __all__ = ["Robot", "Settings", "SolveStatus", "OUTCOME", "block_dtype", "new_blocks", "new_outcomes", "fields_of", "evaluate",
            "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian", "quaternions", "rotations",
-           "no_gravity_angles", "potential", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
+           "no_gravity_angles", "potential", "backward_sweep", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
 
 Robot = _engine.Robot
 Settings = _engine.Settings
@@ -56,6 +56,7 @@ quaternions = _engine.quaternions
 rotations = _engine.rotations
 no_gravity_angles = _engine.no_gravity_angles
 potential = _engine.potential
+backward_sweep = _engine.backward_sweep
 LEVEL_CHAIN, LEVEL_RESIDUAL, LEVEL_JACOBIAN, LEVEL_BOTH = (_engine.LEVEL_CHAIN, _engine.LEVEL_RESIDUAL,
                                                            _engine.LEVEL_JACOBIAN, _engine.LEVEL_BOTH)
 

@@ -144,6 +144,9 @@ void quaternion_of(const double *m, double *q);
 void tip_jacobian_one(const Robot *r, const Block *b, double *J);
 void tension_jacobian_one(const Robot *r, const Block *b, int friction, double *D);
 void cold_start(const Robot *r, const double *hT, const double *dT, double bound, double *theta);
+idx backward_sweep(const Robot *r, const double *T, const double *fac, const double *G, const double *F,
+                   const double *M, const double *guess, double *theta);
+void gravity_start(const Robot *r, const Loads *l, double bound, double *theta, Block *b, double *scratch);
 
 /* ---- linalg.c: small dense linear algebra ----------------------------------------------------------------- */
 int cholesky(idx n, const double *A, double *L, double *col, double *inv);

@@ -8,6 +8,10 @@
 
 #include "engine.h"
 
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
 const FieldSpec BLOCK_FIELDS[N_FIELDS] = BLOCK_FIELDS_TABLE;
 
 idx field_size(int field, idx nj) {
@@ -64,6 +68,97 @@ void tension_sums(const Robot *r, const double *T, double *hT, double *dT) {
  * to +-bound. */
 void cold_start(const Robot *r, const double *hT, const double *dT, double bound, double *theta) {
     for (idx k = 0; k < r->nj; k++) theta[k] = fmin(fmax(2.0 * atan2(dT[k], hT[k]), -bound), bound);
+}
+
+/* The root x in (-pi/4, pi/4) of A sin x + B cos x + C = 0 nearest guess (Eq. (16) in the half angle), or NAN. */
+static double half_angle_root(double A, double B, double C, double guess) {
+    const double rho = hypot(A, B);
+    if (rho == 0.0 || fabs(C) > rho) return NAN;
+    const double phi = atan2(B, A);                       /* A sin x + B cos x = rho sin(x + phi) */
+    const double s = asin(fmax(-1.0, fmin(1.0, -C / rho)));
+    const double roots[2] = {s - phi, M_PI - s - phi};
+    double best = NAN;
+    for (int i = 0; i < 2; i++) {
+        const double x = remainder(roots[i], 2.0 * M_PI);
+        if (-M_PI / 4.0 < x && x < M_PI / 4.0 && (isnan(best) || fabs(x - guess) < fabs(best - guess))) best = x;
+    }
+    return best;
+}
+
+/* Algorithm 2, the paper's backward sweep: every angle, from the distal joint to the base, as the root of its
+ * Eq. (16) in (-pi/2, pi/2) nearest guess. T (nc) the tensions, fac (nj) each joint's cable-friction factor
+ * (a cable carries T_j fac_k across joint k; NULL: 1), G (nj + 1, 3) [N] each link's weight in its own frame,
+ * F (3) [N] the force on the tip point and M (3) [N m] the moment on the distal link (NULL: none), both in the
+ * distal link's frame. Returns 0, or the joint (1-based) whose Eq. (16) has no root there (theta then holds the
+ * joints beyond it). */
+idx backward_sweep(const Robot *r, const double *T, const double *fac, const double *G, const double *F,
+                   const double *M, const double *guess, double *theta) {
+    const idx nj = r->nj, nc = r->nc;
+    const double L = r->L, R = r->R;
+    double f[3], m[3], t[3];
+    for (int j = 0; j < 3; j++) f[j] = G[3 * nj + j] + F[j];
+    const double arm[3] = {0.0, 0.0, r->tip_arm};
+    cross3(arm, F, m);
+    if (M) for (int j = 0; j < 3; j++) m[j] += M[j];
+    for (idx k = nj - 1; k >= 0; k--) {
+        const double *a = r->axes + 3 * k, *b = r->bends + 3 * k;
+        double hT = 0.0, dT = 0.0;
+        for (idx j = 0; j < nc; j++) {
+            hT += T[j] * r->heights[k * nc + j];
+            dT += T[j] * r->offsets[k * nc + j];
+        }
+        if (fac) { hT *= fac[k]; dT *= fac[k]; }
+        const double Fb = dot3(b, f), Fz = f[2], Ma = dot3(a, m);
+        const double x = half_angle_root(R * Fz - hT, dT + R * Fb, Ma + (L / 2.0 - R) * Fb, 0.5 * guess[k]);
+        if (isnan(x)) return k + 1;
+        theta[k] = 2.0 * x;
+        /* carried into link k's frame: F <- Rot F, M <- Rot M + rel x (Rot F), rel = rho n (Eq. (19)) */
+        const double sh = sin(x), ch = cos(x), st = 2.0 * sh * ch, omc = 2.0 * sh * sh;
+        const double rho = (L - 2.0 * R) * ch + 2.0 * R;
+        const double rel[3] = {rho * sh * b[0], rho * sh * b[1], rho * (sh * b[2] + ch)};
+        double q[9];
+        q[0] = 1.0 + omc * (a[0] * a[0] - 1.0); q[1] = st * -a[2] + omc * (a[0] * a[1]); q[2] = st * a[1] + omc * (a[0] * a[2]);
+        q[3] = st * a[2] + omc * (a[1] * a[0]); q[4] = 1.0 + omc * (a[1] * a[1] - 1.0); q[5] = st * -a[0] + omc * (a[1] * a[2]);
+        q[6] = st * -a[1] + omc * (a[2] * a[0]); q[7] = st * a[0] + omc * (a[2] * a[1]); q[8] = 1.0 + omc * (a[2] * a[2] - 1.0);
+        double rf[3], rm[3];
+        for (int i = 0; i < 3; i++) {
+            rf[i] = q[3 * i] * f[0] + q[3 * i + 1] * f[1] + q[3 * i + 2] * f[2];
+            rm[i] = q[3 * i] * m[0] + q[3 * i + 1] * m[1] + q[3 * i + 2] * m[2];
+        }
+        cross3(rel, rf, t);
+        for (int i = 0; i < 3; i++) { m[i] = rm[i] + t[i]; f[i] = rf[i] + G[3 * k + i]; }
+    }
+    return 0;
+}
+
+/* The paper's first gravity update from theta (its shape without gravity, Algorithm 4 lines 2-4): each link's
+ * weight and the tip's load where theta puts them, in their own frames (Algorithm 1), then Algorithm 2 from
+ * there. theta is replaced where every joint has its root and stays within bound. scratch: 4 nj + 9 doubles;
+ * b: a block for the chain. */
+void gravity_start(const Robot *r, const Loads *l, double bound, double *theta, Block *b, double *scratch) {
+    const idx nj = r->nj, n = nj + 1;
+    chain_one(r, theta, b);
+    double *G = scratch, *F = scratch + 3 * n, *M = F + 3, *th = M + 3, *fac = NULL;
+    for (idx i = 0; i < n; i++) {                          /* G_i = m_i R_i^T g (Eq. (15)) */
+        const double *Ri = b->rot + 9 * i;
+        for (int j = 0; j < 3; j++)
+            G[3 * i + j] = r->mass[i] * (Ri[j] * l->g[0] + Ri[3 + j] * l->g[1] + Ri[6 + j] * l->g[2]);
+    }
+    const double *Rn = b->rot + 9 * nj;
+    double tip[3];
+    for (int j = 0; j < 3; j++) tip[j] = r->m_tip * l->g[j] + (l->F ? l->F[j] : 0.0);
+    for (int j = 0; j < 3; j++) {
+        F[j] = Rn[j] * tip[0] + Rn[3 + j] * tip[1] + Rn[6 + j] * tip[2];
+        M[j] = l->M ? Rn[j] * l->M[0] + Rn[3 + j] * l->M[1] + Rn[6 + j] * l->M[2] : 0.0;
+    }
+    if (l->mu != 0.0) {                                    /* the friction factors where theta puts them */
+        fac = b->fac;
+        double wrap = 0.0;
+        for (idx k = 0; k < nj; k++) { fac[k] = exp(-l->mu * wrap); wrap += fabs(theta[k]); }
+    }
+    if (backward_sweep(r, l->T, fac, G, F, l->M ? M : NULL, theta, th) != 0) return;
+    if (!(max_abs(nj, th) <= bound)) return;
+    memcpy(theta, th, (size_t)nj * sizeof(double));
 }
 
 /* The chain of one sample: link orientations R_i (n, 3, 3), centres p_i (n, 3), rolling axes w_k, contact

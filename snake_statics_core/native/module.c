@@ -642,6 +642,31 @@ static PyObject *no_gravity_angles(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* backward_sweep(robot, T (nc), fac (nj)|None, G (nj + 1, 3), F (3), M (3)|None, guess (nj), theta (nj)): the
+ * paper's Algorithm 2 (model.c) into theta; returns 0 or the joint (1-based) whose Eq. (16) has no root. */
+static PyObject *sweep(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *ro, *o[7];
+    if (!PyArg_ParseTuple(args, "OOOOOOOO", &ro, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6])) return NULL;
+    const Robot *r = robot_of(ro);
+    if (!r) return NULL;
+    Arg a[7];
+    memset(a, 0, sizeof a);
+    Py_ssize_t d_T[1] = {r->nc}, d_f[1] = {r->nj}, d_G[2] = {r->nj + 1, 3}, d_F[1] = {3}, d_M[1] = {3},
+               d_g[1] = {r->nj}, d_th[1] = {r->nj};
+    if (take(o[0], &a[0], "T", 0, 0, 1, d_T) < 0 || take(o[1], &a[1], "fac", 0, 1, 1, d_f) < 0 ||
+        take(o[2], &a[2], "G", 0, 0, 2, d_G) < 0 || take(o[3], &a[3], "F", 0, 0, 1, d_F) < 0 ||
+        take(o[4], &a[4], "M", 0, 1, 1, d_M) < 0 || take(o[5], &a[5], "guess", 0, 0, 1, d_g) < 0 ||
+        take(o[6], &a[6], "theta", 1, 0, 1, d_th) < 0 || no_overlap(a, 7) < 0) {
+        release_all(a, 7);
+        return NULL;
+    }
+    idx failed = backward_sweep(r, DATA(a[0]), a[1].held ? DATA(a[1]) : NULL, DATA(a[2]), DATA(a[3]),
+                                a[4].held ? DATA(a[4]) : NULL, DATA(a[5]), DATA(a[6]));
+    release_all(a, 7);
+    return PyLong_FromSsize_t((Py_ssize_t)failed);
+}
+
 /* potential(robot, theta (B, nj), tensions (B, nc), gravity (B, 3), force (B, 3)|None, V (B,)): V [J] at theta
  * (conservative loads: no cable friction, no tip moment). */
 static PyObject *potential(PyObject *self, PyObject *args) {
@@ -692,6 +717,7 @@ static PyMethodDef methods[] = {
     {"rotations", rotations, METH_VARARGS, "Rotation matrices of unit quaternions."},
     {"no_gravity_angles", no_gravity_angles, METH_VARARGS, "The shape without gravity (Eqs. (1)-(4))."},
     {"potential", potential, METH_VARARGS, "The potential V of every row."},
+    {"backward_sweep", sweep, METH_VARARGS, "The paper's backward sweep (Algorithm 2) of one sample."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_engine",

@@ -22,7 +22,7 @@ struct Work {
     idx nj, size;
     Layout lay;
     double *cur, *trial, *keep;   /* blocks: the iterate's terms, the candidate's, the first answer's */
-    double *H, *fac, *p, *cand, *nxt, *last, *inv, *col, *start, *first_theta, *eig;
+    double *H, *fac, *p, *cand, *nxt, *last, *inv, *col, *start, *first_theta, *eig, *sweep;
     idx *piv;
     double *mem;
 };
@@ -31,7 +31,7 @@ Work *work_new(idx nj) {
     Work *w = calloc(1, sizeof(Work));
     if (!w) return NULL;
     const idx size = block_size(nj);
-    const idx total = 3 * size + 2 * nj * nj + 9 * nj + 2 * nj * nj + 2 * nj;
+    const idx total = 3 * size + 2 * nj * nj + 9 * nj + 2 * nj * nj + 2 * nj + 4 * nj + 9;
     w->mem = malloc((size_t)total * sizeof(double));
     w->piv = malloc((size_t)(nj > 0 ? nj : 1) * sizeof(idx));
     if (!w->mem || !w->piv) { free(w->mem); free(w->piv); free(w); return NULL; }
@@ -41,7 +41,8 @@ Work *work_new(idx nj) {
     w->H = q; q += nj * nj; w->fac = q; q += nj * nj;
     w->p = q; q += nj; w->cand = q; q += nj; w->nxt = q; q += nj; w->last = q; q += nj; w->inv = q; q += nj;
     w->col = q; q += nj; w->start = q; q += nj; w->first_theta = q; q += nj; q += nj;
-    w->eig = q;                                         /* 2 nj^2 + 2 nj: the stability test's and lambda's */
+    w->eig = q; q += 2 * nj * nj + 2 * nj;              /* 2 nj^2 + 2 nj: the stability test's and lambda's */
+    w->sweep = q;                                       /* 4 nj + 9: the gravity start's */
     return w;
 }
 
@@ -185,7 +186,6 @@ void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Op
     tension_sums(r, l->T, cur.hT, cur.dT);
     memcpy(trial.hT, cur.hT, (size_t)nj * sizeof(double));
     memcpy(trial.dT, cur.dT, (size_t)nj * sizeof(double));
-    if (cold) cold_start(r, cur.hT, cur.dT, 0.95 * o->limit, theta);
     memset(info, 0, sizeof *info);
     info->residual = NAN;
     int pulled = 0;
@@ -193,6 +193,10 @@ void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Op
     int gravity = r->massive && (l->g[0] != 0.0 || l->g[1] != 0.0 || l->g[2] != 0.0);
     int loaded = (l->F && (l->F[0] != 0.0 || l->F[1] != 0.0 || l->F[2] != 0.0)) ||
                  (l->M && (l->M[0] != 0.0 || l->M[1] != 0.0 || l->M[2] != 0.0));
+    if (cold) {                       /* the shape without gravity, then the paper's first gravity update */
+        cold_start(r, cur.hT, cur.dT, 0.95 * o->limit, theta);
+        if (gravity || loaded) gravity_start(r, l, 0.95 * o->limit, theta, &trial, w->sweep);
+    }
     if (!pulled && !gravity && !loaded) {
         info->status = S_DEGENERATE;
         memcpy(out.hT, cur.hT, (size_t)nj * sizeof(double));

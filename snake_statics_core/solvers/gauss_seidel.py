@@ -29,8 +29,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from .. import native
 from ..model.equations import JointEquations, joint_torque_jacobian, joint_torques, no_gravity_angles
-from ..model.geometry import axis_rotation
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, tip_loads, torque_scale
 from ..model.params import RobotParams
@@ -48,7 +48,6 @@ FloatArray = npt.NDArray[np.float64]
 #: Default epsilon [m] on the tip step (:data:`~snake_statics_core.solvers.options.GAUSS_SEIDEL_TOLERANCE`).
 DEFAULT_TOLERANCE = GAUSS_SEIDEL_TOLERANCE
 
-_HALF_LIMIT = math.pi / 4.0     # theta in (-pi/2, pi/2) <=> theta/2 in (-pi/4, pi/4)
 
 
 def gravity_in_link_frames(params: RobotParams, load: Load, theta: FloatArray) -> FloatArray:
@@ -57,60 +56,31 @@ def gravity_in_link_frames(params: RobotParams, load: Load, theta: FloatArray) -
     Algorithm 1 / Eq. (15): the base-frame gravity carried through the chain.
     """
     frames = chain_frames(params, theta)
-    m = params.link_masses
+    m = params.masses
     g = np.asarray(load.gravity, dtype=float)[..., None, :]        # (..., 1, 3)
     return m[:, None] * np.einsum("...nji,...nj->...ni", frames.rotations, g)   # Eq. (15)
 
 
-def _solve_eq16(A: float, B: float, C: float, guess_half: float) -> float | None:
-    """Root x in (-pi/4, pi/4) of A sin x + B cos x + C = 0 closest to ``guess_half``."""
-    rho = math.hypot(A, B)
-    if rho == 0.0 or abs(C) > rho:
-        return None
-    phi = math.atan2(B, A)                          # A sin x + B cos x = rho sin(x + phi)
-    s = math.asin(max(-1.0, min(1.0, -C / rho)))
-    best = None
-    for x in (s - phi, math.pi - s - phi):
-        x = math.remainder(x, 2.0 * math.pi)
-        if -_HALF_LIMIT < x < _HALF_LIMIT and (best is None or abs(x - guess_half) < abs(best - guess_half)):
-            best = x
-    return best
+def _backward_sweep(params: RobotParams, tensions: FloatArray, factors: FloatArray | None, G: FloatArray,
+                    tip_force: FloatArray, guess: FloatArray,
+                    tip_moment: FloatArray | None = None) -> tuple[FloatArray | None, int]:
+    """Algorithm 2: every bending angle from the distal joint to the base, each the root of its Eq. (16) in
+    (-pi/2, pi/2) nearest ``guess`` (compiled: native/model.c, ``backward_sweep``, which Newton's cold start
+    runs too).
 
-
-def _backward_sweep(params: RobotParams, tensions: FloatArray, G: FloatArray, tip_force: FloatArray,
-                    guess: FloatArray, tip_moment: FloatArray | None = None) -> tuple[FloatArray | None, int]:
-    """Algorithm 2: every bending angle from the distal joint to the base.
-
-    ``tensions`` (n_joints, n_cables) [N] the tension each cable carries across
-    each joint; ``G`` (n_links, 3) [N] gravity of each link in its own frame, ``tip_force``
-    (3,) [N] the force on the tip point (the tip mass's weight and any
-    external force) and ``tip_moment`` (3,) [N m] the external moment, both in
-    the distal link's frame. Returns the angles, or None and the failing
-    joint (1-based) when Eq. (16) has no root.
+    ``tensions`` (n_cables,) [N], ``factors`` (n_joints,) the cable-friction factor of each joint (a cable
+    carries T_j factor_k across joint k; None: 1); ``G`` (n_links, 3) [N] gravity of each link in its own
+    frame, ``tip_force`` (3,) [N] the force on the tip point (the tip mass's weight and any external force)
+    and ``tip_moment`` (3,) [N m] the external moment, both in the distal link's frame. Returns the angles,
+    or None and the failing joint (1-based) when Eq. (16) has no root.
     """
-    n, L, R = params.n_links, params.link_length, params.contact_radius
-    d, h = params.hole_offsets, params.hole_heights
-    F = G[-1] + tip_force
-    M = np.cross(np.array([0.0, 0.0, L / 2.0 + params.tip_offset]), tip_force)
-    if tip_moment is not None:
-        M = M + tip_moment
-    theta = np.empty(n - 1)
-    for k in range(n - 2, -1, -1):
-        a, b = params.joint_axes[k], params.bend_directions[k]
-        Fb, Fz, Ma = float(b @ F), float(F[2]), float(a @ M)
-        A = R * Fz - float(tensions[k] @ h[k])                      # Eq. (16): a
-        B = float(tensions[k] @ d[k]) + R * Fb                      # Eq. (16): b
-        C = Ma + (L / 2.0 - R) * Fb                                 # Eq. (16): c
-        x = _solve_eq16(A, B, C, guess[k] / 2.0)
-        if x is None:
-            return None, k + 1
-        theta[k] = 2.0 * x
-        rot = axis_rotation(a, theta[k])
-        rel = ((L - 2.0 * R) * math.cos(x) + 2.0 * R) * (math.sin(x) * b + np.array([0.0, 0.0, math.cos(x)]))
-        F = rot @ F                                                 # Eq. (17)
-        M = rot @ M + np.cross(rel, F)
-        F = F + G[k]
-    return theta, 0
+    theta = np.empty(params.n_joints)
+    c = np.ascontiguousarray
+    failed = native.backward_sweep(params.engine, c(tensions, dtype=float),
+                                   None if factors is None else c(factors, dtype=float), c(G, dtype=float),
+                                   c(tip_force, dtype=float), None if tip_moment is None else c(tip_moment, dtype=float),
+                                   c(guess, dtype=float), theta)
+    return (None, failed) if failed else (theta, 0)
 
 
 def solve_gauss_seidel(params: RobotParams, load: Load, options: SolverOptions = PAPER, *,
@@ -157,7 +127,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, options: SolverOptions =
     T = np.asarray(load.tensions, dtype=float)
     g = np.asarray(load.gravity, dtype=float)
     name = "gauss_seidel"
-    has_gravity = bool(np.any(g != 0.0)) and (params.link_mass > 0.0 or params.tip_mass > 0.0)
+    has_gravity = bool(np.any(g != 0.0)) and (bool(params.masses.any()) or params.tip_mass > 0.0)
     F_ext, M_ext = tip_loads(params, load)
     if not has_gravity and not np.any(T > 0.0) and not F_ext.any() and not M_ext.any():
         return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
@@ -167,8 +137,7 @@ def solve_gauss_seidel(params: RobotParams, load: Load, options: SolverOptions =
     if theta0 is None and not np.any(T > 0.0):
         theta = np.zeros(params.n_joints)           # nothing pulls: start straight
     elif theta0 is None:
-        theta, failed = _backward_sweep(params, np.tile(T, (params.n_joints, 1)), zeros, np.zeros(3),
-                                        no_gravity_angles(params, T))
+        theta, failed = _backward_sweep(params, T, None, zeros, np.zeros(3), no_gravity_angles(params, T))
         if theta is None:
             return SolveResult(np.zeros(params.n_joints), False, 0, math.nan,
                                f"no root of Eq. (16) in (-pi/2, pi/2) at joint {failed} without gravity", name,
@@ -188,12 +157,9 @@ def solve_gauss_seidel(params: RobotParams, load: Load, options: SolverOptions =
         Rn = chain_frames(params, theta).rotations[-1]
         tip_force = Rn.T @ (params.tip_mass * g + F_ext)                      # in the distal link's frame
         tip_moment = Rn.T @ M_ext if M_ext.any() else None
-        if load.friction:                                                     # friction: previous angles
-            factors = JointEquations.from_load(params, load).residual(theta).factors
-            T_joint = T[None, :] * factors[:, None]
-        else:
-            T_joint = np.broadcast_to(T, (params.n_joints, T.size))
-        star, failed = _backward_sweep(params, T_joint, G, tip_force, theta, tip_moment)   # Algorithm 2
+        factors = (JointEquations.from_load(params, load).residual(theta).factors   # friction: previous angles
+                   if load.friction else None)
+        star, failed = _backward_sweep(params, T, factors, G, tip_force, theta, tip_moment)   # Algorithm 2
         step_ok = star is not None
         if step_ok:
             new_theta = theta + omega * (star - theta)                        # Eq. (23)

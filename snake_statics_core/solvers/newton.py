@@ -19,7 +19,12 @@ phi has a local minimum that is no root, a step on the potential V with a
 convexified H takes over. Steps are shortened to keep every angle inside
 (-pi/2, pi/2). A sample that ends without an equilibrium, or on an unstable
 one, is solved again from its start with the step on V wherever H is not
-positive definite, which descends toward a stable equilibrium.
+positive definite, which descends toward a stable equilibrium. A cold start is
+the paper's first iterate: the shape without gravity and one gravity update
+from it (Algorithm 4's first pass, the backward sweep compiled once for both
+solvers): on 400 samples of a 24-link robot of two segments at any
+orientation it halved the iterations of the slowest tenth of the rows and
+the batch's time (benchmarks/solvers.py).
 
 The iteration is compiled (``native/newton.c``, ``solve_one``: its one
 implementation, for one sample and for every row of a batch alike); this
@@ -139,8 +144,11 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         found. A continuation (a fit that follows one branch of equilibria from warm
         starts) turns it off: a jump to another branch would break the fit.
     theta0 : (n_samples, n_joints) or (n_joints,) or None
-        Warm start; default: the shape without gravity, clipped to 95% of the joint limits. A row whose start is
-        not finite or not inside (-pi/2, pi/2) is not solved (status ``bad_start``).
+        Warm start; default (a cold start): the shape without gravity, clipped to 95% of the joint limits, then
+        under gravity or a tip load the paper's first gravity update from it (Algorithm 4's first iterate:
+        the links' weights where that shape puts them, and Algorithm 2's backward sweep), where every joint has
+        its root within those 95%. A row whose start is not finite or not inside (-pi/2, pi/2) is not solved
+        (status ``bad_start``).
     friction : float or None
         mu [1/rad] of the cable-friction extension, None = the robot's ``mu`` (see
         :class:`~snake_statics_core.model.loads.Load`); with friction the loads
