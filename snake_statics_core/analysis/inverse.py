@@ -1,0 +1,964 @@
+"""Inverse statics: the tensions that put the tip on a target, with the least total tension or a chosen stiffness.
+
+Notation (docs/CONVENTIONS.md, "Inverse statics"; everything in base_link):
+
+===========  ==================================================  ======
+symbol       name                                                unit
+===========  ==================================================  ======
+p*           the target of the tip point                         m
+T            tensions the cables carry (the model's)             N
+u            tensions as commanded (load-cell readings):          N
+             T = max(gain u + bias, 0)
+p(T)         tip of the forward model's equilibrium of T          m
+D            d tau / d T at the equilibrium                      m
+H            d tau / d theta at the equilibrium                  N m/rad
+S            d theta / d T = -H^-1 D (implicit-function theorem)  rad/N
+A            d p / d T = J_p S                                    m/N
+C(T)         tip compliance J_p H^-1 J_p^T                        m/N
+lambda(T)    largest eigenvalue of C's symmetric part             m/N
+===========  ==================================================  ======
+
+The equilibrium of a tension set is the forward model's own, the cold-started solve of ``solve``, the node and
+the replay (:func:`~snake_statics_core.solvers.solve_batch`): the tensions returned put the tip where that solve
+puts it, and only stable equilibria count. Warm starts along a trajectory are in the tensions.
+
+Problems (the optimiser works in true tensions; the range and the answer are readings):
+
+* least total tension: min sum_j u_j  s.t.  p(T) = p*, lo <= u <= hi. A generalised reduced-gradient method
+  (:func:`_descend`): the iterate stays on the target (a Newton restoration on m basic tensions, the others
+  fixed), the superbasic tensions move along the reduced gradient with a BFGS model of the reduced Hessian, a
+  bound met stops the step and fixes that tension; a fixed tension is freed where its bound's multiplier has
+  the wrong sign. It ends where the KKT conditions hold (:class:`KKT`): stationarity on the free tensions,
+  every bound's multiplier of the right sign.
+* reach: min 0.5 |p(T) - p*|^2 s.t. the range, Levenberg-Marquardt with the box kept exactly (each step a
+  box-constrained quadratic program, :func:`box_qp`). Reachable: it ends within ``REACH_TOLERANCE`` (1e-9 m).
+  A cold start is seeded by a workspace sample (the nearest of a few hundred random tension sets in range).
+* the compliance bound (``max_compliance``): lambda(T) <= C joins the constraints as an inequality, active
+  where it binds; unreachable with that stiffness, the objective becomes the distance to the target.
+
+lambda's gradient: the total derivative along the equilibria, d lambda / d T_j, by central differences of the
+compiled model's closed-form C(theta, T) = J_p(theta) H(theta, T)^-1 J_p(theta)^T in the direction
+(S e_j, e_j), the exact tangent of the equilibria (no re-solve, so no solver tolerance enters; step h about
+eps^(1/3) relative: truncation and rounding both near 1e-10 relative; held to the finite differences of the
+full solve by the tests).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import InputError
+from ..model.equations import JointEquations, tip_jacobian
+from ..model.limits import MAX_POSITION, MAX_TENSION
+from ..model.loads import base_gravity
+from ..model.params import RobotParams
+from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
+
+__all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "InverseStatus", "InverseOptions", "KKT", "InverseResult",
+           "InverseProblem", "WorkspaceSample", "inverse_problem", "workspace_sample", "solve_inverse",
+           "solve_inverse_sequence", "compliance_range", "box_qp", "check_inverse_defined"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: [N] the default least commanded tension: ten times the node's default tension noise (0.01 N), so a commanded
+#: cable is measurably taut; a slack cable leaves the path the model assumes, and without gravity the shape
+#: depends on the tensions' ratios only, so the least total tension needs a positive floor to exist.
+DEFAULT_MIN_TENSION = 0.1
+#: [m] a target is reached when the equilibrium's tip is this close to it.
+REACH_TOLERANCE = 1e-9
+#: [m] the restoration's tolerance on the tip: far inside REACH_TOLERANCE, above the equilibrium's rounding.
+_TIP_TOLERANCE = 1e-12
+#: relative tolerance of the reduced gradient (the KKT stationarity) and of a bound's multiplier sign.
+_KKT_TOLERANCE = 1e-7
+#: relative step of lambda's central differences (about eps^(1/3)).
+_FD_STEP = 6e-6
+
+
+class InverseStatus(enum.Enum):
+    """What an inverse solve answered."""
+
+    REACHED = "reached"                  #: the tip is on the target (within REACH_TOLERANCE)
+    CLOSEST = "closest"                  #: no tensions in range (with the bound, if any) reach it: the closest tip
+    NO_STIFFNESS = "no_stiffness"        #: no tensions in range make the tip as stiff as max_compliance asks
+
+
+@dataclass(frozen=True)
+class InverseOptions:
+    """What to solve for.
+
+    Attributes
+    ----------
+    tension_range : (low, high) [N] of the commanded tensions (readings); default (DEFAULT_MIN_TENSION,
+        MAX_TENSION): a positive minimum and no maximum but the physical range.
+    max_compliance : [m/N] or None: the largest tip compliance (largest eigenvalue) allowed.
+    gravity : False = the model without gravity.
+    solver : the forward solves' options (Newton's method by default).
+    max_iterations : int, default 60, iterations of each stage.
+    seeds : int, default 512, random tension sets of a cold start's workspace sample.
+    """
+
+    tension_range: tuple[float, float] = (DEFAULT_MIN_TENSION, MAX_TENSION)
+    max_compliance: float | None = None
+    gravity: bool = True
+    solver: SolverOptions = DEFAULT_OPTIONS
+    max_iterations: int = 60
+    seeds: int = 512
+
+    def __post_init__(self) -> None:
+        try:
+            lo, hi = (float(v) for v in self.tension_range)
+        except (TypeError, ValueError):
+            raise InputError(f"tension range must be two numbers MIN,MAX [N], got {self.tension_range!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0.0 or hi > MAX_TENSION or lo >= hi:
+            raise InputError(f"tension range must be MIN,MAX [N] with 0 <= MIN < MAX <= {MAX_TENSION:g} (the physical "
+                             f"range), got {lo:g},{hi:g}")
+        object.__setattr__(self, "tension_range", (lo, hi))
+        c = self.max_compliance
+        if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c > 0)):
+            raise InputError(f"max compliance must be a finite number > 0 m/N, got {c!r}")
+        if c is not None:
+            object.__setattr__(self, "max_compliance", float(c))
+        for name, low in (("max_iterations", 1), ("seeds", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise InputError(f"{name} must be an integer >= {low}, got {v!r}")
+
+
+@dataclass(frozen=True)
+class KKT:
+    """The first-order optimality of an answer (the least-total-tension problem, or the one the bound sets).
+
+    Attributes
+    ----------
+    stationarity : float, |reduced gradient| / |objective gradient| on the free tensions (0 when none is free).
+    bound_multipliers : (n_cables,) the bounds' multipliers (0 where free): >= 0 at a lower bound, <= 0 at an
+        upper one, in the objective's units per N.
+    at_lower, at_upper : (n_cables,) bool, the tensions held at a bound.
+    constraint_multipliers : the multipliers of the equality constraints (the tip's 3, then the compliance's).
+    satisfied : bool, stationarity and every sign within their tolerance.
+    """
+
+    stationarity: float
+    bound_multipliers: FloatArray
+    at_lower: npt.NDArray[np.bool_]
+    at_upper: npt.NDArray[np.bool_]
+    constraint_multipliers: FloatArray
+    satisfied: bool
+
+
+@dataclass(frozen=True)
+class InverseResult:
+    """The answer for one target.
+
+    Attributes
+    ----------
+    status : InverseStatus
+    tensions : (n_cables,) [N] commanded tensions (readings: what the actuators are sent).
+    cable_tensions : (n_cables,) [N] the tensions the cables carry (the calibration applied).
+    target : (3,) [m]; tip : (3,) [m] achieved; tip_orientation : (4,) (x, y, z, w); distance : [m].
+    reachable : bool, distance <= REACH_TOLERANCE.
+    theta : (n_joints,) [rad] the stable equilibrium.
+    compliance : (3, 3) [m/N]; largest_compliance : [m/N], its largest eigenvalue (symmetric part).
+    iterations : int, iterations of every stage.
+    kkt : KKT or None (None: nothing was optimised, e.g. the closest tip of a box-bound distance).
+    compliance_met : bool, largest_compliance <= max_compliance (True without a bound).
+    gravity : (3,) [m/s^2] in base_link, as solved.
+    """
+
+    status: InverseStatus
+    tensions: FloatArray
+    cable_tensions: FloatArray
+    target: FloatArray
+    tip: FloatArray
+    tip_orientation: FloatArray
+    distance: float
+    reachable: bool
+    theta: FloatArray
+    compliance: FloatArray
+    largest_compliance: float
+    iterations: int
+    kkt: KKT | None
+    compliance_met: bool
+    gravity: FloatArray
+    free: npt.NDArray[np.bool_] = field(repr=False, compare=False, default_factory=lambda: np.zeros(0, dtype=bool))
+    point: object = field(repr=False, compare=False, default=None)    #: the answer's point, a warm start's
+
+
+def check_inverse_defined(params: RobotParams) -> None:
+    """InputError where the inverse is not defined: with joint friction the state is a history of the tensions,
+    not a function of them."""
+    if params.joint_friction > 0.0:
+        raise InputError(f"joint_friction {params.joint_friction:g} N m: the inverse is not defined with Coulomb "
+                         f"friction in the joints (the shape is a history of the tensions, not a function of them)")
+
+
+@dataclass(frozen=True)
+class InverseProblem:
+    """One robot under one gravity, with the range in the optimiser's terms (true tensions).
+
+    ``lo``, ``hi`` (n_cables,) [N] true; ``weights`` (n_cables,) d(sum u)/dT = 1 / gain; ``scale`` [N] a typical
+    tension (the loads' moment over the cable radius, at least the range's floor and 1 N).
+    """
+
+    params: RobotParams
+    gravity: FloatArray
+    options: InverseOptions
+    lo: FloatArray
+    hi: FloatArray
+    weights: FloatArray
+    scale: float
+    tip_force: FloatArray | None
+
+
+def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = None,
+                    options: InverseOptions = InverseOptions(), *, gravity: FloatArray | None = None) -> InverseProblem:
+    """The problem of ``params`` under base orientation q_wb (4,) (None: ground-mounted), or under ``gravity`` (3,)
+    [m/s^2] in base_link already formed (the node's, the trajectory's rows).
+
+    Raises InputError where the inverse is not defined (:func:`check_inverse_defined`), where the range holds no
+    tension once calibrated, or where it has no positive minimum while nothing but the tensions loads the robot
+    (the shape then depends on their ratios only, and the least total would be none).
+    """
+    check_inverse_defined(params)
+    if gravity is None:
+        q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else np.asarray(orientation, dtype=float)
+        g = base_gravity(params, q) if options.gravity else np.zeros(3)
+    else:
+        g = np.asarray(gravity, dtype=float) if options.gravity else np.zeros(3)
+    gain, bias = np.asarray(params.tension_gain), np.asarray(params.tension_bias)
+    lo_u, hi_u = options.tension_range
+    lo, hi = np.maximum(gain * lo_u + bias, 0.0), gain * hi_u + bias
+    if np.any(hi <= lo):
+        bad = [int(j) + 1 for j in np.flatnonzero(hi <= lo)]
+        raise InputError(f"tension range {lo_u:g},{hi_u:g} N: cable(s) {bad} carry no tension anywhere in it (their "
+                         f"load cells' calibration, tension_gain and tension_bias, maps it to 0 N)")
+    force = np.asarray(params.tip_force, dtype=float)
+    weight = float(np.linalg.norm(g)) * (float(params.link_masses.sum()) + params.tip_mass) + float(np.linalg.norm(force))
+    if weight == 0.0 and not np.any(params.tip_moment) and np.any(lo <= 0.0):
+        raise InputError(f"tension range {lo_u:g},{hi_u:g} N: without gravity or a tip load the shape depends on the "
+                         f"tensions' ratios only, so the least total tension needs a minimum above 0 N")
+    length = params.n_links * params.link_length + params.tip_offset
+    scale = max(1.0, float(np.max(lo)), weight * length / params.cable_radius)
+    g = np.array(g, dtype=float)
+    g.setflags(write=False)
+    return InverseProblem(params, g, options, lo, hi, 1.0 / gain, scale, None)
+
+
+# ---- the forward model at a tension set ------------------------------------------------------------------------
+class _Point:
+    """A tension set (true) at its stable equilibrium, with the sensitivities the optimiser reads."""
+
+    __slots__ = ("T", "theta", "tip", "quat", "A", "S", "C", "_lam", "_grad")
+
+    def __init__(self, T: FloatArray, theta: FloatArray, tip: FloatArray, quat: FloatArray, A: FloatArray,
+                 S: FloatArray, C: FloatArray) -> None:
+        self.T, self.theta, self.tip, self.quat, self.A, self.S, self.C = T, theta, tip, quat, A, S, C
+        self._lam: float | None = None
+        self._grad: FloatArray | None = None
+
+    @property
+    def lam(self) -> float:
+        """[m/N] the largest eigenvalue of C's symmetric part."""
+        if self._lam is None:
+            self._lam = float(np.linalg.eigvalsh(0.5 * (self.C + self.C.T))[-1])
+        return self._lam
+
+
+def _sensitivities(prob: InverseProblem, T: FloatArray, theta: FloatArray, terms) -> tuple[FloatArray, ...]:
+    """(A (k, 3, nc), S (k, nj, nc), C (k, 3, 3)) at equilibria ``theta`` (k, nj) of ``T`` (k, nc), whose terms
+    (with H in their blocks) these are."""
+    params = prob.params
+    H = terms.jacobian()
+    D = JointEquations(params, T, prob.gravity, params.mu).tension_jacobian(terms)
+    J = tip_jacobian(params, theta, terms.frames())[..., :3, :]
+    nc = params.n_cables
+    X = np.linalg.solve(H, np.concatenate([D, np.swapaxes(J, -1, -2)], axis=-1))
+    S = -X[..., :nc]
+    return J @ S, S, J @ X[..., nc:]
+
+
+def _evaluate(prob: InverseProblem, T: FloatArray) -> _Point | None:
+    """The forward model's stable equilibrium of true tensions ``T`` (nc,), or None (none, or unstable)."""
+    res = solve_batch(prob.params, T[None], prob.gravity[None], prob.options.solver)
+    if not res.converged[0] or res.unstable[0]:
+        return None
+    terms = res.terms()
+    A, S, C = _sensitivities(prob, T[None], res.theta, terms)
+    backbone, path = terms.shape()
+    return _Point(T, res.theta[0].copy(), backbone[0, -1].copy(), path[0, -1].copy(), A[0], S[0], C[0])
+
+
+def _lam_gradient(prob: InverseProblem, pt: _Point) -> FloatArray:
+    """d lambda / d T (nc,) [m/N^2] along the equilibria: central differences of C(theta, T) in the tangent
+    directions (S e_j, e_j) (module notes)."""
+    if pt._grad is not None:
+        return pt._grad
+    params = prob.params
+    nc = params.n_cables
+    h = _FD_STEP * np.maximum(np.abs(pt.T), prob.scale * 1e-3)
+    steps = np.concatenate([np.diag(h), -np.diag(h)])                        # (2nc, nc)
+    T = pt.T[None, :] + steps
+    theta = pt.theta[None, :] + steps @ pt.S.T
+    eq = JointEquations(params, T, prob.gravity, params.mu)
+    terms = eq.residual(theta)
+    eq.jacobian(terms, theta)
+    _, _, C = _sensitivities(prob, T, theta, terms)
+    lam = np.linalg.eigvalsh(0.5 * (C + np.swapaxes(C, -1, -2)))[:, -1]
+    pt._grad = (lam[:nc] - lam[nc:]) / (2.0 * h)
+    return pt._grad
+
+
+# ---- a small box-constrained QP ----------------------------------------------------------------------------------
+def box_qp(G: npt.ArrayLike, g: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayLike, *,
+           max_iterations: int | None = None) -> FloatArray:
+    """min 0.5 x^T G x + g^T x  s.t.  lo <= x <= hi, for G (n, n) positive definite and lo <= 0 <= hi: a primal
+    active-set method from x = 0 (finite: each iteration fixes a variable at a bound or frees one whose
+    multiplier has the wrong sign).
+
+    Examples
+    --------
+    >>> box_qp(np.eye(2), [-2.0, 1.0], [-1.0, -1.0], [1.0, 1.0]).tolist()
+    [1.0, -1.0]
+    """
+    G, g = np.asarray(G, dtype=float), np.asarray(g, dtype=float)
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    n = g.size
+    x = np.clip(np.zeros(n), lo, hi)
+    fixed = np.zeros(n, dtype=bool)
+    for _ in range(max_iterations or 4 * n + 4):
+        free = ~fixed
+        target = x.copy()
+        if free.any():
+            rhs = -(g[free] + G[np.ix_(free, fixed)] @ x[fixed])
+            target[free] = np.linalg.solve(G[np.ix_(free, free)], rhs)
+        d = target - x
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(d > 0, (hi - x) / d, np.where(d < 0, (lo - x) / d, np.inf))
+        room[fixed] = np.inf
+        alpha = float(min(1.0, room.min())) if n else 1.0
+        x = x + alpha * d
+        if alpha < 1.0:
+            j = int(np.argmin(room))
+            x[j] = hi[j] if d[j] > 0 else lo[j]
+            fixed[j] = True
+            continue
+        grad = G @ x + g
+        wrong = np.where(fixed & (x <= lo), -grad, 0.0) + np.where(fixed & (x >= hi), grad, 0.0)
+        wrong[~fixed] = 0.0
+        if wrong.size == 0 or wrong.max() <= 1e-14 * (1.0 + np.abs(g).max()):
+            return x
+        fixed[int(np.argmax(wrong))] = False
+    return x
+
+
+# ---- reach: Levenberg-Marquardt on the tip miss, the box kept ---------------------------------------------------
+def _reach(prob: InverseProblem, target: FloatArray, pt: _Point, max_iterations: int) -> tuple[_Point, int]:
+    """The tension set nearest to ``target`` from ``pt`` (a local minimum of the distance in the range, or the
+    target itself within _TIP_TOLERANCE), and the iterations taken: Levenberg-Marquardt, each step the
+    box-constrained quadratic program of the linearised miss (:func:`box_qp`), damped until the miss falls."""
+    r = pt.tip - target
+    dist = float(np.linalg.norm(r))
+    mu = 0.0
+    it = 0
+    while it < max_iterations and dist > _TIP_TOLERANCE:
+        it += 1
+        A = pt.A
+        AtA, grad = A.T @ A, A.T @ r
+        base = float(np.trace(AtA)) / AtA.shape[0]
+        trial = None
+        while mu <= 1e8:
+            G = AtA + (mu + 1e-10) * base * np.eye(AtA.shape[0])
+            d = box_qp(G, grad, prob.lo - pt.T, prob.hi - pt.T)
+            trial = None if not np.any(d) else _evaluate(prob, np.clip(pt.T + d, prob.lo, prob.hi))
+            if trial is not None and float(np.linalg.norm(trial.tip - target)) < dist:
+                break
+            trial = None
+            mu = max(4.0 * mu, 1e-4)
+        if trial is None:
+            break                                          # no step lowers the miss: a local minimum in the range
+        new = float(np.linalg.norm(trial.tip - target))
+        pt, r = trial, trial.tip - target
+        mu = mu / 4.0 if mu > 1e-6 else 0.0
+        stalled = dist - new <= 1e-13
+        dist = new
+        if stalled:                                        # away from the target: the closest tip
+            break
+    return pt, it
+
+
+# ---- the reduced-gradient descent on the target's family ------------------------------------------------------
+class _Objective(enum.Enum):
+    TOTAL = "total"              #: sum of the commanded tensions
+    LEAST_COMPLIANCE = "least"   #: lambda
+    MOST_COMPLIANCE = "most"     #: -lambda
+    DISTANCE = "distance"        #: 0.5 |p - p*|^2 (the target given apart)
+
+
+def _objective(prob: InverseProblem, kind: _Objective, pt: _Point, aim: FloatArray) -> tuple[float, FloatArray]:
+    if kind is _Objective.TOTAL:
+        return float(prob.weights @ pt.T), prob.weights
+    if kind is _Objective.DISTANCE:
+        r = pt.tip - aim
+        return 0.5 * float(r @ r), pt.A.T @ r
+    sign = 1.0 if kind is _Objective.LEAST_COMPLIANCE else -1.0
+    return sign * pt.lam, sign * _lam_gradient(prob, pt)
+
+
+def _constraints(prob: InverseProblem, pt: _Point, target: FloatArray | None, bound: float | None
+                 ) -> tuple[FloatArray, FloatArray]:
+    """(c (m,), J (m, nc)): the tip on ``target`` (3 rows, if given) and lambda = ``bound`` (1 row, if given)."""
+    rows, jac = [], []
+    if target is not None:
+        rows.append(pt.tip - target)
+        jac.append(pt.A)
+    if bound is not None:
+        rows.append(np.array([pt.lam - bound]))
+        jac.append(_lam_gradient(prob, pt)[None, :])
+    nc = prob.params.n_cables
+    if not rows:
+        return np.zeros(0), np.zeros((0, nc))
+    return np.concatenate(rows), np.concatenate(jac)
+
+
+def _feasible(c: FloatArray, target: FloatArray | None, bound: float | None) -> bool:
+    tip_ok = target is None or float(np.linalg.norm(c[:3])) <= _TIP_TOLERANCE
+    comp_ok = bound is None or abs(float(c[-1])) <= 1e-10 * bound
+    return tip_ok and comp_ok
+
+
+def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np.intp], target: FloatArray | None,
+             bound: float | None, iterations: int = 10) -> _Point | None:
+    """Newton on the constraints by the ``basic`` tensions from ``T`` (or a point already evaluated; the others
+    fixed): the point on them, or None (no equilibrium, a basic tension out of range, no convergence)."""
+    pt = T if isinstance(T, _Point) else _evaluate(prob, T)
+    last = math.inf
+    for _ in range(iterations):
+        if pt is None:
+            return None
+        c, J = _constraints(prob, pt, target, bound)
+        if _feasible(c, target, bound):
+            return pt
+        size = float(np.abs(c).max())
+        if size >= last:                                   # not converging (Newton would be quadratic here)
+            return None
+        last = size
+        try:
+            step = np.linalg.solve(J[:, basic], -c)
+        except np.linalg.LinAlgError:
+            return None
+        T = pt.T.copy()
+        T[basic] += step
+        if np.any(T < prob.lo - 1e-12 * prob.scale) or np.any(T > prob.hi + 1e-12 * prob.scale):
+            return None
+        pt = _evaluate(prob, np.clip(T, prob.lo, prob.hi))
+    if pt is None:
+        return None
+    c, _ = _constraints(prob, pt, target, bound)
+    return pt if _feasible(c, target, bound) else None
+
+
+def _basis(J: FloatArray, free: npt.NDArray[np.bool_]) -> npt.NDArray[np.intp] | None:
+    """m basic tensions among the free ones whose columns of J (rows normalised) are best conditioned (Gram-Schmidt
+    with column pivoting: each next the column with the most left beyond the ones taken), or None where the free
+    ones cannot move the constraints independently."""
+    m = J.shape[0]
+    idx = np.flatnonzero(free)
+    if idx.size < m:
+        return None
+    if m == 0:
+        return np.zeros(0, dtype=np.intp)
+    if idx.size == m:                                   # a vertex: no choice (a singular J_B fails its solve)
+        return idx
+    R = (J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300))[:, idx].copy()
+    first = None
+    chosen = []
+    for _ in range(m):
+        norms = np.einsum("ij,ij->j", R, R)
+        norms[chosen] = -1.0
+        k = int(np.argmax(norms))
+        size = math.sqrt(max(float(norms[k]), 0.0))
+        first = size if first is None else first
+        if size <= 1e-9 * first:
+            return None
+        q = R[:, k] / size
+        R -= np.outer(q, q @ R)
+        chosen.append(k)
+    return idx[np.sort(chosen)]
+
+
+def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArray[np.bool_],
+         basic: npt.NDArray[np.intp] | None, pt: _Point, bound_active: bool) -> KKT:
+    """The KKT record at ``pt``: multipliers from the basic tensions, the reduced gradient on the other free ones,
+    the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0)."""
+    nc = prob.params.n_cables
+    m = J.shape[0]
+    if m and basic is not None:
+        lam = np.linalg.solve(J[:, basic].T, -grad[basic])
+    else:
+        lam = np.zeros(m)
+    reduced = grad + J.T @ lam                                       # 0 on the basic tensions
+    norm = max(float(np.abs(grad).max()), 1e-300)
+    stationarity = float(np.abs(np.where(free, reduced, 0.0)).max()) / norm if nc else 0.0
+    lower, upper = ~free & (pt.T <= prob.lo + 1e-12 * prob.scale), ~free & ~(pt.T <= prob.lo + 1e-12 * prob.scale)
+    mult = np.where(free, 0.0, reduced)
+    sign_ok = bool(np.all(mult[lower] >= -_KKT_TOLERANCE * norm) and np.all(mult[upper] <= _KKT_TOLERANCE * norm))
+    if bound_active and m:
+        sign_ok = sign_ok and bool(lam[-1] >= -_KKT_TOLERANCE * norm / max(float(np.abs(J[-1]).max()), 1e-300))
+    return KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
+
+
+@dataclass
+class _Descent:
+    pt: _Point
+    free: npt.NDArray[np.bool_]
+    bound_active: bool
+    kkt: KKT | None
+    iterations: int
+
+
+def _at_bound(prob: InverseProblem, T: FloatArray) -> npt.NDArray[np.bool_]:
+    return (T <= prob.lo + 1e-12 * prob.scale) | (T >= prob.hi - 1e-12 * prob.scale)
+
+
+def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: FloatArray | None,
+             aim: FloatArray | None = None, bound: float | None = None, bound_active: bool = False,
+             max_iterations: int = 60) -> _Descent:
+    """The generalised reduced-gradient method (module notes) from a point on the constraints: the tip on
+    ``target`` (if given) and, where ``bound`` is given, lambda <= bound (an equality while ``bound_active``).
+    Tensions at a bound start fixed there; the others are free."""
+    aim = target if aim is None else aim
+    free = ~_at_bound(prob, pt.T)
+    B: FloatArray | None = None                           # the reduced Hessian's model, in superbasic coordinates
+    last_key: tuple | None = None
+    prev: tuple[FloatArray, FloatArray] | None = None     # (superbasic step, its reduced gradient) for BFGS
+    kkt = None
+    it = 0
+    while it < max_iterations:
+        it += 1
+        active_bound = bound if bound_active else None
+        f, grad = _objective(prob, kind, pt, aim)
+        _, J = _constraints(prob, pt, target, active_bound)
+        basic = _basis(J, free)
+        if basic is None:                                  # the free tensions cannot hold the constraints apart
+            kkt = None
+            break
+        kkt = _kkt(prob, grad, J, free, basic, pt, bound_active)
+        lam = kkt.constraint_multipliers
+        nonbasic = free.copy()
+        nonbasic[basic] = False
+        superbasic = np.flatnonzero(nonbasic)
+        reduced_all = grad + J.T @ lam
+        reduced = reduced_all[superbasic]
+        gnorm = max(float(np.abs(grad).max()), 1e-300)
+        if float(np.abs(reduced).max(initial=0.0)) <= _KKT_TOLERANCE * gnorm:
+            if kkt.satisfied:
+                break
+            mult = kkt.bound_multipliers
+            wrong = np.where(kkt.at_lower, -mult, 0.0) + np.where(kkt.at_upper, mult, 0.0)
+            if bound_active and lam.size and lam[-1] < 0 and \
+                    -lam[-1] * float(np.abs(J[-1]).max()) >= wrong.max(initial=0.0):
+                bound_active = False                      # the compliance bound no longer binds
+            elif wrong.max(initial=0.0) > 0:
+                free[int(np.argmax(wrong))] = True        # free the tension whose bound pushes the wrong way
+            else:
+                break
+            B, prev = None, None
+            continue
+        key = (tuple(basic), tuple(superbasic), bound_active)
+        if key != last_key:
+            B, prev, last_key = None, None, key
+        elif prev is not None and B is not None:           # BFGS on the reduced gradient
+            s, y = prev
+            sy = float(s @ y)
+            if sy > 1e-12 * float(np.linalg.norm(s)) * float(np.linalg.norm(y)):
+                Bs = B @ s
+                B = B - np.outer(Bs, Bs) / float(s @ Bs) + np.outer(y, y) / sy
+        if B is None:
+            d_s = -reduced / float(np.abs(reduced).max()) * 0.05 * prob.scale   # a first step of 5 % of the scale
+        else:
+            d_s = -np.linalg.solve(B, reduced)
+        d = np.zeros_like(pt.T)
+        d[superbasic] = d_s
+        if basic.size:
+            d[basic] = -np.linalg.solve(J[:, basic], J[:, superbasic] @ d_s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(d > 0, (prob.hi - pt.T) / d, np.where(d < 0, (prob.lo - pt.T) / d, np.inf))
+        room[~free] = np.inf
+        alpha_max = float(room.min())
+        hit = int(np.argmin(room))
+        alpha = min(1.0, alpha_max)
+        slope = float(reduced @ d_s)
+        moved = None
+        binds = False
+        for _ in range(30):
+            T = np.clip(pt.T + alpha * d, prob.lo, prob.hi)
+            if alpha == alpha_max:
+                T[hit] = prob.hi[hit] if d[hit] > 0 else prob.lo[hit]
+            trial = _restore(prob, T, basic, target, active_bound)
+            if trial is not None and bound is not None and not bound_active and trial.lam > bound:
+                # the compliance bound is crossed: shorten the step to land near it (linear in alpha), then bind it
+                frac = (bound - pt.lam) / max(trial.lam - pt.lam, 1e-300)
+                if frac < 1e-3:
+                    binds = True
+                    break
+                alpha *= min(frac, 0.999)
+                continue
+            if trial is not None:
+                f_new, _ = _objective(prob, kind, trial, aim)
+                if f_new <= f + 1e-4 * alpha * slope or f_new < f - 1e-14 * abs(f):
+                    moved = trial
+                    break
+            alpha *= 0.5
+            if alpha * float(np.abs(d).max()) < 1e-15 * prob.scale:
+                break
+        if binds:                                          # from here on lambda = bound (restored onto it)
+            _, J4 = _constraints(prob, pt, target, bound)
+            basic4 = _basis(J4, free)
+            on = None if basic4 is None else _restore(prob, pt.T, basic4, target, bound)
+            if on is None:
+                break
+            pt, bound_active, B, prev = on, True, None, None
+            continue
+        if moved is None:
+            if B is not None:                              # a poor model: restart it with a gradient step
+                B, prev, last_key = None, None, None
+                continue
+            break
+        if alpha == alpha_max:                             # a free tension met its bound: fix it
+            free[hit] = False
+        _, grad_new = _objective(prob, kind, moved, aim)
+        _, J_new = _constraints(prob, moved, target, active_bound)
+        try:
+            lam_new = np.linalg.solve(J_new[:, basic].T, -grad_new[basic]) if basic.size else np.zeros(0)
+            s = (moved.T - pt.T)[superbasic]
+            y = (grad_new + J_new.T @ lam_new)[superbasic] - reduced
+            prev = (s, y)
+            if B is None:                                  # the first model: the secant's scale
+                sy = float(s @ y)
+                B = np.eye(superbasic.size) * (sy / float(s @ s) if sy > 0 else gnorm / prob.scale)
+                prev = None
+        except np.linalg.LinAlgError:
+            prev = None
+        pt = moved
+    return _Descent(pt, free, bound_active, kkt, it)
+
+
+# ---- seeds ----------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WorkspaceSample:
+    """Random tension sets in range (true, (k, nc)) with their stable equilibria's tips (k, 3) [m], under one
+    gravity (3,): the seeds of a cold start (reusable while gravity and the range are the same)."""
+
+    tensions: FloatArray
+    tips: FloatArray
+    gravity: FloatArray
+    lo: FloatArray
+    hi: FloatArray
+
+    def fits(self, prob: InverseProblem) -> bool:
+        return bool(np.array_equal(self.gravity, prob.gravity) and np.array_equal(self.lo, prob.lo)
+                    and np.array_equal(self.hi, prob.hi))
+
+
+def workspace_sample(prob: InverseProblem, n: int | None = None, seed: int = 0) -> WorkspaceSample:
+    """``n`` (default the options' ``seeds``) random tension sets in range: half uniform within a few times the
+    problem's scale above the floor, half log-uniform up to a hundred times it; their stable equilibria's tips."""
+    n = prob.options.seeds if n is None else n
+    rng = np.random.default_rng(seed)
+    nc = prob.params.n_cables
+    top_u = np.minimum(prob.hi, prob.lo + 4.0 * prob.scale)
+    top_l = np.minimum(prob.hi, prob.lo + 100.0 * prob.scale)
+    half = n // 2
+    uni = prob.lo + rng.random((half, nc)) * (top_u - prob.lo)
+    low = np.maximum(prob.lo, 1e-3 * prob.scale)
+    logu = np.exp(np.log(low) + rng.random((n - half, nc)) * (np.log(np.maximum(top_l, low * 1.0001)) - np.log(low)))
+    T = np.clip(np.concatenate([uni, logu]), prob.lo, prob.hi)
+    res = solve_batch(prob.params, T, np.broadcast_to(prob.gravity, (n, 3)).copy(), prob.options.solver)
+    ok = res.converged & ~res.unstable
+    return WorkspaceSample(T[ok], np.asarray(res.tips)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
+
+
+# ---- the answer ---------------------------------------------------------------------------------------------------
+def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: InverseStatus, iterations: int,
+            kkt: KKT | None, free: npt.NDArray[np.bool_]) -> InverseResult:
+    params = prob.params
+    gain, bias = np.asarray(params.tension_gain), np.asarray(params.tension_bias)
+    lo_u, hi_u = prob.options.tension_range
+    readings = np.clip((pt.T - bias) / gain, lo_u, hi_u)
+    distance = float(np.linalg.norm(pt.tip - target))
+    bound = prob.options.max_compliance
+    met = bound is None or pt.lam <= bound * (1.0 + 1e-9)
+    return InverseResult(status, readings, pt.T.copy(), target.copy(), pt.tip.copy(), pt.quat.copy(), distance,
+                         distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), pt.lam, iterations, kkt, bool(met),
+                         prob.gravity.copy(), free.copy(), pt)
+
+
+def _check_target(target: npt.ArrayLike) -> FloatArray:
+    p = np.asarray(target, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)) or np.any(np.abs(p) > MAX_POSITION):
+        raise InputError(f"the target must be 3 finite coordinates within +-{MAX_POSITION:g} m (x, y, z in base_link), "
+                         f"got {np.asarray(target).tolist()}")
+    return p
+
+
+def _start_points(prob: InverseProblem, target: FloatArray, start: InverseResult | None,
+                  sample: WorkspaceSample | None) -> list[_Point]:
+    """Where the reach starts: the previous answer's tensions (a warm start), else the workspace sample's tension
+    sets nearest to the target."""
+    points = []
+    if start is not None and start.cable_tensions.shape == (prob.params.n_cables,):
+        pt = _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
+        if pt is not None:
+            points.append(pt)
+    if points:
+        return points
+    if sample is None or not sample.fits(prob):
+        sample = workspace_sample(prob)
+    if len(sample.tips) == 0:
+        return []
+    dist = np.linalg.norm(sample.tips - target, axis=1)
+    for i in np.argsort(dist)[:4]:
+        pt = _evaluate(prob, sample.tensions[i])
+        if pt is not None:
+            points.append(pt)
+    return points
+
+
+def _warm(prob: InverseProblem, target: FloatArray, start: InverseResult) -> _Point | None:
+    """The previous answer moved onto the new target by its own free tensions (its bounds kept), or None."""
+    if not start.reachable:
+        return None
+    pt = start.point if start.point is not None and np.array_equal(start.gravity, prob.gravity) and \
+        np.all(start.point.T >= prob.lo) and np.all(start.point.T <= prob.hi) else \
+        _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
+    if pt is None:
+        return None
+    basic = _basis(pt.A, ~_at_bound(prob, pt.T))
+    if basic is None:
+        return None
+    return _restore(prob, pt.T, basic, target, None)
+
+
+def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: InverseResult | None = None,
+                  sample: WorkspaceSample | None = None) -> InverseResult:
+    """The tensions of ``prob`` for the tip ``target`` (3,) [m, base_link] (docs/CONVENTIONS.md, "Inverse statics").
+
+    Without a compliance bound: the tensions in range whose stable equilibrium puts the tip on the target with
+    the least total commanded tension (status REACHED, KKT checked), or, where none reaches it, the closest
+    reachable tip (CLOSEST). With ``max_compliance`` C: among the tensions whose largest tip compliance is at most
+    C, those whose tip is closest to the target, the least total among those on it; NO_STIFFNESS where no
+    tension set in range (along the target's own, scaled up) is that stiff.
+
+    ``start``: the previous target's answer (a trajectory's warm start); ``sample``: a workspace sample to seed a
+    cold start (:func:`workspace_sample`; made here when missing).
+
+    Examples
+    --------
+    >>> from snake_statics_core.model import paper_data
+    >>> prob = inverse_problem(paper_data.experiment_robot())
+    >>> out = solve_inverse(prob, [-0.082, 0.0, 0.1292])
+    >>> out.status.value, round(float(out.tensions.sum()), 3), out.kkt.satisfied
+    ('reached', 11.704, True)
+    """
+    target = _check_target(target)
+    opts = prob.options
+    iterations = 0
+    best = None if start is None else _warm(prob, target, start)
+    if best is None:
+        starts = _start_points(prob, target, start, sample)
+        seeded = start is None
+        while True:
+            for pt in starts:
+                found, it = _reach(prob, target, pt, opts.max_iterations)
+                iterations += it
+                if best is None or np.linalg.norm(found.tip - target) < np.linalg.norm(best.tip - target):
+                    best = found
+                if np.linalg.norm(best.tip - target) <= _TIP_TOLERANCE:
+                    break
+            if seeded or (best is not None and np.linalg.norm(best.tip - target) <= _TIP_TOLERANCE):
+                break
+            starts, seeded = _start_points(prob, target, None, sample), True   # the warm start missed: the seeds
+    if best is None:
+        raise InputError("no tension set in the range has a stable equilibrium")
+    reached = float(np.linalg.norm(best.tip - target)) <= REACH_TOLERANCE
+    if reached and float(np.linalg.norm(best.tip - target)) > _TIP_TOLERANCE:     # onto the target to rounding
+        basic = _basis(best.A, ~_at_bound(prob, best.T))
+        tight = None if basic is None else _restore(prob, best.T, basic, target, None)
+        best = best if tight is None else tight
+    if reached:
+        desc = _descend(prob, _Objective.TOTAL, best, target=target, max_iterations=opts.max_iterations)
+        iterations += desc.iterations
+        pt, kkt, free = desc.pt, desc.kkt, desc.free
+        status = InverseStatus.REACHED
+    else:
+        pt, kkt, free = best, None, ~_at_bound(prob, best.T)
+        status = InverseStatus.CLOSEST
+    bound = opts.max_compliance
+    if bound is None or pt.lam <= bound:
+        return _result(prob, target, pt, status, iterations, kkt, free)
+    return _stiff(prob, target, pt, reached, iterations)
+
+
+def _stiff(prob: InverseProblem, target: FloatArray, pt: _Point, reached: bool, iterations: int) -> InverseResult:
+    """The answer under the compliance bound, where the bound-free answer ``pt`` is too compliant."""
+    bound = prob.options.max_compliance
+    assert bound is not None
+    its = prob.options.max_iterations
+    starts = [pt]
+    if reached:                                          # the stiffest tensions that hold the target
+        stiff = _descend(prob, _Objective.LEAST_COMPLIANCE, pt, target=target, max_iterations=its)
+        iterations += stiff.iterations
+        if stiff.pt.lam <= bound:                        # the least total of those within the bound
+            desc = _descend(prob, _Objective.TOTAL, stiff.pt, target=target, bound=bound, max_iterations=its)
+            iterations += desc.iterations
+            best = desc if desc.pt.lam <= bound * (1.0 + 1e-9) else stiff
+            return _result(prob, target, best.pt, InverseStatus.REACHED, iterations, best.kkt, best.free)
+        starts.append(stiff.pt)
+    found: list[_Descent] = []
+    for start in starts:                                 # from the tensions scaled up until the bound holds
+        scaled = _scaled_to(prob, start, bound)
+        if scaled is None:
+            continue
+        desc = _descend(prob, _Objective.DISTANCE, scaled, target=None, aim=target, bound=bound, bound_active=True,
+                        max_iterations=its)
+        iterations += desc.iterations
+        if desc.pt.lam > bound * (1.0 + 1e-9):
+            desc = _Descent(scaled, ~_at_bound(prob, scaled.T), True, None, desc.iterations)
+        found.append(desc)
+    if not found:
+        top = _evaluate(prob, np.clip(pt.T * float(np.min(prob.hi / np.maximum(pt.T, 1e-300))), prob.lo, prob.hi))
+        out = top if top is not None else pt
+        return _result(prob, target, out, InverseStatus.NO_STIFFNESS, iterations, None, ~_at_bound(prob, out.T))
+    best = min(found, key=lambda d: float(np.linalg.norm(d.pt.tip - target)))
+    status = InverseStatus.REACHED if np.linalg.norm(best.pt.tip - target) <= REACH_TOLERANCE else InverseStatus.CLOSEST
+    return _result(prob, target, best.pt, status, iterations, best.kkt, best.free)
+
+
+def _scaled_to(prob: InverseProblem, pt: _Point, bound: float) -> _Point | None:
+    """The tensions of ``pt`` scaled up (s >= 1, within the range) until lambda = ``bound`` (the secant on log s,
+    bracketed), or None where even the largest scale in range is too compliant."""
+    s_max = float(np.min(prob.hi / np.maximum(pt.T, 1e-300)))
+    top = _evaluate(prob, np.clip(pt.T * s_max, prob.lo, prob.hi))
+    if top is None or top.lam > bound:
+        return None
+    lo_s, lo_pt, hi_s, hi_pt = 1.0, pt, s_max, top                  # lambda(lo) > bound >= lambda(hi)
+    for _ in range(80):
+        # interpolate log lambda in log s (the compliance falls about as 1/s)
+        a, b = math.log(lo_s), math.log(hi_s)
+        fa, fb = math.log(lo_pt.lam / bound), math.log(hi_pt.lam / bound)
+        x = b if fb == 0.0 else (a - fa * (b - a) / (fb - fa))
+        x = min(max(x, a + 0.01 * (b - a)), b - 0.01 * (b - a))
+        if b - a < 1e-13:
+            break
+        s = math.exp(x)
+        mid = _evaluate(prob, np.clip(pt.T * s, prob.lo, prob.hi))
+        if mid is None:
+            lo_s = s
+            continue
+        if mid.lam > bound:
+            lo_s, lo_pt = s, mid
+        else:
+            hi_s, hi_pt = s, mid
+            if bound - mid.lam <= 1e-10 * bound:
+                break
+    return hi_pt
+
+
+def solve_inverse_sequence(prob_of_row, targets: npt.ArrayLike, *, progress=None) -> list[InverseResult]:
+    """The answers of a trajectory: row i's problem ``prob_of_row(i)`` and target ``targets[i]``, each warm from the
+    previous row's answer (the first, and a row whose problem's gravity differs from the last sample's, seeded by a
+    workspace sample); ``progress(i)`` after each row, if given."""
+    P = np.atleast_2d(np.asarray(targets, dtype=float))
+    out: list[InverseResult] = []
+    prev: InverseResult | None = None
+    sample: WorkspaceSample | None = None
+    for i in range(len(P)):
+        prob = prob_of_row(i)
+        if sample is None or not sample.fits(prob):
+            sample = None if prev is not None else workspace_sample(prob)
+        res = solve_inverse(prob, P[i], start=prev, sample=sample)
+        out.append(res)
+        prev = res if res.status is not InverseStatus.NO_STIFFNESS else None
+        if progress is not None:
+            progress(i)
+    return out
+
+
+# ---- the compliance over the target's family ------------------------------------------------------------------
+def compliance_range(prob: InverseProblem, result: InverseResult, *, max_steps: int = 400) -> tuple[float, float] | None:
+    """(least, largest) lambda [m/N] over the tensions in range that hold ``result``'s target, or None where the
+    target is not reached.
+
+    With one tension more than the tip's three coordinates (four cables) the tensions holding the target are a
+    curve, traced from the answer both ways to where a tension meets its bound (predictor along the curve's
+    tangent, the null vector of A, corrector by the Newton restoration, steps grown and shrunk with the
+    corrector's success), and each end of lambda polished by the reduced-gradient descent from the traced point
+    nearest it. With more freedom the least and largest lambda are found by that descent from the answer
+    (local extremes of lambda on the family).
+    """
+    if not result.reachable:
+        return None
+    target = result.target
+    pt = _evaluate(prob, result.cable_tensions)
+    if pt is None:
+        return None
+    nc = prob.params.n_cables
+    its = prob.options.max_iterations
+    candidates = [pt]
+    if nc - 3 == 1:
+        candidates += _trace(prob, pt, target, +1.0, max_steps) + _trace(prob, pt, target, -1.0, max_steps)
+    lams = np.array([c.lam for c in candidates])
+    least = _descend(prob, _Objective.LEAST_COMPLIANCE, candidates[int(np.argmin(lams))], target=target,
+                     max_iterations=its).pt
+    most = _descend(prob, _Objective.MOST_COMPLIANCE, candidates[int(np.argmax(lams))], target=target,
+                    max_iterations=its).pt
+    return (min(least.lam, float(lams.min())), max(most.lam, float(lams.max())))
+
+
+def _trace(prob: InverseProblem, pt: _Point, target: FloatArray, direction: float, max_steps: int) -> list[_Point]:
+    """Points of the curve of tensions that hold ``target`` (four cables), from ``pt`` one way to a bound."""
+    out = []
+    h = 0.05 * prob.scale
+    prev_t = None
+    for _ in range(max_steps):
+        _, _, vt = np.linalg.svd(pt.A)
+        t = vt[-1]
+        if prev_t is None:
+            t = t * direction * (1.0 if t[int(np.argmax(np.abs(t)))] > 0 else -1.0)
+        elif t @ prev_t < 0:
+            t = -t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(t > 0, (prob.hi - pt.T) / t, np.where(t < 0, (prob.lo - pt.T) / t, np.inf))
+        step = min(h, float(room.min()))
+        if step <= 1e-12 * prob.scale:
+            break
+        at_bound = step < h
+        j = int(np.argmin(room))
+        T = np.clip(pt.T + step * t, prob.lo, prob.hi)
+        free = np.ones(pt.T.size, dtype=bool)
+        if at_bound:
+            T[j] = prob.hi[j] if t[j] > 0 else prob.lo[j]
+            free[j] = False
+        basic = _basis(pt.A, free)
+        nxt = None if basic is None else _restore(prob, T, basic, target, None)
+        if nxt is None:
+            h *= 0.5
+            if h < 1e-9 * prob.scale:
+                break
+            continue
+        out.append(nxt)
+        prev_t, pt = t, nxt
+        if at_bound:
+            break
+        h = min(2.0 * h, 0.5 * prob.scale + float(np.abs(pt.T).max()))
+    return out
+
+
+def with_options(prob: InverseProblem, **changes: object) -> InverseProblem:
+    """The same problem with other options (the range and the gravity flag formed again)."""
+    return inverse_problem(prob.params, None, replace(prob.options, **changes), gravity=prob.gravity)
