@@ -60,7 +60,7 @@ from ..model.params import RobotParams
 from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
 
 __all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "InverseStatus", "InverseOptions", "KKT", "InverseResult",
-           "InverseProblem", "WorkspaceSample", "inverse_problem", "workspace_sample", "solve_inverse",
+           "InverseProblem", "InverseSequence", "WorkspaceSample", "inverse_problem", "workspace_sample", "solve_inverse",
            "solve_inverse_sequence", "compliance_range", "box_qp", "check_inverse_defined"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -869,24 +869,43 @@ def _scaled_to(prob: InverseProblem, pt: _Point, bound: float) -> _Point | None:
     return hi_pt
 
 
-def solve_inverse_sequence(prob_of_row, targets: npt.ArrayLike, *, progress=None) -> list[InverseResult]:
-    """The answers of a trajectory: row i's problem ``prob_of_row(i)`` and target ``targets[i]``, each warm from the
-    previous row's answer (the first, and a row whose problem's gravity differs from the last sample's, seeded by a
-    workspace sample); ``progress(i)`` after each row, if given."""
+@dataclass(frozen=True)
+class InverseSequence:
+    """The answers of a trajectory's rows, in order, and what the next rows start from: the last answer (``start``)
+    and the workspace sample (``sample``)."""
+
+    results: tuple[InverseResult, ...]
+    start: InverseResult | None
+    sample: WorkspaceSample | None
+
+
+def solve_inverse_sequence(params: RobotParams, options: InverseOptions, targets: npt.ArrayLike,
+                           gravity: npt.ArrayLike, *, start: InverseResult | None = None,
+                           sample: WorkspaceSample | None = None, progress=None) -> InverseSequence:
+    """The answers of a trajectory: targets (n, 3) [m] under gravity (n, 3) [m/s^2] in base_link, row by row, each
+    warm from the previous row's answer (``start`` for the first: a previous chunk's last); the first row, and a
+    row after one without an answer, cold, seeded by a workspace sample (``sample``, made again where gravity or
+    the range differ). ``progress(i)`` after each row, if given."""
     P = np.atleast_2d(np.asarray(targets, dtype=float))
+    G = np.atleast_2d(np.asarray(gravity, dtype=float))
+    problems: dict[bytes, InverseProblem] = {}
     out: list[InverseResult] = []
-    prev: InverseResult | None = None
-    sample: WorkspaceSample | None = None
+    prev = start
     for i in range(len(P)):
-        prob = prob_of_row(i)
-        if sample is None or not sample.fits(prob):
-            sample = None if prev is not None else workspace_sample(prob)
+        key = G[i].tobytes()
+        prob = problems.get(key)
+        if prob is None:
+            prob = inverse_problem(params, None, options, gravity=G[i])
+            if len(problems) < 64:
+                problems[key] = prob
+        if prev is None and (sample is None or not sample.fits(prob)):
+            sample = workspace_sample(prob)
         res = solve_inverse(prob, P[i], start=prev, sample=sample)
         out.append(res)
-        prev = res if res.status is not InverseStatus.NO_STIFFNESS else None
+        prev = None if res.status is InverseStatus.NO_STIFFNESS else res
         if progress is not None:
             progress(i)
-    return out
+    return InverseSequence(tuple(out), prev, sample)
 
 
 # ---- the compliance over the target's family ------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The command line of the core: ``solve | stiffness | estimate-force | reproduce | replay | diagnose``.
+"""The command line of the core: ``solve | inverse | stiffness | estimate-force | reproduce | replay | diagnose``.
 
 ``play`` and ``demo`` need rclpy and live in :mod:`snake_statics_ros.cli`,
 which is the ``snake-statics`` command; ``python -m snake_statics_core`` has
@@ -19,13 +19,13 @@ import sys
 from typing import Any, Callable, Sequence
 
 from ..errors import SnakeStaticsError
-from . import diagnose, estimate_force, replay, reproduce, signals, solve, stiffness, urdf
+from . import diagnose, estimate_force, inverse, replay, reproduce, signals, solve, stiffness, urdf
 
 __all__ = ["main", "build_parser", "run", "COMMANDS", "number_lists_attached", "NUMBER_LIST_OPTIONS"]
 
 #: The core's commands, in the order of ``--help``: name -> module (``add_parser``, ``run``).
 _MODULES = {"solve": solve, "reproduce": reproduce, "replay": replay, "diagnose": diagnose, "stiffness": stiffness,
-            "estimate-force": estimate_force, "urdf": urdf}
+            "estimate-force": estimate_force, "urdf": urdf, "inverse": inverse}
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {name: m.run for name, m in _MODULES.items()}
 
 
@@ -107,7 +107,8 @@ def run(args: argparse.Namespace, commands: dict[str, Callable[[argparse.Namespa
 
 
 #: Options whose value is a comma-separated list of numbers that may start with a minus sign.
-NUMBER_LIST_OPTIONS = ("--tensions", "--orientation", "--tip-force", "--tip-moment", "--pretension-range")
+NUMBER_LIST_OPTIONS = ("--tensions", "--orientation", "--tip-force", "--tip-moment", "--pretension-range", "--tip",
+                       "--tension-range")
 _NUMBER_LIST = re.compile(r"^-[0-9.]")
 
 

@@ -8,6 +8,10 @@ One row per static equilibrium; columns in any order:
 ``tip_force_x, tip_force_y, tip_force_z`` [N, base_link] (optional, all three
 or none): an external tip force known for the row, on top of the robot's.
 Unmeasured values are NaN in the arrays, with masks to tell them apart.
+
+A tip-target file (``inverse --input``) has ``tip_x, tip_y, tip_z`` [m] (required), ``qx..qw`` and ``stamp``
+(optional); the tensions written for it (``inverse --output``) are its lines, then the commanded tensions, the
+achieved tip, the distance, whether it is reached and the largest tip compliance.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 import numpy.typing as npt
@@ -34,7 +38,7 @@ from .numbers import number
 
 __all__ = ["MeasuredData", "read_measured_csv", "iter_measured_csv", "write_table_csv", "EstimatesWriter",
            "StampedEstimatesWriter", "ForceEstimatesWriter", "estimate_columns", "COMPLIANCE_COLUMNS",
-           "FORCE_COLUMNS"]
+           "FORCE_COLUMNS", "TargetData", "iter_targets_csv", "tension_columns", "TensionsWriter"]
 
 FloatArray = npt.NDArray[np.float64]
 _Q = ("qx", "qy", "qz", "qw")
@@ -167,6 +171,15 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
     chunk are its lines as they were (to write them back unchanged).
     """
     path = Path(path)
+    for cols, numbers, texts in _csv_chunks(path, chunk_rows, lambda header: _Columns(path, header, n_cables, n_joints)):
+        yield _parse_block(path, cols, numbers, texts, require_measurement)
+
+
+def _csv_chunks(path: Path, chunk_rows: int, columns: Callable[[tuple[str, ...]], Any]
+                ) -> Iterator[tuple[Any, list[int], list[str]]]:
+    """A CSV's validated header (``columns(header cells)``) with chunks of at most ``chunk_rows`` data lines: (the
+    columns, their line numbers, their texts); blank lines are no rows, a UTF-8 BOM is no column; an empty
+    file, one without a header or one without rows is a DataFormatError naming it."""
     try:
         fh = path.open(newline="", encoding="utf-8-sig")           # a BOM (Excel's UTF-8) is not a column
     except OSError as err:
@@ -183,7 +196,7 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
             if header_cells is None:
                 raise DataFormatError(f"{path}: empty file (a header line is required)" if line_no == 1 else
                                       f"{path}: {line_no - 1} blank line(s) and no header line")
-            cols = _Columns(path, tuple(c.strip() for c in header_cells), n_cables, n_joints)
+            cols = columns(tuple(c.strip() for c in header_cells))
             any_rows = False
             numbers: list[int] = []                                  # the lines waiting for a chunk
             texts: list[str] = []
@@ -199,11 +212,11 @@ def iter_measured_csv(path: str | Path, *, n_cables: int, n_joints: int, require
                     numbers += range(first_no, line_no + 1)
                     texts += got
                 while len(texts) >= chunk_rows:
-                    yield _parse_block(path, cols, numbers[:chunk_rows], texts[:chunk_rows], require_measurement)
+                    yield cols, numbers[:chunk_rows], texts[:chunk_rows]
                     any_rows = True
                     del numbers[:chunk_rows], texts[:chunk_rows]
             if texts:
-                yield _parse_block(path, cols, numbers, texts, require_measurement)
+                yield cols, numbers, texts
                 any_rows = True
         except UnicodeDecodeError as err:
             raise DataFormatError(f"{path}: not UTF-8 text") from err
@@ -455,3 +468,124 @@ class ForceEstimatesWriter(_StreamingCsv):
         self._fh.write("".join(f"{line},{m},{d},true\n" if ok else f"{line},{empty}\n"
                                for line, m, d, ok in zip(lines, numbers, np.asarray(dof).tolist(),
                                                          np.asarray(converged).tolist())))
+
+
+# ---- tip targets (``inverse --input``) and the tensions that hold them (``inverse --output``) -------------------
+@dataclass(frozen=True)
+class TargetData:
+    """The rows of a tip-target CSV (docs/CONVENTIONS.md, "Inverse statics"): ``targets`` (n, 3) [m, base_link],
+    ``orientations`` (n, 4) q_wb (ground-mounted where the file has none), ``stamps`` (n,) [s] or None, with
+    ``lines``, ``header``, ``rows`` and ``source`` as :class:`MeasuredData` has them."""
+
+    targets: FloatArray
+    orientations: FloatArray
+    stamps: FloatArray | None
+    lines: npt.NDArray[np.int64]
+    header: tuple[str, ...]
+    rows: tuple[str, ...]
+    source: str
+
+    def __len__(self) -> int:
+        return len(self.targets)
+
+
+class _TargetColumns:
+    """The validated header of a tip-target CSV: ``tip_x, tip_y, tip_z`` (required), ``qx..qw`` and ``stamp``
+    (optional), in any order."""
+
+    def __init__(self, path: Path, header: tuple[str, ...]) -> None:
+        seen: set[str] = set()
+        for c in header:
+            if c in seen:
+                raise DataFormatError(f"{path}:1: duplicate column {c!r}")
+            seen.add(c)
+            if c not in ("stamp", *_Q, *_TIP):
+                raise DataFormatError(f"{path}:1: unknown column {c!r} (a target file has tip_x, tip_y, tip_z, "
+                                      f"optional qx, qy, qz, qw and optional stamp)")
+        missing = [c for c in _TIP if c not in header]
+        if missing:
+            raise DataFormatError(f"{path}:1: missing column(s) {', '.join(missing)} (the target, m in base_link)")
+        present = [c for c in _Q if c in header]
+        if present and len(present) != 4:
+            raise DataFormatError(f"{path}:1: column(s) {', '.join(present)} need "
+                                  f"{', '.join(c for c in _Q if c not in header)} too")
+        self.header = header
+        self.col = {c: i for i, c in enumerate(header)}
+
+
+def iter_targets_csv(path: str | Path, *, chunk_rows: int = 8192) -> Iterator[TargetData]:
+    """Read a tip-target CSV in chunks of ``chunk_rows`` rows, each a :class:`TargetData`; every cell checked (a
+    number, finite; a target within +-MAX_POSITION m; a quaternion that can be normalised), errors naming the
+    file, the line and the column."""
+    path = Path(path)
+    for cols, numbers, texts in _csv_chunks(path, chunk_rows, lambda header: _TargetColumns(path, header)):
+        yield _parse_targets(path, cols, numbers, texts)
+
+
+def _parse_targets(path: Path, cols: _TargetColumns, numbers: list[int], texts: list[str]) -> TargetData:
+    col, header = cols.col, cols.header
+    n = len(texts)
+    P = np.empty((n, 3))
+    Q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    stamps = np.empty(n) if "stamp" in col else None
+    for r, (line, text) in enumerate(zip(numbers, texts)):
+        try:
+            row = next(csv.reader([text]))
+        except csv.Error as err:
+            raise DataFormatError(f"{path}:{line}: not a CSV row: {err}") from None
+        if len(row) != len(header):
+            raise DataFormatError(f"{path}:{line}: {len(row)} cells, the header has {len(header)}")
+        cells = [cell.strip() for cell in row]
+
+        def value(name: str) -> float:
+            if not cells[col[name]]:
+                raise DataFormatError(f"{path}:{line}: column {name!r} is empty")
+            return _number(cells[col[name]], f"{path}:{line}: column {name!r}")
+
+        for k, name in enumerate(_TIP):
+            P[r, k] = value(name)
+            if abs(P[r, k]) > MAX_POSITION:
+                raise DataFormatError(f"{path}:{line}: column {name!r}: a target coordinate must be within "
+                                      f"+-{MAX_POSITION:g} m, got {P[r, k]}")
+        if "qw" in col:
+            unit, norm = unit_quaternions(np.array([value(c) for c in _Q]))
+            if norm < 1e-9:
+                raise DataFormatError(f"{path}:{line}: columns qx..qw: the quaternion cannot be normalised")
+            Q[r] = unit
+        if stamps is not None:
+            stamps[r] = value("stamp")
+    return TargetData(P, Q, stamps, np.array(numbers, dtype=np.int64), header, tuple(texts), str(path))
+
+
+def tension_columns(n_cables: int) -> list[str]:
+    """The columns ``inverse --input`` adds to the input's: the commanded tensions [N], the achieved tip [m],
+    its distance to the target [m], whether the target is reached, the largest tip compliance [m/N]."""
+    return [f"tension_{j + 1}" for j in range(n_cables)] + ["est_tip_x", "est_tip_y", "est_tip_z", "distance",
+                                                             "reachable", "largest_compliance"]
+
+
+class TensionsWriter(_StreamingCsv):
+    """Writes ``inverse --input``'s CSV chunk by chunk: each input line unchanged, then :func:`tension_columns`
+    (empty cells and ``false`` where a row has no answer: nothing made up)."""
+
+    def __init__(self, path: str | Path, header: tuple[str, ...], n_cables: int) -> None:
+        super().__init__(path)
+        self._header, self._nc = header, n_cables
+
+    def _header_cells(self) -> list[str]:
+        return list(self._header) + tension_columns(self._nc)
+
+    def write(self, lines: tuple[str, ...], tensions: FloatArray, tips: FloatArray, distance: FloatArray,
+              reachable: npt.NDArray[np.bool_], compliance: FloatArray, answered: npt.NDArray[np.bool_]) -> None:
+        """One chunk: the input ``lines``, tensions (n, nc) [N], tips (n, 3) [m], distance (n,) [m], reachable (n,),
+        the largest compliance (n,) [m/N], and which rows have an answer (n,)."""
+        # each number as repr(x) writes it (the shortest digits that read back as the same double), by csvtext.rows
+        n = len(lines)
+        values = np.hstack([np.asarray(tensions, dtype=float), np.asarray(tips, dtype=float),
+                            np.asarray(distance, dtype=float)[:, None]])
+        numbers = csvtext.rows(n, self._nc + 4, np.ascontiguousarray(values), True)
+        extra = csvtext.rows(n, 1, np.ascontiguousarray(np.asarray(compliance, dtype=float)[:, None]), True)
+        empty = "," * (self._nc + 4) + "false,"
+        self._fh.write("".join(f"{line},{m},{'true' if r else 'false'},{c}\n" if ok else f"{line},{empty}\n"
+                               for line, m, r, c, ok in zip(lines, numbers, np.asarray(reachable).tolist(), extra,
+                                                            np.asarray(answered).tolist())))

@@ -1,0 +1,161 @@
+"""``snake-statics inverse``: the tensions that put the tip on a target (one, or every row of a CSV, warm from row to
+row), with the least total tension or a chosen stiffness (docs/CONVENTIONS.md, "Inverse statics")."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from ..analysis.inverse import (DEFAULT_MIN_TENSION, InverseOptions, InverseResult, InverseStatus, compliance_range,
+                                inverse_problem, solve_inverse, solve_inverse_sequence)
+from ..errors import IncompleteResult, InputError, NoEquilibriumError
+from ..io.config import load_robot_params
+from ..io.numbers import number
+from ..io.outputs import check_output
+from ..model.geometry import normalize_quaternion
+from ..model.limits import MAX_TENSION
+from ..model.loads import base_gravity
+from ..solvers import DEFAULT_SOLVER, SolverOptions
+from .args import add_solver_option, floats, vector
+from .progress import data_rows, progress
+from .solve import principal_json
+
+__all__ = ["add_parser", "run", "result_json", "tension_range"]
+
+
+def add_parser(sub: Any) -> None:
+    """The ``inverse`` subcommand."""
+    p = sub.add_parser("inverse", help="the tensions that put the tip on a target (least total tension, or a "
+                                       "chosen stiffness)")
+    p.add_argument("--config", required=True, help="robot parameter file (ROS 2 parameter YAML)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--tip", metavar="X,Y,Z", help="[m] the target of the tip point, in base_link")
+    src.add_argument("--input", help="tip-target CSV (tip_x, tip_y, tip_z, optional qx..qw, stamp); every row is "
+                                     "solved, warm from the row before (needs --output)")
+    p.add_argument("--output", help="CSV to write: the input rows plus tension_1..N, est_tip_*, distance, "
+                                    "reachable, largest_compliance")
+    p.add_argument("--orientation", default=None,
+                   help="base orientation q_wb as qx,qy,qz,qw (default 0,0,0,1: ground-mounted)")
+    p.add_argument("--tension-range", default=None, metavar="MIN,MAX",
+                   help=f"[N] the commanded tensions' range (default {DEFAULT_MIN_TENSION:g},{MAX_TENSION:g}: a "
+                        f"positive minimum, no maximum but the physical range)")
+    p.add_argument("--max-compliance", type=number, default=None, metavar="C",
+                   help="[m/N] the largest tip compliance allowed: the stiffness comes first, the tip as close to "
+                        "the target as that allows")
+    p.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+    add_solver_option(p, f"equilibrium solver of the forward solves (default {DEFAULT_SOLVER})")
+    p.add_argument("--force", action="store_true", help="replace an existing --output")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def tension_range(text: str | None, what: str = "--tension-range") -> tuple[float, float]:
+    """MIN,MAX [N] of the command line (None: the default range)."""
+    if text is None:
+        return (DEFAULT_MIN_TENSION, MAX_TENSION)
+    lo, hi = floats(text, what, 2)
+    return (lo, hi)
+
+
+def _options(args: argparse.Namespace) -> InverseOptions:
+    try:
+        return InverseOptions(tension_range=tension_range(args.tension_range), max_compliance=args.max_compliance,
+                              gravity=not args.no_gravity, solver=SolverOptions(solver=args.solver))
+    except InputError as err:
+        flag = "--max-compliance" if "compliance" in str(err) else "--tension-range"
+        raise InputError(f"{flag}: {err}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    return _one(args) if args.tip is not None else _file(args)
+
+
+def result_json(result: InverseResult, span: tuple[float, float] | None) -> dict[str, object]:
+    """The JSON of one answer (docs/CONVENTIONS.md, "Inverse statics")."""
+    return {"status": result.status.value, "tensions": result.tensions.tolist(),
+            "cable_tensions": result.cable_tensions.tolist(), "tip_position": result.tip.tolist(),
+            "tip_orientation": result.tip_orientation.tolist(), "target": result.target.tolist(),
+            "distance": result.distance, "reachable": result.reachable, "theta": result.theta.tolist(),
+            "tip_compliance": result.compliance.tolist(), "largest_compliance": result.largest_compliance,
+            "tip_compliance_principal": principal_json(result.compliance),
+            "compliance_range": None if span is None else list(span), "compliance_met": result.compliance_met,
+            "kkt_satisfied": None if result.kkt is None else result.kkt.satisfied, "iterations": result.iterations}
+
+
+def _one(args: argparse.Namespace) -> int:
+    if args.output is not None:
+        raise InputError("--output applies to --input (a single target is printed)")
+    params = load_robot_params(args.config)
+    target = vector(args.tip, "--tip")
+    orientation = None if args.orientation is None else \
+        normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
+    options = _options(args)
+    prob = inverse_problem(params, orientation, options)
+    result = solve_inverse(prob, target)
+    if result.status is InverseStatus.NO_STIFFNESS:
+        raise NoEquilibriumError(f"--max-compliance {options.max_compliance:g} m/N: no tensions within the range "
+                                 f"make the tip that stiff (the stiffest found: {result.largest_compliance:.4g} m/N)")
+    span = compliance_range(prob, result)
+    if args.json:
+        print(json.dumps(result_json(result, span)))
+        return 0
+    what = "reached" if result.reachable else f"NOT reachable: the closest tip is {1000 * result.distance:.4g} mm away"
+    print(f"target {', '.join(f'{1000 * v:.4f}' for v in result.target)} mm: {what}")
+    print("tensions [N]: " + ", ".join(f"{v:.6g}" for v in result.tensions)
+          + f" (total {float(result.tensions.sum()):.6g} N)")
+    print("tip [mm]:     " + ", ".join(f"{1000 * v:.4f}" for v in result.tip))
+    print("theta [deg]:  " + ", ".join(f"{v:.4f}" for v in np.degrees(result.theta)))
+    line = f"largest tip compliance {1000 * result.largest_compliance:.4g} mm/N"
+    if span is not None:
+        line += f"; over the tensions that hold the target {1000 * span[0]:.4g} to {1000 * span[1]:.4g} mm/N"
+    print(line)
+    return 0
+
+
+def _file(args: argparse.Namespace) -> int:
+    if not args.output:
+        raise InputError("--input needs --output (the CSV to write)")
+    if args.orientation is not None:
+        raise InputError("--orientation does not apply to --input: the CSV's columns qx..qw give it per row")
+    if args.json:
+        raise InputError("--json applies to --tip (a file's answers go to --output)")
+    check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
+    params = load_robot_params(args.config)
+    options = _options(args)
+    inverse_problem(params, None, options)                      # the robot and the range checked before any row
+    from ..io.measured import TensionsWriter, iter_targets_csv
+    chunks = iter_targets_csv(args.input)
+    first = next(chunks)
+    nc = params.n_cables
+    n_rows, unreached, unanswered = 0, 0, []
+    start, sample = None, None
+    with TensionsWriter(args.output, first.header, nc) as writer, \
+            progress("inverse", "row", data_rows(args.input)) as update:
+        for data in itertools.chain([first], chunks):              # in chunks: memory stays flat in the rows
+            n = len(data)
+            gravity = base_gravity(params, data.orientations) if options.gravity else np.zeros((n, 3))
+            done = n_rows
+            seq = solve_inverse_sequence(params, options, data.targets, gravity, start=start, sample=sample,
+                                         progress=lambda i: update(done + i + 1) if (i + 1) % 64 == 0 else None)
+            start, sample = seq.start, seq.sample
+            ok = np.array([r.status is not InverseStatus.NO_STIFFNESS for r in seq.results])
+            pick = lambda f, width: np.array([f(r) if good else np.full(width, math.nan)           # noqa: E731
+                                              for r, good in zip(seq.results, ok)]).reshape(n, width)
+            writer.write(data.rows, pick(lambda r: r.tensions, nc), pick(lambda r: r.tip, 3),
+                         pick(lambda r: r.distance, 1)[:, 0], np.array([r.reachable for r in seq.results]),
+                         pick(lambda r: r.largest_compliance, 1)[:, 0], ok)
+            unanswered += [int(line) for line, good in zip(data.lines, ok) if not good]
+            unreached += sum(1 for r, good in zip(seq.results, ok) if good and not r.reachable)
+            n_rows += n
+            update(n_rows)
+    print(f"solved {n_rows - len(unanswered)} of {n_rows} targets -> {args.output}"
+          + (f"; {unreached} not reachable (reachable false: the closest tip, its distance)" if unreached else ""))
+    if unanswered:
+        raise IncompleteResult(f"{len(unanswered)} row(s) of {args.input}: no tensions within the range make the tip "
+                               f"as stiff as --max-compliance {options.max_compliance:g} m/N (line(s) "
+                               f"{', '.join(str(v) for v in unanswered[:10])}); their cells are empty")
+    return 0
