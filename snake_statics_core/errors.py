@@ -9,6 +9,7 @@ import enum
 
 __all__ = [
     "Rejection",
+    "CommandRejection",
     "RejectedInput",
     "SnakeStaticsError",
     "ParameterError",
@@ -96,9 +97,21 @@ class Rejection(enum.Enum):
     WRENCH_JOINT_FRICTION = "wrench_joint_friction"      #: the force estimate does not model joint friction
 
 
-class RejectedInput(InputError):
-    """An input message that cannot be used; ``reason`` is its :class:`Rejection`."""
+class CommandRejection(enum.Enum):
+    """Why a ``tip_target`` message got no ``tension_command``: a fixed key, as :class:`Rejection` is for the
+    estimator's inputs (the node's diagnostics count them under these keys)."""
 
-    def __init__(self, reason: Rejection, message: str) -> None:
+    TARGET_STAMP = "target_stamp"                        #: header.stamp not after the epoch, or not a valid Time
+    TARGET_VALUES = "target_values"                      #: not finite, or beyond the physical range
+    TARGET_FRAME = "target_frame_id"                     #: not in the outputs' frame (base_frame)
+    TARGET_UNDEFINED = "target_undefined"                #: the inverse is not defined (joint friction; no floor)
+    TARGET_NO_STIFFNESS = "target_no_stiffness"          #: no tensions in range are as stiff as asked
+
+
+class RejectedInput(InputError):
+    """An input message that cannot be used; ``reason`` is its :class:`Rejection` (a ``tip_target``'s: its
+    :class:`CommandRejection`)."""
+
+    def __init__(self, reason: Rejection | CommandRejection, message: str) -> None:
         super().__init__(message)
         self.reason = reason

@@ -29,7 +29,7 @@ import numpy as np
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStamped
+from geometry_msgs.msg import PointStamped, PoseStamped, PoseWithCovarianceStamped, WrenchStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -47,7 +47,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
+from snake_statics_core.errors import CommandRejection, InputError, Rejection, SnakeStaticsError
+from snake_statics_core.app.command import COMMAND_COUNTS, CommandSettings, TensionCommander
 from snake_statics_core.app.estimates import Estimate, RowEstimate
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
 from snake_statics_core.io import messages
@@ -83,9 +84,9 @@ _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "b
           "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
           "strings": Parameter.Type.STRING_ARRAY}
 #: The topics the node subscribes and those it publishes (relative names, as remaps name them).
-INPUTS = ("cable_tensions", "base_orientation", "measured_tip_pose", "measured_joint_states")
+INPUTS = ("cable_tensions", "base_orientation", "measured_tip_pose", "measured_joint_states", "tip_target")
 OUTPUTS = ("joint_states", "tip_pose", "backbone", "tip_pose_with_covariance", "markers", "/diagnostics",
-           "tip_compliance", "estimated_tip_wrench", "tip_wrench_covariance")
+           "tip_compliance", "estimated_tip_wrench", "tip_wrench_covariance", "tension_command", "tip_pose_command")
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
 _COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped",
            "orientation_held")
@@ -103,6 +104,8 @@ class RuntimeConfig(EstimatorSettings):
     publish_markers : bool
     marker_rate : float [Hz]  markers at most this often (0 = with every estimate).
     compliance_rate : float [Hz]  tip_compliance at most this often (0 = with every estimate).
+    command_tension_range : (2,) [N]  MIN, MAX of a tension_command's tensions.
+    command_max_compliance : float [m/N]  the largest tip compliance a tension_command may leave (0 = no bound).
     """
 
     base_frame: str = default("base_frame")
@@ -110,9 +113,12 @@ class RuntimeConfig(EstimatorSettings):
     publish_markers: bool = default("publish_markers")
     marker_rate: float = default("marker_rate")
     compliance_rate: float = default("compliance_rate")
+    command_tension_range: tuple[float, float] = default("command_tension_range")
+    command_max_compliance: float = default("command_max_compliance")
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        object.__setattr__(self, "command_tension_range", self.command_settings().tension_range)
         check_frame_name(self.base_frame)
         if not isinstance(self.frame_prefix, str):
             raise InputError(f"frame_prefix must be a string, got {self.frame_prefix!r}")
@@ -126,6 +132,10 @@ class RuntimeConfig(EstimatorSettings):
     def output_frame(self) -> str:
         """The frame_id of every output: frame_prefix + base_frame."""
         return self.frame_prefix + self.base_frame
+
+    def command_settings(self) -> CommandSettings:
+        """The tension command's settings (validated)."""
+        return CommandSettings(tuple(self.command_tension_range), self.command_max_compliance)
 
     def estimator_settings(self) -> EstimatorSettings:
         return EstimatorSettings(**{f.name: getattr(self, f.name) for f in fields(EstimatorSettings)})
@@ -175,6 +185,8 @@ class _EstimatorNode:
         except InputError as err:
             raise SnakeStaticsError(f"invalid parameter: {err}") from err
         warm = self.estimator.warm_up()        # imports and first calls now, not on the first message
+        self.commander = TensionCommander(self.robot, self.config.command_settings(), frame=self.config.output_frame)
+        self.commander.prepare(self.estimator.latest_gravity())   # the cold start's seeds now, not on the first target
         if not self._callback_added:
             self.add_on_set_parameters_callback(self._on_set_parameters)
             self._callback_added = True
@@ -212,12 +224,15 @@ class _EstimatorNode:
         self._pub_compliance = pub(Float64MultiArray, "tip_compliance")
         self._pub_wrench = pub(WrenchStamped, "estimated_tip_wrench")
         self._pub_wrench_cov = pub(Float64MultiArray, "tip_wrench_covariance")
+        self._pub_command = pub(JointState, "tension_command")
+        self._pub_command_tip = pub(PoseStamped, "tip_pose_command")
         # the tensions as CDR bytes, read and checked by the estimator in one compiled call (io/cdrread.c; rclpy's
         # message object took 39 us to build)
         self._tension_sub = sub(JointState, "cable_tensions", self._on_tensions, raw=True)
         sub(Imu, "base_orientation", self._on_orientation)
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
+        sub(PointStamped, "tip_target", self._on_target)
         self._entities.append(self.create_service(Trigger, "~/reset", self._on_reset))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._entities += [self.create_timer(1.0, self._publish_diagnostics, clock=self._steady),
@@ -327,6 +342,7 @@ class _EstimatorNode:
     def _config_from(self, changes: dict[str, Any]) -> RuntimeConfig:
         values = {p.name: changes.get(p.name, self.get_parameter(p.name).value) for p in _RUNTIME}
         values["base_orientation"] = tuple(values["base_orientation"])
+        values["command_tension_range"] = tuple(values["command_tension_range"])
         return RuntimeConfig(**values, **self._fixed)
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
@@ -341,6 +357,8 @@ class _EstimatorNode:
         self.config = new
         self.estimator.settings = new.estimator_settings()
         self.estimator.frame = new.output_frame
+        self.commander.settings = new.command_settings()
+        self.commander.frame = new.output_frame
         return SetParametersResult(successful=True)
 
     def _check_topics_apart(self) -> None:
@@ -547,10 +565,26 @@ class _EstimatorNode:
         self._pub_wrench_cov.publish(messages.matrix3(self._types, out.covariance,
                                                       MATRIX_LABELS["tip_wrench_covariance"]))
 
+    def _on_target(self, msg: PointStamped) -> None:
+        """A ``tip_target``: the tensions that put the tip there (the latest base orientation's gravity) on
+        ``tension_command`` and the tip they give on ``tip_pose_command``, with the target's stamp."""
+        if not self._active:
+            return
+        out = self.commander.target_message(msg, self.estimator.latest_gravity(), self._now())
+        if out.result is None:
+            self.get_logger().warning(f"no tension_command: {out.message}", throttle_duration_sec=2.0)
+            return
+        res, frame = out.result, self.config.output_frame
+        names = self.config.cable_names or cable_names(self.robot.n_cables)
+        self._pub_command.publish(messages.tension_command(self._types, out.stamp, frame, names, res.tensions))
+        self._pub_command_tip.publish(messages.pose_stamped(self._types, out.stamp, frame, res.tip,
+                                                            res.tip_orientation))
+
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """``~/reset`` (std_srvs/Trigger): the estimator starts again (:meth:`Estimator.reset`): the
         ``base_orientation`` parameter until the next IMU message, the history cleared; counters are kept."""
         self.estimator.reset()
+        self.commander.reset()
         self._pending = None
         q = ", ".join(f"{v:g}" for v in self.config.base_orientation)
         response.success = True
@@ -636,6 +670,44 @@ class _EstimatorNode:
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         return status
 
+    def command_status(self) -> DiagnosticStatus:
+        """The tension command's status (the second of /diagnostics): a fixed set of keys. OK until a target
+        comes and while the last one is reached; WARN when the last one is unreachable (the closest tip was
+        commanded) or targets were rejected in the recent window; ERROR when the last one got no command."""
+        cmd = self.commander
+        now = self._now()
+        window = cmd.counts.window
+        fqn = self.get_fully_qualified_name()
+        status = DiagnosticStatus(name=f"{fqn}: tension command", hardware_id=fqn)
+        values: dict[str, str] = {}
+        recent = cmd.counts.recent(now)
+        for key in COMMAND_COUNTS:
+            values[key] = str(cmd.counts.totals.get(key, 0))
+            values[f"{key} per s ({window:g} s)"] = f"{recent.get(key, 0) / window:.3g}"
+        for reason in CommandRejection:
+            values[f"rejected {reason.value}"] = str(cmd.rejections.totals.get(reason.value, 0))
+        n_recent = sum(cmd.rejections.recent(now).values())
+        values[f"rejected ({window:g} s)"] = str(n_recent)
+        last = cmd.last
+        res = None if last is None else last.result
+        values["reachable"] = "" if res is None else str(res.reachable).lower()
+        values["distance"] = "" if res is None else f"{res.distance:.6g}"
+        values["largest_compliance"] = "" if res is None else f"{res.largest_compliance:.6g}"
+        values["solve_time"] = "" if res is None else f"{last.solve_time:.6f}"
+        if last is None:
+            status.level, status.message = DiagnosticStatus.OK, "no target yet"
+        elif res is None:
+            status.level, status.message = DiagnosticStatus.ERROR, f"the last target got no command: {last.message}"
+        elif not res.reachable:
+            status.level, status.message = DiagnosticStatus.WARN, last.message
+        elif n_recent:
+            status.level = DiagnosticStatus.WARN
+            status.message = f"{n_recent} target(s) rejected in the last {window:g} s"
+        else:
+            status.level, status.message = DiagnosticStatus.OK, "reached"
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return status
+
     def _clock_mismatch(self) -> str | None:
         """What to say when, under use_sim_time, the last tension stamp follows the wall clock instead (more
         than CLOCK_MISMATCH from the simulation's clock, and nearer the wall clock); None otherwise."""
@@ -665,7 +737,7 @@ class _EstimatorNode:
         for name, total in zip(_STAGES, totals):   # mean time per message of each stage since the last diagnostics
             status.values.append(KeyValue(key=f"stage {name} [ms]", value=f"{1e3 * total / count:.4f}" if count else ""))
         status.values.append(KeyValue(key="stage diagnostics [ms]", value=f"{1e3 * self._last_diag_time:.4f}"))
-        msg.status = [status]
+        msg.status = [status, self.command_status()]
         self._pub_diag.publish(msg)
         self._last_diag_time = time.perf_counter() - t0
 

@@ -54,7 +54,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.equations import JointEquations, tip_jacobian
-from ..model.limits import MAX_POSITION, MAX_TENSION
+from ..model.limits import DEFAULT_MIN_TENSION, MAX_POSITION, MAX_TENSION
 from ..model.loads import base_gravity
 from ..model.params import RobotParams
 from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
@@ -65,10 +65,6 @@ __all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "InverseStatus", "InverseOp
 
 FloatArray = npt.NDArray[np.float64]
 
-#: [N] the default least commanded tension: ten times the node's default tension noise (0.01 N), so a commanded
-#: cable is measurably taut; a slack cable leaves the path the model assumes, and without gravity the shape
-#: depends on the tensions' ratios only, so the least total tension needs a positive floor to exist.
-DEFAULT_MIN_TENSION = 0.1
 #: [m] a target is reached when the equilibrium's tip is this close to it.
 REACH_TOLERANCE = 1e-9
 #: [m] the restoration's tolerance on the tip: far inside REACH_TOLERANCE, above the equilibrium's rounding.

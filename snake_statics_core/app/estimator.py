@@ -428,6 +428,12 @@ class Estimator:
         self._orientation_seen = True
         return None
 
+    def latest_gravity(self) -> FloatArray:
+        """Gravity in base_link [m/s^2] (3,) under the newest base orientation received (the ``base_orientation``
+        setting before any), as the current settings form it (``gravity_compensation``, ``base_tilt``): what a
+        command for the robot as it is now is solved under."""
+        return self._orient_values[-1][2] if self._orient_values else self._setting_gravity
+
     def _gravity_of(self, q: FloatArray) -> FloatArray:
         """Gravity in base_link [m/s^2] (read-only) under q_wb for the current settings: formed once per
         orientation (when it arrives, or when the settings change), not once per tension message."""

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import cdrread
-from ..errors import InputError, RejectedInput
+from ..errors import CommandRejection, InputError, RejectedInput
 from ..errors import Rejection as R
 from ..model.geometry import normalize_quaternion
 from ..model.limits import MAX_ORIENTATION_VARIANCE, MAX_POSITION, MAX_TENSION
@@ -31,6 +31,7 @@ __all__ = [
     "orientation_from_message",
     "measured_tip_from_message",
     "measured_joints_from_message",
+    "tip_target_from_message",
     "orientation_from_imu",
 ]
 
@@ -113,6 +114,22 @@ def measured_tip_from_message(msg: Any, frame: str = "base_link") -> tuple[int, 
     return stamp, tip
 
 
+def tip_target_from_message(msg: Any, frame: str = "base_link") -> tuple[int, FloatArray]:
+    """(stamp [ns], target [m]) of a ``tip_target`` PointStamped (rclpy or rosbags), which must be stamped in
+    ``frame`` (the outputs' frame, as a measured tip must): a target in another frame is rejected, never used as if
+    it were in base_link."""
+    stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec, CommandRejection.TARGET_STAMP, "tip_target")
+    if msg.header.frame_id != frame:
+        raise RejectedInput(CommandRejection.TARGET_FRAME, f"tip_target: header.frame_id must be {frame!r} (the base "
+                                                           f"frame); got {msg.header.frame_id!r}")
+    p = msg.point
+    target = np.array([p.x, p.y, p.z], dtype=float)
+    if not np.all(np.isfinite(target)) or np.any(np.abs(target) > MAX_POSITION):
+        raise RejectedInput(CommandRejection.TARGET_VALUES, f"tip_target: the point must be finite and within "
+                                                            f"+-{MAX_POSITION:g} m; got {target.tolist()}")
+    return stamp, target
+
+
 def measured_joints_from_message(msg: Any, n_joints: int) -> tuple[int, FloatArray]:
     """(stamp [ns], angles [rad], NaN = not measured) of a ``measured_joint_states`` JointState."""
     stamp = check_stamp(msg.header.stamp.sec, msg.header.stamp.nanosec, R.MEASUREMENT_STAMP, "measured_joint_states")
@@ -144,7 +161,8 @@ def orientation_from_message(msg: Any) -> tuple[int, FloatArray, FloatArray | No
     return stamp, q, cov
 
 
-def check_stamp(sec: int, nanosec: int, reason: R = R.TENSIONS_STAMP, topic: str = "cable_tensions") -> int:
+def check_stamp(sec: int, nanosec: int, reason: R | CommandRejection = R.TENSIONS_STAMP,
+                topic: str = "cable_tensions") -> int:
     """The stamp [ns] of a message's header (sec, nanosec): the one rule of every input (tensions, orientations,
     measurements). A stamp is a builtin_interfaces/Time the outputs can carry unchanged: sec a non-negative
     int32, nanosec in [0, 1e9) (never folded into the seconds), and after the epoch (outputs carry it, and 0

@@ -20,7 +20,7 @@ if TYPE_CHECKING:                   # the estimator's record, read field by fiel
 
 __all__ = ["OUTPUT_TYPES", "MATRIX_LABELS", "rclpy_types", "rosbags_types", "joint_state", "tip_pose", "backbone",
            "tip_pose_with_covariance", "markers", "tip_wrench", "matrix3", "tensions", "orientation",
-           "measured_tip", "measured_joints"]
+           "measured_tip", "measured_joints", "tension_command", "pose_stamped"]
 
 OUTPUT_TYPES = (
     "builtin_interfaces/msg/Time", "std_msgs/msg/Header", "sensor_msgs/msg/JointState",
@@ -114,6 +114,20 @@ def tip_wrench(types: Types, stamp_ns: int, frame_id: str, force: Any) -> Any:
         header=_header(types, stamp_ns, frame_id),
         wrench=types["geometry_msgs/msg/Wrench"](force=vec(x=f[0], y=f[1], z=f[2]),
                                                  torque=vec(x=0.0, y=0.0, z=0.0)))
+
+
+def tension_command(types: Types, stamp_ns: int, frame_id: str, names: Any, tensions: Any) -> Any:
+    """sensor_msgs/JointState of commanded tensions: ``name`` = the cables' names, ``effort`` = tensions [N]
+    (position and velocity empty), as ``cable_tensions`` carries readings."""
+    return types["sensor_msgs/msg/JointState"](
+        header=_header(types, stamp_ns, frame_id), name=list(names), position=np.zeros(0), velocity=np.zeros(0),
+        effort=np.asarray(tensions, dtype=np.float64).copy())
+
+
+def pose_stamped(types: Types, stamp_ns: int, frame_id: str, position: Any, q: Any) -> Any:
+    """geometry_msgs/PoseStamped of a position [m] and a quaternion (x, y, z, w) in ``frame_id``."""
+    return types["geometry_msgs/msg/PoseStamped"](header=_header(types, stamp_ns, frame_id),
+                                                   pose=_pose(types, position, q))
 
 
 def matrix3(types: Types, matrix: Any, labels: tuple[str, str]) -> Any:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import MISSING, dataclass, fields
 from typing import Any
 
-from ..model.limits import MAX_TENSION
+from ..model.limits import DEFAULT_MIN_TENSION, MAX_TENSION
 from ..model.params import RobotParams
 
 __all__ = ["ParameterSpec", "ROBOT", "ESTIMATOR", "NODE", "URDF", "PARAMETERS", "REQUIRED", "LIST_PARAMETERS",
@@ -132,6 +132,12 @@ NODE = (
                   kind="bool"),
     ParameterSpec("executor", "events", "executor of the node's own process: events, single_threaded (events: "
                                         "rclpy's EventsExecutor, which dispatches in C++)", True, kind="string"),
+    ParameterSpec("command_tension_range", [DEFAULT_MIN_TENSION, MAX_TENSION], "[N] MIN, MAX of the tensions tension_command sends "
+                                                               "for a tip_target (default: a positive minimum, no "
+                                                               "maximum but the physical range)", kind="doubles"),
+    ParameterSpec("command_max_compliance", 0.0, "[m/N] the largest tip compliance a tension_command may leave (the "
+                                                 "stiffness first, the tip as close to the target as it allows); 0 = "
+                                                 "no bound", low=0.0, high=1000.0),
 )
 
 #: The URDF's joint limits (read-only; the node declares them so that the launch file's parameter file is its own).

@@ -33,9 +33,14 @@ import math
 from ..errors import InputError
 
 __all__ = ["MAX_TENSION", "MAX_TIP_FORCE", "MAX_TIP_MOMENT", "MAX_POSITION", "NOISE_LENGTH", "NOISE_ANGLE",
-           "NOISE_TENSION", "MAX_ORIENTATION_VARIANCE", "ROBOT", "check_range"]
+           "NOISE_TENSION", "MAX_ORIENTATION_VARIANCE", "ROBOT", "check_range", "DEFAULT_MIN_TENSION"]
 
 MAX_TENSION = 1e5
+#: [N] the least tension the inverse commands by default (``inverse``, the node's ``command_tension_range``): ten
+#: times the node's default tension noise (0.01 N), so a commanded cable is measurably taut; a slack cable leaves
+#: the path the model assumes, and without gravity the shape depends on the tensions' ratios only, so the least
+#: total tension needs a positive floor to exist. Not a physical limit: a range may start at 0 where gravity acts.
+DEFAULT_MIN_TENSION = 0.1
 MAX_TIP_FORCE = 1e5
 MAX_TIP_MOMENT = 1e4
 MAX_POSITION = 1e3
