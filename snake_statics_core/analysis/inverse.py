@@ -356,10 +356,12 @@ def box_qp(G: npt.ArrayLike, g: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayL
 def _reach(prob: InverseProblem, target: FloatArray, pt: _Point, max_iterations: int) -> tuple[_Point, int]:
     """The tension set nearest to ``target`` from ``pt`` (a local minimum of the distance in the range, or the
     target itself within _TIP_TOLERANCE), and the iterations taken: Levenberg-Marquardt, each step the
-    box-constrained quadratic program of the linearised miss (:func:`box_qp`), damped until the miss falls."""
+    box-constrained quadratic program of the linearised miss (:func:`box_qp`), the damping set by how well the
+    linearisation predicted the step's gain (Nielsen's rule: it falls fast where the model holds, which a tip
+    near a fold of the workspace, moved by large tensions in a weak direction, needs)."""
     r = pt.tip - target
     dist = float(np.linalg.norm(r))
-    mu = 0.0
+    mu, nu = 0.0, 2.0
     it = 0
     while it < max_iterations and dist > _TIP_TOLERANCE:
         it += 1
@@ -368,19 +370,28 @@ def _reach(prob: InverseProblem, target: FloatArray, pt: _Point, max_iterations:
         base = float(np.trace(AtA)) / AtA.shape[0]
         trial = None
         while mu <= 1e8:
-            G = AtA + (mu + 1e-10) * base * np.eye(AtA.shape[0])
+            G = AtA + (mu + 1e-12) * base * np.eye(AtA.shape[0])
             d = box_qp(G, grad, prob.lo - pt.T, prob.hi - pt.T)
-            trial = None if not np.any(d) else _evaluate(prob, np.clip(pt.T + d, prob.lo, prob.hi))
-            if trial is not None and float(np.linalg.norm(trial.tip - target)) < dist:
+            if not np.any(d):
                 break
+            trial = _evaluate(prob, np.clip(pt.T + d, prob.lo, prob.hi))
+            if trial is not None:
+                new = float(np.linalg.norm(trial.tip - target))
+                predicted = dist * dist - float(np.sum((r + A @ d) ** 2))
+                rho = (dist * dist - new * new) / predicted if predicted > 0 else -1.0
+                if new < dist:
+                    mu = mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3) if rho > 0 else mu
+                    nu = 2.0
+                    if mu < 1e-12:
+                        mu = 0.0
+                    break
             trial = None
-            mu = max(4.0 * mu, 1e-4)
+            mu, nu = (mu * nu, 2.0 * nu) if mu > 0 else (1e-6, 2.0)
         if trial is None:
             break                                          # no step lowers the miss: a local minimum in the range
         new = float(np.linalg.norm(trial.tip - target))
         pt, r = trial, trial.tip - target
-        mu = mu / 4.0 if mu > 1e-6 else 0.0
-        stalled = dist - new <= 1e-13
+        stalled = dist - new <= 1e-13 + 1e-9 * dist
         dist = new
         if stalled:                                        # away from the target: the closest tip
             break
@@ -428,7 +439,7 @@ def _feasible(c: FloatArray, target: FloatArray | None, bound: float | None) -> 
 
 
 def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np.intp], target: FloatArray | None,
-             bound: float | None, iterations: int = 10) -> _Point | None:
+             bound: float | None, iterations: int = 10, rows: npt.NDArray[np.intp] | None = None) -> _Point | None:
     """Newton on the constraints by the ``basic`` tensions from ``T`` (or a point already evaluated; the others
     fixed): the point on them, or None (no equilibrium, a basic tension out of range, no convergence)."""
     pt = T if isinstance(T, _Point) else _evaluate(prob, T)
@@ -439,6 +450,8 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
         c, J = _constraints(prob, pt, target, bound)
         if _feasible(c, target, bound):
             return pt
+        if rows is not None:                               # the independent constraints (see _independent_rows)
+            c, J = c[rows], J[rows]
         size = float(np.abs(c).max())
         if size >= last:                                   # not converging (Newton would be quadratic here)
             return None
@@ -458,10 +471,37 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
     return pt if _feasible(c, target, bound) else None
 
 
-def _basis(J: FloatArray, free: npt.NDArray[np.bool_]) -> npt.NDArray[np.intp] | None:
+def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
+    """The rows of J (normalised) that are independent (Gram-Schmidt with pivoting, to 1e-9): where the tip can
+    move in fewer directions than it has coordinates (no gravity: the paper's robot bends in two planes only, so
+    its tip stays on a surface), the dependent rows hold on the family by themselves."""
+    m = J.shape[0]
+    if m == 0:
+        return np.zeros(0, dtype=np.intp)
+    R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
+    first = None
+    chosen: list[int] = []
+    for _ in range(m):
+        norms = np.einsum("ij,ij->i", R, R)
+        norms[chosen] = -1.0
+        k = int(np.argmax(norms))
+        size = math.sqrt(max(float(norms[k]), 0.0))
+        first = size if first is None else first
+        if size <= 1e-9 * first:
+            break
+        q = R[k] / size
+        R = R - np.outer(R @ q, q)
+        chosen.append(k)
+    return np.array(sorted(chosen), dtype=np.intp)
+
+
+def _basis(J: FloatArray, free: npt.NDArray[np.bool_], room: FloatArray | None = None
+           ) -> npt.NDArray[np.intp] | None:
     """m basic tensions among the free ones whose columns of J (rows normalised) are best conditioned (Gram-Schmidt
-    with column pivoting: each next the column with the most left beyond the ones taken), or None where the free
-    ones cannot move the constraints independently."""
+    with column pivoting: each next the column with the most left beyond the ones taken, weighed by ``room``
+    (nc,) in [0, 1], how far each is from its bounds, so that a tension near a bound is left out of the basis where
+    another can stand in: the restoration would push it across), or None where the free ones cannot move the
+    constraints independently."""
     m = J.shape[0]
     idx = np.flatnonzero(free)
     if idx.size < m:
@@ -473,14 +513,18 @@ def _basis(J: FloatArray, free: npt.NDArray[np.bool_]) -> npt.NDArray[np.intp] |
     R = (J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300))[:, idx].copy()
     first = None
     chosen = []
+    weight = np.ones(idx.size) if room is None else np.maximum(room[idx], 1e-6)
     for _ in range(m):
         norms = np.einsum("ij,ij->j", R, R)
         norms[chosen] = -1.0
-        k = int(np.argmax(norms))
+        k = int(np.argmax(norms * weight))
         size = math.sqrt(max(float(norms[k]), 0.0))
         first = size if first is None else first
         if size <= 1e-9 * first:
-            return None
+            k = int(np.argmax(norms))                     # the well-placed ones cannot: the best conditioned
+            size = math.sqrt(max(float(norms[k]), 0.0))
+            if size <= 1e-9 * first:
+                return None
         q = R[:, k] / size
         R -= np.outer(q, q @ R)
         chosen.append(k)
@@ -500,9 +544,11 @@ def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArra
     reduced = grad + J.T @ lam                                       # 0 on the basic tensions
     norm = max(float(np.abs(grad).max()), 1e-300)
     stationarity = float(np.abs(np.where(free, reduced, 0.0)).max()) / norm if nc else 0.0
-    lower, upper = ~free & (pt.T <= prob.lo + 1e-12 * prob.scale), ~free & ~(pt.T <= prob.lo + 1e-12 * prob.scale)
+    lower = ~free & (pt.T <= prob.lo + 1e-12 * prob.scale)
+    upper = ~free & (pt.T >= prob.hi - 1e-12 * prob.scale) & ~lower
     mult = np.where(free, 0.0, reduced)
-    sign_ok = bool(np.all(mult[lower] >= -_KKT_TOLERANCE * norm) and np.all(mult[upper] <= _KKT_TOLERANCE * norm))
+    sign_ok = bool(np.all(mult[lower] >= -_KKT_TOLERANCE * norm) and np.all(mult[upper] <= _KKT_TOLERANCE * norm)
+                   and np.all(free | lower | upper))              # a tension held anywhere but at a bound: no KKT
     if bound_active and m:
         sign_ok = sign_ok and bool(lam[-1] >= -_KKT_TOLERANCE * norm / max(float(np.abs(J[-1]).max()), 1e-300))
     return KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
@@ -539,7 +585,10 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         active_bound = bound if bound_active else None
         f, grad = _objective(prob, kind, pt, aim)
         _, J = _constraints(prob, pt, target, active_bound)
-        basic = _basis(J, free)
+        rows = _independent_rows(J)
+        J = J[rows]
+        slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
+        basic = _basis(J, free, np.clip(slack, 0.0, 1.0))
         if basic is None:                                  # the free tensions cannot hold the constraints apart
             kkt = None
             break
@@ -595,7 +644,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
             T = np.clip(pt.T + alpha * d, prob.lo, prob.hi)
             if alpha == alpha_max:
                 T[hit] = prob.hi[hit] if d[hit] > 0 else prob.lo[hit]
-            trial = _restore(prob, T, basic, target, active_bound)
+            trial = _restore(prob, T, basic, target, active_bound, rows=rows)
             if trial is not None and bound is not None and not bound_active and trial.lam > bound:
                 # the compliance bound is crossed: shorten the step to land near it (linear in alpha), then bind it
                 frac = (bound - pt.lam) / max(trial.lam - pt.lam, 1e-300)
@@ -614,8 +663,9 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
                 break
         if binds:                                          # from here on lambda = bound (restored onto it)
             _, J4 = _constraints(prob, pt, target, bound)
-            basic4 = _basis(J4, free)
-            on = None if basic4 is None else _restore(prob, pt.T, basic4, target, bound)
+            rows4 = _independent_rows(J4)
+            basic4 = _basis(J4[rows4], free)
+            on = None if basic4 is None else _restore(prob, pt.T, basic4, target, bound, rows=rows4)
             if on is None:
                 break
             pt, bound_active, B, prev = on, True, None, None
@@ -625,10 +675,10 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
                 B, prev, last_key = None, None, None
                 continue
             break
-        if alpha == alpha_max:                             # a free tension met its bound: fix it
-            free[hit] = False
+        free &= ~_at_bound(prob, moved.T)                  # a tension that met its bound is fixed there
         _, grad_new = _objective(prob, kind, moved, aim)
         _, J_new = _constraints(prob, moved, target, active_bound)
+        J_new = J_new[rows]
         try:
             lam_new = np.linalg.solve(J_new[:, basic].T, -grad_new[basic]) if basic.size else np.zeros(0)
             s = (moved.T - pt.T)[superbasic]
@@ -734,10 +784,11 @@ def _warm(prob: InverseProblem, target: FloatArray, start: InverseResult) -> _Po
         _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
     if pt is None:
         return None
-    basic = _basis(pt.A, ~_at_bound(prob, pt.T))
+    rows = _independent_rows(pt.A)
+    basic = _basis(pt.A[rows], ~_at_bound(prob, pt.T))
     if basic is None:
         return None
-    return _restore(prob, pt.T, basic, target, None)
+    return _restore(prob, pt, basic, target, None, rows=rows)
 
 
 def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: InverseResult | None = None,
@@ -783,8 +834,9 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
         raise InputError("no tension set in the range has a stable equilibrium")
     reached = float(np.linalg.norm(best.tip - target)) <= REACH_TOLERANCE
     if reached and float(np.linalg.norm(best.tip - target)) > _TIP_TOLERANCE:     # onto the target to rounding
-        basic = _basis(best.A, ~_at_bound(prob, best.T))
-        tight = None if basic is None else _restore(prob, best.T, basic, target, None)
+        rows = _independent_rows(best.A)
+        basic = _basis(best.A[rows], ~_at_bound(prob, best.T))
+        tight = None if basic is None else _restore(prob, best, basic, target, None, rows=rows)
         best = best if tight is None else tight
     if reached:
         desc = _descend(prob, _Objective.TOTAL, best, target=target, max_iterations=opts.max_iterations)
