@@ -67,8 +67,8 @@ FloatArray = npt.NDArray[np.float64]
 
 #: [m] a target is reached when the equilibrium's tip is this close to it.
 REACH_TOLERANCE = 1e-9
-#: [m] the restoration's tolerance on the tip: far inside REACH_TOLERANCE, above the equilibrium's rounding.
-_TIP_TOLERANCE = 1e-12
+#: [m] the restoration's tolerance on the tip: a hundredth of REACH_TOLERANCE, far above the equilibrium's rounding.
+_TIP_TOLERANCE = 1e-11
 #: relative tolerance of the reduced gradient (the KKT stationarity) and of a bound's multiplier sign.
 _KKT_TOLERANCE = 1e-7
 #: relative step of lambda's central differences (about eps^(1/3)).
@@ -209,6 +209,12 @@ class InverseProblem:
     weights: FloatArray
     scale: float
     tip_force: FloatArray | None
+    lo_tol: FloatArray = field(repr=False, default=None)        # type: ignore[assignment]
+    hi_tol: FloatArray = field(repr=False, default=None)        # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lo_tol", self.lo - 1e-12 * self.scale)    # a restoration may end this far out
+        object.__setattr__(self, "hi_tol", self.hi + 1e-12 * self.scale)
 
 
 def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = None,
@@ -247,33 +253,66 @@ def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = Non
 
 # ---- the forward model at a tension set ------------------------------------------------------------------------
 class _Point:
-    """A tension set (true) at its stable equilibrium, with the sensitivities the optimiser reads."""
+    """A tension set (true) at its stable equilibrium, with the sensitivities the optimiser reads (A, S and C formed
+    from the solve's terms when first read: a restoration's intermediate points need the tip alone)."""
 
-    __slots__ = ("T", "theta", "tip", "quat", "A", "S", "C", "_lam", "_grad")
+    __slots__ = ("T", "theta", "tip", "quat", "_prob", "_terms", "_A", "_S", "_C", "_lam", "_grad")
 
-    def __init__(self, T: FloatArray, theta: FloatArray, tip: FloatArray, quat: FloatArray, A: FloatArray,
-                 S: FloatArray, C: FloatArray) -> None:
-        self.T, self.theta, self.tip, self.quat, self.A, self.S, self.C = T, theta, tip, quat, A, S, C
+    def __init__(self, prob: InverseProblem, T: FloatArray, theta: FloatArray, tip: FloatArray, quat: FloatArray,
+                 terms) -> None:
+        self.T, self.theta, self.tip, self.quat = T, theta, tip, quat
+        self._prob, self._terms = prob, terms
+        self._A = self._S = self._C = None
         self._lam: float | None = None
         self._grad: FloatArray | None = None
+
+    def _form(self) -> None:
+        A, S, C = _sensitivities(self._prob, self.T[None], self.theta[None], self._terms)
+        self._A, self._S, self._C = A[0], S[0], C[0]
+        self._terms = None
+
+    @property
+    def A(self) -> FloatArray:
+        """d p / d T (3, nc) [m/N]."""
+        if self._A is None:
+            self._form()
+        return self._A
+
+    @property
+    def S(self) -> FloatArray:
+        """d theta / d T (nj, nc) [rad/N]."""
+        if self._S is None:
+            self._form()
+        return self._S
+
+    @property
+    def C(self) -> FloatArray:
+        """The tip compliance (3, 3) [m/N]."""
+        if self._C is None:
+            self._form()
+        return self._C
 
     @property
     def lam(self) -> float:
         """[m/N] the largest eigenvalue of C's symmetric part."""
         if self._lam is None:
-            self._lam = float(np.linalg.eigvalsh(0.5 * (self.C + self.C.T))[-1])
+            C = self.C
+            self._lam = float(np.linalg.eigvalsh(0.5 * (C + C.T))[-1])
         return self._lam
 
 
 def _sensitivities(prob: InverseProblem, T: FloatArray, theta: FloatArray, terms) -> tuple[FloatArray, ...]:
     """(A (k, 3, nc), S (k, nj, nc), C (k, 3, 3)) at equilibria ``theta`` (k, nj) of ``T`` (k, nc), whose terms
-    (with H in their blocks) these are."""
+    (with H in their blocks) these are: one LU solve of H for D and J_p^T together."""
     params = prob.params
     H = terms.jacobian()
     D = JointEquations(params, T, prob.gravity, params.mu).tension_jacobian(terms)
     J = tip_jacobian(params, theta, terms.frames())[..., :3, :]
     nc = params.n_cables
-    X = np.linalg.solve(H, np.concatenate([D, np.swapaxes(J, -1, -2)], axis=-1))
+    if H.shape[0] == 1:                                  # one point (the optimiser's): the 2-D solve, no batching
+        X = np.linalg.solve(H[0], np.hstack([D[0], J[0].T]))[None]
+    else:
+        X = np.linalg.solve(H, np.concatenate([D, np.swapaxes(J, -1, -2)], axis=-1))
     S = -X[..., :nc]
     return J @ S, S, J @ X[..., nc:]
 
@@ -284,9 +323,8 @@ def _evaluate(prob: InverseProblem, T: FloatArray) -> _Point | None:
     if not res.converged[0] or res.unstable[0]:
         return None
     terms = res.terms()
-    A, S, C = _sensitivities(prob, T[None], res.theta, terms)
     backbone, path = terms.shape()
-    return _Point(T, res.theta[0].copy(), backbone[0, -1].copy(), path[0, -1].copy(), A[0], S[0], C[0])
+    return _Point(prob, T, res.theta[0].copy(), backbone[0, -1].copy(), path[0, -1].copy(), terms)
 
 
 def _lam_gradient(prob: InverseProblem, pt: _Point) -> FloatArray:
@@ -433,42 +471,63 @@ def _constraints(prob: InverseProblem, pt: _Point, target: FloatArray | None, bo
 
 
 def _feasible(c: FloatArray, target: FloatArray | None, bound: float | None) -> bool:
-    tip_ok = target is None or float(np.linalg.norm(c[:3])) <= _TIP_TOLERANCE
+    tip_ok = target is None or math.sqrt(float(c[:3] @ c[:3])) <= _TIP_TOLERANCE
     comp_ok = bound is None or abs(float(c[-1])) <= 1e-10 * bound
     return tip_ok and comp_ok
 
 
 def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np.intp], target: FloatArray | None,
-             bound: float | None, iterations: int = 10, rows: npt.NDArray[np.intp] | None = None) -> _Point | None:
+             bound: float | None, iterations: int = 12, rows: npt.NDArray[np.intp] | None = None) -> _Point | None:
     """Newton on the constraints by the ``basic`` tensions from ``T`` (or a point already evaluated; the others
-    fixed): the point on them, or None (no equilibrium, a basic tension out of range, no convergence)."""
+    fixed): the point on them, or None (no equilibrium, a basic tension out of range, no convergence). On the tip
+    alone the Jacobian is carried by Broyden's update between exact ones (a step that does not cut the miss a
+    thousandfold takes the exact one), so a point that converges fast needs no sensitivities of its own."""
     pt = T if isinstance(T, _Point) else _evaluate(prob, T)
     last = math.inf
+    JB = None
     for _ in range(iterations):
         if pt is None:
             return None
-        c, J = _constraints(prob, pt, target, bound)
-        if _feasible(c, target, bound):
-            return pt
-        if rows is not None:                               # the independent constraints (see _independent_rows)
-            c, J = c[rows], J[rows]
+        if bound is None:
+            c = pt.tip - target if target is not None else np.zeros(0)
+            if _feasible(c, target, bound):
+                return pt
+            c = c if rows is None else c[rows]
+        else:
+            c, J = _constraints(prob, pt, target, bound)
+            if _feasible(c, target, bound):
+                return pt
+            if rows is not None:                           # the independent constraints (see _independent_rows)
+                c, J = c[rows], J[rows]
+            JB = J[:, basic]
         size = float(np.abs(c).max())
-        if size >= last:                                   # not converging (Newton would be quadratic here)
+        if size >= last:                                   # not converging
             return None
+        if bound is None and (JB is None or size > 1e-3 * last):     # not superlinear: the exact Jacobian
+            A = pt.A if rows is None else pt.A[rows]
+            JB = A[:, basic]
         last = size
         try:
-            step = np.linalg.solve(J[:, basic], -c)
+            step = np.linalg.solve(JB, -c)
         except np.linalg.LinAlgError:
             return None
         T = pt.T.copy()
         T[basic] += step
-        if np.any(T < prob.lo - 1e-12 * prob.scale) or np.any(T > prob.hi + 1e-12 * prob.scale):
+        if not np.all((T >= prob.lo_tol) & (T <= prob.hi_tol)):
             return None
-        pt = _evaluate(prob, np.clip(T, prob.lo, prob.hi))
+        new = _evaluate(prob, np.minimum(np.maximum(T, prob.lo), prob.hi))
+        if new is not None and bound is None:              # Broyden's update of the basic columns
+            c_new = new.tip - target if rows is None else (new.tip - target)[rows]
+            y = c_new - c
+            JB = JB + np.outer(y - JB @ step, step) / float(step @ step)
+        pt = new
     if pt is None:
         return None
     c, _ = _constraints(prob, pt, target, bound)
     return pt if _feasible(c, target, bound) else None
+
+
+_ALL_ROWS = {m: np.arange(m) for m in range(4)}
 
 
 def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
@@ -479,6 +538,10 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
     if m == 0:
         return np.zeros(0, dtype=np.intp)
     R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
+    if m <= 3:                                          # the usual case: the Gram determinant says it at once
+        gram = R @ R.T
+        if m == 1 or float(np.linalg.det(gram)) > 1e-12:
+            return _ALL_ROWS[m]
     first = None
     chosen: list[int] = []
     for _ in range(m):
@@ -535,22 +598,19 @@ def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArra
          basic: npt.NDArray[np.intp] | None, pt: _Point, bound_active: bool) -> KKT:
     """The KKT record at ``pt``: multipliers from the basic tensions, the reduced gradient on the other free ones,
     the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0)."""
-    nc = prob.params.n_cables
     m = J.shape[0]
-    if m and basic is not None:
-        lam = np.linalg.solve(J[:, basic].T, -grad[basic])
-    else:
-        lam = np.zeros(m)
-    reduced = grad + J.T @ lam                                       # 0 on the basic tensions
+    lam = np.linalg.solve(J[:, basic].T, -grad[basic]) if m and basic is not None else np.zeros(m)
+    reduced = grad + lam @ J                                         # 0 on the basic tensions
     norm = max(float(np.abs(grad).max()), 1e-300)
-    stationarity = float(np.abs(np.where(free, reduced, 0.0)).max()) / norm if nc else 0.0
+    mult = np.where(free, 0.0, reduced)
+    stationarity = float(np.abs(reduced - mult).max()) / norm if reduced.size else 0.0
     lower = ~free & (pt.T <= prob.lo + 1e-12 * prob.scale)
     upper = ~free & (pt.T >= prob.hi - 1e-12 * prob.scale) & ~lower
-    mult = np.where(free, 0.0, reduced)
-    sign_ok = bool(np.all(mult[lower] >= -_KKT_TOLERANCE * norm) and np.all(mult[upper] <= _KKT_TOLERANCE * norm)
-                   and np.all(free | lower | upper))              # a tension held anywhere but at a bound: no KKT
+    tol = _KKT_TOLERANCE * norm
+    wrong = float(np.max(np.where(lower, -mult, 0.0) + np.where(upper, mult, 0.0), initial=0.0))
+    sign_ok = wrong <= tol and bool((free | lower | upper).all())   # a tension held anywhere but at a bound: no KKT
     if bound_active and m:
-        sign_ok = sign_ok and bool(lam[-1] >= -_KKT_TOLERANCE * norm / max(float(np.abs(J[-1]).max()), 1e-300))
+        sign_ok = sign_ok and bool(lam[-1] >= -tol / max(float(np.abs(J[-1]).max()), 1e-300))
     return KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
 
 
@@ -745,8 +805,8 @@ def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: Invers
 
 
 def _check_target(target: npt.ArrayLike) -> FloatArray:
-    p = np.asarray(target, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)) or np.any(np.abs(p) > MAX_POSITION):
+    p = np.array(target, dtype=float)
+    if p.shape != (3,) or not all(math.isfinite(v) and abs(v) <= MAX_POSITION for v in p.tolist()):
         raise InputError(f"the target must be 3 finite coordinates within +-{MAX_POSITION:g} m (x, y, z in base_link), "
                          f"got {np.asarray(target).tolist()}")
     return p
