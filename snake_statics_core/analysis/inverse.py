@@ -67,8 +67,8 @@ FloatArray = npt.NDArray[np.float64]
 
 #: [m] a target is reached when the equilibrium's tip is this close to it.
 REACH_TOLERANCE = 1e-9
-#: [m] the restoration's tolerance on the tip: a hundredth of REACH_TOLERANCE, far above the equilibrium's rounding.
-_TIP_TOLERANCE = 1e-11
+#: [m] the restoration's tolerance on the tip: a tenth of REACH_TOLERANCE, far above the equilibrium's rounding.
+_TIP_TOLERANCE = 1e-10
 #: relative tolerance of the reduced gradient (the KKT stationarity) and of a bound's multiplier sign.
 _KKT_TOLERANCE = 1e-7
 #: relative step of lambda's central differences (about eps^(1/3)).
@@ -508,7 +508,7 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
             JB = A[:, basic]
         last = size
         try:
-            step = np.linalg.solve(JB, -c)
+            step = _solve(JB, -c)
         except np.linalg.LinAlgError:
             return None
         T = pt.T.copy()
@@ -528,6 +528,33 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
 
 
 _ALL_ROWS = {m: np.arange(m) for m in range(4)}
+
+
+def _solve(M: FloatArray, b: FloatArray) -> FloatArray:
+    """x with M x = b for a small square M (the basic tensions' systems, m <= 4): Gaussian elimination with
+    partial pivoting on Python floats (numpy's solve costs more in its checks than in the arithmetic here);
+    LinAlgError where M is singular. Larger systems go to numpy."""
+    n = len(b)
+    if n > 4:
+        return np.linalg.solve(M, b)
+    a = [row + [v] for row, v in zip(np.asarray(M, dtype=float).tolist(), np.asarray(b, dtype=float).tolist())]
+    scale = max((abs(v) for row in a for v in row[:n]), default=0.0)
+    for k in range(n):
+        piv = max(range(k, n), key=lambda i: abs(a[i][k]))
+        if abs(a[piv][k]) <= 1e-300 + 1e-15 * scale:
+            raise np.linalg.LinAlgError("singular matrix")
+        a[k], a[piv] = a[piv], a[k]
+        pk = a[k]
+        for i in range(k + 1, n):
+            f = a[i][k] / pk[k]
+            if f:
+                ai = a[i]
+                for j in range(k, n + 1):
+                    ai[j] -= f * pk[j]
+    x = [0.0] * n
+    for k in range(n - 1, -1, -1):
+        x[k] = (a[k][n] - sum(a[k][j] * x[j] for j in range(k + 1, n))) / a[k][k]
+    return np.array(x)
 
 
 def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
@@ -599,7 +626,7 @@ def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArra
     """The KKT record at ``pt``: multipliers from the basic tensions, the reduced gradient on the other free ones,
     the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0)."""
     m = J.shape[0]
-    lam = np.linalg.solve(J[:, basic].T, -grad[basic]) if m and basic is not None else np.zeros(m)
+    lam = _solve(J[:, basic].T, -grad[basic]) if m and basic is not None else np.zeros(m)
     reduced = grad + lam @ J                                         # 0 on the basic tensions
     norm = max(float(np.abs(grad).max()), 1e-300)
     mult = np.where(free, 0.0, reduced)
@@ -690,7 +717,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         d = np.zeros_like(pt.T)
         d[superbasic] = d_s
         if basic.size:
-            d[basic] = -np.linalg.solve(J[:, basic], J[:, superbasic] @ d_s)
+            d[basic] = -_solve(J[:, basic], J[:, superbasic] @ d_s)
         with np.errstate(divide="ignore", invalid="ignore"):
             room = np.where(d > 0, (prob.hi - pt.T) / d, np.where(d < 0, (prob.lo - pt.T) / d, np.inf))
         room[~free] = np.inf
@@ -740,7 +767,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         _, J_new = _constraints(prob, moved, target, active_bound)
         J_new = J_new[rows]
         try:
-            lam_new = np.linalg.solve(J_new[:, basic].T, -grad_new[basic]) if basic.size else np.zeros(0)
+            lam_new = _solve(J_new[:, basic].T, -grad_new[basic]) if basic.size else np.zeros(0)
             s = (moved.T - pt.T)[superbasic]
             y = (grad_new + J_new.T @ lam_new)[superbasic] - reduced
             prev = (s, y)
