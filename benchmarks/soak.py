@@ -1,7 +1,7 @@
 """Soak test of the estimator node: tensions at 1 kHz into a separate node process.
 
     python benchmarks/soak.py [--rate 1000] [--seconds 30] [--executor events|single_threaded]
-                              [--all-outputs] [--floor | --raw-floor] [--hog] [--json OUT.json]
+                              [--all-outputs] [--floor | --raw-floor] [--hog] [--targets-rate 500] [--json OUT.json]
 
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
@@ -12,7 +12,10 @@ max, the node's resident memory at start and end, the CPU time of the node
 and of this driver while it sends, and the node's own per-stage means from
 /diagnostics (the median over its 1 s periods). The driver sleeps to each
 send time (it does not spin: on two cores a spinning driver takes the
-node's CPU).
+node's CPU). With ``--targets-rate R`` it also sends ``tip_target`` messages at
+R Hz (a smooth trajectory of targets the robot reaches, interleaved with the
+tensions) and reports the tension commands that came back and their latency
+(stamp -> tension_command received).
 """
 
 from __future__ import annotations
@@ -58,6 +61,18 @@ def own_cpu_seconds() -> float:
     return use.ru_utime + use.ru_stime
 
 
+def target_path(config: str, n: int = 2000) -> list[tuple[float, float, float]]:
+    """Targets the robot reaches, ground-mounted: the forward tips of a slow sweep through tensions in 0.5-3 N."""
+    from snake_statics_core import solve_batch
+    from snake_statics_core.io import load_robot_params
+    from snake_statics_core.model.loads import base_gravity
+    params = load_robot_params(config)
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    T = np.hstack([1 + 2 * s, 0.5 + 1.5 * np.sin(3 * s) ** 2, 3 - 2 * s, 1 + s])
+    g = np.repeat(base_gravity(params, np.array([[0.0, 0.0, 0.0, 1.0]])), n, axis=0)
+    return [tuple(p) for p in solve_batch(params, T, g).tips.tolist()]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=float, default=1000.0, help="tension messages per second")
@@ -75,6 +90,8 @@ def main(argv=None) -> int:
     ap.add_argument("--raw-floor", action="store_true",
                     help="--floor with the floor node taking the tensions as the estimator node does: CDR bytes, "
                          "its input QoS (no deserialisation)")
+    ap.add_argument("--targets-rate", type=float, default=0.0,
+                    help="also send tip_target messages at this rate [Hz] (0 = none) and time tension_command")
     ap.add_argument("--hog", action="store_true",
                     help="run one CPU hog (a busy process) beside the node for the whole soak, as on a robot's "
                          "computer shared with other work")
@@ -102,6 +119,7 @@ def _soak(args: argparse.Namespace) -> int:
     rclpy.init(domain_id=domain)
     peer = rclpy.create_node("soak_driver")
     received: dict[int, int] = {}
+    commanded: dict[int, int] = {}
     diag: list[dict[str, str]] = []
 
     def on_tip(data: bytes) -> None:
@@ -110,6 +128,11 @@ def _soak(args: argparse.Namespace) -> int:
         order = "<" if data[1] == 1 else ">"
         sec, nanosec = struct.unpack_from(order + "iI", data, 4)
         received[sec * 10**9 + nanosec] = time.time_ns()
+
+    def on_command(data: bytes) -> None:
+        order = "<" if data[1] == 1 else ">"
+        sec, nanosec = struct.unpack_from(order + "iI", data, 4)
+        commanded[sec * 10**9 + nanosec] = time.time_ns()
 
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -128,6 +151,13 @@ def _soak(args: argparse.Namespace) -> int:
             peer.create_subscription(msg_type, topic, lambda m: None, qos, raw=True)
     peer.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
     pub = peer.create_publisher(JointState, "cable_tensions", qos)
+    targets = target_path(args.config) if args.targets_rate > 0 else None
+    if targets is not None:
+        from geometry_msgs.msg import PointStamped
+        peer.create_subscription(JointState, "tension_command", on_command, qos, raw=True)
+        pub_target = peer.create_publisher(PointStamped, "tip_target", qos)
+        target_msg = PointStamped()
+        target_msg.header.frame_id = "base_link"
     executor = SingleThreadedExecutor()
     executor.add_node(peer)
     spinner = threading.Thread(target=executor.spin, daemon=True)
@@ -135,7 +165,8 @@ def _soak(args: argparse.Namespace) -> int:
     try:
         deadline = time.monotonic() + 30.0
         while pub.get_subscription_count() == 0 or peer.count_publishers("tip_pose") == 0 or (
-                args.all_outputs and peer.count_publishers("tip_pose_with_covariance") == 0):
+                args.all_outputs and peer.count_publishers("tip_pose_with_covariance") == 0) or (
+                targets is not None and peer.count_publishers("tension_command") == 0):
             if time.monotonic() > deadline or node_proc.poll() is not None:
                 raise SystemExit("the node did not come up")
             time.sleep(0.05)
@@ -146,6 +177,8 @@ def _soak(args: argparse.Namespace) -> int:
         msg = JointState()
         msg.name = ["cable_1", "cable_2", "cable_3", "cable_4"]
         sent: list[int] = []
+        sent_targets: list[int] = []
+        every = max(1, round(args.rate / args.targets_rate)) if targets is not None else 0
         cpu_node0, cpu_own0 = cpu_seconds(node_proc.pid), own_cpu_seconds()
         t0 = time.monotonic()
         for i in range(n):
@@ -158,6 +191,13 @@ def _soak(args: argparse.Namespace) -> int:
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10**9)
             pub.publish(msg)
             sent.append(stamp)
+            if every and i % every == 0:
+                x, y, z = targets[(i // every) % len(targets)]
+                target_msg.point.x, target_msg.point.y, target_msg.point.z = x, y, z
+                stamp = time.time_ns()
+                target_msg.header.stamp.sec, target_msg.header.stamp.nanosec = divmod(stamp, 10**9)
+                pub_target.publish(target_msg)
+                sent_targets.append(stamp)
         send_time = time.monotonic() - t0
         cpu_node, cpu_own = cpu_seconds(node_proc.pid) - cpu_node0, own_cpu_seconds() - cpu_own0
         time.sleep(2.0)
@@ -206,6 +246,15 @@ def _soak(args: argparse.Namespace) -> int:
     if stages:
         print("  node, per message: " + ", ".join(f"{name} {v * 1000:.0f} us" for name, v in stages.items()))
     fig["node_stages_ms"] = stages
+    if targets is not None:
+        tl = np.array([commanded[s] - s for s in sent_targets if s in commanded]) * 1e-9
+        fig.update({"targets_sent": len(sent_targets), "targets_commanded": int(tl.size),
+                    "target_rate_hz": len(sent_targets) / send_time,
+                    "command_latency_median_ms": float(np.median(tl) * 1e3) if tl.size else None,
+                    "command_latency_p99_ms": float(np.percentile(tl, 99) * 1e3) if tl.size else None})
+        print(f"  targets: sent {len(sent_targets)} at {fig['target_rate_hz']:.0f} Hz, commanded {tl.size}"
+              + (f"; latency stamp -> tension_command: median {fig['command_latency_median_ms']:.2f} ms, "
+                 f"p99 {fig['command_latency_p99_ms']:.2f} ms" if tl.size else ""))
     if args.json:
         Path(args.json).write_text(json.dumps(fig, indent=2))
     return 0

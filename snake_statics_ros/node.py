@@ -232,7 +232,7 @@ class _EstimatorNode:
         sub(Imu, "base_orientation", self._on_orientation)
         sub(PoseStamped, "measured_tip_pose", lambda m: self._on_measurement(m, "tip"))
         sub(JointState, "measured_joint_states", lambda m: self._on_measurement(m, "joints"))
-        sub(PointStamped, "tip_target", self._on_target)
+        self._target_sub = sub(PointStamped, "tip_target", self._on_target)
         self._entities.append(self.create_service(Trigger, "~/reset", self._on_reset))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._entities += [self.create_timer(1.0, self._publish_diagnostics, clock=self._steady),
@@ -570,6 +570,11 @@ class _EstimatorNode:
         ``tension_command`` and the tip they give on ``tip_pose_command``, with the target's stamp."""
         if not self._active:
             return
+        sub = self._target_sub                  # latest-wins, as for the tensions: the newest target waiting is solved
+        with sub.handle:                        # (the executor's own take; see _drain_tensions)
+            while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                self.commander.counts.add("skipped", self._now())
+                msg = info[0]
         out = self.commander.target_message(msg, self.estimator.latest_gravity(), self._now())
         if out.result is None:
             self.get_logger().warning(f"no tension_command: {out.message}", throttle_duration_sec=2.0)

@@ -35,8 +35,9 @@ __all__ = ["CommandSettings", "CommandOutcome", "TensionCommander", "COMMAND_COU
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The commander's counters (besides the rejections, by :class:`CommandRejection`).
-COMMAND_COUNTS = ("targets", "commanded", "unreachable")
+#: The commander's counters (besides the rejections, by :class:`CommandRejection`): targets solved, commanded,
+#: unreachable (the closest tip commanded) and skipped (a newer target was waiting: the node's latest-wins).
+COMMAND_COUNTS = ("targets", "commanded", "unreachable", "skipped")
 
 
 @dataclass(frozen=True)
