@@ -183,6 +183,7 @@ class InverseResult:
     gravity: FloatArray
     free: npt.NDArray[np.bool_] = field(repr=False, compare=False, default_factory=lambda: np.zeros(0, dtype=bool))
     point: object = field(repr=False, compare=False, default=None)    #: the answer's point, a warm start's
+    model: object = field(repr=False, compare=False, default=None)    #: the descent's end, a warm start's
 
 
 def check_inverse_defined(params: RobotParams) -> None:
@@ -648,6 +649,7 @@ class _Descent:
     bound_active: bool
     kkt: KKT | None
     iterations: int
+    model: tuple | None = None          #: (partition, reduced Hessian model) at the end: the next target's start
 
 
 def _at_bound(prob: InverseProblem, T: FloatArray) -> npt.NDArray[np.bool_]:
@@ -656,14 +658,14 @@ def _at_bound(prob: InverseProblem, T: FloatArray) -> npt.NDArray[np.bool_]:
 
 def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: FloatArray | None,
              aim: FloatArray | None = None, bound: float | None = None, bound_active: bool = False,
-             max_iterations: int = 60) -> _Descent:
+             max_iterations: int = 60, model: tuple | None = None) -> _Descent:
     """The generalised reduced-gradient method (module notes) from a point on the constraints: the tip on
     ``target`` (if given) and, where ``bound`` is given, lambda <= bound (an equality while ``bound_active``).
-    Tensions at a bound start fixed there; the others are free."""
+    Tensions at a bound start fixed there; the others are free. ``model``: a previous descent's end (its
+    partition and reduced Hessian model), kept where the partition is the same (a trajectory's next target)."""
     aim = target if aim is None else aim
     free = ~_at_bound(prob, pt.T)
-    B: FloatArray | None = None                           # the reduced Hessian's model, in superbasic coordinates
-    last_key: tuple | None = None
+    last_key, B = model if model is not None else (None, None)   # the reduced Hessian's model (superbasic coords)
     prev: tuple[FloatArray, FloatArray] | None = None     # (superbasic step, its reduced gradient) for BFGS
     kkt = None
     it = 0
@@ -778,7 +780,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         except np.linalg.LinAlgError:
             prev = None
         pt = moved
-    return _Descent(pt, free, bound_active, kkt, it)
+    return _Descent(pt, free, bound_active, kkt, it, None if B is None else (last_key, B))
 
 
 # ---- seeds ----------------------------------------------------------------------------------------------------
@@ -926,7 +928,8 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
         tight = None if basic is None else _restore(prob, best, basic, target, None, rows=rows)
         best = best if tight is None else tight
     if reached:
-        desc = _descend(prob, _Objective.TOTAL, best, target=target, max_iterations=opts.max_iterations)
+        desc = _descend(prob, _Objective.TOTAL, best, target=target, max_iterations=opts.max_iterations,
+                        model=None if start is None else start.model)
         iterations += desc.iterations
         pt, kkt, free = desc.pt, desc.kkt, desc.free
         status = InverseStatus.REACHED
@@ -935,7 +938,8 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
         status = InverseStatus.CLOSEST
     bound = opts.max_compliance
     if bound is None or pt.lam <= bound:
-        return _result(prob, target, pt, status, iterations, kkt, free)
+        out = _result(prob, target, pt, status, iterations, kkt, free)
+        return out if not reached else replace(out, model=desc.model)
     return _stiff(prob, target, pt, reached, iterations)
 
 
