@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize, root
 
+from snake_statics_core.errors import Rejection
 from snake_statics_core import Load, gravity_in_base, make_load, solve
 from snake_statics_core.model.equations import JointEquations
 from snake_statics_core.model.loads import potential_energy, torque_scale
@@ -188,6 +189,39 @@ def test_every_path_runs_the_same_history(tmp_path, capsys):
                                    velocity=[]), 0.0)                 # time went back: at rest again, frictionless
     np.testing.assert_allclose(back.estimate.theta, solve(p, make_load(p, SWEEP[-1])).theta, atol=1e-12)
     assert live.counts.totals["time_jumps"] == 1
+
+
+def test_rows_of_one_stamp_are_one_instant_in_solve_and_in_the_replay(tmp_path):
+    """Equal stamps are never two steps: solve --input reaches each row of a stamp from where that instant began
+    (the history going on from its first row), the estimator drops the message as duplicate_stamp; the first row
+    of the stamp has one answer everywhere. On the code before, solve --input took the repeat as a step."""
+    import csv
+    from types import SimpleNamespace as NS
+    from snake_statics_core.app.estimator import Estimator
+    from snake_statics_core.cli.parser import main
+    from snake_statics_core.io.config import load_robot_params
+    robot_file = _friction_robot(tmp_path)
+    p = load_robot_params(robot_file)
+    A, B, B2, C = SWEEP[0], SWEEP[2], [0.98, 0.98, 0.98, 2.0], SWEEP[3]
+    stamps = [1.0, 2.0, 2.0, 3.0]
+    rows = tmp_path / "rows.csv"
+    rows.write_text("stamp,tension_1,tension_2,tension_3,tension_4\n" + "".join(
+        f"{t!r}," + ",".join(map(repr, T)) + "\n" for t, T in zip(stamps, (A, B, B2, C))))
+    assert main(["solve", "--config", str(robot_file), "--input", str(rows), "--output", str(tmp_path / "o.csv")]) == 0
+    got = np.array([[float(r[f"est_theta_{k + 1}"]) for k in range(11)] for r in csv.DictReader(open(tmp_path / "o.csv"))])
+    hist = lambda samples: np.array([r.theta for r in solve_history(p, [make_load(p, T) for T in samples],   # noqa: E731
+                                                                    p.joint_friction)])
+    np.testing.assert_allclose(got[[0, 1, 3]], hist([A, B, C]), atol=1e-10)     # the repeat is not a step
+    np.testing.assert_allclose(got[2], hist([A, B2])[-1], atol=1e-10)          # from where the instant began
+    assert np.max(np.abs(got[2] - hist([A, B, B2])[-1])) > 1e-6                 # (a step would differ)
+
+    def msg(t, T):
+        return NS(header=NS(stamp=NS(sec=int(t), nanosec=0)), name=[], effort=list(T), position=[], velocity=[])
+
+    live = Estimator(p)
+    answers = [live.tension_message(msg(t, T), 0.0) for t, T in zip(stamps, (A, B, B2, C))]
+    assert answers[2].estimate is None and answers[2].rejection is Rejection.DUPLICATE_STAMP
+    np.testing.assert_allclose([answers[i].estimate.theta for i in (0, 1, 3)], got[[0, 1, 3]], atol=1e-10)
 
 
 def test_what_does_not_model_joint_friction_says_so(tmp_path, capsys):

@@ -63,7 +63,7 @@ from ..model.loads import Load, base_gravity, load_in_base, true_tensions
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..records import make_record
-from ..solvers import SOLVERS, BatchSolveResult, SolverOptions, SolveStatus, solve_sequence
+from ..solvers import SOLVERS, BatchSolveResult, HistoryState, SolverOptions, SolveStatus, solve_sequence
 from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
@@ -340,7 +340,7 @@ class Estimator:
         self._last_stamp = -1
         self._orientation_seen = False
         self._history = _History()
-        self._state: FloatArray | None = None         # the last solved state (used with joint friction)
+        self._state: HistoryState | None = None       # where the history stands (used with joint friction)
         self._last: TensionOutcome | None = None
         self._last_estimated: functools.partial[TensionOutcome] | None = None  # the last estimate's, made when read
 

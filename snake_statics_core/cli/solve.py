@@ -90,16 +90,18 @@ def _solve_one(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_in_order(data, last: float, source: str) -> float:
-    """With joint friction the rows are one history: their stamps (where given) must not go back."""
+def _check_in_order(data, last: float, source: str) -> tuple[float, np.ndarray | None]:
+    """With joint friction the rows are one history: their stamps (where given) must not go back. Returns the
+    last stamp and which rows repeat the stamp of the row before (one instant: not a new step)."""
     if data.stamps is None:
-        return last
+        return last, None
     stamps = np.concatenate([[last], data.stamps])
-    back = np.flatnonzero(np.diff(stamps) < 0)
+    step = np.diff(stamps)
+    back = np.flatnonzero(step < 0)
     if back.size:
         raise InputError(f"{source}:{int(data.lines[back[0]])}: with joint_friction the rows are one history in time "
                          f"order, and this stamp goes back; sort the rows by stamp")
-    return float(stamps[-1])
+    return float(stamps[-1]), step == 0
 
 
 def _solve_file(args: argparse.Namespace) -> int:
@@ -123,9 +125,11 @@ def _solve_file(args: argparse.Namespace) -> int:
         state, last_stamp = None, -math.inf
         for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
             T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+            repeats = None
             if params.joint_friction > 0.0:                  # the rows are one history, in time order
-                last_stamp = _check_in_order(data, last_stamp, source)
-            batch, state = solve_sequence(params, T, gravity, options, tip_force=data.tip_forces, state=state)
+                last_stamp, repeats = _check_in_order(data, last_stamp, source)
+            batch, state = solve_sequence(params, T, gravity, options, tip_force=data.tip_forces, state=state,
+                                          repeats=repeats)
             tips = np.full((len(data), 3), np.nan)
             ok = np.flatnonzero(batch.converged)
             compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None

@@ -507,13 +507,15 @@ def apply_effect(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: F
 
 
 def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,
-            theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True
-            ) -> tuple[BatchSolveResult, FloatArray]:
+            theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True,
+            stamps: FloatArray | None = None) -> tuple[BatchSolveResult, FloatArray]:
     """Equilibria and tip positions (n, 3) [m] of samples under an effect, the tips in the frame they are
     measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated). With
-    joint friction the samples are one history in the order given (each reached from the one before)."""
+    joint friction the samples are one history in the order given (each reached from the one before; samples
+    of the ``stamps`` [s] of the one before are the same instant, :func:`~snake_statics_core.solvers.solve_sequence`)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
+    repeats = None if stamps is None else np.concatenate([[False], np.diff(np.asarray(stamps, dtype=float)) == 0.0])
     res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, SolverOptions(solver=solver),
-                            theta0=theta0)
+                            theta0=theta0, repeats=repeats)
     tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

@@ -94,7 +94,7 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
     n_tip, n_theta = data.n_values
     if eff.size == 0:
         res, tips = predict(eff, [], params, data.tensions, data.orientations, theta0=theta0, solver=solver,
-                            gravity=gravity)
+                            gravity=gravity, stamps=data.stamps)
         r_tip, r_th = residual_blocks(data, res.theta, tips)
         rss = (float(r_tip @ r_tip), float(r_th @ r_th))
         ok = bool(res.converged.all())
@@ -112,7 +112,7 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
     def model(x: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
         try:
             res, tips = predict(eff, x, params, data.tensions, data.orientations, theta0=warm[0], solver=solver,
-                                gravity=gravity)
+                                gravity=gravity, stamps=data.stamps)
         except ParameterError:                  # outside the physical range (r >= R, crossing holes): a misfit
             nan = np.full_like(data.thetas, np.nan)
             return nan, np.full_like(data.tips, np.nan), False
@@ -196,7 +196,8 @@ def held_out(eff: Effect, params: RobotParams, data: MeasuredSet, folds: list[np
         fit = fit_effect(eff, params, data.subset(train), sigma_tip=sigma_tip, sigma_theta=sigma_theta,
                          theta0=theta0[train], solver=solver, gravity=gravity)
         if eff.apply(fit.x, params).joint_friction > 0.0:   # a history: the held-out samples in their place in it
-            res, t = predict(eff, fit.x, params, data.tensions, data.orientations, solver=solver, gravity=gravity)
+            res, t = predict(eff, fit.x, params, data.tensions, data.orientations, solver=solver, gravity=gravity,
+                             stamps=data.stamps)
             theta[test], tips[test] = res.theta[test], t[test]
             continue
         res, t = predict(eff, fit.x, params, data.tensions[test], data.orientations[test], theta0=theta0[test],

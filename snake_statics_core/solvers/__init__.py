@@ -12,6 +12,7 @@ their order: a history where the joints have friction). Every solver takes its s
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -36,6 +37,7 @@ __all__ = [
     "solve",
     "solve_batch",
     "solve_sequence",
+    "HistoryState",
     "solve_gauss_seidel",
     "solve_newton",
     "solve_newton_batch",
@@ -127,17 +129,29 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
         "gauss_seidel")
 
 
+@dataclass(frozen=True)
+class HistoryState:
+    """Where a history under joint friction stands after some samples: ``theta`` (n_joints,) [rad] the state
+    after the last (None: the next starts at rest), ``before`` the state the last instant (its samples of one
+    stamp) was reached from, where a further sample of that instant starts (:func:`solve_sequence`)."""
+
+    theta: FloatArray | None
+    before: FloatArray | None
+
+
 def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
                    options: SolverOptions = DEFAULT_OPTIONS, *, tip_force: npt.ArrayLike | None = None,
-                   theta0: npt.ArrayLike | None = None, state: npt.ArrayLike | None = None,
-                   resets: Sequence[bool] | None = None) -> tuple[BatchSolveResult, FloatArray | None]:
+                   theta0: npt.ArrayLike | None = None, state: HistoryState | None = None,
+                   resets: Sequence[bool] | None = None,
+                   repeats: Sequence[bool] | None = None) -> tuple[BatchSolveResult, HistoryState | None]:
     """The equilibria of samples in their order (rows: tensions (n, n_cables) [N], calibrated; gravity (n, 3)
     [m/s^2]; tip_force (n, 3) [N] or None), and the state after the last: the one dispatch of every caller.
 
     Without joint friction every sample is solved from the cold start (or from its row of ``theta0``), batched
     (:func:`solve_batch`; the state is None). With ``joint_friction`` > 0 the samples are one quasi-static history: each is reached from the state
-    before it (:func:`~snake_statics_core.solvers.joint_friction.history_step`), the first from ``state`` (the
-    history's state before it) or, where there is none, at rest at its equilibrium without joint friction; a
+    before it (:func:`~snake_statics_core.solvers.joint_friction.history_step`), the first from ``state`` (where
+    the history stood, as the call before returned it) or, where there is none, at rest at its equilibrium
+    without joint friction; a
     sample whose ``resets`` entry is True (time went back) and a sample after one without a state start at rest
     again.
     """
@@ -148,13 +162,20 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
     F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
-    prev = None if state is None else np.asarray(state, dtype=float)
+    prev = None if state is None else state.theta
+    before = None if state is None else state.before      # the state the current instant was reached from
     results = []
     for i in range(n):
         load = Load(T[i], g[i], params.mu, None if F is None else F[i])
         if resets is not None and resets[i]:
-            prev = None
+            prev = before = None
+        repeat = repeats is not None and bool(repeats[i]) and (i > 0 or state is not None)
+        if repeat:                                 # the same instant as the sample before: from where it started
+            res = history_step(params, load, before, tau_c, options)
+            results.append(res)
+            continue
+        before = prev
         res = history_step(params, load, prev, tau_c, options)
         results.append(res)
         prev = res.theta.copy() if res.converged else None
-    return BatchSolveResult.of_many(results, options.solver), prev
+    return BatchSolveResult.of_many(results, options.solver), HistoryState(prev, before)
