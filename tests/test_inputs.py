@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -12,7 +13,7 @@ import pytest
 
 from snake_statics_core import InputError, ParameterError, RobotParams, make_load
 from snake_statics_core.cli.parser import main
-from snake_statics_core.errors import DataFormatError
+from snake_statics_core.errors import DataFormatError, InputError
 from snake_statics_core.io import load_robot_params, read_measured_csv
 
 from .conftest import config
@@ -417,3 +418,17 @@ def test_every_input_s_stamp_follows_one_rule():
             with pytest.raises(RejectedInput) as err:
                 call()
             assert err.value.reason is reason, (sec, nanosec, reason)
+
+
+@pytest.mark.parametrize("changes,words", [
+    ({"tolerance": 5e-324}, "tolerance must be 0 (the solver's default) or in [1e-15, 1e-3)"),
+    ({"tolerance": 1e-16}, "below, rounding keeps a solve from stopping"),
+    ({"max_iterations": 2**63 - 1}, "max_iterations must be an integer from 0 to 1000000"),
+])
+def test_solver_settings_no_solve_can_meet_are_refused(changes, words):
+    """A tolerance below the rounding of the angles made every solve end 'not converged' (the node logged 'no
+    equilibrium' for every message); an iteration limit of 2**63 - 1 could hold it on one message for ever."""
+    from snake_statics_core.solvers import SolverOptions
+    with pytest.raises(InputError, match=re.escape(words)):
+        SolverOptions(**changes)
+    SolverOptions(tolerance=1e-15, max_iterations=1_000_000)          # the edges themselves are taken

@@ -456,7 +456,7 @@ class Estimator:
         if latest.stale:
             raise RejectedInput(Rejection.ORIENTATION_STALE, f"base_orientation is stale: the latest before the "
                                                              f"tensions is older than max_orientation_age {max_age:g} "
-                                                             f"s; got {latest.age:.3f} s")
+                                                             f"s; got {latest.age:.3g} s")
         if latest.index is None:
             if self._orientation_seen:
                 raise RejectedInput(Rejection.ORIENTATION_MISSING,

@@ -101,9 +101,10 @@ ROBOT = (
 ESTIMATOR = (
     ParameterSpec("solver", "newton", "equilibrium solver: newton, gauss_seidel", kind="string"),
     ParameterSpec("tolerance", 0.0, "stopping tolerance: Newton step [rad] or, for gauss_seidel, tip step [m]; "
-                                    "0 = the solver's default (1e-10 rad, 1e-12 m)", low=0.0, high=1e-3),
+                                    "0 = the solver's default (1e-10 rad, 1e-12 m); else at least 1e-15 (rounding)",
+                  low=0.0, high=1e-3),
     ParameterSpec("max_iterations", 0, "iteration limit of the solver; 0 = its default (newton 100, gauss_seidel "
-                                       "10000)", kind="integer"),
+                                       "10000)", kind="integer", low=0, high=1_000_000),
     ParameterSpec("base_orientation", [0.0, 0.0, 0.0, 1.0],
                   "q_wb (x, y, z, w) used until the first base_orientation message (never after)", kind="doubles"),
     ParameterSpec("imu_rotation", [0.0, 0.0, 0.0, 1.0],

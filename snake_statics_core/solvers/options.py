@@ -31,7 +31,7 @@ from ..errors import InputError
 from ..native import SolveStatus
 
 __all__ = ["SolverOptions", "SolveStatus", "SOLVERS", "DEFAULT_SOLVER", "DEFAULT_OPTIONS", "NEWTON_XTOL",
-           "NEWTON_ITERATIONS", "GAUSS_SEIDEL_TOLERANCE", "GAUSS_SEIDEL_ITERATIONS"]
+           "NEWTON_ITERATIONS", "GAUSS_SEIDEL_TOLERANCE", "GAUSS_SEIDEL_ITERATIONS", "MIN_TOLERANCE", "MAX_ITERATIONS"]
 
 #: Names accepted wherever a solver is chosen.
 SOLVERS = ("newton", "gauss_seidel")
@@ -44,6 +44,13 @@ NEWTON_ITERATIONS = 100
 #: ~1e-10 rad. And its default gravity updates.
 GAUSS_SEIDEL_TOLERANCE = 1e-12
 GAUSS_SEIDEL_ITERATIONS = 10_000
+#: The smallest tolerance other than 0 [rad or m]: the angles (~1 rad) and the tip (~0.1 m) are rounded to
+#: about 1e-16 of their size, so a smaller step may never be seen and the solve would run out of iterations on
+#: an equilibrium it has found (measured: 5e-324 made every solve end "not converged").
+MIN_TOLERANCE = 1e-15
+#: The most iterations a solve may be given: a gravity update of the 12-link robot takes about 50 us, so this
+#: bounds one solve to about a minute (2**63 - 1 would hold the node on one message for ever).
+MAX_ITERATIONS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -67,12 +74,13 @@ class SolverOptions:
         if self.solver not in SOLVERS:
             raise InputError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if isinstance(self.tolerance, bool) or not isinstance(self.tolerance, (int, float)) or \
-                not (math.isfinite(self.tolerance) and 0.0 <= self.tolerance < 1e-3):
-            raise InputError(f"tolerance must be in [0, 1e-3) (0 = the solver's default), got {self.tolerance!r}")
+                not (math.isfinite(self.tolerance) and (self.tolerance == 0.0 or MIN_TOLERANCE <= self.tolerance < 1e-3)):
+            raise InputError(f"tolerance must be 0 (the solver's default) or in [{MIN_TOLERANCE:g}, 1e-3) (below, "
+                             f"rounding keeps a solve from stopping), got {self.tolerance!r}")
         for name, low, note in (("max_iterations", 0, " (0 = the solver's default)"), ("max_backtracks", 1, "")):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise InputError(f"{name} must be an integer >= {low}{note}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= MAX_ITERATIONS:
+                raise InputError(f"{name} must be an integer from {low} to {MAX_ITERATIONS}{note}, got {value!r}")
         if isinstance(self.omega, bool) or not isinstance(self.omega, (int, float)) or not 0.0 < self.omega <= 1.0:
             raise InputError(f"omega must be in (0, 1], got {self.omega!r}")
         if not isinstance(self.stable_search, bool):
