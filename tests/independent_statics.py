@@ -143,10 +143,10 @@ _FD_STEP = 1e-4  # [rad] step of the Hessian's central differences (see _hessian
 # geometry or loads, so robot_from_yaml passes over them (docs/CONVENTIONS.md, "The node's parameters").
 RUNTIME_KEYS = frozenset({
     "solver", "tolerance", "max_iterations", "base_orientation", "imu_rotation", "max_orientation_age",
-    "orientation_timeout", "tension_stddev", "gravity_compensation", "measured_tip_sigma",
+    "orientation_timeout", "held_orientation_rate", "tension_stddev", "gravity_compensation", "measured_tip_sigma",
     "measured_theta_sigma", "max_measurement_age", "cable_names", "base_frame", "publish_markers",
     "marker_rate", "compliance_rate", "input_qos_depth", "input_qos_reliable", "executor",
-    "use_sim_time", "qos_overrides",
+    "use_sim_time", "qos_overrides", "command_tension_range", "command_max_compliance", "frame_prefix",
 })
 
 # Documented keys this model does not include: accepted only at the value that means "absent", so that

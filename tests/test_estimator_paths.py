@@ -12,6 +12,7 @@ output, every counter, the history and the last outcome, bit for bit.
 from __future__ import annotations
 
 import dataclasses
+import math
 from types import SimpleNamespace as NS
 
 import numpy as np
@@ -175,3 +176,43 @@ def test_one_row_at_a_time_and_chunks_agree_on_every_output_counter_and_outcome(
         _same_outcome(live.last, replay.last)
     assert live.counts.totals == replay.counts.totals and live.rejections.totals == replay.rejections.totals
     assert estimated > 0
+
+
+def test_a_held_orientation_is_published_less_sure_the_older_it_is():
+    """orientation_timeout hold: the held orientation's covariance grows by (rate x age)^2 about every axis,
+    the rate given or the fastest turn seen; the tip covariance grows with it (on the code before, a held
+    orientation was as sure as a fresh one)."""
+    from types import SimpleNamespace as NS
+    params = ROBOTS["experiment"]
+
+    def imu(sec, q, cov):
+        return NS(header=NS(stamp=NS(sec=sec, nanosec=0)), orientation=NS(x=q[0], y=q[1], z=q[2], w=q[3]),
+                  orientation_covariance=list(cov))
+
+    def tensions(sec):
+        return NS(header=NS(stamp=NS(sec=sec, nanosec=0)), name=[], effort=[0.98, 0.98, 0.98, 1.96], position=[],
+                  velocity=[])
+
+    cov = np.diag([1e-6, 1e-6, 1e-6]).reshape(9)
+    turn = 0.01                                                       # [rad] between two IMUs 1 s apart
+    q1 = [math.sin(turn / 2), 0.0, 0.0, math.cos(turn / 2)]
+    tips = {}
+    for rate in (0.0, 0.5):
+        est = Estimator(params, EstimatorSettings(max_orientation_age=0.5, orientation_timeout="hold",
+                                                  held_orientation_rate=rate))
+        est.orientation_message(imu(10, [0.0, 0.0, 0.0, 1.0], cov), 0.0)
+        est.orientation_message(imu(11, q1, cov), 0.0)
+        fresh = est.prepare(tensions(11), 0.0)
+        np.testing.assert_array_equal(fresh.orientation_covariance, cov.reshape(3, 3))
+        widths = []
+        for age in (2, 4):
+            held = est.prepare(tensions(11 + age), 0.0)
+            assert held.orientation_held
+            r = rate or turn / 1.0                                        # the fastest turn seen: 0.01 rad/s
+            np.testing.assert_allclose(held.orientation_covariance, cov.reshape(3, 3) + (r * age) ** 2 * np.eye(3),
+                                       rtol=1e-9, atol=0)
+            out = est.estimate([held], 0.0, covariance=True)
+            widths.append(np.trace(out.row(0).tip_covariance[:3, :3]))
+        tips[rate] = widths
+        assert widths[1] > widths[0]
+    assert tips[0.5][0] > tips[0.0][0]

@@ -84,6 +84,9 @@ FORCE_REJECTIONS = {ForceStatus.NO_TENSIONS: Rejection.WRENCH_NO_TENSIONS, Force
 
 #: What a tension message whose orientation is stale gets (the setting orientation_timeout).
 ORIENTATION_TIMEOUTS = ("reject", "hold")
+#: [rad^2] the most a held orientation's covariance is widened about an axis: pi^2, a turn of pi either way
+#: (beyond, its small-angle linearisation says nothing more).
+HELD_VARIANCE = math.pi ** 2
 
 _FRAME = re.compile(r"[A-Za-z_/][A-Za-z0-9_/]*")
 
@@ -114,6 +117,8 @@ class EstimatorSettings:
     imu_rotation : (4,) q_bi, the IMU's mounting: an orientation message's q_wi becomes q_wi q_bi^-1.
     max_orientation_age : [s] older orientations are stale (0 = no limit).
     orientation_timeout : "reject" a tension message whose orientation is stale, or "hold" the last one.
+    held_orientation_rate : [rad/s] the base's turn rate assumed while an orientation is held: its covariance
+        grows by (rate x age)^2 about every axis; 0 = the fastest turn seen between consecutive orientations.
     tension_stddev : [N] per-cable tension noise for the tip covariance.
     gravity_compensation : False = the model without gravity.
     measured_tip_sigma, measured_theta_sigma : [m], [rad] measurement noise (0 = not set).
@@ -128,6 +133,7 @@ class EstimatorSettings:
     imu_rotation: tuple[float, float, float, float] = default("imu_rotation")
     max_orientation_age: float = default("max_orientation_age")
     orientation_timeout: str = default("orientation_timeout")
+    held_orientation_rate: float = default("held_orientation_rate")
     tension_stddev: float = default("tension_stddev")
     gravity_compensation: bool = default("gravity_compensation")
     measured_tip_sigma: float = default("measured_tip_sigma")
@@ -151,7 +157,8 @@ class EstimatorSettings:
         q = normalize_quaternion(self.imu_rotation, name="imu_rotation", tolerance=1e-3)
         object.__setattr__(self, "imu_rotation", tuple(float(v) for v in q))
         for name, unit in (("max_orientation_age", "s"), ("tension_stddev", "N"), ("measured_tip_sigma", "m"),
-                           ("measured_theta_sigma", "rad"), ("max_measurement_age", "s")):
+                           ("measured_theta_sigma", "rad"), ("max_measurement_age", "s"),
+                           ("held_orientation_rate", "rad/s")):
             _non_negative(name, getattr(self, name), unit)
         check_range("tension_stddev", self.tension_stddev, NOISE_TENSION, "N")
         for name, bounds, unit in (("measured_tip_sigma", NOISE_LENGTH, "m"), ("measured_theta_sigma", NOISE_ANGLE,
@@ -334,6 +341,7 @@ class Estimator:
         self.frame = check_frame_name(frame, "frame")   #: measured tips must be stamped in it (the outputs' frame)
         self._orient_stamps: list[int] = []
         self._orient_values: list[tuple[FloatArray, FloatArray | None, FloatArray]] = []   # q, covariance, gravity
+        self._fastest_turn = 0.0                        # [rad/s] between consecutive orientations, in stamp order
         self._apply(settings)
         self.counts = Counters(window)
         self.rejections = Counters(window)
@@ -394,6 +402,7 @@ class Estimator:
         last stamp, the solved-sample history, the joint-friction state) is cleared."""
         self._orient_stamps.clear()
         self._orient_values.clear()
+        self._fastest_turn = 0.0
         self._orientation_seen = False
         self._last_stamp = -1
         self._history.clear()
@@ -421,6 +430,11 @@ class Estimator:
         if mount != (0.0, 0.0, 0.0, 1.0):                # q_wb = q_wi q_bi^-1 (a world-frame covariance stays)
             q = quaternion_multiply(q, np.array([-mount[0], -mount[1], -mount[2], mount[3]]))
         i = bisect.bisect_right(self._orient_stamps, stamp)
+        for j in (i - 1, i):                            # the turn rate to its neighbours in stamp order
+            if 0 <= j < len(self._orient_stamps) and self._orient_stamps[j] != stamp:
+                dt = abs(self._orient_stamps[j] - stamp) * 1e-9
+                dot = min(1.0, abs(float(np.dot(q, self._orient_values[j][0]))))
+                self._fastest_turn = max(self._fastest_turn, 2.0 * math.acos(dot) / dt)
         self._orient_stamps.insert(i, stamp)
         self._orient_values.insert(i, (q, cov, self._gravity_of(q)))
         if len(self._orient_stamps) > ORIENTATION_BUFFER:
@@ -452,7 +466,7 @@ class Estimator:
             held = latest_at_or_before(self._orient_stamps, stamp, 0.0)
             assert held.index is not None
             q, cov, g = self._orient_values[held.index]
-            return q, cov, held.age, True, g
+            return q, self._held_covariance(cov, held.age), held.age, True, g
         if latest.stale:
             raise RejectedInput(Rejection.ORIENTATION_STALE, f"base_orientation is stale: the latest before the "
                                                              f"tensions is older than max_orientation_age {max_age:g} "
@@ -465,6 +479,18 @@ class Estimator:
             return self._setting_orientation, None, None, False, self._setting_gravity
         q, cov, g = self._orient_values[latest.index]
         return q, cov, latest.age, False, g
+
+    def _held_covariance(self, cov: FloatArray | None, age: float) -> FloatArray | None:
+        """The covariance [rad^2] (3, 3) of an orientation held ``age`` [s]: the IMU's (None: unknown, as zero)
+        plus (rate x age)^2 about every axis, the rate ``held_orientation_rate`` or, where that is 0, the fastest
+        turn seen; at most HELD_VARIANCE added (the orientation is then unknown to within a turn)."""
+        rate = self._settings.held_orientation_rate or self._fastest_turn
+        extra = min((rate * age) ** 2, HELD_VARIANCE)
+        if extra == 0.0:
+            return cov
+        out = (np.zeros((3, 3)) if cov is None else np.array(cov, dtype=float)) + extra * np.eye(3)
+        out.setflags(write=False)
+        return out
 
     # ---- tensions ------------------------------------------------------------------------
     def prepare(self, msg: Any, now: float | None = None) -> Prepared | TensionOutcome:

@@ -50,6 +50,9 @@ def add_parser(sub: Any) -> None:
                     help="[s] older orientations are stale (0 = no limit; default 1)")
     rp.add_argument("--orientation-timeout", default="reject", choices=("reject", "hold"),
                     help="tensions whose orientation is stale: reject them (default) or hold the last orientation")
+    rp.add_argument("--held-orientation-rate", type=number, default=default("held_orientation_rate"),
+                    help="[rad/s] how fast the base may turn while an orientation is held: its covariance grows by "
+                         "(rate x age)^2 (0 = the fastest turn seen between two orientations; default 0)")
     rp.add_argument("--no-gravity", action="store_true")
     rp.add_argument("--base-frame", default="base_link")
     add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
@@ -98,6 +101,7 @@ def replay_settings(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     params, from_file = load_robot_and_settings(args.config)
     settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
                                  orientation_timeout=args.orientation_timeout,
+                                 held_orientation_rate=args.held_orientation_rate,
                                  gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
                                  measured_theta_sigma=args.theta_sigma or 0.0,
                                  max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,

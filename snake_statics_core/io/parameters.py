@@ -115,6 +115,11 @@ ESTIMATOR = (
     ParameterSpec("orientation_timeout", "reject",
                   "what a tension message whose orientation is stale gets: reject (orientation_stale) or hold "
                   "(the last orientation, counted and reported with its age)", kind="string"),
+    ParameterSpec("held_orientation_rate", 0.0, "[rad/s] how fast the base may turn while its orientation is held "
+                                                "(orientation_timeout hold): the held orientation's covariance "
+                                                "grows by (rate x its age)^2 rad^2 about every axis; 0 = the fastest "
+                                                "turn seen between two consecutive orientations", low=0.0,
+                  high=100.0),
     ParameterSpec("tension_stddev", 0.01, "[N] per-cable tension noise propagated into tip_pose_with_covariance",
                   low=0.0, high=100.0),
     ParameterSpec("gravity_compensation", True, "compensate the links' gravity (false = the model without "
