@@ -168,3 +168,47 @@ def test_estimate_force_refuses_rows_with_too_few_values_and_its_input_as_output
     code, _, err = run(capsys, "estimate-force", str(src), "--config", ROBOT, "--output", str(src),
                        "--theta-sigma", "0.01", "--force")
     assert code == 1 and "is the input" in err
+
+
+def test_angles_by_the_joint_limits_lose_their_own_row_only(capsys, tmp_path, experiment_robot):
+    """Measured angles of 1.5 rad (inside +-pi/2): a trial equilibrium of the fit lands on the limit. It
+    aborted the whole batch (every row lost, nothing written); now that row has no estimate and the others
+    are kept, in estimate-force and in the replay alike (issue 32, item 5)."""
+    src, dst = tmp_path / "measured.csv", tmp_path / "forces.csv"
+    measured_csv(src, experiment_robot, 4, 5)
+    rows = src.read_text().splitlines()
+    header = rows[0].split(",")
+    cells = rows[2].split(",")
+    for k, v in enumerate([0.0, 1.5, 0.0, 1.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]):   # (as ../shared's repro)
+        cells[header.index(f"theta_{k + 1}")] = repr(v)
+    for j, v in enumerate([1.0, 1.0, 1.0, 2.0]):
+        cells[header.index(f"tension_{j + 1}")] = repr(v)
+    rows[2] = ",".join(cells)
+    src.write_text("\n".join(rows) + "\n")
+    code, out, err = run(capsys, "estimate-force", str(src), "--config", ROBOT, "--output", str(dst),
+                         "--tip-sigma", "0.0003", "--theta-sigma", str(math.radians(0.3)))
+    got = list(csv.DictReader(dst.open()))
+    assert len(got) == 4 and [got[i]["est_force_converged"] for i in (0, 2, 3)] == ["true"] * 3, (out, err)
+    if got[1]["est_force_converged"] == "false":        # that row's own fit may fail: then it alone is empty
+        assert got[1]["est_force_x"] == "" and "line(s) 3" in err and err.count("\n") == 1
+
+
+def test_the_replay_of_angles_by_the_limits_rejects_that_measurement_alone(tmp_path, experiment_robot):
+    """The replay's form of the same: the measurement is wrench_no_fit, its tensions are still estimated."""
+    from snake_statics_core.app.replay import replay
+    from snake_statics_core.app.estimator import EstimatorSettings
+    from snake_statics_core.io import messages as M
+    from snake_statics_core.io.bag import jazzy_typestore, write_messages
+    types = M.rosbags_types(jazzy_typestore())
+    t0 = 1_700_000_000 * 10**9
+    items = [("base_orientation", t0 - 10**6, M.orientation(types, t0 - 10**6, np.array([0.0, 0.0, 0.0, 1.0])))]
+    for i in range(3):
+        t = t0 + i * 10**8
+        items.append(("cable_tensions", t, M.tensions(types, t, np.array([0.98, 0.98, 0.98, 1.96 + 0.1 * i]))))
+        theta = np.array([0.0, 1.5, 0.0, 1.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]) if i == 1 else np.full(11, 0.2)
+        items.append(("measured_joint_states", t, M.measured_joints(types, t, theta)))
+    write_messages(tmp_path / "rec", items)
+    result = replay(tmp_path / "rec", experiment_robot, tmp_path / "out",
+                    settings=EstimatorSettings(measured_theta_sigma=0.01))
+    assert result.converged.sum() == 3 and result.rejected.get("wrench_no_fit") == 1, result.rejected
+    assert result.counts.get("wrenches") == 2, result.counts
