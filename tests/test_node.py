@@ -189,6 +189,8 @@ def test_bad_tensions_are_rejected_and_the_node_keeps_running(harness, mutate, r
     (imu_msg([0.0, 0.0, 0.0, 1.0], cov=[-1.0] + [0.0] * 8), Rejection.ORIENTATION_ABSENT),
     (imu_msg([0.0, 0.0, 0.0, 1.0], cov=np.diag([-2.0, 0.01, 0.01])), Rejection.ORIENTATION_COVARIANCE),
     (imu_msg([0.0, 0.0, 0.0, 1.0], cov=[[0.01, 0.02, 0], [0, 0.01, 0], [0, 0, 0.01]]), Rejection.ORIENTATION_COVARIANCE),
+    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=np.diag([1e308, 1e308, 1e308])), Rejection.ORIENTATION_COVARIANCE),  # overflowed
+    (imu_msg([0.0, 0.0, 0.0, 1.0], cov=np.diag([101.0, 0.01, 0.01])), Rejection.ORIENTATION_COVARIANCE),   # > 1e2 rad^2
     (imu_msg([0.0, 0.0, 0.0, 1.0], sec=0), Rejection.ORIENTATION_STAMP),
 ])
 def test_bad_orientations_are_rejected(harness, imu, reason):
