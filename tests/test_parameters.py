@@ -28,3 +28,15 @@ def test_every_parameter_has_a_unit_or_says_what_it_counts():
         assert p.description and (p.kind in ("bool", "string", "strings", "integer", "integers") or "[" in p.description
                                   or p.name in ("tolerance", "base_orientation", "imu_rotation")), p.name
         assert (p.low is None) == (p.high is None), p.name
+
+
+def test_the_conventions_list_every_rejection_key():
+    """Each key the node and the replay count a message under is in docs/CONVENTIONS.md's list (the list lacked
+    tensions_out_of_range once it existed)."""
+    from snake_statics_core.errors import CommandRejection, Rejection
+    doc = (ROOT / "docs" / "CONVENTIONS.md").read_text()
+    listed = doc[doc.index("Rejection keys (the values of"):doc.index("## The node's parameters")]
+    missing = [r.value for r in Rejection if f"`{r.value}`" not in listed]
+    assert not missing, missing
+    missing = [r.value for r in CommandRejection if f"`{r.value}`" not in doc]
+    assert not missing, missing
