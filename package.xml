@@ -5,13 +5,13 @@
   <version>0.1.0</version>
   <description>Live shape and tip-pose estimation of cable-driven rolling-joint snake robots from
     cable tensions and base orientation, with the links' gravity compensated (static model of
-    Hu et al., Robotics 2023). Python core (snake_statics_core, its model's loops compiled from one C file) and a thin rclpy
-    node.</description>
+    Hu et al., Robotics 2023). Python core (snake_statics_core; its engine, the tension reader and the CSV numbers compiled from
+    C) and a thin rclpy node.</description>
   <maintainer email="maintainers@snake-statics.invalid">snake-statics maintainers</maintainer>
   <license>BSD-3-Clause</license>
 
-  <!-- the compiled code (snake_statics_core/model/kernel.c, snake_statics_core/io/csvtext.c): a C compiler and
-       Python's headers -->
+  <!-- the compiled code (snake_statics_core/native/*.c, snake_statics_core/io/cdrread.c and csvtext.c): a C
+       compiler and Python's headers -->
   <build_depend>python3-dev</build_depend>
   <build_depend>python3-setuptools</build_depend>
 

@@ -1,5 +1,7 @@
-"""The command line of the core (the top layer): ``solve``, ``stiffness``, ``estimate-force``, ``reproduce``,
-``replay`` and ``diagnose``; the report and figure writers; the process setting for batched solves.
+"""The command line of the core (the top layer): ``solve``, ``stiffness``, ``estimate-force``, ``inverse``,
+``reproduce``, ``replay`` (and its dataset form), ``diagnose`` and ``urdf``, one module each beside ``parser``;
+the options they share (``args``), progress bars (``progress``), the signals that end a command (``signals``),
+the report and figure writers, the process setting for batched solves (``allocator``).
 
 ``snake-statics`` itself (:mod:`snake_statics_ros.cli`) adds ``play`` and ``demo``.
 """

@@ -6,7 +6,7 @@
  * positions lie, from exact 128-bit integer arithmetic (g17_exact: the same correctly rounded digits at a
  * fifth of the cost).
  *
- * The array is taken through the buffer protocol (C-contiguous float64), as in model/kernel.c.
+ * The array is taken through the buffer protocol (C-contiguous float64, checked), as in native/module.c.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
