@@ -70,9 +70,9 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from snake_statics_core.cli.plots import figure_format
+    from snake_statics_core.cli.plots import figure_format, shapes_figure
     from snake_statics_core.io.outputs import check_output
-    from .demo import default_example, run_demo, write_shapes_figure
+    from .demo import default_example, run_demo
     config, recording = default_example()
     config = args.config or config
     recording = args.recording or recording
@@ -90,7 +90,7 @@ def _demo(args: argparse.Namespace) -> int:
         for i in range(0, len(result.stamps), step):
             x, y, z = 1000 * result.tips[i]
             print(f"  {(result.stamps[i] - t0) * 1e-9:9.2f}  {x:12.2f} {y:12.2f} {z:12.2f}")
-    fig = write_shapes_figure(result, args.figure)
+    fig = shapes_figure(result.tips, result.backbones, args.figure, what="estimates from the node")
     print(f"figure of the shapes: {fig}")
     return 0
 

@@ -2,8 +2,8 @@
 
 The node and a player run on one executor and their own context; each
 tension message is published, processed and answered before the next, so
-every estimate is kept. Prints the estimated tip trajectory and writes a
-figure of the shapes.
+every estimate is kept. Prints the estimated tip trajectory; the command
+writes a figure of the shapes (snake_statics_core.cli.plots.shapes_figure).
 """
 
 from __future__ import annotations
@@ -24,9 +24,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from snake_statics_core.errors import SnakeStaticsError
 from snake_statics_core.io.config import read_parameter_file
-from snake_statics_core.io.outputs import atomic_output
-
-from snake_statics_core.cli.plots import figure_format
 
 from .node import SnakeStaticsNode
 from .player import Player, load_messages
@@ -121,31 +118,3 @@ def run_demo(config: str | Path, recording: str | Path, *, domain_id: int | None
     tip_xyz = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in tips]).reshape(-1, 3)
     bb = np.array([[[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in m.poses] for m in paths])
     return DemoResult(stamps, tip_xyz, bb, n_tensions, time.monotonic() - t0)
-
-
-def write_shapes_figure(result: DemoResult, path: str | Path, *, every: int = 20) -> Path:
-    """Side (y-z) and top (x-y) views of every ``every``-th shape, in mm."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    path = Path(path)
-    fmt = figure_format(path, "--figure")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig, (side, top) = plt.subplots(1, 2, figsize=(10, 5))
-    for bb in result.backbones[::every]:
-        side.plot(1000 * bb[:, 1], 1000 * bb[:, 2], "-", color="tab:blue", alpha=0.5, lw=1)
-        top.plot(1000 * bb[:, 0], 1000 * bb[:, 1], "-", color="tab:blue", alpha=0.5, lw=1)
-    side.plot(1000 * result.tips[:, 1], 1000 * result.tips[:, 2], ".", color="tab:red", ms=2, label="tip")
-    top.plot(1000 * result.tips[:, 0], 1000 * result.tips[:, 1], ".", color="tab:red", ms=2, label="tip")
-    side.set(xlabel="y [mm]", ylabel="z [mm]", title="side view (base_link)")
-    top.set(xlabel="x [mm]", ylabel="y [mm]", title="top view (base_link)")
-    for ax in (side, top):
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best")
-    fig.suptitle(f"{len(result.tips)} estimates from the node (every {every}th shape drawn)")
-    fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=110, format=fmt)
-    plt.close(fig)
-    return path

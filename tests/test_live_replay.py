@@ -12,7 +12,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from snake_statics_core.app.replay import replay  # noqa: E402
-from snake_statics_ros.demo import run_demo, write_shapes_figure  # noqa: E402
+from snake_statics_core.cli.plots import shapes_figure  # noqa: E402
+from snake_statics_ros.demo import run_demo  # noqa: E402
 from snake_statics_ros.node import SUBSCRIBERS_PERIOD, SnakeStaticsNode  # noqa: E402
 from snake_statics_ros.player import Player, load_messages  # noqa: E402
 
@@ -144,7 +145,7 @@ def test_demo_runs_the_node_on_the_bundled_sweep(tmp_path):
     assert result.tension_messages == 720
     assert len(result.tips) == 720                     # every tension message answered
     assert result.backbones.shape[1:] == (14, 3)
-    fig = write_shapes_figure(result, tmp_path / "shapes.png")
+    fig = shapes_figure(result.tips, result.backbones, tmp_path / "shapes.png")
     assert fig.stat().st_size > 10_000
 
 

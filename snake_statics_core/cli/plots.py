@@ -10,7 +10,7 @@ from ..analysis.compliance import PretensionSweep
 from ..errors import InputError
 from ..io.outputs import atomic_output
 
-__all__ = ["stiffness_figure", "figure_format", "FIGURE_FORMATS"]
+__all__ = ["stiffness_figure", "shapes_figure", "figure_format", "FIGURE_FORMATS"]
 
 #: The file formats a figure may be written in, by the output name's extension (matplotlib's backends).
 FIGURE_FORMATS = ("png", "pdf", "svg", "eps", "ps")
@@ -55,3 +55,33 @@ def stiffness_figure(sweep: PretensionSweep, path: str | Path, *, title: str = "
         fig.savefig(tmp, dpi=110, format=fmt)
     plt.close(fig)
     return out
+
+
+def shapes_figure(tips: np.ndarray, backbones: np.ndarray, path: str | Path, *, every: int = 20,
+                  what: str = "estimates") -> Path:
+    """Side (y-z) and top (x-y) views [mm] of the tips (n, 3) [m] and every ``every``-th backbone (n, k, 3) [m],
+    written atomically in the format of the name's extension (:func:`figure_format`; its directory made)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    path = Path(path)
+    fmt = figure_format(path, "--figure")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, (side, top) = plt.subplots(1, 2, figsize=(10, 5))
+    for bb in backbones[::every]:
+        side.plot(1000 * bb[:, 1], 1000 * bb[:, 2], "-", color="tab:blue", alpha=0.5, lw=1)
+        top.plot(1000 * bb[:, 0], 1000 * bb[:, 1], "-", color="tab:blue", alpha=0.5, lw=1)
+    side.plot(1000 * tips[:, 1], 1000 * tips[:, 2], ".", color="tab:red", ms=2, label="tip")
+    top.plot(1000 * tips[:, 0], 1000 * tips[:, 1], ".", color="tab:red", ms=2, label="tip")
+    side.set(xlabel="y [mm]", ylabel="z [mm]", title="side view (base_link)")
+    top.set(xlabel="x [mm]", ylabel="y [mm]", title="top view (base_link)")
+    for ax in (side, top):
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best")
+    fig.suptitle(f"{len(tips)} {what} (every {every}th shape drawn)")
+    fig.tight_layout()
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=110, format=fmt)
+    plt.close(fig)
+    return path
