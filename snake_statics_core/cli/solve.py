@@ -15,9 +15,9 @@ from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.geometry import normalize_quaternion
-from ..model.kinematics import chain_frames, tip_pose
-from ..model.loads import Load, batch_inputs, make_load
-from ..solvers import DEFAULT_SOLVER, SolverOptions, solve, solve_sequence
+from ..model.kinematics import tip_pose
+from ..model.loads import make_load
+from ..solvers import DEFAULT_SOLVER, SolverOptions, solve
 from .args import add_solver_option, floats, vector
 from .progress import data_rows, progress
 
@@ -113,6 +113,7 @@ def _solve_file(args: argparse.Namespace) -> int:
             raise InputError(f"{flag} does not apply to --input: the CSV's columns give it per row")
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
     params = load_robot_params(args.config)
+    from ..app.rows import solve_rows
     from ..io.measured import EstimatesWriter, iter_measured_csv
     options = SolverOptions(solver=args.solver)
     n_rows, n_unstable, without, failed, source = 0, 0, [], [], args.input   # no equilibrium, the solver failed
@@ -124,25 +125,12 @@ def _solve_file(args: argparse.Namespace) -> int:
             progress("solve", "row", total) as update:
         state, last_stamp = None, -math.inf
         for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
-            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
             repeats = None
             if params.joint_friction > 0.0:                  # the rows are one history, in time order
                 last_stamp, repeats = _check_in_order(data, last_stamp, source)
-            batch, state = solve_sequence(params, T, gravity, options, tip_force=data.tip_forces, state=state,
-                                          repeats=repeats)
-            tips = np.full((len(data), 3), np.nan)
-            ok = np.flatnonzero(batch.converged)
-            compliance = np.full((len(data), 3, 3), np.nan) if args.compliance else None
-            if ok.size:
-                terms = batch.terms(ok)
-                if batch.tips is not None:
-                    tips[ok] = batch.tips[ok]                  # the solver's own tips
-                else:
-                    tips[ok] = chain_frames(params, batch.theta[ok]).tip
-                if compliance is not None:
-                    F = None if data.tip_forces is None else data.tip_forces[ok]
-                    compliance[ok] = tip_compliance(params, Load(T[ok], gravity[ok], params.mu, F), batch.theta[ok],
-                                                    terms=terms)
+            solved = solve_rows(params, data, options, gravity=not args.no_gravity, compliance=args.compliance,
+                                state=state, repeats=repeats)
+            batch, tips, compliance, state = solved.result, solved.tips, solved.compliance, solved.state
             writer.write(data, batch.theta, tips, batch.converged, batch.unstable, compliance)
             n_rows += len(data)
             update(n_rows)
