@@ -49,7 +49,7 @@ from visualization_msgs.msg import MarkerArray
 
 from snake_statics_core.errors import InputError, Rejection, SnakeStaticsError
 from snake_statics_core.app.estimates import Estimate, RowEstimate
-from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
+from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, output_frame
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
@@ -113,10 +113,7 @@ class RuntimeConfig(EstimatorSettings):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_frame_name(self.base_frame)
-        if not isinstance(self.frame_prefix, str):
-            raise InputError(f"frame_prefix must be a string, got {self.frame_prefix!r}")
-        check_frame_name(self.output_frame, "frame_prefix + base_frame")
+        output_frame(self.base_frame, self.frame_prefix)     # the command line's rule too
         for name in ("marker_rate", "compliance_rate"):
             value = getattr(self, name)
             if isinstance(value, bool) or not (math.isfinite(value) and value >= 0.0):

@@ -13,6 +13,7 @@ from snake_statics_core.errors import InputError
 from snake_statics_core.model.geometry import axis_rotation, matrix_to_quaternion
 from snake_statics_core.diagnosis import diagnose
 from snake_statics_core.model.measured import MeasuredSet
+from snake_statics_core.solvers import SolverOptions
 
 from .conftest import ROOT, config
 
@@ -211,8 +212,9 @@ def test_every_extension_is_solved_by_both_solvers(experiment_robot, name, x):
     rng = np.random.default_rng(9)
     T = rng.uniform(0.8, 5.0, (6, 4))
     q = _mountings(rng, 6)
-    a, tips_a = predict(effect(name, experiment_robot), x, experiment_robot, T, q, solver="newton")
-    b, tips_b = predict(effect(name, experiment_robot), x, experiment_robot, T, q, solver="gauss_seidel")
+    eff = effect(name, experiment_robot)
+    a, tips_a = predict(eff, x, experiment_robot, T, q, options=SolverOptions(solver="newton"))
+    b, tips_b = predict(eff, x, experiment_robot, T, q, options=SolverOptions(solver="gauss_seidel"))
     assert a.converged.all() and b.converged.all()
     np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
     np.testing.assert_allclose(tips_a, tips_b, atol=1e-10)

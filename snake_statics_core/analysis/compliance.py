@@ -43,7 +43,7 @@ from ..model.equations import JointEquations, JointTerms, no_gravity_angles, tip
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, base_gravity, true_tensions
 from ..model.params import RobotParams
-from ..solvers import solve_batch
+from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
 
 __all__ = ["force_sensitivity", "tip_compliance", "PrincipalCompliance",
            "principal_compliance", "opposing_pairs", "LevelStatus", "PretensionSweep", "pretension_sweep"]
@@ -185,7 +185,8 @@ class PretensionSweep:
 
 
 def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: npt.ArrayLike, levels: npt.ArrayLike,
-                     *, gravity: bool = True, max_iterations: int = 20, xtol: float = 1e-9) -> PretensionSweep:
+                     *, gravity: bool = True, max_iterations: int = 20, xtol: float = 1e-9,
+                     options: SolverOptions = DEFAULT_OPTIONS) -> PretensionSweep:
     """Raise the common-mode tension of every opposing pair at a fixed bending.
 
     Level p adds p [N] to both cables of each pair. The differential of each
@@ -206,6 +207,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
         reports every level's tensions as readings again.
     max_iterations : int, default 20, Gauss-Newton steps per level.
     xtol : float, default 1e-9, [m] the lateral tip position is held to this.
+    options : the solver's options of every equilibrium.
     """
     T0 = np.asarray(tensions, dtype=float)
     if T0.shape != (params.n_cables,) or not np.all(np.isfinite(T0)) or np.any(T0 < 0.0):
@@ -228,7 +230,7 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
     A = coupling @ diff                                                  # (nj, n_pairs)
     q = np.asarray(orientation, dtype=float)
     g = base_gravity(params, q) if gravity else np.zeros(3)
-    reference = solve_batch(params, T0[None, :], g[None, :])
+    reference = solve_batch(params, T0[None, :], g[None, :], options)
     if not reference.converged[0]:
         raise InputError(f"no equilibrium for the tensions {T0.tolist()} N: {reference.messages[0]}")
     held = chain_frames(params, reference.theta[0]).tip[:2]
@@ -249,9 +251,9 @@ def pretension_sweep(params: RobotParams, tensions: npt.ArrayLike, orientation: 
                 status[m] = LevelStatus.NEEDS_PUSH
                 break
             Tm = np.maximum(Tm, 0.0)
-            res = solve_batch(params, Tm[None, :], g[None, :], theta0=th0[None, :])
+            res = solve_batch(params, Tm[None, :], g[None, :], options, theta0=th0[None, :])
             if not res.converged[0]:
-                res = solve_batch(params, Tm[None, :], g[None, :])
+                res = solve_batch(params, Tm[None, :], g[None, :], options)
                 if not res.converged[0]:
                     status[m] = LevelStatus.NO_EQUILIBRIUM
                     break

@@ -68,7 +68,7 @@ from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
 
 __all__ = ["EstimatorSettings", "Counters", "Prepared", "TensionOutcome", "WrenchOutcome", "PairedMeasurement",
-           "Estimator", "check_frame_name", "FORCE_REJECTIONS", "ORIENTATION_TIMEOUTS",
+           "Estimator", "check_frame_name", "output_frame", "FORCE_REJECTIONS", "ORIENTATION_TIMEOUTS",
            "ORIENTATION_BUFFER", "HISTORY"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -93,6 +93,15 @@ def check_frame_name(name: str, what: str = "base_frame") -> str:
     if not isinstance(name, str) or not _FRAME.fullmatch(name):
         raise InputError(f"{what} must be a frame name (letters, digits, '_', '/'), got {name!r}")
     return name
+
+
+def output_frame(base_frame: str, frame_prefix: str = "") -> str:
+    """The frame_id of every output, ``frame_prefix + base_frame``: ``base_frame`` a frame name, the prefix a
+    string, and the two together a frame name (``left/`` + ``base_link``), or InputError naming the key."""
+    check_frame_name(base_frame)
+    if not isinstance(frame_prefix, str):
+        raise InputError(f"frame_prefix must be a string, got {frame_prefix!r}")
+    return check_frame_name(frame_prefix + base_frame, "frame_prefix + base_frame")
 
 
 def _non_negative(name: str, value: float, unit: str) -> None:

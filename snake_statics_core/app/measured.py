@@ -15,15 +15,20 @@ from ..model.params import RobotParams
 from .estimator import Estimator, EstimatorSettings, Prepared
 from .replay import recorded_tensions
 
-__all__ = ["measured_set", "measured_samples"]
+__all__ = ["measured_set", "measured_samples", "is_recording"]
 
 FloatArray = npt.NDArray[np.float64]
 
 
-def measured_set(path: str | Path, params: RobotParams, settings: EstimatorSettings = EstimatorSettings()
-                 ) -> MeasuredSet:
+def is_recording(path: str | Path) -> bool:
+    """Whether :func:`measured_set` reads ``path`` as a recording (anything but a ``*.csv``)."""
+    return Path(path).suffix.lower() != ".csv"
+
+
+def measured_set(path: str | Path, params: RobotParams, settings: EstimatorSettings = EstimatorSettings(), *,
+                 frame: str = "base_link") -> MeasuredSet:
     """The measured samples of a file: a measured-data CSV (``*.csv``) or a recording (see
-    :func:`measured_samples`), for a diagnosis.
+    :func:`measured_samples`; ``frame``: the frame its measured tips must be in), for a diagnosis.
 
     Raises
     ------
@@ -31,13 +36,13 @@ def measured_set(path: str | Path, params: RobotParams, settings: EstimatorSetti
         A CSV with a tip force per row (the diagnosis models a constant one), a recording without a
         measurement stamped like a tension message, or one with messages the diagnosis cannot use.
     """
-    if Path(path).suffix.lower() == ".csv":
+    if not is_recording(path):
         data = read_measured_csv(path, n_cables=params.n_cables, n_joints=params.n_joints)
         if data.tip_forces is not None:
             raise InputError(f"{data.source}: diagnose does not model a tip force per row (columns tip_force_x..z); "
                              f"put a constant tip_force in the parameter file instead")
         return data
-    tensions, q, tips, thetas, rejected = measured_samples(path, params, settings=settings)
+    tensions, q, tips, thetas, rejected = measured_samples(path, params, settings=settings, frame=frame)
     if not len(tensions):
         raise InputError(f"{path}: no measured_tip_pose or measured_joint_states stamped like a tension message")
     if rejected:
@@ -47,16 +52,17 @@ def measured_set(path: str | Path, params: RobotParams, settings: EstimatorSetti
 
 
 def measured_samples(path: str | Path, params: RobotParams, topics: TopicNames = TopicNames(),
-                     settings: EstimatorSettings = EstimatorSettings()
+                     settings: EstimatorSettings = EstimatorSettings(), frame: str = "base_link"
                      ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, int]]:
     """The measured equilibria of a recording, for a diagnosis.
 
     Each tension message is paired with its orientation by the estimator; a
     measured tip or angle counts for the tension message with the same stamp.
     Returns tensions (n, n_cables), q_wb (n, 4), tips (n, 3) and angles
-    (n, n_joints) (NaN = not measured), and the rejections by key.
+    (n, n_joints) (NaN = not measured), and the rejections by key. A measured tip must be in ``frame`` (the
+    node's frame_prefix + base_frame).
     """
-    est = Estimator(params, settings)
+    est = Estimator(params, settings, frame=frame)
     prepared: dict[int, Prepared] = {}
     tips: dict[int, FloatArray] = {}
     thetas: dict[int, FloatArray] = {}

@@ -10,7 +10,7 @@ from ..io.numbers import number
 from ..model.limits import NOISE_ANGLE, NOISE_LENGTH, check_range
 from ..solvers import DEFAULT_SOLVER, SOLVERS
 
-__all__ = ["floats", "vector", "add_noise_options", "check_noise_options", "add_solver_option"]
+__all__ = ["floats", "vector", "add_noise_options", "check_noise_options", "add_solver_option", "add_gravity_option"]
 
 def floats(text: str, what: str, count: int | None = None) -> list[float]:
     try:
@@ -47,5 +47,14 @@ def check_noise_options(args: argparse.Namespace) -> None:
 
 
 def add_solver_option(parser: argparse.ArgumentParser, help: str | None = None) -> None:
-    """``--solver``, one of the solvers (default: the default solver)."""
-    parser.add_argument("--solver", default=DEFAULT_SOLVER, choices=SOLVERS, **({"help": help} if help else {}))
+    """``--solver``, one of the solvers (default: the parameter file's ``solver``, else the default solver)."""
+    parser.add_argument("--solver", default=None, choices=SOLVERS,
+                        help=help or f"equilibrium solver (default: the parameter file's solver, else {DEFAULT_SOLVER})")
+
+
+def add_gravity_option(parser: argparse.ArgumentParser) -> None:
+    """``--gravity`` / ``--no-gravity``: compensate the links' gravity or not (default: the parameter file's
+    ``gravity_compensation``, else compensated)."""
+    parser.add_argument("--gravity", action=argparse.BooleanOptionalAction, default=None,
+                        help="compensate the links' gravity, or not (--no-gravity: the paper's Est.*; default: the "
+                             "parameter file's gravity_compensation, else compensated)")

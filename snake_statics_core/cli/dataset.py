@@ -37,10 +37,10 @@ def run_dataset(args: argparse.Namespace) -> int:
     inputs = [*args.in_bag, args.config]
     if args.summary is not None:
         check_output(args.summary, what="--summary", inputs=inputs, force=args.force)
-    params, settings, topics = replay_settings(args)
+    params, settings, topics, frame = replay_settings(args)
     tasks = plan_dataset(recordings, args.out_dir, args.csv_dir, force=args.force, inputs=inputs,
                          others={"--summary": args.summary})      # (settles what a killed run left: last check)
-    job = ReplayJob(params, settings, topics, args.storage, args.base_frame, args.force)
+    job = ReplayJob(params, settings, topics, args.storage, frame, args.force)
     todo = [t for t in tasks if args.force or not t.complete]
     for folder, what in ((args.out_dir, "--out-dir"), (args.csv_dir, "--csv-dir")):
         if folder is not None and todo:               # writable before any work (a task makes it if missing)

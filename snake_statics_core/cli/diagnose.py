@@ -9,10 +9,10 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError, OutputError
-from ..io.config import load_robot_and_settings
 from ..io.outputs import check_apart, check_new_directory, check_output, write_text
-from .args import add_noise_options, add_solver_option, check_noise_options
+from .args import add_gravity_option, add_noise_options, add_solver_option
 from .progress import progress
+from .settings import MODEL, NOISE, RECORDING, SOLVER, URDF_LIMITS, command_settings, oriented
 
 from ..io.numbers import integer, number
 
@@ -29,7 +29,9 @@ def add_parser(sub: Any) -> None:
     dg.add_argument("--config", required=True, help="robot parameter file: the nominal model")
     dg.add_argument("--json", required=True, help="the diagnosis as JSON")
     dg.add_argument("--report", help="directory for a summary, the JSON and figures")
-    add_noise_options(dg, "[m] tip noise per coordinate (default: estimated)", "[rad] angle noise (default: estimated)")
+    add_noise_options(dg, "[m] tip noise per coordinate (default: the parameter file's measured_tip_sigma, else "
+                          "estimated)",
+                      "[rad] angle noise (default: the parameter file's measured_theta_sigma, else estimated)")
     dg.add_argument("--folds", type=integer, default=None,
                     help="k of the k-fold cross-validation, at most the number of samples (default 5, or the "
                          "number of samples where there are fewer)")
@@ -43,6 +45,7 @@ def add_parser(sub: Any) -> None:
                          "at 1 %% after a correction for the number of samples is excluded and named)")
     dg.add_argument("--seed", type=integer, default=0, help="seed of the fold assignment")
     add_solver_option(dg)
+    add_gravity_option(dg)
     dg.add_argument("--force", action="store_true", help="replace an existing --json or --report contents")
     dg.add_argument("--jobs", type=integer, default=None,
                     help="fit the candidates of each step in parallel on this many local processes (the same JSON "
@@ -57,14 +60,17 @@ def run(args: argparse.Namespace) -> int:
     from ..app.calibration import calibrated_parameter_file, calibrated_params
     from ..io.config import parameter_text_values
     from ..io.urdf import joint_limits, robot_urdf
-    from ..app.measured import measured_set
-    from ..app.estimator import EstimatorSettings
-    params, from_file = load_robot_and_settings(args.config)
+    from ..app.measured import is_recording, measured_set
+    recording = is_recording(args.data)
+    settings = command_settings(args, "diagnose", SOLVER + MODEL + NOISE + (RECORDING if recording else ()) +
+                                (URDF_LIMITS if args.write_config else ()))
+    params = settings.robot
     effects = expand_effects(args.effects) if args.effects is not None else EFFECTS[1:]
     if not effects:
         raise InputError("--effects: give at least one effect, or leave the option out for all")
-    data = measured_set(args.data, params, EstimatorSettings(**from_file))
-    check_noise_options(args)
+    data = measured_set(args.data, params, settings.estimator, frame=settings.frame)
+    if not recording:
+        data = oriented(data, settings)
     if args.folds is not None and not 2 <= args.folds <= max(len(data), 2):   # (1 sample: the diagnosis says so)
         raise InputError(f"--folds must be from 2 to the number of samples ({len(data)}), got {args.folds}")
     report_files = {f"--report {name}": None if not args.report else Path(args.report) / name for name in REPORT_FILES}
@@ -99,9 +105,10 @@ def run(args: argparse.Namespace) -> int:
             run_fits = stack.enter_context(Engine(jobs=args.jobs, scheduler=args.scheduler, setup=keep_freed_memory,
                                                   quiet=not getattr(args, "debug", False))).map_calls
         update = stack.enter_context(progress("diagnose", "fit"))
-        result = diagnose(params, data, sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma, effects=effects,
-                          folds=5 if args.folds is None else args.folds, seed=args.seed, solver=args.solver,
-                          keep_outliers=args.keep_outliers, progress=update, run_fits=run_fits)
+        result = diagnose(params, data, sigma_tip=settings.sigma_tip, sigma_theta=settings.sigma_theta,
+                          effects=effects, folds=5 if args.folds is None else args.folds, seed=args.seed,
+                          options=settings.options, gravity=settings.gravity, keep_outliers=args.keep_outliers,
+                          progress=update, run_fits=run_fits)
     doc = result.to_json()
     write_text(args.json, json.dumps(doc, indent=2, allow_nan=False))
     print(doc["summary"])

@@ -9,13 +9,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import IncompleteResult, InputError
-from ..io.config import load_robot_params
 from ..io.outputs import check_output
 from ..model.loads import batch_inputs
 from ..model.measured import tips_in_base
-from ..solvers import SolverOptions
-from .args import add_noise_options, add_solver_option, check_noise_options
+from .args import add_gravity_option, add_noise_options, add_solver_option
 from .progress import data_rows, progress
+from .settings import MODEL, NOISE, SOLVER, CommandSettings, command_settings, oriented
 
 __all__ = ["add_parser", "run", "FORCE_CHUNK", "READ_CHUNK"]
 
@@ -31,13 +30,14 @@ def add_parser(sub: Any) -> None:
     ef.add_argument("data", help="measured-data CSV (tensions, orientation, tip and/or joint angles)")
     ef.add_argument("--config", required=True, help="robot parameter file")
     ef.add_argument("--output", required=True, help="CSV to write: the input rows plus est_force_*, cov_force_*")
-    add_noise_options(ef, "[m] noise of a measured tip coordinate", "[rad] noise of a measured joint angle")
-    ef.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+    add_noise_options(ef, "[m] noise of a measured tip coordinate (default: the parameter file's measured_tip_sigma)",
+                      "[rad] noise of a measured joint angle (default: the parameter file's measured_theta_sigma)")
+    add_gravity_option(ef)
     add_solver_option(ef)
     ef.add_argument("--force", action="store_true", help="replace an existing --output")
 
 
-def _check_rows(data: Any, args: argparse.Namespace) -> None:
+def _check_rows(data: Any, settings: CommandSettings) -> None:
     """A chunk's rows: each measures at least 3 values, and the noise of what they measure is given."""
     from ..analysis.force_estimation import measured_counts
     counts = measured_counts(data.tips, data.thetas)
@@ -45,18 +45,20 @@ def _check_rows(data: Any, args: argparse.Namespace) -> None:
     if few.size:
         raise InputError(f"{data.source}:{int(data.lines[few[0]])}: the row measures {int(counts[few[0]])} "
                          f"value(s); three force components need at least 3 (the tip, or three angles)")
-    if data.tip_measured.any() and args.tip_sigma is None:
-        raise InputError("--tip-sigma: the data measure the tip (tip_x..tip_z); give its noise [m]")
-    if data.theta_measured.any() and args.theta_sigma is None:
-        raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad]")
+    if data.tip_measured.any() and settings.sigma_tip is None:
+        raise InputError("--tip-sigma: the data measure the tip (tip_x..tip_z); give its noise [m] (or "
+                         "measured_tip_sigma in the parameter file)")
+    if data.theta_measured.any() and settings.sigma_theta is None:
+        raise InputError("--theta-sigma: the data measure joint angles; give their noise [rad] (or "
+                         "measured_theta_sigma in the parameter file)")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..analysis.force_estimation import estimate_tip_forces
     from ..io.measured import ForceEstimatesWriter, iter_measured_csv
     check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
-    check_noise_options(args)
-    params = load_robot_params(args.config)
+    settings = command_settings(args, "estimate-force", SOLVER + MODEL + NOISE)
+    params = settings.robot
     if params.joint_friction > 0.0:
         raise InputError(f"{args.config}: joint_friction {params.joint_friction:g} N m: the force estimate does not "
                          f"model joint friction (a stuck joint carries any force within its band)")
@@ -71,14 +73,15 @@ def run(args: argparse.Namespace) -> int:
     with ForceEstimatesWriter(args.output, first.header) as writer, \
             progress("estimate-force", "row", data_rows(args.data)) as update:
         for data in itertools.chain([first], chunks):    # in chunks: memory stays flat in the rows
-            _check_rows(data, args)
-            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+            data = oriented(data, settings)
+            _check_rows(data, settings)
+            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=settings.gravity)
             tips = tips_in_base(params, data.tips)    # from the calibrated measurement frame into base_link
             for start in range(0, len(data), FORCE_CHUNK):      # rows are independent: progress once a chunk
                 rows = slice(start, start + FORCE_CHUNK)
                 est = estimate_tip_forces(params, T[rows], gravity[rows], tips[rows], data.thetas[rows],
-                                          sigma_tip=args.tip_sigma, sigma_theta=args.theta_sigma,
-                                          options=SolverOptions(solver=args.solver))
+                                          sigma_tip=settings.sigma_tip, sigma_theta=settings.sigma_theta,
+                                          options=settings.options)
                 writer.write(data.rows[rows], est.force, est.covariance, est.chi2, est.dof, est.converged)
                 ok = est.converged
                 if ok.any():

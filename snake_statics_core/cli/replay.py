@@ -7,12 +7,11 @@ from typing import Any
 
 
 from ..errors import InputError
-from ..io.config import load_robot_and_settings
 from ..io.parameters import default
-from ..model.limits import NOISE_TENSION, check_range
 from ..io.outputs import check_apart, check_new_directory, check_output
 from .progress import progress
-from .args import add_noise_options, add_solver_option, check_noise_options, floats
+from .args import add_gravity_option, add_noise_options, add_solver_option
+from .settings import MODEL, NOISE, RECORDING, SOLVER, command_settings
 
 from ..io.numbers import integer, number
 
@@ -45,21 +44,27 @@ def add_parser(sub: Any) -> None:
                          "and replace them and the --summary")
     rp.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="output storage (default mcap)")
     add_solver_option(rp)
-    rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message")
-    rp.add_argument("--max-orientation-age", type=number, default=1.0,
-                    help="[s] older orientations are stale (0 = no limit; default 1)")
-    rp.add_argument("--orientation-timeout", default="reject", choices=("reject", "hold"),
-                    help="tensions whose orientation is stale: reject them (default) or hold the last orientation")
-    rp.add_argument("--no-gravity", action="store_true")
-    rp.add_argument("--base-frame", default="base_link")
+    rp.add_argument("--orientation", default=None, help="q_wb used before any base_orientation message (default: "
+                                                        "the parameter file's base_orientation, else 0,0,0,1)")
+    rp.add_argument("--max-orientation-age", type=number, default=None,
+                    help=f"[s] older orientations are stale (0 = no limit; default: the parameter file's "
+                         f"max_orientation_age, else {default('max_orientation_age'):g})")
+    rp.add_argument("--orientation-timeout", default=None, choices=("reject", "hold"),
+                    help="tensions whose orientation is stale: reject them or hold the last orientation (default: "
+                         "the parameter file's orientation_timeout, else reject)")
+    add_gravity_option(rp)
+    rp.add_argument("--base-frame", default=None,
+                    help="frame of every output, after the parameter file's frame_prefix (default: the file's "
+                         "base_frame, else base_link)")
     add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
                       "[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
-    rp.add_argument("--tension-stddev", type=number, default=default("tension_stddev"),
-                    help=f"[N] per-cable tension noise propagated into tip_pose_with_covariance (default "
-                         f"{default('tension_stddev'):g}, the node's)")
-    rp.add_argument("--max-measurement-age", type=number, default=0.1,
-                    help="[s] a measurement pairs with the latest solved tensions at most this much older "
-                         "(0 = no limit; default 0.1)")
+    rp.add_argument("--tension-stddev", type=number, default=None,
+                    help=f"[N] per-cable tension noise propagated into tip_pose_with_covariance (default: the "
+                         f"parameter file's tension_stddev, else {default('tension_stddev'):g}, the node's)")
+    rp.add_argument("--max-measurement-age", type=number, default=None,
+                    help=f"[s] a measurement pairs with the latest solved tensions at most this much older "
+                         f"(0 = no limit; default: the parameter file's max_measurement_age, else "
+                         f"{default('max_measurement_age'):g})")
     rp.add_argument("--topics", nargs="*", default=[], metavar="KEY=NAME",
                     help="rename topics, e.g. cable_tensions=/arm/tensions tip_pose=/arm/tip")
 
@@ -86,23 +91,18 @@ def topic_names(pairs: list[str]):
     return names
 
 
-def replay_settings(args: argparse.Namespace) -> tuple[Any, Any, Any]:
-    """The robot, the estimator's settings and the topic names of a replay's options, every one checked
-    (the single replay and a dataset's alike)."""
-    from ..app.estimator import EstimatorSettings, check_frame_name
-    check_frame_name(args.base_frame, "--base-frame")
-    check_noise_options(args)
-    check_range("--tension-stddev", args.tension_stddev, NOISE_TENSION, "N")
+#: The parameter file's keys a replay uses: everything of the estimator's (the node's outputs' rates, QoS and
+#: executor have no offline meaning).
+USES = SOLVER + MODEL + NOISE + RECORDING + ("tension_stddev", "max_measurement_age")
+
+
+def replay_settings(args: argparse.Namespace) -> tuple[Any, Any, Any, str]:
+    """The robot, the estimator's settings, the topic names and the outputs' frame of a replay's options and
+    parameter file (:func:`~.settings.command_settings`), every one checked (the single replay and a dataset's
+    alike)."""
     topics = topic_names(args.topics)
-    q = (0.0, 0.0, 0.0, 1.0) if args.orientation is None else tuple(floats(args.orientation, "--orientation", 4))
-    params, from_file = load_robot_and_settings(args.config)
-    settings = EstimatorSettings(solver=args.solver, base_orientation=q, max_orientation_age=args.max_orientation_age,
-                                 orientation_timeout=args.orientation_timeout,
-                                 gravity_compensation=not args.no_gravity, measured_tip_sigma=args.tip_sigma or 0.0,
-                                 measured_theta_sigma=args.theta_sigma or 0.0,
-                                 max_measurement_age=args.max_measurement_age, tension_stddev=args.tension_stddev,
-                                 **from_file)
-    return params, settings, topics
+    settings = command_settings(args, "replay", USES)
+    return settings.robot, settings.estimator, topics, settings.frame
 
 
 def run(args: argparse.Namespace) -> int:
@@ -116,10 +116,10 @@ def run(args: argparse.Namespace) -> int:
     check_apart({"--out": args.out, "--csv": args.csv})
     if args.csv:
         check_output(args.csv, what="--csv", inputs=[in_bag, args.config], force=args.force)
-    params, settings, topics = replay_settings(args)
+    params, settings, topics, frame = replay_settings(args)
     with progress("replay", "msg") as update:
         result = replay_files(in_bag, params, args.out, args.csv, topics=topics, storage=args.storage,
-                              settings=settings, base_frame=args.base_frame, progress=update)
+                              settings=settings, base_frame=frame, progress=update)
     n_ok = result.counts.get("estimated", 0)
     n_tensions = result.counts.get("tensions", 0)
     print(f"{n_ok} of {n_tensions} tension messages estimated; {result.n_written} messages -> {args.out}")

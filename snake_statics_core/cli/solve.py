@@ -12,14 +12,13 @@ import numpy as np
 
 from ..analysis.compliance import principal_compliance, tip_compliance
 from ..errors import IncompleteResult, InputError, NoEquilibriumError
-from ..io.config import load_robot_params
 from ..io.outputs import check_output
-from ..model.geometry import normalize_quaternion
 from ..model.kinematics import chain_frames, tip_pose
 from ..model.loads import Load, batch_inputs, make_load
-from ..solvers import DEFAULT_SOLVER, SolverOptions, solve, solve_sequence
-from .args import add_solver_option, floats, vector
+from ..solvers import DEFAULT_SOLVER, solve, solve_sequence
+from .args import add_gravity_option, add_solver_option, floats, vector
 from .progress import data_rows, progress
+from .settings import MODEL, SOLVER, command_settings, oriented
 
 __all__ = ["add_parser", "run", "principal_json"]
 
@@ -33,9 +32,11 @@ def add_parser(sub: Any) -> None:
     src.add_argument("--input", help="measured-data CSV; every row is solved (needs --output)")
     p.add_argument("--output", help="CSV to write: the input rows plus est_theta_*, est_tip_*")
     p.add_argument("--orientation", default=None,
-                   help="base orientation q_wb as qx,qy,qz,qw (default 0,0,0,1: ground-mounted)")
-    p.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity (the paper's Est.*)")
-    add_solver_option(p, f"equilibrium solver (default {DEFAULT_SOLVER}; gauss_seidel = the paper's)")
+                   help="base orientation q_wb as qx,qy,qz,qw (default: the parameter file's base_orientation, "
+                        "else 0,0,0,1: ground-mounted)")
+    add_gravity_option(p)
+    add_solver_option(p, f"equilibrium solver (default: the parameter file's solver, else {DEFAULT_SOLVER}; "
+                         f"gauss_seidel = the paper's)")
     p.add_argument("--tip-force", default=None, metavar="FX,FY,FZ",
                    help="[N] external force on the tip point, in base_link (added to the robot's tip_force)")
     p.add_argument("--tip-moment", default=None, metavar="MX,MY,MZ",
@@ -59,13 +60,13 @@ def principal_json(C: np.ndarray) -> dict[str, object]:
 def _solve_one(args: argparse.Namespace) -> int:
     if args.compliance:
         raise InputError("--compliance applies to --input (the single solve always reports the compliance)")
-    params = load_robot_params(args.config)
+    settings = command_settings(args, "solve", SOLVER + MODEL)
+    params = settings.robot
     tensions = floats(args.tensions, "--tensions")
-    orientation = None if args.orientation is None else \
-        normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
     force, moment = vector(args.tip_force, "--tip-force"), vector(args.tip_moment, "--tip-moment")
-    load = make_load(params, tensions, orientation, gravity=not args.no_gravity, tip_force=force, tip_moment=moment)
-    res = solve(params, load, SolverOptions(solver=args.solver))
+    load = make_load(params, tensions, settings.base_orientation, gravity=settings.gravity, tip_force=force,
+                     tip_moment=moment)
+    res = solve(params, load, settings.options)
     if not res.converged:
         loads = "" if force is None and moment is None else f" and tip load {force or [0, 0, 0]} N, " \
                                                              f"{moment or [0, 0, 0]} N m"
@@ -110,9 +111,9 @@ def _solve_file(args: argparse.Namespace) -> int:
         if value is not None:
             raise InputError(f"{flag} does not apply to --input: the CSV's columns give it per row")
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
-    params = load_robot_params(args.config)
+    settings = command_settings(args, "solve --input", SOLVER + MODEL)
+    params, options = settings.robot, settings.options
     from ..io.measured import EstimatesWriter, iter_measured_csv
-    options = SolverOptions(solver=args.solver)
     n_rows, n_unstable, without, failed, source = 0, 0, [], [], args.input   # no equilibrium, the solver failed
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False)
@@ -122,7 +123,8 @@ def _solve_file(args: argparse.Namespace) -> int:
             progress("solve", "row", total) as update:
         state, last_stamp = None, -math.inf
         for data in itertools.chain([first], chunks):           # in chunks: memory stays flat in the rows
-            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=not args.no_gravity)
+            data = oriented(data, settings)
+            T, gravity = batch_inputs(params, data.tensions, data.orientations, gravity=settings.gravity)
             if params.joint_friction > 0.0:                  # the rows are one history, in time order
                 last_stamp = _check_in_order(data, last_stamp, source)
             batch, state = solve_sequence(params, T, gravity, options, tip_force=data.tip_forces, state=state)
@@ -145,7 +147,7 @@ def _solve_file(args: argparse.Namespace) -> int:
             n_unstable += int(np.count_nonzero(batch.unstable & batch.converged))
             without += [int(data.lines[i]) for i in np.flatnonzero(~batch.converged & ~batch.failed)]
             failed += [int(data.lines[i]) for i in np.flatnonzero(batch.failed)]
-    print(f"solved {n_rows - len(without) - len(failed)} of {n_rows} rows with '{args.solver}' -> {args.output}"
+    print(f"solved {n_rows - len(without) - len(failed)} of {n_rows} rows with '{options.solver}' -> {args.output}"
           + (f"; {n_unstable} on an unstable equilibrium (est_unstable)" if n_unstable else ""))
     if without or failed:
         said = [f"{len(rows)} row(s) of {source} {what} (line(s) {', '.join(str(v) for v in rows[:10])})"

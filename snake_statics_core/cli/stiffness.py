@@ -10,12 +10,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..io.config import load_robot_params
 from ..io.outputs import check_output
-from ..model.geometry import normalize_quaternion
 from ..model.limits import MAX_TENSION
 from ..model.loads import make_load
-from .args import floats
+from .args import add_gravity_option, add_solver_option, floats
+from .settings import MODEL, SOLVER, command_settings
 from .solve import principal_json
 
 from ..io.numbers import integer, number
@@ -32,8 +31,10 @@ def add_parser(sub: Any) -> None:
     st = sub.add_parser("stiffness", help="tip compliance against pretension at a fixed bending: table and figure")
     st.add_argument("--config", required=True, help="robot parameter file")
     st.add_argument("--tensions", required=True, help="T1,T2,... [N]: the bending to hold")
-    st.add_argument("--orientation", default=None, help="base orientation q_wb as qx,qy,qz,qw (default ground)")
-    st.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+    st.add_argument("--orientation", default=None, help="base orientation q_wb as qx,qy,qz,qw (default: the "
+                                                        "parameter file's base_orientation, else ground)")
+    add_gravity_option(st)
+    add_solver_option(st)
     st.add_argument("--pretension-range", default=None, metavar="A,B",
                     help="[N] pretension added to both cables of every opposing pair, from A to B "
                          "(default 0 to 3 x the largest tension)")
@@ -48,10 +49,10 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path as _Path
     from ..analysis.compliance import LevelStatus, pretension_sweep
     from .plots import figure_format, stiffness_figure
-    params = load_robot_params(args.config)
+    settings = command_settings(args, "stiffness", SOLVER + MODEL)
+    params = settings.robot
     tensions = np.array(floats(args.tensions, "--tensions", params.n_cables))
-    q = np.array([0.0, 0.0, 0.0, 1.0]) if args.orientation is None else \
-        normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
+    q = np.array(settings.base_orientation or (0.0, 0.0, 0.0, 1.0))
     make_load(params, tensions, q)                              # validates the tensions
     if args.pretension_range is None:
         top = 3.0 * float(tensions.max())
@@ -71,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
         figure.parent.mkdir(parents=True, exist_ok=True)
     check_output(figure, what="--figure", inputs=[args.config], force=args.force)
     figure_format(figure, "--figure")
-    sweep = pretension_sweep(params, tensions, q, np.linspace(lo, hi, args.steps), gravity=not args.no_gravity)
+    sweep = pretension_sweep(params, tensions, q, np.linspace(lo, hi, args.steps), gravity=settings.gravity,
+                             options=settings.options)
     stiffness_figure(sweep, figure, title=f"tip compliance at the bending of T = {tensions.tolist()} N")
     if args.json:
         levels = []
@@ -88,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     pairs = ", ".join(f"({i + 1}, {j + 1})" for i, j in sweep.pairs)
     print(f"pretension added to both cables of each opposing pair {pairs}; the differentials hold the tip's "
-          f"lateral position (x, y) of T = {tensions.tolist()} N{'' if args.no_gravity else ', gravity included'}")
+          f"lateral position (x, y) of T = {tensions.tolist()} N{', gravity included' if settings.gravity else ''}")
     names = " ".join(f"{'T' + str(j + 1) + ' [N]':>8}" for j in range(params.n_cables))
     print(f"{'added [N]':>9} {names} {'tip x,y,z [mm]':>24}   compliance, softest to stiffest [mm/N]")
     for k, level in enumerate(sweep.levels):

@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..io.config import read_parameter_file, robot_params_from_mapping
 from ..io.outputs import check_output, write_text
 from ..io.urdf import check_robot_name, joint_limits, robot_urdf
+from .settings import URDF_LIMITS, command_settings
 
 __all__ = ["add_parser", "run"]
 
@@ -29,12 +29,12 @@ def run(args: argparse.Namespace) -> int:
     check_robot_name(args.name, "--name")
     if args.output is not None:
         check_output(args.output, what="--output", inputs=[args.config], force=args.force)
-    node, values = read_parameter_file(args.config)
-    params = robot_params_from_mapping(values, f"{args.config} ({node})")
+    settings = command_settings(args, "urdf", URDF_LIMITS)
+    params = settings.robot
     try:
-        limits = joint_limits(params, values)
+        limits = joint_limits(params, settings.file.node_values)
     except InputError as err:
-        raise InputError(f"{args.config} ({node}): {err}") from err
+        raise InputError(f"{settings.file.source}: {err}") from err
     text = robot_urdf(params, args.name, comment=f"{Path(args.config).name} by snake-statics urdf", limits=limits)
     if args.output is None:
         sys.stdout.write(text)

@@ -45,7 +45,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.params import RobotParams
-from ..solvers import BatchSolveResult, SolverOptions, solve_sequence
+from ..solvers import DEFAULT_OPTIONS, BatchSolveResult, SolverOptions, solve_sequence
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, batch_inputs
 from ..model.measured import tips_as_measured
@@ -462,13 +462,13 @@ def apply_effect(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: F
 
 
 def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,
-            theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True
+            theta0: FloatArray | None = None, options: SolverOptions = DEFAULT_OPTIONS, gravity: bool = True
             ) -> tuple[BatchSolveResult, FloatArray]:
     """Equilibria and tip positions (n, 3) [m] of samples under an effect, the tips in the frame they are
     measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated). With
     joint friction the samples are one history in the order given (each reached from the one before)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
-    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, SolverOptions(solver=solver),
+    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, options,
                             theta0=theta0)
     tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

@@ -33,6 +33,7 @@ from ..analysis.least_squares import least_squares_covariance
 from ..errors import InputError, ParameterError
 from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
+from ..solvers import DEFAULT_OPTIONS, SolverOptions
 from .effects import Effect, predict
 
 __all__ = ["Fit", "fit_effect", "residual_blocks", "bic", "folds", "held_out", "rmse"]
@@ -81,8 +82,8 @@ def bic(rss: tuple[float, float], n: tuple[int, int], k: int) -> float:
 
 
 def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
-               sigma_theta: float | None = None, theta0: FloatArray | None = None, solver: str = "newton",
-               reweight: int = 3, gravity: bool = True) -> Fit:
+               sigma_theta: float | None = None, theta0: FloatArray | None = None,
+               options: SolverOptions = DEFAULT_OPTIONS, reweight: int = 3, gravity: bool = True) -> Fit:
     """Fit effect ``eff`` (the nominal model: nothing to fit) to ``data`` by weighted least squares.
 
     Parameters
@@ -90,10 +91,11 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
     sigma_tip, sigma_theta : noise [m], [rad]; None = estimated from the
         residuals (iteratively reweighted, ``reweight`` rounds).
     theta0 : (n, n_joints) warm start for every solve (e.g. the nominal solutions).
+    options : the solver's options of every solve.
     """
     n_tip, n_theta = data.n_values
     if eff.size == 0:
-        res, tips = predict(eff, [], params, data.tensions, data.orientations, theta0=theta0, solver=solver,
+        res, tips = predict(eff, [], params, data.tensions, data.orientations, theta0=theta0, options=options,
                             gravity=gravity)
         r_tip, r_th = residual_blocks(data, res.theta, tips)
         rss = (float(r_tip @ r_tip), float(r_th @ r_th))
@@ -111,7 +113,7 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
 
     def model(x: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
         try:
-            res, tips = predict(eff, x, params, data.tensions, data.orientations, theta0=warm[0], solver=solver,
+            res, tips = predict(eff, x, params, data.tensions, data.orientations, theta0=warm[0], options=options,
                                 gravity=gravity)
         except ParameterError:                  # outside the physical range (r >= R, crossing holes): a misfit
             nan = np.full_like(data.thetas, np.nan)
@@ -186,7 +188,7 @@ def folds(n: int, k: int, seed: int, groups: npt.NDArray[np.intp] | None = None)
 
 
 def held_out(eff: Effect, params: RobotParams, data: MeasuredSet, folds: list[npt.NDArray[np.intp]],
-              sigma_tip: float, sigma_theta: float, theta0: FloatArray, solver: str, gravity: bool
+              sigma_tip: float, sigma_theta: float, theta0: FloatArray, options: SolverOptions, gravity: bool
               ) -> tuple[FloatArray, FloatArray]:
     """Predictions of every sample by the model fitted without its fold."""
     theta = np.full_like(data.thetas, np.nan)
@@ -194,13 +196,13 @@ def held_out(eff: Effect, params: RobotParams, data: MeasuredSet, folds: list[np
     for test in folds:
         train = np.setdiff1d(np.arange(len(data)), test)
         fit = fit_effect(eff, params, data.subset(train), sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-                         theta0=theta0[train], solver=solver, gravity=gravity)
+                         theta0=theta0[train], options=options, gravity=gravity)
         if eff.apply(fit.x, params).joint_friction > 0.0:   # a history: the held-out samples in their place in it
-            res, t = predict(eff, fit.x, params, data.tensions, data.orientations, solver=solver, gravity=gravity)
+            res, t = predict(eff, fit.x, params, data.tensions, data.orientations, options=options, gravity=gravity)
             theta[test], tips[test] = res.theta[test], t[test]
             continue
         res, t = predict(eff, fit.x, params, data.tensions[test], data.orientations[test], theta0=theta0[test],
-                         solver=solver, gravity=gravity)
+                         options=options, gravity=gravity)
         theta[test], tips[test] = res.theta, t
     return theta, tips
 

@@ -29,6 +29,7 @@ import numpy as np
 from ..errors import InputError
 from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
+from ..solvers import DEFAULT_OPTIONS, SolverOptions
 from .effects import EFFECTS, Effect, combine, effect
 from .fit import Fit, fit_effect, held_out, rmse
 from .fit import folds as make_folds
@@ -113,7 +114,7 @@ class Diagnosis:
 
 def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
              sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
-             seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+             seed: int = 0, options: SolverOptions = DEFAULT_OPTIONS, ambiguity: float = 2.0, gravity: bool = True,
              max_causes: int = 3, keep_outliers: bool = False,
              progress: Callable[[int, int | None], None] | None = None, run_fits: FitRunner = in_turn) -> Diagnosis:
     """:func:`select` on ``data``; then, unless ``keep_outliers``, the samples whose residual under the final
@@ -123,14 +124,14 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     order without stamps): with joint friction they are one history. ``run_fits`` runs the candidate fits of each
     step (the first, every forward step, the backward checks): :func:`in_turn`, or in parallel, with the same
     results."""
-    options = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
-                   solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
-                   progress=_Progress(progress), run_fits=run_fits)
+    how = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
+               options=options, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
+               progress=_Progress(progress), run_fits=run_fits)
     rows = np.arange(len(data))                # the samples in stamp order: a history (joint friction) runs so
     if data.stamps is not None and np.any(np.diff(data.stamps) < 0):
         rows = np.argsort(data.stamps, kind="stable")
         data = data.subset(rows)
-    first = select(params, data, **options)
+    first = select(params, data, **how)
     if keep_outliers:
         return first
     used_tip = first.sigma_tip if first.noise_source.get("tip") in ("given", "repeats") else None
@@ -141,7 +142,7 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     keep = np.setdiff1d(np.arange(len(data)), [i for i, _, _ in bad])
     found = tuple({"sample": int(rows[i]), "stamp": None if data.stamps is None else float(data.stamps[i]),
                    "chi2": chi2, "dof": dof} for i, chi2, dof in sorted(bad, key=lambda item: rows[item[0]]))
-    second = select(params, data.subset(keep), **options)
+    second = select(params, data.subset(keep), **how)
     if second.verdict.get("explained") is False:        # a misfit the rest shares: systematic, not a bad sample
         note = (f"sample(s) {', '.join(str(o['sample']) for o in found)} stand out, but the rest is not explained "
                 f"without them either: the misfit is systematic, and every sample is kept")
@@ -172,7 +173,7 @@ class _Progress:
 
 def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
            sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
-           seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+           seed: int = 0, options: SolverOptions = DEFAULT_OPTIONS, ambiguity: float = 2.0, gravity: bool = True,
            max_causes: int = 3, progress: _Progress | None = None, run_fits: FitRunner = in_turn) -> Diagnosis:
     """Explain what the nominal model gets wrong on ``data`` by effects, or none.
 
@@ -191,6 +192,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     sigma_tip, sigma_theta : measurement noise [m], [rad]; None = estimated.
     effects : candidates (names from :data:`~snake_statics_core.diagnosis.effects.EFFECTS`).
     folds : k of the k-fold cross-validation (at most one sample per fold).
+    options : the solver's options of every solve; gravity : False = the model without the links' gravity.
     ambiguity : BIC difference below which two effects cannot be told apart.
     max_causes : int, default 3.
     run_fits : runs the candidate fits of a step (:data:`FitRunner`; default :func:`in_turn`).
@@ -225,14 +227,14 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         sigma_theta = pure.sigma_theta
     bar = progress if progress is not None else _Progress(None)
     bar.expect(1 + len(candidates) + 2 * min(folds, len(data)))     # the nominal, every candidate, two held-outs
-    baseline = fit_effect(effect("none", params), params, data, solver=solver, gravity=gravity)
+    baseline = fit_effect(effect("none", params), params, data, options=options, gravity=gravity)
     bar.tick()
     if not baseline.converged:
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
     theta0 = baseline.theta
     fits = []
     for f in run_fits([functools.partial(fit_effect, e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-                                         theta0=theta0, solver=solver, gravity=gravity) for e in candidates]):
+                                         theta0=theta0, options=options, gravity=gravity) for e in candidates]):
         fits.append(f)
         bar.tick()
     warnings = design_warnings(data)
@@ -253,7 +255,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
 
     def held_out_errors(eff: Effect) -> dict[str, float]:
         th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 or len(parts) < 2 else   # (one point: none)
-                  held_out(eff, params, data, parts, noise[0], noise[1], theta0, solver, gravity))
+                  held_out(eff, params, data, parts, noise[0], noise[1], theta0, options, gravity))
         bar.tick(len(parts) if eff.size else 0)
         out = {}
         for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
@@ -274,7 +276,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         """The joint fits of these sets of effects, each from ``start``'s angles, as one step (``run_fits``)."""
         out = []
         for f in run_fits([functools.partial(fit_effect, combine(chosen), params, data, sigma_tip=sigma_tip,
-                                             sigma_theta=sigma_theta, theta0=start.theta, solver=solver,
+                                             sigma_theta=sigma_theta, theta0=start.theta, options=options,
                                              gravity=gravity) for chosen in sets]):
             out.append(f)
             bar.tick()

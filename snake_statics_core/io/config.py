@@ -2,14 +2,16 @@
 
 The file maps node names (or the ``/**`` wildcard) to ``ros__parameters``; the
 command line reads the first node's. Robot keys build a
-:class:`~snake_statics_core.model.params.RobotParams`; keys the estimator node
-declares are accepted and left to the node; any other key is an error, so a
-misspelt parameter is never silently ignored.
+:class:`~snake_statics_core.model.params.RobotParams`; the keys the node
+declares are checked as its declaration checks them (kind and range,
+:func:`check_node_values`) and left to each command to use or name as unused;
+any other key is an error, so a misspelt parameter is never silently ignored.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -18,11 +20,11 @@ import yaml
 from ..errors import DataFormatError, ParameterError
 from ..model.params import MAX_LINKS, RobotParams
 from .parameters import (LIST_KINDS, LIST_PARAMETERS, NODE_PARAMETER_NAMES, PARAMETERS, REQUIRED,
-                         ROBOT_PARAMETER_NAMES, empty_list_message)
+                         ROBOT_PARAMETER_NAMES, ROS_PARAMETERS, empty_list_message)
 
 __all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
-           "robot_params_from_mapping", "read_parameter_file", "read_parameter_document", "parameter_text_values", "load_robot_and_settings",
-           "FILE_SETTINGS", "parameter_file_text", "ParameterFileLoader"]
+           "robot_params_from_mapping", "read_parameter_file", "read_parameter_document", "parameter_text_values",
+           "ParameterFile", "load_parameter_file", "check_node_values", "parameter_file_text", "ParameterFileLoader"]
 
 #: The key of a parameter file's section for every node: the shipped files and --write-config use it, so one
 #: file serves the node under any namespace (``-r __ns:=/left``) and name.
@@ -157,18 +159,65 @@ def parameter_file_text(node: str, values: Mapping[str, Any], comment: str = "")
     return head + body
 
 
-#: The estimator settings a parameter file gives every command, not only the node: how the robot's inputs
-#: are wired (the cables' names in its tension messages, the IMU's mounting).
-FILE_SETTINGS = ("cable_names", "imu_rotation")
+#: The type a value of each kind of parameter has in a file, as the node declares it: rclpy refuses a value of
+#: another type (``1`` for a double, ``[0, 0, 0, 1]`` for a list of doubles, ``1.0`` for an integer).
+_KINDS = {"double": (float, "a double (written with a dot or an exponent: 1.0, not 1)"),
+          "integer": (int, "an integer"), "bool": (bool, "true or false"), "string": (str, "a string"),
+          "doubles": (float, "a list of doubles (each written with a dot or an exponent: [0.0, 1.0], not [0, 1])"),
+          "strings": (str, "a list of strings")}
 
 
-def load_robot_and_settings(path: str | Path) -> tuple[RobotParams, dict[str, Any]]:
-    """The robot of a parameter file (:func:`load_robot_params`) and the :data:`FILE_SETTINGS` it gives, as
-    written (the estimator's settings check them), from one reading of the file."""
+def _of_type(value: Any, kind: type) -> bool:
+    return isinstance(value, kind) and (kind is bool or not isinstance(value, bool))
+
+
+def check_node_values(values: Mapping[str, Any], source: str) -> dict[str, Any]:
+    """The node's keys (run-time, node-only and URDF) that ``values`` give, each checked as the node's
+    declaration checks it: of its kind (:data:`_KINDS`) and within its range; lists as tuples. rclpy's own keys
+    (``use_sim_time``, ``qos_overrides``) are passed on as given. Errors name ``source`` and the key (an empty
+    list is :func:`robot_params_from_mapping`'s error, for every key)."""
+    out: dict[str, Any] = {}
+    for name, value in values.items():
+        if name in ROS_PARAMETERS:
+            out[name] = value
+            continue
+        if name not in NODE_PARAMETER_NAMES:
+            continue
+        spec = PARAMETERS[name]
+        kind, what = _KINDS[spec.kind]
+        items = value if spec.kind in LIST_KINDS and isinstance(value, list) else None
+        if not (all(_of_type(v, kind) for v in items) if items is not None else
+                spec.kind not in LIST_KINDS and _of_type(value, kind)):
+            raise DataFormatError(f"{source}: {name} must be {what}, as the node declares it, got {value!r}")
+        if spec.low is not None and not spec.low <= value <= spec.high:      # the declared range (rclpy's too)
+            raise DataFormatError(f"{source}: {name} must be from {spec.low:g} to {spec.high:g}, got {value!r}")
+        out[name] = tuple(items) if items is not None else value
+    return out
+
+
+@dataclass(frozen=True)
+class ParameterFile:
+    """A parameter file as every command reads it (docs/CONVENTIONS.md, "Command line"): its robot and the
+    node's keys it gives, each of its kind and in its range (:func:`check_node_values`); what they mean for a
+    command is the command's to settle."""
+
+    path: str
+    node: str
+    robot: RobotParams
+    node_values: Mapping[str, Any]
+
+    @property
+    def source(self) -> str:
+        """The file and its node, as errors name them."""
+        return f"{self.path} ({self.node})"
+
+
+def load_parameter_file(path: str | Path) -> ParameterFile:
+    """The robot and the node's keys of a parameter file, from one reading of it (see :class:`ParameterFile`)."""
     node, values = read_parameter_file(path)
-    settings = {key: tuple(values[key]) if isinstance(values[key], list) else values[key]
-                for key in FILE_SETTINGS if key in values}
-    return robot_params_from_mapping(values, f"{path} ({node})"), settings
+    source = f"{path} ({node})"
+    robot = robot_params_from_mapping(values, source)
+    return ParameterFile(str(path), node, robot, check_node_values(values, source))
 
 
 def load_robot_params(path: str | Path) -> RobotParams:
