@@ -49,7 +49,8 @@ def check_noise_options(args: argparse.Namespace) -> None:
 def add_solver_option(parser: argparse.ArgumentParser, help: str | None = None) -> None:
     """``--solver``, one of the solvers (default: the parameter file's ``solver``, else the default solver)."""
     parser.add_argument("--solver", default=None, choices=SOLVERS,
-                        help=help or f"equilibrium solver (default: the parameter file's solver, else {DEFAULT_SOLVER})")
+                        help=help or f"equilibrium solver (default: the parameter file's solver, else "
+                                     f"{DEFAULT_SOLVER})")
 
 
 def add_gravity_option(parser: argparse.ArgumentParser) -> None:
