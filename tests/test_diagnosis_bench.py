@@ -213,3 +213,31 @@ def test_sweeps_of_a_robot_with_joint_friction_name_the_friction_torque_and_are_
     assert abs(tau - 2e-3) < 4 * std + 1e-6
     assert result.verdict["explained"] is True and result.history["disagree"] is True
     assert result.summary().splitlines()[1].startswith("the repeated inputs disagree")
+
+
+#: Three causes at once on the robot whose file ignores the link mass: the links weigh 3.8 g, load cell 2 reads
+#: 1/0.9 of its tension (gain 0.9) and the tracker is registered 3 deg about y off base_link.
+THREE = "link_mass+tension_gain+measurement_frame"
+THREE_X = np.array([0.0038, 1.0, 0.9, 1.0, 1.0, 0.0, np.radians(3.0), 0.0, 0.0, 0.0, 0.0])
+
+
+def test_three_causes_with_only_force_ratios_seen_are_named_and_explained():
+    """With the link mass ignored every force of the nominal model is a free one: the weights and the gains
+    times one factor give the same shapes, so the gains alone were 'not identifiable' and the selection
+    named tension_bias in their place, leaving 4-6 times the noise unexplained. The factor is fixed by the
+    cells' mean gain: the three are named, the ratios recovered, the scale said to be unknown."""
+    nominal = load_robot_params(NO_GRAVITY)
+    rng = np.random.default_rng(0)
+    data = noisy(*stable_samples(THREE, THREE_X, nominal, 24, rng), rng)
+    result = diagnose(nominal, data, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
+    doc = result.to_json()
+    assert sorted(result.causes) == sorted(THREE.split("+")), result.summary()
+    assert doc["fit"]["explained"] is True and doc["fit_nominal"]["explained"] is False
+    gain, gain_sd = np.array(doc["parameters"]["tension_gain"]), np.array(doc["uncertainty"]["tension_gain"])
+    assert abs(gain.mean() - 1.0) < 1e-12                          # the scale: the file's mean gain
+    truth = THREE_X[1:5] / THREE_X[1:5].mean()                     # what the data fix: the gains' ratios
+    assert np.all(np.abs(gain - truth) < 4 * gain_sd + 1e-4), (gain, truth, gain_sd)
+    mass, mass_sd = doc["parameters"]["link_mass"], doc["uncertainty"]["link_mass"]
+    assert abs(mass - 0.0038 / THREE_X[1:5].mean()) < 4 * mass_sd + 1e-6     # in the same scale
+    assert abs(doc["parameters"]["measurement_frame"][1] - np.radians(3.0)) < np.radians(0.2)
+    assert any("the data fix the forces' ratios only" in w for w in doc["warnings"])

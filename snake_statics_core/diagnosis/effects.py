@@ -32,6 +32,14 @@ every command and the node run with a calibrated parameter file
 (``diagnose --write-config``), so the loop closes by construction. A value
 the parameters refuse (r >= R, holes that cross) is outside the physical
 range: the fit treats it as a misfit and never reports it.
+
+The statics are homogeneous in the forces: every force and torque of the
+model (tensions, weights, the tip load, biases, joint friction) times one
+factor leaves every equilibrium as it was. Where an effect frees the
+tensions' scale (``tension_gain``) and every other force of the model is
+free too or zero (the link mass ignored: ``link_mass`` 0 in the file), the
+data see force ratios only: :meth:`Effect.force_scale` names that
+direction, and the fit fixes it (:mod:`.fit`).
 """
 
 from __future__ import annotations
@@ -50,8 +58,13 @@ from ..model.kinematics import chain_frames
 from ..model.loads import Load, batch_inputs
 from ..model.measured import tips_as_measured
 
-__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "combine",
+__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "FORCES", "register", "EffectModel", "Effect", "effect", "combine",
            "expand_effects", "ModelInputs", "apply_effect", "predict"]
+
+#: The robot's forces and torques besides the cables' tensions (its fields; the weights only with gravity): with
+#: the tensions, what the statics' scale symmetry multiplies.
+FORCES = ("link_mass", "tip_mass", "tension_bias", "tip_force", "tip_moment", "joint_friction")
+_WEIGHTS = ("link_mass", "tip_mass")
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -128,6 +141,25 @@ class Effect:
         """The robot parameters with x applied (ParameterError where x is physically invalid)."""
         return params.replace(**self.changes(x, params)) if self.parts else params
 
+    def force_scale(self, params: RobotParams, gravity: bool = True
+                    ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]] | None:
+        """The statics' scale symmetry in x, where the data cannot see it: (scaled, anchor) masks of x, the
+        parameters multiplied with every force (a common factor on them leaves every equilibrium unchanged)
+        and those that set the tensions' scale (the load cells' gains, whose mean fixes the factor). None
+        where some force of the model is neither free nor zero (it fixes the scale), or no part frees the
+        tensions' scale."""
+        if not any(part.model.tension_scale for part in self.parts):
+            return None
+        free = {part.key for part in self.parts if part.model.force_scaled}
+        for key in FORCES:
+            if key in free or (key in _WEIGHTS and not gravity):
+                continue
+            if np.any(np.asarray(getattr(params, key), dtype=float) != 0.0):
+                return None
+        scaled = np.concatenate([np.full(part.size, part.model.force_scaled) for part in self.parts])
+        anchor = np.concatenate([np.full(part.size, part.model.tension_scale) for part in self.parts])
+        return scaled, anchor
+
 
 @dataclass(frozen=True)
 class ModelInputs:
@@ -154,6 +186,10 @@ class EffectModel:
     scalar = True                         #: reported as a number (else a list)
     #: whether the (lower, upper) bound is a physical limit (a mass >= 0, r < R) or the edge of the search
     physical = (False, False)
+    #: whether its parameters are forces, torques or masses (a factor on every force multiplies them too)
+    force_scaled = False
+    #: whether its parameters set the tensions' scale (then only force ratios may be seen: Effect.force_scale)
+    tension_scale = False
 
     def parameters(self, params: RobotParams) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray]:
         """(labels, lower, upper, scale) of the parameter vector."""
@@ -189,6 +225,7 @@ def _grams(key: str, x: FloatArray, std: FloatArray) -> str:
 class LinkMass(EffectModel):
     name, key, unit = "link_mass", "link_mass", "kg"
     physical = (True, False)
+    force_scaled = True
 
     def parameters(self, params):
         top = max(0.05, 10.0 * params.link_mass)
@@ -202,6 +239,7 @@ class LinkMass(EffectModel):
 class TipPayload(EffectModel):
     name, key, unit = "tip_payload", "tip_mass", "kg"
     physical = (True, False)
+    force_scaled = True
 
     def parameters(self, params):
         return ("tip_mass",), np.array([0.0]), np.array([max(0.5, 10.0 * params.tip_mass)]), np.array([5e-3])
@@ -226,6 +264,7 @@ class BaseTilt(EffectModel):
 @register
 class TensionBias(EffectModel):
     name, key, unit, scalar = "tension_bias", "tension_bias", "N", False
+    force_scaled = True
 
     def parameters(self, params):
         nc, b = params.n_cables, np.asarray(params.tension_bias)
@@ -254,6 +293,7 @@ class TensionGain(EffectModel):
     load cells' calibration."""
 
     name, key, unit, scalar = "tension_gain", "tension_gain", "-", False
+    force_scaled = tension_scale = True
 
     def parameters(self, params):
         nc, g = params.n_cables, np.asarray(params.tension_gain)
@@ -375,6 +415,7 @@ class JointFriction(EffectModel):
 
     name, key, unit = "joint_friction", "joint_friction", "N m"
     physical = (True, False)
+    force_scaled = True
 
     def parameters(self, params):
         return ("joint_friction",), np.array([0.0]), np.array([max(0.05, 10.0 * params.joint_friction)]), \

@@ -15,7 +15,12 @@ BIC                sum_c n_c ln(RSS_c / n_c) + k ln(n)                 -
 
 Weights are 1/sigma^2 per channel, sigma given or estimated from the
 residuals (iteratively reweighted); parameter uncertainties come from the
-Jacobian (weak directions show up as large standard deviations). Gaussian
+Jacobian (weak directions show up as large standard deviations). Where the
+data see force ratios only (:meth:`~.effects.Effect.force_scale`: the
+tensions' scale free and every other force free or zero), the common factor
+is fixed by the load cells' mean gain, held at the file's: x is scaled onto
+that constraint after every round, the covariance is that of the
+constrained fit, and k counts one parameter less. Gaussian
 likelihood with a variance per channel: profiling the variances gives
 -2 ln L = sum_c n_c ln(RSS_c / n_c) + const, hence the BIC above.
 """
@@ -27,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
+from scipy.linalg import null_space
 from scipy.optimize import least_squares
 
 from ..analysis.least_squares import least_squares_covariance
@@ -60,11 +66,19 @@ class Fit:
     tips: FloatArray = field(repr=False)
     at_bound: tuple[str, ...] = ()      #: parameters the fit pushed onto a bound of their range
     model: RobotParams | None = field(default=None, repr=False)   #: the robot with x applied (None: invalid)
+    #: parameters known only up to the common factor of every force (the data see force ratios only), given
+    #: with the load cells' mean gain at the file's (empty: none)
+    force_scaled: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
         """The effect's name: ``none``, one effect, or several joined by '+'."""
         return self.effect.name
+
+    @property
+    def n_parameters(self) -> int:
+        """The parameters the data fit: x's, less the one common factor where only force ratios are seen."""
+        return self.x.size - (1 if self.force_scaled else 0)
 
 
 def residual_blocks(data: MeasuredSet, theta: FloatArray, tips: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -110,6 +124,8 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
     s_th = sigma_theta if sigma_theta else math.radians(0.5)
     warm = [theta0]
     penalty = 1e3
+    gauge = eff.force_scale(params, gravity)
+    k = eff.size - (1 if gauge else 0)
 
     def model(x: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
         try:
@@ -145,6 +161,8 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
         sol = least_squares(weighted, x, jac=jacobian, bounds=(eff.lower, eff.upper), x_scale=eff.scale,
                             method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=60)
         x, message, converged, active = sol.x, sol.message, sol.status > 0, sol.active_mask
+        if gauge:
+            x = _on_gauge(x, eff, gauge)
         theta, tips, ok = model(x)
         warm[0] = theta if ok else theta0
         r_tip, r_th = residual_blocks(data, theta, tips)
@@ -158,9 +176,14 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
     r_tip, r_th = residual_blocks(data, theta, tips)
     rss = (float(r_tip @ r_tip), float(r_th @ r_th))
     J = jacobian(x)
-    dof = max(n_tip + n_theta - eff.size, 1)
+    dof = max(n_tip + n_theta - k, 1)
     chi2 = float(np.sum(weighted(x) ** 2)) / dof
-    cov = least_squares_covariance(J, rcond=1e-9, tiny=1e-100) * chi2   # an unseen direction: huge variance
+    if gauge:                                   # the covariance on the constraint: directions keeping the mean gain
+        basis = null_space(gauge[1][None, :].astype(float))
+        cov = basis @ least_squares_covariance(J @ basis, rcond=1e-9, tiny=1e-100) @ basis.T * chi2
+        active = np.zeros(eff.size, dtype=int)   # (trf's, before x was scaled onto the constraint)
+    else:
+        cov = least_squares_covariance(J, rcond=1e-9, tiny=1e-100) * chi2   # an unseen direction: huge variance
     std = np.sqrt(np.abs(np.diag(cov)))
     # a bound the optimum presses on: within a step of it, or trf's active set
     near = (x - eff.lower <= 1e-3 * eff.scale) | (eff.upper - x <= 1e-3 * eff.scale)
@@ -170,9 +193,18 @@ def fit_effect(eff: Effect, params: RobotParams, data: MeasuredSet, *, sigma_tip
     except ParameterError:
         fitted = None
     return Fit(eff, x, std, cov, rss[0], rss[1], n_tip, n_theta,
-               bic(rss, (n_tip, n_theta), eff.size) if ok else math.inf, ok and converged,
+               bic(rss, (n_tip, n_theta), k) if ok else math.inf, ok and converged,
                str(message) if ok else "no equilibrium, or parameters outside the physical range",
-               theta, tips, at_bound, fitted)
+               theta, tips, at_bound, fitted,
+               tuple(label for label, on in zip(eff.labels, gauge[0]) if on) if gauge else ())
+
+
+def _on_gauge(x: FloatArray, eff: Effect, gauge: tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]) -> FloatArray:
+    """x with every force-scaled parameter times the factor that brings the mean gain back to the file's (the
+    same equilibria: the statics' scale symmetry), within the bounds."""
+    scaled, anchor = gauge
+    factor = float(np.mean(eff.nominal[anchor])) / float(np.mean(x[anchor]))
+    return np.clip(np.where(scaled, x * factor, x), eff.lower, eff.upper)
 
 
 def folds(n: int, k: int, seed: int, groups: npt.NDArray[np.intp] | None = None) -> list[npt.NDArray[np.intp]]:

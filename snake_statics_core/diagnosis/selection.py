@@ -301,7 +301,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         pairs += [(best.name, f.name) for f in ranked[1:] if f.bic - best.bic < ambiguity]
         steps.append({"added": best.name, "bic": best.bic, "held_out_score": score(errors), **first_test})
         while checkable and len(fit.effect.causes) < max_causes:     # one point: one cause at most
-            if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
+            if verdict(fit, sigma_tip, sigma_theta, fit.n_parameters)["explained"]:
                 break                                           # explained by the noise: nothing more to name
             chosen = list(fit.effect.parts)
             bar.expect(len(candidates) - len(chosen) + len(parts))
@@ -341,6 +341,11 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     named = set(fit.effect.causes)
     unidentified = tuple(n for n in unidentified if n not in named)
     refused = {n: why for n, why in refused.items() if n not in named}
+    if fit.force_scaled:
+        warnings += (f"the data fix the forces' ratios only (every force times one factor leaves each shape as it "
+                     f"is, and no force of the nominal model fixes the factor): "
+                     f"{', '.join(fit.force_scaled)} are given with the load cells' mean gain at the file's; weigh "
+                     f"a link, or hang a known mass on the tip, to fix the scale",)
     if unidentified:
         warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
                      f"size): {', '.join(unidentified)}; not named as a cause",)
@@ -348,7 +353,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     held.update({f"extended_{k}": v for k, v in errors.items()})
     first = fit.effect.causes[0] if fit.effect.causes else None
     close = tuple(o for c, o in pairs if c == first)
-    final = verdict(fit, sigma_tip, sigma_theta, fit.x.size)
+    final = verdict(fit, sigma_tip, sigma_theta, fit.n_parameters)
     if final["explained"] is not None and "repeats" in source.values():    # the noise the verdict is against
         final["noise"] = "measured by the repeats" if set(source.values()) == {"repeats"} else \
             ", ".join(f"{k}: {v}" for k, v in source.items())
@@ -357,7 +362,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         skip = set(unidentified) | set(refused)
         partial = min((f for f in fits if f.name not in skip), key=lambda f: f.bic, default=None)
         if partial is not None:
-            best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.x.size)["chi2"]))
+            best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.n_parameters)["chi2"]))
     result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(advice(c, o) for c, o in pairs),
                        s_tip, s_th, "residuals" in source.values(), held, len(parts), params, data,
                        warnings, unidentified, given_tip, given_theta, tuple(steps), tuple(pairs),

@@ -72,7 +72,7 @@ def likelihood_ratio(new: Fit, old: Fit, sigma_tip: float | None, sigma_theta: f
     would give.
     """
     from scipy.stats import chi2 as chi2_dist
-    k = max(new.x.size - old.x.size, 1)
+    k = max(new.n_parameters - old.n_parameters, 1)
     given = (sigma_tip or not new.n_tip) and (sigma_theta or not new.n_theta)
     if given:
         stat = ((old.rss_tip - new.rss_tip) / sigma_tip ** 2 if new.n_tip else 0.0) + \
@@ -271,7 +271,7 @@ def outliers(fit: Fit, data: MeasuredSet, sigma_tip: float | None, sigma_theta: 
     m_tip, m_theta = np.isfinite(r_tip), np.isfinite(r_theta)
     sq_tip = np.where(m_tip, r_tip, 0.0) ** 2
     sq_theta = np.where(m_theta, r_theta, 0.0) ** 2
-    k = fit.x.size
+    k = fit.n_parameters
     total = m_tip.sum() + m_theta.sum()
 
     def variance(sq: FloatArray, mask: npt.NDArray[np.bool_], sigma: float | None) -> FloatArray:
