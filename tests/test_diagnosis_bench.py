@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from snake_statics_core.diagnosis import diagnose
 from snake_statics_core.diagnosis.statistics import identifiable
@@ -241,3 +242,34 @@ def test_three_causes_with_only_force_ratios_seen_are_named_and_explained():
     assert abs(mass - 0.0038 / THREE_X[1:5].mean()) < 4 * mass_sd + 1e-6     # in the same scale
     assert abs(doc["parameters"]["measurement_frame"][1] - np.radians(3.0)) < np.radians(0.2)
     assert any("the data fix the forces' ratios only" in w for w in doc["warnings"])
+
+
+#: A load cell's bias for its gain: on the 12-link robot a 6 g tip payload, load cell 2 reading 0.25 N high
+#: (tension_bias -0.25 N) and the tracker 3 deg about y. Seed 1: alone, the cells' gains fit better than their
+#: biases, and forward selection picked them first.
+TWIN = "tip_payload+tension_bias+measurement_frame"
+TWIN_X = np.array([0.006, 0.0, -0.25, 0.0, 0.0, 0.0, np.radians(3.0), 0.0, 0.0, 0.0, 0.0])
+
+
+def twin_data(seed: int = 1, n: int = 24) -> MeasuredSet:
+    robot = load_robot_params(config("experiment_12link"))
+    rng = np.random.default_rng(seed)
+    return noisy(*stable_samples(TWIN, TWIN_X, robot, n, rng), rng)
+
+
+def test_a_cause_picked_for_its_near_twin_gives_way_once_the_others_are_chosen():
+    """Forward selection kept its first pick, tension_gain, added the tracker and the payload and ended 5 times
+    the noise unexplained; re-tested against the candidates in its place once the other two were chosen, the
+    gain gives way to the bias: the right three, explained, the bias recovered."""
+    robot = load_robot_params(config("experiment_12link"))
+    result = diagnose(robot, twin_data(), sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE, seed=1)
+    doc = result.to_json()
+    assert sorted(result.causes) == sorted(TWIN.split("+")), result.summary()
+    assert doc["fit"]["explained"] is True and doc["fit_nominal"]["explained"] is False
+    assert [st["added"] for st in doc["selection"] if "added" in st][0] == "tension_gain"
+    swap = [st for st in doc["selection"] if "replaced" in st]
+    assert [(st["replaced"], st["by"]) for st in swap] == [("tension_gain", "tension_bias")]
+    assert swap[0]["significant"] is True and swap[0]["likelihood_ratio"] > swap[0]["threshold"]
+    bias, sd = np.array(doc["parameters"]["tension_bias"]), np.array(doc["uncertainty"]["tension_bias"])
+    assert abs((bias[1] - bias[3]) - (-0.25)) < 4 * np.hypot(sd[1], sd[3]) + 1e-3    # what the data pin down
+    assert doc["parameters"]["tip_mass"] == pytest.approx(0.006, abs=4 * doc["uncertainty"]["tip_mass"] + 2e-4)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from snake_statics_core.cli.parser import main
 
 from .conftest import ROOT, config
@@ -34,3 +36,29 @@ def test_diagnose_parallel_options_are_checked(tmp_path, capsys):
     assert main([*base, "--jobs", "2", "--scheduler", "tcp://127.0.0.1:1"]) == 1
     assert "--jobs is for the local cluster" in capsys.readouterr().err
     assert not (tmp_path / "d.json").exists()
+
+
+def test_a_replacement_step_on_two_processes_writes_the_json_of_one_job_bit_for_bit(tmp_path):
+    """The re-test of a chosen cause against the candidates in its place runs its fits through the same
+    runner: with a load cell's gain picked for its bias and then replaced, two jobs write one job's JSON."""
+    import json
+    from .test_diagnosis import THETA_NOISE, TIP_NOISE
+    from .test_diagnosis_bench import twin_data
+    data = twin_data()
+    rows = ["tension_1,tension_2,tension_3,tension_4,qx,qy,qz,qw,tip_x,tip_y,tip_z,"
+            + ",".join(f"theta_{k + 1}" for k in range(data.thetas.shape[1]))]
+    rows += [",".join(repr(float(v)) for v in np.concatenate([data.tensions[i], data.orientations[i], data.tips[i],
+                                                             data.thetas[i]])) for i in range(len(data))]
+    csv = tmp_path / "twin.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    one = ["diagnose", str(csv), "--config", str(config("experiment_12link")), "--tip-sigma", repr(TIP_NOISE),
+           "--theta-sigma", repr(THETA_NOISE), "--seed", "1", "--effects", "tip_payload", "tension_bias",
+           "tension_gain", "measurement_frame", "--json"]
+    code, out_one, err = finish(command(*one, str(tmp_path / "one.json")))
+    assert code == 0, err
+    code, out_two, err = finish(command(*one, str(tmp_path / "two.json"), "--jobs", "2"))
+    assert code == 0 and err == "", err
+    assert (tmp_path / "two.json").read_bytes() == (tmp_path / "one.json").read_bytes()
+    assert out_two == out_one
+    steps = json.loads((tmp_path / "one.json").read_text())["selection"]
+    assert [(st["replaced"], st["by"]) for st in steps if "replaced" in st] == [("tension_gain", "tension_bias")]

@@ -8,8 +8,10 @@
    no better than ten times their typical size are never named
    (:mod:`.statistics`).
 4. More causes: forward selection (the same three tests) until the given
-   noise explains the data, then backward checks; pairs the data cannot
-   separate are reported with what to measure.
+   noise explains the data; after each addition every cause chosen before
+   is tested again against the candidates in its place (a near-twin picked
+   while the others were missing gives way to the right one); then backward
+   checks; pairs the data cannot separate are reported with what to measure.
 5. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
 
 The outcome, :class:`Diagnosis`, holds every result the report reads
@@ -285,6 +287,45 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     def usable(f: Fit) -> bool:
         return f.converged and not f.at_bound and identifiable(f)
 
+    def retest(fit: Fit, errors: dict[str, float], steps: list[dict[str, object]],
+               pairs: list[tuple[str, str]]) -> tuple[Fit, dict[str, float]]:
+        """Each cause chosen before the newest, against every candidate not chosen in its place, the other
+        causes kept: a cause picked when the others were missing may be the near-twin of the right one (a
+        load cell's bias for its gain). The best replacement takes the place if it passes the forward step's
+        three tests: its joint fit lowers the BIC by more than ``ambiguity``, it passes the likelihood-ratio
+        test against the model without that place (corrected for every replacement tried), and the held-out
+        error drops; again, the replacement then fixed, until none does (the BIC falls every time: it ends).
+        ``steps`` and ``pairs`` are extended in place."""
+        placed = fit.effect.causes[-1]                  # chosen against every alternative in its place already
+        while True:
+            chosen = list(fit.effect.parts)
+            others = [e for e in candidates if e.name not in fit.effect.causes]
+            swaps = [(i, e) for i, c in enumerate(chosen) if c.name != placed for e in others]
+            if not swaps:
+                return fit, errors
+            bar.expect(len(swaps))
+            trials = list(zip(swaps, joint_fits([chosen[:i] + [e] + chosen[i + 1:] for i, e in swaps], fit)))
+            better = [(i, e, f) for (i, e), f in trials if usable(f) and f.bic < fit.bic - ambiguity]
+            if not better:
+                return fit, errors
+            i, e, cand = min(better, key=lambda item: item[2].bic)
+            bar.expect(1)
+            without = joint_fits([chosen[:i] + chosen[i + 1:]], fit)[0]
+            test = likelihood_ratio(cand, without, sigma_tip, sigma_theta, len(swaps))
+            if not (without.converged and test["significant"]):
+                return fit, errors
+            bar.expect(len(parts))
+            cand_errors = held_out_errors(cand.effect)
+            if not score(cand_errors) < score(errors):
+                return fit, errors                          # no held-out gain: the cause chosen stays
+            replaced = chosen[i].name
+            pairs[:] = [pr for pr in pairs if pr[0] != replaced]
+            pairs += [(e.name, o.name) for (j, o), f in trials
+                      if j == i and o is not e and usable(f) and f.bic - cand.bic < ambiguity]
+            steps.append({"replaced": replaced, "by": e.name, "bic": cand.bic, "held_out_score": score(cand_errors),
+                          **test})
+            fit, errors, placed = cand, cand_errors, e.name
+
     nominal_errors = held_out_errors(baseline.effect)
     best_errors = nominal_errors if best is baseline else held_out_errors(best.effect)
     first_test = likelihood_ratio(best, baseline, sigma_tip, sigma_theta, len(ranked))
@@ -323,6 +364,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
                       if f is not cand and f.bic - cand.bic < ambiguity]
             fit, errors = cand, cand_errors
             steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors), **test})
+            fit, errors = retest(fit, errors, steps, pairs)
         # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
         while len(fit.effect.causes) > 1:
             chosen = list(fit.effect.parts)
