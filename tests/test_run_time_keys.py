@@ -222,3 +222,30 @@ def test_flags_are_checked_and_named_over_a_good_file(capsys, tmp_path, experime
     assert code == 1 and err.startswith("error: --max-orientation-age: ") and err.count("\n") == 1
     code, _, err = run(capsys, "replay", rec, "--config", cfg, "--out", str(tmp_path / "o"), "--base-frame", "1x")
     assert code == 1 and err.startswith("error: --base-frame must be a frame name")
+
+
+@pytest.mark.parametrize("key, value", [
+    ("solver", "foo"), ("tolerance", "-1.0"), ("max_orientation_age", "1"), ("tip_mass", "0"),
+    ("tension_gain", "[1, 1, 1, 1]"), ("use_sim_time", "5"),
+])
+def test_a_file_the_node_refuses_every_command_refuses(capsys, tmp_path, experiment_robot, key, value):
+    """The node (as a process) and the command line read the same file alike: the node stops with one error
+    line naming the key, and so does every command (an integer for a double: rclpy refuses its type)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    pytest.importorskip("rclpy")
+    from .ros_harness import next_domain_id
+
+    cfg = robot_file(tmp_path / "robot.yaml", **{key: value})
+    node = subprocess.run([str(Path(sys.executable).parent / "snake_statics_node"), "--ros-args", "--params-file",
+                           cfg], env=dict(os.environ, ROS_DOMAIN_ID=str(next_domain_id())), capture_output=True,
+                          text=True, timeout=60)
+    assert node.returncode == 1 and node.stderr.startswith("error: ") and key in node.stderr, node.stderr
+    for argv in (["solve", "--config", cfg, "--tensions", TENSIONS],
+                 ["replay", recording(tmp_path / "rec", experiment_robot), "--config", cfg, "--out",
+                  str(tmp_path / "out")]):
+        code, _, err = run(capsys, *argv)
+        assert code == 1 and err.startswith(f"error: {cfg} (/**): {key} ") and err.count("\n") == 1, err

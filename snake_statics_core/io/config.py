@@ -20,7 +20,7 @@ import yaml
 from ..errors import DataFormatError, ParameterError
 from ..model.params import MAX_LINKS, RobotParams
 from .parameters import (LIST_KINDS, LIST_PARAMETERS, NODE_PARAMETER_NAMES, PARAMETERS, REQUIRED,
-                         ROBOT_PARAMETER_NAMES, ROS_PARAMETERS, empty_list_message)
+                         ROBOT_PARAMETER_NAMES, empty_list_message)
 
 __all__ = ["NODE_WILDCARD", "DEFAULT_NODE_NAME", "ROBOT_PARAMETER_NAMES", "NODE_PARAMETER_NAMES", "LIST_PARAMETERS", "MAX_LINKS", "load_robot_params",
            "robot_params_from_mapping", "read_parameter_file", "read_parameter_document", "parameter_text_values",
@@ -171,27 +171,31 @@ def _of_type(value: Any, kind: type) -> bool:
     return isinstance(value, kind) and (kind is bool or not isinstance(value, bool))
 
 
+#: rclpy's own keys of a parameter file and their kinds (``qos_overrides``, a mapping of QoS settings, is the
+#: node's to read).
+_ROS_KINDS = {"use_sim_time": "bool"}
+
+
 def check_node_values(values: Mapping[str, Any], source: str) -> dict[str, Any]:
-    """The node's keys (run-time, node-only and URDF) that ``values`` give, each checked as the node's
-    declaration checks it: of its kind (:data:`_KINDS`) and within its range; lists as tuples. rclpy's own keys
-    (``use_sim_time``, ``qos_overrides``) are passed on as given. Errors name ``source`` and the key (an empty
-    list is :func:`robot_params_from_mapping`'s error, for every key)."""
+    """Every key of ``values`` checked as the node's declaration checks it: of its kind (:data:`_KINDS`; the
+    robot's keys too, and rclpy's ``use_sim_time``) and within its declared range; returned are the node's keys
+    (run-time, node-only, URDF and rclpy's), lists as tuples. Errors name ``source`` and the key (an unknown key
+    or an empty list is :func:`robot_params_from_mapping`'s error, for every key)."""
     out: dict[str, Any] = {}
     for name, value in values.items():
-        if name in ROS_PARAMETERS:
+        spec = PARAMETERS.get(name)
+        kind_name = spec.kind if spec is not None else _ROS_KINDS.get(name)
+        if kind_name is not None:
+            kind, what = _KINDS[kind_name]
+            items = value if kind_name in LIST_KINDS and isinstance(value, list) else None
+            if not (all(_of_type(v, kind) for v in items) if items is not None else
+                    kind_name not in LIST_KINDS and _of_type(value, kind)):
+                raise DataFormatError(f"{source}: {name} must be {what}, as the node declares it, got {value!r}")
+            if spec is not None and spec.low is not None and not spec.low <= value <= spec.high:   # (rclpy's too)
+                raise DataFormatError(f"{source}: {name} must be from {spec.low:g} to {spec.high:g}, got {value!r}")
+            value = tuple(items) if items is not None else value
+        if name in NODE_PARAMETER_NAMES:
             out[name] = value
-            continue
-        if name not in NODE_PARAMETER_NAMES:
-            continue
-        spec = PARAMETERS[name]
-        kind, what = _KINDS[spec.kind]
-        items = value if spec.kind in LIST_KINDS and isinstance(value, list) else None
-        if not (all(_of_type(v, kind) for v in items) if items is not None else
-                spec.kind not in LIST_KINDS and _of_type(value, kind)):
-            raise DataFormatError(f"{source}: {name} must be {what}, as the node declares it, got {value!r}")
-        if spec.low is not None and not spec.low <= value <= spec.high:      # the declared range (rclpy's too)
-            raise DataFormatError(f"{source}: {name} must be from {spec.low:g} to {spec.high:g}, got {value!r}")
-        out[name] = tuple(items) if items is not None else value
     return out
 
 
