@@ -56,8 +56,10 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--base-frame", default=None,
                     help="frame of every output, after the parameter file's frame_prefix (default: the file's "
                          "base_frame, else base_link)")
-    add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages",
-                      "[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages")
+    add_noise_options(rp, "[m] noise of measured_tip_pose coordinates: estimated_tip_wrench from those messages "
+                          "(default: the parameter file's measured_tip_sigma)",
+                      "[rad] noise of measured_joint_states angles: estimated_tip_wrench from those messages "
+                      "(default: the parameter file's measured_theta_sigma)")
     rp.add_argument("--tension-stddev", type=number, default=None,
                     help=f"[N] per-cable tension noise propagated into tip_pose_with_covariance (default: the "
                          f"parameter file's tension_stddev, else {default('tension_stddev'):g}, the node's)")
