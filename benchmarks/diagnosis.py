@@ -11,7 +11,9 @@ seeds of three causes at once on the robot whose file ignores the link mass
 (the links 3.8 g, load cell 2 at gain 0.9, the tracker 3 deg about y; the
 tests' ``THREE``) and of a load cell's bias mistaken for its gain (a 6 g tip
 payload, cell 2 0.25 N high, the tracker 3 deg about y; ``TWIN``), the noise
-given: how often the right three are named, and the time of each diagnosis.
+given: how often the right three are named, and the time of each diagnosis
+(its CPU time beside the wall time: run it with OMP_NUM_THREADS=1, the CPU
+time is then that of one thread, whatever else the machine runs).
 """
 
 from __future__ import annotations
@@ -72,21 +74,23 @@ def three_causes(seeds: int, samples: int) -> int:
         nominal = load_robot_params(config(robot))
         right = sorted(name.split("+"))
         print(f"{name} on {robot}: {samples} samples, every candidate, the noise given")
-        named, explained, seconds = 0, 0, []
+        named, explained, seconds, cpu = 0, 0, [], []
         for seed in range(seeds):
             rng = np.random.default_rng(seed)
             data = noisy(*stable_samples(name, x, nominal, samples, rng), rng)
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             result = diagnose(nominal, data, seed=1, sigma_tip=TIP_NOISE, sigma_theta=THETA_NOISE)
             seconds.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
             named += sorted(result.causes) == right
             explained += result.verdict.get("explained") is True
             steps = ", ".join(f"+{st['added']}" if "added" in st else f"{st['replaced']}->{st['by']}"
                               if "replaced" in st else f"-{st['removed']}" for st in result.steps)
             print(f"  seed {seed:2d} named {result.cause:<45} explained {result.verdict.get('explained')!s:<5} "
-                  f"{seconds[-1]:6.1f} s  ({steps})", flush=True)
-        print(f"the right three named in {named} of {seeds} seeds, explained in {explained}; "
-              f"{statistics.median(seconds):.1f} s median, {max(seconds):.1f} s at most per diagnosis")
+                  f"{seconds[-1]:6.1f} s ({cpu[-1]:5.1f} s CPU)  ({steps})", flush=True)
+        print(f"the right three named in {named} of {seeds} seeds, explained in {explained}; per diagnosis "
+              f"{statistics.median(cpu):.1f} s CPU median, {max(cpu):.1f} s at most ({statistics.median(seconds):.1f} s "
+              f"wall median)")
     return 0
 
 
