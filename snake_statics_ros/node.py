@@ -50,7 +50,7 @@ from visualization_msgs.msg import MarkerArray
 from snake_statics_core.errors import CommandRejection, InputError, Rejection, SnakeStaticsError
 from snake_statics_core.app.command import COMMAND_COUNTS, CommandSettings, TensionCommander
 from snake_statics_core.app.estimates import Estimate, RowEstimate
-from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, check_frame_name
+from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, output_frame
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
 from snake_statics_core.io.cdr import OutputEncoder
@@ -120,10 +120,7 @@ class RuntimeConfig(EstimatorSettings):
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "command_tension_range", self.command_settings().tension_range)
-        check_frame_name(self.base_frame)
-        if not isinstance(self.frame_prefix, str):
-            raise InputError(f"frame_prefix must be a string, got {self.frame_prefix!r}")
-        check_frame_name(self.output_frame, "frame_prefix + base_frame")
+        output_frame(self.base_frame, self.frame_prefix)     # the command line's rule too
         for name in ("marker_rate", "compliance_rate"):
             value = getattr(self, name)
             if isinstance(value, bool) or not (math.isfinite(value) and value >= 0.0):
@@ -326,6 +323,10 @@ class _EstimatorNode:
         overrides = getattr(self, "_parameter_overrides", {})
         for name in DERIVED:
             if name in overrides:
+                given = overrides[name].type_
+                if given not in (_TYPES[PARAMETERS[name].kind], Parameter.Type.NOT_SET):   # as rclpy's declare would
+                    raise SnakeStaticsError(f"robot parameter of the wrong type: {name} must be "
+                                            f"{PARAMETERS[name].kind}, given {given.name.lower()}")
                 value = overrides[name].value
                 values[name] = list(value) if name in LIST_PARAMETERS and value is not None else value
         robot = robot_params_from_mapping(values, f"node '{self.get_name()}' parameters")

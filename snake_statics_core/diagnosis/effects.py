@@ -34,6 +34,14 @@ every command and the node run with a calibrated parameter file
 (``diagnose --write-config``), so the loop closes by construction. A value
 the parameters refuse (r >= R, holes that cross) is outside the physical
 range: the fit treats it as a misfit and never reports it.
+
+The statics are homogeneous in the forces: every force and torque of the
+model (tensions, weights, the tip load, biases, joint friction) times one
+factor leaves every equilibrium as it was. Where an effect frees the
+tensions' scale (``tension_gain``) and every other force of the model is
+free too or zero (the link mass ignored: ``link_mass`` 0 in the file), the
+data see force ratios only: :meth:`Effect.force_scale` names that
+direction, and the fit fixes it (:mod:`.fit`).
 """
 
 from __future__ import annotations
@@ -47,13 +55,18 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..model.params import RobotParams
-from ..solvers import BatchSolveResult, SolverOptions, solve_sequence
+from ..solvers import DEFAULT_OPTIONS, BatchSolveResult, SolverOptions, solve_sequence
 from ..model.kinematics import chain_frames
 from ..model.loads import Load, batch_inputs
 from ..model.measured import tips_as_measured
 
-__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "register", "EffectModel", "Effect", "effect", "combine",
+__all__ = ["EFFECTS", "REGISTRY", "GEOMETRY", "FORCES", "register", "EffectModel", "Effect", "effect", "combine",
            "expand_effects", "ModelInputs", "apply_effect", "predict"]
+
+#: The robot's forces and torques besides the cables' tensions (its fields; the weights only with gravity): with
+#: the tensions, what the statics' scale symmetry multiplies.
+FORCES = ("link_mass", "tip_mass", "tension_bias", "tip_force", "tip_moment", "joint_friction")
+_WEIGHTS = ("link_mass", "tip_mass")
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -130,6 +143,26 @@ class Effect:
         """The robot parameters with x applied (ParameterError where x is physically invalid)."""
         return params.replace(**self.changes(x, params)) if self.parts else params
 
+    def force_scale(self, params: RobotParams, gravity: bool = True
+                    ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]] | None:
+        """The statics' scale symmetry in x, where the data cannot see it: (scaled, anchor) masks of x, the
+        parameters multiplied with every force (a common factor on them leaves every equilibrium unchanged)
+        and those that set the tensions' scale (the load cells' gains, whose mean fixes the factor). None
+        where some force of the model is neither free nor zero (it fixes the scale), or no part frees the
+        tensions' scale."""
+        if not any(part.model.tension_scale for part in self.parts):
+            return None
+        free = {part.key for part in self.parts if part.model.force_scaled}
+        for key in FORCES:
+            if key in free or (key in _WEIGHTS and not gravity):
+                continue
+            value = params.link_masses if key == "link_mass" else getattr(params, key)   # (one mass or one a link)
+            if np.any(np.asarray(value, dtype=float) != 0.0):
+                return None
+        scaled = np.concatenate([np.full(part.size, part.model.force_scaled) for part in self.parts])
+        anchor = np.concatenate([np.full(part.size, part.model.tension_scale) for part in self.parts])
+        return scaled, anchor
+
 
 @dataclass(frozen=True)
 class ModelInputs:
@@ -156,6 +189,10 @@ class EffectModel:
     scalar = True                         #: reported as a number (else a list)
     #: whether the (lower, upper) bound is a physical limit (a mass >= 0, r < R) or the edge of the search
     physical = (False, False)
+    #: whether its parameters are forces, torques or masses (a factor on every force multiplies them too)
+    force_scaled = False
+    #: whether its parameters set the tensions' scale (then only force ratios may be seen: Effect.force_scale)
+    tension_scale = False
 
     def parameters(self, params: RobotParams) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray]:
         """(labels, lower, upper, scale) of the parameter vector."""
@@ -194,6 +231,7 @@ class LinkMass(EffectModel):
 
     name, key, unit = "link_mass", "link_mass", "kg"
     physical = (True, False)
+    force_scaled = True
 
     def parameters(self, params):
         mean = float(np.mean(params.link_masses))
@@ -216,6 +254,7 @@ class LinkMass(EffectModel):
 class TipPayload(EffectModel):
     name, key, unit = "tip_payload", "tip_mass", "kg"
     physical = (True, False)
+    force_scaled = True
 
     def parameters(self, params):
         return ("tip_mass",), np.array([0.0]), np.array([max(0.5, 10.0 * params.tip_mass)]), np.array([5e-3])
@@ -240,6 +279,7 @@ class BaseTilt(EffectModel):
 @register
 class TensionBias(EffectModel):
     name, key, unit, scalar = "tension_bias", "tension_bias", "N", False
+    force_scaled = True
 
     def parameters(self, params):
         nc, b = params.n_cables, np.asarray(params.tension_bias)
@@ -268,6 +308,7 @@ class TensionGain(EffectModel):
     load cells' calibration."""
 
     name, key, unit, scalar = "tension_gain", "tension_gain", "-", False
+    force_scaled = tension_scale = True
 
     def parameters(self, params):
         nc, g = params.n_cables, np.asarray(params.tension_gain)
@@ -420,6 +461,7 @@ class JointFriction(EffectModel):
 
     name, key, unit = "joint_friction", "joint_friction", "N m"
     physical = (True, False)
+    force_scaled = True
 
     def parameters(self, params):
         return ("joint_friction",), np.array([0.0]), np.array([max(0.05, 10.0 * params.joint_friction)]), \
@@ -507,7 +549,7 @@ def apply_effect(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: F
 
 
 def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatArray, orientations: FloatArray, *,
-            theta0: FloatArray | None = None, solver: str = "newton", gravity: bool = True,
+            theta0: FloatArray | None = None, options: SolverOptions = DEFAULT_OPTIONS, gravity: bool = True,
             stamps: FloatArray | None = None) -> tuple[BatchSolveResult, FloatArray]:
     """Equilibria and tip positions (n, 3) [m] of samples under an effect, the tips in the frame they are
     measured in (the robot's ``frame_rotation``/``frame_translation``; base_link unless calibrated). With
@@ -515,7 +557,6 @@ def predict(eff: Effect, x: npt.ArrayLike, params: RobotParams, tensions: FloatA
     of the ``stamps`` [s] of the one before are the same instant, :func:`~snake_statics_core.solvers.solve_sequence`)."""
     inputs = apply_effect(eff, x, params, tensions, orientations, gravity=gravity)
     repeats = None if stamps is None else np.concatenate([[False], np.diff(np.asarray(stamps, dtype=float)) == 0.0])
-    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, SolverOptions(solver=solver),
-                            theta0=theta0, repeats=repeats)
+    res, _ = solve_sequence(inputs.params, inputs.tensions, inputs.gravity, options, theta0=theta0, repeats=repeats)
     tips = tips_as_measured(inputs.params, chain_frames(inputs.params, res.theta).tip)   # as the tracker sees them
     return res, tips

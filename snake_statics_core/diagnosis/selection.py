@@ -8,8 +8,10 @@
    no better than ten times their typical size are never named
    (:mod:`.statistics`).
 4. More causes: forward selection (the same three tests) until the given
-   noise explains the data, then backward checks; pairs the data cannot
-   separate are reported with what to measure.
+   noise explains the data; after each addition every cause chosen before
+   is tested again against the candidates in its place (a near-twin picked
+   while the others were missing gives way to the right one); then backward
+   checks; pairs the data cannot separate are reported with what to measure.
 5. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
 
 The outcome, :class:`Diagnosis`, holds every result the report reads
@@ -29,6 +31,7 @@ import numpy as np
 from ..errors import InputError
 from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
+from ..solvers import DEFAULT_OPTIONS, SolverOptions
 from .effects import EFFECTS, Effect, combine, effect
 from .fit import Fit, fit_effect, held_out, rmse
 from .fit import folds as make_folds
@@ -113,7 +116,7 @@ class Diagnosis:
 
 def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
              sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
-             seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+             seed: int = 0, options: SolverOptions = DEFAULT_OPTIONS, ambiguity: float = 2.0, gravity: bool = True,
              max_causes: int = 3, keep_outliers: bool = False,
              progress: Callable[[int, int | None], None] | None = None, run_fits: FitRunner = in_turn) -> Diagnosis:
     """:func:`select` on ``data``; then, unless ``keep_outliers``, the samples whose residual under the final
@@ -123,14 +126,14 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     order without stamps): with joint friction they are one history. ``run_fits`` runs the candidate fits of each
     step (the first, every forward step, the backward checks): :func:`in_turn`, or in parallel, with the same
     results."""
-    options = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
-                   solver=solver, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
-                   progress=_Progress(progress), run_fits=run_fits)
+    how = dict(sigma_tip=sigma_tip, sigma_theta=sigma_theta, effects=effects, folds=folds, seed=seed,
+               options=options, ambiguity=ambiguity, gravity=gravity, max_causes=max_causes,
+               progress=_Progress(progress), run_fits=run_fits)
     rows = np.arange(len(data))                # the samples in stamp order: a history (joint friction) runs so
     if data.stamps is not None and np.any(np.diff(data.stamps) < 0):
         rows = np.argsort(data.stamps, kind="stable")
         data = data.subset(rows)
-    first = select(params, data, **options)
+    first = select(params, data, **how)
     if keep_outliers:
         return first
     used_tip = first.sigma_tip if first.noise_source.get("tip") in ("given", "repeats") else None
@@ -141,7 +144,7 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     keep = np.setdiff1d(np.arange(len(data)), [i for i, _, _ in bad])
     found = tuple({"sample": int(rows[i]), "stamp": None if data.stamps is None else float(data.stamps[i]),
                    "chi2": chi2, "dof": dof} for i, chi2, dof in sorted(bad, key=lambda item: rows[item[0]]))
-    second = select(params, data.subset(keep), **options)
+    second = select(params, data.subset(keep), **how)
     if second.verdict.get("explained") is False:        # a misfit the rest shares: systematic, not a bad sample
         note = (f"sample(s) {', '.join(str(o['sample']) for o in found)} stand out, but the rest is not explained "
                 f"without them either: the misfit is systematic, and every sample is kept")
@@ -172,7 +175,7 @@ class _Progress:
 
 def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = None,
            sigma_theta: float | None = None, effects: tuple[str, ...] = EFFECTS[1:], folds: int = 5,
-           seed: int = 0, solver: str = "newton", ambiguity: float = 2.0, gravity: bool = True,
+           seed: int = 0, options: SolverOptions = DEFAULT_OPTIONS, ambiguity: float = 2.0, gravity: bool = True,
            max_causes: int = 3, progress: _Progress | None = None, run_fits: FitRunner = in_turn) -> Diagnosis:
     """Explain what the nominal model gets wrong on ``data`` by effects, or none.
 
@@ -191,6 +194,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     sigma_tip, sigma_theta : measurement noise [m], [rad]; None = estimated.
     effects : candidates (names from :data:`~snake_statics_core.diagnosis.effects.EFFECTS`).
     folds : k of the k-fold cross-validation (at most one sample per fold).
+    options : the solver's options of every solve; gravity : False = the model without the links' gravity.
     ambiguity : BIC difference below which two effects cannot be told apart.
     max_causes : int, default 3.
     run_fits : runs the candidate fits of a step (:data:`FitRunner`; default :func:`in_turn`).
@@ -225,14 +229,14 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         sigma_theta = pure.sigma_theta
     bar = progress if progress is not None else _Progress(None)
     bar.expect(1 + len(candidates) + 2 * min(folds, len(data)))     # the nominal, every candidate, two held-outs
-    baseline = fit_effect(effect("none", params), params, data, solver=solver, gravity=gravity)
+    baseline = fit_effect(effect("none", params), params, data, options=options, gravity=gravity)
     bar.tick()
     if not baseline.converged:
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
     theta0 = baseline.theta
     fits = []
     for f in run_fits([functools.partial(fit_effect, e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-                                         theta0=theta0, solver=solver, gravity=gravity) for e in candidates]):
+                                         theta0=theta0, options=options, gravity=gravity) for e in candidates]):
         fits.append(f)
         bar.tick()
     warnings = design_warnings(data)
@@ -253,7 +257,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
 
     def held_out_errors(eff: Effect) -> dict[str, float]:
         th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 or len(parts) < 2 else   # (one point: none)
-                  held_out(eff, params, data, parts, noise[0], noise[1], theta0, solver, gravity))
+                  held_out(eff, params, data, parts, noise[0], noise[1], theta0, options, gravity))
         bar.tick(len(parts) if eff.size else 0)
         out = {}
         for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
@@ -274,7 +278,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         """The joint fits of these sets of effects, each from ``start``'s angles, as one step (``run_fits``)."""
         out = []
         for f in run_fits([functools.partial(fit_effect, combine(chosen), params, data, sigma_tip=sigma_tip,
-                                             sigma_theta=sigma_theta, theta0=start.theta, solver=solver,
+                                             sigma_theta=sigma_theta, theta0=start.theta, options=options,
                                              gravity=gravity) for chosen in sets]):
             out.append(f)
             bar.tick()
@@ -282,6 +286,45 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
 
     def usable(f: Fit) -> bool:
         return f.converged and not f.at_bound and identifiable(f)
+
+    def retest(fit: Fit, errors: dict[str, float], steps: list[dict[str, object]],
+               pairs: list[tuple[str, str]]) -> tuple[Fit, dict[str, float]]:
+        """Each cause chosen before the newest, against every candidate not chosen in its place, the other
+        causes kept: a cause picked when the others were missing may be the near-twin of the right one (a
+        load cell's bias for its gain). The best replacement takes the place if it passes the forward step's
+        three tests: its joint fit lowers the BIC by more than ``ambiguity``, it passes the likelihood-ratio
+        test against the model without that place (corrected for every replacement tried), and the held-out
+        error drops; again, the replacement then fixed, until none does (the BIC falls every time: it ends).
+        ``steps`` and ``pairs`` are extended in place."""
+        placed = fit.effect.causes[-1]                  # chosen against every alternative in its place already
+        while True:
+            chosen = list(fit.effect.parts)
+            others = [e for e in candidates if e.name not in fit.effect.causes]
+            swaps = [(i, e) for i, c in enumerate(chosen) if c.name != placed for e in others]
+            if not swaps:
+                return fit, errors
+            bar.expect(len(swaps))
+            trials = list(zip(swaps, joint_fits([chosen[:i] + [e] + chosen[i + 1:] for i, e in swaps], fit)))
+            better = [(i, e, f) for (i, e), f in trials if usable(f) and f.bic < fit.bic - ambiguity]
+            if not better:
+                return fit, errors
+            i, e, cand = min(better, key=lambda item: item[2].bic)
+            bar.expect(1)
+            without = joint_fits([chosen[:i] + chosen[i + 1:]], fit)[0]
+            test = likelihood_ratio(cand, without, sigma_tip, sigma_theta, len(swaps))
+            if not (without.converged and test["significant"]):
+                return fit, errors
+            bar.expect(len(parts))
+            cand_errors = held_out_errors(cand.effect)
+            if not score(cand_errors) < score(errors):
+                return fit, errors                          # no held-out gain: the cause chosen stays
+            replaced = chosen[i].name
+            pairs[:] = [pr for pr in pairs if pr[0] != replaced]
+            pairs += [(e.name, o.name) for (j, o), f in trials
+                      if j == i and o is not e and usable(f) and f.bic - cand.bic < ambiguity]
+            steps.append({"replaced": replaced, "by": e.name, "bic": cand.bic, "held_out_score": score(cand_errors),
+                          **test})
+            fit, errors, placed = cand, cand_errors, e.name
 
     nominal_errors = held_out_errors(baseline.effect)
     best_errors = nominal_errors if best is baseline else held_out_errors(best.effect)
@@ -299,7 +342,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         pairs += [(best.name, f.name) for f in ranked[1:] if f.bic - best.bic < ambiguity]
         steps.append({"added": best.name, "bic": best.bic, "held_out_score": score(errors), **first_test})
         while checkable and len(fit.effect.causes) < max_causes:     # one point: one cause at most
-            if verdict(fit, sigma_tip, sigma_theta, fit.x.size)["explained"]:
+            if verdict(fit, sigma_tip, sigma_theta, fit.n_parameters)["explained"]:
                 break                                           # explained by the noise: nothing more to name
             chosen = list(fit.effect.parts)
             bar.expect(len(candidates) - len(chosen) + len(parts))
@@ -321,6 +364,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
                       if f is not cand and f.bic - cand.bic < ambiguity]
             fit, errors = cand, cand_errors
             steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors), **test})
+            fit, errors = retest(fit, errors, steps, pairs)
         # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
         while len(fit.effect.causes) > 1:
             chosen = list(fit.effect.parts)
@@ -339,6 +383,11 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     named = set(fit.effect.causes)
     unidentified = tuple(n for n in unidentified if n not in named)
     refused = {n: why for n, why in refused.items() if n not in named}
+    if fit.force_scaled:
+        warnings += (f"the data fix the forces' ratios only (every force times one factor leaves each shape as it "
+                     f"is, and no force of the nominal model fixes the factor): "
+                     f"{', '.join(fit.force_scaled)} are given with the load cells' mean gain at the file's; weigh "
+                     f"a link, or hang a known mass on the tip, to fix the scale",)
     if unidentified:
         warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
                      f"size): {', '.join(unidentified)}; not named as a cause",)
@@ -346,7 +395,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     held.update({f"extended_{k}": v for k, v in errors.items()})
     first = fit.effect.causes[0] if fit.effect.causes else None
     close = tuple(o for c, o in pairs if c == first)
-    final = verdict(fit, sigma_tip, sigma_theta, fit.x.size)
+    final = verdict(fit, sigma_tip, sigma_theta, fit.n_parameters)
     if final["explained"] is not None and "repeats" in source.values():    # the noise the verdict is against
         final["noise"] = "measured by the repeats" if set(source.values()) == {"repeats"} else \
             ", ".join(f"{k}: {v}" for k, v in source.items())
@@ -355,7 +404,7 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         skip = set(unidentified) | set(refused)
         partial = min((f for f in fits if f.name not in skip), key=lambda f: f.bic, default=None)
         if partial is not None:
-            best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.x.size)["chi2"]))
+            best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.n_parameters)["chi2"]))
     result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(advice(c, o) for c, o in pairs),
                        s_tip, s_th, "residuals" in source.values(), held, len(parts), params, data,
                        warnings, unidentified, given_tip, given_theta, tuple(steps), tuple(pairs),
