@@ -52,6 +52,10 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("--orientation-timeout", default=None, choices=("reject", "hold"),
                     help="tensions whose orientation is stale: reject them or hold the last orientation (default: "
                          "the parameter file's orientation_timeout, else reject)")
+    rp.add_argument("--held-orientation-rate", type=number, default=None,
+                    help="[rad/s] how fast the base may turn while an orientation is held: its covariance grows by "
+                         "(rate x age)^2 (0 = the fastest turn seen between two orientations; default: the "
+                         "parameter file's held_orientation_rate, else 0)")
     add_gravity_option(rp)
     rp.add_argument("--base-frame", default=None,
                     help="frame of every output, after the parameter file's frame_prefix (default: the file's "
@@ -95,7 +99,7 @@ def topic_names(pairs: list[str]):
 
 #: The parameter file's keys a replay uses: everything of the estimator's (the node's outputs' rates, QoS and
 #: executor have no offline meaning).
-USES = SOLVER + MODEL + NOISE + RECORDING + ("tension_stddev", "max_measurement_age")
+USES = SOLVER + MODEL + NOISE + RECORDING + ("tension_stddev", "max_measurement_age", "held_orientation_rate")
 
 
 def replay_settings(args: argparse.Namespace) -> tuple[Any, Any, Any, str]:

@@ -45,11 +45,10 @@ SOLVER = ("solver", "tolerance", "max_iterations")
 MODEL = ("gravity_compensation", "base_orientation")
 #: The measurement noise of a force estimate or a diagnosis (0 = not set).
 NOISE = ("measured_tip_sigma", "measured_theta_sigma")
-#: How a recording's messages are read and paired: the cables' names, the IMU's mounting, the orientation's age,
-#: what a stale one gets and how fast a held one loses its certainty, and the frame a measured tip must be in
-#: (frame_prefix + base_frame).
-RECORDING = ("cable_names", "imu_rotation", "max_orientation_age", "orientation_timeout", "held_orientation_rate",
-             "base_frame", "frame_prefix")
+#: How a recording's messages are read and paired: the cables' names, the IMU's mounting, the orientation's age
+#: and what a stale one gets, and the frame a measured tip must be in (frame_prefix + base_frame).
+RECORDING = ("cable_names", "imu_rotation", "max_orientation_age", "orientation_timeout", "base_frame",
+             "frame_prefix")
 #: The URDF's joint limits.
 URDF_LIMITS = ("joint_effort_limit", "joint_velocity_limit")
 
