@@ -22,6 +22,7 @@ TYPES = M.rosbags_types(jazzy_typestore())
 T0 = 2_000_000_000_000
 S_TIP = 3e-4
 TENSIONS = "1.0,0.2,0.5,0.1"
+TARGET = "0.0662,0.0083,-0.0600"         # [m] about the tip of TENSIONS on the 12-link robot
 
 
 def run(capsys, *args):
@@ -78,6 +79,8 @@ def commands(tmp_path, cfg, experiment_robot):
     data = measured_csv(tmp_path / "m.csv", experiment_robot)
     inputs = tmp_path / "in.csv"
     inputs.write_text("tension_1,tension_2,tension_3,tension_4\n1,0.5,0.2,0.1\n")
+    targets = tmp_path / "targets.csv"
+    targets.write_text(f"tip_x,tip_y,tip_z\n{TARGET}\n")
     return {
         "solve": ["solve", "--config", cfg, "--tensions", TENSIONS, "--json"],
         "solve --input": ["solve", "--config", cfg, "--input", str(inputs), "--output", str(tmp_path / "s.csv")],
@@ -90,6 +93,8 @@ def commands(tmp_path, cfg, experiment_robot):
         "diagnose": ["diagnose", data, "--config", cfg, "--json", str(tmp_path / "d.json"), "--effects",
                      "link_mass"],
         "urdf": ["urdf", "--config", cfg, "--output", str(tmp_path / "r.urdf")],
+        "inverse": ["inverse", "--config", cfg, "--tip", TARGET, "--json"],
+        "inverse --input": ["inverse", "--config", cfg, "--input", str(targets), "--output", str(tmp_path / "i.csv")],
     }
 
 
@@ -111,7 +116,8 @@ def test_every_command_refuses_a_run_time_key_the_node_refuses(capsys, tmp_path,
         code, out, err = run(capsys, *argv)
         assert code == 1 and err.startswith(f"error: {cfg} (/**): ") and words in err, (name, err)
         assert err.count("\n") == 1, (name, err)
-    assert not any(p.name in ("s.csv", "st.png", "f.csv", "out", "d.json", "r.urdf") for p in tmp_path.iterdir())
+    assert not any(p.name in ("s.csv", "st.png", "f.csv", "out", "d.json", "r.urdf", "i.csv")
+                   for p in tmp_path.iterdir())
 
 
 def test_solve_uses_the_file_s_solver_and_its_flag_overrides_it(capsys, tmp_path):
@@ -129,6 +135,30 @@ def test_solve_uses_the_file_s_solver_and_its_flag_overrides_it(capsys, tmp_path
     cfg = robot_file(tmp_path / "one.yaml", max_iterations=1)
     code, _, err = run(capsys, "solve", "--config", cfg, "--tensions", TENSIONS)
     assert code == 1 and "no equilibrium" in err
+
+
+def test_inverse_takes_the_file_s_tension_command_keys_and_its_flags_override_them(capsys, tmp_path):
+    """The node's command_tension_range and command_max_compliance are the inverse's defaults too."""
+    cfg = robot_file(tmp_path / "robot.yaml", command_tension_range="[0.3, 5.0]", command_max_compliance="0.0")
+    code, out, err = run(capsys, "inverse", "--config", cfg, "--tip", TARGET, "--json")
+    assert code == 0 and err == "", err
+    tensions = json.loads(out)["tensions"]
+    assert min(tensions) >= 0.3 - 1e-12 and max(tensions) <= 5.0 + 1e-12
+    code, out, err = run(capsys, "inverse", "--config", cfg, "--tip", TARGET, "--json", "--tension-range", "0.5,6")
+    assert code == 0, err
+    assert min(json.loads(out)["tensions"]) >= 0.5 - 1e-12
+    bad = robot_file(tmp_path / "bad.yaml", command_tension_range="[5.0, 1.0]")
+    code, _, err = run(capsys, "inverse", "--config", bad, "--tip", TARGET)
+    assert code == 1 and err.startswith(f"error: {bad}") and "command_tension_range" in err and err.count("\n") == 1
+    # the file's solver reaches the inverse's forward solves (Gauss-Seidel keeps no blocks: formed for it)
+    gs = robot_file(tmp_path / "gs.yaml", solver="gauss_seidel")
+    answers = []
+    for argv in (["--config", gs], ["--config", str(config("experiment_12link"))]):
+        code, out, err = run(capsys, "inverse", *argv, "--tip", TARGET, "--json", "--tension-range", "0.05,6")
+        assert code == 0 and err == "", err
+        answers.append(json.loads(out))
+    assert answers[0]["status"] == answers[1]["status"] == "reached"
+    assert np.allclose(answers[0]["tensions"], answers[1]["tensions"], rtol=1e-8)
 
 
 def test_the_file_s_gravity_and_base_orientation_are_every_solving_command_s_defaults(capsys, tmp_path):
@@ -249,3 +279,30 @@ def test_a_file_the_node_refuses_every_command_refuses(capsys, tmp_path, experim
                   str(tmp_path / "out")]):
         code, _, err = run(capsys, *argv)
         assert code == 1 and err.startswith(f"error: {cfg} (/**): {key} ") and err.count("\n") == 1, err
+
+
+def test_replay_takes_the_file_s_held_orientation_rate_and_its_flag_overrides_it(capsys, tmp_path, experiment_robot):
+    """A held orientation's covariance grows at the file's held_orientation_rate, as at the flag's."""
+    rec = recording(tmp_path / "rec", experiment_robot)
+    hold = {"max_orientation_age": "0.05", "orientation_timeout": "hold"}
+    outputs = {}
+    for name, keys, flags in (("file", {"held_orientation_rate": "0.5"}, []),
+                              ("flag", {}, ["--held-orientation-rate", "0.5"]),
+                              ("over", {"held_orientation_rate": "2.0"}, ["--held-orientation-rate", "0.5"]),
+                              ("none", {}, [])):
+        cfg = robot_file(tmp_path / f"{name}.yaml", **hold, **keys)
+        out = tmp_path / name
+        code, stdout, err = run(capsys, "replay", rec, "--config", cfg, "--out", str(out), *flags)
+        assert code == 0 and err == "", stdout + err
+        outputs[name] = pose_covariances(next(out.glob("*.mcap")))
+    assert outputs["file"] == outputs["flag"] == outputs["over"] != outputs["none"]
+
+
+def pose_covariances(path) -> list[tuple[float, ...]]:
+    """The covariances of a replay's tip_pose_with_covariance, read by the independent mcap readers."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as fh:
+        return [tuple(msg.pose.covariance) for _, _, _, msg in make_reader(
+            fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/tip_pose_with_covariance"])]

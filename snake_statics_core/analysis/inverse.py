@@ -324,6 +324,10 @@ def _evaluate(prob: InverseProblem, T: FloatArray) -> _Point | None:
     if not res.converged[0] or res.unstable[0]:
         return None
     terms = res.terms()
+    if terms is None:                                    # a solver that keeps no blocks (Gauss-Seidel): formed here
+        eq = JointEquations(prob.params, T[None], prob.gravity[None], prob.params.mu)
+        terms = eq.residual(res.theta)
+        eq.jacobian(terms, res.theta)
     backbone, path = terms.shape()
     return _Point(prob, T, res.theta[0].copy(), backbone[0, -1].copy(), path[0, -1].copy(), terms)
 
@@ -815,7 +819,7 @@ def workspace_sample(prob: InverseProblem, n: int | None = None, seed: int = 0) 
     T = np.clip(np.concatenate([uni, logu]), prob.lo, prob.hi)
     res = solve_batch(prob.params, T, np.broadcast_to(prob.gravity, (n, 3)).copy(), prob.options.solver)
     ok = res.converged & ~res.unstable
-    return WorkspaceSample(T[ok], np.asarray(res.tips)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
+    return WorkspaceSample(T[ok], res.tip_points(prob.params)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
 
 
 # ---- the answer ---------------------------------------------------------------------------------------------------

@@ -15,7 +15,6 @@ import numpy as np
 import numpy.typing as npt
 
 from ..analysis.compliance import tip_compliance
-from ..model.kinematics import chain_frames
 from ..model.loads import Load, batch_inputs
 from ..model.measured import MeasuredSet
 from ..model.params import RobotParams
@@ -45,13 +44,9 @@ def solve_rows(params: RobotParams, data: MeasuredSet, options: SolverOptions, *
     T, g = batch_inputs(params, data.tensions, data.orientations, gravity=gravity)
     batch, state = solve_sequence(params, T, g, options, tip_force=data.tip_forces, state=state, repeats=repeats)
     n = len(data)
-    tips = np.full((n, 3), np.nan)
     out = np.full((n, 3, 3), np.nan) if compliance else None
     ok = np.flatnonzero(batch.converged)
-    if ok.size:
-        terms = batch.terms(ok)
-        tips[ok] = batch.tips[ok] if batch.tips is not None else chain_frames(params, batch.theta[ok]).tip
-        if out is not None:
-            F = None if data.tip_forces is None else data.tip_forces[ok]
-            out[ok] = tip_compliance(params, Load(T[ok], g[ok], params.mu, F), batch.theta[ok], terms=terms)
-    return SolvedRows(batch, tips, out, state)
+    if ok.size and out is not None:
+        F = None if data.tip_forces is None else data.tip_forces[ok]
+        out[ok] = tip_compliance(params, Load(T[ok], g[ok], params.mu, F), batch.theta[ok], terms=batch.terms(ok))
+    return SolvedRows(batch, batch.tip_points(params), out, state)

@@ -14,15 +14,15 @@ import numpy as np
 from ..analysis.inverse import (DEFAULT_MIN_TENSION, InverseOptions, InverseResult, InverseStatus, compliance_range,
                                 inverse_problem, solve_inverse, solve_inverse_sequence)
 from ..errors import IncompleteResult, InputError, NoEquilibriumError
-from ..io.config import load_robot_params
 from ..io.numbers import number
 from ..io.outputs import check_output
-from ..model.geometry import normalize_quaternion
+from ..io.parameters import default
 from ..model.limits import MAX_TENSION
 from ..model.loads import base_gravity
-from ..solvers import DEFAULT_SOLVER, SolverOptions
-from .args import add_solver_option, floats, vector
+from ..solvers import DEFAULT_SOLVER
+from .args import add_gravity_option, add_solver_option, floats, vector
 from .progress import data_rows, progress
+from .settings import MODEL, SOLVER, CommandSettings, command_settings
 from .solve import principal_json
 
 __all__ = ["add_parser", "run", "result_json", "tension_range"]
@@ -40,14 +40,17 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--output", help="CSV to write: the input rows plus tension_1..N, est_tip_*, distance, "
                                     "reachable, largest_compliance")
     p.add_argument("--orientation", default=None,
-                   help="base orientation q_wb as qx,qy,qz,qw (default 0,0,0,1: ground-mounted)")
+                   help="base orientation q_wb as qx,qy,qz,qw (default: the parameter file's base_orientation, else "
+                        "0,0,0,1: ground-mounted)")
     p.add_argument("--tension-range", default=None, metavar="MIN,MAX",
-                   help=f"[N] the commanded tensions' range (default {DEFAULT_MIN_TENSION:g},{MAX_TENSION:g}: a "
-                        f"positive minimum, no maximum but the physical range)")
+                   help=f"[N] the commanded tensions' range (default: the parameter file's command_tension_range, "
+                        f"else {DEFAULT_MIN_TENSION:g},{MAX_TENSION:g}: a positive minimum, no maximum but the "
+                        f"physical range)")
     p.add_argument("--max-compliance", type=number, default=None, metavar="C",
                    help="[m/N] the largest tip compliance allowed: the stiffness comes first, the tip as close to "
-                        "the target as that allows")
-    p.add_argument("--no-gravity", action="store_true", help="ignore the links' gravity")
+                        "the target as that allows (default: the parameter file's command_max_compliance where "
+                        "not 0, else none)")
+    add_gravity_option(p)
     add_solver_option(p, f"equilibrium solver of the forward solves (default {DEFAULT_SOLVER})")
     p.add_argument("--force", action="store_true", help="replace an existing --output")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -61,13 +64,33 @@ def tension_range(text: str | None, what: str = "--tension-range") -> tuple[floa
     return (lo, hi)
 
 
-def _options(args: argparse.Namespace) -> InverseOptions:
+#: The parameter file's keys the inverse uses: the solver's, the model's and the node's tension command's.
+USES = SOLVER + MODEL + ("command_tension_range", "command_max_compliance")
+
+
+def _settings(args: argparse.Namespace) -> tuple[CommandSettings, InverseOptions]:
+    """The command's settings and the inverse's options: the parameter file's (its command_* keys checked as the
+    node checks them), ``--tension-range`` and ``--max-compliance`` over them."""
+    settings = command_settings(args, "inverse", USES)
+    values = settings.file.node_values
+    from ..app.command import CommandSettings as TensionCommand
     try:
-        return InverseOptions(tension_range=tension_range(args.tension_range), max_compliance=args.max_compliance,
-                              gravity=not args.no_gravity, solver=SolverOptions(solver=args.solver))
+        command = TensionCommand(tension_range=values.get("command_tension_range", default("command_tension_range")),
+                                 max_compliance=values.get("command_max_compliance",
+                                                           default("command_max_compliance")))
+    except InputError as err:
+        raise InputError(f"{settings.file.source}: {err}") from None
+    bound = command.max_compliance or None                              # (0 = no bound, as the node's)
+    span = command.tension_range if args.tension_range is None else tension_range(args.tension_range)
+    try:
+        if args.max_compliance is not None:
+            bound = args.max_compliance
+        options = InverseOptions(tension_range=span, max_compliance=bound, gravity=settings.gravity,
+                                 solver=settings.options)
     except InputError as err:
         flag = "--max-compliance" if "compliance" in str(err) else "--tension-range"
         raise InputError(f"{flag}: {err}") from None
+    return settings, options
 
 
 def run(args: argparse.Namespace) -> int:
@@ -89,12 +112,10 @@ def result_json(result: InverseResult, span: tuple[float, float] | None) -> dict
 def _one(args: argparse.Namespace) -> int:
     if args.output is not None:
         raise InputError("--output applies to --input (a single target is printed)")
-    params = load_robot_params(args.config)
+    settings, options = _settings(args)
+    params = settings.robot
     target = vector(args.tip, "--tip")
-    orientation = None if args.orientation is None else \
-        normalize_quaternion(floats(args.orientation, "--orientation", 4), name="--orientation")
-    options = _options(args)
-    prob = inverse_problem(params, orientation, options)
+    prob = inverse_problem(params, settings.base_orientation, options)
     result = solve_inverse(prob, target)
     if result.status is InverseStatus.NO_STIFFNESS:
         raise NoEquilibriumError(f"--max-compliance {options.max_compliance:g} m/N: no tensions within the range "
@@ -124,8 +145,8 @@ def _file(args: argparse.Namespace) -> int:
     if args.json:
         raise InputError("--json applies to --tip (a file's answers go to --output)")
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
-    params = load_robot_params(args.config)
-    options = _options(args)
+    settings, options = _settings(args)
+    params = settings.robot
     inverse_problem(params, None, options)                      # the robot and the range checked before any row
     from ..io.measured import TensionsWriter, iter_targets_csv
     chunks = iter_targets_csv(args.input)
@@ -137,7 +158,10 @@ def _file(args: argparse.Namespace) -> int:
             progress("inverse", "row", data_rows(args.input)) as update:
         for data in itertools.chain([first], chunks):              # in chunks: memory stays flat in the rows
             n = len(data)
-            gravity = base_gravity(params, data.orientations) if options.gravity else np.zeros((n, 3))
+            q = data.orientations
+            if settings.base_orientation is not None and "qx" not in data.header:   # the file's mounting
+                q = np.tile(np.asarray(settings.base_orientation, dtype=float), (n, 1))
+            gravity = base_gravity(params, q) if options.gravity else np.zeros((n, 3))
             done = n_rows
             seq = solve_inverse_sequence(params, options, data.targets, gravity, start=start, sample=sample,
                                          progress=lambda i: update(done + i + 1) if (i + 1) % 64 == 0 else None)

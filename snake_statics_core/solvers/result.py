@@ -9,7 +9,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..model.equations import JointTerms
-from ..model.kinematics import ChainFrames
+from ..model.kinematics import ChainFrames, chain_frames
+from ..model.params import RobotParams
 from ..native import SolveStatus
 from ..records import make_record
 
@@ -210,6 +211,17 @@ class BatchSolveResult:
         """(n_samples,) bool: the solver FAILED there (did not settle where an equilibrium may exist); a row
         neither converged nor failed has no equilibrium."""
         return np.asarray(self.status) == SolveStatus.FAILED
+
+    def tip_points(self, params: RobotParams) -> npt.NDArray[np.float64]:
+        """(n_samples, 3) [m] the tip point of every converged sample (NaN elsewhere): the solver's own where it
+        keeps them, else the forward kinematics of the answers (``params``: the robot they were solved for)."""
+        if self.tips is not None:
+            return self.tips
+        out = np.full((len(self), 3), np.nan)
+        ok = np.flatnonzero(self.converged)
+        if ok.size:
+            out[ok] = chain_frames(params, self.theta[ok]).tip
+        return out
 
     def terms(self, rows: npt.NDArray[np.intp] | slice | None = None) -> JointTerms | None:
         """The equations' terms (with H) at the answers of ``rows`` (None: every row), as the engine's solve left
