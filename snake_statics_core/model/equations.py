@@ -45,26 +45,37 @@ from .loads import Load, total_tip_load
 from .params import RobotParams
 
 __all__ = ["JointEquations", "JointTerms", "joint_torques", "joint_torque_jacobian", "tip_jacobian",
-           "no_gravity_angles", "field_view", "rows_of"]
+           "no_gravity_angles", "field_view", "block_spans", "rows_of"]
 
 FloatArray = npt.NDArray[np.float64]
 
 
-@functools.lru_cache(maxsize=64)
-def _spans(n_joints: int) -> dict[str, tuple[int, int, tuple[int, ...]]]:
-    """Each field of a block: (first double, end, shape) (``native/engine.h``)."""
-    dtype = native.block_dtype(n_joints)
-    out = {}
-    for name, (sub, offset) in dtype.fields.items():     # type: ignore[union-attr]
-        size = int(np.prod(sub.shape, dtype=np.int64)) if sub.shape else 1
-        out[name] = (offset // 8, offset // 8 + size, sub.shape)
-    return out
+class _Spans(dict):
+    """Each field of a block, by the robot's n_joints: {name: (first double, end, shape)} (``native/engine.h``),
+    made once for each n_joints."""
+
+    def __missing__(self, n_joints: int) -> dict[str, tuple[int, int, tuple[int, ...]]]:
+        dtype = native.block_dtype(n_joints)
+        out = {}
+        for name, (sub, offset) in dtype.fields.items():     # type: ignore[union-attr]
+            size = int(np.prod(sub.shape, dtype=np.int64)) if sub.shape else 1
+            out[name] = (offset // 8, offset // 8 + size, sub.shape)
+        self[n_joints] = out
+        return out
+
+
+_SPANS = _Spans()
+
+
+def block_spans(n_joints: int) -> dict[str, tuple[int, int, tuple[int, ...]]]:
+    """Each field of a block of a robot of ``n_joints``: {name: (first double, end, shape)} (``native/engine.h``)."""
+    return _SPANS[n_joints]
 
 
 def field_view(blocks: FloatArray, n_joints: int, lead: tuple[int, ...], name: str) -> FloatArray:
     """The view of one field of the engine's blocks (rows = prod(lead), block size), of shape ``lead`` + the
     field's shape (``native/engine.h``)."""
-    start, stop, shape = _spans(n_joints)[name]
+    start, stop, shape = _SPANS[n_joints][name]
     return blocks[:, start:stop].reshape(lead + shape)
 
 

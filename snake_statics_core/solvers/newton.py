@@ -43,6 +43,7 @@ import numpy.typing as npt
 
 from .. import native
 from ..errors import InputError
+from ..model.equations import JointTerms, block_spans
 from ..model.loads import Load, total_tip_load
 from ..model.params import RobotParams
 from ..native import SolveStatus
@@ -167,10 +168,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     T = _rows(tensions, nc)
     n = T.shape[0]
     g = _rows(gravity, 3, n)
-    F = None if tip_force is None and not params.tip_force_given else \
-        _loaded(total_tip_load(params.tip_force, tip_force), n)
-    M = None if tip_moment is None and not params.tip_moment_given else \
-        _loaded(total_tip_load(params.tip_moment, tip_moment), n)
+    F, M = _tip_rows(params, tip_force, tip_moment, n)
     mu = params.mu if friction is None else float(friction)
     cold = theta0 is None
     theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
@@ -215,6 +213,17 @@ def _loaded(total: FloatArray, n: int) -> FloatArray | None:
     return _rows(total, 3, n) if np.any(total) else None
 
 
+def _tip_rows(params: RobotParams, tip_force: npt.ArrayLike | None, tip_moment: npt.ArrayLike | None, n: int
+              ) -> tuple[FloatArray | None, FloatArray | None]:
+    """The whole tip force and moment of ``n`` rows as the engine takes them (the robot's constant ones plus the
+    samples'), each None where it is zero everywhere."""
+    F = None if tip_force is None and not params.tip_force_given else \
+        _loaded(total_tip_load(params.tip_force, tip_force), n)
+    M = None if tip_moment is None and not params.tip_moment_given else \
+        _loaded(total_tip_load(params.tip_moment, tip_moment), n)
+    return F, M
+
+
 #: where a block's tip point lies, by the robot's n_joints
 class _TipSpans(dict):
     def __missing__(self, nj: int) -> tuple[int, int]:
@@ -225,6 +234,24 @@ class _TipSpans(dict):
 
 
 _TIP_SPAN = _TipSpans()
+#: (ints: comparing a numpy integer with the enum costs microseconds)
+_BAD_START, _CONVERGED = int(SolveStatus.BAD_START), int(SolveStatus.CONVERGED)
+_STATUSES = {int(s): s for s in SolveStatus}
+#: where an outcome record's fields are in its item() tuple
+_STATUS_AT, _ITERATIONS_AT, _RESIDUAL_AT, _UNSTABLE_AT = (native.OUTCOME.names.index(k) for k in
+                                                          ("status", "iterations", "residual", "unstable"))
+
+
+class _AnswerSpans(dict):
+    """The spans of H, the backbone and its orientations in a block, by the robot's n_joints."""
+
+    def __missing__(self, nj: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
+        spans = block_spans(nj)
+        self[nj] = (spans["H"], spans["backbone"], spans["path"])
+        return self[nj]
+
+
+_ANSWER_SPANS = _AnswerSpans()
 
 
 def is_unstable(H: FloatArray) -> bool:
@@ -258,13 +285,33 @@ def solve_newton(params: RobotParams, load: Load, options: SolverOptions = DEFAU
     >>> round(math.degrees(res.theta[0]), 2), res.converged        # Table 1, steel G-M
     (50.44, True)
     """
-    start = None if theta0 is None else np.asarray(theta0, dtype=float).reshape(1, params.n_joints)
-    T = np.asarray(load.tensions, dtype=float).reshape(1, params.n_cables)
-    g = np.asarray(load.gravity, dtype=float).reshape(1, 3)
-    F = None if load.tip_force is None else np.asarray(load.tip_force, dtype=float).reshape(1, 3)
-    M = None if load.tip_moment is None else np.asarray(load.tip_moment, dtype=float).reshape(1, 3)
-    batch = solve_newton_batch(params, T, g, options, theta0=start, friction=load.friction, tip_force=F, tip_moment=M)
-    if batch.status[0] == SolveStatus.BAD_START:
-        raise InputError(batch.messages[0])
-    return batch.sample(0)
+    nj = params.n_joints
+    T = np.ascontiguousarray(load.tensions, dtype=float).reshape(1, params.n_cables)
+    g = np.ascontiguousarray(load.gravity, dtype=float).reshape(1, 3)
+    F, M = _tip_rows(params, None if load.tip_force is None else np.asarray(load.tip_force, dtype=float).reshape(1, 3),
+                     None if load.tip_moment is None else np.asarray(load.tip_moment, dtype=float).reshape(1, 3), 1)
+    mu = params.mu if load.friction is None else float(load.friction)
+    cold = theta0 is None
+    theta = np.empty((1, nj)) if cold else np.array(np.asarray(theta0, dtype=float).reshape(1, nj))
+    outcomes = np.empty(1, dtype=native.OUTCOME)
+    blocks = native.new_blocks(1, nj)
+    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold)
+    # the one row read as BatchSolveResult.sample reads a row (without forming the batch: this is every single
+    # solve's path, where a microsecond counts)
+    outcome = outcomes[0]
+    record = outcome.item()                                   # (one call: a record's fields cost one each)
+    status = record[_STATUS_AT]
+    if status == _BAD_START:
+        raise InputError(_message(outcome, options.xtol, options.iterations))
+    converged = status == _CONVERGED
+    terms = jacobian = shape = None
+    if converged:
+        terms = JointTerms(blocks, nj, (), mu != 0.0, F is not None)
+        (h0, h1, hs), (b0, b1, bs), (p0, p1, ps) = _ANSWER_SPANS[nj]
+        row = blocks[0]
+        jacobian, shape = row[h0:h1].reshape(hs), (row[b0:b1].reshape(bs), row[p0:p1].reshape(ps))
+    xtol, most = options.xtol, options.iterations
+    return SolveResult(theta[0], converged, record[_ITERATIONS_AT], record[_RESIDUAL_AT],
+                       lambda: _message(outcome, xtol, most), "newton", record[_UNSTABLE_AT], jacobian, terms,
+                       shape, _STATUSES[status])
 

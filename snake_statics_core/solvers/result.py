@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..model.equations import JointTerms
+from ..model.equations import JointTerms, block_spans
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.params import RobotParams
 from ..native import SolveStatus
@@ -76,9 +76,11 @@ class SolveResult:
                  shape: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None,
                  status: SolveStatus | None = None) -> None:
         if status is None:
-            status = SolveStatus.CONVERGED if converged else SolveStatus.NOT_CONVERGED
-        elif (status is SolveStatus.CONVERGED) != bool(converged):
-            raise ValueError(f"a result with status {status.name} cannot have converged={converged}")
+            status = _CONVERGED if converged else _NOT_CONVERGED
+        else:
+            status = _STATUS[int(status)] if type(status) is not SolveStatus else status
+            if (status is _CONVERGED) != bool(converged):
+                raise ValueError(f"a result with status {status.name} cannot have converged={converged}")
         _set(self, "theta", theta)
         _set(self, "converged", converged)
         _set(self, "iterations", iterations)
@@ -89,7 +91,7 @@ class SolveResult:
         _set(self, "jacobian", jacobian)
         _set(self, "terms", terms)
         _set(self, "shape", shape)
-        _set(self, "status", SolveStatus(status))
+        _set(self, "status", status)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"SolveResult is immutable: cannot set {name!r}")
@@ -122,6 +124,16 @@ class SolveResult:
 
 
 _set = object.__setattr__
+#: the statuses by value, and the two a result without one takes (looked up once: an enum's attribute is not free)
+_STATUS = {int(s): s for s in SolveStatus}
+_CONVERGED, _NOT_CONVERGED = SolveStatus.CONVERGED, SolveStatus.NOT_CONVERGED
+
+
+def _view(block: npt.NDArray[np.float64], span: tuple[int, int, tuple[int, ...]]) -> npt.NDArray[np.float64]:
+    """One field of one sample's block (1, size) as :func:`~snake_statics_core.model.equations.field_view` gives
+    it for a lead of ()."""
+    start, stop, shape = span
+    return block[0, start:stop].reshape(shape)
 
 
 class LazyMessages(Sequence[str]):
@@ -264,10 +276,12 @@ class BatchSolveResult:
         keeps blocks and the sample converged: elsewhere the blocks hold no answer)."""
         terms = jacobian = shape = None
         converged = bool(self.converged[i])
+        nj = self.theta.shape[1]
         if self.blocks is not None and converged:
-            terms = JointTerms(self.blocks[i:i + 1], self.theta.shape[1], (), self.friction, self.force)
-            jacobian = terms.jacobian()
-            shape = terms.shape()
+            block = self.blocks[i:i + 1]
+            terms = JointTerms(block, nj, (), self.friction, self.force)
+            spans = block_spans(nj)
+            jacobian, shape = _view(block, spans["H"]), (_view(block, spans["backbone"]), _view(block, spans["path"]))
         return SolveResult(self.theta[i].copy(), converged, int(self.iterations[i]), float(self.residual[i]),
                            lambda: self.messages[i], self.solver, bool(self.unstable[i]), jacobian, terms, shape,
-                           SolveStatus(int(self.status[i])))
+                           _STATUS[int(self.status[i])])
