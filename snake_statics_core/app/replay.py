@@ -28,6 +28,7 @@ from ..io.cdr import CDR_TYPES, COVARIANCE_TYPE, OutputEncoder, encode_matrices
 from ..io.measured import StampedEstimatesWriter
 from ..io.messages import MATRIX_LABELS
 from ..model.params import RobotParams
+from ..solvers import batch_rows
 from .estimates import Estimates
 from .estimator import Estimator, EstimatorSettings, PairedMeasurement, Prepared, TensionOutcome, WrenchOutcome
 
@@ -203,7 +204,7 @@ def _stream(est: Estimator, in_path: str | Path, topics: TopicNames, rows: _Rows
 def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None, *,
            topics: TopicNames = TopicNames(), storage: str = "mcap",
            settings: EstimatorSettings = EstimatorSettings(), base_frame: str = "base_link",
-           progress: Callable[[int, int], None] | None = None, chunk: int = 4096, keep_rows: bool = True,
+           progress: Callable[[int, int], None] | None = None, chunk: int | None = None, keep_rows: bool = True,
            on_rows: Callable[[Estimates, FloatArray], None] | None = None) -> ReplayResult:
     """Estimate every tension and measurement message of a recording; write the outputs next to the inputs.
 
@@ -218,12 +219,14 @@ def replay(in_path: str | Path, params: RobotParams, out_path: str | Path | None
     the measurement's time, as the live node publishes them (the node
     rate-limits tip_compliance; offline every estimate has one). Samples are
     solved and their outputs encoded ``chunk`` at a time while the recording
-    is written. ``on_rows(estimates, orientations)`` receives every chunk of
+    is written (default: the solver's batch, :func:`~snake_statics_core.solvers.batch_rows`, so that a chunk's
+    engine blocks, 5.6 kB a sample of 12 links, are made once and never joined). ``on_rows(estimates, orientations)`` receives every chunk of
     rows as it is solved (a CSV written as the replay goes); ``keep_rows``
     False leaves the result's per-row arrays empty (its counts stay), so
     memory does not grow with the recording.
     """
     est = Estimator(params, settings, frame=base_frame)
+    chunk = batch_rows(params.n_joints) if chunk is None else chunk
     rows = _Rows(keep_rows, on_rows)
     outputs = _stream(est, in_path, topics, rows, None if out_path is None else _Outputs(est, base_frame), chunk)
     n_written, replaced = 0, ()

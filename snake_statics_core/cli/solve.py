@@ -15,7 +15,7 @@ from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.outputs import check_output
 from ..model.kinematics import tip_pose
 from ..model.loads import make_load
-from ..solvers import DEFAULT_SOLVER, solve
+from ..solvers import DEFAULT_SOLVER, batch_rows, solve
 from .args import add_gravity_option, add_solver_option, floats, vector
 from .progress import data_rows, progress
 from .settings import MODEL, SOLVER, command_settings, oriented
@@ -119,7 +119,7 @@ def _solve_file(args: argparse.Namespace) -> int:
     from ..io.measured import EstimatesWriter, iter_measured_csv
     n_rows, n_unstable, without, failed, source = 0, 0, [], [], args.input   # no equilibrium, the solver failed
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
-                               require_measurement=False)
+                               require_measurement=False, chunk_rows=batch_rows(params.n_joints))   # (one batch each)
     first = next(chunks)
     total = data_rows(args.input)
     with EstimatesWriter(args.output, first.header, params.n_joints, args.compliance) as writer, \
