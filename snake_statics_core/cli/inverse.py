@@ -7,23 +7,24 @@ import argparse
 import itertools
 import json
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..analysis.inverse import (DEFAULT_MIN_TENSION, InverseOptions, InverseResult, InverseStatus, compliance_range,
-                                inverse_problem, solve_inverse, solve_inverse_sequence)
 from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.numbers import number
 from ..io.outputs import check_output
 from ..io.parameters import default
-from ..model.limits import MAX_TENSION
+from ..model.limits import DEFAULT_MIN_TENSION, MAX_TENSION
 from ..model.loads import base_gravity
 from ..solvers import DEFAULT_SOLVER
 from .args import add_gravity_option, add_solver_option, floats, vector
 from .progress import data_rows, progress
 from .settings import MODEL, SOLVER, CommandSettings, command_settings
 from .solve import principal_json
+
+if TYPE_CHECKING:
+    from ..analysis.inverse import InverseOptions, InverseResult
 
 __all__ = ["add_parser", "run", "result_json", "tension_range"]
 
@@ -71,6 +72,7 @@ USES = SOLVER + MODEL + ("command_tension_range", "command_max_compliance")
 def _settings(args: argparse.Namespace) -> tuple[CommandSettings, InverseOptions]:
     """The command's settings and the inverse's options: the parameter file's (its command_* keys checked as the
     node checks them), ``--tension-range`` and ``--max-compliance`` over them."""
+    from ..analysis.inverse import InverseOptions                      # (the analysis when a command runs)
     settings = command_settings(args, "inverse", USES)
     values = settings.file.node_values
     from ..app.command import CommandSettings as TensionCommand
@@ -112,6 +114,7 @@ def result_json(result: InverseResult, span: tuple[float, float] | None) -> dict
 def _one(args: argparse.Namespace) -> int:
     if args.output is not None:
         raise InputError("--output applies to --input (a single target is printed)")
+    from ..analysis.inverse import InverseStatus, compliance_range, inverse_problem, solve_inverse
     settings, options = _settings(args)
     params = settings.robot
     target = vector(args.tip, "--tip")
@@ -145,6 +148,7 @@ def _file(args: argparse.Namespace) -> int:
     if args.json:
         raise InputError("--json applies to --tip (a file's answers go to --output)")
     check_output(args.output, what="--output", inputs=[args.input, args.config], force=args.force)
+    from ..analysis.inverse import InverseStatus, inverse_problem, solve_inverse_sequence
     settings, options = _settings(args)
     params = settings.robot
     inverse_problem(params, None, options)                      # the robot and the range checked before any row

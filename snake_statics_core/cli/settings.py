@@ -23,7 +23,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..app.estimator import EstimatorSettings, check_frame_name, output_frame
+from ..app.settings import EstimatorSettings, check_frame_name, output_frame
 from ..errors import InputError
 from ..io.config import ParameterFile, load_parameter_file
 from ..io.measured import MeasuredData
