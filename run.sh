@@ -25,6 +25,20 @@ if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
 if [ ! -f "$stamp" ]; then
+  # the compiled engine is built with the package: say in one line what is missing, before pip's pages
+  compiler="${CC:-}"
+  if [ -z "$compiler" ]; then
+    for c in cc gcc clang; do command -v "$c" >/dev/null 2>&1 && { compiler="$c"; break; }; done
+  fi
+  if [ -z "$compiler" ] || ! command -v "${compiler%% *}" >/dev/null 2>&1; then
+    echo "error: no C compiler (${compiler:-cc, gcc or clang} not found): snake-statics builds its compiled engine with the package; install one, e.g. 'apt install gcc python3-dev'" >&2
+    exit 1
+  fi
+  headers=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
+  if [ ! -f "$headers/Python.h" ]; then
+    echo "error: Python's headers are missing ($headers/Python.h): snake-statics builds its compiled engine with the package; install them, e.g. 'apt install python3-dev'" >&2
+    exit 1
+  fi
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e '.[ros,plot,test]'
   rm -f "$venv"/.snake-statics-installed-*
   touch "$stamp"

@@ -184,3 +184,18 @@ def test_package_xml_states_the_versions_setup_py_requires():
         wanted = {attributes[s.operator]: s.version for s in req.specifier}
         assert depends[key] == wanted, (text, key, depends[key])
     assert depends["python3-rosbags-pip"] == {"version_gte": "0.11", "version_lt": "0.12"}
+
+
+def test_the_set_up_says_in_one_line_that_a_c_compiler_is_missing(tmp_path):
+    """Without a C compiler ``./run.sh`` stops before pip with one ``error:`` line naming what is missing."""
+    for name in ("run.sh", "setup.py", "package.xml"):
+        shutil.copy(ROOT / name, tmp_path / name)
+    for name in ("bin", "snake_statics_core", "snake_statics_ros"):
+        shutil.copytree(ROOT / name, tmp_path / name, ignore=shutil.ignore_patterns("*.so", "__pycache__"))
+    env = dict(os.environ, CC="no-such-compiler")
+    out = subprocess.run(["bash", str(tmp_path / "run.sh"), "setup"], cwd=tmp_path, env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 1
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "no C compiler" in errors[0] and "no-such-compiler" in errors[0], out.stderr
+    assert not list((tmp_path / ".venv").glob(".snake-statics-installed-*"))
