@@ -31,11 +31,11 @@ SCRIPT = textwrap.dedent(r'''
     import numpy as np
     from snake_statics_core import native
 
-    ENTRY = ("Robot", "Settings", "evaluate", "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian",
-             "quaternions", "rotations", "no_gravity_angles", "potential", "backward_sweep")
-    OUTPUTS = {"backward_sweep": {7}, "evaluate": {8}, "solve": {7, 8, 9}, "stability": {1}, "sensitivity": {9, 10}, "tip_jacobian": {2},
-               "tension_jacobian": {3}, "quaternions": {1}, "rotations": {1}, "no_gravity_angles": {2},
-               "potential": {5}}
+    ENTRY = ("Robot", "Settings", "evaluate", "solve", "stability", "sensitivity", "tip_sensitivity", "tip_jacobian",
+             "tension_jacobian", "quaternions", "rotations", "no_gravity_angles", "potential", "backward_sweep")
+    OUTPUTS = {"backward_sweep": {7}, "evaluate": {8}, "solve": {7, 8, 9}, "stability": {1}, "sensitivity": {9, 10},
+               "tip_sensitivity": {3, 4, 5, 6}, "tip_jacobian": {2}, "tension_jacobian": {3}, "quaternions": {1},
+               "rotations": {1}, "no_gravity_angles": {2}, "potential": {5}}
     calls = {name: [] for name in ENTRY}
     RobotType, SettingsType = native.Robot, native.Settings
 
@@ -68,7 +68,8 @@ SCRIPT = textwrap.dedent(r'''
                      ["estimate-force", str(rows), "--config", str(config), "--output", str(tmp / "f.csv"),
                       "--tip-sigma", "0.001"],
                      ["replay", str(root / "msg_examples" / "recordings" / "sweep_ground"), "--config", str(config),
-                      "--out", str(tmp / "rec")]):
+                      "--out", str(tmp / "rec")],
+                     ["inverse", "--config", str(config), "--tip", "-0.05,0.01,0.14", "--json"]):
             main(argv)
     from snake_statics_core import make_load, potential_energy
     from snake_statics_core.io.config import load_robot_params
@@ -131,7 +132,8 @@ SCRIPT = textwrap.dedent(r'''
                     cases = []
                 elif name == "solve" and i == 1:
                     cases = [("not settings", object())]
-                elif (name == "evaluate" and i == 7) or (name == "solve" and i == 6):
+                elif (name == "evaluate" and i == 7) or (name == "solve" and i == 6) or \
+                        (name in ("sensitivity", "tip_sensitivity") and i == 2):          # mu
                     cases = [("NaN", float("nan")), ("negative", -1.0)]
                 elif isinstance(value, float) and name != "Robot" and key not in ("xtol", "final_step"):
                     cases = []
@@ -197,6 +199,42 @@ def test_the_error_names_the_argument_and_what_was_wrong():
         native.quaternions(R, R.reshape(-1)[:16].reshape(4, 4))
     with pytest.raises(ValueError, match="robot must be an engine Robot"):
         native.tip_jacobian(None, blocks, np.empty((2, 6, nj)))
+    A, S, C, lam = np.empty((2, 3, nc)), np.empty((2, nj, nc)), np.empty((2, 3, 3)), np.empty(2)
+    with pytest.raises(ValueError, match=r"A must have shape \(2, 3, 4\), got \(2, 4, 3\)"):
+        native.tip_sensitivity(p.engine, blocks, 0.0, np.empty((2, 4, 3)), S, C, lam)
+    with pytest.raises(ValueError, match=r"lam must have shape \(2,\), got \(1,\)"):
+        native.tip_sensitivity(p.engine, blocks, 0.0, A, S, C, np.empty(1))
+    with pytest.raises(ValueError, match="C must not share memory with blocks"):
+        native.tip_sensitivity(p.engine, blocks, 0.0, A, S, blocks.reshape(-1)[:18].reshape(2, 3, 3), lam)
+    with pytest.raises(ValueError, match="mu must be finite"):
+        native.tip_sensitivity(p.engine, blocks, float("nan"), A, S, C, lam)
+
+
+def test_tip_sensitivity_is_the_implicit_function_theorem_s():
+    """The inverse's compiled sensitivities at equilibria: S = -H^-1 D, A = J_p S, C = J_p H^-1 J_p^T and the
+    largest eigenvalue of C's symmetric part, as numpy forms them from the same terms (with cable friction too)."""
+    from snake_statics_core.model.equations import JointEquations, tip_jacobian
+    from snake_statics_core.solvers import solve_batch
+    for mu in (0.0, 0.1):
+        p = paper_data.experiment_robot()
+        p = p if mu == 0.0 else p.replace(mu=mu)
+        nj, nc = p.n_joints, p.n_cables
+        T = np.random.default_rng(1).uniform(0.5, 3.0, (5, nc))
+        g = np.tile([0.0, 0.0, -9.81], (5, 1))
+        theta = solve_batch(p, T, g).theta
+        eq = JointEquations(p, T, g, p.mu)
+        terms = eq.residual(theta)
+        eq.jacobian(terms, theta)
+        H, D = terms.jacobian(), eq.tension_jacobian(terms)
+        J = tip_jacobian(p, theta, terms.frames())[..., :3, :]
+        A, S, C, lam = np.empty((5, 3, nc)), np.empty((5, nj, nc)), np.empty((5, 3, 3)), np.empty(5)
+        assert native.tip_sensitivity(p.engine, terms.blocks, p.mu, A, S, C, lam)
+        S_np = -np.linalg.solve(H, D)
+        C_np = J @ np.linalg.solve(H, np.swapaxes(J, -1, -2))
+        np.testing.assert_allclose(S, S_np, rtol=1e-10, atol=1e-12 * np.abs(S_np).max())
+        np.testing.assert_allclose(A, J @ S_np, rtol=1e-10, atol=1e-12 * np.abs(A).max())
+        np.testing.assert_allclose(C, C_np, rtol=1e-10, atol=1e-12 * np.abs(C_np).max())
+        np.testing.assert_allclose(lam, np.linalg.eigvalsh(0.5 * (C_np + np.swapaxes(C_np, -1, -2)))[:, -1], rtol=1e-12)
 
 
 def test_an_empty_batch_is_served_and_the_layout_is_the_header_s():

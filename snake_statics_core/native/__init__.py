@@ -9,7 +9,8 @@ Files (each with a header that says what it holds):
                   potential, the backbone's poses, the tip and tension Jacobians
 ``linalg.c``      Cholesky, LU, the least eigenvalue, the stability test
 ``newton.c``      Newton's method on one sample (the one iteration of every solve)
-``sensitivity.c`` input noise through the equilibrium (the analysis layer's covariance)
+``sensitivity.c`` input noise through the equilibrium (the analysis layer's covariance); the inverse
+                  statics' d theta/d T, d p/d T and tip compliance
 ``module.c``      the Python entry points; each checks every array it is handed (dtype,
                   contiguity, shape, writability, overlap): a wrong call is a ValueError
 ================  ==========================================================================
@@ -41,8 +42,9 @@ except ImportError as err:                      # a source tree never built: say
                       "'pip install -e .' or './run.sh setup'") from err
 
 __all__ = ["Robot", "Settings", "SolveStatus", "OUTCOME", "block_dtype", "new_blocks", "new_outcomes", "fields_of", "evaluate",
-           "solve", "stability", "sensitivity", "tip_jacobian", "tension_jacobian", "quaternions", "rotations",
-           "no_gravity_angles", "potential", "backward_sweep", "LEVEL_CHAIN", "LEVEL_RESIDUAL", "LEVEL_JACOBIAN", "LEVEL_BOTH"]
+           "solve", "stability", "sensitivity", "tip_sensitivity", "tip_jacobian", "tension_jacobian", "quaternions",
+           "rotations", "no_gravity_angles", "potential", "backward_sweep", "LEVEL_CHAIN", "LEVEL_RESIDUAL",
+           "LEVEL_JACOBIAN", "LEVEL_BOTH"]
 
 Robot = _engine.Robot
 Settings = _engine.Settings
@@ -50,6 +52,7 @@ evaluate = _engine.evaluate
 solve = _engine.solve
 stability = _engine.stability
 sensitivity = _engine.sensitivity
+tip_sensitivity = _engine.tip_sensitivity
 tip_jacobian = _engine.tip_jacobian
 tension_jacobian = _engine.tension_jacobian
 quaternions = _engine.quaternions

@@ -176,5 +176,10 @@ void rotation_of(const double *q, double *R);
 idx sensitivity_work_size(idx nj, idx nc);
 int sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, const Noise *noise,
                     double *D, double *cov, double *work, idx *piv);
+/* The inverse statics' sensitivities of one sample: d theta/d T, d p/d T, the tip compliance and its largest
+ * eigenvalue (symmetric part). */
+idx tip_sensitivity_work_size(idx nj, idx nc);
+int tip_sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, double *A, double *S,
+                        double *C, double *lam, double *work, idx *piv);
 
 #endif

@@ -540,6 +540,44 @@ static PyObject *sensitivity(PyObject *self, PyObject *args) {
     return PyBool_FromLong(ok);
 }
 
+/* tip_sensitivity(robot, blocks (B, size), mu, A (B, 3, nc), S (B, nj, nc), C (B, 3, 3), lam (B,)) -> bool (False:
+ * an H is singular; the rows after it are not written): the inverse statics' sensitivities (sensitivity.c). */
+static PyObject *tip_sensitivity(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *ro, *o[5];
+    double mu;
+    if (!PyArg_ParseTuple(args, "OOdOOOO", &ro, &o[0], &mu, &o[1], &o[2], &o[3], &o[4])) return NULL;
+    const Robot *r = robot_of(ro);
+    if (!r) return NULL;
+    if (finite_scalar(mu, "mu", 0.0, 0) < 0) return NULL;
+    const idx nj = r->nj, nc = r->nc;
+    Arg a[5];
+    memset(a, 0, sizeof a);
+    Py_ssize_t d_b[2] = {-1, block_size(nj)};
+    if (take(o[0], &a[0], "blocks", 0, 0, 2, d_b) < 0) { release_all(a, 5); return NULL; }
+    const Py_ssize_t B = d_b[0];
+    Py_ssize_t d_A[3] = {B, 3, nc}, d_S[3] = {B, nj, nc}, d_C[3] = {B, 3, 3}, d_l[1] = {B};
+    if (take(o[1], &a[1], "A", 1, 0, 3, d_A) < 0 || take(o[2], &a[2], "S", 1, 0, 3, d_S) < 0 ||
+        take(o[3], &a[3], "C", 1, 0, 3, d_C) < 0 || take(o[4], &a[4], "lam", 1, 0, 1, d_l) < 0 ||
+        no_overlap(a, 5) < 0) {
+        release_all(a, 5);
+        return NULL;
+    }
+    double *work = malloc((size_t)tip_sensitivity_work_size(nj, nc) * sizeof(double));
+    idx *piv = malloc((size_t)nj * sizeof(idx));
+    if (!work || !piv) { free(work); free(piv); release_all(a, 5); return PyErr_NoMemory(); }
+    int ok = 1;
+    const Layout lay = layout_of(nj);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < B && ok; i++)
+        ok = tip_sensitivity_one(r, &lay, DATA(a[0]) + i * lay.size, mu != 0.0, DATA(a[1]) + i * 3 * nc,
+                                 DATA(a[2]) + i * nj * nc, DATA(a[3]) + 9 * i, DATA(a[4]) + i, work, piv) == 0;
+    Py_END_ALLOW_THREADS
+    free(work); free(piv);
+    release_all(a, 5);
+    return PyBool_FromLong(ok);
+}
+
 /* tip_jacobian(robot, blocks (B, size), J (B, 6, nj)) */
 static PyObject *tip_jacobian(PyObject *self, PyObject *args) {
     (void)self;
@@ -711,6 +749,8 @@ static PyMethodDef methods[] = {
     {"solve", (PyCFunction)(void (*)(void))solve, METH_FASTCALL, "Newton's method on every row."},
     {"stability", stability, METH_VARARGS, "Whether equilibria of Jacobians H are unstable."},
     {"sensitivity", sensitivity, METH_VARARGS, "The input sensitivity and the tip covariance of every row."},
+    {"tip_sensitivity", tip_sensitivity, METH_VARARGS,
+     "d theta/d T, d p/d T, the tip compliance and its largest eigenvalue of every row (inverse statics)."},
     {"tip_jacobian", tip_jacobian, METH_VARARGS, "d(tip position, rotation) / d theta of every row."},
     {"tension_jacobian", tension_jacobian, METH_VARARGS, "d tau / d T of every row."},
     {"quaternions", quaternions, METH_VARARGS, "Unit quaternions of rotation matrices."},

@@ -1,7 +1,9 @@
 /* The input sensitivity and the tip covariance of analysis/uncertainty.py (which documents them and is their
  * thin wrapper), per sample, from the sample's block (its terms and H at the equilibrium):
  * d tau/d u = [d tau/d T active | -(w_k x Q_k) A] (n_joints, n_cables + 3), D = -H^-1 d tau/d u; with sigma
- * (n_cables + 3)^2, J the tip Jacobian (6, n_joints) and cov = sym(J D sigma D^T J^T) (6, 6). */
+ * (n_cables + 3)^2, J the tip Jacobian (6, n_joints) and cov = sym(J D sigma D^T J^T) (6, 6).
+ * Also the sensitivities the inverse statics reads (analysis/inverse.py): d theta/d T, d p/d T, the tip compliance
+ * and its largest eigenvalue. */
 #include <math.h>
 #include <string.h>
 
@@ -101,5 +103,50 @@ int sensitivity_one(const Robot *r, const Layout *lay, const double *block, int 
     for (int row = 0; row < 6; row++)
         for (int q = 0; q < row; q++) cov[row * 6 + q] = cov[q * 6 + row] = 0.5 * (cov[row * 6 + q] + cov[q * 6 + row]);
     (void)friction;
+    return 0;
+}
+
+/* ---- the inverse's sensitivities (analysis/inverse.py documents them and is their thin wrapper) ------------ */
+idx tip_sensitivity_work_size(idx nj, idx nc) {
+    return nj * nj + nj * nc + 6 * nj + 2 * nj + 3 * nj + 9 + 3 * 3 + 2 * 3;
+}
+
+/* At one sample's equilibrium (its block: the terms and H): S = d theta/d T = -H^-1 d tau/d T (nj, nc), A = d p/d T
+ * = J_p S (3, nc), the tip compliance C = J_p H^-1 J_p^T (3, 3) (J_p the tip Jacobian's position rows), one LU of
+ * H for both, and lam, the largest eigenvalue of C's symmetric part. 0, or -1 where H is singular. */
+int tip_sensitivity_one(const Robot *r, const Layout *lay, const double *block, int friction, double *A, double *S,
+                        double *C, double *lam, double *work, idx *piv) {
+    const idx nj = r->nj, nc = r->nc;
+    const Block b = block_at((double *)block, lay);
+    double *LU = work, *Dt = LU + nj * nj, *J = Dt + nj * nc, *rhs = J + 6 * nj, *x = rhs + nj, *Y = x + nj,
+           *sym = Y + 3 * nj, *eig = sym + 9;
+    if (lu(nj, b.H, LU, piv) != 0) return -1;
+    tension_jacobian_one(r, &b, friction, Dt);
+    tip_jacobian_one(r, &b, J);
+    for (idx j = 0; j < nc; j++) {                       /* S = -H^-1 d tau/d T, a column at a time */
+        for (idx k = 0; k < nj; k++) rhs[k] = Dt[k * nc + j];
+        minus_solve(nj, NULL, LU, piv, rhs, x);
+        for (idx k = 0; k < nj; k++) S[k * nc + j] = x[k];
+    }
+    for (int q = 0; q < 3; q++) {                        /* Y = H^-1 J_p^T (nj, 3), stored by columns */
+        minus_solve(nj, NULL, LU, piv, J + q * nj, x);
+        for (idx k = 0; k < nj; k++) Y[q * nj + k] = -x[k];
+    }
+    for (int row = 0; row < 3; row++) {
+        const double *Jr = J + row * nj;
+        for (idx j = 0; j < nc; j++) {                   /* A = J_p S */
+            double acc = 0.0;
+            for (idx k = 0; k < nj; k++) acc += Jr[k] * S[k * nc + j];
+            A[row * nc + j] = acc;
+        }
+        for (int q = 0; q < 3; q++) {                    /* C = J_p Y */
+            double acc = 0.0;
+            for (idx k = 0; k < nj; k++) acc += Jr[k] * Y[q * nj + k];
+            C[row * 3 + q] = acc;
+        }
+    }
+    for (int i = 0; i < 3; i++)                          /* the largest eigenvalue of sym(C): minus the least of -sym(C) */
+        for (int j = 0; j < 3; j++) sym[3 * i + j] = -0.5 * (C[3 * i + j] + C[3 * j + i]);
+    *lam = -symmetric_min_eigenvalue(3, sym, eig);
     return 0;
 }
