@@ -22,6 +22,7 @@ from snake_statics_core.errors import InputError
 from snake_statics_core.io import load_robot_params
 from snake_statics_core.model.loads import Load, base_gravity, true_tensions
 from snake_statics_core.model.paper_data import experiment_robot
+from snake_statics_core.solvers import SolverOptions
 
 from tests import independent_statics as ind
 from .conftest import CEILING, GROUND, WALL, config
@@ -290,6 +291,21 @@ def test_cable_friction_and_a_tip_moment_are_inverted_too():
     out = solve_inverse(prob, target)
     tip, _ = forward(params, out.tensions, prob.gravity)
     assert out.reachable and np.linalg.norm(tip - target) <= 1e-6
+
+
+def test_the_gauss_seidel_solver_serves_the_inverse_too():
+    """A forward solver that keeps no engine blocks: the sensitivities are formed at its answers, and the answer
+    is Newton's (the same equilibria, each solver to its own tolerance)."""
+    rng = np.random.default_rng(21)
+    newton = inverse_problem(ROBOT, CEILING, InverseOptions(tension_range=RANGE))
+    seidel = inverse_problem(ROBOT, CEILING, InverseOptions(tension_range=RANGE,
+                                                            solver=SolverOptions(solver="gauss_seidel")))
+    target, _ = reached_target(ROBOT, newton, rng)
+    out, ref = solve_inverse(seidel, target), solve_inverse(newton, target)
+    assert out.reachable and out.kkt.satisfied
+    np.testing.assert_allclose(out.tensions, ref.tensions, rtol=1e-6)
+    tip, _ = forward(ROBOT, out.tensions, seidel.gravity)
+    assert np.linalg.norm(tip - target) <= 1e-6
 
 
 @pytest.mark.parametrize("bad", [(0.0, 0.0), (2.0, 1.0), (-1.0, 3.0), (0.1, 2e5), (math.nan, 1.0)])

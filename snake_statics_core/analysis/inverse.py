@@ -52,8 +52,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
+from .. import native
 from ..errors import InputError
-from ..model.equations import JointEquations, tip_jacobian
+from ..model.equations import JointEquations, field_view
 from ..model.limits import DEFAULT_MIN_TENSION, MAX_POSITION, MAX_TENSION
 from ..model.loads import base_gravity
 from ..model.params import RobotParams
@@ -212,10 +213,19 @@ class InverseProblem:
     tip_force: FloatArray | None
     lo_tol: FloatArray = field(repr=False, default=None)        # type: ignore[assignment]
     hi_tol: FloatArray = field(repr=False, default=None)        # type: ignore[assignment]
+    lo_at: FloatArray = field(repr=False, default=None)         # type: ignore[assignment]
+    hi_at: FloatArray = field(repr=False, default=None)         # type: ignore[assignment]
+    gain: FloatArray = field(repr=False, default=None)          # type: ignore[assignment]
+    bias: FloatArray = field(repr=False, default=None)          # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lo_tol", self.lo - 1e-12 * self.scale)    # a restoration may end this far out
-        object.__setattr__(self, "hi_tol", self.hi + 1e-12 * self.scale)
+        set_ = object.__setattr__
+        set_(self, "lo_tol", self.lo - 1e-12 * self.scale)    # a restoration may end this far out
+        set_(self, "hi_tol", self.hi + 1e-12 * self.scale)
+        set_(self, "lo_at", self.lo + 1e-12 * self.scale)     # a tension this close to a bound is at it
+        set_(self, "hi_at", self.hi - 1e-12 * self.scale)
+        set_(self, "gain", np.array(self.params.tension_gain, dtype=float))
+        set_(self, "bias", np.array(self.params.tension_bias, dtype=float))
 
 
 def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = None,
@@ -254,23 +264,24 @@ def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = Non
 
 # ---- the forward model at a tension set ------------------------------------------------------------------------
 class _Point:
-    """A tension set (true) at its stable equilibrium, with the sensitivities the optimiser reads (A, S and C formed
-    from the solve's terms when first read: a restoration's intermediate points need the tip alone)."""
+    """A tension set (true) at its stable equilibrium: its angles, tip and the engine's block there (the terms and
+    H), with the sensitivities the optimiser reads (A, S, C and lambda, one compiled call when first read: a
+    restoration's intermediate points need the tip alone) and the independent rows of A (when first read)."""
 
-    __slots__ = ("T", "theta", "tip", "quat", "_prob", "_terms", "_A", "_S", "_C", "_lam", "_grad")
+    __slots__ = ("T", "theta", "tip", "_prob", "_blocks", "_A", "_S", "_C", "_lam", "_grad", "_rows")
 
-    def __init__(self, prob: InverseProblem, T: FloatArray, theta: FloatArray, tip: FloatArray, quat: FloatArray,
-                 terms) -> None:
-        self.T, self.theta, self.tip, self.quat = T, theta, tip, quat
-        self._prob, self._terms = prob, terms
+    def __init__(self, prob: InverseProblem, T: FloatArray, theta: FloatArray, tip: FloatArray,
+                 blocks: FloatArray) -> None:
+        self.T, self.theta, self.tip = T, theta, tip
+        self._prob, self._blocks = prob, blocks
         self._A = self._S = self._C = None
         self._lam: float | None = None
         self._grad: FloatArray | None = None
+        self._rows: npt.NDArray[np.intp] | None = None
 
     def _form(self) -> None:
-        A, S, C = _sensitivities(self._prob, self.T[None], self.theta[None], self._terms)
-        self._A, self._S, self._C = A[0], S[0], C[0]
-        self._terms = None
+        A, S, C, lam = _sensitivities(self._prob, self._blocks)
+        self._A, self._S, self._C, self._lam = A[0], S[0], C[0], float(lam[0])
 
     @property
     def A(self) -> FloatArray:
@@ -297,35 +308,57 @@ class _Point:
     def lam(self) -> float:
         """[m/N] the largest eigenvalue of C's symmetric part."""
         if self._lam is None:
-            C = self.C
-            self._lam = float(np.linalg.eigvalsh(0.5 * (C + C.T))[-1])
-        return self._lam
+            self._form()
+        return self._lam            # type: ignore[return-value]
+
+    @property
+    def rows(self) -> npt.NDArray[np.intp]:
+        """The independent rows of A (:func:`_independent_rows`)."""
+        if self._rows is None:
+            self._rows = _independent_rows(self.A)
+        return self._rows
+
+    @property
+    def quat(self) -> FloatArray:
+        """The tip's orientation (4,) (x, y, z, w) in base_link."""
+        return field_view(self._blocks, self._prob.params.n_joints, (1,), "path")[0, -1]
 
 
-def _sensitivities(prob: InverseProblem, T: FloatArray, theta: FloatArray, terms) -> tuple[FloatArray, ...]:
-    """(A (k, 3, nc), S (k, nj, nc), C (k, 3, 3)) at equilibria ``theta`` (k, nj) of ``T`` (k, nc), whose terms
-    (with H in their blocks) these are: one LU solve of H for D and J_p^T together."""
+def _sensitivities(prob: InverseProblem, blocks: FloatArray) -> tuple[FloatArray, ...]:
+    """(A (k, 3, nc), S (k, nj, nc), C (k, 3, 3), lambda (k,)) at the equilibria whose engine blocks (k, size) (the
+    terms, H among them) these are: one LU of H for S = -H^-1 D and C = J_p H^-1 J_p^T, A = J_p S, in one compiled
+    loop (``native/sensitivity.c``, ``tip_sensitivity_one``)."""
     params = prob.params
-    H = terms.jacobian()
-    D = JointEquations(params, T, prob.gravity, params.mu).tension_jacobian(terms)
-    J = tip_jacobian(params, theta, terms.frames())[..., :3, :]
-    nc = params.n_cables
-    if H.shape[0] == 1:                                  # one point (the optimiser's): the 2-D solve, no batching
-        X = np.linalg.solve(H[0], np.hstack([D[0], J[0].T]))[None]
-    else:
-        X = np.linalg.solve(H, np.concatenate([D, np.swapaxes(J, -1, -2)], axis=-1))
-    S = -X[..., :nc]
-    return J @ S, S, J @ X[..., nc:]
+    k, nj, nc = blocks.shape[0], params.n_joints, params.n_cables
+    A, S, C, lam = np.empty((k, 3, nc)), np.empty((k, nj, nc)), np.empty((k, 3, 3)), np.empty(k)
+    if not native.tip_sensitivity(params.engine, blocks, params.mu, A, S, C, lam):
+        raise np.linalg.LinAlgError("Singular matrix: d tau/d theta at the equilibrium")
+    return A, S, C, lam
+
+
+def _solved(prob: InverseProblem, T: FloatArray) -> tuple[npt.NDArray[np.bool_], FloatArray, FloatArray, FloatArray]:
+    """The forward model's solve of true tensions ``T`` (k, nc): (stable (k,), theta (k, nj), tips (k, 3), the
+    engine's blocks (k, size) with the terms and H at each answer). A solver that keeps no blocks (Gauss-Seidel):
+    they are formed at its answers."""
+    params, k = prob.params, T.shape[0]
+    g = prob.gravity[None] if k == 1 else np.broadcast_to(prob.gravity, (k, 3)).copy()
+    res = solve_batch(params, T, g, prob.options.solver)
+    ok = res.converged & ~res.unstable
+    blocks, tips = res.blocks, res.tips
+    if blocks is None:
+        eq = JointEquations(params, T, g, params.mu)
+        terms = eq.residual(res.theta)
+        eq.jacobian(terms, res.theta)
+        blocks, tips = terms.blocks, terms.tip
+    return ok, res.theta, tips, blocks
 
 
 def _evaluate(prob: InverseProblem, T: FloatArray) -> _Point | None:
     """The forward model's stable equilibrium of true tensions ``T`` (nc,), or None (none, or unstable)."""
-    res = solve_batch(prob.params, T[None], prob.gravity[None], prob.options.solver)
-    if not res.converged[0] or res.unstable[0]:
+    ok, theta, tips, blocks = _solved(prob, T[None])
+    if not ok[0]:
         return None
-    terms = res.terms()
-    backbone, path = terms.shape()
-    return _Point(prob, T, res.theta[0].copy(), backbone[0, -1].copy(), path[0, -1].copy(), terms)
+    return _Point(prob, T, theta[0], tips[0], blocks)
 
 
 def _lam_gradient(prob: InverseProblem, pt: _Point) -> FloatArray:
@@ -342,8 +375,7 @@ def _lam_gradient(prob: InverseProblem, pt: _Point) -> FloatArray:
     eq = JointEquations(params, T, prob.gravity, params.mu)
     terms = eq.residual(theta)
     eq.jacobian(terms, theta)
-    _, _, C = _sensitivities(prob, T, theta, terms)
-    lam = np.linalg.eigvalsh(0.5 * (C + np.swapaxes(C, -1, -2)))[:, -1]
+    lam = _sensitivities(prob, terms.blocks)[3]
     pt._grad = (lam[:nc] - lam[nc:]) / (2.0 * h)
     return pt._grad
 
@@ -481,30 +513,64 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
              bound: float | None, iterations: int = 12, rows: npt.NDArray[np.intp] | None = None) -> _Point | None:
     """Newton on the constraints by the ``basic`` tensions from ``T`` (or a point already evaluated; the others
     fixed): the point on them, or None (no equilibrium, a basic tension out of range, no convergence). On the tip
-    alone the Jacobian is carried by Broyden's update between exact ones (a step that does not cut the miss a
-    thousandfold takes the exact one), so a point that converges fast needs no sensitivities of its own."""
+    alone (:func:`_restore_tip`) the Jacobian is carried by Broyden's update between exact ones."""
+    if bound is None:
+        return _restore_tip(prob, T, basic, target, iterations, rows)
     pt = T if isinstance(T, _Point) else _evaluate(prob, T)
     last = math.inf
-    JB = None
     for _ in range(iterations):
         if pt is None:
             return None
-        if bound is None:
-            c = pt.tip - target if target is not None else np.zeros(0)
-            if _feasible(c, target, bound):
-                return pt
-            c = c if rows is None else c[rows]
-        else:
-            c, J = _constraints(prob, pt, target, bound)
-            if _feasible(c, target, bound):
-                return pt
-            if rows is not None:                           # the independent constraints (see _independent_rows)
-                c, J = c[rows], J[rows]
-            JB = J[:, basic]
+        c, J = _constraints(prob, pt, target, bound)
+        if _feasible(c, target, bound):
+            return pt
+        if rows is not None:                               # the independent constraints (see _independent_rows)
+            c, J = c[rows], J[rows]
         size = float(np.abs(c).max())
         if size >= last:                                   # not converging
             return None
-        if bound is None and (JB is None or size > 1e-3 * last):     # not superlinear: the exact Jacobian
+        last = size
+        try:
+            step = _solve(J[:, basic], -c)
+        except np.linalg.LinAlgError:
+            return None
+        T = pt.T.copy()
+        T[basic] += step
+        if not np.all((T >= prob.lo_tol) & (T <= prob.hi_tol)):
+            return None
+        pt = _evaluate(prob, np.minimum(np.maximum(T, prob.lo), prob.hi))
+    if pt is None:
+        return None
+    c, _ = _constraints(prob, pt, target, bound)
+    return pt if _feasible(c, target, bound) else None
+
+
+def _restore_tip(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np.intp], target: FloatArray | None,
+                 iterations: int, rows: npt.NDArray[np.intp] | None) -> _Point | None:
+    """:func:`_restore` on the tip alone: Newton with the Jacobian carried by Broyden's update between exact ones (a
+    step that does not cut the miss a thousandfold takes the exact one), so a point that converges fast needs no
+    sensitivities of its own."""
+    pt = T if isinstance(T, _Point) else _evaluate(prob, T)
+    if target is None:                                     # nothing to hold
+        return pt
+    if rows is not None and len(rows) == 3:
+        rows = None
+    lo_tol, hi_tol, lo, hi = prob.lo_tol, prob.hi_tol, prob.lo, prob.hi
+    last = math.inf
+    JB = None
+    c_new = None
+    for _ in range(iterations):
+        if pt is None:
+            return None
+        c = pt.tip - target if c_new is None else c_new
+        if math.sqrt(float(c @ c)) <= _TIP_TOLERANCE:
+            return pt
+        if rows is not None:
+            c = c[rows]
+        size = float(np.abs(c).max())
+        if size >= last:                                   # not converging
+            return None
+        if JB is None or size > 1e-3 * last:               # not superlinear: the exact Jacobian
             A = pt.A if rows is None else pt.A[rows]
             JB = A[:, basic]
         last = size
@@ -514,18 +580,18 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
             return None
         T = pt.T.copy()
         T[basic] += step
-        if not np.all((T >= prob.lo_tol) & (T <= prob.hi_tol)):
+        if not ((T >= lo_tol) & (T <= hi_tol)).all():
             return None
-        new = _evaluate(prob, np.minimum(np.maximum(T, prob.lo), prob.hi))
-        if new is not None and bound is None:              # Broyden's update of the basic columns
-            c_new = new.tip - target if rows is None else (new.tip - target)[rows]
-            y = c_new - c
-            JB = JB + np.outer(y - JB @ step, step) / float(step @ step)
-        pt = new
+        pt = _evaluate(prob, np.minimum(np.maximum(T, lo), hi))
+        c_new = None
+        if pt is not None:                                 # Broyden's update of the basic columns
+            c_new = pt.tip - target
+            y = (c_new if rows is None else c_new[rows]) - c
+            JB = JB + np.multiply.outer(y - JB @ step, step) / float(step @ step)
     if pt is None:
         return None
-    c, _ = _constraints(prob, pt, target, bound)
-    return pt if _feasible(c, target, bound) else None
+    c = pt.tip - target
+    return pt if math.sqrt(float(c @ c)) <= _TIP_TOLERANCE else None
 
 
 _ALL_ROWS = {m: np.arange(m) for m in range(4)}
@@ -538,23 +604,40 @@ def _solve(M: FloatArray, b: FloatArray) -> FloatArray:
     n = len(b)
     if n > 4:
         return np.linalg.solve(M, b)
-    a = [row + [v] for row, v in zip(np.asarray(M, dtype=float).tolist(), np.asarray(b, dtype=float).tolist())]
-    scale = max((abs(v) for row in a for v in row[:n]), default=0.0)
+    a = M.tolist()
+    for row, v in zip(a, b.tolist()):
+        row.append(v)
+    scale = 0.0
+    for row in a:
+        for k in range(n):
+            v = abs(row[k])
+            if v > scale:
+                scale = v
+    tiny = 1e-300 + 1e-15 * scale
     for k in range(n):
-        piv = max(range(k, n), key=lambda i: abs(a[i][k]))
-        if abs(a[piv][k]) <= 1e-300 + 1e-15 * scale:
+        piv, best = k, abs(a[k][k])
+        for i in range(k + 1, n):
+            v = abs(a[i][k])
+            if v > best:
+                piv, best = i, v
+        if best <= tiny:
             raise np.linalg.LinAlgError("singular matrix")
         a[k], a[piv] = a[piv], a[k]
         pk = a[k]
+        d = pk[k]
         for i in range(k + 1, n):
-            f = a[i][k] / pk[k]
+            ai = a[i]
+            f = ai[k] / d
             if f:
-                ai = a[i]
                 for j in range(k, n + 1):
                     ai[j] -= f * pk[j]
     x = [0.0] * n
     for k in range(n - 1, -1, -1):
-        x[k] = (a[k][n] - sum(a[k][j] * x[j] for j in range(k + 1, n))) / a[k][k]
+        ak = a[k]
+        acc = 0
+        for j in range(k + 1, n):
+            acc += ak[j] * x[j]
+        x[k] = (ak[n] - acc) / ak[k]
     return np.array(x)
 
 
@@ -567,8 +650,7 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
         return np.zeros(0, dtype=np.intp)
     R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
     if m <= 3:                                          # the usual case: the Gram determinant says it at once
-        gram = R @ R.T
-        if m == 1 or float(np.linalg.det(gram)) > 1e-12:
+        if m == 1 or _det(R @ R.T) > 1e-12:
             return _ALL_ROWS[m]
     first = None
     chosen: list[int] = []
@@ -584,6 +666,15 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
         R = R - np.outer(R @ q, q)
         chosen.append(k)
     return np.array(sorted(chosen), dtype=np.intp)
+
+
+def _det(G: FloatArray) -> float:
+    """The determinant of a 2 x 2 or 3 x 3 matrix, on floats."""
+    if len(G) == 2:
+        (a, b), (c, d) = G.tolist()
+        return a * d - b * c
+    (a, b, c), (d, e, f), (g, h, i) = G.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def _basis(J: FloatArray, free: npt.NDArray[np.bool_], room: FloatArray | None = None
@@ -623,23 +714,27 @@ def _basis(J: FloatArray, free: npt.NDArray[np.bool_], room: FloatArray | None =
 
 
 def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArray[np.bool_],
-         basic: npt.NDArray[np.intp] | None, pt: _Point, bound_active: bool) -> KKT:
+         basic: npt.NDArray[np.intp] | None, pt: _Point, bound_active: bool) -> tuple[KKT, FloatArray, float]:
     """The KKT record at ``pt``: multipliers from the basic tensions, the reduced gradient on the other free ones,
-    the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0)."""
+    the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0); with the reduced
+    gradient (nc,) and max |grad| (the scale of both tolerances)."""
     m = J.shape[0]
     lam = _solve(J[:, basic].T, -grad[basic]) if m and basic is not None else np.zeros(m)
     reduced = grad + lam @ J                                         # 0 on the basic tensions
     norm = max(float(np.abs(grad).max()), 1e-300)
+    fixed = ~free
     mult = np.where(free, 0.0, reduced)
     stationarity = float(np.abs(reduced - mult).max()) / norm if reduced.size else 0.0
-    lower = ~free & (pt.T <= prob.lo + 1e-12 * prob.scale)
-    upper = ~free & (pt.T >= prob.hi - 1e-12 * prob.scale) & ~lower
+    T = pt.T
+    lower = fixed & (T <= prob.lo_at)
+    upper = fixed & (T >= prob.hi_at) & ~lower
     tol = _KKT_TOLERANCE * norm
     wrong = float(np.max(np.where(lower, -mult, 0.0) + np.where(upper, mult, 0.0), initial=0.0))
     sign_ok = wrong <= tol and bool((free | lower | upper).all())   # a tension held anywhere but at a bound: no KKT
     if bound_active and m:
         sign_ok = sign_ok and bool(lam[-1] >= -tol / max(float(np.abs(J[-1]).max()), 1e-300))
-    return KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
+    kkt = KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
+    return kkt, reduced, norm
 
 
 @dataclass
@@ -653,7 +748,7 @@ class _Descent:
 
 
 def _at_bound(prob: InverseProblem, T: FloatArray) -> npt.NDArray[np.bool_]:
-    return (T <= prob.lo + 1e-12 * prob.scale) | (T >= prob.hi - 1e-12 * prob.scale)
+    return (T <= prob.lo_at) | (T >= prob.hi_at)
 
 
 def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: FloatArray | None,
@@ -673,22 +768,25 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         it += 1
         active_bound = bound if bound_active else None
         f, grad = _objective(prob, kind, pt, aim)
-        _, J = _constraints(prob, pt, target, active_bound)
-        rows = _independent_rows(J)
-        J = J[rows]
+        if target is not None and active_bound is None:    # the tip alone: the point's own rows (kept on it)
+            J, rows = pt.A, pt.rows
+            if len(rows) < 3:
+                J = J[rows]
+        else:
+            _, J = _constraints(prob, pt, target, active_bound)
+            rows = _independent_rows(J)
+            J = J[rows]
         slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
         basic = _basis(J, free, np.clip(slack, 0.0, 1.0))
         if basic is None:                                  # the free tensions cannot hold the constraints apart
             kkt = None
             break
-        kkt = _kkt(prob, grad, J, free, basic, pt, bound_active)
+        kkt, reduced_all, gnorm = _kkt(prob, grad, J, free, basic, pt, bound_active)
         lam = kkt.constraint_multipliers
         nonbasic = free.copy()
         nonbasic[basic] = False
         superbasic = np.flatnonzero(nonbasic)
-        reduced_all = grad + J.T @ lam
         reduced = reduced_all[superbasic]
-        gnorm = max(float(np.abs(grad).max()), 1e-300)
         if float(np.abs(reduced).max(initial=0.0)) <= _KKT_TOLERANCE * gnorm:
             if kkt.satisfied:
                 break
@@ -813,24 +911,23 @@ def workspace_sample(prob: InverseProblem, n: int | None = None, seed: int = 0) 
     low = np.maximum(prob.lo, 1e-3 * prob.scale)
     logu = np.exp(np.log(low) + rng.random((n - half, nc)) * (np.log(np.maximum(top_l, low * 1.0001)) - np.log(low)))
     T = np.clip(np.concatenate([uni, logu]), prob.lo, prob.hi)
-    res = solve_batch(prob.params, T, np.broadcast_to(prob.gravity, (n, 3)).copy(), prob.options.solver)
-    ok = res.converged & ~res.unstable
-    return WorkspaceSample(T[ok], np.asarray(res.tips)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
+    ok, _, tips, _ = _solved(prob, T)
+    return WorkspaceSample(T[ok], np.asarray(tips)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
 
 
 # ---- the answer ---------------------------------------------------------------------------------------------------
 def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: InverseStatus, iterations: int,
-            kkt: KKT | None, free: npt.NDArray[np.bool_]) -> InverseResult:
-    params = prob.params
-    gain, bias = np.asarray(params.tension_gain), np.asarray(params.tension_bias)
+            kkt: KKT | None, free: npt.NDArray[np.bool_], model: tuple | None = None) -> InverseResult:
     lo_u, hi_u = prob.options.tension_range
-    readings = np.clip((pt.T - bias) / gain, lo_u, hi_u)
-    distance = float(np.linalg.norm(pt.tip - target))
+    readings = np.clip((pt.T - prob.bias) / prob.gain, lo_u, hi_u)
+    miss = pt.tip - target
+    distance = math.sqrt(float(miss @ miss))
     bound = prob.options.max_compliance
-    met = bound is None or pt.lam <= bound * (1.0 + 1e-9)
+    lam = pt.lam
+    met = bound is None or lam <= bound * (1.0 + 1e-9)
     return InverseResult(status, readings, pt.T.copy(), target.copy(), pt.tip.copy(), pt.quat.copy(), distance,
-                         distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), pt.lam, iterations, kkt, bool(met),
-                         prob.gravity.copy(), free.copy(), pt)
+                         distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), lam, iterations, kkt, met,
+                         prob.gravity.copy(), free.copy(), pt, model)
 
 
 def _check_target(target: npt.ArrayLike) -> FloatArray:
@@ -868,16 +965,22 @@ def _warm(prob: InverseProblem, target: FloatArray, start: InverseResult) -> _Po
     """The previous answer moved onto the new target by its own free tensions (its bounds kept), or None."""
     if not start.reachable:
         return None
-    pt = start.point if start.point is not None and np.array_equal(start.gravity, prob.gravity) and \
-        np.all(start.point.T >= prob.lo) and np.all(start.point.T <= prob.hi) else \
-        _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
+    pt = start.point
+    if not isinstance(pt, _Point) or not (pt._prob is prob or np.array_equal(start.gravity, prob.gravity) and
+                                          np.all(pt.T >= prob.lo) and np.all(pt.T <= prob.hi)):
+        pt = _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
     if pt is None:
         return None
-    rows = _independent_rows(pt.A)
-    basic = _basis(pt.A[rows], ~_at_bound(prob, pt.T))
+    return _restore_on(prob, pt, target)
+
+
+def _restore_on(prob: InverseProblem, pt: _Point, target: FloatArray) -> _Point | None:
+    """``pt`` moved onto ``target`` by its free tensions (those at a bound kept there), or None."""
+    rows = pt.rows
+    basic = _basis(pt.A if len(rows) == 3 else pt.A[rows], ~_at_bound(prob, pt.T))
     if basic is None:
         return None
-    return _restore(prob, pt, basic, target, None, rows=rows)
+    return _restore_tip(prob, pt, basic, target, 12, rows)
 
 
 def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: InverseResult | None = None,
@@ -921,11 +1024,11 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
             starts, seeded = _start_points(prob, target, None, sample), True   # the warm start missed: the seeds
     if best is None:
         raise InputError("no tension set in the range has a stable equilibrium")
-    reached = float(np.linalg.norm(best.tip - target)) <= REACH_TOLERANCE
-    if reached and float(np.linalg.norm(best.tip - target)) > _TIP_TOLERANCE:     # onto the target to rounding
-        rows = _independent_rows(best.A)
-        basic = _basis(best.A[rows], ~_at_bound(prob, best.T))
-        tight = None if basic is None else _restore(prob, best, basic, target, None, rows=rows)
+    miss = best.tip - target
+    dist = math.sqrt(float(miss @ miss))
+    reached = dist <= REACH_TOLERANCE
+    if reached and dist > _TIP_TOLERANCE:                  # onto the target to rounding
+        tight = _restore_on(prob, best, target)
         best = best if tight is None else tight
     if reached:
         desc = _descend(prob, _Objective.TOTAL, best, target=target, max_iterations=opts.max_iterations,
@@ -938,8 +1041,7 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
         status = InverseStatus.CLOSEST
     bound = opts.max_compliance
     if bound is None or pt.lam <= bound:
-        out = _result(prob, target, pt, status, iterations, kkt, free)
-        return out if not reached else replace(out, model=desc.model)
+        return _result(prob, target, pt, status, iterations, kkt, free, desc.model if reached else None)
     return _stiff(prob, target, pt, reached, iterations)
 
 
