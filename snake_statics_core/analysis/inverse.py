@@ -549,45 +549,53 @@ def _restore_tip(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArra
                  iterations: int, rows: npt.NDArray[np.intp] | None) -> _Point | None:
     """:func:`_restore` on the tip alone: Newton with the Jacobian carried by Broyden's update between exact ones (a
     step that does not cut the miss a thousandfold takes the exact one), so a point that converges fast needs no
-    sensitivities of its own."""
+    sensitivities of its own. The miss, the basic columns and the step are a few numbers: Python floats (a numpy
+    call on three of them costs more than the arithmetic), the update formed only where a step uses it."""
     pt = T if isinstance(T, _Point) else _evaluate(prob, T)
     if target is None:                                     # nothing to hold
         return pt
-    if rows is not None and len(rows) == 3:
-        rows = None
-    lo_tol, hi_tol, lo, hi = prob.lo_tol, prob.hi_tol, prob.lo, prob.hi
+    keep = None if rows is None or len(rows) == 3 else rows.tolist()
+    cols = basic.tolist()
+    goal = target.tolist()
+    lo, hi, lo_tol, hi_tol = prob.lo.tolist(), prob.hi.tolist(), prob.lo_tol.tolist(), prob.hi_tol.tolist()
     last = math.inf
-    JB = None
-    c_new = None
+    JB: list[list[float]] | None = None
+    before: tuple[list[float], list[float]] | None = None    # (the last step, the miss it started from)
     for _ in range(iterations):
         if pt is None:
             return None
-        c = pt.tip - target if c_new is None else c_new
-        if math.sqrt(float(c @ c)) <= _TIP_TOLERANCE:
+        x, y, z = pt.tip.tolist()
+        miss = [x - goal[0], y - goal[1], z - goal[2]]
+        if math.sqrt(miss[0] * miss[0] + miss[1] * miss[1] + miss[2] * miss[2]) <= _TIP_TOLERANCE:
             return pt
-        if rows is not None:
-            c = c[rows]
-        size = float(np.abs(c).max())
+        c = miss if keep is None else [miss[i] for i in keep]
+        size = max(abs(v) for v in c)
         if size >= last:                                   # not converging
             return None
         if JB is None or size > 1e-3 * last:               # not superlinear: the exact Jacobian
-            A = pt.A if rows is None else pt.A[rows]
-            JB = A[:, basic]
+            A = pt.A.tolist()
+            JB = [[A[i][j] for j in cols] for i in (range(3) if keep is None else keep)]
+        elif before is not None:                           # Broyden's update of the basic columns by the last step
+            step, c_old = before
+            ss = sum(v * v for v in step)
+            for row, ci, co in zip(JB, c, c_old):
+                r = (ci - co - sum(a * v for a, v in zip(row, step))) / ss
+                for k, v in enumerate(step):
+                    row[k] += r * v
         last = size
         try:
-            step = _solve(JB, -c)
+            step = _gauss([row[:] for row in JB], [-v for v in c])
         except np.linalg.LinAlgError:
             return None
-        T = pt.T.copy()
-        T[basic] += step
-        if not ((T >= lo_tol) & (T <= hi_tol)).all():
-            return None
-        pt = _evaluate(prob, np.minimum(np.maximum(T, lo), hi))
-        c_new = None
-        if pt is not None:                                 # Broyden's update of the basic columns
-            c_new = pt.tip - target
-            y = (c_new if rows is None else c_new[rows]) - c
-            JB = JB + np.multiply.outer(y - JB @ step, step) / float(step @ step)
+        Tn = pt.T.tolist()
+        for j, v in zip(cols, step):
+            Tn[j] += v
+        for j, t in enumerate(Tn):
+            if not lo_tol[j] <= t <= hi_tol[j]:
+                return None
+            Tn[j] = min(max(t, lo[j]), hi[j])
+        before = (step, c)
+        pt = _evaluate(prob, np.array(Tn))
     if pt is None:
         return None
     c = pt.tip - target
@@ -598,14 +606,21 @@ _ALL_ROWS = {m: np.arange(m) for m in range(4)}
 
 
 def _solve(M: FloatArray, b: FloatArray) -> FloatArray:
-    """x with M x = b for a small square M (the basic tensions' systems, m <= 4): Gaussian elimination with
-    partial pivoting on Python floats (numpy's solve costs more in its checks than in the arithmetic here);
-    LinAlgError where M is singular. Larger systems go to numpy."""
-    n = len(b)
-    if n > 4:
+    """x with M x = b for a small square M (the basic tensions' systems, m <= 4): :func:`_gauss` (numpy's solve
+    costs more in its checks than in the arithmetic here); LinAlgError where M is singular. Larger systems go to
+    numpy."""
+    if len(b) > 4:
         return np.linalg.solve(M, b)
-    a = M.tolist()
-    for row, v in zip(a, b.tolist()):
+    return np.array(_gauss(M.tolist(), b.tolist()))
+
+
+def _gauss(a: list[list[float]], b: list[float]) -> list[float]:
+    """x with a x = b (a: n rows of n floats, overwritten): Gaussian elimination with partial pivoting on Python
+    floats; LinAlgError where a pivot is below 1e-15 of a's largest entry."""
+    n = len(b)
+    if n == 3:
+        return _gauss3(a, b)
+    for row, v in zip(a, b):
         row.append(v)
     scale = 0.0
     for row in a:
@@ -638,7 +653,45 @@ def _solve(M: FloatArray, b: FloatArray) -> FloatArray:
         for j in range(k + 1, n):
             acc += ak[j] * x[j]
         x[k] = (ak[n] - acc) / ak[k]
-    return np.array(x)
+    return x
+
+
+def _gauss3(a: list[list[float]], b: list[float]) -> list[float]:
+    """:func:`_gauss` for 3 x 3, unrolled: the same operations in the same order."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    rows = [[a00, a01, a02, b[0]], [a10, a11, a12, b[1]], [a20, a21, a22, b[2]]]
+    scale = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12), abs(a20), abs(a21), abs(a22))
+    tiny = 1e-300 + 1e-15 * scale
+    piv, best = 0, abs(a00)                                # column 0: the first of the largest
+    if abs(a10) > best:
+        piv, best = 1, abs(a10)
+    if abs(a20) > best:
+        piv, best = 2, abs(a20)
+    if best <= tiny:
+        raise np.linalg.LinAlgError("singular matrix")
+    rows[0], rows[piv] = rows[piv], rows[0]
+    r0, r1, r2 = rows
+    d = r0[0]
+    for r in (r1, r2):
+        f = r[0] / d
+        if f:
+            r[1] -= f * r0[1]
+            r[2] -= f * r0[2]
+            r[3] -= f * r0[3]
+    if abs(r2[1]) > abs(r1[1]):                            # column 1
+        r1, r2 = r2, r1
+    if abs(r1[1]) <= tiny:
+        raise np.linalg.LinAlgError("singular matrix")
+    f = r2[1] / r1[1]
+    if f:
+        r2[2] -= f * r1[2]
+        r2[3] -= f * r1[3]
+    if abs(r2[2]) <= tiny:
+        raise np.linalg.LinAlgError("singular matrix")
+    x2 = r2[3] / r2[2]
+    x1 = (r1[3] - r1[2] * x2) / r1[1]
+    x0 = (r0[3] - (r0[1] * x1 + r0[2] * x2)) / r0[0]
+    return [x0, x1, x2]
 
 
 def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
@@ -648,10 +701,14 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
     m = J.shape[0]
     if m == 0:
         return np.zeros(0, dtype=np.intp)
-    R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
+    if m == 1:
+        return _ALL_ROWS[1]
     if m <= 3:                                          # the usual case: the Gram determinant says it at once
-        if m == 1 or _det(R @ R.T) > 1e-12:
+        G = (J @ J.T).tolist()                          # of the rows normalised: det(J J^T) / prod |J_i|^2
+        norms = [max(math.sqrt(G[i][i]), 1e-300) for i in range(m)]
+        if _det([[G[i][j] / (norms[i] * norms[j]) for j in range(m)] for i in range(m)]) > 1e-12:
             return _ALL_ROWS[m]
+    R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
     first = None
     chosen: list[int] = []
     for _ in range(m):
@@ -668,12 +725,12 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
     return np.array(sorted(chosen), dtype=np.intp)
 
 
-def _det(G: FloatArray) -> float:
-    """The determinant of a 2 x 2 or 3 x 3 matrix, on floats."""
+def _det(G: list[list[float]]) -> float:
+    """The determinant of a 2 x 2 or 3 x 3 matrix of floats."""
     if len(G) == 2:
-        (a, b), (c, d) = G.tolist()
+        (a, b), (c, d) = G
         return a * d - b * c
-    (a, b, c), (d, e, f), (g, h, i) = G.tolist()
+    (a, b, c), (d, e, f), (g, h, i) = G
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
@@ -721,18 +778,30 @@ def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArra
     m = J.shape[0]
     lam = _solve(J[:, basic].T, -grad[basic]) if m and basic is not None else np.zeros(m)
     reduced = grad + lam @ J                                         # 0 on the basic tensions
-    norm = max(float(np.abs(grad).max()), 1e-300)
-    fixed = ~free
-    mult = np.where(free, 0.0, reduced)
-    stationarity = float(np.abs(reduced - mult).max()) / norm if reduced.size else 0.0
-    T = pt.T
-    lower = fixed & (T <= prob.lo_at)
-    upper = fixed & (T >= prob.hi_at) & ~lower
+    # per tension, on floats (a few of them: numpy's calls cost more than the arithmetic); NaN propagates
+    norm = 0.0
+    for v in grad.tolist():
+        if not abs(v) <= norm:
+            norm = abs(v)
+    norm = max(norm, 1e-300)                                        # (NaN stays NaN)
     tol = _KKT_TOLERANCE * norm
-    wrong = float(np.max(np.where(lower, -mult, 0.0) + np.where(upper, mult, 0.0), initial=0.0))
-    sign_ok = wrong <= tol and bool((free | lower | upper).all())   # a tension held anywhere but at a bound: no KKT
+    free_l = free.tolist()
+    lower = [not f and t <= lo for f, t, lo in zip(free_l, pt.T.tolist(), prob.lo_at.tolist())]
+    upper = [not f and not low and t >= hi for f, low, t, hi in zip(free_l, lower, pt.T.tolist(), prob.hi_at.tolist())]
+    mult = [0.0 if f else r for f, r in zip(free_l, reduced.tolist())]
+    worst = wrong = 0.0
+    for f, low, up, r in zip(free_l, lower, upper, reduced.tolist()):
+        size = abs(r) if f else -r if low else r if up else 0.0      # free: |reduced|; fixed: the wrong sign's
+        if f and not size <= worst:
+            worst = size
+        elif not f and not size <= wrong:
+            wrong = size
+    held = all(f or low or up for f, low, up in zip(free_l, lower, upper))   # every fixed tension at a bound
+    stationarity = worst / norm
+    sign_ok = wrong <= tol and held                                  # a tension held anywhere but at a bound: no KKT
     if bound_active and m:
         sign_ok = sign_ok and bool(lam[-1] >= -tol / max(float(np.abs(J[-1]).max()), 1e-300))
+    mult, lower, upper = np.array(mult), np.array(lower, dtype=bool), np.array(upper, dtype=bool)
     kkt = KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
     return kkt, reduced, norm
 
@@ -777,7 +846,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
             rows = _independent_rows(J)
             J = J[rows]
         slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
-        basic = _basis(J, free, np.clip(slack, 0.0, 1.0))
+        basic = _basis(J, free, np.minimum(np.maximum(slack, 0.0), 1.0))
         if basic is None:                                  # the free tensions cannot hold the constraints apart
             kkt = None
             break
