@@ -14,7 +14,8 @@ from scipy.optimize import minimize
 
 from snake_statics_core import RobotParams, solve_batch
 from snake_statics_core.analysis.compliance import tip_compliance
-from snake_statics_core.analysis.inverse import (REACH_TOLERANCE, InverseOptions, InverseStatus, box_qp,
+from snake_statics_core.analysis.inverse import (COMMAND_PRECISION, CONDITION_TOLERANCE, REACH_TOLERANCE,
+                                                 InverseOptions, InverseStatus, box_qp, command_displacement,
                                                  compliance_range, inverse_problem, solve_inverse,
                                                  solve_inverse_sequence, workspace_sample)
 from snake_statics_core.analysis import inverse as inv
@@ -68,6 +69,7 @@ def test_targets_reached_by_construction_are_reached_in_range_under_any_orientat
         assert np.linalg.norm(tip - target) <= 1e-6
         assert lam == pytest.approx(out.largest_compliance, rel=1e-9)
         assert out.kkt is not None and out.kkt.satisfied
+        assert not out.ill_conditioned and out.precision_displacement < CONDITION_TOLERANCE
 
 
 def test_the_independent_forward_model_puts_the_tip_on_the_target():
@@ -334,6 +336,94 @@ def test_the_box_qp_agrees_with_a_general_optimiser():
         assert 0.5 * x @ G @ x + g @ x <= ref.fun + 1e-9
 
 
+# ---- conditioning: an answer next to a fold says so --------------------------------------------------------------
+TWO = load_robot_params(config("two_segment_12link"))
+FOLD_TARGET = (-0.06, 0.02, 0.13)       # reached with a largest compliance of about 4e4 m/N: H nearly singular
+TARGET_OF_ISSUE = (-0.082, 0.0, 0.1292)
+
+
+def _moved(params, prob, result, tensions):
+    """[m] how far the forward solve of commanded ``tensions`` (k, nc) puts the tip from the answer's (inf: no stable
+    equilibrium)."""
+    res = solve_batch(params, true_tensions(params, np.asarray(tensions, dtype=float)),
+                      np.tile(prob.gravity, (len(tensions), 1)))
+    d = np.linalg.norm(np.asarray(res.tips) - result.tip, axis=1)
+    return np.where(res.converged & ~res.unstable, d, np.inf)
+
+
+def six_digits(tensions):
+    """The tensions as the text output prints them (%.6g)."""
+    return np.array([float(f"{v:.6g}") for v in tensions])
+
+
+def test_the_fold_answer_is_flagged_and_its_printed_tensions_land_elsewhere():
+    prob = inverse_problem(TWO)
+    out = solve_inverse(prob, FOLD_TARGET)
+    assert out.reachable and out.largest_compliance > 1e3
+    assert out.ill_conditioned and out.precision_displacement > CONDITION_TOLERANCE
+    assert _moved(TWO, prob, out, [six_digits(out.tensions)])[0] > CONDITION_TOLERANCE   # what the user sees
+    assert _moved(TWO, prob, out, [out.tensions])[0] <= 1e-9                               # to the bit: on target
+
+
+def test_the_flag_is_honest_rounded_tensions_move_the_tip_only_where_it_is_raised():
+    """Targets reached by construction on both robots: where the flag is raised, tensions off by the stated
+    precision (the six digits printed, and four random signs of COMMAND_PRECISION, none of them the flag's own
+    corner) move the tip beyond CONDITION_TOLERANCE in most answers; where it is not, in none."""
+    rng = np.random.default_rng(12)
+    flagged, moved_flagged, quiet, moved_quiet = 0, 0, 0, []
+    for params, n in ((ROBOT, 10), (TWO, 36)):
+        for k in range(n):
+            prob = inverse_problem(params, None if k % 2 else random_orientation(rng),
+                                   InverseOptions(tension_range=RANGE))
+            target, _ = reached_target(params, prob, rng)
+            out = solve_inverse(prob, target)
+            if not out.reachable:
+                continue
+            u = out.tensions
+            trials = [six_digits(u)] + [u * (1.0 + COMMAND_PRECISION * rng.choice([-1.0, 1.0], u.size))
+                                        for _ in range(4)]
+            far = float(np.max(_moved(params, prob, out, trials)))
+            if out.ill_conditioned:
+                flagged += 1
+                moved_flagged += far > CONDITION_TOLERANCE
+            else:
+                quiet += 1
+                moved_quiet.append(far)
+                assert params is TWO or out.precision_displacement < 0.1 * CONDITION_TOLERANCE
+    assert flagged >= 5 and quiet >= 15, (flagged, quiet)
+    assert moved_flagged >= 0.75 * flagged, (moved_flagged, flagged)
+    assert max(moved_quiet) <= CONDITION_TOLERANCE, max(moved_quiet)
+
+
+def test_the_precision_displacement_is_the_first_order_move_where_the_model_is_smooth():
+    """Away from folds the forward solves at the corner move the tip as d p/d u says (the 12-link robot)."""
+    prob = inverse_problem(ROBOT)
+    out = solve_inverse(prob, TARGET_OF_ISSUE)
+    M = out.point.A * (np.asarray(ROBOT.tension_gain) * np.abs(out.tensions))[None, :]
+    w = np.linalg.eigh(M @ M.T)[1][:, -1]
+    first_order = COMMAND_PRECISION * float(np.linalg.norm(M @ np.where(M.T @ w >= 0, 1.0, -1.0)))
+    assert out.precision_displacement == pytest.approx(first_order, rel=1e-3)
+    assert command_displacement(prob, out.tensions, out.tip, out.point.A, precision=1e-3) == \
+        pytest.approx(1e3 * first_order, rel=0.05)
+
+
+def test_the_command_warns_of_an_ill_conditioned_answer(tmp_path):
+    res = _cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, FOLD_TARGET)))
+    assert res.returncode == 0, res.stderr
+    warning = [line for line in res.stdout.splitlines() if line.startswith("warning: ill-conditioned")]
+    assert len(warning) == 1 and "fold" in warning[0]
+    out = json.loads(_cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, FOLD_TARGET)),
+                          "--json").stdout)
+    assert out["ill_conditioned"] is True and out["precision_displacement"] > CONDITION_TOLERANCE
+    src, dst = tmp_path / "t.csv", tmp_path / "o.csv"
+    src.write_text("tip_x,tip_y,tip_z\n" + ",".join(map(str, FOLD_TARGET)) + "\n")
+    assert _cli("--config", config("two_segment_12link"), "--input", src, "--output", dst).returncode == 0
+    header, row = (line.split(",") for line in dst.read_text().splitlines())
+    assert dict(zip(header, row))["ill_conditioned"] == "true"
+    plain = _cli("--config", config("experiment_12link"), "--tip", "-0.082,0,0.1292")
+    assert "warning" not in plain.stdout
+
+
 # ---- the command ----------------------------------------------------------------------------------------------------
 def _cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "snake_statics_core", "inverse", *map(str, args)],
@@ -345,9 +435,10 @@ def test_the_command_prints_the_answer_as_json():
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     for key in ("tensions", "tip_position", "distance", "reachable", "theta", "tip_compliance", "largest_compliance",
-                "compliance_range", "iterations", "status"):
+                "compliance_range", "iterations", "status", "ill_conditioned", "precision_displacement"):
         assert key in out
     assert out["reachable"] and out["status"] == "reached"
+    assert out["ill_conditioned"] is False and 0.0 < out["precision_displacement"] < CONDITION_TOLERANCE
     assert sum(out["tensions"]) == pytest.approx(11.70, abs=0.01)
     lo, hi = out["compliance_range"]
     assert lo <= out["largest_compliance"] <= hi
@@ -381,7 +472,8 @@ def test_a_target_file_gives_a_tension_file(tmp_path):
     lines = out.read_text().splitlines()
     header = lines[0].split(",")
     assert header == ["stamp", "tip_x", "tip_y", "tip_z", "qx", "qy", "qz", "qw", "tension_1", "tension_2", "tension_3",
-                      "tension_4", "est_tip_x", "est_tip_y", "est_tip_z", "distance", "reachable", "largest_compliance"]
+                      "tension_4", "est_tip_x", "est_tip_y", "est_tip_z", "distance", "reachable", "largest_compliance",
+                      "ill_conditioned", "precision_displacement"]
     for line, row in zip(lines[1:], rows):
         cells = dict(zip(header, line.split(",")))
         T = [float(cells[f"tension_{j}"]) for j in range(1, 5)]
@@ -392,7 +484,12 @@ def test_a_target_file_gives_a_tension_file(tmp_path):
         else:
             assert float(cells["distance"]) > 0.1
         assert float(cells["largest_compliance"]) == pytest.approx(lam, rel=1e-9)
+        if cells["reachable"] == "true":
+            assert cells["ill_conditioned"] == "false" and float(cells["precision_displacement"]) < CONDITION_TOLERANCE
     assert [line.split(",")[16] for line in lines[1:]] == ["true", "true", "true", "false"]
+    # the closest tip to (0.3, 0, 0.1) is where Levenberg-Marquardt met the edge of the cold solve's branch: the
+    # tensions 1e-6 lower land the tip 0.25 m away, and the row says so
+    assert [line.split(",")[18] for line in lines[1:]] == ["false", "false", "false", "true"]
     again = _cli("--config", config("experiment_12link"), "--input", src, "--output", out)
     assert again.returncode == 1 and again.stderr.count("\n") == 1 and "--force" in again.stderr
 

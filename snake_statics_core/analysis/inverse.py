@@ -36,6 +36,11 @@ Problems (the optimiser works in true tensions; the range and the answer are rea
 * the compliance bound (``max_compliance``): lambda(T) <= C joins the constraints as an inequality, active
   where it binds; unreachable with that stiffness, the objective becomes the distance to the target.
 
+Every answer is checked for its conditioning (:func:`command_displacement`): the forward solves at its commanded
+tensions off by the relative ``COMMAND_PRECISION`` (1e-6), in the signs that move the tip most to first order
+(from A), both ways; ``ill_conditioned`` where the tip moves more than ``CONDITION_TOLERANCE`` (1e-5 m): next to a
+fold, or at the edge of the branch the cold-started solve lands on, where no derivative shows the jump.
+
 lambda's gradient: the total derivative along the equilibria, d lambda / d T_j, by central differences of the
 compiled model's closed-form C(theta, T) = J_p(theta) H(theta, T)^-1 J_p(theta)^T in the direction
 (S e_j, e_j), the exact tangent of the equilibria (no re-solve, so no solver tolerance enters; step h about
@@ -56,13 +61,14 @@ from .. import native
 from ..errors import InputError
 from ..model.equations import JointEquations, field_view
 from ..model.limits import DEFAULT_MIN_TENSION, MAX_POSITION, MAX_TENSION
-from ..model.loads import base_gravity
+from ..model.loads import base_gravity, true_tensions
 from ..model.params import RobotParams
 from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
 
-__all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "InverseStatus", "InverseOptions", "KKT", "InverseResult",
-           "InverseProblem", "InverseSequence", "WorkspaceSample", "inverse_problem", "workspace_sample", "solve_inverse",
-           "solve_inverse_sequence", "compliance_range", "box_qp", "check_inverse_defined"]
+__all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "COMMAND_PRECISION", "CONDITION_TOLERANCE", "InverseStatus",
+           "InverseOptions", "KKT", "InverseResult", "InverseProblem", "InverseSequence", "WorkspaceSample",
+           "inverse_problem", "workspace_sample", "solve_inverse", "solve_inverse_sequence", "compliance_range",
+           "command_displacement", "box_qp", "check_inverse_defined"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -70,6 +76,13 @@ FloatArray = npt.NDArray[np.float64]
 REACH_TOLERANCE = 1e-9
 #: [m] the restoration's tolerance on the tip: a tenth of REACH_TOLERANCE, far above the equilibrium's rounding.
 _TIP_TOLERANCE = 1e-10
+#: relative error of every commanded tension that the conditioning check assumes (``InverseResult.ill_conditioned``):
+#: one part in a million, the six significant digits the text output prints (far finer than any load cell).
+COMMAND_PRECISION = 1e-6
+#: [m] an answer is ill-conditioned when tensions off by COMMAND_PRECISION move the tip farther than this: ten times
+#: the inverse's own check of an answer (the forward solve of its tensions within 1e-6 m of the target), above the
+#: largest such move of a well-conditioned answer (below 1e-6 m), far below an answer's next to a fold (docs).
+CONDITION_TOLERANCE = 1e-5
 #: relative tolerance of the reduced gradient (the KKT stationarity) and of a bound's multiplier sign.
 _KKT_TOLERANCE = 1e-7
 #: relative step of lambda's central differences (about eps^(1/3)).
@@ -165,6 +178,12 @@ class InverseResult:
     kkt : KKT or None (None: nothing was optimised, e.g. the closest tip of a box-bound distance).
     compliance_met : bool, largest_compliance <= max_compliance (True without a bound).
     gravity : (3,) [m/s^2] in base_link, as solved.
+    precision_displacement : [m] how far the tip moves when every commanded tension is off by the relative
+        ``COMMAND_PRECISION``, in the signs that move it most to first order (d p/d u), both ways: the forward
+        solves there (:func:`command_displacement`); inf where either has no stable equilibrium.
+    ill_conditioned : bool, precision_displacement > ``CONDITION_TOLERANCE``: the equilibrium is next to a fold
+        (H nearly singular) or at the edge of the branch the forward solve lands on, and tensions as a user can
+        command them do not put the tip where the answer says.
     """
 
     status: InverseStatus
@@ -182,6 +201,8 @@ class InverseResult:
     kkt: KKT | None
     compliance_met: bool
     gravity: FloatArray
+    precision_displacement: float
+    ill_conditioned: bool
     free: npt.NDArray[np.bool_] = field(repr=False, compare=False, default_factory=lambda: np.zeros(0, dtype=bool))
     point: object = field(repr=False, compare=False, default=None)    #: the answer's point, a warm start's
     model: object = field(repr=False, compare=False, default=None)    #: the descent's end, a warm start's
@@ -985,6 +1006,38 @@ def workspace_sample(prob: InverseProblem, n: int | None = None, seed: int = 0) 
 
 
 # ---- the answer ---------------------------------------------------------------------------------------------------
+def command_displacement(prob: InverseProblem, tensions: npt.ArrayLike, tip: npt.ArrayLike, A: npt.ArrayLike,
+                         precision: float = COMMAND_PRECISION) -> float:
+    """[m] how far the tip moves from ``tip`` (3,) when the commanded ``tensions`` u (n_cables,) [N] are each off by
+    the relative ``precision``, in the signs that move it most to first order, both ways; inf where either
+    forward solve has no stable equilibrium.
+
+    ``A`` (3, n_cables) [m/N] is d p/d T at the answer. The tip's first-order move per relative error of u_j is
+    column j of M = A diag(gain |u| [the cable not floored]); the signs s = sign(M^T w), w the principal direction
+    of M M^T, are the corner of the box |delta u_j| <= precision |u_j| that moves the tip most along w. The
+    forward solves at u (1 + precision s) and u (1 - precision s) say what the model does there: next to a fold
+    or at the edge of the branch the cold-started solve lands on, the tip jumps where no derivative shows it.
+
+    Examples
+    --------
+    >>> from snake_statics_core.model import paper_data
+    >>> prob = inverse_problem(paper_data.experiment_robot())
+    >>> out = solve_inverse(prob, [-0.082, 0.0, 0.1292])
+    >>> out.precision_displacement < 1e-6, out.ill_conditioned
+    (True, False)
+    """
+    u = np.asarray(tensions, dtype=float)
+    active = (prob.gain * u + prob.bias) > 0.0
+    M = np.asarray(A, dtype=float) * (prob.gain * np.abs(u) * active)[None, :]
+    w = np.linalg.eigh(M @ M.T)[1][:, -1]
+    s = np.where(M.T @ w >= 0.0, 1.0, -1.0)
+    U = u[None, :] * (1.0 + precision * np.array([s, -s]))
+    ok, _, tips, _ = _solved(prob, true_tensions(prob.params, U))
+    if not ok.all():
+        return math.inf
+    return float(np.sqrt(np.max(np.sum((np.asarray(tips) - np.asarray(tip, dtype=float)) ** 2, axis=1))))
+
+
 def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: InverseStatus, iterations: int,
             kkt: KKT | None, free: npt.NDArray[np.bool_], model: tuple | None = None) -> InverseResult:
     lo_u, hi_u = prob.options.tension_range
@@ -994,9 +1047,10 @@ def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: Invers
     bound = prob.options.max_compliance
     lam = pt.lam
     met = bound is None or lam <= bound * (1.0 + 1e-9)
+    moved = command_displacement(prob, readings, pt.tip, pt.A)
     return InverseResult(status, readings, pt.T.copy(), target.copy(), pt.tip.copy(), pt.quat.copy(), distance,
                          distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), lam, iterations, kkt, met,
-                         prob.gravity.copy(), free.copy(), pt, model)
+                         prob.gravity.copy(), moved, not moved <= CONDITION_TOLERANCE, free.copy(), pt, model)
 
 
 def _check_target(target: npt.ArrayLike) -> FloatArray:

@@ -11,8 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.inverse import (DEFAULT_MIN_TENSION, InverseOptions, InverseResult, InverseStatus, compliance_range,
-                                inverse_problem, solve_inverse, solve_inverse_sequence)
+from ..analysis.inverse import (COMMAND_PRECISION, CONDITION_TOLERANCE, DEFAULT_MIN_TENSION, InverseOptions,
+                                InverseResult, InverseStatus, compliance_range, inverse_problem, solve_inverse,
+                                solve_inverse_sequence)
 from ..errors import IncompleteResult, InputError, NoEquilibriumError
 from ..io.config import load_robot_params
 from ..io.numbers import number
@@ -38,7 +39,7 @@ def add_parser(sub: Any) -> None:
     src.add_argument("--input", help="tip-target CSV (tip_x, tip_y, tip_z, optional qx..qw, stamp); every row is "
                                      "solved, warm from the row before (needs --output)")
     p.add_argument("--output", help="CSV to write: the input rows plus tension_1..N, est_tip_*, distance, "
-                                    "reachable, largest_compliance")
+                                    "reachable, largest_compliance, ill_conditioned, precision_displacement")
     p.add_argument("--orientation", default=None,
                    help="base orientation q_wb as qx,qy,qz,qw (default 0,0,0,1: ground-mounted)")
     p.add_argument("--tension-range", default=None, metavar="MIN,MAX",
@@ -83,7 +84,10 @@ def result_json(result: InverseResult, span: tuple[float, float] | None) -> dict
             "tip_compliance": result.compliance.tolist(), "largest_compliance": result.largest_compliance,
             "tip_compliance_principal": principal_json(result.compliance),
             "compliance_range": None if span is None else list(span), "compliance_met": result.compliance_met,
-            "kkt_satisfied": None if result.kkt is None else result.kkt.satisfied, "iterations": result.iterations}
+            "kkt_satisfied": None if result.kkt is None else result.kkt.satisfied, "iterations": result.iterations,
+            "ill_conditioned": result.ill_conditioned,
+            "precision_displacement": result.precision_displacement if math.isfinite(result.precision_displacement)
+            else None}
 
 
 def _one(args: argparse.Namespace) -> int:
@@ -113,6 +117,12 @@ def _one(args: argparse.Namespace) -> int:
     if span is not None:
         line += f"; over the tensions that hold the target {1000 * span[0]:.4g} to {1000 * span[1]:.4g} mm/N"
     print(line)
+    if result.ill_conditioned:
+        moved = "to no stable equilibrium" if not math.isfinite(result.precision_displacement) else \
+            f"by {1000 * result.precision_displacement:.4g} mm"
+        print(f"warning: ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value (these six digits) move "
+              f"the tip {moved} (more than {1000 * CONDITION_TOLERANCE:g} mm): the equilibrium is next to a fold or "
+              f"at the edge of its branch, and commanding these tensions will not reliably put the tip there")
     return 0
 
 
@@ -147,7 +157,9 @@ def _file(args: argparse.Namespace) -> int:
                                               for r, good in zip(seq.results, ok)]).reshape(n, width)
             writer.write(data.rows, pick(lambda r: r.tensions, nc), pick(lambda r: r.tip, 3),
                          pick(lambda r: r.distance, 1)[:, 0], np.array([r.reachable for r in seq.results]),
-                         pick(lambda r: r.largest_compliance, 1)[:, 0], ok)
+                         pick(lambda r: r.largest_compliance, 1)[:, 0], ok,
+                         np.array([r.ill_conditioned for r in seq.results]),
+                         pick(lambda r: r.precision_displacement, 1)[:, 0])
             unanswered += [int(line) for line, good in zip(data.lines, ok) if not good]
             unreached += sum(1 for r, good in zip(seq.results, ok) if good and not r.reachable)
             n_rows += n

@@ -559,9 +559,11 @@ def _parse_targets(path: Path, cols: _TargetColumns, numbers: list[int], texts: 
 
 def tension_columns(n_cables: int) -> list[str]:
     """The columns ``inverse --input`` adds to the input's: the commanded tensions [N], the achieved tip [m],
-    its distance to the target [m], whether the target is reached, the largest tip compliance [m/N]."""
+    its distance to the target [m], whether the target is reached, the largest tip compliance [m/N], whether the
+    answer is ill-conditioned and the tip's move [m] that says it."""
     return [f"tension_{j + 1}" for j in range(n_cables)] + ["est_tip_x", "est_tip_y", "est_tip_z", "distance",
-                                                             "reachable", "largest_compliance"]
+                                                             "reachable", "largest_compliance", "ill_conditioned",
+                                                             "precision_displacement"]
 
 
 class TensionsWriter(_StreamingCsv):
@@ -576,16 +578,21 @@ class TensionsWriter(_StreamingCsv):
         return list(self._header) + tension_columns(self._nc)
 
     def write(self, lines: tuple[str, ...], tensions: FloatArray, tips: FloatArray, distance: FloatArray,
-              reachable: npt.NDArray[np.bool_], compliance: FloatArray, answered: npt.NDArray[np.bool_]) -> None:
+              reachable: npt.NDArray[np.bool_], compliance: FloatArray, answered: npt.NDArray[np.bool_],
+              ill_conditioned: npt.NDArray[np.bool_], moved: FloatArray) -> None:
         """One chunk: the input ``lines``, tensions (n, nc) [N], tips (n, 3) [m], distance (n,) [m], reachable (n,),
-        the largest compliance (n,) [m/N], and which rows have an answer (n,)."""
+        the largest compliance (n,) [m/N], which rows have an answer (n,), whether each is ill-conditioned (n,) and
+        the precision displacement (n,) [m] (``inf``: no stable equilibrium there)."""
         # each number as repr(x) writes it (the shortest digits that read back as the same double), by csvtext.rows
         n = len(lines)
         values = np.hstack([np.asarray(tensions, dtype=float), np.asarray(tips, dtype=float),
                             np.asarray(distance, dtype=float)[:, None]])
         numbers = csvtext.rows(n, self._nc + 4, np.ascontiguousarray(values), True)
         extra = csvtext.rows(n, 1, np.ascontiguousarray(np.asarray(compliance, dtype=float)[:, None]), True)
-        empty = "," * (self._nc + 4) + "false,"
-        self._fh.write("".join(f"{line},{m},{'true' if r else 'false'},{c}\n" if ok else f"{line},{empty}\n"
-                               for line, m, r, c, ok in zip(lines, numbers, np.asarray(reachable).tolist(), extra,
-                                                            np.asarray(answered).tolist())))
+        last = csvtext.rows(n, 1, np.ascontiguousarray(np.asarray(moved, dtype=float)[:, None]), True)
+        empty = "," * (self._nc + 4) + "false,,,"
+        self._fh.write("".join(f"{line},{m},{'true' if r else 'false'},{c},{'true' if bad else 'false'},{d}\n" if ok
+                               else f"{line},{empty}\n"
+                               for line, m, r, c, ok, bad, d in zip(lines, numbers, np.asarray(reachable).tolist(),
+                                                                     extra, np.asarray(answered).tolist(),
+                                                                     np.asarray(ill_conditioned).tolist(), last)))
