@@ -28,6 +28,7 @@ from .ros_harness import Harness, non_finite_fields, overrides_from_file  # noqa
 
 ROBOT = config("experiment_12link")
 TARGET = (-0.082, 0.0, 0.1292)           # held by 11.70 N in total, ground-mounted (tests/test_inverse.py)
+FOLD_TARGET = (-0.06, 0.02, 0.13)        # the two-segment robot's answer there is next to a fold (test_inverse.py)
 
 
 def target_msg(p, sec=10, nanosec=0, frame="base_link"):
@@ -85,6 +86,7 @@ def test_a_target_gives_the_inverses_tensions_and_tip_with_its_stamp(harness):
     status = h.node.command_status()
     values = {kv.key: kv.value for kv in status.values}
     assert status.level == DiagnosticStatus.OK and values["reachable"] == "true" and values["commanded"] == "1"
+    assert values["ill_conditioned"] == "false"
 
 
 def test_the_latest_base_orientation_is_used(harness):
@@ -113,6 +115,25 @@ def test_an_unreachable_target_commands_the_closest_tip_and_says_so(harness):
     assert values["reachable"] == "false" and values["unreachable"] == "1"
     assert h.spin_until(lambda: any(len(d.status) == 2 and d.status[1].level == DiagnosticStatus.WARN for d in h.diag),
                         timeout=5.0)
+
+
+def test_an_ill_conditioned_answer_is_commanded_and_the_status_warns():
+    """The two-segment robot's target next to a fold (tests/test_inverse.py): commanded, WARN, saying why."""
+    h = Harness(SnakeStaticsNode, overrides_from_file(config("two_segment_12link")))
+    try:
+        h.command = h.record(JointState, "tension_command")
+        h.command_tip = h.record(PoseStamped, "tip_pose_command")
+        h.pub_target = h.publisher(PointStamped, "tip_target")
+        h.wait_for_subscribers("tip_target")
+        assert h.spin_until(lambda: h.node.count_subscribers("tension_command") and
+                            h.node.count_subscribers("tip_pose_command"))
+        _send(h, target_msg(FOLD_TARGET))
+        status = h.node.command_status()
+        values = {kv.key: kv.value for kv in status.values}
+        assert values["reachable"] == "true" and values["ill_conditioned"] == "true"
+        assert status.level == DiagnosticStatus.WARN and "ill-conditioned" in status.message
+    finally:
+        h.close()
 
 
 @pytest.mark.parametrize("msg,reason", [

@@ -8,7 +8,9 @@ counters. Nothing here imports ROS.
 
 Policies (docs/CONVENTIONS.md, "Inverse statics"): a target not in the outputs' frame is rejected
 (``target_frame_id``) like a measured tip; a target no tensions in range reach is answered with the closest
-reachable tip (``reachable`` false, counted as ``unreachable``); where no tensions in range are as stiff as
+reachable tip (``reachable`` false, counted as ``unreachable``); an ill-conditioned answer (next to a fold: the
+commanded tensions, off by their precision, put the tip elsewhere) is commanded and says so in its message; where
+no tensions in range are as stiff as
 ``max_compliance`` asks, nothing is commanded (``target_no_stiffness``); where the inverse is not defined (joint
 friction) every target is rejected (``target_undefined``).
 """
@@ -23,8 +25,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..analysis.inverse import (InverseOptions, InverseProblem, InverseResult, InverseStatus, WorkspaceSample,
-                                inverse_problem, solve_inverse, workspace_sample)
+from ..analysis.inverse import (COMMAND_PRECISION, InverseOptions, InverseProblem, InverseResult, InverseStatus,
+                                WorkspaceSample, inverse_problem, solve_inverse, workspace_sample)
 from ..errors import CommandRejection, InputError, RejectedInput
 from ..io.conversions import tip_target_from_message
 from ..io.parameters import default
@@ -193,6 +195,9 @@ class TensionCommander:
             message = f"tip_target unreachable: the closest tip is {result.distance:.4g} m away"
         else:
             message = "reached"
+        if result.ill_conditioned:
+            message += (f"; ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value move the tip "
+                        f"{result.precision_displacement:.4g} m (next to a fold of the equilibria)")
         out = CommandOutcome(stamp, None, message, result, elapsed)
         self.last = out
         return out
