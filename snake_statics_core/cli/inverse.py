@@ -120,7 +120,7 @@ def _one(args: argparse.Namespace) -> int:
     if result.ill_conditioned:
         moved = "to no stable equilibrium" if not math.isfinite(result.precision_displacement) else \
             f"by {1000 * result.precision_displacement:.4g} mm"
-        print(f"warning: ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value (these six digits) move "
+        print(f"warning: ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value (about the sixth digit printed) move "
               f"the tip {moved} (more than {1000 * CONDITION_TOLERANCE:g} mm): the equilibrium is next to a fold or "
               f"at the edge of its branch, and commanding these tensions will not reliably put the tip there")
     return 0
