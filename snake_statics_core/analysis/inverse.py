@@ -36,6 +36,11 @@ Problems (the optimiser works in true tensions; the range and the answer are rea
 * the compliance bound (``max_compliance``): lambda(T) <= C joins the constraints as an inequality, active
   where it binds; unreachable with that stiffness, the objective becomes the distance to the target.
 
+Every answer is checked for its conditioning (:func:`command_displacement`): the forward solves at its commanded
+tensions off by the relative ``COMMAND_PRECISION`` (1e-6), in the signs that move the tip most to first order
+(from A), both ways; ``ill_conditioned`` where the tip moves more than ``CONDITION_TOLERANCE`` (1e-5 m): next to a
+fold, or at the edge of the branch the cold-started solve lands on, where no derivative shows the jump.
+
 lambda's gradient: the total derivative along the equilibria, d lambda / d T_j, by central differences of the
 compiled model's closed-form C(theta, T) = J_p(theta) H(theta, T)^-1 J_p(theta)^T in the direction
 (S e_j, e_j), the exact tangent of the equilibria (no re-solve, so no solver tolerance enters; step h about
@@ -52,16 +57,18 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
+from .. import native
 from ..errors import InputError
-from ..model.equations import JointEquations, tip_jacobian
+from ..model.equations import JointEquations, field_view
 from ..model.limits import DEFAULT_MIN_TENSION, MAX_POSITION, MAX_TENSION
-from ..model.loads import base_gravity
+from ..model.loads import base_gravity, true_tensions
 from ..model.params import RobotParams
 from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
 
-__all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "InverseStatus", "InverseOptions", "KKT", "InverseResult",
-           "InverseProblem", "InverseSequence", "WorkspaceSample", "inverse_problem", "workspace_sample", "solve_inverse",
-           "solve_inverse_sequence", "compliance_range", "box_qp", "check_inverse_defined"]
+__all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "COMMAND_PRECISION", "CONDITION_TOLERANCE", "InverseStatus",
+           "InverseOptions", "KKT", "InverseResult", "InverseProblem", "InverseSequence", "WorkspaceSample",
+           "inverse_problem", "workspace_sample", "solve_inverse", "solve_inverse_sequence", "compliance_range",
+           "command_displacement", "box_qp", "check_inverse_defined"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -69,6 +76,13 @@ FloatArray = npt.NDArray[np.float64]
 REACH_TOLERANCE = 1e-9
 #: [m] the restoration's tolerance on the tip: a tenth of REACH_TOLERANCE, far above the equilibrium's rounding.
 _TIP_TOLERANCE = 1e-10
+#: relative error of every commanded tension that the conditioning check assumes (``InverseResult.ill_conditioned``):
+#: one part in a million, the six significant digits the text output prints (far finer than any load cell).
+COMMAND_PRECISION = 1e-6
+#: [m] an answer is ill-conditioned when tensions off by COMMAND_PRECISION move the tip farther than this: ten times
+#: the inverse's own check of an answer (the forward solve of its tensions within 1e-6 m of the target), above the
+#: largest such move of a well-conditioned answer (below 1e-6 m), far below an answer's next to a fold (docs).
+CONDITION_TOLERANCE = 1e-5
 #: relative tolerance of the reduced gradient (the KKT stationarity) and of a bound's multiplier sign.
 _KKT_TOLERANCE = 1e-7
 #: relative step of lambda's central differences (about eps^(1/3)).
@@ -164,6 +178,12 @@ class InverseResult:
     kkt : KKT or None (None: nothing was optimised, e.g. the closest tip of a box-bound distance).
     compliance_met : bool, largest_compliance <= max_compliance (True without a bound).
     gravity : (3,) [m/s^2] in base_link, as solved.
+    precision_displacement : [m] how far the tip moves when every commanded tension is off by the relative
+        ``COMMAND_PRECISION``, in the signs that move it most to first order (d p/d u), both ways: the forward
+        solves there (:func:`command_displacement`); inf where either has no stable equilibrium.
+    ill_conditioned : bool, precision_displacement > ``CONDITION_TOLERANCE``: the equilibrium is next to a fold
+        (H nearly singular) or at the edge of the branch the forward solve lands on, and tensions as a user can
+        command them do not put the tip where the answer says.
     """
 
     status: InverseStatus
@@ -181,6 +201,8 @@ class InverseResult:
     kkt: KKT | None
     compliance_met: bool
     gravity: FloatArray
+    precision_displacement: float
+    ill_conditioned: bool
     free: npt.NDArray[np.bool_] = field(repr=False, compare=False, default_factory=lambda: np.zeros(0, dtype=bool))
     point: object = field(repr=False, compare=False, default=None)    #: the answer's point, a warm start's
     model: object = field(repr=False, compare=False, default=None)    #: the descent's end, a warm start's
@@ -212,10 +234,19 @@ class InverseProblem:
     tip_force: FloatArray | None
     lo_tol: FloatArray = field(repr=False, default=None)        # type: ignore[assignment]
     hi_tol: FloatArray = field(repr=False, default=None)        # type: ignore[assignment]
+    lo_at: FloatArray = field(repr=False, default=None)         # type: ignore[assignment]
+    hi_at: FloatArray = field(repr=False, default=None)         # type: ignore[assignment]
+    gain: FloatArray = field(repr=False, default=None)          # type: ignore[assignment]
+    bias: FloatArray = field(repr=False, default=None)          # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lo_tol", self.lo - 1e-12 * self.scale)    # a restoration may end this far out
-        object.__setattr__(self, "hi_tol", self.hi + 1e-12 * self.scale)
+        set_ = object.__setattr__
+        set_(self, "lo_tol", self.lo - 1e-12 * self.scale)    # a restoration may end this far out
+        set_(self, "hi_tol", self.hi + 1e-12 * self.scale)
+        set_(self, "lo_at", self.lo + 1e-12 * self.scale)     # a tension this close to a bound is at it
+        set_(self, "hi_at", self.hi - 1e-12 * self.scale)
+        set_(self, "gain", np.array(self.params.tension_gain, dtype=float))
+        set_(self, "bias", np.array(self.params.tension_bias, dtype=float))
 
 
 def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = None,
@@ -254,23 +285,24 @@ def inverse_problem(params: RobotParams, orientation: npt.ArrayLike | None = Non
 
 # ---- the forward model at a tension set ------------------------------------------------------------------------
 class _Point:
-    """A tension set (true) at its stable equilibrium, with the sensitivities the optimiser reads (A, S and C formed
-    from the solve's terms when first read: a restoration's intermediate points need the tip alone)."""
+    """A tension set (true) at its stable equilibrium: its angles, tip and the engine's block there (the terms and
+    H), with the sensitivities the optimiser reads (A, S, C and lambda, one compiled call when first read: a
+    restoration's intermediate points need the tip alone) and the independent rows of A (when first read)."""
 
-    __slots__ = ("T", "theta", "tip", "quat", "_prob", "_terms", "_A", "_S", "_C", "_lam", "_grad")
+    __slots__ = ("T", "theta", "tip", "_prob", "_blocks", "_A", "_S", "_C", "_lam", "_grad", "_rows")
 
-    def __init__(self, prob: InverseProblem, T: FloatArray, theta: FloatArray, tip: FloatArray, quat: FloatArray,
-                 terms) -> None:
-        self.T, self.theta, self.tip, self.quat = T, theta, tip, quat
-        self._prob, self._terms = prob, terms
+    def __init__(self, prob: InverseProblem, T: FloatArray, theta: FloatArray, tip: FloatArray,
+                 blocks: FloatArray) -> None:
+        self.T, self.theta, self.tip = T, theta, tip
+        self._prob, self._blocks = prob, blocks
         self._A = self._S = self._C = None
         self._lam: float | None = None
         self._grad: FloatArray | None = None
+        self._rows: npt.NDArray[np.intp] | None = None
 
     def _form(self) -> None:
-        A, S, C = _sensitivities(self._prob, self.T[None], self.theta[None], self._terms)
-        self._A, self._S, self._C = A[0], S[0], C[0]
-        self._terms = None
+        A, S, C, lam = _sensitivities(self._prob, self._blocks)
+        self._A, self._S, self._C, self._lam = A[0], S[0], C[0], float(lam[0])
 
     @property
     def A(self) -> FloatArray:
@@ -297,39 +329,57 @@ class _Point:
     def lam(self) -> float:
         """[m/N] the largest eigenvalue of C's symmetric part."""
         if self._lam is None:
-            C = self.C
-            self._lam = float(np.linalg.eigvalsh(0.5 * (C + C.T))[-1])
-        return self._lam
+            self._form()
+        return self._lam            # type: ignore[return-value]
+
+    @property
+    def rows(self) -> npt.NDArray[np.intp]:
+        """The independent rows of A (:func:`_independent_rows`)."""
+        if self._rows is None:
+            self._rows = _independent_rows(self.A)
+        return self._rows
+
+    @property
+    def quat(self) -> FloatArray:
+        """The tip's orientation (4,) (x, y, z, w) in base_link."""
+        return field_view(self._blocks, self._prob.params.n_joints, (1,), "path")[0, -1]
 
 
-def _sensitivities(prob: InverseProblem, T: FloatArray, theta: FloatArray, terms) -> tuple[FloatArray, ...]:
-    """(A (k, 3, nc), S (k, nj, nc), C (k, 3, 3)) at equilibria ``theta`` (k, nj) of ``T`` (k, nc), whose terms
-    (with H in their blocks) these are: one LU solve of H for D and J_p^T together."""
+def _sensitivities(prob: InverseProblem, blocks: FloatArray) -> tuple[FloatArray, ...]:
+    """(A (k, 3, nc), S (k, nj, nc), C (k, 3, 3), lambda (k,)) at the equilibria whose engine blocks (k, size) (the
+    terms, H among them) these are: one LU of H for S = -H^-1 D and C = J_p H^-1 J_p^T, A = J_p S, in one compiled
+    loop (``native/sensitivity.c``, ``tip_sensitivity_one``)."""
     params = prob.params
-    H = terms.jacobian()
-    D = JointEquations(params, T, prob.gravity, params.mu).tension_jacobian(terms)
-    J = tip_jacobian(params, theta, terms.frames())[..., :3, :]
-    nc = params.n_cables
-    if H.shape[0] == 1:                                  # one point (the optimiser's): the 2-D solve, no batching
-        X = np.linalg.solve(H[0], np.hstack([D[0], J[0].T]))[None]
-    else:
-        X = np.linalg.solve(H, np.concatenate([D, np.swapaxes(J, -1, -2)], axis=-1))
-    S = -X[..., :nc]
-    return J @ S, S, J @ X[..., nc:]
+    k, nj, nc = blocks.shape[0], params.n_joints, params.n_cables
+    A, S, C, lam = np.empty((k, 3, nc)), np.empty((k, nj, nc)), np.empty((k, 3, 3)), np.empty(k)
+    if not native.tip_sensitivity(params.engine, blocks, params.mu, A, S, C, lam):
+        raise np.linalg.LinAlgError("Singular matrix: d tau/d theta at the equilibrium")
+    return A, S, C, lam
+
+
+def _solved(prob: InverseProblem, T: FloatArray) -> tuple[npt.NDArray[np.bool_], FloatArray, FloatArray, FloatArray]:
+    """The forward model's solve of true tensions ``T`` (k, nc): (stable (k,), theta (k, nj), tips (k, 3), the
+    engine's blocks (k, size) with the terms and H at each answer). A solver that keeps no blocks (Gauss-Seidel):
+    they are formed at its answers."""
+    params, k = prob.params, T.shape[0]
+    g = prob.gravity[None] if k == 1 else np.broadcast_to(prob.gravity, (k, 3)).copy()
+    res = solve_batch(params, T, g, prob.options.solver)
+    ok = res.converged & ~res.unstable
+    blocks, tips = res.blocks, res.tips
+    if blocks is None:
+        eq = JointEquations(params, T, g, params.mu)
+        terms = eq.residual(res.theta)
+        eq.jacobian(terms, res.theta)
+        blocks, tips = terms.blocks, terms.tip
+    return ok, res.theta, tips, blocks
 
 
 def _evaluate(prob: InverseProblem, T: FloatArray) -> _Point | None:
     """The forward model's stable equilibrium of true tensions ``T`` (nc,), or None (none, or unstable)."""
-    res = solve_batch(prob.params, T[None], prob.gravity[None], prob.options.solver)
-    if not res.converged[0] or res.unstable[0]:
+    ok, theta, tips, blocks = _solved(prob, T[None])
+    if not ok[0]:
         return None
-    terms = res.terms()
-    if terms is None:                                    # a solver that keeps no blocks (Gauss-Seidel): formed here
-        eq = JointEquations(prob.params, T[None], prob.gravity[None], prob.params.mu)
-        terms = eq.residual(res.theta)
-        eq.jacobian(terms, res.theta)
-    backbone, path = terms.shape()
-    return _Point(prob, T, res.theta[0].copy(), backbone[0, -1].copy(), path[0, -1].copy(), terms)
+    return _Point(prob, T, theta[0], tips[0], blocks)
 
 
 def _lam_gradient(prob: InverseProblem, pt: _Point) -> FloatArray:
@@ -346,8 +396,7 @@ def _lam_gradient(prob: InverseProblem, pt: _Point) -> FloatArray:
     eq = JointEquations(params, T, prob.gravity, params.mu)
     terms = eq.residual(theta)
     eq.jacobian(terms, theta)
-    _, _, C = _sensitivities(prob, T, theta, terms)
-    lam = np.linalg.eigvalsh(0.5 * (C + np.swapaxes(C, -1, -2)))[:, -1]
+    lam = _sensitivities(prob, terms.blocks)[3]
     pt._grad = (lam[:nc] - lam[nc:]) / (2.0 * h)
     return pt._grad
 
@@ -485,81 +534,185 @@ def _restore(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np
              bound: float | None, iterations: int = 12, rows: npt.NDArray[np.intp] | None = None) -> _Point | None:
     """Newton on the constraints by the ``basic`` tensions from ``T`` (or a point already evaluated; the others
     fixed): the point on them, or None (no equilibrium, a basic tension out of range, no convergence). On the tip
-    alone the Jacobian is carried by Broyden's update between exact ones (a step that does not cut the miss a
-    thousandfold takes the exact one), so a point that converges fast needs no sensitivities of its own."""
+    alone (:func:`_restore_tip`) the Jacobian is carried by Broyden's update between exact ones."""
+    if bound is None:
+        return _restore_tip(prob, T, basic, target, iterations, rows)
     pt = T if isinstance(T, _Point) else _evaluate(prob, T)
     last = math.inf
-    JB = None
     for _ in range(iterations):
         if pt is None:
             return None
-        if bound is None:
-            c = pt.tip - target if target is not None else np.zeros(0)
-            if _feasible(c, target, bound):
-                return pt
-            c = c if rows is None else c[rows]
-        else:
-            c, J = _constraints(prob, pt, target, bound)
-            if _feasible(c, target, bound):
-                return pt
-            if rows is not None:                           # the independent constraints (see _independent_rows)
-                c, J = c[rows], J[rows]
-            JB = J[:, basic]
+        c, J = _constraints(prob, pt, target, bound)
+        if _feasible(c, target, bound):
+            return pt
+        if rows is not None:                               # the independent constraints (see _independent_rows)
+            c, J = c[rows], J[rows]
         size = float(np.abs(c).max())
         if size >= last:                                   # not converging
             return None
-        if bound is None and (JB is None or size > 1e-3 * last):     # not superlinear: the exact Jacobian
-            A = pt.A if rows is None else pt.A[rows]
-            JB = A[:, basic]
         last = size
         try:
-            step = _solve(JB, -c)
+            step = _solve(J[:, basic], -c)
         except np.linalg.LinAlgError:
             return None
         T = pt.T.copy()
         T[basic] += step
         if not np.all((T >= prob.lo_tol) & (T <= prob.hi_tol)):
             return None
-        new = _evaluate(prob, np.minimum(np.maximum(T, prob.lo), prob.hi))
-        if new is not None and bound is None:              # Broyden's update of the basic columns
-            c_new = new.tip - target if rows is None else (new.tip - target)[rows]
-            y = c_new - c
-            JB = JB + np.outer(y - JB @ step, step) / float(step @ step)
-        pt = new
+        pt = _evaluate(prob, np.minimum(np.maximum(T, prob.lo), prob.hi))
     if pt is None:
         return None
     c, _ = _constraints(prob, pt, target, bound)
     return pt if _feasible(c, target, bound) else None
 
 
+def _restore_tip(prob: InverseProblem, T: FloatArray | _Point, basic: npt.NDArray[np.intp], target: FloatArray | None,
+                 iterations: int, rows: npt.NDArray[np.intp] | None) -> _Point | None:
+    """:func:`_restore` on the tip alone: Newton with the Jacobian carried by Broyden's update between exact ones (a
+    step that does not cut the miss a thousandfold takes the exact one), so a point that converges fast needs no
+    sensitivities of its own. The miss, the basic columns and the step are a few numbers: Python floats (a numpy
+    call on three of them costs more than the arithmetic), the update formed only where a step uses it."""
+    pt = T if isinstance(T, _Point) else _evaluate(prob, T)
+    if target is None:                                     # nothing to hold
+        return pt
+    keep = None if rows is None or len(rows) == 3 else rows.tolist()
+    cols = basic.tolist()
+    goal = target.tolist()
+    lo, hi, lo_tol, hi_tol = prob.lo.tolist(), prob.hi.tolist(), prob.lo_tol.tolist(), prob.hi_tol.tolist()
+    last = math.inf
+    JB: list[list[float]] | None = None
+    before: tuple[list[float], list[float]] | None = None    # (the last step, the miss it started from)
+    for _ in range(iterations):
+        if pt is None:
+            return None
+        x, y, z = pt.tip.tolist()
+        miss = [x - goal[0], y - goal[1], z - goal[2]]
+        if math.sqrt(miss[0] * miss[0] + miss[1] * miss[1] + miss[2] * miss[2]) <= _TIP_TOLERANCE:
+            return pt
+        c = miss if keep is None else [miss[i] for i in keep]
+        size = max(abs(v) for v in c)
+        if size >= last:                                   # not converging
+            return None
+        if JB is None or size > 1e-3 * last:               # not superlinear: the exact Jacobian
+            A = pt.A.tolist()
+            JB = [[A[i][j] for j in cols] for i in (range(3) if keep is None else keep)]
+        elif before is not None:                           # Broyden's update of the basic columns by the last step
+            step, c_old = before
+            ss = sum(v * v for v in step)
+            for row, ci, co in zip(JB, c, c_old):
+                r = (ci - co - sum(a * v for a, v in zip(row, step))) / ss
+                for k, v in enumerate(step):
+                    row[k] += r * v
+        last = size
+        try:
+            step = _gauss([row[:] for row in JB], [-v for v in c])
+        except np.linalg.LinAlgError:
+            return None
+        Tn = pt.T.tolist()
+        for j, v in zip(cols, step):
+            Tn[j] += v
+        for j, t in enumerate(Tn):
+            if not lo_tol[j] <= t <= hi_tol[j]:
+                return None
+            Tn[j] = min(max(t, lo[j]), hi[j])
+        before = (step, c)
+        pt = _evaluate(prob, np.array(Tn))
+    if pt is None:
+        return None
+    c = pt.tip - target
+    return pt if math.sqrt(float(c @ c)) <= _TIP_TOLERANCE else None
+
+
 _ALL_ROWS = {m: np.arange(m) for m in range(4)}
 
 
 def _solve(M: FloatArray, b: FloatArray) -> FloatArray:
-    """x with M x = b for a small square M (the basic tensions' systems, m <= 4): Gaussian elimination with
-    partial pivoting on Python floats (numpy's solve costs more in its checks than in the arithmetic here);
-    LinAlgError where M is singular. Larger systems go to numpy."""
-    n = len(b)
-    if n > 4:
+    """x with M x = b for a small square M (the basic tensions' systems, m <= 4): :func:`_gauss` (numpy's solve
+    costs more in its checks than in the arithmetic here); LinAlgError where M is singular. Larger systems go to
+    numpy."""
+    if len(b) > 4:
         return np.linalg.solve(M, b)
-    a = [row + [v] for row, v in zip(np.asarray(M, dtype=float).tolist(), np.asarray(b, dtype=float).tolist())]
-    scale = max((abs(v) for row in a for v in row[:n]), default=0.0)
+    return np.array(_gauss(M.tolist(), b.tolist()))
+
+
+def _gauss(a: list[list[float]], b: list[float]) -> list[float]:
+    """x with a x = b (a: n rows of n floats, overwritten): Gaussian elimination with partial pivoting on Python
+    floats; LinAlgError where a pivot is below 1e-15 of a's largest entry."""
+    n = len(b)
+    if n == 3:
+        return _gauss3(a, b)
+    for row, v in zip(a, b):
+        row.append(v)
+    scale = 0.0
+    for row in a:
+        for k in range(n):
+            v = abs(row[k])
+            if v > scale:
+                scale = v
+    tiny = 1e-300 + 1e-15 * scale
     for k in range(n):
-        piv = max(range(k, n), key=lambda i: abs(a[i][k]))
-        if abs(a[piv][k]) <= 1e-300 + 1e-15 * scale:
+        piv, best = k, abs(a[k][k])
+        for i in range(k + 1, n):
+            v = abs(a[i][k])
+            if v > best:
+                piv, best = i, v
+        if best <= tiny:
             raise np.linalg.LinAlgError("singular matrix")
         a[k], a[piv] = a[piv], a[k]
         pk = a[k]
+        d = pk[k]
         for i in range(k + 1, n):
-            f = a[i][k] / pk[k]
+            ai = a[i]
+            f = ai[k] / d
             if f:
-                ai = a[i]
                 for j in range(k, n + 1):
                     ai[j] -= f * pk[j]
     x = [0.0] * n
     for k in range(n - 1, -1, -1):
-        x[k] = (a[k][n] - sum(a[k][j] * x[j] for j in range(k + 1, n))) / a[k][k]
-    return np.array(x)
+        ak = a[k]
+        acc = 0
+        for j in range(k + 1, n):
+            acc += ak[j] * x[j]
+        x[k] = (ak[n] - acc) / ak[k]
+    return x
+
+
+def _gauss3(a: list[list[float]], b: list[float]) -> list[float]:
+    """:func:`_gauss` for 3 x 3, unrolled: the same operations in the same order."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    rows = [[a00, a01, a02, b[0]], [a10, a11, a12, b[1]], [a20, a21, a22, b[2]]]
+    scale = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12), abs(a20), abs(a21), abs(a22))
+    tiny = 1e-300 + 1e-15 * scale
+    piv, best = 0, abs(a00)                                # column 0: the first of the largest
+    if abs(a10) > best:
+        piv, best = 1, abs(a10)
+    if abs(a20) > best:
+        piv, best = 2, abs(a20)
+    if best <= tiny:
+        raise np.linalg.LinAlgError("singular matrix")
+    rows[0], rows[piv] = rows[piv], rows[0]
+    r0, r1, r2 = rows
+    d = r0[0]
+    for r in (r1, r2):
+        f = r[0] / d
+        if f:
+            r[1] -= f * r0[1]
+            r[2] -= f * r0[2]
+            r[3] -= f * r0[3]
+    if abs(r2[1]) > abs(r1[1]):                            # column 1
+        r1, r2 = r2, r1
+    if abs(r1[1]) <= tiny:
+        raise np.linalg.LinAlgError("singular matrix")
+    f = r2[1] / r1[1]
+    if f:
+        r2[2] -= f * r1[2]
+        r2[3] -= f * r1[3]
+    if abs(r2[2]) <= tiny:
+        raise np.linalg.LinAlgError("singular matrix")
+    x2 = r2[3] / r2[2]
+    x1 = (r1[3] - r1[2] * x2) / r1[1]
+    x0 = (r0[3] - (r0[1] * x1 + r0[2] * x2)) / r0[0]
+    return [x0, x1, x2]
 
 
 def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
@@ -569,11 +722,14 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
     m = J.shape[0]
     if m == 0:
         return np.zeros(0, dtype=np.intp)
-    R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
+    if m == 1:
+        return _ALL_ROWS[1]
     if m <= 3:                                          # the usual case: the Gram determinant says it at once
-        gram = R @ R.T
-        if m == 1 or float(np.linalg.det(gram)) > 1e-12:
+        G = (J @ J.T).tolist()                          # of the rows normalised: det(J J^T) / prod |J_i|^2
+        norms = [max(math.sqrt(G[i][i]), 1e-300) for i in range(m)]
+        if _det([[G[i][j] / (norms[i] * norms[j]) for j in range(m)] for i in range(m)]) > 1e-12:
             return _ALL_ROWS[m]
+    R = J / np.maximum(np.sqrt(np.einsum("ij,ij->i", J, J))[:, None], 1e-300)
     first = None
     chosen: list[int] = []
     for _ in range(m):
@@ -588,6 +744,15 @@ def _independent_rows(J: FloatArray) -> npt.NDArray[np.intp]:
         R = R - np.outer(R @ q, q)
         chosen.append(k)
     return np.array(sorted(chosen), dtype=np.intp)
+
+
+def _det(G: list[list[float]]) -> float:
+    """The determinant of a 2 x 2 or 3 x 3 matrix of floats."""
+    if len(G) == 2:
+        (a, b), (c, d) = G
+        return a * d - b * c
+    (a, b, c), (d, e, f), (g, h, i) = G
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def _basis(J: FloatArray, free: npt.NDArray[np.bool_], room: FloatArray | None = None
@@ -627,23 +792,39 @@ def _basis(J: FloatArray, free: npt.NDArray[np.bool_], room: FloatArray | None =
 
 
 def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArray[np.bool_],
-         basic: npt.NDArray[np.intp] | None, pt: _Point, bound_active: bool) -> KKT:
+         basic: npt.NDArray[np.intp] | None, pt: _Point, bound_active: bool) -> tuple[KKT, FloatArray, float]:
     """The KKT record at ``pt``: multipliers from the basic tensions, the reduced gradient on the other free ones,
-    the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0)."""
+    the bounds' multipliers on the fixed ones (and the compliance bound's, last, must be >= 0); with the reduced
+    gradient (nc,) and max |grad| (the scale of both tolerances)."""
     m = J.shape[0]
     lam = _solve(J[:, basic].T, -grad[basic]) if m and basic is not None else np.zeros(m)
     reduced = grad + lam @ J                                         # 0 on the basic tensions
-    norm = max(float(np.abs(grad).max()), 1e-300)
-    mult = np.where(free, 0.0, reduced)
-    stationarity = float(np.abs(reduced - mult).max()) / norm if reduced.size else 0.0
-    lower = ~free & (pt.T <= prob.lo + 1e-12 * prob.scale)
-    upper = ~free & (pt.T >= prob.hi - 1e-12 * prob.scale) & ~lower
+    # per tension, on floats (a few of them: numpy's calls cost more than the arithmetic); NaN propagates
+    norm = 0.0
+    for v in grad.tolist():
+        if not abs(v) <= norm:
+            norm = abs(v)
+    norm = max(norm, 1e-300)                                        # (NaN stays NaN)
     tol = _KKT_TOLERANCE * norm
-    wrong = float(np.max(np.where(lower, -mult, 0.0) + np.where(upper, mult, 0.0), initial=0.0))
-    sign_ok = wrong <= tol and bool((free | lower | upper).all())   # a tension held anywhere but at a bound: no KKT
+    free_l = free.tolist()
+    lower = [not f and t <= lo for f, t, lo in zip(free_l, pt.T.tolist(), prob.lo_at.tolist())]
+    upper = [not f and not low and t >= hi for f, low, t, hi in zip(free_l, lower, pt.T.tolist(), prob.hi_at.tolist())]
+    mult = [0.0 if f else r for f, r in zip(free_l, reduced.tolist())]
+    worst = wrong = 0.0
+    for f, low, up, r in zip(free_l, lower, upper, reduced.tolist()):
+        size = abs(r) if f else -r if low else r if up else 0.0      # free: |reduced|; fixed: the wrong sign's
+        if f and not size <= worst:
+            worst = size
+        elif not f and not size <= wrong:
+            wrong = size
+    held = all(f or low or up for f, low, up in zip(free_l, lower, upper))   # every fixed tension at a bound
+    stationarity = worst / norm
+    sign_ok = wrong <= tol and held                                  # a tension held anywhere but at a bound: no KKT
     if bound_active and m:
         sign_ok = sign_ok and bool(lam[-1] >= -tol / max(float(np.abs(J[-1]).max()), 1e-300))
-    return KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
+    mult, lower, upper = np.array(mult), np.array(lower, dtype=bool), np.array(upper, dtype=bool)
+    kkt = KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
+    return kkt, reduced, norm
 
 
 @dataclass
@@ -657,7 +838,7 @@ class _Descent:
 
 
 def _at_bound(prob: InverseProblem, T: FloatArray) -> npt.NDArray[np.bool_]:
-    return (T <= prob.lo + 1e-12 * prob.scale) | (T >= prob.hi - 1e-12 * prob.scale)
+    return (T <= prob.lo_at) | (T >= prob.hi_at)
 
 
 def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: FloatArray | None,
@@ -677,22 +858,25 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         it += 1
         active_bound = bound if bound_active else None
         f, grad = _objective(prob, kind, pt, aim)
-        _, J = _constraints(prob, pt, target, active_bound)
-        rows = _independent_rows(J)
-        J = J[rows]
+        if target is not None and active_bound is None:    # the tip alone: the point's own rows (kept on it)
+            J, rows = pt.A, pt.rows
+            if len(rows) < 3:
+                J = J[rows]
+        else:
+            _, J = _constraints(prob, pt, target, active_bound)
+            rows = _independent_rows(J)
+            J = J[rows]
         slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
-        basic = _basis(J, free, np.clip(slack, 0.0, 1.0))
+        basic = _basis(J, free, np.minimum(np.maximum(slack, 0.0), 1.0))
         if basic is None:                                  # the free tensions cannot hold the constraints apart
             kkt = None
             break
-        kkt = _kkt(prob, grad, J, free, basic, pt, bound_active)
+        kkt, reduced_all, gnorm = _kkt(prob, grad, J, free, basic, pt, bound_active)
         lam = kkt.constraint_multipliers
         nonbasic = free.copy()
         nonbasic[basic] = False
         superbasic = np.flatnonzero(nonbasic)
-        reduced_all = grad + J.T @ lam
         reduced = reduced_all[superbasic]
-        gnorm = max(float(np.abs(grad).max()), 1e-300)
         if float(np.abs(reduced).max(initial=0.0)) <= _KKT_TOLERANCE * gnorm:
             if kkt.satisfied:
                 break
@@ -817,24 +1001,56 @@ def workspace_sample(prob: InverseProblem, n: int | None = None, seed: int = 0) 
     low = np.maximum(prob.lo, 1e-3 * prob.scale)
     logu = np.exp(np.log(low) + rng.random((n - half, nc)) * (np.log(np.maximum(top_l, low * 1.0001)) - np.log(low)))
     T = np.clip(np.concatenate([uni, logu]), prob.lo, prob.hi)
-    res = solve_batch(prob.params, T, np.broadcast_to(prob.gravity, (n, 3)).copy(), prob.options.solver)
-    ok = res.converged & ~res.unstable
-    return WorkspaceSample(T[ok], res.tip_points(prob.params)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
+    ok, _, tips, _ = _solved(prob, T)
+    return WorkspaceSample(T[ok], np.asarray(tips)[ok], prob.gravity.copy(), prob.lo.copy(), prob.hi.copy())
 
 
 # ---- the answer ---------------------------------------------------------------------------------------------------
+def command_displacement(prob: InverseProblem, tensions: npt.ArrayLike, tip: npt.ArrayLike, A: npt.ArrayLike,
+                         precision: float = COMMAND_PRECISION) -> float:
+    """[m] how far the tip moves from ``tip`` (3,) when the commanded ``tensions`` u (n_cables,) [N] are each off by
+    the relative ``precision``, in the signs that move it most to first order, both ways; inf where either
+    forward solve has no stable equilibrium.
+
+    ``A`` (3, n_cables) [m/N] is d p/d T at the answer. The tip's first-order move per relative error of u_j is
+    column j of M = A diag(gain |u| [the cable not floored]); the signs s = sign(M^T w), w the principal direction
+    of M M^T, are the corner of the box |delta u_j| <= precision |u_j| that moves the tip most along w. The
+    forward solves at u (1 + precision s) and u (1 - precision s) say what the model does there: next to a fold
+    or at the edge of the branch the cold-started solve lands on, the tip jumps where no derivative shows it.
+
+    Examples
+    --------
+    >>> from snake_statics_core.model import paper_data
+    >>> prob = inverse_problem(paper_data.experiment_robot())
+    >>> out = solve_inverse(prob, [-0.082, 0.0, 0.1292])
+    >>> out.precision_displacement < 1e-6, out.ill_conditioned
+    (True, False)
+    """
+    u = np.asarray(tensions, dtype=float)
+    active = (prob.gain * u + prob.bias) > 0.0
+    M = np.asarray(A, dtype=float) * (prob.gain * np.abs(u) * active)[None, :]
+    w = np.linalg.eigh(M @ M.T)[1][:, -1]
+    s = np.where(M.T @ w >= 0.0, 1.0, -1.0)
+    U = u[None, :] * (1.0 + precision * np.array([s, -s]))
+    ok, _, tips, _ = _solved(prob, true_tensions(prob.params, U))
+    if not ok.all():
+        return math.inf
+    return float(np.sqrt(np.max(np.sum((np.asarray(tips) - np.asarray(tip, dtype=float)) ** 2, axis=1))))
+
+
 def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: InverseStatus, iterations: int,
-            kkt: KKT | None, free: npt.NDArray[np.bool_]) -> InverseResult:
-    params = prob.params
-    gain, bias = np.asarray(params.tension_gain), np.asarray(params.tension_bias)
+            kkt: KKT | None, free: npt.NDArray[np.bool_], model: tuple | None = None) -> InverseResult:
     lo_u, hi_u = prob.options.tension_range
-    readings = np.clip((pt.T - bias) / gain, lo_u, hi_u)
-    distance = float(np.linalg.norm(pt.tip - target))
+    readings = np.clip((pt.T - prob.bias) / prob.gain, lo_u, hi_u)
+    miss = pt.tip - target
+    distance = math.sqrt(float(miss @ miss))
     bound = prob.options.max_compliance
-    met = bound is None or pt.lam <= bound * (1.0 + 1e-9)
+    lam = pt.lam
+    met = bound is None or lam <= bound * (1.0 + 1e-9)
+    moved = command_displacement(prob, readings, pt.tip, pt.A)
     return InverseResult(status, readings, pt.T.copy(), target.copy(), pt.tip.copy(), pt.quat.copy(), distance,
-                         distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), pt.lam, iterations, kkt, bool(met),
-                         prob.gravity.copy(), free.copy(), pt)
+                         distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), lam, iterations, kkt, met,
+                         prob.gravity.copy(), moved, not moved <= CONDITION_TOLERANCE, free.copy(), pt, model)
 
 
 def _check_target(target: npt.ArrayLike) -> FloatArray:
@@ -872,16 +1088,22 @@ def _warm(prob: InverseProblem, target: FloatArray, start: InverseResult) -> _Po
     """The previous answer moved onto the new target by its own free tensions (its bounds kept), or None."""
     if not start.reachable:
         return None
-    pt = start.point if start.point is not None and np.array_equal(start.gravity, prob.gravity) and \
-        np.all(start.point.T >= prob.lo) and np.all(start.point.T <= prob.hi) else \
-        _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
+    pt = start.point
+    if not isinstance(pt, _Point) or not (pt._prob is prob or np.array_equal(start.gravity, prob.gravity) and
+                                          np.all(pt.T >= prob.lo) and np.all(pt.T <= prob.hi)):
+        pt = _evaluate(prob, np.clip(start.cable_tensions, prob.lo, prob.hi))
     if pt is None:
         return None
-    rows = _independent_rows(pt.A)
-    basic = _basis(pt.A[rows], ~_at_bound(prob, pt.T))
+    return _restore_on(prob, pt, target)
+
+
+def _restore_on(prob: InverseProblem, pt: _Point, target: FloatArray) -> _Point | None:
+    """``pt`` moved onto ``target`` by its free tensions (those at a bound kept there), or None."""
+    rows = pt.rows
+    basic = _basis(pt.A if len(rows) == 3 else pt.A[rows], ~_at_bound(prob, pt.T))
     if basic is None:
         return None
-    return _restore(prob, pt, basic, target, None, rows=rows)
+    return _restore_tip(prob, pt, basic, target, 12, rows)
 
 
 def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: InverseResult | None = None,
@@ -925,11 +1147,11 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
             starts, seeded = _start_points(prob, target, None, sample), True   # the warm start missed: the seeds
     if best is None:
         raise InputError("no tension set in the range has a stable equilibrium")
-    reached = float(np.linalg.norm(best.tip - target)) <= REACH_TOLERANCE
-    if reached and float(np.linalg.norm(best.tip - target)) > _TIP_TOLERANCE:     # onto the target to rounding
-        rows = _independent_rows(best.A)
-        basic = _basis(best.A[rows], ~_at_bound(prob, best.T))
-        tight = None if basic is None else _restore(prob, best, basic, target, None, rows=rows)
+    miss = best.tip - target
+    dist = math.sqrt(float(miss @ miss))
+    reached = dist <= REACH_TOLERANCE
+    if reached and dist > _TIP_TOLERANCE:                  # onto the target to rounding
+        tight = _restore_on(prob, best, target)
         best = best if tight is None else tight
     if reached:
         desc = _descend(prob, _Objective.TOTAL, best, target=target, max_iterations=opts.max_iterations,
@@ -942,8 +1164,7 @@ def solve_inverse(prob: InverseProblem, target: npt.ArrayLike, *, start: Inverse
         status = InverseStatus.CLOSEST
     bound = opts.max_compliance
     if bound is None or pt.lam <= bound:
-        out = _result(prob, target, pt, status, iterations, kkt, free)
-        return out if not reached else replace(out, model=desc.model)
+        return _result(prob, target, pt, status, iterations, kkt, free, desc.model if reached else None)
     return _stiff(prob, target, pt, reached, iterations)
 
 
