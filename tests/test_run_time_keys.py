@@ -306,3 +306,18 @@ def pose_covariances(path) -> list[tuple[float, ...]]:
     with open(path, "rb") as fh:
         return [tuple(msg.pose.covariance) for _, _, _, msg in make_reader(
             fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/tip_pose_with_covariance"])]
+
+
+def test_every_bundled_parameter_file_reads_as_every_command_reads_it(capsys, tmp_path):
+    """Each kind of key of the schema has its rule (a robot of several segments gives lists of integers)."""
+    from pathlib import Path
+
+    from snake_statics_core.io import config as cfg_module
+    from snake_statics_core.io.parameters import PARAMETERS
+
+    assert {p.kind for p in PARAMETERS.values()} <= set(cfg_module._KINDS)
+    for path in sorted((Path(__file__).resolve().parent.parent / "msg_examples" / "config").glob("*.yaml")):
+        cfg_module.load_parameter_file(path)
+        p = cfg_module.load_robot_params(path)
+        code, out, err = run(capsys, "solve", "--config", str(path), "--tensions", ",".join(["1.0"] * p.n_cables))
+        assert code == 0 and "error" not in err, (path.name, err)

@@ -168,7 +168,7 @@ def parameter_file_text(node: str, values: Mapping[str, Any], comment: str = "")
 _KINDS = {"double": (float, "a double (written with a dot or an exponent: 1.0, not 1)"),
           "integer": (int, "an integer"), "bool": (bool, "true or false"), "string": (str, "a string"),
           "doubles": (float, "a list of doubles (each written with a dot or an exponent: [0.0, 1.0], not [0, 1])"),
-          "strings": (str, "a list of strings")}
+          "integers": (int, "a list of integers ([6, 6], not [6.0, 6.0])"), "strings": (str, "a list of strings")}
 
 
 def _of_type(value: Any, kind: type) -> bool:
