@@ -220,7 +220,9 @@ def test_joint_equations_are_the_wrench_balance(params, tensions, q, mu, seed):
     theta = np.random.default_rng(seed).uniform(-1.2, 1.2, params.n_joints)
     theta[np.abs(theta) < 1e-3] = 0.01              # friction: |theta| has a kink at 0
     equations = JointEquations(params, load.tensions, load.gravity, mu)
-    scale = torque_scale(params, load)
+    # (+ the least normal double: with subnormal masses, 5e-324 kg, the scale underflows to 0 while the oracle and
+    # the engine round their last subnormal bit apart)
+    scale = torque_scale(params, load) + np.finfo(float).tiny
     terms = equations.residual(theta)
     np.testing.assert_allclose(terms.tau, joint_axis_moments(params, load, theta), rtol=0, atol=1e-13 * scale)
     np.testing.assert_allclose(terms.tau, joint_torques(params, load, theta), rtol=0, atol=0)
