@@ -15,7 +15,8 @@
 5. Gain: held-out tip (and angle) RMSE of the nominal vs the extended model.
 
 The outcome, :class:`Diagnosis`, holds every result the report reads
-(:mod:`.report` formats it and computes nothing again).
+(:mod:`.report` formats it and computes nothing again: its summary and JSON are formed from the record when
+first read, not here).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from ..solvers import DEFAULT_OPTIONS, SolverOptions
 from .effects import EFFECTS, Effect, combine, effect
 from .fit import Fit, fit_effect, held_out, rmse
 from .fit import folds as make_folds
-from .report import advice, diagnosis_json, summary_text
+from . import report
 from .statistics import (PureError, correlated_causes, design_warnings, fit_errors, identifiable, likelihood_ratio,
                          operating_points, outliers, pure_error, refusal, repeats_against_noise, verdict)
 
@@ -87,8 +88,16 @@ class Diagnosis:
     history: dict[str, object] | None = None          #: the repeats against the given noise (repeats_against_noise)
     outliers: tuple[dict[str, object], ...] = ()      #: samples excluded: sample (row in the file), stamp, chi2, dof
     operating_points: int = 0                         #: distinct (tensions, orientation) among the samples
-    summary_text: str = ""                            #: :func:`~.report.summary_text` of this diagnosis
-    report: dict[str, object] = field(default_factory=dict, repr=False)   #: :func:`~.report.diagnosis_json`
+
+    @functools.cached_property
+    def summary_text(self) -> str:
+        """:func:`~.report.summary_text` of this diagnosis (formed when first read)."""
+        return report.summary_text(self)
+
+    @functools.cached_property
+    def report(self) -> dict[str, object]:
+        """:func:`~.report.diagnosis_json` of this diagnosis (formed when first read)."""
+        return report.diagnosis_json(self, self.summary_text)
 
     @property
     def causes(self) -> tuple[str, ...]:
@@ -148,12 +157,8 @@ def diagnose(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None 
     if second.verdict.get("explained") is False:        # a misfit the rest shares: systematic, not a bad sample
         note = (f"sample(s) {', '.join(str(o['sample']) for o in found)} stand out, but the rest is not explained "
                 f"without them either: the misfit is systematic, and every sample is kept")
-        first = replace(first, warnings=first.warnings + (note,))
-        text = summary_text(first)
-        return replace(first, summary_text=text, report=diagnosis_json(first, text))
-    second = replace(second, outliers=found)
-    text = summary_text(second)
-    return replace(second, summary_text=text, report=diagnosis_json(second, text))
+        return replace(first, warnings=first.warnings + (note,))
+    return replace(second, outliers=found)
 
 
 class _Progress:
@@ -405,11 +410,10 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         partial = min((f for f in fits if f.name not in skip), key=lambda f: f.bic, default=None)
         if partial is not None:
             best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.n_parameters)["chi2"]))
-    result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(advice(c, o) for c, o in pairs),
+    result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(report.advice(c, o) for c, o in pairs),
                        s_tip, s_th, "residuals" in source.values(), held, len(parts), params, data,
                        warnings, unidentified, given_tip, given_theta, tuple(steps), tuple(pairs),
                        tuple(refused.items()), final, verdict(baseline, sigma_tip, sigma_theta, 0),
                        fit_errors(data, baseline), fit_errors(data, fit), best_partial, source, history, (),
                        int(groups.max()) + 1)
-    text = summary_text(result)
-    return replace(result, summary_text=text, report=diagnosis_json(result, text))
+    return result
