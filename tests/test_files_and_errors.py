@@ -286,7 +286,7 @@ def test_a_closed_pipe_ends_quietly(capsys):
 def test_a_replay_interrupted_after_its_recording_leaves_neither_output(capsys, tmp_path, monkeypatch, stop):
     """--out and --csv appear together or not at all: interrupted (or failing) while the CSV is written, after
     the recording is complete, nothing is left and a rerun is not refused."""
-    from snake_statics_core.io.measured import StampedEstimatesWriter
+    from snake_statics_core.io.writers import StampedEstimatesWriter
     rec = _recording(tmp_path / "in")
 
     def broken(*args, **kwargs):

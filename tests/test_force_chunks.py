@@ -9,6 +9,7 @@ import pytest
 
 import snake_statics_core.cli.estimate_force as command
 import snake_statics_core.io.measured as measured
+import snake_statics_core.io.writers as writers
 from snake_statics_core.cli.parser import main
 from snake_statics_core.io import load_robot_params
 
@@ -30,7 +31,7 @@ def test_estimate_force_writes_each_chunk_before_it_reads_the_next(tmp_path, mon
     whole = main([*argv, "--output", str(tmp_path / "whole.csv")])     # (1: a row without a fit, marked)
     assert whole in (0, 1), capsys.readouterr().err
     read, seen = [0], []
-    reader, write = measured.iter_measured_csv, measured.ForceEstimatesWriter.write
+    reader, write = measured.iter_measured_csv, writers.ForceEstimatesWriter.write
 
     def counting_reader(*args, **kwargs):
         for chunk in reader(*args, **kwargs):
@@ -43,7 +44,7 @@ def test_estimate_force_writes_each_chunk_before_it_reads_the_next(tmp_path, mon
 
     monkeypatch.setattr(command, "READ_CHUNK", command.FORCE_CHUNK)
     monkeypatch.setattr(measured, "iter_measured_csv", counting_reader)
-    monkeypatch.setattr(measured.ForceEstimatesWriter, "write", recording_write)
+    monkeypatch.setattr(writers.ForceEstimatesWriter, "write", recording_write)
     assert main([*argv, "--output", str(tmp_path / "chunked.csv")]) == whole, capsys.readouterr().err
     written = 0
     for read_so_far, n in seen:

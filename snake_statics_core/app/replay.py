@@ -25,7 +25,7 @@ from ..errors import DataFormatError, NoEquilibriumError, Rejection, RejectedInp
 from ..io import messages
 from ..io.bag import TopicNames, jazzy_typestore, recording_messages, write_recording
 from ..io.cdr import CDR_TYPES, COVARIANCE_TYPE, OutputEncoder, encode_matrices
-from ..io.measured import StampedEstimatesWriter
+from ..io.writers import StampedEstimatesWriter
 from ..io.messages import MATRIX_LABELS
 from ..model.params import RobotParams
 from ..solvers import batch_rows

@@ -55,7 +55,8 @@ def _check_rows(data: Any, settings: CommandSettings) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..analysis.force_estimation import estimate_tip_forces
-    from ..io.measured import ForceEstimatesWriter, iter_measured_csv
+    from ..io.measured import iter_measured_csv
+    from ..io.writers import ForceEstimatesWriter
     check_output(args.output, what="--output", inputs=[args.data, args.config], force=args.force)
     settings = command_settings(args, "estimate-force", SOLVER + MODEL + NOISE)
     params = settings.robot

@@ -162,7 +162,8 @@ def _file(args: argparse.Namespace) -> int:
     settings, options = _settings(args)
     params = settings.robot
     inverse_problem(params, None, options)                      # the robot and the range checked before any row
-    from ..io.measured import TensionsWriter, iter_targets_csv
+    from ..io.measured import iter_targets_csv
+    from ..io.writers import TensionsWriter
     chunks = iter_targets_csv(args.input)
     first = next(chunks)
     nc = params.n_cables

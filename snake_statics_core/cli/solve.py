@@ -116,7 +116,8 @@ def _solve_file(args: argparse.Namespace) -> int:
     settings = command_settings(args, "solve --input", SOLVER + MODEL)
     params, options = settings.robot, settings.options
     from ..app.rows import solve_rows
-    from ..io.measured import EstimatesWriter, iter_measured_csv
+    from ..io.measured import iter_measured_csv
+    from ..io.writers import EstimatesWriter
     n_rows, n_unstable, without, failed, source = 0, 0, [], [], args.input   # no equilibrium, the solver failed
     chunks = iter_measured_csv(args.input, n_cables=params.n_cables, n_joints=params.n_joints,
                                require_measurement=False, chunk_rows=batch_rows(params.n_joints))   # (one batch each)

@@ -3,7 +3,8 @@
 ================  ==========================================================================================
 ``config``        ROS 2 parameter files (YAML): the robot and the file's settings
 ``parameters``    the node's parameter schema, the one list of every key (the docs' table is made from it)
-``measured``      measured-data CSV in (chunked) and the estimates CSVs out
+``measured``      measured-data and tip-target CSVs in (chunked), checked
+``writers``       the CSVs the commands write (estimates, forces, tensions), chunk by chunk
 ``bag``           rosbag2 recordings (sqlite3, mcap) through rosbags, without ROS
 ``cdr``           the output messages serialised (CDR) once per estimate
 ``conversions``   input messages to checked values: the stamp rule, tensions (the compiled reader
