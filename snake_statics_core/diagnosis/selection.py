@@ -410,10 +410,12 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         partial = min((f for f in fits if f.name not in skip), key=lambda f: f.bic, default=None)
         if partial is not None:
             best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.n_parameters)["chi2"]))
-    result = Diagnosis(fit.name, fit, baseline, tuple(fits), close, "; ".join(report.advice(c, o) for c, o in pairs),
-                       s_tip, s_th, "residuals" in source.values(), held, len(parts), params, data,
-                       warnings, unidentified, given_tip, given_theta, tuple(steps), tuple(pairs),
-                       tuple(refused.items()), final, verdict(baseline, sigma_tip, sigma_theta, 0),
-                       fit_errors(data, baseline), fit_errors(data, fit), best_partial, source, history, (),
-                       int(groups.max()) + 1)
-    return result
+    return Diagnosis(
+        cause=fit.name, fit=fit, baseline=baseline, candidates=tuple(fits), ambiguous_with=close,
+        advice="; ".join(report.advice(c, o) for c, o in pairs), sigma_tip=s_tip, sigma_theta=s_th,
+        sigma_estimated="residuals" in source.values(), held_out=held, folds=len(parts), params=params, data=data,
+        warnings=warnings, unidentifiable=unidentified, given_tip=given_tip, given_theta=given_theta,
+        steps=tuple(steps), inseparable=tuple(pairs), refused=tuple(refused.items()), verdict=final,
+        verdict_nominal=verdict(baseline, sigma_tip, sigma_theta, 0), errors_baseline=fit_errors(data, baseline),
+        errors_extended=fit_errors(data, fit), best_partial=best_partial, noise_source=source, history=history,
+        outliers=(), operating_points=int(groups.max()) + 1)
