@@ -59,3 +59,16 @@ def add_gravity_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gravity", action=argparse.BooleanOptionalAction, default=None,
                         help="compensate the links' gravity, or not (--no-gravity: the paper's Est.*; default: the "
                              "parameter file's gravity_compensation, else compensated)")
+
+
+def check_cluster_options(jobs: int | None, scheduler: str | None, tasks: str) -> None:
+    """``--jobs`` and ``--scheduler`` of a command that runs ``tasks`` (e.g. "tasks", "fits") on a cluster: each
+    checked, and not both (the cluster at an address runs as many at once as its workers have threads)."""
+    from ..parallel import check_jobs, check_scheduler          # (dask only where a cluster is asked for)
+    if jobs is not None:
+        check_jobs(jobs)
+        if scheduler is not None:
+            raise InputError(f"--jobs is for the local cluster: the cluster at --scheduler runs as many {tasks} at "
+                             f"once as its workers have threads")
+    if scheduler is not None:
+        check_scheduler(scheduler)

@@ -13,26 +13,20 @@ from pathlib import Path
 
 from ..errors import FailedRecordings, InputError
 from ..io.outputs import check_output, mark_kept, probe_writable
+from .args import check_cluster_options
 from .progress import progress, say
 
 __all__ = ["run_dataset"]
 
 
 def run_dataset(args: argparse.Namespace) -> int:
-    from ..parallel import (Engine, ReplayJob, Status, check_jobs, check_scheduler, find_recordings, plan_dataset,
-                            replay_dataset)
+    from ..parallel import Engine, ReplayJob, Status, find_recordings, plan_dataset, replay_dataset
     from .allocator import keep_freed_memory
     from .replay import replay_settings
     if args.csv is not None:
         raise InputError("--csv is for one recording into --out: with --out-dir give --csv-dir DIR (each "
                          "recording's estimates as DIR/NAME.csv)")
-    if args.jobs is not None:
-        check_jobs(args.jobs)
-        if args.scheduler is not None:
-            raise InputError("--jobs is for the local cluster: the cluster at --scheduler runs as many tasks at once "
-                             "as its workers have threads")
-    if args.scheduler is not None:
-        check_scheduler(args.scheduler)
+    check_cluster_options(args.jobs, args.scheduler, "tasks")
     recordings = find_recordings(args.in_bag)
     inputs = [*args.in_bag, args.config]
     if args.summary is not None:

@@ -10,7 +10,7 @@ from typing import Any
 
 from ..errors import InputError, OutputError
 from ..io.outputs import check_apart, check_new_directory, check_output, write_text
-from .args import add_gravity_option, add_noise_options, add_solver_option
+from .args import add_gravity_option, add_noise_options, add_solver_option, check_cluster_options
 from .progress import progress
 from .settings import MODEL, NOISE, RECORDING, SOLVER, URDF_LIMITS, command_settings, oriented
 
@@ -93,15 +93,9 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         run_fits = in_turn
         if args.jobs is not None or args.scheduler is not None:
-            from ..parallel import Engine, check_jobs, check_scheduler
+            from ..parallel import Engine
             from .allocator import keep_freed_memory
-            if args.jobs is not None:
-                check_jobs(args.jobs)
-                if args.scheduler is not None:
-                    raise InputError("--jobs is for the local cluster: the cluster at --scheduler runs as many fits "
-                                     "at once as its workers have threads")
-            if args.scheduler is not None:
-                check_scheduler(args.scheduler)
+            check_cluster_options(args.jobs, args.scheduler, "fits")
             run_fits = stack.enter_context(Engine(jobs=args.jobs, scheduler=args.scheduler, setup=keep_freed_memory,
                                                   quiet=not getattr(args, "debug", False))).map_calls
         update = stack.enter_context(progress("diagnose", "fit"))

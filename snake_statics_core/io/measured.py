@@ -60,6 +60,14 @@ class MeasuredData(MeasuredSet):
     source: str = ""
 
 
+def _row_quaternion(cells: list[float], where: str) -> FloatArray:
+    """A row's qx..qw, normalised, or DataFormatError at ``where`` (file:line)."""
+    unit, norm = unit_quaternions(np.array(cells))
+    if norm < 1e-9:
+        raise DataFormatError(f"{where}: columns qx..qw: the quaternion cannot be normalised")
+    return unit
+
+
 def _number(text: str, where: str) -> float:
     try:
         value = number(text)
@@ -299,10 +307,7 @@ def _parse_rows(path: Path, cols: _Columns, block: list[tuple[int, str]], requir
                 raise DataFormatError(f"{path}:{line}: column {name!r}: a tension must be at most {MAX_TENSION:g} N, "
                                       f"got {T[r, j]}")
         if "qw" in col:
-            unit, norm = unit_quaternions(np.array([value(c) for c in _Q]))
-            if norm < 1e-9:
-                raise DataFormatError(f"{path}:{line}: columns qx..qw: the quaternion cannot be normalised")
-            Q[r] = unit
+            Q[r] = _row_quaternion([value(c) for c in _Q], f"{path}:{line}")
         if "tip_x" in col:
             tip = np.array([value(c, optional=True) for c in _TIP])
             if np.any(np.isnan(tip)) and not np.all(np.isnan(tip)):
@@ -406,10 +411,7 @@ def _parse_targets(path: Path, cols: _TargetColumns, numbers: list[int], texts: 
                 raise DataFormatError(f"{path}:{line}: column {name!r}: a target coordinate must be within "
                                       f"+-{MAX_POSITION:g} m, got {P[r, k]}")
         if "qw" in col:
-            unit, norm = unit_quaternions(np.array([value(c) for c in _Q]))
-            if norm < 1e-9:
-                raise DataFormatError(f"{path}:{line}: columns qx..qw: the quaternion cannot be normalised")
-            Q[r] = unit
+            Q[r] = _row_quaternion([value(c) for c in _Q], f"{path}:{line}")
         if stamps is not None:
             stamps[r] = value("stamp")
     return TargetData(P, Q, stamps, np.array(numbers, dtype=np.int64), header, tuple(texts), str(path))

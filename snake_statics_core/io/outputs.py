@@ -203,17 +203,6 @@ def probe_writable(directory: str | Path, what: str) -> None:
     _probe_writable(Path(directory), what, Path(directory))
 
 
-def _probe_writable(directory: Path, what: str, out: Path) -> None:
-    """Create and remove a file in ``directory``: an output there must be writable before any work starts (a
-    read-only mount, /proc, a directory without permission; a permission check alone says yes to root)."""
-    import tempfile
-    try:
-        with tempfile.TemporaryFile(dir=directory):
-            pass
-    except OSError as err:
-        raise OutputError(f"{what} {out}: cannot write in {directory}: {err.strerror or err}") from err
-
-
 def check_output(path: str | Path, *, what: str, inputs: Sequence[str | Path] = (), force: bool = False) -> Path:
     """Refuse an output that is (or is inside) an input, a directory, in a missing directory, or exists without
     ``force``.
