@@ -53,7 +53,7 @@ from snake_statics_core.app.estimates import Estimate, RowEstimate
 from snake_statics_core.app.estimator import Estimator, EstimatorSettings, TensionOutcome, output_frame
 from snake_statics_core.io import messages
 from snake_statics_core.io.bag import jazzy_typestore
-from snake_statics_core.io.cdr import OutputEncoder
+from snake_statics_core.io.cdr import CommandEncoder, OutputEncoder
 from snake_statics_core.io.config import DEFAULT_NODE_NAME, read_parameter_document, robot_params_from_mapping
 from snake_statics_core.io.conversions import cable_names
 from snake_statics_core.io.parameters import (DERIVED, ESTIMATOR, LIST_KINDS, LIST_PARAMETERS, NODE, PARAMETERS, ROBOT,
@@ -243,6 +243,7 @@ class _EstimatorNode:
         self._pending: bytes | JointState | None = None
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
+        self._command_encoder: tuple[tuple[str, tuple[str, ...]], CommandEncoder] | None = None
         self._last_markers = -math.inf
         self._last_compliance = -math.inf
         self._received_since_check = False
@@ -254,6 +255,7 @@ class _EstimatorNode:
         self._stages: tuple[list[float], int] = ([0.0] * len(_STAGES), 0)
         if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
             self._encoder_for(lambda: warm.estimates.row(0))
+        self._encode_command()
         self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
@@ -591,11 +593,18 @@ class _EstimatorNode:
         if out.result is None:
             self.get_logger().warning(f"no tension_command: {out.message}", throttle_duration_sec=2.0)
             return
-        res, frame = out.result, self.config.output_frame
-        names = self.config.cable_names or cable_names(self.robot.n_cables)
-        self._pub_command.publish(messages.tension_command(self._types, out.stamp, frame, names, res.tensions))
-        self._pub_command_tip.publish(messages.pose_stamped(self._types, out.stamp, frame, res.tip,
-                                                            res.tip_orientation))
+        res = out.result
+        command, tip = self._encode_command().encode(out.stamp, res.tensions, res.tip, res.tip_orientation)
+        self._pub_command.publish(command)
+        self._pub_command_tip.publish(tip)
+
+    def _encode_command(self) -> CommandEncoder:
+        """The CDR encoder of tension_command and tip_pose_command for the current output frame and cable names
+        (made anew when either changes)."""
+        key = (self.config.output_frame, tuple(self.config.cable_names or cable_names(self.robot.n_cables)))
+        if self._command_encoder is None or self._command_encoder[0] != key:
+            self._command_encoder = (key, CommandEncoder(jazzy_typestore(), *key))
+        return self._command_encoder[1]
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """``~/reset`` (std_srvs/Trigger): the estimator starts again (:meth:`Estimator.reset`): the

@@ -26,7 +26,7 @@ from . import messages
 if TYPE_CHECKING:                   # the estimator's record, read field by field (io imports no application)
     from ..app.estimates import Estimate
 
-__all__ = ["OutputEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES", "COVARIANCE_TYPE"]
+__all__ = ["OutputEncoder", "CommandEncoder", "encode_outputs", "encode_matrices", "CDR_TYPES", "COVARIANCE_TYPE"]
 
 CDR_TYPES = {"joint_states": "sensor_msgs/msg/JointState", "tip_pose": "geometry_msgs/msg/PoseStamped",
              "backbone": "nav_msgs/msg/Path"}
@@ -275,6 +275,69 @@ def encode_matrices(typestore: Any, matrices: np.ndarray, labels: tuple[str, str
     if buf[0].tobytes() != first:
         raise RuntimeError("batched CDR of std_msgs/Float64MultiArray differs from rosbags' serialisation")
     return [row.tobytes() for row in buf]
+
+
+class _Row:
+    """One message of a fixed layout, one stamp and then its doubles in one run: rosbags' bytes of it as the
+    template, the stamp and the doubles written into a kept copy (checked against rosbags when made)."""
+
+    def __init__(self, reference: bytes, layout: _Layout) -> None:
+        if len(reference) != 4 + layout.pos or reference[1] != 1:
+            raise RuntimeError(f"CDR layout differs from rosbags' ({len(reference)} bytes, little-endian expected)")
+        i = layout.doubles
+        if not (len(layout.sec) == 1 and layout.nanosec == [layout.sec[0] + 4]
+                and i == list(range(i[0], i[0] + 8 * len(i), 8))):
+            raise RuntimeError("CDR layout: not one stamp and its doubles in a row")
+        self._buf = bytearray(reference)
+        self._at_stamp, self._at_values = 4 + layout.sec[0], 4 + i[0]
+        self._values = struct.Struct(f"<{len(i)}d")
+
+    def encode(self, stamp: int, values: list[float]) -> bytes:
+        sec, nsec = divmod(stamp, 1_000_000_000)
+        _STAMP.pack_into(self._buf, self._at_stamp, sec, nsec)
+        self._values.pack_into(self._buf, self._at_values, *values)
+        return bytes(self._buf)
+
+
+class CommandEncoder:
+    """Encodes the inverse's outputs for one frame and set of cable names, many times: ``tension_command``
+    (sensor_msgs/JointState: ``name`` = the cables, ``effort`` = tensions [N]) and ``tip_pose_command``
+    (geometry_msgs/PoseStamped), the bytes :func:`~.messages.tension_command` and :func:`~.messages.pose_stamped`
+    serialise to (checked against rosbags for two sets of values when made)."""
+
+    def __init__(self, typestore: Any, frame_id: str, names: Collection[str]) -> None:
+        types = messages.rosbags_types(typestore)
+        names = list(names)
+        command = _Layout()
+        command.header(frame_id)
+        command.count()
+        for name in names:
+            command.string(name)
+        command.double_sequence(0)
+        command.double_sequence(0)
+        command.double_sequence(len(names))
+        tip = _Layout()
+        tip.header(frame_id)
+        tip.pose()
+
+        def reference(stamp: int, tensions: list[float], pose: list[float]) -> tuple[bytes, bytes]:
+            return (bytes(typestore.serialize_cdr(messages.tension_command(types, stamp, frame_id, names, tensions),
+                                                  "sensor_msgs/msg/JointState")),
+                    bytes(typestore.serialize_cdr(messages.pose_stamped(types, stamp, frame_id, pose[:3], pose[3:]),
+                                                  "geometry_msgs/msg/PoseStamped")))
+
+        first = reference(1, [1.0] * len(names), [0.0] * 6 + [1.0])
+        self._command, self._tip = _Row(first[0], command), _Row(first[1], tip)
+        stamp, tensions, pose = 1_700_000_000_123_456_789, [0.5 + k for k in range(len(names))], \
+            [0.01, -0.02, 0.13, 0.1, -0.2, 0.3, 0.9]
+        if self.encode(stamp, tensions, pose[:3], pose[3:]) != reference(stamp, tensions, pose):
+            raise RuntimeError("CDR of tension_command or tip_pose_command differs from rosbags' serialisation")
+
+    def encode(self, stamp: int, tensions: Any, tip: Any, q: Any) -> tuple[bytes, bytes]:
+        """(tension_command, tip_pose_command) stamped ``stamp`` [ns]: tensions (n_cables,) [N], the tip (3,) [m]
+        and its orientation (x, y, z, w)."""
+        return (self._command.encode(stamp, [float(v) for v in tensions]),
+                self._tip.encode(stamp, [float(v) for v in tip] + [float(v) for v in q]))
 
 
 _STAMP = struct.Struct("<iI")
