@@ -6,7 +6,10 @@ Makes the estimator node (12-link robot) on a context of its own, marks the chos
 and hands its tension callback the CDR bytes of tension messages one after another (a slow sweep of the
 tensions, stamps 1 ms apart), as the executor would; prints the process CPU time per message (median of the
 repeats) and the node's own per-stage means. ``--pause`` [s] sleeps between messages (the node idles between
-messages on a robot, and this machine's processor comes back slower from a longer idle). The same script runs
+messages on a robot, and this machine's processor comes back slower from a longer idle). ``--compiled-only``
+times, in the same rhythm, only the compiled pieces a message needs (the tension reader, the engine's solve
+from the cold start, the tip pose packed into kept bytes): the least any Python around them could cost, to
+set beside the callback's figure (no stamp rules, pairing, counters, history or publish). The same script runs
 against any build of the package (the one the interpreter imports), so two builds are compared by running
 it with each environment's Python, alternately.
 """
@@ -35,7 +38,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pause", type=float, default=0.0, help="[s] between messages")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--config", default=str(ROOT / "msg_examples" / "config" / "experiment_12link.yaml"))
+    ap.add_argument("--compiled-only", action="store_true",
+                    help="time only the compiled reader, solve and tip packing a message needs (no node)")
     args = ap.parse_args(argv)
+    if args.compiled_only:
+        return _compiled_only(args)
     from snake_statics_core.io.config import read_parameter_file
     from snake_statics_ros.node import SnakeStaticsNode
     _, values = read_parameter_file(args.config)
@@ -47,14 +54,7 @@ def main(argv: list[str] | None = None) -> int:
                                                               "tip_pose_with_covariance"}
     node._subscribed = lambda now=None: frozenset(wanted)  # as if these had subscribers (no discovery here)
     node._wanted = frozenset(wanted)
-    msg = JointState()
-    msg.name = ["cable_1", "cable_2", "cable_3", "cable_4"]
-    payloads = []
-    for i in range(args.messages):
-        s = i / args.messages
-        msg.effort = [0.98 + 2.0 * s, 0.98, 0.98 + s, 1.96 + 2.0 * (1 - s)]
-        msg.header.stamp.sec, msg.header.stamp.nanosec = 1000 + i // 1000, (i % 1000) * 1_000_000
-        payloads.append(bytes(serialize_message(msg)))
+    payloads = _payloads(args.messages)
     per_message = []
     offset = 0
     for _ in range(args.repeat):
@@ -74,6 +74,67 @@ def main(argv: list[str] | None = None) -> int:
     print("  stages [us]: " + ", ".join(f"{k} {v:.1f}" for k, v in stages.items()))
     node.destroy_node()
     rclpy.shutdown(context=context)
+    return 0
+
+
+def _payloads(n: int) -> list[bytes]:
+    """CDR bytes of n tension messages: a slow sweep of the tensions, stamps 1 ms apart."""
+    msg = JointState()
+    msg.name = ["cable_1", "cable_2", "cable_3", "cable_4"]
+    out = []
+    for i in range(n):
+        s = i / n
+        msg.effort = [0.98 + 2.0 * s, 0.98, 0.98 + s, 1.96 + 2.0 * (1 - s)]
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1000 + i // 1000, (i % 1000) * 1_000_000
+        out.append(bytes(serialize_message(msg)))
+    return out
+
+
+def _compiled_only(args: argparse.Namespace) -> int:
+    """The compiled pieces of one message alone, in the callback's rhythm (see the module notes)."""
+    import struct
+
+    from snake_statics_core import native
+    from snake_statics_core.io import cdrread
+    from snake_statics_core.io.config import load_robot_params
+    from snake_statics_core.model.limits import MAX_TENSION
+    from snake_statics_core.model.equations import block_spans
+    from snake_statics_core.solvers.newton import _settings
+    from snake_statics_core.solvers.options import DEFAULT_OPTIONS
+
+    params = load_robot_params(Path(args.config))
+    nj, nc = params.n_joints, params.n_cables
+    settings, engine = _settings(DEFAULT_OPTIONS), params.engine
+    g = np.array([[0.0, 0.0, -9.81]])
+    wire = tuple(f"cable_{k}".encode() for k in range(1, nc + 1))
+    (b0, b1, _), (p0, p1, _) = block_spans(nj)["backbone"], block_spans(nj)["path"]
+    pose = struct.Struct("<iI7d")
+    out = bytearray(4 + pose.size)
+    payloads = _payloads(args.messages)
+    per_message = []
+    for r in range(args.repeat):
+        t0 = time.process_time()
+        for data in payloads:
+            T = np.empty((1, nc))
+            sec, nanosec = cdrread.tensions(data, wire, MAX_TENSION, T[0])
+            theta, outcomes, blocks = np.empty((1, nj)), np.empty(1, dtype=native.OUTCOME), native.new_blocks(1, nj)
+            native.solve(engine, settings, T, g, None, None, 0.0, theta, outcomes.view(np.uint8), blocks, True)
+            pose.pack_into(out, 4, sec, nanosec, *blocks[0, b1 - 3:b1].tolist(), *blocks[0, p1 - 4:p1].tolist())
+            bytes(out)
+            if args.pause:
+                time.sleep(args.pause)
+        per_message.append((time.process_time() - t0) / len(payloads))
+    idle = []
+    for r in range(args.repeat):            # the rhythm alone: what the pauses cost the process (sleep's own CPU)
+        t0 = time.process_time()
+        for _ in payloads:
+            if args.pause:
+                time.sleep(args.pause)
+        idle.append((time.process_time() - t0) / len(payloads))
+    print(f"compiled pieces only (reader, solve, tip packing), {args.messages} messages x {args.repeat}, pause "
+          f"{args.pause:g} s: {1e6 * statistics.median(per_message):.1f} us CPU a message (runs: "
+          + ", ".join(f"{1e6 * v:.1f}" for v in per_message) + f"); the pauses alone: "
+          f"{1e6 * statistics.median(idle):.1f} us")
     return 0
 
 
