@@ -238,13 +238,12 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     bar.tick()
     if not baseline.converged:
         raise InputError(f"the nominal model has no equilibrium for some samples: {baseline.message}")
-    theta0 = baseline.theta
     fits = []
     for f in run_fits([functools.partial(fit_effect, e, params, data, sigma_tip=sigma_tip, sigma_theta=sigma_theta,
-                                         theta0=theta0, options=options, gravity=gravity) for e in candidates]):
+                                         theta0=baseline.theta, options=options, gravity=gravity)
+                       for e in candidates]):
         fits.append(f)
         bar.tick()
-    warnings = design_warnings(data)
     # a parameter known to no better than ten times its typical size is not identified by these data: its
     # effect alone is never the first cause (on top of a chosen cause it may be: judged at each step)
     unidentified = tuple(f.name for f in fits if not identifiable(f))
@@ -257,42 +256,132 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
     # noise: given, or from the best model's residuals
     s_tip = sigma_tip or (math.sqrt(best.rss_tip / best.n_tip) if best.n_tip else math.nan)
     s_th = sigma_theta or (math.sqrt(best.rss_theta / best.n_theta) if best.n_theta else math.nan)
-    parts = make_folds(len(data), folds, seed, groups)      # whole operating points held out together
-    noise = (sigma_tip or s_tip, sigma_theta or s_th)
+    search = _Search(params, data, candidates, baseline, make_folds(len(data), folds, seed, groups),   # (whole
+                     (sigma_tip or s_tip, sigma_theta or s_th), sigma_tip, sigma_theta, options, gravity,  # points)
+                     ambiguity, bar, run_fits, n_tip, n_theta)
+    nominal_errors = search.held_out_errors(baseline.effect)
+    best_errors = nominal_errors if best is baseline else search.held_out_errors(best.effect)
+    first_test = likelihood_ratio(best, baseline, sigma_tip, sigma_theta, len(ranked))
+    # held-out checks leave out whole operating points; at one point there is none to leave out, and a cause
+    # then rests on the likelihood-ratio test against a known noise (given, or measured by the repeats) alone
+    checkable = len(search.parts) >= 2
+    noise_known = bool(source) and set(source.values()) <= {"given", "repeats"}
+    confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity and first_test["significant"]
+                 and (search.score(best_errors) < search.score(nominal_errors) if checkable else noise_known))
+    steps: list[dict[str, object]] = []
+    pairs: list[tuple[str, str]] = []                   # (cause, a candidate the data cannot tell from it)
+    if confirmed:
+        pairs += [(best.name, f.name) for f in ranked[1:] if f.bic - best.bic < ambiguity]
+        steps.append({"added": best.name, "bic": best.bic, "held_out_score": search.score(best_errors), **first_test})
+        fit, errors = best, best_errors
+        if checkable:                                   # one point: one cause at most
+            fit, errors = search.forward(fit, errors, max_causes, steps, pairs)
+        fit, errors, pairs = search.backward(fit, errors, steps, pairs)
+        pairs += correlated_causes(fit)
+    else:                                   # the nominal model stands: extended = baseline
+        fit, errors = baseline, nominal_errors
+    named = set(fit.effect.causes)
+    return _diagnosis(search, fit, errors, nominal_errors, tuple(fits), steps, pairs, design_warnings(data),
+                      tuple(n for n in unidentified if n not in named),
+                      {n: why for n, why in refused.items() if n not in named}, (s_tip, s_th), source, history,
+                      given_tip, given_theta, int(groups.max()) + 1)
 
-    def held_out_errors(eff: Effect) -> dict[str, float]:
-        th, tp = ((baseline.theta, baseline.tips) if eff.size == 0 or len(parts) < 2 else   # (one point: none)
-                  held_out(eff, params, data, parts, noise[0], noise[1], theta0, options, gravity))
-        bar.tick(len(parts) if eff.size else 0)
+
+@dataclass
+class _Search:
+    """What every step of :func:`select` shares: the data, the candidates, the nominal fit, the folds and the
+    noise the held-out errors are scored in (``noise``: tip [m], angle [rad]), the noise the tests are against
+    (``sigma_tip``, ``sigma_theta``: given or measured by the repeats, None = estimated), and how fits are run
+    and counted."""
+
+    params: RobotParams
+    data: MeasuredSet
+    candidates: list[Effect]
+    baseline: Fit
+    parts: list[np.ndarray]
+    noise: tuple[float, float]
+    sigma_tip: float | None
+    sigma_theta: float | None
+    options: SolverOptions
+    gravity: bool
+    ambiguity: float
+    bar: _Progress
+    run_fits: FitRunner
+    n_tip: int
+    n_theta: int
+
+    def held_out_errors(self, eff: Effect) -> dict[str, float]:
+        """The held-out RMSE of ``eff``'s model (the fit's own where it fits nothing, or at one point)."""
+        base, parts = self.baseline, self.parts
+        th, tp = ((base.theta, base.tips) if eff.size == 0 or len(parts) < 2 else   # (one point: none)
+                  held_out(eff, self.params, self.data, parts, self.noise[0], self.noise[1], base.theta,
+                           self.options, self.gravity))
+        self.bar.tick(len(parts) if eff.size else 0)
         out = {}
-        for key, pred, meas, per_row in (("tip_rmse", tp, data.tips, True), ("theta_rmse", th, data.thetas, False)):
-            if (n_tip if key == "tip_rmse" else n_theta):
+        for key, pred, meas, per_row in (("tip_rmse", tp, self.data.tips, True),
+                                         ("theta_rmse", th, self.data.thetas, False)):
+            if (self.n_tip if key == "tip_rmse" else self.n_theta):
                 out[key] = rmse(pred, meas, per_row)
         return out
 
-    def score(errors: dict[str, float]) -> float:
+    def score(self, errors: dict[str, float]) -> float:
         """The held-out misfit of both channels, each in units of its noise."""
         total = 0.0
-        if n_tip:
-            total += (errors["tip_rmse"] / (noise[0] or 1.0)) ** 2 * n_tip
-        if n_theta:
-            total += (errors["theta_rmse"] / (noise[1] or 1.0)) ** 2 * n_theta
+        if self.n_tip:
+            total += (errors["tip_rmse"] / (self.noise[0] or 1.0)) ** 2 * self.n_tip
+        if self.n_theta:
+            total += (errors["theta_rmse"] / (self.noise[1] or 1.0)) ** 2 * self.n_theta
         return total
 
-    def joint_fits(sets: list[list[Effect]], start: Fit) -> list[Fit]:
+    def joint_fits(self, sets: list[list[Effect]], start: Fit) -> list[Fit]:
         """The joint fits of these sets of effects, each from ``start``'s angles, as one step (``run_fits``)."""
         out = []
-        for f in run_fits([functools.partial(fit_effect, combine(chosen), params, data, sigma_tip=sigma_tip,
-                                             sigma_theta=sigma_theta, theta0=start.theta, options=options,
-                                             gravity=gravity) for chosen in sets]):
+        for f in self.run_fits([functools.partial(fit_effect, combine(chosen), self.params, self.data,
+                                                  sigma_tip=self.sigma_tip, sigma_theta=self.sigma_theta,
+                                                  theta0=start.theta, options=self.options, gravity=self.gravity)
+                                for chosen in sets]):
             out.append(f)
-            bar.tick()
+            self.bar.tick()
         return out
 
+    @staticmethod
     def usable(f: Fit) -> bool:
         return f.converged and not f.at_bound and identifiable(f)
 
-    def retest(fit: Fit, errors: dict[str, float], steps: list[dict[str, object]],
+    def forward(self, fit: Fit, errors: dict[str, float], max_causes: int, steps: list[dict[str, object]],
+                pairs: list[tuple[str, str]]) -> tuple[Fit, dict[str, float]]:
+        """Forward selection from the first cause: the candidate whose joint fit with the causes so far has the
+        lowest BIC joins them while that BIC drops by more than ``ambiguity``, the likelihood-ratio test passes
+        and the held-out error drops, up to ``max_causes``, stopping once the noise explains the data; after
+        each addition the causes before it are tested again (:meth:`retest`). ``steps``, ``pairs`` are
+        extended in place."""
+        while len(fit.effect.causes) < max_causes:
+            if verdict(fit, self.sigma_tip, self.sigma_theta, fit.n_parameters)["explained"]:
+                break                                           # explained by the noise: nothing more to name
+            chosen = list(fit.effect.parts)
+            self.bar.expect(len(self.candidates) - len(chosen) + len(self.parts))
+            # every candidate not chosen, those unidentifiable or refused alone too: identifiability, bounds
+            # and the likelihood-ratio test are judged on top of the causes chosen so far
+            trials = [f for f in self.joint_fits([chosen + [e] for e in self.candidates
+                                                  if e.name not in fit.effect.causes], fit) if self.usable(f)]
+            if not trials:
+                break
+            cand = min(trials, key=lambda f: f.bic)
+            test = likelihood_ratio(cand, fit, self.sigma_tip, self.sigma_theta, len(trials))
+            if not (cand.bic < fit.bic - self.ambiguity and test["significant"]):
+                break
+            cand_errors = self.held_out_errors(cand.effect)
+            if not self.score(cand_errors) < self.score(errors):
+                break                                           # no held-out gain: not a cause
+            added = cand.effect.causes[-1]
+            pairs += [(added, f.effect.causes[-1]) for f in trials
+                      if f is not cand and f.bic - cand.bic < self.ambiguity]
+            fit, errors = cand, cand_errors
+            steps.append({"added": added, "bic": cand.bic, "held_out_score": self.score(errors), **test})
+            fit, errors = self.retest(fit, errors, steps, pairs)
+        return fit, errors
+
+    def retest(self, fit: Fit, errors: dict[str, float], steps: list[dict[str, object]],
                pairs: list[tuple[str, str]]) -> tuple[Fit, dict[str, float]]:
         """Each cause chosen before the newest, against every candidate not chosen in its place, the other
         causes kept: a cause picked when the others were missing may be the near-twin of the right one (a
@@ -304,95 +393,64 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         placed = fit.effect.causes[-1]                  # chosen against every alternative in its place already
         while True:
             chosen = list(fit.effect.parts)
-            others = [e for e in candidates if e.name not in fit.effect.causes]
+            others = [e for e in self.candidates if e.name not in fit.effect.causes]
             swaps = [(i, e) for i, c in enumerate(chosen) if c.name != placed for e in others]
             if not swaps:
                 return fit, errors
-            bar.expect(len(swaps))
-            trials = list(zip(swaps, joint_fits([chosen[:i] + [e] + chosen[i + 1:] for i, e in swaps], fit)))
-            better = [(i, e, f) for (i, e), f in trials if usable(f) and f.bic < fit.bic - ambiguity]
+            self.bar.expect(len(swaps))
+            trials = list(zip(swaps, self.joint_fits([chosen[:i] + [e] + chosen[i + 1:] for i, e in swaps], fit)))
+            better = [(i, e, f) for (i, e), f in trials if self.usable(f) and f.bic < fit.bic - self.ambiguity]
             if not better:
                 return fit, errors
             i, e, cand = min(better, key=lambda item: item[2].bic)
-            bar.expect(1)
-            without = joint_fits([chosen[:i] + chosen[i + 1:]], fit)[0]
-            test = likelihood_ratio(cand, without, sigma_tip, sigma_theta, len(swaps))
+            self.bar.expect(1)
+            without = self.joint_fits([chosen[:i] + chosen[i + 1:]], fit)[0]
+            test = likelihood_ratio(cand, without, self.sigma_tip, self.sigma_theta, len(swaps))
             if not (without.converged and test["significant"]):
                 return fit, errors
-            bar.expect(len(parts))
-            cand_errors = held_out_errors(cand.effect)
-            if not score(cand_errors) < score(errors):
+            self.bar.expect(len(self.parts))
+            cand_errors = self.held_out_errors(cand.effect)
+            if not self.score(cand_errors) < self.score(errors):
                 return fit, errors                          # no held-out gain: the cause chosen stays
             replaced = chosen[i].name
             pairs[:] = [pr for pr in pairs if pr[0] != replaced]
             pairs += [(e.name, o.name) for (j, o), f in trials
-                      if j == i and o is not e and usable(f) and f.bic - cand.bic < ambiguity]
-            steps.append({"replaced": replaced, "by": e.name, "bic": cand.bic, "held_out_score": score(cand_errors),
-                          **test})
+                      if j == i and o is not e and self.usable(f) and f.bic - cand.bic < self.ambiguity]
+            steps.append({"replaced": replaced, "by": e.name, "bic": cand.bic,
+                          "held_out_score": self.score(cand_errors), **test})
             fit, errors, placed = cand, cand_errors, e.name
 
-    nominal_errors = held_out_errors(baseline.effect)
-    best_errors = nominal_errors if best is baseline else held_out_errors(best.effect)
-    first_test = likelihood_ratio(best, baseline, sigma_tip, sigma_theta, len(ranked))
-    # held-out checks leave out whole operating points; at one point there is none to leave out, and a cause
-    # then rests on the likelihood-ratio test against a known noise (given, or measured by the repeats) alone
-    checkable = len(parts) >= 2
-    noise_known = bool(source) and set(source.values()) <= {"given", "repeats"}
-    confirmed = (best is not baseline and best.bic < baseline.bic - ambiguity and first_test["significant"]
-                 and (score(best_errors) < score(nominal_errors) if checkable else noise_known))
-    steps: list[dict[str, object]] = []
-    pairs: list[tuple[str, str]] = []                   # (cause, a candidate the data cannot tell from it)
-    if confirmed:
-        fit, errors = best, best_errors
-        pairs += [(best.name, f.name) for f in ranked[1:] if f.bic - best.bic < ambiguity]
-        steps.append({"added": best.name, "bic": best.bic, "held_out_score": score(errors), **first_test})
-        while checkable and len(fit.effect.causes) < max_causes:     # one point: one cause at most
-            if verdict(fit, sigma_tip, sigma_theta, fit.n_parameters)["explained"]:
-                break                                           # explained by the noise: nothing more to name
-            chosen = list(fit.effect.parts)
-            bar.expect(len(candidates) - len(chosen) + len(parts))
-            # every candidate not chosen, those unidentifiable or refused alone too: identifiability, bounds
-            # and the likelihood-ratio test are judged on top of the causes chosen so far
-            trials = [f for f in joint_fits([chosen + [e] for e in candidates if e.name not in fit.effect.causes], fit)
-                      if usable(f)]
-            if not trials:
-                break
-            cand = min(trials, key=lambda f: f.bic)
-            test = likelihood_ratio(cand, fit, sigma_tip, sigma_theta, len(trials))
-            if not (cand.bic < fit.bic - ambiguity and test["significant"]):
-                break
-            cand_errors = held_out_errors(cand.effect)
-            if not score(cand_errors) < score(errors):
-                break                                           # no held-out gain: not a cause
-            added = cand.effect.causes[-1]
-            pairs += [(added, f.effect.causes[-1]) for f in trials
-                      if f is not cand and f.bic - cand.bic < ambiguity]
-            fit, errors = cand, cand_errors
-            steps.append({"added": added, "bic": cand.bic, "held_out_score": score(errors), **test})
-            fit, errors = retest(fit, errors, steps, pairs)
-        # backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes
+    def backward(self, fit: Fit, errors: dict[str, float], steps: list[dict[str, object]],
+                 pairs: list[tuple[str, str]]) -> tuple[Fit, dict[str, float], list[tuple[str, str]]]:
+        """Backward checks: a cause the others make redundant (its removal costs less than the ambiguity) goes;
+        ``steps`` is extended in place, the pairs without the removed causes returned."""
         while len(fit.effect.causes) > 1:
             chosen = list(fit.effect.parts)
             without = list(zip([e.name for e in chosen],
-                               joint_fits([[o for o in chosen if o is not e] for e in chosen], fit)))
-            without = [(n, f) for n, f in without if usable(f) and f.bic < fit.bic + ambiguity]
+                               self.joint_fits([[o for o in chosen if o is not e] for e in chosen], fit)))
+            without = [(n, f) for n, f in without if self.usable(f) and f.bic < fit.bic + self.ambiguity]
             if not without:
                 break
             removed, fit = min(without, key=lambda item: item[1].bic)
-            errors = held_out_errors(fit.effect)
-            steps.append({"removed": removed, "bic": fit.bic, "held_out_score": score(errors)})
+            errors = self.held_out_errors(fit.effect)
+            steps.append({"removed": removed, "bic": fit.bic, "held_out_score": self.score(errors)})
             pairs = [p for p in pairs if p[0] != removed]
-        pairs += correlated_causes(fit)
-    else:                                   # the nominal model stands: extended = baseline
-        fit, errors = baseline, nominal_errors
-    named = set(fit.effect.causes)
-    unidentified = tuple(n for n in unidentified if n not in named)
-    refused = {n: why for n, why in refused.items() if n not in named}
+        return fit, errors, pairs
+
+
+def _diagnosis(search: _Search, fit: Fit, errors: dict[str, float], nominal_errors: dict[str, float],
+               fits: tuple[Fit, ...], steps: list[dict[str, object]], pairs: list[tuple[str, str]],
+               warnings: tuple[str, ...], unidentified: tuple[str, ...], refused: dict[str, str],
+               sigmas: tuple[float, float], source: dict[str, str], history: dict[str, object] | None,
+               given_tip: float | None, given_theta: float | None, operating_points: int) -> Diagnosis:
+    """The record of a selection that ended on ``fit`` (the causes not named taken out of ``unidentified``
+    and ``refused`` already): its warnings, held-out errors, verdicts and the best partial explanation."""
+    sigma_tip, sigma_theta, baseline, data = search.sigma_tip, search.sigma_theta, search.baseline, search.data
     if fit.force_scaled:
-        warnings += (f"the data fix the forces' ratios only (every force times one factor leaves each shape as it "
-                     f"is, and no force of the nominal model fixes the factor): "
-                     f"{', '.join(fit.force_scaled)} are given with the load cells' mean gain at the file's; weigh "
-                     f"a link, or hang a known mass on the tip, to fix the scale",)
+        warnings += (f"the data fix the forces' ratios only (every force times one factor leaves each shape as "
+                     f"it is, and no force of the nominal model fixes the factor): "
+                     f"{', '.join(fit.force_scaled)} are given with the load cells' mean gain at the file's; "
+                     f"weigh a link, or hang a known mass on the tip, to fix the scale",)
     if unidentified:
         warnings += (f"not identifiable from these data (an uncertainty over ten times the parameter's typical "
                      f"size): {', '.join(unidentified)}; not named as a cause",)
@@ -409,13 +467,15 @@ def select(params: RobotParams, data: MeasuredSet, *, sigma_tip: float | None = 
         skip = set(unidentified) | set(refused)
         partial = min((f for f in fits if f.name not in skip), key=lambda f: f.bic, default=None)
         if partial is not None:
-            best_partial = (partial.name, float(verdict(partial, sigma_tip, sigma_theta, partial.n_parameters)["chi2"]))
+            best_partial = (partial.name,
+                            float(verdict(partial, sigma_tip, sigma_theta, partial.n_parameters)["chi2"]))
     return Diagnosis(
-        cause=fit.name, fit=fit, baseline=baseline, candidates=tuple(fits), ambiguous_with=close,
-        advice="; ".join(report.advice(c, o) for c, o in pairs), sigma_tip=s_tip, sigma_theta=s_th,
-        sigma_estimated="residuals" in source.values(), held_out=held, folds=len(parts), params=params, data=data,
-        warnings=warnings, unidentifiable=unidentified, given_tip=given_tip, given_theta=given_theta,
-        steps=tuple(steps), inseparable=tuple(pairs), refused=tuple(refused.items()), verdict=final,
-        verdict_nominal=verdict(baseline, sigma_tip, sigma_theta, 0), errors_baseline=fit_errors(data, baseline),
-        errors_extended=fit_errors(data, fit), best_partial=best_partial, noise_source=source, history=history,
-        outliers=(), operating_points=int(groups.max()) + 1)
+        cause=fit.name, fit=fit, baseline=baseline, candidates=fits, ambiguous_with=close,
+        advice="; ".join(report.advice(c, o) for c, o in pairs), sigma_tip=sigmas[0], sigma_theta=sigmas[1],
+        sigma_estimated="residuals" in source.values(), held_out=held, folds=len(search.parts),
+        params=search.params, data=data, warnings=warnings, unidentifiable=unidentified, given_tip=given_tip,
+        given_theta=given_theta, steps=tuple(steps), inseparable=tuple(pairs), refused=tuple(refused.items()),
+        verdict=final, verdict_nominal=verdict(baseline, sigma_tip, sigma_theta, 0),
+        errors_baseline=fit_errors(data, baseline), errors_extended=fit_errors(data, fit),
+        best_partial=best_partial, noise_source=source, history=history, outliers=(),
+        operating_points=operating_points)
