@@ -130,6 +130,21 @@ def test_the_least_total_tension_is_a_minimum_kkt_and_a_general_optimiser_agree(
             assert out.tensions.sum() <= _slsqp_total(ROBOT, prob, target, x0, RANGE) + 1e-6
 
 
+def test_a_descent_ended_by_its_iteration_limit_records_the_point_it_returns():
+    """The KKT record describes the answer, not the point before the last step: from (0.3, ...) N on the family of
+    the issue's target, one iteration lands on the least total (cable 1 at its floor), and the record says so."""
+    prob = inverse_problem(ROBOT)
+    target = np.array([-0.082, 0.0, 0.1292])
+    start = inv._restore(prob, np.array([0.3, 4.75, 2.1, 4.75]), np.array([1, 2, 3]), target, None, iterations=30)
+    assert start is not None and start.T[0] == 0.3
+    desc = inv._descend(prob, inv._Objective.TOTAL, start, target=target, max_iterations=1)
+    assert desc.iterations == 1 and desc.pt.T[0] == pytest.approx(0.1)
+    assert desc.kkt.at_lower.tolist() == [True, False, False, False]
+    assert desc.kkt.satisfied
+    two = inv._descend(prob, inv._Objective.TOTAL, start, target=target, max_iterations=2)
+    assert two.kkt.stationarity == pytest.approx(desc.kkt.stationarity, abs=1e-12)
+
+
 def test_the_papers_robot_target_of_the_issue():
     """Ground-mounted, the tip at (-82.0, 0, 129.2) mm: the least total of the one-parameter family with cable 1 at
     the floor, the compliance the same along the family (measured before any code: 11.7-12.4 N, 0.53 m/N)."""

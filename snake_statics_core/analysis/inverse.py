@@ -857,21 +857,11 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
     while it < max_iterations:
         it += 1
         active_bound = bound if bound_active else None
-        f, grad = _objective(prob, kind, pt, aim)
-        if target is not None and active_bound is None:    # the tip alone: the point's own rows (kept on it)
-            J, rows = pt.A, pt.rows
-            if len(rows) < 3:
-                J = J[rows]
-        else:
-            _, J = _constraints(prob, pt, target, active_bound)
-            rows = _independent_rows(J)
-            J = J[rows]
-        slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
-        basic = _basis(J, free, np.minimum(np.maximum(slack, 0.0), 1.0))
-        if basic is None:                                  # the free tensions cannot hold the constraints apart
+        face = _face(prob, kind, pt, aim, target, active_bound, free, bound_active)
+        if face is None:                                   # the free tensions cannot hold the constraints apart
             kkt = None
             break
-        kkt, reduced_all, gnorm = _kkt(prob, grad, J, free, basic, pt, bound_active)
+        f, grad, J, rows, basic, kkt, reduced_all, gnorm = face
         lam = kkt.constraint_multipliers
         nonbasic = free.copy()
         nonbasic[basic] = False
@@ -968,7 +958,32 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         except np.linalg.LinAlgError:
             prev = None
         pt = moved
+    else:                                                  # the iteration limit: the record of the point it ends on
+        face = _face(prob, kind, pt, aim, target, bound if bound_active else None, free, bound_active)
+        kkt = None if face is None else face[5]
     return _Descent(pt, free, bound_active, kkt, it, None if B is None else (last_key, B))
+
+
+def _face(prob: InverseProblem, kind: _Objective, pt: _Point, aim: FloatArray, target: FloatArray | None,
+          active_bound: float | None, free: npt.NDArray[np.bool_], bound_active: bool) -> tuple | None:
+    """The descent's view of ``pt`` with the ``free`` tensions: (f, its gradient, the independent constraints'
+    Jacobian J, their rows, the basic tensions, the KKT record, the reduced gradient, its scale), or None where the
+    free tensions cannot hold the constraints apart."""
+    f, grad = _objective(prob, kind, pt, aim)
+    if target is not None and active_bound is None:        # the tip alone: the point's own rows (kept on it)
+        J, rows = pt.A, pt.rows
+        if len(rows) < 3:
+            J = J[rows]
+    else:
+        _, J = _constraints(prob, pt, target, active_bound)
+        rows = _independent_rows(J)
+        J = J[rows]
+    slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
+    basic = _basis(J, free, np.minimum(np.maximum(slack, 0.0), 1.0))
+    if basic is None:
+        return None
+    kkt, reduced_all, gnorm = _kkt(prob, grad, J, free, basic, pt, bound_active)
+    return f, grad, J, rows, basic, kkt, reduced_all, gnorm
 
 
 # ---- seeds ----------------------------------------------------------------------------------------------------
