@@ -15,7 +15,8 @@ from scipy.optimize import minimize
 from snake_statics_core import RobotParams, solve_batch
 from snake_statics_core.analysis.compliance import tip_compliance
 from snake_statics_core.analysis.inverse import (COMMAND_PRECISION, CONDITION_TOLERANCE, REACH_TOLERANCE,
-                                                 InverseOptions, InverseStatus, box_qp, command_displacement,
+                                                 DescentEnd, InverseOptions, InverseStatus, box_qp,
+                                                 command_displacement,
                                                  compliance_range, inverse_problem, solve_inverse,
                                                  solve_inverse_sequence, workspace_sample)
 from snake_statics_core.analysis import inverse as inv
@@ -122,7 +123,7 @@ def test_the_least_total_tension_is_a_minimum_kkt_and_a_general_optimiser_agree(
         target, T0 = reached_target(ROBOT, prob, rng)
         out = solve_inverse(prob, target)
         kkt = out.kkt
-        assert kkt.satisfied and kkt.stationarity <= 1e-7
+        assert kkt.satisfied and kkt.stationarity <= 1e-7 and kkt.end is DescentEnd.KKT
         assert np.all(kkt.bound_multipliers[kkt.at_lower] >= -1e-7)          # raising a floored tension costs
         assert np.all(kkt.bound_multipliers[kkt.at_upper] <= 1e-7)
         # no feasible direction lowers the total: from the generating tensions and from the answer, SLSQP ends no lower
@@ -140,7 +141,7 @@ def test_a_descent_ended_by_its_iteration_limit_records_the_point_it_returns():
     desc = inv._descend(prob, inv._Objective.TOTAL, start, target=target, max_iterations=1)
     assert desc.iterations == 1 and desc.pt.T[0] == pytest.approx(0.1)
     assert desc.kkt.at_lower.tolist() == [True, False, False, False]
-    assert desc.kkt.satisfied
+    assert desc.kkt.satisfied and desc.kkt.end is DescentEnd.KKT
     two = inv._descend(prob, inv._Objective.TOTAL, start, target=target, max_iterations=2)
     assert two.kkt.stationarity == pytest.approx(desc.kkt.stationarity, abs=1e-12)
 

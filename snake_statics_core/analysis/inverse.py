@@ -29,7 +29,12 @@ Problems (the optimiser works in true tensions; the range and the answer are rea
   fixed), the superbasic tensions move along the reduced gradient with a BFGS model of the reduced Hessian, a
   bound met stops the step and fixes that tension; a fixed tension is freed where its bound's multiplier has
   the wrong sign. It ends where the KKT conditions hold (:class:`KKT`): stationarity on the free tensions,
-  every bound's multiplier of the right sign.
+  every bound's multiplier of the right sign. Where no step along the reduced gradient lowers the total, the steps
+  off each bound that lower it to first order (the free tensions compensating, least-norm) are tried before it
+  ends, and the record says why it ended there (:class:`DescentEnd`): at the edge of the branch the cold-started
+  forward solve lands on (each such step lands it on another equilibrium while the one continued from the answer
+  is stable: the least of the branch is at its edge, not attained, and no KKT point is there), next to a fold, no
+  step, or the iteration limit.
 * reach: min 0.5 |p(T) - p*|^2 s.t. the range, Levenberg-Marquardt with the box kept exactly (each step a
   box-constrained quadratic program, :func:`box_qp`). Reachable: it ends within ``REACH_TOLERANCE`` (1e-9 m).
   A cold start is seeded by a workspace sample (the nearest of a few hundred random tension sets in range).
@@ -66,9 +71,9 @@ from ..model.params import RobotParams
 from ..solvers import DEFAULT_OPTIONS, SolverOptions, solve_batch
 
 __all__ = ["DEFAULT_MIN_TENSION", "REACH_TOLERANCE", "COMMAND_PRECISION", "CONDITION_TOLERANCE", "InverseStatus",
-           "InverseOptions", "KKT", "InverseResult", "InverseProblem", "InverseSequence", "WorkspaceSample",
-           "inverse_problem", "workspace_sample", "solve_inverse", "solve_inverse_sequence", "compliance_range",
-           "command_displacement", "box_qp", "check_inverse_defined"]
+           "InverseOptions", "DescentEnd", "KKT", "InverseResult", "InverseProblem", "InverseSequence",
+           "WorkspaceSample", "inverse_problem", "workspace_sample", "solve_inverse", "solve_inverse_sequence",
+           "compliance_range", "command_displacement", "box_qp", "check_inverse_defined"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -87,6 +92,9 @@ CONDITION_TOLERANCE = 1e-5
 _KKT_TOLERANCE = 1e-7
 #: relative step of lambda's central differences (about eps^(1/3)).
 _FD_STEP = 6e-6
+#: [rad] two solves of one tension set are on the same equilibrium when no angle differs by more than this (the
+#: solves' own tolerance is 1e-10 rad; two equilibria of a tension set differ by tenths of a radian).
+_SAME_EQUILIBRIUM = 1e-6
 
 
 class InverseStatus(enum.Enum):
@@ -139,6 +147,26 @@ class InverseOptions:
                 raise InputError(f"{name} must be an integer >= {low}, got {v!r}")
 
 
+class DescentEnd(enum.Enum):
+    """Why a descent (the least total tension, or the objective the compliance bound sets) ended where it did."""
+
+    KKT = "kkt"                      #: the KKT conditions hold: a local minimum
+    #: every step the descent tried from the answer that lowers the objective to first order (along the reduced
+    #: gradient, and off each bound, the free tensions compensating least-norm, where that lowers it) puts the
+    #: forward model's cold-started solve on another equilibrium, or on none, while the equilibrium continued from
+    #: the answer is stable: the answer is at the edge of the branch that solve lands on, and the least of that
+    #: branch is not attained
+    BRANCH_EDGE = "branch_edge"
+    #: as BRANCH_EDGE, but at least one of those steps leaves the stable equilibria: the branch folds there
+    #: (d tau/d theta singular)
+    FOLD = "fold"
+    #: no step the descent can take lowers the objective, though the equilibrium goes on smoothly (the restoration
+    #: onto the target fails, the decrease is below rounding, or the step ends where the free tensions cannot hold
+    #: the constraints apart)
+    NO_STEP = "no_step"
+    ITERATIONS = "iterations"        #: the iteration limit (``InverseOptions.max_iterations``) came first
+
+
 @dataclass(frozen=True)
 class KKT:
     """The first-order optimality of an answer (the least-total-tension problem, or the one the bound sets).
@@ -151,6 +179,7 @@ class KKT:
     at_lower, at_upper : (n_cables,) bool, the tensions held at a bound.
     constraint_multipliers : the multipliers of the equality constraints (the tip's 3, then the compliance's).
     satisfied : bool, stationarity and every sign within their tolerance.
+    end : DescentEnd, why the descent ended there (``KKT`` exactly where ``satisfied``).
     """
 
     stationarity: float
@@ -159,6 +188,7 @@ class KKT:
     at_upper: npt.NDArray[np.bool_]
     constraint_multipliers: FloatArray
     satisfied: bool
+    end: DescentEnd
 
 
 @dataclass(frozen=True)
@@ -823,7 +853,9 @@ def _kkt(prob: InverseProblem, grad: FloatArray, J: FloatArray, free: npt.NDArra
     if bound_active and m:
         sign_ok = sign_ok and bool(lam[-1] >= -tol / max(float(np.abs(J[-1]).max()), 1e-300))
     mult, lower, upper = np.array(mult), np.array(lower, dtype=bool), np.array(upper, dtype=bool)
-    kkt = KKT(stationarity, mult, lower, upper, lam, bool(stationarity <= _KKT_TOLERANCE and sign_ok))
+    satisfied = bool(stationarity <= _KKT_TOLERANCE and sign_ok)
+    # (``end``: the descent sets it where it ends; this point's own record says only whether the conditions hold)
+    kkt = KKT(stationarity, mult, lower, upper, lam, satisfied, DescentEnd.KKT if satisfied else DescentEnd.NO_STEP)
     return kkt, reduced, norm
 
 
@@ -847,12 +879,18 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
     """The generalised reduced-gradient method (module notes) from a point on the constraints: the tip on
     ``target`` (if given) and, where ``bound`` is given, lambda <= bound (an equality while ``bound_active``).
     Tensions at a bound start fixed there; the others are free. ``model``: a previous descent's end (its
-    partition and reduced Hessian model), kept where the partition is the same (a trajectory's next target)."""
+    partition and reduced Hessian model), kept where the partition is the same (a trajectory's next target).
+
+    Where no step along the reduced gradient lowers the objective (the forward solve lands on another equilibrium,
+    or on none), the steps off each bound that lower it to first order are tried (:func:`_off_bound`) before the
+    descent ends; the record says why it ended (:class:`DescentEnd`)."""
     aim = target if aim is None else aim
     free = ~_at_bound(prob, pt.T)
     last_key, B = model if model is not None else (None, None)   # the reduced Hessian's model (superbasic coords)
     prev: tuple[FloatArray, FloatArray] | None = None     # (superbasic step, its reduced gradient) for BFGS
     kkt = None
+    end = DescentEnd.ITERATIONS
+    last: tuple[_Point, npt.NDArray[np.bool_]] | None = None     # the point before the last step, its free tensions
     it = 0
     while it < max_iterations:
         it += 1
@@ -860,6 +898,11 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         face = _face(prob, kind, pt, aim, target, active_bound, free, bound_active)
         if face is None:                                   # the free tensions cannot hold the constraints apart
             kkt = None
+            if last is not None:                           # the step that came here is undone: no step from there
+                pt, free = last
+                face = _face(prob, kind, pt, aim, target, active_bound, free, bound_active)
+                kkt = None if face is None else face[5]
+                end = DescentEnd.NO_STEP
             break
         f, grad, J, rows, basic, kkt, reduced_all, gnorm = face
         lam = kkt.constraint_multipliers
@@ -869,6 +912,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         reduced = reduced_all[superbasic]
         if float(np.abs(reduced).max(initial=0.0)) <= _KKT_TOLERANCE * gnorm:
             if kkt.satisfied:
+                end = DescentEnd.KKT
                 break
             mult = kkt.bound_multipliers
             wrong = np.where(kkt.at_lower, -mult, 0.0) + np.where(kkt.at_upper, mult, 0.0)
@@ -878,6 +922,7 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
             elif wrong.max(initial=0.0) > 0:
                 free[int(np.argmax(wrong))] = True        # free the tension whose bound pushes the wrong way
             else:
+                end = DescentEnd.NO_STEP
                 break
             B, prev = None, None
             continue
@@ -898,42 +943,15 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
         d[superbasic] = d_s
         if basic.size:
             d[basic] = -_solve(J[:, basic], J[:, superbasic] @ d_s)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            room = np.where(d > 0, (prob.hi - pt.T) / d, np.where(d < 0, (prob.lo - pt.T) / d, np.inf))
-        room[~free] = np.inf
-        alpha_max = float(room.min())
-        hit = int(np.argmin(room))
-        alpha = min(1.0, alpha_max)
-        slope = float(reduced @ d_s)
-        moved = None
-        binds = False
-        for _ in range(30):
-            T = np.clip(pt.T + alpha * d, prob.lo, prob.hi)
-            if alpha == alpha_max:
-                T[hit] = prob.hi[hit] if d[hit] > 0 else prob.lo[hit]
-            trial = _restore(prob, T, basic, target, active_bound, rows=rows)
-            if trial is not None and bound is not None and not bound_active and trial.lam > bound:
-                # the compliance bound is crossed: shorten the step to land near it (linear in alpha), then bind it
-                frac = (bound - pt.lam) / max(trial.lam - pt.lam, 1e-300)
-                if frac < 1e-3:
-                    binds = True
-                    break
-                alpha *= min(frac, 0.999)
-                continue
-            if trial is not None:
-                f_new, _ = _objective(prob, kind, trial, aim)
-                if f_new <= f + 1e-4 * alpha * slope or f_new < f - 1e-14 * abs(f):
-                    moved = trial
-                    break
-            alpha *= 0.5
-            if alpha * float(np.abs(d).max()) < 1e-15 * prob.scale:
-                break
+        moved, binds, tried = _line_search(prob, kind, pt, d, float(reduced @ d_s), f, free, basic, target, aim,
+                                           bound, bound_active, rows)
         if binds:                                          # from here on lambda = bound (restored onto it)
             _, J4 = _constraints(prob, pt, target, bound)
             rows4 = _independent_rows(J4)
             basic4 = _basis(J4[rows4], free)
             on = None if basic4 is None else _restore(prob, pt.T, basic4, target, bound, rows=rows4)
             if on is None:
+                end = DescentEnd.NO_STEP
                 break
             pt, bound_active, B, prev = on, True, None, None
             continue
@@ -941,7 +959,19 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
             if B is not None:                              # a poor model: restart it with a gradient step
                 B, prev, last_key = None, None, None
                 continue
-            break
+            # no step along the reduced gradient: what the step met, then the steps off the bounds (the active set)
+            failed = [_failed_step(prob, pt, d, tried)]
+            off, j = _off_bound(prob, kind, pt, f, grad, gnorm, J, free, target, aim, bound, bound_active, rows,
+                                failed)
+            if off is None:
+                end = _failed_end(failed)
+                break
+            last = (pt, free.copy())
+            free[j] = True
+            free &= ~_at_bound(prob, off.T)
+            pt, B, prev, last_key = off, None, None, None
+            continue
+        last = (pt, free.copy())
         free &= ~_at_bound(prob, moved.T)                  # a tension that met its bound is fixed there
         _, grad_new = _objective(prob, kind, moved, aim)
         _, J_new = _constraints(prob, moved, target, active_bound)
@@ -961,6 +991,8 @@ def _descend(prob: InverseProblem, kind: _Objective, pt: _Point, *, target: Floa
     else:                                                  # the iteration limit: the record of the point it ends on
         face = _face(prob, kind, pt, aim, target, bound if bound_active else None, free, bound_active)
         kkt = None if face is None else face[5]
+    if kkt is not None:
+        kkt = replace(kkt, end=DescentEnd.KKT if kkt.satisfied else end)
     return _Descent(pt, free, bound_active, kkt, it, None if B is None else (last_key, B))
 
 
@@ -984,6 +1016,113 @@ def _face(prob: InverseProblem, kind: _Objective, pt: _Point, aim: FloatArray, t
         return None
     kkt, reduced_all, gnorm = _kkt(prob, grad, J, free, basic, pt, bound_active)
     return f, grad, J, rows, basic, kkt, reduced_all, gnorm
+
+
+def _line_search(prob: InverseProblem, kind: _Objective, pt: _Point, d: FloatArray, slope: float, f: float,
+                 free: npt.NDArray[np.bool_], basic: npt.NDArray[np.intp], target: FloatArray | None,
+                 aim: FloatArray, bound: float | None, bound_active: bool, rows: npt.NDArray[np.intp]
+                 ) -> tuple[_Point | None, bool, list[float]]:
+    """The descent's backtracking search along ``d`` (nc,) (``slope``: the objective's first-order change per unit
+    step; the ``free`` tensions stop at their bounds), each trial restored onto the constraints by the ``basic``
+    tensions: (the point that lowers the objective enough, or None; whether the compliance bound is met first, the
+    steps tried)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(d > 0, (prob.hi - pt.T) / d, np.where(d < 0, (prob.lo - pt.T) / d, np.inf))
+    room[~free] = np.inf
+    alpha_max = float(room.min())
+    hit = int(np.argmin(room))
+    alpha = min(1.0, alpha_max)
+    active_bound = bound if bound_active else None
+    tried: list[float] = []
+    for _ in range(30):
+        tried.append(alpha)
+        T = np.clip(pt.T + alpha * d, prob.lo, prob.hi)
+        if alpha == alpha_max:
+            T[hit] = prob.hi[hit] if d[hit] > 0 else prob.lo[hit]
+        trial = _restore(prob, T, basic, target, active_bound, rows=rows)
+        if trial is not None and bound is not None and not bound_active and trial.lam > bound:
+            # the compliance bound is crossed: shorten the step to land near it (linear in alpha), then bind it
+            frac = (bound - pt.lam) / max(trial.lam - pt.lam, 1e-300)
+            if frac < 1e-3:
+                return None, True, tried
+            alpha *= min(frac, 0.999)
+            continue
+        if trial is not None:
+            f_new, _ = _objective(prob, kind, trial, aim)
+            if f_new <= f + 1e-4 * alpha * slope or f_new < f - 1e-14 * abs(f):
+                return trial, False, tried
+        alpha *= 0.5
+        if alpha * float(np.abs(d).max()) < 1e-15 * prob.scale:
+            break
+    return None, False, tried
+
+
+def _off_bound(prob: InverseProblem, kind: _Objective, pt: _Point, f: float, grad: FloatArray, gnorm: float,
+               J: FloatArray, free: npt.NDArray[np.bool_], target: FloatArray | None, aim: FloatArray,
+               bound: float | None, bound_active: bool, rows: npt.NDArray[np.intp], failed: list[DescentEnd]
+               ) -> tuple[_Point | None, int]:
+    """Where the reduced gradient's step failed at ``pt``: the steps off each bound that lower the objective to
+    first order, steepest first, each tension moving off its bound with the free ones compensating on the
+    constraints (the least-norm change, so that no one of them is held: the failed step is one direction of many),
+    each searched by :func:`_line_search`. (The point of the first that lowers the objective, its tension), or
+    (None, -1); what each failed step met is appended to ``failed``."""
+    idx = np.flatnonzero(free)
+    fixed = np.flatnonzero(~free)
+    if fixed.size == 0 or idx.size < J.shape[0]:
+        return None, -1
+    JF = np.linalg.pinv(J[:, idx])
+    steps = []
+    for j in fixed.tolist():
+        sign = 1.0 if pt.T[j] <= prob.lo_at[j] else -1.0          # off the lower bound up, off the upper down
+        d = np.zeros_like(pt.T)
+        d[j] = sign
+        d[idx] = -JF @ (J[:, j] * sign)
+        slope = float(grad @ d)
+        if slope < -_KKT_TOLERANCE * gnorm:
+            steps.append((slope / float(np.abs(d).max()), j, d))
+    for _, j, d in sorted(steps, key=lambda s: s[0]):
+        d = d * (0.05 * prob.scale / float(np.abs(d).max()))      # a first step of 5 % of the scale
+        now_free = free.copy()
+        now_free[j] = True
+        slack = np.minimum(pt.T - prob.lo, prob.hi - pt.T) / (0.01 * prob.scale)
+        basic = _basis(J, now_free, np.minimum(np.maximum(slack, 0.0), 1.0))
+        if basic is None:
+            continue
+        moved, _, tried = _line_search(prob, kind, pt, d, float(grad @ d), f, now_free, basic, target, aim, bound,
+                                       bound_active, rows)
+        if moved is not None:
+            return moved, j
+        failed.append(_failed_step(prob, pt, d, tried))
+    return None, -1
+
+
+def _failed_step(prob: InverseProblem, pt: _Point, d: FloatArray, tried: list[float]) -> DescentEnd:
+    """What a failed line search from ``pt`` along ``d`` (nc,) met, at the nearest of its steps ``tried`` (every
+    fifth, from the smallest) where the forward model is not smooth: the equilibrium continued from ``pt`` (the
+    solve warm from its angles, no stable search) unstable or gone (FOLD); the model's own, cold-started solve on
+    another equilibrium, or on none, while the continued one is stable (BRANCH_EDGE). NO_STEP where both are the
+    same stable equilibrium at every one (the restoration onto the target, or the objective's decrease, failed)."""
+    alphas = np.array(tried[::-1][::5])
+    T = np.clip(pt.T[None, :] + alphas[:, None] * d[None, :], prob.lo, prob.hi)
+    k = len(alphas)
+    warm = solve_batch(prob.params, T, np.tile(prob.gravity, (k, 1)),
+                       replace(prob.options.solver, stable_search=False), theta0=np.tile(pt.theta, (k, 1)))
+    ok, theta, _, _ = _solved(prob, T)
+    for i in range(k):
+        if not (warm.converged[i] and not warm.unstable[i]):
+            return DescentEnd.FOLD
+        if not ok[i] or float(np.max(np.abs(theta[i] - warm.theta[i]))) > _SAME_EQUILIBRIUM:
+            return DescentEnd.BRANCH_EDGE
+    return DescentEnd.NO_STEP
+
+
+def _failed_end(failed: list[DescentEnd]) -> DescentEnd:
+    """The end of a descent whose every step from its last point failed (``failed``: what each met, none: no step
+    was tried): BRANCH_EDGE where every one met the edge of the branch, FOLD where every one met a fold or that
+    edge, NO_STEP otherwise."""
+    if not failed or DescentEnd.NO_STEP in failed:
+        return DescentEnd.NO_STEP
+    return DescentEnd.FOLD if DescentEnd.FOLD in failed else DescentEnd.BRANCH_EDGE
 
 
 # ---- seeds ----------------------------------------------------------------------------------------------------
