@@ -1,6 +1,6 @@
 """The least total tension on the two-segment robot (8 cables): a minimum where the KKT conditions hold, and where
 they do not, an answer that says why and is what it says (at the edge of the branch of equilibria the forward
-solve lands on, or next to a fold).
+solve lands on, or next to a fold), with the command's warning.
 
 Measured on 80 random targets reached by construction (range 0.1-10 N, ground and random orientations): 31
 answers are KKT points; 39 end at the edge of the branch (every step that lowers the total puts the cold-started
@@ -12,7 +12,10 @@ end at edges too: the least total of those branches is at their edge, not attain
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -21,6 +24,7 @@ from scipy.optimize import minimize
 from snake_statics_core import solve_batch
 from snake_statics_core.analysis.inverse import (DescentEnd, InverseOptions, InverseStatus, inverse_problem,
                                                  solve_inverse)
+from snake_statics_core.cli.inverse import not_a_minimum
 from snake_statics_core.io import load_robot_params
 from snake_statics_core.model.loads import true_tensions
 from snake_statics_core.solvers import SolverOptions
@@ -100,9 +104,9 @@ def what_a_step_meets(prob, out, d, h=1e-6):
 
 def test_the_answers_are_minima_or_say_why():
     """Targets reached by construction: where the KKT conditions hold, SLSQP started from the answer and from points
-    about it on its branch ends no lower; where they do not and the answer says it is at the edge of its branch or
-    next to a fold, every step that lowers the total from it leaves the branch (checked with the forward solves)
-    and it is flagged ill-conditioned."""
+    about it on its branch ends no lower; where they do not, the command's warning says it is no minimum, and where
+    the answer says it is at the edge of its branch or next to a fold, every step that lowers the total from it
+    leaves the branch (checked with the forward solves) and it is flagged ill-conditioned."""
     rng, near = np.random.default_rng(12), np.random.default_rng(1)
     minima, edges = 0, 0
     for k in range(12):
@@ -115,12 +119,15 @@ def test_the_answers_are_minima_or_say_why():
         assert (kkt.end is DescentEnd.KKT) == kkt.satisfied
         if kkt.satisfied:
             minima += 1
+            assert not_a_minimum(out) is None
             starts = [out.tensions] + [np.clip(out.tensions * (1 + 0.05 * near.uniform(-1, 1, TWO.n_cables)), *RANGE)
                                        for _ in range(3)]
             totals = [slsqp_total(prob, target, x0) for x0 in starts]
             assert any(math.isfinite(t) for t in totals), totals          # the comparison is not empty
             assert out.tensions.sum() <= min(totals) + 1e-6, (out.tensions.sum(), totals)
             continue
+        warning = not_a_minimum(out)
+        assert warning is not None and warning.startswith("warning: not a minimum")
         assert kkt.stationarity > 1e-7 or np.any(kkt.bound_multipliers[kkt.at_lower] < -1e-7)
         if kkt.end not in (DescentEnd.BRANCH_EDGE, DescentEnd.FOLD):
             continue                                     # (the iteration limit, or no step: said, nothing more)
@@ -133,10 +140,34 @@ def test_the_answers_are_minima_or_say_why():
     assert minima >= 3 and edges >= 3, (minima, edges)
 
 
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "snake_statics_core", "inverse", *map(str, args)],
+                          capture_output=True, text=True, check=False)
+
+
 @pytest.mark.parametrize("target", EDGE_TARGETS)
-def test_the_targets_of_the_report_end_at_the_edge_of_their_branch(target):
+def test_the_command_says_an_answer_at_the_edge_of_its_branch_is_no_minimum(target):
     prob = inverse_problem(TWO)
     out = solve_inverse(prob, target)
     assert out.reachable and not out.kkt.satisfied and out.kkt.end is DescentEnd.BRANCH_EDGE
     met = [what_a_step_meets(prob, out, d) for _, d in lowering_steps(out)]
     assert met and all(m == "edge" for m in met), met
+    res = _cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, target)))
+    assert res.returncode == 0, res.stderr
+    warning = [line for line in res.stdout.splitlines() if line.startswith("warning: not a minimum")]
+    assert len(warning) == 1 and "edge of the branch" in warning[0]
+    js = json.loads(_cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, target)),
+                         "--json").stdout)
+    assert js["kkt_satisfied"] is False and js["descent_end"] == "branch_edge"
+
+
+def test_a_target_file_counts_the_answers_that_are_no_minimum(tmp_path):
+    src, dst = tmp_path / "t.csv", tmp_path / "o.csv"
+    src.write_text("tip_x,tip_y,tip_z\n" + "".join(",".join(map(str, t)) + "\n" for t in EDGE_TARGETS))
+    res = _cli("--config", config("two_segment_12link"), "--input", src, "--output", dst)
+    assert res.returncode == 0, res.stderr
+    assert "3 not a minimum" in res.stdout and "line(s) 2, 3, 4" in res.stdout
+    plain = tmp_path / "p.csv"
+    plain.write_text("tip_x,tip_y,tip_z\n-0.082,0,0.1292\n")
+    res = _cli("--config", config("experiment_12link"), "--input", plain, "--output", tmp_path / "q.csv")
+    assert res.returncode == 0 and "not a minimum" not in res.stdout

@@ -26,7 +26,7 @@ from .solve import principal_json
 if TYPE_CHECKING:
     from ..analysis.inverse import InverseOptions, InverseResult
 
-__all__ = ["add_parser", "run", "result_json", "tension_range"]
+__all__ = ["add_parser", "run", "result_json", "not_a_minimum", "tension_range"]
 
 
 def add_parser(sub: Any) -> None:
@@ -108,10 +108,28 @@ def result_json(result: InverseResult, span: tuple[float, float] | None) -> dict
             "tip_compliance": result.compliance.tolist(), "largest_compliance": result.largest_compliance,
             "tip_compliance_principal": principal_json(result.compliance),
             "compliance_range": None if span is None else list(span), "compliance_met": result.compliance_met,
-            "kkt_satisfied": None if result.kkt is None else result.kkt.satisfied, "iterations": result.iterations,
+            "kkt_satisfied": None if result.kkt is None else result.kkt.satisfied,
+            "descent_end": None if result.kkt is None else result.kkt.end.value, "iterations": result.iterations,
             "ill_conditioned": result.ill_conditioned,
             "precision_displacement": result.precision_displacement if math.isfinite(result.precision_displacement)
             else None}
+
+
+def not_a_minimum(result: InverseResult) -> str | None:
+    """The warning that an answer is not a minimum (its KKT conditions do not hold), saying why the descent ended
+    there; None where it is one, or where nothing was optimised (a closest tip)."""
+    from ..analysis.inverse import DescentEnd
+    kkt = result.kkt
+    if kkt is None or kkt.satisfied:
+        return None
+    why = {DescentEnd.BRANCH_EDGE: "it is at the edge of the branch of equilibria the forward solve lands on: every "
+                                   "step the descent tried toward a better answer puts the tip on another equilibrium",
+           DescentEnd.FOLD: "it is next to a fold of the equilibria: every step the descent tried toward a better "
+                            "answer leaves the stable ones or puts the tip on another equilibrium",
+           DescentEnd.NO_STEP: "the descent found no better answer, but the first-order conditions do not hold",
+           DescentEnd.ITERATIONS: "the descent reached its iteration limit first"}[kkt.end]
+    return (f"warning: not a minimum (the KKT conditions do not hold, relative stationarity {kkt.stationarity:.3g}): "
+            f"{why}")
 
 
 def _one(args: argparse.Namespace) -> int:
@@ -147,6 +165,9 @@ def _one(args: argparse.Namespace) -> int:
         print(f"warning: ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value (about the sixth digit "
               f"printed) move the tip {moved} (more than {1000 * CONDITION_TOLERANCE:g} mm): the equilibrium is next to a fold or "
               f"at the edge of its branch, and commanding these tensions will not reliably put the tip there")
+    warning = not_a_minimum(result)
+    if warning is not None:
+        print(warning)
     return 0
 
 
@@ -167,7 +188,7 @@ def _file(args: argparse.Namespace) -> int:
     chunks = iter_targets_csv(args.input)
     first = next(chunks)
     nc = params.n_cables
-    n_rows, unreached, unanswered = 0, 0, []
+    n_rows, unreached, unanswered, not_minima = 0, 0, [], []
     start, sample = None, None
     with TensionsWriter(args.output, first.header, nc) as writer, \
             progress("inverse", "row", data_rows(args.input)) as update:
@@ -191,10 +212,15 @@ def _file(args: argparse.Namespace) -> int:
                          pick(lambda r: r.precision_displacement, 1)[:, 0])
             unanswered += [int(line) for line, good in zip(data.lines, ok) if not good]
             unreached += sum(1 for r, good in zip(seq.results, ok) if good and not r.reachable)
+            not_minima += [int(line) for line, r, good in zip(data.lines, seq.results, ok)
+                           if good and r.kkt is not None and not r.kkt.satisfied]
             n_rows += n
             update(n_rows)
     print(f"solved {n_rows - len(unanswered)} of {n_rows} targets -> {args.output}"
-          + (f"; {unreached} not reachable (reachable false: the closest tip, its distance)" if unreached else ""))
+          + (f"; {unreached} not reachable (reachable false: the closest tip, its distance)" if unreached else "")
+          + (f"; {len(not_minima)} not a minimum (the KKT conditions do not hold: at the edge of a branch of "
+             f"equilibria or next to a fold; line(s) {', '.join(str(v) for v in not_minima[:10])}"
+             f"{', ...' if len(not_minima) > 10 else ''})" if not_minima else ""))
     if unanswered:
         raise IncompleteResult(f"{len(unanswered)} row(s) of {args.input}: no tensions within the range make the tip "
                                f"as stiff as --max-compliance {options.max_compliance:g} m/N (line(s) "
