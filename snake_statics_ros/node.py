@@ -699,8 +699,8 @@ class _EstimatorNode:
     def command_status(self) -> DiagnosticStatus:
         """The tension command's status (the second of /diagnostics): a fixed set of keys. OK until a target
         comes and while the last one is reached; WARN when the last one is unreachable (the closest tip was
-        commanded) or ill-conditioned, or targets were rejected in the recent window; ERROR when the last one got
-        no command."""
+        commanded), ill-conditioned or no minimum (its KKT conditions do not hold), or targets were rejected in the
+        recent window; ERROR when the last one got no command."""
         cmd = self.commander
         now = self._now()
         window = cmd.counts.window
@@ -721,12 +721,13 @@ class _EstimatorNode:
         values["distance"] = "" if res is None else f"{res.distance:.6g}"
         values["largest_compliance"] = "" if res is None else f"{res.largest_compliance:.6g}"
         values["ill_conditioned"] = "" if res is None else str(res.ill_conditioned).lower()
+        values["kkt_satisfied"] = "" if res is None or res.kkt is None else str(res.kkt.satisfied).lower()
         values["solve_time"] = "" if res is None else f"{last.solve_time:.6f}"
         if last is None:
             status.level, status.message = DiagnosticStatus.OK, "no target yet"
         elif res is None:
             status.level, status.message = DiagnosticStatus.ERROR, f"the last target got no command: {last.message}"
-        elif not res.reachable or res.ill_conditioned:
+        elif not res.reachable or res.ill_conditioned or (res.kkt is not None and not res.kkt.satisfied):
             status.level, status.message = DiagnosticStatus.WARN, last.message
         elif n_recent:
             status.level = DiagnosticStatus.WARN

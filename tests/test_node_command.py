@@ -86,7 +86,7 @@ def test_a_target_gives_the_inverses_tensions_and_tip_with_its_stamp(harness):
     status = h.node.command_status()
     values = {kv.key: kv.value for kv in status.values}
     assert status.level == DiagnosticStatus.OK and values["reachable"] == "true" and values["commanded"] == "1"
-    assert values["ill_conditioned"] == "false"
+    assert values["ill_conditioned"] == "false" and values["kkt_satisfied"] == "true" and values["not_minimum"] == "0"
 
 
 def test_the_latest_base_orientation_is_used(harness):
@@ -132,6 +132,9 @@ def test_an_ill_conditioned_answer_is_commanded_and_the_status_warns():
         values = {kv.key: kv.value for kv in status.values}
         assert values["reachable"] == "true" and values["ill_conditioned"] == "true"
         assert status.level == DiagnosticStatus.WARN and "ill-conditioned" in status.message
+        # its descent ends at the edge of a branch (tests/test_inverse_two_segment.py): no minimum, and said so
+        assert values["kkt_satisfied"] == "false" and values["not_minimum"] == "1"
+        assert "not a minimum (the KKT conditions do not hold" in status.message
     finally:
         h.close()
 

@@ -190,6 +190,26 @@ class KKT:
     satisfied: bool
     end: DescentEnd
 
+    def not_a_minimum(self) -> str | None:
+        """What to tell a user of an answer that is no minimum (these conditions do not hold), saying why the
+        descent ended there ("not a minimum (...): why"); None where it is one."""
+        if self.satisfied:
+            return None
+        return (f"not a minimum (the KKT conditions do not hold, relative stationarity {self.stationarity:.3g}): "
+                f"{_WHY_NOT_A_MINIMUM[self.end]}")
+
+
+#: Why a descent that ended without a minimum ended there, for people (:meth:`KKT.not_a_minimum`).
+_WHY_NOT_A_MINIMUM = {
+    DescentEnd.BRANCH_EDGE: "it is at the edge of the branch of equilibria the forward solve lands on: every step the "
+                            "descent tried toward a better answer puts the tip on another equilibrium",
+    DescentEnd.FOLD: "it is next to a fold of the equilibria: every step the descent tried toward a better answer "
+                     "leaves the stable ones or puts the tip on another equilibrium",
+    DescentEnd.NO_STEP: "the descent found no better answer, but the first-order conditions do not hold",
+    DescentEnd.ITERATIONS: "the descent reached its iteration limit first",
+    DescentEnd.KKT: "the conditions hold",
+}
+
 
 @dataclass(frozen=True)
 class InverseResult:

@@ -38,8 +38,10 @@ __all__ = ["CommandSettings", "CommandOutcome", "TensionCommander", "COMMAND_COU
 FloatArray = npt.NDArray[np.float64]
 
 #: The commander's counters (besides the rejections, by :class:`CommandRejection`): targets solved, commanded,
-#: unreachable (the closest tip commanded) and skipped (a newer target was waiting: the node's latest-wins).
-COMMAND_COUNTS = ("targets", "commanded", "unreachable", "skipped")
+#: unreachable (the closest tip commanded), not_minimum (commanded, but its KKT conditions do not hold: see
+#: :meth:`~snake_statics_core.analysis.inverse.KKT.not_a_minimum`) and skipped (a newer target was waiting: the
+#: node's latest-wins).
+COMMAND_COUNTS = ("targets", "commanded", "unreachable", "not_minimum", "skipped")
 
 
 @dataclass(frozen=True)
@@ -198,6 +200,10 @@ class TensionCommander:
         if result.ill_conditioned:
             message += (f"; ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value move the tip "
                         f"{result.precision_displacement:.4g} m (next to a fold of the equilibria)")
+        not_minimum = None if result.kkt is None else result.kkt.not_a_minimum()
+        if not_minimum is not None:
+            self.counts.add("not_minimum", now)
+            message += f"; {not_minimum}"
         out = CommandOutcome(stamp, None, message, result, elapsed)
         self.last = out
         return out

@@ -118,18 +118,8 @@ def result_json(result: InverseResult, span: tuple[float, float] | None) -> dict
 def not_a_minimum(result: InverseResult) -> str | None:
     """The warning that an answer is not a minimum (its KKT conditions do not hold), saying why the descent ended
     there; None where it is one, or where nothing was optimised (a closest tip)."""
-    from ..analysis.inverse import DescentEnd
-    kkt = result.kkt
-    if kkt is None or kkt.satisfied:
-        return None
-    why = {DescentEnd.BRANCH_EDGE: "it is at the edge of the branch of equilibria the forward solve lands on: every "
-                                   "step the descent tried toward a better answer puts the tip on another equilibrium",
-           DescentEnd.FOLD: "it is next to a fold of the equilibria: every step the descent tried toward a better "
-                            "answer leaves the stable ones or puts the tip on another equilibrium",
-           DescentEnd.NO_STEP: "the descent found no better answer, but the first-order conditions do not hold",
-           DescentEnd.ITERATIONS: "the descent reached its iteration limit first"}[kkt.end]
-    return (f"warning: not a minimum (the KKT conditions do not hold, relative stationarity {kkt.stationarity:.3g}): "
-            f"{why}")
+    text = None if result.kkt is None else result.kkt.not_a_minimum()
+    return None if text is None else f"warning: {text}"
 
 
 def _one(args: argparse.Namespace) -> int:
