@@ -246,3 +246,22 @@ def test_an_empty_batch_is_served_and_the_layout_is_the_header_s():
     assert native.block_dtype(nj).itemsize // 8 == p.engine.block_size
     names = [name for name, _, _ in native._engine.block_fields(nj)]
     assert list(native.block_dtype(nj).names) == names and names[:3] == ["H", "hT", "dT"]
+
+
+def test_solves_from_several_threads_at_once_give_each_call_its_own_working_memory():
+    """A robot keeps one solve's working memory for the next call (module.c, solve): calls that overlap (the
+    engine lets the GIL go while it solves, as Dask's threads would) must each get their own. Four threads
+    solving different batches on one robot, many times, give the answers of the same batches solved in turn."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from snake_statics_core.solvers import solve_batch
+
+    p = paper_data.experiment_robot()
+    rng = np.random.default_rng(3)
+    batches = [(rng.uniform(0.5, 5.0, (200, p.n_cables)), np.tile([0.0, 0.0, -9.81], (200, 1))) for _ in range(4)]
+    alone = [solve_batch(p, T, g).theta for T, g in batches]
+    with ThreadPoolExecutor(4) as pool:
+        for _ in range(5):
+            together = list(pool.map(lambda b: solve_batch(p, *b).theta, batches))
+            for a, b in zip(alone, together):
+                np.testing.assert_array_equal(a, b)
