@@ -22,6 +22,7 @@ import pytest
 
 from snake_statics_core import native
 from snake_statics_core.model import paper_data
+from snake_statics_core.solvers import SolverOptions
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -265,3 +266,24 @@ def test_solves_from_several_threads_at_once_give_each_call_its_own_working_memo
             together = list(pool.map(lambda b: solve_batch(p, *b).theta, batches))
             for a, b in zip(alone, together):
                 np.testing.assert_array_equal(a, b)
+
+
+def test_a_field_a_solve_does_not_compute_is_zero_not_what_an_earlier_solve_left():
+    """The block of a sample without friction, tip force or convergence holds zero in the friction factors, the
+    tip force's terms and the backbone, even right after solves of the same robot that computed them (the
+    working memory is kept between calls)."""
+    from snake_statics_core.model.equations import field_view
+    from snake_statics_core.solvers.newton import solve_newton_batch
+
+    p = paper_data.experiment_robot()
+    nj = p.n_joints
+    T, g = np.array([[1.5, 0.98, 1.2, 2.5]]), np.array([[0.0, 0.0, -9.81]])
+    loaded = solve_newton_batch(p, T, g, friction=0.05, tip_force=np.array([[0.01, 0.0, -0.02]]))
+    assert np.any(field_view(loaded.blocks, nj, (1,), "factors")) and np.any(field_view(loaded.blocks, nj, (1,), "fw"))
+    plain = solve_newton_batch(p, T, g)
+    for name in ("factors", "tip_arm", "fw"):
+        assert not np.any(field_view(plain.blocks, nj, (1,), name)), name
+    stuck = solve_newton_batch(p, T, g, SolverOptions(max_iterations=1, stable_search=False))
+    assert not stuck.converged[0]
+    for name in ("backbone", "path"):
+        assert not np.any(field_view(stuck.blocks, nj, (1,), name)), name

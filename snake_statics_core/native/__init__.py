@@ -107,8 +107,10 @@ def block_dtype(n_joints: int) -> np.dtype:
 
 
 def new_blocks(rows: int, n_joints: int) -> np.ndarray:
-    """Uninitialised blocks of ``rows`` samples, (rows, block size) float64, as the entry points take them."""
-    return np.empty((rows, block_dtype(n_joints).itemsize // 8))
+    """Blocks of ``rows`` samples, (rows, block size) float64, as the entry points take them: zero, so that a
+    field an entry point does not compute for a sample (the friction factors without friction, a tip force's
+    terms without one) holds zero, never leftover memory."""
+    return np.zeros((rows, block_dtype(n_joints).itemsize // 8))
 
 
 def fields_of(blocks: np.ndarray, n_joints: int) -> np.ndarray:

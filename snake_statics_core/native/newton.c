@@ -168,13 +168,25 @@ done:                                                    /* take the last (tiny)
     return run;
 }
 
-/* The run's terms (and H, and the backbone's poses where converged) into a block. */
-static void keep_run(const Robot *r, const Run *run, Work *w, double *block) {
+/* The run's terms (and H, and the backbone's poses where converged) into a block; the fields this sample has
+ * none of are zero (the friction factors without friction, the tip force's terms without one, the backbone's
+ * poses where it did not converge), never what the working memory held before. */
+static void keep_run(const Robot *r, const Loads *l, const Run *run, Work *w, double *block) {
     const idx nj = r->nj;
     memcpy(block, w->cur, (size_t)w->size * sizeof(double));
     Block b = block_at(block, &w->lay);
     memcpy(b.H, w->H, (size_t)(nj * nj) * sizeof(double));
-    if (run->status == S_CONVERGED) shape_one(r, &b);
+    if (l->mu == 0.0) memset(b.fac, 0, (size_t)nj * sizeof(double));
+    if (!l->F) {
+        memset(b.arm, 0, (size_t)(3 * nj) * sizeof(double));
+        memset(b.fw, 0, (size_t)(3 * nj) * sizeof(double));
+    }
+    if (run->status == S_CONVERGED) {
+        shape_one(r, &b);
+    } else {
+        memset(b.backbone, 0, (size_t)(3 * (nj + 3)) * sizeof(double));
+        memset(b.path, 0, (size_t)(4 * (nj + 3)) * sizeof(double));
+    }
 }
 
 /* One sample: from theta (cold: from the shape without gravity, clipped to +-0.95 limit), the answer into theta,
@@ -197,14 +209,16 @@ void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Op
         cold_start(r, cur.hT, cur.dT, 0.95 * o->limit, theta);
         if (gravity || loaded) gravity_start(r, l, 0.95 * o->limit, theta, &trial, w->sweep);
     }
-    if (!pulled && !gravity && !loaded) {
+    if (!pulled && !gravity && !loaded) {             /* (nothing solved: the block zero but for the sums) */
         info->status = S_DEGENERATE;
+        memset(block, 0, (size_t)w->size * sizeof(double));
         memcpy(out.hT, cur.hT, (size_t)nj * sizeof(double));
         memcpy(out.dT, cur.dT, (size_t)nj * sizeof(double));
         return;
     }
     if (!(max_abs(nj, theta) < o->limit)) {
         info->status = S_BAD_START;
+        memset(block, 0, (size_t)w->size * sizeof(double));
         memcpy(out.hT, cur.hT, (size_t)nj * sizeof(double));
         memcpy(out.dT, cur.dT, (size_t)nj * sizeof(double));
         return;
@@ -214,7 +228,7 @@ void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Op
     Run first = iterate(r, l, theta, o, 0, w);
     int unstable = 0;
     if (first.status == S_CONVERGED && !first.positive) unstable = is_unstable(nj, w->H, w->eig, w->piv);
-    keep_run(r, &first, w, block);
+    keep_run(r, l, &first, w, block);
     Run chosen = first;
     long iterations = first.iterations;
     int retried = 0;
@@ -226,7 +240,7 @@ void solve_one(const Robot *r, const Loads *l, double *theta, int cold, const Op
         int again_unstable = 0;
         if (again.status == S_CONVERGED && !again.positive) again_unstable = is_unstable(nj, w->H, w->eig, w->piv);
         if (again.status == S_CONVERGED && !(first.status == S_CONVERGED && again_unstable)) {
-            keep_run(r, &again, w, block);
+            keep_run(r, l, &again, w, block);
             chosen = again;
             unstable = again_unstable;
             retried = 1;
