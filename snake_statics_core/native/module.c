@@ -140,11 +140,9 @@ typedef struct {
     Robot robot;
     double *mem;
     idx *crossed;
-    Work *spare;        /* a solve's working memory kept for the next call (taken and given back under the GIL) */
 } RobotObject;
 
 static void robot_dealloc(RobotObject *self) {
-    work_free(self->spare);
     free(self->mem);
     free(self->crossed);
     Py_TYPE(self)->tp_free((PyObject *)self);
@@ -234,7 +232,6 @@ static PyObject *robot_new(PyTypeObject *type, PyObject *args, PyObject *kw) {
     self->robot = rb;
     self->mem = mem;
     self->crossed = crossed;
-    self->spare = NULL;
     return (PyObject *)self;
 }
 
@@ -445,10 +442,7 @@ static PyObject *solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         release_all(a, 7);
         return NULL;
     }
-    RobotObject *owner = (RobotObject *)args[0];
-    Work *w = owner->spare;              /* (the GIL is held: a concurrent call finds NULL and makes its own) */
-    owner->spare = NULL;
-    if (!w) w = work_new(r->nj);
+    Work *w = work_new(r->nj);
     if (!w) { release_all(a, 7); return PyErr_NoMemory(); }
     const idx size = block_size(r->nj);
     Py_BEGIN_ALLOW_THREADS
@@ -457,8 +451,7 @@ static PyObject *solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) 
         solve_one(r, &l, DATA(a[4]) + i * r->nj, cold, &opt, w, DATA(a[6]) + i * size, (Outcome *)a[5].view.buf + i);
     }
     Py_END_ALLOW_THREADS
-    if (owner->spare) work_free(w);
-    else owner->spare = w;
+    work_free(w);
     release_all(a, 7);
     Py_RETURN_NONE;
 }
