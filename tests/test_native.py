@@ -249,10 +249,10 @@ def test_an_empty_batch_is_served_and_the_layout_is_the_header_s():
     assert list(native.block_dtype(nj).names) == names and names[:3] == ["H", "hT", "dT"]
 
 
-def test_solves_from_several_threads_at_once_give_each_call_its_own_working_memory():
-    """A robot keeps one solve's working memory for the next call (module.c, solve): calls that overlap (the
-    engine lets the GIL go while it solves, as Dask's threads would) must each get their own. Four threads
-    solving different batches on one robot, many times, give the answers of the same batches solved in turn."""
+def test_solves_from_several_threads_at_once_give_the_answers_of_solves_in_turn():
+    """Calls that overlap (the engine lets the GIL go while it solves, as Dask's threads would) each have their
+    own working memory: four threads solving different batches on one robot, many times, give the answers of the
+    same batches solved in turn."""
     from concurrent.futures import ThreadPoolExecutor
 
     from snake_statics_core.solvers import solve_batch
@@ -270,8 +270,7 @@ def test_solves_from_several_threads_at_once_give_each_call_its_own_working_memo
 
 def test_a_field_a_solve_does_not_compute_is_zero_not_what_an_earlier_solve_left():
     """The block of a sample without friction, tip force or convergence holds zero in the friction factors, the
-    tip force's terms and the backbone, even right after solves of the same robot that computed them (the
-    working memory is kept between calls)."""
+    tip force's terms and the backbone, even right after solves of the same robot that computed them."""
     from snake_statics_core.model.equations import field_view
     from snake_statics_core.solvers.newton import solve_newton_batch
 
