@@ -199,7 +199,8 @@ class KKT:
                 f"{_WHY_NOT_A_MINIMUM[self.end]}")
 
 
-#: Why a descent that ended without a minimum ended there, for people (:meth:`KKT.not_a_minimum`).
+#: Why a descent that ended without a minimum ended there, for people (:meth:`KKT.not_a_minimum`; ``end`` is
+#: ``KKT`` exactly where the conditions hold).
 _WHY_NOT_A_MINIMUM = {
     DescentEnd.BRANCH_EDGE: "it is at the edge of the branch of equilibria the forward solve lands on: every step the "
                             "descent tried toward a better answer puts the tip on another equilibrium",
@@ -207,7 +208,6 @@ _WHY_NOT_A_MINIMUM = {
                      "leaves the stable ones or puts the tip on another equilibrium",
     DescentEnd.NO_STEP: "the descent found no better answer, but the first-order conditions do not hold",
     DescentEnd.ITERATIONS: "the descent reached its iteration limit first",
-    DescentEnd.KKT: "the conditions hold",
 }
 
 

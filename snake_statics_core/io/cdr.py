@@ -129,23 +129,22 @@ class OutputEncoder:
             self._index[key] = (np.array(layout.sec) // 4, np.array(layout.nanosec) // 4,
                                 np.array(layout.doubles, dtype=np.intp) // 8, payload // 8 * 8, payload // 4 * 4)
         self._wanted_cache: dict[tuple[frozenset[str] | None, bool], list[str]] = {}
+        # the row path: where an output has one stamp and its doubles in one run (joint_states, tip_pose,
+        # tip_pose_with_covariance), two struct calls write them (_Row)
+        self._runs: dict[str, _Row] = {key: _Row(self._templates[key].tobytes(), layout)
+                                       for key, layout in self._layouts.items()
+                                       if _Row.fits(self._templates[key].tobytes(), layout)}
+        if "tip_pose" not in self._runs:
+            raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: not one stamp and 7 doubles in a "
+                               "row, little-endian")
         self._row: dict[str, tuple[bytearray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]] = {}
         for key, template_bytes in self._templates.items():
+            if key in self._runs:
+                continue
             buf = bytearray(template_bytes.tobytes())
             i_sec, i_nsec, i_dbl, n8, n4 = self._index[key]
             self._row[key] = (buf, np.frombuffer(buf, dtype="<u4", count=n4 // 4, offset=4),
                               np.frombuffer(buf, dtype="<f8", count=n8 // 8, offset=4), self._index[key])
-        # the row path: where an output has one stamp and its doubles in one run (joint_states, tip_pose,
-        # tip_pose_with_covariance; little-endian, as rosbags writes them), two struct calls write them
-        self._runs: dict[str, tuple[int, struct.Struct, int]] = {}
-        for key, (i_sec, i_nsec, i_dbl, _, _) in self._index.items():
-            if len(i_sec) == 1 and len(i_nsec) == 1 and i_nsec[0] == i_sec[0] + 1 and len(i_dbl) \
-                    and np.array_equal(i_dbl, np.arange(i_dbl[0], i_dbl[0] + len(i_dbl))) \
-                    and self._templates[key][1] == 1:
-                self._runs[key] = (4 + 4 * int(i_sec[0]), struct.Struct(f"<{len(i_dbl)}d"), 4 + 8 * int(i_dbl[0]))
-        if "tip_pose" not in self._runs:
-            raise RuntimeError("CDR layout of geometry_msgs/msg/PoseStamped: not one stamp and 7 doubles in a "
-                               "row, little-endian")
         q_path = template.path_orientations
         cov = None if template.tip_covariance is None else np.asarray(template.tip_covariance)[None]
         check = self.encode(np.array([template.stamp_ns]), template.theta[None, :], template.backbone[None],
@@ -228,24 +227,21 @@ class OutputEncoder:
         out: dict[str, list[bytes]] = {}
         tip: list[float] | None = None
         for key in wanted:
-            buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
             run = self._runs.get(key)
             if run is None:                                  # (the backbone: a stamp and a pose per point)
+                buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
                 words[i_sec] = sec & 0xFFFFFFFF              # int32 seconds as their two's-complement word
                 words[i_nsec] = nsec
                 doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
                 out[key] = [bytes(buf)]
                 continue
-            at_stamp, values, at_values = run                # one header, then the doubles one after another
-            _STAMP.pack_into(buf, at_stamp, sec, nsec)
-            if key == "joint_states":
+            if key == "joint_states":                        # one header, then the doubles one after another
                 numbers = theta[0].tolist()
             else:
                 if tip is None:
                     tip = backbone[0, -1].tolist() + orientations[0, -1].tolist()
                 numbers = tip if key == "tip_pose" else tip + np.ravel(covariances[0]).tolist()
-            values.pack_into(buf, at_values, *numbers)
-            out[key] = [bytes(buf)]
+            out[key] = [run.encode(stamp, numbers)]
         return out
 
 
@@ -278,19 +274,24 @@ def encode_matrices(typestore: Any, matrices: np.ndarray, labels: tuple[str, str
 
 
 class _Row:
-    """One message of a fixed layout, one stamp and then its doubles in one run: rosbags' bytes of it as the
-    template, the stamp and the doubles written into a kept copy (checked against rosbags when made)."""
+    """One message of a fixed layout, one stamp and then its doubles in one run (little-endian, as rosbags
+    writes them): rosbags' bytes of it as the template, the stamp and the doubles written into a kept copy with
+    two struct calls. :meth:`fits` says whether a layout is of that form."""
 
     def __init__(self, reference: bytes, layout: _Layout) -> None:
-        if len(reference) != 4 + layout.pos or reference[1] != 1:
-            raise RuntimeError(f"CDR layout differs from rosbags' ({len(reference)} bytes, little-endian expected)")
-        i = layout.doubles
-        if not (len(layout.sec) == 1 and layout.nanosec == [layout.sec[0] + 4]
-                and i == list(range(i[0], i[0] + 8 * len(i), 8))):
-            raise RuntimeError("CDR layout: not one stamp and its doubles in a row")
+        if not self.fits(reference, layout):
+            raise RuntimeError(f"CDR layout: not one stamp and its doubles in a row, little-endian, as rosbags' "
+                               f"{len(reference)} bytes")
         self._buf = bytearray(reference)
-        self._at_stamp, self._at_values = 4 + layout.sec[0], 4 + i[0]
-        self._values = struct.Struct(f"<{len(i)}d")
+        self._at_stamp, self._at_values = 4 + layout.sec[0], 4 + layout.doubles[0]
+        self._values = struct.Struct(f"<{len(layout.doubles)}d")
+
+    @staticmethod
+    def fits(reference: bytes, layout: _Layout) -> bool:
+        i = layout.doubles
+        return (len(reference) == 4 + layout.pos and reference[1] == 1 and len(layout.sec) == 1
+                and layout.nanosec == [layout.sec[0] + 4] and len(i) > 0
+                and i == list(range(i[0], i[0] + 8 * len(i), 8)))
 
     def encode(self, stamp: int, values: list[float]) -> bytes:
         sec, nsec = divmod(stamp, 1_000_000_000)
