@@ -168,9 +168,10 @@ def test_one_row_at_a_time_and_chunks_agree_on_every_output_counter_and_outcome(
             _same_outcome(live.last, replay.last)          # (the last message was estimated: both end on it)
             assert live.counts.totals == replay.counts.totals
             assert live.rejections.totals == replay.rejections.totals
-            assert list(live._history.stamps) == list(replay._history.stamps)
-            for x, y in zip(live._history.tensions, replay._history.tensions):
+            assert list(live._history.stamps()) == list(replay._history.stamps())
+            for (_, x, gx), (_, y, gy) in zip(live._history.samples, replay._history.samples):
                 _same(x, y)
+                _same(gx, gy)
     flush()
     if rows and rows[-1][0] == "estimate":
         _same_outcome(live.last, replay.last)

@@ -37,7 +37,6 @@ the caller's clock).
 from __future__ import annotations
 
 import bisect
-import functools
 import math
 import time
 from collections.abc import Sequence
@@ -51,7 +50,7 @@ import numpy.typing as npt
 
 from ..analysis.compliance import tip_compliance
 from ..analysis.uncertainty import tip_covariance
-from ..model.equations import JointEquations
+from ..model.equations import JointEquations, backbone_of
 from ..errors import InputError, Rejection, RejectedInput
 from ..io.parameters import default
 from ..io.conversions import (TensionInput, cable_names, measured_joints_from_message, measured_tip_from_message,
@@ -209,22 +208,18 @@ _NO_COVARIANCE.setflags(write=False)
 
 
 class _History:
-    """The last HISTORY solved samples of the timeline (stamp [ns], calibrated tensions, gravity), oldest first."""
+    """The last HISTORY solved samples of the timeline, oldest first: (stamp [ns], calibrated tensions, gravity)
+    each (one entry a sample: a message adds one tuple)."""
 
     def __init__(self) -> None:
-        self.stamps: deque[int] = deque(maxlen=HISTORY)
-        self.tensions: deque[FloatArray] = deque(maxlen=HISTORY)
-        self.gravity: deque[FloatArray] = deque(maxlen=HISTORY)
+        self.samples: deque[tuple[int, FloatArray, FloatArray]] = deque(maxlen=HISTORY)
 
-    def add(self, stamp: int, tensions: FloatArray, gravity: FloatArray) -> None:
-        self.stamps.append(stamp)
-        self.tensions.append(tensions)
-        self.gravity.append(gravity)
+    def stamps(self) -> npt.NDArray[np.int64]:
+        """(n,) [ns] the samples' stamps, oldest first."""
+        return np.fromiter((s[0] for s in self.samples), dtype=np.int64, count=len(self.samples))
 
     def clear(self) -> None:
-        self.stamps.clear()
-        self.tensions.clear()
-        self.gravity.clear()
+        self.samples.clear()
 
 
 class Estimator:
@@ -265,14 +260,15 @@ class Estimator:
         self._history = _History()
         self._state: HistoryState | None = None       # where the history stands (used with joint friction)
         self._last: TensionOutcome | None = None
-        self._last_estimated: functools.partial[TensionOutcome] | None = None  # the last estimate's, made when read
+        # the last estimate's outcome, made when read: (prepared, results, row, estimates, solve time) of _estimated
+        self._last_estimated: tuple[Prepared, BatchSolveResult, int, Estimates, float] | None = None
 
     # ---- the last outcome ----------------------------------------------------------------
     @property
     def last(self) -> TensionOutcome | None:
         """What the last tension message gave (an estimate, or its rejection); None before the first."""
         if self._last_estimated is not None:           # made when read: the node reads it once a second
-            self._last, self._last_estimated = self._last_estimated(), None
+            self._last, self._last_estimated = _estimated(*self._last_estimated), None
         return self._last
 
     @last.setter
@@ -434,8 +430,9 @@ class Estimator:
             out = TensionOutcome(stamp, err.reason, str(err))
             self.last = out
             return out
-        load = load_in_base(self.params, true_tensions(self.params, tensions), g)   # (read-only: tensions too, if
-        tensions.setflags(write=False)                                          # uncalibrated, the same array)
+        load = load_in_base(self.params, true_tensions(self.params, tensions), g)   # (read-only)
+        if load.tensions is not tensions:                  # (calibrated: the measured ones are read-only too)
+            tensions.setflags(write=False)
         return make_record(Prepared, {"stamp": stamp, "tensions": tensions, "orientation": q,
                                       "orientation_covariance": q_cov, "orientation_age": age, "load": load,
                                       "reset": reset, "orientation_held": held})
@@ -452,8 +449,11 @@ class Estimator:
         ``compliance`` False leave those None (the node, when nobody subscribes to them).
         """
         n = len(prepared)
-        one_time = now is None or isinstance(now, (float, int)) or np.ndim(now) == 0    # (a float first: the node's)
-        times = [self._now(now)] * n if one_time else [float(v) for v in now]
+        if now is None or isinstance(now, (float, int)) or np.ndim(now) == 0:     # (a float first: the node's)
+            now = self._now(now)
+            times = None                                   # one time for every row
+        else:
+            times = [float(v) for v in now]
         t0 = time.perf_counter()
         results = self._solve(prepared)
         solve_time = time.perf_counter() - t0
@@ -463,40 +463,43 @@ class Estimator:
         if ok.size:
             rows = prepared if n == 1 else [prepared[i] for i in ok]
             theta = results.theta if n == 1 else results.theta[ok]
-            # the solver's own terms and H at its answers; where it keeps none (joint friction, the paper's
-            # solver), those of the model without joint friction at the states
-            terms = results.terms(None if n == 1 else ok) if results.blocks is not None else None
-            load = None
-            if terms is None or covariance or compliance:
+            if results.blocks is not None and not (covariance or compliance):   # the shape only: the engine's
+                shape = backbone_of(results.blocks if n == 1 else results.blocks[ok], self.params.n_joints)
+            else:
+                # the solver's own terms and H at its answers; where it keeps none (joint friction, the paper's
+                # solver), those of the model without joint friction at the states
+                terms = results.terms(None if n == 1 else ok) if results.blocks is not None else None
                 load = _stacked_load(rows, self.params.mu)
-            if terms is None:
-                eq = JointEquations.from_load(self.params, load)
-                terms = eq.residual(theta)
-                eq.jacobian(terms, theta)
-            shape = terms.shape()
-            if covariance:
-                q = rows[0].orientation[None] if n == 1 else np.array([p.orientation for p in rows])
-                q_cov = None if all(p.orientation_covariance is None for p in rows) else np.array(
-                    [_NO_COVARIANCE if p.orientation_covariance is None else p.orientation_covariance for p in rows])
-                cov = tip_covariance(self.params, load, theta, q, tension_stddev=self._settings.tension_stddev,
-                                     orientation_covariance=q_cov, terms=terms)
-            if compliance:
-                comp = tip_compliance(self.params, load, theta, terms=terms)
+                if terms is None:
+                    eq = JointEquations.from_load(self.params, load)
+                    terms = eq.residual(theta)
+                    eq.jacobian(terms, theta)
+                shape = terms.shape()
+                if covariance:
+                    q = rows[0].orientation[None] if n == 1 else np.array([p.orientation for p in rows])
+                    q_cov = None if all(p.orientation_covariance is None for p in rows) else np.array(
+                        [_NO_COVARIANCE if p.orientation_covariance is None else p.orientation_covariance
+                         for p in rows])
+                    cov = tip_covariance(self.params, load, theta, q, tension_stddev=self._settings.tension_stddev,
+                                         orientation_covariance=q_cov, terms=terms)
+                if compliance:
+                    comp = tip_compliance(self.params, load, theta, terms=terms)
         out = pack_estimates(self.params, (prepared[0].stamp,) if n == 1 else [p.stamp for p in prepared], results,
                              shape, tip_covariance=cov, compliance=comp, solve_time=solve_time)
-        history = self._history
+        samples = self._history.samples
         for i, p in enumerate(prepared):                   # in order: the history follows the timeline
             if p.reset:
-                history.clear()
+                samples.clear()
+            at = now if times is None else times[i]
             if converged[i]:
-                history.add(p.stamp, p.load.tensions, p.load.gravity)
-                self.counts.add("estimated", times[i])
+                samples.append((p.stamp, p.load.tensions, p.load.gravity))
+                self.counts.add("estimated", at)
             else:                                          # none, or the solver failed (not counted as none)
                 self.reject(Rejection.SOLVER_FAILED if results.status[i] == SolveStatus.FAILED
-                            else Rejection.NO_EQUILIBRIUM, times[i])
+                            else Rejection.NO_EQUILIBRIUM, at)
         last = n - 1
         if converged[last]:
-            self._last_estimated = functools.partial(_estimated, prepared[last], results, last, out, solve_time)
+            self._last_estimated = (prepared[last], results, last, out, solve_time)
         elif results.status[last] == SolveStatus.FAILED:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.SOLVER_FAILED,
                                        f"the solver failed on tensions {prepared[last].tensions.tolist()} N: "
@@ -614,12 +617,13 @@ class Estimator:
         cfg, h = self._settings, self._history
         if self.params.joint_friction > 0.0:               # a stuck joint carries any force in its band
             return self._wrench_rejected(stamp, ForceStatus.JOINT_FRICTION, now)
-        status, i = classify_measurement(stamp, tip, theta, np.array(h.stamps, dtype=np.int64),
+        status, i = classify_measurement(stamp, tip, theta, h.stamps(),
                                          n_joints=self.params.n_joints, sigma_tip=cfg.measured_tip_sigma,
                                          sigma_theta=cfg.measured_theta_sigma, max_age=cfg.max_measurement_age)
         if status is not None:
             return self._wrench_rejected(stamp, status, now)
-        return PairedMeasurement(stamp, tip, theta, h.tensions[i], h.gravity[i])
+        _, tensions, gravity = h.samples[i]
+        return PairedMeasurement(stamp, tip, theta, tensions, gravity)
 
     def estimate_forces(self, paired: Sequence[PairedMeasurement], now: float | Sequence[float] | None = None
                         ) -> list[WrenchOutcome]:

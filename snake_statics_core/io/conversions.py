@@ -167,8 +167,8 @@ def check_stamp(sec: int, nanosec: int, reason: R | CommandRejection = R.TENSION
     measurements). A stamp is a builtin_interfaces/Time the outputs can carry unchanged: sec a non-negative
     int32, nanosec in [0, 1e9) (never folded into the seconds), and after the epoch (outputs carry it, and 0
     is an unset stamp). Anything else is rejected under ``reason``."""
-    if not (_integer(sec) and _integer(nanosec) and 0 <= sec <= _INT32_MAX
-            and 0 <= nanosec < 1_000_000_000 and (sec or nanosec)):
+    if not ((type(sec) is int and type(nanosec) is int or _integer(sec) and _integer(nanosec))   # (ints: at once)
+            and 0 <= sec <= _INT32_MAX and 0 <= nanosec < 1_000_000_000 and (sec or nanosec)):
         raise RejectedInput(reason, f"{topic}: header.stamp must be after the epoch with sec an int32 and nanosec in "
                                     f"[0, 1e9) (outputs carry it); got sec {sec!r}, nanosec {nanosec!r}")
     return int(sec) * 1_000_000_000 + int(nanosec)

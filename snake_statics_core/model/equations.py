@@ -45,7 +45,7 @@ from .loads import Load, total_tip_load
 from .params import RobotParams
 
 __all__ = ["JointEquations", "JointTerms", "joint_torques", "joint_torque_jacobian", "tip_jacobian",
-           "no_gravity_angles", "field_view", "block_spans", "rows_of"]
+           "no_gravity_angles", "field_view", "backbone_of", "block_spans", "rows_of"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -67,6 +67,17 @@ class _Spans(dict):
 _SPANS = _Spans()
 
 
+class _BackboneSpans(dict):
+    """The spans of the backbone and its orientations in a block, by the robot's n_joints."""
+
+    def __missing__(self, n_joints: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
+        self[n_joints] = (_SPANS[n_joints]["backbone"], _SPANS[n_joints]["path"])
+        return self[n_joints]
+
+
+_BACKBONE_SPANS = _BackboneSpans()
+
+
 def block_spans(n_joints: int) -> dict[str, tuple[int, int, tuple[int, ...]]]:
     """Each field of a block of a robot of ``n_joints``: {name: (first double, end, shape)} (``native/engine.h``)."""
     return _SPANS[n_joints]
@@ -77,6 +88,16 @@ def field_view(blocks: FloatArray, n_joints: int, lead: tuple[int, ...], name: s
     field's shape (``native/engine.h``)."""
     start, stop, shape = _SPANS[n_joints][name]
     return blocks[:, start:stop].reshape(lead + shape)
+
+
+def backbone_of(blocks: FloatArray, n_joints: int, lead: tuple[int, ...] | None = None
+                ) -> tuple[FloatArray, FloatArray]:
+    """(backbone (*lead, n_links + 2, 3) [m], its orientations (*lead, n_links + 2, 4)): views of the blocks
+    (rows = prod(lead), block size; ``lead`` None: (rows,)) where they hold them (a converged solve's, or the
+    chain's)."""
+    (b0, b1, b_shape), (p0, p1, p_shape) = _BACKBONE_SPANS[n_joints]
+    lead = blocks.shape[:1] if lead is None else lead
+    return blocks[:, b0:b1].reshape(lead + b_shape), blocks[:, p0:p1].reshape(lead + p_shape)
 
 
 def rows_of(value: npt.ArrayLike | None, lead: tuple[int, ...], rows: int, tail: tuple[int, ...]
@@ -154,8 +175,7 @@ class JointTerms:
     def shape(self) -> tuple[FloatArray, FloatArray]:
         """(backbone (..., n_links + 2, 3) [m], its orientations (..., n_links + 2, 4)), where the blocks hold
         them (a converged solve's, or the chain's)."""
-        return (field_view(self.blocks, self.n_joints, self.lead, "backbone"),
-                field_view(self.blocks, self.n_joints, self.lead, "path"))
+        return backbone_of(self.blocks, self.n_joints, self.lead)
 
 
 def _tip_total(constant: tuple[float, ...], extra: npt.ArrayLike | None) -> FloatArray | None:

@@ -106,11 +106,22 @@ def block_dtype(n_joints: int) -> np.dtype:
     return np.dtype([(name, np.float64, shape) for name, shape, _ in _engine.block_fields(n_joints)])
 
 
+class _BlockWords(dict):
+    """The doubles of one block, by the robot's n_joints."""
+
+    def __missing__(self, n_joints: int) -> int:
+        self[n_joints] = block_dtype(n_joints).itemsize // 8
+        return self[n_joints]
+
+
+_BLOCK_WORDS = _BlockWords()
+
+
 def new_blocks(rows: int, n_joints: int) -> np.ndarray:
     """Blocks of ``rows`` samples, (rows, block size) float64, as the entry points take them: zero, so that a
     field an entry point does not compute for a sample (the friction factors without friction, a tip force's
     terms without one) holds zero, never leftover memory."""
-    return np.zeros((rows, block_dtype(n_joints).itemsize // 8))
+    return np.zeros((rows, _BLOCK_WORDS[n_joints]))
 
 
 def fields_of(blocks: np.ndarray, n_joints: int) -> np.ndarray:

@@ -101,8 +101,8 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     if options.solver == "newton":
         T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 else \
             np.atleast_2d(np.asarray(tensions, dtype=float))
-        size = batch_rows(params.n_joints)
-        if T.shape[0] > size:                       # in slices: the batch's temporaries stay in cache
+        n = T.shape[0]
+        if n > 1 and n > (size := batch_rows(params.n_joints)):    # in slices: the temporaries stay in cache
             g = np.atleast_2d(np.asarray(gravity, dtype=float))
             parts = []
             for a in range(0, T.shape[0], size):

@@ -176,24 +176,35 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     blocks = native.new_blocks(n, nj)
     native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold)
     converged = outcomes["converged"]
-    tip = blocks[:, _TIP_SPAN[nj][0]:_TIP_SPAN[nj][1]]          # the tips the engine left, views of the blocks
+    a, b = _TIP_SPAN[nj]
     if n == 1 and converged[0] or n > 1 and converged.all():
-        tips = tip
+        tips = blocks[:, a:b]                                   # the tips the engine left, views of the blocks
     else:
         tips = np.full((n, 3), math.nan)
-        tips[converged] = tip[converged]
+        tips[converged] = blocks[converged, a:b]
     return make_record(BatchSolveResult, {
         "theta": theta, "converged": converged, "iterations": outcomes["iterations"], "residual": outcomes["residual"],
         "messages": _Messages(outcomes, options.xtol, options.iterations), "solver": "newton", "unstable": outcomes["unstable"],
         "tips": tips, "blocks": blocks, "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
 
 
-@functools.lru_cache(maxsize=32)
+#: the engine's settings of the options objects seen, by id (the entry holds its options, so the id stays theirs)
+_SETTINGS: dict[int, tuple[SolverOptions, native.Settings]] = {}
+
+
 def _settings(options: SolverOptions) -> native.Settings:
-    """The engine's settings of Newton's method for ``options`` (made once for each)."""
+    """The engine's settings of Newton's method for ``options`` (made once for each options object: looked up by
+    identity, not by the options' hash, on every solve)."""
+    hit = _SETTINGS.get(id(options))
+    if hit is not None and hit[0] is options:
+        return hit[1]
+    if len(_SETTINGS) >= 64:
+        _SETTINGS.clear()
     xtol = options.xtol
-    return native.Settings(xtol=xtol, final_step=final_step(xtol), max_iterations=options.iterations,
+    made = native.Settings(xtol=xtol, final_step=final_step(xtol), max_iterations=options.iterations,
                            max_backtracks=options.max_backtracks, limit=LIMIT, stable_search=options.stable_search)
+    _SETTINGS[id(options)] = (options, made)
+    return made
 
 
 def _rows(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
