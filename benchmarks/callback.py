@@ -118,7 +118,7 @@ def _compiled_only(args: argparse.Namespace) -> int:
             T = np.empty((1, nc))
             sec, nanosec = cdrread.tensions(data, wire, MAX_TENSION, T[0])
             theta, outcomes, blocks = np.empty((1, nj)), np.empty(1, dtype=native.OUTCOME), native.new_blocks(1, nj)
-            native.solve(engine, settings, T, g, None, None, 0.0, theta, outcomes.view(np.uint8), blocks, True)
+            native.solve(engine, settings, T, g, None, None, 0.0, theta, outcomes, blocks, True)
             pose.pack_into(out, 4, sec, nanosec, *blocks[0, b1 - 3:b1].tolist(), *blocks[0, p1 - 4:p1].tolist())
             bytes(out)
             if args.pause:

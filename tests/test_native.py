@@ -98,6 +98,18 @@ SCRIPT = textwrap.dedent(r'''
                 ro.setflags(write=False)
                 out.append(("read-only", ro))
             return out
+        if isinstance(value, np.ndarray) and value.dtype == native.OUTCOME:   # the outcomes, as records
+            same_size = np.zeros(value.shape, dtype=[("a", "<f8", native.OUTCOME.itemsize // 8)])
+            out = [("another record of the same size", same_size), ("a record short", np.array(value[:-1])),
+                   ("bytes a record short", np.zeros(value.nbytes - native.OUTCOME.itemsize, np.uint8)),
+                   ("two-dimensional", value.reshape(1, -1).copy())]
+            if len(value) > 1:                       # (a view of one record is contiguous, whatever its stride)
+                out.append(("a non-contiguous view", np.repeat(value, 2)[::2]))
+            if output:
+                ro = value.copy()
+                ro.setflags(write=False)
+                out.append(("read-only", ro))
+            return out
         if isinstance(value, np.ndarray) and value.dtype == np.uint8:      # records seen as bytes (the outcomes)
             out = [("a byte short", np.zeros(value.size - 1, np.uint8)), ("float64", np.zeros(value.size // 8)),
                    ("two-dimensional", value.reshape(1, -1).copy())]

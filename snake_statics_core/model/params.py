@@ -196,6 +196,8 @@ class RobotParams:
     cable_segment: tuple[int, ...] | None = None
     link_masses: tuple[float, ...] | None = None
     # Derived once at construction (not init arguments).
+    n_joints: int = field(init=False, repr=False, compare=False)        #: number of joints, n - 1
+    n_cables: int = field(init=False, repr=False, compare=False)        #: number of cables
     joint_axes: np.ndarray = field(init=False, repr=False, compare=False)
     bend_directions: np.ndarray = field(init=False, repr=False, compare=False)
     hole_offsets: np.ndarray = field(init=False, repr=False, compare=False)
@@ -219,6 +221,7 @@ class RobotParams:
         if self.n_links > MAX_LINKS:
             raise ParameterError(f"n_links must be <= {MAX_LINKS} (the documented maximum), got {self.n_links}")
         object.__setattr__(self, "n_links", int(self.n_links))
+        object.__setattr__(self, "n_joints", self.n_links - 1)
         n = self.n_links
         defaulted = {name for name in _OPTIONAL if getattr(self, name) is None}
         for name in ("link_length", "contact_radius", "base_offset", "tip_offset", "gravity", "tip_mass", "mu",
@@ -260,6 +263,7 @@ class RobotParams:
                 raise ParameterError("cable_angles must list at least one cable")
         object.__setattr__(self, "default_layout", self.cable_angles is None)
         object.__setattr__(self, "cable_angles", angles)
+        object.__setattr__(self, "n_cables", len(angles))
         n_cables = len(angles)
         radii = _uniform("cable_radius", self.cable_radius, "cable_radii", self.cable_radii, n_cables, "cable")
         for j, r in enumerate(radii):
@@ -385,16 +389,6 @@ class RobotParams:
             offsets=np.ascontiguousarray(d, dtype=float), crossed=list(crossed)))
 
     # ------------------------------------------------------------------
-    @property
-    def n_joints(self) -> int:
-        """Number of joints, n - 1."""
-        return self.n_links - 1
-
-    @property
-    def n_cables(self) -> int:
-        """Number of cables."""
-        return len(self.cable_angles)
-
     def __reduce__(self) -> tuple[object, ...]:
         """Pickled by its parameters (the derived arrays and the engine's robot are made again)."""
         values = {f.name: getattr(self, f.name) for f in fields(self) if f.init}

@@ -95,8 +95,15 @@ OUTCOME = np.dtype({"names": [name for name, _, _ in _engine.OUTCOME_FIELDS],
                     "offsets": [offset for _, offset, _ in _engine.OUTCOME_FIELDS], "itemsize": _engine.OUTCOME_SIZE})
 
 
+if memoryview(np.empty(1, dtype=OUTCOME)).format != _engine.OUTCOME_FORMAT:
+    raise ImportError("snake_statics_core.native: numpy describes the OUTCOME records as "
+                      f"{memoryview(np.empty(1, dtype=OUTCOME)).format!r}, the compiled module expects "
+                      f"{_engine.OUTCOME_FORMAT!r} (rebuild the package)")
+
+
 def new_outcomes(rows: int) -> np.ndarray:
-    """Outcome records (rows,) of dtype :data:`OUTCOME`; the engine takes them as ``outcomes.view(np.uint8)``."""
+    """Outcome records (rows,) of dtype :data:`OUTCOME`, as the engine takes them (or seen as bytes,
+    ``outcomes.view(np.uint8)``)."""
     return np.empty(rows, dtype=OUTCOME)
 
 

@@ -101,22 +101,59 @@ static int no_overlap(Arg *a, int n) {
     return 0;
 }
 
-/* A writable, C-contiguous buffer of exactly n records of size bytes (a numpy structured array seen as uint8). */
+/* The buffer format numpy gives an array of the OUTCOME dtype (made at import from OUTCOME_FIELDS_TABLE; numpy
+ * writes a gap between fields as 'x' pads, nothing for the record's trailing padding). */
+static char outcome_format[512];
+
+static int make_outcome_format(void) {
+    static const OutcomeField fields[N_OUTCOME_FIELDS] = OUTCOME_FIELDS_TABLE;
+    size_t at = 0, used = 0;
+    int w = snprintf(outcome_format, sizeof outcome_format, "T{");
+    if (w < 0) return -1;
+    used = (size_t)w;
+    for (int i = 0; i < N_OUTCOME_FIELDS; i++) {
+        const char *t = fields[i].type;
+        const char *code = strcmp(t, "<f8") == 0 ? "d" : strcmp(t, "?") == 0 ? "?" :
+                           strcmp(t, "<i8") == 0 ? (sizeof(long) == 8 ? "l" : "q") : NULL;
+        size_t size = strcmp(t, "?") == 0 ? 1 : 8;
+        if (!code || fields[i].offset < at) return -1;
+        if (fields[i].offset > at)
+            w = snprintf(outcome_format + used, sizeof outcome_format - used, "%zux", fields[i].offset - at);
+        else
+            w = 0;
+        if (w < 0 || (size_t)w >= sizeof outcome_format - used) return -1;
+        used += (size_t)w;
+        w = snprintf(outcome_format + used, sizeof outcome_format - used, "%s:%s:", code, fields[i].name);
+        if (w < 0 || (size_t)w >= sizeof outcome_format - used) return -1;
+        used += (size_t)w;
+        at = fields[i].offset + size;
+    }
+    w = snprintf(outcome_format + used, sizeof outcome_format - used, "}");
+    return w == 1 ? 0 : -1;
+}
+
+/* A writable, C-contiguous buffer of exactly n Outcome records: a numpy array of the OUTCOME dtype (n,), or the
+ * same records seen as bytes (uint8, n * size). */
 static int take_records(PyObject *obj, Arg *a, const char *name, Py_ssize_t n, size_t size) {
     a->held = 0;
     a->name = name;
     a->output = 1;
     if (obj == Py_None || PyObject_GetBuffer(obj, &a->view, PyBUF_RECORDS) < 0) {
         PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s must be a writable uint8 array of %zd records of %zu bytes", name, n, size);
+        PyErr_Format(PyExc_ValueError, "%s must be a writable array of %zd outcome records (dtype OUTCOME) or of "
+                     "their %zu bytes each (uint8)", name, n, size);
         return -1;
     }
     a->held = 1;
     const char *f = a->view.format ? a->view.format : "B";
-    if (a->view.itemsize != 1 || strcmp(f, "B") != 0 || a->view.ndim != 1 || !PyBuffer_IsContiguous(&a->view, 'C') ||
-        a->view.len != n * (Py_ssize_t)size) {
-        PyErr_Format(PyExc_ValueError, "%s must be a one-dimensional C-contiguous uint8 array of %zd records of %zu bytes (%zd bytes), "
-                     "got %zd bytes of format '%s'", name, n, size, n * (Py_ssize_t)size, a->view.len, f);
+    const int as_bytes = a->view.itemsize == 1 && strcmp(f, "B") == 0 && a->view.len == n * (Py_ssize_t)size;
+    const int as_records = a->view.itemsize == (Py_ssize_t)size && strcmp(f, outcome_format) == 0 &&
+                           a->view.len == n * (Py_ssize_t)size;
+    if (!(as_bytes || as_records) || a->view.ndim != 1 || !PyBuffer_IsContiguous(&a->view, 'C')) {
+        PyErr_Format(PyExc_ValueError, "%s must be a one-dimensional C-contiguous array of %zd outcome records "
+                     "(dtype OUTCOME, format '%s') or of their %zd bytes (uint8), got %zd bytes of format '%s' "
+                     "(%zd bytes an item, %d dimension(s))", name, n, outcome_format, n * (Py_ssize_t)size,
+                     a->view.len, f, a->view.itemsize, a->view.ndim);
         return -1;
     }
     return 0;
@@ -410,7 +447,8 @@ static PyObject *evaluate(PyObject *self, PyObject *args, PyObject *kw) {
 }
 
 /* solve(robot, settings, tensions (B, nc), gravity (B, 3), force|None, moment|None, mu, theta (B, nj) in: starts
- *       (unless cold) out: answers, outcomes (B Outcome records as bytes: B * 40 uint8), blocks (B, size), cold) */
+ *       (unless cold) out: answers, outcomes (B Outcome records: dtype OUTCOME, or their bytes, B * 40 uint8),
+ *       blocks (B, size), cold) */
 static PyObject *solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
     if (nargs != 11) return PyErr_Format(PyExc_ValueError, "solve takes 11 arguments (robot, settings, tensions, "
@@ -774,6 +812,12 @@ PyMODINIT_FUNC PyInit__engine(void) {
     if (PyModule_AddObject(m, "Settings", (PyObject *)&SettingsType) < 0) {
         Py_DECREF(&SettingsType); Py_DECREF(m); return NULL;
     }
+    if (make_outcome_format() < 0) {
+        PyErr_SetString(PyExc_ImportError, "snake_statics_core.native._engine: OUTCOME_FIELDS_TABLE has a field type "
+                                           "or an order it cannot describe");
+        Py_DECREF(m);
+        return NULL;
+    }
     static const char *status[] = STATUS_NAMES;
     static const OutcomeField outcome[N_OUTCOME_FIELDS] = OUTCOME_FIELDS_TABLE;
     PyObject *st = PyDict_New(), *inf = PyTuple_New(N_OUTCOME_FIELDS);
@@ -788,6 +832,7 @@ PyMODINIT_FUNC PyInit__engine(void) {
     if (PyModule_AddObject(m, "STATUSES", st) < 0) { Py_DECREF(st); Py_DECREF(inf); Py_DECREF(m); return NULL; }
     if (PyModule_AddObject(m, "OUTCOME_FIELDS", inf) < 0) { Py_DECREF(inf); Py_DECREF(m); return NULL; }
     PyModule_AddIntConstant(m, "OUTCOME_SIZE", (long)sizeof(Outcome));
+    PyModule_AddStringConstant(m, "OUTCOME_FORMAT", outcome_format);
     PyModule_AddIntConstant(m, "LEVEL_CHAIN", LEVEL_CHAIN);
     PyModule_AddIntConstant(m, "LEVEL_RESIDUAL", LEVEL_RESIDUAL);
     PyModule_AddIntConstant(m, "LEVEL_JACOBIAN", LEVEL_JACOBIAN);

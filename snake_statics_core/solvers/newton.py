@@ -174,7 +174,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
     theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
     outcomes = np.empty(n, dtype=native.OUTCOME)
     blocks = native.new_blocks(n, nj)
-    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold)
+    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes, blocks, cold)
     converged = outcomes["converged"]
     a, b = _TIP_SPAN[nj]
     if n == 1 and converged[0] or n > 1 and converged.all():
@@ -187,6 +187,9 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         "messages": _Messages(outcomes, options.xtol, options.iterations), "solver": "newton", "unstable": outcomes["unstable"],
         "tips": tips, "blocks": blocks, "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
 
+
+#: float64 (numpy's own descriptor: an array made as float64 holds this object)
+_F64 = np.dtype(np.float64)
 
 #: the engine's settings of the options objects seen, by id (the entry holds its options, so the id stays theirs)
 _SETTINGS: dict[int, tuple[SolverOptions, native.Settings]] = {}
@@ -210,8 +213,8 @@ def _settings(options: SolverOptions) -> native.Settings:
 def _rows(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
     """Per-row inputs (n, width) as the engine takes them (C-contiguous float64; a single row (width,) is one
     row, or every row's where ``n`` is given)."""
-    if type(value) is np.ndarray and value.ndim == 2 and value.dtype == np.float64 and value.flags.c_contiguous \
-            and (n is None or value.shape[0] == n):
+    if type(value) is np.ndarray and value.ndim == 2 and (value.dtype is _F64 or value.dtype == _F64) \
+            and value.flags.c_contiguous and (n is None or value.shape[0] == n):
         return value
     v = np.asarray(value, dtype=float)
     if v.ndim == 1:
@@ -306,7 +309,7 @@ def solve_newton(params: RobotParams, load: Load, options: SolverOptions = DEFAU
     theta = np.empty((1, nj)) if cold else np.array(np.asarray(theta0, dtype=float).reshape(1, nj))
     outcomes = np.empty(1, dtype=native.OUTCOME)
     blocks = native.new_blocks(1, nj)
-    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes.view(np.uint8), blocks, cold)
+    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes, blocks, cold)
     # the one row read as BatchSolveResult.sample reads a row (without forming the batch: this is every single
     # solve's path, where a microsecond counts)
     outcome = outcomes[0]
