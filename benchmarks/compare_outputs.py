@@ -5,7 +5,7 @@
 Runs this environment's ``snake-statics`` and OTHER_SNAKE_STATICS (the executable of another build, for
 instance the commit before in a worktree) on: ``solve --input --compliance`` of random rows (tensions
 0.5-6 N, random base orientations, the 12-link robot), ``replay --csv`` of every bundled recording, and
-``reproduce`` (Tables 1-3). Prints, per output, whether the bytes are equal and, where not, how many
+``reproduce`` (Tables 1-3). Prints, per output (a recording: its messages), whether the bytes are equal and, where not, how many
 numbers differ and by how much (absolute, and in units in the last place), so that a refactoring that
 should not change results is checked, and one that moves them is measured.
 """
@@ -37,6 +37,14 @@ def _numbers(path: Path) -> tuple[list[str], np.ndarray]:
     cells = np.array([[float(c) if c not in ("", "true", "false") else (np.nan if c == "" else float(c == "true"))
                        for c in row] for row in rows[1:]])
     return rows[0], cells
+
+
+def _messages(bag: Path) -> list[tuple[str, str, int, bytes]]:
+    """Every message of a recording, in order: (topic, type, log time [ns], CDR bytes). The files themselves are
+    not compared: a recording's file embeds its own name (two equal replays written under two names differ)."""
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        return [(c.topic, c.msgtype, t, bytes(raw)) for c, t, raw in reader.messages()]
 
 
 def _ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -102,11 +110,11 @@ def main(argv: list[str] | None = None) -> int:
                       "--csv", str(out)])
                 outs[who] = out
             compare_csv(f"replay --csv {rec.name}", outs["mine"], outs["other"])
-            bags = [sorted((tmp / f"{rec.name}_{who}").rglob("*")) for who in ("mine", "other")]
-            payload = [b"".join(p.read_bytes() for p in files if p.is_file() and p.suffix in (".mcap", ".db3"))
-                       for files in bags]
-            print(f"replay {rec.name} (recording): " + ("identical bytes" if payload[0] == payload[1]
-                                                        else "the bytes differ"))
+            mine_msgs, other_msgs = (_messages(tmp / f"{rec.name}_{who}") for who in ("mine", "other"))
+            print(f"replay {rec.name} (recording, {len(mine_msgs)} messages): " + (
+                "identical messages (topic, type, time, CDR bytes)" if mine_msgs == other_msgs else
+                f"the messages differ ({sum(a != b for a, b in zip(mine_msgs, other_msgs))} of them, "
+                f"{len(mine_msgs)} against {len(other_msgs)})"))
         tables = [subprocess.run([exe, "reproduce"], capture_output=True, text=True, check=False).stdout
                   for exe in (mine, args.other)]
         print("reproduce (Tables 1-3): " + ("identical text" if tables[0] == tables[1] else "the text differs"))
