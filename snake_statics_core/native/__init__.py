@@ -18,7 +18,8 @@ Files (each with a header that says what it holds):
 This package is the Python mirror of ``engine.h``: :data:`SolveStatus` names what the C enum numbers
 (checked against the module's own table on import), :data:`OUTCOME` is the numpy dtype of a solve's outcome
 record and :func:`block_dtype` lays out one sample's block, both from the tables the module exports
-(``OUTCOME_FIELDS``, ``block_fields``), so the layout is written in C only.
+(``OUTCOME_FIELDS``, ``block_fields``), so the layout is written in C only; numpy's buffer format of
+:data:`OUTCOME` (what ``solve`` checks the records by) is held equal to the module's ``OUTCOME_FORMAT`` on import.
 The model, the solvers and the analysis call the entry points through their thin, typed wrappers
 (:mod:`snake_statics_core.model.equations`, :mod:`snake_statics_core.solvers.newton`,
 :mod:`snake_statics_core.analysis.uncertainty`); nothing else calls them.
