@@ -43,7 +43,7 @@ import numpy.typing as npt
 
 from .. import native
 from ..errors import InputError
-from ..model.equations import JointTerms, block_spans
+from ..model.equations import JointTerms, backbone_of, field_view
 from ..model.loads import Load, total_tip_load
 from ..model.params import RobotParams
 from ..native import SolveStatus
@@ -256,18 +256,6 @@ _STATUS_AT, _ITERATIONS_AT, _RESIDUAL_AT, _UNSTABLE_AT = (native.OUTCOME.names.i
                                                           ("status", "iterations", "residual", "unstable"))
 
 
-class _AnswerSpans(dict):
-    """The spans of H, the backbone and its orientations in a block, by the robot's n_joints."""
-
-    def __missing__(self, nj: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
-        spans = block_spans(nj)
-        self[nj] = (spans["H"], spans["backbone"], spans["path"])
-        return self[nj]
-
-
-_ANSWER_SPANS = _AnswerSpans()
-
-
 def is_unstable(H: FloatArray) -> bool:
     """Whether the equilibrium with Jacobian ``H`` (n_joints, n_joints) is unstable: an eigenvalue (its real part,
     where H is not symmetric) below -1e-9 max |H| (``native/linalg.c``, ``is_unstable``: the test of every
@@ -321,9 +309,7 @@ def solve_newton(params: RobotParams, load: Load, options: SolverOptions = DEFAU
     terms = jacobian = shape = None
     if converged:
         terms = JointTerms(blocks, nj, (), mu != 0.0, F is not None)
-        (h0, h1, hs), (b0, b1, bs), (p0, p1, ps) = _ANSWER_SPANS[nj]
-        row = blocks[0]
-        jacobian, shape = row[h0:h1].reshape(hs), (row[b0:b1].reshape(bs), row[p0:p1].reshape(ps))
+        jacobian, shape = field_view(blocks, nj, (), "H"), backbone_of(blocks, nj, ())
     xtol, most = options.xtol, options.iterations
     return SolveResult(theta[0], converged, record[_ITERATIONS_AT], record[_RESIDUAL_AT],
                        lambda: _message(outcome, xtol, most), "newton", record[_UNSTABLE_AT], jacobian, terms,

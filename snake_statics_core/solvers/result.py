@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..model.equations import JointTerms, block_spans
+from ..model.equations import JointTerms, backbone_of, field_view
 from ..model.kinematics import ChainFrames, chain_frames
 from ..model.params import RobotParams
 from ..native import SolveStatus
@@ -127,13 +127,6 @@ _set = object.__setattr__
 #: the statuses by value, and the two a result without one takes (looked up once: an enum's attribute is not free)
 _STATUS = {int(s): s for s in SolveStatus}
 _CONVERGED, _NOT_CONVERGED = SolveStatus.CONVERGED, SolveStatus.NOT_CONVERGED
-
-
-def _view(block: npt.NDArray[np.float64], span: tuple[int, int, tuple[int, ...]]) -> npt.NDArray[np.float64]:
-    """One field of one sample's block (1, size) as :func:`~snake_statics_core.model.equations.field_view` gives
-    it for a lead of ()."""
-    start, stop, shape = span
-    return block[0, start:stop].reshape(shape)
 
 
 class LazyMessages(Sequence[str]):
@@ -280,8 +273,7 @@ class BatchSolveResult:
         if self.blocks is not None and converged:
             block = self.blocks[i:i + 1]
             terms = JointTerms(block, nj, (), self.friction, self.force)
-            spans = block_spans(nj)
-            jacobian, shape = _view(block, spans["H"]), (_view(block, spans["backbone"]), _view(block, spans["path"]))
+            jacobian, shape = field_view(block, nj, (), "H"), backbone_of(block, nj, ())
         return SolveResult(self.theta[i].copy(), converged, int(self.iterations[i]), float(self.residual[i]),
                            lambda: self.messages[i], self.solver, bool(self.unstable[i]), jacobian, terms, shape,
                            _STATUS[int(self.status[i])])
