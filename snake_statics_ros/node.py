@@ -79,6 +79,8 @@ SUBSCRIBERS_PERIOD = 0.2
 #: The executors ``main`` can spin the node with (the read-only parameter ``executor``): rclpy's
 #: EventsExecutor (rclpy.experimental; C++ dispatch) or its SingleThreadedExecutor (Python dispatch).
 EXECUTORS = ("events", "single_threaded")
+#: the parameters rclpy declares on every node itself (known to the node beside its own)
+_RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
 #: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
 _TYPES = {"integer": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE, "bool": Parameter.Type.BOOL,
           "string": Parameter.Type.STRING, "doubles": Parameter.Type.DOUBLE_ARRAY,
@@ -164,6 +166,7 @@ class _EstimatorNode:
 
     def _set_up(self) -> None:
         self._entities: list[Any] = []
+        self._refuse_unknown_overrides()
         self.robot = self._declare_robot()
         try:                                   # the read-only settings: the cables' names (default by n_cables)
             names = self._declare(PARAMETERS["cable_names"], cable_names(self.robot.n_cables)).value
@@ -256,7 +259,6 @@ class _EstimatorNode:
         if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
             self._encoder_for(lambda: warm.estimates.row(0))
         self._encode_command()
-        self._warn_unknown_overrides()
         self.get_logger().info(
             f"estimating a {self.robot.n_links}-link robot with the '{self.config.solver}' solver; "
             f"waiting for tensions on {self.resolve_topic_name('cable_tensions')}")
@@ -409,16 +411,22 @@ class _EstimatorNode:
                 raise SnakeStaticsError(f"invalid parameter: {name} must be one of {', '.join(choices[policy])}, "
                                         f"got {value!r}")
 
-    def _warn_unknown_overrides(self) -> None:
-        """Parameters given to the node that it does not declare (a misspelt key) are named once.
+    def _refuse_unknown_overrides(self) -> None:
+        """Parameters given to the node that it does not know (a misspelt key, in the file or as ``-p``) stop it,
+        named, as every command refuses them in its ``--config`` (docs/CONVENTIONS.md: an unknown key is an
+        error): a misspelt optional key would otherwise leave the model without it, and a misspelt required one
+        be reported only as missing. rclpy's own (``use_sim_time``, ``start_type_description_service``, the
+        ``qos_overrides.`` keys, checked by :meth:`_check_qos_overrides`) are known.
 
         rclpy keeps the overrides in ``Node._parameter_overrides``, which has no
         public getter; tests/test_node.py fails if that attribute goes away.
         """
         overrides = set(getattr(self, "_parameter_overrides", {}))
-        unknown = sorted(overrides - set(self._parameters) - {"start_type_description_service"})
+        unknown = sorted(name for name in overrides - set(PARAMETERS) - _RCLPY_PARAMETERS
+                         if not name.startswith("qos_overrides."))
         if unknown:
-            self.get_logger().warning(f"parameters not known to this node, ignored: {', '.join(unknown)}")
+            raise SnakeStaticsError(f"node '{self.get_name()}' parameters: unknown parameter(s) {', '.join(unknown)} "
+                                    f"(the node's keys are docs/CONVENTIONS.md's)")
 
     @property
     def idle(self) -> bool:

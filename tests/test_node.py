@@ -410,6 +410,16 @@ def test_missing_robot_parameters_are_a_clear_error():
         Harness(SnakeStaticsNode, [Parameter("n_links", value=12)]).close()
 
 
+@pytest.mark.parametrize("typo, known", [("tip_mas", "tip_mass"), ("link_lenght", "link_length")])
+def test_an_unknown_parameter_stops_the_node_named_as_the_commands_name_it(typo, known):
+    """A misspelt key (optional: the model would run without it; required: it would be named only as missing)
+    is refused by name, as every command refuses it in its --config."""
+    from snake_statics_core.errors import SnakeStaticsError
+    overrides = [p for p in overrides_from_file(ROBOT) if p.name != known] + [Parameter(typo, value=0.01)]
+    with pytest.raises(SnakeStaticsError, match=rf"unknown parameter\(s\) {typo}\b"):
+        Harness(SnakeStaticsNode, overrides).close()
+
+
 def test_without_an_events_executor_the_node_says_what_to_set(monkeypatch):
     from snake_statics_core.errors import SnakeStaticsError
     from snake_statics_ros import node as node_module
