@@ -381,6 +381,17 @@ def test_the_fold_answer_is_flagged_and_its_printed_tensions_land_elsewhere():
     assert _moved(TWO, prob, out, [out.tensions])[0] <= 1e-9                               # to the bit: on target
 
 
+def test_a_closest_tip_at_a_joint_limit_is_flagged_and_its_printed_tensions_have_no_equilibrium():
+    """The closest tip to a target far below the base bends joint 1 to its stop (1.5e-7 rad from pi/2): tensions a
+    part in a million off toward the stop have no equilibrium inside the limits, nor have the six printed digits.
+    The answer says so (before the check's third corner it kept the tip corner's equilibria and went unflagged)."""
+    prob = inverse_problem(ROBOT)
+    out = solve_inverse(prob, (0.0, 0.0, -1.0))
+    assert not out.reachable and math.pi / 2 - float(np.max(np.abs(out.theta))) < 1e-5
+    assert math.isinf(_moved(ROBOT, prob, out, [six_digits(out.tensions)])[0])          # what the user sees
+    assert out.ill_conditioned and math.isinf(out.precision_displacement)
+
+
 def test_the_flag_is_honest_rounded_tensions_move_the_tip_only_where_it_is_raised():
     """Targets reached by construction on both robots: where the flag is raised, tensions off by the stated
     precision (the six digits printed, and four random signs of COMMAND_PRECISION, none of them the flag's own

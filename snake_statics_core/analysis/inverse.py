@@ -43,8 +43,9 @@ Problems (the optimiser works in true tensions; the range and the answer are rea
 
 Every answer is checked for its conditioning (:func:`command_displacement`): the forward solves at its commanded
 tensions off by the relative ``COMMAND_PRECISION`` (1e-6), in the signs that move the tip most to first order
-(from A), both ways; ``ill_conditioned`` where the tip moves more than ``CONDITION_TOLERANCE`` (1e-5 m): next to a
-fold, or at the edge of the branch the cold-started solve lands on, where no derivative shows the jump.
+(from A), both ways, and in those that turn the joint nearest its limit toward it (from S); ``ill_conditioned``
+where the tip moves more than ``CONDITION_TOLERANCE`` (1e-5 m) or to no stable equilibrium: next to a fold, at the
+edge of the branch the cold-started solve lands on, where no derivative shows the jump, or next to a joint limit.
 
 lambda's gradient: the total derivative along the equilibria, d lambda / d T_j, by central differences of the
 compiled model's closed-form C(theta, T) = J_p(theta) H(theta, T)^-1 J_p(theta)^T in the direction
@@ -229,11 +230,12 @@ class InverseResult:
     compliance_met : bool, largest_compliance <= max_compliance (True without a bound).
     gravity : (3,) [m/s^2] in base_link, as solved.
     precision_displacement : [m] how far the tip moves when every commanded tension is off by the relative
-        ``COMMAND_PRECISION``, in the signs that move it most to first order (d p/d u), both ways: the forward
-        solves there (:func:`command_displacement`); inf where either has no stable equilibrium.
+        ``COMMAND_PRECISION``, in the signs that move it most to first order (d p/d u), both ways, and in those
+        that turn the joint nearest its limit toward it: the forward solves there (:func:`command_displacement`);
+        inf where any has no stable equilibrium.
     ill_conditioned : bool, precision_displacement > ``CONDITION_TOLERANCE``: the equilibrium is next to a fold
-        (H nearly singular) or at the edge of the branch the forward solve lands on, and tensions as a user can
-        command them do not put the tip where the answer says.
+        (H nearly singular), at the edge of the branch the forward solve lands on or next to a joint limit, and
+        tensions as a user can command them do not put the tip where the answer says.
     """
 
     status: InverseStatus
@@ -1181,16 +1183,22 @@ def workspace_sample(prob: InverseProblem, n: int | None = None, seed: int = 0) 
 
 # ---- the answer ---------------------------------------------------------------------------------------------------
 def command_displacement(prob: InverseProblem, tensions: npt.ArrayLike, tip: npt.ArrayLike, A: npt.ArrayLike,
+                         S: npt.ArrayLike | None = None, theta: npt.ArrayLike | None = None,
                          precision: float = COMMAND_PRECISION) -> float:
     """[m] how far the tip moves from ``tip`` (3,) when the commanded ``tensions`` u (n_cables,) [N] are each off by
-    the relative ``precision``, in the signs that move it most to first order, both ways; inf where either
-    forward solve has no stable equilibrium.
+    the relative ``precision``, in the signs that move it most to first order, both ways, and (given ``S`` and
+    ``theta``) in the signs that move the joint nearest its limit toward it; inf where any of these forward solves
+    has no stable equilibrium.
 
-    ``A`` (3, n_cables) [m/N] is d p/d T at the answer. The tip's first-order move per relative error of u_j is
-    column j of M = A diag(gain |u| [the cable not floored]); the signs s = sign(M^T w), w the principal direction
-    of M M^T, are the corner of the box |delta u_j| <= precision |u_j| that moves the tip most along w. The
-    forward solves at u (1 + precision s) and u (1 - precision s) say what the model does there: next to a fold
-    or at the edge of the branch the cold-started solve lands on, the tip jumps where no derivative shows it.
+    ``A`` (3, n_cables) [m/N] is d p/d T at the answer, ``S`` (n_joints, n_cables) [rad/N] d theta/d T and ``theta``
+    (n_joints,) [rad] its angles. The tip's first-order move per relative error of u_j is column j of
+    M = A diag(gain |u| [the cable not floored]); the signs s = sign(M^T w), w the principal direction of M M^T, are
+    the corner of the box |delta u_j| <= precision |u_j| that moves the tip most along w. The forward solves at
+    u (1 + precision s) and u (1 - precision s) say what the model does there: next to a fold or at the edge of the
+    branch the cold-started solve lands on, the tip jumps where no derivative shows it. Next to a joint limit the
+    tip corner may keep its equilibrium while tensions off the other way have none inside the limits (a closest tip
+    reached by bending a joint to its stop): the third solve, at the corner that turns that joint toward its limit
+    (the signs of row k of S diag(gain |u|), times theta_k's), says so.
 
     Examples
     --------
@@ -1201,11 +1209,17 @@ def command_displacement(prob: InverseProblem, tensions: npt.ArrayLike, tip: npt
     (True, False)
     """
     u = np.asarray(tensions, dtype=float)
-    active = (prob.gain * u + prob.bias) > 0.0
-    M = np.asarray(A, dtype=float) * (prob.gain * np.abs(u) * active)[None, :]
+    scale = prob.gain * np.abs(u) * ((prob.gain * u + prob.bias) > 0.0)      # (a floored cable moves nothing)
+    M = np.asarray(A, dtype=float) * scale[None, :]
     w = np.linalg.eigh(M @ M.T)[1][:, -1]
     s = np.where(M.T @ w >= 0.0, 1.0, -1.0)
-    U = u[None, :] * (1.0 + precision * np.array([s, -s]))
+    corners = [s, -s]
+    if S is not None and theta is not None:
+        th = np.asarray(theta, dtype=float)
+        k = int(np.argmax(np.abs(th)))
+        turn = np.asarray(S, dtype=float)[k] * scale * (1.0 if th[k] >= 0.0 else -1.0)
+        corners.append(np.where(turn >= 0.0, 1.0, -1.0))
+    U = u[None, :] * (1.0 + precision * np.array(corners))
     ok, _, tips, _ = _solved(prob, true_tensions(prob.params, U))
     if not ok.all():
         return math.inf
@@ -1221,7 +1235,7 @@ def _result(prob: InverseProblem, target: FloatArray, pt: _Point, status: Invers
     bound = prob.options.max_compliance
     lam = pt.lam
     met = bound is None or lam <= bound * (1.0 + 1e-9)
-    moved = command_displacement(prob, readings, pt.tip, pt.A)
+    moved = command_displacement(prob, readings, pt.tip, pt.A, pt.S, pt.theta)
     return InverseResult(status, readings, pt.T.copy(), target.copy(), pt.tip.copy(), pt.quat.copy(), distance,
                          distance <= REACH_TOLERANCE, pt.theta.copy(), pt.C.copy(), lam, iterations, kkt, met,
                          prob.gravity.copy(), moved, not moved <= CONDITION_TOLERANCE, free.copy(), pt, model)

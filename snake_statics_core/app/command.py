@@ -8,8 +8,8 @@ counters. Nothing here imports ROS.
 
 Policies (docs/CONVENTIONS.md, "Inverse statics"): a target not in the outputs' frame is rejected
 (``target_frame_id``) like a measured tip; a target no tensions in range reach is answered with the closest
-reachable tip (``reachable`` false, counted as ``unreachable``); an ill-conditioned answer (next to a fold: the
-commanded tensions, off by their precision, put the tip elsewhere) is commanded and says so in its message; where
+reachable tip (``reachable`` false, counted as ``unreachable``); an ill-conditioned answer (next to a fold, a branch's
+edge or a joint limit: the commanded tensions, off by their precision, put the tip elsewhere or nowhere) is commanded and says so in its message; where
 no tensions in range are as stiff as
 ``max_compliance`` asks, nothing is commanded (``target_no_stiffness``); where the inverse is not defined (joint
 friction) every target is rejected (``target_undefined``).
@@ -199,7 +199,8 @@ class TensionCommander:
             message = "reached"
         if result.ill_conditioned:
             message += (f"; ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value move the tip "
-                        f"{result.precision_displacement:.4g} m (next to a fold of the equilibria)")
+                        f"{result.precision_displacement:.4g} m (next to a fold of the equilibria, the edge of "
+                        f"their branch or a joint limit)")
         not_minimum = None if result.kkt is None else result.kkt.not_a_minimum()
         if not_minimum is not None:
             self.counts.add("not_minimum", now)

@@ -153,8 +153,8 @@ def _one(args: argparse.Namespace) -> int:
         moved = "to no stable equilibrium" if not math.isfinite(result.precision_displacement) else \
             f"by {1000 * result.precision_displacement:.4g} mm"
         print(f"warning: ill-conditioned: tensions off by {COMMAND_PRECISION:g} of their value (about the sixth digit "
-              f"printed) move the tip {moved} (more than {1000 * CONDITION_TOLERANCE:g} mm): the equilibrium is next to a fold or "
-              f"at the edge of its branch, and commanding these tensions will not reliably put the tip there")
+              f"printed) move the tip {moved} (more than {1000 * CONDITION_TOLERANCE:g} mm): the equilibrium is next to a fold, "
+              f"at the edge of its branch or next to a joint limit, and commanding these tensions will not reliably put the tip there")
     warning = not_a_minimum(result)
     if warning is not None:
         print(warning)
