@@ -160,6 +160,20 @@ def test_a_straight_robot_is_rigid_along_its_axis(experiment_robot):
     assert np.all(np.isfinite(pc.stiffness[:2]))
 
 
+def test_at_an_unstable_equilibrium_the_direction_that_gives_way_is_not_rigid(experiment_robot):
+    """Standing straight up on equal 1 N tensions the 12-link robot is an unstable equilibrium: its compliance has
+    a negative eigenvalue, the direction in which it buckles (a negative stiffness), reported as it is; only the
+    axis it cannot stretch along is rigid."""
+    p = experiment_robot
+    load = make_load(p, [1.0] * 4, (0.0, 0.0, 0.0, 1.0))
+    theta = np.zeros(p.n_joints)                                       # straight: an equilibrium by symmetry
+    assert np.linalg.eigvalsh(joint_torque_jacobian(p, load, theta)).min() < 0.0      # unstable
+    pc = principal_compliance(tip_compliance(p, load, theta))
+    gives = pc.compliance < -1e-6 * np.max(np.abs(pc.compliance))
+    assert gives.any() and not pc.rigid[gives].any() and np.all(pc.stiffness[gives] < 0.0)
+    assert pc.rigid.sum() == 1 and abs(pc.directions[2, pc.rigid][0]) == pytest.approx(1.0)   # z, the axis
+
+
 def test_with_friction_the_compliance_is_the_force_balance_not_symmetric(experiment_robot):
     p, T, q = experiment_robot, [1.0, 2.0, 0.5, 3.0], (0.3, 0.1, 0.0, 0.95)
     base = make_load(p, T, q)

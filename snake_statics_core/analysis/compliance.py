@@ -24,9 +24,11 @@ whatever the force balance gives.
 A rolling-joint chain only bends: along the backbone the tip barely moves
 (exactly not at all when the robot is straight), so C has a nearly zero
 eigenvalue. :func:`principal_compliance` splits C by eigen-decomposition of
-its symmetric part; directions whose compliance is below ``rtol`` times the
-largest are rigid within the model, with an infinite stiffness, instead of a
-huge number from inverting rounding noise.
+its symmetric part; directions whose compliance is, in magnitude, below ``rtol``
+times the largest are rigid within the model, with an infinite stiffness,
+instead of a huge number from inverting rounding noise. At an unstable
+equilibrium C has a negative eigenvalue: that direction gives way (a negative
+stiffness), the opposite of rigid, and is reported as it is.
 """
 
 from __future__ import annotations
@@ -100,7 +102,8 @@ class PrincipalCompliance:
     compliance : (3,) [m/N] eigenvalues of the symmetric part of C, descending.
     directions : (3, 3) unit eigenvectors as columns, in base_link, each with its largest component positive.
     stiffness : (3,) [N/m] 1 / compliance; ``inf`` where the direction is rigid.
-    rigid : (3,) bool, compliance <= rtol x the largest (the chain cannot yield there).
+    rigid : (3,) bool, |compliance| <= rtol x the largest |compliance| (the chain cannot yield there); a negative
+        compliance beyond that is not rigid: at an unstable equilibrium the direction gives way (negative stiffness).
     asymmetry : float, |C - C^T| / |C| (0 for conservative loads, to rounding).
     """
 
@@ -124,8 +127,8 @@ def principal_compliance(C: npt.ArrayLike, *, rtol: float = 1e-6) -> PrincipalCo
     # with its largest component positive, so the same compliance always reads the same
     largest = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(3)]
     vectors = vectors * np.where(largest < 0.0, -1.0, 1.0)
-    top = max(float(values[0]), 0.0)
-    rigid = values <= rtol * top
+    top = float(np.max(np.abs(values)))
+    rigid = np.abs(values) <= rtol * top       # (a negative compliance beyond it is an unstable equilibrium's: it gives way)
     with np.errstate(divide="ignore"):
         stiffness = np.where(rigid, math.inf, 1.0 / np.where(rigid, 1.0, values))
     norm = float(np.linalg.norm(C))
