@@ -201,6 +201,24 @@ def test_cli_solve_json_contract(capsys):
     assert abs(np.linalg.norm(doc["tip_orientation"]) - 1.0) < 1e-12
 
 
+@pytest.mark.parametrize("argv, words", [
+    (["solve", "--tensions", "1,1,1,1", "--output", "{tmp}/o.csv"], "--output applies to --input"),
+    (["solve", "--tensions", "1,1,1,1", "--force"], "--force applies to --output"),
+    (["solve", "--input", "{rows}", "--output", "{tmp}/o.csv", "--json"], "--json applies to --tensions"),
+    (["inverse", "--tip", "-0.05,0.01,0.14", "--force"], "--force applies to --output"),
+    (["urdf", "--force"], "--force applies to --output"),
+])
+def test_a_flag_of_the_other_mode_is_refused_not_ignored(capsys, tmp_path, argv, words):
+    """A flag that does nothing in the mode given (it belongs to the other) is one error line, not silently
+    dropped: nothing is written."""
+    rows = tmp_path / "rows.csv"
+    rows.write_text("tension_1,tension_2,tension_3,tension_4\n1,2,0.5,3\n")
+    argv = [a.format(tmp=tmp_path, rows=rows) for a in argv] + ["--config", str(config("experiment_12link"))]
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 1 and err.startswith("error: ") and words in err and err.count("\n") == 1, err
+    assert not (tmp_path / "o.csv").exists() and out == ""
+
+
 def test_cli_orientation_and_no_gravity(capsys):
     base = ["solve", "--config", str(config("experiment_12link")), "--tensions", "0.98,0.98,0.98,1.96", "--json"]
     _, out, _ = run_cli(capsys, *base, "--orientation", "1,0,0,0", "--solver", "gauss_seidel")

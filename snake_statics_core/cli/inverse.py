@@ -125,6 +125,8 @@ def not_a_minimum(result: InverseResult) -> str | None:
 def _one(args: argparse.Namespace) -> int:
     if args.output is not None:
         raise InputError("--output applies to --input (a single target is printed)")
+    if args.force:
+        raise InputError("--force applies to --output (with --input)")
     from ..analysis.inverse import (COMMAND_PRECISION, CONDITION_TOLERANCE, InverseStatus, compliance_range,
                                     inverse_problem, solve_inverse)
     settings, options = _settings(args)

@@ -60,6 +60,10 @@ def principal_json(C: np.ndarray) -> dict[str, object]:
 def _solve_one(args: argparse.Namespace) -> int:
     if args.compliance:
         raise InputError("--compliance applies to --input (the single solve always reports the compliance)")
+    if args.output is not None:
+        raise InputError("--output applies to --input (a single solve is printed)")
+    if args.force:
+        raise InputError("--force applies to --output (with --input)")
     settings = command_settings(args, "solve", SOLVER + MODEL)
     params = settings.robot
     tensions = floats(args.tensions, "--tensions")
@@ -108,6 +112,8 @@ def _check_in_order(data, last: float, source: str) -> tuple[float, np.ndarray |
 def _solve_file(args: argparse.Namespace) -> int:
     if not args.output:
         raise InputError("--input needs --output (the CSV to write)")
+    if args.json:
+        raise InputError("--json applies to --tensions (a file's solves go to --output)")
     for flag, value in (("--orientation", args.orientation), ("--tip-force", args.tip_force),
                         ("--tip-moment", args.tip_moment)):
         if value is not None:

@@ -29,6 +29,8 @@ def run(args: argparse.Namespace) -> int:
     check_robot_name(args.name, "--name")
     if args.output is not None:
         check_output(args.output, what="--output", inputs=[args.config], force=args.force)
+    elif args.force:
+        raise InputError("--force applies to --output (standard output is never replaced)")
     settings = command_settings(args, "urdf", URDF_LIMITS)
     params = settings.robot
     try:
