@@ -290,6 +290,21 @@ def test_python_dash_m_and_usage_error():
     assert res.returncode == 2 and "--config" in res.stderr
 
 
+@pytest.mark.parametrize("argv, words", [
+    (["solve"], "required: --config"),
+    (["estimate-force", "x.csv", "--config", "c.yaml", "--output", "o.csv", "--tip-sigma", "abc"],
+     "argument --tip-sigma: invalid number value: 'abc'"),
+    (["bogus"], "invalid choice: 'bogus'"),
+])
+def test_a_usage_error_is_one_error_line_with_status_2(capsys, argv, words):
+    """argparse's usage errors read as every other failure: one line naming the option (its usage block was printed
+    first), exit status 2."""
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    out, err = capsys.readouterr()
+    assert stop.value.code == 2 and err.startswith("error: ") and words in err and err.count("\n") == 1, err
+
+
 def test_a_huge_finite_quaternion_is_normalised_not_zeroed():
     """|q| of (1e300, 0, 0, 1e300) overflows; scaled first, it is the 90 deg turn about x it means."""
     from snake_statics_core.model.geometry import normalize_quaternion

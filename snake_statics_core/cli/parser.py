@@ -16,7 +16,7 @@ import os
 import re
 import signal
 import sys
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, NoReturn, Sequence
 
 from ..errors import SnakeStaticsError
 from . import diagnose, estimate_force, inverse, replay, reproduce, signals, solve, stiffness, urdf
@@ -29,9 +29,18 @@ _MODULES = {"solve": solve, "reproduce": reproduce, "replay": replay, "diagnose"
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {name: m.run for name, m in _MODULES.items()}
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser with its usage errors as every other failure is reported: one ``error:`` line naming the
+    option (argparse printed its usage block first), exit status 2 (docs/CONVENTIONS.md); the subcommands' parsers
+    are of this class too (argparse makes them of their parent's)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(extra: Callable[[Any], None] | None = None) -> argparse.ArgumentParser:
     """The argument parser of ``snake-statics``; ``extra(subparsers)`` may add commands (play, demo)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="snake-statics",
         description="Shape and tip pose of a cable-driven rolling-joint snake robot from its cable "
                     "tensions and base orientation, with the links' gravity compensated.")
