@@ -79,6 +79,8 @@ SUBSCRIBERS_PERIOD = 0.2
 #: The executors ``main`` can spin the node with (the read-only parameter ``executor``): rclpy's
 #: EventsExecutor (rclpy.experimental; C++ dispatch) or its SingleThreadedExecutor (Python dispatch).
 EXECUTORS = ("events", "single_threaded")
+#: [s] each reason of a rejection is logged at most once in this long (the counters count every one)
+REJECTION_PERIOD = 2.0
 #: the parameters rclpy declares on every node itself (known to the node beside its own)
 _RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
 #: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
@@ -252,6 +254,7 @@ class _EstimatorNode:
         self._received_since_check = False
         self._silence_told = False                     # the warning of the current silence was given
         self._last_arrival: float | None = None        # steady time of the last tension message
+        self._said: dict[Any, float] = {}               # steady time each rejection reason was last logged
         self._last_seen: dict[str, float] = {}         # steady time of the last orientation and measurement
         self._last_diag_time = 0.0
         # [s] total per stage (in _STAGES' order) and the estimated messages since the last diagnostics
@@ -451,8 +454,21 @@ class _EstimatorNode:
         return time.monotonic()
 
     # ---- inputs --------------------------------------------------------------------------
-    def _warn(self, text: str) -> None:
-        self.get_logger().warning(f"rejected: {text}", throttle_duration_sec=2.0)
+    def _say(self, reason: Any, text: str, *, error: bool = False) -> None:
+        """Log an input's rejection (WARN; ``error``: ERROR), each ``reason`` at most once every REJECTION_PERIOD:
+        a throttle of its own, so that a burst of one kind does not hide another (rclpy's throttle is one per
+        call site, and every reason is logged from one). The counters count them all."""
+        now = self._now()
+        if now - self._said.get(reason, -math.inf) < REJECTION_PERIOD:
+            return
+        self._said[reason] = now
+        if error:
+            self.get_logger().error(text)
+        else:
+            self.get_logger().warning(text)
+
+    def _warn(self, reason: Any, text: str) -> None:
+        self._say(reason, f"rejected: {text}")
 
     def _on_orientation(self, msg: Imu) -> None:
         if not self._active:
@@ -460,7 +476,7 @@ class _EstimatorNode:
         self._last_seen["orientation"] = self._now()
         err = self.estimator.orientation_message(msg, self._now())
         if err is not None:
-            self._warn(str(err))
+            self._warn(err.reason, str(err))
 
     def _on_tensions(self, msg: bytes | JointState) -> None:
         """The subscription's callback: take whatever else is waiting, then process the newest."""
@@ -512,9 +528,9 @@ class _EstimatorNode:
                                               compliance=self._compliance_due(now))
         if isinstance(row, TensionOutcome):
             if row.rejection in (Rejection.NO_EQUILIBRIUM, Rejection.SOLVER_FAILED):
-                self.get_logger().error(row.message, throttle_duration_sec=2.0)
+                self._say(row.rejection, row.message, error=True)
             else:
-                self._warn(row.message)
+                self._warn(row.rejection, row.message)
             return
         self._publish(row, (t1 - t0, row.prepare_time, row.solve_time, row.rest_time))
 
@@ -580,7 +596,7 @@ class _EstimatorNode:
         self._last_seen["measurement"] = self._now()
         out = self.estimator.measurement_message(msg, kind, self._now())
         if out.force is None:
-            self._warn(out.message)
+            self._warn(out.rejection, out.message)
             return
         frame = self.config.output_frame
         self._pub_wrench.publish(messages.tip_wrench(self._types, out.stamp, frame, out.force))
@@ -599,7 +615,7 @@ class _EstimatorNode:
                 msg = info[0]
         out = self.commander.target_message(msg, self.estimator.latest_gravity(), self._now())
         if out.result is None:
-            self.get_logger().warning(f"no tension_command: {out.message}", throttle_duration_sec=2.0)
+            self._say(out.rejection, f"no tension_command: {out.message}")
             return
         res = out.result
         command, tip = self._encode_command().encode(out.stamp, res.tensions, res.tip, res.tip_orientation)

@@ -324,6 +324,28 @@ def test_still_waiting_is_said_until_tensions_come_and_a_silence_once():
         h.close()
 
 
+def test_each_reason_of_a_rejection_is_logged_a_burst_of_one_hides_no_other():
+    """Four bad tension messages of four kinds in a row: each kind is logged once (a throttle of its own), a
+    second of one kind within the period is not; the counters count all five."""
+    from rclpy.serialization import serialize_message
+    from snake_statics_ros.node import SnakeStaticsNode
+    from .ros_harness import overrides_from_file
+    h = Harness(SnakeStaticsNode, overrides_from_file(ROBOT))
+    try:
+        node, log = h.node, _Logger()
+        node.get_logger = lambda: log
+        bad = [tensions_msg([0.98, float("nan"), 0.98, 1.96], sec=20), tensions_msg([0.98, -1.0, 0.98, 1.96], sec=21),
+               tensions_msg([0.98, 0.98, 0.98], sec=22), tensions_msg([0.98, 0.98, 0.98, 1.96], sec=23)]
+        bad[2].name = ["cable_1", "cable_2", "cable_3", "cable_4"]              # 4 names, 3 efforts
+        bad[3].name = ["cable_1", "cable_2", "cable_3", "joint_9"]
+        for msg in bad + [tensions_msg([float("nan")] * 4, sec=24)]:
+            node._on_tensions(serialize_message(msg))
+        assert len(log.lines) == 4 and all(line.startswith("rejected: cable_tensions") for line in log.lines), log.lines
+        assert len(set(log.lines)) == 4 and sum(node.rejected.values()) == 5, (log.lines, node.rejected)
+    finally:
+        h.close()
+
+
 def test_wall_clock_stamps_under_sim_time_are_said_and_warned():
     """input_age went to -1.8e9 s without a word: stamps far from /clock and near the wall clock WARN."""
     from diagnostic_msgs.msg import DiagnosticStatus
