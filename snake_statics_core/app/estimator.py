@@ -650,4 +650,4 @@ class Estimator:
     def _wrench_rejected(self, stamp: int, status: ForceStatus, now: float) -> WrenchOutcome:
         reason = FORCE_REJECTIONS[status]
         self.reject(reason, now)
-        return WrenchOutcome(stamp, reason, f"estimated_tip_wrench: {status.value}")
+        return WrenchOutcome(stamp, reason, f"estimated_tip_wrench: {reason.value}: {status.why}")

@@ -73,6 +73,19 @@ class ForceStatus(enum.Enum):
     NO_FIT = "no_fit"                          #: the estimate did not converge (no equilibrium, no fit)
     JOINT_FRICTION = "joint_friction"          #: the robot has joint friction, which the estimate does not model
 
+    @property
+    def why(self) -> str:
+        """The outcome in words, for people (with what to set, where a setting is missing)."""
+        return _WHY[self]
+
+
+_WHY = {ForceStatus.ESTIMATED: "force and covariance estimated",
+        ForceStatus.NO_TENSIONS: "no solved tension sample at or before its stamp within max_measurement_age",
+        ForceStatus.NO_NOISE: "the noise of its channel is not set (measured_tip_sigma, measured_theta_sigma)",
+        ForceStatus.TOO_FEW: "fewer than 3 measured values",
+        ForceStatus.NO_FIT: "the estimate did not converge (no equilibrium, no fit)",
+        ForceStatus.JOINT_FRICTION: "the robot has joint friction, which the force estimate does not model"}
+
 
 @dataclass(frozen=True)
 class MeasuredForce:

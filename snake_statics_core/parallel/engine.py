@@ -91,7 +91,7 @@ class Engine:
     @property
     def where(self) -> str:
         """The cluster in words, for messages."""
-        return f"the Dask cluster at {self.scheduler}" if self.scheduler else f"{self.jobs} local processes"
+        return f"the Dask cluster at {self.scheduler}" if self.scheduler else f"{self.jobs} local process{'' if self.jobs == 1 else 'es'}"
 
     def __enter__(self) -> "Engine":
         try:
