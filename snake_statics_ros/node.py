@@ -698,7 +698,8 @@ class _EstimatorNode:
         elif mismatch is not None:
             status.level, status.message = DiagnosticStatus.WARN, mismatch
         elif silent is not None and silent > INPUT_TIMEOUT:
-            status.level, status.message = DiagnosticStatus.WARN, f"no tensions for {silent:.1f} s"
+            status.level, status.message = DiagnosticStatus.WARN, f"no tensions for {silent:.1f} s" + (
+                f"; {n_recent} input(s) rejected in the last {window:g} s ({_by_key(recent_rej)})" if n_recent else "")
         elif res is not None and res.unstable and last.rejection is None:
             status.level = DiagnosticStatus.WARN
             status.message = "converged to an unstable equilibrium: the real robot would not rest there"
@@ -714,7 +715,7 @@ class _EstimatorNode:
                               f"last {window:g} s (orientation_timeout hold would keep the last one)")
         elif n_recent:
             status.level = DiagnosticStatus.WARN
-            status.message = f"{n_recent} input(s) rejected in the last {window:g} s"
+            status.message = f"{n_recent} input(s) rejected in the last {window:g} s ({_by_key(recent_rej)})"
         else:
             status.level, status.message = DiagnosticStatus.OK, "converged"
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
@@ -737,7 +738,8 @@ class _EstimatorNode:
             values[f"{key} per s ({window:g} s)"] = f"{recent.get(key, 0) / window:.3g}"
         for reason in CommandRejection:
             values[f"rejected {reason.value}"] = str(cmd.rejections.totals.get(reason.value, 0))
-        n_recent = sum(cmd.rejections.recent(now).values())
+        recent_rej = cmd.rejections.recent(now)
+        n_recent = sum(recent_rej.values())
         values[f"rejected ({window:g} s)"] = str(n_recent)
         last = cmd.last
         res = None if last is None else last.result
@@ -755,7 +757,7 @@ class _EstimatorNode:
             status.level, status.message = DiagnosticStatus.WARN, last.message
         elif n_recent:
             status.level = DiagnosticStatus.WARN
-            status.message = f"{n_recent} target(s) rejected in the last {window:g} s"
+            status.message = f"{n_recent} target(s) rejected in the last {window:g} s ({_by_key(recent_rej)})"
         else:
             status.level, status.message = DiagnosticStatus.OK, "reached"
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
@@ -896,6 +898,11 @@ class ManagedSnakeStaticsNode(_EstimatorNode, LifecycleNode):
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._tear_down()
         return TransitionCallbackReturn.SUCCESS
+
+
+def _by_key(counts: dict[str, int]) -> str:
+    """Recent rejections by key, the most frequent first, for a status message: '3 x tensions_not_finite, ...'."""
+    return ", ".join(f"{n} x {key}" for key, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])) if n)
 
 
 def _events_executor() -> Any:

@@ -342,6 +342,8 @@ def test_each_reason_of_a_rejection_is_logged_a_burst_of_one_hides_no_other():
             node._on_tensions(serialize_message(msg))
         assert len(log.lines) == 4 and all(line.startswith("rejected: cable_tensions") for line in log.lines), log.lines
         assert len(set(log.lines)) == 4 and sum(node.rejected.values()) == 5, (log.lines, node.rejected)
+        message = node.diagnostic_status().message                   # the status names them too, by key
+        assert message.startswith("5 input(s) rejected") and "2 x tensions_not_finite" in message, message
     finally:
         h.close()
 
