@@ -78,6 +78,21 @@ def test_replay_writes_the_estimated_wrench_of_every_measurement(tmp_path, exper
             assert [d.label for d in covs[k].layout.dim] == ["force", "force"]
 
 
+def test_a_rejected_measurement_says_its_key_and_what_to_set(experiment_robot):
+    """The node logs this message: the documented key (wrench_no_noise, not the outcome's own word) and, where a
+    setting is missing, which one."""
+    from types import SimpleNamespace
+    from snake_statics_core.app.estimator import Estimator
+    est = Estimator(experiment_robot, EstimatorSettings())                 # no measurement noise set
+    stamp = SimpleNamespace(sec=5, nanosec=0)
+    tensions = SimpleNamespace(header=SimpleNamespace(stamp=stamp, frame_id=""), name=[], position=[], velocity=[],
+                               effort=[0.98, 0.98, 0.98, 1.96])
+    assert est.tension_message(tensions, now=0.0).ok
+    out = est.measurement(5_000_000_000, np.array([0.0, -0.1, 0.09]), None, now=0.0)
+    assert out.rejection.value == "wrench_no_noise" and "measured_tip_sigma" in out.message, out.message
+    assert out.message.startswith("estimated_tip_wrench: wrench_no_noise: "), out.message
+
+
 def test_measurements_without_their_noise_are_counted_not_dropped(tmp_path, experiment_robot):
     items, *_ = _recording(experiment_robot, n=3)
     write_messages(tmp_path / "in", items)
