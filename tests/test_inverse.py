@@ -435,12 +435,8 @@ def test_the_precision_displacement_is_the_first_order_move_where_the_model_is_s
 
 
 def test_the_command_warns_of_an_ill_conditioned_answer(tmp_path):
-    res = _cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, FOLD_TARGET)))
-    assert res.returncode == 0, res.stderr
-    warning = [line for line in res.stdout.splitlines() if line.startswith("warning: ill-conditioned")]
+    warning, out = ask("two_segment_12link", FOLD_TARGET, "ill-conditioned")
     assert len(warning) == 1 and "fold" in warning[0]
-    out = json.loads(_cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, FOLD_TARGET)),
-                          "--json").stdout)
     assert out["ill_conditioned"] is True and out["precision_displacement"] > CONDITION_TOLERANCE
     src, dst = tmp_path / "t.csv", tmp_path / "o.csv"
     src.write_text("tip_x,tip_y,tip_z\n" + ",".join(map(str, FOLD_TARGET)) + "\n")
@@ -455,6 +451,16 @@ def test_the_command_warns_of_an_ill_conditioned_answer(tmp_path):
 def _cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "snake_statics_core", "inverse", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, check=False)
+
+
+def ask(robot: str, target, warning: str) -> tuple[list[str], dict]:
+    """The command on one target of robot config ``robot``, as text and as JSON: the text's lines that start
+    'warning: <warning>', and the JSON object."""
+    tip = ",".join(map(str, target))
+    res = _cli("--config", config(robot), "--tip", tip)
+    assert res.returncode == 0, res.stderr
+    lines = [line for line in res.stdout.splitlines() if line.startswith(f"warning: {warning}")]
+    return lines, json.loads(_cli("--config", config(robot), "--tip", tip, "--json").stdout)
 
 
 def test_the_command_prints_the_answer_as_json():

@@ -12,10 +12,7 @@ end at edges too: the least total of those branches is at their edge, not attain
 
 from __future__ import annotations
 
-import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -30,6 +27,7 @@ from snake_statics_core.model.loads import true_tensions
 from snake_statics_core.solvers import SolverOptions
 
 from .conftest import config
+from .test_inverse import _cli, ask
 
 TWO = load_robot_params(config("two_segment_12link"))
 RANGE = (0.1, 10.0)
@@ -140,11 +138,6 @@ def test_the_answers_are_minima_or_say_why():
     assert minima >= 3 and edges >= 3, (minima, edges)
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "snake_statics_core", "inverse", *map(str, args)],
-                          capture_output=True, text=True, check=False)
-
-
 @pytest.mark.parametrize("target", EDGE_TARGETS)
 def test_the_command_says_an_answer_at_the_edge_of_its_branch_is_no_minimum(target):
     prob = inverse_problem(TWO)
@@ -152,12 +145,8 @@ def test_the_command_says_an_answer_at_the_edge_of_its_branch_is_no_minimum(targ
     assert out.reachable and not out.kkt.satisfied and out.kkt.end is DescentEnd.BRANCH_EDGE
     met = [what_a_step_meets(prob, out, d) for _, d in lowering_steps(out)]
     assert met and all(m == "edge" for m in met), met
-    res = _cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, target)))
-    assert res.returncode == 0, res.stderr
-    warning = [line for line in res.stdout.splitlines() if line.startswith("warning: not a minimum")]
+    warning, js = ask("two_segment_12link", target, "not a minimum")
     assert len(warning) == 1 and "edge of the branch" in warning[0]
-    js = json.loads(_cli("--config", config("two_segment_12link"), "--tip", ",".join(map(str, target)),
-                         "--json").stdout)
     assert js["kkt_satisfied"] is False and js["descent_end"] == "branch_edge"
 
 
