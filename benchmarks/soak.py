@@ -1,7 +1,7 @@
 """Soak test of the estimator node: tensions at 1 kHz into a separate node process.
 
     python benchmarks/soak.py [--rate 1000] [--seconds 30] [--executor events|single_threaded]
-                              [--all-outputs] [--floor | --raw-floor] [--hog] [--targets-rate 500] [--json OUT.json]
+                              [--all-outputs] [--floor | --raw-floor | --compiled-floor] [--hog] [--targets-rate 500] [--json OUT.json]
 
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
@@ -90,6 +90,10 @@ def main(argv=None) -> int:
     ap.add_argument("--raw-floor", action="store_true",
                     help="--floor with the floor node taking the tensions as the estimator node does: CDR bytes, "
                          "its input QoS (no deserialisation)")
+    ap.add_argument("--compiled-floor", action="store_true",
+                    help="--raw-floor with the floor node answering each tension with the tip pose the package's "
+                         "compiled reader and engine give (no Python around them but the callback's): the least "
+                         "an estimator node in Python could cost")
     ap.add_argument("--targets-rate", type=float, default=0.0,
                     help="also send tip_target messages at this rate [Hz] (0 = none) and time tension_command")
     ap.add_argument("--hog", action="store_true",
@@ -109,9 +113,9 @@ def _soak(args: argparse.Namespace) -> int:
     domain = random.Random(os.getpid()).randrange(100, 200)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     exe = Path(sys.executable).parent / "snake_statics_node"
-    if args.floor or args.raw_floor:
+    if args.floor or args.raw_floor or args.compiled_floor:
         command = [sys.executable, str(ROOT / "benchmarks" / "floor_node.py"), "--executor", args.executor] + (
-            ["--raw"] if args.raw_floor else [])
+            ["--raw"] if args.raw_floor else ["--compiled", args.config] if args.compiled_floor else [])
     else:
         command = [str(exe), "--ros-args", "--params-file", args.config, "-p", "publish_markers:=false",
                    "-p", f"executor:={args.executor}"]
@@ -230,6 +234,7 @@ def _soak(args: argparse.Namespace) -> int:
            "driver_cpu_fraction": cpu_own / send_time,
            "node_cpu_us_per_answer": 1e6 * cpu_node / max(int(lat.size), 1)}
     target = ("the raw floor node (no estimation, no deserialisation)" if args.raw_floor else
+              "the compiled floor node (the compiled reader, solve and tip packing alone)" if args.compiled_floor else
               "the floor node (no estimation)" if args.floor else "the 12-link node")
     print(f"soak: {fig['sent']} tension messages at {fig['achieved_send_rate_hz']:.0f} Hz for {args.seconds:g} s "
           f"into {target} (separate process, {args.executor} executor); subscribed: "
