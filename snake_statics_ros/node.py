@@ -6,7 +6,8 @@ one the offline replay runs; the node only moves messages in and out of it
 and publishes what it returns (:mod:`snake_statics_core.io.messages`, and
 the replay's CDR bytes for joint_states, tip_pose and backbone). Tension
 messages are taken latest-wins: a burst never builds a backlog, the skipped
-count is reported in the diagnostics.
+count is reported in the diagnostics (the waiting ones are looked for only where
+some can be waiting: :data:`BACKLOG_GAP`).
 
 Parameters (SI): the robot's geometry and masses (read-only, from the same
 parameter file as the command line) and the run-time settings of
@@ -81,6 +82,13 @@ SUBSCRIBERS_PERIOD = 0.2
 EXECUTORS = ("events", "single_threaded")
 #: [s] each reason of a rejection is logged at most once in this long (the counters count every one)
 REJECTION_PERIOD = 2.0
+#: [s] a tension message (or target) handed over within this of the previous one's end may have others queued
+#: behind it (they arrived while that one was solved): every one waiting is then taken and the newest wins. One
+#: handed over after the node idled longer is solved at once: looking for waiting messages costs an rmw take
+#: (measured 40 us of a 430 us message on a slow phase of a 2-core machine), and only a burst can be waiting
+#: then, whose next message comes straight after (within this) and takes the rest. So the newest is answered at
+#: most two solves after it arrived. The executor hands over queued messages back to back (microseconds apart).
+BACKLOG_GAP = 0.25e-3
 #: the parameters rclpy declares on every node itself (known to the node beside its own)
 _RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
 #: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
@@ -246,6 +254,8 @@ class _EstimatorNode:
         self._wanted: frozenset[str] = frozenset()
         self._subscribers_checked = -math.inf
         self._pending: bytes | JointState | None = None
+        self._tensions_done = -math.inf                # perf_counter time the last tension callback ended
+        self._target_done = -math.inf                  # and the last target callback
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
         self._command_encoder: tuple[tuple[str, tuple[str, ...]], CommandEncoder] | None = None
@@ -479,18 +489,37 @@ class _EstimatorNode:
             self._warn(err.reason, str(err))
 
     def _on_tensions(self, msg: bytes | JointState) -> None:
-        """The subscription's callback: take whatever else is waiting, then process the newest."""
+        """The subscription's callback: take whatever else is waiting (where some can be: BACKLOG_GAP), then
+        estimate the newest and publish its outputs."""
         if not self._active:
             return
+        t0 = time.perf_counter()
         self._take(msg)
-        self._process_latest()
+        if t0 - self._tensions_done < BACKLOG_GAP:      # others may be waiting behind this one
+            self._drain_tensions()
+        msg, self._pending = self._pending, None
+        t1 = time.perf_counter()
+        now = self._last_arrival                       # (the steady time the newest was taken)
+        wanted = self._wanted if now - self._subscribers_checked < SUBSCRIBERS_PERIOD else self._subscribed(now)
+        # the raw subscription's CDR bytes (a test may hand a message): read, checked and estimated in one call
+        row = self.estimator.estimate_message(msg, now, covariance="tip_pose_with_covariance" in wanted,
+                                              compliance="tip_compliance" in wanted and self._compliance_due(now))
+        if isinstance(row, TensionOutcome):
+            if row.rejection in (Rejection.NO_EQUILIBRIUM, Rejection.SOLVER_FAILED):
+                self._say(row.rejection, row.message, error=True)
+            else:
+                self._warn(row.rejection, row.message)
+        else:
+            self._publish(row, wanted, t1 - t0)
+        self._tensions_done = time.perf_counter()
 
     def _take(self, msg: bytes | JointState) -> None:
         self._received_since_check = True
-        self._last_arrival = self._now()
-        self.estimator.counts.add("received", self._last_arrival)
+        self._last_arrival = now = time.monotonic()    # (the steady clock: see _now)
+        counts = self.estimator.counts
+        counts.add("received", now)
         if self._pending is not None:
-            self.estimator.counts.add("skipped", self._last_arrival)
+            counts.add("skipped", now)
         self._pending = msg
 
     def _drain_tensions(self) -> None:
@@ -500,39 +529,12 @@ class _EstimatorNode:
         while the last one was solved are taken here (the take the executor
         itself uses: ``Subscription.handle.take_message``, not public API;
         tests/test_node.py fails if it changes) and counted as skipped, so
-        latency stays one solve deep.
+        latency stays at most two solves deep (see BACKLOG_GAP).
         """
         sub = self._tension_sub
         with sub.handle:
             while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                 self._take(info[0])
-
-    def _stage_times(self, seconds: tuple[float, ...]) -> None:
-        """Add one estimated message's times [s] of the _STAGES, in their order."""
-        totals, count = self._stages
-        for k, v in enumerate(seconds):
-            totals[k] += v
-        self._stages = (totals, count + 1)
-
-    def _process_latest(self) -> None:
-        t0 = time.perf_counter()
-        self._drain_tensions()
-        msg, self._pending = self._pending, None
-        if msg is None:
-            return
-        t1 = time.perf_counter()
-        now = self._now()
-        wanted = self._subscribed(now)
-        # the raw subscription's CDR bytes (a test may hand a message): read, checked and estimated in one call
-        row = self.estimator.estimate_message(msg, now, covariance="tip_pose_with_covariance" in wanted,
-                                              compliance=self._compliance_due(now))
-        if isinstance(row, TensionOutcome):
-            if row.rejection in (Rejection.NO_EQUILIBRIUM, Rejection.SOLVER_FAILED):
-                self._say(row.rejection, row.message, error=True)
-            else:
-                self._warn(row.rejection, row.message)
-            return
-        self._publish(row, (t1 - t0, row.prepare_time, row.solve_time, row.rest_time))
 
     def _compliance_due(self, now: float) -> bool:
         """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
@@ -564,29 +566,37 @@ class _EstimatorNode:
         assert last is not None and last.estimate is not None
         return last.estimate
 
-    def _publish(self, row: RowEstimate, stages: tuple[float, float, float, float]) -> None:
-        """Publish the estimate of one tension message; ``stages`` [s] are its take, validate_pair, solve and
-        covariance_estimate times (the diagnostics' per-stage means add them with encode and publish)."""
+    def _publish(self, row: RowEstimate, wanted: frozenset[str], take_time: float) -> None:
+        """Publish the estimate of one tension message to the ``wanted`` outputs; ``take_time`` [s] and the row's
+        times are its take, validate_pair, solve and covariance_estimate stages (the diagnostics' per-stage
+        means, with encode and publish: _STAGES)."""
         cfg = self.config
-        frame = cfg.output_frame
-        wanted = self._wanted
         encoder = self._encoder_for(self._last_estimate)
         t0 = time.perf_counter()
         data = encoder.encode_one(row.stamp, row.theta, row.backbone, row.path_orientations, row.tip_covariance,
                                   keys=wanted)
         t1 = time.perf_counter()
+        outputs = self._outputs
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
-            self._outputs[key].publish(payload[0])
-        self._stage_times(stages + (t1 - t0, time.perf_counter() - t1))
-        now = time.monotonic()
-        if cfg.publish_markers and "markers" in wanted and (
-                cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate):
-            self._last_markers = now
-            self._pub_markers.publish(messages.markers(
-                self._types, self._last_estimate(), frame, link_length=self.robot.link_length,
-                diameter=2.0 * max(self.robot.cable_radii)))
+            outputs[key].publish(payload[0])
+        t2 = time.perf_counter()
+        totals, count = self._stages                   # (in _STAGES' order)
+        totals[0] += take_time
+        totals[1] += row.prepare_time
+        totals[2] += row.solve_time
+        totals[3] += row.rest_time
+        totals[4] += t1 - t0
+        totals[5] += t2 - t1
+        self._stages = (totals, count + 1)
+        if cfg.publish_markers and "markers" in wanted:
+            now = time.monotonic()
+            if cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate:
+                self._last_markers = now
+                self._pub_markers.publish(messages.markers(
+                    self._types, self._last_estimate(), cfg.output_frame, link_length=self.robot.link_length,
+                    diameter=2.0 * max(self.robot.cable_radii)))
         if row.compliance is not None:
-            self._last_compliance = now
+            self._last_compliance = time.monotonic()
             self._pub_compliance.publish(messages.matrix3(self._types, row.compliance[0],
                                                           MATRIX_LABELS["tip_compliance"]))
 
@@ -608,11 +618,16 @@ class _EstimatorNode:
         ``tension_command`` and the tip they give on ``tip_pose_command``, with the target's stamp."""
         if not self._active:
             return
+        self._command_for(msg)
+        self._target_done = time.perf_counter()
+
+    def _command_for(self, msg: PointStamped) -> None:
         sub = self._target_sub                  # latest-wins, as for the tensions: the newest target waiting is solved
-        with sub.handle:                        # (the executor's own take; see _drain_tensions)
-            while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                self.commander.counts.add("skipped", self._now())
-                msg = info[0]
+        if time.perf_counter() - self._target_done < BACKLOG_GAP:     # (where some can be waiting: BACKLOG_GAP)
+            with sub.handle:                    # (the executor's own take; see _drain_tensions)
+                while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                    self.commander.counts.add("skipped", self._now())
+                    msg = info[0]
         out = self.commander.target_message(msg, self.estimator.latest_gravity(), self._now())
         if out.result is None:
             self._say(out.rejection, f"no tension_command: {out.message}")

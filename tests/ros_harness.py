@@ -45,6 +45,29 @@ def non_finite_fields(msg: Any, prefix: str = "") -> list[str]:
     return bad
 
 
+class WaitingSubscription:
+    """A stand-in for a subscription with messages waiting in its queue: the node's drain takes them with
+    ``handle.take_message`` (the executor's own take), counted in ``takes``."""
+
+    def __init__(self, real: Any, waiting: list[Any]) -> None:
+        self.msg_type, self.raw = real.msg_type, real.raw
+        self.waiting, self.takes = list(waiting), 0
+
+    @property
+    def handle(self) -> "WaitingSubscription":
+        return self
+
+    def __enter__(self) -> "WaitingSubscription":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        return None
+
+    def take_message(self, msg_type: Any, raw: bool) -> tuple[Any, None] | None:
+        self.takes += 1
+        return (self.waiting.pop(0), None) if self.waiting else None
+
+
 class Harness:
     """The node under test plus a peer node with publishers and recorders."""
 

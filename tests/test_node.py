@@ -29,7 +29,7 @@ from snake_statics_core.io import load_robot_params  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
 from .conftest import CEILING, config  # noqa: E402
-from .ros_harness import Harness, next_domain_id, non_finite_fields, overrides_from_file  # noqa: E402
+from .ros_harness import Harness, WaitingSubscription, next_domain_id, non_finite_fields, overrides_from_file  # noqa: E402
 
 ROBOT = config("experiment_12link")
 T1 = [0.98, 0.98, 0.98, 1.96]            # Table 3, experiment 1
@@ -402,6 +402,26 @@ def test_the_rclpy_internals_the_node_relies_on_are_still_there(harness):
     assert node.counters["received"] == 5 and node.counters["skipped"] == 4
     with node._tension_sub.handle:
         assert node._tension_sub.handle.take_message(node._tension_sub.msg_type, node._tension_sub.raw) is None
+
+
+def test_waiting_tensions_are_looked_for_only_where_some_can_wait(harness, monkeypatch):
+    """After the node idled (longer than BACKLOG_GAP since its last callback ended) a tension message is solved
+    without a take for waiting ones; handed over right after a callback, it takes every one waiting and the
+    newest wins (latest-wins), the others counted as skipped."""
+    from rclpy.serialization import serialize_message
+    from snake_statics_ros import node as node_module
+    node = harness.node
+    sub = WaitingSubscription(node._tension_sub, [serialize_message(tensions_msg(T1, sec=61, nanosec=0)),
+                                                  serialize_message(tensions_msg(T1, sec=62, nanosec=0))])
+    monkeypatch.setattr(node, "_tension_sub", sub)
+    skipped = node.counters["skipped"]
+    node._tensions_done = time.perf_counter() - 1.0                  # idle for a second
+    node._on_tensions(serialize_message(tensions_msg(T1, sec=60, nanosec=0)))
+    assert sub.takes == 0 and node.estimator.last.stamp == 60 * 10**9
+    monkeypatch.setattr(node_module, "BACKLOG_GAP", math.inf)        # (as if handed over straight after)
+    node._on_tensions(serialize_message(tensions_msg(T1, sec=60, nanosec=7)))
+    assert sub.takes == 3 and node.estimator.last.stamp == 62 * 10**9
+    assert node.counters["skipped"] == skipped + 2
 
 
 def test_missing_robot_parameters_are_a_clear_error():

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ from snake_statics_core.model.loads import base_gravity  # noqa: E402
 from snake_statics_ros.node import SnakeStaticsNode  # noqa: E402
 
 from .conftest import CEILING, config  # noqa: E402
-from .ros_harness import Harness, non_finite_fields, overrides_from_file  # noqa: E402
+from .ros_harness import Harness, WaitingSubscription, non_finite_fields, overrides_from_file  # noqa: E402
 
 ROBOT = config("experiment_12link")
 TARGET = (-0.082, 0.0, 0.1292)           # held by 11.70 N in total, ground-mounted (tests/test_inverse.py)
@@ -87,6 +88,25 @@ def test_a_target_gives_the_inverses_tensions_and_tip_with_its_stamp(harness):
     values = {kv.key: kv.value for kv in status.values}
     assert status.level == DiagnosticStatus.OK and values["reachable"] == "true" and values["commanded"] == "1"
     assert values["ill_conditioned"] == "false" and values["kkt_satisfied"] == "true" and values["not_minimum"] == "0"
+
+
+def test_waiting_targets_are_looked_for_only_where_some_can_wait(harness, monkeypatch):
+    """As for the tensions (tests/test_node.py): after an idle moment a target is solved without a take for
+    waiting ones; right after a callback every waiting one is taken and the newest is commanded."""
+    from snake_statics_ros import node as node_module
+    h = harness
+    node = h.node
+    sub = WaitingSubscription(node._target_sub, [target_msg(TARGET, sec=21), target_msg(TARGET, sec=22)])
+    monkeypatch.setattr(node, "_target_sub", sub)
+    node._target_done = time.perf_counter() - 1.0
+    node._on_target(target_msg(TARGET, sec=20))
+    assert sub.takes == 0 and node.commander.counts.totals.get("skipped", 0) == 0
+    assert h.spin_until(lambda: any(m.header.stamp.sec == 20 for m in h.command))
+    monkeypatch.setattr(node_module, "BACKLOG_GAP", math.inf)
+    node._on_target(target_msg(TARGET, sec=20, nanosec=5))
+    assert sub.takes == 3 and node.commander.counts.totals["skipped"] == 2
+    assert h.spin_until(lambda: any(m.header.stamp.sec == 22 for m in h.command))
+    assert not any(m.header.stamp.sec == 21 for m in h.command)
 
 
 def test_the_latest_base_orientation_is_used(harness):
