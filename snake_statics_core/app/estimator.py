@@ -60,7 +60,7 @@ from ..model.loads import Load, base_gravity, load_in_base, true_tensions
 from ..model.measured import tips_in_base
 from ..model.params import RobotParams
 from ..records import make_record
-from ..solvers import BatchSolveResult, HistoryState, SolveStatus, solve_sequence
+from ..solvers import BatchSolveResult, HistoryState, SequenceSolver, SolveStatus
 from .estimates import Estimate, Estimates, RowEstimate, pack_estimates
 from .settings import ORIENTATION_TIMEOUTS, EstimatorSettings, check_frame_name, output_frame
 from .pairing import ForceStatus, classify_measurement, estimate_measured_forces, latest_at_or_before
@@ -190,6 +190,12 @@ def _estimated(prepared: Prepared, results: BatchSolveResult, i: int, estimates:
                           solve_time)
 
 
+#: What :meth:`Estimator._estimate` solved: (stamps [ns], the solver's results, the converged rows' (backbone,
+#: orientations) or None, their tip covariance or None, compliance or None, solve time [s])
+_Solved = tuple[Sequence[int], BatchSolveResult, "tuple[FloatArray, FloatArray] | None", "FloatArray | None",
+                "FloatArray | None", float]
+
+
 def _stacked_load(rows: Sequence[Prepared], mu: float) -> Load:
     """The loads of prepared samples as one batch (rows)."""
     if len(rows) == 1:
@@ -260,15 +266,19 @@ class Estimator:
         self._history = _History()
         self._state: HistoryState | None = None       # where the history stands (used with joint friction)
         self._last: TensionOutcome | None = None
-        # the last estimate's outcome, made when read: (prepared, results, row, estimates, solve time) of _estimated
-        self._last_estimated: tuple[Prepared, BatchSolveResult, int, Estimates, float] | None = None
+        # the last estimate's outcome, made when read: (prepared, results, row, estimates or None, the pieces they
+        # are packed from when read (_Solved), solve time) of _estimated
+        self._last_estimated: tuple[Prepared, BatchSolveResult, int, Estimates | None, _Solved, float] | None = None
 
     # ---- the last outcome ----------------------------------------------------------------
     @property
     def last(self) -> TensionOutcome | None:
         """What the last tension message gave (an estimate, or its rejection); None before the first."""
         if self._last_estimated is not None:           # made when read: the node reads it once a second
-            self._last, self._last_estimated = _estimated(*self._last_estimated), None
+            prepared, results, i, estimates, solved, solve_time = self._last_estimated
+            if estimates is None:
+                estimates = self._pack(solved)
+            self._last, self._last_estimated = _estimated(prepared, results, i, estimates, solve_time), None
         return self._last
 
     @last.setter
@@ -291,6 +301,7 @@ class Estimator:
         self._input = TensionInput(self._cables)
         self._settings = new
         self._solver_options = new.solver_options()
+        self._solver = SequenceSolver(self.params, self._solver_options)
         self._setting_orientation = np.asarray(new.base_orientation, dtype=float)
         self._setting_orientation.setflags(write=False)
         self._setting_gravity = self._gravity_of(self._setting_orientation)
@@ -448,9 +459,25 @@ class Estimator:
         time went back) are kept here. ``now`` [s] is one time for every row or one per row; ``covariance`` and
         ``compliance`` False leave those None (the node, when nobody subscribes to them).
         """
+        solved = self._estimate(prepared, now, covariance, compliance)
+        out = self._pack(solved)
+        if self._last_estimated is not None:               # (the last row's outcome: of these estimates)
+            self._last_estimated = self._last_estimated[:3] + (out,) + self._last_estimated[4:]
+        return out
+
+    def _pack(self, solved: _Solved) -> Estimates:
+        """The :class:`Estimates` of solved rows."""
+        stamps, results, shape, cov, comp, solve_time = solved
+        return pack_estimates(self.params, stamps, results, shape, tip_covariance=cov, compliance=comp,
+                              solve_time=solve_time)
+
+    def _estimate(self, prepared: Sequence[Prepared], now: float | Sequence[float] | None, covariance: bool,
+                  compliance: bool) -> _Solved:
+        """:meth:`estimate` up to its packing: the rows solved, their shape, covariance and compliance, the
+        counters and the history kept, and :attr:`last` set (its estimates packed when read)."""
         n = len(prepared)
         if now is None or isinstance(now, (float, int)) or np.ndim(now) == 0:     # (a float first: the node's)
-            now = self._now(now)
+            now = time.monotonic() if now is None else now
             times = None                                   # one time for every row
         else:
             times = [float(v) for v in now]
@@ -484,8 +511,8 @@ class Estimator:
                                          orientation_covariance=q_cov, terms=terms)
                 if compliance:
                     comp = tip_compliance(self.params, load, theta, terms=terms)
-        out = pack_estimates(self.params, (prepared[0].stamp,) if n == 1 else [p.stamp for p in prepared], results,
-                             shape, tip_covariance=cov, compliance=comp, solve_time=solve_time)
+        solved = ((prepared[0].stamp,) if n == 1 else [p.stamp for p in prepared], results, shape, cov, comp,
+                  solve_time)
         samples = self._history.samples
         for i, p in enumerate(prepared):                   # in order: the history follows the timeline
             if p.reset:
@@ -499,7 +526,7 @@ class Estimator:
                             else Rejection.NO_EQUILIBRIUM, at)
         last = n - 1
         if converged[last]:
-            self._last_estimated = (prepared[last], results, last, out, solve_time)
+            self._last_estimated = (prepared[last], results, last, None, solved, solve_time)
         elif results.status[last] == SolveStatus.FAILED:
             self.last = TensionOutcome(prepared[last].stamp, Rejection.SOLVER_FAILED,
                                        f"the solver failed on tensions {prepared[last].tensions.tolist()} N: "
@@ -510,7 +537,7 @@ class Estimator:
                                        f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
                                        f"{results.messages[last]}", prepared[last], results.sample(last),
                                        solve_time=solve_time)
-        return out
+        return solved
 
     def _solve(self, prepared: Sequence[Prepared]) -> BatchSolveResult:
         """The equilibria of prepared samples, in order: every one from the cold start, in one batch; with joint
@@ -523,8 +550,7 @@ class Estimator:
             T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
             G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
         resets = None if self.params.joint_friction <= 0.0 else [p.reset for p in prepared]
-        results, self._state = solve_sequence(self.params, T, G, self._solver_options, state=self._state,
-                                              resets=resets)
+        results, self._state = self._solver(T, G, state=self._state, resets=resets)
         return results
 
     def estimate_message(self, msg: Any, now: float | None = None, *, covariance: bool = True,
@@ -532,20 +558,19 @@ class Estimator:
         """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message (the live node's step): its
         outputs, or the rejecting :class:`TensionOutcome` (``no_equilibrium`` too). :attr:`last` is its
         outcome either way (formed when read)."""
-        now = self._now(now)
+        now = time.monotonic() if now is None else now
         t0 = time.perf_counter()
         prepared = self.prepare(msg, now)
         t1 = time.perf_counter()
         if isinstance(prepared, TensionOutcome):
             return prepared
-        batch = self.estimate([prepared], now, covariance=covariance, compliance=compliance)
-        if not batch.converged[0]:
+        _, results, shape, cov, comp, solve_time = self._estimate((prepared,), now, covariance, compliance)
+        if shape is None:                                  # (no equilibrium, or the solver failed)
             out = self.last
             assert out is not None
             return out
-        return RowEstimate(prepared.stamp, batch.theta, batch.backbone, batch.path_orientations,
-                           batch.tip_covariance, batch.compliance, t1 - t0, batch.solve_time,
-                           time.perf_counter() - t1 - batch.solve_time)
+        return RowEstimate(prepared.stamp, results.theta, shape[0], shape[1], cov, comp, t1 - t0, solve_time,
+                           time.perf_counter() - t1 - solve_time)
 
     def warm_up(self) -> TensionOutcome:
         """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.

@@ -21,7 +21,7 @@ from ..model.params import RobotParams
 from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
 from .joint_friction import history_step, incremental_step
-from .newton import is_unstable, solve_newton, solve_newton_batch
+from .newton import NewtonBatch, is_unstable, solve_newton, solve_newton_batch
 from .options import DEFAULT_OPTIONS, DEFAULT_SOLVER, SOLVERS, SolverOptions, SolveStatus
 from .result import BatchSolveResult, SolveResult
 
@@ -37,10 +37,12 @@ __all__ = [
     "solve",
     "solve_batch",
     "solve_sequence",
+    "SequenceSolver",
     "HistoryState",
     "solve_gauss_seidel",
     "solve_newton",
     "solve_newton_batch",
+    "NewtonBatch",
     "is_unstable",
     "incremental_step",
     "history_step",
@@ -155,27 +157,52 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
     sample whose ``resets`` entry is True (time went back) and a sample after one without a state start at rest
     again.
     """
-    tau_c = params.joint_friction
-    if tau_c <= 0.0:
-        return solve_batch(params, tensions, gravity, options, theta0=theta0, tip_force=tip_force), None
-    T = np.atleast_2d(np.asarray(tensions, dtype=float))
-    g = np.atleast_2d(np.asarray(gravity, dtype=float))
-    n = T.shape[0]
-    F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
-    prev = None if state is None else state.theta
-    before = None if state is None else state.before      # the state the current instant was reached from
-    results = []
-    for i in range(n):
-        load = Load(T[i], g[i], params.mu, None if F is None else F[i])
-        if resets is not None and resets[i]:
-            prev = before = None
-        repeat = repeats is not None and bool(repeats[i]) and (i > 0 or state is not None)
-        if repeat:                                 # the same instant as the sample before: from where it started
-            res = history_step(params, load, before, tau_c, options)
+    return SequenceSolver(params, options)(tensions, gravity, tip_force=tip_force, theta0=theta0, state=state,
+                                           resets=resets, repeats=repeats)
+
+
+class SequenceSolver:
+    """:func:`solve_sequence` for one robot and options, resolved once (Newton's batch and its slice size): what
+    a caller solving sample after sample holds (the estimator: the node's every message, the replay's every
+    chunk). Called with the rows and the keyword arguments of :func:`solve_sequence`."""
+
+    __slots__ = ("params", "options", "_newton", "_rows")
+
+    def __init__(self, params: RobotParams, options: SolverOptions = DEFAULT_OPTIONS) -> None:
+        self.params, self.options = params, options
+        # Newton's batch without joint friction and without per-row inputs: one slice of solve_batch, at once
+        self._newton = NewtonBatch(params, options) if options.solver == "newton" and params.joint_friction <= 0.0 \
+            else None
+        self._rows = batch_rows(params.n_joints)
+
+    def __call__(self, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *, tip_force: npt.ArrayLike | None = None,
+                 theta0: npt.ArrayLike | None = None, state: HistoryState | None = None,
+                 resets: Sequence[bool] | None = None, repeats: Sequence[bool] | None = None
+                 ) -> tuple[BatchSolveResult, HistoryState | None]:
+        params, options = self.params, self.options
+        if self._newton is not None and tip_force is None and theta0 is None and len(tensions) <= self._rows:
+            return self._newton(tensions, gravity), None            # (what solve_batch does with one slice)
+        tau_c = params.joint_friction
+        if tau_c <= 0.0:
+            return solve_batch(params, tensions, gravity, options, theta0=theta0, tip_force=tip_force), None
+        T = np.atleast_2d(np.asarray(tensions, dtype=float))
+        g = np.atleast_2d(np.asarray(gravity, dtype=float))
+        n = T.shape[0]
+        F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
+        prev = None if state is None else state.theta
+        before = None if state is None else state.before      # the state the current instant was reached from
+        results = []
+        for i in range(n):
+            load = Load(T[i], g[i], params.mu, None if F is None else F[i])
+            if resets is not None and resets[i]:
+                prev = before = None
+            repeat = repeats is not None and bool(repeats[i]) and (i > 0 or state is not None)
+            if repeat:                             # the same instant as the sample before: from where it started
+                res = history_step(params, load, before, tau_c, options)
+                results.append(res)
+                continue
+            before = prev
+            res = history_step(params, load, prev, tau_c, options)
             results.append(res)
-            continue
-        before = prev
-        res = history_step(params, load, prev, tau_c, options)
-        results.append(res)
-        prev = res.theta.copy() if res.converged else None
-    return BatchSolveResult.of_many(results, options.solver), HistoryState(prev, before)
+            prev = res.theta.copy() if res.converged else None
+        return BatchSolveResult.of_many(results, options.solver), HistoryState(prev, before)

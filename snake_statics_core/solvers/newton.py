@@ -51,7 +51,7 @@ from .options import DEFAULT_OPTIONS, SolverOptions
 from .result import BatchSolveResult, LazyMessages, SolveResult
 from ..records import make_record
 
-__all__ = ["solve_newton", "solve_newton_batch", "is_unstable", "final_step", "LIMIT"]
+__all__ = ["solve_newton", "solve_newton_batch", "NewtonBatch", "is_unstable", "final_step", "LIMIT"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -164,28 +164,55 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
         With the engine's blocks of every row (the terms, H and, where converged, the backbone's poses at the
         answer).
     """
-    nj, nc = params.n_joints, params.n_cables
-    T = _rows(tensions, nc)
-    n = T.shape[0]
-    g = _rows(gravity, 3, n)
-    F, M = _tip_rows(params, tip_force, tip_moment, n)
-    mu = params.mu if friction is None else float(friction)
-    cold = theta0 is None
-    theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
-    outcomes = np.empty(n, dtype=native.OUTCOME)
-    blocks = native.new_blocks(n, nj)
-    native.solve(params.engine, _settings(options), T, g, F, M, mu, theta, outcomes, blocks, cold)
-    converged = outcomes["converged"]
-    a, b = _TIP_SPAN[nj]
-    if n == 1 and converged[0] or n > 1 and converged.all():
-        tips = blocks[:, a:b]                                   # the tips the engine left, views of the blocks
-    else:
-        tips = np.full((n, 3), math.nan)
-        tips[converged] = blocks[converged, a:b]
-    return make_record(BatchSolveResult, {
-        "theta": theta, "converged": converged, "iterations": outcomes["iterations"], "residual": outcomes["residual"],
-        "messages": _Messages(outcomes, options.xtol, options.iterations), "solver": "newton", "unstable": outcomes["unstable"],
-        "tips": tips, "blocks": blocks, "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
+    return NewtonBatch(params, options, friction)(tensions, gravity, theta0, tip_force, tip_moment)
+
+
+class NewtonBatch:
+    """:func:`solve_newton_batch` for one robot, options and friction, resolved once (the engine's settings, mu,
+    whether the robot has a tip load of its own): what a caller solving batch after batch of one robot holds
+    (the estimator, through :class:`~snake_statics_core.solvers.SequenceSolver`). Called with the rows and the
+    keyword arguments of :func:`solve_newton_batch`."""
+
+    __slots__ = ("params", "options", "_settings", "_mu", "_own_tip_load")
+
+    def __init__(self, params: RobotParams, options: SolverOptions = DEFAULT_OPTIONS,
+                 friction: float | None = None) -> None:
+        self.params, self.options = params, options
+        self._settings = _settings(options)
+        self._mu = params.mu if friction is None else float(friction)
+        self._own_tip_load = params.tip_force_given or params.tip_moment_given
+
+    def __call__(self, tensions: npt.ArrayLike, gravity: npt.ArrayLike, theta0: npt.ArrayLike | None = None,
+                 tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None
+                 ) -> BatchSolveResult:
+        params, options, mu = self.params, self.options, self._mu
+        nj, nc = params.n_joints, params.n_cables
+        T = _rows(tensions, nc)
+        n = T.shape[0]
+        g = _rows(gravity, 3, n)
+        F, M = _tip_rows(params, tip_force, tip_moment, n) if self._own_tip_load or tip_force is not None or \
+            tip_moment is not None else _NO_TIP_LOAD
+        cold = theta0 is None
+        theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
+        outcomes = np.empty(n, dtype=native.OUTCOME)
+        blocks = native.new_blocks(n, nj)
+        native.solve(params.engine, self._settings, T, g, F, M, mu, theta, outcomes, blocks, cold)
+        converged = outcomes["converged"]
+        a, b = _TIP_SPAN[nj]
+        if n == 1 and converged[0] or n > 1 and converged.all():
+            tips = blocks[:, a:b]                               # the tips the engine left, views of the blocks
+        else:
+            tips = np.full((n, 3), math.nan)
+            tips[converged] = blocks[converged, a:b]
+        return make_record(BatchSolveResult, {
+            "theta": theta, "converged": converged, "iterations": outcomes["iterations"],
+            "residual": outcomes["residual"], "messages": _Messages(outcomes, options.xtol, options.iterations),
+            "solver": "newton", "unstable": outcomes["unstable"], "tips": tips, "blocks": blocks,
+            "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
+
+
+#: no tip force and no tip moment (the engine's None, None)
+_NO_TIP_LOAD = (None, None)
 
 
 #: float64 (numpy's own descriptor: an array made as float64 holds this object)
