@@ -6,8 +6,8 @@
 Starts ``snake_statics_node`` (12-link robot) as its own process on a private
 domain id, publishes cable tensions at the given rate with the send time in
 the header stamp, and records every tip pose that comes back. Prints:
-messages sent, estimated, dropped (latest-wins skips plus transport
-losses), end-to-end latency (stamp -> tip pose received) median / p99 /
+messages sent, estimated, dropped (transport losses; the node
+estimates every message it takes, those queued behind another with it), end-to-end latency (stamp -> tip pose received) median / p99 /
 max, the node's resident memory at start and end, the CPU time of the node
 and of this driver while it sends, and the node's own per-stage means from
 /diagnostics (the median over its 1 s periods). The driver sleeps to each
@@ -240,7 +240,8 @@ def _soak(args: argparse.Namespace) -> int:
           f"into {target} (separate process, {args.executor} executor); subscribed: "
           f"{'every output' if args.all_outputs else 'tip_pose and /diagnostics'}")
     print(f"  estimated {fig['estimated']}, dropped {fig['dropped']} "
-          f"(node: received {last.get('received', '?')}, skipped {last.get('skipped', '?')} latest-wins)")
+          f"(node: received {last.get('received', '?')}, queued {last.get('queued', '?')} behind another and "
+          f"estimated with it)")
     if lat.size:
         print(f"  latency stamp -> tip_pose: median {fig['latency_median_ms']:.2f} ms, p99 {fig['latency_p99_ms']:.2f} ms, "
               f"max {fig['latency_max_ms']:.2f} ms")

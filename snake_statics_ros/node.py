@@ -5,9 +5,10 @@ per-message pipeline is :class:`snake_statics_core.app.estimator.Estimator`, the
 one the offline replay runs; the node only moves messages in and out of it
 and publishes what it returns (:mod:`snake_statics_core.io.messages`, and
 the replay's CDR bytes for joint_states, tip_pose and backbone). Tension
-messages are taken latest-wins: a burst never builds a backlog, the skipped
-count is reported in the diagnostics (the waiting ones are looked for only where
-some can be waiting: :data:`BACKLOG_GAP`).
+messages that queued up while one was solved are estimated together as one batch
+(the replay's chunk path), each answered: a burst never builds a backlog, and the
+diagnostics count them as ``queued`` (they are looked for only where some can be
+waiting: :data:`BACKLOG_GAP`).
 
 Parameters (SI): the robot's geometry and masses (read-only, from the same
 parameter file as the command line) and the run-time settings of
@@ -83,11 +84,12 @@ EXECUTORS = ("events", "single_threaded")
 #: [s] each reason of a rejection is logged at most once in this long (the counters count every one)
 REJECTION_PERIOD = 2.0
 #: [s] a tension message (or target) handed over within this of the previous one's end may have others queued
-#: behind it (they arrived while that one was solved): every one waiting is then taken and the newest wins. One
-#: handed over after the node idled longer is solved at once: looking for waiting messages costs an rmw take
-#: (measured 40 us of a 430 us message on a slow phase of a 2-core machine), and only a burst can be waiting
-#: then, whose next message comes straight after (within this) and takes the rest. So the newest is answered at
-#: most two solves after it arrived. The executor hands over queued messages back to back (microseconds apart).
+#: behind it (they arrived while that one was solved): every one waiting is then taken (tensions: estimated with
+#: it as one batch; targets: the newest wins). One handed over after the node idled longer is solved at once:
+#: looking for waiting messages costs an rmw take (measured 40 us of a 430 us message on a slow phase of a
+#: 2-core machine), and only a burst can be waiting then, whose next message comes straight after (within this)
+#: and takes the rest. So the newest is answered at most two solves (a single and a batch) after it arrived. The
+#: executor hands over queued messages back to back (microseconds apart).
 BACKLOG_GAP = 0.25e-3
 #: the parameters rclpy declares on every node itself (known to the node beside its own)
 _RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
@@ -101,7 +103,7 @@ INPUTS = ("cable_tensions", "base_orientation", "measured_tip_pose", "measured_j
 OUTPUTS = ("joint_states", "tip_pose", "backbone", "tip_pose_with_covariance", "markers", "/diagnostics",
            "tip_compliance", "estimated_tip_wrench", "tip_wrench_covariance", "tension_command", "tip_pose_command")
 _STAGES = ("take", "validate_pair", "solve", "covariance_estimate", "encode", "publish")
-_COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "skipped",
+_COUNTS = ("received", "tensions", "orientations", "measurements", "estimated", "wrenches", "time_jumps", "queued",
            "orientation_held")
 
 
@@ -253,7 +255,7 @@ class _EstimatorNode:
                          "markers": self._pub_markers}
         self._wanted: frozenset[str] = frozenset()
         self._subscribers_checked = -math.inf
-        self._pending: bytes | JointState | None = None
+        self._waiting: list[bytes | JointState] = []  # tension messages taken, not yet estimated (oldest first)
         self._tensions_done = -math.inf                # perf_counter time the last tension callback ended
         self._target_done = -math.inf                  # and the last target callback
         self._encoder: OutputEncoder | None = None
@@ -444,12 +446,12 @@ class _EstimatorNode:
     @property
     def idle(self) -> bool:
         """No tension message is waiting to be processed."""
-        return self._pending is None
+        return not self._waiting
 
     @property
     def counters(self) -> dict[str, int]:
         """Totals by key: received (tension messages taken), tensions (processed), orientations,
-        measurements, estimated, wrenches, time_jumps, skipped (latest-wins)."""
+        measurements, estimated, wrenches, time_jumps, queued (taken behind another and estimated with it)."""
         return {k: self.estimator.counts.totals.get(k, 0) for k in _COUNTS}
 
     @property
@@ -490,27 +492,29 @@ class _EstimatorNode:
 
     def _on_tensions(self, msg: bytes | JointState) -> None:
         """The subscription's callback: take whatever else is waiting (where some can be: BACKLOG_GAP), then
-        estimate the newest and publish its outputs."""
+        estimate them all as one batch and publish each one's outputs, in order."""
         if not self._active:
             return
         t0 = time.perf_counter()
         self._take(msg)
         if t0 - self._tensions_done < BACKLOG_GAP:      # others may be waiting behind this one
             self._drain_tensions()
-        msg, self._pending = self._pending, None
+        msgs, self._waiting = self._waiting, []
         t1 = time.perf_counter()
         now = self._last_arrival                       # (the steady time the newest was taken)
         wanted = self._wanted if now - self._subscribers_checked < SUBSCRIBERS_PERIOD else self._subscribed(now)
-        # the raw subscription's CDR bytes (a test may hand a message): read, checked and estimated in one call
-        row = self.estimator.estimate_message(msg, now, covariance="tip_pose_with_covariance" in wanted,
-                                              compliance="tip_compliance" in wanted and self._compliance_due(now))
-        if isinstance(row, TensionOutcome):
-            if row.rejection in (Rejection.NO_EQUILIBRIUM, Rejection.SOLVER_FAILED):
-                self._say(row.rejection, row.message, error=True)
+        # the raw subscription's CDR bytes (a test may hand messages): read, checked and estimated in one call
+        rows = self.estimator.estimate_messages(msgs, now, covariance="tip_pose_with_covariance" in wanted,
+                                                compliance="tip_compliance" in wanted and self._compliance_due(now))
+        take = (t1 - t0) / len(msgs)
+        for row in rows:
+            if isinstance(row, TensionOutcome):
+                if row.rejection in (Rejection.NO_EQUILIBRIUM, Rejection.SOLVER_FAILED):
+                    self._say(row.rejection, row.message, error=True)
+                else:
+                    self._warn(row.rejection, row.message)
             else:
-                self._warn(row.rejection, row.message)
-        else:
-            self._publish(row, wanted, t1 - t0)
+                self._publish(row, wanted, take, row is rows[-1])
         self._tensions_done = time.perf_counter()
 
     def _take(self, msg: bytes | JointState) -> None:
@@ -518,17 +522,17 @@ class _EstimatorNode:
         self._last_arrival = now = time.monotonic()    # (the steady clock: see _now)
         counts = self.estimator.counts
         counts.add("received", now)
-        if self._pending is not None:
-            counts.add("skipped", now)
-        self._pending = msg
+        if self._waiting:
+            counts.add("queued", now)
+        self._waiting.append(msg)
 
     def _drain_tensions(self) -> None:
-        """Take every tension message already waiting, so the newest one wins.
+        """Take every tension message already waiting, to be estimated with the one handed over.
 
         The executor hands over one message per wait; messages that queued up
         while the last one was solved are taken here (the take the executor
         itself uses: ``Subscription.handle.take_message``, not public API;
-        tests/test_node.py fails if it changes) and counted as skipped, so
+        tests/test_node.py fails if it changes) and counted as queued, so
         latency stays at most two solves deep (see BACKLOG_GAP).
         """
         sub = self._tension_sub
@@ -566,12 +570,13 @@ class _EstimatorNode:
         assert last is not None and last.estimate is not None
         return last.estimate
 
-    def _publish(self, row: RowEstimate, wanted: frozenset[str], take_time: float) -> None:
+    def _publish(self, row: RowEstimate, wanted: frozenset[str], take_time: float, newest: bool = True) -> None:
         """Publish the estimate of one tension message to the ``wanted`` outputs; ``take_time`` [s] and the row's
         times are its take, validate_pair, solve and covariance_estimate stages (the diagnostics' per-stage
-        means, with encode and publish: _STAGES)."""
+        means, with encode and publish: _STAGES). The markers and tip_compliance are of the ``newest`` of a
+        batch."""
         cfg = self.config
-        encoder = self._encoder_for(self._last_estimate)
+        encoder = self._encoder_for(row.estimate)
         t0 = time.perf_counter()
         data = encoder.encode_one(row.stamp, row.theta, row.backbone, row.path_orientations, row.tip_covariance,
                                   keys=wanted)
@@ -588,6 +593,8 @@ class _EstimatorNode:
         totals[4] += t1 - t0
         totals[5] += t2 - t1
         self._stages = (totals, count + 1)
+        if not newest:
+            return
         if cfg.publish_markers and "markers" in wanted:
             now = time.monotonic()
             if cfg.marker_rate == 0.0 or now - self._last_markers >= 1.0 / cfg.marker_rate:
@@ -622,7 +629,7 @@ class _EstimatorNode:
         self._target_done = time.perf_counter()
 
     def _command_for(self, msg: PointStamped) -> None:
-        sub = self._target_sub                  # latest-wins, as for the tensions: the newest target waiting is solved
+        sub = self._target_sub                  # latest-wins: of the targets waiting, the newest is solved
         if time.perf_counter() - self._target_done < BACKLOG_GAP:     # (where some can be waiting: BACKLOG_GAP)
             with sub.handle:                    # (the executor's own take; see _drain_tensions)
                 while (info := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
@@ -650,7 +657,7 @@ class _EstimatorNode:
         ``base_orientation`` parameter until the next IMU message, the history cleared; counters are kept."""
         self.estimator.reset()
         self.commander.reset()
-        self._pending = None
+        self._waiting = []
         q = ", ".join(f"{v:g}" for v in self.config.base_orientation)
         response.success = True
         response.message = (f"reset: base_orientation ({q}) until the next base_orientation message; the history "
@@ -898,7 +905,7 @@ class ManagedSnakeStaticsNode(_EstimatorNode, LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = False
-        self._pending = None
+        self._waiting = []
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:

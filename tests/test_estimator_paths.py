@@ -217,3 +217,52 @@ def test_a_held_orientation_is_published_less_sure_the_older_it_is():
         tips[rate] = widths
         assert widths[1] > widths[0]
     assert tips[0.5][0] > tips[0.0][0]
+
+
+@pytest.mark.parametrize(("robot", "setting", "seed", "n"), CASES)
+def test_messages_queued_together_give_what_each_gives_alone(robot, setting, seed, n):
+    """The node estimates the tension messages that queued behind one as one batch (``estimate_messages``):
+    every message's outcome (rejection, no equilibrium or its outputs), every counter, the history and the last
+    outcome are those of the messages estimated one at a time, bit for bit."""
+    params, settings = ROBOTS[robot], SETTINGS[setting]
+    rng = np.random.default_rng(100 + seed)
+    alone, together = Estimator(params, settings), Estimator(params, settings)
+    events = _events(rng, n)
+    group: list[object] = []
+    flags = (True, False)
+
+    def flush() -> None:
+        if not group:
+            return
+        covariance, compliance = flags
+        now = 0.001 * len(group)
+        got = together.estimate_messages(group, now, covariance=covariance, compliance=compliance)
+        assert len(got) == len(group)
+        for msg, b in zip(group, got):
+            a = alone.estimate_message(msg, now, covariance=covariance, compliance=compliance)
+            assert isinstance(a, TensionOutcome) == isinstance(b, TensionOutcome)
+            if isinstance(a, TensionOutcome):
+                assert (a.stamp, a.rejection, a.message) == (b.stamp, b.rejection, b.message)
+                continue
+            assert a.stamp == b.stamp
+            for name in ("theta", "backbone", "path_orientations", "tip_covariance", "compliance"):
+                _same(getattr(a, name), getattr(b, name))
+        _same_outcome(alone.last, together.last)
+        assert alone.counts.totals == together.counts.totals
+        assert alone.rejections.totals == together.rejections.totals
+        assert list(alone._history.stamps()) == list(together._history.stamps())
+        group.clear()
+
+    for kind, msg, covariance, compliance in events:
+        if kind == "orientation":
+            flush()
+            now = 0.0
+            assert (alone.orientation_message(msg, now) is None) == (together.orientation_message(msg, now) is None)
+            continue
+        if (covariance, compliance) != flags:
+            flush()
+            flags = (covariance, compliance)
+        group.append(msg)
+        if rng.random() < 0.35:                            # groups of random sizes, as they queue
+            flush()
+    flush()

@@ -50,7 +50,7 @@ def _live(recording, extra=()):
         player.run(wait=lambda dt: None, after=after)
         n_estimated = h.node.counters["estimated"]
         assert h.spin_until(lambda: min(len(tips), len(joints), len(covs)) >= n_estimated, 10.0)
-        assert h.node.counters["skipped"] == 0
+        assert h.node.counters["tensions"] == h.node.counters["received"]      # every one taken was estimated
         assert h.node.get_clock().now().nanoseconds > 0                  # sim time came from /clock
         counters, rejected = h.node.counters, {r.value: n for r, n in h.node.rejected.items()}
     finally:

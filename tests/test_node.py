@@ -306,9 +306,9 @@ def test_burst_never_builds_a_backlog(harness):
     h.spin_for(1.0)
     c = h.node.counters
     assert 0 < c["received"] <= 300
-    assert c["tensions"] + c["skipped"] == c["received"]
+    assert c["tensions"] == c["received"] and c["queued"] <= c["received"]     # the queued ones estimated too
     assert c["estimated"] == c["tensions"]
-    # the latest always wins: the last published estimate is of the last message
+    # the newest is published last: the last published estimate is of the last message
     assert h.outputs["tip_pose"][-1].header.stamp.sec == 20 + 299
 
 
@@ -346,7 +346,7 @@ def test_diagnostics_are_published(harness):
     assert _send(h, tensions_msg(T1)) == 1
     assert h.spin_until(lambda: any(d.status and d.status[0].level == DiagnosticStatus.OK for d in h.diag), 3.0)
     values = {kv.key: kv.value for kv in h.diag[-1].status[0].values}
-    for key in ("converged", "iterations", "residual", "solve_time", "input_age", "skipped", "rejected (10 s)",
+    for key in ("converged", "iterations", "residual", "solve_time", "input_age", "queued", "rejected (10 s)",
                 "rejected orientation_stale", "estimated per s (10 s)"):
         assert key in values
 
@@ -382,7 +382,7 @@ def test_every_declared_parameter_has_a_value(harness):
 
 
 def test_the_rclpy_internals_the_node_relies_on_are_still_there(harness):
-    """Latest-wins takes waiting messages with Subscription.handle.take_message (the executor's own call),
+    """The drain takes waiting messages with Subscription.handle.take_message (the executor's own call),
     and unknown overrides are read from Node._parameter_overrides: neither is public API."""
     node = harness.node
     assert isinstance(getattr(node, "_parameter_overrides"), dict) and "n_links" in node._parameter_overrides
@@ -393,35 +393,45 @@ def test_the_rclpy_internals_the_node_relies_on_are_still_there(harness):
     import struct
 
     def pending_sec():                                    # the subscription is raw: CDR bytes wait (the stamp: after
-        return None if node._pending is None else struct.unpack_from("<i", node._pending, 4)[0]   # the header)
+        return None if not node._waiting else struct.unpack_from("<i", node._waiting[-1], 4)[0]   # the header)
 
     while pending_sec() != 34 and time.monotonic() < deadline:
         node._drain_tensions()
         time.sleep(0.01)
-    assert pending_sec() == 34                                                     # the newest won
-    assert node.counters["received"] == 5 and node.counters["skipped"] == 4
+    assert pending_sec() == 34                                                     # the newest is last
+    assert node.counters["received"] == 5 and node.counters["queued"] == 4 and len(node._waiting) == 5
     with node._tension_sub.handle:
         assert node._tension_sub.handle.take_message(node._tension_sub.msg_type, node._tension_sub.raw) is None
 
 
 def test_waiting_tensions_are_looked_for_only_where_some_can_wait(harness, monkeypatch):
     """After the node idled (longer than BACKLOG_GAP since its last callback ended) a tension message is solved
-    without a take for waiting ones; handed over right after a callback, it takes every one waiting and the
-    newest wins (latest-wins), the others counted as skipped."""
+    without a take for waiting ones; handed over right after a callback, it takes every one waiting and they are
+    estimated together, each published, in order (counted as queued)."""
     from rclpy.serialization import serialize_message
     from snake_statics_ros import node as node_module
-    node = harness.node
-    sub = WaitingSubscription(node._tension_sub, [serialize_message(tensions_msg(T1, sec=61, nanosec=0)),
+    h = harness
+    node = h.node
+    other = [1.2, 0.98, 0.98, 1.5]
+    sub = WaitingSubscription(node._tension_sub, [serialize_message(tensions_msg(other, sec=61, nanosec=0)),
                                                   serialize_message(tensions_msg(T1, sec=62, nanosec=0))])
     monkeypatch.setattr(node, "_tension_sub", sub)
-    skipped = node.counters["skipped"]
+    queued, estimated = node.counters["queued"], node.counters["estimated"]
     node._tensions_done = time.perf_counter() - 1.0                  # idle for a second
     node._on_tensions(serialize_message(tensions_msg(T1, sec=60, nanosec=0)))
     assert sub.takes == 0 and node.estimator.last.stamp == 60 * 10**9
     monkeypatch.setattr(node_module, "BACKLOG_GAP", math.inf)        # (as if handed over straight after)
     node._on_tensions(serialize_message(tensions_msg(T1, sec=60, nanosec=7)))
     assert sub.takes == 3 and node.estimator.last.stamp == 62 * 10**9
-    assert node.counters["skipped"] == skipped + 2
+    assert node.counters["queued"] == queued + 2 and node.counters["estimated"] == estimated + 4
+    stamps = [(60, 0), (60, 7), (61, 0), (62, 0)]
+    assert h.spin_until(lambda: [(m.header.stamp.sec, m.header.stamp.nanosec)
+                                 for m in h.outputs["tip_pose"]][-4:] == stamps)
+    params = load_robot_params(ROBOT)
+    for msg, tensions in zip(h.outputs["tip_pose"][-4:], (T1, T1, other, T1)):   # each its own equilibrium
+        want = tip_pose(params, solve(params, make_load(params, tensions)).theta)[0]
+        p = msg.pose.position
+        np.testing.assert_allclose([p.x, p.y, p.z], want, rtol=0, atol=1e-12)
 
 
 def test_missing_robot_parameters_are_a_clear_error():

@@ -116,6 +116,13 @@ class RowEstimate(NamedTuple):
     solve_time: float
     rest_time: float
 
+    def estimate(self) -> Estimate:
+        """This row as an :class:`Estimate` (what its output messages carry)."""
+        return Estimate(stamp_ns=self.stamp, joint_names=_joint_names(self.theta.shape[1]), theta=self.theta[0],
+                        backbone=self.backbone[0], path_orientations=self.path_orientations[0],
+                        tip_covariance=None if self.tip_covariance is None else self.tip_covariance[0],
+                        compliance=None if self.compliance is None else self.compliance[0])
+
 
 @functools.lru_cache(maxsize=16)
 def _joint_names(n_joints: int) -> tuple[str, ...]:

@@ -190,6 +190,17 @@ def _estimated(prepared: Prepared, results: BatchSolveResult, i: int, estimates:
                           solve_time)
 
 
+def _unsolved(prepared: Prepared, results: BatchSolveResult, i: int, solve_time: float) -> TensionOutcome:
+    """The outcome of row ``i`` of a batch that did not converge: no equilibrium, or the solver failed."""
+    if results.status[i] == SolveStatus.FAILED:
+        return TensionOutcome(prepared.stamp, Rejection.SOLVER_FAILED, f"the solver failed on tensions "
+                              f"{prepared.tensions.tolist()} N: {results.messages[i]}", prepared, results.sample(i),
+                              solve_time=solve_time)
+    return TensionOutcome(prepared.stamp, Rejection.NO_EQUILIBRIUM, f"no equilibrium for tensions "
+                          f"{prepared.tensions.tolist()} N: {results.messages[i]}", prepared, results.sample(i),
+                          solve_time=solve_time)
+
+
 #: What :meth:`Estimator._estimate` solved: (stamps [ns], the solver's results, the converged rows' (backbone,
 #: orientations) or None, their tip covariance or None, compliance or None, solve time [s])
 _Solved = tuple[Sequence[int], BatchSolveResult, "tuple[FloatArray, FloatArray] | None", "FloatArray | None",
@@ -527,16 +538,8 @@ class Estimator:
         last = n - 1
         if converged[last]:
             self._last_estimated = (prepared[last], results, last, None, solved, solve_time)
-        elif results.status[last] == SolveStatus.FAILED:
-            self.last = TensionOutcome(prepared[last].stamp, Rejection.SOLVER_FAILED,
-                                       f"the solver failed on tensions {prepared[last].tensions.tolist()} N: "
-                                       f"{results.messages[last]}", prepared[last], results.sample(last),
-                                       solve_time=solve_time)
         else:
-            self.last = TensionOutcome(prepared[last].stamp, Rejection.NO_EQUILIBRIUM,
-                                       f"no equilibrium for tensions {prepared[last].tensions.tolist()} N: "
-                                       f"{results.messages[last]}", prepared[last], results.sample(last),
-                                       solve_time=solve_time)
+            self.last = _unsolved(prepared[last], results, last, solve_time)
         return solved
 
     def _solve(self, prepared: Sequence[Prepared]) -> BatchSolveResult:
@@ -555,22 +558,52 @@ class Estimator:
 
     def estimate_message(self, msg: Any, now: float | None = None, *, covariance: bool = True,
                          compliance: bool = False) -> RowEstimate | TensionOutcome:
-        """:meth:`prepare` and :meth:`estimate` one ``cable_tensions`` message (the live node's step): its
-        outputs, or the rejecting :class:`TensionOutcome` (``no_equilibrium`` too). :attr:`last` is its
-        outcome either way (formed when read)."""
+        """:meth:`estimate_messages` of one ``cable_tensions`` message: its outputs, or the rejecting
+        :class:`TensionOutcome` (``no_equilibrium`` too)."""
+        return self.estimate_messages((msg,), now, covariance=covariance, compliance=compliance)[0]
+
+    def estimate_messages(self, msgs: Sequence[Any], now: float | None = None, *, covariance: bool = True,
+                          compliance: bool = False) -> list[RowEstimate | TensionOutcome]:
+        """:meth:`prepare` ``cable_tensions`` messages, in order, and :meth:`estimate` those that passed as one
+        batch (the live node's step: the message handed over, with those that queued behind it): each message's
+        outputs, or its rejecting :class:`TensionOutcome` (``no_equilibrium`` too). :attr:`last` is the last
+        message's outcome either way (formed when read). The rows' times are the batch's shared among them."""
         now = time.monotonic() if now is None else now
         t0 = time.perf_counter()
-        prepared = self.prepare(msg, now)
+        if len(msgs) == 1:                                 # (the node's usual message: no lists to sort)
+            one = self.prepare(msgs[0], now)
+            if isinstance(one, TensionOutcome):
+                return [one]
+            outs: list[Any] = [one]
+            prepared: list[Prepared] | tuple[Prepared] = (one,)
+        else:
+            outs = [self.prepare(m, now) for m in msgs]
+            prepared = [p for p in outs if not isinstance(p, TensionOutcome)]
+            if not prepared:
+                return outs
         t1 = time.perf_counter()
-        if isinstance(prepared, TensionOutcome):
-            return prepared
-        _, results, shape, cov, comp, solve_time = self._estimate((prepared,), now, covariance, compliance)
-        if shape is None:                                  # (no equilibrium, or the solver failed)
-            out = self.last
-            assert out is not None
-            return out
-        return RowEstimate(prepared.stamp, results.theta, shape[0], shape[1], cov, comp, t1 - t0, solve_time,
-                           time.perf_counter() - t1 - solve_time)
+        _, results, shape, cov, comp, solve_time = self._estimate(prepared, now, covariance, compliance)
+        k = len(prepared)
+        prepare_time, share = (t1 - t0) / len(msgs), solve_time / k
+        rest = (time.perf_counter() - t1 - solve_time) / k
+        if len(outs) == 1:                                 # (one row: its arrays as they are)
+            outs[0] = self.last if shape is None else RowEstimate(
+                prepared[0].stamp, results.theta, shape[0], shape[1], cov, comp, prepare_time, share, rest)
+            return outs
+        at = {id(p): i for i, p in enumerate(outs)}        # where each solved message's outcome goes
+        converged, j = results.converged, 0                # j: the row's index among the converged (shape, ...)
+        for r, p in enumerate(prepared):
+            if not converged[r]:
+                outs[at[id(p)]] = _unsolved(p, results, r, solve_time)
+                continue
+            rows = slice(j, j + 1)
+            outs[at[id(p)]] = RowEstimate(p.stamp, results.theta[r:r + 1], shape[0][rows], shape[1][rows],
+                                          None if cov is None else cov[rows], None if comp is None else comp[rows],
+                                          prepare_time, share, rest)
+            j += 1
+        if isinstance(outs[-1], TensionOutcome) and outs[-1].prepared is None:
+            self.last = outs[-1]                           # (the last message was rejected before the solve)
+        return outs
 
     def warm_up(self) -> TensionOutcome:
         """Run the whole tension pipeline once on a throwaway twin (equal 1 N tensions) and return its outcome.
