@@ -5,7 +5,8 @@ Modules: ``options`` (:class:`SolverOptions`, the statuses), ``newton`` (the wra
 iteration), ``gauss_seidel`` (the paper's solver), ``joint_friction`` (the incremental step of a history with
 Coulomb friction in the joints), ``result`` (:class:`SolveResult`, :class:`BatchSolveResult`). This module
 dispatches by name: :func:`solve` (one sample), :func:`solve_batch` (rows), :func:`solve_sequence` (rows in
-their order: a history where the joints have friction). Every solver takes its settings as one
+their order: a history where the joints have friction; :class:`SequenceSolver` is it resolved once for one
+robot and options, what the estimator holds). Every solver takes its settings as one
 :class:`SolverOptions` and reports a :class:`SolveStatus`.
 """
 

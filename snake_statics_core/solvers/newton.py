@@ -28,8 +28,8 @@ the batch's time (benchmarks/solvers.py).
 
 The iteration is compiled (``native/newton.c``, ``solve_one``: its one
 implementation, for one sample and for every row of a batch alike); this
-module is its typed wrapper: it forms the whole tip loads, the settings and
-the start, and reads the outcome (statuses :class:`~snake_statics_core.native.SolveStatus`,
+module is its typed wrapper (:class:`NewtonBatch`, the settings resolved once
+for a robot): it forms the whole tip loads, the settings and the start, and reads the outcome (statuses :class:`~snake_statics_core.native.SolveStatus`,
 messages formed when read).
 """
 
