@@ -353,9 +353,14 @@ def test_ctrl_c_during_start_up_is_at_most_one_line(exe):
         proc = subprocess.Popen([str(Path(sys.executable).parent / exe), *args], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True,
                                 env=dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50)))
-        time.sleep(delay)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=30)
+        try:
+            time.sleep(delay)
+            proc.send_signal(signal.SIGINT)
+            _, err = proc.communicate(timeout=30)
+        finally:                   # (a failed wait leaves no node behind, answering a later test's domain)
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
         if proc.returncode == 1 and err.startswith("Fatal Python error: init_import_site"):
             continue        # the interpreter's own start-up (site and the environment's .pth files, the ROS wheels'
             #                 bootstrapper among them): on a busy machine 0.05 s lands there, before any of ours

@@ -303,14 +303,19 @@ def test_a_signal_during_replay_exits_128_plus_it_and_leaves_no_output(tmp_path,
     proc = subprocess.Popen([sys.executable, "-m", "snake_statics_core", "replay", str(tmp_path / "in"), "--config",
                              str(config("experiment_12link")), "--out", str(tmp_path / "out")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    partial = []
-    while proc.poll() is None and not partial:             # wait until the output is being written
-        partial = [p for p in tmp_path.iterdir() if p.name.startswith(".out.partial-")]
-        time.sleep(0.005)
-    assert partial, "the replay ended before its output was written"
-    signum = getattr(signal, name)
-    proc.send_signal(signum)
-    _, err = proc.communicate(timeout=120)
+    try:
+        partial = []
+        while proc.poll() is None and not partial:         # wait until the output is being written
+            partial = [p for p in tmp_path.iterdir() if p.name.startswith(".out.partial-")]
+            time.sleep(0.005)
+        assert partial, "the replay ended before its output was written"
+        signum = getattr(signal, name)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+    finally:                                               # (a failed test leaves no process behind)
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 128 + signum, err
     assert err.startswith("error: terminated") and err.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
