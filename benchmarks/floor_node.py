@@ -107,7 +107,6 @@ def _compiled_answer(config: str, payload: bytearray, pub) -> Callable[[bytes], 
     g = np.array([[0.0, 0.0, -params.gravity]])
     wire = tuple(f"cable_{k}".encode() for k in range(1, nc + 1))
     b1, p1 = block_spans(nj)["backbone"][1], block_spans(nj)["path"][1]
-    pose = struct.Struct("<iI7d")                 # the stamp, then position and orientation (PoseStamped's layout)
     frame_end = 8 + 4 + len("base_link") + 1      # (the body's offsets: after the 4-byte encapsulation)
     at_pose = 4 + frame_end + (-frame_end % 8)    # the doubles start 8-aligned after the frame id
     assert len(payload) == at_pose + 56

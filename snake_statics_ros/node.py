@@ -541,9 +541,10 @@ class _EstimatorNode:
                 self._take(info[0])
 
     def _compliance_due(self, now: float) -> bool:
-        """Whether the next estimate's tip_compliance is published (a subscriber, and the rate allows it)."""
+        """Whether compliance_rate lets the next estimate's tip_compliance be published (for a subscriber: the
+        caller asks where tip_compliance has one)."""
         rate = self.config.compliance_rate
-        return "tip_compliance" in self._wanted and (rate == 0.0 or now - self._last_compliance >= 1.0 / rate)
+        return rate == 0.0 or now - self._last_compliance >= 1.0 / rate
 
     def _subscribed(self, now: float | None = None) -> frozenset[str]:
         """The outputs somebody subscribes to (the per-estimate ones, tip_compliance and markers), looked up at

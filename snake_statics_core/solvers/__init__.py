@@ -89,6 +89,24 @@ def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
     return value if value is None or np.ndim(value) < 2 else np.asarray(value)[rows]
 
 
+def _newton_rows(newton: NewtonBatch, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
+                 theta0: npt.ArrayLike | None, tip_force: npt.ArrayLike | None,
+                 tip_moment: npt.ArrayLike | None) -> BatchSolveResult:
+    """Rows solved by ``newton``: in slices of :func:`batch_rows` where there are more (the temporaries stay in
+    cache), else in one call."""
+    T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 else \
+        np.atleast_2d(np.asarray(tensions, dtype=float))
+    n = T.shape[0]
+    if n > 1 and n > (size := batch_rows(newton.params.n_joints)):
+        g = np.atleast_2d(np.asarray(gravity, dtype=float))
+        parts = []
+        for a in range(0, n, size):
+            rows = slice(a, a + size)
+            parts.append(newton(T[rows], g[rows], _rows(theta0, rows), _rows(tip_force, rows), _rows(tip_moment, rows)))
+        return BatchSolveResult.concatenate(parts)
+    return newton(tensions, gravity, theta0, tip_force, tip_moment)
+
+
 def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
                 options: SolverOptions = DEFAULT_OPTIONS, *, theta0: npt.ArrayLike | None = None,
                 friction: float | None = None, tip_force: npt.ArrayLike | None = None,
@@ -102,20 +120,7 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     loads in base_link on top of the robot's constant ones (None = none).
     """
     if options.solver == "newton":
-        T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 else \
-            np.atleast_2d(np.asarray(tensions, dtype=float))
-        n = T.shape[0]
-        if n > 1 and n > (size := batch_rows(params.n_joints)):    # in slices: the temporaries stay in cache
-            g = np.atleast_2d(np.asarray(gravity, dtype=float))
-            parts = []
-            for a in range(0, T.shape[0], size):
-                rows = slice(a, a + size)
-                parts.append(solve_newton_batch(params, T[rows], g[rows], options, theta0=_rows(theta0, rows),
-                                                friction=friction, tip_force=_rows(tip_force, rows),
-                                                tip_moment=_rows(tip_moment, rows)))
-            return BatchSolveResult.concatenate(parts)
-        return solve_newton_batch(params, tensions, gravity, options, theta0=theta0, friction=friction,
-                                  tip_force=tip_force, tip_moment=tip_moment)
+        return _newton_rows(NewtonBatch(params, options, friction), tensions, gravity, theta0, tip_force, tip_moment)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
@@ -163,26 +168,25 @@ def solve_sequence(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Ar
 
 
 class SequenceSolver:
-    """:func:`solve_sequence` for one robot and options, resolved once (Newton's batch and its slice size): what
-    a caller solving sample after sample holds (the estimator: the node's every message, the replay's every
-    chunk). Called with the rows and the keyword arguments of :func:`solve_sequence`."""
+    """:func:`solve_sequence` for one robot and options, resolved once (Newton's batch): what a caller solving
+    sample after sample holds (the estimator: the node's every message, the replay's every chunk). Called with
+    the rows and the keyword arguments of :func:`solve_sequence`."""
 
-    __slots__ = ("params", "options", "_newton", "_rows")
+    __slots__ = ("params", "options", "_newton")
 
     def __init__(self, params: RobotParams, options: SolverOptions = DEFAULT_OPTIONS) -> None:
         self.params, self.options = params, options
-        # Newton's batch without joint friction and without per-row inputs: one slice of solve_batch, at once
+        # without joint friction, Newton's batch: what solve_batch makes on every call, made once
         self._newton = NewtonBatch(params, options) if options.solver == "newton" and params.joint_friction <= 0.0 \
             else None
-        self._rows = batch_rows(params.n_joints)
 
     def __call__(self, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *, tip_force: npt.ArrayLike | None = None,
                  theta0: npt.ArrayLike | None = None, state: HistoryState | None = None,
                  resets: Sequence[bool] | None = None, repeats: Sequence[bool] | None = None
                  ) -> tuple[BatchSolveResult, HistoryState | None]:
         params, options = self.params, self.options
-        if self._newton is not None and tip_force is None and theta0 is None and len(tensions) <= self._rows:
-            return self._newton(tensions, gravity), None            # (what solve_batch does with one slice)
+        if self._newton is not None:
+            return _newton_rows(self._newton, tensions, gravity, theta0, tip_force, None), None
         tau_c = params.joint_friction
         if tau_c <= 0.0:
             return solve_batch(params, tensions, gravity, options, theta0=theta0, tip_force=tip_force), None
