@@ -9,7 +9,11 @@ repeats) and the node's own per-stage means. ``--pause`` [s] sleeps between mess
 messages on a robot, and this machine's processor comes back slower from a longer idle). ``--compiled-only``
 times, in the same rhythm, only the compiled pieces a message needs (the tension reader, the engine's solve
 from the cold start, the tip pose packed into kept bytes): the least any Python around them could cost, to
-set beside the callback's figure (no stamp rules, pairing, counters, history or publish). The same script runs
+set beside the callback's figure (no stamp rules, pairing, counters, history or publish). ``--bytecodes``
+counts instead of timing: the Python bytecodes and calls a message takes (each message after a 1 ms pause,
+so none waits behind another, as at 1 kHz), in total and by function. Unlike a time, that count is the same
+on every run and under any load: the measure of the Python work per message to compare builds by on this
+noisy machine (the compiled calls count as one call each, whatever they cost). The same script runs
 against any build of the package (the one the interpreter imports), so two builds are compared by running
 it with each environment's Python, alternately.
 """
@@ -40,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", default=str(ROOT / "msg_examples" / "config" / "experiment_12link.yaml"))
     ap.add_argument("--compiled-only", action="store_true",
                     help="time only the compiled reader, solve and tip packing a message needs (no node)")
+    ap.add_argument("--bytecodes", action="store_true",
+                    help="count the Python bytecodes and calls of each message instead of timing (--messages of "
+                         "them, after as many untraced)")
     args = ap.parse_args(argv)
     if args.compiled_only:
         return _compiled_only(args)
@@ -55,6 +62,11 @@ def main(argv: list[str] | None = None) -> int:
     node._subscribed = lambda now=None: frozenset(wanted)  # as if these had subscribers (no discovery here)
     node._wanted = frozenset(wanted)
     payloads = _payloads(args.messages)
+    if args.bytecodes:
+        _count_bytecodes(node, payloads)
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        return 0
     per_message = []
     offset = 0
     for _ in range(args.repeat):
@@ -75,6 +87,45 @@ def main(argv: list[str] | None = None) -> int:
     node.destroy_node()
     rclpy.shutdown(context=context)
     return 0
+
+
+def _count_bytecodes(node: object, payloads: list[bytes], top: int = 25) -> None:
+    """Print the Python bytecodes and calls per message of the node's tension callback (see the module notes):
+    the payloads once untraced (the first calls make what is kept), then each traced after a 1 ms pause."""
+    import sys
+    from collections import Counter
+
+    ops: Counter[str] = Counter()
+    calls: Counter[str] = Counter()
+    here = str(Path(__file__).resolve())
+
+    def tracer(frame, event, arg):                  # the global trace: every Python frame the callback runs
+        if frame.f_code.co_filename == here:          # (this script's stand-in for the subscriber lookup)
+            return None
+        key = f"{Path(frame.f_code.co_filename).name}:{frame.f_code.co_name}"
+        if event == "call":
+            frame.f_trace_opcodes = True
+            calls[key] += 1
+        elif event == "opcode":
+            ops[key] += 1
+        return tracer
+
+    n = len(payloads)
+    for k, data in enumerate(payloads):
+        node._on_tensions(_restamped(data, k))
+        time.sleep(0.001)
+    for k, data in enumerate(payloads):
+        message = _restamped(data, n + k)
+        time.sleep(0.001)
+        sys.settrace(tracer)
+        try:
+            node._on_tensions(message)
+        finally:
+            sys.settrace(None)
+    print(f"node callback, {n} messages traced (each after a 1 ms pause): {sum(ops.values()) / n:.0f} Python "
+          f"bytecodes and {sum(calls.values()) / n:.1f} Python calls a message; by function (bytecodes, calls):")
+    for key, count in ops.most_common(top):
+        print(f"  {count / n:7.1f} {calls[key] / n:5.1f}  {key}")
 
 
 def _payloads(n: int) -> list[bytes]:
