@@ -69,16 +69,15 @@ def test_replay_memory_does_not_grow_with_the_messages(tmp_path, capsys):
 
 def test_every_batch_solved_is_at_most_one_solver_batch(tmp_path, capsys, monkeypatch):
     """solve --input and replay hand the solver chunks it solves in one call (their blocks are never joined)."""
-    from snake_statics_core.solvers import SequenceSolver, batch_rows
+    from snake_statics_core.solvers import NewtonBatch, batch_rows
 
     sizes = []
-    solve = SequenceSolver.__call__                    # (every caller's: solve_sequence and the estimator's)
+    for entry in ("__call__", "rows"):                  # (Newton's batch: every caller's, the estimator's rows)
+        def counting(self, T, *args, _solve=getattr(NewtonBatch, entry), **kwargs):
+            sizes.append(len(T))
+            return _solve(self, T, *args, **kwargs)
 
-    def counting(self, T, *args, **kwargs):
-        sizes.append(len(T))
-        return solve(self, T, *args, **kwargs)
-
-    monkeypatch.setattr(SequenceSolver, "__call__", counting)
+        monkeypatch.setattr(NewtonBatch, entry, counting)
     assert main(["solve", "--config", ROBOT, "--input", rows_csv(tmp_path / "a.csv", 9_000), "--output",
                  str(tmp_path / "a_out.csv")]) == 0
     assert main(["replay", recording(tmp_path / "r", 9_000), "--config", ROBOT, "--out", str(tmp_path / "r_out")]) == 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 from types import SimpleNamespace as NS
 
 import numpy as np
@@ -157,16 +158,29 @@ def test_records_made_without_their_constructor_equal_the_constructors(experimen
     from snake_statics_core.model.loads import Load, load_of
     from snake_statics_core.solvers import BatchSolveResult
 
-    def same(record, cls):
-        assert type(record) is cls
+    def same(record, cls, lazy=False):
+        """``lazy``: a record of a subclass whose fields not yet in its ``__dict__`` are formed when read (Newton's
+        batch: the outcome fields and tips), each then kept."""
+        assert type(record) is cls or lazy and isinstance(record, cls)
         names = {f.name for f in fields(cls)}
-        assert set(vars(record)) == names
-        rebuilt = cls(**vars(record))
+        own = {key for key in vars(record) if not key.startswith("_")}     # (a lazy record's own keys beside)
+        assert own == names or lazy and own < names
+        rebuilt = cls(**{name: getattr(record, name) for name in names})
+        assert set(vars(record)) >= names                    # (every field read: each kept in the record)
         for name in names:
             a, b = getattr(record, name), getattr(rebuilt, name)
             assert a is b or (isinstance(a, np.ndarray) and np.array_equal(a, b)), name
         with pytest.raises(AttributeError):
             setattr(record, next(iter(names)), None)
+        if not lazy:
+            return
+        twin = pickle.loads(pickle.dumps(record))           # (results travel to and from a cluster's workers)
+        for name in names:
+            a, b = getattr(record, name), getattr(twin, name)
+            if isinstance(a, np.ndarray):
+                assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+            else:                                           # (a flag, a name, None or the messages)
+                assert (list(a) == list(b) if name == "messages" else a == b), name
 
     import pytest
     est = Estimator(experiment_robot, EstimatorSettings())
@@ -178,5 +192,5 @@ def test_records_made_without_their_constructor_equal_the_constructors(experimen
     same(load_of(experiment_robot, np.array([1.0, 2.0, 0.5, 3.0]), np.array([0.0, 0.0, 0.0, 1.0])), Load)
     out = est.estimate([prepared], 0.0, covariance=False)
     same(out, Estimates)
-    same(out.solve, BatchSolveResult)
+    same(out.solve, BatchSolveResult, lazy=True)
     assert out.solve.messages[0] == est.last.result.message

@@ -22,7 +22,7 @@ from ..model.params import RobotParams
 from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
 from .joint_friction import history_step, incremental_step
-from .newton import NewtonBatch, is_unstable, solve_newton, solve_newton_batch
+from .newton import BATCH_BYTES, BATCH_ROWS, NewtonBatch, batch_rows, is_unstable, solve_newton, solve_newton_batch
 from .options import DEFAULT_OPTIONS, DEFAULT_SOLVER, SOLVERS, SolverOptions, SolveStatus
 from .result import BatchSolveResult, SolveResult
 
@@ -50,6 +50,7 @@ __all__ = [
     "SolveResult",
     "BatchSolveResult",
     "BATCH_ROWS",
+    "BATCH_BYTES",
     "batch_rows",
 ]
 
@@ -61,50 +62,6 @@ def solve(params: RobotParams, load: Load, options: SolverOptions = DEFAULT_OPTI
     if options.solver == "newton":
         return solve_newton(params, load, options, theta0=theta0)
     return solve_gauss_seidel(params, load, options, theta0=theta0)
-
-
-#: Rows per batched Newton call; solve_batch slices larger batches. Its temporaries (about 3.6 kB a row for
-#: 12 links) then stay in cache: measured on 16,384 random 12-link rows, 30.5 us a row at 2048 against 33.0 at
-#: 8192. A larger robot gets fewer rows a slice (:func:`batch_rows`).
-BATCH_ROWS = 2048
-#: [bytes] the Jacobians (n_joints^2 doubles a row) of one slice at the most: 1000 links would need 16 GB for
-#: 2048 rows.
-BATCH_BYTES = 64 << 20
-
-
-def batch_rows(n_joints: int) -> int:
-    """Rows per batched Newton call for a robot of ``n_joints``: BATCH_ROWS, fewer where their Jacobians would
-    take more than BATCH_BYTES.
-
-    Examples
-    --------
-    >>> batch_rows(11), batch_rows(999)
-    (2048, 8)
-    """
-    return max(1, min(BATCH_ROWS, BATCH_BYTES // (8 * n_joints * n_joints)))
-
-
-def _rows(value: npt.ArrayLike | None, rows: slice) -> npt.ArrayLike | None:
-    """Rows of a per-row array (2-D); None or one row for every sample (1-D) as it is."""
-    return value if value is None or np.ndim(value) < 2 else np.asarray(value)[rows]
-
-
-def _newton_rows(newton: NewtonBatch, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
-                 theta0: npt.ArrayLike | None, tip_force: npt.ArrayLike | None,
-                 tip_moment: npt.ArrayLike | None) -> BatchSolveResult:
-    """Rows solved by ``newton``: in slices of :func:`batch_rows` where there are more (the temporaries stay in
-    cache), else in one call."""
-    T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 else \
-        np.atleast_2d(np.asarray(tensions, dtype=float))
-    n = T.shape[0]
-    if n > 1 and n > (size := batch_rows(newton.params.n_joints)):
-        g = np.atleast_2d(np.asarray(gravity, dtype=float))
-        parts = []
-        for a in range(0, n, size):
-            rows = slice(a, a + size)
-            parts.append(newton(T[rows], g[rows], _rows(theta0, rows), _rows(tip_force, rows), _rows(tip_moment, rows)))
-        return BatchSolveResult.concatenate(parts)
-    return newton(tensions, gravity, theta0, tip_force, tip_moment)
 
 
 def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.ArrayLike,
@@ -120,7 +77,7 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     loads in base_link on top of the robot's constant ones (None = none).
     """
     if options.solver == "newton":
-        return _newton_rows(NewtonBatch(params, options, friction), tensions, gravity, theta0, tip_force, tip_moment)
+        return NewtonBatch(params, options, friction)(tensions, gravity, theta0, tip_force, tip_moment)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
     g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
@@ -180,13 +137,21 @@ class SequenceSolver:
         self._newton = NewtonBatch(params, options) if options.solver == "newton" and params.joint_friction <= 0.0 \
             else None
 
+    def rows(self, tensions: FloatArray, gravity: FloatArray, *, state: HistoryState | None = None,
+             resets: Sequence[bool] | None = None) -> tuple[BatchSolveResult, HistoryState | None]:
+        """The call of rows a caller formed as the engine takes them (C-contiguous float64 tensions (n, n_cables)
+        and gravity (n, 3), checked there), with no tip force or start of their own: the estimator's."""
+        if self._newton is not None:
+            return self._newton.rows(tensions, gravity), None
+        return self(tensions, gravity, state=state, resets=resets)
+
     def __call__(self, tensions: npt.ArrayLike, gravity: npt.ArrayLike, *, tip_force: npt.ArrayLike | None = None,
                  theta0: npt.ArrayLike | None = None, state: HistoryState | None = None,
                  resets: Sequence[bool] | None = None, repeats: Sequence[bool] | None = None
                  ) -> tuple[BatchSolveResult, HistoryState | None]:
         params, options = self.params, self.options
         if self._newton is not None:
-            return _newton_rows(self._newton, tensions, gravity, theta0, tip_force, None), None
+            return self._newton(tensions, gravity, theta0, tip_force), None
         tau_c = params.joint_friction
         if tau_c <= 0.0:
             return solve_batch(params, tensions, gravity, options, theta0=theta0, tip_force=tip_force), None

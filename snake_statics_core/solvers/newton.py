@@ -70,6 +70,27 @@ def final_step(xtol: float) -> float:
     return max(xtol, _FINAL_STEP * math.sqrt(xtol))
 
 
+#: Rows per compiled call; a larger batch is solved in slices of this many. Their temporaries (about 3.6 kB a
+#: row for 12 links) then stay in cache: measured on 16,384 random 12-link rows, 30.5 us a row at 2048 against
+#: 33.0 at 8192. A larger robot gets fewer rows a slice (:func:`batch_rows`).
+BATCH_ROWS = 2048
+#: [bytes] the Jacobians (n_joints^2 doubles a row) of one slice at the most: 1000 links would need 16 GB for
+#: 2048 rows.
+BATCH_BYTES = 64 << 20
+
+
+def batch_rows(n_joints: int) -> int:
+    """Rows per compiled Newton call for a robot of ``n_joints``: BATCH_ROWS, fewer where their Jacobians would
+    take more than BATCH_BYTES.
+
+    Examples
+    --------
+    >>> batch_rows(11), batch_rows(999)
+    (2048, 8)
+    """
+    return max(1, min(BATCH_ROWS, BATCH_BYTES // (8 * n_joints * n_joints)))
+
+
 def _converged_message(step: float, xtol: float) -> str:
     if step <= xtol:
         return f"next Newton step {step:.3g} rad <= {xtol:g} rad"
@@ -116,7 +137,7 @@ def solve_newton_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: np
                        options: SolverOptions = DEFAULT_OPTIONS, *, theta0: npt.ArrayLike | None = None,
                        friction: float | None = None, tip_force: npt.ArrayLike | None = None,
                        tip_moment: npt.ArrayLike | None = None) -> BatchSolveResult:
-    """Solve many samples (rows), each on its own.
+    """Solve many samples (rows), each on its own (in slices of :func:`batch_rows` rows where there are more).
 
     Each iteration tries the Newton step, backtracked on phi = 0.5 |tau|^2.
     Where that fails (a local minimum of phi that is no root), the step
@@ -171,9 +192,12 @@ class NewtonBatch:
     """:func:`solve_newton_batch` for one robot, options and friction, resolved once (the engine's settings, mu,
     whether the robot has a tip load of its own): what a caller solving batch after batch of one robot holds
     (the estimator, through :class:`~snake_statics_core.solvers.SequenceSolver`). Called with the rows and the
-    keyword arguments of :func:`solve_newton_batch`."""
+    keyword arguments of :func:`solve_newton_batch`; more rows than :func:`batch_rows` are solved in slices of
+    that many (their temporaries stay in cache) and joined. :meth:`rows` takes rows already as the engine does
+    (the estimator's). The result's outcome fields are read from the engine's records when first read."""
 
-    __slots__ = ("params", "options", "_settings", "_mu", "_own_tip_load")
+    __slots__ = ("params", "options", "_settings", "_mu", "_own_tip_load", "_nj", "_nc", "_slice", "_tip", "_xtol",
+                 "_iterations")
 
     def __init__(self, params: RobotParams, options: SolverOptions = DEFAULT_OPTIONS,
                  friction: float | None = None) -> None:
@@ -181,35 +205,96 @@ class NewtonBatch:
         self._settings = _settings(options)
         self._mu = params.mu if friction is None else float(friction)
         self._own_tip_load = params.tip_force_given or params.tip_moment_given
+        self._nj, self._nc = params.n_joints, params.n_cables
+        self._slice = batch_rows(params.n_joints)
+        self._tip = slice(*_TIP_SPAN[params.n_joints])          # where a block holds the tip point
+        self._xtol, self._iterations = options.xtol, options.iterations
 
     def __call__(self, tensions: npt.ArrayLike, gravity: npt.ArrayLike, theta0: npt.ArrayLike | None = None,
                  tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None
                  ) -> BatchSolveResult:
-        params, options, mu = self.params, self.options, self._mu
-        nj, nc = params.n_joints, params.n_cables
-        T = _rows(tensions, nc)
+        T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 and tensions.dtype is _F64 and \
+            tensions.flags.c_contiguous else _rows(tensions, self._nc)     # (the engine's rows as they are)
         n = T.shape[0]
-        g = _rows(gravity, 3, n)
+        g = gravity if type(gravity) is np.ndarray and gravity.ndim == 2 and gravity.shape[0] == n and \
+            gravity.dtype is _F64 and gravity.flags.c_contiguous else _rows(gravity, 3, n)
+        if n > self._slice:                                     # in slices (their temporaries stay in cache)
+            size = self._slice
+            return BatchSolveResult.concatenate([
+                self._solve(T[a:a + size], g[a:a + size], _part(theta0, a, size), _part(tip_force, a, size),
+                            _part(tip_moment, a, size)) for a in range(0, n, size)])
+        return self._solve(T, g, theta0, tip_force, tip_moment)
+
+    def rows(self, T: FloatArray, g: FloatArray) -> BatchSolveResult:
+        """:meth:`__call__` of rows a caller formed as the engine takes them: C-contiguous float64 tensions
+        (n, n_cables) [N] and gravity (n, 3) [m/s^2] (the engine checks them: ValueError), from the cold start,
+        with no tip load beside the robot's own (the estimator's every message)."""
+        if T.shape[0] > self._slice:
+            return self(T, g)
+        return self._solve(T, g, None, None, None)
+
+    def _solve(self, T: FloatArray, g: FloatArray, theta0: npt.ArrayLike | None, tip_force: npt.ArrayLike | None,
+               tip_moment: npt.ArrayLike | None) -> BatchSolveResult:
+        """One compiled call: the rows T (n, n_cables) and g (n, 3), as the engine takes them."""
+        params, mu, nj = self.params, self._mu, self._nj
+        n = T.shape[0]
         F, M = _tip_rows(params, tip_force, tip_moment, n) if self._own_tip_load or tip_force is not None or \
             tip_moment is not None else _NO_TIP_LOAD
         cold = theta0 is None
         theta = np.empty((n, nj)) if cold else np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n, nj)))
-        outcomes = np.empty(n, dtype=native.OUTCOME)
+        outcomes = np.empty(n, dtype=_OUTCOME)
         blocks = native.new_blocks(n, nj)
         native.solve(params.engine, self._settings, T, g, F, M, mu, theta, outcomes, blocks, cold)
-        converged = outcomes["converged"]
-        a, b = _TIP_SPAN[nj]
-        if n == 1 and converged[0] or n > 1 and converged.all():
-            tips = blocks[:, a:b]                               # the tips the engine left, views of the blocks
-        else:
-            tips = np.full((n, 3), math.nan)
-            tips[converged] = blocks[converged, a:b]
-        return make_record(BatchSolveResult, {
-            "theta": theta, "converged": converged, "iterations": outcomes["iterations"],
-            "residual": outcomes["residual"], "messages": _Messages(outcomes, options.xtol, options.iterations),
-            "solver": "newton", "unstable": outcomes["unstable"], "tips": tips, "blocks": blocks,
-            "friction": mu != 0.0, "force": F is not None, "status": outcomes["status"]})
+        return make_record(_NewtonResult, {
+            "theta": theta, "converged": outcomes["converged"], "solver": "newton", "blocks": blocks,
+            "friction": mu != 0.0, "force": F is not None, "_outcomes": outcomes, "_xtol": self._xtol,
+            "_max_iterations": self._iterations, "_tip": self._tip})
 
+
+class _NewtonResult(BatchSolveResult):
+    """The :class:`BatchSolveResult` of one compiled call: the outcome fields (``iterations``, ``residual``,
+    ``unstable``, ``status``, ``messages``) and ``tips`` are read from the engine's records and blocks when first
+    read (a caller of one row, the live node, mostly reads none of them), then kept. Equal, field by field, to
+    the result the constructor would make of them (tests/test_warm_start.py)."""
+
+    @functools.cached_property
+    def iterations(self) -> npt.NDArray[np.int64]:             # type: ignore[override]
+        return self._outcomes["iterations"]
+
+    @functools.cached_property
+    def residual(self) -> FloatArray:                            # type: ignore[override]
+        return self._outcomes["residual"]
+
+    @functools.cached_property
+    def unstable(self) -> npt.NDArray[np.bool_]:                # type: ignore[override]
+        return self._outcomes["unstable"]
+
+    @functools.cached_property
+    def status(self) -> npt.NDArray[np.int64]:                  # type: ignore[override]
+        return self._outcomes["status"]
+
+    @functools.cached_property
+    def messages(self) -> _Messages:                             # type: ignore[override]
+        return _Messages(self._outcomes, self._xtol, self._max_iterations)
+
+    @functools.cached_property
+    def tips(self) -> FloatArray:                                # type: ignore[override]
+        """The tip points the engine left in the blocks (views of them), NaN where a row did not converge."""
+        converged, span = self.converged, self._tip
+        if converged.all():
+            return self.blocks[:, span]
+        tips = np.full((len(converged), 3), math.nan)
+        tips[converged] = self.blocks[converged, span]
+        return tips
+
+
+def _part(value: npt.ArrayLike | None, start: int, size: int) -> npt.ArrayLike | None:
+    """Rows start..start + size of a per-row input (2-D); None or one row for every sample (1-D) as it is."""
+    return value if value is None or np.ndim(value) < 2 else np.asarray(value)[start:start + size]
+
+
+#: the engine's outcome records (read once: a module's attribute costs a lookup a call)
+_OUTCOME = native.OUTCOME
 
 #: no tip force and no tip moment (the engine's None, None)
 _NO_TIP_LOAD = (None, None)
