@@ -266,3 +266,29 @@ def test_messages_queued_together_give_what_each_gives_alone(robot, setting, see
         if rng.random() < 0.35:                            # groups of random sizes, as they queue
             flush()
     flush()
+
+
+def test_counters_keep_what_a_list_of_every_event_gives():
+    """The counters (totals kept as they go, each key's times in its window) against the plain count of a list
+    of every (time, key): the totals, the window's counts and their order (first counted first), on a clock
+    that steps by nothing, a little and more than the window, read at and after its last count."""
+    import random
+    from collections import Counter
+
+    from snake_statics_core.app.estimator import Counters
+
+    rng = random.Random(7)
+    counters, events, now = Counters(window=2.0), [], 0.0
+    for _ in range(4000):
+        now += rng.choice([0.0, 0.0005, 0.05, 0.7, 1.999, 2.5])
+        key = rng.choice("abcd")
+        counters.add(key, now)
+        events.append((now, key))
+        assert counters.totals == Counter(k for _, k in events)
+        if rng.random() < 0.05:
+            now += rng.choice([0.0, 0.5, 2.0, 3.0])         # (a read, at or after the last count)
+            recent = counters.recent(now)
+            inside = [k for t, k in events if t >= now - 2.0]
+            assert recent == Counter(inside)
+            first = list(dict.fromkeys(k for _, k in events))   # (the order each key was first counted)
+            assert list(recent) == [k for k in first if k in recent]

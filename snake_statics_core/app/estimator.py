@@ -86,33 +86,40 @@ HELD_VARIANCE = math.pi ** 2
 
 
 class Counters:
-    """Counts by fixed key, in total and over the last ``window`` seconds of the caller's clock."""
+    """Counts by fixed key, in total (``totals``, kept as they go) and over the last ``window`` seconds of the
+    caller's clock (``now`` never going back: the node's steady clock, the replay's log times)."""
 
     def __init__(self, window: float = 10.0) -> None:
         self.window = window
         self.totals: dict[str, int] = {}
-        self._recent: deque[tuple[float, str]] = deque()
-        self._in_window: dict[str, int] = {}
+        self._times: dict[str, deque[float]] = {}          # each key's times in the window, oldest first
 
     def add(self, key: str, now: float) -> None:
         totals = self.totals
         totals[key] = totals.get(key, 0) + 1
-        recent = self._recent
-        recent.append((now, key))
-        counts = self._in_window
-        counts[key] = counts.get(key, 0) + 1
-        if recent[0][0] < now - self.window:                # (the oldest left the window: prune)
-            self._prune(now)
-
-    def _prune(self, now: float) -> None:
-        recent, counts, start = self._recent, self._in_window, now - self.window
-        while recent and recent[0][0] < start:
-            counts[recent.popleft()[1]] -= 1
+        times = self._times.get(key)
+        if times is None:
+            times = self._times[key] = deque()
+        times.append(now)
+        if times[0] < now - self.window:                    # (its oldest left the window: prune)
+            _prune(times, now - self.window)
 
     def recent(self, now: float) -> dict[str, int]:
-        """Counts of the last ``window`` seconds (kept as they go: no scan of the window)."""
-        self._prune(now)
-        return {k: v for k, v in self._in_window.items() if v}
+        """Counts of the last ``window`` seconds, by key in the order first counted (kept as they go: no scan of
+        the window)."""
+        start = now - self.window
+        out = {}
+        for key, times in self._times.items():
+            _prune(times, start)
+            if times:
+                out[key] = len(times)
+        return out
+
+
+def _prune(times: deque[float], start: float) -> None:
+    """Drop the times before ``start`` [s] from the front of ``times`` (oldest first)."""
+    while times and times[0] < start:
+        times.popleft()
 
 
 @dataclass(frozen=True)
@@ -215,10 +222,9 @@ def _stacked_load(rows: Sequence[Prepared], mu: float) -> Load:
     return Load(np.array([p.load.tensions for p in rows]), np.array([p.load.gravity for p in rows]), mu)
 
 
-#: the converged rows of a batch of one, and none (read-only)
-_FIRST, _NONE = np.arange(1), np.arange(0)
+#: the converged row of a batch of one that converged (read-only)
+_FIRST = np.arange(1)
 _FIRST.setflags(write=False)
-_NONE.setflags(write=False)
 #: the covariance of an orientation given without one (the setting, before any IMU)
 _NO_COVARIANCE = np.zeros((3, 3))
 _NO_COVARIANCE.setflags(write=False)
@@ -431,7 +437,8 @@ class Estimator:
 
         Returns :class:`Prepared`, or the rejecting :class:`TensionOutcome`.
         """
-        now = self._now(now)
+        if now is None:
+            now = time.monotonic()
         self.counts.add("tensions", now)
         stamp = None
         tensions = np.empty(self.params.n_cables)
@@ -487,23 +494,25 @@ class Estimator:
         """:meth:`estimate` up to its packing: the rows solved, their shape, covariance and compliance, the
         counters and the history kept, and :attr:`last` set (its estimates packed when read)."""
         n = len(prepared)
-        if now is None or isinstance(now, (float, int)) or np.ndim(now) == 0:     # (a float first: the node's)
-            now = time.monotonic() if now is None else now
-            times = None                                   # one time for every row
+        if type(now) is float:                             # one time for every row (the node's)
+            times = None
+        elif now is None or isinstance(now, int) or np.ndim(now) == 0:
+            now, times = time.monotonic() if now is None else now, None
         else:
             times = [float(v) for v in now]
         t0 = time.perf_counter()
         results = self._solve(prepared)
         solve_time = time.perf_counter() - t0
         converged = results.converged
-        ok = (_FIRST if converged[0] else _NONE) if n == 1 else np.flatnonzero(converged)
+        flags = converged.tolist()                         # (bools: read row by row below)
         shape = cov = comp = None
-        if ok.size:
-            rows = prepared if n == 1 else [prepared[i] for i in ok]
-            theta = results.theta if n == 1 else results.theta[ok]
+        if flags[0] if n == 1 else any(flags):
+            ok = _FIRST if n == 1 else np.flatnonzero(converged)
             if results.blocks is not None and not (covariance or compliance):   # the shape only: the engine's
                 shape = backbone_of(results.blocks if n == 1 else results.blocks[ok], self.params.n_joints)
             else:
+                rows = prepared if n == 1 else [prepared[i] for i in ok]
+                theta = results.theta if n == 1 else results.theta[ok]
                 # the solver's own terms and H at its answers; where it keeps none (joint friction, the paper's
                 # solver), those of the model without joint friction at the states
                 terms = results.terms(None if n == 1 else ok) if results.blocks is not None else None
@@ -524,19 +533,19 @@ class Estimator:
                     comp = tip_compliance(self.params, load, theta, terms=terms)
         solved = ((prepared[0].stamp,) if n == 1 else [p.stamp for p in prepared], results, shape, cov, comp,
                   solve_time)
-        samples = self._history.samples
+        samples, counts = self._history.samples, self.counts
         for i, p in enumerate(prepared):                   # in order: the history follows the timeline
             if p.reset:
                 samples.clear()
-            at = now if times is None else times[i]
-            if converged[i]:
-                samples.append((p.stamp, p.load.tensions, p.load.gravity))
-                self.counts.add("estimated", at)
+            if flags[i]:
+                load = p.load
+                samples.append((p.stamp, load.tensions, load.gravity))
+                counts.add("estimated", now if times is None else times[i])
             else:                                          # none, or the solver failed (not counted as none)
                 self.reject(Rejection.SOLVER_FAILED if results.status[i] == SolveStatus.FAILED
-                            else Rejection.NO_EQUILIBRIUM, at)
+                            else Rejection.NO_EQUILIBRIUM, now if times is None else times[i])
         last = n - 1
-        if converged[last]:
+        if flags[last]:
             self._last_estimated = (prepared[last], results, last, None, solved, solve_time)
         else:
             self.last = _unsolved(prepared[last], results, last, solve_time)
@@ -550,10 +559,10 @@ class Estimator:
             load = prepared[0].load
             T, G = load.tensions[None], load.gravity[None]
         else:
-            T = np.array([p.load.tensions for p in prepared]).reshape(n, self.params.n_cables)
-            G = np.array([p.load.gravity for p in prepared]).reshape(n, 3)
+            T = np.array([p.load.tensions for p in prepared], dtype=float).reshape(n, self.params.n_cables)
+            G = np.array([p.load.gravity for p in prepared], dtype=float).reshape(n, 3)
         resets = None if self.params.joint_friction <= 0.0 else [p.reset for p in prepared]
-        results, self._state = self._solver(T, G, state=self._state, resets=resets)
+        results, self._state = self._solver.rows(T, G, state=self._state, resets=resets)
         return results
 
     def estimate_message(self, msg: Any, now: float | None = None, *, covariance: bool = True,
@@ -572,24 +581,23 @@ class Estimator:
         t0 = time.perf_counter()
         if len(msgs) == 1:                                 # (the node's usual message: no lists to sort)
             one = self.prepare(msgs[0], now)
-            if isinstance(one, TensionOutcome):
+            if type(one) is TensionOutcome:
                 return [one]
-            outs: list[Any] = [one]
-            prepared: list[Prepared] | tuple[Prepared] = (one,)
-        else:
-            outs = [self.prepare(m, now) for m in msgs]
-            prepared = [p for p in outs if not isinstance(p, TensionOutcome)]
-            if not prepared:
-                return outs
+            t1 = time.perf_counter()
+            _, results, shape, cov, comp, solve_time = self._estimate((one,), now, covariance, compliance)
+            if shape is None:                              # (no equilibrium, or the solver failed)
+                return [self.last]
+            return [RowEstimate(one.stamp, results.theta, shape[0], shape[1], cov, comp, t1 - t0, solve_time,
+                                time.perf_counter() - t1 - solve_time)]
+        outs = [self.prepare(m, now) for m in msgs]
+        prepared = [p for p in outs if not isinstance(p, TensionOutcome)]
+        if not prepared:
+            return outs
         t1 = time.perf_counter()
         _, results, shape, cov, comp, solve_time = self._estimate(prepared, now, covariance, compliance)
         k = len(prepared)
         prepare_time, share = (t1 - t0) / len(msgs), solve_time / k
         rest = (time.perf_counter() - t1 - solve_time) / k
-        if len(outs) == 1:                                 # (one row: its arrays as they are)
-            outs[0] = self.last if shape is None else RowEstimate(
-                prepared[0].stamp, results.theta, shape[0], shape[1], cov, comp, prepare_time, share, rest)
-            return outs
         at = {id(p): i for i, p in enumerate(outs)}        # where each solved message's outcome goes
         converged, j = results.converged, 0                # j: the row's index among the converged (shape, ...)
         for r, p in enumerate(prepared):
