@@ -91,6 +91,9 @@ REJECTION_PERIOD = 2.0
 #: and takes the rest. So the newest is answered at most two solves (a single and a batch) after it arrived. The
 #: executor hands over queued messages back to back (microseconds apart).
 BACKLOG_GAP = 0.25e-3
+#: At most this many estimated messages' stage times are kept one by one before they are summed (the
+#: diagnostics sum them once a second; this bounds them where the diagnostics timer runs late)
+STAGE_ROWS = 4096
 #: the parameters rclpy declares on every node itself (known to the node beside its own)
 _RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
 #: The rclpy type of a parameter declared without a default (a required robot parameter), by schema kind.
@@ -260,6 +263,7 @@ class _EstimatorNode:
         self._target_done = -math.inf                  # and the last target callback
         self._encoder: OutputEncoder | None = None
         self._encoder_frame = ""
+        self._encoder_config: RuntimeConfig | None = None   # the settings the encoder was last looked up for
         self._command_encoder: tuple[tuple[str, tuple[str, ...]], CommandEncoder] | None = None
         self._last_markers = -math.inf
         self._last_compliance = -math.inf
@@ -269,7 +273,9 @@ class _EstimatorNode:
         self._said: dict[Any, float] = {}               # steady time each rejection reason was last logged
         self._last_seen: dict[str, float] = {}         # steady time of the last orientation and measurement
         self._last_diag_time = 0.0
-        # [s] total per stage (in _STAGES' order) and the estimated messages since the last diagnostics
+        # [s] each estimated message's stage times (in _STAGES' order) since the last diagnostics, summed there
+        # (or when STAGE_ROWS have gathered: into _stages, the total per stage and the messages they are of)
+        self._stage_rows: list[tuple[float, ...]] = []
         self._stages: tuple[list[float], int] = ([0.0] * len(_STAGES), 0)
         if warm.estimates is not None:         # the CDR templates too (rosbags builds its serialisers on first use)
             self._encoder_for(lambda: warm.estimates.row(0))
@@ -557,12 +563,17 @@ class _EstimatorNode:
 
     def _encoder_for(self, estimate: Callable[[], Estimate]) -> OutputEncoder:
         """The CDR encoder of joint_states, tip_pose and backbone (the bytes the offline replay writes)
-        for the current output frame, made anew (from the ``estimate`` it then asks for) when the frame changes."""
-        frame = self.config.output_frame
+        for the current output frame, made anew (from the ``estimate`` it then asks for) when the frame changes
+        (looked at when the settings do)."""
+        cfg = self.config
+        if cfg is self._encoder_config:
+            return self._encoder
+        frame = cfg.output_frame
         if self._encoder is None or self._encoder_frame != frame:
             est = estimate()
             template = est if est.tip_covariance is not None else replace(est, tip_covariance=np.zeros((6, 6)))
             self._encoder, self._encoder_frame = OutputEncoder(jazzy_typestore(), template, frame), frame
+        self._encoder_config = cfg
         return self._encoder
 
     def _last_estimate(self) -> Estimate:
@@ -585,15 +596,10 @@ class _EstimatorNode:
         outputs = self._outputs
         for key, payload in data.items():              # only the outputs with subscribers (see _subscribed)
             outputs[key].publish(payload[0])
-        t2 = time.perf_counter()
-        totals, count = self._stages                   # (in _STAGES' order)
-        totals[0] += take_time
-        totals[1] += row.prepare_time
-        totals[2] += row.solve_time
-        totals[3] += row.rest_time
-        totals[4] += t1 - t0
-        totals[5] += t2 - t1
-        self._stages = (totals, count + 1)
+        rows = self._stage_rows                         # (in _STAGES' order)
+        rows.append((take_time, row.prepare_time, row.solve_time, row.rest_time, t1 - t0, time.perf_counter() - t1))
+        if len(rows) >= STAGE_ROWS:
+            self._sum_stages()
         if not newest:
             return
         if cfg.publish_markers and "markers" in wanted:
@@ -811,6 +817,7 @@ class _EstimatorNode:
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         status = self.diagnostic_status()
+        self._sum_stages()
         (totals, count), self._stages = self._stages, ([0.0] * len(_STAGES), 0)
         for name, total in zip(_STAGES, totals):   # mean time per message of each stage since the last diagnostics
             status.values.append(KeyValue(key=f"stage {name} [ms]", value=f"{1e3 * total / count:.4f}" if count else ""))
@@ -818,6 +825,14 @@ class _EstimatorNode:
         msg.status = [status, self.command_status()]
         self._pub_diag.publish(msg)
         self._last_diag_time = time.perf_counter() - t0
+
+    def _sum_stages(self) -> None:
+        """Add the stage times gathered one by one since into the totals per stage (_stages)."""
+        totals, count = self._stages
+        rows, self._stage_rows = self._stage_rows, []
+        for i, column in enumerate(zip(*rows)):
+            totals[i] += sum(column)
+        self._stages = (totals, count + len(rows))
 
     def _warn_if_waiting(self) -> None:
         """Every 5 s of steady time: until the first tension message, "still waiting"; once they came and

@@ -189,9 +189,29 @@ class OutputEncoder:
 
     def encode_one(self, stamp: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
                    covariances: np.ndarray | None = None, keys: Collection[str] | None = None) -> dict[str, list[bytes]]:
-        """:meth:`encode` of one sample stamped ``stamp`` [ns] (the arrays of a batch of one, as there)."""
-        return self._encode_row(stamp, theta, backbone, orientations, covariances,
-                                self._wanted(keys, covariances is not None))
+        """:meth:`encode` of one sample stamped ``stamp`` [ns] (the arrays of a batch of one, as there): the numbers
+        written into one kept copy of each template (the same offsets and the same bytes as the batch's;
+        tests/test_replay.py holds them equal)."""
+        out: dict[str, list[bytes]] = {}
+        tip: list[float] | None = None
+        for key in self._wanted(keys, covariances is not None):
+            run = self._runs.get(key)
+            if run is None:                                  # (the backbone: a stamp and a pose per point)
+                buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
+                sec, nsec = divmod(stamp, 1_000_000_000)
+                words[i_sec] = sec & 0xFFFFFFFF              # int32 seconds as their two's-complement word
+                words[i_nsec] = nsec
+                doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
+                out[key] = [bytes(buf)]
+                continue
+            if key == "joint_states":                        # one header, then the doubles one after another
+                numbers = theta[0].tolist()
+            else:
+                if tip is None:
+                    tip = backbone[0, -1].tolist() + orientations[0, -1].tolist()
+                numbers = tip if key == "tip_pose" else tip + np.ravel(covariances[0]).tolist()
+            out[key] = [run.encode(stamp, numbers)]
+        return out
 
     def _wanted(self, keys: Collection[str] | None, covariance: bool) -> list[str]:
         """The outputs to encode, in the templates' order: ``keys`` (None = all), the covariance's if given
@@ -218,32 +238,6 @@ class OutputEncoder:
             return tip
         assert covariances is not None
         return np.concatenate([tip, np.asarray(covariances, dtype=np.float64).reshape(n, 36)], axis=1)
-
-    def _encode_row(self, stamp: int, theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray,
-                    covariances: np.ndarray | None, wanted: list[str]) -> dict[str, list[bytes]]:
-        """:meth:`encode` of one sample: the numbers written into one kept copy of each template (the same
-        offsets and the same bytes as the batch's; tests/test_replay.py holds them equal)."""
-        sec, nsec = divmod(stamp, 1_000_000_000)
-        out: dict[str, list[bytes]] = {}
-        tip: list[float] | None = None
-        for key in wanted:
-            run = self._runs.get(key)
-            if run is None:                                  # (the backbone: a stamp and a pose per point)
-                buf, words, doubles, (i_sec, i_nsec, i_dbl, _, _) = self._row[key]
-                words[i_sec] = sec & 0xFFFFFFFF              # int32 seconds as their two's-complement word
-                words[i_nsec] = nsec
-                doubles[i_dbl] = self._values(key, 1, theta, backbone, orientations, covariances)[0]
-                out[key] = [bytes(buf)]
-                continue
-            if key == "joint_states":                        # one header, then the doubles one after another
-                numbers = theta[0].tolist()
-            else:
-                if tip is None:
-                    tip = backbone[0, -1].tolist() + orientations[0, -1].tolist()
-                numbers = tip if key == "tip_pose" else tip + np.ravel(covariances[0]).tolist()
-            out[key] = [run.encode(stamp, numbers)]
-        return out
-
 
 def encode_outputs(typestore: Any, template: Estimate, frame_id: str, stamps: npt.NDArray[np.int64],
                    theta: np.ndarray, backbone: np.ndarray, orientations: np.ndarray) -> dict[str, list[bytes]]:
