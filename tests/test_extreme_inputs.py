@@ -147,3 +147,40 @@ def test_every_connection_of_an_input_topic_is_type_checked(capsys, tmp_path):
                                                       "sensor_msgs/msg/JointState"))
     code, _, err = run(capsys, "replay", str(tmp_path / "mixed"), "--config", ROBOT, "--out", str(tmp_path / "o"))
     one_error_line(code, err, "has type sensor_msgs/msg/Imu")
+
+
+def test_one_gravity_for_every_row_is_every_row_s_in_each_solver():
+    """A gravity given once (3,) beside many rows stands for every row's, in every solver that takes rows: Newton's
+    batch beyond one slice (its slices once each got a (1, 3) gravity and refused), the paper's solver, a
+    history under joint friction and the inverse's trajectory, each equal to the same gravity repeated per row."""
+    from dataclasses import replace
+
+    from snake_statics_core.analysis.inverse import InverseOptions, solve_inverse_sequence
+    from snake_statics_core.errors import InputError
+    from snake_statics_core.model import paper_data
+    from snake_statics_core.solvers import SolverOptions, batch_rows, solve_batch, solve_sequence
+
+    robot = paper_data.experiment_robot()
+    g = np.array([0.3, -1.2, -9.7])
+
+    def rows(n):
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        return np.hstack([1 + 2 * s, 0.5 + np.sin(3 * s) ** 2, 3 - 2 * s, 1 + s])
+
+    T = rows(batch_rows(robot.n_joints) + 5)
+    once, each = solve_batch(robot, T, g), solve_batch(robot, T, np.tile(g, (len(T), 1)))
+    assert np.array_equal(once.theta, each.theta) and once.converged.all()
+    T = rows(3)
+    paper = SolverOptions(solver="gauss_seidel")
+    once, each = solve_batch(robot, T, g, paper), solve_batch(robot, T, np.tile(g, (3, 1)), paper)
+    assert np.array_equal(once.theta, each.theta) and once.converged.all()
+    stiff = replace(robot, joint_friction=2e-3)
+    (once, _), (each, _) = solve_sequence(stiff, T, g), solve_sequence(stiff, T, np.tile(g, (3, 1)))
+    assert np.array_equal(once.theta, each.theta) and once.converged.all()
+    targets = solve_batch(robot, T[:2], np.tile(g, (2, 1))).tips
+    options = InverseOptions(tension_range=(0.2, 6.0))
+    once = solve_inverse_sequence(robot, options, targets, g)
+    each = solve_inverse_sequence(robot, options, targets, np.tile(g, (2, 1)))
+    assert [r.tensions.tolist() for r in once.results] == [r.tensions.tolist() for r in each.results]
+    with pytest.raises(InputError, match="one row per target"):
+        solve_inverse_sequence(robot, options, targets, np.tile(g, (3, 1)))

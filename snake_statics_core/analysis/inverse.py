@@ -1434,12 +1434,17 @@ class InverseSequence:
 def solve_inverse_sequence(params: RobotParams, options: InverseOptions, targets: npt.ArrayLike,
                            gravity: npt.ArrayLike, *, start: InverseResult | None = None,
                            sample: WorkspaceSample | None = None, progress=None) -> InverseSequence:
-    """The answers of a trajectory: targets (n, 3) [m] under gravity (n, 3) [m/s^2] in base_link, row by row, each
+    """The answers of a trajectory: targets (n, 3) [m] under gravity (n, 3) or (3,) [m/s^2] in base_link, row by row, each
     warm from the previous row's answer (``start`` for the first: a previous chunk's last); the first row, and a
     row after one without an answer, cold, seeded by a workspace sample (``sample``, made again where gravity or
     the range differ). ``progress(i)`` after each row, if given."""
     P = np.atleast_2d(np.asarray(targets, dtype=float))
-    G = np.atleast_2d(np.asarray(gravity, dtype=float))
+    G = np.asarray(gravity, dtype=float)
+    if G.shape == (3,):                                  # (one gravity for every row)
+        G = np.broadcast_to(G, (len(P), 3))
+    if P.ndim != 2 or P.shape[1] != 3 or G.shape != (len(P), 3):
+        raise InputError(f"targets must be (n, 3) and gravity (3,) or (n, 3), one row per target; got targets "
+                         f"{P.shape} and gravity {G.shape}")
     problems: dict[bytes, InverseProblem] = {}
     out: list[InverseResult] = []
     prev = start

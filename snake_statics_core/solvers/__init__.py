@@ -22,7 +22,8 @@ from ..model.params import RobotParams
 from ..model.loads import Load
 from .gauss_seidel import DEFAULT_TOLERANCE, solve_gauss_seidel
 from .joint_friction import history_step, incremental_step
-from .newton import BATCH_BYTES, BATCH_ROWS, NewtonBatch, batch_rows, is_unstable, solve_newton, solve_newton_batch
+from .newton import (BATCH_BYTES, BATCH_ROWS, NewtonBatch, batch_rows, is_unstable, per_row, solve_newton,
+                     solve_newton_batch)
 from .options import DEFAULT_OPTIONS, DEFAULT_SOLVER, SOLVERS, SolverOptions, SolveStatus
 from .result import BatchSolveResult, SolveResult
 
@@ -79,8 +80,8 @@ def solve_batch(params: RobotParams, tensions: npt.ArrayLike, gravity: npt.Array
     if options.solver == "newton":
         return NewtonBatch(params, options, friction)(tensions, gravity, theta0, tip_force, tip_moment)
     T = np.atleast_2d(np.asarray(tensions, dtype=float))
-    g = np.atleast_2d(np.asarray(gravity, dtype=float))
     n = T.shape[0]
+    g = per_row(gravity, 3, n)
     F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
     M = None if tip_moment is None else np.broadcast_to(np.asarray(tip_moment, dtype=float), (n, 3))
     th0 = None if theta0 is None else np.atleast_2d(np.asarray(theta0, dtype=float))
@@ -156,8 +157,8 @@ class SequenceSolver:
         if tau_c <= 0.0:
             return solve_batch(params, tensions, gravity, options, theta0=theta0, tip_force=tip_force), None
         T = np.atleast_2d(np.asarray(tensions, dtype=float))
-        g = np.atleast_2d(np.asarray(gravity, dtype=float))
         n = T.shape[0]
+        g = per_row(gravity, 3, n)
         F = None if tip_force is None else np.broadcast_to(np.asarray(tip_force, dtype=float), (n, 3))
         prev = None if state is None else state.theta
         before = None if state is None else state.before      # the state the current instant was reached from

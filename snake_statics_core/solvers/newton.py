@@ -214,10 +214,10 @@ class NewtonBatch:
                  tip_force: npt.ArrayLike | None = None, tip_moment: npt.ArrayLike | None = None
                  ) -> BatchSolveResult:
         T = tensions if type(tensions) is np.ndarray and tensions.ndim == 2 and tensions.dtype is _F64 and \
-            tensions.flags.c_contiguous else _rows(tensions, self._nc)     # (the engine's rows as they are)
+            tensions.flags.c_contiguous else per_row(tensions, self._nc)     # (the engine's rows as they are)
         n = T.shape[0]
         g = gravity if type(gravity) is np.ndarray and gravity.ndim == 2 and gravity.shape[0] == n and \
-            gravity.dtype is _F64 and gravity.flags.c_contiguous else _rows(gravity, 3, n)
+            gravity.dtype is _F64 and gravity.flags.c_contiguous else per_row(gravity, 3, n)
         if n > self._slice:                                     # in slices (their temporaries stay in cache)
             size = self._slice
             return BatchSolveResult.concatenate([
@@ -322,9 +322,9 @@ def _settings(options: SolverOptions) -> native.Settings:
     return made
 
 
-def _rows(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
+def per_row(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
     """Per-row inputs (n, width) as the engine takes them (C-contiguous float64; a single row (width,) is one
-    row, or every row's where ``n`` is given)."""
+    row, or every row's where ``n`` is given): how every solver reads a per-row input."""
     if type(value) is np.ndarray and value.ndim == 2 and (value.dtype is _F64 or value.dtype == _F64) \
             and value.flags.c_contiguous and (n is None or value.shape[0] == n):
         return value
@@ -336,7 +336,7 @@ def _rows(value: npt.ArrayLike, width: int, n: int | None = None) -> FloatArray:
 
 def _loaded(total: FloatArray, n: int) -> FloatArray | None:
     """A whole tip force or moment (3,) or (n, 3) as rows, None where it is zero everywhere."""
-    return _rows(total, 3, n) if np.any(total) else None
+    return per_row(total, 3, n) if np.any(total) else None
 
 
 def _tip_rows(params: RobotParams, tip_force: npt.ArrayLike | None, tip_moment: npt.ArrayLike | None, n: int
