@@ -1434,10 +1434,10 @@ class InverseSequence:
 def solve_inverse_sequence(params: RobotParams, options: InverseOptions, targets: npt.ArrayLike,
                            gravity: npt.ArrayLike, *, start: InverseResult | None = None,
                            sample: WorkspaceSample | None = None, progress=None) -> InverseSequence:
-    """The answers of a trajectory: targets (n, 3) [m] under gravity (n, 3) or (3,) [m/s^2] in base_link, row by row, each
-    warm from the previous row's answer (``start`` for the first: a previous chunk's last); the first row, and a
-    row after one without an answer, cold, seeded by a workspace sample (``sample``, made again where gravity or
-    the range differ). ``progress(i)`` after each row, if given."""
+    """The answers of a trajectory: targets (n, 3) [m] under gravity (n, 3) [m/s^2] in base_link (or (3,), every
+    row's), row by row, each warm from the previous row's answer (``start`` for the first: a previous chunk's
+    last); the first row, and a row after one without an answer, cold, seeded by a workspace sample (``sample``,
+    made again where gravity or the range differ). ``progress(i)`` after each row, if given."""
     P = np.atleast_2d(np.asarray(targets, dtype=float))
     G = np.asarray(gravity, dtype=float)
     if G.shape == (3,):                                  # (one gravity for every row)
