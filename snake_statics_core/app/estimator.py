@@ -437,8 +437,7 @@ class Estimator:
 
         Returns :class:`Prepared`, or the rejecting :class:`TensionOutcome`.
         """
-        if now is None:
-            now = time.monotonic()
+        now = self._now(now)
         self.counts.add("tensions", now)
         stamp = None
         tensions = np.empty(self.params.n_cables)
@@ -601,8 +600,8 @@ class Estimator:
         at = {id(p): i for i, p in enumerate(outs)}        # where each solved message's outcome goes
         converged, j = results.converged, 0                # j: the row's index among the converged (shape, ...)
         for r, p in enumerate(prepared):
-            if not converged[r]:
-                outs[at[id(p)]] = _unsolved(p, results, r, solve_time)
+            if not converged[r]:                           # (the last row's outcome: already made, as last)
+                outs[at[id(p)]] = self._last if r == k - 1 else _unsolved(p, results, r, solve_time)
                 continue
             rows = slice(j, j + 1)
             outs[at[id(p)]] = RowEstimate(p.stamp, results.theta[r:r + 1], shape[0][rows], shape[1][rows],
